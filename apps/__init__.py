@@ -1,0 +1,1 @@
+"""Applications reproducing the course assignment, and the ``eikgeo`` command."""

@@ -1,0 +1,88 @@
+"""Input validation shared by every package: one place for the messages users read."""
+
+import numpy as np
+
+
+class MeshWarning(UserWarning):
+    """Degenerate but usable input (zero-area faces, repaired files, regularized matrices)."""
+
+
+def as_vertices(vertices, name="vertices"):
+    """Return ``vertices`` as a C-contiguous (n, 3) float64 array of finite coordinates."""
+    array = np.asarray(vertices)
+    if array.dtype == object or not (
+        np.issubdtype(array.dtype, np.floating) or np.issubdtype(array.dtype, np.integer)
+    ):
+        raise TypeError(f"`{name}` must be a real array; got dtype {array.dtype}")
+    if array.ndim != 2 or array.shape[1] != 3:
+        raise ValueError(f"`{name}` must have shape (n, 3); got shape {array.shape}")
+    if array.shape[0] == 0:
+        raise ValueError(f"`{name}` is empty; a mesh needs at least one vertex")
+    array = np.ascontiguousarray(array, dtype=np.float64)
+    if not np.isfinite(array).all():
+        bad = int((~np.isfinite(array)).any(axis=1).sum())
+        raise ValueError(f"`{name}` must be finite; found {bad} vertices with NaN or inf coordinates")
+    return array
+
+
+def as_faces(faces, n_vertices, name="faces"):
+    """Return ``faces`` as a C-contiguous (m, 3) int64 array indexing ``0 .. n_vertices - 1``."""
+    array = np.asarray(faces)
+    if array.dtype == bool or not np.issubdtype(array.dtype, np.integer):
+        if array.size and np.issubdtype(array.dtype, np.floating) and np.all(array == np.round(array)):
+            raise TypeError(
+                f"`{name}` must be an integer array; got dtype {array.dtype} (use faces.astype(int))"
+            )
+        raise TypeError(f"`{name}` must be an integer array; got dtype {array.dtype}")
+    if array.ndim != 2 or array.shape[1] != 3:
+        raise ValueError(f"`{name}` must have shape (m, 3) (triangles); got shape {array.shape}")
+    if array.shape[0] == 0:
+        raise ValueError(f"`{name}` is empty; a mesh needs at least one triangle")
+    array = np.ascontiguousarray(array, dtype=np.int64)
+    lo, hi = int(array.min()), int(array.max())
+    if lo < 0 or hi >= n_vertices:
+        raise ValueError(
+            f"`{name}` must index vertices 0..{n_vertices - 1}; found indices in [{lo}, {hi}]"
+        )
+    return array
+
+
+def as_mesh(vertices, faces):
+    """Validate a triangle mesh; returns ``(v, f)`` as (n, 3) float64 and (m, 3) int64."""
+    v = as_vertices(vertices)
+    return v, as_faces(faces, len(v))
+
+
+def as_vertex_field(values, n_vertices, name, *, positive=False):
+    """Return a per-vertex (n,) float64 field; with ``positive`` every value must be > 0 and finite."""
+    array = np.asarray(values)
+    if array.dtype == object or not (
+        np.issubdtype(array.dtype, np.floating) or np.issubdtype(array.dtype, np.integer)
+    ):
+        raise TypeError(f"`{name}` must be a real array; got dtype {array.dtype}")
+    if array.shape != (n_vertices,):
+        raise ValueError(f"`{name}` must have shape ({n_vertices},), one value a vertex; got {array.shape}")
+    array = np.ascontiguousarray(array, dtype=np.float64)
+    if np.isnan(array).any():
+        raise ValueError(f"`{name}` contains {int(np.isnan(array).sum())} NaN values")
+    if positive:
+        if not (array > 0).all() or not np.isfinite(array).all():
+            raise ValueError(
+                f"`{name}` must be > 0 and finite everywhere; found min {array.min()}, max {array.max()}"
+            )
+    return array
+
+
+def as_vertex_indices(indices, n_vertices, name="sources"):
+    """Return vertex indices as a non-empty 1-D int64 array within ``0 .. n_vertices - 1``."""
+    array = np.atleast_1d(np.asarray(indices))
+    if array.dtype == bool or not np.issubdtype(array.dtype, np.integer):
+        raise TypeError(f"`{name}` must be integer vertex indices; got dtype {array.dtype}")
+    if array.ndim != 1:
+        raise ValueError(f"`{name}` must be an index or a 1-D array of indices; got shape {array.shape}")
+    if array.size == 0:
+        raise ValueError(f"`{name}` is empty; give at least one vertex index")
+    lo, hi = int(array.min()), int(array.max())
+    if lo < 0 or hi >= n_vertices:
+        raise ValueError(f"`{name}` must be in 0..{n_vertices - 1}; found indices in [{lo}, {hi}]")
+    return np.ascontiguousarray(array, dtype=np.int64)

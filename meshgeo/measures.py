@@ -1,0 +1,102 @@
+"""Metric quantities of a triangle mesh: lengths, areas, normals, angles, defects.
+
+All functions take ``vertices`` (n, 3) float64 and ``faces`` (m, 3) int, and never return NaN:
+zero-area faces get zero normals and zero angles are reported as such.
+"""
+
+import numpy as np
+
+from ._checks import as_mesh
+
+
+def edge_lengths(vertices, faces):
+    """Length of the edge opposite each corner, ``(m, 3)`` float64.
+
+    ``lengths[k, c]`` is the distance between ``faces[k, (c + 1) % 3]`` and ``faces[k, (c + 2) % 3]``.
+    This is the intrinsic description of the mesh: functions built on it are invariant under rigid
+    motions by construction.
+    """
+    v, f = as_mesh(vertices, faces)
+    p = v[f]
+    return np.stack(
+        [
+            np.linalg.norm(p[:, 2] - p[:, 1], axis=1),
+            np.linalg.norm(p[:, 0] - p[:, 2], axis=1),
+            np.linalg.norm(p[:, 1] - p[:, 0], axis=1),
+        ],
+        axis=1,
+    )
+
+
+def _face_cross(v, f):
+    p = v[f]
+    return np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+
+
+def face_areas(vertices, faces):
+    """Area of every face, ``(m,)`` float64."""
+    v, f = as_mesh(vertices, faces)
+    return 0.5 * np.linalg.norm(_face_cross(v, f), axis=1)
+
+
+def face_normals(vertices, faces):
+    """Unit normal of every face by the right-hand rule, ``(m, 3)``; zero for zero-area faces."""
+    v, f = as_mesh(vertices, faces)
+    cross = _face_cross(v, f)
+    norm = np.linalg.norm(cross, axis=1, keepdims=True)
+    return np.divide(cross, norm, out=np.zeros_like(cross), where=norm > 0)
+
+
+def vertex_normals(vertices, faces):
+    """Area-weighted unit vertex normals, ``(n, 3)``; zero where the weighted sum vanishes."""
+    v, f = as_mesh(vertices, faces)
+    cross = _face_cross(v, f)  # 2 * area * unit normal
+    summed = np.zeros_like(v)
+    for corner in range(3):
+        np.add.at(summed, f[:, corner], cross)
+    norm = np.linalg.norm(summed, axis=1, keepdims=True)
+    return np.divide(summed, norm, out=np.zeros_like(summed), where=norm > 0)
+
+
+def corner_angles(vertices, faces):
+    """Interior angle at each corner, ``(m, 3)`` radians; 0 at the corners of degenerate faces.
+
+    Computed as ``atan2(|a x b|, a . b)``, accurate for angles near 0 and π alike.
+    """
+    v, f = as_mesh(vertices, faces)
+    p = v[f]
+    angles = np.empty(f.shape)
+    for corner in range(3):
+        a = p[:, (corner + 1) % 3] - p[:, corner]
+        b = p[:, (corner + 2) % 3] - p[:, corner]
+        angles[:, corner] = np.arctan2(
+            np.linalg.norm(np.cross(a, b), axis=1), np.einsum("ij,ij->i", a, b)
+        )
+    return angles
+
+
+def barycentric_vertex_areas(vertices, faces):
+    """One third of the area of the faces around each vertex, ``(n,)``; 0 for unreferenced vertices.
+
+    The areas sum to the total surface area.
+    """
+    v, f = as_mesh(vertices, faces)
+    third = face_areas(v, f) / 3.0
+    return np.bincount(f.ravel(), weights=np.repeat(third, 3), minlength=len(v))
+
+
+def angle_defects(vertices, faces):
+    """Angle defect of each vertex, ``(n,)``: ``2π − Σθ`` inside, ``π − Σθ`` on the boundary.
+
+    By Gauss–Bonnet the defects sum to ``2π χ`` on a closed mesh. Vertices on a boundary edge
+    (used by one face only) count as boundary vertices; unreferenced vertices get 0.
+    """
+    from .topology import boundary_edges
+
+    v, f = as_mesh(vertices, faces)
+    angle_sum = np.bincount(f.ravel(), weights=corner_angles(v, f).ravel(), minlength=len(v))
+    referenced = np.bincount(f.ravel(), minlength=len(v)) > 0
+    on_boundary = np.zeros(len(v), dtype=bool)
+    on_boundary[boundary_edges(f).ravel()] = True
+    full_turn = np.where(on_boundary, np.pi, 2 * np.pi)
+    return np.where(referenced, full_turn - angle_sum, 0.0)

@@ -1,0 +1,3 @@
+"""Spectral geometry: Laplace–Beltrami operators, their spectra and spectral shape descriptors."""
+
+__all__ = []

@@ -1,0 +1,1 @@
+"""Adapters to the reference packages (eikonalfm, tvb-gdist, libigl) and benchmarks against them."""
