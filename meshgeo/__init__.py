@@ -13,6 +13,7 @@ from .measures import (
     face_normals,
     vertex_normals,
 )
+from .shapes import capsule, grid_mesh, icosphere, torus
 from .topology import boundary_edges, edge_face_counts, edges, halfedges, vertex_adjacency
 
 __all__ = [
@@ -23,13 +24,17 @@ __all__ = [
     "as_vertices",
     "barycentric_vertex_areas",
     "boundary_edges",
+    "capsule",
     "corner_angles",
     "edge_face_counts",
     "edge_lengths",
     "edges",
     "face_areas",
     "face_normals",
+    "grid_mesh",
     "halfedges",
+    "icosphere",
+    "torus",
     "vertex_adjacency",
     "vertex_normals",
 ]
