@@ -2,6 +2,7 @@
 
 import numpy as np
 import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components as _csgraph_components
 
 from ._checks import as_faces
 
@@ -67,6 +68,162 @@ def vertex_adjacency(faces, n_vertices=None):
     n = int(e.max()) + 1 if n_vertices is None else int(n_vertices)
     if n <= e.max():
         raise ValueError(f"`n_vertices` must exceed the largest face index {e.max()}; got {n}")
+    e = e[e[:, 0] != e[:, 1]]  # a degenerate face (a, a, b) does not make a adjacent to itself
     rows = np.r_[e[:, 0], e[:, 1]]
     cols = np.r_[e[:, 1], e[:, 0]]
     return sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
+
+
+def degenerate_faces(faces):
+    """Indices of faces with a repeated vertex index, such as ``(a, a, b)``: ``(d,)`` int64."""
+    f = _as_faces_any(faces)
+    return np.flatnonzero((f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 2] == f[:, 0]))
+
+
+def duplicated_faces(faces):
+    """Indices of faces on the same vertex set as an earlier face (any order or orientation).
+
+    The first face of each group is kept out of the list, so removing the returned faces leaves
+    one face per vertex set. Returns an ascending ``(d,)`` int64 array.
+    """
+    f = _as_faces_any(faces)
+    _, first = np.unique(np.sort(f, axis=1), axis=0, return_index=True)
+    keep = np.zeros(len(f), dtype=bool)
+    keep[first] = True
+    return np.flatnonzero(~keep)
+
+
+def unreferenced_vertices(faces, n_vertices):
+    """Vertices ``0 .. n_vertices - 1`` used by no face, ``(u,)`` int64 ascending."""
+    f = as_faces(faces, int(n_vertices))
+    return np.flatnonzero(np.bincount(f.ravel(), minlength=int(n_vertices)) == 0)
+
+
+def non_manifold_edges(faces):
+    """Edges shared by three or more faces, ``(e, 2)`` int64 with ``edges[:, 0] < edges[:, 1]``.
+
+    Duplicated faces are counted once (see :func:`duplicated_faces`), so a face repeated on a
+    boundary is reported as a duplicate, not also as a non-manifold edge.
+    """
+    f = _as_faces_any(faces)
+    unique_faces = np.delete(f, duplicated_faces(f), axis=0)
+    e, counts = edge_face_counts(unique_faces)
+    return e[counts > 2]
+
+
+def _corner_fans(faces):
+    """Label every corner by the fan it belongs to, ``(m, 3)`` int64.
+
+    Two corners of the same vertex are in the same fan when their faces share an edge through that
+    vertex (any edge, manifold or not), transitively. Degenerate faces form fans of their own.
+    """
+    f = np.asarray(faces)
+    m = len(f)
+    k = np.repeat(np.arange(m), 3)
+    c = np.tile(np.arange(3), m)
+    start, end = (c + 1) % 3, (c + 2) % 3
+    a, b = f[k, start], f[k, end]
+    low_corner = np.where(a < b, start, end)
+    high_corner = np.where(a < b, end, start)
+    edge_key = np.minimum(a, b) * (int(f.max()) + 1) + np.maximum(a, b)
+    proper = a != b
+    order = np.argsort(edge_key[proper], kind="stable")
+    key, kk = edge_key[proper][order], k[proper][order]
+    low, high = low_corner[proper][order], high_corner[proper][order]
+    same = np.flatnonzero(key[1:] == key[:-1])  # consecutive half-edges on one edge: link them
+    rows = np.r_[3 * kk[same] + low[same], 3 * kk[same] + high[same]]
+    cols = np.r_[3 * kk[same + 1] + low[same + 1], 3 * kk[same + 1] + high[same + 1]]
+    graph = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(3 * m, 3 * m))
+    _, labels = _csgraph_components(graph, directed=False)
+    return labels.reshape(m, 3)
+
+
+def _fans_per_vertex(faces):
+    """Number of fans at every vertex ``0 .. faces.max()`` (0 if unreferenced), ignoring degenerate faces."""
+    f = _as_faces_any(faces)
+    n = int(f.max()) + 1
+    proper = np.delete(f, degenerate_faces(f), axis=0)
+    counts = np.zeros(n, dtype=np.int64)
+    if len(proper):
+        labels = _corner_fans(proper)
+        pairs = np.unique(np.stack([proper.ravel(), labels.ravel()], axis=1), axis=0)
+        counts += np.bincount(pairs[:, 0], minlength=n)
+    return counts
+
+
+def non_manifold_vertices(faces):
+    """Vertices whose faces form two or more fans (pinch points), ``(p,)`` int64 ascending.
+
+    The faces around a manifold vertex form one fan: each can be reached from any other by
+    crossing edges through the vertex. A vertex where two surfaces touch, or a cone of two fans,
+    has several. Degenerate faces are ignored; non-manifold edges join the fans they touch, so a
+    vertex is not reported merely for lying on a non-manifold edge (see
+    :func:`non_manifold_edges`).
+    """
+    return np.flatnonzero(_fans_per_vertex(faces) > 1)
+
+
+def is_manifold(faces):
+    """Whether a triangle mesh is a 2-manifold, possibly with boundary.
+
+    True when all of these hold:
+
+    - no degenerate face (repeated vertex index) and no duplicated face (same vertex set);
+    - edge-manifold: every edge belongs to one (boundary) or two (interior) faces;
+    - vertex-manifold: the faces around every vertex form a single fan (a disk, or a half-disk on
+      the boundary), see :func:`non_manifold_vertices`.
+
+    Orientation is not checked (a Möbius strip is manifold); unreferenced vertices do not matter.
+    """
+    f = _as_faces_any(faces)
+    if len(degenerate_faces(f)) or len(duplicated_faces(f)):
+        return False
+    if edge_face_counts(f)[1].max() > 2:
+        return False
+    return not len(non_manifold_vertices(f))
+
+
+def is_watertight(faces):
+    """Whether every edge is shared by exactly two faces (closed, no boundary, no fins).
+
+    This is the edge-count definition (as in trimesh): a closed surface pinched at a vertex is
+    watertight yet not manifold; use :func:`is_manifold` as well to exclude that. Duplicated or
+    degenerate faces make a mesh not watertight (they leave edges with 1 or 3+ faces).
+    """
+    f = _as_faces_any(faces)
+    return bool(np.all(edge_face_counts(f)[1] == 2))
+
+
+def connected_components(faces, n_vertices=None):
+    """Connected components of the vertices, through the edges of the faces.
+
+    Parameters
+    ----------
+    faces : (m, 3) int array
+    n_vertices : int, optional
+        Number of vertices ``n``; defaults to ``faces.max() + 1``.
+
+    Returns
+    -------
+    n_components : int
+        Number of components made of referenced vertices.
+    labels : (n,) int64 array
+        Component of every vertex, ``0 .. n_components - 1``, numbered in the order of their
+        smallest vertex index; ``-1`` for vertices used by no face (they belong to no component).
+
+    Notes
+    -----
+    Faces sharing only a vertex are in the same component (connectivity through vertices).
+    """
+    adjacency = vertex_adjacency(faces, n_vertices)
+    n = adjacency.shape[0]
+    referenced = np.zeros(n, dtype=bool)
+    referenced[np.asarray(faces).ravel()] = True
+    _, raw = _csgraph_components(adjacency, directed=False)
+    labels = np.full(n, -1, dtype=np.int64)
+    # Renumber the components of referenced vertices by first appearance (smallest index first).
+    _, first, inverse = np.unique(raw[referenced], return_index=True, return_inverse=True)
+    rank = np.empty(len(first), dtype=np.int64)
+    rank[np.argsort(first)] = np.arange(len(first))
+    labels[referenced] = rank[inverse.reshape(-1)]
+    return len(first), labels
