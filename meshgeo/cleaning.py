@@ -130,3 +130,244 @@ def find_defects(vertices, faces):
         non_manifold_vertices=nm_vertices,
         unreferenced_vertices=unreferenced_vertices(f, len(v)),
     )
+
+
+@dataclass(frozen=True)
+class CleanReport:
+    """What :func:`clean_mesh` removed or changed; counts refer to the input mesh.
+
+    Attributes
+    ----------
+    duplicated_faces : int
+        Faces removed because an earlier face has the same vertex set (any order/orientation).
+    degenerate_faces : int
+        Faces removed because they repeat a vertex index.
+    zero_area_faces : int
+        Faces with distinct indices and zero area removed (only with ``drop_zero_area``).
+    fin_faces : int
+        Faces removed to make every edge manifold (only with ``make_manifold``).
+    split_vertices : int
+        Vertex copies added to separate the fans of pinched vertices (only with ``make_manifold``).
+    unreferenced_vertices : int
+        Vertices dropped because no kept face uses them (unused in the input, or orphaned).
+    kept_faces : (m_new,) int64 array
+        For each output face, its index in the input ``faces``.
+    """
+
+    duplicated_faces: int = 0
+    degenerate_faces: int = 0
+    zero_area_faces: int = 0
+    fin_faces: int = 0
+    split_vertices: int = 0
+    unreferenced_vertices: int = 0
+    kept_faces: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64), repr=False)
+
+    def counts(self):
+        """``{name: count}`` of every change, in the field order."""
+        return {name: getattr(self, name) for name in self.__dataclass_fields__ if name != "kept_faces"}
+
+    @property
+    def changed(self):
+        """True when anything was removed or split."""
+        return any(self.counts().values())
+
+    def summary(self):
+        """One line naming the non-zero changes, e.g. ``'removed 5 duplicated faces, ...'``."""
+        words = {
+            "duplicated_faces": "removed {} duplicated face(s)",
+            "degenerate_faces": "removed {} degenerate face(s)",
+            "zero_area_faces": "removed {} zero-area face(s)",
+            "fin_faces": "removed {} face(s) at non-manifold edges",
+            "split_vertices": "split pinched vertices into {} extra cop(ies)",
+            "unreferenced_vertices": "removed {} unreferenced vertex(es)",
+        }
+        parts = [words[name].format(n) for name, n in self.counts().items() if n]
+        return "; ".join(parts) if parts else "nothing to clean"
+
+
+def _face_patches(f):
+    """Label faces by patch: components of faces connected across edges shared by exactly two faces."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import connected_components
+
+    m = len(f)
+    pairs = np.sort(f[:, [[1, 2], [2, 0], [0, 1]]], axis=2).reshape(-1, 2)
+    _, inverse, counts = np.unique(pairs, axis=0, return_inverse=True, return_counts=True)
+    inverse = inverse.reshape(-1)
+    face_of = np.repeat(np.arange(m), 3)
+    manifold = np.flatnonzero(counts[inverse] == 2)
+    order = manifold[np.argsort(inverse[manifold], kind="stable")]
+    a, b = face_of[order[0::2]], face_of[order[1::2]]
+    graph = sp.csr_matrix((np.ones(len(a)), (a, b)), shape=(m, m))
+    _, labels = connected_components(graph, directed=False)
+    return labels, pairs, inverse, counts
+
+
+def _fin_faces(v, f):
+    """Faces to drop so that no edge has more than two faces; see :func:`clean_mesh`, Notes."""
+    labels, pairs, inverse, counts = _face_patches(f)
+    non_manifold = np.flatnonzero(counts > 2)
+    if not len(non_manifold):
+        return np.zeros(0, dtype=np.int64)
+    patch_size = np.bincount(labels)
+    p = v[f]
+    area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+    halfedge_start = f[:, [1, 2, 0]].reshape(-1)  # edge c of face k starts at f[k, (c + 1) % 3]
+    alive = np.ones(len(f), dtype=bool)
+    by_edge = np.argsort(inverse, kind="stable")
+    first = np.searchsorted(inverse[by_edge], non_manifold)
+    for edge_id, start in zip(non_manifold, first):
+        halfedge = by_edge[start : start + counts[edge_id]]
+        halfedge = halfedge[alive[halfedge // 3]]
+        if len(halfedge) <= 2:
+            continue
+        face = halfedge // 3
+        forward = halfedge_start[halfedge] == pairs[halfedge, 0]  # runs low -> high index
+        size = patch_size[labels[face]]
+        top = np.lexsort((-area[face], -size))[0]
+        # Second face: biggest patch, then the orientation that continues the first face, then area.
+        continues = forward != forward[top]
+        rest = np.array([i for i in range(len(face)) if i != top])
+        second = rest[np.lexsort((-area[face[rest]], ~continues[rest], -size[rest]))[0]]
+        for i in range(len(face)):
+            if i in (top, second):
+                continue
+            if size[i] < size[second]:  # a smaller patch hanging off the edge: a fin, all of it
+                alive[labels == labels[face[i]]] = False
+            else:
+                alive[face[i]] = False
+    return np.flatnonzero(~alive)
+
+
+def _split_pinched_vertices(f):
+    """New vertex id of every corner so that each vertex keeps a single fan: ``(ids (m, 3), n_extra)``.
+
+    The fan with the most corners keeps the vertex; every other fan gets a new copy, numbered
+    after ``f.max()`` in the order of (vertex, fan size descending, fan label).
+    """
+    fans = _corner_fans(f)
+    corner_vertex, corner_fan = f.ravel(), fans.ravel()
+    unique, inverse, size = np.unique(
+        np.stack([corner_vertex, corner_fan], axis=1), axis=0, return_inverse=True, return_counts=True
+    )
+    inverse = inverse.reshape(-1)
+    order = np.lexsort((unique[:, 1], -size, unique[:, 0]))
+    ordered_vertex = unique[order, 0]
+    is_primary = np.r_[True, ordered_vertex[1:] != ordered_vertex[:-1]]
+    new_id = np.empty(len(unique), dtype=np.int64)
+    new_id[order[is_primary]] = ordered_vertex[is_primary]
+    n_extra = int((~is_primary).sum())
+    new_id[order[~is_primary]] = int(f.max()) + 1 + np.arange(n_extra)
+    return new_id[inverse].reshape(f.shape), n_extra
+
+
+def clean_mesh(vertices, faces, *, make_manifold=False, drop_zero_area=False, return_report=False):
+    """Remove duplicated and degenerate faces and unreferenced vertices; optionally make manifold.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float array
+    faces : (m, 3) int array
+    make_manifold : bool, optional
+        Also cut every non-manifold edge down to two faces and split pinched vertices, so that
+        :func:`meshgeo.is_manifold` holds for the result (see Notes).
+    drop_zero_area : bool, optional
+        Also remove faces with distinct indices but zero area, by the rule of
+        :func:`zero_area_faces` (``2 * area <= 1e-12 * longest_edge**2``). Off by default: such
+        faces still connect their neighbours, and removing them can open cracks.
+    return_report : bool, optional
+        Also return a :class:`CleanReport`.
+
+    Returns
+    -------
+    v : (n_new, 3) float64 array
+    f : (m_new, 3) int64 array
+        Kept faces in their input order, with their orientation unchanged.
+    vertex_map : (n_new,) int64 array
+        For each new vertex, its index in the input: ``v == vertices[vertex_map]``. Referenced
+        input vertices keep their relative order; the copies made by splitting pinched vertices
+        come last (so ``vertex_map`` is not injective when ``make_manifold`` split something).
+        To carry a per-vertex field over, index it: ``field_new = field[vertex_map]``.
+    report : CleanReport
+        Only with ``return_report``; ``report.kept_faces`` maps new faces to input faces.
+
+    Raises
+    ------
+    ValueError
+        Invalid mesh (see :func:`meshgeo.as_mesh`), or nothing left after cleaning.
+
+    Warns
+    -----
+    MeshWarning
+        When anything was removed or split, with the counts (the report's ``summary()``).
+
+    Notes
+    -----
+    Order of operations: degenerate faces (a repeated index), then duplicates among the rest (the
+    first face of each vertex set is kept), then zero-area faces if asked, then with
+    ``make_manifold``:
+
+    1. *Fins.* Faces are grouped into patches, connected across edges shared by exactly two faces.
+       At each edge with three or more faces, the face of the largest patch is kept, then a second
+       face (largest patch, then the orientation consistent with the first, then the largest area).
+       Every other face is removed together with its whole patch when that patch is smaller than
+       the second kept face's (a dangling fin, or a bubble glued on by one edge), alone otherwise.
+    2. *Pinched vertices.* Where the faces around a vertex form several fans (surfaces touching at
+       a point), the largest fan keeps the vertex and each other fan gets its own copy.
+
+    Finally unreferenced vertices are dropped. The cost is a few sorts of the ``3 m`` half-edges.
+    """
+    v, f = as_mesh(vertices, faces)
+    keep = np.ones(len(f), dtype=bool)
+    degenerate = degenerate_faces(f)
+    keep[degenerate] = False
+    candidates = np.flatnonzero(keep)
+    duplicated = candidates[duplicated_faces(f[candidates])] if len(candidates) else candidates
+    keep[duplicated] = False
+    zero = np.zeros(0, dtype=np.int64)
+    if drop_zero_area:
+        zero = zero_area_faces(v, f)
+        zero = zero[keep[zero]]
+        keep[zero] = False
+    fins = np.zeros(0, dtype=np.int64)
+    if make_manifold and keep.any():
+        candidates = np.flatnonzero(keep)
+        fins = candidates[_fin_faces(v, f[candidates])]
+        keep[fins] = False
+    kept = np.flatnonzero(keep)
+    if not len(kept):
+        raise ValueError(
+            f"`faces`: no face is left after cleaning ({len(degenerate)} degenerate, "
+            f"{len(zero)} zero-area, {len(duplicated)} duplicated, {len(fins)} fins of {len(f)})"
+        )
+    g = f[kept]
+    n_extra = 0
+    if make_manifold:
+        g, n_extra = _split_pinched_vertices(g)
+    n_ids = max(len(v), int(g.max()) + 1)
+    used = np.zeros(n_ids, dtype=bool)
+    used[g.ravel()] = True
+    old_of_id = np.r_[np.arange(len(v)), np.zeros(n_ids - len(v), dtype=np.int64)]
+    if n_extra:  # copies map back to the vertex they were split from
+        copy_ids, copy_first = np.unique(g.ravel(), return_index=True)
+        source = f[kept].ravel()[copy_first]
+        old_of_id[copy_ids] = source
+    new_of_id = np.cumsum(used) - 1
+    vertex_map = old_of_id[used]
+    f_new = np.ascontiguousarray(new_of_id[g], dtype=np.int64)
+    v_new = np.ascontiguousarray(v[vertex_map])
+
+    report = CleanReport(
+        duplicated_faces=len(duplicated),
+        degenerate_faces=len(degenerate),
+        zero_area_faces=len(zero),
+        fin_faces=len(fins),
+        split_vertices=n_extra,
+        unreferenced_vertices=len(v) - int(used[: len(v)].sum()),
+        kept_faces=kept,
+    )
+    if report.changed:
+        warnings.warn(f"clean_mesh: {report.summary()}", MeshWarning, stacklevel=2)
+    if return_report:
+        return v_new, f_new, vertex_map, report
+    return v_new, f_new, vertex_map
