@@ -3,7 +3,9 @@
 The ground floor of eikonal-geometry: it imports no other package of the project.
 """
 
-from ._checks import MeshWarning, as_faces, as_mesh, as_vertices
+from ._checks import MeshWarning, as_faces, as_mesh, as_vertex_field, as_vertex_indices, as_vertices
+from .cleaning import CleanReport, MeshDefects, clean_mesh, find_defects, zero_area_faces
+from .io import MeshFileError, read_mesh, write_mesh
 from .measures import (
     angle_defects,
     barycentric_vertex_areas,
@@ -13,28 +15,66 @@ from .measures import (
     face_normals,
     vertex_normals,
 )
+from .mds import classical_mds, embedding_error, spherical_mds
 from .shapes import capsule, grid_mesh, icosphere, torus
-from .topology import boundary_edges, edge_face_counts, edges, halfedges, vertex_adjacency
+from .topology import (
+    boundary_edges,
+    connected_components,
+    degenerate_faces,
+    duplicated_faces,
+    edge_face_counts,
+    edges,
+    halfedges,
+    is_manifold,
+    is_watertight,
+    misoriented_edges,
+    non_manifold_edges,
+    non_manifold_vertices,
+    unreferenced_vertices,
+    vertex_adjacency,
+)
 
 __all__ = [
+    "CleanReport",
+    "MeshDefects",
+    "MeshFileError",
     "MeshWarning",
     "angle_defects",
     "as_faces",
     "as_mesh",
+    "as_vertex_field",
+    "as_vertex_indices",
     "as_vertices",
     "barycentric_vertex_areas",
     "boundary_edges",
     "capsule",
+    "classical_mds",
+    "clean_mesh",
+    "connected_components",
     "corner_angles",
+    "degenerate_faces",
+    "duplicated_faces",
     "edge_face_counts",
     "edge_lengths",
     "edges",
+    "embedding_error",
     "face_areas",
     "face_normals",
+    "find_defects",
     "grid_mesh",
     "halfedges",
     "icosphere",
+    "is_manifold",
+    "is_watertight",
+    "misoriented_edges",
+    "non_manifold_edges",
+    "non_manifold_vertices",
+    "read_mesh",
+    "spherical_mds",
     "torus",
+    "unreferenced_vertices",
     "vertex_adjacency",
     "vertex_normals",
+    "write_mesh",
+    "zero_area_faces",
 ]

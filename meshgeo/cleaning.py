@@ -16,7 +16,7 @@ from .topology import (
     _corner_fans,
     degenerate_faces,
     duplicated_faces,
-    edge_face_counts,
+    misoriented_edges,
     non_manifold_edges,
     non_manifold_vertices,
     unreferenced_vertices,
@@ -57,6 +57,7 @@ class MeshDefects:
     zero_area_faces : (z,) faces with distinct indices but zero area (``ZERO_AREA_RTOL``).
     non_manifold_edges : (e, 2) edges (sorted pairs) in three or more distinct faces.
     non_manifold_vertices : (p,) vertices whose faces form several fans (pinch points).
+    misoriented_edges : (o, 2) edges whose two faces traverse them in the same direction.
     unreferenced_vertices : (u,) vertices used by no face.
     """
 
@@ -65,6 +66,7 @@ class MeshDefects:
     zero_area_faces: np.ndarray
     non_manifold_edges: np.ndarray
     non_manifold_vertices: np.ndarray
+    misoriented_edges: np.ndarray
     unreferenced_vertices: np.ndarray
 
     def counts(self):
@@ -84,6 +86,7 @@ class MeshDefects:
             "zero_area_faces": "zero-area face",
             "non_manifold_edges": "non-manifold edge",
             "non_manifold_vertices": "non-manifold vertex",
+            "misoriented_edges": "inconsistently oriented edge",
             "unreferenced_vertices": "unreferenced vertex",
         }
         parts = []
@@ -109,9 +112,9 @@ def find_defects(vertices, faces):
     Returns
     -------
     defects : MeshDefects
-        Duplicated, degenerate and zero-area faces, non-manifold edges and vertices, unreferenced
-        vertices. Non-manifold edges and vertices are judged on the faces left after dropping
-        duplicated and degenerate ones, so each problem is counted under one name.
+        Duplicated, degenerate and zero-area faces, non-manifold edges and vertices, inconsistently
+        oriented edges, unreferenced vertices. Edges and vertices are judged on the faces left
+        after dropping duplicated and degenerate ones, so each problem is counted under one name.
     """
     v, f = as_mesh(vertices, faces)
     duplicated = duplicated_faces(f)
@@ -120,14 +123,17 @@ def find_defects(vertices, faces):
     if len(proper):
         nm_edges = non_manifold_edges(proper)
         nm_vertices = non_manifold_vertices(proper)
+        misoriented = misoriented_edges(proper)
     else:
         nm_edges, nm_vertices = np.zeros((0, 2), dtype=np.int64), np.zeros(0, dtype=np.int64)
+        misoriented = nm_edges
     return MeshDefects(
         duplicated_faces=duplicated,
         degenerate_faces=degenerate,
         zero_area_faces=zero_area_faces(v, f),
         non_manifold_edges=nm_edges,
         non_manifold_vertices=nm_vertices,
+        misoriented_edges=misoriented,
         unreferenced_vertices=unreferenced_vertices(f, len(v)),
     )
 

@@ -263,7 +263,7 @@ def read_mesh(path, *, return_vertex_data=False):
     defects = find_defects(v, f)
     if not defects.is_clean:
         warnings.warn(
-            f"{path.name}: {defects.summary()} (not repaired; meshgeo.clean_mesh removes them)",
+            f"{path.name}: {defects.summary()} (returned as stored; see meshgeo.clean_mesh)",
             MeshWarning,
             stacklevel=2,
         )

@@ -227,3 +227,18 @@ def connected_components(faces, n_vertices=None):
     rank[np.argsort(first)] = np.arange(len(first))
     labels[referenced] = rank[inverse.reshape(-1)]
     return len(first), labels
+
+
+def misoriented_edges(faces):
+    """Edges whose two faces traverse them in the same direction, ``(e, 2)`` int64 sorted pairs.
+
+    On a consistently oriented manifold mesh every interior edge is traversed once in each
+    direction, so this is empty; edges with one or three or more faces are not considered.
+    """
+    f = _as_faces_any(faces)
+    directed = halfedges(f).reshape(-1, 2)
+    pairs = np.sort(directed, axis=1)
+    unique, inverse, counts = np.unique(pairs, axis=0, return_inverse=True, return_counts=True)
+    forward = (directed[:, 0] < directed[:, 1]).astype(np.int64)
+    n_forward = np.bincount(inverse.reshape(-1), weights=forward, minlength=len(unique))
+    return unique[(counts == 2) & (n_forward != 1)]

@@ -1,0 +1,330 @@
+"""Multidimensional scaling: embed a distance matrix in R^k or on a sphere.
+
+``classical_mds`` is Torgerson's method (double centring, top eigenpairs), exact for Euclidean
+distances. ``spherical_mds`` places points on a sphere so that great-circle distances match the
+given distances (for example geodesic distances on a closed surface) in the least-squares sense.
+"""
+
+import numbers
+import warnings
+
+import numpy as np
+import scipy.linalg
+import scipy.sparse.linalg
+
+from ._checks import MeshWarning
+
+SYMMETRY_RTOL = 0.05
+"""Default tolerance on ``max |D - D^T| / max D`` and ``max |diag D| / max D``.
+
+Fast-marching all-pairs matrices are symmetric only to their discretisation error (about 1 % of
+an entry, much less of ``max D``); 5 % accepts those and still catches a wrong matrix (such as a
+non-square block or coordinates passed by mistake). The matrix is then symmetrised.
+"""
+
+_DENSE_EIGH_LIMIT = 1500  # above this size, Lanczos (eigsh) for a few eigenpairs is faster
+
+
+def _as_distance_matrix(D, name="D", symmetry_rtol=SYMMETRY_RTOL):
+    array = np.asarray(D)
+    if array.dtype == object or not (
+        np.issubdtype(array.dtype, np.floating) or np.issubdtype(array.dtype, np.integer)
+    ) or array.dtype == bool:
+        raise TypeError(f"`{name}` must be a real array; got dtype {array.dtype}")
+    if array.ndim != 2 or array.shape[0] != array.shape[1]:
+        raise ValueError(f"`{name}` must be a square (n, n) matrix; got shape {array.shape}")
+    if array.shape[0] < 2:
+        raise ValueError(f"`{name}` must describe at least 2 points; got shape {array.shape}")
+    array = np.asarray(array, dtype=np.float64)
+    if not np.isfinite(array).all():
+        raise ValueError(
+            f"`{name}` must be finite; found {int((~np.isfinite(array)).sum())} NaN or inf entries "
+            "(unreachable pairs? embed each connected component separately)"
+        )
+    if array.min() < 0:
+        raise ValueError(f"`{name}` must be non-negative; found min {array.min()}")
+    scale = array.max()
+    if scale == 0:
+        raise ValueError(f"`{name}` is all zeros; the points coincide and have no embedding")
+    asymmetry = np.abs(array - array.T).max() / scale
+    if asymmetry > symmetry_rtol:
+        raise ValueError(
+            f"`{name}` must be symmetric: max |D - D^T| / max D = {asymmetry:.3g} exceeds "
+            f"{symmetry_rtol:.3g}"
+        )
+    diagonal = np.abs(np.diag(array)).max() / scale
+    if diagonal > symmetry_rtol:
+        raise ValueError(
+            f"`{name}` must have a zero diagonal: max |D_ii| / max D = {diagonal:.3g} exceeds "
+            f"{symmetry_rtol:.3g}"
+        )
+    array = 0.5 * (array + array.T)
+    np.fill_diagonal(array, 0.0)
+    return array
+
+
+def _top_eigenpairs(matrix, k):
+    """Largest ``k`` eigenpairs of a symmetric matrix, descending, with a deterministic sign."""
+    n = len(matrix)
+    if n <= _DENSE_EIGH_LIMIT or k >= n - 1:
+        values, vectors = scipy.linalg.eigh(matrix, subset_by_index=[n - k, n - 1])
+    else:
+        start = np.random.default_rng(0).standard_normal(n)  # not 1: it may lie in the null space
+        values, vectors = scipy.sparse.linalg.eigsh(matrix, k=k, which="LA", v0=start)
+    order = np.argsort(values)[::-1]
+    values, vectors = values[order], vectors[:, order]
+    # Sign: the component of largest magnitude is positive, so results do not flip between runs.
+    flip = np.sign(vectors[np.abs(vectors).argmax(axis=0), np.arange(k)])
+    return values, vectors * np.where(flip == 0, 1.0, flip)
+
+
+def _dimension(dim, n):
+    if isinstance(dim, bool) or not isinstance(dim, numbers.Integral):
+        raise TypeError(f"`dim` must be an integer; got {type(dim).__name__}")
+    if not 1 <= dim <= n:
+        raise ValueError(f"`dim` must be in 1..{n} (the number of points); got {dim}")
+    return int(dim)
+
+
+def classical_mds(D, dim=3, *, symmetry_rtol=SYMMETRY_RTOL, return_eigenvalues=False):
+    """Classical (Torgerson) multidimensional scaling of a distance matrix.
+
+    ``B = -1/2 J D² J`` with ``J = I - 11ᵀ/n``; ``X = U_k sqrt(max(λ_k, 0))`` from the ``k = dim``
+    largest eigenpairs of ``B``.
+
+    Parameters
+    ----------
+    D : (n, n) array_like of float
+        Distances: finite, non-negative, symmetric and zero on the diagonal within
+        ``symmetry_rtol`` relative to ``max D`` (then symmetrised).
+    dim : int, optional
+        Embedding dimension, ``1 <= dim <= n``.
+    symmetry_rtol : float, optional
+        See :data:`SYMMETRY_RTOL`.
+    return_eigenvalues : bool, optional
+        Also return the ``dim`` largest eigenvalues of ``B`` (before clipping).
+
+    Returns
+    -------
+    X : (n, dim) float64 array
+        Centred at the origin, axes along the principal directions in decreasing order of spread.
+    eigenvalues : (dim,) float64 array
+        Only with ``return_eigenvalues``.
+
+    Warns
+    -----
+    MeshWarning
+        When a kept eigenvalue is negative below ``-1e-9 * λ_max``: ``D`` is not Euclidean in
+        ``dim`` dimensions and that axis is set to 0 (negative eigenvalues are clipped to 0).
+
+    Notes
+    -----
+    For Euclidean distances of points in ``R^dim`` the result reproduces the points exactly up to
+    a rigid motion (rotation, reflection, translation). Otherwise it minimises the strain
+    ``||B - X Xᵀ||_F`` over rank-``dim`` configurations. Cost: ``O(n³)`` dense eigensolver up to
+    ``n = 1500``, Lanczos (``eigsh``) for larger ``n``; memory ``O(n²)``.
+
+    Examples
+    --------
+    >>> points = np.array([[0.0, 0.0], [3.0, 0.0], [0.0, 4.0]])
+    >>> D = np.linalg.norm(points[:, None] - points[None], axis=-1)
+    >>> X = classical_mds(D, dim=2)
+    >>> bool(np.allclose(np.linalg.norm(X[:, None] - X[None], axis=-1), D))
+    True
+    """
+    D = _as_distance_matrix(D, symmetry_rtol=symmetry_rtol)
+    n = len(D)
+    dim = _dimension(dim, n)
+    squared = D**2
+    row_mean = squared.mean(axis=1)
+    B = -0.5 * (squared - row_mean[:, None] - row_mean[None, :] + squared.mean())
+    values, vectors = _top_eigenpairs(B, dim)
+    if values.min() < -1e-9 * max(values.max(), 0.0):
+        warnings.warn(
+            f"classical_mds: {int((values < 0).sum())} of the {dim} largest eigenvalues are negative "
+            f"(min {values.min():.3g}); D is not Euclidean in {dim}-D, those axes are set to 0",
+            MeshWarning,
+            stacklevel=2,
+        )
+    X = vectors * np.sqrt(np.clip(values, 0.0, None))
+    if return_eigenvalues:
+        return X, values
+    return X
+
+
+def great_circle_distances(X):
+    """Great-circle distances between points on a sphere centred at the origin, ``(n, n)``.
+
+    The radius is the mean norm of the rows; ``d_ij = R * arccos(<x_i, x_j> / (|x_i| |x_j|))``,
+    computed with ``atan2(|x_i × x_j|, <x_i, x_j>)`` to stay accurate for near and far pairs.
+    """
+    X = np.asarray(X, dtype=np.float64)
+    if X.ndim != 2 or X.shape[1] != 3:
+        raise ValueError(f"`X` must have shape (n, 3); got shape {X.shape}")
+    radius = np.linalg.norm(X, axis=1).mean()
+    cross = np.linalg.norm(np.cross(X[:, None, :], X[None, :, :]), axis=-1)
+    return radius * np.arctan2(cross, X @ X.T)
+
+
+def embedding_error(D, D_hat):
+    """Frobenius norm of the difference of two distance matrices, ``||D - D_hat||_F``.
+
+    Parameters
+    ----------
+    D, D_hat : (n, n) array_like of float
+        Same shape, finite. To compare points, pass their distances, for example
+        ``scipy.spatial.distance.cdist(X, X)`` or :func:`great_circle_distances`.
+
+    Returns
+    -------
+    error : float
+        Counts each pair twice (both triangles of the matrix). Divide by ``||D||_F`` for a
+        relative error.
+    """
+    arrays = []
+    for name, value in (("D", D), ("D_hat", D_hat)):
+        array = np.asarray(value)
+        if array.dtype == object or array.dtype == bool or not np.issubdtype(array.dtype, np.number):
+            raise TypeError(f"`{name}` must be a real array; got dtype {array.dtype}")
+        if array.ndim != 2 or array.shape[0] != array.shape[1]:
+            raise ValueError(f"`{name}` must be a square (n, n) matrix; got shape {array.shape}")
+        array = np.asarray(array, dtype=np.float64)
+        if not np.isfinite(array).all():
+            raise ValueError(f"`{name}` must be finite; found NaN or inf entries")
+        arrays.append(array)
+    if arrays[0].shape != arrays[1].shape:
+        raise ValueError(
+            f"`D` and `D_hat` must have the same shape; got {arrays[0].shape} and {arrays[1].shape}"
+        )
+    return float(np.linalg.norm(arrays[0] - arrays[1]))
+
+
+def _sphere_stress(U, radius, D):
+    cosine = np.clip(U @ U.T, -1.0, 1.0)
+    theta = np.arccos(cosine)
+    return 0.5 * np.sum((radius * theta - D) ** 2), theta, cosine
+
+
+def _best_radius(theta, D):
+    """Radius minimising ``sum (R θ - D)²`` for fixed angles: ``<θ, D> / <θ, θ>``."""
+    return float(np.sum(theta * D) / max(np.sum(theta * theta), np.finfo(float).tiny))
+
+
+def spherical_mds(
+    D, *, radius=None, max_iter=500, tol=1e-10, symmetry_rtol=SYMMETRY_RTOL, return_info=False
+):
+    """Embed a distance matrix on a sphere: great-circle distances fit ``D`` in least squares.
+
+    Minimises the stress ``S = 1/2 Σ_{i≠j} (R arccos(<u_i, u_j>) - D_ij)²`` over unit vectors
+    ``u_i`` (and over ``R`` unless given); the points are ``x_i = R u_i``.
+
+    Parameters
+    ----------
+    D : (n, n) array_like of float
+        Distances, for example geodesic distances on a closed surface (checked as in
+        :func:`classical_mds`); ``n >= 3``.
+    radius : float, optional
+        Fix the sphere radius ``R > 0``. By default ``R`` is optimised with the points (see Notes).
+    max_iter : int, optional
+        Maximum number of gradient iterations.
+    tol : float, optional
+        Stop when one iteration lowers the stress by less than ``tol`` relatively.
+    symmetry_rtol : float, optional
+        See :data:`SYMMETRY_RTOL`.
+    return_info : bool, optional
+        Also return a dict: ``radius``, ``stress`` (final ``S``), ``relative_stress``
+        (``sqrt(2 S) / ||D||_F``), ``n_iter``, ``converged``.
+
+    Returns
+    -------
+    X : (n, 3) float64 array
+        Points on the sphere of radius ``R`` centred at the origin (``|x_i| = R`` to rounding).
+    info : dict
+        Only with ``return_info``.
+
+    Notes
+    -----
+    *Radius rule.* Without ``radius``, ``R`` starts at ``max(D) / π`` (the largest distance becomes
+    half a great circle) and is then refined jointly with the points: after every step ``R`` is set
+    to the stress minimiser for the current angles, ``R = <θ, D> / <θ, θ>`` (closed form), so the
+    returned ``R`` is a stationary point of the stress in ``R``.
+
+    *Initialisation.* For points on a sphere of radius ``R``, ``<x_i, x_j> = R² cos(D_ij / R)``:
+    the three leading eigenvectors of that Gram matrix (no centring: the sphere's centre is the
+    origin) give the starting points, projected on the sphere. Exact for exact data and the right
+    ``R``.
+
+    *Iterations.* Riemannian gradient descent on the product of spheres, with Armijo backtracking;
+    the gradient of ``θ_ij`` along the sphere, ``-(u_j - cos θ_ij u_i) / sin θ_ij``, has unit
+    norm, so coincident or antipodal pairs cause no blow-up. Each iteration costs ``O(n²)`` time
+    and memory; a local minimum is found, as with every stress-based MDS.
+    """
+    D = _as_distance_matrix(D, symmetry_rtol=symmetry_rtol)
+    n = len(D)
+    if n < 3:
+        raise ValueError(f"`D` must describe at least 3 points for a spherical embedding; got {n}")
+    fixed_radius = radius is not None
+    if fixed_radius:
+        if isinstance(radius, bool) or not isinstance(radius, numbers.Real):
+            raise TypeError(f"`radius` must be a real number; got {type(radius).__name__}")
+        radius = float(radius)
+        if not (np.isfinite(radius) and radius > 0):
+            raise ValueError(f"`radius` must be > 0 and finite; got {radius}")
+    else:
+        radius = D.max() / np.pi
+    for name, value, low in (("max_iter", max_iter, 0),):
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < low:
+            raise ValueError(f"`{name}` must be an integer >= {low}; got {value!r}")
+    if not (isinstance(tol, numbers.Real) and tol >= 0):
+        raise ValueError(f"`tol` must be a real number >= 0; got {tol!r}")
+
+    gram = np.cos(np.minimum(D / radius, np.pi))
+    values, vectors = _top_eigenpairs(gram, 3)
+    U = vectors * np.sqrt(np.clip(values, 1e-12 * max(values[0], 1e-300), None))
+    U /= np.linalg.norm(U, axis=1, keepdims=True)
+
+    stress, theta, cosine = _sphere_stress(U, radius, D)
+    if not fixed_radius:
+        radius = _best_radius(theta, D)
+        stress, theta, cosine = _sphere_stress(U, radius, D)
+    step, converged, iteration = 1.0, False, 0
+    for iteration in range(1, max_iter + 1):
+        sine = np.sqrt(np.clip(1.0 - cosine**2, 0.0, None))
+        weight = -radius * (radius * theta - D) / np.maximum(sine, 1e-12)
+        np.fill_diagonal(weight, 0.0)
+        # dS/du_i along the sphere = Σ_j w_ij (u_j - cos θ_ij u_i); S counts each pair once.
+        gradient = weight @ U - np.sum(weight * cosine, axis=1)[:, None] * U
+        squared_norm = np.sum(gradient**2)
+        if squared_norm == 0:
+            converged = True
+            break
+        step *= 2.0
+        while True:
+            trial = U - step * gradient
+            trial /= np.linalg.norm(trial, axis=1, keepdims=True)
+            trial_stress, trial_theta, trial_cosine = _sphere_stress(trial, radius, D)
+            if trial_stress <= stress - 1e-4 * step * squared_norm or step < 1e-20:
+                break
+            step *= 0.5
+        if trial_stress >= stress:  # no descent at the smallest step: stationary to rounding
+            converged = True
+            break
+        U, theta, cosine = trial, trial_theta, trial_cosine
+        previous, stress = stress, trial_stress
+        if not fixed_radius:
+            radius = _best_radius(theta, D)
+            stress = _sphere_stress(U, radius, D)[0]
+        if previous - stress <= tol * previous:
+            converged = True
+            break
+    X = radius * U
+    if return_info:
+        info = {
+            "radius": radius,
+            "stress": float(stress),
+            "relative_stress": float(np.sqrt(2 * stress) / np.linalg.norm(D)),
+            "n_iter": iteration,
+            "converged": converged,
+        }
+        return X, info
+    return X
