@@ -160,7 +160,7 @@ def load_maze(assets, quick):
 def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, faust=None, jobs=None):
     """Solve the maze by FMM and by Dijkstra on pixel graphs; save figures, return the numbers."""
     import fmm
-    from tqdm.auto import tqdm
+    from tqdm import tqdm
 
     timings = {}
     clock = time.perf_counter()
@@ -252,7 +252,7 @@ def _mask_digest(mask):
 
 
 def _all_graph_paths(free, source, target, progress):
-    from tqdm.auto import tqdm
+    from tqdm import tqdm
 
     graph, pixels, index = pixel_graph(free)
     out = {}

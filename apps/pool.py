@@ -132,7 +132,7 @@ def _sample(field, points):
 def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, faust=None, jobs=None):
     """OPL between the water and air points both ways, paths, and the Snell's-law check."""
     import fmm
-    from tqdm.auto import tqdm
+    from tqdm import tqdm
 
     clock = time.perf_counter()
     n, water, air, data_source = load_pool(assets, quick)
