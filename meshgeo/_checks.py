@@ -28,6 +28,8 @@ def as_vertices(vertices, name="vertices"):
 def as_faces(faces, n_vertices, name="faces"):
     """Return ``faces`` as a C-contiguous (m, 3) int64 array indexing ``0 .. n_vertices - 1``."""
     array = np.asarray(faces)
+    if array.size == 0:
+        raise ValueError(f"`{name}` is empty; a mesh needs at least one triangle (got shape {array.shape})")
     if array.dtype == bool or not np.issubdtype(array.dtype, np.integer):
         if array.size and np.issubdtype(array.dtype, np.floating) and np.all(array == np.round(array)):
             raise TypeError(
@@ -76,6 +78,8 @@ def as_vertex_field(values, n_vertices, name, *, positive=False):
 def as_vertex_indices(indices, n_vertices, name="sources"):
     """Return vertex indices as a non-empty 1-D int64 array within ``0 .. n_vertices - 1``."""
     array = np.atleast_1d(np.asarray(indices))
+    if array.size == 0:
+        raise ValueError(f"`{name}` is empty; give at least one vertex index")
     if array.dtype == bool or not np.issubdtype(array.dtype, np.integer):
         raise TypeError(f"`{name}` must be integer vertex indices; got dtype {array.dtype}")
     if array.ndim != 1:
