@@ -26,10 +26,10 @@ def load_pool(assets, quick):
     from apps.procedural import pool_indices
 
     if assets is None:
-        shape, edge = ((125, 200), 3.0) if quick else ((500, 800), 12.0)
-        n, water, air = pool_indices(shape, edge=edge)
+        shape = (125, 200) if quick else (500, 800)
+        n, water, air = pool_indices(shape)
         return n, water, air, (f"procedural pool {shape[0]}×{shape[1]} (apps.procedural."
-                               f"pool_indices: air 1.0, water 1.333, edges smoothed σ={edge:g} px)")
+                               f"pool_indices: air 1.0, water 1.333, smooth-edged air blocks)")
     path = Path(assets) / "pool.mat"
     n = load_mat_array(path, "n", "pool indices of refraction")
     if n.ndim != 2 or not np.issubdtype(n.dtype, np.number):
@@ -82,23 +82,35 @@ def interface_crossing(path, n):
 def snell_check(path, n, crossing, window):
     """Angles of the traced path to the surface normal just above and just below the layer.
 
-    ``path`` runs from the air point to the water point. Each angle is that of the chord over the
-    ``window`` rows of path adjacent to the layer (air: rows ``top − window … top``; water: rows
-    ``bottom … bottom + window``), against the vertical normal of the horizontal surface.
+    ``path`` runs from the air point to the water point. On each side the chord is taken over the
+    contiguous run of path points next to the layer that stay in the uniform medium (n within
+    ``δ = 1%`` of the contrast of ``n_air``, resp. ``n_water``), at most ``window`` rows long, and
+    its angle is measured against the vertical normal of the horizontal surface.
     """
+    values = _sample(n, path)
     rows = path[:, 0]
-    n_air_side = np.nonzero((rows <= crossing["top"]) & (rows >= crossing["top"] - window))[0]
-    n_water_side = np.nonzero((rows >= crossing["bottom"]) & (rows <= crossing["bottom"] + window))[0]
+    delta = 0.01 * (crossing["n_water"] - crossing["n_air"])
+    in_air = (values <= crossing["n_air"] + delta) & (rows <= crossing["top"])
+    in_water = (values >= crossing["n_water"] - delta) & (rows >= crossing["bottom"])
     out = {}
-    for side, idx in (("air", n_air_side), ("water", n_water_side)):
+    for side, mask in (("air", in_air), ("water", in_water)):
+        idx = np.nonzero(mask)[0]
         if len(idx) < 2:
             raise ValueError(f"the traced path has no {side} segment next to the surface")
-        # the first contiguous run next to the layer (the ray might re-enter the window later)
-        run = idx[: int(np.argmax(np.diff(np.r_[idx, idx[-1] + 2]) > 1)) + 1]
+        # the run adjacent to the layer: the last air run before it, the first water run after it
+        breaks = np.nonzero(np.diff(idx) > 1)[0]
+        if side == "air":
+            run = idx[breaks[-1] + 1:] if len(breaks) else idx
+            run = run[rows[run] >= rows[run[-1]] - window]
+        else:
+            run = idx[: breaks[0] + 1] if len(breaks) else idx
+            run = run[rows[run] <= rows[run[0]] + window]
+        if len(run) < 2:
+            raise ValueError(f"the traced path has no {side} segment next to the surface")
         a, b = path[run[0]], path[run[-1]]
         d = b - a
         theta = float(np.arctan2(abs(d[1]), abs(d[0])))
-        local_n = float(np.mean(_sample(n, path[run])))
+        local_n = float(np.mean(values[run]))
         out[side] = {"theta_deg": float(np.degrees(theta)), "n": local_n,
                      "n_sin_theta": local_n * float(np.sin(theta)), "rows": [float(a[0]), float(b[0])]}
     return out
@@ -187,6 +199,8 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, fau
         "snell_n_water_sin_theta": s_water,
         "snell_rel_diff": abs(s_air - s_water) / max(s_air, s_water),
         "snell_window_rows": window,
+        "snell_air_chord_rows": snell["air"]["rows"],
+        "snell_water_chord_rows": snell["water"]["rows"],
         "ray_length_in_air_pockets_px": pocket_length,
         "seconds": round(time.perf_counter() - clock, 3),
     }
@@ -229,9 +243,12 @@ def _answers(x):
                     f"{x['ray_length_in_air_pockets_px']:.1f} px run through air pockets below the "
                     f"surface, where light is faster.")},
         {"question": "Does the traced path obey Snell's law at the air–water surface?",
-         "answer": (f"Measured on the traced path over {x['snell_window_rows']} rows on each side "
-                    f"of the transition layer (rows {x['interface_layer_rows'][0]}–"
-                    f"{x['interface_layer_rows'][1]}): θ = {x['snell_theta_air_deg']:.2f}° to the "
+         "answer": (f"Measured on chords of the traced path in uniform air (rows "
+                    f"{x['snell_air_chord_rows'][0]:.0f}–{x['snell_air_chord_rows'][1]:.0f}) and "
+                    f"uniform water (rows {x['snell_water_chord_rows'][0]:.0f}–"
+                    f"{x['snell_water_chord_rows'][1]:.0f}) on either side of the transition layer "
+                    f"(rows {x['interface_layer_rows'][0]}–{x['interface_layer_rows'][1]}, 98% of "
+                    f"the index change): θ = {x['snell_theta_air_deg']:.2f}° to the "
                     f"normal in air and {x['snell_theta_water_deg']:.2f}° in water, so "
                     f"n₁ sin θ₁ = {x['snell_n_air_sin_theta']:.4f} against n₂ sin θ₂ = "
                     f"{x['snell_n_water_sin_theta']:.4f} ({100 * x['snell_rel_diff']:.2f}% apart). "

@@ -131,7 +131,7 @@ POOL_BLOCKS = (
 )
 
 
-def pool_indices(shape=(500, 800), *, n_air=1.0, n_water=1.333, surface=0.26, edge=12.0,
+def pool_indices(shape=(500, 800), *, n_air=1.0, n_water=1.333, surface=0.26, edge=None,
                  blocks=POOL_BLOCKS):
     """Indices of refraction of a pool: air above a water surface, smooth-edged air blocks inside.
 
@@ -143,8 +143,9 @@ def pool_indices(shape=(500, 800), *, n_air=1.0, n_water=1.333, surface=0.26, ed
         Indices of refraction of air and water (slowness relative to vacuum).
     surface : float
         Height of the water surface as a fraction of the rows (row ``surface * rows``).
-    edge : float
-        Standard deviation (pixels) of the Gaussian that smooths every air/water edge.
+    edge : float, optional
+        Standard deviation (pixels) of the Gaussian that smooths every air/water edge; default
+        2.4% of the rows (12 px at 500 rows, about the width of the layers in ``pool.mat``).
     blocks : sequence of (top, left, bottom, right) fractions
         Air pockets inside the water.
 
@@ -160,6 +161,7 @@ def pool_indices(shape=(500, 800), *, n_air=1.0, n_water=1.333, surface=0.26, ed
     rows, cols = (_positive_int(s, "shape", 8) for s in shape)
     if not n_water > n_air > 0:
         raise ValueError(f"need n_water > n_air > 0; got n_air={n_air}, n_water={n_water}")
+    edge = 0.024 * rows if edge is None else float(edge)
     water = np.zeros((rows, cols))
     water[int(round(surface * rows)):, :] = 1.0
     for top, lft, bot, rgt in blocks:
