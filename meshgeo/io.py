@@ -15,6 +15,9 @@ PLY and OBJ go through meshio's format readers (``meshio.ply``, ``meshio.obj``),
   checked first;
 - PLY faces named ``vertex_index`` (common, and allowed by the format) raise ``KeyError``: the
   header is rewritten to ``vertex_indices`` in memory;
+- the OBJ reader fails when the numbers of ``vt`` or ``vn`` lines differ from the number of
+  vertices (usual in real files): those lines, unused here, are dropped before parsing; relative
+  (negative) OBJ indices are not resolved and raise as out of range;
 - the OFF reader splits the counts line on single spaces, rejects ``OFF n m e`` on one line,
   ``COFF``/``NOFF`` and per-face colours, and reports a short file as a reshape error: OFF is
   parsed here instead (plain text, so nothing is lost).
@@ -154,12 +157,19 @@ def _ply_buffer(path, data):
     return _io.BytesIO(b"\n".join(patched) + data[end:])
 
 
+def _obj_without_attributes(text):
+    """Drop ``vt``/``vn`` lines: meshio rejects files whose counts differ from the vertex count."""
+    return "\n".join(
+        line for line in text.splitlines() if not line.lstrip().startswith(("vt ", "vn ", "vt\t", "vn\t"))
+    )
+
+
 def _read_with_meshio(path, fmt, data):
     try:
         if fmt == "ply":
             mesh = _ply_read_buffer(_ply_buffer(path, data))
         else:
-            mesh = _obj_read_buffer(_io.StringIO(data.decode("utf-8")))
+            mesh = _obj_read_buffer(_io.StringIO(_obj_without_attributes(data.decode("utf-8"))))
     except MeshFileError:
         raise
     except Exception as exc:  # meshio raises ReadError, ValueError, IndexError, KeyError, ...
@@ -320,7 +330,10 @@ def write_mesh(path, v, f, vertex_data=None, *, binary=True):
             stacklevel=2,
         )
         point_data = {}
-    mesh = meshio.Mesh(v, [("triangle", f)], point_data=point_data)
+    if len(v) > np.iinfo(np.int32).max:
+        raise ValueError(f"`v` has {len(v)} vertices; mesh files index vertices with 32-bit integers")
+    # 32-bit indices: what the formats store (meshio would print a warning and cast itself).
+    mesh = meshio.Mesh(v, [("triangle", f.astype(np.int32))], point_data=point_data)
 
     path.parent.mkdir(parents=True, exist_ok=True)
     handle, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)

@@ -1,0 +1,231 @@
+"""Reading and writing meshes: real files, round trips, and every way a file can be wrong."""
+
+import os
+import warnings
+
+import numpy as np
+import pytest
+
+import meshgeo.io
+from meshgeo import MeshFileError, MeshWarning, icosphere, read_mesh, write_mesh
+from tests.conftest import data_file
+
+HEADER = (
+    "ply\nformat ascii 1.0\nelement vertex {nv}\nproperty float x\nproperty float y\n"
+    "property float z\nelement face {nf}\nproperty list uchar int vertex_indices\nend_header\n"
+)
+SQUARE_POINTS = "0 0 0\n1 0 0\n0 1 0\n1 1 0\n"
+
+
+def write(tmp_path, name, text):
+    path = tmp_path / name
+    path.write_bytes(text.encode() if isinstance(text, str) else text)
+    return path
+
+
+def read_quietly(path, **kwargs):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MeshWarning)
+        return read_mesh(path, **kwargs)
+
+
+def test_man1_counts_and_warning():
+    path = data_file("assignment", "man1.ply")
+    with pytest.warns(MeshWarning) as record:
+        v, f = read_mesh(path)
+    assert v.shape == (500, 3) and v.dtype == np.float64
+    assert f.shape == (992, 3) and f.dtype == np.int64
+    message = str(record[0].message)
+    for fragment in ("5 duplicated faces", "6 non-manifold edges", "1 unreferenced vertex"):
+        assert fragment in message
+    assert "man1.ply" in message
+
+
+def test_man2_warning():
+    with pytest.warns(MeshWarning, match="3 duplicated faces, 5 non-manifold edges"):
+        v, f = read_mesh(data_file("assignment", "man2.ply"))
+    assert f.shape == (993, 3)
+
+
+@pytest.mark.parametrize("name", ["sphero_cyl1.ply", "sphero_cyl2.ply"])
+def test_clean_assignment_files_read_without_warning(name):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        v, f = read_mesh(data_file("assignment", name))
+    assert v.shape == (402, 3) and f.shape == (800, 3)
+
+
+def test_faust_off_and_binary_ply_agree():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        v_off, f_off = read_mesh(data_file("faust", "tr_reg_000.off"))
+        v_ply, f_ply = read_mesh(data_file("faust_ply", "tr_reg_000.ply"))
+    assert v_off.shape == (6890, 3) and f_off.shape == (13776, 3)
+    np.testing.assert_array_equal(f_off, f_ply)
+    # The OFF text keeps 6 significant digits (error <= 5e-6 relative); the PLY stores float32
+    # (6e-8 relative). Their difference is bounded by the sum.
+    np.testing.assert_allclose(v_off, v_ply, rtol=5e-6 + 6e-8, atol=0)
+
+
+@pytest.mark.parametrize(
+    ("name", "kwargs"),
+    [("mesh.ply", {}), ("mesh.ply", {"binary": False}), ("mesh.off", {}), ("mesh.obj", {}), ("MESH.PLY", {})],
+)
+def test_round_trip_is_exact(tmp_path, name, kwargs):
+    v, f = icosphere(1, radius=1.7)
+    path = write_mesh(tmp_path / "sub" / name, v, f, **kwargs)
+    assert path.exists()
+    v2, f2 = read_mesh(path)
+    np.testing.assert_array_equal(v2, v)  # float64 and shortest-repr text are exact
+    np.testing.assert_array_equal(f2, f)
+    assert sorted(os.listdir(path.parent)) == [name], "no temporary file left behind"
+
+
+def test_vertex_data_round_trip_in_ply_and_warning_elsewhere(tmp_path):
+    v, f = icosphere(0)
+    field = np.linspace(0, 1, len(v))
+    path = write_mesh(tmp_path / "m.ply", v, f, vertex_data={"distance": field, "index": np.arange(12)})
+    _, _, data = read_mesh(path, return_vertex_data=True)
+    np.testing.assert_array_equal(data["distance"], field)
+    np.testing.assert_array_equal(data["index"], np.arange(12))
+    with pytest.warns(MeshWarning, match=r"\.off cannot store vertex data; not written: \['distance'\]"):
+        write_mesh(tmp_path / "m.off", v, f, vertex_data={"distance": field})
+
+
+def test_write_is_atomic_when_the_writer_fails(tmp_path, monkeypatch):
+    v, f = icosphere(0)
+    path = write_mesh(tmp_path / "m.ply", v, f)
+    before = path.read_bytes()
+
+    def broken(*args, **kwargs):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(meshgeo.io.meshio.ply, "write", broken)
+    with pytest.raises(OSError, match="disk full"):
+        write_mesh(path, v * 2, f)
+    assert path.read_bytes() == before
+    assert os.listdir(tmp_path) == ["m.ply"]
+
+
+@pytest.mark.parametrize(
+    ("vertex_data", "match"),
+    [
+        ({"q": np.zeros(3)}, r"`vertex_data\['q'\]` must be a real \(n,\) array with n = 12"),
+        ({"q": np.array(["a"] * 12)}, r"`vertex_data\['q'\]` must be a real"),
+        ({"bad name": np.zeros(12)}, "`vertex_data` keys must be identifier-like strings"),
+    ],
+)
+def test_write_mesh_vertex_data_errors(tmp_path, vertex_data, match):
+    v, f = icosphere(0)
+    with pytest.raises(ValueError, match=match):
+        write_mesh(tmp_path / "m.ply", v, f, vertex_data=vertex_data)
+    assert not os.listdir(tmp_path)
+
+
+def test_write_mesh_checks_mesh_and_extension(tmp_path):
+    v, f = icosphere(0)
+    with pytest.raises(ValueError, match=r"`faces` must index vertices 0..11"):
+        write_mesh(tmp_path / "m.ply", v, f + 1)
+    with pytest.raises(MeshFileError, match=r"unsupported extension '\.stl'"):
+        write_mesh(tmp_path / "m.stl", v, f)
+
+
+def test_ply_with_vertex_index_name_and_extra_property(tmp_path):
+    # meshio 5.3 raises KeyError on 'vertex_index'; read_mesh rewrites the header in memory.
+    text = (
+        "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+        "property float z\nproperty float quality\nelement face 1\n"
+        "property list uchar int vertex_index\nend_header\n0 0 0 1.5\n1 0 0 2\n0 1 0 3\n3 0 1 2\n"
+    )
+    v, f, data = read_mesh(write(tmp_path, "q.ply", text), return_vertex_data=True)
+    np.testing.assert_array_equal(f, [[0, 1, 2]])
+    np.testing.assert_array_equal(data["quality"], [1.5, 2, 3])
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "OFF\n4  2 0\n" + SQUARE_POINTS + "3 0 1 2\n3 1 3 2\n",  # two spaces (meshio fails)
+        "OFF 4 2 0\n" + SQUARE_POINTS + "3 0 1 2\n3 1 3 2\n",  # counts on the keyword line
+        "# comment\nOFF\n# another\n4 2 0\n" + SQUARE_POINTS + "3 0 1 2 # tail\n3 1 3 2\n",
+        "OFF\n4 2 0\n" + SQUARE_POINTS + "3 0 1 2 255 0 0\n3 1 3 2 0 255 0\n",  # face colours
+        "COFF\n4 2 0\n" + SQUARE_POINTS.replace("\n", " 1 1 1 1\n") + "3 0 1 2\n3 1 3 2\n",
+    ],
+    ids=["double-space", "one-line-header", "comments", "face-colours", "coff"],
+)
+def test_off_variants(tmp_path, text):
+    v, f = read_mesh(write(tmp_path, "s.off", text))
+    np.testing.assert_array_equal(v, [[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]])
+    np.testing.assert_array_equal(f, [[0, 1, 2], [1, 3, 2]])
+
+
+def test_obj_with_texture_and_normal_indices(tmp_path):
+    text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\nf 1/1/1 2/1/1 3/1/1\n"
+    v, f = read_mesh(write(tmp_path, "t.obj", text))
+    np.testing.assert_array_equal(f, [[0, 1, 2]])
+
+
+@pytest.mark.parametrize(
+    ("name", "text", "match"),
+    [
+        ("quad.ply", HEADER.format(nv=4, nf=1) + SQUARE_POINTS + "4 0 1 3 2\n", "only triangle meshes.*1 quad"),
+        (
+            "mixed.ply",
+            HEADER.format(nv=4, nf=2) + SQUARE_POINTS + "4 0 1 3 2\n3 0 1 2\n",
+            "only triangle meshes.*1 quad, 1 triangle",
+        ),
+        ("quad.off", "OFF\n4 1 0\n" + SQUARE_POINTS + "4 0 1 3 2\n", "found faces 1 with 4 vertices"),
+        ("quad.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 4 3\n", "only triangle meshes.*1 quad"),
+        ("none.ply", HEADER.format(nv=3, nf=0) + "0 0 0\n1 0 0\n0 1 0\n", "the mesh has no triangles"),
+        ("points.obj", "v 0 0 0\nv 1 0 0\n", "the mesh has no vertices|the mesh has no triangles"),
+        ("empty.ply", "", "the file is empty"),
+        ("blank.off", "\n\n  \n", "the file is empty"),
+        ("nan.ply", HEADER.format(nv=3, nf=1) + "0 0 0\nnan 0 0\n0 1 0\n3 0 1 2\n", "1 vertices have NaN or inf"),
+        ("inf.off", "OFF\n3 1 0\n0 0 0\ninf 0 0\n0 1 0\n3 0 1 2\n", "NaN or inf coordinates"),
+        ("range.ply", HEADER.format(nv=3, nf=1) + "0 0 0\n1 0 0\n0 1 0\n3 0 1 5\n", r"indices in \[0, 5\]"),
+        ("range.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 -1\n", r"indices in \[-1, 1\]"),
+        ("zero.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n", r"indices in \[-1, 1\]"),  # OBJ is 1-based
+        ("trunc.off", "OFF\n4 2 0\n" + SQUARE_POINTS + "3 0 1 2\n", "only 5 data lines follow"),
+        ("counts.off", "OFF\nfour two\n", "expected '<vertices> <faces> <edges>'"),
+        ("kw.off", "PLY\n3 1 0\n", "expected an OFF header"),
+        ("noend.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n", "no 'end_header'"),
+        ("garbage.ply", "hello\n", "not a PLY file"),
+        ("short.ply", HEADER.format(nv=4, nf=2) + SQUARE_POINTS + "3 0 1 2\n", "not a readable PLY mesh"),
+        ("flat.obj", "v 0 0\nv 1 0\nv 0 1\nf 1 2 3\n", "vertices must have 3 coordinates"),
+        ("latin.obj", b"v 0 0 0\xff\n", "not a readable OBJ mesh"),
+        ("binary.off", b"OFF\n\xff\xfe\x00", "not a text OFF file"),
+    ],
+)
+def test_bad_files_raise_naming_the_path(tmp_path, name, text, match):
+    path = write(tmp_path, name, text)
+    with pytest.raises(MeshFileError, match=match) as info:
+        read_mesh(path)
+    assert str(path) in str(info.value)
+
+
+def test_truncated_binary_ply(tmp_path):
+    header = HEADER.format(nv=3, nf=1).replace("ascii", "binary_little_endian").encode()
+    path = write(tmp_path, "cut.ply", header + np.zeros(5, np.float32).tobytes())
+    with pytest.raises(MeshFileError, match="not a readable PLY mesh"):
+        read_mesh(path)
+
+
+def test_path_errors(tmp_path):
+    with pytest.raises(FileNotFoundError, match="mesh file not found: .*missing.ply"):
+        read_mesh(tmp_path / "missing.ply")
+    (tmp_path / "dir.ply").mkdir()
+    with pytest.raises(MeshFileError, match="dir.ply: not a regular file"):
+        read_mesh(tmp_path / "dir.ply")
+    with pytest.raises(MeshFileError, match=r"unsupported extension '\.stl'; expected one of"):
+        read_mesh(tmp_path / "x.stl")
+    with pytest.raises(TypeError, match="`path` must be a str or os.PathLike; got int"):
+        read_mesh(3)
+
+
+def test_read_does_not_repair(tmp_path):
+    # A duplicated face, a degenerate face, an unused vertex: all returned as stored, and named.
+    text = HEADER.format(nv=5, nf=3) + SQUARE_POINTS + "9 9 9\n3 0 1 2\n3 2 1 0\n3 0 0 3\n"
+    with pytest.warns(MeshWarning, match="1 duplicated face, 1 degenerate face.*, 1 unreferenced vertex"):
+        v, f = read_mesh(write(tmp_path, "messy.ply", text))
+    np.testing.assert_array_equal(f, [[0, 1, 2], [2, 1, 0], [0, 0, 3]])
+    assert len(v) == 5
