@@ -1,0 +1,620 @@
+"""Private numba kernels of fast marching on triangle meshes; the checked API is in ``fmm.mesh``.
+
+Conventions: ``faces`` (m, 3) int64, ``lengths[k, c]`` the length of the edge opposite corner ``c``
+of face ``k``. The per-mesh precomputation turns the mesh into an *update table*, a tuple
+
+    (edge_ptr, edge_target, edge_length, tri_ptr, tri_other, tri_geometry)
+
+Accepting vertex ``p`` scans its directed edges ``edge_ptr[p] : edge_ptr[p + 1]`` to targets ``q``
+with lengths ``|pq|`` (real edges, and the virtual edges of unfolded obtuse corners); each edge
+``e`` lists the triangles ``tri_ptr[e] : tri_ptr[e + 1]`` (q; p, o) through which ``q`` can be
+updated from ``p`` and an accepted ``o``, laid out in the plane with ``p = (0, 0)``,
+``o = (l, 0)`` and ``q = (qx, qy)``, ``qy < 0``:
+
+    tri_geometry[t] = (l, 0.5 / l, qx, qy)
+
+The triangle update is the point-source ("virtual source") update: the source is placed at the
+intersection S of the circles of radius T_p around p and T_o around o on the far side of po, and
+T_q = |S - q| when the segment S-q crosses the edge po (the causality condition), otherwise the
+edge (Dijkstra) updates T_p + |pq| and T_o + |oq| are used. With exact T_p, T_o this is exact on
+any flat unfolding, which is why the 1-ring and 2-ring of a source come out exact; the planar-wave
+update of Kimmel and Sethian is its limit for a far source.
+"""
+
+import numpy as np
+from numba import njit
+
+# Unfolding steps when searching a vertex in the acute cone of an obtuse corner. Kimmel and
+# Sethian show the search ends after a few steps on reasonable meshes; a bound keeps slivers cheap.
+MAX_UNFOLD_STEPS = 12
+# Relative size below which a triangle is treated as degenerate (edge updates only).
+DEGENERATE = 1e-12
+
+
+@njit(cache=True, nogil=True)
+def face_edge_lengths(v, faces):
+    """(m, 3) length of the edge opposite each corner."""
+    m = faces.shape[0]
+    lengths = np.empty((m, 3))
+    for k in range(m):
+        for c in range(3):
+            i = faces[k, (c + 1) % 3]
+            j = faces[k, (c + 2) % 3]
+            dx = v[i, 0] - v[j, 0]
+            dy = v[i, 1] - v[j, 1]
+            dz = v[i, 2] - v[j, 2]
+            lengths[k, c] = np.sqrt(dx * dx + dy * dy + dz * dz)
+    return lengths
+
+
+@njit(cache=True, nogil=True)
+def _has_repeated_index(faces, k):
+    return faces[k, 0] == faces[k, 1] or faces[k, 1] == faces[k, 2] or faces[k, 0] == faces[k, 2]
+
+
+@njit(cache=True, nogil=True)
+def vertex_face_csr(faces, n_vertices):
+    """Faces around each vertex: faces ``face_of[ptr[i]:ptr[i+1]]`` contain vertex ``i``."""
+    m = faces.shape[0]
+    ptr = np.zeros(n_vertices + 1, np.int64)
+    for k in range(m):
+        for c in range(3):
+            ptr[faces[k, c] + 1] += 1
+    for i in range(n_vertices):
+        ptr[i + 1] += ptr[i]
+    fill = ptr[:-1].copy()
+    face_of = np.empty(3 * m, np.int64)
+    for k in range(m):
+        for c in range(3):
+            i = faces[k, c]
+            face_of[fill[i]] = k
+            fill[i] += 1
+    return ptr, face_of
+
+
+@njit(cache=True, nogil=True)
+def face_neighbours(faces, ptr, face_of):
+    """(m, 3) the face across the edge opposite each corner; -1 on boundary or non-manifold edges.
+
+    Faces with a repeated vertex index neither have nor are neighbours.
+    """
+    m = faces.shape[0]
+    neighbour = np.full((m, 3), -1, np.int64)
+    for k in range(m):
+        if _has_repeated_index(faces, k):
+            continue
+        for c in range(3):
+            a = faces[k, (c + 1) % 3]
+            b = faces[k, (c + 2) % 3]
+            found = -1
+            count = 0
+            for j in range(ptr[a], ptr[a + 1]):
+                other = face_of[j]
+                if other == k or _has_repeated_index(faces, other):
+                    continue
+                if faces[other, 0] == b or faces[other, 1] == b or faces[other, 2] == b:
+                    count += 1
+                    found = other
+            if count == 1:
+                neighbour[k, c] = found
+    return neighbour
+
+
+@njit(cache=True, nogil=True)
+def _corner_of(faces, k, vertex):
+    for c in range(3):
+        if faces[k, c] == vertex:
+            return c
+    return -1
+
+
+@njit(cache=True, nogil=True)
+def _unfold_vertex(ux, uy, wx, wy, r_u, r_w, px, py):
+    """Apex X with |XU| = r_u, |XW| = r_w on the side of line UW away from P."""
+    ex = wx - ux
+    ey = wy - uy
+    length = np.sqrt(ex * ex + ey * ey)
+    if length <= 0.0:
+        return np.nan, np.nan
+    tx = ex / length
+    ty = ey / length
+    along = ((r_u - r_w) * (r_u + r_w) + length * length) / (2.0 * length)
+    h2 = (r_u - along) * (r_u + along)
+    height = np.sqrt(h2) if h2 > 0.0 else 0.0
+    # Left normal (-ty, tx); put X on the side opposite to P.
+    side = ex * (py - uy) - ey * (px - ux)
+    sign = -1.0 if side > 0.0 else 1.0
+    return ux + along * tx - sign * height * ty, uy + along * ty + sign * height * tx
+
+
+@njit(cache=True, nogil=True)
+def _split_vertex(faces, lengths, neighbour, k, c, ax, ay, bx, by):
+    """Unfold across the edge opposite the obtuse corner ``c`` of face ``k`` (at the origin, with
+    its other corners at A, B) until a vertex falls in the acute cone ``{D : D.A >= 0, D.B >= 0}``.
+
+    Returns ``(vertex, dx, dy)`` of that vertex in the unfolded plane, or ``(-1, nan, nan)``.
+    """
+    q = faces[k, c]
+    u = faces[k, (c + 1) % 3]
+    w = faces[k, (c + 2) % 3]
+    ux, uy, wx, wy = ax, ay, bx, by
+    px, py = 0.0, 0.0
+    face = k
+    edge_corner = c
+    for _ in range(MAX_UNFOLD_STEPS):
+        nxt = neighbour[face, edge_corner]
+        if nxt < 0:
+            break
+        cu = _corner_of(faces, nxt, u)
+        cw = _corner_of(faces, nxt, w)
+        cx = 3 - cu - cw
+        x = faces[nxt, cx]
+        if x == q:
+            break
+        # In face ``nxt``: |ux| is the edge opposite corner cw, |wx| the edge opposite cu.
+        xx, xy = _unfold_vertex(ux, uy, wx, wy, lengths[nxt, cw], lengths[nxt, cu], px, py)
+        if not (xx == xx):
+            break
+        dot_a = xx * ax + xy * ay
+        dot_b = xx * bx + xy * by
+        if dot_a >= 0.0 and dot_b >= 0.0:
+            return x, xx, xy
+        if dot_b < 0.0:
+            # X lies on A's side of the cone: the cone crosses edge (x, w), opposite u.
+            px, py = ux, uy
+            u = x
+            ux, uy = xx, xy
+            edge_corner = cu
+        else:
+            # X lies on B's side: cross edge (u, x), opposite w.
+            px, py = wx, wy
+            w = x
+            wx, wy = xx, xy
+            edge_corner = cw
+        face = nxt
+    return -1, np.nan, np.nan
+
+
+@njit(cache=True, nogil=True)
+def _entry_geometry(ux, uy, wx, wy):
+    """Layout of triangle (q at the origin; base u at U, other w at W) in the entry frame of u."""
+    ex = wx - ux
+    ey = wy - uy
+    length = np.sqrt(ex * ex + ey * ey)
+    len_qu = np.sqrt(ux * ux + uy * uy)
+    scale = length + len_qu + np.sqrt(wx * wx + wy * wy)
+    if length <= DEGENERATE * scale:
+        return -1.0, 0.0, 0.0, 0.0, len_qu
+    qx = (-ux * ex - uy * ey) / length
+    qy = -abs(ex * (-uy) - ey * (-ux)) / length
+    if -qy <= DEGENERATE * scale:
+        return -1.0, 0.0, 0.0, 0.0, len_qu
+    return length, 0.5 / length, qx, qy, len_qu
+
+
+@njit(cache=True, nogil=True)
+def _entry_geometry(ux, uy, wx, wy):
+    """Triangle (q at the origin; base u at U, other w at W) in the frame of u: (l, 0.5/l, qx, qy).
+
+    ``l = -1`` marks a degenerate triangle (zero base or q on the line uw): edge updates only.
+    """
+    ex = wx - ux
+    ey = wy - uy
+    length = np.sqrt(ex * ex + ey * ey)
+    scale = length + np.sqrt(ux * ux + uy * uy) + np.sqrt(wx * wx + wy * wy)
+    if length <= DEGENERATE * scale:
+        return -1.0, 0.0, 0.0, 0.0
+    qx = (-ux * ex - uy * ey) / length
+    qy = -abs(ex * uy - ey * ux) / length
+    if -qy <= DEGENERATE * scale:
+        return -1.0, 0.0, 0.0, 0.0
+    return length, 0.5 / length, qx, qy
+
+
+@njit(cache=True, nogil=True)
+def _across_vertex(faces, lengths, neighbour, k, c, ax, ay, bx, by):
+    """The vertex across the edge opposite corner ``c`` (at the origin, its other corners at A, B)
+    and its unfolded position, if it lies strictly inside the wedge at the corner; else -1."""
+    q = faces[k, c]
+    u = faces[k, (c + 1) % 3]
+    w = faces[k, (c + 2) % 3]
+    nxt = neighbour[k, c]
+    if nxt < 0:
+        return -1, np.nan, np.nan
+    cu = _corner_of(faces, nxt, u)
+    cw = _corner_of(faces, nxt, w)
+    x = faces[nxt, 3 - cu - cw]
+    if x == q:
+        return -1, np.nan, np.nan
+    xx, xy = _unfold_vertex(ax, ay, bx, by, lengths[nxt, cw], lengths[nxt, cu], 0.0, 0.0)
+    if not (xx == xx):
+        return -1, np.nan, np.nan
+    if ax * xy - ay * xx > 0.0 and xx * by - xy * bx > 0.0:
+        return x, xx, xy
+    return -1, np.nan, np.nan
+
+
+@njit(cache=True, nogil=True)
+def _corner_triangles(v, faces, lengths, neighbour, wide):
+    """Triangles (q; u, w) of every corner with q at the origin, u at (ux, uy), w at (wx, wy).
+
+    A corner (q; a, b) gives its own face, except that an obtuse corner gives the two acute
+    triangles (q; a, d), (q; d, b) of its Kimmel-Sethian virtual split, and with ``wide`` so does
+    an acute corner whose vertex ``d`` across ``ab`` lies inside its wedge (a wider stencil).
+    Returns ``(tq, tu, tw, pos, n_split)``.
+    """
+    m = faces.shape[0]
+    tq = np.empty(6 * m, np.int64)
+    tu = np.empty(6 * m, np.int64)
+    tw = np.empty(6 * m, np.int64)
+    pos = np.empty((6 * m, 4))
+    n_tri = 0
+    n_split = 0
+    for k in range(m):
+        repeated = _has_repeated_index(faces, k)
+        for c in range(3):
+            q = faces[k, c]
+            a = faces[k, (c + 1) % 3]
+            b = faces[k, (c + 2) % 3]
+            if repeated and (q == a or q == b):
+                continue
+            la = lengths[k, (c + 2) % 3]
+            lb = lengths[k, (c + 1) % 3]
+            lab = lengths[k, c]
+            ax, ay = la, 0.0
+            bx, by = lb, 0.0
+            split = -1
+            dx, dy = 0.0, 0.0
+            if la > 0.0 and lb > 0.0 and not repeated:
+                cos_q = ((la - lab) * (la + lab) + lb * lb) / (2.0 * la * lb)
+                cos_q = min(1.0, max(-1.0, cos_q))
+                bx = lb * cos_q
+                by = lb * np.sqrt(max(0.0, 1.0 - cos_q * cos_q))
+                if by > 0.0 and cos_q < 0.0:
+                    split, dx, dy = _split_vertex(faces, lengths, neighbour, k, c, ax, ay, bx, by)
+                elif by > 0.0 and wide:
+                    split, dx, dy = _across_vertex(faces, lengths, neighbour, k, c, ax, ay, bx, by)
+            if split >= 0:
+                n_split += 1
+                tq[n_tri], tu[n_tri], tw[n_tri] = q, a, split
+                pos[n_tri, 0], pos[n_tri, 1], pos[n_tri, 2], pos[n_tri, 3] = ax, ay, dx, dy
+                n_tri += 1
+                tq[n_tri], tu[n_tri], tw[n_tri] = q, split, b
+                pos[n_tri, 0], pos[n_tri, 1], pos[n_tri, 2], pos[n_tri, 3] = dx, dy, bx, by
+                n_tri += 1
+            else:
+                tq[n_tri], tu[n_tri], tw[n_tri] = q, a, b
+                pos[n_tri, 0], pos[n_tri, 1], pos[n_tri, 2], pos[n_tri, 3] = ax, ay, bx, by
+                n_tri += 1
+    return tq[:n_tri], tu[:n_tri], tw[:n_tri], pos[:n_tri], n_split
+
+
+@njit(cache=True, nogil=True)
+def build_update_table(v, faces, wide):
+    """Per-mesh precomputation: ``(table, n_split)``, the update table of the module doc.
+
+    ``wide`` selects the wide stencil (see ``_corner_triangles``); ``n_split`` counts the corners
+    replaced by two virtual triangles.
+    """
+    n = v.shape[0]
+    lengths = face_edge_lengths(v, faces)
+    ptr, face_of = vertex_face_csr(faces, n)
+    neighbour = face_neighbours(faces, ptr, face_of)
+    tq, tu, tw, pos, n_split = _corner_triangles(v, faces, lengths, neighbour, wide)
+    n_tri = tq.shape[0]
+
+    # Each triangle is seen from both of its bases: sort the (base, triangle, side) pairs by base.
+    base_ptr = np.zeros(n + 1, np.int64)
+    for t in range(n_tri):
+        base_ptr[tu[t] + 1] += 1
+        base_ptr[tw[t] + 1] += 1
+    for i in range(n):
+        base_ptr[i + 1] += base_ptr[i]
+    fill = base_ptr[:-1].copy()
+    seen = np.empty(2 * n_tri, np.int64)  # 2 * triangle + (0 seen from u, 1 from w)
+    for t in range(n_tri):
+        seen[fill[tu[t]]] = 2 * t
+        fill[tu[t]] += 1
+        seen[fill[tw[t]]] = 2 * t + 1
+        fill[tw[t]] += 1
+
+    # Group the pairs of each base by target: one directed edge per (p, q).
+    n_pairs = 2 * n_tri
+    edge_ptr = np.zeros(n + 1, np.int64)
+    edge_target = np.empty(n_pairs, np.int64)
+    edge_length = np.empty(n_pairs)
+    tri_ptr = np.zeros(n_pairs + 1, np.int64)
+    tri_other = np.empty(n_pairs, np.int64)
+    tri_geometry = np.empty((n_pairs, 4))
+    mark = np.full(n, -1, np.int64)
+    slot = np.empty(n, np.int64)
+    n_edges = 0
+    n_entries = 0
+    for p in range(n):
+        first_edge = n_edges
+        for j in range(base_ptr[p], base_ptr[p + 1]):
+            t = seen[j] >> 1
+            q = tq[t]
+            if seen[j] & 1:
+                rx, ry = pos[t, 0], pos[t, 1]
+                px, py = pos[t, 2], pos[t, 3]
+            else:
+                px, py = pos[t, 0], pos[t, 1]
+                rx, ry = pos[t, 2], pos[t, 3]
+            length_pq = np.sqrt(px * px + py * py)
+            if mark[q] != p:
+                mark[q] = p
+                slot[q] = n_edges
+                edge_target[n_edges] = q
+                edge_length[n_edges] = length_pq
+                tri_ptr[n_edges + 1] = 0
+                n_edges += 1
+            else:
+                e = slot[q]
+                edge_length[e] = min(edge_length[e], length_pq)
+            if _entry_geometry(px, py, rx, ry)[0] > 0.0 and tu[t] != tw[t]:
+                tri_ptr[slot[q] + 1] += 1
+        # Counts to offsets (tri_ptr[first_edge] already holds the running total).
+        for e in range(first_edge, n_edges):
+            tri_ptr[e + 1] += tri_ptr[e]
+        cursor = tri_ptr[first_edge:n_edges].copy()
+        for j in range(base_ptr[p], base_ptr[p + 1]):
+            t = seen[j] >> 1
+            if seen[j] & 1:
+                rx, ry = pos[t, 0], pos[t, 1]
+                px, py = pos[t, 2], pos[t, 3]
+                o = tu[t]
+            else:
+                px, py = pos[t, 0], pos[t, 1]
+                rx, ry = pos[t, 2], pos[t, 3]
+                o = tw[t]
+            g0, g1, g2, g3 = _entry_geometry(px, py, rx, ry)
+            if g0 > 0.0 and tu[t] != tw[t]:
+                local = slot[tq[t]] - first_edge
+                k = cursor[local]
+                cursor[local] += 1
+                tri_other[k] = o
+                tri_geometry[k, 0] = g0
+                tri_geometry[k, 1] = g1
+                tri_geometry[k, 2] = g2
+                tri_geometry[k, 3] = g3
+        n_entries = tri_ptr[n_edges]
+        for e in range(first_edge, n_edges):
+            mark[edge_target[e]] = -1
+        edge_ptr[p + 1] = n_edges
+    table = (
+        edge_ptr,
+        edge_target[:n_edges].copy(),
+        edge_length[:n_edges].copy(),
+        tri_ptr[: n_edges + 1].copy(),
+        tri_other[:n_entries].copy(),
+        tri_geometry[:n_entries].copy(),
+    )
+    return table, n_split
+
+
+# --------------------------------------------------------------------------- the march
+# A specialised copy of the heap of ``fmm._heap``: a 4-ary min-heap *without* decrease-key (a
+# vertex is pushed again when its value drops and stale entries are skipped when popped). It
+# needs no position array and halves the tree depth; on FAUST it makes the march ~15% faster.
+# Capacity: one push per directed edge scan plus the sources, so ``n_edges + n_sources``.
+
+
+@njit(cache=True, nogil=True)
+def _push(keys, nodes, size, node, key):
+    slot = size
+    while slot > 0:
+        parent = (slot - 1) >> 2
+        if keys[parent] <= key:
+            break
+        keys[slot] = keys[parent]
+        nodes[slot] = nodes[parent]
+        slot = parent
+    keys[slot] = key
+    nodes[slot] = node
+    return size + 1
+
+
+@njit(cache=True, nogil=True)
+def _pop(keys, nodes, size):
+    node = nodes[0]
+    key = keys[0]
+    size -= 1
+    if size == 0:
+        return node, key, size
+    last_key = keys[size]
+    last_node = nodes[size]
+    slot = 0
+    while True:
+        child = 4 * slot + 1
+        if child >= size:
+            break
+        best = child
+        best_key = keys[child]
+        for c in range(child + 1, min(child + 4, size)):
+            if keys[c] < best_key:
+                best_key = keys[c]
+                best = c
+        if best_key >= last_key:
+            break
+        keys[slot] = best_key
+        nodes[slot] = nodes[best]
+        slot = best
+    keys[slot] = last_key
+    nodes[slot] = last_node
+    return node, key, size
+
+
+@njit(cache=True, nogil=True)
+def _triangle_update(t_p, t_o, geometry, t):
+    """Point-source update of the target from bases at distances t_p, t_o; inf when acausal."""
+    length = geometry[t, 0]
+    x = (t_p - t_o) * (t_p + t_o) * geometry[t, 1] + 0.5 * length
+    y2 = (t_p - x) * (t_p + x)
+    if y2 < 0.0:
+        return np.inf  # |t_p - t_o| > l: no real source
+    y = np.sqrt(y2)
+    qx = geometry[t, 2]
+    qy = geometry[t, 3]
+    # The segment S-q meets the line of po at x + (qx - x) y / (y - qy), y - qy > 0; it must lie in
+    # [0, l]. Multiplied by (y - qy) to avoid the division.
+    crossing = qx * y - x * qy
+    if crossing < 0.0 or crossing > length * (y - qy):
+        return np.inf
+    return np.sqrt((x - qx) * (x - qx) + (y - qy) * (y - qy))
+
+
+def heap_capacity(table, n_sources):
+    return table[1].shape[0] + n_sources
+
+
+@njit(cache=True, nogil=True)
+def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, accepted, keys, nodes):
+    """Fast marching from ``sources`` (distance 0); fills ``dist`` in place.
+
+    On entry ``dist`` is inf and ``accepted`` False everywhere; ``keys``, ``nodes`` hold
+    ``heap_capacity`` items. ``cost`` is the per-vertex slowness, read only when ``weighted``.
+    The march stops past ``max_distance`` or once every vertex of ``stop_at`` (may be empty) is
+    accepted. With ``limit`` non-empty (farthest point sampling) a vertex is queued only while its
+    tentative value is below ``limit`` there, and ``limit`` is lowered to the accepted values.
+    Vertices not accepted end as inf. Returns the number of accepted vertices.
+    """
+    edge_ptr, edge_target, edge_length, tri_ptr, tri_other, tri_geometry = table
+    n = dist.shape[0]
+    use_limit = limit.shape[0] > 0
+    size = 0
+    for s in sources:
+        if dist[s] > 0.0:
+            dist[s] = 0.0
+            size = _push(keys, nodes, size, s, 0.0)
+    goal = np.zeros(n if stop_at.shape[0] > 0 else 0, np.bool_)
+    goals_left = 0
+    for s in stop_at:
+        if not goal[s]:
+            goal[s] = True
+            goals_left += 1
+    n_accepted = 0
+    while size > 0:
+        p, t_p, size = _pop(keys, nodes, size)
+        if accepted[p] or t_p > dist[p]:
+            continue  # a stale copy
+        if t_p > max_distance:
+            break
+        accepted[p] = True
+        n_accepted += 1
+        if use_limit and t_p < limit[p]:
+            limit[p] = t_p
+        if goals_left > 0 and goal[p]:
+            goals_left -= 1
+            if goals_left == 0:
+                break
+        for e in range(edge_ptr[p], edge_ptr[p + 1]):
+            q = edge_target[e]
+            if accepted[q]:
+                continue
+            if weighted:
+                candidate = t_p + 0.5 * (cost[p] + cost[q]) * edge_length[e]
+            else:
+                candidate = t_p + edge_length[e]
+            for t in range(tri_ptr[e], tri_ptr[e + 1]):
+                o = tri_other[t]
+                if not accepted[o]:
+                    continue
+                if weighted:
+                    slowness = (cost[p] + cost[o] + cost[q]) / 3.0
+                    through = slowness * _triangle_update(
+                        t_p / slowness, dist[o] / slowness, tri_geometry, t
+                    )
+                else:
+                    through = _triangle_update(t_p, dist[o], tri_geometry, t)
+                if through < candidate:
+                    candidate = through
+            if candidate < dist[q] and (not use_limit or candidate < limit[q]):
+                dist[q] = candidate
+                size = _push(keys, nodes, size, q, candidate)
+    for i in range(n):
+        if not accepted[i]:
+            dist[i] = np.inf
+    return n_accepted
+
+
+@njit(cache=True, nogil=True)
+def march_rows(table, cost, weighted, sources, out):
+    """One full march per source: ``out[r] = distances from sources[r]`` (a block of all pairs)."""
+    n = out.shape[1]
+    capacity = table[1].shape[0] + 1
+    dist = np.empty(n)
+    accepted = np.empty(n, np.bool_)
+    keys = np.empty(capacity)
+    nodes = np.empty(capacity, np.int64)
+    one = np.empty(1, np.int64)
+    none = np.empty(0, np.int64)
+    no_limit = np.empty(0)
+    for r in range(sources.shape[0]):
+        dist[:] = np.inf
+        accepted[:] = False
+        one[0] = sources[r]
+        march(table, cost, weighted, one, np.inf, none, no_limit, dist, accepted, keys, nodes)
+        out[r, :] = dist
+
+
+@njit(cache=True, nogil=True)
+def farthest_points(table, cost, weighted, first, n_points, eligible):
+    """Farthest point sampling, one early-stopping march a point: returns ``(points, radius)``.
+
+    ``eligible`` (n,) bool marks the vertices that may be chosen. ``radius[j]`` is the running
+    minimum distance at the chosen point ``j`` when it was chosen (inf for ``j = 0`` and for the
+    first point of each further connected component).
+    """
+    n = eligible.shape[0]
+    capacity = table[1].shape[0] + 1
+    limit = np.full(n, np.inf)
+    dist = np.empty(n)
+    accepted = np.empty(n, np.bool_)
+    keys = np.empty(capacity)
+    nodes = np.empty(capacity, np.int64)
+    points = np.empty(n_points, np.int64)
+    radius = np.empty(n_points)
+    chosen = np.zeros(n, np.bool_)
+    one = np.empty(1, np.int64)
+    none = np.empty(0, np.int64)
+    nxt = first
+    radius[0] = np.inf
+    for j in range(n_points):
+        points[j] = nxt
+        chosen[nxt] = True
+        dist[:] = np.inf
+        accepted[:] = False
+        one[0] = nxt
+        march(table, cost, weighted, one, np.inf, none, limit, dist, accepted, keys, nodes)
+        if j + 1 == n_points:
+            break
+        best = -1.0
+        nxt = -1
+        for i in range(n):
+            if eligible[i] and not chosen[i] and limit[i] > best:
+                best = limit[i]
+                nxt = i
+        radius[j + 1] = best
+    return points, radius
+
+
+@njit(cache=True, nogil=True)
+def count_degenerate_faces(v, faces):
+    """Faces with a repeated index or zero area (``2 * area <= 1e-12 * longest_edge**2``)."""
+    count = 0
+    for k in range(faces.shape[0]):
+        if _has_repeated_index(faces, k):
+            count += 1
+            continue
+        i, j, l = faces[k, 0], faces[k, 1], faces[k, 2]
+        e1 = v[j] - v[i]
+        e2 = v[l] - v[i]
+        cx = e1[1] * e2[2] - e1[2] * e2[1]
+        cy = e1[2] * e2[0] - e1[0] * e2[2]
+        cz = e1[0] * e2[1] - e1[1] * e2[0]
+        e3 = v[l] - v[j]
+        longest = max(np.sum(e1 * e1), np.sum(e2 * e2), np.sum(e3 * e3))
+        if np.sqrt(cx * cx + cy * cy + cz * cz) <= 1e-12 * longest:
+            count += 1
+    return count
