@@ -1,0 +1,201 @@
+"""Defect finding and repair, on hand-made cases and the assignment's messy files."""
+
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from meshgeo import (
+    CleanReport,
+    MeshWarning,
+    clean_mesh,
+    connected_components,
+    find_defects,
+    icosphere,
+    is_manifold,
+    is_watertight,
+    misoriented_edges,
+    read_mesh,
+    zero_area_faces,
+)
+from meshgeo.cleaning import ZERO_AREA_RTOL
+from tests.conftest import data_file
+
+SQUARE_V = np.array([[0.0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]])
+TETRA_V = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]])
+TETRA_F = np.array([[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]])
+
+
+def clean_quietly(v, f, **kwargs):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MeshWarning)
+        return clean_mesh(v, f, return_report=True, **kwargs)
+
+
+def test_duplicates_degenerate_and_unreferenced_by_hand():
+    v = np.r_[SQUARE_V, [[9.0, 9, 9]], [[5.0, 5, 5]]]  # vertex 4 unused, vertex 5 only in a degenerate face
+    f = np.array([[0, 1, 2], [2, 0, 1], [0, 2, 3], [3, 2, 0], [5, 5, 0]])
+    with pytest.warns(MeshWarning, match="removed 2 duplicated face.*removed 1 degenerate.*2 unreferenced"):
+        v2, f2, vertex_map, report = clean_mesh(v, f, return_report=True)
+    np.testing.assert_array_equal(f2, [[0, 1, 2], [0, 2, 3]])  # first of each set, orientation kept
+    np.testing.assert_array_equal(vertex_map, [0, 1, 2, 3])
+    np.testing.assert_array_equal(v2, v[vertex_map])
+    np.testing.assert_array_equal(report.kept_faces, [0, 2])
+    assert report.counts() == {
+        "duplicated_faces": 2, "degenerate_faces": 1, "zero_area_faces": 0, "fin_faces": 0,
+        "split_vertices": 0, "unreferenced_vertices": 2,
+    }
+
+
+def test_vertex_map_is_new_to_old():
+    v = np.array([[7.0, 0, 0], [0, 0, 0], [1, 0, 0], [8.0, 0, 0], [0, 1, 0]])
+    f = np.array([[1, 2, 4]])
+    v2, f2, vertex_map, _ = clean_quietly(v, f)
+    np.testing.assert_array_equal(vertex_map, [1, 2, 4])
+    np.testing.assert_array_equal(v2, v[vertex_map])
+    np.testing.assert_array_equal(vertex_map[f2], f)  # faces map back to the input faces
+    field = np.arange(5.0) * 10
+    np.testing.assert_array_equal(field[vertex_map], [10, 20, 40])
+
+
+def test_clean_mesh_on_a_clean_mesh_changes_nothing_and_is_silent():
+    v, f = icosphere(1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        v2, f2, vertex_map = clean_mesh(v, f, make_manifold=True)
+    np.testing.assert_array_equal(v2, v)
+    np.testing.assert_array_equal(f2, f)
+    np.testing.assert_array_equal(vertex_map, np.arange(len(v)))
+
+
+def test_zero_area_rule():
+    L = 2.0
+    v = np.array([[0.0, 0, 0], [L, 0, 0], [L / 2, 0, 0], [L / 2, 1e-13 * L, 0], [L / 2, 1e-11 * L, 0]])
+    f = np.array([[0, 1, 2], [0, 1, 3], [0, 1, 4]])
+    # Heights 0 and 1e-13 L give 2A/L² = 0 and 1e-13 <= 1e-12: zero-area; 1e-11 L is not.
+    assert ZERO_AREA_RTOL == 1e-12
+    np.testing.assert_array_equal(zero_area_faces(v, f), [0, 1])
+    coincident = np.array([[1.0, 1, 1]] * 3)
+    np.testing.assert_array_equal(zero_area_faces(coincident, [[0, 1, 2]]), [0])
+    _, f2, _, report = clean_quietly(v, f, drop_zero_area=True)
+    assert report.zero_area_faces == 2
+    np.testing.assert_array_equal(f2, [[0, 1, 2]])  # the remaining face, reindexed (0, 1, 4) -> (0, 1, 2)
+    _, f3, _, report = clean_quietly(v, f)  # kept by default
+    assert len(f3) == 3 and report.zero_area_faces == 0
+
+
+def test_fin_on_an_interior_edge_is_removed():
+    # Square split on 0-2, plus a fin (0, 2, 4) standing up on the diagonal.
+    v = np.r_[SQUARE_V, [[0.5, 0.5, 1.0]]]
+    f = np.array([[0, 1, 2], [0, 2, 3], [0, 2, 4]])
+    assert not is_manifold(f)
+    v2, f2, vertex_map, report = clean_quietly(v, f, make_manifold=True)
+    assert report.fin_faces == 1 and report.unreferenced_vertices == 1
+    np.testing.assert_array_equal(f2, [[0, 1, 2], [0, 2, 3]])
+    assert is_manifold(f2)
+
+
+def test_bubble_glued_on_an_edge_is_removed_whole():
+    # A closed icosphere and a small tetrahedron sharing one of its edges: that edge has 4 faces.
+    v, f = icosphere(1)
+    a, b = f[0, 0], f[0, 1]
+    apex = len(v)
+    bubble_v = np.r_[v, [v[a] * 1.2 + 0.01, v[b] * 1.2 - 0.01]]
+    c, d = apex, apex + 1
+    bubble = np.array([[b, a, c], [a, b, d], [a, d, c], [b, c, d]])  # tetra (a, b, c, d)
+    faces = np.r_[f, bubble]
+    assert not is_manifold(faces)
+    v2, f2, _, report = clean_quietly(bubble_v, faces, make_manifold=True)
+    assert report.fin_faces == 4
+    np.testing.assert_array_equal(f2, f)
+    assert is_manifold(f2) and is_watertight(f2)
+
+
+def test_pinched_vertex_is_split():
+    faces = np.r_[TETRA_F, np.where(TETRA_F == 0, 0, TETRA_F + 3)]  # two tets share vertex 0
+    v = np.r_[TETRA_V, TETRA_V[1:] - 2.0]
+    v2, f2, vertex_map, report = clean_quietly(v, faces, make_manifold=True)
+    assert report.split_vertices == 1 and report.fin_faces == 0
+    assert len(v2) == 8 and len(f2) == 8
+    np.testing.assert_array_equal(np.sort(vertex_map), [0, 0, 1, 2, 3, 4, 5, 6])
+    assert vertex_map[-1] == 0  # the copy comes last and maps back to vertex 0
+    np.testing.assert_array_equal(v2, v[vertex_map])
+    np.testing.assert_array_equal(vertex_map[f2], faces)  # same faces, re-pointed at the copy
+    assert is_manifold(f2) and is_watertight(f2)
+    assert connected_components(f2)[0] == 2
+
+
+def test_nothing_left_raises():
+    with pytest.raises(ValueError, match=r"no face is left after cleaning \(2 degenerate"):
+        clean_mesh(SQUARE_V, [[0, 0, 1], [2, 3, 3]])
+    with pytest.raises(ValueError, match="`faces` must index vertices 0..3"):
+        clean_mesh(SQUARE_V, [[0, 1, 4]])
+
+
+def test_report_summary():
+    assert CleanReport().summary() == "nothing to clean" and not CleanReport().changed
+    assert CleanReport(fin_faces=2).summary() == "removed 2 face(s) at non-manifold edges"
+
+
+def test_man1_cleaned():
+    v, f = read_mesh_quietly("man1.ply")
+    defects = find_defects(v, f)
+    assert (len(defects.duplicated_faces), len(defects.non_manifold_edges), len(defects.unreferenced_vertices)) == (5, 6, 1)
+    assert len(defects.non_manifold_vertices) == 0 and len(defects.degenerate_faces) == 0
+    v1, f1, _, report = clean_quietly(v, f)
+    assert report.duplicated_faces == 5 and report.unreferenced_vertices == 1 and len(f1) == 987
+    assert not is_manifold(f1)  # duplicates alone do not fix the fins
+    v2, f2, vertex_map, report = clean_quietly(v, f, make_manifold=True)
+    # 6 fins of one face each; their 6 apexes become unused, plus the one unused in the file.
+    assert (report.duplicated_faces, report.fin_faces, report.unreferenced_vertices) == (5, 6, 7)
+    assert f2.shape == (981, 3) and v2.shape == (493, 3)
+    assert is_manifold(f2) and len(misoriented_edges(f2)) == 0
+    assert not is_watertight(f2)  # the file has a triangular hole besides the fins
+    assert find_defects(v2, f2).is_clean
+    np.testing.assert_array_equal(v2, v[vertex_map])
+
+
+def test_man2_cleaned():
+    v, f = read_mesh_quietly("man2.ply")
+    v2, f2, vertex_map, report = clean_quietly(v, f, make_manifold=True)
+    # 4 one-face fins and a 4-face tetrahedral bubble glued on the edge shared by four faces.
+    assert (report.duplicated_faces, report.fin_faces, report.split_vertices) == (3, 8, 0)
+    assert is_manifold(f2) and is_watertight(f2)
+    assert connected_components(f2)[0] == 1
+
+
+@pytest.mark.parametrize("name", ["sphero_cyl1.ply", "sphero_cyl2.ply"])
+def test_sphero_cylinders_are_clean(name):
+    v, f = read_mesh_quietly(name)
+    assert find_defects(v, f).is_clean and is_manifold(f) and is_watertight(f)
+
+
+def test_faust_is_clean():
+    v, f = read_mesh(data_file("faust", "tr_reg_000.off"))
+    assert find_defects(v, f).is_clean and is_manifold(f) and is_watertight(f)
+
+
+def read_mesh_quietly(name):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MeshWarning)
+        return read_mesh(data_file("assignment", name))
+
+
+@settings(deadline=None, max_examples=20)
+@given(st.integers(0, 2**31 - 1), st.integers(0, 10), st.integers(0, 5))
+def test_clean_undoes_duplication_and_relabelling(seed, n_duplicates, n_unused):
+    # Shuffle an icosphere, append reoriented copies of some faces and unused vertices:
+    # cleaning returns a mesh with the original faces and geometry, just relabelled.
+    rng = np.random.default_rng(seed)
+    v, f = icosphere(1)
+    perm = rng.permutation(len(v) + n_unused)
+    v_big = np.zeros((len(v) + n_unused, 3))
+    v_big[perm[: len(v)]] = v
+    faces = perm[f]
+    copies = faces[rng.choice(len(f), n_duplicates)][:, ::-1]
+    v2, f2, vertex_map, report = clean_quietly(v_big, np.r_[faces, copies], make_manifold=True)
+    assert report.duplicated_faces == n_duplicates and report.unreferenced_vertices == n_unused
+    np.testing.assert_array_equal(vertex_map[f2], faces)
+    assert is_manifold(f2) and is_watertight(f2)
