@@ -15,7 +15,7 @@ from .measures import (
     face_normals,
     vertex_normals,
 )
-from .mds import classical_mds, embedding_error, spherical_mds
+from .mds import classical_mds, embedding_error, great_circle_distances, spherical_mds
 from .shapes import capsule, grid_mesh, icosphere, torus
 from .topology import (
     boundary_edges,
@@ -61,6 +61,7 @@ __all__ = [
     "face_areas",
     "face_normals",
     "find_defects",
+    "great_circle_distances",
     "grid_mesh",
     "halfedges",
     "icosphere",

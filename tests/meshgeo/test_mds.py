@@ -1,0 +1,199 @@
+"""Classical and spherical multidimensional scaling."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.linalg import orthogonal_procrustes
+from scipy.spatial.distance import cdist
+
+from meshgeo import MeshWarning, classical_mds, embedding_error, great_circle_distances, icosphere, spherical_mds
+
+
+def euclidean(X):
+    return cdist(X, X)
+
+
+def random_sphere_points(rng, n, radius, hemisphere=False):
+    u = rng.standard_normal((n, 3))
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    if hemisphere:
+        u[:, 2] = np.abs(u[:, 2])
+    return radius * u
+
+
+# Eigenpairs of a well-conditioned n x n matrix are accurate to ~1e-13 relative; 1e-9 is generous
+# and still fails for any real error (a wrong centring gives O(1) errors).
+EXACT = 1e-9
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3])
+def test_classical_mds_recovers_points_up_to_rigid_motion(rng, dim):
+    points = rng.uniform(-3, 3, size=(40, dim))
+    X = classical_mds(euclidean(points), dim=dim)
+    assert X.shape == (40, dim)
+    np.testing.assert_allclose(X.mean(axis=0), 0, atol=EXACT)
+    centred = points - points.mean(axis=0)
+    rotation, _ = orthogonal_procrustes(X, centred)
+    np.testing.assert_allclose(X @ rotation, centred, atol=EXACT * 6)
+
+
+def test_classical_mds_three_points_by_hand():
+    D = np.array([[0.0, 3, 4], [3, 0, 5], [4, 5, 0]])
+    X, values = classical_mds(D, dim=2, return_eigenvalues=True)
+    np.testing.assert_allclose(euclidean(X), D, atol=EXACT)
+    # Eigenvalues of B are the variances n * σ² along the principal axes: sum = Σ d²_ij / n.
+    assert values.sum() == pytest.approx((9 + 16 + 25) / 3)
+
+
+def test_classical_mds_extra_dimension_is_zero_and_large_n_path(rng):
+    flat = np.c_[rng.uniform(size=(30, 2)), np.zeros(30)]
+    X = classical_mds(euclidean(flat), dim=3)
+    np.testing.assert_allclose(X[:, 2], 0, atol=1e-6)  # sqrt of a rounding-level eigenvalue
+    # Above 1500 points the Lanczos path is used: same exactness.
+    points = rng.uniform(size=(1600, 3))
+    D = euclidean(points)
+    X = classical_mds(D)
+    assert embedding_error(D, euclidean(X)) / np.linalg.norm(D) < EXACT
+
+
+def test_classical_mds_non_euclidean_warns_and_clips():
+    # d(0, 1) = 3 > d(0, 2) + d(2, 1) = 2 breaks the triangle inequality: B is indefinite.
+    D = np.ones((4, 4)) - np.eye(4)
+    D[0, 1] = D[1, 0] = 3.0
+    with pytest.warns(MeshWarning, match="eigenvalues are negative"):
+        X, values = classical_mds(D, dim=4, return_eigenvalues=True)
+    assert values.min() < 0
+    np.testing.assert_array_equal(X[:, values < 0], 0.0)
+
+
+def test_classical_mds_accepts_small_asymmetry_and_symmetrises(rng):
+    points = rng.uniform(size=(20, 3))
+    D = euclidean(points)
+    noisy = D * (1 + 1e-3 * rng.uniform(size=D.shape))  # like an unsymmetrised FMM matrix
+    X = classical_mds(noisy)
+    assert embedding_error(D, euclidean(X)) / np.linalg.norm(D) < 2e-3
+
+
+@settings(deadline=None, max_examples=20)
+@given(st.integers(0, 2**31 - 1))
+def test_classical_mds_relabelling_permutes_the_output(seed):
+    rng = np.random.default_rng(seed)
+    points = rng.uniform(size=(15, 3))
+    perm = rng.permutation(15)
+    D = euclidean(points)
+    X = classical_mds(D)
+    Y = classical_mds(D[np.ix_(perm, perm)])
+    np.testing.assert_allclose(euclidean(Y), euclidean(X)[np.ix_(perm, perm)], atol=EXACT)
+
+
+@pytest.mark.parametrize(
+    ("D", "kwargs", "error", "match"),
+    [
+        (np.zeros((3, 2)), {}, ValueError, r"`D` must be a square \(n, n\) matrix"),
+        (np.zeros((1, 1)), {}, ValueError, "at least 2 points"),
+        (np.array([[0, np.nan], [np.nan, 0]]), {}, ValueError, "found 2 NaN or inf"),
+        (np.array([[0, -1.0], [-1.0, 0]]), {}, ValueError, "must be non-negative"),
+        (np.array([[0, 1.0], [2.0, 0]]), {}, ValueError, r"must be symmetric: max \|D - D\^T\|"),
+        (np.array([[1.0, 1.0], [1.0, 0]]), {}, ValueError, "must have a zero diagonal"),
+        (np.zeros((3, 3)), {}, ValueError, "all zeros"),
+        (np.array([[0, "a"], ["a", 0]]), {}, TypeError, "`D` must be a real array"),
+        (np.ones((2, 2), dtype=bool), {}, TypeError, "`D` must be a real array"),
+        (np.ones((3, 3)) - np.eye(3), {"dim": 0}, ValueError, r"`dim` must be in 1..3"),
+        (np.ones((3, 3)) - np.eye(3), {"dim": 4}, ValueError, r"`dim` must be in 1..3"),
+        (np.ones((3, 3)) - np.eye(3), {"dim": 2.0}, TypeError, "`dim` must be an integer"),
+    ],
+)
+def test_classical_mds_errors(D, kwargs, error, match):
+    with pytest.raises(error, match=match):
+        classical_mds(D, **kwargs)
+
+
+def test_embedding_error_by_hand_and_errors():
+    D = np.array([[0.0, 1], [1, 0]])
+    assert embedding_error(D, np.zeros((2, 2))) == pytest.approx(np.sqrt(2))
+    assert embedding_error(D, D) == 0.0
+    with pytest.raises(ValueError, match="`D` and `D_hat` must have the same shape"):
+        embedding_error(D, np.zeros((3, 3)))
+    with pytest.raises(ValueError, match=r"`D_hat` must be a square \(n, n\) matrix"):
+        embedding_error(D, np.zeros((2, 3)))
+    with pytest.raises(ValueError, match="`D_hat` must be finite"):
+        embedding_error(D, np.full((2, 2), np.inf))
+    with pytest.raises(TypeError, match="`D` must be a real array"):
+        embedding_error(np.array([["a"]]), D)
+
+
+def test_great_circle_distances_by_hand():
+    X = 2.0 * np.array([[1.0, 0, 0], [0, 1, 0], [-1, 0, 0]])
+    np.testing.assert_allclose(
+        great_circle_distances(X), 2.0 * np.array([[0, np.pi / 2, np.pi], [np.pi / 2, 0, np.pi / 2], [np.pi, np.pi / 2, 0]])
+    )
+    with pytest.raises(ValueError, match=r"`X` must have shape \(n, 3\)"):
+        great_circle_distances(np.zeros((3, 2)))
+
+
+# The stress descent stops when a step gains less than tol = 1e-10 relatively: distances then
+# match to ~1e-5 relative or better (stress ~ error²). 1e-5 is the bound asserted.
+SPHERE_RTOL = 1e-5
+
+
+@pytest.mark.parametrize("hemisphere", [False, True], ids=["sphere", "hemisphere"])
+def test_spherical_mds_recovers_points_and_radius(rng, hemisphere):
+    radius = 2.0
+    points = random_sphere_points(rng, 80, radius, hemisphere)
+    D = great_circle_distances(points)
+    X, info = spherical_mds(D, return_info=True)
+    assert X.shape == (80, 3)
+    assert info["radius"] == pytest.approx(radius, rel=SPHERE_RTOL)
+    np.testing.assert_allclose(np.linalg.norm(X, axis=1), info["radius"], rtol=1e-12)
+    assert embedding_error(D, great_circle_distances(X)) / np.linalg.norm(D) < SPHERE_RTOL
+    # Up to a rotation or reflection about the centre, the points themselves come back.
+    rotation, _ = orthogonal_procrustes(X, points)
+    np.testing.assert_allclose(X @ rotation, points, atol=radius * 10 * SPHERE_RTOL)
+
+
+def test_spherical_mds_on_icosphere_vertices_and_fixed_radius():
+    v, _ = icosphere(2, radius=3.0)
+    D = great_circle_distances(v)
+    X, info = spherical_mds(D, return_info=True)
+    assert info["converged"] and info["relative_stress"] < SPHERE_RTOL
+    assert info["radius"] == pytest.approx(3.0, rel=SPHERE_RTOL)
+    # A fixed radius is kept exactly, even a wrong one (the fit is then worse).
+    X = spherical_mds(D, radius=3.0)
+    np.testing.assert_allclose(np.linalg.norm(X, axis=1), 3.0, rtol=1e-12)
+    X, info = spherical_mds(D, radius=5.0, return_info=True)
+    np.testing.assert_allclose(np.linalg.norm(X, axis=1), 5.0, rtol=1e-12)
+    assert info["relative_stress"] > 0.05
+
+
+def test_spherical_mds_noisy_distances(rng):
+    points = random_sphere_points(rng, 60, 1.0)
+    D = great_circle_distances(points)
+    noise = 1 + 0.01 * rng.standard_normal(D.shape)
+    noisy = D * (noise + noise.T) / 2
+    X, info = spherical_mds(noisy, return_info=True)
+    # 1 % multiplicative noise: the fit cannot beat the noise, and must not be much worse.
+    assert info["relative_stress"] < 0.01
+    assert embedding_error(D, great_circle_distances(X)) / np.linalg.norm(D) < 0.01
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "match"),
+    [
+        ({"radius": 0.0}, ValueError, "`radius` must be > 0 and finite"),
+        ({"radius": np.nan}, ValueError, "`radius` must be > 0 and finite"),
+        ({"radius": "1"}, TypeError, "`radius` must be a real number"),
+        ({"max_iter": -1}, ValueError, "`max_iter` must be an integer >= 0"),
+        ({"max_iter": 1.5}, ValueError, "`max_iter` must be an integer >= 0"),
+        ({"tol": -1.0}, ValueError, "`tol` must be a real number >= 0"),
+    ],
+)
+def test_spherical_mds_errors(kwargs, error, match):
+    D = great_circle_distances(icosphere(0)[0])
+    with pytest.raises(error, match=match):
+        spherical_mds(D, **kwargs)
+
+
+def test_spherical_mds_needs_three_points():
+    with pytest.raises(ValueError, match="at least 3 points"):
+        spherical_mds(np.array([[0.0, 1], [1, 0]]))
