@@ -199,3 +199,25 @@ def test_clean_undoes_duplication_and_relabelling(seed, n_duplicates, n_unused):
     assert report.duplicated_faces == n_duplicates and report.unreferenced_vertices == n_unused
     np.testing.assert_array_equal(vertex_map[f2], faces)
     assert is_manifold(f2) and is_watertight(f2)
+
+
+def test_find_defects_counts_and_summary_by_hand():
+    # Pinched pair of tetrahedra (vertex 0), one duplicated and one degenerate face, one flipped
+    # face on a square elsewhere, two unused vertices.
+    tets = np.r_[TETRA_F, np.where(TETRA_F == 0, 0, TETRA_F + 3)]
+    square = np.array([[7, 8, 9], [7, 10, 9]])  # second face runs 7 -> ... -> 9 like the first
+    faces = np.r_[tets, tets[:1, ::-1], [[1, 1, 2]], square]
+    v = np.random.default_rng(0).uniform(size=(13, 3))
+    defects = find_defects(v, faces)
+    assert defects.counts() == {
+        "duplicated_faces": 1, "degenerate_faces": 1, "zero_area_faces": 0, "non_manifold_edges": 0,
+        "non_manifold_vertices": 1, "misoriented_edges": 1, "unreferenced_vertices": 2,
+    }
+    np.testing.assert_array_equal(defects.non_manifold_vertices, [0])
+    np.testing.assert_array_equal(defects.misoriented_edges, [[7, 9]])
+    assert defects.summary() == (
+        "1 duplicated face, 1 degenerate face (repeated vertex), 1 non-manifold vertex, "
+        "1 inconsistently oriented edge, 2 unreferenced vertices"
+    )
+    assert not defects.is_clean
+    assert find_defects(*icosphere(0)).summary() == "no defects"
