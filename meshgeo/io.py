@@ -41,6 +41,7 @@ from ._checks import MeshWarning
 
 _FORMATS = {".ply": "ply", ".off": "off", ".obj": "obj"}
 _OFF_KEYWORDS = {"OFF", "COFF", "NOFF", "CNOFF", "NCOFF", "STOFF", "STCOFF", "STNOFF"}
+_MAX_FILE_INDEX = int(np.iinfo(np.int32).max)  # faces are written as 32-bit integers
 _PLY_HEADER_LIMIT = 1 << 20  # bytes; a header longer than 1 MiB is not a mesh header
 
 
@@ -109,33 +110,32 @@ def _read_off(path, data):
 
 
 def _parse_off_vertices(lines):
-    tokens = " ".join(lines).split()
-    if len(tokens) == 3 * len(lines):
-        return np.array(tokens, dtype=np.float64).reshape(-1, 3)
-    rows = [line.split() for line in lines]  # COFF/NOFF: extra columns after x y z
-    short = [k for k, row in enumerate(rows) if len(row) < 3]
-    if short:
-        raise ValueError(f"vertex {short[0]} has fewer than 3 coordinates: {lines[short[0]]!r}")
-    return np.array([row[:3] for row in rows], dtype=np.float64).reshape(-1, 3)
+    rows = [line.split() for line in lines]
+    lengths = np.fromiter(map(len, rows), dtype=np.int64, count=len(rows))
+    if len(rows) and lengths.min() < 3:
+        k = int(np.argmin(lengths))
+        raise ValueError(f"vertex {k} has fewer than 3 coordinates: {lines[k]!r}")
+    if np.any(lengths != 3):  # COFF/NOFF: colours or normals after x y z
+        rows = [row[:3] for row in rows]
+    return np.array(rows, dtype=np.float64).reshape(-1, 3)
 
 
 def _parse_off_faces(path, lines):
-    if not lines:
-        return np.zeros((0, 3), dtype=np.int64)
-    tokens = " ".join(lines).split()
-    if len(tokens) == 4 * len(lines) and all(t == "3" for t in tokens[0::4]):
-        return np.array(tokens, dtype=np.int64).reshape(-1, 4)[:, 1:]
-    rows = [line.split() for line in lines]  # polygons, or colours after the indices
-    sizes = np.array([int(row[0]) for row in rows])
+    rows = [line.split() for line in lines]
+    sizes = np.array([int(row[0]) for row in rows], dtype=np.int64)
     if np.any(sizes != 3):
         kinds, how_many = np.unique(sizes, return_counts=True)
         found = ", ".join(f"{c} with {k} vertices" for k, c in zip(kinds, how_many))
         raise MeshFileError(
             f"{path}: only triangle meshes are supported; found faces {found} (triangulate first)"
         )
-    if any(len(row) < 4 for row in rows):
-        raise ValueError("a face line has fewer than 3 indices")
-    return np.array([row[1:4] for row in rows], dtype=np.int64)
+    lengths = np.fromiter(map(len, rows), dtype=np.int64, count=len(rows))
+    if len(rows) and lengths.min() < 4:
+        k = int(np.argmin(lengths))
+        raise ValueError(f"face {k} has fewer than 3 indices: {lines[k]!r}")
+    if np.any(lengths != 4):  # colours after the indices
+        rows = [row[:4] for row in rows]
+    return np.array(rows, dtype=np.int64).reshape(-1, 4)[:, 1:]
 
 
 # --------------------------------------------------------------------------- PLY / OBJ
@@ -330,8 +330,11 @@ def write_mesh(path, v, f, vertex_data=None, *, binary=True):
             stacklevel=2,
         )
         point_data = {}
-    if len(v) > np.iinfo(np.int32).max:
-        raise ValueError(f"`v` has {len(v)} vertices; mesh files index vertices with 32-bit integers")
+    if len(v) > _MAX_FILE_INDEX + 1:
+        raise ValueError(
+            f"`v` has {len(v)} vertices; mesh files index vertices with 32-bit integers "
+            f"(at most {_MAX_FILE_INDEX + 1} vertices)"
+        )
     # 32-bit indices: what the formats store (meshio would print a warning and cast itself).
     mesh = meshio.Mesh(v, [("triangle", f.astype(np.int32))], point_data=point_data)
 

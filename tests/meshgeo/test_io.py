@@ -185,6 +185,11 @@ def test_obj_with_texture_and_normal_indices(tmp_path):
         ("range.ply", HEADER.format(nv=3, nf=1) + "0 0 0\n1 0 0\n0 1 0\n3 0 1 5\n", r"indices in \[0, 5\]"),
         ("range.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 -1\n", r"indices in \[-1, 1\]"),
         ("zero.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n", r"indices in \[-1, 1\]"),  # OBJ is 1-based
+        ("shortv.off", "OFF\n3 1 0\n0 0\n1 0 0 5\n0 1 0\n3 0 1 2\n", "vertex 0 has fewer than 3 coordinates"),
+        ("shortf.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1\n", "face 0 has fewer than 3 indices"),
+        ("word.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 x\n3 0 1 2\n", "bad vertex line"),
+        ("neg.off", "OFF\n-3 1 0\n", "negative counts in the header"),
+        ("bin.off", "OFF BINARY\n", "binary OFF is not supported"),
         ("trunc.off", "OFF\n4 2 0\n" + SQUARE_POINTS + "3 0 1 2\n", "only 5 data lines follow"),
         ("counts.off", "OFF\nfour two\n", "expected '<vertices> <faces> <edges>'"),
         ("kw.off", "PLY\n3 1 0\n", "expected an OFF header"),
@@ -229,3 +234,21 @@ def test_read_does_not_repair(tmp_path):
         v, f = read_mesh(write(tmp_path, "messy.ply", text))
     np.testing.assert_array_equal(f, [[0, 1, 2], [2, 1, 0], [0, 0, 3]])
     assert len(v) == 5
+
+
+def test_unreadable_file(tmp_path, monkeypatch):
+    path = write(tmp_path, "locked.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n")
+
+    def denied(self):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(type(path), "read_bytes", denied)
+    with pytest.raises(MeshFileError, match="locked.off: cannot be read \\(Permission denied\\)"):
+        read_mesh(path)
+
+
+def test_write_mesh_refuses_more_vertices_than_32_bit_indices(tmp_path, monkeypatch):
+    monkeypatch.setattr(meshgeo.io, "_MAX_FILE_INDEX", 10)  # 2**31 vertices would not fit in memory
+    v, f = icosphere(0)
+    with pytest.raises(ValueError, match=r"`v` has 12 vertices; .*\(at most 11 vertices\)"):
+        write_mesh(tmp_path / "m.ply", v, f)

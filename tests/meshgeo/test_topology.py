@@ -149,3 +149,14 @@ def test_connected_components_of_disjoint_copies(copies, seed):
     assert n == copies
     sizes = np.bincount(labels)
     assert np.all(sizes == len(v))
+
+
+def test_topology_input_errors():
+    with pytest.raises(ValueError, match="`n_vertices` must exceed the largest face index 4"):
+        connected_components(np.array([[0, 1, 2], [2, 3, 4]]), n_vertices=4)
+    with pytest.raises(TypeError, match="`faces` must be an integer array"):
+        is_manifold(np.array([[0.5, 1, 2]]))
+    with pytest.raises(ValueError, match="`faces` is empty"):
+        is_watertight(np.zeros((0, 3), dtype=int))
+    with pytest.raises(ValueError, match=r"`faces` must index vertices 0..-?\d+; found indices in \[-1, 2\]"):
+        non_manifold_vertices(np.array([[-1, 1, 2]]))
