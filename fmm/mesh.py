@@ -15,7 +15,8 @@ from meshgeo import MeshWarning, as_mesh, as_vertex_field, as_vertex_indices
 
 from ._mesh_kernels import build_update_table, count_degenerate_faces, heap_capacity, march
 
-STENCILS = ("compact", "wide")
+# Stencil name -> split the acute corners whose cosine is below this (see _mesh_kernels).
+STENCILS = {"compact": 0.0, "wide": 2.0}
 
 
 def _max_distance(value):
@@ -78,7 +79,7 @@ class MeshMarcher:
     def __init__(self, vertices, faces, *, stencil="wide"):
         v, f = as_mesh(vertices, faces)
         if stencil not in STENCILS:
-            raise ValueError(f"`stencil` must be one of {STENCILS}; got {stencil!r}")
+            raise ValueError(f"`stencil` must be one of {tuple(STENCILS)}; got {stencil!r}")
         n_degenerate = count_degenerate_faces(v, f)
         if n_degenerate:
             warnings.warn(
@@ -90,7 +91,7 @@ class MeshMarcher:
         self.n_vertices = len(v)
         self.n_faces = len(f)
         self.stencil = stencil
-        self._table, self.n_split = build_update_table(v, f, stencil == "wide")
+        self._table, self.n_split = build_update_table(v, f, STENCILS[stencil])
 
     def _check_sources(self, sources, name="sources"):
         return as_vertex_indices(sources, self.n_vertices, name)
