@@ -1,6 +1,9 @@
 """Fast marching: the weighted Eikonal equation on image grids and geodesics on triangle meshes."""
 
+from .geodesic_matrix import geodesic_matrix
 from .mesh import MeshMarcher, geodesic_distance
+from .mesh_paths import trace_mesh_path
+from .sampling import farthest_point_sampling
 
 __all__ = []
-__all__ += ["MeshMarcher", "geodesic_distance"]
+__all__ += ["MeshMarcher", "farthest_point_sampling", "geodesic_distance", "geodesic_matrix", "trace_mesh_path"]
