@@ -14,6 +14,7 @@ import numpy as np
 from ._checks import MeshWarning, as_mesh
 from .topology import (
     _corner_fans,
+    _unique_rows,
     degenerate_faces,
     duplicated_faces,
     misoriented_edges,
@@ -198,8 +199,7 @@ def _face_patches(f):
 
     m = len(f)
     pairs = np.sort(f[:, [[1, 2], [2, 0], [0, 1]]], axis=2).reshape(-1, 2)
-    _, inverse, counts = np.unique(pairs, axis=0, return_inverse=True, return_counts=True)
-    inverse = inverse.reshape(-1)
+    _, inverse, counts = _unique_rows(pairs, return_inverse=True, return_counts=True)
     face_of = np.repeat(np.arange(m), 3)
     manifold = np.flatnonzero(counts[inverse] == 2)
     order = manifold[np.argsort(inverse[manifold], kind="stable")]
@@ -253,10 +253,9 @@ def _split_pinched_vertices(f):
     """
     fans = _corner_fans(f)
     corner_vertex, corner_fan = f.ravel(), fans.ravel()
-    unique, inverse, size = np.unique(
-        np.stack([corner_vertex, corner_fan], axis=1), axis=0, return_inverse=True, return_counts=True
+    unique, inverse, size = _unique_rows(
+        np.stack([corner_vertex, corner_fan], axis=1), return_inverse=True, return_counts=True
     )
-    inverse = inverse.reshape(-1)
     order = np.lexsort((unique[:, 1], -size, unique[:, 0]))
     ordered_vertex = unique[order, 0]
     is_primary = np.r_[True, ordered_vertex[1:] != ordered_vertex[:-1]]

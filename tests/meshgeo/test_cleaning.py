@@ -221,3 +221,22 @@ def test_find_defects_counts_and_summary_by_hand():
     )
     assert not defects.is_clean
     assert find_defects(*icosphere(0)).summary() == "no defects"
+
+
+@settings(deadline=None, max_examples=60)
+@given(st.integers(3, 9), st.integers(1, 24), st.integers(0, 2**31 - 1))
+def test_make_manifold_on_random_triangle_soups(n, m, seed):
+    # Random faces on a few vertices: fins, bubbles, pinches, duplicates, degenerate faces of
+    # every kind. The result must be manifold and still describe input faces.
+    rng = np.random.default_rng(seed)
+    faces = rng.integers(0, n, size=(m, 3))
+    v = rng.standard_normal((n, 3))
+    try:
+        v2, f2, vertex_map, report = clean_quietly(v, faces, make_manifold=True)
+    except ValueError as exc:
+        assert "no face is left" in str(exc)
+        return
+    assert is_manifold(f2)
+    np.testing.assert_array_equal(vertex_map[f2], faces[report.kept_faces])
+    np.testing.assert_array_equal(v2, v[vertex_map])
+    assert len(f2) + report.duplicated_faces + report.degenerate_faces + report.fin_faces == m

@@ -160,3 +160,15 @@ def test_topology_input_errors():
         is_watertight(np.zeros((0, 3), dtype=int))
     with pytest.raises(ValueError, match=r"`faces` must index vertices 0..-?\d+; found indices in \[-1, 2\]"):
         non_manifold_vertices(np.array([[-1, 1, 2]]))
+
+
+@pytest.mark.parametrize("high", [10, 3_000_000], ids=["keys", "overflow-fallback"])
+def test_unique_rows_matches_numpy(rng, high):
+    from meshgeo.topology import _unique_rows
+
+    rows = rng.integers(0, high, size=(200, 3))
+    rows[50:60] = rows[:10]  # repeats
+    expected = np.unique(rows, axis=0, return_index=True, return_inverse=True, return_counts=True)
+    got = _unique_rows(rows, return_index=True, return_inverse=True, return_counts=True)
+    for e, g in zip(expected, got):
+        np.testing.assert_array_equal(np.reshape(e, -1), np.reshape(g, -1))
