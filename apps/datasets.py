@@ -226,16 +226,18 @@ def sphero_pair(assets=None, *, quick=False):
     """``sphero_cyl1``/``sphero_cyl2`` from ``assets``, or two built-in capsules.
 
     The stand-ins are capsules of total length 1 (cylinder plus two caps) and radii 1/3 and 1/10,
-    so they are far from isometric in the ordinary metric while their caps are the same unit-area
+    triangulated like the assignment's pair (one shared triangulation), so they are far from
+    isometric in the ordinary metric while their caps are the same unit-area
     hemispheres in the scale-invariant metric (Gaussian curvature vanishes on the cylinders).
     """
     if assets is not None:
         return [assignment_mesh(assets, f"sphero_cyl{i}.ply") for i in (1, 2)]
     out = []
-    n_around = 16 if quick else 24
     for i, radius in enumerate(SPHERO_RADII, start=1):
-        v, f = meshgeo.capsule(radius, 1.0 - 2.0 * radius, n_around=n_around)
+        # the assignment's construction: 20 vertices around, 10 bands per cap, one band along the
+        # cylinder, so both meshes share a triangulation (402 vertices, 800 faces)
+        v, f = meshgeo.capsule(radius, 1.0 - 2.0 * radius, n_around=20, n_along=1, n_cap=10)
         out.append(NamedMesh(f"sphero_cyl{i}", v, f,
-                             f"built-in capsule: radius {radius:.3g}, total length 1, "
-                             f"{n_around} vertices around ({len(v)} vertices)"))
+                             f"built-in capsule: radius {radius:.3g}, total length 1, 20 vertices "
+                             f"around, 10 bands per cap, one along the cylinder ({len(v)} vertices)"))
     return out

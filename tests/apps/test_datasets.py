@@ -70,6 +70,7 @@ def test_builtin_stand_ins():
     assert [m.name for m in men] == ["man1", "man2"]
     assert np.array_equal(men[0].f, men[1].f) and not np.allclose(men[0].v, men[1].v)
     cylinders = datasets.sphero_pair(quick=True)
+    assert np.array_equal(cylinders[0].f, cylinders[1].f) and cylinders[0].v.shape == (402, 3)
     for m, radius in zip(cylinders, datasets.SPHERO_RADII):
         assert meshgeo.is_watertight(m.f)
         assert np.ptp(m.v[:, 2]) == pytest.approx(1.0)  # total length 1, caps included
