@@ -199,41 +199,61 @@ def embedding_error(D, D_hat):
     return float(np.linalg.norm(arrays[0] - arrays[1]))
 
 
-def _sphere_stress(U, radius, D):
+_FLAT_LIMIT = 100.0  # a fitted radius beyond 100 max(D)/π means the data look flat, not spherical
+
+
+def _stress_and_gradient(x, D, radius):
+    """Stress of the points ``x / |x|`` (flattened (n, 3)) and its gradient in ``x``.
+
+    With ``radius=None`` the radius is the stress minimiser for the current angles (variable
+    projection; by the envelope theorem the gradient is the partial one). Returns
+    ``(stress, gradient, radius)``.
+    """
+    X = x.reshape(-1, 3)
+    norm = np.linalg.norm(X, axis=1, keepdims=True)
+    U = X / norm
     cosine = np.clip(U @ U.T, -1.0, 1.0)
     theta = np.arccos(cosine)
-    return 0.5 * np.sum((radius * theta - D) ** 2), theta, cosine
-
-
-def _best_radius(theta, D):
-    """Radius minimising ``sum (R θ - D)²`` for fixed angles: ``<θ, D> / <θ, θ>``."""
-    return float(np.sum(theta * D) / max(np.sum(theta * theta), np.finfo(float).tiny))
+    if radius is None:
+        radius = float(np.sum(theta * D) / max(np.sum(theta * theta), np.finfo(float).tiny))
+    residual = radius * theta - D
+    np.fill_diagonal(residual, 0.0)
+    stress = 0.5 * np.sum(residual * residual)
+    # d theta_ij / d u_i = -(u_j - cos θ_ij u_i) / sin θ_ij (a unit tangent vector): bounded even
+    # where sin θ -> 0, since the numerator vanishes with it.
+    weight = -radius * residual / np.maximum(np.sqrt(np.clip(1.0 - cosine**2, 0.0, None)), 1e-12)
+    np.fill_diagonal(weight, 0.0)
+    gradient_u = weight @ U  # S counts each pair once; u_i appears in (i, j) and (j, i): factor 2 * 1/2
+    gradient_u -= np.sum(gradient_u * U, axis=1, keepdims=True) * U  # tangent part (the rest cancels)
+    return stress, (gradient_u / norm).ravel(), radius
 
 
 def spherical_mds(
-    D, *, radius=None, max_iter=500, tol=1e-10, symmetry_rtol=SYMMETRY_RTOL, return_info=False
+    D, *, radius=None, max_iter=1000, tol=1e-12, symmetry_rtol=SYMMETRY_RTOL, return_info=False
 ):
     """Embed a distance matrix on a sphere: great-circle distances fit ``D`` in least squares.
 
     Minimises the stress ``S = 1/2 Σ_{i≠j} (R arccos(<u_i, u_j>) - D_ij)²`` over unit vectors
-    ``u_i`` (and over ``R`` unless given); the points are ``x_i = R u_i``.
+    ``u_i``; the points are ``x_i = R u_i``.
 
     Parameters
     ----------
     D : (n, n) array_like of float
         Distances, for example geodesic distances on a closed surface (checked as in
         :func:`classical_mds`); ``n >= 3``.
-    radius : float, optional
-        Fix the sphere radius ``R > 0``. By default ``R`` is optimised with the points (see Notes).
+    radius : None, float or "fit", optional
+        The sphere radius ``R``. ``None`` (default): ``R = max(D) / π``, so the largest distance
+        becomes half a great circle. A number: that radius. ``"fit"``: ``R`` optimised jointly
+        with the points (see Notes).
     max_iter : int, optional
-        Maximum number of gradient iterations.
+        Maximum number of L-BFGS iterations.
     tol : float, optional
-        Stop when one iteration lowers the stress by less than ``tol`` relatively.
+        Stop when an iteration lowers the stress by less than ``tol`` relatively.
     symmetry_rtol : float, optional
         See :data:`SYMMETRY_RTOL`.
     return_info : bool, optional
         Also return a dict: ``radius``, ``stress`` (final ``S``), ``relative_stress``
-        (``sqrt(2 S) / ||D||_F``), ``n_iter``, ``converged``.
+        (``sqrt(2 S) / ||D||_F``), ``n_iter``, ``converged``, ``message``.
 
     Returns
     -------
@@ -242,89 +262,93 @@ def spherical_mds(
     info : dict
         Only with ``return_info``.
 
+    Warns
+    -----
+    MeshWarning
+        With ``radius="fit"``, when the fitted radius exceeds ``100 max(D) / π``: the stress keeps
+        falling as the sphere flattens, so ``D`` is closer to Euclidean than spherical (the
+        configuration then approaches a small cap, much like :func:`classical_mds`).
+
     Notes
     -----
-    *Radius rule.* Without ``radius``, ``R`` starts at ``max(D) / π`` (the largest distance becomes
-    half a great circle) and is then refined jointly with the points: after every step ``R`` is set
-    to the stress minimiser for the current angles, ``R = <θ, D> / <θ, θ>`` (closed form), so the
-    returned ``R`` is a stationary point of the stress in ``R``.
+    *Radius rule.* The default ``R = max(D) / π`` is exact for data from a whole sphere with an
+    antipodal pair, and gives every input a well-spread spherical canonical form. With ``"fit"``,
+    ``R`` is at every step the stress minimiser for the current angles, ``R = <θ, D> / <θ, θ>``
+    (closed form), so the result is stationary in ``R`` and the points together; it recovers the
+    radius of spherical data without antipodal pairs, but diverges for data that are flatter than
+    a sphere (see Warns).
 
-    *Initialisation.* For points on a sphere of radius ``R``, ``<x_i, x_j> = R² cos(D_ij / R)``:
-    the three leading eigenvectors of that Gram matrix (no centring: the sphere's centre is the
-    origin) give the starting points, projected on the sphere. Exact for exact data and the right
-    ``R``.
+    *Initialisation.* On a sphere of radius ``R``, ``<x_i, x_j> = R² cos(D_ij / R)``: the three
+    leading eigenvectors of that Gram matrix (``R`` as above, ``max(D) / π`` for ``"fit"``; no
+    centring, the centre is the origin) give the start, projected on the sphere. It is exact for
+    exact data and the right ``R``.
 
-    *Iterations.* Riemannian gradient descent on the product of spheres, with Armijo backtracking;
-    the gradient of ``θ_ij`` along the sphere, ``-(u_j - cos θ_ij u_i) / sin θ_ij``, has unit
-    norm, so coincident or antipodal pairs cause no blow-up. Each iteration costs ``O(n²)`` time
-    and memory; a local minimum is found, as with every stress-based MDS.
+    *Iterations.* L-BFGS (scipy) on unnormalised coordinates ``x_i``, with ``u_i = x_i / |x_i|``
+    and the tangent gradient ``-(u_j - cos θ_ij u_i) / sin θ_ij`` of each angle, which has unit
+    norm, so coincident or antipodal pairs cause no blow-up. Each evaluation costs ``O(n²)`` time
+    and memory (a few ``n x n`` arrays); a local minimum is found, as with every stress-based MDS.
+
+    Examples
+    --------
+    >>> X = np.array([[1.0, 0, 0], [0, 1, 0], [-1, 0, 0], [0, 0, 1]])
+    >>> D = great_circle_distances(X)
+    >>> Y = spherical_mds(D)
+    >>> bool(np.allclose(great_circle_distances(Y), D, atol=1e-6))
+    True
     """
+    from scipy.optimize import minimize
+
     D = _as_distance_matrix(D, symmetry_rtol=symmetry_rtol)
     n = len(D)
     if n < 3:
         raise ValueError(f"`D` must describe at least 3 points for a spherical embedding; got {n}")
-    fixed_radius = radius is not None
-    if fixed_radius:
-        if isinstance(radius, bool) or not isinstance(radius, numbers.Real):
-            raise TypeError(f"`radius` must be a real number; got {type(radius).__name__}")
-        radius = float(radius)
-        if not (np.isfinite(radius) and radius > 0):
-            raise ValueError(f"`radius` must be > 0 and finite; got {radius}")
+    fit = isinstance(radius, str) and radius == "fit"
+    if radius is None or fit:
+        start_radius = D.max() / np.pi
+    elif isinstance(radius, bool) or not isinstance(radius, numbers.Real):
+        raise TypeError(f"`radius` must be None, a real number or 'fit'; got {radius!r}")
     else:
-        radius = D.max() / np.pi
-    for name, value, low in (("max_iter", max_iter, 0),):
-        if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < low:
-            raise ValueError(f"`{name}` must be an integer >= {low}; got {value!r}")
-    if not (isinstance(tol, numbers.Real) and tol >= 0):
+        start_radius = float(radius)
+        if not (np.isfinite(start_radius) and start_radius > 0):
+            raise ValueError(f"`radius` must be > 0 and finite; got {start_radius}")
+    if isinstance(max_iter, bool) or not isinstance(max_iter, numbers.Integral) or max_iter < 0:
+        raise ValueError(f"`max_iter` must be an integer >= 0; got {max_iter!r}")
+    if isinstance(tol, bool) or not isinstance(tol, numbers.Real) or not tol >= 0:
         raise ValueError(f"`tol` must be a real number >= 0; got {tol!r}")
 
-    gram = np.cos(np.minimum(D / radius, np.pi))
+    gram = np.cos(np.minimum(D / start_radius, np.pi))
     values, vectors = _top_eigenpairs(gram, 3)
     U = vectors * np.sqrt(np.clip(values, 1e-12 * max(values[0], 1e-300), None))
     U /= np.linalg.norm(U, axis=1, keepdims=True)
 
-    stress, theta, cosine = _sphere_stress(U, radius, D)
-    if not fixed_radius:
-        radius = _best_radius(theta, D)
-        stress, theta, cosine = _sphere_stress(U, radius, D)
-    step, converged, iteration = 1.0, False, 0
-    for iteration in range(1, max_iter + 1):
-        sine = np.sqrt(np.clip(1.0 - cosine**2, 0.0, None))
-        weight = -radius * (radius * theta - D) / np.maximum(sine, 1e-12)
-        np.fill_diagonal(weight, 0.0)
-        # dS/du_i along the sphere = Σ_j w_ij (u_j - cos θ_ij u_i); S counts each pair once.
-        gradient = weight @ U - np.sum(weight * cosine, axis=1)[:, None] * U
-        squared_norm = np.sum(gradient**2)
-        if squared_norm == 0:
-            converged = True
-            break
-        step *= 2.0
-        while True:
-            trial = U - step * gradient
-            trial /= np.linalg.norm(trial, axis=1, keepdims=True)
-            trial_stress, trial_theta, trial_cosine = _sphere_stress(trial, radius, D)
-            if trial_stress <= stress - 1e-4 * step * squared_norm or step < 1e-20:
-                break
-            step *= 0.5
-        if trial_stress >= stress:  # no descent at the smallest step: stationary to rounding
-            converged = True
-            break
-        U, theta, cosine = trial, trial_theta, trial_cosine
-        previous, stress = stress, trial_stress
-        if not fixed_radius:
-            radius = _best_radius(theta, D)
-            stress = _sphere_stress(U, radius, D)[0]
-        if previous - stress <= tol * previous:
-            converged = True
-            break
-    X = radius * U
+    fixed = None if fit else start_radius
+    result = minimize(
+        lambda x: _stress_and_gradient(x, D, fixed)[:2],
+        U.ravel(),
+        jac=True,
+        method="L-BFGS-B",
+        options={"maxiter": int(max_iter), "ftol": float(tol), "gtol": 0.0},
+    )
+    U = result.x.reshape(n, 3)
+    U /= np.linalg.norm(U, axis=1, keepdims=True)
+    stress, _, final_radius = _stress_and_gradient(U.ravel(), D, fixed)
+    final_radius = float(final_radius)
+    if fit and final_radius > _FLAT_LIMIT * start_radius:
+        warnings.warn(
+            f"spherical_mds: the fitted radius {final_radius:.4g} exceeds {_FLAT_LIMIT:g} max(D)/π; "
+            "the stress falls as the sphere flattens, so D is closer to flat than spherical",
+            MeshWarning,
+            stacklevel=2,
+        )
+    X = final_radius * U
     if return_info:
         info = {
-            "radius": radius,
+            "radius": final_radius,
             "stress": float(stress),
             "relative_stress": float(np.sqrt(2 * stress) / np.linalg.norm(D)),
-            "n_iter": iteration,
-            "converged": converged,
+            "n_iter": int(result.nit),
+            "converged": bool(result.success),
+            "message": str(result.message),
         }
         return X, info
     return X

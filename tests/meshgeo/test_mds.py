@@ -132,17 +132,17 @@ def test_great_circle_distances_by_hand():
         great_circle_distances(np.zeros((3, 2)))
 
 
-# The stress descent stops when a step gains less than tol = 1e-10 relatively: distances then
-# match to ~1e-5 relative or better (stress ~ error²). 1e-5 is the bound asserted.
+# L-BFGS stops when an iteration gains less than tol = 1e-12 of the stress: distances then match
+# to ~1e-6 relative or better (stress ~ error²). 1e-5 is the bound asserted.
 SPHERE_RTOL = 1e-5
 
 
 @pytest.mark.parametrize("hemisphere", [False, True], ids=["sphere", "hemisphere"])
-def test_spherical_mds_recovers_points_and_radius(rng, hemisphere):
+def test_spherical_mds_fit_recovers_points_and_radius(rng, hemisphere):
     radius = 2.0
     points = random_sphere_points(rng, 80, radius, hemisphere)
     D = great_circle_distances(points)
-    X, info = spherical_mds(D, return_info=True)
+    X, info = spherical_mds(D, radius="fit", return_info=True)
     assert X.shape == (80, 3)
     assert info["radius"] == pytest.approx(radius, rel=SPHERE_RTOL)
     np.testing.assert_allclose(np.linalg.norm(X, axis=1), info["radius"], rtol=1e-12)
@@ -152,16 +152,27 @@ def test_spherical_mds_recovers_points_and_radius(rng, hemisphere):
     np.testing.assert_allclose(X @ rotation, points, atol=radius * 10 * SPHERE_RTOL)
 
 
-def test_spherical_mds_on_icosphere_vertices_and_fixed_radius():
+def test_spherical_mds_default_radius_rule():
+    # Icosphere vertices come in antipodal pairs: max(D) = π R, so the default R = max(D)/π is exact.
     v, _ = icosphere(2, radius=3.0)
     D = great_circle_distances(v)
     X, info = spherical_mds(D, return_info=True)
+    assert info["radius"] == D.max() / np.pi == pytest.approx(3.0, rel=1e-12)
     assert info["converged"] and info["relative_stress"] < SPHERE_RTOL
-    assert info["radius"] == pytest.approx(3.0, rel=SPHERE_RTOL)
-    # A fixed radius is kept exactly, even a wrong one (the fit is then worse).
+    np.testing.assert_allclose(np.linalg.norm(X, axis=1), D.max() / np.pi, rtol=1e-12)
+    # Without an antipodal pair the rule underestimates R, and the fit is only approximate.
+    half = v[v[:, 2] > 0.5]
+    D_half = great_circle_distances(half)
+    X, info = spherical_mds(D_half, return_info=True)
+    assert info["radius"] == pytest.approx(D_half.max() / np.pi) and info["radius"] < 3.0
+
+
+def test_spherical_mds_fixed_radius_is_kept():
+    v, _ = icosphere(2, radius=3.0)
+    D = great_circle_distances(v)
     X = spherical_mds(D, radius=3.0)
     np.testing.assert_allclose(np.linalg.norm(X, axis=1), 3.0, rtol=1e-12)
-    X, info = spherical_mds(D, radius=5.0, return_info=True)
+    X, info = spherical_mds(D, radius=5.0, return_info=True)  # a wrong radius: kept, worse fit
     np.testing.assert_allclose(np.linalg.norm(X, axis=1), 5.0, rtol=1e-12)
     assert info["relative_stress"] > 0.05
 
@@ -171,10 +182,16 @@ def test_spherical_mds_noisy_distances(rng):
     D = great_circle_distances(points)
     noise = 1 + 0.01 * rng.standard_normal(D.shape)
     noisy = D * (noise + noise.T) / 2
-    X, info = spherical_mds(noisy, return_info=True)
+    X, info = spherical_mds(noisy, radius="fit", return_info=True)
     # 1 % multiplicative noise: the fit cannot beat the noise, and must not be much worse.
     assert info["relative_stress"] < 0.01
     assert embedding_error(D, great_circle_distances(X)) / np.linalg.norm(D) < 0.01
+
+
+def test_spherical_mds_fit_on_flat_data_warns(rng):
+    points = np.c_[rng.uniform(size=(40, 2)), np.zeros(40)]
+    with pytest.warns(MeshWarning, match="closer to flat than spherical"):
+        spherical_mds(euclidean(points), radius="fit")
 
 
 @pytest.mark.parametrize(
@@ -182,7 +199,8 @@ def test_spherical_mds_noisy_distances(rng):
     [
         ({"radius": 0.0}, ValueError, "`radius` must be > 0 and finite"),
         ({"radius": np.nan}, ValueError, "`radius` must be > 0 and finite"),
-        ({"radius": "1"}, TypeError, "`radius` must be a real number"),
+        ({"radius": "1"}, TypeError, "`radius` must be None, a real number or 'fit'"),
+        ({"radius": True}, TypeError, "`radius` must be None, a real number or 'fit'"),
         ({"max_iter": -1}, ValueError, "`max_iter` must be an integer >= 0"),
         ({"max_iter": 1.5}, ValueError, "`max_iter` must be an integer >= 0"),
         ({"tol": -1.0}, ValueError, "`tol` must be a real number >= 0"),
