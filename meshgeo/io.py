@@ -82,15 +82,21 @@ def _read_off(path, data):
         )
     if len(head) > 1 and head[1].upper() == "BINARY":
         raise MeshFileError(f"{path}: binary OFF is not supported")
-    counts, body = (head[1:], lines[1:]) if len(head) > 1 else (lines[1].split() if len(lines) > 1 else [], lines[2:])
+    if len(head) > 1:  # 'OFF n m e' on one line
+        counts, body = head[1:], lines[1:]
+    else:
+        counts, body = (lines[1].split() if len(lines) > 1 else []), lines[2:]
     try:
         n_vertices, n_faces = int(counts[0]), int(counts[1])
     except (IndexError, ValueError):
         raise MeshFileError(
-            f"{path}: expected '<vertices> <faces> <edges>' after the OFF keyword; found {' '.join(counts)!r}"
+            f"{path}: expected '<vertices> <faces> <edges>' after the OFF keyword; "
+            f"found {' '.join(counts)!r}"
         ) from None
     if n_vertices < 0 or n_faces < 0:
-        raise MeshFileError(f"{path}: negative counts in the header ({n_vertices} vertices, {n_faces} faces)")
+        raise MeshFileError(
+            f"{path}: negative counts in the header ({n_vertices} vertices, {n_faces} faces)"
+        )
     if len(body) < n_vertices + n_faces:
         raise MeshFileError(
             f"{path}: the header announces {n_vertices} vertices and {n_faces} faces, "
@@ -207,7 +213,8 @@ def _validated(path, points, faces):
     bad = ~np.isfinite(v).all(axis=1)
     if bad.any():
         raise MeshFileError(
-            f"{path}: {int(bad.sum())} vertices have NaN or inf coordinates (first: vertex {int(np.argmax(bad))})"
+            f"{path}: {int(bad.sum())} vertices have NaN or inf coordinates "
+            f"(first: vertex {int(np.argmax(bad))})"
         )
     f = np.ascontiguousarray(faces, dtype=np.int64)
     lo, hi = int(f.min()), int(f.max())

@@ -166,7 +166,7 @@ def _corner_fans(faces):
 
 
 def _fans_per_vertex(faces):
-    """Number of fans at every vertex ``0 .. faces.max()`` (0 if unreferenced), ignoring degenerate faces."""
+    """Number of fans at every vertex ``0 .. faces.max()`` (0 if unused); degenerate faces ignored."""
     f = _as_faces_any(faces)
     n = int(f.max()) + 1
     proper = np.delete(f, degenerate_faces(f), axis=0)

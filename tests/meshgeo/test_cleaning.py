@@ -142,7 +142,10 @@ def test_report_summary():
 def test_man1_cleaned():
     v, f = read_mesh_quietly("man1.ply")
     defects = find_defects(v, f)
-    assert (len(defects.duplicated_faces), len(defects.non_manifold_edges), len(defects.unreferenced_vertices)) == (5, 6, 1)
+    counts = defects.counts()
+    assert counts["duplicated_faces"] == 5
+    assert counts["non_manifold_edges"] == 6
+    assert counts["unreferenced_vertices"] == 1
     assert len(defects.non_manifold_vertices) == 0 and len(defects.degenerate_faces) == 0
     v1, f1, _, report = clean_quietly(v, f)
     assert report.duplicated_faces == 5 and report.unreferenced_vertices == 1 and len(f1) == 987

@@ -69,7 +69,10 @@ def test_faust_off_and_binary_ply_agree():
 
 @pytest.mark.parametrize(
     ("name", "kwargs"),
-    [("mesh.ply", {}), ("mesh.ply", {"binary": False}), ("mesh.off", {}), ("mesh.obj", {}), ("MESH.PLY", {})],
+    [
+        ("mesh.ply", {}), ("mesh.ply", {"binary": False}), ("mesh.off", {}), ("mesh.obj", {}),
+        ("MESH.PLY", {}),
+    ],
 )
 def test_round_trip_is_exact(tmp_path, name, kwargs):
     v, f = icosphere(1, radius=1.7)
@@ -168,7 +171,11 @@ def test_obj_with_texture_and_normal_indices(tmp_path):
 @pytest.mark.parametrize(
     ("name", "text", "match"),
     [
-        ("quad.ply", HEADER.format(nv=4, nf=1) + SQUARE_POINTS + "4 0 1 3 2\n", "only triangle meshes.*1 quad"),
+        (
+            "quad.ply",
+            HEADER.format(nv=4, nf=1) + SQUARE_POINTS + "4 0 1 3 2\n",
+            "only triangle meshes.*1 quad",
+        ),
         (
             "mixed.ply",
             HEADER.format(nv=4, nf=2) + SQUARE_POINTS + "4 0 1 3 2\n3 0 1 2\n",
@@ -180,12 +187,16 @@ def test_obj_with_texture_and_normal_indices(tmp_path):
         ("points.obj", "v 0 0 0\nv 1 0 0\n", "the mesh has no vertices|the mesh has no triangles"),
         ("empty.ply", "", "the file is empty"),
         ("blank.off", "\n\n  \n", "the file is empty"),
-        ("nan.ply", HEADER.format(nv=3, nf=1) + "0 0 0\nnan 0 0\n0 1 0\n3 0 1 2\n", "1 vertices have NaN or inf"),
+        (
+            "nan.ply",
+            HEADER.format(nv=3, nf=1) + "0 0 0\nnan 0 0\n0 1 0\n3 0 1 2\n",
+            "1 vertices have NaN or inf",
+        ),
         ("inf.off", "OFF\n3 1 0\n0 0 0\ninf 0 0\n0 1 0\n3 0 1 2\n", "NaN or inf coordinates"),
         ("range.ply", HEADER.format(nv=3, nf=1) + "0 0 0\n1 0 0\n0 1 0\n3 0 1 5\n", r"indices in \[0, 5\]"),
         ("range.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 -1\n", r"indices in \[-1, 1\]"),
         ("zero.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n", r"indices in \[-1, 1\]"),  # OBJ is 1-based
-        ("shortv.off", "OFF\n3 1 0\n0 0\n1 0 0 5\n0 1 0\n3 0 1 2\n", "vertex 0 has fewer than 3 coordinates"),
+        ("shortv.off", "OFF\n3 1 0\n0 0\n1 0 0 5\n0 1 0\n3 0 1 2\n", "vertex 0 has fewer than 3"),
         ("shortf.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1\n", "face 0 has fewer than 3 indices"),
         ("word.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 x\n3 0 1 2\n", "bad vertex line"),
         ("neg.off", "OFF\n-3 1 0\n", "negative counts in the header"),

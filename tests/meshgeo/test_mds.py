@@ -7,7 +7,14 @@ from hypothesis import strategies as st
 from scipy.linalg import orthogonal_procrustes
 from scipy.spatial.distance import cdist
 
-from meshgeo import MeshWarning, classical_mds, embedding_error, great_circle_distances, icosphere, spherical_mds
+from meshgeo import (
+    MeshWarning,
+    classical_mds,
+    embedding_error,
+    great_circle_distances,
+    icosphere,
+    spherical_mds,
+)
 
 
 def euclidean(X):
@@ -125,9 +132,9 @@ def test_embedding_error_by_hand_and_errors():
 
 def test_great_circle_distances_by_hand():
     X = 2.0 * np.array([[1.0, 0, 0], [0, 1, 0], [-1, 0, 0]])
-    np.testing.assert_allclose(
-        great_circle_distances(X), 2.0 * np.array([[0, np.pi / 2, np.pi], [np.pi / 2, 0, np.pi / 2], [np.pi, np.pi / 2, 0]])
-    )
+    quarter, half = np.pi / 2, np.pi
+    expected = 2.0 * np.array([[0, quarter, half], [quarter, 0, quarter], [half, quarter, 0]])
+    np.testing.assert_allclose(great_circle_distances(X), expected)
     with pytest.raises(ValueError, match=r"`X` must have shape \(n, 3\)"):
         great_circle_distances(np.zeros((3, 2)))
 

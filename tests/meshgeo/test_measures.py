@@ -78,7 +78,10 @@ def test_zero_area_face_gives_zero_normal_not_nan():
 # Float64 sums of a few thousand angles: error ~1e-13; 1e-9 leaves room without hiding a bug.
 @pytest.mark.parametrize(
     ("mesh", "chi"),
-    [(icosphere(3), 2), (torus(3.0, 1.0, 30, 15), 0), (capsule(1.0, 2.0), 2), (grid_mesh(7, jitter=0.2, seed=1), 1)],
+    [
+        (icosphere(3), 2), (torus(3.0, 1.0, 30, 15), 0), (capsule(1.0, 2.0), 2),
+        (grid_mesh(7, jitter=0.2, seed=1), 1),
+    ],
     ids=["icosphere", "torus", "capsule", "grid"],
 )
 def test_gauss_bonnet_and_area_partition(mesh, chi):
