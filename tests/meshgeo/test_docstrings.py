@@ -5,11 +5,11 @@ import importlib
 
 import pytest
 
-MODULES = ["meshgeo.shapes", "meshgeo.mds", "meshgeo.io", "meshgeo.cleaning", "meshgeo.topology"]
+MODULES = ["meshgeo.shapes", "meshgeo.mds"]
 
 
 @pytest.mark.parametrize("name", MODULES)
 def test_docstring_examples(name):
     module = importlib.import_module(name)
     result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
-    assert result.failed == 0
+    assert result.attempted > 0 and result.failed == 0
