@@ -42,15 +42,18 @@ def mesh_figure(n_rows, n_cols, *, panel=(2.3, 3.0), colorbar_width=0.0):
     return fig, axes
 
 
-def equal_aspect(ax, points, *, margin=0.02):
-    """Limits and box aspect from the data ranges of plotted ``points`` (n, 3): no squashing."""
+def equal_aspect(ax, points, *, margin=0.02, zoom=1.1):
+    """Limits and box aspect from the data ranges of plotted ``points`` (n, 3): no squashing.
+
+    ``zoom`` enlarges the box inside its panel (matplotlib leaves wide margins around 3-D axes).
+    """
     lo, hi = points.min(axis=0), points.max(axis=0)
     span = np.maximum(hi - lo, 1e-12 * max(1.0, np.abs(points).max()))
     pad = margin * span.max()
     ax.set_xlim(lo[0] - pad, hi[0] + pad)
     ax.set_ylim(lo[1] - pad, hi[1] + pad)
     ax.set_zlim(lo[2] - pad, hi[2] + pad)
-    ax.set_box_aspect(span + 2 * pad)
+    ax.set_box_aspect(span + 2 * pad, zoom=zoom)
 
 
 def _camera(elev, azim):
@@ -101,6 +104,8 @@ def plot_mesh(ax, v, f, values=None, *, cmap="viridis", norm=None, color="#c8c8c
         rgba[:, :3] *= (0.35 + 0.65 * light)[:, None]
     collection = Poly3DCollection(tri, facecolors=rgba, edgecolors="none", linewidths=0.0)
     ax.add_collection3d(collection)
+    ax.computed_zorder = False  # the mesh stays behind points drawn later (see plot_points)
+    collection.set_zorder(1)
     equal_aspect(ax, p)
     ax.view_init(elev=elev, azim=azim)
     if axis_off:
@@ -112,12 +117,21 @@ def plot_mesh(ax, v, f, values=None, *, cmap="viridis", norm=None, color="#c8c8c
     return cm.ScalarMappable(norm=norm, cmap=cmap)
 
 
-def plot_points(ax, points, *, up="y", size=6.0, color="#d62728", **style):
-    """Scatter world ``points`` (k, 3) on a 3-D axis drawn by :func:`plot_mesh`."""
+def plot_points(ax, points, *, up="y", size=6.0, color="#d62728", normals=None, view=None,
+                **style):
+    """Scatter world ``points`` (k, 3) over a mesh drawn by :func:`plot_mesh`.
+
+    The points are drawn on top of the mesh; with ``normals`` (k, 3) (the vertex normals of the
+    sampled vertices) those facing away from the camera are left out, so points on the far side
+    do not show through. Occlusion by other parts of the mesh is not resolved.
+    """
     p = to_plot(points, up)
+    if normals is not None:
+        elev, azim = view if view is not None else _VIEWS[up]
+        p = p[to_plot(normals, up) @ _camera(elev, azim) > 0]
     style.setdefault("depthshade", False)
     return ax.scatter(p[:, 0], p[:, 1], p[:, 2], s=size, c=color, edgecolors="black",
-                      linewidths=0.2, **style)
+                      linewidths=0.2, zorder=5, **style)
 
 
 def colorbar(fig, mappable, axes, *, label=None, shrink=0.7, **kwargs):

@@ -52,8 +52,8 @@ def principal_spreads(X):
     return np.sqrt(np.linalg.eigvalsh(centred.T @ centred / len(X))[::-1])
 
 
-#: Gradient iterations of the free-radius spherical MDS probe (it does not converge: see `embed`).
-FREE_RADIUS_ITERATIONS = 100
+#: Iterations of the free-radius spherical MDS probe (it need not converge: see `embed`).
+FREE_RADIUS_ITERATIONS = 60
 
 
 def embed(D, *, probe=True):
@@ -67,9 +67,13 @@ def embed(D, *, probe=True):
     """
     X, eig = meshgeo.classical_mds(D, 3, return_eigenvalues=True)
     S, info = meshgeo.spherical_mds(D, radius=float(D.max()) / np.pi, return_info=True)
+    info = {k: info[k] for k in ("radius", "relative_stress", "n_iter", "converged")}
     if probe:
-        _, free = meshgeo.spherical_mds(D, max_iter=FREE_RADIUS_ITERATIONS, return_info=True)
-        info = dict(info, free_radius=free["radius"], free_relative_stress=free["relative_stress"],
+        with warnings.catch_warnings():  # the flattening warning is expected: it is the finding
+            warnings.simplefilter("ignore", meshgeo.MeshWarning)
+            _, free = meshgeo.spherical_mds(D, radius="fit", max_iter=FREE_RADIUS_ITERATIONS,
+                                            return_info=True)
+        info.update(free_radius=free["radius"], free_relative_stress=free["relative_stress"],
                     free_converged=free["converged"], free_iterations=free["n_iter"])
     return {"classical": (X, {"eigenvalues": eig}), "spherical": (S, info)}
 
@@ -81,7 +85,7 @@ def cached_embed(D, cache_dir, label, *, probe=True):
     from apps._io import cache_key, cached_arrays
 
     key = cache_key(D=hashlib.sha256(np.ascontiguousarray(D).tobytes()).hexdigest()[:24],
-                    version=1, free_iterations=FREE_RADIUS_ITERATIONS if probe else 0)
+                    version=2, free_iterations=FREE_RADIUS_ITERATIONS if probe else 0)
 
     def compute():
         e = embed(D, probe=probe)
