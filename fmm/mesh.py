@@ -13,9 +13,11 @@ import numpy as np
 
 from meshgeo import MeshWarning, as_mesh, as_vertex_field, as_vertex_indices
 
-from ._mesh_kernels import build_update_table, count_degenerate_faces, heap_capacity, march
+from ._mesh_kernels import build_update_table, count_degenerate_faces, march
 
 # Stencil name -> split the acute corners whose cosine is below this (see _mesh_kernels).
+# One-base virtual-source updates: 0 none, 1 through the triangles of obtuse corners, 2 all.
+CARRY = 1
 STENCILS = {"compact": 0.0, "wide": 2.0}
 
 
@@ -91,7 +93,7 @@ class MeshMarcher:
         self.n_vertices = len(v)
         self.n_faces = len(f)
         self.stencil = stencil
-        self._table, self.n_split = build_update_table(v, f, STENCILS[stencil])
+        self._table, self.n_split = build_update_table(v, f, STENCILS[stencil], CARRY)
 
     def _check_sources(self, sources, name="sources"):
         return as_vertex_indices(sources, self.n_vertices, name)
@@ -134,12 +136,8 @@ class MeshMarcher:
         cost, weighted = self._check_cost(cost)
         max_distance = _max_distance(max_distance)
         stop_at = np.empty(0, np.int64) if stop_at is None else self._check_sources(stop_at, "stop_at")
-        capacity = heap_capacity(self._table, len(sources))
         dist = np.full(n, np.inf)
-        march(
-            self._table, cost, weighted, sources, max_distance, stop_at, np.empty(0), dist,
-            np.zeros(n, np.bool_), np.empty(capacity), np.empty(capacity, np.int64),
-        )
+        march(self._table, cost, weighted, sources, max_distance, stop_at, np.empty(0), dist)
         return dist
 
 
