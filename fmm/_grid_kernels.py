@@ -1,0 +1,419 @@
+"""numba kernels of the grid fast marching (private; ``fmm.grid`` checks the input).
+
+Array conventions. The grid is padded with a ``PAD = 2``-cell border whose cost is ``inf`` (a wall)
+and raveled, so a cell's neighbours are at ``x - width``, ``x + width``, ``x - 1``, ``x + 1`` and the
+inner loop needs no bounds checks. Each cell is one 16-byte record ``D[x] = (state, cost)``, so
+that checking a neighbour touches one cache line instead of several (measured: 1.9x faster than
+separate arrays on a 1000² grid, and the gap grows with the grid). ``state`` is the accepted
+time ``T >= 0``; for a cell not yet accepted it is negative: ``FAR = -inf``, or ``-(slot + 1)``
+while the cell is queued at heap slot ``slot``. An update reads ``T`` of a neighbour as ``state``
+if ``state >= 0`` else ``inf``, so an accepted upwind cell is one with a finite time. Both second
+neighbours ``x -+ 2 * offset`` are read before the upwind side is known (independent loads
+instead of a load that waits on a comparison: measured 1.3x faster at order 2); the two-cell
+border keeps them inside the array.
+
+Heap. An indexed 4-ary min-heap with decrease-key, specialised from ``fmm._heap`` (binary): keys
+beside nodes in two small arrays that stay in cache (the front is short), the slot of a queued
+cell in its record's state rather than in a separate ``position`` array, and four children per node,
+which halves the depth of the sift-down that dominates the march (measured 1.6x faster than the
+binary heap with a separate position array).
+"""
+
+import numpy as np
+from numba import njit
+
+INF = np.inf
+#: columns of the per-cell record ``D``: state (accepted time, or FAR, or -(heap slot + 1)), cost
+STATE, COST = 0, 1
+FAR = -np.inf
+#: width of the wall border around the grid
+PAD = 2
+ONE_THIRD = 1.0 / 3.0
+
+
+# ----------------------------------------------------------------------------------------- heap
+@njit(cache=True, nogil=True)
+def _grow(keys, nodes):
+    """Double the heap capacity, keeping its content."""
+    capacity = 2 * keys.size
+    new_keys = np.full(capacity, INF)
+    new_nodes = np.full(capacity, -1, dtype=np.int64)
+    new_keys[: keys.size] = keys
+    new_nodes[: nodes.size] = nodes
+    return new_keys, new_nodes
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _heap_push(keys, nodes, D, size, node, key):
+    """Insert ``node`` with ``key`` or lower its key; a key not lower is ignored. Returns size.
+
+    The caller guarantees ``size < keys.size`` and that ``node`` is not accepted.
+    """
+    state = D[node, STATE]
+    if state == FAR:
+        slot = size
+        size += 1
+    else:
+        slot = np.int64(-state) - 1
+        if keys[slot] <= key:
+            return size
+    while slot > 0:
+        parent = (slot - 1) >> 2
+        parent_key = keys[parent]
+        if parent_key <= key:
+            break
+        keys[slot] = parent_key
+        moved = nodes[parent]
+        nodes[slot] = moved
+        D[moved, STATE] = -(slot + 1.0)
+        slot = parent
+    keys[slot] = key
+    nodes[slot] = node
+    D[node, STATE] = -(slot + 1.0)
+    return size
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _heap_pop_root(keys, nodes, D, size):
+    """Remove the root (the caller has read it and sets its state) from a heap of ``size`` > 0."""
+    size -= 1
+    if size == 0:
+        return size
+    last_key = keys[size]
+    last_node = nodes[size]
+    slot = 0
+    while True:
+        child = 4 * slot + 1
+        if child >= size:
+            break
+        best = child
+        best_key = keys[child]
+        for other in range(child + 1, min(child + 4, size)):
+            if keys[other] < best_key:
+                best_key = keys[other]
+                best = other
+        if best_key >= last_key:
+            break
+        keys[slot] = best_key
+        moved = nodes[best]
+        nodes[slot] = moved
+        D[moved, STATE] = -(slot + 1.0)
+        slot = best
+    keys[slot] = last_key
+    nodes[slot] = last_node
+    D[last_node, STATE] = -(slot + 1.0)
+    return size
+
+
+# ---------------------------------------------------------------------------------- local updates
+@njit(cache=True, nogil=True, inline="always")
+def _time(D, x):
+    """Accepted time of ``x``, ``inf`` when not accepted."""
+    state = D[x, STATE]
+    return state if state >= 0.0 else INF
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _update_first_order(D, x, width, inv_h0_sq, inv_h1_sq, h0, h1, half_inv_a):
+    """First-order upwind value at ``x`` from its accepted neighbours.
+
+    eikonalfm's update (``Marcher::solve_quadratic``, order 1): the quadratic over both axes, and
+    on a negative discriminant the one-axis value of the smaller neighbour. The one-axis value is
+    written ``t + f h`` rather than through the quadratic formula (equal up to its cancellation).
+    """
+    t0 = min(_time(D, x - width), _time(D, x + width))
+    t1 = min(_time(D, x - 1), _time(D, x + 1))
+    f = D[x, COST]
+    if t0 < INF and t1 < INF:
+        b = -2.0 * inv_h0_sq * t0 - 2.0 * inv_h1_sq * t1
+        c = inv_h0_sq * t0 * t0 + inv_h1_sq * t1 * t1 - f * f
+        disc = b * b - 4.0 * (inv_h0_sq + inv_h1_sq) * c
+        if disc >= 0.0:
+            return (-b + np.sqrt(disc)) * half_inv_a
+        if t0 > t1:
+            return t1 + f * h1
+        return t0 + f * h0
+    if t0 < INF:
+        return t0 + f * h0
+    return t1 + f * h1
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _solve_two_axes(alpha0, beta0, alpha1, beta1, inv_a, f_sq):
+    """Root of ``alpha0 (t - beta0)^2 + alpha1 (t - beta1)^2 = f^2`` with ``t >= max(beta)``.
+
+    ``inv_a = 1 / (alpha0 + alpha1)``. Shifted by ``min(beta)`` against cancellation; returns
+    ``inf`` when no upwind root exists (negative discriminant or a root below ``max(beta)``).
+    """
+    low = min(beta0, beta1)
+    d0 = beta0 - low
+    d1 = beta1 - low
+    half_b = alpha0 * d0 + alpha1 * d1
+    c = alpha0 * d0 * d0 + alpha1 * d1 * d1 - f_sq
+    disc = half_b * half_b - (alpha0 + alpha1) * c
+    if disc < 0.0:
+        return INF
+    u = (half_b + np.sqrt(disc)) * inv_a
+    if u < max(d0, d1):
+        return INF
+    return low + u
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _upwind_axis(D, x, offset):
+    """Upwind data along one axis: (t1, beta, second, step).
+
+    ``t1`` is the smaller accepted neighbour (``inf`` if none; then the rest is meaningless), at
+    ``x + step``. With an accepted second neighbour ``t2 <= t1`` beyond it (``second``) the one-sided second-order stencil
+    ``(3 t - 4 t1 + t2) / 2h = 3/2 (t - beta) / h`` applies with ``beta = (4 t1 - t2) / 3``; else
+    the first-order one ``(t - t1) / h``, ``beta = t1``.
+    """
+    back = _time(D, x - offset)
+    front = _time(D, x + offset)
+    back2 = _time(D, x - 2 * offset)
+    front2 = _time(D, x + 2 * offset)
+    use_back = back <= front
+    t1 = back if use_back else front
+    t2 = back2 if use_back else front2
+    step = -offset if use_back else offset
+    second = t2 <= t1
+    beta = (4.0 * t1 - t2) * ONE_THIRD if second else t1
+    return t1, beta, second, step
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _update_second_order(D, x, f, width, h0, h1, axis_consts):
+    """Second-order upwind value at ``x`` (cost ``f``), falling back to first order, never NaN.
+
+    Tries both axes at their best available order, then both axes at first order, then the
+    smaller one-axis value (always defined). ``axis_consts`` is :func:`axis_constants`.
+    """
+    t0, beta0, second0, _ = _upwind_axis(D, x, width)
+    t1, beta1, second1, _ = _upwind_axis(D, x, 1)
+    if t0 < INF and t1 < INF:
+        f_sq = f * f
+        combo = 2 * second0 + second1
+        value = _solve_two_axes(axis_consts[0, 2 * second0], beta0, axis_consts[1, 2 * second1],
+                                beta1, axis_consts[2, combo], f_sq)
+        if value < INF:
+            return value
+        if combo:
+            value = _solve_two_axes(axis_consts[0, 0], t0, axis_consts[1, 0], t1, axis_consts[2, 0],
+                                    f_sq)
+            if value < INF:
+                return value
+    value = INF
+    if t0 < INF:
+        value = beta0 + f * axis_consts[0, 1 + 2 * second0]
+    if t1 < INF:
+        value = min(value, beta1 + f * axis_consts[1, 1 + 2 * second1])
+    return value
+
+
+def axis_constants(h0, h1):
+    """(3, 4) table: per axis ``[1/h^2, h, (3/2)^2/h^2, (2/3) h]``; row 2: ``1/(alpha0 + alpha1)``
+    for the order combinations (first, first), (first, second), (second, first), (second, second).
+    """
+    table = np.zeros((3, 4))
+    for axis, h in enumerate((h0, h1)):
+        table[axis] = (1.0 / h**2, h, 2.25 / h**2, h / 1.5)
+    for combo in range(4):
+        table[2, combo] = 1.0 / (table[0, 2 * (combo >> 1)] + table[1, 2 * (combo & 1)])
+    return table
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _reference_time(x, width, src_row, src_col, c0, h0, h1):
+    """``T0 = c0 |x - source|`` (physical units) and the physical row and column offsets."""
+    dr = (x // width - src_row) * h0
+    dc = (x % width - src_col) * h1
+    return c0 * np.sqrt(dr * dr + dc * dc), dr, dc
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _factored_axis(D, x, offset, width, src_row, src_col, c0, h0, h1):
+    """Upwind data along one axis for ``u = T - T0``: (available, beta_u, k, sign).
+
+    The upwind neighbour is chosen on ``T`` as in :func:`_upwind_axis`; ``sign`` is +1 for a
+    backward neighbour (derivative ``+k (u - beta) / h``) and -1 for a forward one.
+    """
+    t1, _, second, step = _upwind_axis(D, x, offset)
+    if t1 == INF:
+        return False, 0.0, 1.0, 1.0
+    sign = 1.0 if step < 0 else -1.0
+    n1 = x + step
+    u1 = t1 - _reference_time(n1, width, src_row, src_col, c0, h0, h1)[0]
+    if second:
+        n2 = n1 + step
+        u2 = _time(D, n2) - _reference_time(n2, width, src_row, src_col, c0, h0, h1)[0]
+        return True, (4.0 * u1 - u2) / 3.0, 1.5, sign
+    return True, u1, 1.0, sign
+
+
+@njit(cache=True, nogil=True)
+def _update_factored(D, x, f, width, h0, h1, src_row, src_col, c0, axis_consts):
+    """Second-order update of the additively factored unknown ``u = T - c0 |x - source|``.
+
+    ``|grad T0 + grad u| = f`` with ``grad T0 = p`` exact: along an axis with upwind data the
+    derivative is ``p_d + sign * k (u - beta) / h``, i.e. the plain update with
+    ``beta' = beta - sign * h * p_d / k``; an axis without upwind data keeps ``grad u = 0`` there,
+    so it contributes ``p_d^2``. Falls back to the plain second-order update when the factored
+    quadratic has no upwind root. A constant cost ``c0`` gives ``u = 0`` exactly.
+    """
+    t0_ref, dr, dc = _reference_time(x, width, src_row, src_col, c0, h0, h1)
+    r = t0_ref / c0
+    p0 = c0 * dr / r
+    p1 = c0 * dc / r
+    ok0, beta0, k0, s0 = _factored_axis(D, x, width, width, src_row, src_col, c0, h0, h1)
+    ok1, beta1, k1, s1 = _factored_axis(D, x, 1, width, src_row, src_col, c0, h0, h1)
+    f_sq = f * f
+    u = INF
+    if ok0 and ok1:
+        alpha0 = (k0 / h0) ** 2
+        alpha1 = (k1 / h1) ** 2
+        u = _solve_two_axes(alpha0, beta0 - s0 * h0 * p0 / k0, alpha1, beta1 - s1 * h1 * p1 / k1,
+                            1.0 / (alpha0 + alpha1), f_sq)
+    elif ok0:
+        rest = f_sq - p1 * p1
+        if rest >= 0.0:
+            u = beta0 - s0 * h0 * p0 / k0 + np.sqrt(rest) * h0 / k0
+    elif ok1:
+        rest = f_sq - p0 * p0
+        if rest >= 0.0:
+            u = beta1 - s1 * h1 * p1 / k1 + np.sqrt(rest) * h1 / k1
+    if u < INF:
+        return t0_ref + u
+    return _update_second_order(D, x, f, width, h0, h1, axis_consts)
+
+
+# ------------------------------------------------------------------------------------------ march
+@njit(cache=True, nogil=True)
+def march(D, width, order, h0, h1, axis_consts, sources, ball_of, ball_rows, ball_cols, ball_c0,
+          stop_flag, n_stop):
+    """Fast marching on the padded, raveled grid ``D``; accepted times go to ``D[:, STATE]``.
+
+    ``D[:, STATE]`` starts at ``FAR``, ``D[:, COST]`` is ``inf`` on walls and on the border.
+    Returns the number of accepted cells. ``sources`` are padded indices. A NEGATIVE cost ``-f`` marks a cell of a
+    factored disc: ``ball_of[x]`` is then its point source (order 2 only; with a single point source
+    ``ball_of`` may have size 1, meaning source 0 everywhere). With ``n_stop > 0`` the march ends
+    once ``n_stop`` cells with ``stop_flag`` set are accepted.
+    """
+    inv_h0_sq = 1.0 / (h0 * h0)
+    inv_h1_sq = 1.0 / (h1 * h1)
+    half_inv_a = 0.5 / (inv_h0_sq + inv_h1_sq)
+    capacity = 1024
+    while capacity < 2 * sources.size:
+        capacity *= 2
+    keys = np.full(capacity, INF)
+    nodes = np.full(capacity, -1, dtype=np.int64)
+    size = 0
+    for s in sources:
+        size = _heap_push(keys, nodes, D, size, s, 0.0)
+    accepted = 0
+    neighbour_offsets = (-width, width, -1, 1)
+    while size > 0:
+        x = nodes[0]
+        key = keys[0]
+        size = _heap_pop_root(keys, nodes, D, size)
+        D[x, STATE] = key
+        accepted += 1
+        if n_stop > 0 and stop_flag[x]:
+            n_stop -= 1
+            if n_stop == 0:
+                break
+        if size + 4 > keys.size:
+            keys, nodes = _grow(keys, nodes)
+        for offset in neighbour_offsets:
+            y = x + offset
+            f = D[y, COST]
+            if D[y, STATE] >= 0.0 or f == INF:
+                continue
+            if order == 1:
+                value = _update_first_order(D, y, width, inv_h0_sq, inv_h1_sq, h0, h1, half_inv_a)
+            elif f > 0.0:
+                value = _update_second_order(D, y, f, width, h0, h1, axis_consts)
+            else:
+                b = ball_of[y] if ball_of.size > 1 else 0
+                value = _update_factored(D, y, -f, width, h0, h1, ball_rows[b], ball_cols[b],
+                                         ball_c0[b], axis_consts)
+            size = _heap_push(keys, nodes, D, size, y, value)
+    return accepted
+
+
+# ------------------------------------------------------------------------------------ conversion
+@njit(cache=True, nogil=True)
+def fill_records(D, cost):
+    """Set every state to ``FAR`` and copy ``cost`` into the interior of ``D`` (border stays inf)."""
+    n_rows, n_cols = cost.shape
+    width = n_cols + 2 * PAD
+    for x in range(D.shape[0]):
+        D[x, STATE] = FAR
+    for r in range(n_rows):
+        base = (r + PAD) * width + PAD
+        for c in range(n_cols):
+            D[base + c, COST] = cost[r, c]
+
+
+@njit(cache=True, nogil=True)
+def read_times(D, out):
+    """Copy the accepted times of the interior of ``D`` into ``out`` (others stay as they are)."""
+    n_rows, n_cols = out.shape
+    width = n_cols + 2 * PAD
+    for r in range(n_rows):
+        base = (r + PAD) * width + PAD
+        for c in range(n_cols):
+            state = D[base + c, STATE]
+            if state >= 0.0:
+                out[r, c] = state
+
+
+# ------------------------------------------------------------------------------ point-source balls
+@njit(cache=True, nogil=True)
+def mark_balls(D, n_rows, n_cols, width, is_source, points, radius, h0, h1, ball_of):
+    """Mark the factoring disc of each point source: ``ball_of[x] = b`` and a negated cost.
+
+    ``is_source`` flags the padded source cells (size 1: a single source). ``ball_of`` receives the
+    disc of each cell (size 1: a single point source, nothing written). ``points`` are padded
+    indices of isolated point sources, ``radius`` the target radius in
+    physical units. A disc is shrunk so that it holds no wall cell and reaches at most half-way to
+    any other source cell; the grid edge does not shrink it (the disc is cut by the grid).
+    Returns the effective radius of each disc.
+    """
+    effective = np.zeros(points.size)
+    h_min = min(h0, h1)
+    for b in range(points.size):
+        p = points[b]
+        pr = p // width
+        pc = p % width
+        limit = radius
+        ring = 1
+        # grow Chebyshev rings until no cell of a further ring can be closer than the limit
+        max_ring = max(n_rows, n_cols)
+        while ring * h_min < limit and ring <= max_ring:
+            for dr in range(-ring, ring + 1):
+                r = pr + dr
+                if r < PAD or r >= n_rows + PAD:
+                    continue
+                step = 1 if abs(dr) == ring else 2 * ring
+                for dc in range(-ring, ring + 1, step):
+                    c = pc + dc
+                    if c < PAD or c >= n_cols + PAD:
+                        continue
+                    y = r * width + c
+                    dist = np.sqrt((dr * h0) ** 2 + (dc * h1) ** 2)
+                    if D[y, COST] == INF:
+                        limit = min(limit, dist)
+                    elif is_source.size > 1 and is_source[y]:
+                        limit = min(limit, 0.5 * dist)
+            ring += 1
+        effective[b] = limit
+        reach_r = int(limit / h0) + 1
+        reach_c = int(limit / h1) + 1
+        for r in range(max(PAD, pr - reach_r), min(n_rows + PAD - 1, pr + reach_r) + 1):
+            for c in range(max(PAD, pc - reach_c), min(n_cols + PAD - 1, pc + reach_c) + 1):
+                dist = np.sqrt(((r - pr) * h0) ** 2 + ((c - pc) * h1) ** 2)
+                if 0.0 < dist < limit:
+                    if ball_of.size > 1:
+                        ball_of[r * width + c] = b
+                    D[r * width + c, COST] = -D[r * width + c, COST]
+    return effective

@@ -1,0 +1,222 @@
+"""Weighted Eikonal equation ``|grad T| = cost`` on image grids by the Fast Marching Method."""
+
+import numbers
+
+import numpy as np
+
+from . import _grid_kernels
+
+#: Radius of the factored disc around a point source, as a fraction of the grid's smaller
+#: physical extent (a FIXED physical radius, so the number of cells grows with the resolution).
+FACTORED_RADIUS_FRACTION = 0.1
+#: ... but never fewer than this many cells of the finer spacing.
+FACTORED_RADIUS_MIN_CELLS = 5.0
+
+
+def _as_cost(cost):
+    cost = np.asarray(cost)
+    if cost.dtype == bool or not (np.issubdtype(cost.dtype, np.integer)
+                                  or np.issubdtype(cost.dtype, np.floating)):
+        raise TypeError(f"`cost` must be a real array; got dtype {cost.dtype} "
+                        "(use cost.astype(float))")
+    if cost.ndim != 2:
+        raise ValueError(f"`cost` must be a 2-D array; got {cost.ndim} dimension(s), shape {cost.shape}")
+    if cost.size == 0:
+        raise ValueError(f"`cost` must not be empty; got shape {cost.shape}")
+    cost = np.asarray(cost, dtype=np.float64)
+    if np.isnan(cost).any():
+        raise ValueError(f"`cost` must not contain NaN; found {int(np.isnan(cost).sum())} NaN cell(s)")
+    low = cost.min()
+    if not low > 0:
+        raise ValueError(f"`cost` must be > 0 (slowness; np.inf marks walls); found minimum {low}")
+    return cost
+
+
+def _as_spacing(spacing):
+    values = np.asarray(spacing)
+    if values.dtype == bool or not (np.issubdtype(values.dtype, np.integer)
+                                    or np.issubdtype(values.dtype, np.floating)):
+        raise TypeError(f"`spacing` must be a real number or a (row, col) pair; got {spacing!r}")
+    if values.ndim == 0:
+        values = np.repeat(values, 2)
+    if values.shape != (2,):
+        raise ValueError(f"`spacing` must be a scalar or a (row spacing, column spacing) pair; "
+                         f"got shape {values.shape}")
+    values = values.astype(np.float64)
+    if not (np.isfinite(values).all() and (values > 0).all()):
+        raise ValueError(f"`spacing` must be finite and > 0; got {tuple(values)}")
+    return float(values[0]), float(values[1])
+
+
+def as_cells(cells, shape, name):
+    """(k, 2) int64 array of distinct (row, col) cells from a pair, a (k, 2) array or a mask."""
+    array = np.asarray(cells)
+    if array.dtype == bool:
+        if array.shape != tuple(shape):
+            raise ValueError(f"`{name}` as a boolean mask must have the grid's shape {tuple(shape)}; "
+                             f"got {array.shape}")
+        rows, cols = np.nonzero(array)
+        return np.stack([rows, cols], axis=1).astype(np.int64)
+    if not np.issubdtype(array.dtype, np.integer):
+        raise TypeError(f"`{name}` must be integer (row, col) indices or a boolean mask; "
+                        f"got dtype {array.dtype}")
+    if array.ndim == 1 and array.shape[0] == 2:
+        array = array[None, :]
+    if array.ndim != 2 or array.shape[1] != 2:
+        raise ValueError(f"`{name}` must be a (row, col) pair, a (k, 2) array or a boolean mask; "
+                         f"got shape {array.shape}")
+    array = array.astype(np.int64)
+    outside = ((array < 0) | (array >= np.asarray(shape))).any(axis=1)
+    if outside.any():
+        bad = tuple(int(v) for v in array[np.argmax(outside)])
+        raise ValueError(f"`{name}` must lie inside the grid of shape {tuple(shape)}; "
+                         f"found cell {bad} ({int(outside.sum())} outside)")
+    return np.unique(array, axis=0)
+
+
+def _padded_index(cells, width):
+    """Raveled indices in the padded grid of (k, 2) (row, col) cells."""
+    pad = _grid_kernels.PAD
+    return np.ascontiguousarray((cells[:, 0] + pad) * width + cells[:, 1] + pad, dtype=np.int64)
+
+
+def _point_sources(source_cells, shape):
+    """Rows of ``source_cells`` with no other source among their 8 neighbours."""
+    mask = np.zeros((shape[0] + 2, shape[1] + 2), dtype=bool)
+    mask[source_cells[:, 0] + 1, source_cells[:, 1] + 1] = True
+    count = np.zeros(mask.shape, dtype=np.int8)
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            if dr or dc:
+                count[1:-1, 1:-1] += mask[1 + dr:mask.shape[0] - 1 + dr, 1 + dc:mask.shape[1] - 1 + dc]
+    isolated = count[source_cells[:, 0] + 1, source_cells[:, 1] + 1] == 0
+    return source_cells[isolated]
+
+
+def travel_time(cost, sources, *, spacing=1.0, order=2, stop_at=None):
+    """First-arrival travel time ``T`` with ``|grad T| = cost`` and ``T = 0`` on the sources.
+
+    Parameters
+    ----------
+    cost : (n_rows, n_cols) array_like of float
+        Slowness (the reciprocal of the speed), > 0. ``np.inf`` marks walls: cells the front never
+        enters.
+    sources : (2,) int pair, (k, 2) int array, or (n_rows, n_cols) bool array
+        Source cells as (row, col) indices (numpy's order), or a mask. Not on walls.
+    spacing : float or (2,) float, optional
+        Grid spacing, or (row spacing, column spacing). Default 1.
+    order : {1, 2}, optional
+        1: the standard first-order upwind scheme. 2 (default): the one-sided second-order stencil
+        along each axis that has two accepted upwind cells, first order otherwise, with a locally
+        factored update around point sources (see Notes).
+    stop_at : (2,) int pair, (k, 2) int array, or bool array, optional
+        Cells at which to stop: the march ends as soon as all of them are accepted. Cells that the
+        front never reaches (walls, enclosed regions) do not stop it.
+
+    Returns
+    -------
+    T : (n_rows, n_cols) float64 array
+        Travel times in the units of ``cost * spacing``. ``inf`` on walls, on cells that cannot be
+        reached and, with ``stop_at``, on the cells not accepted when the march stopped.
+
+    Raises
+    ------
+    TypeError
+        ``cost`` is not real, ``sources``/``stop_at`` are not integer indices or a mask,
+        ``spacing`` is not numeric, ``order`` is not an int.
+    ValueError
+        ``cost`` is not 2-D, empty, has NaN or values <= 0; a source lies outside the grid or on a
+        wall, or there is none; ``spacing`` is not > 0 and finite or has the wrong length; ``order``
+        is not 1 or 2.
+
+    Notes
+    -----
+    Cells are points ``(row * spacing[0], col * spacing[1])``; ``cost[i, j]`` is the slowness at
+    cell ``(i, j)``. The update of a cell uses its accepted 4-neighbours only; the front never
+    takes a wall cell, so a wall stays ``inf`` and blocks the front.
+
+    ``order=1`` is the update of eikonalfm's ``fast_marching(1 / cost, source, spacing, 1)``
+    (same arithmetic; equal to rounding): on a negative discriminant the axis with the larger
+    neighbour value is dropped. Its error near a point source is ``O(h log 1/h)``.
+
+    ``order=2`` and point sources. Plain second-order marching is only first-order accurate near a
+    point source, where ``T`` is a cone. A *locally factored* formulation removes this: inside a
+    disc of a fixed physical radius (:data:`FACTORED_RADIUS_FRACTION` of the smaller grid extent,
+    at least :data:`FACTORED_RADIUS_MIN_CELLS` cells) around each isolated point source ``s`` the
+    unknown is ``u = T - cost[s] |x - s|`` and the upwind stencils act on ``u``, while the exact
+    gradient of ``cost[s] |x - s|`` is used. For a constant cost ``u = 0`` is reproduced exactly;
+    when the cost varies near the source, ``u`` is smooth away from the source and the scheme
+    stays second order there (unlike an exact-ball initialisation ``T = cost[s] |x - s|``, which
+    would be wrong by ``O(r^2 |grad cost|)`` in such a ball). The disc is shrunk to exclude walls
+    and to reach at most half-way to another source; a source with another source among its 8
+    neighbours (a line or region of sources) is not a point source and gets no disc. Where the
+    factored quadratic has no upwind root the plain update is used. A negative discriminant
+    falls back to first order on both axes, then to the smaller one-axis value: never NaN.
+
+    Cost: ``O(n log n)`` for ``n`` cells, one pass; memory about 3 float64 arrays of the grid.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from fmm import travel_time
+    >>> T = travel_time(np.ones((5, 5)), (2, 2), order=1)
+    >>> float(T[2, 4])
+    2.0
+    """
+    cost = _as_cost(cost)
+    spacing = _as_spacing(spacing)
+    if isinstance(order, bool) or not isinstance(order, numbers.Integral):
+        raise TypeError(f"`order` must be the int 1 or 2; got {order!r}")
+    if order not in (1, 2):
+        raise ValueError(f"`order` must be 1 or 2; got {order}")
+    shape = cost.shape
+    source_cells = as_cells(sources, shape, "sources")
+    if source_cells.shape[0] == 0:
+        raise ValueError("`sources` must hold at least one cell; got none")
+    on_wall = np.isinf(cost[source_cells[:, 0], source_cells[:, 1]])
+    if on_wall.any():
+        bad = tuple(int(v) for v in source_cells[np.argmax(on_wall)])
+        raise ValueError(f"`sources` must not lie on walls (cost inf); found source {bad} on a wall")
+    pad = _grid_kernels.PAD
+    padded_shape = (shape[0] + 2 * pad, shape[1] + 2 * pad)
+    width = padded_shape[1]
+    n_padded = padded_shape[0] * width
+    n_stop = 0
+    stop_flag = np.zeros(1, dtype=np.int8)
+    if stop_at is not None:
+        stop_cells = as_cells(stop_at, shape, "stop_at")
+        if stop_cells.shape[0] == 0:
+            raise ValueError("`stop_at` must hold at least one cell (or be None); got none")
+        stop_cells = stop_cells[np.isfinite(cost[stop_cells[:, 0], stop_cells[:, 1]])]
+        n_stop = stop_cells.shape[0]
+        stop_flag = np.zeros(n_padded, dtype=np.int8)
+        stop_flag[_padded_index(stop_cells, width)] = 1
+
+    D = np.full((n_padded, 2), np.inf)
+    _grid_kernels.fill_records(D, cost)
+    ball_of = np.full(1, -1, dtype=np.int64)
+    points = np.zeros(0, dtype=np.int64)
+    if order == 2:
+        padded_sources = _padded_index(source_cells, width)
+        points = padded_sources if len(source_cells) == 1 else _padded_index(
+            _point_sources(source_cells, shape), width)
+        is_source = np.zeros(1, dtype=np.bool_)
+        if len(source_cells) > 1:
+            is_source = np.zeros(n_padded, dtype=np.bool_)
+            is_source[padded_sources] = True
+        if len(points) > 1:
+            ball_of = np.full(n_padded, -1, dtype=np.int64)
+        radius = max(FACTORED_RADIUS_FRACTION * min(shape[0] * spacing[0], shape[1] * spacing[1]),
+                     FACTORED_RADIUS_MIN_CELLS * min(spacing))
+        _grid_kernels.mark_balls(D, shape[0], shape[1], width, is_source, points, radius,
+                                 spacing[0], spacing[1], ball_of)
+    ball_rows = (points // width).astype(np.float64)
+    ball_cols = (points % width).astype(np.float64)
+    ball_c0 = np.abs(D[points, _grid_kernels.COST])
+    axis_consts = _grid_kernels.axis_constants(spacing[0], spacing[1])
+    _grid_kernels.march(D, width, order, spacing[0], spacing[1], axis_consts,
+                        _padded_index(source_cells, width), ball_of, ball_rows, ball_cols, ball_c0,
+                        stop_flag, n_stop)
+    T = np.full(shape, np.inf)  # cells never accepted (walls, unreachable, stopped) stay inf
+    _grid_kernels.read_times(D, T)
+    return T
