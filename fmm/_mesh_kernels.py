@@ -215,23 +215,6 @@ def _across_vertex(faces, lengths, neighbour, k, c, ax, ay, bx, by):
 
 @njit(cache=True, nogil=True)
 def _entry_geometry(ux, uy, wx, wy):
-    """Layout of triangle (q at the origin; base u at U, other w at W) in the entry frame of u."""
-    ex = wx - ux
-    ey = wy - uy
-    length = np.sqrt(ex * ex + ey * ey)
-    len_qu = np.sqrt(ux * ux + uy * uy)
-    scale = length + len_qu + np.sqrt(wx * wx + wy * wy)
-    if length <= DEGENERATE * scale:
-        return -1.0, 0.0, 0.0, 0.0, len_qu
-    qx = (-ux * ex - uy * ey) / length
-    qy = -abs(ex * (-uy) - ey * (-ux)) / length
-    if -qy <= DEGENERATE * scale:
-        return -1.0, 0.0, 0.0, 0.0, len_qu
-    return length, 0.5 / length, qx, qy, len_qu
-
-
-@njit(cache=True, nogil=True)
-def _entry_geometry(ux, uy, wx, wy):
     """Triangle (q at the origin; base u at U, other w at W) in the frame of u: (l, 0.5/l, qx, qy).
 
     ``l = -1`` marks a degenerate triangle (zero base or q on the line uw): edge updates only.
@@ -258,23 +241,24 @@ def _grown(array, capacity):
 
 @njit(cache=True, nogil=True)
 def _corner_triangles(v, faces, lengths, neighbour, wide_below):
-    """Triangles (q; u, w) of every corner with q at the origin, u at (ux, uy), w at (wx, wy).
+    """Update triangles (q; u, w) of every corner, q at the origin, u at (ux, uy), w at (wx, wy).
 
-    A corner (q; a, b) gives its own face, except that an obtuse corner gives the two acute
-    triangles (q; a, d), (q; d, b) of its Kimmel-Sethian virtual split, and so does an acute corner
-    with ``cos(angle) < wide_below`` whose vertex ``d`` across ``ab`` lies inside its wedge (a
-    wider stencil; ``wide_below = 0`` gives the plain Kimmel-Sethian table, ``> 1`` the widest).
-    Returns ``(tq, tu, tw, pos, corner, kind, n_split)``: ``corner = 3 * face + c`` of ``q``;
-    ``kind`` 0 for the corner's own face, 1 / 2 for the first / second triangle of a split, plus
-    4 when ``d`` is the vertex just across ``ab`` (one unfolding step), plus 8 for an obtuse corner.
+    A corner (q; a, b) gives its own face, except that
+
+    - an obtuse corner gives the two acute triangles (q; a, d), (q; d, b) of its Kimmel-Sethian
+      virtual split, and virtual edges (triangles (q; x, x)) to the vertices x of the unfolded
+      strip that are seen from q through every edge crossed (their segment to q is a surface path);
+    - an acute corner with ``cos(angle) < wide_below`` whose vertex d across ab lies inside its
+      wedge is split the same way (a wider stencil; ``wide_below = 0`` gives the Kimmel-Sethian
+      table, ``> 1`` splits every such corner).
+
+    Returns ``(tq, tu, tw, pos, n_split)``.
     """
     m = faces.shape[0]
     capacity = 6 * m + 64
     tq = np.empty(capacity, np.int64)
     tu = np.empty(capacity, np.int64)
     tw = np.empty(capacity, np.int64)
-    corner = np.empty(capacity, np.int64)
-    kind = np.empty(capacity, np.int64)
     pos = np.empty((capacity, 4))
     seen_vertex = np.empty(MAX_UNFOLD_STEPS, np.int64)
     seen_pos = np.empty((MAX_UNFOLD_STEPS, 2))
@@ -285,9 +269,7 @@ def _corner_triangles(v, faces, lengths, neighbour, wide_below):
         for c in range(3):
             if n_tri + MAX_UNFOLD_STEPS + 2 > capacity:  # grow: long strips of virtual edges
                 capacity = 2 * capacity
-                tq, tu, tw = _grown(tq, capacity), _grown(tu, capacity), _grown(tw, capacity)
-                corner, kind = _grown(corner, capacity), _grown(kind, capacity)
-                pos = _grown(pos, capacity)
+                tq, tu, tw, pos = _grown(tq, capacity), _grown(tu, capacity), _grown(tw, capacity), _grown(pos, capacity)
             q = faces[k, c]
             a = faces[k, (c + 1) % 3]
             b = faces[k, (c + 2) % 3]
@@ -300,174 +282,56 @@ def _corner_triangles(v, faces, lengths, neighbour, wide_below):
             bx, by = lb, 0.0
             split = -1
             dx, dy = 0.0, 0.0
-            flags = 0
             if la > 0.0 and lb > 0.0 and not repeated:
                 cos_q = ((la - lab) * (la + lab) + lb * lb) / (2.0 * la * lb)
                 cos_q = min(1.0, max(-1.0, cos_q))
                 bx = lb * cos_q
                 by = lb * np.sqrt(max(0.0, 1.0 - cos_q * cos_q))
                 if by > 0.0 and cos_q < 0.0:
-                    flags = 8
                     split, dx, dy, n_seen = _split_vertex(
                         faces, lengths, neighbour, k, c, ax, ay, bx, by, seen_vertex, seen_pos
                     )
-                    for i in range(n_seen):  # virtual edges only: (q; x, x), kind 3
-                        tq[n_tri], tu[n_tri], tw[n_tri] = q, seen_vertex[i], seen_vertex[i]
-                        corner[n_tri], kind[n_tri] = 3 * k + c, 3
-                        pos[n_tri, 0], pos[n_tri, 1] = seen_pos[i, 0], seen_pos[i, 1]
-                        pos[n_tri, 2], pos[n_tri, 3] = seen_pos[i, 0], seen_pos[i, 1]
+                    for i in range(n_seen):
+                        x = seen_vertex[i]
+                        _put(tq, tu, tw, pos, n_tri, q, x, x, seen_pos[i, 0], seen_pos[i, 1],
+                             seen_pos[i, 0], seen_pos[i, 1])
                         n_tri += 1
                 elif by > 0.0 and cos_q < wide_below:
                     split, dx, dy = _across_vertex(faces, lengths, neighbour, k, c, ax, ay, bx, by)
             if split >= 0:
                 n_split += 1
-                across = neighbour[k, c]
-                if across >= 0 and _corner_of(faces, across, split) >= 0:
-                    flags += 4
-                tq[n_tri], tu[n_tri], tw[n_tri] = q, a, split
-                corner[n_tri], kind[n_tri] = 3 * k + c, 1 + flags
-                pos[n_tri, 0], pos[n_tri, 1], pos[n_tri, 2], pos[n_tri, 3] = ax, ay, dx, dy
-                n_tri += 1
-                tq[n_tri], tu[n_tri], tw[n_tri] = q, split, b
-                corner[n_tri], kind[n_tri] = 3 * k + c, 2 + flags
-                pos[n_tri, 0], pos[n_tri, 1], pos[n_tri, 2], pos[n_tri, 3] = dx, dy, bx, by
-                n_tri += 1
+                _put(tq, tu, tw, pos, n_tri, q, a, split, ax, ay, dx, dy)
+                _put(tq, tu, tw, pos, n_tri + 1, q, split, b, dx, dy, bx, by)
+                n_tri += 2
             else:
-                tq[n_tri], tu[n_tri], tw[n_tri] = q, a, b
-                corner[n_tri], kind[n_tri] = 3 * k + c, flags
-                pos[n_tri, 0], pos[n_tri, 1], pos[n_tri, 2], pos[n_tri, 3] = ax, ay, bx, by
+                _put(tq, tu, tw, pos, n_tri, q, a, b, ax, ay, bx, by)
                 n_tri += 1
-    return tq[:n_tri], tu[:n_tri], tw[:n_tri], pos[:n_tri], corner[:n_tri], kind[:n_tri], n_split
+    return tq[:n_tri], tu[:n_tri], tw[:n_tri], pos[:n_tri], n_split
 
 
 @njit(cache=True, nogil=True)
-def _corner_angle(lengths, k, c):
-    la = lengths[k, (c + 2) % 3]
-    lb = lengths[k, (c + 1) % 3]
-    lab = lengths[k, c]
-    if la <= 0.0 or lb <= 0.0:
-        return 0.0
-    cos_q = ((la - lab) * (la + lab) + lb * lb) / (2.0 * la * lb)
-    return np.arccos(min(1.0, max(-1.0, cos_q)))
+def _put(tq, tu, tw, pos, t, q, u, w, ux, uy, wx, wy):
+    tq[t] = q
+    tu[t] = u
+    tw[t] = w
+    pos[t, 0] = ux
+    pos[t, 1] = uy
+    pos[t, 2] = wx
+    pos[t, 3] = wy
 
 
 @njit(cache=True, nogil=True)
-def vertex_fans(faces, lengths, neighbour, ptr, face_of):
-    """Angular coordinates around each vertex: ``(corner_phi, corner_fan, fan_total, fan_closed)``.
-
-    The faces around a vertex, connected across manifold edges, form fans (one for a manifold
-    vertex). Walking a fan from one end (or from any face of a closed fan), the direction of each
-    edge at the vertex gets the sum of the corner angles passed: ``corner_phi[k, c, s]`` is the
-    coordinate of the edge from corner ``c`` of face ``k`` to corner ``(c + 1 + s) % 3``.
-    ``corner_fan`` is -1 for faces with a repeated index; ``fan_total`` is the angle of each fan,
-    taken modulo it when ``fan_closed``.
-    """
-    m = faces.shape[0]
-    n = ptr.shape[0] - 1
-    corner_phi = np.zeros((m, 3, 2))
-    corner_fan = np.full((m, 3), -1, np.int64)
-    fan_total = np.empty(3 * m)
-    fan_closed = np.zeros(3 * m, np.bool_)
-    n_fans = 0
-    for p in range(n):
-        degree = ptr[p + 1] - ptr[p]
-        for j in range(ptr[p], ptr[p + 1]):
-            k0 = face_of[j]
-            if _has_repeated_index(faces, k0):
-                continue
-            c0 = _corner_of(faces, k0, p)
-            if corner_fan[k0, c0] >= 0:
-                continue
-            # Walk backwards to an end of the fan (or all the way round).
-            k = k0
-            enter = faces[k0, (c0 + 1) % 3]
-            closed = False
-            for _ in range(degree + 1):
-                c = _corner_of(faces, k, p)
-                ce = _corner_of(faces, k, enter)
-                previous = neighbour[k, 3 - c - ce]  # across the edge (p, enter)
-                if previous < 0:
-                    break
-                if previous == k0:
-                    closed = True
-                    break
-                cp = _corner_of(faces, previous, p)
-                cn = _corner_of(faces, previous, enter)
-                enter = faces[previous, 3 - cp - cn]
-                k = previous
-            if closed:
-                k = k0
-                enter = faces[k0, (c0 + 1) % 3]
-            fan = n_fans
-            n_fans += 1
-            start = k
-            phi = 0.0
-            for _ in range(degree + 1):
-                c = _corner_of(faces, k, p)
-                ce = _corner_of(faces, k, enter)
-                leave = faces[k, 3 - c - ce]
-                theta = _corner_angle(lengths, k, c)
-                corner_fan[k, c] = fan
-                if ce == (c + 1) % 3:
-                    corner_phi[k, c, 0] = phi
-                    corner_phi[k, c, 1] = phi + theta
-                else:
-                    corner_phi[k, c, 1] = phi
-                    corner_phi[k, c, 0] = phi + theta
-                phi += theta
-                following = neighbour[k, ce]  # across the edge (p, leave)
-                if following < 0 or following == start:
-                    break
-                if corner_fan[following, _corner_of(faces, following, p)] >= 0:
-                    break
-                enter = leave
-                k = following
-            fan_total[fan] = phi
-            fan_closed[fan] = closed
-    return corner_phi, corner_fan, fan_total[:n_fans].copy(), fan_closed[:n_fans].copy()
-
-
-@njit(cache=True, nogil=True)
-def _base_side(faces, neighbour, corner_phi, corner_fan, k, c, kind, p):
-    """For a triangle of corner (k, c) seen from base ``p``: the coordinate at ``p`` of its edge to
-    the other base, the sign of the angles beyond that edge away from the target, and the fan;
-    fan -1 when ``p`` has no such edge (a virtual vertex, or a split of several unfolding steps).
-    """
-    part = kind & 3
-    q = faces[k, c]
-    a = faces[k, (c + 1) % 3]
-    b = faces[k, (c + 2) % 3]
-    if part == 0:
-        cp = _corner_of(faces, k, p)
-        slot_q = 0 if faces[k, (cp + 1) % 3] == q else 1
-        phi_q = corner_phi[k, cp, slot_q]
-        phi_o = corner_phi[k, cp, 1 - slot_q]
-        return phi_o, (1.0 if phi_o > phi_q else -1.0), corner_fan[k, cp]
-    if (kind & 4) == 0 or not ((part == 1 and p == a) or (part == 2 and p == b)):
-        return 0.0, 0.0, -1
-    across = neighbour[k, c]
-    cp = _corner_of(faces, across, p)
-    rest = b if p == a else a  # the shared edge (p, rest); the far side is the split vertex
-    slot_rest = 0 if faces[across, (cp + 1) % 3] == rest else 1
-    phi_rest = corner_phi[across, cp, slot_rest]
-    phi_o = corner_phi[across, cp, 1 - slot_rest]
-    return phi_o, (1.0 if phi_o > phi_rest else -1.0), corner_fan[across, cp]
-
-
-@njit(cache=True, nogil=True)
-def build_update_table(v, faces, wide_below, carry):
+def build_update_table(v, faces, wide_below):
     """Per-mesh precomputation: ``(table, n_split)``, the update table of the module doc.
 
     ``wide_below`` selects the stencil (see ``_corner_triangles``); ``n_split`` counts the corners
-    replaced by two virtual triangles. ``carry``: one-base virtual-source updates through no
-    triangle (0), the triangles of obtuse corners (1), every triangle (2).
+    replaced by two virtual triangles.
     """
     n = v.shape[0]
     lengths = face_edge_lengths(v, faces)
     ptr, face_of = vertex_face_csr(faces, n)
     neighbour = face_neighbours(faces, ptr, face_of)
-    corner_phi, corner_fan, fan_total, fan_closed = vertex_fans(faces, lengths, neighbour, ptr, face_of)
-    tq, tu, tw, pos, corner, kind, n_split = _corner_triangles(v, faces, lengths, neighbour, wide_below)
+    tq, tu, tw, pos, n_split = _corner_triangles(v, faces, lengths, neighbour, wide_below)
     n_tri = tq.shape[0]
 
     # Each triangle is seen from both of its bases: sort the (base, triangle, side) pairs by base.
@@ -485,34 +349,25 @@ def build_update_table(v, faces, wide_below, carry):
         seen[fill[tw[t]]] = 2 * t + 1
         fill[tw[t]] += 1
 
-    # Group the pairs of each base by target: one directed edge per (p, q).
+    # Group the pairs of each base by target: one directed edge per (p, q), its length the
+    # shortest of the (real or virtual) edges, and under it the triangles with a proper base.
     n_pairs = 2 * n_tri
     edge_ptr = np.zeros(n + 1, np.int64)
     edge_target = np.empty(n_pairs, np.int64)
     edge_length = np.empty(n_pairs)
-    edge_phi = np.zeros(n_pairs)
-    edge_fan = np.full(n_pairs, -1, np.int64)
     tri_ptr = np.zeros(n_pairs + 1, np.int64)
     tri_other = np.empty(n_pairs, np.int64)
     tri_geometry = np.empty((n_pairs, 4))
-    tri_image = np.zeros((n_pairs, 4))
-    tri_fans = np.full((n_pairs, 2), -1, np.int64)
-    needs_direction = np.zeros(n, np.bool_)
     mark = np.full(n, -1, np.int64)
     slot = np.empty(n, np.int64)
     n_edges = 0
-    n_entries = 0
     for p in range(n):
         first_edge = n_edges
         for j in range(base_ptr[p], base_ptr[p + 1]):
             t = seen[j] >> 1
             q = tq[t]
-            if seen[j] & 1:
-                rx, ry = pos[t, 0], pos[t, 1]
-                px, py = pos[t, 2], pos[t, 3]
-            else:
-                px, py = pos[t, 0], pos[t, 1]
-                rx, ry = pos[t, 2], pos[t, 3]
+            side = 2 * (seen[j] & 1)
+            px, py = pos[t, side], pos[t, side + 1]
             length_pq = np.sqrt(px * px + py * py)
             if mark[q] != p:
                 mark[q] = p
@@ -522,9 +377,8 @@ def build_update_table(v, faces, wide_below, carry):
                 tri_ptr[n_edges + 1] = 0
                 n_edges += 1
             else:
-                e = slot[q]
-                edge_length[e] = min(edge_length[e], length_pq)
-            if _entry_geometry(px, py, rx, ry)[0] > 0.0 and tu[t] != tw[t]:
+                edge_length[slot[q]] = min(edge_length[slot[q]], length_pq)
+            if tu[t] != tw[t]:
                 tri_ptr[slot[q] + 1] += 1
         # Counts to offsets (tri_ptr[first_edge] already holds the running total).
         for e in range(first_edge, n_edges):
@@ -532,51 +386,24 @@ def build_update_table(v, faces, wide_below, carry):
         cursor = tri_ptr[first_edge:n_edges].copy()
         for j in range(base_ptr[p], base_ptr[p + 1]):
             t = seen[j] >> 1
-            q = tq[t]
-            if seen[j] & 1:
-                rx, ry = pos[t, 0], pos[t, 1]
-                px, py = pos[t, 2], pos[t, 3]
-                o = tu[t]
-            else:
-                px, py = pos[t, 0], pos[t, 1]
-                rx, ry = pos[t, 2], pos[t, 3]
-                o = tw[t]
-            # At q: the coordinate of the direction to p, and the sign towards o.
-            k = corner[t] // 3
-            c = corner[t] % 3
-            phi_a = corner_phi[k, c, 0]
-            s_ab = 1.0 if corner_phi[k, c, 1] >= phi_a else -1.0
-            angle_p = np.arctan2(py, px)
-            angle_o = np.arctan2(ry, rx)
-            q_phi = phi_a + s_ab * angle_p
-            q_sign = s_ab if angle_o >= angle_p else -s_ab
-            e = slot[q]
-            if edge_fan[e] < 0:
-                edge_phi[e] = q_phi
-                edge_fan[e] = corner_fan[k, c]
+            if tu[t] == tw[t]:
+                continue
+            side = 2 * (seen[j] & 1)
+            px, py = pos[t, side], pos[t, side + 1]
+            rx, ry = pos[t, 2 - side], pos[t, 3 - side]
+            local = slot[tq[t]] - first_edge
+            i = cursor[local]
+            cursor[local] += 1
+            tri_other[i] = tw[t] if side == 0 else tu[t]
             g0, g1, g2, g3 = _entry_geometry(px, py, rx, ry)
-            if g0 > 0.0 and tu[t] != tw[t]:
-                i = cursor[e - first_edge]
-                cursor[e - first_edge] += 1
-                tri_other[i] = o
-                tri_geometry[i, 0] = g0
-                tri_geometry[i, 1] = g1
-                tri_geometry[i, 2] = g2
-                tri_geometry[i, 3] = g3
-                tri_image[i, 0] = q_phi
-                tri_image[i, 1] = q_sign
-                tri_fans[i, 0] = corner_fan[k, c]
-                if carry == 2 or (carry == 1 and (kind[t] & 8)):
-                    p_phi, p_sign, p_fan = _base_side(faces, neighbour, corner_phi, corner_fan, k, c, kind[t], p)
-                    tri_image[i, 2] = p_phi
-                    tri_image[i, 3] = p_sign
-                    tri_fans[i, 1] = p_fan
-                    if p_fan >= 0:
-                        needs_direction[p] = True
-        n_entries = tri_ptr[n_edges]
+            tri_geometry[i, 0] = g0
+            tri_geometry[i, 1] = g1
+            tri_geometry[i, 2] = g2
+            tri_geometry[i, 3] = g3
         for e in range(first_edge, n_edges):
             mark[edge_target[e]] = -1
         edge_ptr[p + 1] = n_edges
+    n_entries = tri_ptr[n_edges]
     table = (
         edge_ptr,
         edge_target[:n_edges].copy(),
@@ -584,13 +411,6 @@ def build_update_table(v, faces, wide_below, carry):
         tri_ptr[: n_edges + 1].copy(),
         tri_other[:n_entries].copy(),
         tri_geometry[:n_entries].copy(),
-        edge_phi[:n_edges].copy(),
-        edge_fan[:n_edges].copy(),
-        tri_image[:n_entries].copy(),
-        tri_fans[:n_entries].copy(),
-        fan_total,
-        fan_closed,
-        needs_direction,
     )
     return table, n_split
 
@@ -648,57 +468,26 @@ def _pop(keys, nodes, size):
 
 
 @njit(cache=True, nogil=True)
-def _through(x, y, geometry, t):
-    """Distance to the target of triangle ``t`` from a source at (x, y), y >= 0, in its frame;
-    inf unless the segment from the source to the target crosses the base edge [0, l] x {0}."""
+def _two_point(t_p, t_o, geometry, t):
+    """Point-source update of triangle ``t``'s target from bases at distances t_p, t_o; inf when
+    acausal: no real source (|t_p - t_o| > l), or the segment from it to the target misses the
+    base edge. ``t_o = inf`` (base not accepted yet) gives inf, never NaN.
+
+    Branch-free on purpose: whether a base is accepted is unpredictable, and computing the
+    update for every triangle is cheaper than the mispredicted branches (13% on FAUST).
+    """
     length = geometry[t, 0]
+    x = (t_p - t_o) * (t_p + t_o) * geometry[t, 1] + 0.5 * length
+    y2 = (t_p - x) * (t_p + x)
+    y = np.sqrt(max(y2, 0.0))
     qx = geometry[t, 2]
     qy = geometry[t, 3]
     # The segment meets the base line at x + (qx - x) y / (y - qy), y - qy > 0; it must lie in
     # [0, l]. Multiplied by (y - qy) to avoid the division.
     crossing = qx * y - x * qy
-    if crossing < 0.0 or crossing > length * (y - qy):
-        return np.inf
-    return np.sqrt((x - qx) * (x - qx) + (y - qy) * (y - qy))
-
-
-@njit(cache=True, nogil=True)
-def _source_from_two(t_p, t_o, geometry, t):
-    """Point source at distances t_p from p = (0, 0) and t_o from o = (l, 0), on the side y >= 0;
-    ``y = -1`` when the circles do not meet (|t_p - t_o| > l)."""
-    x = (t_p - t_o) * (t_p + t_o) * geometry[t, 1] + 0.5 * geometry[t, 0]
-    y2 = (t_p - x) * (t_p + x)
-    if y2 < 0.0:
-        return x, -1.0
-    return x, np.sqrt(y2)
-
-
-def heap_capacity(table, n_sources):
-    return table[1].shape[0] + n_sources
-
-
-@njit(cache=True, nogil=True)
-def _direction(table, image_src, image_x, image_y, p):
-    """Coordinate (in p's fan) of the direction from p to its virtual source, and the fan (-1: none)."""
-    edge_phi, edge_fan = table[6], table[7]
-    tri_geometry, tri_image, tri_fans, fan_total, fan_closed = table[5], table[8], table[9], table[10], table[11]
-    src = image_src[p]
-    if src >= 0:
-        qx = tri_geometry[src, 2]
-        qy = tri_geometry[src, 3]
-        sx = image_x[p] - qx
-        sy = image_y[p] - qy
-        alpha = np.arctan2(abs(qx * sy - qy * sx), -qx * sx - qy * sy)
-        phi = tri_image[src, 0] + tri_image[src, 1] * alpha
-        fan = tri_fans[src, 0]
-    elif src <= -2:
-        phi = edge_phi[-(src + 2)]
-        fan = edge_fan[-(src + 2)]
-    else:
-        return 0.0, -1
-    if fan >= 0 and fan_closed[fan]:
-        phi = phi % fan_total[fan]
-    return phi, fan
+    through = np.sqrt((x - qx) * (x - qx) + (y - qy) * (y - qy))
+    causal = (y2 >= 0.0) & (crossing >= 0.0) & (crossing <= length * (y - qy))
+    return through if causal else np.inf
 
 
 @njit(cache=True, nogil=True)
@@ -710,33 +499,19 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist):
     ``limit`` non-empty (farthest point sampling) a vertex is queued only while its tentative
     value is below ``limit`` there, and ``limit`` is lowered to the accepted values. Vertices not
     accepted end as inf. Returns the number of accepted vertices.
-
-    Every tentative value keeps its virtual source: the triangle entry that produced it and the
-    source's position in that entry's frame (or the edge it came along). When a vertex ``p`` is
-    accepted, the direction to its source becomes a coordinate of ``p``'s fan, and triangles
-    (q; p, o) flagged for it update ``q`` from ``p`` alone, before ``o`` is known: the source is
-    put at distance T_p from p in that direction, unfolded around p.
     """
-    edge_ptr, edge_target, edge_length, tri_ptr, tri_other, tri_geometry = (
-        table[0], table[1], table[2], table[3], table[4], table[5]
-    )
-    tri_image, tri_fans, fan_total, fan_closed, needs_direction = (
-        table[8], table[9], table[10], table[11], table[12]
-    )
+    edge_ptr, edge_target, edge_length, tri_ptr, tri_other, tri_geometry = table
     n = dist.shape[0]
-    capacity = edge_target.shape[0] + sources.shape[0]
+    capacity = edge_target.shape[0] + sources.shape[0]  # one push per edge scan, and the sources
     keys = np.empty(capacity)
     nodes = np.empty(capacity, np.int64)
     accepted = np.zeros(n, np.bool_)
-    image_src = np.empty(n, np.int64)
-    image_x = np.empty(n)
-    image_y = np.empty(n)
+    final = np.full(n, np.inf)  # accepted values, inf elsewhere: the bases of triangle updates
     use_limit = limit.shape[0] > 0
     size = 0
     for s in sources:
         if dist[s] > 0.0:
             dist[s] = 0.0
-            image_src[s] = -1
             size = _push(keys, nodes, size, s, 0.0)
     goal = np.zeros(n if stop_at.shape[0] > 0 else 0, np.bool_)
     goals_left = 0
@@ -752,6 +527,7 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist):
         if t_p > max_distance:
             break
         accepted[p] = True
+        final[p] = t_p
         n_accepted += 1
         if use_limit and t_p < limit[p]:
             limit[p] = t_p
@@ -759,10 +535,6 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist):
             goals_left -= 1
             if goals_left == 0:
                 break
-        direction_fan = -1
-        direction_phi = 0.0
-        if needs_direction[p]:
-            direction_phi, direction_fan = _direction(table, image_src, image_x, image_y, p)
         for e in range(edge_ptr[p], edge_ptr[p + 1]):
             q = edge_target[e]
             if accepted[q]:
@@ -771,39 +543,16 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist):
                 candidate = t_p + 0.5 * (cost[p] + cost[q]) * edge_length[e]
             else:
                 candidate = t_p + edge_length[e]
-            best = -(e + 2)
-            best_x = 0.0
-            best_y = 0.0
             for t in range(tri_ptr[e], tri_ptr[e + 1]):
                 o = tri_other[t]
-                slowness = 1.0
                 if weighted:
                     slowness = (cost[p] + cost[o] + cost[q]) / 3.0
-                if accepted[o]:
-                    x, y = _source_from_two(t_p / slowness, dist[o] / slowness, tri_geometry, t)
-                    if y < 0.0:
-                        continue
-                elif tri_fans[t, 1] >= 0 and tri_fans[t, 1] == direction_fan:
-                    beta = tri_image[t, 3] * (direction_phi - tri_image[t, 2])
-                    if fan_closed[direction_fan]:
-                        beta = beta % fan_total[direction_fan]
-                    if not 0.0 < beta < np.pi:
-                        continue
-                    x = t_p / slowness * np.cos(beta)
-                    y = t_p / slowness * np.sin(beta)
+                    through = slowness * _two_point(t_p / slowness, final[o] / slowness, tri_geometry, t)
                 else:
-                    continue
-                through = slowness * _through(x, y, tri_geometry, t)
-                if through < candidate:
-                    candidate = through
-                    best = t
-                    best_x = x
-                    best_y = y
+                    through = _two_point(t_p, final[o], tri_geometry, t)
+                candidate = min(candidate, through)
             if candidate < dist[q] and (not use_limit or candidate < limit[q]):
                 dist[q] = candidate
-                image_src[q] = best
-                image_x[q] = best_x
-                image_y[q] = best_y
                 size = _push(keys, nodes, size, q, candidate)
     for i in range(n):
         if not accepted[i]:

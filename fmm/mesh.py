@@ -16,8 +16,6 @@ from meshgeo import MeshWarning, as_mesh, as_vertex_field, as_vertex_indices
 from ._mesh_kernels import build_update_table, count_degenerate_faces, march
 
 # Stencil name -> split the acute corners whose cosine is below this (see _mesh_kernels).
-# One-base virtual-source updates: 0 none, 1 through the triangles of obtuse corners, 2 all.
-CARRY = 1
 STENCILS = {"compact": 0.0, "wide": 2.0}
 
 
@@ -93,7 +91,7 @@ class MeshMarcher:
         self.n_vertices = len(v)
         self.n_faces = len(f)
         self.stencil = stencil
-        self._table, self.n_split = build_update_table(v, f, STENCILS[stencil], CARRY)
+        self._table, self.n_split = build_update_table(v, f, STENCILS[stencil])
 
     def _check_sources(self, sources, name="sources"):
         return as_vertex_indices(sources, self.n_vertices, name)
