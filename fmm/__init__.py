@@ -2,10 +2,11 @@
 
 from .geodesic_matrix import geodesic_matrix
 from .grid import travel_time
+from .paths import path_cost, path_length, trace_path
 from .mesh import MeshMarcher, geodesic_distance
 from .mesh_paths import trace_mesh_path
 from .sampling import farthest_point_sampling
 
 __all__ = []
 __all__ += ["MeshMarcher", "farthest_point_sampling", "geodesic_distance", "geodesic_matrix", "trace_mesh_path"]
-__all__ += ["travel_time"]
+__all__ += ["path_cost", "path_length", "trace_path", "travel_time"]
