@@ -1,3 +1,37 @@
 """Spectral geometry: Laplace–Beltrami operators, their spectra and spectral shape descriptors."""
 
-__all__ = []
+from .curvature import mean_curvature
+from .descriptors import (
+    band_limited,
+    expspace,
+    global_point_signature,
+    heat_kernel_signature,
+    shape_dna,
+)
+from .eigen import laplacian_spectrum, orient_eigenvectors, sparse_spectrum
+from .operators import (
+    LAPLACIAN_CLASSES,
+    barycenter_vertex_mass_matrix,
+    laplacian,
+    scale_invariant_mass_matrix,
+    voronoi_vertex_mass_matrix,
+    weighted_adjacency,
+)
+
+__all__ = [
+    "LAPLACIAN_CLASSES",
+    "band_limited",
+    "barycenter_vertex_mass_matrix",
+    "expspace",
+    "global_point_signature",
+    "heat_kernel_signature",
+    "laplacian",
+    "laplacian_spectrum",
+    "mean_curvature",
+    "orient_eigenvectors",
+    "scale_invariant_mass_matrix",
+    "shape_dna",
+    "sparse_spectrum",
+    "voronoi_vertex_mass_matrix",
+    "weighted_adjacency",
+]

@@ -1,0 +1,101 @@
+"""Sparse LDLᵀ of the shifted pencil ``L − σ M`` with its Sylvester inertia (private).
+
+One :class:`ShiftedPencil` per pencil: it fixes the fill-reducing ordering and the symbolic
+factorization once, then :meth:`ShiftedPencil.factor` costs one numeric pass per shift.
+"""
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as sla
+
+from . import _ldl_kernels as _k
+
+
+def minimum_degree_ordering(pattern):
+    """Fill-reducing symmetric ordering: SuperLU's minimum degree on ``A + Aᵀ``.
+
+    ``pattern`` is a structurally symmetric sparse matrix whose values make it non-singular; only
+    the ordering of the factorization is kept. Returns ``perm`` (n,) int64 with the factored
+    matrix ``A[perm][:, perm]``.
+    """
+    lu = sla.splu(
+        sp.csc_matrix(pattern),
+        permc_spec="MMD_AT_PLUS_A",
+        diag_pivot_thresh=0.0,
+        options={"SymmetricMode": True},
+    )
+    # SuperLU's perm_c maps old column j to new position perm_c[j]; invert it.
+    perm = np.empty(pattern.shape[0], dtype=np.int64)
+    perm[lu.perm_c] = np.arange(pattern.shape[0])
+    return perm
+
+
+class ShiftedPencil:
+    """Factorizations ``P (L − σ M) Pᵀ = X D Xᵀ`` (X unit lower triangular) for many shifts σ.
+
+    Parameters
+    ----------
+    stiffness, mass : (n, n) sparse symmetric matrices
+        ``L`` and ``M``; their union pattern is factored.
+    """
+
+    def __init__(self, stiffness, mass):
+        n = stiffness.shape[0]
+        self.n = n
+        union = (sp.csr_matrix(stiffness, dtype=np.complex128) + 1j * sp.csr_matrix(mass)).tocsr()
+        union.sort_indices()
+        # a positive definite stand-in with the same pattern fixes the ordering
+        spd = sp.csr_matrix((abs(union.data) + 0.0, union.indices, union.indptr), shape=(n, n))
+        spd = spd + sp.identity(n, format="csr") * (abs(spd).sum(axis=1).max() + 1.0)
+        self.perm = minimum_degree_ordering(spd)
+        permuted = sp.triu(union[self.perm][:, self.perm]).tocsc()
+        permuted.sort_indices()
+        self.col_ptr = permuted.indptr.astype(np.int64)
+        self.row_idx = permuted.indices.astype(np.int64)
+        self.stiffness_values = np.ascontiguousarray(permuted.data.real)
+        self.mass_values = np.ascontiguousarray(permuted.data.imag)
+        self.parent, self.l_ptr = _k.ldl_symbolic(n, self.col_ptr, self.row_idx)
+        self.factor_nnz = int(self.l_ptr[-1])
+
+    def factor(self, shift):
+        """Numeric LDLᵀ of ``L − shift M``; a :class:`ShiftedFactor`."""
+        values = self.stiffness_values - shift * self.mass_values
+        l_idx = np.empty(self.factor_nnz, dtype=np.int64)
+        l_val = np.empty(self.factor_nnz)
+        d = np.zeros(self.n)
+        negative, zero = _k.ldl_numeric(
+            self.n, self.col_ptr, self.row_idx, values, self.parent, self.l_ptr, l_idx, l_val, d
+        )
+        return ShiftedFactor(self, shift, l_idx, l_val, d, negative, zero)
+
+
+class ShiftedFactor:
+    """One factorization: ``negative`` counts the eigenvalues of ``L x = λ M x`` below ``shift``.
+
+    By Sylvester's law of inertia, ``L − σM`` congruent to ``D`` has as many negative eigenvalues as
+    ``D`` has negative entries, and ``L − σM`` has exactly one negative eigenvalue per ``λ < σ``
+    (``M`` positive definite). ``singular`` is true when a zero pivot was met (σ an eigenvalue, or
+    a breakdown of the pivot-free elimination): the count is then not valid and no solve is
+    possible.
+    """
+
+    def __init__(self, pencil, shift, l_idx, l_val, d, negative, zero):
+        self.pencil = pencil
+        self.shift = float(shift)
+        self.l_idx, self.l_val, self.d = l_idx, l_val, d
+        self.negative = int(negative)
+        self.singular = bool(zero)
+
+    def min_relative_pivot(self):
+        """``min |d| / max |d|``: small values flag an ill-conditioned (unreliable) factor."""
+        a = np.abs(self.d)
+        return float(a.min() / a.max()) if a.max() > 0 else 0.0
+
+    def solve(self, rhs):
+        """``(L − σ M)⁻¹ rhs`` for an (n,) or (n, b) array."""
+        rhs = np.asarray(rhs, dtype=np.float64)
+        block = np.ascontiguousarray(rhs.reshape(self.pencil.n, -1))
+        out = np.empty_like(block)
+        p = self.pencil
+        _k.ldl_solve(p.n, p.perm, p.l_ptr, self.l_idx, self.l_val, self.d, block, out)
+        return out.reshape(rhs.shape)

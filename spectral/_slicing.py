@@ -1,0 +1,328 @@
+"""Spectrum slicing for the low end of ``L φ = λ M φ`` (private; used by :mod:`spectral.eigen`).
+
+The interval ``[b_0, b_S)`` holding the first ``k`` eigenvalues is cut into slices. Each slice
+``[a, b)`` is solved by block Lanczos on the shift-invert operator ``T = (L − σM)⁻¹ M`` (σ its
+midpoint; ``T`` is self-adjoint in the ``M`` inner product, and the eigenvalues of the slice are its
+extreme ones, ``|1 / (λ − σ)| ≥ 2 / (b − a)``), with full reorthogonalization. The Sylvester
+inertia of ``L − βM`` at each boundary β, read off the pivots of its sparse LDLᵀ, counts exactly
+the eigenvalues below β; a slice is accepted only when the number of converged pairs found in it
+equals that count, which proves that no eigenvalue was missed or repeated. A slice that does not
+converge within its Krylov budget is split in two and retried.
+"""
+
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import scipy.linalg as sl
+from threadpoolctl import threadpool_limits
+
+from ._ldl import ShiftedPencil
+
+
+# |λ| below this fraction of ‖L‖₁/‖M‖₁ (~ the largest eigenvalue) is a numerical zero: its ‖Lφ‖ is
+# rounding noise, so the pair is judged by its backward error, which cannot go below ~n ε.
+ZERO_EIGENVALUE = 1e-10
+ZERO_BACKWARD_ERROR = 1e-13
+
+
+class SlicingError(RuntimeError):
+    """The slicing solver could not certify a slice (count mismatch after all retries)."""
+
+
+def _mass_operator(mass):
+    diagonal = mass.diagonal()
+    off = mass.copy()
+    off.setdiag(0)
+    off.eliminate_zeros()
+    if off.nnz == 0:
+        column = diagonal[:, None]
+        return lambda x: column * x
+    return lambda x: mass @ x
+
+
+class _Problem:
+    def __init__(self, stiffness, mass, *, tol, block, seed):
+        self.stiffness = stiffness.tocsr()
+        self.mass = mass.tocsr()
+        self.apply_mass = _mass_operator(self.mass)
+        self.pencil = ShiftedPencil(self.stiffness, self.mass)
+        self.n = stiffness.shape[0]
+        self.tol = tol
+        self.block = block
+        self.seed = seed
+        self.stiffness_norm = float(abs(self.stiffness).sum(axis=0).max())  # ‖L‖₁
+        self.mass_norm = float(abs(self.mass).sum(axis=0).max())
+        self.scale = self.stiffness_norm / self.mass_norm  # ~ the largest eigenvalue
+        self.factorizations = 0
+
+    # ------------------------------------------------------------------ inertia
+    def factor(self, shift):
+        """A non-singular factorization at ``shift`` (nudged off an exact pivot breakdown)."""
+        scale = max(abs(shift), 1e-6 * self.scale)
+        for attempt in range(8):
+            factor = self.pencil.factor(shift)
+            self.factorizations += 1
+            if not factor.singular:
+                return factor
+            shift = shift + scale * 1e-9 * 10.0**attempt
+        raise SlicingError(f"L − σM stays singular near σ = {shift:g}")
+
+    def count_below(self, bound):
+        """``(bound, ν)``: the exact number of eigenvalues below ``bound`` (possibly nudged)."""
+        factor = self.factor(bound)
+        return factor.shift, factor.negative
+
+    # ------------------------------------------------------------------ residuals
+    def residuals(self, evals, evecs):
+        """Relative residuals ``‖Lφ − λMφ‖ / ‖Lφ‖`` and normwise backward errors of each pair."""
+        stiff = self.stiffness @ evecs
+        mass = self.apply_mass(evecs)
+        res = np.linalg.norm(stiff - mass * evals, axis=0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            relative = res / np.linalg.norm(stiff, axis=0)
+        backward = res / (
+            (self.stiffness_norm + np.abs(evals) * self.mass_norm) * np.linalg.norm(evecs, axis=0)
+        )
+        return relative, backward
+
+    def accepted(self, evals, evecs, zero_level):
+        """Relative residual ≤ tol; for numerically zero λ (``|λ| ≤ zero_level``), where ``‖Lφ‖``
+        is rounding noise, a backward error at the rounding floor instead."""
+        relative, backward = self.residuals(evals, evecs)
+        zero = np.abs(evals) <= zero_level
+        return np.where(zero, backward <= ZERO_BACKWARD_ERROR, relative <= self.tol)
+
+    # ------------------------------------------------------------------ orthonormalization
+    def _orthonormalize(self, w, basis, mass_basis, rng):
+        """M-orthonormalize ``w`` (n, b) against ``basis`` and itself.
+
+        Returns ``(q, M q, coef)`` with ``w − basis (basisᵀ M w) ≈ q coef``. Two passes of block
+        classical Gram–Schmidt, then Cholesky QR twice; directions lost to rank deficiency (an
+        invariant subspace was found) are replaced by fresh random ones, with ``coef`` rows 0.
+        """
+        if basis is not None:
+            for _ in range(2):
+                w -= basis @ (mass_basis.T @ w)
+        gram = w.T @ self.apply_mass(w)
+        s, u = np.linalg.eigh(0.5 * (gram + gram.T))
+        keep = s > 1e-20 * max(s.max(), 1e-300)
+        if keep.all():
+            coef = np.eye(w.shape[1])
+        else:
+            good = int(keep.sum())
+            w = np.concatenate([(w @ u[:, keep]) / np.sqrt(s[keep]),
+                                rng.standard_normal((self.n, w.shape[1] - good))], axis=1)
+            coef = np.zeros_like(gram)
+            coef[:good] = np.sqrt(s[keep])[:, None] * u[:, keep].T
+            for _ in range(2):
+                if basis is not None:
+                    w[:, good:] -= basis @ (mass_basis.T @ w[:, good:])
+                w[:, good:] -= w[:, :good] @ (self.apply_mass(w[:, :good]).T @ w[:, good:])
+        for _ in range(2):
+            gram = w.T @ self.apply_mass(w)
+            chol = np.linalg.cholesky(0.5 * (gram + gram.T)).T  # gram = Rᵀ R
+            w = w @ sl.solve_triangular(chol, np.eye(len(chol)))
+            coef = chol @ coef
+        return w, self.apply_mass(w), coef
+
+    # ------------------------------------------------------------------ one slice
+    def solve_slice(self, lower, upper, count, index):
+        """All ``count`` eigenpairs in ``[lower, upper)``; ``(evals, evecs, stats)``."""
+        if count == 0:
+            return np.zeros(0), np.zeros((self.n, 0)), {"krylov": 0}
+        # The bottom slice (lower < 0 ≤ λ) is one-sided: σ = lower makes L − σM positive definite
+        # and T alone puts the slice at the top of its spectrum; keeping |λ − σ| ~ λ there also
+        # keeps ‖Lφ − λMφ‖/‖Lφ‖ small for the smallest λ, which a midpoint shift would not.
+        one_sided = lower < 0
+        shift = lower if one_sided else 0.5 * (lower + upper)
+        factor = self.factor(shift)
+        shift = factor.shift
+        rng = np.random.default_rng([self.seed, index])
+        b = min(self.block, self.n)
+        max_dim = min(self.n, int(3 * count + 12 * b + 100))
+        basis = np.empty((self.n, max_dim + b), order="F")  # column blocks stay contiguous
+        mass_basis = np.empty((self.n, max_dim + b), order="F")
+        alphas, betas = [], []
+        start = rng.standard_normal((self.n, b))
+        q, mq, _ = self._orthonormalize(start, None, None, rng)
+        basis[:, :b] = q
+        mass_basis[:, :b] = mq
+        next_check = max(int(1.1 * count) + 2 * b, 2 * b)
+        dim = b
+        while True:
+            # folded operator T² = ((L − σM)⁻¹ M)²: the slice's eigenvalues, on both sides of σ,
+            # become its largest, 1/(λ − σ)² ≥ 1/w², and even filters come for free
+            w = factor.solve(mq)
+            if not one_sided:
+                w = factor.solve(self.apply_mass(w))
+            if dim > b:
+                w -= basis[:, dim - 2 * b : dim - b] @ betas[-1].T
+            alpha = mq.T @ w
+            alpha = 0.5 * (alpha + alpha.T)
+            w -= q @ alpha
+            alphas.append(alpha)
+            q, mq, beta = self._orthonormalize(w, basis[:, :dim], mass_basis[:, :dim], rng)
+            betas.append(beta)
+            if dim >= next_check or dim + b > max_dim:
+                result = self._extract(
+                    alphas, betas, basis[:, :dim], factor, lower, upper, count, 1 if one_sided else 2
+                )
+                if result is not None:
+                    evals, evecs = result
+                    return evals, evecs, {"krylov": dim, "shift": shift}
+                if dim + b > max_dim:
+                    return None
+                next_check = dim + max(b, int(0.1 * dim) // b * b)
+            basis[:, dim : dim + b] = q
+            mass_basis[:, dim : dim + b] = mq
+            dim += b
+
+    def _extract(self, alphas, betas, basis, factor, lower, upper, count, power):
+        """Converged pairs of the slice from the block tridiagonal projection, or None."""
+        shift = factor.shift
+        b = alphas[0].shape[0]
+        m = len(alphas)
+        tri = np.zeros((m * b, m * b))  # the block tridiagonal projection, lower half
+        for j in range(m):
+            tri[j * b : (j + 1) * b, j * b : (j + 1) * b] = alphas[j]
+            if j + 1 < m:
+                tri[(j + 1) * b : (j + 2) * b, j * b : (j + 1) * b] = betas[j]
+        band = np.zeros((b + 1, m * b))  # LAPACK lower band storage: band[d, i] = tri[i + d, i]
+        for d in range(b + 1):
+            band[d, : m * b - d] = np.diagonal(tri, -d)
+        # every λ of [lower, upper] has μ = 1/(λ − σ)^p above this (p = 2 folded, 1 one-sided)
+        threshold = 1.0 / max(shift - lower, upper - shift) ** power
+        mu, s = sl.eig_banded(band, lower=True, select="v", select_range=(0.8 * threshold, np.inf))
+        ritz_residual = np.linalg.norm(betas[-1] @ s[-b:], axis=0)
+        wanted = mu >= threshold
+        converged = ritz_residual <= self.tol * np.abs(mu)
+        if wanted.sum() < count or not converged[wanted].all():
+            return None
+        # One unfolded step T y damps what rounding left along far eigenvectors (the folded
+        # iteration stalls at ‖Lφ − λMφ‖/‖Lφ‖ ~ 1e-10 without it); then Rayleigh–Ritz with L
+        # separates λ on either side of σ that share a μ (and any cluster the folding mixes).
+        take = converged
+        ritz = factor.solve(self.apply_mass(basis @ s[:, take]))
+        gram = ritz.T @ self.apply_mass(ritz)
+        chol = np.linalg.cholesky(0.5 * (gram + gram.T))
+        ritz = sl.solve_triangular(chol, ritz.T, lower=True).T
+        projected = ritz.T @ (self.stiffness @ ritz)
+        lam, z = np.linalg.eigh(0.5 * (projected + projected.T))
+        inside = (lam >= lower) & (lam < upper)
+        if inside.sum() != count:
+            return None
+        vecs = ritz @ z[:, inside]
+        vals = lam[inside]
+        if not self.accepted(vals, vecs, ZERO_EIGENVALUE * self.scale).all():
+            return None
+        return vals, vecs
+
+
+def _plan(problem, k, estimate, n_slices):
+    """Boundaries ``b_0 < … < b_S`` and counts ``ν(b_j)``, with ``ν(b_0) = 0`` and ``ν(b_S) ≥ k``."""
+    # bracket λ_k: ν(low) < k ≤ ν(upper), then aim ν(upper) at ~1.5% above k by interpolation
+    low, low_count = 0.0, 0
+    upper = estimate
+    for _ in range(60):
+        upper, count = problem.count_below(upper)
+        if count >= k:
+            break
+        low, low_count = upper, count
+        upper = upper * (max(1.2, 1.2 * k / count) if count > 0 else 4.0)
+    else:
+        raise SlicingError(f"could not bracket the first {k} eigenvalues")
+    target = 1.015 * k + 4
+    for _ in range(6):
+        if count <= 1.04 * k + 8:
+            break
+        trial = low + (upper - low) * (target - low_count) / (count - low_count)
+        trial, trial_count = problem.count_below(trial)
+        if trial_count >= k:
+            upper, count = trial, trial_count
+        else:
+            low, low_count = trial, trial_count
+    lower = -1e-4 * upper
+    for _ in range(10):
+        lower, below = problem.count_below(lower)
+        if below == 0:
+            break
+        lower *= 10.0
+    else:
+        raise SlicingError("L − σM keeps negative eigenvalues below σ < 0: L is not semi-definite")
+    bounds = [lower]
+    counts = [0]
+    for j in range(1, n_slices):
+        # Weyl's law: counts grow about linearly in λ, so equal widths give equal slices
+        bound, nu = problem.count_below(lower + (upper - lower) * j / n_slices)
+        bounds.append(bound)
+        counts.append(nu)
+    bounds.append(upper)
+    counts.append(count)
+    return bounds, counts
+
+
+def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, workers=2,
+                   estimate=None, seed=0):
+    """The ``k`` smallest eigenpairs of the pencil, certified by inertia counts.
+
+    Returns ``(evals (k,), evecs (n, k), info)`` with ``info`` a dict of statistics.
+    """
+    started = time.perf_counter()
+    problem = _Problem(stiffness, mass, tol=tol, block=block, seed=seed)
+    if estimate is None:
+        area = float(problem.mass.sum())
+        estimate = 4.0 * np.pi * k / area  # Weyl's law on a closed surface of that area
+    if slices is None:
+        slices = max(1, int(round(k / 60)))
+        if slices > 1 and workers > 1:
+            slices = -(-slices // workers) * workers  # whole rounds of the worker pool
+    bounds, counts = _plan(problem, k, estimate, slices)
+    tasks = [
+        (bounds[j], bounds[j + 1], counts[j + 1] - counts[j], j) for j in range(len(bounds) - 1)
+    ]
+    results = {}
+
+    def run(task):
+        return task, _solve_recursive(problem, *task)
+
+    # thin (n, b) products are memory bound: one BLAS thread per worker is fastest
+    with threadpool_limits(limits=1):
+        if workers > 1 and len(tasks) > 1:
+            with ThreadPoolExecutor(workers) as pool:
+                for task, out in pool.map(run, tasks):
+                    results[task[3]] = out
+        else:
+            for task in tasks:
+                results[task[3]] = run(task)[1]
+    evals = np.concatenate([results[j][0] for j in range(len(tasks))])
+    evecs = np.concatenate([results[j][1] for j in range(len(tasks))], axis=1)
+    if len(evals) != counts[-1]:
+        raise SlicingError(f"found {len(evals)} eigenvalues below {bounds[-1]:g}, expected {counts[-1]}")
+    order = np.argsort(evals, kind="stable")[:k]
+    info = {
+        "slices": len(tasks),
+        "bounds": bounds,
+        "counts": counts,
+        "krylov": int(sum(r[2]["krylov"] for r in results.values())),
+        "factorizations": problem.factorizations,
+        "seconds": time.perf_counter() - started,
+    }
+    return evals[order], evecs[:, order], info
+
+
+def _solve_recursive(problem, lower, upper, count, index, depth=0):
+    out = problem.solve_slice(lower, upper, count, index)
+    if out is not None:
+        return out
+    if depth >= 5:
+        raise SlicingError(
+            f"slice [{lower:g}, {upper:g}) with {count} eigenvalues did not converge"
+        )
+    middle, nu_mid = problem.count_below(0.5 * (lower + upper))
+    _, nu_low = problem.count_below(lower)
+    left = _solve_recursive(problem, lower, middle, nu_mid - nu_low, 2 * index + 1000, depth + 1)
+    right = _solve_recursive(problem, middle, upper, count - (nu_mid - nu_low), 2 * index + 1001,
+                             depth + 1)
+    stats = {"krylov": left[2]["krylov"] + right[2]["krylov"]}
+    return (np.concatenate([left[0], right[0]]), np.concatenate([left[1], right[1]], axis=1), stats)

@@ -1,0 +1,60 @@
+"""Signed mean curvature from the Laplacian of the vertex positions."""
+
+import numpy as np
+
+from meshgeo import as_mesh, vertex_normals
+
+from . import _operator_kernels as _k
+from .operators import _check_cls, laplacian
+
+
+AREAS = ("voronoi", "barycentric")
+
+
+def mean_curvature(v, f, cls="half_cotangent", *, area="voronoi"):
+    """Signed mean curvature ``H = (κ₁ + κ₂) / 2`` at every vertex, ``1/R`` on a sphere of radius R.
+
+    ``H n ≈ ½ M⁻¹ L V``: the area-normalized Laplacian of the positions is the mean-curvature normal
+    ``2 H n`` (Meyer et al. 2003, with ``L`` positive semi-definite). ``|H|`` is half the length of
+    each row of ``M⁻¹ L V``; the sign is that of its dot product with the vertex normal.
+
+    Parameters
+    ----------
+    v : (n, 3) float64 array
+    f : (m, 3) int array
+        Faces oriented consistently; the right-hand normals decide the sign.
+    cls : {'half_cotangent', 'uniform'}
+        Laplacian used. Only ``'half_cotangent'`` approximates the mean curvature; ``'uniform'``
+        gives the umbrella operator's displacement per unit area, for comparison.
+    area : {'voronoi', 'barycentric'}
+        Vertex areas ``M``. ``'voronoi'`` (Meyer's mixed areas, the default) makes ``M⁻¹ L V``
+        consistent; ``'barycentric'`` is the assignment's literal ``M`` and is biased where the
+        vertex valence is irregular (see Notes).
+
+    Returns
+    -------
+    H : (n,) float64 array
+        Positive where the surface bends away from its normal as a sphere with outward normals
+        does (``H = 1/R`` there), negative in saddle-dominated or concave regions. 0 for vertices
+        with zero area or a zero normal (never NaN).
+
+    Notes
+    -----
+    On boundary vertices ``L V`` also holds the boundary's geodesic curvature, so ``H`` is not
+    meaningful there. Accuracy on icospheres (tests): with Voronoi areas within 0.01 % of ``1/R`` at
+    every vertex from 642 vertices on; with barycentric areas the median is within 0.3 % but the 12
+    valence-5 vertices stay ~14 % high at every level (the barycentric area is not the area that
+    the cotangent formula integrates over).
+    """
+    v, f = as_mesh(v, f)
+    _check_cls(cls)
+    if area not in AREAS:
+        raise ValueError(f"`area` must be one of {AREAS}; got {area!r}")
+    kernel = _k.mixed_voronoi_areas if area == "voronoi" else _k.barycentric_areas
+    areas, _ = kernel(v, f, len(v))
+    normal_field = laplacian(v, f, cls) @ v
+    ok = areas > 0
+    magnitude = np.zeros(len(v))
+    magnitude[ok] = 0.5 * np.linalg.norm(normal_field[ok], axis=1) / areas[ok]
+    side = np.sign(np.einsum("ij,ij->i", normal_field, vertex_normals(v, f)))
+    return magnitude * side

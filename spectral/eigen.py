@@ -1,0 +1,256 @@
+"""The low end of the spectrum of ``L φ = λ M φ``: eigenvalues ascending, M-orthonormal eigenvectors.
+
+Conventions of every spectrum returned here:
+
+- ``L`` is positive semi-definite (:func:`spectral.laplacian`), so ``λ ≥ 0``; on a connected mesh
+  ``λ_0 = 0`` with a constant eigenvector ``±1/sqrt(total mass)``.
+- Eigenvectors are ``M``-orthonormal: ``Φᵀ M Φ = I``.
+- Sign rule: each eigenvector is oriented so that its mass-weighted third moment
+  ``Σ_i m_i φ_i³`` is positive, where ``m`` are the row sums of ``M``. This moment is intrinsic (the
+  same for isometric poses with the same triangulation), so the rule is consistent across poses.
+  Where the moment vanishes to ``1e-6`` of ``Σ m_i |φ_i|³`` (odd functions of a symmetric shape,
+  the constant eigenvector excepted), the entry of largest magnitude (lowest index on ties) is made
+  positive instead. Within a repeated eigenvalue the basis is whatever the solver produced.
+- Both arrays are rounded to 12 decimals, as the assignment asks (``-0.0`` is cleared to ``0.0``).
+"""
+
+import numbers
+import time
+import warnings
+
+import numpy as np
+import scipy.linalg as sl
+import scipy.sparse as sp
+
+from meshgeo import MeshWarning, as_mesh
+
+from . import cache as _cache
+from ._slicing import slice_spectrum
+from .operators import (
+    _check_cls,
+    barycenter_vertex_mass_matrix,
+    laplacian,
+    scale_invariant_mass_matrix,
+    voronoi_vertex_mass_matrix,
+)
+
+MASS_TYPES = ("barycentric", "voronoi", "scale_invariant")
+METHODS = ("auto", "slicing", "dense")
+DECIMALS = 12
+# third moments below this fraction of Σ m |φ|³ count as zero for the sign rule
+MOMENT_TIE = 1e-6
+# 'auto' uses dense LAPACK below this many vertices or when k is a large part of n
+DENSE_BELOW = 700
+
+
+def _check_k(k, n):
+    if isinstance(k, bool) or not isinstance(k, numbers.Integral):
+        raise TypeError(f"`k` must be an integer number of eigenpairs; got {type(k).__name__}")
+    k = int(k)
+    if not 1 <= k < n:
+        raise ValueError(f"`k` must be in 1..{n - 1} (fewer than the {n} vertices); got {k}")
+    return k
+
+
+def _check_mass_matrix(mass, n, name="mass"):
+    if not sp.issparse(mass):
+        raise TypeError(
+            f"`{name}` must be 'barycentric', 'scale_invariant' or a scipy.sparse matrix; "
+            f"got {type(mass).__name__}"
+        )
+    if mass.shape != (n, n):
+        raise ValueError(f"`{name}` must have shape ({n}, {n}); got {mass.shape}")
+    mass = sp.csr_matrix(mass, dtype=np.float64)
+    if not np.isfinite(mass.data).all():
+        raise ValueError(f"`{name}` has NaN or inf entries")
+    asym = abs(mass - mass.T).max() if mass.nnz else 0.0
+    if asym > 1e-12 * max(abs(mass).max(), 1e-300):
+        raise ValueError(f"`{name}` must be symmetric; found |M - Mᵀ| up to {asym:.3g}")
+    diagonal = mass.diagonal()
+    if not (diagonal > 0).all():
+        bad = np.flatnonzero(~(diagonal > 0))
+        raise ValueError(
+            f"`{name}` must have a positive diagonal; {len(bad)} vertices have mass <= 0 "
+            f"(first: {bad[:5].tolist()})"
+        )
+    return mass
+
+
+def _mass_matrix(v, f, mass):
+    """The mass matrix and its cache token."""
+    if isinstance(mass, str):
+        if mass in ("barycentric", "voronoi"):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", MeshWarning)  # an error follows instead
+                build = barycenter_vertex_mass_matrix if mass == "barycentric" else (
+                    voronoi_vertex_mass_matrix)
+                matrix = build(v, f)
+            zero = np.flatnonzero(matrix.diagonal() <= 0)
+            if len(zero):
+                raise ValueError(
+                    f"{len(zero)} vertices have zero {mass} area (they lie only in zero-area "
+                    f"faces; first: {zero[:5].tolist()}): M is singular; clean the mesh"
+                )
+            return matrix, mass
+        if mass == "scale_invariant":
+            return scale_invariant_mass_matrix(v, f), mass
+        raise ValueError(f"`mass` must be one of {MASS_TYPES} or a sparse matrix; got {mass!r}")
+    matrix = _check_mass_matrix(mass, len(v))
+    return matrix, _cache.matrix_token(matrix)
+
+
+def orient_eigenvectors(evecs, weights):
+    """Apply the sign rule of this module to the columns of ``evecs`` (in place); returns them."""
+    moment = weights @ evecs**3
+    scale = weights @ np.abs(evecs) ** 3
+    pivot = evecs[np.argmax(np.abs(evecs), axis=0), np.arange(evecs.shape[1])]
+    sign = np.where(np.abs(moment) > MOMENT_TIE * scale, np.sign(moment), np.sign(pivot))
+    sign[sign == 0] = 1.0
+    evecs *= sign
+    return evecs
+
+
+def _finish(evals, evecs, mass):
+    weights = np.asarray(mass.sum(axis=1)).ravel()
+    evecs = orient_eigenvectors(np.array(evecs, dtype=np.float64), weights)
+    evals = np.round(np.asarray(evals, dtype=np.float64), DECIMALS) + 0.0
+    evecs = np.round(evecs, DECIMALS) + 0.0
+    return evals, evecs
+
+
+def sparse_spectrum(stiffness, mass, k, *, method="auto", tol=1e-10, workers=2):
+    """First ``k`` eigenpairs of a symmetric pencil ``stiffness φ = λ mass φ`` (mass SPD).
+
+    Parameters
+    ----------
+    stiffness : (n, n) sparse symmetric positive semi-definite matrix
+    mass : (n, n) sparse symmetric positive definite matrix
+    k : int
+        ``1 <= k < n``.
+    method : {'auto', 'slicing', 'dense'}
+        ``'slicing'``: the certified spectrum-slicing solver; ``'dense'``: LAPACK on dense
+        matrices (O(n³), for small n); ``'auto'``: dense below 700 vertices or for k > n/3.
+    tol : float
+        Relative residual ``‖Lφ − λMφ‖ / ‖Lφ‖`` required of each slicing pair.
+    workers : int
+        Threads for the slices (each with one BLAS thread).
+
+    Returns
+    -------
+    evals : (k,) float64 array
+    evecs : (n, k) float64 array
+    info : dict
+        ``method``, ``seconds`` and, for slicing, ``slices``, ``krylov`` (vectors built),
+        ``factorizations``, ``bounds`` and ``counts`` (the inertia certificate).
+
+    Notes
+    -----
+    Returned as computed (no rounding, no sign rule); :func:`laplacian_spectrum` adds those.
+    """
+    n = stiffness.shape[0]
+    k = _check_k(k, n)
+    if method not in METHODS:
+        raise ValueError(f"`method` must be one of {METHODS}; got {method!r}")
+    if not (isinstance(tol, numbers.Real) and 1e-14 <= tol < 1e-2):
+        raise ValueError(f"`tol` must be a real number in [1e-14, 1e-2); got {tol!r}")
+    if isinstance(workers, bool) or not isinstance(workers, numbers.Integral) or workers < 1:
+        raise ValueError(f"`workers` must be a positive integer; got {workers!r}")
+    if method == "auto":
+        method = "dense" if n < DENSE_BELOW or 3 * k > n else "slicing"
+    started = time.perf_counter()
+    if method == "dense":
+        evals, evecs = sl.eigh(
+            stiffness.toarray(), mass.toarray(), subset_by_index=[0, k - 1], driver="gvx"
+        )
+        info = {"method": "dense"}
+    else:
+        evals, evecs, info = slice_spectrum(stiffness, mass, k, tol=float(tol), workers=int(workers))
+        info["method"] = "slicing"
+    info["seconds"] = time.perf_counter() - started
+    return evals, evecs, info
+
+
+def laplacian_spectrum(v, f, k, cls="half_cotangent", *, mass="barycentric", method="auto",
+                       tol=1e-10, workers=2, cache_dir=None, return_info=False):
+    """First ``k`` eigenpairs of ``L φ = λ M φ`` on a triangle mesh.
+
+    Parameters
+    ----------
+    v : (n, 3) float64 array
+    f : (m, 3) int array
+        Every vertex must be in some face.
+    k : int
+        Number of eigenpairs, ``1 <= k < n``.
+    cls : {'half_cotangent', 'uniform'}
+        The Laplacian (:func:`spectral.laplacian`).
+    mass : {'barycentric', 'voronoi', 'scale_invariant'} or (n, n) sparse matrix
+        ``M``: barycentric or mixed Voronoi vertex areas, the regularized angle defects of
+        :func:`spectral.scale_invariant_mass_matrix`, or any symmetric positive definite matrix.
+    method : {'auto', 'slicing', 'dense'}
+        See :func:`sparse_spectrum`.
+    tol : float
+        Relative residual ``‖Lφ − λMφ‖ / ‖Lφ‖`` of each pair (slicing), default 1e-10.
+    workers : int
+        Threads used by the slicing solver (default 2).
+    cache_dir : str or path, optional
+        Directory of the on-disk cache (:mod:`spectral.cache`); ``None`` disables it. The key
+        hashes ``v``, ``f``, ``cls``, the mass, ``k`` and ``tol``.
+    return_info : bool
+        Also return a dict of solver statistics (``cached`` says whether it came from disk).
+
+    Returns
+    -------
+    evals : (k,) float64 array
+        Ascending, ``≥ 0`` up to rounding; 0 first on a connected mesh.
+    evecs : (n, k) float64 array
+        ``M``-orthonormal, signs by the rule in the module docstring; both rounded to 12 decimals.
+
+    Raises
+    ------
+    ValueError
+        For ``k`` outside ``1..n-1``, vertices in no face (isolated), vertices of zero mass,
+        an unknown ``cls``, ``mass`` or ``method``, or a mass matrix that is not symmetric with a
+        positive diagonal.
+    TypeError
+        For a non-integer ``k`` or a ``mass`` of the wrong kind.
+
+    Notes
+    -----
+    The slicing solver (used from 700 vertices) certifies completeness: the Sylvester inertia of
+    ``L − βM`` at every slice boundary β counts the eigenvalues below β, and each slice must
+    deliver exactly that many pairs. Measured on FAUST (6890 vertices): see the README.
+
+    Examples
+    --------
+    >>> from meshgeo.shapes import icosphere          # doctest: +SKIP
+    >>> evals, evecs = laplacian_spectrum(*icosphere(3), 9)  # doctest: +SKIP
+    >>> evals[1:4]  # ≈ l(l+1) = 2 for l = 1                  # doctest: +SKIP
+    """
+    v, f = as_mesh(v, f)
+    n = len(v)
+    k = _check_k(k, n)
+    _check_cls(cls)
+    if method not in METHODS:
+        raise ValueError(f"`method` must be one of {METHODS}; got {method!r}")
+    isolated = np.flatnonzero(np.bincount(f.ravel(), minlength=n) == 0)
+    if len(isolated):
+        raise ValueError(
+            f"{len(isolated)} vertices are in no face (first: {isolated[:5].tolist()}); their "
+            "mass is 0 and the spectrum undefined: remove them (e.g. meshgeo.clean_mesh)"
+        )
+    matrix, token = _mass_matrix(v, f, mass)
+    key = None
+    if cache_dir is not None:
+        key = _cache.spectrum_key(v, f, cls, token, k, tol)
+        hit = _cache.load_spectrum(cache_dir, key)
+        if hit is not None:
+            evals, evecs = hit
+            return (evals, evecs, {"cached": True}) if return_info else (evals, evecs)
+    stiffness = laplacian(v, f, cls)
+    evals, evecs, info = sparse_spectrum(stiffness, matrix, k, method=method, tol=tol,
+                                         workers=workers)
+    evals, evecs = _finish(evals, evecs, matrix)
+    if key is not None:
+        _cache.save_spectrum(cache_dir, key, evals, evecs)
+    info["cached"] = False
+    return (evals, evecs, info) if return_info else (evals, evecs)
