@@ -1,7 +1,8 @@
 """Cached expensive mesh quantities for the mesh parts: geodesic matrices and Laplacian spectra.
 
-Keys are content digests of the vertex and face arrays (plus the parameters), so a cache entry
-is reused exactly when the same mesh is asked for the same thing, whatever its file name.
+Both delegate to the checksummed on-disk caches of :mod:`fmm` and :mod:`spectral`, whose keys
+hash the vertex and face arrays and every parameter, so an entry is reused exactly when the same
+mesh is asked for the same thing, whatever its file name.
 """
 
 import hashlib
@@ -9,7 +10,6 @@ from pathlib import Path
 
 import numpy as np
 
-from apps._io import cache_key, cached_arrays
 
 #: Bump when the meaning of a cached array changes.
 CACHE_VERSION = 1
@@ -35,20 +35,18 @@ def geodesic_matrix(v, f, cache_dir=None, *, jobs=None, progress=False):
                                cache_dir=directory)
 
 
-def spectrum(v, f, k, cls="half_cotangent", cache_dir=None, *, mass="barycentric", label="mesh",
-             workers=1):
-    """The first ``k`` eigenpairs of ``L φ = λ M φ`` (``spectral.laplacian_spectrum``), cached.
+def spectrum(v, f, k, cls="half_cotangent", cache_dir=None, *, mass="barycentric", workers=None):
+    """The first ``k`` eigenpairs of ``L φ = λ M φ`` by :func:`spectral.laplacian_spectrum`.
 
-    ``mass`` is ``'barycentric'`` or ``'scale_invariant'``. Returns ``(evals (k,), evecs (n, k))``.
+    Cached under ``cache_dir/spectra`` (checksummed files of :mod:`spectral.cache`). ``mass`` is
+    ``'barycentric'`` (the assignment's ``M``) or ``'scale_invariant'``. Returns
+    ``(evals (k,), evecs (n, k))``: ascending, M-orthonormal, signs by spectral's intrinsic rule.
     """
+    import os
+
     import spectral
 
-    key = cache_key(mesh=mesh_digest(v, f), what="spectrum", k=int(k), cls=cls, mass=mass,
-                    version=CACHE_VERSION)
-
-    def compute():
-        evals, evecs = spectral.laplacian_spectrum(v, f, int(k), cls, mass=mass)
-        return {"evals": evals, "evecs": evecs}
-
-    out = cached_arrays(cache_dir, f"spectrum-{label}", key, compute)
-    return out["evals"], out["evecs"]
+    directory = None if cache_dir is None else Path(cache_dir) / "spectra"
+    workers = max(1, min(2, workers or os.cpu_count() or 1))
+    return spectral.laplacian_spectrum(v, f, int(k), cls, mass=mass, cache_dir=directory,
+                                       workers=workers)

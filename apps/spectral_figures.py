@@ -54,26 +54,16 @@ def cosine_matrix(phi_a, phi_b, mass):
 
 
 def signed_mean_curvature(v, f, cls):
-    """``½ |M⁻¹ L V|`` signed by the vertex normals, for either Laplacian (``(n,)``).
+    """Signed mean curvature ``½ |M⁻¹ L V| · sign(⟨M⁻¹ L V, n⟩)`` by :func:`spectral.mean_curvature`.
 
-    With the cotangent Laplacian this is the mean curvature (``H = (κ1 + κ2) / 2``, positive
-    on convex parts with outward normals); with the uniform one it is the same formula applied
-    to the umbrella operator, which measures the sampling as much as the shape.
+    With the cotangent Laplacian this is the mean curvature (``H = (κ1 + κ2) / 2``, positive on
+    convex parts with outward normals; Meyer's mixed Voronoi areas as ``M``); with the uniform one
+    it is the same formula applied to the umbrella operator, which measures the sampling as much
+    as the shape.
     """
-    import meshgeo
     import spectral
 
-    L = spectral.laplacian(v, f, cls)
-    m = spectral.barycenter_vertex_mass_matrix(v, f).diagonal()
-    hn = (L @ v) / m[:, None]
-    normals = meshgeo.vertex_normals(v, f)
-    return 0.5 * np.linalg.norm(hn, axis=1) * np.sign(np.einsum("ij,ij->i", hn, normals))
-
-
-def band_limited(values, evecs, mass, k):
-    """``Φ_k Φ_kᵀ M f`` for ``(n,)`` values, ``Φ`` M-orthonormal."""
-    phi = evecs[:, :k]
-    return phi @ (phi.T @ (mass * values))
+    return spectral.mean_curvature(v, f, cls)
 
 
 def m_norm(values, mass):
@@ -116,7 +106,7 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, fau
         masses[i] = spectral.barycenter_vertex_mass_matrix(v, f).diagonal()
         for cls in CLASSES:
             clock = time.perf_counter()
-            spectra[i, cls] = _mesh_cache.spectrum(v, f, N_COMPARED, cls, cache_dir)
+            spectra[i, cls] = _mesh_cache.spectrum(v, f, N_COMPARED, cls, cache_dir, workers=jobs)
             timings[f"{names[i]}_{cls}_k{N_COMPARED}_s"] = round(time.perf_counter() - clock, 3)
             bar.update()
     first = {}
@@ -199,11 +189,11 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, fau
     band = {}
     for cls in CLASSES:
         clock = time.perf_counter()
-        evals, evecs = _mesh_cache.spectrum(v, f, k_max, cls, cache_dir)
+        evals, evecs = _mesh_cache.spectrum(v, f, k_max, cls, cache_dir, workers=jobs)
         timings[f"{names[band_index]}_{cls}_k{k_max}_s"] = round(time.perf_counter() - clock, 3)
         L = spectral.laplacian(v, f, cls)
         for fname, values in functions.items():
-            approx = {k: band_limited(values, evecs, mass, k) for k in band_ks if k <= k_max}
+            approx = {k: spectral.band_limited(values, evecs, mass, k) for k in band_ks if k <= k_max}
             band[cls, fname] = (approx, (L @ values) / mass)
         bar.update()
     bar.close()
@@ -266,8 +256,11 @@ def _answers(x, names, pairs):
     q2 = ("; ".join(lines) + f". In total {flips} sign flips and {swaps} order swaps. Up to those, "
           "corresponding eigenfunctions of two poses nearly coincide (|cos| close to 1): the "
           "Laplace–Beltrami operator depends only on the metric, and the poses are nearly "
-          "isometric. Where they do not: (1) signs are arbitrary — if φ is an eigenfunction so is "
-          "−φ, and the solver's choice differs between meshes; (2) eigenvalues that are close "
+          "isometric. Where they do not: (1) an eigenfunction is defined up to its sign; spectral "
+          "orients each one by its mass-weighted third moment Σ m φ³, which is intrinsic and so "
+          "agrees between poses, except where that moment is nearly zero (functions odd under the "
+          "body's left/right symmetry), where the rule falls back to the largest entry and can "
+          "flip — the sign flips counted above; (2) eigenvalues that are close "
           "(a near-multiplicity: left/right symmetric limbs give near-equal pairs) can swap order "
           "under the small non-isometric changes between poses, and within a (near-)degenerate "
           "eigenspace any rotation of the basis is as valid, so single eigenfunctions mix while "
