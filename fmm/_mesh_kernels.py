@@ -132,8 +132,8 @@ def _split_vertex(faces, lengths, neighbour, k, c, ax, ay, bx, by, seen_vertex, 
     """Unfold across the edge opposite the obtuse corner ``c`` of face ``k`` (at the origin, with
     its other corners at A, B) until a vertex falls in the acute cone ``{D : D.A >= 0, D.B >= 0}``.
 
-    Returns ``(vertex, dx, dy, n_seen)``: that vertex in the unfolded plane, or ``(-1, nan, nan)``,
-    and in ``seen_vertex[:n_seen]``, ``seen_pos[:n_seen]`` the other unfolded vertices seen from
+    Returns ``(vertex, dx, dy, n_seen, steps)``: that vertex in the unfolded plane, or
+    ``(-1, nan, nan)``, the number of faces unfolded, and in ``seen_vertex[:n_seen]``, ``seen_pos[:n_seen]`` the other unfolded vertices seen from
     the corner through every edge crossed so far: their straight segment to the corner lies in the
     unfolded strip, a path on the surface (a virtual edge).
     """
@@ -147,7 +147,7 @@ def _split_vertex(faces, lengths, neighbour, k, c, ax, ay, bx, by, seen_vertex, 
     face = k
     edge_corner = c
     n_seen = 0
-    for _ in range(MAX_UNFOLD_STEPS):
+    for step in range(1, MAX_UNFOLD_STEPS + 1):
         nxt = neighbour[face, edge_corner]
         if nxt < 0:
             break
@@ -164,7 +164,7 @@ def _split_vertex(faces, lengths, neighbour, k, c, ax, ay, bx, by, seen_vertex, 
         dot_a = xx * ax + xy * ay
         dot_b = xx * bx + xy * by
         if dot_a >= 0.0 and dot_b >= 0.0:
-            return x, xx, xy, n_seen
+            return x, xx, xy, n_seen, step
         if lx * xy - ly * xx >= 0.0 and xx * hy - xy * hx >= 0.0:
             seen_vertex[n_seen] = x
             seen_pos[n_seen, 0] = xx
@@ -187,7 +187,7 @@ def _split_vertex(faces, lengths, neighbour, k, c, ax, ay, bx, by, seen_vertex, 
             if xx * hy - xy * hx > 0.0:
                 hx, hy = xx, xy
         face = nxt
-    return -1, np.nan, np.nan, n_seen
+    return -1, np.nan, np.nan, n_seen, MAX_UNFOLD_STEPS
 
 
 @njit(cache=True, nogil=True)
@@ -246,8 +246,9 @@ def _corner_triangles(v, faces, lengths, neighbour, wide_below):
     A corner (q; a, b) gives its own face, except that
 
     - an obtuse corner gives the two acute triangles (q; a, d), (q; d, b) of its Kimmel-Sethian
-      virtual split, and virtual edges (triangles (q; x, x)) to the vertices x of the unfolded
-      strip that are seen from q through every edge crossed (their segment to q is a surface path);
+      virtual split when d is the vertex across ab (else its own face and a virtual edge to d),
+      and virtual edges (triangles (q; x, x)) to the vertices x of the unfolded strip that are
+      seen from q through every edge crossed (their segment to q is a surface path);
     - an acute corner with ``cos(angle) < wide_below`` whose vertex d across ab lies inside its
       wedge is split the same way (a wider stencil; ``wide_below = 0`` gives the Kimmel-Sethian
       table, ``> 1`` splits every such corner).
@@ -281,6 +282,7 @@ def _corner_triangles(v, faces, lengths, neighbour, wide_below):
             ax, ay = la, 0.0
             bx, by = lb, 0.0
             split = -1
+            steps = 1
             dx, dy = 0.0, 0.0
             if la > 0.0 and lb > 0.0 and not repeated:
                 cos_q = ((la - lab) * (la + lab) + lb * lb) / (2.0 * la * lb)
@@ -288,7 +290,7 @@ def _corner_triangles(v, faces, lengths, neighbour, wide_below):
                 bx = lb * cos_q
                 by = lb * np.sqrt(max(0.0, 1.0 - cos_q * cos_q))
                 if by > 0.0 and cos_q < 0.0:
-                    split, dx, dy, n_seen = _split_vertex(
+                    split, dx, dy, n_seen, steps = _split_vertex(
                         faces, lengths, neighbour, k, c, ax, ay, bx, by, seen_vertex, seen_pos
                     )
                     for i in range(n_seen):
@@ -298,6 +300,13 @@ def _corner_triangles(v, faces, lengths, neighbour, wide_below):
                         n_tri += 1
                 elif by > 0.0 and cos_q < wide_below:
                     split, dx, dy = _across_vertex(faces, lengths, neighbour, k, c, ax, ay, bx, by)
+            if split >= 0 and steps > 1:
+                # Split vertex several faces away: the unfolded bases a-d, d-b need not be surface
+                # distances (triangles on them can undercut the straight 3-D distance, as seen on
+                # rough meshes), so only the virtual edge q-d is kept, beside the corner's own face.
+                _put(tq, tu, tw, pos, n_tri, q, split, split, dx, dy, dx, dy)
+                n_tri += 1
+                split = -1
             if split >= 0:
                 n_split += 1
                 _put(tq, tu, tw, pos, n_tri, q, a, split, ax, ay, dx, dy)
