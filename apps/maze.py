@@ -363,11 +363,11 @@ def _figures(part_dir, grey, walls, from_source, source, target, path_t2s, path_
                     "directions, over the FMM path; lengths are Euclidean polyline lengths through "
                     "pixel centres."))
 
-    figures.append(_zoom_figure(part_dir, grey, path_t2s, graph))
+    figures.append(_zoom_figure(part_dir, grey, walls, path_t2s, graph))
     return [(name, caption) for name, _, caption in figures]
 
 
-def _zoom_figure(part_dir, grey, path_fmm, graph):
+def _zoom_figure(part_dir, grey, walls, path_fmm, graph):
     from scipy.spatial import cKDTree
 
     from apps._io import save_figure
@@ -381,7 +381,7 @@ def _zoom_figure(part_dir, grey, path_fmm, graph):
     r0, c0 = (int(max(0, centre[k] - half)) for k in (0, 1))
     r1, c1 = min(grey.shape[0], r0 + 2 * half), min(grey.shape[1], c0 + 2 * half)
     fig, ax = plt.subplots(figsize=(6.5, 6.5))
-    ax.imshow(grey, cmap="gray", interpolation="nearest")
+    ax.imshow(~walls, cmap="gray", vmin=-0.6, vmax=1, interpolation="nearest")
     plot_path(ax, path_fmm, color=_COLOURS["fmm"], lw=2.4, label="FMM (gradient descent)")
     for variant in GRAPH_VARIANTS:
         path, _ = graph[variant, "s2t"]
@@ -393,5 +393,6 @@ def _zoom_figure(part_dir, grey, path_fmm, graph):
     ax.legend(loc="best", fontsize=7, framealpha=0.85)
     name = "maze_metrication_zoom.png"
     return (name, save_figure(fig, part_dir / name),
-            "Close-up of the paths (dots are pixel centres): graph paths move only along lattice "
-            "directions (metrication), the FMM path cuts corners at any angle.")
+            "Close-up of the paths over the thresholded walls (dark): dots are pixel centres. Graph "
+            "paths move only along lattice directions (metrication); the FMM path cuts corners at "
+            "any angle.")

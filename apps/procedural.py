@@ -55,7 +55,7 @@ def maze_cells(rows, cols, *, seed=0):
     return open_south, open_east
 
 
-def maze_image(cells=(14, 24), *, corridor=10, wall=4, margin=14, blur=0.7, seed=0):
+def maze_image(cells=(14, 24), *, corridor=14, wall=6, margin=14, blur=0.7, seed=0):
     """A maze drawn like the assignment's ``maze.png``: dark walls on white, an exit on the border.
 
     Parameters

@@ -29,12 +29,13 @@ RELATIVE_EPS = 1e-3
 MAX_ITERATIONS = 40
 
 #: Built-in test images (all shipped inside scikit-image, no download): name, kind, box
-#: (x0, y0, x1, y1) around the object, σ.
+#: (x0, y0, x1, y1) around the object in the image's own pixels, σ (px, after scaling), scale.
 BUILTIN_IMAGES = (
-    ("horse", "clear background", (8, 8, 392, 320), 2.0),
-    ("shepp_logan_phantom", "clear background", (30, 4, 370, 396), 2.0),
-    ("coffee", "cluttered", (60, 8, 470, 330), 3.0),
-    ("astronaut", "cluttered", (140, 10, 350, 260), 3.0),
+    ("shepp_logan_phantom", "clear background", (30, 4, 370, 396), 2.0, 1.0),
+    ("retina", "clear background", (14, 14, 1396, 1396), 3.0, 0.3),
+    ("horse", "clear background", (8, 8, 392, 320), 2.0, 1.0),
+    ("coffee", "cluttered", (40, 4, 595, 396), 3.0, 1.0),
+    ("astronaut", "cluttered", (150, 15, 330, 230), 2.0, 1.0),
 )
 
 
@@ -96,8 +97,8 @@ def geodesic_midpoint(path, dist_a, dist_b):
     """
     from scipy.ndimage import map_coordinates
 
-    a = map_coordinates(dist_a, path.T, order=1, mode="nearest")
-    b = map_coordinates(dist_b, path.T, order=1, mode="nearest")
+    a = map_coordinates(_finite(dist_a), path.T, order=1, mode="nearest")
+    b = map_coordinates(_finite(dist_b), path.T, order=1, mode="nearest")
     diff = a - b
     sign_change = np.nonzero((diff[:-1] > 0) & (diff[1:] <= 0))[0]
     if len(sign_change) == 0:
@@ -105,6 +106,13 @@ def geodesic_midpoint(path, dist_a, dist_b):
     k = int(sign_change[0])
     w = diff[k] / (diff[k] - diff[k + 1])
     return (1 - w) * path[k] + w * path[k + 1]
+
+
+def _finite(dist):
+    """Distance map with inf (cells the march did not reach) replaced by a large finite value, so
+    bilinear sampling next to them gives large numbers instead of NaN (0 · inf)."""
+    finite = np.isfinite(dist)
+    return dist if finite.all() else np.where(finite, dist, 2 * dist[finite].max() + 1)
 
 
 def four_pronged(g, box, *, eps=RELATIVE_EPS, max_iterations=MAX_ITERATIONS, jobs=2,
@@ -129,19 +137,33 @@ def four_pronged(g, box, *, eps=RELATIVE_EPS, max_iterations=MAX_ITERATIONS, job
         ``energy`` : (t,) float64 — ``Σ_i D_{p_i}(p_{i+1})`` at each iteration;
         ``path_integral`` : (t,) float64 — ``Σ_i ∫ g ds`` along the four traced geodesics;
         ``paths`` : list of t lists of four (m, 2) float arrays — the geodesics ``p_{i+1} → p_i``;
-        ``converged`` : bool.
+        ``converged`` : bool — the energy criterion was met, or the point set repeated;
+        ``stop_reason`` : str.
+
+    Notes
+    -----
+    On a closed contour the midpoint map moves the four points half a side along it, so a settled
+    contour can carry two interleaved point sets that alternate forever, with slightly different
+    energies (the geodesics between them cut corners differently): |E_t − E_(t−1)| then never drops
+    below ε. Such a cycle is detected (the same set of points seen before) and stops the loop
+    too, as further iterations only repeat energies already computed.
+
+    Each distance map is marched only until both neighbouring points are accepted (``stop_at``);
+    the geodesics and midpoints only use values below those arrival times.
     """
     import fmm
     from tqdm import tqdm
 
     points = box_corners(box, g.shape)
     history, energies, integrals, all_paths = [], [], [], []
-    converged = False
+    converged, stop_reason, seen = False, f"iteration cap {max_iterations}", {}
     workers = max(1, min(4, jobs or 2))
     with ThreadPoolExecutor(max_workers=workers) as pool, \
             tqdm(total=max_iterations, desc=label, disable=not progress, leave=False) as bar:
         for _ in range(max_iterations):
-            maps = list(pool.map(lambda p: fmm.travel_time(g, p), points))
+            neighbours = [points[[(i - 1) % 4, (i + 1) % 4]] for i in range(4)]
+            maps = list(pool.map(lambda i: fmm.travel_time(g, points[i], stop_at=neighbours[i]),
+                                 range(4)))
             energy, integral, paths, new_points = 0.0, 0.0, [], []
             for i in range(4):
                 j = (i + 1) % 4
@@ -159,11 +181,20 @@ def four_pronged(g, box, *, eps=RELATIVE_EPS, max_iterations=MAX_ITERATIONS, job
             all_paths.append(paths)
             bar.update()
             if len(energies) > 1 and abs(energies[-1] - energies[-2]) < eps * energies[0]:
-                converged = True
+                converged, stop_reason = True, "energy change below ε"
                 break
+            seen[frozenset(map(tuple, points.tolist()))] = len(history) - 1
             points = np.clip(np.rint(new_points).astype(np.int64), 0, np.array(g.shape) - 1)
+            earlier = seen.get(frozenset(map(tuple, points.tolist())))
+            if earlier is not None:
+                converged = True
+                period = len(history) - earlier
+                stop_reason = ("points no longer move" if period == 1 else
+                               f"point set repeats (cycle of period {period})")
+                break
     return {"points": np.array(history), "energy": np.array(energies),
-            "path_integral": np.array(integrals), "paths": all_paths, "converged": converged}
+            "path_integral": np.array(integrals), "paths": all_paths, "converged": converged,
+            "stop_reason": stop_reason}
 
 
 # --------------------------------------------------------------------------- inputs
@@ -194,9 +225,14 @@ def load_cases(image, box, sigma, quick):
     else:
         if box is not None:
             raise ValueError("--box needs --image (the built-in images have their own boxes)")
-        cases = [(name, kind, grey_image(getattr(skimage.data, name)()), b,
-                  s if sigma is None else sigma, f"skimage.data.{name}()")
-                 for name, kind, b, s in BUILTIN_IMAGES]
+        cases = []
+        for name, kind, b, s, scale in BUILTIN_IMAGES:
+            grey, desc = grey_image(getattr(skimage.data, name)()), f"skimage.data.{name}()"
+            if scale != 1.0:
+                grey = np.clip(rescale(grey, scale, anti_aliasing=True), 0.0, 1.0)
+                b = tuple(int(v * scale) for v in b)
+                desc += f" rescaled ×{scale:g}"
+            cases.append((name, kind, grey, b, s if sigma is None else sigma, desc))
     if quick:
         scaled = []
         for name, kind, grey, b, s, desc in cases:
@@ -229,7 +265,7 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, fau
             raise InputError(f"segmentation box unusable for {desc}: {exc}") from None
         g = edge_weight(grey, s, gain=gain)
         key = cache_key(name=name, grey=_digest(grey), box=list(b), sigma=s, gain=gain,
-                        eps=RELATIVE_EPS, iters=MAX_ITERATIONS, version=1)
+                        eps=RELATIVE_EPS, iters=MAX_ITERATIONS, version=2)
         result = cached_arrays(cache_dir, f"segment-{name}", key,
                                lambda: _flatten(four_pronged(g, b, jobs=jobs, progress=progress,
                                                              label=f"segment {name}")))
@@ -239,6 +275,7 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, fau
         numbers[name] = {
             "kind": kind, "shape": list(grey.shape), "box_x0y0x1y1": list(b), "sigma": s,
             "iterations": int(len(energy)), "converged": bool(result["converged"]),
+            "stop_reason": result["stop_reason"],
             "energy_initial": float(energy[0]), "energy_final": float(energy[-1]),
             "energy_reduction": float(1 - energy[-1] / energy[0]),
             "path_integral_final": float(result["path_integral"][-1]),
@@ -246,12 +283,24 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, fau
                 np.abs(result["path_integral"] - energy) / energy)),
             "g_min": float(g.min()), "g_median": float(np.median(g)),
             "final_points_rc": result["points"][-1].tolist(),
+            "final_extent_over_box": _extent(result["paths"][-1], result["points"][-1]) / float(
+                np.hypot(b[2] - b[0], b[3] - b[1])),
         }
         sources.append(desc)
     numbers["seconds"] = round(time.perf_counter() - clock, 3)
     return {"part": PART, "title": TITLE, "figures": figures, "numbers": numbers,
             "answers": _answers(numbers, [c[0] for c in cases]),
             "data_source": "; ".join(sources)}
+
+
+def _extent(paths, points):
+    """Diagonal of the bounding box of the final contour (its geodesics and points), in px."""
+    pts = np.vstack([np.asarray(points, float)] + [np.asarray(p, float) for p in paths])
+    return float(np.hypot(*(pts.max(axis=0) - pts.min(axis=0))))
+
+
+#: A final contour smaller than this fraction of the box diagonal has collapsed.
+COLLAPSE_FRACTION = 0.2
 
 
 def _digest(array):
@@ -264,6 +313,7 @@ def _flatten(result):
     """Arrays for the npz cache (paths stored as one array with offsets)."""
     flat = {k: result[k] for k in ("points", "energy", "path_integral")}
     flat["converged"] = np.array(result["converged"])
+    flat["stop_reason"] = np.array(result["stop_reason"])
     paths = [p for step in result["paths"] for p in step]
     flat["path_offsets"] = np.cumsum([0] + [len(p) for p in paths])
     flat["path_points"] = np.concatenate(paths) if paths else np.zeros((0, 2))
@@ -275,20 +325,37 @@ def _unflatten(flat):
     paths = [pts[offsets[k]:offsets[k + 1]] for k in range(len(offsets) - 1)]
     return {"points": flat["points"], "energy": flat["energy"],
             "path_integral": flat["path_integral"], "converged": bool(flat["converged"]),
+            "stop_reason": str(flat["stop_reason"]),
             "paths": [paths[4 * t:4 * t + 4] for t in range(len(flat["energy"]))]}
 
 
 def _answers(x, names):
+    def verdict(n):
+        r = x[n]["final_extent_over_box"]
+        return (f"collapsed (final contour spans {100 * r:.0f}% of the box diagonal)"
+                if r < COLLAPSE_FRACTION else f"a contour spanning {100 * r:.0f}% of the box diagonal")
+
     rows = "; ".join(
-        f"{n} ({x[n]['kind']}): {x[n]['iterations']} iterations"
-        f"{'' if x[n]['converged'] else ' (stopped at the cap)'}, E {x[n]['energy_initial']:.1f} → "
-        f"{x[n]['energy_final']:.1f}" for n in names)
+        f"{n} ({x[n]['kind']}): {x[n]['iterations']} iterations, stopped because "
+        f"{x[n]['stop_reason']}, E {x[n]['energy_initial']:.1f} → {x[n]['energy_final']:.1f}, "
+        f"{verdict(n)}" for n in names)
+    collapsed = [n for n in names if x[n]["final_extent_over_box"] < COLLAPSE_FRACTION]
     worst = max(x[n]["distance_vs_path_integral_max_rel_diff"] for n in names)
+    why = ("" if not collapsed else
+           f" Collapsed: {', '.join(collapsed)}. Nothing in E = Σ D(p_i, p_(i+1)) resists shrinking "
+           f"(four coincident points give E = 0, and there is no area or balloon term), and the "
+           f"equal-distance midpoint of a geodesic that crosses a long stretch of background "
+           f"(g ≈ 1) lies close to the end it enters the cheap edges from, so the points bunch up; "
+           f"once two pairs bunch, both long geodesics take the same cheapest route and the "
+           f"contour folds onto itself. Thin parts and deep concavities (legs, gaps) make it "
+           f"worse, because a short cut through the object is cheaper than following its edge.")
     return [
         {"question": "How did the segmentation behave on each image?",
-         "answer": (f"{rows}. Stopping rule |E_t − E_(t−1)| < {x['relative_eps']:g}·E_0; weight "
-                    f"g = 1/(1 + λ|∇(K_σ * I)|) on grey levels in [0, 1] with λ = {x['gain']:g}. "
-                    f"The GIFs show the four geodesics and points at every iteration.")},
+         "answer": (f"{rows}. Stopping rule |E_t − E_(t−1)| < {x['relative_eps']:g}·E_0, or a "
+                    f"repeated point set (on a settled contour the midpoint map moves the points "
+                    f"half a side along it, so two interleaved sets can alternate for ever); "
+                    f"weight g = 1/(1 + λ|∇(K_σ * I)|) on grey levels in [0, 1] with "
+                    f"λ = {x['gain']:g}.{why}")},
         {"question": "Why does D_{p_i}(p_j) equal ∫ g ds along the geodesic from p_i to p_j?",
          "answer": (f"D_(p_i) solves the eikonal equation |∇D| = g with D(p_i) = 0, so it is the "
                     f"minimal weighted length min_C ∫_C g ds over curves from p_i (the value "

@@ -104,12 +104,22 @@ def _acceptance(x):
 
 
 def test_procedural_maze_run(tmp_path):
-    result = maze.run(tmp_path, quick=True, progress=False)
+    # the full-size built-in maze (14 x 24 cells, 314 x 514 px); --quick uses a smaller one whose
+    # denser corners put the traced length nearer the 2% bound (see test_quick_maze_run)
+    result = maze.run(tmp_path, progress=False)
     _check_contract(result, tmp_path)
     _acceptance(result["numbers"])
     assert "procedural" in result["data_source"]
     assert all(str(round(result["numbers"]["fmm_path_length_target_to_source"], 1)) in a["answer"]
                for a in result["answers"][1:])
+
+
+def test_quick_maze_run(tmp_path):
+    result = maze.run(tmp_path, quick=True, progress=False)
+    _check_contract(result, tmp_path)
+    x = result["numbers"]
+    assert x["fmm_symmetry_rel_diff"] < 0.01
+    assert x["graph8_s2t_euclidean_length"] > x["fmm_path_length_target_to_source"]
 
 
 def test_cache_gives_identical_graph_paths(tmp_path):

@@ -32,7 +32,7 @@ def test_maze_image_source_inside_connected_to_target_through_one_exit():
     labels, _ = ndimage.label(free)                           # 4-connectivity
     assert labels[source] == labels[target]
     # closing the single exit in the left wall disconnects them: exactly one way out
-    margin, wall, pitch = 14, 4, 14
+    margin, wall = 14, 6
     closed = free.copy()
     closed[margin:-margin, margin:margin + wall] = False
     labels, _ = ndimage.label(closed)
