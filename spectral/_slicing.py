@@ -55,6 +55,7 @@ class _Problem:
         self.mass_norm = float(abs(self.mass).sum(axis=0).max())
         self.scale = self.stiffness_norm / self.mass_norm  # ~ the largest eigenvalue
         self.factorizations = 0
+        self.splits = 0
 
     # ------------------------------------------------------------------ inertia
     def factor(self, shift):
@@ -306,12 +307,14 @@ def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, worke
         "counts": counts,
         "krylov": int(sum(r[2]["krylov"] for r in results.values())),
         "factorizations": problem.factorizations,
+        "splits": problem.splits,
         "seconds": time.perf_counter() - started,
     }
     return evals[order], evecs[:, order], info
 
 
 def _solve_recursive(problem, lower, upper, count, index, depth=0):
+    """Solve a slice; when it cannot be certified, split it and recount both halves by inertia."""
     out = problem.solve_slice(lower, upper, count, index)
     if out is not None:
         return out
@@ -319,10 +322,11 @@ def _solve_recursive(problem, lower, upper, count, index, depth=0):
         raise SlicingError(
             f"slice [{lower:g}, {upper:g}) with {count} eigenvalues did not converge"
         )
-    middle, nu_mid = problem.count_below(0.5 * (lower + upper))
+    problem.splits += 1
     _, nu_low = problem.count_below(lower)
+    middle, nu_mid = problem.count_below(0.5 * (lower + upper))
+    _, nu_up = problem.count_below(upper)
     left = _solve_recursive(problem, lower, middle, nu_mid - nu_low, 2 * index + 1000, depth + 1)
-    right = _solve_recursive(problem, middle, upper, count - (nu_mid - nu_low), 2 * index + 1001,
-                             depth + 1)
+    right = _solve_recursive(problem, middle, upper, nu_up - nu_mid, 2 * index + 1001, depth + 1)
     stats = {"krylov": left[2]["krylov"] + right[2]["krylov"]}
     return (np.concatenate([left[0], right[0]]), np.concatenate([left[1], right[1]], axis=1), stats)

@@ -21,6 +21,10 @@ LAPLACIAN_CLASSES = ("half_cotangent", "uniform")
 DEGENERATE_FACE_RATIO = 1e-12
 
 
+# mean |angle defect| (radians) below which a mesh is flat: angle sums carry ~1e-16 rounding
+FLAT_DEFECT = 1e-10
+
+
 def _check_cls(cls):
     if not isinstance(cls, str) or cls not in LAPLACIAN_CLASSES:
         raise ValueError(f"`cls` must be one of {LAPLACIAN_CLASSES}; got {cls!r}")
@@ -250,9 +254,10 @@ def scale_invariant_mass_matrix(v, f, *, floor=0.01):
         raise ValueError(f"`floor` must be in (0, 1], a fraction of the mean |defect|; got {floor}")
     magnitude = np.abs(angle_defects(v, f))
     mean = magnitude.mean()
-    if not mean > 0:
+    if not mean > FLAT_DEFECT:
         raise ValueError(
-            "every angle defect is zero (a flat mesh): the scale-invariant metric |K| g vanishes"
+            f"every angle defect is zero (mean |defect| {mean:.2g} rad: a flat or developable "
+            "mesh without boundary turning): the scale-invariant metric |K| g vanishes"
         )
     threshold = floor * mean
     low = int((magnitude < threshold).sum())

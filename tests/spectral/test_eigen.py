@@ -1,0 +1,301 @@
+"""laplacian_spectrum: dense oracle, analytic spectra, invariances, the inertia certificate, errors."""
+
+import warnings
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from meshgeo import MeshWarning, capsule, grid_mesh, icosphere
+from spectral import (
+    barycenter_vertex_mass_matrix,
+    laplacian,
+    laplacian_spectrum,
+    sparse_spectrum,
+)
+from spectral import _slicing
+from spectral._ldl import ShiftedPencil
+from tests.spectral.meshes import bumpy_sphere, random_rotation, right_triangle
+
+
+@pytest.fixture(scope="module")
+def bumpy():
+    v, f = icosphere(3)  # 642 vertices
+    return bumpy_sphere(v), f
+
+
+@pytest.fixture(scope="module")
+def bumpy_dense(bumpy):
+    v, f = bumpy
+    return sparse_spectrum(laplacian(v, f), barycenter_vertex_mass_matrix(v, f), 200,
+                           method="dense")[:2]
+
+
+def _mass(v, f):
+    return barycenter_vertex_mass_matrix(v, f)
+
+
+def test_slicing_equals_dense_eigh(bumpy, bumpy_dense):
+    v, f = bumpy
+    evals, evecs, info = laplacian_spectrum(v, f, 200, method="slicing", return_info=True)
+    ref_vals, ref_vecs = bumpy_dense
+    assert info["method"] == "slicing" and info["slices"] >= 2
+    # both are backward stable: eigenvalues agree to ~1e-12 relative; 1e-9 leaves margin
+    assert np.abs(evals[1:] - ref_vals[1:]).max() <= 1e-9 * ref_vals[1:].min() * 10
+    assert np.allclose(evals / ref_vals.max(), ref_vals / ref_vals.max(), atol=1e-12)
+    # the bump breaks every symmetry: simple eigenvalues, eigenvectors equal up to sign
+    overlap = np.abs(np.einsum("ij,ij->j", evecs, _mass(v, f) @ ref_vecs))
+    gaps = np.diff(ref_vals)
+    simple = np.r_[gaps[0], np.minimum(gaps[1:], gaps[:-1]), gaps[-1]] > 1e-6 * ref_vals.max()
+    assert np.allclose(overlap[simple], 1.0, atol=1e-8)
+
+
+def test_residuals_orthonormality_and_certificate(bumpy):
+    v, f = bumpy
+    L, M = laplacian(v, f), _mass(v, f)
+    evals, evecs, info = laplacian_spectrum(v, f, 200, method="slicing", return_info=True)
+    residual = np.linalg.norm(L @ evecs - (M @ evecs) * evals, axis=0)
+    relative = residual[1:] / np.linalg.norm(L @ evecs[:, 1:], axis=0)
+    assert relative.max() <= 1e-8  # the issue's bar; the solver aims at 1e-10 (rounded output)
+    assert np.abs(evecs.T @ (M @ evecs) - np.eye(200)).max() < 1e-9
+    # the certificate: counts at the boundaries are the exact numbers of eigenvalues below them
+    all_vals = np.linalg.eigvalsh(
+        (sp.diags(1 / np.sqrt(M.diagonal())) @ L @ sp.diags(1 / np.sqrt(M.diagonal()))).toarray()
+    )
+    for bound, count in zip(info["bounds"], info["counts"]):
+        assert count == np.searchsorted(all_vals, bound)
+
+
+def test_inertia_counts_match_dense(bumpy, rng):
+    v, f = bumpy
+    L, M = laplacian(v, f), _mass(v, f)
+    pencil = ShiftedPencil(L, M)
+    all_vals = np.linalg.eigvalsh(
+        (sp.diags(1 / np.sqrt(M.diagonal())) @ L @ sp.diags(1 / np.sqrt(M.diagonal()))).toarray()
+    )
+    for shift in np.r_[-1.0, rng.uniform(0, all_vals[300], 12)]:
+        factor = pencil.factor(shift)
+        assert not factor.singular
+        assert factor.negative == np.searchsorted(all_vals, shift)
+        rhs = rng.standard_normal((len(v), 3))
+        solution = factor.solve(rhs)
+        assert np.linalg.norm((L - shift * M) @ solution - rhs) < 1e-8 * np.linalg.norm(rhs)
+
+
+def _tamper(monkeypatch, index):
+    plan = _slicing._plan
+
+    def tampered(problem, k, estimate, n_slices):
+        bounds, counts = plan(problem, k, estimate, n_slices)
+        counts[index] += 1  # claim one eigenvalue more below bounds[index] than there is
+        return bounds, counts
+
+    monkeypatch.setattr(_slicing, "_plan", tampered)
+
+
+def test_a_slice_disagreeing_with_its_count_is_not_accepted(bumpy, bumpy_dense, monkeypatch):
+    v, f = bumpy
+    L, M = laplacian(v, f), _mass(v, f)
+    _tamper(monkeypatch, 1)  # slice 0 now "needs" one pair more than it holds, slice 1 one less
+    evals, _, info = _slicing.slice_spectrum(L, M, 60, slices=2, workers=1)
+    # neither slice could be certified, so both were split and recounted: the result is right
+    assert info["splits"] >= 2
+    assert np.abs(evals - bumpy_dense[0][:60]).max() < 1e-9 * evals.max()
+
+
+def test_a_wrong_total_count_raises(bumpy, monkeypatch):
+    v, f = bumpy
+    _tamper(monkeypatch, -1)
+    with pytest.raises(_slicing.SlicingError, match="expected"):
+        _slicing.slice_spectrum(laplacian(v, f), _mass(v, f), 60, slices=2, workers=1)
+
+
+def test_single_vector_lanczos_finds_repeated_eigenvalues():
+    # icosahedral symmetry: exact multiplicities 3, 4, 5; one Lanczos vector per step finds one
+    # copy at a time, and only the inertia count tells the solver to keep going
+    v, f = icosphere(3)
+    L, M = laplacian(v, f), _mass(v, f)
+    evals, _, _ = _slicing.slice_spectrum(L, M, 60, block=1, workers=1)
+    ref = sparse_spectrum(L, M, 60, method="dense")[0]
+    assert np.abs(evals - ref).max() < 1e-9 * ref.max()
+
+
+def test_icosphere_approaches_spherical_harmonics():
+    # l(l+1) with multiplicity 2l+1 for l = 0..4 (25 eigenpairs); error O(h²) per level
+    l = np.repeat(np.arange(5), 2 * np.arange(5) + 1)
+    exact = l * (l + 1.0)
+    errors = []
+    for level in (2, 3, 4):
+        evals, _ = laplacian_spectrum(*icosphere(level), 25)
+        errors.append(np.abs(evals[1:] - exact[1:]).max() / exact[1:].max())
+        groups = [evals[l == j] for j in range(5)]
+        assert all(np.ptp(g) < 0.1 * (2 * j + 2) for j, g in enumerate(groups))
+    assert errors[-1] < 0.01
+    assert errors[0] / errors[1] > 3 and errors[1] / errors[2] > 3  # second order: ~4
+
+
+def test_icosphere_level4_k300_slicing():
+    v, f = icosphere(4)  # 2562 vertices; k = 300 covers l = 0..16 plus part of l = 17
+    evals, evecs, info = laplacian_spectrum(v, f, 300, return_info=True)
+    assert info["method"] == "slicing" and info["slices"] >= 4
+    l = np.floor(np.sqrt(np.arange(300))).astype(int)
+    exact = l * (l + 1.0)
+    # discretization error grows with l (∝ (l h)²); at l = 17 it is ~11 % on this mesh
+    assert np.all(np.abs(evals[1:] - exact[1:]) / exact[1:] < 0.12)
+    M = _mass(v, f)
+    assert np.abs(evecs.T @ (M @ evecs) - np.eye(300)).max() < 1e-9
+    assert evals[0] == 0 and np.allclose(evecs[:, 0], 1 / np.sqrt(M.sum()))
+
+
+def test_rectangle_neumann_spectrum_converges():
+    a, b = 2.0, 1.0
+    i, j = np.meshgrid(np.arange(8), np.arange(8))
+    exact = np.sort((np.pi**2 * (i**2 / a**2 + j**2 / b**2)).ravel())[:10]
+    errors = []
+    for rows in (6, 11, 21):
+        v, f = grid_mesh(rows, 2 * rows - 1, size=(a, b))
+        evals, _ = laplacian_spectrum(v, f, 10)
+        errors.append(np.abs(evals[1:] - exact[1:]).max() / exact[-1])
+    assert errors[-1] < 0.01
+    assert errors[0] / errors[1] > 3 and errors[1] / errors[2] > 3
+
+
+def test_scaling_divides_eigenvalues_by_s_squared(bumpy):
+    v, f = bumpy
+    evals, evecs = laplacian_spectrum(v, f, 30)
+    for s in (0.01, 3.0):
+        scaled, scaled_vecs = laplacian_spectrum(s * v, f, 30)
+        assert np.allclose(scaled * s**2, evals, rtol=1e-9, atol=1e-9)
+        assert np.allclose(scaled_vecs * s, evecs, atol=1e-8)  # M scales by s²
+
+
+def test_first_pair_is_zero_and_constant(bumpy):
+    v, f = bumpy
+    for method in ("dense", "slicing"):
+        evals, evecs = laplacian_spectrum(v, f, 12, method=method)
+        assert evals[0] == 0.0
+        assert np.allclose(evecs[:, 0], 1 / np.sqrt(_mass(v, f).sum()), rtol=1e-10)
+        assert (np.diff(evals) >= 0).all()
+
+
+def test_sign_rule_is_rigid_motion_and_relabelling_consistent(bumpy, rng):
+    v, f = bumpy
+    evals, evecs = laplacian_spectrum(v, f, 40, method="slicing")
+    moved = v @ random_rotation(rng).T + np.array([0.3, 1.0, -2.0])
+    _, moved_vecs = laplacian_spectrum(moved, f, 40, method="slicing")
+    perm = rng.permutation(len(v))
+    inverse = np.argsort(perm)
+    _, perm_vecs = laplacian_spectrum(v[perm], inverse[f], 40)
+    # same intrinsic geometry: the third-moment sign rule picks the same signs
+    assert np.allclose(moved_vecs, evecs, atol=1e-8)
+    assert np.allclose(perm_vecs, evecs[perm], atol=1e-8)
+    assert np.array_equal(evals, np.round(evals, 12))
+
+
+def test_uniform_laplacian_spectrum_matches_dense():
+    v, f = icosphere(3)
+    L = laplacian(v, f, "uniform")
+    M = _mass(v, f)
+    evals, _ = laplacian_spectrum(v, f, 30, "uniform", method="slicing")
+    ref = sparse_spectrum(L, M, 30, method="dense")[0]
+    assert np.allclose(evals, ref, rtol=1e-9, atol=1e-9)
+
+
+def test_scale_invariant_spectrum_does_not_change_with_scale():
+    v, f = capsule(1.0, 2.0, n_around=16)
+    results = []
+    for s in (1.0, 25.0):
+        with pytest.warns(MeshWarning, match="raised to that floor"):  # the flat cylinder
+            results.append(laplacian_spectrum(s * v, f, 20, mass="scale_invariant")[0])
+    assert np.allclose(results[0], results[1], rtol=1e-9, atol=1e-10)
+    # while the area-based spectrum scales by 1/s²
+    plain = [laplacian_spectrum(s * v, f, 5)[0] for s in (1.0, 25.0)]
+    assert np.allclose(plain[1] * 625, plain[0], rtol=1e-9)
+
+
+def test_explicit_mass_matrix_equals_named_one(bumpy):
+    v, f = bumpy
+    named = laplacian_spectrum(v, f, 10)
+    explicit = laplacian_spectrum(v, f, 10, mass=_mass(v, f).tocsc())
+    assert np.array_equal(named[0], explicit[0]) and np.array_equal(named[1], explicit[1])
+    voronoi = laplacian_spectrum(v, f, 10, mass="voronoi")[0]
+    assert np.allclose(voronoi[1:4], named[0][1:4], rtol=0.05)  # both ≈ 2/R² on a bumped sphere
+
+
+def test_vertex_only_in_a_zero_area_face_is_refused(bumpy):
+    v, f = bumpy
+    v = np.vstack([v, v[f[0, 0]]])  # a copy of a vertex: its only face has zero area
+    f = np.vstack([f, [f[0, 0], f[0, 1], len(v) - 1]])
+    for mass in ("barycentric", "voronoi"):
+        with pytest.raises(ValueError, match=f"1 vertices have zero {mass} area"):
+            laplacian_spectrum(v, f, 5, mass=mass)
+
+
+def test_zero_area_face_among_good_ones_gives_finite_spectrum():
+    v, f = grid_mesh(8, 8)
+    v = np.vstack([v, [0.5 / 7, 0.0, 0.0]])  # on the bottom edge between vertices 0 and 1
+    f = np.vstack([f, [0, 1, len(v) - 1], [len(v) - 1, 1, 9]])  # one degenerate, one good face
+    with pytest.warns(MeshWarning, match="degenerate"):
+        evals, evecs = laplacian_spectrum(v, f, 6)
+    assert np.isfinite(evals).all() and np.isfinite(evecs).all()
+
+
+@pytest.mark.parametrize(
+    "kwargs, error, match",
+    [
+        ({"k": 0}, ValueError, r"`k` must be in 1\.\.641"),
+        ({"k": 642}, ValueError, r"`k` must be in 1\.\.641"),
+        ({"k": 2.0}, TypeError, "`k` must be an integer"),
+        ({"k": True}, TypeError, "`k` must be an integer"),
+        ({"cls": "cot"}, ValueError, "`cls` must be one of"),
+        ({"mass": "area"}, ValueError, "`mass` must be one of"),
+        ({"mass": np.eye(3)}, TypeError, "scipy.sparse matrix"),
+        ({"mass": sp.identity(5)}, ValueError, r"shape \(642, 642\)"),
+        ({"mass": sp.random(642, 642, density=0.01, random_state=0) + sp.identity(642)},
+         ValueError, "symmetric"),
+        ({"mass": -sp.identity(642)}, ValueError, "positive diagonal"),
+        ({"mass": sp.identity(642) * np.nan}, ValueError, "NaN or inf"),
+        ({"method": "arpack"}, ValueError, "`method` must be one of"),
+        ({"tol": 0.5}, ValueError, "`tol`"),
+        ({"workers": 0, "method": "slicing"}, ValueError, "`workers`"),
+    ],
+)
+def test_errors(bumpy, kwargs, error, match):
+    v, f = bumpy
+    kwargs = {"k": 5, **kwargs}
+    with pytest.raises(error, match=match):
+        laplacian_spectrum(v, f, **kwargs)
+
+
+def test_isolated_vertex_is_refused():
+    v, f = right_triangle()
+    v = np.vstack([v, [1.0, 1, 1]])
+    with pytest.raises(ValueError, match="1 vertices are in no face"):
+        laplacian_spectrum(v, f, 2)
+
+
+def test_cache_hit_corruption_and_atomic_write(bumpy, tmp_path):
+    v, f = bumpy
+    first, first_vecs, info = laplacian_spectrum(v, f, 8, cache_dir=tmp_path, return_info=True)
+    assert not info["cached"]
+    files = list(tmp_path.iterdir())
+    assert len(files) == 1 and files[0].suffix == ".npz"  # no temporary file left behind
+    again, again_vecs, info = laplacian_spectrum(v, f, 8, cache_dir=tmp_path, return_info=True)
+    assert info["cached"] and np.array_equal(again, first) and np.array_equal(again_vecs, first_vecs)
+    # a different k, cls or mass is a different entry
+    laplacian_spectrum(v, f, 9, cache_dir=tmp_path)
+    laplacian_spectrum(v, f, 8, "uniform", cache_dir=tmp_path)
+    assert len(list(tmp_path.iterdir())) == 3
+    # corrupt: flip bytes inside the stored arrays -> checksum fails -> recomputed and rewritten
+    raw = bytearray(files[0].read_bytes())
+    raw[len(raw) // 2] ^= 0xFF
+    files[0].write_bytes(bytes(raw))
+    with pytest.warns(MeshWarning, match="recomputing"):
+        redo, _, info = laplacian_spectrum(v, f, 8, cache_dir=tmp_path, return_info=True)
+    assert not info["cached"] and np.array_equal(redo, first)
+    files[0].write_bytes(b"not a zip file")
+    with pytest.warns(MeshWarning, match="unreadable"):
+        laplacian_spectrum(v, f, 8, cache_dir=tmp_path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert laplacian_spectrum(v, f, 8, cache_dir=tmp_path, return_info=True)[2]["cached"]
