@@ -164,7 +164,7 @@ def _upwind_axis(D, x, offset):
     """Upwind data along one axis: (t1, beta, second, step).
 
     ``t1`` is the smaller accepted neighbour (``inf`` if none; then the rest is meaningless), at
-    ``x + step``. With an accepted second neighbour ``t2 <= t1`` beyond it (``second``) the one-sided second-order stencil
+    ``x + step``. With an accepted second neighbour ``t2 < t1`` beyond it (``second``) the one-sided second-order stencil
     ``(3 t - 4 t1 + t2) / 2h = 3/2 (t - beta) / h`` applies with ``beta = (4 t1 - t2) / 3``; else
     the first-order one ``(t - t1) / h``, ``beta = t1``.
     """
@@ -176,7 +176,7 @@ def _upwind_axis(D, x, offset):
     t1 = back if use_back else front
     t2 = back2 if use_back else front2
     step = -offset if use_back else offset
-    second = t2 <= t1
+    second = t2 < t1  # strict, as eikonalfm: t1 = t2 (e.g. both sources) is no slope to extend
     beta = (4.0 * t1 - t2) * ONE_THIRD if second else t1
     return t1, beta, second, step
 
@@ -232,22 +232,23 @@ def _reference_time(x, width, src_row, src_col, c0, h0, h1):
 
 @njit(cache=True, nogil=True, inline="always")
 def _factored_axis(D, x, offset, width, src_row, src_col, c0, h0, h1):
-    """Upwind data along one axis for ``u = T - T0``: (available, beta_u, k, sign).
+    """Upwind data along one axis for ``u = T - T0``: (t1, beta_u, k, sign).
 
-    The upwind neighbour is chosen on ``T`` as in :func:`_upwind_axis`; ``sign`` is +1 for a
-    backward neighbour (derivative ``+k (u - beta) / h``) and -1 for a forward one.
+    The upwind neighbour (time ``t1``, ``inf`` if none) is chosen on ``T`` as in
+    :func:`_upwind_axis`; ``sign`` is +1 for a backward neighbour (derivative
+    ``+k (u - beta) / h``) and -1 for a forward one.
     """
     t1, _, second, step = _upwind_axis(D, x, offset)
     if t1 == INF:
-        return False, 0.0, 1.0, 1.0
+        return t1, 0.0, 1.0, 1.0
     sign = 1.0 if step < 0 else -1.0
     n1 = x + step
     u1 = t1 - _reference_time(n1, width, src_row, src_col, c0, h0, h1)[0]
     if second:
         n2 = n1 + step
         u2 = _time(D, n2) - _reference_time(n2, width, src_row, src_col, c0, h0, h1)[0]
-        return True, (4.0 * u1 - u2) / 3.0, 1.5, sign
-    return True, u1, 1.0, sign
+        return t1, (4.0 * u1 - u2) * ONE_THIRD, 1.5, sign
+    return t1, u1, 1.0, sign
 
 
 @njit(cache=True, nogil=True)
@@ -258,14 +259,18 @@ def _update_factored(D, x, f, width, h0, h1, src_row, src_col, c0, axis_consts):
     derivative is ``p_d + sign * k (u - beta) / h``, i.e. the plain update with
     ``beta' = beta - sign * h * p_d / k``; an axis without upwind data keeps ``grad u = 0`` there,
     so it contributes ``p_d^2``. Falls back to the plain second-order update when the factored
-    quadratic has no upwind root. A constant cost ``c0`` gives ``u = 0`` exactly.
+    quadratic has no upwind root or its value is below an upwind neighbour's time (not causal:
+    happens where the cost differs much from ``c0``). A constant cost ``c0`` gives ``u = 0``
+    exactly.
     """
     t0_ref, dr, dc = _reference_time(x, width, src_row, src_col, c0, h0, h1)
     r = t0_ref / c0
     p0 = c0 * dr / r
     p1 = c0 * dc / r
-    ok0, beta0, k0, s0 = _factored_axis(D, x, width, width, src_row, src_col, c0, h0, h1)
-    ok1, beta1, k1, s1 = _factored_axis(D, x, 1, width, src_row, src_col, c0, h0, h1)
+    t0, beta0, k0, s0 = _factored_axis(D, x, width, width, src_row, src_col, c0, h0, h1)
+    t1, beta1, k1, s1 = _factored_axis(D, x, 1, width, src_row, src_col, c0, h0, h1)
+    ok0 = t0 < INF
+    ok1 = t1 < INF
     f_sq = f * f
     u = INF
     if ok0 and ok1:
@@ -281,8 +286,9 @@ def _update_factored(D, x, f, width, h0, h1, src_row, src_col, c0, axis_consts):
         rest = f_sq - p0 * p0
         if rest >= 0.0:
             u = beta1 - s1 * h1 * p1 / k1 + np.sqrt(rest) * h1 / k1
-    if u < INF:
-        return t0_ref + u
+    value = t0_ref + u
+    if value < INF and value >= (max(t0, t1) if ok0 and ok1 else min(t0, t1)):
+        return value
     return _update_second_order(D, x, f, width, h0, h1, axis_consts)
 
 
