@@ -508,6 +508,10 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist):
     ``limit`` non-empty (farthest point sampling) a vertex is queued only while its tentative
     value is below ``limit`` there, and ``limit`` is lowered to the accepted values. Vertices not
     accepted end as inf. Returns the number of accepted vertices.
+
+    With several sources each vertex remembers the source whose front reached it, and triangle
+    updates combine only bases of the same source: a point source fitted to distances from two
+    different sources is meaningless (and undercuts the true distance near their bisector).
     """
     edge_ptr, edge_target, edge_length, tri_ptr, tri_other, tri_geometry = table
     n = dist.shape[0]
@@ -517,10 +521,15 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist):
     accepted = np.zeros(n, np.bool_)
     final = np.full(n, np.inf)  # accepted values, inf elsewhere: the bases of triangle updates
     use_limit = limit.shape[0] > 0
+    several = sources.shape[0] > 1
+    label = np.empty(n if several else 0, np.int64)
     size = 0
-    for s in sources:
+    for i in range(sources.shape[0]):
+        s = sources[i]
         if dist[s] > 0.0:
             dist[s] = 0.0
+            if several:
+                label[s] = i
             size = _push(keys, nodes, size, s, 0.0)
     goal = np.zeros(n if stop_at.shape[0] > 0 else 0, np.bool_)
     goals_left = 0
@@ -554,14 +563,19 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist):
                 candidate = t_p + edge_length[e]
             for t in range(tri_ptr[e], tri_ptr[e + 1]):
                 o = tri_other[t]
+                t_o = final[o]
+                if several and label[o] != label[p]:
+                    t_o = np.inf
                 if weighted:
                     slowness = (cost[p] + cost[o] + cost[q]) / 3.0
-                    through = slowness * _two_point(t_p / slowness, final[o] / slowness, tri_geometry, t)
+                    through = slowness * _two_point(t_p / slowness, t_o / slowness, tri_geometry, t)
                 else:
-                    through = _two_point(t_p, final[o], tri_geometry, t)
+                    through = _two_point(t_p, t_o, tri_geometry, t)
                 candidate = min(candidate, through)
             if candidate < dist[q] and (not use_limit or candidate < limit[q]):
                 dist[q] = candidate
+                if several:
+                    label[q] = label[p]
                 size = _push(keys, nodes, size, q, candidate)
     for i in range(n):
         if not accepted[i]:

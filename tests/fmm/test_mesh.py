@@ -1,0 +1,293 @@
+"""fmm.mesh: hand-derived cases, analytic oracles, options, messy meshes and every error path."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+from fmm import MeshMarcher, geodesic_distance
+from meshgeo import MeshWarning, edge_lengths, grid_mesh, icosphere
+
+# Rounding: a value is built from O(path length in edges) floating-point updates, each exact to a
+# few ulps, so 1e-12 relative is generous for meshes of a few thousand vertices.
+ROUNDING = 1e-12
+
+
+def _unfolded_corner_to_corner(p, q, r, s):
+    """Exact polyhedral distance from p to s over the two triangles (p, q, r), (q, s, r), computed
+    by laying both out flat on either side of qr (valid when the segment crosses qr)."""
+    qr = r - q
+    e = qr / np.linalg.norm(qr)
+
+    def flat(x, sign):
+        along = np.dot(x - q, e)
+        height = np.linalg.norm((x - q) - along * e)
+        return np.array([along, sign * height])
+
+    a, b = flat(p, 1.0), flat(s, -1.0)
+    return np.linalg.norm(a - b), a, b, np.linalg.norm(qr)
+
+
+def test_single_triangle_gives_its_edge_lengths():
+    v = np.array([[0.0, 0, 0], [3, 0, 0], [0, 4, 0]])
+    f = np.array([[0, 1, 2]])
+    np.testing.assert_allclose(geodesic_distance(v, f, 0), [0, 3, 4], rtol=0, atol=0)
+    np.testing.assert_allclose(geodesic_distance(v, f, 1), [3, 0, 5], rtol=ROUNDING)
+
+
+def test_two_folded_triangles_are_unfolded_exactly():
+    # A quad folded along its diagonal qr: the distance from p to s is the straight line in the
+    # unfolding (it crosses qr), not the path through q or r.
+    p, q, r, s = (np.array(x, float) for x in ([0, 0, 0], [1, -0.2, 0], [0.9, 1.1, 0.3], [1.8, 1.0, 0.9]))
+    v = np.array([p, q, r, s])
+    f = np.array([[0, 1, 2], [1, 3, 2]])
+    exact, a, b, length = _unfolded_corner_to_corner(p, q, r, s)
+    along = a[0] + (b[0] - a[0]) * a[1] / (a[1] - b[1])
+    assert 0 < along < length, "the test's geodesic must cross the shared edge"
+    d = geodesic_distance(v, f, 0)
+    assert d[3] == pytest.approx(exact, rel=ROUNDING)
+    assert d[3] < min(d[1] + np.linalg.norm(s - q), d[2] + np.linalg.norm(s - r))
+
+
+@pytest.mark.parametrize("jitter", [0.0, 0.1, 0.24])
+def test_flat_jittered_grid_is_euclidean(jitter):
+    # The issue asks for mean relative error <= 1%. On a flat convex mesh the point-source update
+    # is exact given exact inputs and the 1-ring is exact, so by induction every value is exact
+    # up to rounding: we assert that, which implies the 1%.
+    v, f = grid_mesh(31, jitter=jitter, seed=7)
+    for source in (0, 15 * 31 + 15, 31 * 31 - 5):
+        exact = np.linalg.norm(v - v[source], axis=1)
+        d = geodesic_distance(v, f, source)
+        np.testing.assert_allclose(d, exact, rtol=ROUNDING, atol=ROUNDING)
+
+
+def test_icosphere_converges_to_great_circle_distance_at_order_one():
+    errors, spacings = [], []
+    for level in (3, 4, 5, 6):
+        v, f = icosphere(level)
+        d = geodesic_distance(v, f, 0)
+        great_circle = np.arccos(np.clip(v @ v[0], -1.0, 1.0))
+        errors.append(np.mean(np.abs(d - great_circle)))
+        spacings.append(edge_lengths(v, f).mean())
+    order = np.polyfit(np.log(spacings), np.log(errors), 1)[0]
+    assert order >= 0.9, f"observed order {order:.2f}, errors {errors}"
+
+
+def test_marcher_is_reusable_and_matches_the_one_off_call():
+    v, f = icosphere(3)
+    marcher = MeshMarcher(v, f)
+    for source in (0, 17, 300):
+        np.testing.assert_array_equal(marcher.distance(source), geodesic_distance(v, f, source))
+    assert marcher.n_vertices == len(v) and marcher.n_faces == len(f)
+
+
+def test_compact_stencil_is_close_to_the_wide_one():
+    # Both approximate the same polyhedral distance; the sphere's discretisation error at level 3
+    # is below 1% of the distance (see the convergence test), so they differ by less than 2%.
+    v, f = icosphere(3)
+    wide = MeshMarcher(v, f).distance(0)
+    compact = MeshMarcher(v, f, stencil="compact").distance(0)
+    np.testing.assert_allclose(compact[1:], wide[1:], rtol=0.02)
+
+
+def test_several_sources_give_the_distance_to_the_nearest():
+    # Flat: exact away from the bisectors. Triangle updates only combine bases reached from the
+    # same source, so at a bisector a vertex may get an edge (Dijkstra) update from one side: a
+    # real path, never below the exact distance, and longer by less than one edge length h.
+    v, f = grid_mesh(25, jitter=0.2, seed=3)
+    sources = [0, 300, 624]
+    to_each = np.sort(np.linalg.norm(v[:, None] - v[sources][None], axis=2), axis=1)
+    exact = to_each[:, 0]
+    d = geodesic_distance(v, f, sources)
+    h = edge_lengths(v, f).max()
+    assert np.all(d[sources] == 0)
+    assert np.all(d >= exact * (1 - ROUNDING))
+    assert np.all(d - exact <= h)
+    far_from_bisectors = to_each[:, 1] - to_each[:, 0] > 3 * h
+    np.testing.assert_allclose(d[far_from_bisectors], exact[far_from_bisectors], rtol=ROUNDING)
+
+
+def test_constant_cost_scales_the_distance():
+    v, f = icosphere(3)
+    d = geodesic_distance(v, f, 5)
+    np.testing.assert_allclose(geodesic_distance(v, f, 5, cost=np.full(len(v), 2.5)), 2.5 * d, rtol=ROUNDING)
+
+
+def test_slow_band_is_avoided_through_its_gap():
+    # A flat square with a slow vertical band (cost 50, vertices x = 0.95 .. 1.05) open above
+    # y = 1.6. Going straight through costs at least the two band edges, 2 * 0.05 * 50 = 5; going
+    # round through the gap costs about the length of the polyline via (1, 1.65), about 3.07.
+    v, f = grid_mesh(41, jitter=0.0, size=2.0)
+    x, y = v[:, 0], v[:, 1]
+    cost = np.where((np.abs(x - 1.0) < 0.06) & (y < 1.58), 50.0, 1.0)
+    source = int(np.argmin((x - 0.5) ** 2 + (y - 0.2) ** 2))
+    target = int(np.argmin((x - 1.5) ** 2 + (y - 0.2) ** 2))
+    d = geodesic_distance(v, f, source, cost=cost)
+    unit = geodesic_distance(v, f, source)
+    corner = np.array([1.0, 1.65, 0.0])
+    via_gap = np.linalg.norm(v[source] - corner) + np.linalg.norm(corner - v[target])
+    assert d[target] >= unit[target]
+    assert d[target] <= 1.02 * via_gap  # flat FMM is exact; 2% covers the grid near the gap
+    assert d[target] < 5.0
+
+
+def test_higher_cost_never_gives_a_shorter_time(rng):
+    v, f = grid_mesh(15, jitter=0.2, seed=1)
+    v[:, 2] = 0.1 * np.sin(3 * v[:, 0]) * np.cos(2 * v[:, 1])
+    low = rng.uniform(0.5, 2.0, len(v))
+    high = low * rng.uniform(1.0, 3.0, len(v))
+    d_low = geodesic_distance(v, f, 0, cost=low)
+    d_high = geodesic_distance(v, f, 0, cost=high)
+    assert np.all(d_high >= d_low * (1 - 1e-9))
+
+
+def test_max_distance_stops_the_front():
+    v, f = icosphere(4)
+    full = geodesic_distance(v, f, 0)
+    near = geodesic_distance(v, f, 0, max_distance=1.0)
+    reached = full <= 1.0
+    np.testing.assert_array_equal(near[reached], full[reached])
+    assert np.all(np.isinf(near[~reached]))
+    assert np.count_nonzero(np.isfinite(geodesic_distance(v, f, 0, max_distance=0.0))) == 1
+
+
+def test_stop_at_reaches_the_targets_and_stops():
+    v, f = icosphere(4)
+    full = geodesic_distance(v, f, 0)
+    targets = [10, 20]
+    partial = geodesic_distance(v, f, 0, stop_at=targets)
+    np.testing.assert_array_equal(partial[targets], full[targets])
+    finite = np.isfinite(partial)
+    np.testing.assert_array_equal(partial[finite], full[finite])
+    assert finite.sum() < len(v) and np.all(full[finite] <= full[targets].max())
+
+
+def test_other_components_and_unreferenced_vertices_are_unreachable():
+    v1, f1 = icosphere(2)
+    v2, f2 = icosphere(1)
+    v = np.concatenate([v1, v2 + [5.0, 0, 0], [[9.0, 9, 9]]])
+    f = np.concatenate([f1, f2 + len(v1)])
+    d = geodesic_distance(v, f, 0)
+    np.testing.assert_array_equal(d[: len(v1)], geodesic_distance(v1, f1, 0))
+    assert np.all(np.isinf(d[len(v1):]))
+    lonely = geodesic_distance(v, f, len(v) - 1)
+    assert lonely[-1] == 0 and np.all(np.isinf(lonely[:-1]))
+    both = geodesic_distance(v, f, [0, len(v1)])
+    assert np.all(np.isfinite(both[:-1])) and np.isinf(both[-1])
+
+
+def test_non_manifold_book_of_three_pages_is_exact():
+    # Three flat pages glued along the spine x = 0: each pair of pages unfolds to a plane, so the
+    # distance from a vertex on page 0 to a vertex on page 1 is the straight line in that plane.
+    page_v, page_f = grid_mesh(6, 6, size=1.0)  # x in [0, 1] is the distance from the spine
+    spine = np.flatnonzero(page_v[:, 0] == 0)
+    pages_v, pages_f, index = [], [], []
+    for k in range(3):
+        angle = 2 * np.pi * k / 3
+        placed = np.c_[page_v[:, 0] * np.cos(angle), page_v[:, 1], page_v[:, 0] * np.sin(angle)]
+        remap = np.arange(len(page_v)) + sum(len(p) for p in pages_v)
+        if k:
+            remap[spine] = index[0][spine]
+            keep = np.setdiff1d(np.arange(len(page_v)), spine)
+            new = np.arange(len(keep)) + sum(len(p) for p in pages_v)
+            remap[keep] = new
+            placed = placed[keep]
+        pages_v.append(placed)
+        pages_f.append(remap[page_f])
+        index.append(remap)
+    v, f = np.concatenate(pages_v), np.concatenate(pages_f)
+    source = index[0][int(np.argmin((page_v[:, 0] - 0.6) ** 2 + (page_v[:, 1] - 0.4) ** 2))]
+    d = geodesic_distance(v, f, source)
+    flat_source = np.array([-0.6, 0.4])
+    for k in (1, 2):
+        xs, ys = page_v[:, 0], page_v[:, 1]
+        exact = np.hypot(xs - flat_source[0], ys - flat_source[1])
+        np.testing.assert_allclose(d[index[k]], exact, rtol=1e-9)
+
+
+def test_degenerate_and_duplicated_faces_do_not_change_the_answer():
+    v, f = grid_mesh(9, jitter=0.2, seed=4)
+    clean = geodesic_distance(v, f, 0)
+    v_extra = np.concatenate([v, [v[10], 0.5 * (v[3] + v[4])]])  # a coincident and a collinear vertex
+    n = len(v)
+    f_messy = np.concatenate([f, f[:5], [[3, 3, 4], [3, 4, n + 1], [10, n, 11]]])
+    with pytest.warns(MeshWarning, match="3 of .* faces are degenerate"):
+        messy = geodesic_distance(v_extra, f_messy, 0)
+    np.testing.assert_allclose(messy[:n], clean, rtol=1e-12)
+    assert messy[n] == pytest.approx(clean[10], rel=1e-12)
+    assert messy[n + 1] == pytest.approx(np.linalg.norm(v_extra[n + 1] - v[0]), rel=1e-9)
+
+
+def test_a_mesh_of_one_degenerate_face_is_handled():
+    v = np.array([[0.0, 0, 0], [1, 0, 0], [2, 0, 0]])
+    with pytest.warns(MeshWarning, match="degenerate"):
+        d = geodesic_distance(v, [[0, 1, 2]], 0)
+    np.testing.assert_allclose(d, [0, 1, 2])
+
+
+def test_no_warning_on_a_clean_mesh():
+    v, f = icosphere(2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        geodesic_distance(v, f, 0)
+
+
+# --------------------------------------------------------------------------- errors
+@pytest.fixture(scope="module")
+def marcher():
+    v, f = icosphere(1)
+    return MeshMarcher(v, f)
+
+
+@pytest.mark.parametrize(
+    "kwargs, error, match",
+    [
+        ({"sources": 42}, ValueError, r"`sources` must be in 0\.\.41; found indices in \[42, 42\]"),
+        ({"sources": -1}, ValueError, r"`sources` must be in 0\.\.41"),
+        ({"sources": []}, ValueError, r"`sources` is empty"),
+        ({"sources": 1.0}, TypeError, r"`sources` must be integer vertex indices; got dtype float64"),
+        ({"sources": [[0, 1]]}, ValueError, r"`sources` must be an index or a 1-D array"),
+        ({"sources": 0, "cost": np.ones(5)}, ValueError, r"`cost` must have shape \(42,\)"),
+        ({"sources": 0, "cost": np.zeros(42)}, ValueError, r"`cost` must be > 0 and finite"),
+        ({"sources": 0, "cost": np.full(42, -1.0)}, ValueError, r"`cost` must be > 0 and finite"),
+        ({"sources": 0, "cost": np.full(42, np.inf)}, ValueError, r"`cost` must be > 0 and finite"),
+        ({"sources": 0, "cost": np.full(42, np.nan)}, ValueError, r"`cost` contains 42 NaN"),
+        ({"sources": 0, "cost": np.array(["a"] * 42)}, TypeError, r"`cost` must be a real array"),
+        ({"sources": 0, "max_distance": -1.0}, ValueError, r"`max_distance` must be >= 0"),
+        ({"sources": 0, "max_distance": np.nan}, ValueError, r"`max_distance` must be >= 0"),
+        ({"sources": 0, "max_distance": "far"}, TypeError, r"`max_distance` must be a real number; got str"),
+        ({"sources": 0, "max_distance": True}, TypeError, r"`max_distance` must be a real number; got bool"),
+        ({"sources": 0, "stop_at": 99}, ValueError, r"`stop_at` must be in 0\.\.41"),
+        ({"sources": 0, "stop_at": [0.5]}, TypeError, r"`stop_at` must be integer vertex indices"),
+    ],
+)
+def test_distance_rejects_bad_arguments(marcher, kwargs, error, match):
+    kwargs = dict(kwargs)
+    sources = kwargs.pop("sources")
+    with pytest.raises(error, match=match):
+        marcher.distance(sources, **kwargs)
+
+
+@pytest.mark.parametrize(
+    "v, f, kwargs, error, match",
+    [
+        (np.zeros((3, 2)), [[0, 1, 2]], {}, ValueError, r"`vertices` must have shape \(n, 3\)"),
+        ([[0, 0, 0], [1, 0, 0], [0, np.nan, 0]], [[0, 1, 2]], {}, ValueError, r"`vertices` must be finite"),
+        (np.eye(3), [[0, 1, 3]], {}, ValueError, r"`faces` must index vertices 0\.\.2; found indices in \[0, 3\]"),
+        (np.eye(3), [[0.0, 1.0, 2.0]], {}, TypeError, r"`faces` must be an integer array"),
+        (np.eye(3), [[0, 1]], {}, ValueError, r"`faces` must have shape \(m, 3\)"),
+        (np.eye(3), np.zeros((0, 3), int), {}, ValueError, r"`faces` is empty"),
+        (np.eye(3), [[0, 1, 2]], {"stencil": "huge"}, ValueError, r"`stencil` must be one of \('compact', 'wide'\)"),
+    ],
+)
+def test_marcher_rejects_bad_meshes(v, f, kwargs, error, match):
+    with pytest.raises(error, match=match):
+        MeshMarcher(v, f, **kwargs)
+
+
+def test_one_off_checks_like_the_marcher():
+    v, f = icosphere(1)
+    with pytest.raises(ValueError, match=r"`sources` must be in 0\.\.41"):
+        geodesic_distance(v, f, 100)
+    with pytest.raises(ValueError, match=r"`faces` must index vertices"):
+        geodesic_distance(v, f + 100, 0)
