@@ -1,0 +1,171 @@
+"""fmm.geodesic_matrix: rows equal single marches, symmetry, threads, progress, the cache."""
+
+import os
+import sys
+
+import numpy as np
+import pytest
+
+from fmm import MeshMarcher, geodesic_matrix
+from fmm.geodesic_matrix import _CACHE_PREFIX
+from meshgeo import MeshWarning, icosphere
+
+
+@pytest.fixture(scope="module")
+def sphere():
+    return icosphere(2)
+
+
+def test_rows_are_single_source_marches(sphere):
+    v, f = sphere
+    sources = np.array([5, 0, 161, 5])
+    D = geodesic_matrix(v, f, sources, symmetric=False)
+    marcher = MeshMarcher(v, f)
+    assert D.shape == (4, len(v)) and D.dtype == np.float64
+    for row, source in zip(D, sources):
+        np.testing.assert_array_equal(row, marcher.distance(source))
+
+
+def test_all_pairs_symmetrised_and_thread_count_independent(sphere):
+    v, f = sphere
+    raw = geodesic_matrix(v, f, symmetric=False, n_jobs=1)
+    assert raw.shape == (len(v), len(v))
+    np.testing.assert_array_equal(np.diag(raw), 0.0)
+    np.testing.assert_array_equal(geodesic_matrix(v, f, symmetric=False, n_jobs=2), raw)
+    symmetric = geodesic_matrix(v, f, n_jobs=-1)
+    np.testing.assert_array_equal(symmetric, 0.5 * (raw + raw.T))
+    np.testing.assert_array_equal(symmetric, symmetric.T)
+
+
+def test_given_sources_symmetrise_their_block(sphere):
+    v, f = sphere
+    sources = np.array([3, 40, 100])
+    raw = geodesic_matrix(v, f, sources, symmetric=False)
+    D = geodesic_matrix(v, f, sources)
+    block = raw[:, sources]
+    np.testing.assert_array_equal(D[:, sources], 0.5 * (block + block.T))
+    rest = np.setdiff1d(np.arange(len(v)), sources)
+    np.testing.assert_array_equal(D[:, rest], raw[:, rest])
+
+
+def test_unreachable_pairs_are_inf():
+    v1, f1 = icosphere(1)
+    v = np.concatenate([v1, v1 + 5.0])
+    f = np.concatenate([f1, f1 + len(v1)])
+    D = geodesic_matrix(v, f)
+    n = len(v1)
+    assert np.all(np.isinf(D[:n, n:])) and np.all(np.isinf(D[n:, :n]))
+    assert np.all(np.isfinite(D[:n, :n]))
+
+
+def test_progress_bar_counts_every_source(sphere, capsys):
+    v, f = sphere
+    geodesic_matrix(v, f, progress=True, n_jobs=2)
+    err = capsys.readouterr().err
+    assert "geodesic matrix" in err and f"{len(v)}/{len(v)}" in err
+
+
+def test_cache_is_written_once_and_reused(sphere, tmp_path, monkeypatch):
+    v, f = sphere
+    D = geodesic_matrix(v, f, cache_dir=tmp_path)
+    files = list(tmp_path.iterdir())
+    assert len(files) == 1 and files[0].name.startswith(_CACHE_PREFIX) and files[0].suffix == ".npz"
+    assert not list(tmp_path.glob("*.tmp"))
+
+    module = sys.modules["fmm.geodesic_matrix"]  # the package's attribute is the function
+
+    def fail(*args, **kwargs):
+        raise AssertionError("recomputed although cached")
+
+    monkeypatch.setattr(module, "_march_all", fail)
+    np.testing.assert_array_equal(geodesic_matrix(v, f, cache_dir=str(tmp_path)), D)
+
+
+def test_cache_key_separates_inputs(sphere, tmp_path):
+    v, f = sphere
+    geodesic_matrix(v, f, cache_dir=tmp_path)
+    geodesic_matrix(v, f, symmetric=False, cache_dir=tmp_path)
+    geodesic_matrix(v, f, [1, 2], cache_dir=tmp_path)
+    geodesic_matrix(v * 2, f, cache_dir=tmp_path)
+    assert len(list(tmp_path.iterdir())) == 4
+
+
+@pytest.mark.parametrize(
+    "damage, reason",
+    [
+        (lambda path: path.write_bytes(path.read_bytes()[:100]), "cannot be read"),
+        (lambda path: path.write_bytes(b"not a numpy file"), "cannot be read"),
+        ("flip", "checksum does not match"),
+        ("shape", "holds a float64 array of shape"),
+        ("key", "key does not match"),
+    ],
+)
+def test_damaged_cache_is_reported_and_recomputed(sphere, tmp_path, damage, reason):
+    v, f = sphere
+    D = geodesic_matrix(v, f, cache_dir=tmp_path)
+    (path,) = tmp_path.iterdir()
+    if callable(damage):
+        damage(path)
+    else:
+        with np.load(path) as data:
+            stored = {name: data[name] for name in data.files}
+        if damage == "flip":
+            stored["distance"][3, 7] += 1.0
+        elif damage == "shape":
+            stored["distance"] = stored["distance"][:5]
+            from fmm.geodesic_matrix import _checksum
+
+            stored["checksum"] = _checksum(stored["distance"])
+        else:
+            stored["key"] = np.frombuffer(b"0" * 40, np.uint8)
+        with open(path, "wb") as fh:
+            np.savez(fh, **stored)
+    with pytest.warns(MeshWarning, match=reason):
+        again = geodesic_matrix(v, f, cache_dir=tmp_path)
+    np.testing.assert_array_equal(again, D)
+    # The recomputed matrix replaced the damaged file.
+    np.testing.assert_array_equal(geodesic_matrix(v, f, cache_dir=tmp_path), D)
+
+
+def test_failed_write_leaves_no_temporary_file(sphere, tmp_path, monkeypatch):
+    v, f = sphere
+
+    def broken(*args, **kwargs):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(os, "replace", broken)
+    with pytest.raises(OSError, match="disk full"):
+        geodesic_matrix(v, f, cache_dir=tmp_path)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    "kwargs, error, match",
+    [
+        ({"sources": [999]}, ValueError, r"`sources` must be in 0\.\.161"),
+        ({"sources": []}, ValueError, r"`sources` is empty"),
+        ({"n_jobs": 0}, ValueError, r"`n_jobs` must be >= 1, or -1 / None"),
+        ({"n_jobs": -2}, ValueError, r"`n_jobs` must be >= 1"),
+        ({"n_jobs": 1.5}, TypeError, r"`n_jobs` must be an integer or None; got float"),
+        ({"n_jobs": True}, TypeError, r"`n_jobs` must be an integer or None; got bool"),
+        ({"symmetric": "yes"}, TypeError, r"`symmetric` must be a bool; got str"),
+        ({"cache_dir": 42}, TypeError, r"`cache_dir` must be a path"),
+    ],
+)
+def test_rejects_bad_arguments(sphere, kwargs, error, match):
+    v, f = sphere
+    with pytest.raises(error, match=match):
+        geodesic_matrix(v, f, **kwargs)
+
+
+def test_cache_dir_that_is_a_file_is_rejected(sphere, tmp_path):
+    v, f = sphere
+    path = tmp_path / "plain.txt"
+    path.write_text("x")
+    with pytest.raises(ValueError, match="exists and is not a directory"):
+        geodesic_matrix(v, f, cache_dir=path)
+
+
+def test_bad_mesh_is_rejected():
+    with pytest.raises(ValueError, match=r"`faces` must index vertices"):
+        geodesic_matrix(np.eye(3), [[0, 1, 5]])
