@@ -50,3 +50,59 @@ def spectrum(v, f, k, cls="half_cotangent", cache_dir=None, *, mass="barycentric
     workers = max(1, min(2, workers or os.cpu_count() or 1))
     return spectral.laplacian_spectrum(v, f, int(k), cls, mass=mass, cache_dir=directory,
                                        workers=workers)
+
+
+def _stable_numbers(numbers):
+    """``numbers`` without run-dependent entries (timings, worker counts), for a figure key."""
+    if isinstance(numbers, dict):
+        return {k: _stable_numbers(v) for k, v in numbers.items()
+                if not (k.endswith("_s") or "seconds" in k or "timings" in k or k == "workers")}
+    if isinstance(numbers, (list, tuple)):
+        return [_stable_numbers(v) for v in numbers]
+    return numbers
+
+
+def figures_key(part, numbers, data_source, version):
+    """A key for a part's figures: they are a function of its inputs, as are its numbers."""
+    from apps._io import cache_key
+
+    return cache_key(part=part, numbers=_stable_numbers(numbers), source=data_source,
+                     version=version)
+
+
+def cached_figures(cache_dir, part_dir, key, render):
+    """Figures of a part, copied from ``cache_dir/figures/<key>/`` when rendered before.
+
+    ``render()`` draws the figures into ``part_dir`` and returns ``[(file name, caption)]``. The
+    rendered files and captions are stored under the key, so a second run with the same numbers
+    copies them instead of drawing again (3-D mesh rendering dominates a cached run otherwise).
+    """
+    import json
+    import os
+    import shutil
+
+    from apps._io import atomic_path, write_json
+
+    if cache_dir is None:
+        return render()
+    store = Path(cache_dir) / "figures" / key
+    index = store / "figures.json"
+    part_dir = Path(part_dir)
+    if index.is_file():
+        try:
+            entries = json.loads(index.read_text(encoding="utf-8"))
+            for name, _ in entries:
+                tmp = atomic_path(part_dir / name)
+                shutil.copyfile(store / name, tmp)
+                os.replace(tmp, part_dir / name)
+            return [tuple(e) for e in entries]
+        except (OSError, ValueError):
+            pass  # incomplete or corrupt: render again
+    entries = render()
+    store.mkdir(parents=True, exist_ok=True)
+    for name, _ in entries:
+        tmp = atomic_path(store / name)
+        shutil.copyfile(part_dir / name, tmp)
+        os.replace(tmp, store / name)
+    write_json(index, [list(e) for e in entries])
+    return entries

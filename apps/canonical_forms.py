@@ -23,6 +23,8 @@ from apps.datasets import man_pair
 
 PART = "mds"
 TITLE = "Canonical forms: classical MDS (R³) and spherical MDS (S²) of geodesic distances"
+#: Version of the figures (bump when the plotting changes, to refresh cached figures).
+FIGURE_VERSION = 1
 METHODS = ("classical", "spherical")
 DISTANCES = ("mesh_geodesic", "embedding")
 
@@ -166,7 +168,10 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, fau
     bar.close()
 
     clock = time.perf_counter()
-    figures = _figures(part_dir, shapes)
+    key = _mesh_cache.figures_key(PART, numbers, "; ".join(m.source for m in meshes),
+                                  FIGURE_VERSION)
+    figures = _mesh_cache.cached_figures(cache_dir, part_dir, key,
+                                         lambda: _figures(part_dir, shapes))
     timings["figures_s"] = time.perf_counter() - clock
     numbers["timings_s"] = {k: round(t, 3) for k, t in timings.items()}
     names = [m.name for m in meshes]

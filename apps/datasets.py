@@ -42,6 +42,9 @@ class MeshCollection:
         A content key per mesh (file digest or construction parameters), for caches.
     shared_faces : bool
         Whether all meshes have the same triangulation (vertex ``j`` corresponds across meshes).
+    paths : tuple of Path
+        The file of each mesh, when they come from files (empty for built-in meshes), so worker
+        processes can read them themselves.
     """
 
     names: tuple
@@ -52,6 +55,7 @@ class MeshCollection:
     loader: object
     keys: tuple
     shared_faces: bool = True
+    paths: tuple = ()
 
     def __len__(self):
         return len(self.names)
@@ -67,7 +71,8 @@ class MeshCollection:
         return MeshCollection(
             tuple(self.names[i] for i in indices), self.subjects[indices], self.poses[indices],
             self.description + f" (subset of {len(indices)})", self.up,
-            lambda j: loader(indices[j]), tuple(self.keys[i] for i in indices), self.shared_faces)
+            lambda j: loader(indices[j]), tuple(self.keys[i] for i in indices), self.shared_faces,
+            tuple(self.paths[i] for i in indices) if self.paths else ())
 
 
 # --------------------------------------------------------------------------- reading files
@@ -140,7 +145,7 @@ def faust_collection(faust_dir, *, indices=None):
     return MeshCollection(
         names=tuple(p.stem for p in paths), subjects=idx // FAUST_POSES, poses=idx % FAUST_POSES,
         description=f"FAUST training registrations from {faust_dir} ({len(paths)} meshes)",
-        up="y", loader=loader, keys=tuple(file_digest(p)[:24] for p in paths))
+        up="y", loader=loader, keys=tuple(file_digest(p)[:24] for p in paths), paths=tuple(paths))
 
 
 def family_collection(family):

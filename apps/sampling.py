@@ -15,10 +15,13 @@ from pathlib import Path
 
 import numpy as np
 
+from apps import _mesh_cache
 from apps.datasets import shape_collection
 
 PART = "fps"
 TITLE = "Farthest point sampling: uniform and curvature-weighted"
+#: Version of the figures (bump when the plotting changes, to refresh cached figures).
+FIGURE_VERSION = 1
 SAMPLE_COUNTS = (10, 50, 200, 1000)
 QUICK_SAMPLE_COUNTS = (10, 50, 200)
 #: FAUST meshes shown (different subjects and poses): tr_reg_000, tr_reg_037, tr_reg_081.
@@ -120,7 +123,9 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, fau
         shown.append((name, v, f, s))
     numbers["timings_s"] = timings
     clock = time.perf_counter()
-    figures = _figures(part_dir, shown, counts, collection.up)
+    key = _mesh_cache.figures_key(PART, numbers, collection.description, FIGURE_VERSION)
+    figures = _mesh_cache.cached_figures(cache_dir, part_dir, key,
+                                         lambda: _figures(part_dir, shown, counts, collection.up))
     numbers["timings_s"]["figures"] = round(time.perf_counter() - clock, 3)
     return {
         "part": PART,

@@ -21,6 +21,8 @@ from apps.datasets import sphero_pair
 
 PART = "scale-invariance"
 TITLE = "Scale invariance: regular vs scale-invariant Laplace–Beltrami operator"
+#: Version of the figures (bump when the plotting changes, to refresh cached figures).
+FIGURE_VERSION = 1
 METRICS = ("regular", "scale_invariant")
 MASS = {"regular": "barycentric", "scale_invariant": "scale_invariant"}
 N_SHOWN = 5
@@ -114,7 +116,10 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, fau
     numbers["same_triangulation"] = bool(same_triangulation)
     numbers["timings_s"] = timings
     clock = time.perf_counter()
-    figures = _figures(part_dir, meshes, spectra, masses)
+    key = _mesh_cache.figures_key(PART, numbers, "; ".join(m.source for m in meshes),
+                                  FIGURE_VERSION)
+    figures = _mesh_cache.cached_figures(cache_dir, part_dir, key,
+                                         lambda: _figures(part_dir, meshes, spectra, masses))
     timings["figures_s"] = round(time.perf_counter() - clock, 3)
     return {
         "part": PART,

@@ -24,6 +24,8 @@ from apps.datasets import shape_collection
 
 PART = "spectral"
 TITLE = "Spectral geometry: eigenfunctions, mean curvature, band-limited approximations"
+#: Version of the figures (bump when the plotting changes, to refresh cached figures).
+FIGURE_VERSION = 1
 CLASSES = ("half_cotangent", "uniform")
 CLASS_LABEL = {"half_cotangent": "cotangent", "uniform": "uniform"}
 N_SHOWN = 5
@@ -217,8 +219,11 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, fau
     numbers["timings_s"] = timings
 
     clock = time.perf_counter()
-    figures = _figures(part_dir, collection, meshes, pairs, spectra, cosines, curvature_meshes,
-                       curvature, band_index, functions, band, errors, source)
+    key = _mesh_cache.figures_key(PART, numbers, collection.description, FIGURE_VERSION)
+    figures = _mesh_cache.cached_figures(
+        cache_dir, part_dir, key,
+        lambda: _figures(part_dir, collection, meshes, pairs, spectra, cosines, curvature_meshes,
+                         curvature, band_index, functions, band, errors, source))
     timings["figures_s"] = round(time.perf_counter() - clock, 3)
     return {
         "part": PART,
