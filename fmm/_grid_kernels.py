@@ -257,8 +257,10 @@ def _update_factored(D, x, f, width, h0, h1, src_row, src_col, c0, axis_consts):
 
     ``|grad T0 + grad u| = f`` with ``grad T0 = p`` exact: along an axis with upwind data the
     derivative is ``p_d + sign * k (u - beta) / h``, i.e. the plain update with
-    ``beta' = beta - sign * h * p_d / k``; an axis without upwind data keeps ``grad u = 0`` there,
-    so it contributes ``p_d^2``. Falls back to the plain second-order update when the factored
+    ``beta' = beta - sign * h * p_d / k``. An axis without upwind data has ``d T = 0`` (the Godunov
+    choice: ``T`` is locally smallest along it), as in the plain update; assuming ``d u = 0``
+    there instead would give ``d T = p_d``, which undershoots wherever the cost differs from
+    ``c0``. Falls back to the plain second-order update when the factored
     quadratic has no upwind root or its value is below an upwind neighbour's time (not causal:
     happens where the cost differs much from ``c0``). A constant cost ``c0`` gives ``u = 0``
     exactly.
@@ -279,13 +281,9 @@ def _update_factored(D, x, f, width, h0, h1, src_row, src_col, c0, axis_consts):
         u = _solve_two_axes(alpha0, beta0 - s0 * h0 * p0 / k0, alpha1, beta1 - s1 * h1 * p1 / k1,
                             1.0 / (alpha0 + alpha1), f_sq)
     elif ok0:
-        rest = f_sq - p1 * p1
-        if rest >= 0.0:
-            u = beta0 - s0 * h0 * p0 / k0 + np.sqrt(rest) * h0 / k0
+        u = beta0 - s0 * h0 * p0 / k0 + f * h0 / k0
     elif ok1:
-        rest = f_sq - p0 * p0
-        if rest >= 0.0:
-            u = beta1 - s1 * h1 * p1 / k1 + np.sqrt(rest) * h1 / k1
+        u = beta1 - s1 * h1 * p1 / k1 + f * h1 / k1
     value = t0_ref + u
     if value < INF and value >= (max(t0, t1) if ok0 and ok1 else min(t0, t1)):
         return value
