@@ -21,7 +21,7 @@ def image_axes(shape, ncols=1, nrows=1, *, width=7.0, extra_height=0.6):
     height = nrows * panel_w * rows / cols + extra_height * nrows
     fig, axes = plt.subplots(nrows, ncols, figsize=(width, height), squeeze=False)
     if ncols > 1:
-        fig.subplots_adjust(wspace=0.3)
+        fig.subplots_adjust(wspace=0.4)
     return fig, axes
 
 

@@ -281,6 +281,8 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, fau
             "path_integral_final": float(result["path_integral"][-1]),
             "distance_vs_path_integral_max_rel_diff": float(np.max(
                 np.abs(result["path_integral"] - energy) / energy)),
+            "distance_vs_path_integral_final_rel_diff": float(
+                abs(result["path_integral"][-1] - energy[-1]) / energy[-1]),
             "g_min": float(g.min()), "g_median": float(np.median(g)),
             "final_points_rc": result["points"][-1].tolist(),
             "final_extent_over_box": _extent(result["paths"][-1], result["points"][-1]) / float(
@@ -341,6 +343,7 @@ def _answers(x, names):
         f"{verdict(n)}" for n in names)
     collapsed = [n for n in names if x[n]["final_extent_over_box"] < COLLAPSE_FRACTION]
     worst = max(x[n]["distance_vs_path_integral_max_rel_diff"] for n in names)
+    final = max(x[n]["distance_vs_path_integral_final_rel_diff"] for n in names)
     why = ("" if not collapsed else
            f" Collapsed: {', '.join(collapsed)}. Nothing in E = Σ D(p_i, p_(i+1)) resists shrinking "
            f"(four coincident points give E = 0, and there is no area or balloon term), and the "
@@ -364,8 +367,9 @@ def _answers(x, names):
                     f"dD/ds = ∇D · dC/ds = |∇D| = g, and integrating from p_j back to p_i gives "
                     f"D_(p_i)(p_j) − 0 = ∫ g ds. Measured here: the sum of the four ∫ g ds along the "
                     f"traced geodesics matches the energy read off the distance maps to within "
-                    f"{100 * worst:.2f}% at every iteration of every image (the residual is the "
-                    f"FMM and path-tracing discretisation).")},
+                    f"{100 * final:.2f}% at the last iteration of every image and {100 * worst:.2f}% "
+                    f"at worst over all iterations (the residual is the FMM and path-tracing "
+                    f"discretisation, relatively largest when points are close together).")},
     ]
 
 
