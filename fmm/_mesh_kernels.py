@@ -505,9 +505,10 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist):
 
     ``cost`` is the per-vertex slowness, read only when ``weighted``. The march stops past
     ``max_distance`` or once every vertex of ``stop_at`` (may be empty) is accepted. With
-    ``limit`` non-empty (farthest point sampling) a vertex is queued only while its tentative
-    value is below ``limit`` there, and ``limit`` is lowered to the accepted values. Vertices not
-    accepted end as inf. Returns the number of accepted vertices.
+    ``limit`` non-empty (farthest point sampling) an accepted vertex is expanded only when its
+    value is below ``limit`` there, which it then lowers: the others stay bases for the triangle
+    updates of their expanded neighbours, but the front stops there. Vertices not accepted end
+    as inf. Returns the number of accepted vertices.
 
     With several sources each vertex remembers the source whose front reached it, and triangle
     updates combine only bases of the same source: a point source fitted to distances from two
@@ -547,7 +548,9 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist):
         accepted[p] = True
         final[p] = t_p
         n_accepted += 1
-        if use_limit and t_p < limit[p]:
+        if use_limit:
+            if t_p >= limit[p]:
+                continue  # accepted (a base for its neighbours) but not expanded
             limit[p] = t_p
         if goals_left > 0 and goal[p]:
             goals_left -= 1
@@ -572,7 +575,7 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist):
                 else:
                     through = _two_point(t_p, t_o, tri_geometry, t)
                 candidate = min(candidate, through)
-            if candidate < dist[q] and (not use_limit or candidate < limit[q]):
+            if candidate < dist[q]:
                 dist[q] = candidate
                 if several:
                     label[q] = label[p]

@@ -46,11 +46,12 @@ def farthest_point_sampling(vertices, faces, n, *, first=0, cost=None, return_ra
     Notes
     -----
     Each new point updates the running minimum distance with one march from that point only,
-    stopped early: a vertex is not expanded when its tentative distance is not below the running
-    minimum there (the region it would reach is closer to an earlier point), so the total work is
-    about that of a few full marches. The pruned front can leave a vertex a little above the
-    distance a full march would give it (by the difference between an edge and a triangle update
-    at the pruned boundary), which can only change ties between nearly equally far candidates.
+    stopped early: a vertex is not expanded when its distance is not below the running minimum
+    there (what lies beyond is closer to an earlier point); it is still accepted, as a base for
+    the triangle updates of its neighbours. The total work is about that of a few full marches.
+    Near that boundary a vertex can still lack a base and take an edge update, a little above the
+    distance a full march would give it (by less than one edge length), which can only change
+    the choice between nearly equally far candidates.
 
     Vertices used by no face are never chosen. On a mesh with several connected components the
     other components are infinitely far, so each gets a point as soon as possible.
