@@ -70,9 +70,10 @@ def trace_mesh_path(vertices, faces, distance, start):
     max_steps = 4 * (n + len(f)) + 16
     path, status = trace_path(v, f, dist, int(start), ptr, face_of, max_steps)
     if status == LOCAL_MINIMUM:
+        end = _nearest(v, path[-1])
         warnings.warn(
-            f"the descent stopped at a local minimum of `distance` ({dist[_nearest(v, path[-1])]:.6g} > 0)"
-            " before reaching a source",
+            f"the descent stopped at vertex {end}, a local minimum of `distance` "
+            f"({dist[end]:.6g} > 0), before reaching a source",
             MeshWarning,
             stacklevel=2,
         )
