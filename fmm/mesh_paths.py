@@ -67,7 +67,7 @@ def trace_mesh_path(vertices, faces, distance, start):
     if not np.isfinite(dist[start]):
         raise ValueError(f"`start` = {start} is unreachable: distance[{start}] is {dist[start]}")
     ptr, face_of = vertex_face_csr(f, n)
-    max_steps = 4 * (n + len(f)) + 16
+    max_steps = _max_steps(n, len(f))
     path, status = trace_path(v, f, dist, int(start), ptr, face_of, max_steps)
     if status == LOCAL_MINIMUM:
         end = _nearest(v, path[-1])
@@ -80,6 +80,10 @@ def trace_mesh_path(vertices, faces, distance, start):
     elif status == STEP_LIMIT:
         warnings.warn(f"the descent stopped after the bound of {max_steps} steps", MeshWarning, stacklevel=2)
     return path
+
+
+def _max_steps(n_vertices, n_faces):
+    return 4 * (n_vertices + n_faces) + 16
 
 
 def _nearest(v, point):

@@ -1,5 +1,7 @@
 """fmm.trace_mesh_path: straight on flat meshes, geodesic length on curved ones, and errors."""
 
+import sys
+
 import numpy as np
 import pytest
 
@@ -97,6 +99,16 @@ def test_local_minimum_is_reported():
     with pytest.warns(MeshWarning, match=r"stopped at vertex 60, a local minimum of `distance` \(1 > 0\)"):
         path = trace_mesh_path(v, f, field, 0)
     np.testing.assert_array_equal(path[-1], v[60])
+
+
+def test_step_bound_is_reported(monkeypatch):
+    module = sys.modules["fmm.mesh_paths"]
+    monkeypatch.setattr(module, "_max_steps", lambda n_vertices, n_faces: 2)
+    v, f = icosphere(3)
+    d = geodesic_distance(v, f, 0)
+    with pytest.warns(MeshWarning, match="stopped after the bound of 2 steps"):
+        path = trace_mesh_path(v, f, d, int(np.argmax(d)))
+    assert len(path) == 3
 
 
 @pytest.mark.parametrize(
