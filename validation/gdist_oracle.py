@@ -26,6 +26,8 @@ import meshgeo
 from meshgeo import as_mesh, as_vertex_indices
 
 METHODS = ("gdist", "igl")
+# tvb-gdist marks vertices beyond ``max_distance`` (or unreachable) with 1e100; we return inf.
+GDIST_INFINITY = 1e99
 
 
 class OracleCrash(RuntimeError):
@@ -43,7 +45,7 @@ def _gdist(v, f, sources, targets, max_distance):
     import gdist
 
     kwargs = {} if max_distance is None else {"max_distance": float(max_distance)}
-    return np.asarray(
+    distance = np.array(
         gdist.compute_gdist(
             np.ascontiguousarray(v, np.float64),
             np.ascontiguousarray(f, np.int32),
@@ -53,6 +55,8 @@ def _gdist(v, f, sources, targets, max_distance):
         ),
         dtype=np.float64,
     )
+    distance[distance >= GDIST_INFINITY] = np.inf
+    return distance
 
 
 def _igl(v, f, sources, targets, max_distance):
@@ -75,7 +79,14 @@ def _crash(kind):
     ctypes.string_at(0)  # segmentation fault
 
 
-_FUNCTIONS = {"gdist": _gdist, "igl": _igl, "_crash": _crash}
+def _sleep(seconds):
+    """Hang for a while (for testing the timeout)."""
+    import time
+
+    time.sleep(seconds)
+
+
+_FUNCTIONS = {"gdist": _gdist, "igl": _igl, "_crash": _crash, "_sleep": _sleep}
 
 
 def _require_manifold(f, who):
@@ -93,8 +104,8 @@ def gdist_distance(vertices, faces, sources, targets=None, *, max_distance=None)
     Returns
     -------
     distance : (n,) float64 array, or (t,) at ``targets``
-        Exact polyhedral distance from the nearest source. tvb-gdist reports vertices beyond
-        ``max_distance`` as ``inf``.
+        Exact polyhedral distance from the nearest source; ``inf`` beyond ``max_distance`` and
+        where unreachable (tvb-gdist's 1e100 there is converted).
 
     Raises
     ------
