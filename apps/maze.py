@@ -285,8 +285,13 @@ def _answers(x):
                     f"{d:.1f} px, {100 * x['fmm_path_vs_distance_rel_diff']:.2f}% from the traced "
                     f"length; swapping the roles gives {x['fmm_distance_at_source_swapped']:.1f} px "
                     f"({100 * x['fmm_distance_symmetry_rel_diff']:.2f}% apart). The geodesic distance "
-                    f"is symmetric; the residual differences are the discretisation error of the "
-                    f"distance map and of the gradient descent, which start from different ends.")},
+                    f"is symmetric; the residual differences are discretisation errors of the "
+                    f"distance map and of the gradient descent, which start from different ends."
+                    + (" The traced curves are shorter than the distance value: the descent slides "
+                       "along walls at sub-pixel distance and cuts every corner, while the marching "
+                       "front only spreads through free cell centres and turns each wall corner "
+                       "with an O(h) first-order error, so the map slightly overestimates the "
+                       "corridor length." if f < d else ""))},
         {"question": "How do the graph (Dijkstra) paths compare with FMM, and why?",
          "answer": (f"Measured as Euclidean polylines through pixel centres, the 4-connected path is "
                     f"{g4:.1f} px ({100 * (g4 / f - 1):+.1f}% vs FMM {f:.1f} px) and the 8-connected "
@@ -300,9 +305,11 @@ def _answers(x):
                     f"so its optimal paths zig-zag freely (many equal-cost paths, one picked by "
                     f"tie-breaking) and are longer as curves; √2 weights bound the error by "
                     f"1/cos(22.5°) ≈ 1.082 but do not remove it. FMM solves the continuous eikonal "
-                    f"equation, so its path cuts corners at any angle. In this maze the corridors "
-                    f"are axis-aligned, so most of the path is straight and the discrepancies stay "
-                    f"at the few-percent level; they would grow in open, diagonal terrain.")},
+                    f"equation, so its path cuts corners at any angle. The graph paths are longer "
+                    f"than the FMM path by {100 * (g4 / f - 1):.1f}% (4-connected) and "
+                    f"{100 * (g8 / f - 1):.1f}% (8-connected) although the maze's corridors are "
+                    f"axis-aligned; the excess comes from the turns and the diagonal runs across "
+                    f"junctions, and would grow in open, diagonal terrain.")},
     ]
 
 
