@@ -24,6 +24,8 @@ from ._ldl import ShiftedPencil
 # rounding noise, so the pair is judged by its backward error, which cannot go below ~n ε.
 ZERO_EIGENVALUE = 1e-10
 ZERO_BACKWARD_ERROR = 1e-13
+# a folded shift keeps every eigenvalue at least this many slice half-widths away
+SAFE_DISTANCE = 1.0 / 200
 
 
 class SlicingError(RuntimeError):
@@ -68,6 +70,22 @@ class _Problem:
                 return factor
             shift = shift + scale * 1e-9 * 10.0**attempt
         raise SlicingError(f"L − σM stays singular near σ = {shift:g}")
+
+    def _safe_shift(self, lower, upper):
+        """Factor at a shift near the middle of ``[lower, upper)`` with no eigenvalue within
+        ``SAFE_DISTANCE`` half-widths of it (proved by two inertia counts).
+
+        Folding squares ``1/(λ − σ)``: an eigenvalue almost at σ would make the slice's edge
+        eigenvalues ``(w/δ)²`` times smaller than the largest one and drown them in rounding.
+        """
+        half = 0.5 * (upper - lower)
+        delta = SAFE_DISTANCE * half
+        for attempt in range(12):
+            offset = 0.0 if attempt == 0 else (-1) ** attempt * 0.05 * ((attempt + 1) // 2)
+            shift = lower + half * (1.0 + offset)
+            if self.count_below(shift - delta)[1] == self.count_below(shift + delta)[1]:
+                return self.factor(shift)
+        return self.factor(lower + half)  # a crowded slice: convergence stays checked anyway
 
     def count_below(self, bound):
         """``(bound, ν)``: the exact number of eigenvalues below ``bound`` (possibly nudged)."""
@@ -136,8 +154,7 @@ class _Problem:
         # and T alone puts the slice at the top of its spectrum; keeping |λ − σ| ~ λ there also
         # keeps ‖Lφ − λMφ‖/‖Lφ‖ small for the smallest λ, which a midpoint shift would not.
         one_sided = lower < 0
-        shift = lower if one_sided else 0.5 * (lower + upper)
-        factor = self.factor(shift)
+        factor = self.factor(lower) if one_sided else self._safe_shift(lower, upper)
         shift = factor.shift
         rng = np.random.default_rng([self.seed, index])
         b = min(self.block, self.n)
@@ -149,7 +166,9 @@ class _Problem:
         q, mq, _ = self._orthonormalize(start, None, None, rng)
         basis[:, :b] = q
         mass_basis[:, :b] = mq
-        next_check = max(int(1.1 * count) + 2 * b, 2 * b)
+        # converged pairs spread out from σ at ~1 per 2.5–3.5 Krylov vectors once about 1.5
+        # vectors per pair are built: the first look is at 2 per pair
+        next_check = max(2 * count, 3 * b)
         dim = b
         while True:
             # folded operator T² = ((L − σM)⁻¹ M)²: the slice's eigenvalues, on both sides of σ,
@@ -169,18 +188,18 @@ class _Problem:
                 result = self._extract(
                     alphas, betas, basis[:, :dim], factor, lower, upper, count, 1 if one_sided else 2
                 )
-                if result is not None:
+                if not isinstance(result, int):
                     evals, evecs = result
                     return evals, evecs, {"krylov": dim, "shift": shift}
                 if dim + b > max_dim:
                     return None
-                next_check = dim + max(b, int(0.1 * dim) // b * b)
+                next_check = dim + max(b, int(2.5 * result))
             basis[:, dim : dim + b] = q
             mass_basis[:, dim : dim + b] = mq
             dim += b
 
     def _extract(self, alphas, betas, basis, factor, lower, upper, count, power):
-        """Converged pairs of the slice from the block tridiagonal projection, or None."""
+        """Converged ``(evals, evecs)`` of the slice, or the number of pairs still missing."""
         shift = factor.shift
         b = alphas[0].shape[0]
         m = len(alphas)
@@ -198,8 +217,9 @@ class _Problem:
         ritz_residual = np.linalg.norm(betas[-1] @ s[-b:], axis=0)
         wanted = mu >= threshold
         converged = ritz_residual <= self.tol * np.abs(mu)
-        if wanted.sum() < count or not converged[wanted].all():
-            return None
+        missing = count - int((wanted & converged).sum())
+        if missing > 0 or not converged[wanted].all():
+            return max(missing, 1)
         # One unfolded step T y damps what rounding left along far eigenvectors (the folded
         # iteration stalls at ‖Lφ − λMφ‖/‖Lφ‖ ~ 1e-10 without it); then Rayleigh–Ritz with L
         # separates λ on either side of σ that share a μ (and any cluster the folding mixes).
@@ -212,11 +232,11 @@ class _Problem:
         lam, z = np.linalg.eigh(0.5 * (projected + projected.T))
         inside = (lam >= lower) & (lam < upper)
         if inside.sum() != count:
-            return None
+            return 1
         vecs = ritz @ z[:, inside]
         vals = lam[inside]
         if not self.accepted(vals, vecs, ZERO_EIGENVALUE * self.scale).all():
-            return None
+            return 1
         return vals, vecs
 
 
@@ -253,9 +273,12 @@ def _plan(problem, k, estimate, n_slices):
         raise SlicingError("L − σM keeps negative eigenvalues below σ < 0: L is not semi-definite")
     bounds = [lower]
     counts = [0]
+    # Weyl's law: counts grow about linearly in λ, so equal widths give equal slices; the bottom
+    # slice (one-sided, slower to converge) gets half a width
+    widths = np.r_[0.5, np.ones(n_slices - 1)] if n_slices > 1 else np.ones(1)
+    edges = np.cumsum(widths) / widths.sum()
     for j in range(1, n_slices):
-        # Weyl's law: counts grow about linearly in λ, so equal widths give equal slices
-        bound, nu = problem.count_below(lower + (upper - lower) * j / n_slices)
+        bound, nu = problem.count_below(lower + (upper - lower) * edges[j - 1])
         bounds.append(bound)
         counts.append(nu)
     bounds.append(upper)
