@@ -21,6 +21,7 @@ import warnings
 import numpy as np
 import scipy.linalg as sl
 import scipy.sparse as sp
+from threadpoolctl import threadpool_limits
 
 from meshgeo import MeshWarning, as_mesh
 
@@ -40,7 +41,9 @@ DECIMALS = 12
 # third moments below this fraction of Σ m |φ|³ count as zero for the sign rule
 MOMENT_TIE = 1e-6
 # 'auto' uses dense LAPACK below this many vertices or when k is a large part of n
-DENSE_BELOW = 700
+DENSE_BELOW = 200
+# dense problems below this size run on one BLAS thread (threads only add overhead there)
+DENSE_THREADED_FROM = 2000
 
 
 def _check_k(k, n):
@@ -129,7 +132,7 @@ def sparse_spectrum(stiffness, mass, k, *, method="auto", tol=1e-10, workers=2):
         ``1 <= k < n``.
     method : {'auto', 'slicing', 'dense'}
         ``'slicing'``: the certified spectrum-slicing solver; ``'dense'``: LAPACK on dense
-        matrices (O(n³), for small n); ``'auto'``: dense below 700 vertices or for k > n/3.
+        matrices (O(n³), for small n); ``'auto'``: dense below 200 vertices or for k > n/3.
     tol : float
         Relative residual ``‖Lφ − λMφ‖ / ‖Lφ‖`` required of each slicing pair.
     workers : int
@@ -159,9 +162,10 @@ def sparse_spectrum(stiffness, mass, k, *, method="auto", tol=1e-10, workers=2):
         method = "dense" if n < DENSE_BELOW or 3 * k > n else "slicing"
     started = time.perf_counter()
     if method == "dense":
-        evals, evecs = sl.eigh(
-            stiffness.toarray(), mass.toarray(), subset_by_index=[0, k - 1], driver="gvx"
-        )
+        with threadpool_limits(limits=1 if n < DENSE_THREADED_FROM else None):
+            evals, evecs = sl.eigh(
+                stiffness.toarray(), mass.toarray(), subset_by_index=[0, k - 1], driver="gvx"
+            )
         info = {"method": "dense"}
     else:
         evals, evecs, info = slice_spectrum(stiffness, mass, k, tol=float(tol), workers=int(workers))
@@ -216,7 +220,7 @@ def laplacian_spectrum(v, f, k, cls="half_cotangent", *, mass="barycentric", met
 
     Notes
     -----
-    The slicing solver (used from 700 vertices) certifies completeness: the Sylvester inertia of
+    The slicing solver (used from 200 vertices) certifies completeness: the Sylvester inertia of
     ``L − βM`` at every slice boundary β counts the eigenvalues below β, and each slice must
     deliver exactly that many pairs. Measured on FAUST (6890 vertices): see the README.
 
