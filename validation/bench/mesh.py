@@ -1,0 +1,167 @@
+"""Benchmark of mesh geodesics (``fmm``) against tvb-gdist, libigl, potpourri3d and scipy on FAUST.
+
+``python -m validation.bench mesh [--json FILE] [--quick]``
+
+On FAUST ``tr_reg_000`` (6890 vertices): the time of one source with a solver built once, the
+precomputation of each solver, the one-off ``geodesic_distance``, all pairs (ours with both cores,
+the references extrapolated from their time a source, scipy's Dijkstra measured), farthest point
+sampling of 1000 points, and the mean relative error of each method against tvb-gdist's exact
+distances on the same sources. Every solver is warmed up first; per-source timings go round-robin
+over the methods, source after source, in this one process.
+"""
+
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import dijkstra
+
+from fmm import MeshMarcher, farthest_point_sampling, geodesic_distance, geodesic_matrix
+from meshgeo import edges, is_manifold, read_mesh
+
+DATA = Path(os.environ.get("EIKGEO_DATA", Path(__file__).resolve().parents[3] / "shared" / "data"))
+
+
+def _timed(function, *args):
+    start = time.perf_counter()
+    result = function(*args)
+    return time.perf_counter() - start, result
+
+
+def _mean_relative_error(d, exact):
+    off = exact > 0
+    return float(np.mean(np.abs(np.asarray(d)[off] - exact[off]) / exact[off]))
+
+
+def _references(v, f):
+    """name -> (build, query(solver, source)); the build is timed as the precomputation."""
+    import gdist
+    import igl
+    import potpourri3d as pp3d
+
+    v32 = np.ascontiguousarray(f, np.int32)
+    everything = np.arange(len(v), dtype=np.int64)
+    empty = np.empty(0, np.int64)
+
+    def edge_graph():
+        e = edges(f)
+        w = np.linalg.norm(v[e[:, 0]] - v[e[:, 1]], axis=1)
+        return sp.coo_matrix((w, (e[:, 0], e[:, 1])), shape=(len(v), len(v))).tocsr()
+
+    def igl_heat():
+        data = igl.HeatGeodesicsData()
+        igl.heat_geodesics_precompute(v, f, data)
+        return data
+
+    return {
+        "tvb-gdist": (lambda: None, lambda _, s: gdist.compute_gdist(v, v32, np.array([s], np.int32))),
+        "libigl exact": (lambda: None, lambda _, s: igl.exact_geodesic(v, f, np.array([s]), empty, everything, empty)),
+        "pp3d fmm": (lambda: pp3d.MeshFastMarchingDistanceSolver(v, f),
+                     lambda solver, s: np.asarray(solver.compute_distance([[(int(s), [])]]))),
+        "pp3d heat": (lambda: pp3d.MeshHeatMethodDistanceSolver(v, f), lambda solver, s: solver.compute_distance(int(s))),
+        "libigl heat": (igl_heat, lambda data, s: igl.heat_geodesics_solve(data, np.array([s]))),
+        "csgraph dijkstra": (edge_graph, lambda graph, s: dijkstra(graph, directed=False, indices=s)),
+    }
+
+
+def run(quick=False):
+    v, f = read_mesh(DATA / "faust" / "tr_reg_000.off")
+    n = len(v)
+    assert is_manifold(f), "tvb-gdist and libigl exact need a manifold mesh"
+    rng = np.random.default_rng(0)
+    sources = np.r_[0, rng.choice(np.arange(1, n), 5 if quick else 20, replace=False)]
+    slow_rounds = {"tvb-gdist": 3 if quick else 8, "libigl exact": 1 if quick else 3}
+
+    # Warm-up: the JIT and every reference's first call.
+    MeshMarcher(v[:100], f[np.all(f < 100, axis=1)]).distance(0)
+    farthest_point_sampling(v, f, 3)
+    geodesic_matrix(v, f, [0, 1], n_jobs=2)
+
+    methods = {
+        "ours wide": (lambda: MeshMarcher(v, f), lambda m, s: m.distance(s)),
+        "ours compact": (lambda: MeshMarcher(v, f, stencil="compact"), lambda m, s: m.distance(s)),
+    }
+    methods.update(_references(v, f))
+    built, build_s = {}, {}
+    for name, (build, query) in methods.items():
+        build()
+        build_s[name], built[name] = min(_timed(build) for _ in range(3))[0], build()
+        query(built[name], 0)
+
+    times = {name: [] for name in methods}
+    one_off = []
+    answers = {name: {} for name in methods}
+    for r, s in enumerate(sources):
+        for name, (_, query) in methods.items():
+            if name in slow_rounds and r >= slow_rounds[name]:
+                continue
+            elapsed, d = _timed(query, built[name], s)
+            times[name].append(elapsed)
+            answers[name][s] = np.asarray(d, dtype=np.float64)
+        one_off.append(_timed(geodesic_distance, v, f, s)[0])
+    exact = answers["tvb-gdist"]
+    errors = {
+        name: [_mean_relative_error(d, exact[s]) for s, d in by_source.items() if s in exact]
+        for name, by_source in answers.items()
+    }
+
+    per_source = {name: float(np.median(t)) for name, t in times.items()}
+    rows = None if not quick else np.arange(0, n, 10)
+    fraction = 1.0 if rows is None else len(rows) / n
+    all_pairs_s = _timed(lambda: geodesic_matrix(v, f, rows, n_jobs=2))[0] / fraction
+    graph = built["csgraph dijkstra"]
+    every = np.arange(n) if rows is None else rows
+    dijkstra_all_s = _timed(lambda: dijkstra(graph, directed=False, indices=every))[0] / fraction
+    fps_s = float(np.median([_timed(farthest_point_sampling, v, f, 1000)[0] for _ in range(1 if quick else 3)]))
+
+    results = {
+        "mesh": "FAUST tr_reg_000",
+        "vertices": n,
+        "faces": int(len(f)),
+        "sources": [int(s) for s in sources],
+        "one_off_geodesic_distance_s": float(np.median(one_off)),
+        "all_pairs_ours_s": float(all_pairs_s),
+        "all_pairs_extrapolated": bool(quick),
+        "all_pairs_csgraph_s": float(dijkstra_all_s),
+        "fps_1000_s": fps_s,
+        "fps_1000_full_marches_extrapolated_s": per_source["ours wide"] * 1000,
+        "methods": {},
+    }
+    for name in methods:
+        results["methods"][name] = {
+            "precompute_s": float(build_s[name]),
+            "per_source_s": per_source[name],
+            "per_source_min_s": float(np.min(times[name])),
+            "ratio_ours_wide": per_source["ours wide"] / per_source[name],
+            "all_pairs_extrapolated_s": per_source[name] * n + build_s[name],
+            "mean_relative_error": float(np.mean(errors[name])) if errors[name] else None,
+            "timed_sources": len(times[name]),
+        }
+    _print(results)
+    return results
+
+
+def _print(results):
+    print(f"{results['mesh']}: {results['vertices']} vertices, {results['faces']} faces")
+    header = (f"{'method':<18}{'precompute':>12}{'per source':>12}{'(min)':>10}{'ours/them':>11}"
+              f"{'all pairs*':>12}{'mean rel err':>14}")
+    print(header)
+    print("-" * len(header))
+    for name, row in results["methods"].items():
+        error = row["mean_relative_error"]
+        print(
+            f"{name:<18}{row['precompute_s'] * 1e3:>10.1f}ms{row['per_source_s'] * 1e3:>10.2f}ms"
+            f"{row['per_source_min_s'] * 1e3:>8.2f}ms"
+            f"{row['ratio_ours_wide']:>11.3f}{row['all_pairs_extrapolated_s']:>11.1f}s"
+            f"{'' if error is None else f'{100 * error:.3f}%':>14}"
+        )
+    print("per source: median (and min) over the timed sources; ours/them: ratio of medians;")
+    print("* per source x n + precompute (extrapolated)")
+    print(f"one-off geodesic_distance (precompute included): {results['one_off_geodesic_distance_s'] * 1e3:.2f} ms")
+    kind = "extrapolated from 1/10 of the sources" if results["all_pairs_extrapolated"] else "measured"
+    print(f"all pairs, ours on 2 threads ({kind}): {results['all_pairs_ours_s']:.2f} s; "
+          f"scipy csgraph Dijkstra: {results['all_pairs_csgraph_s']:.2f} s")
+    print(f"farthest point sampling, 1000 points: {results['fps_1000_s']:.3f} s "
+          f"(1000 full marches would take {results['fps_1000_full_marches_extrapolated_s']:.2f} s)")
