@@ -6,7 +6,7 @@ of face ``k``. The per-mesh precomputation turns the mesh into an *update table*
     (edge_ptr, edge_target, edge_length, tri_ptr, tri_other, tri_geometry)
 
 Accepting vertex ``p`` scans its directed edges ``edge_ptr[p] : edge_ptr[p + 1]`` to targets ``q``
-with lengths ``|pq|`` (real edges, and the virtual edges of unfolded obtuse corners); each edge
+with lengths ``|pq|`` (real edges, and virtual edges of split corners and unfolded strips); each edge
 ``e`` lists the triangles ``tri_ptr[e] : tri_ptr[e + 1]`` (q; p, o) through which ``q`` can be
 updated from ``p`` and an accepted ``o``, laid out in the plane with ``p = (0, 0)``,
 ``o = (l, 0)`` and ``q = (qx, qy)``, ``qy < 0``:

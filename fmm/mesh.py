@@ -38,12 +38,13 @@ class MeshMarcher:
         Any triangle soup: boundaries, several components, non-manifold edges, zero-area faces,
         repeated indices and unreferenced vertices are all accepted (see Notes).
     stencil : {"wide", "compact"}, optional
-        ``"compact"``: the update triangles of Kimmel and Sethian, every corner updated through its
-        own face, obtuse corners through the two acute triangles of their virtual split (found by
-        unfolding across the opposite edge until a vertex falls in the acute cone, at most
-        ``MAX_UNFOLD_STEPS`` steps). ``"wide"`` (default): an acute corner is also split, through
-        the vertex across its opposite edge when that vertex lies inside the corner's wedge; about
-        twice the work per march for about half the error (see Notes).
+        ``"compact"``: the update triangles of Kimmel and Sethian: every corner is updated through
+        its own face, an obtuse corner through the two acute triangles of its virtual split (found
+        by unfolding across the opposite edge until a vertex falls in the acute cone, at most
+        ``MAX_UNFOLD_STEPS`` faces), plus virtual edges to the unfolded vertices seen from the
+        corner. ``"wide"`` (default): an acute corner is split too, through the vertex across its
+        opposite edge when that vertex lies inside the corner's wedge; about 1.5 times the work
+        of a march for half the error (see Notes).
 
     Raises
     ------
@@ -65,10 +66,18 @@ class MeshMarcher:
     This is exact on a flat unfolding given exact ``T_a``, ``T_b``, so the 1-ring and 2-ring of a
     source are exact; it tends to the planar-wave update of Kimmel and Sethian far from the source.
 
-    Accuracy (mean relative error against the exact polyhedral distance of tvb-gdist, FAUST, 6890
-    vertices): about 0.25% with ``"wide"``, 0.5% with ``"compact"``; first order in the edge length
-    (see the tests). Every value is the length of a path on the surface or a point-source update;
-    on a flat mesh it is never below the exact distance.
+    Accuracy, mean relative error against the exact polyhedral distance of tvb-gdist (random
+    sources): FAUST (6890 vertices, five meshes) 0.23% with ``"wide"``, 0.47% with ``"compact"``;
+    the coarse, messy assignment meshes man1 / man2 (493 vertices, cleaned) 0.85% / 0.66%
+    (``"compact"``: 1.4% / 1.0%). First order in the edge length (icospheres against the great
+    circle distance). Exact on flat meshes (convex: the 1-ring is exact and each update is then
+    exact). Never below the straight 3-D distance to the source: every value is the length of a
+    surface path (edge updates, virtual edges inside an unfolded strip) or a point-source update
+    on a real face or a one-step unfolding, which is monotone in its inputs and bounded below by
+    the chord (split triangles across several unfolded faces are not used for that reason).
+
+    Several sources: a triangle update combines two bases only if both were reached from the same
+    source; across a bisector the edge updates take over (real paths, at most one edge longer).
 
     Cost: O(n log n) a march, the precomputation O(m).
 
