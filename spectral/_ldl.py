@@ -4,6 +4,8 @@ One :class:`ShiftedPencil` per pencil: it fixes the fill-reducing ordering and t
 factorization once, then :meth:`ShiftedPencil.factor` costs one numeric pass per shift.
 """
 
+import hashlib
+
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as sla
@@ -30,6 +32,39 @@ def minimum_degree_ordering(pattern):
     return perm
 
 
+_STRUCTURES = {}  # pattern digest -> symbolic analysis; FAUST's 100 poses share one pattern
+_STRUCTURES_KEPT = 8
+
+
+def _symbolic(union):
+    """Ordering, permuted upper-triangle pattern, source map and elimination tree of a pattern."""
+    digest = hashlib.sha1()
+    for part in (np.int64(union.shape[0]), union.indptr.astype(np.int64),
+                 union.indices.astype(np.int64)):
+        digest.update(np.ascontiguousarray(part).tobytes())
+    key = digest.hexdigest()
+    if key in _STRUCTURES:
+        return _STRUCTURES[key]
+    n = union.shape[0]
+    # a positive definite stand-in with the same pattern fixes the ordering
+    spd = sp.csr_matrix((abs(union.data), union.indices, union.indptr), shape=(n, n))
+    spd = spd + sp.identity(n, format="csr") * (abs(spd).sum(axis=1).max() + 1.0)
+    perm = minimum_degree_ordering(spd)
+    # carry each entry's index through the permutation to gather values later without sparse ops
+    index = sp.csr_matrix((np.arange(1, union.nnz + 1, dtype=np.float64), union.indices,
+                           union.indptr), shape=(n, n))
+    permuted = sp.triu(index[perm][:, perm]).tocsc()
+    permuted.sort_indices()
+    source = permuted.data.astype(np.int64) - 1
+    col_ptr = permuted.indptr.astype(np.int64)
+    row_idx = permuted.indices.astype(np.int64)
+    parent, l_ptr = _k.ldl_symbolic(n, col_ptr, row_idx)
+    if len(_STRUCTURES) >= _STRUCTURES_KEPT:
+        _STRUCTURES.pop(next(iter(_STRUCTURES)))
+    _STRUCTURES[key] = (perm, col_ptr, row_idx, source, parent, l_ptr)
+    return _STRUCTURES[key]
+
+
 class ShiftedPencil:
     """Factorizations ``P (L − σ M) Pᵀ = X D Xᵀ`` (X unit lower triangular) for many shifts σ.
 
@@ -43,18 +78,12 @@ class ShiftedPencil:
         n = stiffness.shape[0]
         self.n = n
         union = (sp.csr_matrix(stiffness, dtype=np.complex128) + 1j * sp.csr_matrix(mass)).tocsr()
+        union.sum_duplicates()
         union.sort_indices()
-        # a positive definite stand-in with the same pattern fixes the ordering
-        spd = sp.csr_matrix((abs(union.data) + 0.0, union.indices, union.indptr), shape=(n, n))
-        spd = spd + sp.identity(n, format="csr") * (abs(spd).sum(axis=1).max() + 1.0)
-        self.perm = minimum_degree_ordering(spd)
-        permuted = sp.triu(union[self.perm][:, self.perm]).tocsc()
-        permuted.sort_indices()
-        self.col_ptr = permuted.indptr.astype(np.int64)
-        self.row_idx = permuted.indices.astype(np.int64)
-        self.stiffness_values = np.ascontiguousarray(permuted.data.real)
-        self.mass_values = np.ascontiguousarray(permuted.data.imag)
-        self.parent, self.l_ptr = _k.ldl_symbolic(n, self.col_ptr, self.row_idx)
+        structure = _symbolic(union)
+        self.perm, self.col_ptr, self.row_idx, source, self.parent, self.l_ptr = structure
+        self.stiffness_values = np.ascontiguousarray(union.data.real[source])
+        self.mass_values = np.ascontiguousarray(union.data.imag[source])
         self.factor_nnz = int(self.l_ptr[-1])
 
     def factor(self, shift):

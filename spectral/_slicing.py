@@ -116,12 +116,17 @@ class _Problem:
     def _orthonormalize(self, w, basis, mass_basis, rng):
         """M-orthonormalize ``w`` (n, b) against ``basis`` and itself.
 
-        Returns ``(q, M q, coef)`` with ``w − basis (basisᵀ M w) ≈ q coef``. Two passes of block
-        classical Gram–Schmidt, then Cholesky QR twice; directions lost to rank deficiency (an
+        Returns ``(q, M q, coef)`` with ``w − basis (basisᵀ M w) ≈ q coef``. Block classical
+        Gram–Schmidt (a second pass when needed), then Cholesky QR twice; directions lost to rank deficiency (an
         invariant subspace was found) are replaced by fresh random ones, with ``coef`` rows 0.
         """
         if basis is not None:
-            for _ in range(2):
+            # "twice is enough" (Kahan–Parlett): a second pass only when the first removed most
+            # of some column, i.e. when cancellation may have left it non-orthogonal
+            before = np.sqrt(np.einsum("ij,ij->j", w, self.apply_mass(w)))
+            w -= basis @ (mass_basis.T @ w)
+            after = np.sqrt(np.einsum("ij,ij->j", w, self.apply_mass(w)))
+            if (after < 0.7 * before).any():
                 w -= basis @ (mass_basis.T @ w)
         gram = w.T @ self.apply_mass(w)
         s, u = np.linalg.eigh(0.5 * (gram + gram.T))

@@ -104,8 +104,9 @@ def _mass_matrix(v, f, mass):
 
 def orient_eigenvectors(evecs, weights):
     """Apply the sign rule of this module to the columns of ``evecs`` (in place); returns them."""
-    moment = weights @ evecs**3
-    scale = weights @ np.abs(evecs) ** 3
+    cube = evecs * evecs * evecs
+    moment = weights @ cube
+    scale = weights @ np.abs(cube)
     pivot = evecs[np.argmax(np.abs(evecs), axis=0), np.arange(evecs.shape[1])]
     sign = np.where(np.abs(moment) > MOMENT_TIE * scale, np.sign(moment), np.sign(pivot))
     sign[sign == 0] = 1.0
