@@ -11,7 +11,8 @@ Conventions of every spectrum returned here:
   Where the moment vanishes to ``1e-6`` of ``Σ m_i |φ_i|³`` (odd functions of a symmetric shape,
   the constant eigenvector excepted), the entry of largest magnitude (lowest index on ties) is made
   positive instead. Within a repeated eigenvalue the basis is whatever the solver produced.
-- Both arrays are rounded to 12 decimals, as the assignment asks (``-0.0`` is cleared to ``0.0``).
+- Both arrays are rounded to 12 decimals, as the assignment asks (``-0.0`` is cleared to ``0.0``);
+  eigenvalues within ``1e-12 ‖L‖₁/‖M‖₁`` of 0 (rounding noise of the null space) are set to 0.
 """
 
 import numbers
@@ -38,6 +39,8 @@ from .operators import (
 MASS_TYPES = ("barycentric", "voronoi", "scale_invariant")
 METHODS = ("auto", "slicing", "dense")
 DECIMALS = 12
+# |λ| below this fraction of ‖L‖₁/‖M‖₁ (about the largest eigenvalue) is returned as exactly 0
+ZERO_EIGENVALUE = 1e-12
 # third moments below this fraction of Σ m |φ|³ count as zero for the sign rule
 MOMENT_TIE = 1e-6
 # 'auto' uses dense LAPACK below this many vertices or when k is a large part of n
@@ -114,10 +117,14 @@ def orient_eigenvectors(evecs, weights):
     return evecs
 
 
-def _finish(evals, evecs, mass):
+def _finish(evals, evecs, stiffness, mass):
     weights = np.asarray(mass.sum(axis=1)).ravel()
     evecs = orient_eigenvectors(np.array(evecs, dtype=np.float64), weights)
-    evals = np.round(np.asarray(evals, dtype=np.float64), DECIMALS) + 0.0
+    evals = np.array(evals, dtype=np.float64)
+    # numerical zeros (|λ| at rounding level of ‖L‖₁/‖M‖₁ ~ λ_max) are the exact zeros of L 1 = 0
+    scale = abs(stiffness).sum(axis=0).max() / abs(mass).sum(axis=0).max()
+    evals[np.abs(evals) <= ZERO_EIGENVALUE * scale] = 0.0
+    evals = np.round(evals, DECIMALS) + 0.0
     evecs = np.round(evecs, DECIMALS) + 0.0
     return evals, evecs
 
@@ -254,7 +261,7 @@ def laplacian_spectrum(v, f, k, cls="half_cotangent", *, mass="barycentric", met
     stiffness = laplacian(v, f, cls)
     evals, evecs, info = sparse_spectrum(stiffness, matrix, k, method=method, tol=tol,
                                          workers=workers)
-    evals, evecs = _finish(evals, evecs, matrix)
+    evals, evecs = _finish(evals, evecs, stiffness, matrix)
     if key is not None:
         _cache.save_spectrum(cache_dir, key, evals, evecs)
     info["cached"] = False
