@@ -58,6 +58,15 @@ def _check_k(k, n):
     return k
 
 
+def _check_options(method, tol, workers):
+    if method not in METHODS:
+        raise ValueError(f"`method` must be one of {METHODS}; got {method!r}")
+    if isinstance(tol, bool) or not (isinstance(tol, numbers.Real) and 1e-14 <= tol < 1e-2):
+        raise ValueError(f"`tol` must be a real number in [1e-14, 1e-2); got {tol!r}")
+    if isinstance(workers, bool) or not isinstance(workers, numbers.Integral) or workers < 1:
+        raise ValueError(f"`workers` must be a positive integer; got {workers!r}")
+
+
 def _check_mass_matrix(mass, n, name="mass"):
     if not sp.issparse(mass):
         raise TypeError(
@@ -158,14 +167,14 @@ def sparse_spectrum(stiffness, mass, k, *, method="auto", tol=1e-10, workers=2):
     -----
     Returned as computed (no rounding, no sign rule); :func:`laplacian_spectrum` adds those.
     """
+    if not sp.issparse(stiffness) or stiffness.ndim != 2 or stiffness.shape[0] != stiffness.shape[1]:
+        raise TypeError(f"`stiffness` must be a square scipy.sparse matrix; got {type(stiffness).__name__}"
+                        f" of shape {getattr(stiffness, 'shape', None)}")
     n = stiffness.shape[0]
+    stiffness = sp.csr_matrix(stiffness, dtype=np.float64)
+    mass = _check_mass_matrix(mass, n)
     k = _check_k(k, n)
-    if method not in METHODS:
-        raise ValueError(f"`method` must be one of {METHODS}; got {method!r}")
-    if not (isinstance(tol, numbers.Real) and 1e-14 <= tol < 1e-2):
-        raise ValueError(f"`tol` must be a real number in [1e-14, 1e-2); got {tol!r}")
-    if isinstance(workers, bool) or not isinstance(workers, numbers.Integral) or workers < 1:
-        raise ValueError(f"`workers` must be a positive integer; got {workers!r}")
+    _check_options(method, tol, workers)
     if method == "auto":
         method = "dense" if n < DENSE_BELOW or 3 * k > n else "slicing"
     started = time.perf_counter()
@@ -225,6 +234,8 @@ def laplacian_spectrum(v, f, k, cls="half_cotangent", *, mass="barycentric", met
         positive diagonal.
     TypeError
         For a non-integer ``k`` or a ``mass`` of the wrong kind.
+    spectral._slicing.SlicingError
+        (a ``RuntimeError``) if a slice cannot be certified even after splitting; not observed.
 
     Notes
     -----
@@ -242,8 +253,7 @@ def laplacian_spectrum(v, f, k, cls="half_cotangent", *, mass="barycentric", met
     n = len(v)
     k = _check_k(k, n)
     _check_cls(cls)
-    if method not in METHODS:
-        raise ValueError(f"`method` must be one of {METHODS}; got {method!r}")
+    _check_options(method, tol, workers)
     isolated = np.flatnonzero(np.bincount(f.ravel(), minlength=n) == 0)
     if len(isolated):
         raise ValueError(

@@ -258,6 +258,7 @@ def test_zero_area_face_among_good_ones_gives_finite_spectrum():
         ({"method": "arpack"}, ValueError, "`method` must be one of"),
         ({"tol": 0.5}, ValueError, "`tol`"),
         ({"workers": 0, "method": "slicing"}, ValueError, "`workers`"),
+        ({"tol": "tight"}, ValueError, "`tol`"),
     ],
 )
 def test_errors(bumpy, kwargs, error, match):
@@ -265,6 +266,17 @@ def test_errors(bumpy, kwargs, error, match):
     kwargs = {"k": 5, **kwargs}
     with pytest.raises(error, match=match):
         laplacian_spectrum(v, f, **kwargs)
+
+
+def test_sparse_spectrum_checks_its_matrices(bumpy):
+    v, f = bumpy
+    L, M = laplacian(v, f), _mass(v, f)
+    with pytest.raises(TypeError, match="`stiffness` must be a square scipy.sparse matrix"):
+        sparse_spectrum(L.toarray(), M, 3)
+    with pytest.raises(ValueError, match="`mass` must have shape"):
+        sparse_spectrum(L, M[:5, :5], 3)
+    with pytest.raises(ValueError, match=r"`k` must be in 1\.\."):
+        sparse_spectrum(L, M, 0)
 
 
 def test_isolated_vertex_is_refused():
