@@ -1,4 +1,4 @@
-"""Private numba kernels: sparse LDLᵀ without pivoting (up-looking, after T. Davis's LDL) and solves.
+"""Private numba kernels: sparse LDLᵀ without pivoting (up-looking, after T. Davis's LDL), solves.
 
 The matrix is given by its upper triangle in CSC form (``col_ptr``, ``row_idx``, ``values``; row
 indices ``<= column``), already symmetrically permuted. The symbolic phase (elimination tree and

@@ -59,9 +59,9 @@ def assemble_csr(f, n, corner_weights, with_diagonal, uniform):
     """CSR arrays of the symmetric matrix with the face-corner weights on the opposite edges.
 
     Off-diagonal ``(i, j)`` is ``sign * sum`` of the weights of the corners opposite edge ij
-    (``uniform``: 1 for every edge). With ``with_diagonal`` the result is ``L = D - W``: off-diagonals
-    ``-W_ij`` and a stored diagonal ``sum_j W_ij``; otherwise ``W`` with no diagonal entries.
-    Columns are sorted within each row.
+    (``uniform``: 1 for every edge). With ``with_diagonal`` the result is ``L = D - W``:
+    off-diagonals ``-W_ij`` and a stored diagonal ``sum_j W_ij``; otherwise ``W`` with no diagonal
+    entries. Columns are sorted within each row.
     """
     m = f.shape[0]
     extra = 1 if with_diagonal else 0
@@ -140,7 +140,7 @@ def assemble_csr(f, n, corner_weights, with_diagonal, uniform):
 
 @njit(cache=True, nogil=True)
 def barycentric_areas(v, f, n):
-    """One third of the area of the faces around each vertex, (n,); also the number of zero faces."""
+    """One third of the area of the faces around each vertex, (n,), and how many faces are zero."""
     areas = np.zeros(n)
     n_zero = 0
     for k in range(f.shape[0]):

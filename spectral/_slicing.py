@@ -117,8 +117,9 @@ class _Problem:
         """M-orthonormalize ``w`` (n, b) against ``basis`` and itself.
 
         Returns ``(q, M q, coef)`` with ``w − basis (basisᵀ M w) ≈ q coef``. Block classical
-        Gram–Schmidt (a second pass when needed), then Cholesky QR twice; directions lost to rank deficiency (an
-        invariant subspace was found) are replaced by fresh random ones, with ``coef`` rows 0.
+        Gram–Schmidt (a second pass when needed), then Cholesky QR twice; directions lost to rank
+        deficiency (an invariant subspace was found) are replaced by fresh random ones, with
+        ``coef`` rows 0.
         """
         if basis is not None:
             # "twice is enough" (Kahan–Parlett): a second pass only when the first removed most
@@ -191,7 +192,8 @@ class _Problem:
             betas.append(beta)
             if dim >= next_check or dim + b > max_dim:
                 result = self._extract(
-                    alphas, betas, basis[:, :dim], factor, lower, upper, count, 1 if one_sided else 2
+                    alphas, betas, basis[:, :dim], factor, lower, upper, count,
+                    1 if one_sided else 2,
                 )
                 if not isinstance(result, int):
                     evals, evecs = result
@@ -246,7 +248,7 @@ class _Problem:
 
 
 def _plan(problem, k, estimate, n_slices):
-    """Boundaries ``b_0 < … < b_S`` and counts ``ν(b_j)``, with ``ν(b_0) = 0`` and ``ν(b_S) ≥ k``."""
+    """Boundaries ``b_0 < … < b_S`` and counts ``ν(b_j)``: ``ν(b_0) = 0``, ``ν(b_S) ≥ k``."""
     # bracket λ_k: ν(low) < k ≤ ν(upper), then aim ν(upper) at ~1.5% above k by interpolation
     low, low_count = 0.0, 0
     upper = estimate
@@ -327,7 +329,9 @@ def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, worke
     evals = np.concatenate([results[j][0] for j in range(len(tasks))])
     evecs = np.concatenate([results[j][1] for j in range(len(tasks))], axis=1)
     if len(evals) != counts[-1]:
-        raise SlicingError(f"found {len(evals)} eigenvalues below {bounds[-1]:g}, expected {counts[-1]}")
+        raise SlicingError(
+            f"found {len(evals)} eigenvalues below {bounds[-1]:g}, expected {counts[-1]}"
+        )
     order = np.argsort(evals, kind="stable")[:k]
     info = {
         "slices": len(tasks),

@@ -19,7 +19,9 @@ def _as_evals(evals, name="evals"):
         raise TypeError(f"`{name}` must be a real array; got dtype {array.dtype}")
     array = np.asarray(array, dtype=np.float64)
     if array.ndim < 1 or array.shape[-1] == 0:
-        raise ValueError(f"`{name}` must be a non-empty array of eigenvalues; got shape {array.shape}")
+        raise ValueError(
+            f"`{name}` must be a non-empty array of eigenvalues; got shape {array.shape}"
+        )
     if not np.isfinite(array).all():
         raise ValueError(f"`{name}` must be finite")
     return array
@@ -34,7 +36,8 @@ def _as_spectrum(evals, evecs):
         raise TypeError(f"`evecs` must be a real array; got dtype {evecs.dtype}")
     if evecs.ndim != 2 or evecs.shape[1] != len(evals):
         raise ValueError(
-            f"`evecs` must have shape (n, {len(evals)}), one column per eigenvalue; got {evecs.shape}"
+            f"`evecs` must have shape (n, {len(evals)}), one column per eigenvalue; "
+            f"got {evecs.shape}"
         )
     evecs = np.asarray(evecs, dtype=np.float64)
     if not np.isfinite(evecs).all():
@@ -48,7 +51,9 @@ def _nonzero(evals):
 
 
 def expspace(start, stop, n):
-    """``n`` numbers from ``start`` to ``stop`` evenly spaced in log scale: ``exp(linspace(log …))``.
+    """``n`` numbers from ``start`` to ``stop``, evenly spaced in log scale.
+
+    ``exp(linspace(log start, log stop, n))``, as in the assignment.
 
     Raises
     ------
@@ -88,7 +93,9 @@ def shape_dna(evals, area=1.0, *, skip_zero=True):
     if not (np.isfinite(area).all() and (area > 0).all()):
         raise ValueError(f"`area` must be > 0 and finite; got {area}")
     if area.ndim and area.shape != evals.shape[:-1]:
-        raise ValueError(f"`area` must be a scalar or of shape {evals.shape[:-1]}; got {area.shape}")
+        raise ValueError(
+            f"`area` must be a scalar or of shape {evals.shape[:-1]}; got {area.shape}"
+        )
     dna = evals * area[..., None]
     return dna[..., 1:] if skip_zero else dna
 

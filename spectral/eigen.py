@@ -1,4 +1,4 @@
-"""The low end of the spectrum of ``L φ = λ M φ``: eigenvalues ascending, M-orthonormal eigenvectors.
+"""The low end of the spectrum of ``L φ = λ M φ``: ascending eigenvalues, M-orthonormal vectors.
 
 Conventions of every spectrum returned here:
 
@@ -167,9 +167,11 @@ def sparse_spectrum(stiffness, mass, k, *, method="auto", tol=1e-10, workers=2):
     -----
     Returned as computed (no rounding, no sign rule); :func:`laplacian_spectrum` adds those.
     """
-    if not sp.issparse(stiffness) or stiffness.ndim != 2 or stiffness.shape[0] != stiffness.shape[1]:
-        raise TypeError(f"`stiffness` must be a square scipy.sparse matrix; got {type(stiffness).__name__}"
-                        f" of shape {getattr(stiffness, 'shape', None)}")
+    if not sp.issparse(stiffness) or stiffness.shape[0] != stiffness.shape[1]:
+        raise TypeError(
+            "`stiffness` must be a square scipy.sparse matrix; got "
+            f"{type(stiffness).__name__} of shape {getattr(stiffness, 'shape', None)}"
+        )
     n = stiffness.shape[0]
     stiffness = sp.csr_matrix(stiffness, dtype=np.float64)
     mass = _check_mass_matrix(mass, n)
@@ -185,7 +187,9 @@ def sparse_spectrum(stiffness, mass, k, *, method="auto", tol=1e-10, workers=2):
             )
         info = {"method": "dense"}
     else:
-        evals, evecs, info = slice_spectrum(stiffness, mass, k, tol=float(tol), workers=int(workers))
+        evals, evecs, info = slice_spectrum(
+            stiffness, mass, k, tol=float(tol), workers=int(workers)
+        )
         info["method"] = "slicing"
     info["seconds"] = time.perf_counter() - started
     return evals, evecs, info

@@ -1,8 +1,8 @@
 """Discrete Laplace–Beltrami operators and vertex mass matrices of a triangle mesh.
 
-Sign convention: ``laplacian`` returns the POSITIVE semi-definite ``L = D − W`` (``= −igl.cotmatrix``
-for ``'half_cotangent'``, ``= pp3d.cotan_laplacian``), so ``L φ = λ M φ`` has ``λ ≥ 0``. Every matrix
-is a ``scipy.sparse.csr_matrix`` of float64 with sorted column indices.
+Sign convention: ``laplacian`` returns the POSITIVE semi-definite ``L = D − W``
+(``= −igl.cotmatrix`` for ``'half_cotangent'``, ``= pp3d.cotan_laplacian``), so ``L φ = λ M φ`` has
+``λ ≥ 0``. Every matrix is a ``scipy.sparse.csr_matrix`` of float64 with sorted column indices.
 """
 
 import warnings
@@ -125,8 +125,9 @@ def laplacian(v, f, cls="half_cotangent"):
 
     Notes
     -----
-    ``x @ L @ x = ½ Σ_ij W_ij (x_i − x_j)²`` is the Dirichlet energy of the piecewise-linear function
-    ``x`` (half cotangent) or the graph's edge energy (uniform). Assembled in one O(m) numba pass.
+    ``x @ L @ x = ½ Σ_ij W_ij (x_i − x_j)²`` is the Dirichlet energy of the piecewise-linear
+    function ``x`` (half cotangent) or the graph's edge energy (uniform). Assembled in one O(m)
+    numba pass.
     """
     v, f = as_mesh(v, f)
     return _assemble(v, f, _check_cls(cls), with_diagonal=True)
@@ -163,8 +164,8 @@ def barycenter_vertex_mass_matrix(v, f):
     zero = int((areas == 0).sum())
     if zero:
         warnings.warn(
-            f"{zero} of {len(v)} vertices have zero barycentric area (isolated or only in zero-area "
-            "faces); the mass matrix is singular",
+            f"{zero} of {len(v)} vertices have zero barycentric area (isolated or only in "
+            "zero-area faces); the mass matrix is singular",
             MeshWarning,
             stacklevel=2,
         )

@@ -26,5 +26,6 @@ def bumpy_sphere(v, amplitude=0.08):
     """An icosphere pushed radially by a smooth asymmetric bump: no repeated eigenvalues."""
     x, y, z = v.T
     # a generic cubic: no reflection or rotation of the icosphere leaves it unchanged
-    radius = 1.0 + amplitude * (x + 0.35 * y + 0.6 * y * y + 0.3 * x * z + 0.45 * z**3 + 0.25 * x * y * y)
+    bump = x + 0.35 * y + 0.6 * y * y + 0.3 * x * z + 0.45 * z**3 + 0.25 * x * y * y
+    radius = 1.0 + amplitude * bump
     return v * radius[:, None]

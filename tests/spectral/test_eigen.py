@@ -1,4 +1,4 @@
-"""laplacian_spectrum: dense oracle, analytic spectra, invariances, the inertia certificate, errors."""
+"""laplacian_spectrum: dense oracle, analytic spectra, invariances, inertia certificate, errors."""
 
 import warnings
 
@@ -293,7 +293,8 @@ def test_cache_hit_corruption_and_atomic_write(bumpy, tmp_path):
     files = list(tmp_path.iterdir())
     assert len(files) == 1 and files[0].suffix == ".npz"  # no temporary file left behind
     again, again_vecs, info = laplacian_spectrum(v, f, 8, cache_dir=tmp_path, return_info=True)
-    assert info["cached"] and np.array_equal(again, first) and np.array_equal(again_vecs, first_vecs)
+    assert info["cached"] and np.array_equal(again, first)
+    assert np.array_equal(again_vecs, first_vecs)
     # a different k, cls or mass is a different entry
     laplacian_spectrum(v, f, 9, cache_dir=tmp_path)
     laplacian_spectrum(v, f, 8, "uniform", cache_dir=tmp_path)
