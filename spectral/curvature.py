@@ -45,6 +45,13 @@ def mean_curvature(v, f, cls="half_cotangent", *, area="voronoi"):
     every vertex from 642 vertices on; with barycentric areas the median is within 0.3 % but the 12
     valence-5 vertices stay ~14 % high at every level (the barycentric area is not the area that
     the cotangent formula integrates over).
+
+    Examples
+    --------
+    >>> from meshgeo import icosphere
+    >>> H = mean_curvature(*icosphere(3, radius=2.0))
+    >>> round(float(H.min()), 3), round(float(H.max()), 3)
+    (0.5, 0.5)
     """
     v, f = as_mesh(v, f)
     _check_cls(cls)

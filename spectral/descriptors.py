@@ -59,6 +59,11 @@ def expspace(start, stop, n):
     ------
     ValueError
         Unless ``0 < start``, ``0 < stop`` (both finite) and ``n >= 1``.
+
+    Examples
+    --------
+    >>> expspace(0.01, 1.0, 3)
+    array([0.01, 0.1 , 1.  ])
     """
     for name, value in (("start", start), ("stop", stop)):
         if isinstance(value, bool) or not isinstance(value, numbers.Real):

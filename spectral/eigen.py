@@ -249,9 +249,11 @@ def laplacian_spectrum(v, f, k, cls="half_cotangent", *, mass="barycentric", met
 
     Examples
     --------
-    >>> from meshgeo.shapes import icosphere          # doctest: +SKIP
-    >>> evals, evecs = laplacian_spectrum(*icosphere(3), 9)  # doctest: +SKIP
-    >>> evals[1:4]  # ≈ l(l+1) = 2 for l = 1                  # doctest: +SKIP
+    >>> import numpy as np
+    >>> from meshgeo import icosphere
+    >>> evals, evecs = laplacian_spectrum(*icosphere(3), 9)
+    >>> np.round(evals, 1)  # the unit sphere's l(l+1): 0, then 2 three times, then 6 five times
+    array([0., 2., 2., 2., 6., 6., 6., 6., 6.])
     """
     v, f = as_mesh(v, f)
     n = len(v)
