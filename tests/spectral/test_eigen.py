@@ -312,3 +312,23 @@ def test_cache_hit_corruption_and_atomic_write(bumpy, tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert laplacian_spectrum(v, f, 8, cache_dir=tmp_path, return_info=True)[2]["cached"]
+
+
+def test_indefinite_stiffness_is_refused_by_the_inertia(bumpy):
+    v, f = bumpy
+    L, M = laplacian(v, f), _mass(v, f)
+    with pytest.raises(_slicing.SlicingError, match="not semi-definite"):
+        sparse_spectrum(L - 50.0 * M, M, 5, method="slicing")
+
+
+def test_failed_cache_write_leaves_no_temporary_file(bumpy, tmp_path, monkeypatch):
+    from spectral import cache
+
+    def broken(*args, **kwargs):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(cache.np, "savez", broken)
+    v, f = bumpy
+    with pytest.raises(OSError, match="disk full"):
+        laplacian_spectrum(v, f, 4, cache_dir=tmp_path)
+    assert list(tmp_path.iterdir()) == []
