@@ -29,6 +29,7 @@ FAR = -np.inf
 #: width of the wall border around the grid
 PAD = 2
 ONE_THIRD = 1.0 / 3.0
+TWO_THIRDS = 2.0 / 3.0
 
 
 # ----------------------------------------------------------------------------------------- heap
@@ -314,7 +315,7 @@ def march(D, width, order, h0, h1, axis_consts, sources, ball_of, ball_rows, bal
     for s in sources:
         size = _heap_push(keys, nodes, D, size, s, 0.0)
     accepted = 0
-    neighbour_offsets = (-width, width, -1, 1)
+    neighbour_steps = ((-width, h0), (width, h0), (-1, h1), (1, h1))
     while size > 0:
         x = nodes[0]
         key = keys[0]
@@ -327,12 +328,21 @@ def march(D, width, order, h0, h1, axis_consts, sources, ball_of, ball_rows, bal
                 break
         if size + 4 > keys.size:
             keys, nodes = _grow(keys, nodes)
-        for offset in neighbour_offsets:
+        for offset, h in neighbour_steps:
             y = x + offset
             f = D[y, COST]
-            if D[y, STATE] >= 0.0 or f == INF:
+            state = D[y, STATE]
+            if state >= 0.0 or f == INF:
                 continue
-            if order == 1:
+            if state == FAR and f > 0.0:
+                # first visit: x is the only accepted neighbour of y, so the update is the
+                # one-axis value along x's axis (what the full update computes, for less work)
+                value = key + f * h
+                if order == 2:
+                    behind = _time(D, x - offset)
+                    if behind < key:
+                        value = (4.0 * key - behind) * ONE_THIRD + f * h * TWO_THIRDS
+            elif order == 1:
                 value = _update_first_order(D, y, width, inv_h0_sq, inv_h1_sq, h0, h1, half_inv_a)
             elif f > 0.0:
                 value = _update_second_order(D, y, f, width, h0, h1, axis_consts)
