@@ -383,7 +383,7 @@ def read_times(D, out):
 
 # ------------------------------------------------------------------------------ point-source balls
 @njit(cache=True, nogil=True)
-def mark_balls(D, n_rows, n_cols, width, is_source, points, radius, h0, h1, ball_of):
+def mark_balls(D, n_rows, n_cols, width, is_source, points, radius, max_ratio, h0, h1, ball_of):
     """Mark the factoring disc of each point source: ``ball_of[x] = b`` and a negated cost.
 
     ``is_source`` flags the padded source cells (size 1: a single source). ``ball_of`` receives the
@@ -399,6 +399,7 @@ def mark_balls(D, n_rows, n_cols, width, is_source, points, radius, h0, h1, ball
         p = points[b]
         pr = p // width
         pc = p % width
+        c0 = D[p, COST]
         limit = radius
         ring = 1
         # grow Chebyshev rings until no cell of a further ring can be closer than the limit
@@ -415,7 +416,8 @@ def mark_balls(D, n_rows, n_cols, width, is_source, points, radius, h0, h1, ball
                         continue
                     y = r * width + c
                     dist = np.sqrt((dr * h0) ** 2 + (dc * h1) ** 2)
-                    if D[y, COST] == INF:
+                    cost = abs(D[y, COST])
+                    if cost == INF or cost > max_ratio * c0 or cost * max_ratio < c0:
                         limit = min(limit, dist)
                     elif is_source.size > 1 and is_source[y]:
                         limit = min(limit, 0.5 * dist)

@@ -11,6 +11,8 @@ from . import _grid_kernels
 FACTORED_RADIUS_FRACTION = 0.1
 #: ... but never fewer than this many cells of the finer spacing.
 FACTORED_RADIUS_MIN_CELLS = 5.0
+#: The disc stops short of cells whose cost differs from the source's by more than this factor.
+FACTORED_MAX_COST_RATIO = 2.0
 
 
 def _as_cost(cost):
@@ -147,11 +149,15 @@ def travel_time(cost, sources, *, spacing=1.0, order=2, stop_at=None):
     gradient of ``cost[s] |x - s|`` is used. For a constant cost ``u = 0`` is reproduced exactly;
     when the cost varies near the source, ``u`` is smooth away from the source and the scheme
     stays second order there (unlike an exact-ball initialisation ``T = cost[s] |x - s|``, which
-    would be wrong by ``O(r^2 |grad cost|)`` in such a ball). The disc is shrunk to exclude walls
-    and to reach at most half-way to another source; a source with another source among its 8
+    would be wrong by ``O(r^2 |grad cost|)`` in such a ball). The disc is shrunk to exclude walls,
+    cells whose cost differs from ``cost[s]`` by more than a factor
+    :data:`FACTORED_MAX_COST_RATIO` (there ``cost[s] |x - s|`` is no useful first guess) and to
+    reach at most half-way to another source; a source with another source among its 8
     neighbours (a line or region of sources) is not a point source and gets no disc. Where the
     factored quadratic has no upwind root the plain update is used. A negative discriminant
     falls back to first order on both axes, then to the smaller one-axis value: never NaN.
+    Order 1 is monotone (a lower cost never gives a larger ``T``); order 2, like any second-order
+    FMM (eikonalfm's too), is not, notably on rough media.
 
     Cost: ``O(n log n)`` for ``n`` cells, one pass; memory about 3 float64 arrays of the grid.
 
@@ -209,7 +215,7 @@ def travel_time(cost, sources, *, spacing=1.0, order=2, stop_at=None):
         radius = max(FACTORED_RADIUS_FRACTION * min(shape[0] * spacing[0], shape[1] * spacing[1]),
                      FACTORED_RADIUS_MIN_CELLS * min(spacing))
         _grid_kernels.mark_balls(D, shape[0], shape[1], width, is_source, points, radius,
-                                 spacing[0], spacing[1], ball_of)
+                                 FACTORED_MAX_COST_RATIO, spacing[0], spacing[1], ball_of)
     ball_rows = (points // width).astype(np.float64)
     ball_cols = (points % width).astype(np.float64)
     ball_c0 = np.abs(D[points, _grid_kernels.COST])
