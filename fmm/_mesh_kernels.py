@@ -3,15 +3,15 @@
 Conventions: ``faces`` (m, 3) int64, ``lengths[k, c]`` the length of the edge opposite corner ``c``
 of face ``k``. The per-mesh precomputation turns the mesh into an *update table*, a tuple
 
-    (edge_ptr, edge_target, edge_length, tri_ptr, tri_other, tri_geometry)
+    (ptr, target, other, length, geometry)
 
-Accepting vertex ``p`` scans its directed edges ``edge_ptr[p] : edge_ptr[p + 1]`` to targets ``q``
-with lengths ``|pq|`` (real edges, and virtual edges of split corners and unfolded strips); each edge
-``e`` lists the triangles ``tri_ptr[e] : tri_ptr[e + 1]`` (q; p, o) through which ``q`` can be
-updated from ``p`` and an accepted ``o``, laid out in the plane with ``p = (0, 0)``,
-``o = (l, 0)`` and ``q = (qx, qy)``, ``qy < 0``:
+Accepting vertex ``p`` scans its entries ``ptr[p] : ptr[p + 1]``: each is a triangle (q; p, o),
+real or virtual, through which the ``target`` q is updated from ``p`` (and from the ``other``
+base o once o is accepted; ``other = -1`` for a bare edge), with the edge length ``|pq|`` and
+the triangle laid out in the plane with ``p = (0, 0)``, ``o = (l, 0)`` and ``q = (qx, qy)``,
+``qy < 0``:
 
-    tri_geometry[t] = (l, 0.5 / l, qx, qy)
+    geometry[j] = (l, 0.5 / l, qx, qy)
 
 The triangle update is the point-source ("virtual source") update: the source is placed at the
 intersection S of the circles of radius T_p around p and T_o around o on the far side of po, and
@@ -214,25 +214,6 @@ def _across_vertex(faces, lengths, neighbour, k, c, ax, ay, bx, by):
 
 
 @njit(cache=True, nogil=True)
-def _entry_geometry(ux, uy, wx, wy):
-    """Triangle (q at the origin; base u at U, other w at W) in the frame of u: (l, 0.5/l, qx, qy).
-
-    ``l = -1`` marks a degenerate triangle (zero base or q on the line uw): edge updates only.
-    """
-    ex = wx - ux
-    ey = wy - uy
-    length = np.sqrt(ex * ex + ey * ey)
-    scale = length + np.sqrt(ux * ux + uy * uy) + np.sqrt(wx * wx + wy * wy)
-    if length <= DEGENERATE * scale:
-        return -1.0, 0.0, 0.0, 0.0
-    qx = (-ux * ex - uy * ey) / length
-    qy = -abs(ex * uy - ey * ux) / length
-    if -qy <= DEGENERATE * scale:
-        return -1.0, 0.0, 0.0, 0.0
-    return length, 0.5 / length, qx, qy
-
-
-@njit(cache=True, nogil=True)
 def _grown(array, capacity):
     out = np.empty((capacity,) + array.shape[1:], array.dtype)
     out[: array.shape[0]] = array
@@ -240,7 +221,7 @@ def _grown(array, capacity):
 
 
 @njit(cache=True, nogil=True)
-def _corner_triangles(v, faces, lengths, neighbour, wide_below):
+def _corner_triangles(v, faces, lengths, neighbour, ptr, face_of, wide_below):
     """Update triangles (q; u, w) of every corner, q at the origin, u at (ux, uy), w at (wx, wy).
 
     A corner (q; a, b) gives its own face, except that
@@ -253,29 +234,46 @@ def _corner_triangles(v, faces, lengths, neighbour, wide_below):
       wedge is split the same way (a wider stencil; ``wide_below = 0`` gives the Kimmel-Sethian
       table, ``> 1`` splits every such corner).
 
-    Returns ``(tq, tu, tw, pos, n_split)``.
+    A face with a repeated index gives bare edges between its distinct vertices. The corners
+    are visited vertex after vertex (``ptr``, ``face_of``: the faces around each vertex), so that
+    the triangles of neighbouring vertices come out together. Returns ``(tq, tu, tw, pos, n_split)``.
     """
     m = faces.shape[0]
+    n = ptr.shape[0] - 1
     capacity = 6 * m + 64
-    tq = np.empty(capacity, np.int64)
-    tu = np.empty(capacity, np.int64)
-    tw = np.empty(capacity, np.int64)
+    tq = np.empty(capacity, np.int32)
+    tu = np.empty(capacity, np.int32)
+    tw = np.empty(capacity, np.int32)
     pos = np.empty((capacity, 4))
     seen_vertex = np.empty(MAX_UNFOLD_STEPS, np.int64)
     seen_pos = np.empty((MAX_UNFOLD_STEPS, 2))
     n_tri = 0
     n_split = 0
     for k in range(m):
-        repeated = _has_repeated_index(faces, k)
+        if not _has_repeated_index(faces, k):
+            continue
         for c in range(3):
+            for s in range(1, 3):
+                q = faces[k, c]
+                x = faces[k, (c + s) % 3]
+                if q != x:
+                    if n_tri + 1 > capacity:
+                        capacity = 2 * capacity
+                        tq, tu, tw, pos = _grown(tq, capacity), _grown(tu, capacity), _grown(tw, capacity), _grown(pos, capacity)
+                    r = lengths[k, (c + 3 - s) % 3]  # the edge opposite the third corner
+                    _put(tq, tu, tw, pos, n_tri, q, x, x, r, 0.0, r, 0.0)
+                    n_tri += 1
+    for q in range(n):
+        for jj in range(ptr[q], ptr[q + 1]):
+            k = face_of[jj]
+            if _has_repeated_index(faces, k):
+                continue
+            c = _corner_of(faces, k, q)
             if n_tri + MAX_UNFOLD_STEPS + 2 > capacity:  # grow: long strips of virtual edges
                 capacity = 2 * capacity
                 tq, tu, tw, pos = _grown(tq, capacity), _grown(tu, capacity), _grown(tw, capacity), _grown(pos, capacity)
-            q = faces[k, c]
             a = faces[k, (c + 1) % 3]
             b = faces[k, (c + 2) % 3]
-            if repeated and (q == a or q == b):
-                continue
             la = lengths[k, (c + 2) % 3]
             lb = lengths[k, (c + 1) % 3]
             lab = lengths[k, c]
@@ -284,7 +282,7 @@ def _corner_triangles(v, faces, lengths, neighbour, wide_below):
             split = -1
             steps = 1
             dx, dy = 0.0, 0.0
-            if la > 0.0 and lb > 0.0 and not repeated:
+            if la > 0.0 and lb > 0.0:
                 cos_q = ((la - lab) * (la + lab) + lb * lb) / (2.0 * la * lb)
                 cos_q = min(1.0, max(-1.0, cos_q))
                 bx = lb * cos_q
@@ -330,105 +328,127 @@ def _put(tq, tu, tw, pos, t, q, u, w, ux, uy, wx, wy):
 
 
 @njit(cache=True, nogil=True)
-def build_update_table(v, faces, wide_below):
-    """Per-mesh precomputation: ``(table, n_split)``, the update table of the module doc.
+def locality_order(faces, n_vertices):
+    """Breadth-first order of the vertices through their faces, component after component:
+    ``(order, rank)`` with ``order[internal] = vertex`` and ``rank[vertex] = internal``.
 
-    ``wide_below`` selects the stencil (see ``_corner_triangles``); ``n_split`` counts the corners
-    replaced by two virtual triangles.
+    Marching in these labels, the front's neighbours sit close together in the update table;
+    on FAUST this makes a march about 20% faster than in the file's order.
     """
+    ptr, face_of = vertex_face_csr(faces, n_vertices)
+    order = np.empty(n_vertices, np.int64)
+    seen = np.zeros(n_vertices, np.bool_)
+    head = 0
+    tail = 0
+    for start in range(n_vertices):
+        if seen[start]:
+            continue
+        seen[start] = True
+        order[tail] = start
+        tail += 1
+        while head < tail:
+            p = order[head]
+            head += 1
+            for j in range(ptr[p], ptr[p + 1]):
+                k = face_of[j]
+                for c in range(3):
+                    q = faces[k, c]
+                    if not seen[q]:
+                        seen[q] = True
+                        order[tail] = q
+                        tail += 1
+    rank = np.empty(n_vertices, np.int64)
+    for i in range(n_vertices):
+        rank[order[i]] = i
+    return order, rank
+
+
+@njit(cache=True, nogil=True)
+def build_update_table(v, faces, wide_below):
+    """Per-mesh precomputation: ``(table, n_split, order, rank)``.
+
+    The update table (see the module doc) is built on the vertices relabelled by
+    :func:`locality_order`; marches run in those labels (``rank`` maps a vertex to its label,
+    ``order`` back). ``wide_below`` selects the stencil (see ``_corner_triangles``); ``n_split``
+    counts the corners replaced by two virtual triangles.
+    """
+    order, rank = locality_order(faces, v.shape[0])
+    relabelled = np.empty_like(faces)
+    for k in range(faces.shape[0]):
+        for c in range(3):
+            relabelled[k, c] = rank[faces[k, c]]
+    table, n_split = _build_update_table(v[order], relabelled, wide_below)
+    return table, n_split, order, rank
+
+
+@njit(cache=True, nogil=True)
+def _build_update_table(v, faces, wide_below):
     n = v.shape[0]
     lengths = face_edge_lengths(v, faces)
     ptr, face_of = vertex_face_csr(faces, n)
     neighbour = face_neighbours(faces, ptr, face_of)
-    tq, tu, tw, pos, n_split = _corner_triangles(v, faces, lengths, neighbour, wide_below)
+    tq, tu, tw, pos, n_split = _corner_triangles(v, faces, lengths, neighbour, ptr, face_of, wide_below)
     n_tri = tq.shape[0]
 
-    # Each triangle is seen from both of its bases: sort the (base, triangle, side) pairs by base.
+    # Each triangle (q; u, w) gives an entry under each base (one for a bare edge, u == w),
+    # scattered into per-base blocks in one sequential pass over the triangles.
     base_ptr = np.zeros(n + 1, np.int64)
     for t in range(n_tri):
         base_ptr[tu[t] + 1] += 1
-        base_ptr[tw[t] + 1] += 1
+        if tw[t] != tu[t]:
+            base_ptr[tw[t] + 1] += 1
     for i in range(n):
         base_ptr[i + 1] += base_ptr[i]
+    n_entries = base_ptr[n]
     fill = base_ptr[:-1].copy()
-    seen = np.empty(2 * n_tri, np.int64)  # 2 * triangle + (0 seen from u, 1 from w)
+    # 32-bit indices: a smaller table stays in cache.
+    target = np.empty(n_entries, np.int32)
+    other = np.empty(n_entries, np.int32)
+    length = np.empty(n_entries)
+    geometry = np.empty((n_entries, 4))
     for t in range(n_tri):
-        seen[fill[tu[t]]] = 2 * t
-        fill[tu[t]] += 1
-        seen[fill[tw[t]]] = 2 * t + 1
-        fill[tw[t]] += 1
-
-    # Group the pairs of each base by target: one directed edge per (p, q), its length the
-    # shortest of the (real or virtual) edges, and under it the triangles with a proper base.
-    n_pairs = 2 * n_tri
-    edge_ptr = np.zeros(n + 1, np.int64)
-    edge_target = np.empty(n_pairs, np.int64)
-    edge_length = np.empty(n_pairs)
-    tri_ptr = np.zeros(n_pairs + 1, np.int64)
-    tri_other = np.empty(n_pairs, np.int64)
-    tri_geometry = np.empty((n_pairs, 4))
-    mark = np.full(n, -1, np.int64)
-    slot = np.empty(n, np.int64)
-    n_edges = 0
-    for p in range(n):
-        first_edge = n_edges
-        for j in range(base_ptr[p], base_ptr[p + 1]):
-            t = seen[j] >> 1
-            q = tq[t]
-            side = 2 * (seen[j] & 1)
-            px, py = pos[t, side], pos[t, side + 1]
-            length_pq = np.sqrt(px * px + py * py)
-            if mark[q] != p:
-                mark[q] = p
-                slot[q] = n_edges
-                edge_target[n_edges] = q
-                edge_length[n_edges] = length_pq
-                tri_ptr[n_edges + 1] = 0
-                n_edges += 1
+        ux, uy, wx, wy = pos[t, 0], pos[t, 1], pos[t, 2], pos[t, 3]
+        length_u = np.sqrt(ux * ux + uy * uy)
+        length_w = np.sqrt(wx * wx + wy * wy)
+        ex = wx - ux
+        ey = wy - uy
+        base = np.sqrt(ex * ex + ey * ey)
+        scale = base + length_u + length_w
+        qx = 0.0
+        qy = 0.0
+        proper = False  # a triangle with a base and q off its line; else the edges only
+        if tu[t] != tw[t] and base > DEGENERATE * scale:
+            qx = (-ux * ex - uy * ey) / base
+            qy = -abs(ex * uy - ey * ux) / base
+            proper = -qy > DEGENERATE * scale
+        for side in range(2):
+            if side == 1 and tw[t] == tu[t]:
+                break
+            p = tu[t] if side == 0 else tw[t]
+            j = fill[p]
+            fill[p] += 1
+            target[j] = tq[t]
+            length[j] = length_u if side == 0 else length_w
+            if proper:
+                other[j] = tw[t] if side == 0 else tu[t]
+                geometry[j, 0] = base
+                geometry[j, 1] = 0.5 / base
+                geometry[j, 2] = qx if side == 0 else base - qx
+                geometry[j, 3] = qy
             else:
-                edge_length[slot[q]] = min(edge_length[slot[q]], length_pq)
-            if tu[t] != tw[t]:
-                tri_ptr[slot[q] + 1] += 1
-        # Counts to offsets (tri_ptr[first_edge] already holds the running total).
-        for e in range(first_edge, n_edges):
-            tri_ptr[e + 1] += tri_ptr[e]
-        cursor = tri_ptr[first_edge:n_edges].copy()
-        for j in range(base_ptr[p], base_ptr[p + 1]):
-            t = seen[j] >> 1
-            if tu[t] == tw[t]:
-                continue
-            side = 2 * (seen[j] & 1)
-            px, py = pos[t, side], pos[t, side + 1]
-            rx, ry = pos[t, 2 - side], pos[t, 3 - side]
-            local = slot[tq[t]] - first_edge
-            i = cursor[local]
-            cursor[local] += 1
-            tri_other[i] = tw[t] if side == 0 else tu[t]
-            g0, g1, g2, g3 = _entry_geometry(px, py, rx, ry)
-            tri_geometry[i, 0] = g0
-            tri_geometry[i, 1] = g1
-            tri_geometry[i, 2] = g2
-            tri_geometry[i, 3] = g3
-        for e in range(first_edge, n_edges):
-            mark[edge_target[e]] = -1
-        edge_ptr[p + 1] = n_edges
-    n_entries = tri_ptr[n_edges]
-    table = (
-        edge_ptr,
-        edge_target[:n_edges].copy(),
-        edge_length[:n_edges].copy(),
-        tri_ptr[: n_edges + 1].copy(),
-        tri_other[:n_entries].copy(),
-        tri_geometry[:n_entries].copy(),
-    )
-    return table, n_split
+                other[j] = -1
+                geometry[j, 0] = 0.0
+                geometry[j, 1] = 0.0
+                geometry[j, 2] = 0.0
+                geometry[j, 3] = 0.0
+    return (base_ptr, target, other, length, geometry), n_split
 
 
 # --------------------------------------------------------------------------- the march
 # A specialised copy of the heap of ``fmm._heap``: a 4-ary min-heap *without* decrease-key (a
 # vertex is pushed again when its value drops and stale entries are skipped when popped). It
 # needs no position array and halves the tree depth; on FAUST it makes the march ~15% faster.
-# Capacity: one push per directed edge scan plus the sources, so ``n_edges + n_sources``.
+# Capacity: one push per entry scan plus the sources.
 
 
 @njit(cache=True, nogil=True)
@@ -478,12 +498,12 @@ def _pop(keys, nodes, size):
 
 @njit(cache=True, nogil=True)
 def _two_point(t_p, t_o, geometry, t):
-    """Point-source update of triangle ``t``'s target from bases at distances t_p, t_o; inf when
+    """Point-source update of entry ``t``'s target from bases at distances t_p, t_o; inf when
     acausal: no real source (|t_p - t_o| > l), or the segment from it to the target misses the
     base edge. ``t_o = inf`` (base not accepted yet) gives inf, never NaN.
 
     Branch-free on purpose: whether a base is accepted is unpredictable, and computing the
-    update for every triangle is cheaper than the mispredicted branches (13% on FAUST).
+    update for every entry is cheaper than the mispredicted branches (13% on FAUST).
     """
     length = geometry[t, 0]
     x = (t_p - t_o) * (t_p + t_o) * geometry[t, 1] + 0.5 * length
@@ -514,9 +534,9 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist):
     updates combine only bases of the same source: a point source fitted to distances from two
     different sources is meaningless (and undercuts the true distance near their bisector).
     """
-    edge_ptr, edge_target, edge_length, tri_ptr, tri_other, tri_geometry = table
+    ptr, target, other, length, geometry = table
     n = dist.shape[0]
-    capacity = edge_target.shape[0] + sources.shape[0]  # one push per edge scan, and the sources
+    capacity = target.shape[0] + sources.shape[0]  # at most one push an entry, and the sources
     keys = np.empty(capacity)
     nodes = np.empty(capacity, np.int64)
     accepted = np.zeros(n, np.bool_)
@@ -556,24 +576,24 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist):
             goals_left -= 1
             if goals_left == 0:
                 break
-        for e in range(edge_ptr[p], edge_ptr[p + 1]):
-            q = edge_target[e]
+        for j in range(ptr[p], ptr[p + 1]):
+            q = target[j]
             if accepted[q]:
                 continue
             if weighted:
-                candidate = t_p + 0.5 * (cost[p] + cost[q]) * edge_length[e]
+                candidate = t_p + 0.5 * (cost[p] + cost[q]) * length[j]
             else:
-                candidate = t_p + edge_length[e]
-            for t in range(tri_ptr[e], tri_ptr[e + 1]):
-                o = tri_other[t]
+                candidate = t_p + length[j]
+            o = other[j]
+            if o >= 0:
                 t_o = final[o]
                 if several and label[o] != label[p]:
                     t_o = np.inf
                 if weighted:
                     slowness = (cost[p] + cost[o] + cost[q]) / 3.0
-                    through = slowness * _two_point(t_p / slowness, t_o / slowness, tri_geometry, t)
+                    through = slowness * _two_point(t_p / slowness, t_o / slowness, geometry, j)
                 else:
-                    through = _two_point(t_p, t_o, tri_geometry, t)
+                    through = _two_point(t_p, t_o, geometry, j)
                 candidate = min(candidate, through)
             if candidate < dist[q]:
                 dist[q] = candidate
@@ -587,8 +607,11 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist):
 
 
 @njit(cache=True, nogil=True)
-def march_rows(table, cost, weighted, sources, out):
-    """One full march per source: ``out[r] = distances from sources[r]`` (a block of all pairs)."""
+def march_rows(table, rank, cost, weighted, sources, out):
+    """One full march per source: ``out[r, i]`` = distance from ``sources[r]`` to vertex ``i``.
+
+    ``sources`` and ``out`` are in the mesh's labels, ``cost`` in the table's (see ``rank``).
+    """
     n = out.shape[1]
     dist = np.empty(n)
     one = np.empty(1, np.int64)
@@ -596,18 +619,20 @@ def march_rows(table, cost, weighted, sources, out):
     no_limit = np.empty(0)
     for r in range(sources.shape[0]):
         dist[:] = np.inf
-        one[0] = sources[r]
+        one[0] = rank[sources[r]]
         march(table, cost, weighted, one, np.inf, none, no_limit, dist)
-        out[r, :] = dist
+        for i in range(n):
+            out[r, i] = dist[rank[i]]
 
 
 @njit(cache=True, nogil=True)
-def farthest_points(table, cost, weighted, first, n_points, eligible):
+def farthest_points(table, rank, cost, weighted, first, n_points, eligible):
     """Farthest point sampling, one early-stopping march a point: returns ``(points, radius)``.
 
-    ``eligible`` (n,) bool marks the vertices that may be chosen. ``radius[j]`` is the running
-    minimum distance at the chosen point ``j`` when it was chosen (inf for ``j = 0`` and for the
-    first point of each further connected component).
+    ``first``, ``eligible`` ((n,) bool, the vertices that may be chosen) and the points are in the
+    mesh's labels, ``cost`` in the table's (see ``rank``); ties go to the smallest vertex index.
+    ``radius[j]`` is the running minimum distance at point ``j`` when it was chosen (inf for
+    ``j = 0`` and for the first point of each further connected component).
     """
     n = eligible.shape[0]
     limit = np.full(n, np.inf)
@@ -623,15 +648,15 @@ def farthest_points(table, cost, weighted, first, n_points, eligible):
         points[j] = nxt
         chosen[nxt] = True
         dist[:] = np.inf
-        one[0] = nxt
+        one[0] = rank[nxt]
         march(table, cost, weighted, one, np.inf, none, limit, dist)
         if j + 1 == n_points:
             break
         best = -1.0
         nxt = -1
         for i in range(n):
-            if eligible[i] and not chosen[i] and limit[i] > best:
-                best = limit[i]
+            if eligible[i] and not chosen[i] and limit[rank[i]] > best:
+                best = limit[rank[i]]
                 nxt = i
         radius[j + 1] = best
     return points, radius
@@ -646,14 +671,12 @@ def count_degenerate_faces(v, faces):
             count += 1
             continue
         i, j, l = faces[k, 0], faces[k, 1], faces[k, 2]
-        e1 = v[j] - v[i]
-        e2 = v[l] - v[i]
-        cx = e1[1] * e2[2] - e1[2] * e2[1]
-        cy = e1[2] * e2[0] - e1[0] * e2[2]
-        cz = e1[0] * e2[1] - e1[1] * e2[0]
-        e3 = v[l] - v[j]
-        longest = max(np.sum(e1 * e1), np.sum(e2 * e2), np.sum(e3 * e3))
-        if np.sqrt(cx * cx + cy * cy + cz * cz) <= 1e-12 * longest:
+        ax, ay, az = v[j, 0] - v[i, 0], v[j, 1] - v[i, 1], v[j, 2] - v[i, 2]
+        bx, by, bz = v[l, 0] - v[i, 0], v[l, 1] - v[i, 1], v[l, 2] - v[i, 2]
+        cx, cy, cz = v[l, 0] - v[j, 0], v[l, 1] - v[j, 1], v[l, 2] - v[j, 2]
+        nx, ny, nz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+        longest = max(ax * ax + ay * ay + az * az, bx * bx + by * by + bz * bz, cx * cx + cy * cy + cz * cz)
+        if np.sqrt(nx * nx + ny * ny + nz * nz) <= 1e-12 * longest:
             count += 1
     return count
 

@@ -18,7 +18,7 @@ from ._mesh_kernels import march_rows, symmetrize_in_place
 from .mesh import MeshMarcher
 
 # Part of every cache key: bump it whenever the kernel's output changes.
-ALGORITHM_VERSION = "fmm-mesh-wide-1"
+ALGORITHM_VERSION = "fmm-mesh-wide-2"
 _CACHE_PREFIX = "geodesic_matrix-"
 
 
@@ -170,17 +170,17 @@ def _march_all(marcher, sources, out, workers, progress):
     # Enough chunks for load balance and a lively progress bar, few enough to keep overhead low.
     chunk = int(max(1, min(64, -(-k // (8 * workers)))))
     bounds = [(a, min(a + chunk, k)) for a in range(0, k, chunk)]
-    table = marcher._table
+    table, rank = marcher._table, marcher._rank
     no_cost = np.empty(0)
     with tqdm(total=k, disable=not progress, desc="geodesic matrix", unit="source") as bar, \
             threadpool_limits(limits=1):
         if workers == 1:
             for a, b in bounds:
-                march_rows(table, no_cost, False, sources[a:b], out[a:b])
+                march_rows(table, rank, no_cost, False, sources[a:b], out[a:b])
                 bar.update(b - a)
             return
         with ThreadPoolExecutor(max_workers=workers) as pool:
-            futures = {pool.submit(march_rows, table, no_cost, False, sources[a:b], out[a:b]): b - a
+            futures = {pool.submit(march_rows, table, rank, no_cost, False, sources[a:b], out[a:b]): b - a
                        for a, b in bounds}
             for future in as_completed(futures):
                 future.result()

@@ -100,15 +100,16 @@ class MeshMarcher:
         self.n_vertices = len(v)
         self.n_faces = len(f)
         self.stencil = stencil
-        self._table, self.n_split = build_update_table(v, f, STENCILS[stencil])
+        self._table, self.n_split, self._order, self._rank = build_update_table(v, f, STENCILS[stencil])
 
     def _check_sources(self, sources, name="sources"):
         return as_vertex_indices(sources, self.n_vertices, name)
 
     def _check_cost(self, cost):
+        """The slowness in the table's vertex labels, and whether there is one."""
         if cost is None:
             return np.empty(0), False
-        return as_vertex_field(cost, self.n_vertices, "cost", positive=True), True
+        return as_vertex_field(cost, self.n_vertices, "cost", positive=True)[self._order], True
 
     def distance(self, sources, *, cost=None, max_distance=np.inf, stop_at=None):
         """Geodesic distance (or weighted travel time) from the nearest source to every vertex.
@@ -144,8 +145,9 @@ class MeshMarcher:
         max_distance = _max_distance(max_distance)
         stop_at = np.empty(0, np.int64) if stop_at is None else self._check_sources(stop_at, "stop_at")
         dist = np.full(n, np.inf)
-        march(self._table, cost, weighted, sources, max_distance, stop_at, np.empty(0), dist)
-        return dist
+        rank = self._rank
+        march(self._table, cost, weighted, rank[sources], max_distance, rank[stop_at], np.empty(0), dist)
+        return dist[rank]
 
 
 def geodesic_distance(vertices, faces, sources, *, cost=None, max_distance=np.inf, stop_at=None):

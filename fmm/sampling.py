@@ -72,7 +72,7 @@ def farthest_point_sampling(vertices, faces, n, *, first=0, cost=None, return_ra
         raise ValueError(f"`first` = {first} is a vertex used by no face; pick a mesh vertex")
     marcher = MeshMarcher(v, f)
     cost, weighted = marcher._check_cost(cost)
-    points, radius = farthest_points(marcher._table, cost, weighted, int(first), int(n), eligible)
+    points, radius = farthest_points(marcher._table, marcher._rank, cost, weighted, int(first), int(n), eligible)
     if return_radius:
         return points, radius
     return points

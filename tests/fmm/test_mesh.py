@@ -225,6 +225,15 @@ def test_a_mesh_of_one_degenerate_face_is_handled():
     np.testing.assert_allclose(d, [0, 1, 2])
 
 
+def test_a_face_with_a_repeated_index_still_joins_its_vertices_both_ways():
+    v = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 3, 0]])
+    f = np.array([[0, 1, 2], [2, 2, 3]])  # vertex 3 hangs on by the degenerate face only
+    with pytest.warns(MeshWarning, match="1 of 2 faces are degenerate"):
+        marcher = MeshMarcher(v, f)
+    np.testing.assert_allclose(marcher.distance(0), [0, 1, 1, 3])
+    np.testing.assert_allclose(marcher.distance(3), [3, 2 + np.sqrt(2), 2, 0])
+
+
 def test_no_warning_on_a_clean_mesh():
     v, f = icosphere(2)
     with warnings.catch_warnings():
