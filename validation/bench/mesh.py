@@ -30,6 +30,13 @@ def _timed(function, *args):
     return time.perf_counter() - start, result
 
 
+def _timed_cpu(function, *args):
+    """Wall and CPU time of this thread (the CPU time ignores waiting for a busy machine)."""
+    start, cpu = time.perf_counter(), time.thread_time()
+    result = function(*args)
+    return time.perf_counter() - start, time.thread_time() - cpu, result
+
+
 def _mean_relative_error(d, exact):
     off = exact > 0
     return float(np.mean(np.abs(np.asarray(d)[off] - exact[off]) / exact[off]))
@@ -91,16 +98,20 @@ def run(quick=False):
         query(built[name], 0)
 
     times = {name: [] for name in methods}
-    one_off = []
+    cpu_times = {name: [] for name in methods}
+    one_off, one_off_cpu = [], []
     answers = {name: {} for name in methods}
     for r, s in enumerate(sources):
         for name, (_, query) in methods.items():
             if name in slow_rounds and r >= slow_rounds[name]:
                 continue
-            elapsed, d = _timed(query, built[name], s)
+            elapsed, cpu, d = _timed_cpu(query, built[name], s)
             times[name].append(elapsed)
+            cpu_times[name].append(cpu)
             answers[name][s] = np.asarray(d, dtype=np.float64)
-        one_off.append(_timed(geodesic_distance, v, f, s)[0])
+        elapsed, cpu, _ = _timed_cpu(geodesic_distance, v, f, s)
+        one_off.append(elapsed)
+        one_off_cpu.append(cpu)
     exact = answers["tvb-gdist"]
     errors = {
         name: [_mean_relative_error(d, exact[s]) for s, d in by_source.items() if s in exact]
@@ -110,7 +121,9 @@ def run(quick=False):
     per_source = {name: float(np.median(t)) for name, t in times.items()}
     rows = None if not quick else np.arange(0, n, 10)
     fraction = 1.0 if rows is None else len(rows) / n
+    start_cpu = time.process_time()
     all_pairs_s = _timed(lambda: geodesic_matrix(v, f, rows, n_jobs=2))[0] / fraction
+    all_pairs_cpu_s = (time.process_time() - start_cpu) / fraction
     graph = built["csgraph dijkstra"]
     every = np.arange(n) if rows is None else rows
     dijkstra_all_s = _timed(lambda: dijkstra(graph, directed=False, indices=every))[0] / fraction
@@ -122,7 +135,9 @@ def run(quick=False):
         "faces": int(len(f)),
         "sources": [int(s) for s in sources],
         "one_off_geodesic_distance_s": float(np.median(one_off)),
+        "one_off_geodesic_distance_cpu_s": float(np.median(one_off_cpu)),
         "all_pairs_ours_s": float(all_pairs_s),
+        "all_pairs_ours_cpu_s": float(all_pairs_cpu_s),
         "all_pairs_extrapolated": bool(quick),
         "all_pairs_csgraph_s": float(dijkstra_all_s),
         "fps_1000_s": fps_s,
@@ -134,6 +149,7 @@ def run(quick=False):
             "precompute_s": float(build_s[name]),
             "per_source_s": per_source[name],
             "per_source_min_s": float(np.min(times[name])),
+            "per_source_cpu_s": float(np.median(cpu_times[name])),
             "ratio_ours_wide": per_source["ours wide"] / per_source[name],
             "all_pairs_extrapolated_s": per_source[name] * n + build_s[name],
             "mean_relative_error": float(np.mean(errors[name])) if errors[name] else None,
@@ -145,23 +161,26 @@ def run(quick=False):
 
 def _print(results):
     print(f"{results['mesh']}: {results['vertices']} vertices, {results['faces']} faces")
-    header = (f"{'method':<18}{'precompute':>12}{'per source':>12}{'(min)':>10}{'ours/them':>11}"
-              f"{'all pairs*':>12}{'mean rel err':>14}")
+    header = (f"{'method':<18}{'precompute':>12}{'per source':>12}{'(min)':>10}{'(cpu)':>10}"
+              f"{'ours/them':>11}{'all pairs*':>12}{'mean rel err':>14}")
     print(header)
     print("-" * len(header))
     for name, row in results["methods"].items():
         error = row["mean_relative_error"]
         print(
             f"{name:<18}{row['precompute_s'] * 1e3:>10.1f}ms{row['per_source_s'] * 1e3:>10.2f}ms"
-            f"{row['per_source_min_s'] * 1e3:>8.2f}ms"
+            f"{row['per_source_min_s'] * 1e3:>8.2f}ms{row['per_source_cpu_s'] * 1e3:>8.2f}ms"
             f"{row['ratio_ours_wide']:>11.3f}{row['all_pairs_extrapolated_s']:>11.1f}s"
             f"{'' if error is None else f'{100 * error:.3f}%':>14}"
         )
-    print("per source: median (and min) over the timed sources; ours/them: ratio of medians;")
+    print("per source: median wall (min wall, median CPU of the thread) over the timed sources;")
+    print("ours/them: ratio of the wall medians;")
     print("* per source x n + precompute (extrapolated)")
-    print(f"one-off geodesic_distance (precompute included): {results['one_off_geodesic_distance_s'] * 1e3:.2f} ms")
+    print(f"one-off geodesic_distance (precompute included): {results['one_off_geodesic_distance_s'] * 1e3:.2f} ms"
+          f" (CPU {results['one_off_geodesic_distance_cpu_s'] * 1e3:.2f} ms)")
     kind = "extrapolated from 1/10 of the sources" if results["all_pairs_extrapolated"] else "measured"
-    print(f"all pairs, ours on 2 threads ({kind}): {results['all_pairs_ours_s']:.2f} s; "
+    print(f"all pairs, ours on 2 threads ({kind}): {results['all_pairs_ours_s']:.2f} s "
+          f"(CPU of both threads {results['all_pairs_ours_cpu_s']:.2f} s); "
           f"scipy csgraph Dijkstra: {results['all_pairs_csgraph_s']:.2f} s")
     print(f"farthest point sampling, 1000 points: {results['fps_1000_s']:.3f} s "
           f"(1000 full marches would take {results['fps_1000_full_marches_extrapolated_s']:.2f} s)")
