@@ -79,7 +79,8 @@ def test_isolated_results_equal_in_process_ones(isolated):
 
 def test_crash_of_the_reference_fails_one_call_not_the_interpreter(isolated, raw_man2):
     v, f = raw_man2
-    with pytest.raises(OracleCrash, match=r"the reference 'gdist' killed its process \(signal 11\)"):
+    # tvb-gdist corrupts its heap there: a segmentation fault or a malloc abort, by chance.
+    with pytest.raises(OracleCrash, match=r"the reference 'gdist' killed its process \(signal (6|11)\)"):
         isolated.gdist(v, f, [0])
     # The child is restarted for the next call.
     sphere_v, sphere_f = icosphere(1)
@@ -125,4 +126,4 @@ def test_command_line_crash_in_a_subprocess(tmp_path, raw_man2):
         [sys.executable, "-m", "validation.gdist_oracle", str(inputs), str(tmp_path / "out.npz")],
         cwd=REPO_ROOT, capture_output=True, timeout=120,
     )
-    assert done.returncode == -11
+    assert done.returncode in (-6, -11)  # SIGABRT or SIGSEGV, by chance
