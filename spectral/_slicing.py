@@ -26,6 +26,8 @@ ZERO_EIGENVALUE = 1e-10
 ZERO_BACKWARD_ERROR = 1e-13
 # a folded shift keeps every eigenvalue at least this many slice half-widths away
 SAFE_DISTANCE = 1.0 / 200
+SHIFT_ATTEMPTS = 12
+TOO_CLOSE = "too close"
 
 
 class SlicingError(RuntimeError):
@@ -70,22 +72,6 @@ class _Problem:
                 return factor
             shift = shift + scale * 1e-9 * 10.0**attempt
         raise SlicingError(f"L − σM stays singular near σ = {shift:g}")
-
-    def _safe_shift(self, lower, upper):
-        """Factor at a shift near the middle of ``[lower, upper)`` with no eigenvalue within
-        ``SAFE_DISTANCE`` half-widths of it (proved by two inertia counts).
-
-        Folding squares ``1/(λ − σ)``: an eigenvalue almost at σ would make the slice's edge
-        eigenvalues ``(w/δ)²`` times smaller than the largest one and drown them in rounding.
-        """
-        half = 0.5 * (upper - lower)
-        delta = SAFE_DISTANCE * half
-        for attempt in range(12):
-            offset = 0.0 if attempt == 0 else (-1) ** attempt * 0.05 * ((attempt + 1) // 2)
-            shift = lower + half * (1.0 + offset)
-            if self.count_below(shift - delta)[1] == self.count_below(shift + delta)[1]:
-                return self.factor(shift)
-        return self.factor(lower + half)  # a crowded slice: convergence stays checked anyway
 
     def count_below(self, bound):
         """``(bound, ν)``: the exact number of eigenvalues below ``bound`` (possibly nudged)."""
@@ -160,7 +146,19 @@ class _Problem:
         # and T alone puts the slice at the top of its spectrum; keeping |λ − σ| ~ λ there also
         # keeps ‖Lφ − λMφ‖/‖Lφ‖ small for the smallest λ, which a midpoint shift would not.
         one_sided = lower < 0
-        factor = self.factor(lower) if one_sided else self._safe_shift(lower, upper)
+        half = 0.5 * (upper - lower)
+        for attempt in range(SHIFT_ATTEMPTS):
+            if one_sided:
+                shift = lower
+            else:  # the middle, then ±5 %, ±10 %, … of the half-width
+                shift = lower + half * (1.0 + (-1) ** attempt * 0.05 * ((attempt + 1) // 2))
+            out = self._lanczos(self.factor(shift), lower, upper, count, index, one_sided)
+            if out is not TOO_CLOSE:
+                return out
+        return None
+
+    def _lanczos(self, factor, lower, upper, count, index, one_sided):
+        """Block Lanczos of one slice at one shift: pairs, None, or TOO_CLOSE (move the shift)."""
         shift = factor.shift
         rng = np.random.default_rng([self.seed, index])
         b = min(self.block, self.n)
@@ -190,6 +188,14 @@ class _Problem:
             alphas.append(alpha)
             q, mq, beta = self._orthonormalize(w, basis[:, :dim], mass_basis[:, :dim], rng)
             betas.append(beta)
+            if len(alphas) == 3 and not one_sided:
+                # Folding squares 1/(λ − σ): an eigenvalue within δ of σ would make the slice's
+                # edge eigenvalues (w/δ)² times smaller than the largest and drown them in
+                # rounding. That eigenvalue dominates the Krylov space at once, so three block
+                # steps show it; move the shift then.
+                largest = np.linalg.eigvalsh(self._projection(alphas, betas))[-1]
+                if largest * max(shift - lower, upper - shift) ** 2 > SAFE_DISTANCE**-2:
+                    return TOO_CLOSE
             if dim >= next_check or dim + b > max_dim:
                 result = self._extract(
                     alphas, betas, basis[:, :dim], factor, lower, upper, count,
@@ -205,16 +211,25 @@ class _Problem:
             mass_basis[:, dim : dim + b] = mq
             dim += b
 
+    @staticmethod
+    def _projection(alphas, betas):
+        """The block tridiagonal projection ``T_m`` (symmetric, dense)."""
+        b = alphas[0].shape[0]
+        m = len(alphas)
+        tri = np.zeros((m * b, m * b))
+        for j in range(m):
+            tri[j * b : (j + 1) * b, j * b : (j + 1) * b] = alphas[j]
+            if j + 1 < m:
+                tri[(j + 1) * b : (j + 2) * b, j * b : (j + 1) * b] = betas[j]
+                tri[j * b : (j + 1) * b, (j + 1) * b : (j + 2) * b] = betas[j].T
+        return tri
+
     def _extract(self, alphas, betas, basis, factor, lower, upper, count, power):
         """Converged ``(evals, evecs)`` of the slice, or the number of pairs still missing."""
         shift = factor.shift
         b = alphas[0].shape[0]
         m = len(alphas)
-        tri = np.zeros((m * b, m * b))  # the block tridiagonal projection, lower half
-        for j in range(m):
-            tri[j * b : (j + 1) * b, j * b : (j + 1) * b] = alphas[j]
-            if j + 1 < m:
-                tri[(j + 1) * b : (j + 2) * b, j * b : (j + 1) * b] = betas[j]
+        tri = self._projection(alphas, betas)
         band = np.zeros((b + 1, m * b))  # LAPACK lower band storage: band[d, i] = tri[i + d, i]
         for d in range(b + 1):
             band[d, : m * b - d] = np.diagonal(tri, -d)
