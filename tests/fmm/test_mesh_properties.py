@@ -117,3 +117,43 @@ def test_all_pairs_matrix_is_symmetric_within_the_discretisation_error(mesh):
     asymmetry = np.abs(D - D.T)[off] / D[off]
     assert asymmetry.mean() <= 0.02
     assert np.array_equal(geodesic_matrix(v, f, n_jobs=1), 0.5 * (D + D.T))
+
+
+@st.composite
+def triangle_soups(draw):
+    """Random faces over few vertices: repeated indices, duplicated faces, non-manifold edges,
+    flat and coincident vertices, unreferenced vertices, several components."""
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    n = draw(st.integers(3, 25))
+    v = rng.integers(-2, 3, (n, 3)).astype(float) * draw(st.sampled_from([1.0, 0.1, 1e-3]))
+    if draw(st.booleans()):
+        v += rng.normal(0, 0.3, v.shape)
+    f = rng.integers(0, n, (draw(st.integers(1, 40)), 3))
+    return v, f, draw(st.integers(0, n - 1))
+
+
+@settings(deadline=None, max_examples=60)
+@given(triangle_soups())
+def test_triangle_soups_never_crash_and_reach_exactly_their_component(soup):
+    import warnings
+
+    from fmm import farthest_point_sampling, trace_mesh_path
+    from meshgeo import connected_components
+
+    v, f, source = soup
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # degenerate faces, local minima of the tracer
+        d = geodesic_distance(v, f, source)
+        _, labels = connected_components(f, len(v))
+        same = labels == labels[source] if labels[source] >= 0 else np.arange(len(v)) == source
+        assert np.array_equal(np.isfinite(d), same)
+        assert d[source] == 0 and np.all(d[same] >= 0)
+        chord = np.linalg.norm(v - v[source], axis=1)
+        assert np.all(d[same] >= chord[same] * (1 - ROUNDING) - ROUNDING * chord.max())
+        far = int(np.argmax(np.where(same, d, -1)))
+        path = trace_mesh_path(v, f, d, far)
+        assert np.all(np.isfinite(path))
+        referenced = np.unique(f)
+        points = farthest_point_sampling(v, f, min(3, len(referenced)), first=int(referenced[0]))
+        assert len(np.unique(points)) == len(points)
