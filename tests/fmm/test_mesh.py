@@ -300,3 +300,12 @@ def test_one_off_checks_like_the_marcher():
         geodesic_distance(v, f, 100)
     with pytest.raises(ValueError, match=r"`faces` must index vertices"):
         geodesic_distance(v, f + 100, 0)
+
+
+def test_docstring_example_runs():
+    import doctest
+
+    import fmm.mesh
+
+    result = doctest.testmod(fmm.mesh, optionflags=doctest.NORMALIZE_WHITESPACE)
+    assert result.attempted > 0 and result.failed == 0
