@@ -15,6 +15,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import scipy.linalg as sl
+import scipy.sparse as sp
 from threadpoolctl import threadpool_limits
 
 from ._ldl import ShiftedPencil
@@ -34,23 +35,21 @@ class SlicingError(RuntimeError):
     """The slicing solver could not certify a slice (count mismatch after all retries)."""
 
 
-def _mass_operator(mass):
-    diagonal = mass.diagonal()
-    off = mass.copy()
-    off.setdiag(0)
-    off.eliminate_zeros()
-    if off.nnz == 0:
-        column = diagonal[:, None]
-        return lambda x: column * x
-    return lambda x: mass @ x
+def _identity(x):
+    return x
 
 
 class _Problem:
+    """One pencil: its factorizations, residual tests and the slice solver.
+
+    With a diagonal ``M`` the work is done on the standard form ``S⁻¹ L S⁻¹ y = λ y``,
+    ``S = M^½``, ``φ = S⁻¹ y`` (Euclidean inner products: no mass products in the
+    orthogonalization); residuals are always judged on the original pencil.
+    """
+
     def __init__(self, stiffness, mass, *, tol, block, seed):
         self.stiffness = stiffness.tocsr()
         self.mass = mass.tocsr()
-        self.apply_mass = _mass_operator(self.mass)
-        self.pencil = ShiftedPencil(self.stiffness, self.mass)
         self.n = stiffness.shape[0]
         self.tol = tol
         self.block = block
@@ -58,8 +57,29 @@ class _Problem:
         self.stiffness_norm = float(abs(self.stiffness).sum(axis=0).max())  # ‖L‖₁
         self.mass_norm = float(abs(self.mass).sum(axis=0).max())
         self.scale = self.stiffness_norm / self.mass_norm  # ~ the largest eigenvalue
+        off_diagonal = self.mass - sp.diags(self.mass.diagonal())
+        off_diagonal.eliminate_zeros()
+        if off_diagonal.nnz == 0:
+            self.mass_diagonal = self.mass.diagonal()
+            self.unscale = 1.0 / np.sqrt(self.mass_diagonal)
+            scaling = sp.diags(self.unscale)
+            self.work_stiffness = (scaling @ self.stiffness @ scaling).tocsr()
+            work_mass = sp.identity(self.n, format="csr")
+            self.apply_mass = _identity
+        else:
+            self.mass_diagonal = None
+            self.unscale = None
+            self.work_stiffness = self.stiffness
+            work_mass = self.mass
+            self.apply_mass = lambda x: self.mass @ x
+        self.identity_mass = self.unscale is not None
+        self.pencil = ShiftedPencil(self.work_stiffness, work_mass)
         self.factorizations = 0
         self.splits = 0
+
+    def to_original(self, vectors):
+        """Work-space vectors ``y`` as eigenvectors ``φ`` of the original pencil."""
+        return vectors if self.unscale is None else vectors * self.unscale[:, None]
 
     # ------------------------------------------------------------------ inertia
     def factor(self, shift):
@@ -80,9 +100,14 @@ class _Problem:
 
     # ------------------------------------------------------------------ residuals
     def residuals(self, evals, evecs):
-        """Relative residuals ``‖Lφ − λMφ‖ / ‖Lφ‖`` and normwise backward errors of each pair."""
+        """Relative residuals ``‖Lφ − λMφ‖ / ‖Lφ‖`` and normwise backward errors of work-space
+        pairs, measured on the original pencil."""
+        evecs = self.to_original(evecs)
         stiff = self.stiffness @ evecs
-        mass = self.apply_mass(evecs)
+        if self.mass_diagonal is not None:
+            mass = self.mass_diagonal[:, None] * evecs
+        else:
+            mass = self.mass @ evecs
         res = np.linalg.norm(stiff - mass * evals, axis=0)
         with np.errstate(divide="ignore", invalid="ignore"):
             relative = res / np.linalg.norm(stiff, axis=0)
@@ -164,12 +189,13 @@ class _Problem:
         b = min(self.block, self.n)
         max_dim = min(self.n, int(3 * count + 12 * b + 100))
         basis = np.empty((self.n, max_dim + b), order="F")  # column blocks stay contiguous
-        mass_basis = np.empty((self.n, max_dim + b), order="F")
+        mass_basis = basis if self.identity_mass else np.empty((self.n, max_dim + b), order="F")
         alphas, betas = [], []
         start = rng.standard_normal((self.n, b))
         q, mq, _ = self._orthonormalize(start, None, None, rng)
         basis[:, :b] = q
-        mass_basis[:, :b] = mq
+        if not self.identity_mass:
+            mass_basis[:, :b] = mq
         # converged pairs spread out from σ at ~1 per 2.5–3.5 Krylov vectors once about 1.5
         # vectors per pair are built: the first look is at 2 per pair
         next_check = max(2 * count, 3 * b)
@@ -208,7 +234,8 @@ class _Problem:
                     return None
                 next_check = dim + max(b, int(2.5 * result))
             basis[:, dim : dim + b] = q
-            mass_basis[:, dim : dim + b] = mq
+            if not self.identity_mass:
+                mass_basis[:, dim : dim + b] = mq
             dim += b
 
     @staticmethod
@@ -250,7 +277,7 @@ class _Problem:
         gram = ritz.T @ self.apply_mass(ritz)
         chol = np.linalg.cholesky(0.5 * (gram + gram.T))
         ritz = sl.solve_triangular(chol, ritz.T, lower=True).T
-        projected = ritz.T @ (self.stiffness @ ritz)
+        projected = ritz.T @ (self.work_stiffness @ ritz)
         lam, z = np.linalg.eigh(0.5 * (projected + projected.T))
         inside = (lam >= lower) & (lam < upper)
         if inside.sum() != count:
@@ -342,7 +369,7 @@ def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, worke
             for task in tasks:
                 results[task[3]] = run(task)[1]
     evals = np.concatenate([results[j][0] for j in range(len(tasks))])
-    evecs = np.concatenate([results[j][1] for j in range(len(tasks))], axis=1)
+    evecs = problem.to_original(np.concatenate([results[j][1] for j in range(len(tasks))], axis=1))
     if len(evals) != counts[-1]:
         raise SlicingError(
             f"found {len(evals)} eigenvalues below {bounds[-1]:g}, expected {counts[-1]}"

@@ -332,3 +332,13 @@ def test_failed_cache_write_leaves_no_temporary_file(bumpy, tmp_path, monkeypatc
     with pytest.raises(OSError, match="disk full"):
         laplacian_spectrum(v, f, 4, cache_dir=tmp_path)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_non_diagonal_mass_matrix_slicing_equals_dense(bumpy):
+    v, f = bumpy
+    L, M = laplacian(v, f), _mass(v, f)
+    coupled = (M + 1e-3 * L).tocsr()  # symmetric positive definite, not diagonal
+    evals, evecs, _ = sparse_spectrum(L, coupled, 40, method="slicing")
+    ref = sparse_spectrum(L, coupled, 40, method="dense")[0]
+    assert np.abs(evals - ref).max() < 1e-9 * ref.max()
+    assert np.abs(evecs.T @ (coupled @ evecs) - np.eye(40)).max() < 1e-9
