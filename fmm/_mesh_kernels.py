@@ -133,9 +133,11 @@ def _split_vertex(faces, lengths, neighbour, k, c, ax, ay, bx, by, seen_vertex, 
     its other corners at A, B) until a vertex falls in the acute cone ``{D : D.A >= 0, D.B >= 0}``.
 
     Returns ``(vertex, dx, dy, n_seen, steps)``: that vertex in the unfolded plane, or
-    ``(-1, nan, nan)``, the number of faces unfolded, and in ``seen_vertex[:n_seen]``, ``seen_pos[:n_seen]`` the other unfolded vertices seen from
-    the corner through every edge crossed so far: their straight segment to the corner lies in the
-    unfolded strip, a path on the surface (a virtual edge).
+    ``(-1, nan, nan)``; the number of faces unfolded; and in ``seen_vertex[:n_seen]``,
+    ``seen_pos[:n_seen]`` the other unfolded vertices seen from the corner through every edge
+    crossed so far: their straight segment to the corner lies in the unfolded strip, a path on
+    the surface (a virtual edge). The cone stays inside every crossed edge's wedge, so the
+    segment to the cone vertex lies in the strip too.
     """
     q = faces[k, c]
     u = faces[k, (c + 1) % 3]
@@ -259,7 +261,8 @@ def _corner_triangles(v, faces, lengths, neighbour, ptr, face_of, wide_below):
                 if q != x:
                     if n_tri + 1 > capacity:
                         capacity = 2 * capacity
-                        tq, tu, tw, pos = _grown(tq, capacity), _grown(tu, capacity), _grown(tw, capacity), _grown(pos, capacity)
+                        tq, tu = _grown(tq, capacity), _grown(tu, capacity)
+                        tw, pos = _grown(tw, capacity), _grown(pos, capacity)
                     r = lengths[k, (c + 3 - s) % 3]  # the edge opposite the third corner
                     _put(tq, tu, tw, pos, n_tri, q, x, x, r, 0.0, r, 0.0)
                     n_tri += 1
@@ -271,7 +274,8 @@ def _corner_triangles(v, faces, lengths, neighbour, ptr, face_of, wide_below):
             c = _corner_of(faces, k, q)
             if n_tri + MAX_UNFOLD_STEPS + 2 > capacity:  # grow: long strips of virtual edges
                 capacity = 2 * capacity
-                tq, tu, tw, pos = _grown(tq, capacity), _grown(tu, capacity), _grown(tw, capacity), _grown(pos, capacity)
+                tq, tu = _grown(tq, capacity), _grown(tu, capacity)
+                tw, pos = _grown(tw, capacity), _grown(pos, capacity)
             a = faces[k, (c + 1) % 3]
             b = faces[k, (c + 2) % 3]
             la = lengths[k, (c + 2) % 3]
@@ -855,6 +859,7 @@ def trace_path(v, faces, dist, start, ptr, face_of, max_steps):
             at_vertex = True
             points[n_points] = v[p]
         else:
-            points[n_points] = lam[0] * v[faces[face, 0]] + lam[1] * v[faces[face, 1]] + lam[2] * v[faces[face, 2]]
+            i0, i1, i2 = faces[face, 0], faces[face, 1], faces[face, 2]
+            points[n_points] = lam[0] * v[i0] + lam[1] * v[i1] + lam[2] * v[i2]
         n_points += 1
     return points[:n_points].copy(), STEP_LIMIT
