@@ -426,10 +426,12 @@ def _figures(part_dir, name, kind, grey, g, corners, result, sigma):
                            f"(four geodesics)."})
 
     fig, ax = plt.subplots(figsize=(5.5, 3.4))
-    ax.plot(np.arange(len(energy)), energy, "o-", color="#333", ms=4, label="Σ D_{p_i}(p_j)")
+    ax.plot(np.arange(len(energy)), energy, "o-", color="#333", ms=4,
+            label=r"$E_t=\sum_i D_{p_i}(p_{i+1})$ (distance maps)")
     ax.plot(np.arange(len(energy)), result["path_integral"], "x--", color="#d62728", ms=4,
-            label="Σ ∫ g ds on traced geodesics")
+            label=r"$\sum_i \int g\,ds$ along the traced geodesics")
     ax.set_xlabel("iteration t")
+    ax.xaxis.get_major_locator().set_params(integer=True)
     ax.set_ylabel("energy E_t")
     ax.set_title(f"{name}: energy per iteration", fontsize=10)
     ax.grid(alpha=0.3)
