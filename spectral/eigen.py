@@ -116,11 +116,17 @@ def _mass_matrix(v, f, mass):
 
 def orient_eigenvectors(evecs, weights):
     """Apply the sign rule of this module to the columns of ``evecs`` (in place); returns them."""
-    cube = evecs * evecs * evecs
-    moment = weights @ cube
-    scale = weights @ np.abs(cube)
-    pivot = evecs[np.argmax(np.abs(evecs), axis=0), np.arange(evecs.shape[1])]
-    sign = np.where(np.abs(moment) > MOMENT_TIE * scale, np.sign(moment), np.sign(pivot))
+    work = evecs * evecs  # one (n, k) buffer, reused: large temporaries are slow to map
+    work *= evecs
+    moment = weights @ work
+    np.abs(work, out=work)
+    scale = weights @ work
+    sign = np.sign(moment)
+    tie = ~(np.abs(moment) > MOMENT_TIE * scale)
+    if tie.any():  # few columns: the largest-magnitude entry decides
+        columns = np.flatnonzero(tie)
+        rows = np.abs(evecs[:, columns]).argmax(axis=0)
+        sign[columns] = np.sign(evecs[rows, columns])
     sign[sign == 0] = 1.0
     evecs *= sign
     return evecs

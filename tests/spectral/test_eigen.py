@@ -342,3 +342,14 @@ def test_non_diagonal_mass_matrix_slicing_equals_dense(bumpy):
     ref = sparse_spectrum(L, coupled, 40, method="dense")[0]
     assert np.abs(evals - ref).max() < 1e-9 * ref.max()
     assert np.abs(evecs.T @ (coupled @ evecs) - np.eye(40)).max() < 1e-9
+
+
+def test_orient_eigenvectors_rule():
+    from spectral import orient_eigenvectors
+
+    weights = np.ones(4)
+    skewed = np.array([-3.0, 1.0, 1.0, 1.0])  # third moment -24: flipped
+    odd = np.array([0.5, -2.0, 2.0, -0.5])  # third moment 0: entry of largest |value| (first) > 0
+    evecs = orient_eigenvectors(np.c_[skewed, odd, -odd], weights)
+    assert np.array_equal(evecs[:, 0], -skewed)
+    assert np.array_equal(evecs[:, 1], -odd) and np.array_equal(evecs[:, 2], -odd)
