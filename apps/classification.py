@@ -43,7 +43,7 @@ N_TRACKED = 10
 #: Version of the per-mesh bundle, part of its cache key.
 BUNDLE_VERSION = 1
 #: Version of the figures (bump when the plotting changes, to refresh cached figures).
-FIGURE_VERSION = 1
+FIGURE_VERSION = 2
 #: HKS time ranges compared at the largest k (factors on Sun et al.'s range [t_min, t_max]).
 HKS_RANGES = {"sun": (1.0, 1.0), "early": (1.0, 0.01), "late": (100.0, 10.0)}
 LN10x4 = 4.0 * np.log(10.0)
@@ -69,11 +69,12 @@ def mesh_bundle(v, f, *, k_max, ks, gps_vertices, times, workers=1):
     """
     import spectral
 
-    clock = time.perf_counter()
+    clock, cpu = time.perf_counter(), time.process_time()
     method = "slicing" if len(v) >= 700 else "auto"  # slicing beats dense LAPACK from ~700 vertices
     evals, evecs = spectral.laplacian_spectrum(v, f, k_max, "half_cotangent", method=method,
                                                workers=workers)
     spectrum_seconds = time.perf_counter() - clock
+    spectrum_cpu = time.process_time() - cpu
     mass = spectral.barycenter_vertex_mass_matrix(v, f).diagonal()
     area = float(mass.sum())
     out = {"evals": evals, "area": np.float64(area)}
@@ -89,7 +90,9 @@ def mesh_bundle(v, f, *, k_max, ks, gps_vertices, times, workers=1):
     out["phi"] = evecs[:, :N_TRACKED].astype(np.float32)
     out["mass"] = mass.astype(np.float32)
     out["mean_curvature"] = spectral.mean_curvature(v, f).astype(np.float32)
-    out["seconds"] = np.array([spectrum_seconds, time.perf_counter() - clock])
+    # wall and CPU seconds of the solve, wall seconds of the whole bundle (CPU time of this
+    # process: on a loaded machine it is the better estimate of the quiet-machine cost)
+    out["seconds"] = np.array([spectrum_seconds, time.perf_counter() - clock, spectrum_cpu])
     return out
 
 
@@ -201,14 +204,39 @@ def compute_bundles(collection, *, k_max, ks, cache_dir, jobs, progress, gps_cou
 
 # --------------------------------------------------------------------------- descriptors → distances
 def pairwise_distances(X):
-    """Euclidean distance matrix of the rows of ``X`` (n, d), accumulated in float64."""
-    X = np.asarray(X)
-    n = len(X)
-    D = np.zeros((n, n))
-    for i in range(n):
-        diff = X[i + 1:].astype(np.float64) - X[i].astype(np.float64)
-        D[i, i + 1:] = np.sqrt(np.einsum("ij,ij->i", diff, diff))
-    return D + D.T
+    """Euclidean distance matrix of the rows of ``X`` (n, d), through the float64 Gram matrix.
+
+    ``‖a − b‖² = ‖a‖² + ‖b‖² − 2⟨a, b⟩``; the cancellation costs about ``1e-16 ‖a‖²`` in the
+    squared distance, far below the distances between different shapes here.
+    """
+    X = np.asarray(X, dtype=np.float64).reshape(len(X), -1)
+    return _gram_to_distances(X @ X.T)
+
+
+def _gram_to_distances(G):
+    sq = np.diag(G)
+    D2 = np.maximum(sq[:, None] + sq[None, :] - 2.0 * G, 0.0)
+    np.fill_diagonal(D2, 0.0)
+    return np.sqrt(D2)
+
+
+def prefix_distances(blocks, ks):
+    """Distances of ``blocks[:, :, :k − 1]`` flattened, for every ``k`` in ``ks``, in one pass.
+
+    ``blocks`` is ``(n_shapes, m, K)``; the Gram matrix of the first ``j`` columns is the sum of
+    the per-column Gram matrices, so all prefixes cost one sweep over the columns.
+    """
+    blocks = np.asarray(blocks)
+    n, _, width = blocks.shape
+    G = np.zeros((n, n))
+    out, start = {}, 0
+    for k in sorted(ks):
+        stop = min(k - 1, width)
+        chunk = blocks[:, :, start:stop].astype(np.float64)
+        G += np.einsum("amj,bmj->ab", chunk, chunk, optimize=True)
+        out[k] = _gram_to_distances(G.copy())
+        start = stop
+    return out
 
 
 def loo_nearest_neighbour_accuracy(D, labels):
@@ -226,19 +254,21 @@ def sign_aligned(gps, reference):
     return gps * signs.astype(gps.dtype)
 
 
-def descriptor_vectors(bundles, ks, k_max):
-    """``{(descriptor, k): (n_shapes, d) array}`` for every descriptor and bandwidth."""
+def descriptor_distances(bundles, ks, k_max):
+    """``{(descriptor, k): (n_shapes, n_shapes) L2 distance matrix}`` for every descriptor and k."""
+    ks = [k for k in ks if k <= k_max]
     out = {}
-    ref_gps = bundles[0]["gps"]
     for k in ks:
-        if k > k_max:
-            continue
-        out["ShapeDNA", k] = np.array([b["area"] * b["evals"][1:k] for b in bundles])
-        out["GPS", k] = np.array([b["gps"][:, : k - 1].ravel() for b in bundles])
-        out["GPS sign-aligned", k] = np.array(
-            [sign_aligned(b["gps"][:, : k - 1], ref_gps[:, : k - 1]).ravel() for b in bundles])
-        out["HKS", k] = np.array([b[f"hks_k{k}"].ravel() for b in bundles])
-    out["mean curvature", None] = np.array([b["mean_curvature"] for b in bundles])
+        out["ShapeDNA", k] = pairwise_distances([b["area"] * b["evals"][1:k] for b in bundles])
+        out["HKS", k] = pairwise_distances([b[f"hks_k{k}"] for b in bundles])
+    gps = np.array([b["gps"] for b in bundles])  # (n_shapes, m, K − 1)
+    aligned = np.array([sign_aligned(g, gps[0]) for g in gps])
+    for name, blocks in (("GPS", gps), ("GPS sign-aligned", aligned)):
+        for k, D in prefix_distances(blocks, ks).items():
+            out[name, k] = D
+    order = ["ShapeDNA", "GPS", "GPS sign-aligned", "HKS"]
+    out = {key: out[key] for key in sorted(out, key=lambda key: (key[1], order.index(key[0])))}
+    out["mean curvature", None] = pairwise_distances([b["mean_curvature"] for b in bundles])
     return out
 
 
@@ -285,8 +315,7 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, fau
                                     in_process=quick)
     subjects, poses = collection.subjects, collection.poses
     clock = time.perf_counter()
-    vectors = descriptor_vectors(bundles, ks, info["k_max"])
-    distances = {key: pairwise_distances(X) for key, X in vectors.items()}
+    distances = descriptor_distances(bundles, ks, info["k_max"])
     accuracy = {}
     for (name, k), D in distances.items():
         label = name if k is None else f"{name} k={k}"
@@ -300,8 +329,7 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, fau
         if k is not None and k != k_max and (name, k_max) in distances:
             stability[f"{name} k={k}"] = float(np.corrcoef(D[iu], distances[name, k_max][iu])[0, 1])
     for name in HKS_RANGES:
-        X = np.array([b[f"hks_range_{name}"].ravel() for b in bundles])
-        D = pairwise_distances(X)
+        D = pairwise_distances([b[f"hks_range_{name}"] for b in bundles])
         t = info["times"][f"range_{name}"]
         hks_ranges[name] = {"t_min": float(t[0]), "t_max": float(t[-1]),
                             "subject": loo_nearest_neighbour_accuracy(D, subjects),
@@ -312,6 +340,7 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, fau
             embeddings[key] = meshgeo.classical_mds(D, 2)
     analysis_seconds = time.perf_counter() - clock
     spectrum_seconds = np.array([b["seconds"][0] for b in bundles])
+    spectrum_cpu = np.array([b["seconds"][-1] for b in bundles])
     numbers = {
         "meshes": len(collection),
         "classes": int(max(len(np.unique(subjects)), len(np.unique(poses)))),
@@ -326,6 +355,7 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, fau
         "sign_and_order": sign_order_statistics(bundles, subjects),
         "spectrum_seconds_per_mesh_median": float(np.median(spectrum_seconds)),
         "spectrum_seconds_per_mesh_max": float(np.max(spectrum_seconds)),
+        "spectrum_cpu_seconds_per_mesh_median": float(np.median(spectrum_cpu)),
         "descriptor_wall_seconds": round(info["wall_seconds"], 3),
         "analysis_seconds": round(analysis_seconds, 3),
         "workers": info["workers"],
@@ -389,6 +419,13 @@ def _answers(x):
     gpsa = [a for name, a in acc.items() if name.startswith("GPS sign-aligned")]
     gps_pose, gps_subject = max(a["pose"] for a in gps), max(a["subject"] for a in gps)
     gpsa_pose, gpsa_subject = max(a["pose"] for a in gpsa), max(a["subject"] for a in gpsa)
+    if gpsa_subject > gps_subject:
+        gps_verdict = ("the sign ambiguity alone costs GPS that much subject accuracy; what it keeps "
+                       "of pose is the eigenvectors' order and mixing, which depend on the pose, "
+                       "rather than geometry the pose would change.")
+    else:
+        gps_verdict = ("sign alignment does not help here, so GPS's errors come from order swaps and "
+                       "mixing of near-degenerate eigenfunctions rather than from signs.")
     ks = x["ks"]
     bandwidth = []
     for name in ("ShapeDNA", "GPS", "HKS"):
@@ -423,9 +460,8 @@ def _answers(x):
                     f"{100 * acc['mean curvature']['pose']:.0f}% on pose: per-vertex curvature is "
                     f"dominated by the body's own thickness and shape, the bends touch few vertices. "
                     f"Plain GPS reaches {100 * gps_pose:.0f}% on pose and {100 * gps_subject:.0f}% on "
-                    f"subject; its sign-aligned version {100 * gpsa_pose:.0f}% and "
-                    f"{100 * gpsa_subject:.0f}%: GPS's 'pose' information is largely the eigenvectors' "
-                    f"sign and order choices, which follow the pose, not geometry.{distortion}")},
+                    f"subject; aligning its eigenvector signs to the first mesh gives "
+                    f"{100 * gpsa_pose:.0f}% and {100 * gpsa_subject:.0f}%: {gps_verdict}{distortion}")},
         {"question": "What is the effect of the bandwidth k?",
          "answer": ("; ".join(bandwidth) + ". Correlation of each distance matrix with the one at "
                     f"k = {ks[-1]}: " + ", ".join(f"{name} {c:.3f}" for name, c in
@@ -532,20 +568,27 @@ def _figures(part_dir, collection, bundles, info, embeddings, distances, accurac
     fig, axes = mesh_figure(2, N_TIMES, panel=(1.5, 2.4))
     meshes = [collection.load(i) for i in pair]
     for c in range(N_TIMES):
-        values = [np.log10(np.maximum(bundles[i][f"hks_k{k_max}"][:, c], 1e-300)) for i in pair]
+        # HKS relative to its mean over the surface: at large t it tends to 1/area everywhere,
+        # and the pair's small area difference would otherwise fill the whole colour range
+        values = []
+        for i in pair:
+            h = bundles[i][f"hks_k{k_max}"][:, c].astype(np.float64)
+            m = bundles[i]["mass"].astype(np.float64)
+            values.append(np.log10(np.maximum(h / (np.sum(m * h) / m.sum()), 1e-300)))
         norm = value_norm(np.concatenate(values), robust=1.0)  # shared by the pair at this time
         for r, i in enumerate(pair):
             v, f = meshes[r]
             mappable = plot_mesh(axes[r, c], v, f, values[r], cmap="inferno", norm=norm,
                                  up=collection.up, title=f"{collection.names[i]}\nt = {times[c]:.3g}")
-        bar = colorbar(fig, mappable, axes[:, c], label="log10 HKS", shrink=0.5,
+        bar = colorbar(fig, mappable, axes[:, c], label="log10 HKS/mean", shrink=0.5,
                        orientation="horizontal")
         bar.ax.xaxis.set_major_locator(MaxNLocator(nbins=2))
     fig.suptitle(f"HKS (k = {k_max}) at the 10 times expspace(4 ln10/λ_(k−1), 4 ln10/λ_1) on an "
                  f"isometric pair: local detail at small t, global at large t", fontsize=9)
     out.append((save_figure(fig, part_dir / "hks_times.png").name,
                 f"Heat kernel signature at each of the 10 log-spaced times (columns) on two poses of "
-                f"one subject (rows), k = {k_max}; colour log10 HKS with a shared scale per column."))
+                f"one subject (rows), k = {k_max}; colour log10 of HKS divided by its area-weighted "
+                f"mean over the surface, with a scale shared by the pair in each column."))
 
     fig, ax = plt.subplots(figsize=(7.5, 0.32 * len(accuracy) + 1.0))
     labels = list(accuracy)

@@ -14,7 +14,6 @@ Sign convention: ``L = D − W`` is positive semi-definite, so ``M⁻¹ L f ≈ 
 """
 
 import time
-import warnings
 from pathlib import Path
 
 import numpy as np
