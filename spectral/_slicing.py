@@ -369,12 +369,17 @@ def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, worke
             for task in tasks:
                 results[task[3]] = run(task)[1]
     evals = np.concatenate([results[j][0] for j in range(len(tasks))])
-    evecs = problem.to_original(np.concatenate([results[j][1] for j in range(len(tasks))], axis=1))
     if len(evals) != counts[-1]:
         raise SlicingError(
             f"found {len(evals)} eigenvalues below {bounds[-1]:g}, expected {counts[-1]}"
         )
-    order = np.argsort(evals, kind="stable")[:k]
+    # slices are disjoint consecutive intervals, each sorted: the concatenation is ascending
+    evecs = np.empty((problem.n, k))
+    start = 0
+    for j in range(len(tasks)):
+        take = min(results[j][1].shape[1], k - start)
+        evecs[:, start : start + take] = problem.to_original(results[j][1][:, :take])
+        start += take
     info = {
         "slices": len(tasks),
         "bounds": bounds,
@@ -384,7 +389,11 @@ def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, worke
         "splits": problem.splits,
         "seconds": time.perf_counter() - started,
     }
-    return evals[order], evecs[:, order], info
+    evals = evals[:k]
+    if np.any(np.diff(evals) < 0):  # cannot happen for disjoint slices; kept as a safeguard
+        order = np.argsort(evals, kind="stable")
+        evals, evecs = evals[order], evecs[:, order]
+    return evals, evecs, info
 
 
 def _solve_recursive(problem, lower, upper, count, index, depth=0):
