@@ -59,7 +59,8 @@ def test_loo_accuracy_and_distances():
     X = np.array([[0.0], [0.1], [5.0], [5.2], [10.0]])
     D = classification.pairwise_distances(X)
     assert np.allclose(D, np.abs(X - X.T))
-    assert classification.loo_nearest_neighbour_accuracy(D, [0, 0, 1, 1, 1]) == pytest.approx(4 / 5)
+    # the last point is alone in its class, so its nearest neighbour (5.2) is wrong
+    assert classification.loo_nearest_neighbour_accuracy(D, [0, 0, 1, 1, 2]) == pytest.approx(4 / 5)
 
 
 def test_sign_alignment_undoes_flips():
