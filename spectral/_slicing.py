@@ -1,13 +1,18 @@
 """Spectrum slicing for the low end of ``L φ = λ M φ`` (private; used by :mod:`spectral.eigen`).
 
-The interval ``[b_0, b_S)`` holding the first ``k`` eigenvalues is cut into slices. Each slice
-``[a, b)`` is solved by block Lanczos on the shift-invert operator ``T = (L − σM)⁻¹ M`` (σ its
-midpoint; ``T`` is self-adjoint in the ``M`` inner product, and the eigenvalues of the slice are its
-extreme ones, ``|1 / (λ − σ)| ≥ 2 / (b − a)``), with full reorthogonalization. The Sylvester
-inertia of ``L − βM`` at each boundary β, read off the pivots of its sparse LDLᵀ, counts exactly
-the eigenvalues below β; a slice is accepted only when the number of converged pairs found in it
-equals that count, which proves that no eigenvalue was missed or repeated. A slice that does not
-converge within its Krylov budget is split in two and retried.
+The interval ``[b_0, b_S)`` holding the first ``k`` eigenvalues (``ν(b_0) = 0 < k ≤ ν(b_S)``,
+bracketed from Weyl's law) is cut into slices of about 60 eigenvalues. The Sylvester inertia of
+``L − βM`` at each boundary β, read off the pivots of its sparse LDLᵀ, counts exactly the
+eigenvalues below β. Each slice ``[a, b)`` is solved by block Lanczos with full
+M-orthogonalization on the folded shift-invert operator ``T² = ((L − σM)⁻¹ M)²``, σ near the
+midpoint: the slice's eigenvalues, on both sides of σ, are then the largest ones,
+``1/(λ − σ)² ≥ 1/w²`` (w the half-width). The bottom slice (``a < 0``) is one-sided: σ = a and
+``T`` itself. A shift found (after three block steps) to lie within ``w/200`` of an eigenvalue is
+moved, since folding squares the dynamic range. Converged Ritz vectors get one unfolded step and a
+Rayleigh–Ritz with ``L``. A slice is accepted only when the number of pairs found in it equals its
+inertia count and every pair passes the residual test: that proves that no eigenvalue was missed
+or repeated. A slice that fails within its Krylov budget is split in two and both halves are
+recounted. Slices run on a thread pool, one BLAS thread each.
 """
 
 import time
