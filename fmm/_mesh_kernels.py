@@ -523,9 +523,18 @@ def _two_point(t_p, t_o, geometry, t):
     return through if causal else np.inf
 
 
+def heap_capacity(table):
+    """Heap items a march can need: one push an entry scan, plus the (distinct) sources."""
+    return table[1].shape[0] + table[0].shape[0] - 1
+
+
 @njit(cache=True, nogil=True)
-def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist):
+def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, keys, nodes):
     """Fast marching from ``sources`` (distance 0); fills ``dist`` (inf on entry) in place.
+
+    ``keys``, ``nodes`` are the heap's storage, ``heap_capacity(table)`` items (reused across
+    calls by the callers: a fresh block that size costs page faults, 0.6 ms on FAUST when other
+    code ran in between).
 
     ``cost`` is the per-vertex slowness, read only when ``weighted``. The march stops past
     ``max_distance`` or once every vertex of ``stop_at`` (may be empty) is accepted. With
@@ -540,9 +549,6 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist):
     """
     ptr, target, other, length, geometry = table
     n = dist.shape[0]
-    capacity = target.shape[0] + sources.shape[0]  # at most one push an entry, and the sources
-    keys = np.empty(capacity)
-    nodes = np.empty(capacity, np.int64)
     accepted = np.zeros(n, np.bool_)
     final = np.full(n, np.inf)  # accepted values, inf elsewhere: the bases of triangle updates
     use_limit = limit.shape[0] > 0
@@ -618,13 +624,15 @@ def march_rows(table, rank, cost, weighted, sources, out):
     """
     n = out.shape[1]
     dist = np.empty(n)
+    keys = np.empty(table[1].shape[0] + n)
+    nodes = np.empty(keys.shape[0], np.int64)
     one = np.empty(1, np.int64)
     none = np.empty(0, np.int64)
     no_limit = np.empty(0)
     for r in range(sources.shape[0]):
         dist[:] = np.inf
         one[0] = rank[sources[r]]
-        march(table, cost, weighted, one, np.inf, none, no_limit, dist)
+        march(table, cost, weighted, one, np.inf, none, no_limit, dist, keys, nodes)
         for i in range(n):
             out[r, i] = dist[rank[i]]
 
@@ -641,6 +649,8 @@ def farthest_points(table, rank, cost, weighted, first, n_points, eligible):
     n = eligible.shape[0]
     limit = np.full(n, np.inf)
     dist = np.empty(n)
+    keys = np.empty(table[1].shape[0] + n)
+    nodes = np.empty(keys.shape[0], np.int64)
     points = np.empty(n_points, np.int64)
     radius = np.empty(n_points)
     chosen = np.zeros(n, np.bool_)
@@ -653,7 +663,7 @@ def farthest_points(table, rank, cost, weighted, first, n_points, eligible):
         chosen[nxt] = True
         dist[:] = np.inf
         one[0] = rank[nxt]
-        march(table, cost, weighted, one, np.inf, none, limit, dist)
+        march(table, cost, weighted, one, np.inf, none, limit, dist, keys, nodes)
         if j + 1 == n_points:
             break
         best = -1.0

@@ -7,13 +7,14 @@ that builds a marcher and uses it once.
 """
 
 import numbers
+import threading
 import warnings
 
 import numpy as np
 
 from meshgeo import MeshWarning, as_mesh, as_vertex_field, as_vertex_indices
 
-from ._mesh_kernels import build_update_table, count_degenerate_faces, march
+from ._mesh_kernels import build_update_table, count_degenerate_faces, heap_capacity, march
 
 # Stencil name -> split the acute corners whose cosine is below this (see _mesh_kernels).
 STENCILS = {"compact": 0.0, "wide": 2.0}
@@ -101,6 +102,7 @@ class MeshMarcher:
         self.n_faces = len(f)
         self.stencil = stencil
         self._table, self.n_split, self._order, self._rank = build_update_table(v, f, STENCILS[stencil])
+        self._heaps = threading.local()  # heap storage reused by each thread's marches
 
     def _check_sources(self, sources, name="sources"):
         return as_vertex_indices(sources, self.n_vertices, name)
@@ -146,8 +148,17 @@ class MeshMarcher:
         stop_at = np.empty(0, np.int64) if stop_at is None else self._check_sources(stop_at, "stop_at")
         dist = np.full(n, np.inf)
         rank = self._rank
-        march(self._table, cost, weighted, rank[sources], max_distance, rank[stop_at], np.empty(0), dist)
+        keys, nodes = self._heap()
+        march(self._table, cost, weighted, rank[sources], max_distance, rank[stop_at], np.empty(0), dist,
+              keys, nodes)
         return dist[rank]
+
+    def _heap(self):
+        heap = getattr(self._heaps, "arrays", None)
+        if heap is None:
+            capacity = heap_capacity(self._table)
+            heap = self._heaps.arrays = (np.empty(capacity), np.empty(capacity, np.int64))
+        return heap
 
 
 def geodesic_distance(vertices, faces, sources, *, cost=None, max_distance=np.inf, stop_at=None):
