@@ -309,3 +309,15 @@ def test_docstring_example_runs():
 
     result = doctest.testmod(fmm.mesh, optionflags=doctest.NORMALIZE_WHITESPACE)
     assert result.attempted > 0 and result.failed == 0
+
+
+def test_one_marcher_serves_several_threads():
+    from concurrent.futures import ThreadPoolExecutor
+
+    v, f = icosphere(3)
+    marcher = MeshMarcher(v, f)
+    expected = [marcher.distance(s) for s in range(20)]
+    with ThreadPoolExecutor(4) as pool:
+        results = list(pool.map(marcher.distance, range(20)))
+    for got, want in zip(results, expected):
+        np.testing.assert_array_equal(got, want)
