@@ -20,6 +20,10 @@ Shape-level vectors (FAUST's 1:1 correspondence makes vertex-wise comparison mea
 
 Distances are Euclidean (L2) between those vectors; each distance matrix is embedded in R² by
 classical MDS; leave-one-out nearest-neighbour accuracy for subject and pose scores them.
+
+The worker processes are started with ``spawn`` (no fork of a process whose BLAS or numba threads
+are running), so a script calling :func:`run` with ``jobs > 1`` needs the usual
+``if __name__ == "__main__":`` guard; the ``eikgeo`` command has it.
 """
 
 import os

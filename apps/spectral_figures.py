@@ -24,7 +24,7 @@ from apps.datasets import shape_collection
 PART = "spectral"
 TITLE = "Spectral geometry: eigenfunctions, mean curvature, band-limited approximations"
 #: Version of the figures (bump when the plotting changes, to refresh cached figures).
-FIGURE_VERSION = 1
+FIGURE_VERSION = 2
 CLASSES = ("half_cotangent", "uniform")
 CLASS_LABEL = {"half_cotangent": "cotangent", "uniform": "uniform"}
 N_SHOWN = 5
@@ -138,6 +138,8 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, fau
                 "eigenvalues_b": [float(e) for e in eb[:N_SHOWN]],
                 "eigenvalue_relative_difference": [
                     float(abs(x - y) / (0.5 * (x + y))) for x, y in zip(ea[1:N_SHOWN], eb[1:N_SHOWN])],
+                "sign_flips_first10": int(np.sum(np.diag(C)[1:] < -0.5)),
+                "order_swaps_first10": int(np.sum(np.argmax(np.abs(C), axis=1) != np.arange(len(C)))),
                 "closest_pair": [close, close + 1],
                 "closest_relative_gap": float(gaps[close - 1]),
                 "abs_cosine_at_closest_pair": [float(abs(C[close, close])),
@@ -209,7 +211,10 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, fau
     ring = (distance > 3 * h) & (distance < 8 * h)
     for cls in CLASSES:
         lap = band[cls, "distance"][1]
-        numbers[f"{cls}_minus_r_times_MinvL_distance_near_source"] = float(np.median(-distance[ring] * lap[ring]))
+        scaled = -distance[ring] * lap[ring]
+        numbers[f"{cls}_minus_r_times_MinvL_distance_near_source"] = float(np.median(scaled))
+        numbers[f"{cls}_minus_r_times_MinvL_distance_quartiles"] = [
+            float(np.percentile(scaled, 25)), float(np.percentile(scaled, 75))]
         lap_delta = band[cls, "delta"][1]
         numbers[f"{cls}_MinvL_delta_at_source"] = float(lap_delta[source])
         numbers[f"{cls}_MinvL_delta_negative_vertices"] = int(np.sum(lap_delta < 0))
@@ -242,7 +247,8 @@ def _answers(x, names, pairs):
     lam0 = max(abs(e["lambda0"]) for e in first.values())
     lam1 = min(e["lambda1"] for e in first.values())
     spread = max(e["phi0_relative_spread"] for e in first.values())
-    q1 = (f"Yes: over all meshes and both Laplacians |λ0| ≤ {lam0:.1e} (against λ1 ≥ {lam1:.3g}) and "
+    zero = "λ0 = 0 exactly (after the 12-decimal rounding)" if lam0 == 0 else f"|λ0| ≤ {lam0:.1e}"
+    q1 = (f"Yes: over all meshes and both Laplacians {zero} (against λ1 ≥ {lam1:.3g}) and "
           f"φ0 is constant to a relative spread of {spread:.1e}. Both Laplacians have zero row "
           f"sums (L = D − W), so L·1 = 0 exactly; the solver returns that null vector, scaled to "
           f"unit M-norm (1/√area).")
@@ -257,23 +263,36 @@ def _answers(x, names, pairs):
     cname, cp = closest
     flips = sum(p["sign_flips"] for p in x["pairs"].values())
     swaps = sum(p["order_swaps"] for p in x["pairs"].values())
-    q2 = ("; ".join(lines) + f". In total {flips} sign flips and {swaps} order swaps. Up to those, "
-          "corresponding eigenfunctions of two poses nearly coincide (|cos| close to 1): the "
-          "Laplace–Beltrami operator depends only on the metric, and the poses are nearly "
-          "isometric. Where they do not: (1) an eigenfunction is defined up to its sign; spectral "
-          "orients each one by its mass-weighted third moment Σ m φ³, which is intrinsic and so "
-          "agrees between poses, except where that moment is nearly zero (functions odd under the "
-          "body's left/right symmetry), where the rule falls back to the largest entry and can "
-          "flip — the sign flips counted above; (2) eigenvalues that are close "
-          "(a near-multiplicity: left/right symmetric limbs give near-equal pairs) can swap order "
-          "under the small non-isometric changes between poses, and within a (near-)degenerate "
-          "eigenspace any rotation of the basis is as valid, so single eigenfunctions mix while "
-          "their span agrees; (3) the poses are only approximately isometric (stretching at the "
-          "joints) and discretised differently, which shifts eigenvalues by the relative amounts "
-          "listed in the numbers. The closest pair of eigenvalues among λ1–λ5 is "
-          f"λ{cp['closest_pair'][0]}/λ{cp['closest_pair'][1]} in {cname} "
-          f"({100 * cp['closest_relative_gap']:.2f}% apart), and exactly there the cosines drop to "
-          f"{cp['abs_cosine_at_closest_pair'][0]:.2f} and {cp['abs_cosine_at_closest_pair'][1]:.2f}.")
+    min_cos = min(abs(c) for p in x["pairs"].values() for c in p["cosine_diagonal"])
+    flips10 = sum(p["sign_flips_first10"] for p in x["pairs"].values())
+    swaps10 = sum(p["order_swaps_first10"] for p in x["pairs"].values())
+    gap_note = (f"The closest pair of eigenvalues among λ1–λ5 is λ{cp['closest_pair'][0]}/"
+                f"λ{cp['closest_pair'][1]} in {cname} ({100 * cp['closest_relative_gap']:.2f}% apart; "
+                f"|cos| there {cp['abs_cosine_at_closest_pair'][0]:.3f} and "
+                f"{cp['abs_cosine_at_closest_pair'][1]:.3f}).")
+    causes = ("(1) an eigenfunction is defined up to its sign; spectral orients each one by its "
+              "mass-weighted third moment Σ m φ³, which is intrinsic and so agrees between poses, "
+              "except where that moment is nearly zero (functions odd under the body's left/right "
+              "symmetry), where the rule falls back to the largest entry and can flip; (2) "
+              "eigenvalues that are close (near-multiplicities: left/right symmetric limbs give "
+              "near-equal pairs) can swap order under the small non-isometric changes between poses, "
+              "and within a (near-)degenerate eigenspace any rotation of the basis is as valid, so "
+              "single eigenfunctions mix while their span agrees; (3) the poses are only "
+              "approximately isometric (stretching at the joints) and discretised differently, "
+              "which shifts eigenvalues by the relative amounts listed in the numbers.")
+    if flips == 0 and swaps == 0 and min_cos > 0.99:
+        q2 = ("; ".join(lines) + f". Yes: on these pairs the first five eigenfunctions of the two "
+              f"poses agree vertex by vertex to |cos| ≥ {min_cos:.3f}, with no sign flip and no "
+              f"order swap — the Laplace–Beltrami operator depends only on the metric, and the poses "
+              f"are nearly isometric. {gap_note} The eigenvalues are well separated here, so none of "
+              f"the usual failure modes shows in the first five; among the first {N_COMPARED} the "
+              f"pairs have {flips10} sign flips and {swaps10} order swaps in all (more appear "
+              f"between subjects, see the classification part). The failure modes are: " + causes)
+    else:
+        q2 = ("; ".join(lines) + f". In total {flips} sign flips and {swaps} order swaps; the "
+              f"smallest |cos| is {min_cos:.3f}. Up to those, corresponding eigenfunctions of two "
+              f"poses nearly coincide: the Laplace–Beltrami operator depends only on the metric, "
+              f"and the poses are nearly isometric. {gap_note} Where they do not: " + causes)
     hc = x["mean_curvature"]
     first_name = next(iter(hc))
     q3 = (f"M⁻¹LV is the discrete Laplace–Beltrami operator applied to the coordinate functions, "
@@ -305,6 +324,8 @@ def _answers(x, names, pairs):
           f"so any truncation leaves most of it out: f̂ is a blurred bump of width about the "
           f"wavelength of φ_k, with Gibbs ringing around it, that sharpens as k grows (it is the "
           f"spectral analogue of a sinc).")
+    q_c = x["half_cotangent_minus_r_times_MinvL_distance_quartiles"]
+    q_u = x["uniform_minus_r_times_MinvL_distance_quartiles"]
     q5 = (f"M⁻¹Lf ≈ −Δf. For the delta it is a discrete second difference: a spike of "
           f"{x['half_cotangent_MinvL_delta_at_source']:.3g} (cotangent) / "
           f"{x['uniform_MinvL_delta_at_source']:.3g} (uniform) at the source and negative values on "
@@ -315,8 +336,11 @@ def _answers(x, names, pairs):
           f"its median over the vertices 3–8 edge lengths away is "
           f"{x['half_cotangent_minus_r_times_MinvL_distance_near_source']:.2f} with the cotangent "
           f"Laplacian and {x['uniform_minus_r_times_MinvL_distance_near_source']:.2f} with the "
-          f"uniform one. Away from the source M⁻¹Lr is small where r is smooth and spikes at the "
-          f"cut locus (where geodesic fronts meet and r has a ridge) and at the source.")
+          f"uniform one (quartiles {q_c[0]:.2f}–{q_c[1]:.2f} and {q_u[0]:.2f}–{q_u[1]:.2f}). Vertex by "
+          f"vertex the field is noisy: the fast-marching distance carries O(h) kinks that a "
+          f"second difference turns into O(1/h) noise, and the uniform Laplacian adds its "
+          f"own sampling bias; it is large at the source and along the cut locus, where geodesic "
+          f"fronts meet: r has a ridge there, so Δr is strongly negative and M⁻¹Lr positive.")
     same = x["uniform_laplacian_identical_within_pairs"]
     q6 = ("The cotangent Laplacian discretises the Laplace–Beltrami operator of the surface "
           "(it converges under refinement and sees only the metric: angles and areas); the uniform "
@@ -436,11 +460,17 @@ def _figures(part_dir, collection, meshes, pairs, spectra, cosines, curvature_me
                 away[source] = False
                 if fname == "distance":
                     away &= functions["distance"] > 3 * np.median(meshgeo.edge_lengths(v, f))
-                clip = np.percentile(np.abs(values[away]), 95.0 if fname == "distance" else 100.0)
+                clip = np.percentile(np.abs(values[away]), 75.0 if fname == "distance" else 100.0)
                 shown = np.clip(values / max(clip, 1e-300), -1, 1)
             mappable = plot_mesh(axes[r, c], v, f, shown, cmap="RdBu_r" if signed else "viridis",
                                  norm=norm, up=up, title=title)
-            plot_points(axes[r, c], v[[source]], up=up, size=8, color="#ffd700")
+            if fname == "delta" and c == len(panels) - 1:
+                # nonzero only on the source's one-ring: draw those vertices large, in their colour
+                support = np.flatnonzero(values)
+                plot_points(axes[r, c], v[support], up=up, size=14,
+                            color=plt.get_cmap("RdBu_r")(unit(shown[support])))
+            else:
+                plot_points(axes[r, c], v[[source]], up=up, size=8, color="#ffd700")
             if c == 0:
                 colorbar(fig, mappable, axes[r, 0], label="δ / max" if signed else "r",
                          shrink=0.5, location="left")
@@ -452,9 +482,10 @@ def _figures(part_dir, collection, meshes, pairs, spectra, cosines, curvature_me
                 "cotangent (top two rows) and the uniform (bottom two) Laplacian. Columns: the "
                 "function, its band-limited approximations for increasing k (delta panels each "
                 "scaled to their own max |value|, distance panels on the distance's range), and "
-                "M⁻¹Lf, scaled by its largest value off the source for δ and by the 95th "
-                "percentile of |value| beyond three edge lengths from the source for r, the spike "
-                "at the source clipped."))
+                "M⁻¹Lf: for δ only the source and its one-ring are non-zero (drawn as large dots "
+                "in their colour, scaled by the largest value off the source); for r scaled by "
+                "the 75th percentile of |value| beyond three edge lengths from the source, the "
+                "spike at the source clipped."))
 
     fig, ax = plt.subplots(figsize=(5.2, 3.6))
     for key, values in errors.items():
