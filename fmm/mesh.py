@@ -88,7 +88,7 @@ class MeshMarcher:
 
     def __init__(self, vertices, faces, *, stencil="wide"):
         v, f = as_mesh(vertices, faces)
-        if stencil not in STENCILS:
+        if not isinstance(stencil, str) or stencil not in STENCILS:
             raise ValueError(f"`stencil` must be one of {tuple(STENCILS)}; got {stencil!r}")
         n_degenerate = count_degenerate_faces(v, f)
         if n_degenerate:

@@ -287,6 +287,7 @@ def test_distance_rejects_bad_arguments(marcher, kwargs, error, match):
         (np.eye(3), [[0, 1]], {}, ValueError, r"`faces` must have shape \(m, 3\)"),
         (np.eye(3), np.zeros((0, 3), int), {}, ValueError, r"`faces` is empty"),
         (np.eye(3), [[0, 1, 2]], {"stencil": "huge"}, ValueError, r"`stencil` must be one of \('compact', 'wide'\)"),
+        (np.eye(3), [[0, 1, 2]], {"stencil": ["wide"]}, ValueError, r"`stencil` must be one of"),
     ],
 )
 def test_marcher_rejects_bad_meshes(v, f, kwargs, error, match):
