@@ -139,8 +139,19 @@ def _answers(x, names):
     fmt = lambda values: ", ".join(f"{v:.3g}" for v in values)  # noqa: E731
     lam0 = max(abs(x[n][f"{m}_eigenvalues"][0]) for n in names for m in METRICS)
     spread0 = max(x[n][f"{m}_phi0_relative_spread"] for n in names for m in METRICS)
+    si_mean = x["scale_invariant_eigenvalue_relative_difference_mean"]
+    reg_mean = x["regular_eigenvalue_relative_difference_mean"]
+    best_i = int(np.argmin(si)) + 1
+    worst_i = int(np.argmax(si)) + 1
+    verdict = ("Yes, approximately" if si_mean < 0.05 else
+               "Closer, but not invariant" if si_mean < reg_mean else "No")
+    zero = "λ0 = 0 exactly (after rounding to 12 decimals)" if lam0 == 0 else f"|λ0| ≤ {lam0:.1e}"
     invariance = (
-        f"In both metrics λ0 is 0 up to {lam0:.1e} with an eigenfunction constant to a relative "
+        f"{verdict}: the scale-invariant eigenvalues of the two shapes differ by "
+        f"{100 * si_mean:.0f}% on average against {100 * reg_mean:.0f}% for the regular ones; "
+        f"λ{best_i} agrees best ({100 * si[best_i - 1]:.0f}%), λ{worst_i} worst "
+        f"({100 * si[worst_i - 1]:.0f}%). In both metrics {zero}, with an eigenfunction constant "
+        f"to a relative "
         f"spread of {spread0:.1e} (L·1 = 0 whatever M). Eigenvalues λ1–λ4: regular "
         f"{a}: {fmt(x[a]['regular_eigenvalues'][1:])}, {b}: {fmt(x[b]['regular_eigenvalues'][1:])} "
         f"(relative differences {fmt(reg)}, mean {100 * x['regular_eigenvalue_relative_difference_mean']:.0f}%); "
@@ -150,7 +161,8 @@ def _answers(x, names):
     if x.get("same_triangulation"):
         invariance += (
             f" The two meshes share their triangulation, so the eigenfunctions can be compared "
-            f"vertex by vertex: |⟨φ_i^{a}, φ_i^{b}⟩_M| for i = 0..4 is "
+            f"vertex by vertex (in the inner product of the mean of their two mass matrices): "
+            f"|cos(φ_i^{a}, φ_i^{b})| for i = 0..4 is "
             f"{fmt(x['regular_overlap_diagonal'])} for the regular Laplacian and "
             f"{fmt(x['scale_invariant_overlap_diagonal'])} for the scale-invariant one; the part "
             f"of each inside the span of the other mesh's first {N_COMPUTED} eigenfunctions is "
