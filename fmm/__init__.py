@@ -1,12 +1,52 @@
-"""Fast marching: the weighted Eikonal equation on image grids and geodesics on triangle meshes."""
+"""Fast marching: the weighted Eikonal equation on image grids and geodesics on triangle meshes.
 
-from .geodesic_matrix import geodesic_matrix
-from .grid import travel_time
-from .paths import path_cost, path_length, trace_path
-from .mesh import MeshMarcher, geodesic_distance
-from .mesh_paths import trace_mesh_path
-from .sampling import farthest_point_sampling
+The public names are imported lazily, on first access (PEP 562), so that ``fmm.travel_time``
+does not pay for loading the mesh modules and scipy.sparse.
+"""
+
+import importlib
+import sys
+import types
+
+#: public name -> submodule that defines it
+_EXPORTS = {
+    "geodesic_matrix": "geodesic_matrix",
+    "travel_time": "grid",
+    "path_cost": "paths",
+    "path_length": "paths",
+    "trace_path": "paths",
+    "MeshMarcher": "mesh",
+    "geodesic_distance": "mesh",
+    "trace_mesh_path": "mesh_paths",
+    "farthest_point_sampling": "sampling",
+}
 
 __all__ = []
 __all__ += ["MeshMarcher", "farthest_point_sampling", "geodesic_distance", "geodesic_matrix", "trace_mesh_path"]
 __all__ += ["path_cost", "path_length", "trace_path", "travel_time"]
+
+
+def __getattr__(name):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value  # later look-ups skip __getattr__
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))
+
+
+class _Package(types.ModuleType):
+    """The package module: loading the submodule ``geodesic_matrix`` binds it as an attribute of
+    the package; the function of that name wins, as it did when everything was imported eagerly."""
+
+    def __setattr__(self, name, value):
+        if isinstance(value, types.ModuleType) and _EXPORTS.get(name) == name:
+            value = getattr(value, name)
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package
