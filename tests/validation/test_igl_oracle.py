@@ -40,9 +40,13 @@ def _meshes(rng):
     yield "faust_000", read_mesh(data_file("faust", "tr_reg_000.off"))
     yield "faust_042", read_mesh(data_file("faust", "tr_reg_042.off"))
     for name in ("man1.ply", "man2.ply"):
-        v, f = read_mesh(data_file("assignment", name))
-        v, f, _ = clean_mesh(v, f, drop_zero_area=True)
-        yield name, (v, f)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", MeshWarning)  # their known defects, reported by meshgeo
+            raw = read_mesh(data_file("assignment", name))
+            # duplicates dropped, non-manifold edges kept (every face's cotangent is summed, as
+            # libigl does), then also made manifold
+            yield name, clean_mesh(*raw, drop_zero_area=True)[:2]
+            yield name + " manifold", clean_mesh(*raw, drop_zero_area=True, make_manifold=True)[:2]
     for _ in range(3):
         yield "random", _random_mesh(rng)
 
