@@ -45,8 +45,10 @@ def _meshes(rng):
             raw = read_mesh(data_file("assignment", name))
             # duplicates dropped, non-manifold edges kept (every face's cotangent is summed, as
             # libigl does), then also made manifold
-            yield name, clean_mesh(*raw, drop_zero_area=True)[:2]
-            yield name + " manifold", clean_mesh(*raw, drop_zero_area=True, make_manifold=True)[:2]
+            kept = clean_mesh(*raw, drop_zero_area=True)[:2]
+            manifold = clean_mesh(*raw, drop_zero_area=True, make_manifold=True)[:2]
+        yield name, kept
+        yield name + " manifold", manifold
     for _ in range(3):
         yield "random", _random_mesh(rng)
 
