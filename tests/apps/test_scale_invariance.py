@@ -42,6 +42,7 @@ def test_scale_invariant_spectra_agree_better(quick_run):
             < x["regular_eigenvalue_relative_difference_mean"])
 
 
+@pytest.mark.filterwarnings("ignore:.*angle defect.*:meshgeo.MeshWarning")
 def test_scaling_a_mesh_leaves_the_scale_invariant_spectrum(tmp_path):
     # the defining property: eigenvalues of L φ = λ M̃ φ do not change under uniform scaling
     v, f = meshgeo.capsule(0.3, 0.4, n_around=12, n_along=2, n_cap=4)
