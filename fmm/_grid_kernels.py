@@ -357,28 +357,28 @@ def march(D, width, order, h0, h1, axis_consts, sources, ball_of, ball_rows, bal
 # ------------------------------------------------------------------------------------ conversion
 @njit(cache=True, nogil=True)
 def fill_records(D, cost):
-    """Set every state to ``FAR`` and copy ``cost`` into the interior of ``D`` (border stays inf)."""
+    """Fill every record of ``D`` in one pass: state ``FAR``, cost ``cost`` inside, ``inf`` on the
+    border (``D`` may be uninitialised: one pass instead of ``np.full`` and a copy)."""
     n_rows, n_cols = cost.shape
     width = n_cols + 2 * PAD
-    for x in range(D.shape[0]):
-        D[x, STATE] = FAR
-    for r in range(n_rows):
-        base = (r + PAD) * width + PAD
-        for c in range(n_cols):
-            D[base + c, COST] = cost[r, c]
+    for r in range(n_rows + 2 * PAD):
+        base = r * width
+        inside = PAD <= r < n_rows + PAD
+        for c in range(width):
+            D[base + c, STATE] = FAR
+            D[base + c, COST] = cost[r - PAD, c - PAD] if inside and PAD <= c < n_cols + PAD else INF
 
 
 @njit(cache=True, nogil=True)
 def read_times(D, out):
-    """Copy the accepted times of the interior of ``D`` into ``out`` (others stay as they are)."""
+    """Copy the accepted times of the interior of ``D`` into ``out``; ``inf`` where not accepted."""
     n_rows, n_cols = out.shape
     width = n_cols + 2 * PAD
     for r in range(n_rows):
         base = (r + PAD) * width + PAD
         for c in range(n_cols):
             state = D[base + c, STATE]
-            if state >= 0.0:
-                out[r, c] = state
+            out[r, c] = state if state >= 0.0 else INF
 
 
 # ------------------------------------------------------------------------------ point-source balls

@@ -198,8 +198,8 @@ def travel_time(cost, sources, *, spacing=1.0, order=2, stop_at=None):
         stop_flag = np.zeros(n_padded, dtype=np.int8)
         stop_flag[_padded_index(stop_cells, width)] = 1
 
-    D = np.full((n_padded, 2), np.inf)
-    _grid_kernels.fill_records(D, cost)
+    D = np.empty((n_padded, 2))
+    _grid_kernels.fill_records(D, cost)  # every record: FAR, cost, inf border
     ball_of = np.full(1, -1, dtype=np.int64)
     points = np.zeros(0, dtype=np.int64)
     if order == 2:
@@ -223,6 +223,6 @@ def travel_time(cost, sources, *, spacing=1.0, order=2, stop_at=None):
     _grid_kernels.march(D, width, order, spacing[0], spacing[1], axis_consts,
                         _padded_index(source_cells, width), ball_of, ball_rows, ball_cols, ball_c0,
                         stop_flag, n_stop)
-    T = np.full(shape, np.inf)  # cells never accepted (walls, unreachable, stopped) stay inf
+    T = np.empty(shape)  # read_times writes inf on cells never accepted (walls, unreachable, stopped)
     _grid_kernels.read_times(D, T)
     return T
