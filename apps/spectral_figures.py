@@ -24,7 +24,7 @@ from apps.datasets import shape_collection
 PART = "spectral"
 TITLE = "Spectral geometry: eigenfunctions, mean curvature, band-limited approximations"
 #: Version of the figures (bump when the plotting changes, to refresh cached figures).
-FIGURE_VERSION = 2
+FIGURE_VERSION = 4
 CLASSES = ("half_cotangent", "uniform")
 CLASS_LABEL = {"half_cotangent": "cotangent", "uniform": "uniform"}
 N_SHOWN = 5
@@ -428,7 +428,8 @@ def _figures(part_dir, collection, meshes, pairs, spectra, cosines, curvature_me
         v, f = meshes[i]
         for r, cls in enumerate(CLASSES):
             h = curvature[i][cls]
-            norm = value_norm(h, symmetric=True, robust=2.0)
+            clip = float(np.percentile(np.abs(h), 75.0))  # hands and face (dense, thin) would swamp it
+            norm = value_norm(h, symmetric=True, vmin=-clip, vmax=clip)
             mappable = plot_mesh(axes[r, c], v, f, h, cmap="RdBu_r", norm=norm, up=up,
                                  title=f"{names[i]}: {CLASS_LABEL[cls]}")
             colorbar(fig, mappable, axes[r, c], label="signed H", shrink=0.5)
@@ -436,8 +437,8 @@ def _figures(part_dir, collection, meshes, pairs, spectra, cosines, curvature_me
                  "formula with the uniform Laplacian (bottom)", fontsize=9)
     out.append((save_figure(fig, part_dir / "mean_curvature.png").name,
                 "Signed mean curvature from the cotangent Laplacian (top; red convex, blue saddle "
-                "or concave; colour range clipped at the 2nd/98th percentiles) and the same formula "
-                "with the uniform Laplacian (bottom), which mostly shows the sampling pattern."))
+                "or concave; colour range ±the 75th percentile of |H|, so hands, feet, face and creases "
+                "saturate) and the same formula with the uniform Laplacian (bottom)."))
 
     v, f = meshes[band_index]
     ks = sorted(next(iter(band.values()))[0])
