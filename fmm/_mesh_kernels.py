@@ -3,13 +3,13 @@
 Conventions: ``faces`` (m, 3) int64, ``lengths[k, c]`` the length of the edge opposite corner ``c``
 of face ``k``. The per-mesh precomputation turns the mesh into an *update table*, a tuple
 
-    (ptr, target, other, length, geometry)
+    (ptr, target, length, tri_ptr, other, geometry)
 
-Accepting vertex ``p`` scans its entries ``ptr[p] : ptr[p + 1]``: each is a triangle (q; p, o),
-real or virtual, through which the ``target`` q is updated from ``p`` (and from the ``other``
-base o once o is accepted; ``other = -1`` for a bare edge), with the edge length ``|pq|`` and
-the triangle laid out in the plane with ``p = (0, 0)``, ``o = (l, 0)`` and ``q = (qx, qy)``,
-``qy < 0``:
+Accepting vertex ``p`` scans its *groups* ``g`` in ``ptr[p] : ptr[p + 1]``: each names a
+``target`` q, updated from ``p`` along the (real or virtual) edge of length ``length[g] = |pq|``
+and through the triangles ``j`` in ``tri_ptr[g] : tri_ptr[g + 1]``, real or virtual, (q; p, o)
+with the ``other`` base o (once o is accepted), each laid out in the plane with ``p = (0, 0)``,
+``o = (l, 0)`` and ``q = (qx, qy)``, ``qy < 0``:
 
     geometry[j] = (l, 0.5 / l, qx, qy)
 
@@ -22,7 +22,10 @@ update of Kimmel and Sethian is its limit for a far source.
 """
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 # Unfolding steps when searching a vertex in the acute cone of an obtuse corner. Kimmel and
 # Sethian show the search ends after a few steps on reasonable meshes; a bound keeps slivers cheap.
@@ -394,65 +397,141 @@ def _build_update_table(v, faces, wide_below):
     tq, tu, tw, pos, n_split = _corner_triangles(v, faces, lengths, neighbour, ptr, face_of, wide_below)
     n_tri = tq.shape[0]
 
-    # Each triangle (q; u, w) gives an entry under each base (one for a bare edge, u == w),
-    # scattered into per-base blocks in one sequential pass over the triangles.
-    base_ptr = np.zeros(n + 1, np.int64)
-    for t in range(n_tri):
-        base_ptr[tu[t] + 1] += 1
-        if tw[t] != tu[t]:
-            base_ptr[tw[t] + 1] += 1
-    for i in range(n):
-        base_ptr[i + 1] += base_ptr[i]
-    n_entries = base_ptr[n]
-    fill = base_ptr[:-1].copy()
-    # 32-bit indices: a smaller table stays in cache.
-    target = np.empty(n_entries, np.int32)
-    other = np.empty(n_entries, np.int32)
-    length = np.empty(n_entries)
-    geometry = np.empty((n_entries, 4))
+    # The triangles laid out with the target q at the origin: base lengths, edge lengths |uq|,
+    # |wq|, and q = (qx, qy) in the frame of each base; proper = a base and q off its line.
+    length_u = np.empty(n_tri)
+    length_w = np.empty(n_tri)
+    base_length = np.zeros(n_tri)
+    base_qx = np.zeros(n_tri)
+    base_qy = np.zeros(n_tri)
+    proper = np.zeros(n_tri, np.bool_)
     for t in range(n_tri):
         ux, uy, wx, wy = pos[t, 0], pos[t, 1], pos[t, 2], pos[t, 3]
-        length_u = np.sqrt(ux * ux + uy * uy)
-        length_w = np.sqrt(wx * wx + wy * wy)
+        length_u[t] = np.sqrt(ux * ux + uy * uy)
+        length_w[t] = np.sqrt(wx * wx + wy * wy)
         ex = wx - ux
         ey = wy - uy
         base = np.sqrt(ex * ex + ey * ey)
-        scale = base + length_u + length_w
-        qx = 0.0
-        qy = 0.0
-        proper = False  # a triangle with a base and q off its line; else the edges only
+        scale = base + length_u[t] + length_w[t]
         if tu[t] != tw[t] and base > DEGENERATE * scale:
-            qx = (-ux * ex - uy * ey) / base
             qy = -abs(ex * uy - ey * ux) / base
-            proper = -qy > DEGENERATE * scale
+            if -qy > DEGENERATE * scale:
+                proper[t] = True
+                base_length[t] = base
+                base_qx[t] = (-ux * ex - uy * ey) / base
+                base_qy[t] = qy
+
+    # Each triangle (q; u, w) gives an entry under each base (one for a bare edge, u == w),
+    # scattered into per-base blocks in one sequential pass over the triangles. The triangles
+    # come corner after corner, target after target, so a base's entries with the same target
+    # arrive one after another: they are merged into one *group* on the way (the march tests
+    # the target, does the edge update and pushes once per group; a target can get two groups
+    # under one base, which is harmless). Counts first, then the fill.
+    group_ptr = np.zeros(n + 1, np.int64)
+    tri_start = np.zeros(n + 1, np.int64)
+    last = np.full(n, -1, np.int64)
+    for t in range(n_tri):
         for side in range(2):
             if side == 1 and tw[t] == tu[t]:
                 break
             p = tu[t] if side == 0 else tw[t]
-            j = fill[p]
-            fill[p] += 1
-            target[j] = tq[t]
-            length[j] = length_u if side == 0 else length_w
-            if proper:
+            if last[p] != tq[t]:
+                last[p] = tq[t]
+                group_ptr[p + 1] += 1
+            if proper[t]:
+                tri_start[p + 1] += 1
+    for i in range(n):
+        group_ptr[i + 1] += group_ptr[i]
+        tri_start[i + 1] += tri_start[i]
+    n_groups = group_ptr[n]
+    # 32-bit indices: a smaller table stays in cache.
+    target = np.empty(n_groups, np.int32)
+    length = np.empty(n_groups)
+    tri_ptr = np.empty(n_groups + 1, np.int32)
+    tri_ptr[n_groups] = tri_start[n]
+    other = np.empty(tri_start[n], np.int32)
+    geometry = np.empty((tri_start[n], 4))
+    group_fill = group_ptr[:-1].copy()
+    tri_fill = tri_start[:-1].copy()
+    current = np.empty(n, np.int64)
+    last[:] = -1
+    for t in range(n_tri):
+        for side in range(2):
+            if side == 1 and tw[t] == tu[t]:
+                break
+            p = tu[t] if side == 0 else tw[t]
+            edge = length_u[t] if side == 0 else length_w[t]
+            if last[p] != tq[t]:
+                last[p] = tq[t]
+                g = group_fill[p]
+                group_fill[p] += 1
+                current[p] = g
+                target[g] = tq[t]
+                length[g] = edge
+                tri_ptr[g] = tri_fill[p]
+            else:
+                g = current[p]
+                length[g] = min(length[g], edge)  # equal up to rounding
+            if proper[t]:
+                j = tri_fill[p]
+                tri_fill[p] += 1
+                base = base_length[t]
                 other[j] = tw[t] if side == 0 else tu[t]
                 geometry[j, 0] = base
                 geometry[j, 1] = 0.5 / base
-                geometry[j, 2] = qx if side == 0 else base - qx
-                geometry[j, 3] = qy
-            else:
-                other[j] = -1
-                geometry[j, 0] = 0.0
-                geometry[j, 1] = 0.0
-                geometry[j, 2] = 0.0
-                geometry[j, 3] = 0.0
-    return (base_ptr, target, other, length, geometry), n_split
+                geometry[j, 2] = base_qx[t] if side == 0 else base - base_qx[t]
+                geometry[j, 3] = base_qy[t]
+    return (group_ptr, target, length, tri_ptr, other, geometry), n_split
 
 
 # --------------------------------------------------------------------------- the march
+@intrinsic
+def _prefetch(typingctx, array, index):
+    """Hint the CPU to load ``array[index]`` (1-D) into cache; no effect on the result.
+
+    LLVM's prefetch intrinsic (numba has no API for it): the march reads the update table of the
+    next vertex long before it needs it, so that a table that starts cold in cache streams in
+    while the current vertex is processed instead of stalling on each block.
+    """
+    sig = types.void(array, index)
+
+    def codegen(context, builder, signature, args):
+        view = context.make_array(signature.args[0])(context, builder, args[0])
+        pointer = cgutils.get_item_pointer(context, builder, signature.args[0], view, [args[1]])
+        byte_pointer = ir.IntType(8).as_pointer()
+        i32 = ir.IntType(32)
+        function = cgutils.get_or_insert_function(
+            builder.module, ir.FunctionType(ir.VoidType(), [byte_pointer, i32, i32, i32]), "llvm.prefetch.p0"
+        )
+        # read access, high temporal locality, data cache
+        builder.call(function, [builder.bitcast(pointer, byte_pointer), i32(0), i32(3), i32(1)])
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+@njit(cache=True, nogil=True)
+def _prefetch_block(ptr, target, length, tri_ptr, other, flat_geometry, p):
+    """Prefetch the table entries of vertex ``p`` (one call per 64-byte line of each array)."""
+    start = ptr[p]
+    end = ptr[p + 1]
+    for g in range(start, end, 16):
+        _prefetch(target, g)
+        _prefetch(tri_ptr, g)
+    for g in range(start, end, 8):
+        _prefetch(length, g)
+    first = tri_ptr[start]
+    last = tri_ptr[end]
+    for j in range(first, last, 16):
+        _prefetch(other, j)
+    for j in range(4 * first, 4 * last, 8):
+        _prefetch(flat_geometry, j)
+
+
 # A specialised copy of the heap of ``fmm._heap``: a 4-ary min-heap *without* decrease-key (a
 # vertex is pushed again when its value drops and stale entries are skipped when popped). It
 # needs no position array and halves the tree depth; on FAUST it makes the march ~15% faster.
-# Capacity: one push per entry scan plus the sources.
+# Capacity: one push per group scan plus the sources.
 
 
 @njit(cache=True, nogil=True)
@@ -524,7 +603,7 @@ def _two_point(t_p, t_o, geometry, t):
 
 
 def heap_capacity(table):
-    """Heap items a march can need: one push an entry scan, plus the (distinct) sources."""
+    """Heap items a march can need: one push a group scan, plus the (distinct) sources."""
     return table[1].shape[0] + table[0].shape[0] - 1
 
 
@@ -547,7 +626,8 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
     updates combine only bases of the same source: a point source fitted to distances from two
     different sources is meaningless (and undercuts the true distance near their bisector).
     """
-    ptr, target, other, length, geometry = table
+    ptr, target, length, tri_ptr, other, geometry = table
+    flat_geometry = geometry.reshape(-1)
     n = dist.shape[0]
     accepted = np.zeros(n, np.bool_)
     final = np.full(n, np.inf)  # accepted values, inf elsewhere: the bases of triangle updates
@@ -578,6 +658,8 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
         accepted[p] = True
         final[p] = t_p
         n_accepted += 1
+        if size > 0:
+            _prefetch_block(ptr, target, length, tri_ptr, other, flat_geometry, nodes[0])
         if use_limit:
             if t_p >= limit[p]:
                 continue  # accepted (a base for its neighbours) but not expanded
@@ -586,16 +668,16 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
             goals_left -= 1
             if goals_left == 0:
                 break
-        for j in range(ptr[p], ptr[p + 1]):
-            q = target[j]
+        for g in range(ptr[p], ptr[p + 1]):
+            q = target[g]
             if accepted[q]:
                 continue
             if weighted:
-                candidate = t_p + 0.5 * (cost[p] + cost[q]) * length[j]
+                candidate = t_p + 0.5 * (cost[p] + cost[q]) * length[g]
             else:
-                candidate = t_p + length[j]
-            o = other[j]
-            if o >= 0:
+                candidate = t_p + length[g]
+            for j in range(tri_ptr[g], tri_ptr[g + 1]):
+                o = other[j]
                 t_o = final[o]
                 if several and label[o] != label[p]:
                     t_o = np.inf
