@@ -4,6 +4,7 @@ The ground floor of eikonal-geometry: it imports no other package of the project
 """
 
 from ._checks import MeshWarning, as_faces, as_mesh, as_vertex_field, as_vertex_indices, as_vertices
+from .array_store import atomic_write, content_key, load_arrays, save_arrays
 from .cleaning import CleanReport, MeshDefects, clean_mesh, find_defects, zero_area_faces
 from .io import MeshFileError, read_mesh, write_mesh
 from .measures import (
@@ -45,12 +46,14 @@ __all__ = [
     "as_vertex_field",
     "as_vertex_indices",
     "as_vertices",
+    "atomic_write",
     "barycentric_vertex_areas",
     "boundary_edges",
     "capsule",
     "classical_mds",
     "clean_mesh",
     "connected_components",
+    "content_key",
     "corner_angles",
     "degenerate_faces",
     "duplicated_faces",
@@ -67,10 +70,12 @@ __all__ = [
     "icosphere",
     "is_manifold",
     "is_watertight",
+    "load_arrays",
     "misoriented_edges",
     "non_manifold_edges",
     "non_manifold_vertices",
     "read_mesh",
+    "save_arrays",
     "spherical_mds",
     "torus",
     "unreferenced_vertices",

@@ -5,7 +5,7 @@ import importlib
 
 import pytest
 
-MODULES = ["meshgeo.shapes", "meshgeo.mds"]
+MODULES = ["meshgeo.shapes", "meshgeo.mds", "meshgeo.array_store"]
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -1,0 +1,233 @@
+"""meshgeo.array_store: round trip, absent and damaged files, atomic writes, every error path."""
+
+import os
+import warnings
+
+import numpy as np
+import pytest
+
+from meshgeo import MeshWarning, atomic_write, content_key, load_arrays, save_arrays
+from meshgeo import array_store
+
+KEY = "k" * 64
+
+
+@pytest.fixture
+def arrays():
+    return {"distance": np.arange(12.0).reshape(3, 4), "labels": np.array([2, 0, 1], np.int64)}
+
+
+@pytest.fixture
+def stored(tmp_path, arrays):
+    path = save_arrays(tmp_path / "a.npz", KEY, **arrays)
+    return path
+
+
+def _rewrite(path, **changes):
+    """Rewrite the members of a stored file, bypassing the store (to simulate damage)."""
+    with np.load(path) as data:
+        members = {name: data[name] for name in data.files}
+    members.update(changes)
+    members = {name: value for name, value in members.items() if value is not None}
+    with open(path, "wb") as fh:
+        np.savez(fh, **members)
+
+
+def _quiet_load(*args, **kwargs):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        return load_arrays(*args, **kwargs)
+
+
+# ------------------------------------------------------------------ content_key
+def test_content_key_separates_dtype_shape_values_and_part_boundaries():
+    a = np.arange(6.0)
+    keys = {
+        content_key(a),
+        content_key(a.astype(np.float32)),
+        content_key(a.reshape(2, 3)),
+        content_key(a + 1),
+        content_key("ab", "c"),
+        content_key("a", "bc"),
+        content_key(1),
+        content_key(1.0),
+    }
+    assert len(keys) == 8
+    # non-contiguous views hash like their contiguous copies
+    b = np.arange(12.0).reshape(3, 4)[:, ::2]
+    assert content_key(b) == content_key(np.ascontiguousarray(b))
+    assert len(content_key()) == 64
+
+
+# ------------------------------------------------------------------ round trip
+def test_round_trip_returns_every_array_exactly(stored, arrays):
+    loaded = _quiet_load(stored, KEY, expect={"distance": ((3, None), np.float64), "labels": ((3,), None)})
+    assert sorted(loaded) == sorted(arrays)
+    for name, array in arrays.items():
+        assert loaded[name].dtype == array.dtype
+        np.testing.assert_array_equal(loaded[name], array)
+    assert [p.name for p in stored.parent.iterdir()] == ["a.npz"]  # no temporary file left
+
+
+def test_absent_file_is_none_without_a_warning(tmp_path):
+    assert _quiet_load(tmp_path / "missing.npz", KEY) is None
+
+
+def test_save_creates_the_directory_and_overwrites(tmp_path, arrays):
+    path = tmp_path / "deep" / "er" / "a.npz"
+    save_arrays(path, KEY, **arrays)
+    save_arrays(path, KEY, distance=np.zeros(2))
+    loaded = _quiet_load(path, KEY)
+    assert list(loaded) == ["distance"] and np.array_equal(loaded["distance"], np.zeros(2))
+
+
+# ------------------------------------------------------------------ damaged files
+@pytest.mark.parametrize(
+    "damage",
+    [
+        lambda path: path.write_bytes(path.read_bytes()[:100]),  # truncated
+        lambda path: path.write_bytes(b"not a numpy file"),  # garbled
+        lambda path: path.write_bytes(b""),  # empty
+    ],
+    ids=["truncated", "garbled", "empty"],
+)
+def test_unreadable_file_warns_naming_it_and_returns_none(stored, damage):
+    damage(stored)
+    with pytest.warns(MeshWarning, match=rf"{stored.name}: it cannot be read \(\w+"):
+        assert load_arrays(stored, KEY) is None
+
+
+def test_a_directory_in_place_of_the_file_is_unreadable(tmp_path):
+    (tmp_path / "a.npz").mkdir()
+    with pytest.warns(MeshWarning, match="a.npz: it cannot be read"):
+        assert load_arrays(tmp_path / "a.npz", KEY) is None
+
+
+def test_wrong_key_warns_and_returns_none(stored):
+    with pytest.warns(MeshWarning, match=rf"{stored.name}: its key does not match; recomputing"):
+        assert load_arrays(stored, "another key") is None
+
+
+def test_tampered_array_fails_the_checksum(stored, arrays):
+    tampered = arrays["distance"].copy()
+    tampered[1, 2] += 1.0
+    _rewrite(stored, distance=tampered)
+    with pytest.warns(MeshWarning, match=rf"{stored.name}: its checksum does not match its data"):
+        assert load_arrays(stored, KEY) is None
+
+
+@pytest.mark.parametrize(
+    "changes",
+    [
+        {"labels": None},  # an array removed
+        {"extra": np.zeros(1)},  # an array added
+        {"labels": np.array([2, 0, 1], np.int32)},  # same values, another dtype
+    ],
+    ids=["removed", "added", "dtype"],
+)
+def test_any_change_of_the_stored_arrays_fails_the_checksum(stored, changes):
+    _rewrite(stored, **changes)
+    with pytest.warns(MeshWarning, match="checksum does not match"):
+        assert load_arrays(stored, KEY) is None
+
+
+def test_flipped_byte_in_the_data_is_detected(stored, arrays):
+    raw = bytearray(stored.read_bytes())
+    start = raw.find(arrays["distance"].tobytes())  # uncompressed: the array bytes are verbatim
+    assert start > 0
+    raw[start + 37] ^= 0xFF
+    stored.write_bytes(bytes(raw))
+    with pytest.warns(MeshWarning, match=rf"{stored.name}: it (cannot be read|s checksum does not match)"):
+        assert load_arrays(stored, KEY) is None
+
+
+@pytest.mark.parametrize(
+    "changes",
+    [{"store_format": None}, {"store_format": np.array("other-store-7")}, {"store_format": np.zeros(2)}],
+    ids=["missing", "other", "not-text"],
+)
+def test_file_of_another_store_format_is_refused(stored, changes):
+    _rewrite(stored, **changes)
+    with pytest.warns(MeshWarning, match=r"it was not written by meshgeo\.array_store-1"):
+        assert load_arrays(stored, KEY) is None
+
+
+def test_non_text_key_is_a_key_mismatch(stored):
+    _rewrite(stored, key=np.frombuffer(KEY.encode(), np.uint8))
+    with pytest.warns(MeshWarning, match="its key does not match"):
+        assert load_arrays(stored, KEY) is None
+
+
+@pytest.mark.parametrize(
+    "expect, match",
+    [
+        ({"distance": ((4, 3), np.float64)}, r"holds a float64 array of shape \(3, 4\) as 'distance', "
+                                             r"not float64 of shape \(4, 3\)"),
+        ({"distance": ((3,), None)}, r"shape \(3, 4\) as 'distance', not any dtype of shape \(3,\)"),
+        ({"labels": ((3,), np.float64)}, r"holds a int64 array of shape \(3,\) as 'labels', not float64"),
+        ({"missing": ((3,), None)}, r"it holds no array 'missing'"),
+    ],
+)
+def test_unexpected_shape_dtype_or_name_warns(stored, expect, match):
+    with pytest.warns(MeshWarning, match=match):
+        assert load_arrays(stored, KEY, expect=expect) is None
+
+
+# ------------------------------------------------------------------ atomic writes
+def test_failed_replace_leaves_neither_target_nor_temporary(tmp_path, arrays, monkeypatch):
+    def broken(*args, **kwargs):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(os, "replace", broken)
+    with pytest.raises(OSError, match="disk full"):
+        save_arrays(tmp_path / "a.npz", KEY, **arrays)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_failed_serialisation_keeps_the_old_file(stored, arrays, monkeypatch):
+    before = stored.read_bytes()
+
+    def broken(*args, **kwargs):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(array_store.np, "savez", broken)
+    with pytest.raises(OSError, match="disk full"):
+        save_arrays(stored, KEY, distance=np.ones(3))
+    assert stored.read_bytes() == before
+    assert [p.name for p in stored.parent.iterdir()] == ["a.npz"]
+
+
+def test_atomic_write_of_a_plain_file(tmp_path):
+    path = atomic_write(tmp_path / "sub" / "note.txt", lambda tmp: tmp.write_text("hello"))
+    assert path.read_text() == "hello"
+    assert [p.name for p in path.parent.iterdir()] == ["note.txt"]
+
+
+def test_atomic_write_interrupted_midway_leaves_the_old_content(tmp_path):
+    path = atomic_write(tmp_path / "note.txt", lambda tmp: tmp.write_text("old"))
+
+    def half_then_fail(tmp):
+        tmp.write_text("half")
+        raise KeyboardInterrupt  # BaseException too: the temporary file must still go
+
+    with pytest.raises(KeyboardInterrupt):
+        atomic_write(path, half_then_fail)
+    assert path.read_text() == "old"
+    assert [p.name for p in tmp_path.iterdir()] == ["note.txt"]
+
+
+# ------------------------------------------------------------------ bad arguments
+@pytest.mark.parametrize(
+    "key, arrays, error, match",
+    [
+        (3, {"a": np.zeros(1)}, TypeError, "`key` must be a str; got int"),
+        (KEY, {}, ValueError, "needs at least one array; got none"),
+        (KEY, {"checksum": np.zeros(1)}, ValueError, r"array names \['checksum'\] are reserved"),
+        (KEY, {"key": np.zeros(1), "store_format": 1}, ValueError, r"\['key', 'store_format'\] are reserved"),
+        (KEY, {"a": np.array([None, 1])}, TypeError, "array 'a' has dtype object"),
+    ],
+)
+def test_save_rejects_bad_arguments_and_writes_nothing(tmp_path, key, arrays, error, match):
+    with pytest.raises(error, match=match):
+        save_arrays(tmp_path / "a.npz", key, **arrays)
+    assert list(tmp_path.iterdir()) == []
