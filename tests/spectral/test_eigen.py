@@ -307,7 +307,7 @@ def test_cache_hit_corruption_and_atomic_write(bumpy, tmp_path):
         redo, _, info = laplacian_spectrum(v, f, 8, cache_dir=tmp_path, return_info=True)
     assert not info["cached"] and np.array_equal(redo, first)
     files[0].write_bytes(b"not a zip file")
-    with pytest.warns(MeshWarning, match="unreadable"):
+    with pytest.warns(MeshWarning, match=r"spectrum-\w+\.npz: it cannot be read"):
         laplacian_spectrum(v, f, 8, cache_dir=tmp_path)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
