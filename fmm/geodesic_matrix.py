@@ -1,10 +1,7 @@
 """All-pairs (or many-source) geodesic distance matrices on triangle meshes, in parallel, cached."""
 
-import hashlib
 import numbers
 import os
-import tempfile
-import warnings
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 
@@ -12,7 +9,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 from tqdm.auto import tqdm
 
-from meshgeo import MeshWarning, as_mesh, as_vertex_indices
+from meshgeo import as_mesh, as_vertex_indices, content_key, load_arrays, save_arrays
 
 from ._mesh_kernels import march_rows, symmetrize_in_place
 from .mesh import MeshMarcher
@@ -36,56 +33,7 @@ def _n_jobs(n_jobs):
 
 
 def _cache_key(v, f, sources, symmetric):
-    digest = hashlib.blake2b(digest_size=20)
-    for part in (ALGORITHM_VERSION.encode(), str(v.shape).encode(), v.tobytes(), str(f.shape).encode(),
-                 f.tobytes(), b"all" if sources is None else sources.tobytes(), bytes([symmetric])):
-        digest.update(hashlib.blake2b(part, digest_size=20).digest())
-    return digest.hexdigest()
-
-
-def _checksum(array):
-    return np.frombuffer(hashlib.blake2b(array.tobytes(), digest_size=32).digest(), np.uint8)
-
-
-def _load_cached(path, key, shape):
-    """The cached matrix, or None when absent; a damaged file is reported and ignored."""
-    if not path.exists():
-        return None
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            distance = data["distance"]
-            stored_key = bytes(data["key"]).decode()
-            checksum = data["checksum"]
-        problem = None
-        if stored_key != key:
-            problem = "its key does not match"
-        elif distance.shape != shape or distance.dtype != np.float64:
-            problem = f"it holds a {distance.dtype} array of shape {distance.shape}, not {shape}"
-        elif not np.array_equal(checksum, _checksum(distance)):
-            problem = "its checksum does not match its data"
-    except Exception as exc:  # a truncated or garbled file raises anything from zipfile or numpy
-        problem = f"it cannot be read ({type(exc).__name__}: {exc})"
-    if problem is None:
-        return distance
-    warnings.warn(f"ignoring the damaged cache file {path}: {problem}; recomputing", MeshWarning,
-                  stacklevel=3)
-    return None
-
-
-def _save_cached(path, key, distance):
-    """Write atomically: a temporary file in the same directory, then ``os.replace``."""
-    handle, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    try:
-        with os.fdopen(handle, "wb") as fh:
-            np.savez(fh, distance=distance, key=np.frombuffer(key.encode(), np.uint8),
-                     checksum=_checksum(distance))
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
+    return content_key(ALGORITHM_VERSION, v, f, "all" if sources is None else sources, symmetric)
 
 
 def geodesic_matrix(vertices, faces, sources=None, *, symmetric=True, n_jobs=None, progress=False,
@@ -147,9 +95,9 @@ def geodesic_matrix(vertices, faces, sources=None, *, symmetric=True, n_jobs=Non
         directory.mkdir(parents=True, exist_ok=True)
         key = _cache_key(v, f, source_array if given else None, symmetric)
         path = directory / f"{_CACHE_PREFIX}{key}.npz"
-        cached = _load_cached(path, key, (len(source_array), n))
+        cached = load_arrays(path, key, expect={"distance": ((len(source_array), n), np.float64)})
         if cached is not None:
-            return cached
+            return cached["distance"]
 
     marcher = MeshMarcher(v, f)
     distance = np.full((len(source_array), n), np.inf)
@@ -161,7 +109,7 @@ def geodesic_matrix(vertices, faces, sources=None, *, symmetric=True, n_jobs=Non
         else:
             symmetrize_in_place(distance)
     if path is not None:
-        _save_cached(path, key, distance)
+        save_arrays(path, key, distance=distance)
     return distance
 
 

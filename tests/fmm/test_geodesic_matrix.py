@@ -112,15 +112,17 @@ def test_damaged_cache_is_reported_and_recomputed(sphere, tmp_path, damage, reas
         if damage == "flip":
             stored["distance"][3, 7] += 1.0
         elif damage == "shape":
-            stored["distance"] = stored["distance"][:5]
-            from fmm.geodesic_matrix import _checksum
+            # A well-formed file under the right key, with the wrong shape: written by the store.
+            from meshgeo import save_arrays
 
-            stored["checksum"] = _checksum(stored["distance"])
+            save_arrays(path, path.stem[len(_CACHE_PREFIX):], distance=stored["distance"][:5])
+            stored = None
         else:
             stored["key"] = np.frombuffer(b"0" * 40, np.uint8)
-        with open(path, "wb") as fh:
-            np.savez(fh, **stored)
-    with pytest.warns(MeshWarning, match=reason):
+        if stored is not None:
+            with open(path, "wb") as fh:
+                np.savez(fh, **stored)
+    with pytest.warns(MeshWarning, match=rf"{path.name}: .*{reason}"):
         again = geodesic_matrix(v, f, cache_dir=tmp_path)
     np.testing.assert_array_equal(again, D)
     # The recomputed matrix replaced the damaged file.
