@@ -25,7 +25,6 @@ PLY and OBJ go through meshio's format readers (``meshio.ply``, ``meshio.obj``),
 
 import io as _io
 import os
-import tempfile
 import warnings
 from pathlib import Path
 
@@ -38,6 +37,7 @@ from meshio.obj._obj import read_buffer as _obj_read_buffer
 from meshio.ply._ply import read_buffer as _ply_read_buffer
 
 from ._checks import MeshWarning
+from .array_store import atomic_write
 
 _FORMATS = {".ply": "ply", ".off": "off", ".obj": "obj"}
 _OFF_KEYWORDS = {"OFF", "COFF", "NOFF", "CNOFF", "NCOFF", "STOFF", "STCOFF", "STNOFF"}
@@ -345,21 +345,12 @@ def write_mesh(path, v, f, vertex_data=None, *, binary=True):
     # 32-bit indices: what the formats store (meshio would print a warning and cast itself).
     mesh = meshio.Mesh(v, [("triangle", f.astype(np.int32))], point_data=point_data)
 
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(handle)
-    try:
+    def write(tmp):
         if fmt == "ply":
-            meshio.ply.write(tmp, mesh, binary=binary)
+            meshio.ply.write(str(tmp), mesh, binary=binary)
         elif fmt == "off":
-            meshio.off.write(tmp, mesh)
+            meshio.off.write(str(tmp), mesh)
         else:
-            meshio.obj.write(tmp, mesh)
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+            meshio.obj.write(str(tmp), mesh)
+
+    return atomic_write(path, write)
