@@ -489,9 +489,11 @@ def _build_update_table(v, faces, wide_below):
 def _prefetch(typingctx, array, index):
     """Hint the CPU to load ``array[index]`` (1-D) into cache; no effect on the result.
 
-    LLVM's prefetch intrinsic (numba has no API for it): the march reads the update table of the
-    next vertex long before it needs it, so that a table that starts cold in cache streams in
-    while the current vertex is processed instead of stalling on each block.
+    LLVM's prefetch intrinsic (numba has no API for it). The march asks for a vertex's block of
+    the update table when the front first reaches it, long before it is accepted: a table that
+    starts cold in cache (another program ran in between) then streams in while other vertices
+    are processed instead of stalling at each block; the front's blocks (a few hundred) fit in
+    L2. Measured on FAUST after a tvb-gdist call: 3.0 -> 2.8 ms a march.
     """
     sig = types.void(array, index)
 
@@ -563,12 +565,26 @@ def _pop(keys, nodes, size):
         child = 4 * slot + 1
         if child >= size:
             break
-        best = child
-        best_key = keys[child]
-        for c in range(child + 1, min(child + 4, size)):
-            if keys[c] < best_key:
-                best_key = keys[c]
-                best = c
+        if child + 3 < size:
+            # All four children: a branch-free tournament (selects, no mispredictions), ties to
+            # the first child as in the scan below.
+            k0 = keys[child]
+            k1 = keys[child + 1]
+            k2 = keys[child + 2]
+            k3 = keys[child + 3]
+            low = child + 1 if k1 < k0 else child
+            low_key = min(k0, k1)
+            high = child + 3 if k3 < k2 else child + 2
+            high_key = min(k2, k3)
+            best = high if high_key < low_key else low
+            best_key = min(low_key, high_key)
+        else:
+            best = child
+            best_key = keys[child]
+            for c in range(child + 1, size):
+                if keys[c] < best_key:
+                    best_key = keys[c]
+                    best = c
         if best_key >= last_key:
             break
         keys[slot] = best_key
@@ -658,8 +674,6 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
         accepted[p] = True
         final[p] = t_p
         n_accepted += 1
-        if size > 0:
-            _prefetch_block(ptr, target, length, tri_ptr, other, flat_geometry, nodes[0])
         if use_limit:
             if t_p >= limit[p]:
                 continue  # accepted (a base for its neighbours) but not expanded
@@ -688,6 +702,8 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
                     through = _two_point(t_p, t_o, geometry, j)
                 candidate = min(candidate, through)
             if candidate < dist[q]:
+                if dist[q] == np.inf:  # reached for the first time: its block is needed soon
+                    _prefetch_block(ptr, target, length, tri_ptr, other, flat_geometry, q)
                 dist[q] = candidate
                 if several:
                     label[q] = label[p]
