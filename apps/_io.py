@@ -4,6 +4,8 @@ import json
 import os
 from pathlib import Path
 
+from meshgeo import atomic_write, load_arrays, save_arrays
+
 
 def _temporary(path):
     path = Path(path)
@@ -16,21 +18,18 @@ def save_figure(fig, path, **savefig_kwargs):
     import matplotlib.pyplot as plt
 
     path = Path(path)
-    tmp = _temporary(path)
     savefig_kwargs.setdefault("dpi", 110)
     savefig_kwargs.setdefault("bbox_inches", "tight")
-    fig.savefig(tmp, format=path.suffix.lstrip(".") or "png", **savefig_kwargs)
-    plt.close(fig)
-    os.replace(tmp, path)
-    return path
+    try:
+        return atomic_write(path, lambda tmp: fig.savefig(tmp, format=path.suffix.lstrip(".") or "png",
+                                                          **savefig_kwargs))
+    finally:
+        plt.close(fig)
 
 
 def write_text(path, text):
     """Write ``text`` to ``path`` atomically."""
-    tmp = _temporary(path)
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
-    return Path(path)
+    return atomic_write(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
 
 
 def write_json(path, payload):
@@ -39,7 +38,10 @@ def write_json(path, payload):
 
 
 def atomic_path(path):
-    """A temporary sibling of ``path`` to write into; ``os.replace`` it onto ``path`` when done."""
+    """A temporary sibling of ``path`` to write into; ``os.replace`` it onto ``path`` when done.
+
+    Prefer :func:`meshgeo.atomic_write`, which also fsyncs and removes the temporary on failure.
+    """
     return _temporary(path)
 
 
@@ -113,22 +115,17 @@ def cached_arrays(cache_dir, name, key, compute):
     """Arrays from ``cache_dir/name-key.npz`` if present, else ``compute()`` saved there atomically.
 
     ``compute`` returns a dict of ndarrays (or values ``np.asarray`` accepts). With ``cache_dir=None``
-    nothing is read or written. A corrupt cache file is recomputed and replaced.
+    nothing is read or written. The file is a :mod:`meshgeo.array_store` file (atomic, keyed,
+    checksummed): a damaged one is reported with a ``MeshWarning`` naming it, then recomputed and
+    replaced.
     """
     import numpy as np
 
     if cache_dir is None:
         return {k: np.asarray(v) for k, v in compute().items()}
     path = Path(cache_dir) / f"{name}-{key}.npz"
-    if path.exists():
-        try:
-            with np.load(path, allow_pickle=False) as data:
-                return {k: data[k] for k in data.files}
-        except (OSError, ValueError):
-            pass
-    arrays = {k: np.asarray(v) for k, v in compute().items()}
-    tmp = _temporary(path)
-    with open(tmp, "wb") as fh:
-        np.savez(fh, **arrays)
-    os.replace(tmp, path)
+    arrays = load_arrays(path, f"{name}-{key}")
+    if arrays is None:
+        arrays = {k: np.asarray(v) for k, v in compute().items()}
+        save_arrays(path, f"{name}-{key}", **arrays)
     return arrays

@@ -5,10 +5,11 @@ hash the vertex and face arrays and every parameter, so an entry is reused exact
 mesh is asked for the same thing, whatever its file name.
 """
 
-import hashlib
 from pathlib import Path
 
 import numpy as np
+
+from meshgeo import MeshWarning, atomic_write, content_key
 
 
 #: Bump when the meaning of a cached array changes.
@@ -17,10 +18,7 @@ CACHE_VERSION = 1
 
 def mesh_digest(v, f):
     """SHA-256 (hex, 24 characters) of the float64 vertices and int64 faces of a mesh."""
-    h = hashlib.sha256()
-    h.update(np.ascontiguousarray(v, dtype=np.float64).tobytes())
-    h.update(np.ascontiguousarray(f, dtype=np.int64).tobytes())
-    return h.hexdigest()[:24]
+    return content_key(np.asarray(v, dtype=np.float64), np.asarray(f, dtype=np.int64))[:24]
 
 
 def geodesic_matrix(v, f, cache_dir=None, *, jobs=None, progress=False):
@@ -78,10 +76,10 @@ def cached_figures(cache_dir, part_dir, key, render):
     copies them instead of drawing again (3-D mesh rendering dominates a cached run otherwise).
     """
     import json
-    import os
     import shutil
+    import warnings
 
-    from apps._io import atomic_path, write_json
+    from apps._io import write_json
 
     if cache_dir is None:
         return render()
@@ -92,17 +90,13 @@ def cached_figures(cache_dir, part_dir, key, render):
         try:
             entries = json.loads(index.read_text(encoding="utf-8"))
             for name, _ in entries:
-                tmp = atomic_path(part_dir / name)
-                shutil.copyfile(store / name, tmp)
-                os.replace(tmp, part_dir / name)
+                atomic_write(part_dir / name, lambda tmp, name=name: shutil.copyfile(store / name, tmp))
             return [tuple(e) for e in entries]
-        except (OSError, ValueError):
-            pass  # incomplete or corrupt: render again
+        except (OSError, ValueError, TypeError) as exc:  # incomplete or corrupt: render again
+            warnings.warn(f"ignoring the damaged figure cache {store}: it cannot be used "
+                          f"({type(exc).__name__}: {exc}); rendering again", MeshWarning, stacklevel=2)
     entries = render()
-    store.mkdir(parents=True, exist_ok=True)
     for name, _ in entries:
-        tmp = atomic_path(store / name)
-        shutil.copyfile(part_dir / name, tmp)
-        os.replace(tmp, store / name)
+        atomic_write(store / name, lambda tmp, name=name: shutil.copyfile(part_dir / name, tmp))
     write_json(index, [list(e) for e in entries])
     return entries
