@@ -119,6 +119,10 @@ def run(quick=False):
     }
 
     per_source = {name: float(np.median(t)) for name, t in times.items()}
+    # Ours back to back (the round-robin above starts each of our marches with a cache that the
+    # references have filled with their own data: the table is fetched from memory each time).
+    repeated = {name: [_timed_cpu(methods[name][1], built[name], s)[:2] for s in sources]
+                for name in ("ours wide", "ours compact")}
     rows = None if not quick else np.arange(0, n, 10)
     fraction = 1.0 if rows is None else len(rows) / n
     start_cpu = time.process_time()
@@ -155,6 +159,9 @@ def run(quick=False):
             "mean_relative_error": float(np.mean(errors[name])) if errors[name] else None,
             "timed_sources": len(times[name]),
         }
+        if name in repeated:
+            results["methods"][name]["back_to_back_s"] = float(np.median([w for w, _ in repeated[name]]))
+            results["methods"][name]["back_to_back_cpu_s"] = float(np.median([c for _, c in repeated[name]]))
     _print(results)
     return results
 
@@ -174,6 +181,10 @@ def _print(results):
             f"{'' if error is None else f'{100 * error:.3f}%':>14}"
         )
     print("per source: median wall (min wall, median CPU of the thread) over the timed sources;")
+    for name, row in results["methods"].items():
+        if "back_to_back_s" in row:
+            print(f"  {name} back to back (no other solver in between): {row['back_to_back_s'] * 1e3:.2f} ms"
+                  f" (CPU {row['back_to_back_cpu_s'] * 1e3:.2f} ms)")
     print("ours/them: ratio of the wall medians;")
     print("* per source x n + precompute (extrapolated)")
     print(f"one-off geodesic_distance (precompute included): {results['one_off_geodesic_distance_s'] * 1e3:.2f} ms"
