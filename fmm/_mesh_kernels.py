@@ -530,31 +530,40 @@ def _prefetch_block(ptr, target, length, tri_ptr, other, flat_geometry, p):
         _prefetch(flat_geometry, j)
 
 
-# A specialised copy of the heap of ``fmm._heap``: a 4-ary min-heap *without* decrease-key (a
-# vertex is pushed again when its value drops and stale entries are skipped when popped). It
-# needs no position array and halves the tree depth; on FAUST it makes the march ~15% faster.
-# Capacity: one push per group scan plus the sources.
+# A specialised copy of the heap of ``fmm._heap``: a 4-ary indexed min-heap (``pos[node]`` its
+# slot, -1 when not in the heap; a push inserts or decreases the key). Four children halve the
+# tree depth of the binary heap, and the pop picks the least child by a branch-free tournament.
+# Decrease-key instead of pushing copies: on FAUST (wide) the lazy variant popped 17k items,
+# 10k of them stale, for 6890 vertices; this one pops each vertex once, 2.21 -> 1.87 ms a march
+# (A/B in one process). Capacity: the number of vertices.
 
 
 @njit(cache=True, nogil=True)
-def _push(keys, nodes, size, node, key):
-    slot = size
+def _push(keys, nodes, pos, size, node, key):
+    slot = pos[node]
+    if slot < 0:
+        slot = size
+        size += 1
     while slot > 0:
         parent = (slot - 1) >> 2
         if keys[parent] <= key:
             break
         keys[slot] = keys[parent]
-        nodes[slot] = nodes[parent]
+        moved = nodes[parent]
+        nodes[slot] = moved
+        pos[moved] = slot
         slot = parent
     keys[slot] = key
     nodes[slot] = node
-    return size + 1
+    pos[node] = slot
+    return size
 
 
 @njit(cache=True, nogil=True)
-def _pop(keys, nodes, size):
+def _pop(keys, nodes, pos, size):
     node = nodes[0]
     key = keys[0]
+    pos[node] = -1
     size -= 1
     if size == 0:
         return node, key, size
@@ -566,8 +575,6 @@ def _pop(keys, nodes, size):
         if child >= size:
             break
         if child + 3 < size:
-            # All four children: a branch-free tournament (selects, no mispredictions), ties to
-            # the first child as in the scan below.
             k0 = keys[child]
             k1 = keys[child + 1]
             k2 = keys[child + 2]
@@ -588,12 +595,14 @@ def _pop(keys, nodes, size):
         if best_key >= last_key:
             break
         keys[slot] = best_key
-        nodes[slot] = nodes[best]
+        moved = nodes[best]
+        nodes[slot] = moved
+        pos[moved] = slot
         slot = best
     keys[slot] = last_key
     nodes[slot] = last_node
+    pos[last_node] = slot
     return node, key, size
-
 
 @njit(cache=True, nogil=True)
 def _two_point(t_p, t_o, geometry, t):
@@ -619,8 +628,8 @@ def _two_point(t_p, t_o, geometry, t):
 
 
 def heap_capacity(table):
-    """Heap items a march can need: one push a group scan, plus the (distinct) sources."""
-    return table[1].shape[0] + table[0].shape[0] - 1
+    """Heap items a march can need: each vertex at most once."""
+    return table[0].shape[0] - 1
 
 
 @njit(cache=True, nogil=True)
@@ -651,13 +660,14 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
     several = sources.shape[0] > 1
     label = np.empty(n if several else 0, np.int64)
     size = 0
+    pos = np.full(n, -1, np.int32)
     for i in range(sources.shape[0]):
         s = sources[i]
         if dist[s] > 0.0:
             dist[s] = 0.0
             if several:
                 label[s] = i
-            size = _push(keys, nodes, size, s, 0.0)
+            size = _push(keys, nodes, pos, size, s, 0.0)
     goal = np.zeros(n if stop_at.shape[0] > 0 else 0, np.bool_)
     goals_left = 0
     for s in stop_at:
@@ -666,9 +676,9 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
             goals_left += 1
     n_accepted = 0
     while size > 0:
-        p, t_p, size = _pop(keys, nodes, size)
+        p, t_p, size = _pop(keys, nodes, pos, size)
         if accepted[p] or t_p > dist[p]:
-            continue  # a stale copy
+            continue  # cannot happen with decrease-key; kept as a guard
         if t_p > max_distance:
             break
         accepted[p] = True
@@ -707,7 +717,7 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
                 dist[q] = candidate
                 if several:
                     label[q] = label[p]
-                size = _push(keys, nodes, size, q, candidate)
+                size = _push(keys, nodes, pos, size, q, candidate)
     for i in range(n):
         if not accepted[i]:
             dist[i] = np.inf
@@ -722,7 +732,7 @@ def march_rows(table, rank, cost, weighted, sources, out):
     """
     n = out.shape[1]
     dist = np.empty(n)
-    keys = np.empty(table[1].shape[0] + n)
+    keys = np.empty(table[0].shape[0] - 1)  # heap_capacity(table)
     nodes = np.empty(keys.shape[0], np.int64)
     one = np.empty(1, np.int64)
     none = np.empty(0, np.int64)
@@ -747,7 +757,7 @@ def farthest_points(table, rank, cost, weighted, first, n_points, eligible):
     n = eligible.shape[0]
     limit = np.full(n, np.inf)
     dist = np.empty(n)
-    keys = np.empty(table[1].shape[0] + n)
+    keys = np.empty(table[0].shape[0] - 1)  # heap_capacity(table)
     nodes = np.empty(keys.shape[0], np.int64)
     points = np.empty(n_points, np.int64)
     radius = np.empty(n_points)
