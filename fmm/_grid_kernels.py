@@ -12,7 +12,7 @@ neighbours ``x -+ 2 * offset`` are read before the upwind side is known (indepen
 instead of a load that waits on a comparison: measured 1.3x faster at order 2); the two-cell
 border keeps them inside the array.
 
-Heap. An indexed 4-ary min-heap with decrease-key, specialised from ``fmm._heap`` (binary): keys
+Heap. An indexed 4-ary min-heap with decrease-key, specialised for this kernel: keys
 beside nodes in two small arrays that stay in cache (the front is short), the slot of a queued
 cell in its record's state rather than in a separate ``position`` array, and four children per node,
 which halves the depth of the sift-down that dominates the march (measured 1.6x faster than the

@@ -530,7 +530,7 @@ def _prefetch_block(ptr, target, length, tri_ptr, other, flat_geometry, p):
         _prefetch(flat_geometry, j)
 
 
-# A specialised copy of the heap of ``fmm._heap``: a 4-ary indexed min-heap (``pos[node]`` its
+# A heap specialised for this kernel: a 4-ary indexed min-heap (``pos[node]`` its
 # slot, -1 when not in the heap; a push inserts or decreases the key). Four children halve the
 # tree depth of the binary heap, and the pop picks the least child by a branch-free tournament.
 # Decrease-key instead of pushing copies: on FAUST (wide) the lazy variant popped 17k items,
