@@ -81,6 +81,8 @@ class _Problem:
         self.pencil = ShiftedPencil(self.work_stiffness, work_mass)
         self.factorizations = 0
         self.splits = 0
+        self.kept = {}  # shift -> factorization kept from an inertia count for a later solve
+        self.map = map  # how independent factorizations run; slice_spectrum may use a pool
 
     def to_original(self, vectors):
         """Work-space vectors ``y`` as eigenvectors ``φ`` of the original pencil."""
@@ -98,10 +100,22 @@ class _Problem:
             shift = shift + scale * 1e-9 * 10.0**attempt
         raise SlicingError(f"L − σM stays singular near σ = {shift:g}")
 
-    def count_below(self, bound):
-        """``(bound, ν)``: the exact number of eigenvalues below ``bound`` (possibly nudged)."""
+    def count_below(self, bound, *, keep=False):
+        """``(bound, ν)``: the exact number of eigenvalues below ``bound`` (possibly nudged).
+
+        ``keep=True`` keeps the factorization for :meth:`factor_kept` (the bottom slice solves
+        at its lower bound, which the plan has already factored for its count).
+        """
         factor = self.factor(bound)
+        if keep:
+            self.kept[factor.shift] = factor
         return factor.shift, factor.negative
+
+    def factor_kept(self, shift):
+        """The factorization at ``shift``: the one kept by :meth:`count_below` if any (then
+        released), otherwise a new one."""
+        factor = self.kept.pop(shift, None)
+        return factor if factor is not None else self.factor(shift)
 
     # ------------------------------------------------------------------ residuals
     def residuals(self, evals, evecs):
@@ -182,7 +196,8 @@ class _Problem:
                 shift = lower
             else:  # the middle, then ±5 %, ±10 %, … of the half-width
                 shift = lower + half * (1.0 + (-1) ** attempt * 0.05 * ((attempt + 1) // 2))
-            out = self._lanczos(self.factor(shift), lower, upper, count, index, one_sided)
+            factor = self.factor_kept(shift) if one_sided else self.factor(shift)
+            out = self._lanczos(factor, lower, upper, count, index, one_sided)
             if out is not TOO_CLOSE:
                 return out
         return None
@@ -261,14 +276,14 @@ class _Problem:
         """Converged ``(evals, evecs)`` of the slice, or the number of pairs still missing."""
         shift = factor.shift
         b = alphas[0].shape[0]
-        m = len(alphas)
         tri = self._projection(alphas, betas)
-        band = np.zeros((b + 1, m * b))  # LAPACK lower band storage: band[d, i] = tri[i + d, i]
-        for d in range(b + 1):
-            band[d, : m * b - d] = np.diagonal(tri, -d)
         # every λ of [lower, upper] has μ = 1/(λ − σ)^p above this (p = 2 folded, 1 one-sided)
         threshold = 1.0 / max(shift - lower, upper - shift) ** power
-        mu, s = sl.eig_banded(band, lower=True, select="v", select_range=(0.8 * threshold, np.inf))
+        # dense divide and conquer on the (m b)² projection: measured 2.5–3× faster than the
+        # banded selective solver (dsbevx) at the sizes met here (m b = 170–400, b = 8)
+        mu, s = np.linalg.eigh(tri)
+        top = mu >= 0.8 * threshold
+        mu, s = mu[top], s[:, top]
         ritz_residual = np.linalg.norm(betas[-1] @ s[-b:], axis=0)
         wanted = mu >= threshold
         converged = ritz_residual <= self.tol * np.abs(mu)
@@ -296,7 +311,11 @@ class _Problem:
 
 
 def _plan(problem, k, estimate, n_slices):
-    """Boundaries ``b_0 < … < b_S`` and counts ``ν(b_j)``: ``ν(b_0) = 0``, ``ν(b_S) ≥ k``."""
+    """Boundaries ``b_0 < … < b_S`` and counts ``ν(b_j)``: ``ν(b_0) = 0``, ``ν(b_S) ≥ k``.
+
+    The independent inertia counts at the inner boundaries go through ``problem.map`` (a thread
+    pool's map factors them in parallel).
+    """
     # bracket λ_k: ν(low) < k ≤ ν(upper), then aim ν(upper) at ~1.5% above k by interpolation
     low, low_count = 0.0, 0
     upper = estimate
@@ -320,9 +339,10 @@ def _plan(problem, k, estimate, n_slices):
             low, low_count = trial, trial_count
     lower = -1e-4 * upper
     for _ in range(10):
-        lower, below = problem.count_below(lower)
+        lower, below = problem.count_below(lower, keep=True)
         if below == 0:
             break
+        problem.kept.clear()
         lower *= 10.0
     else:
         raise SlicingError("L − σM keeps negative eigenvalues below σ < 0: L is not semi-definite")
@@ -332,8 +352,8 @@ def _plan(problem, k, estimate, n_slices):
     # slice (one-sided, slower to converge) gets half a width
     widths = np.r_[0.5, np.ones(n_slices - 1)] if n_slices > 1 else np.ones(1)
     edges = np.cumsum(widths) / widths.sum()
-    for j in range(1, n_slices):
-        bound, nu = problem.count_below(lower + (upper - lower) * edges[j - 1])
+    inner = [lower + (upper - lower) * edges[j - 1] for j in range(1, n_slices)]
+    for bound, nu in problem.map(problem.count_below, inner):
         bounds.append(bound)
         counts.append(nu)
     bounds.append(upper)
@@ -356,24 +376,22 @@ def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, worke
         slices = max(1, int(round(k / 60)))
         if slices > 1 and workers > 1:
             slices = -(-slices // workers) * workers  # whole rounds of the worker pool
-    bounds, counts = _plan(problem, k, estimate, slices)
-    tasks = [
-        (bounds[j], bounds[j + 1], counts[j + 1] - counts[j], j) for j in range(len(bounds) - 1)
-    ]
     results = {}
 
     def run(task):
         return task, _solve_recursive(problem, *task)
 
     # thin (n, b) products are memory bound: one BLAS thread per worker is fastest
-    with threadpool_limits(limits=1):
-        if workers > 1 and len(tasks) > 1:
-            with ThreadPoolExecutor(workers) as pool:
-                for task, out in pool.map(run, tasks):
-                    results[task[3]] = out
-        else:
-            for task in tasks:
-                results[task[3]] = run(task)[1]
+    with threadpool_limits(limits=1), ThreadPoolExecutor(max(workers, 1)) as pool:
+        if workers > 1 and slices > 1:
+            problem.map = pool.map
+        bounds, counts = _plan(problem, k, estimate, slices)
+        tasks = [
+            (bounds[j], bounds[j + 1], counts[j + 1] - counts[j], j)
+            for j in range(len(bounds) - 1)
+        ]
+        for task, out in problem.map(run, tasks):
+            results[task[3]] = out
     evals = np.concatenate([results[j][0] for j in range(len(tasks))])
     if len(evals) != counts[-1]:
         raise SlicingError(
