@@ -171,12 +171,10 @@ def _upwind_axis(D, x, offset):
     """
     back = _time(D, x - offset)
     front = _time(D, x + offset)
-    back2 = _time(D, x - 2 * offset)
-    front2 = _time(D, x + 2 * offset)
     use_back = back <= front
     t1 = back if use_back else front
-    t2 = back2 if use_back else front2
     step = -offset if use_back else offset
+    t2 = _time(D, x + 2 * step)  # only the upwind side's second neighbour is read
     second = t2 < t1  # strict, as eikonalfm: t1 = t2 (e.g. both sources) is no slope to extend
     beta = (4.0 * t1 - t2) * ONE_THIRD if second else t1
     return t1, beta, second, step
