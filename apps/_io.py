@@ -129,3 +129,18 @@ def cached_arrays(cache_dir, name, key, compute):
         arrays = {k: np.asarray(v) for k, v in compute().items()}
         save_arrays(path, f"{name}-{key}", **arrays)
     return arrays
+
+
+def part_result(part, title, figures, numbers, answers, data_source):
+    """The dict every part's ``run`` returns (the contract of :mod:`apps.report`).
+
+    ``figures`` are ``(file, caption)`` pairs with ``file`` relative to ``out_dir / part``.
+    """
+    return {
+        "part": part,
+        "title": title,
+        "figures": [{"file": str(Path(part) / file), "caption": caption} for file, caption in figures],
+        "numbers": numbers,
+        "answers": answers,
+        "data_source": data_source,
+    }

@@ -19,6 +19,7 @@ import numpy as np
 
 import meshgeo
 from apps import _mesh_cache
+from apps._io import part_result
 from apps.datasets import man_pair
 
 PART = "mds"
@@ -180,14 +181,8 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, fau
         a["original_principal_spreads"], b["original_principal_spreads"])
     numbers["spread_difference_canonical"] = _relative_spread_difference(
         a["classical_principal_spreads"], b["classical_principal_spreads"])
-    return {
-        "part": PART,
-        "title": TITLE,
-        "figures": [{"file": str(Path(PART) / file), "caption": c} for file, c in figures],
-        "numbers": numbers,
-        "answers": _answers(numbers, names),
-        "data_source": "; ".join(m.source for m in meshes),
-    }
+    return part_result(PART, TITLE, figures, numbers, _answers(numbers, names),
+                       "; ".join(m.source for m in meshes))
 
 
 def _relative_spread_difference(s, t):

@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from apps import _mesh_cache
+from apps._io import part_result
 from apps.datasets import shape_collection
 
 PART = "classify"
@@ -372,14 +373,8 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, fau
         cache_dir, part_dir, key,
         lambda: _figures(part_dir, collection, bundles, info, embeddings, distances, accuracy))
     numbers["figures_seconds"] = round(time.perf_counter() - clock, 3)
-    return {
-        "part": PART,
-        "title": TITLE,
-        "figures": [{"file": str(Path(PART) / file), "caption": c} for file, c in figures],
-        "numbers": numbers,
-        "answers": _answers(numbers),
-        "data_source": collection.description,
-    }
+    return part_result(PART, TITLE, figures, numbers, _answers(numbers),
+                       collection.description)
 
 
 def family_distortion(collection, cache_dir, jobs, n_sources=40):

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from apps._io import InputError, cache_key, cached_arrays, load_image
+from apps._io import InputError, cache_key, cached_arrays, load_image, part_result
 
 PART = "maze"
 TITLE = "Maze: fast marching vs. graph shortest paths"
@@ -235,14 +235,8 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, fau
         numbers[f"{slug[variant]}_euclidean_over_fmm"] = numbers[f"{slug[variant]}_s2t_euclidean_length"] / fmm_len
         numbers[f"{slug[variant]}_graph_length_over_fmm"] = numbers[f"{slug[variant]}_s2t_graph_length"] / fmm_len
     numbers.update({k: round(v, 3) for k, v in timings.items()})
-    return {
-        "part": PART,
-        "title": TITLE,
-        "figures": [{"file": str(Path(PART) / f), "caption": c} for f, c in fig_list],
-        "numbers": numbers,
-        "answers": _answers(numbers),
-        "data_source": data_source,
-    }
+    return part_result(PART, TITLE, fig_list, numbers, _answers(numbers),
+                       data_source)
 
 
 def _mask_digest(mask):

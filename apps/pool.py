@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from apps._io import InputError, load_mat_array
+from apps._io import InputError, load_mat_array, part_result
 
 PART = "pool"
 TITLE = "Optical path length and Snell's law in a pool"
@@ -204,9 +204,8 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, fau
         "ray_length_in_air_pockets_px": pocket_length,
         "seconds": round(time.perf_counter() - clock, 3),
     }
-    return {"part": PART, "title": TITLE,
-            "figures": [{"file": str(Path(PART) / f), "caption": c} for f, c in figs],
-            "numbers": numbers, "answers": _answers(numbers), "data_source": data_source}
+    return part_result(PART, TITLE, figs, numbers, _answers(numbers),
+                       data_source)
 
 
 def _length_in_pockets(path, n, crossing, spacing):

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from apps import _mesh_cache
+from apps._io import part_result
 from apps.datasets import shape_collection
 
 PART = "fps"
@@ -127,14 +128,8 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, fau
     figures = _mesh_cache.cached_figures(cache_dir, part_dir, key,
                                          lambda: _figures(part_dir, shown, counts, collection.up))
     numbers["timings_s"]["figures"] = round(time.perf_counter() - clock, 3)
-    return {
-        "part": PART,
-        "title": TITLE,
-        "figures": [{"file": str(Path(PART) / file), "caption": c} for file, c in figures],
-        "numbers": numbers,
-        "answers": _answers(numbers, [s[0] for s in shown], counts),
-        "data_source": collection.description + "; meshes " + ", ".join(s[0] for s in shown),
-    }
+    return part_result(PART, TITLE, figures, numbers, _answers(numbers, [s[0] for s in shown], counts),
+                       collection.description + "; meshes " + ", ".join(s[0] for s in shown))
 
 
 # --------------------------------------------------------------------------- answers

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from apps import _mesh_cache
+from apps._io import part_result
 from apps.datasets import sphero_pair
 
 PART = "scale-invariance"
@@ -121,14 +122,8 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, fau
     figures = _mesh_cache.cached_figures(cache_dir, part_dir, key,
                                          lambda: _figures(part_dir, meshes, spectra, masses))
     timings["figures_s"] = round(time.perf_counter() - clock, 3)
-    return {
-        "part": PART,
-        "title": TITLE,
-        "figures": [{"file": str(Path(PART) / file), "caption": c} for file, c in figures],
-        "numbers": numbers,
-        "answers": _answers(numbers, names),
-        "data_source": "; ".join(m.source for m in meshes),
-    }
+    return part_result(PART, TITLE, figures, numbers, _answers(numbers, names),
+                       "; ".join(m.source for m in meshes))
 
 
 # --------------------------------------------------------------------------- answers

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from apps import _mesh_cache
+from apps._io import part_result
 from apps.datasets import shape_collection
 
 PART = "spectral"
@@ -229,15 +230,9 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, fau
         lambda: _figures(part_dir, collection, meshes, pairs, spectra, cosines, curvature_meshes,
                          curvature, band_index, functions, band, errors, source))
     timings["figures_s"] = round(time.perf_counter() - clock, 3)
-    return {
-        "part": PART,
-        "title": TITLE,
-        "figures": [{"file": str(Path(PART) / file), "caption": c} for file, c in figures],
-        "numbers": numbers,
-        "answers": _answers(numbers, names, pairs),
-        "data_source": collection.description + "; pairs " + ", ".join(
-            f"{names[a]}/{names[b]}" for a, b in pairs),
-    }
+    pair_names = ", ".join(f"{names[a]}/{names[b]}" for a, b in pairs)
+    return part_result(PART, TITLE, figures, numbers, _answers(numbers, names, pairs),
+                       collection.description + "; pairs " + pair_names)
 
 
 # --------------------------------------------------------------------------- answers
