@@ -23,23 +23,19 @@ def _cell_gradient(T, i, j, h0, h1):
     down = T[i + 1, j] if i < n_rows - 1 else INF
     left = T[i, j - 1] if j > 0 else INF
     right = T[i, j + 1] if j < n_cols - 1 else INF
-    if up < INF and down < INF:
-        g0 = (down - up) / (2.0 * h0)
-    elif down < INF:
-        g0 = (down - t) / h0
-    elif up < INF:
-        g0 = (t - up) / h0
-    else:
-        g0 = 0.0
-    if left < INF and right < INF:
-        g1 = (right - left) / (2.0 * h1)
-    elif right < INF:
-        g1 = (right - t) / h1
-    elif left < INF:
-        g1 = (t - left) / h1
-    else:
-        g1 = 0.0
-    return g0, g1
+    return _axis_difference(up, t, down, h0), _axis_difference(left, t, right, h1)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _axis_difference(back, centre, front, h):
+    """Derivative along one axis: central, one-sided beside an ``inf`` neighbour, 0 between two."""
+    if back < INF and front < INF:
+        return (front - back) / (2.0 * h)
+    if front < INF:
+        return (front - centre) / h
+    if back < INF:
+        return (centre - back) / h
+    return 0.0
 
 
 @njit(cache=True, nogil=True)
