@@ -3,15 +3,14 @@
 Conventions: ``faces`` (m, 3) int64, ``lengths[k, c]`` the length of the edge opposite corner ``c``
 of face ``k``. The per-mesh precomputation turns the mesh into an *update table*, a tuple
 
-    (ptr, target, length, tri_ptr, other, geometry)
+    (ptr, groups, entries)
 
-Accepting vertex ``p`` scans its *groups* ``g`` in ``ptr[p] : ptr[p + 1]``: each names a
-``target`` q, updated from ``p`` along the (real or virtual) edge of length ``length[g] = |pq|``
-and through the triangles ``j`` in ``tri_ptr[g] : tri_ptr[g + 1]``, real or virtual, (q; p, o)
-with the ``other`` base o (once o is accepted), each laid out in the plane with ``p = (0, 0)``,
-``o = (l, 0)`` and ``q = (qx, qy)``, ``qy < 0``:
-
-    geometry[j] = (l, 0.5 / l, qx, qy)
+of records (:data:`GROUP`, :data:`ENTRY`). Accepting vertex ``p`` scans its *groups* ``g`` in
+``ptr[p] : ptr[p + 1]``: each names a ``target`` q, updated from ``p`` along the (real or
+virtual) edge of ``length`` |pq| and through the triangles, real or virtual, in the entries
+``groups[g].first : groups[g + 1].first`` (a sentinel group ends the array). Entry ``j`` is a
+triangle (q; p, o) with the ``other`` base o (used once o is accepted), laid out in the plane with
+``p = (0, 0)``, ``o = (base, 0)`` and ``q = (qx, qy)``, ``qy < 0``.
 
 The triangle update is the point-source ("virtual source") update: the source is placed at the
 intersection S of the circles of radius T_p around p and T_o around o on the far side of po, and
@@ -32,6 +31,12 @@ from numba.extending import intrinsic
 MAX_UNFOLD_STEPS = 12
 # Relative size below which a triangle is treated as degenerate (edge updates only).
 DEGENERATE = 1e-12
+# Records of the update table (see the module doc). Lengths and layouts are stored in float32 and
+# every update computes in float64: the table is half the size, and a march that starts with the
+# table out of cache (another program ran in between) fetches half as much from memory. The
+# rounding is 6e-8 relative per stored length, far below the discretisation error.
+GROUP = np.dtype([("target", np.int32), ("length", np.float32), ("first", np.int32)])
+ENTRY = np.dtype([("other", np.int32), ("base", np.float32), ("qx", np.float32), ("qy", np.float32)])
 
 
 @njit(cache=True, nogil=True)
@@ -427,7 +432,7 @@ def _build_update_table(v, faces, wide_below):
     # arrive one after another: they are merged into one *group* on the way (the march tests
     # the target, does the edge update and pushes once per group; a target can get two groups
     # under one base, which is harmless). Counts first, then the fill.
-    group_ptr = np.zeros(n + 1, np.int64)
+    group_ptr = np.zeros(n + 1, np.int32)
     tri_start = np.zeros(n + 1, np.int64)
     last = np.full(n, -1, np.int64)
     for t in range(n_tri):
@@ -444,14 +449,12 @@ def _build_update_table(v, faces, wide_below):
         group_ptr[i + 1] += group_ptr[i]
         tri_start[i + 1] += tri_start[i]
     n_groups = group_ptr[n]
-    # 32-bit indices: a smaller table stays in cache.
-    target = np.empty(n_groups, np.int32)
-    length = np.empty(n_groups)
-    tri_ptr = np.empty(n_groups + 1, np.int32)
-    tri_ptr[n_groups] = tri_start[n]
-    other = np.empty(tri_start[n], np.int32)
-    geometry = np.empty((tri_start[n], 4))
-    group_fill = group_ptr[:-1].copy()
+    groups = np.empty(n_groups + 1, GROUP)
+    groups[n_groups].target = -1
+    groups[n_groups].length = np.inf
+    groups[n_groups].first = tri_start[n]
+    entries = np.empty(tri_start[n], ENTRY)
+    group_fill = group_ptr[:-1].astype(np.int64)
     tri_fill = tri_start[:-1].copy()
     current = np.empty(n, np.int64)
     last[:] = -1
@@ -466,22 +469,21 @@ def _build_update_table(v, faces, wide_below):
                 g = group_fill[p]
                 group_fill[p] += 1
                 current[p] = g
-                target[g] = tq[t]
-                length[g] = edge
-                tri_ptr[g] = tri_fill[p]
+                groups[g].target = tq[t]
+                groups[g].length = edge
+                groups[g].first = tri_fill[p]
             else:
                 g = current[p]
-                length[g] = min(length[g], edge)  # equal up to rounding
+                groups[g].length = min(groups[g].length, edge)  # equal up to rounding
             if proper[t]:
                 j = tri_fill[p]
                 tri_fill[p] += 1
                 base = base_length[t]
-                other[j] = tw[t] if side == 0 else tu[t]
-                geometry[j, 0] = base
-                geometry[j, 1] = 0.5 / base
-                geometry[j, 2] = base_qx[t] if side == 0 else base - base_qx[t]
-                geometry[j, 3] = base_qy[t]
-    return (group_ptr, target, length, tri_ptr, other, geometry), n_split
+                entries[j].other = tw[t] if side == 0 else tu[t]
+                entries[j].base = base
+                entries[j].qx = base_qx[t] if side == 0 else base - base_qx[t]
+                entries[j].qy = base_qy[t]
+    return (group_ptr, groups, entries), n_split
 
 
 # --------------------------------------------------------------------------- the march
@@ -513,21 +515,14 @@ def _prefetch(typingctx, array, index):
 
 
 @njit(cache=True, nogil=True)
-def _prefetch_block(ptr, target, length, tri_ptr, other, flat_geometry, p):
-    """Prefetch the table entries of vertex ``p`` (one call per 64-byte line of each array)."""
+def _prefetch_block(ptr, groups, entries, p):
+    """Prefetch the table records of vertex ``p`` (one call per 64-byte line)."""
     start = ptr[p]
     end = ptr[p + 1]
-    for g in range(start, end, 16):
-        _prefetch(target, g)
-        _prefetch(tri_ptr, g)
-    for g in range(start, end, 8):
-        _prefetch(length, g)
-    first = tri_ptr[start]
-    last = tri_ptr[end]
-    for j in range(first, last, 16):
-        _prefetch(other, j)
-    for j in range(4 * first, 4 * last, 8):
-        _prefetch(flat_geometry, j)
+    for g in range(start, end + 1, 5):
+        _prefetch(groups, g)
+    for j in range(groups[start].first, groups[end].first, 4):
+        _prefetch(entries, j)
 
 
 # A heap specialised for this kernel: a 4-ary indexed min-heap (``pos[node]`` its
@@ -604,21 +599,19 @@ def _pop(keys, nodes, pos, size):
     pos[last_node] = slot
     return node, key, size
 
-@njit(cache=True, nogil=True)
-def _two_point(t_p, t_o, geometry, t):
-    """Point-source update of entry ``t``'s target from bases at distances t_p, t_o; inf when
+@njit(cache=True, nogil=True, inline="always")
+def _two_point(t_p, t_o, entry):
+    """Point-source update of ``entry``'s target from bases at distances t_p, t_o; inf when
     acausal: no real source (|t_p - t_o| > l), or the segment from it to the target misses the
-    base edge. ``t_o = inf`` (base not accepted yet) gives inf, never NaN.
-
-    Branch-free on purpose: whether a base is accepted is unpredictable, and computing the
-    update for every entry is cheaper than the mispredicted branches (13% on FAUST).
+    base edge. ``t_o = inf`` gives inf, never NaN. Branch-free: the causality outcome is
+    unpredictable.
     """
-    length = geometry[t, 0]
-    x = (t_p - t_o) * (t_p + t_o) * geometry[t, 1] + 0.5 * length
+    length = np.float64(entry.base)
+    x = 0.5 * ((t_p - t_o) * (t_p + t_o) / length + length)
     y2 = (t_p - x) * (t_p + x)
     y = np.sqrt(max(y2, 0.0))
-    qx = geometry[t, 2]
-    qy = geometry[t, 3]
+    qx = np.float64(entry.qx)
+    qy = np.float64(entry.qy)
     # The segment meets the base line at x + (qx - x) y / (y - qy), y - qy > 0; it must lie in
     # [0, l]. Multiplied by (y - qy) to avoid the division.
     crossing = qx * y - x * qy
@@ -651,8 +644,15 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
     updates combine only bases of the same source: a point source fitted to distances from two
     different sources is meaningless (and undercuts the true distance near their bisector).
     """
-    ptr, target, length, tri_ptr, other, geometry = table
-    flat_geometry = geometry.reshape(-1)
+    ptr, groups, entries = table
+    most_groups = 0
+    most_entries = 0
+    for p in range(ptr.shape[0] - 1):
+        most_groups = max(most_groups, ptr[p + 1] - ptr[p])
+        most_entries = max(most_entries, groups[ptr[p + 1]].first - groups[ptr[p]].first)
+    candidate = np.empty(most_groups)
+    useful_entry = np.empty(most_entries, np.int32)
+    useful_group = np.empty(most_entries, np.int32)
     n = dist.shape[0]
     accepted = np.zeros(n, np.bool_)
     final = np.full(n, np.inf)  # accepted values, inf elsewhere: the bases of triangle updates
@@ -692,32 +692,46 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
             goals_left -= 1
             if goals_left == 0:
                 break
-        for g in range(ptr[p], ptr[p + 1]):
-            q = target[g]
-            if accepted[q]:
-                continue
+        # Three passes instead of one loop with two unpredictable branches (is the target
+        # accepted? is the other base?): list, branch-free, the entries worth evaluating (about
+        # 5 of the 24 of a vertex on FAUST), evaluate them, then push the targets that improved.
+        start = ptr[p]
+        n_groups = ptr[p + 1] - start
+        n_useful = 0
+        for i in range(n_groups):
+            group = groups[start + i]
+            is_open = not accepted[group.target]
+            edge = np.float64(group.length)
             if weighted:
-                candidate = t_p + 0.5 * (cost[p] + cost[q]) * length[g]
+                edge *= 0.5 * (cost[p] + cost[group.target])
+            candidate[i] = t_p + edge if is_open else np.inf
+            for j in range(group.first, groups[start + i + 1].first):
+                o = entries[j].other
+                useful_entry[n_useful] = j
+                useful_group[n_useful] = i
+                ok = accepted[o] and (not several or label[o] == label[p])
+                n_useful += is_open and ok
+        for k in range(n_useful):
+            entry = entries[useful_entry[k]]
+            i = useful_group[k]
+            t_o = final[entry.other]
+            if weighted:
+                q = groups[start + i].target
+                slowness = (cost[p] + cost[entry.other] + cost[q]) / 3.0
+                through = slowness * _two_point(t_p / slowness, t_o / slowness, entry)
             else:
-                candidate = t_p + length[g]
-            for j in range(tri_ptr[g], tri_ptr[g + 1]):
-                o = other[j]
-                t_o = final[o]
-                if several and label[o] != label[p]:
-                    t_o = np.inf
-                if weighted:
-                    slowness = (cost[p] + cost[o] + cost[q]) / 3.0
-                    through = slowness * _two_point(t_p / slowness, t_o / slowness, geometry, j)
-                else:
-                    through = _two_point(t_p, t_o, geometry, j)
-                candidate = min(candidate, through)
-            if candidate < dist[q]:
+                through = _two_point(t_p, t_o, entry)
+            candidate[i] = min(candidate[i], through)
+        for i in range(n_groups):
+            q = groups[start + i].target
+            value = candidate[i]
+            if value < dist[q]:
                 if dist[q] == np.inf:  # reached for the first time: its block is needed soon
-                    _prefetch_block(ptr, target, length, tri_ptr, other, flat_geometry, q)
-                dist[q] = candidate
+                    _prefetch_block(ptr, groups, entries, q)
+                dist[q] = value
                 if several:
                     label[q] = label[p]
-                size = _push(keys, nodes, pos, size, q, candidate)
+                size = _push(keys, nodes, pos, size, q, value)
     for i in range(n):
         if not accepted[i]:
             dist[i] = np.inf

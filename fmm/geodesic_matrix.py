@@ -15,7 +15,7 @@ from ._mesh_kernels import march_rows, symmetrize_in_place
 from .mesh import MeshMarcher
 
 # Part of every cache key: bump it whenever the kernel's output changes.
-ALGORITHM_VERSION = "fmm-mesh-wide-3"
+ALGORITHM_VERSION = "fmm-mesh-wide-4"
 _CACHE_PREFIX = "geodesic_matrix-"
 
 

@@ -8,9 +8,11 @@ import pytest
 from fmm import MeshMarcher, geodesic_distance
 from meshgeo import MeshWarning, edge_lengths, grid_mesh, icosphere
 
-# Rounding: a value is built from O(path length in edges) floating-point updates, each exact to a
-# few ulps, so 1e-12 relative is generous for meshes of a few thousand vertices.
-ROUNDING = 1e-12
+# Rounding: the update table stores lengths and triangle layouts in float32 (unit roundoff
+# u = 2**-24 = 6e-8) and every update computes in float64. One update's value moves by a few u
+# relative for a well-shaped triangle, and the errors of the O(path length) updates behind a
+# value add up relative to it, not to each other's sum, so 1e-6 (16 u) bounds these small meshes.
+ROUNDING = 1e-6
 
 
 def _unfolded_corner_to_corner(p, q, r, s):
@@ -202,7 +204,7 @@ def test_non_manifold_book_of_three_pages_is_exact():
     for k in (1, 2):
         xs, ys = page_v[:, 0], page_v[:, 1]
         exact = np.hypot(xs - flat_source[0], ys - flat_source[1])
-        np.testing.assert_allclose(d[index[k]], exact, rtol=1e-9)
+        np.testing.assert_allclose(d[index[k]], exact, rtol=ROUNDING)
 
 
 def test_degenerate_and_duplicated_faces_do_not_change_the_answer():
@@ -213,9 +215,9 @@ def test_degenerate_and_duplicated_faces_do_not_change_the_answer():
     f_messy = np.concatenate([f, f[:5], [[3, 3, 4], [3, 4, n + 1], [10, n, 11]]])
     with pytest.warns(MeshWarning, match="3 of .* faces are degenerate"):
         messy = geodesic_distance(v_extra, f_messy, 0)
-    np.testing.assert_allclose(messy[:n], clean, rtol=1e-12)
-    assert messy[n] == pytest.approx(clean[10], rel=1e-12)
-    assert messy[n + 1] == pytest.approx(np.linalg.norm(v_extra[n + 1] - v[0]), rel=1e-9)
+    np.testing.assert_allclose(messy[:n], clean, rtol=ROUNDING)
+    assert messy[n] == pytest.approx(clean[10], rel=ROUNDING)
+    assert messy[n + 1] == pytest.approx(np.linalg.norm(v_extra[n + 1] - v[0]), rel=ROUNDING)
 
 
 def test_a_mesh_of_one_degenerate_face_is_handled():

@@ -7,14 +7,15 @@ from hypothesis import strategies as st
 from fmm import geodesic_distance, geodesic_matrix
 from meshgeo import grid_mesh
 
-# Invariances are exact up to rounding: the solver sees only edge lengths, which a rigid motion or
-# a relabelling changes by a few ulps, and every update is continuous in them (a causality switch
-# happens where the triangle and edge updates agree). Rounding then grows with the number of
-# updates along a path, far below 1e-9 of the distances on these meshes. (The stencil choice,
-# obtuse or not, is discontinuous, but a corner exactly at 90 degrees has probability zero here:
-# the heights are random.)
-INVARIANCE_RTOL = 1e-9
-ROUNDING = 1e-12
+# Invariances are exact up to rounding: the solver sees only edge lengths and triangle layouts,
+# which a rigid motion, a scaling or a relabelling changes by a few ulps, and every update is
+# continuous in them (a causality switch happens where the triangle and edge updates agree). The
+# update table stores them in float32 (unit roundoff u = 6e-8), so a value moves by a few u
+# relative, and these errors add up relative to the value along a path: 1e-6 (16 u) bounds them
+# on these meshes. (The stencil choice, obtuse or not, is discontinuous, but a corner exactly at 90
+# degrees has probability zero here: the heights are random.)
+INVARIANCE_RTOL = 1e-6
+ROUNDING = 1e-6
 
 
 @st.composite
