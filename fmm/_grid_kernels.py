@@ -30,6 +30,8 @@ FAR = -np.inf
 PAD = 2
 ONE_THIRD = 1.0 / 3.0
 TWO_THIRDS = 2.0 / 3.0
+#: relative difference below which the two neighbours along an axis tie (both are upwind)
+TIE = 1e-9
 
 
 # ----------------------------------------------------------------------------------------- heap
@@ -161,17 +163,17 @@ def _solve_two_axes(alpha0, beta0, alpha1, beta1, inv_a, f_sq):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _upwind_axis(D, x, offset):
+def _upwind_axis(D, x, offset, flip=False):
     """Upwind data along one axis: (t1, beta, second, step).
 
     ``t1`` is the smaller accepted neighbour (``inf`` if none; then the rest is meaningless), at
     ``x + step``. With an accepted second neighbour ``t2 < t1`` beyond it (``second``) the one-sided second-order stencil
     ``(3 t - 4 t1 + t2) / 2h = 3/2 (t - beta) / h`` applies with ``beta = (4 t1 - t2) / 3``; else
-    the first-order one ``(t - t1) / h``, ``beta = t1``.
+    the first-order one ``(t - t1) / h``, ``beta = t1``. ``flip`` takes the other side (for ties).
     """
     back = _time(D, x - offset)
     front = _time(D, x + offset)
-    use_back = back <= front
+    use_back = (back <= front) != flip
     t1 = back if use_back else front
     step = -offset if use_back else offset
     t2 = _time(D, x + 2 * step)  # only the upwind side's second neighbour is read
@@ -181,14 +183,10 @@ def _upwind_axis(D, x, offset):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _update_second_order(D, x, f, width, h0, h1, axis_consts):
-    """Second-order upwind value at ``x`` (cost ``f``), falling back to first order, never NaN.
-
-    Tries both axes at their best available order, then both axes at first order, then the
-    smaller one-axis value (always defined). ``axis_consts`` is :func:`axis_constants`.
-    """
-    t0, beta0, second0, _ = _upwind_axis(D, x, width)
-    t1, beta1, second1, _ = _upwind_axis(D, x, 1)
+def _second_order_value(D, x, f, width, axis_consts, flip0, flip1):
+    """:func:`_update_second_order` with the upwind sides chosen by ``flip0``, ``flip1``."""
+    t0, beta0, second0, _ = _upwind_axis(D, x, width, flip0)
+    t1, beta1, second1, _ = _upwind_axis(D, x, 1, flip1)
     if t0 < INF and t1 < INF:
         f_sq = f * f
         combo = 2 * second0 + second1
@@ -206,6 +204,59 @@ def _update_second_order(D, x, f, width, h0, h1, axis_consts):
         value = beta0 + f * axis_consts[0, 1 + 2 * second0]
     if t1 < INF:
         value = min(value, beta1 + f * axis_consts[1, 1 + 2 * second1])
+    return value
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _tie(D, x, offset):
+    """Whether the two neighbours of ``x`` along an axis are both accepted and equal to
+    :data:`TIE` relative: then both are upwind."""
+    back = _time(D, x - offset)
+    front = _time(D, x + offset)
+    return back < INF and front < INF and abs(back - front) <= TIE * min(back, front)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _update_second_order(D, x, f, width, h0, h1, axis_consts):
+    """Second-order upwind value at ``x`` (cost ``f``), falling back to first order, never NaN.
+
+    Tries both axes at their best available order, then both axes at first order, then the
+    smaller one-axis value (always defined). ``axis_consts`` is :func:`axis_constants`. The
+    march passes the value through :func:`_tied_update` where both neighbours along an axis are
+    accepted.
+    """
+    return _second_order_value(D, x, f, width, axis_consts, False, False)
+
+
+@njit(cache=True, nogil=True)
+def _tied_update(D, x, f, width, axis_consts, value):
+    """``value`` (:func:`_update_second_order`'s) lowered to the smallest over the other side
+    choices of the tied axes, if any.
+
+    Where the two neighbours along an axis tie (e.g. where two fronts meet on a symmetry line)
+    both are upwind, and the smaller value over both choices is taken, as Godunov's upwinding
+    ``max(D-T, -D+T)`` does: the result then does not hang on how two equal times were rounded
+    (which would break the scheme's symmetries). Called by the march only where both
+    neighbours along an axis are accepted (rare), so the common update stays lean (the check
+    inside it cost 15% of the march).
+    """
+    tie0 = _tie(D, x, width)
+    tie1 = _tie(D, x, 1)
+    if tie0 or tie1:
+        value = min(value, _second_order_flips(D, x, f, width, axis_consts, tie0, tie1))
+    return value
+
+
+@njit(cache=True, nogil=True)
+def _second_order_flips(D, x, f, width, axis_consts, tie0, tie1):
+    """The smallest second-order value over the other side choices of the tied axes (rare)."""
+    value = INF
+    if tie0:
+        value = _second_order_value(D, x, f, width, axis_consts, True, False)
+    if tie1:
+        value = min(value, _second_order_value(D, x, f, width, axis_consts, False, True))
+        if tie0:
+            value = min(value, _second_order_value(D, x, f, width, axis_consts, True, True))
     return value
 
 
@@ -230,14 +281,14 @@ def _reference_time(x, width, src_row, src_col, c0, h0, h1):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _factored_axis(D, x, offset, width, src_row, src_col, c0, h0, h1):
+def _factored_axis(D, x, offset, width, src_row, src_col, c0, h0, h1, flip):
     """Upwind data along one axis for ``u = T - T0``: (t1, beta_u, k, sign).
 
     The upwind neighbour (time ``t1``, ``inf`` if none) is chosen on ``T`` as in
     :func:`_upwind_axis`; ``sign`` is +1 for a backward neighbour (derivative
     ``+k (u - beta) / h``) and -1 for a forward one.
     """
-    t1, _, second, step = _upwind_axis(D, x, offset)
+    t1, _, second, step = _upwind_axis(D, x, offset, flip)
     if t1 == INF:
         return t1, 0.0, 1.0, 1.0
     sign = 1.0 if step < 0 else -1.0
@@ -250,26 +301,16 @@ def _factored_axis(D, x, offset, width, src_row, src_col, c0, h0, h1):
     return t1, u1, 1.0, sign
 
 
-@njit(cache=True, nogil=True)
-def _update_factored(D, x, f, width, h0, h1, src_row, src_col, c0, axis_consts):
-    """Second-order update of the additively factored unknown ``u = T - c0 |x - source|``.
-
-    ``|grad T0 + grad u| = f`` with ``grad T0 = p`` exact: along an axis with upwind data the
-    derivative is ``p_d + sign * k (u - beta) / h``, i.e. the plain update with
-    ``beta' = beta - sign * h * p_d / k``. An axis without upwind data has ``d T = 0`` (the Godunov
-    choice: ``T`` is locally smallest along it), as in the plain update; assuming ``d u = 0``
-    there instead would give ``d T = p_d``, which undershoots wherever the cost differs from
-    ``c0``. Falls back to the plain second-order update when the factored
-    quadratic has no upwind root or its value is below an upwind neighbour's time (not causal:
-    happens where the cost differs much from ``c0``). A constant cost ``c0`` gives ``u = 0``
-    exactly.
-    """
+@njit(cache=True, nogil=True, inline="always")
+def _factored_value(D, x, f, width, h0, h1, src_row, src_col, c0, flip0, flip1):
+    """The factored value with the upwind sides chosen by ``flip0``, ``flip1``; ``inf`` where
+    not causal (see :func:`_update_factored`)."""
     t0_ref, dr, dc = _reference_time(x, width, src_row, src_col, c0, h0, h1)
     r = t0_ref / c0
     p0 = c0 * dr / r
     p1 = c0 * dc / r
-    t0, beta0, k0, s0 = _factored_axis(D, x, width, width, src_row, src_col, c0, h0, h1)
-    t1, beta1, k1, s1 = _factored_axis(D, x, 1, width, src_row, src_col, c0, h0, h1)
+    t0, beta0, k0, s0 = _factored_axis(D, x, width, width, src_row, src_col, c0, h0, h1, flip0)
+    t1, beta1, k1, s1 = _factored_axis(D, x, 1, width, src_row, src_col, c0, h0, h1, flip1)
     ok0 = t0 < INF
     ok1 = t1 < INF
     f_sq = f * f
@@ -285,6 +326,35 @@ def _update_factored(D, x, f, width, h0, h1, src_row, src_col, c0, axis_consts):
         u = beta1 - s1 * h1 * p1 / k1 + f * h1 / k1
     value = t0_ref + u
     if value < INF and value >= (max(t0, t1) if ok0 and ok1 else min(t0, t1)):
+        return value
+    return INF
+
+
+@njit(cache=True, nogil=True)
+def _update_factored(D, x, f, width, h0, h1, src_row, src_col, c0, axis_consts):
+    """Second-order update of the additively factored unknown ``u = T - c0 |x - source|``.
+
+    ``|grad T0 + grad u| = f`` with ``grad T0 = p`` exact: along an axis with upwind data the
+    derivative is ``p_d + sign * k (u - beta) / h``, i.e. the plain update with
+    ``beta' = beta - sign * h * p_d / k``. An axis without upwind data has ``d T = 0`` (the Godunov
+    choice: ``T`` is locally smallest along it), as in the plain update; assuming ``d u = 0``
+    there instead would give ``d T = p_d``, which undershoots wherever the cost differs from
+    ``c0``. Falls back to the plain second-order update when the factored
+    quadratic has no upwind root or its value is below an upwind neighbour's time (not causal:
+    happens where the cost differs much from ``c0``). A constant cost ``c0`` gives ``u = 0``
+    exactly. Ties between the two neighbours of an axis take the smaller value over both
+    choices, as in :func:`_update_second_order`.
+    """
+    value = _factored_value(D, x, f, width, h0, h1, src_row, src_col, c0, False, False)
+    tie0 = _tie(D, x, width)
+    tie1 = _tie(D, x, 1)
+    if tie0:
+        value = min(value, _factored_value(D, x, f, width, h0, h1, src_row, src_col, c0, True, False))
+    if tie1:
+        value = min(value, _factored_value(D, x, f, width, h0, h1, src_row, src_col, c0, False, True))
+        if tie0:
+            value = min(value, _factored_value(D, x, f, width, h0, h1, src_row, src_col, c0, True, True))
+    if value < INF:
         return value
     return _update_second_order(D, x, f, width, h0, h1, axis_consts)
 
@@ -313,7 +383,7 @@ def march(D, width, order, h0, h1, axis_consts, sources, ball_of, ball_rows, bal
     for s in sources:
         size = _heap_push(keys, nodes, D, size, s, 0.0)
     accepted = 0
-    neighbour_steps = ((-width, h0), (width, h0), (-1, h1), (1, h1))
+    neighbour_steps = ((-width, h0, 1), (width, h0, 1), (-1, h1, width), (1, h1, width))
     while size > 0:
         x = nodes[0]
         key = keys[0]
@@ -326,7 +396,7 @@ def march(D, width, order, h0, h1, axis_consts, sources, ball_of, ball_rows, bal
                 break
         if size + 4 > keys.size:
             keys, nodes = _grow(keys, nodes)
-        for offset, h in neighbour_steps:
+        for offset, h, cross in neighbour_steps:
             y = x + offset
             f = D[y, COST]
             state = D[y, STATE]
@@ -344,6 +414,8 @@ def march(D, width, order, h0, h1, axis_consts, sources, ball_of, ball_rows, bal
                 value = _update_first_order(D, y, width, inv_h0_sq, inv_h1_sq, h0, h1, half_inv_a)
             elif f > 0.0:
                 value = _update_second_order(D, y, f, width, h0, h1, axis_consts)
+                if D[y + offset, STATE] >= 0.0 or (D[y + cross, STATE] >= 0.0 and D[y - cross, STATE] >= 0.0):
+                    value = _tied_update(D, y, f, width, axis_consts, value)
             else:
                 b = ball_of[y] if ball_of.size > 1 else 0
                 value = _update_factored(D, y, -f, width, h0, h1, ball_rows[b], ball_cols[b],

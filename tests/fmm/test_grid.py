@@ -292,6 +292,20 @@ def test_transposing_the_grid_transposes_time(problem, order):
     assert np.allclose(Tt.T[finite], T[finite], rtol=1e-12, atol=1e-14)
 
 
+@pytest.mark.parametrize("shape", [(3, 5), (4, 6), (6, 4), (5, 5), (9, 11), (11, 9)])
+def test_two_fronts_meeting_keep_the_symmetries(shape):
+    """Sources in opposite corners: the fronts meet on the anti-diagonal, where the two neighbours
+    of a cell along an axis tie, one from each source. The value must not hang on how those
+    equal times were rounded: T is symmetric under the half turn that swaps the sources, and
+    transposing the problem transposes T (to rounding)."""
+    rows, cols = shape
+    cost = np.full(shape, 1.5)
+    sources = np.array([[0, 0], [rows - 1, cols - 1]])
+    T = travel_time(cost, sources, order=2)
+    np.testing.assert_allclose(T[::-1, ::-1], T, rtol=1e-12)
+    np.testing.assert_allclose(travel_time(cost.T, sources[:, ::-1], order=2).T, T, rtol=1e-12)
+
+
 @settings(deadline=None, max_examples=40)
 @given(_problems(), st.data())
 def test_lowering_cost_never_raises_time_order_1(problem, data):
