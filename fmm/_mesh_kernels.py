@@ -651,6 +651,7 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
         most_groups = max(most_groups, ptr[p + 1] - ptr[p])
         most_entries = max(most_entries, groups[ptr[p + 1]].first - groups[ptr[p]].first)
     candidate = np.empty(most_groups)
+    open_group = np.empty(most_groups, np.int32)
     useful_entry = np.empty(most_entries, np.int32)
     useful_group = np.empty(most_entries, np.int32)
     n = dist.shape[0]
@@ -698,32 +699,46 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
         start = ptr[p]
         n_groups = ptr[p + 1] - start
         n_useful = 0
+        n_open = 0
         for i in range(n_groups):
             group = groups[start + i]
             is_open = not accepted[group.target]
             edge = np.float64(group.length)
             if weighted:
                 edge *= 0.5 * (cost[p] + cost[group.target])
-            candidate[i] = t_p + edge if is_open else np.inf
-            for j in range(group.first, groups[start + i + 1].first):
-                o = entries[j].other
-                useful_entry[n_useful] = j
-                useful_group[n_useful] = i
-                ok = accepted[o] and (not several or label[o] == label[p])
-                n_useful += is_open and ok
+            candidate[n_open] = t_p + edge
+            open_group[n_open] = start + i
+            first = group.first
+            last = groups[start + i + 1].first
+            if last - first == 2 and not several:
+                # the usual group (one triangle on each side of the edge): no inner loop
+                useful_entry[n_useful] = first
+                useful_group[n_useful] = n_open
+                n_useful += is_open and accepted[entries[first].other]
+                useful_entry[n_useful] = first + 1
+                useful_group[n_useful] = n_open
+                n_useful += is_open and accepted[entries[first + 1].other]
+            else:
+                for j in range(first, last):
+                    o = entries[j].other
+                    useful_entry[n_useful] = j
+                    useful_group[n_useful] = n_open
+                    ok = accepted[o] and (not several or label[o] == label[p])
+                    n_useful += is_open and ok
+            n_open += is_open
         for k in range(n_useful):
             entry = entries[useful_entry[k]]
             i = useful_group[k]
             t_o = final[entry.other]
             if weighted:
-                q = groups[start + i].target
+                q = groups[open_group[i]].target
                 slowness = (cost[p] + cost[entry.other] + cost[q]) / 3.0
                 through = slowness * _two_point(t_p / slowness, t_o / slowness, entry)
             else:
                 through = _two_point(t_p, t_o, entry)
             candidate[i] = min(candidate[i], through)
-        for i in range(n_groups):
-            q = groups[start + i].target
+        for i in range(n_open):
+            q = groups[open_group[i]].target
             value = candidate[i]
             if value < dist[q]:
                 if dist[q] == np.inf:  # reached for the first time: its block is needed soon
