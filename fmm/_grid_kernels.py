@@ -7,20 +7,23 @@ that checking a neighbour touches one cache line instead of several (measured: 1
 separate arrays on a 1000² grid, and the gap grows with the grid). ``state`` is the accepted
 time ``T >= 0``; for a cell not yet accepted it is negative: ``FAR = -inf``, or ``-(slot + 1)``
 while the cell is queued at heap slot ``slot``. An update reads ``T`` of a neighbour as ``state``
-if ``state >= 0`` else ``inf``, so an accepted upwind cell is one with a finite time. Both second
-neighbours ``x -+ 2 * offset`` are read before the upwind side is known (independent loads
-instead of a load that waits on a comparison: measured 1.3x faster at order 2); the two-cell
-border keeps them inside the array.
+if ``state >= 0`` else ``inf``, so an accepted upwind cell is one with a finite time. At order 2
+the upwind side's second neighbour ``x -+ 2 * offset`` is read too (the two-cell border keeps
+it inside the array), and the rows two away from the next cell to accept are prefetched while the
+current one is processed (1000², order 2: 122 -> 107 ms a march, best of 11).
 
 Heap. An indexed 4-ary min-heap with decrease-key, specialised for this kernel: keys
 beside nodes in two small arrays that stay in cache (the front is short), the slot of a queued
 cell in its record's state rather than in a separate ``position`` array, and four children per node,
 which halves the depth of the sift-down that dominates the march (measured 1.6x faster than the
-binary heap with a separate position array).
+binary heap with a separate position array); the least child is found by a branch-free
+tournament (1000², order 1: 95 -> 87 ms a march, best of 11).
 """
 
 import numpy as np
 from numba import njit
+
+from ._prefetch import prefetch as _prefetch
 
 INF = np.inf
 #: columns of the per-cell record ``D``: state (accepted time, or FAR, or -(heap slot + 1)), cost
@@ -89,12 +92,25 @@ def _heap_pop_root(keys, nodes, D, size):
         child = 4 * slot + 1
         if child >= size:
             break
-        best = child
-        best_key = keys[child]
-        for other in range(child + 1, min(child + 4, size)):
-            if keys[other] < best_key:
-                best_key = keys[other]
-                best = other
+        if child + 3 < size:
+            # the least of four children by a tournament: selects, not unpredictable branches
+            k0 = keys[child]
+            k1 = keys[child + 1]
+            k2 = keys[child + 2]
+            k3 = keys[child + 3]
+            low = child + 1 if k1 < k0 else child
+            low_key = min(k0, k1)
+            high = child + 3 if k3 < k2 else child + 2
+            high_key = min(k2, k3)
+            best = high if high_key < low_key else low
+            best_key = min(low_key, high_key)
+        else:
+            best = child
+            best_key = keys[child]
+            for other in range(child + 1, size):
+                if keys[other] < best_key:
+                    best_key = keys[other]
+                    best = other
         if best_key >= last_key:
             break
         keys[slot] = best_key
@@ -384,11 +400,18 @@ def march(D, width, order, h0, h1, axis_consts, sources, ball_of, ball_rows, bal
         size = _heap_push(keys, nodes, D, size, s, 0.0)
     accepted = 0
     neighbour_steps = ((-width, h0, 1), (width, h0, 1), (-1, h1, width), (1, h1, width))
+    flat = D.reshape(-1)  # the records as one array, for the prefetch
     while size > 0:
         x = nodes[0]
         key = keys[0]
         size = _heap_pop_root(keys, nodes, D, size)
         D[x, STATE] = key
+        if order == 2 and size > 0:
+            # the next cell's second neighbours two rows away are likely out of L1: ask for
+            # them now, while this cell's neighbours are updated
+            upcoming = nodes[0]
+            _prefetch(flat, 2 * (upcoming - 2 * width))
+            _prefetch(flat, 2 * (upcoming + 2 * width))
         accepted += 1
         if n_stop > 0 and stop_flag[x]:
             n_stop -= 1

@@ -21,10 +21,9 @@ update of Kimmel and Sethian is its limit for a far source.
 """
 
 import numpy as np
-from llvmlite import ir
-from numba import njit, types
-from numba.core import cgutils
-from numba.extending import intrinsic
+from numba import njit
+
+from ._prefetch import prefetch as _prefetch
 
 # Unfolding steps when searching a vertex in the acute cone of an obtuse corner. Kimmel and
 # Sethian show the search ends after a few steps on reasonable meshes; a bound keeps slivers cheap.
@@ -487,36 +486,16 @@ def _build_update_table(v, faces, wide_below):
 
 
 # --------------------------------------------------------------------------- the march
-@intrinsic
-def _prefetch(typingctx, array, index):
-    """Hint the CPU to load ``array[index]`` (1-D) into cache; no effect on the result.
-
-    LLVM's prefetch intrinsic (numba has no API for it). The march asks for a vertex's block of
-    the update table when the front first reaches it, long before it is accepted: a table that
-    starts cold in cache (another program ran in between) then streams in while other vertices
-    are processed instead of stalling at each block; the front's blocks (a few hundred) fit in
-    L2. Measured on FAUST after a tvb-gdist call: 3.0 -> 2.8 ms a march.
-    """
-    sig = types.void(array, index)
-
-    def codegen(context, builder, signature, args):
-        view = context.make_array(signature.args[0])(context, builder, args[0])
-        pointer = cgutils.get_item_pointer(context, builder, signature.args[0], view, [args[1]])
-        byte_pointer = ir.IntType(8).as_pointer()
-        i32 = ir.IntType(32)
-        function = cgutils.get_or_insert_function(
-            builder.module, ir.FunctionType(ir.VoidType(), [byte_pointer, i32, i32, i32]), "llvm.prefetch.p0"
-        )
-        # read access, high temporal locality, data cache
-        builder.call(function, [builder.bitcast(pointer, byte_pointer), i32(0), i32(3), i32(1)])
-        return context.get_dummy_value()
-
-    return sig, codegen
-
-
 @njit(cache=True, nogil=True)
 def _prefetch_block(ptr, groups, entries, p):
-    """Prefetch the table records of vertex ``p`` (one call per 64-byte line)."""
+    """Prefetch the table records of vertex ``p`` (one call per 64-byte line).
+
+    The march asks for a vertex's block of the update table when the front first reaches it,
+    long before it is accepted: a table that starts cold in cache (another program ran in
+    between) then streams in while other vertices are processed instead of stalling at each
+    block; the front's blocks (a few hundred) fit in L2. Measured on FAUST after a tvb-gdist
+    call: 3.0 -> 2.8 ms a march (with the float64 table of the time).
+    """
     start = ptr[p]
     end = ptr[p + 1]
     for g in range(start, end + 1, 5):
