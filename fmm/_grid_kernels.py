@@ -12,12 +12,14 @@ the upwind side's second neighbour ``x -+ 2 * offset`` is read too (the two-cell
 it inside the array), and the rows two away from the next cell to accept are prefetched while the
 current one is processed (1000², order 2: 122 -> 107 ms a march, best of 11).
 
-Heap. An indexed 4-ary min-heap with decrease-key, specialised for this kernel: keys
+Heap. An indexed 8-ary min-heap with decrease-key, specialised for this kernel: keys
 beside nodes in two small arrays that stay in cache (the front is short), the slot of a queued
-cell in its record's state rather than in a separate ``position`` array, and four children per node,
-which halves the depth of the sift-down that dominates the march (measured 1.6x faster than the
-binary heap with a separate position array); the least child is found by a branch-free
-tournament (1000², order 1: 95 -> 87 ms a march, best of 11).
+cell in its record's state rather than in a separate ``position`` array, and eight children per
+node, whose least is found by a branch-free tournament: the sift-down that dominates the march
+is a third as deep as a binary heap's, and each level reads eight adjacent keys (64 bytes) without
+unpredictable branches (1000², best of 11 marches: binary with a position array -> 4-ary was
+1.6x; 4-ary branchy -> 4-ary tournament, order 1, 95 -> 87 ms; -> 8-ary tournament 84 -> 81 ms,
+order 2 106 -> 102 ms).
 """
 
 import numpy as np
@@ -64,7 +66,7 @@ def _heap_push(keys, nodes, D, size, node, key):
         if keys[slot] <= key:
             return size
     while slot > 0:
-        parent = (slot - 1) >> 2
+        parent = (slot - 1) >> 3
         parent_key = keys[parent]
         if parent_key <= key:
             break
@@ -89,21 +91,33 @@ def _heap_pop_root(keys, nodes, D, size):
     last_node = nodes[size]
     slot = 0
     while True:
-        child = 4 * slot + 1
+        child = 8 * slot + 1
         if child >= size:
             break
-        if child + 3 < size:
-            # the least of four children by a tournament: selects, not unpredictable branches
+        if child + 7 < size:
+            # the least of eight children by a tournament: selects, not unpredictable branches
             k0 = keys[child]
             k1 = keys[child + 1]
             k2 = keys[child + 2]
             k3 = keys[child + 3]
-            low = child + 1 if k1 < k0 else child
-            low_key = min(k0, k1)
-            high = child + 3 if k3 < k2 else child + 2
-            high_key = min(k2, k3)
-            best = high if high_key < low_key else low
-            best_key = min(low_key, high_key)
+            k4 = keys[child + 4]
+            k5 = keys[child + 5]
+            k6 = keys[child + 6]
+            k7 = keys[child + 7]
+            a = child + 1 if k1 < k0 else child
+            ka = min(k0, k1)
+            b = child + 3 if k3 < k2 else child + 2
+            kb = min(k2, k3)
+            c = child + 5 if k5 < k4 else child + 4
+            kc = min(k4, k5)
+            d = child + 7 if k7 < k6 else child + 6
+            kd = min(k6, k7)
+            ab = b if kb < ka else a
+            kab = min(ka, kb)
+            cd = d if kd < kc else c
+            kcd = min(kc, kd)
+            best = cd if kcd < kab else ab
+            best_key = min(kab, kcd)
         else:
             best = child
             best_key = keys[child]
