@@ -465,15 +465,25 @@ def march(D, width, order, h0, h1, axis_consts, sources, ball_of, ball_rows, bal
 @njit(cache=True, nogil=True)
 def fill_records(D, cost):
     """Fill every record of ``D`` in one pass: state ``FAR``, cost ``cost`` inside, ``inf`` on the
-    border (``D`` may be uninitialised: one pass instead of ``np.full`` and a copy)."""
+    border (``D`` may be uninitialised: one pass instead of ``np.full`` and a copy). Returns
+    ``(n_nan, low)``: the NaN cells of ``cost`` and the minimum of the others, checked by the
+    caller (the pass reads every value anyway)."""
     n_rows, n_cols = cost.shape
     width = n_cols + 2 * PAD
+    n_nan = 0
+    low = INF
     for r in range(n_rows + 2 * PAD):
         base = r * width
         inside = PAD <= r < n_rows + PAD
         for c in range(width):
             D[base + c, STATE] = FAR
-            D[base + c, COST] = cost[r - PAD, c - PAD] if inside and PAD <= c < n_cols + PAD else INF
+            value = INF
+            if inside and PAD <= c < n_cols + PAD:
+                value = cost[r - PAD, c - PAD]
+                n_nan += value != value
+                low = min(low, value) if value == value else low
+            D[base + c, COST] = value
+    return n_nan, low
 
 
 @njit(cache=True, nogil=True)

@@ -15,7 +15,8 @@ FACTORED_RADIUS_MIN_CELLS = 5.0
 FACTORED_MAX_COST_RATIO = 2.0
 
 
-def _as_cost(cost):
+def _as_cost_array(cost):
+    """``cost`` as a 2-D float64 array; its values are checked by :func:`_check_cost_values`."""
     cost = np.asarray(cost)
     if cost.dtype == bool or not (np.issubdtype(cost.dtype, np.integer)
                                   or np.issubdtype(cost.dtype, np.floating)):
@@ -25,12 +26,22 @@ def _as_cost(cost):
         raise ValueError(f"`cost` must be a 2-D array; got {cost.ndim} dimension(s), shape {cost.shape}")
     if cost.size == 0:
         raise ValueError(f"`cost` must not be empty; got shape {cost.shape}")
-    cost = np.asarray(cost, dtype=np.float64)
-    if np.isnan(cost).any():
-        raise ValueError(f"`cost` must not contain NaN; found {int(np.isnan(cost).sum())} NaN cell(s)")
-    low = cost.min()
+    return np.asarray(cost, dtype=np.float64)
+
+
+def _check_cost_values(cost, n_nan, low):
+    """Raise on NaN or values <= 0, given their count and the minimum over the non-NaN cells."""
+    if n_nan:
+        raise ValueError(f"`cost` must not contain NaN; found {n_nan} NaN cell(s)")
     if not low > 0:
         raise ValueError(f"`cost` must be > 0 (slowness; np.inf marks walls); found minimum {low}")
+
+
+def _as_cost(cost):
+    """``cost`` as a 2-D float64 array of values > 0 (``inf`` allowed), else a clear error."""
+    cost = _as_cost_array(cost)
+    nan = np.isnan(cost)
+    _check_cost_values(cost, int(nan.sum()), np.min(cost, where=~nan, initial=np.inf))
     return cost
 
 
@@ -169,7 +180,7 @@ def travel_time(cost, sources, *, spacing=1.0, order=2, stop_at=None):
     >>> float(T[2, 4])
     2.0
     """
-    cost = _as_cost(cost)
+    cost = _as_cost_array(cost)  # its values are checked while the records are filled
     spacing = _as_spacing(spacing)
     if isinstance(order, bool) or not isinstance(order, numbers.Integral):
         raise TypeError(f"`order` must be the int 1 or 2; got {order!r}")
@@ -199,7 +210,8 @@ def travel_time(cost, sources, *, spacing=1.0, order=2, stop_at=None):
         stop_flag[_padded_index(stop_cells, width)] = 1
 
     D = np.empty((n_padded, 2))
-    _grid_kernels.fill_records(D, cost)  # every record: FAR, cost, inf border
+    n_nan, low = _grid_kernels.fill_records(D, cost)  # every record: FAR, cost, inf border
+    _check_cost_values(cost, n_nan, low)
     ball_of = np.full(1, -1, dtype=np.int64)
     points = np.zeros(0, dtype=np.int64)
     if order == 2:
