@@ -303,30 +303,32 @@ def axis_constants(h0, h1):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _reference_time(x, width, src_row, src_col, c0, h0, h1):
-    """``T0 = c0 |x - source|`` (physical units) and the physical row and column offsets."""
-    dr = (x // width - src_row) * h0
-    dc = (x % width - src_col) * h1
-    return c0 * np.sqrt(dr * dr + dc * dc), dr, dc
+def _reference_at(rows, cols, c0, h0, h1):
+    """``T0 = c0 |x - source|`` at ``rows``, ``cols`` cells from the source."""
+    dr = rows * h0
+    dc = cols * h1
+    return c0 * np.sqrt(dr * dr + dc * dc)
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _factored_axis(D, x, offset, width, src_row, src_col, c0, h0, h1, flip):
+def _factored_axis(D, x, offset, rows, cols, along_rows, c0, h0, h1, flip):
     """Upwind data along one axis for ``u = T - T0``: (t1, beta_u, k, sign).
 
-    The upwind neighbour (time ``t1``, ``inf`` if none) is chosen on ``T`` as in
-    :func:`_upwind_axis`; ``sign`` is +1 for a backward neighbour (derivative
+    ``x`` lies ``rows``, ``cols`` cells from the source; the axis is the rows' (``offset`` the
+    row width) when ``along_rows``. The upwind neighbour (time ``t1``, ``inf`` if none) is chosen
+    on ``T`` as in :func:`_upwind_axis`; ``sign`` is +1 for a backward neighbour (derivative
     ``+k (u - beta) / h``) and -1 for a forward one.
     """
     t1, _, second, step = _upwind_axis(D, x, offset, flip)
     if t1 == INF:
         return t1, 0.0, 1.0, 1.0
     sign = 1.0 if step < 0 else -1.0
-    n1 = x + step
-    u1 = t1 - _reference_time(n1, width, src_row, src_col, c0, h0, h1)[0]
+    row_step = -sign if along_rows else 0.0
+    col_step = 0.0 if along_rows else -sign
+    u1 = t1 - _reference_at(rows + row_step, cols + col_step, c0, h0, h1)
     if second:
-        n2 = n1 + step
-        u2 = _time(D, n2) - _reference_time(n2, width, src_row, src_col, c0, h0, h1)[0]
+        u2 = _time(D, x + 2 * step) - _reference_at(rows + 2.0 * row_step, cols + 2.0 * col_step,
+                                                     c0, h0, h1)
         return t1, (4.0 * u1 - u2) * ONE_THIRD, 1.5, sign
     return t1, u1, 1.0, sign
 
@@ -335,12 +337,15 @@ def _factored_axis(D, x, offset, width, src_row, src_col, c0, h0, h1, flip):
 def _factored_value(D, x, f, width, h0, h1, src_row, src_col, c0, flip0, flip1):
     """The factored value with the upwind sides chosen by ``flip0``, ``flip1``; ``inf`` where
     not causal (see :func:`_update_factored`)."""
-    t0_ref, dr, dc = _reference_time(x, width, src_row, src_col, c0, h0, h1)
+    row = x // width
+    rows = np.float64(row) - src_row  # cells from the source (one division for all neighbours)
+    cols = np.float64(x - row * width) - src_col
+    t0_ref = _reference_at(rows, cols, c0, h0, h1)
     r = t0_ref / c0
-    p0 = c0 * dr / r
-    p1 = c0 * dc / r
-    t0, beta0, k0, s0 = _factored_axis(D, x, width, width, src_row, src_col, c0, h0, h1, flip0)
-    t1, beta1, k1, s1 = _factored_axis(D, x, 1, width, src_row, src_col, c0, h0, h1, flip1)
+    p0 = c0 * rows * h0 / r
+    p1 = c0 * cols * h1 / r
+    t0, beta0, k0, s0 = _factored_axis(D, x, width, rows, cols, True, c0, h0, h1, flip0)
+    t1, beta1, k1, s1 = _factored_axis(D, x, 1, rows, cols, False, c0, h0, h1, flip1)
     ok0 = t0 < INF
     ok1 = t1 < INF
     f_sq = f * f
@@ -451,7 +456,9 @@ def march(D, width, order, h0, h1, axis_consts, sources, ball_of, ball_rows, bal
                 value = _update_first_order(D, y, width, inv_h0_sq, inv_h1_sq, h0, h1, half_inv_a)
             elif f > 0.0:
                 value = _update_second_order(D, y, f, width, h0, h1, axis_consts)
-                if D[y + offset, STATE] >= 0.0 or (D[y + cross, STATE] >= 0.0 and D[y - cross, STATE] >= 0.0):
+                both_along = D[y + offset, STATE] >= 0.0  # y - offset is x, accepted
+                both_across = D[y + cross, STATE] >= 0.0 and D[y - cross, STATE] >= 0.0
+                if both_along or both_across:
                     value = _tied_update(D, y, f, width, axis_consts, value)
             else:
                 b = ball_of[y] if ball_of.size > 1 else 0
