@@ -7,10 +7,10 @@ of face ``k``. The per-mesh precomputation turns the mesh into an *update table*
 
 of records (:data:`GROUP`, :data:`ENTRY`). Accepting vertex ``p`` scans its *groups* ``g`` in
 ``ptr[p] : ptr[p + 1]``: each names a ``target`` q, updated from ``p`` along the (real or
-virtual) edge of ``length`` |pq| and through the triangles, real or virtual, in the entries
-``groups[g].first : groups[g + 1].first`` (a sentinel group ends the array). Entry ``j`` is a
-triangle (q; p, o) with the ``other`` base o (used once o is accepted), laid out in the plane with
-``p = (0, 0)``, ``o = (base, 0)`` and ``q = (qx, qy)``, ``qy < 0``.
+virtual) edge of ``length`` |pq| and through two triangles, real or virtual, the entries
+``2 g`` and ``2 g + 1`` (see :func:`_two_entry_groups`). Entry ``j`` is a triangle (q; p, o)
+with the ``other`` base o (used once o is accepted), laid out in the plane with ``p = (0, 0)``,
+``o = (base, 0)`` and ``q = (qx, qy)``, ``qy < 0``.
 
 The triangle update is the point-source ("virtual source") update: the source is placed at the
 intersection S of the circles of radius T_p around p and T_o around o on the far side of po, and
@@ -34,8 +34,10 @@ DEGENERATE = 1e-12
 # every update computes in float64: the table is half the size, and a march that starts with the
 # table out of cache (another program ran in between) fetches half as much from memory. The
 # rounding is 6e-8 relative per stored length, far below the discretisation error.
-GROUP = np.dtype([("target", np.int32), ("length", np.float32), ("first", np.int32)])
+GROUP = np.dtype([("target", np.int32), ("length", np.float32)])
 ENTRY = np.dtype([("other", np.int32), ("base", np.float32), ("qx", np.float32), ("qy", np.float32)])
+# While building, a group also points at its first entry (a sentinel group ends the array).
+BUILD_GROUP = np.dtype([("target", np.int32), ("length", np.float32), ("first", np.int32)])
 
 
 @njit(cache=True, nogil=True)
@@ -448,7 +450,7 @@ def _build_update_table(v, faces, wide_below):
         group_ptr[i + 1] += group_ptr[i]
         tri_start[i + 1] += tri_start[i]
     n_groups = group_ptr[n]
-    groups = np.empty(n_groups + 1, GROUP)
+    groups = np.empty(n_groups + 1, BUILD_GROUP)
     groups[n_groups].target = -1
     groups[n_groups].length = np.inf
     groups[n_groups].first = tri_start[n]
@@ -482,7 +484,45 @@ def _build_update_table(v, faces, wide_below):
                 entries[j].base = base
                 entries[j].qx = base_qx[t] if side == 0 else base - base_qx[t]
                 entries[j].qy = base_qy[t]
-    return (group_ptr, groups, entries), n_split
+    return _two_entry_groups(group_ptr, groups, entries), n_split
+
+
+@njit(cache=True, nogil=True)
+def _two_entry_groups(group_ptr, groups, entries):
+    """The table with exactly two entries a group, entries ``2 g``, ``2 g + 1`` of group ``g``.
+
+    Nearly every group has two (one triangle on each side of the edge: 99.4% on FAUST); one with
+    ``c`` entries becomes ``max(1, ceil(c / 2))`` groups of the same target, padded with an entry
+    whose other base is the vertex ``n`` that the march never accepts. The march then needs no
+    per-group entry pointer (a smaller table) and no inner loop.
+    """
+    n = group_ptr.shape[0] - 1
+    ptr = np.zeros(n + 1, np.int32)
+    for p in range(n):
+        count = 0
+        for g in range(group_ptr[p], group_ptr[p + 1]):
+            count += max(1, (groups[g + 1].first - groups[g].first + 1) // 2)
+        ptr[p + 1] = ptr[p] + count
+    out_groups = np.empty(ptr[n], GROUP)
+    out_entries = np.empty(2 * ptr[n], ENTRY)
+    k = 0
+    for g in range(group_ptr[n]):
+        first = groups[g].first
+        count = groups[g + 1].first - first
+        for i in range(max(1, (count + 1) // 2)):
+            out_groups[k].target = groups[g].target
+            out_groups[k].length = groups[g].length
+            for side in range(2):
+                j = 2 * i + side
+                if j < count:
+                    out_entries[2 * k + side] = entries[first + j]
+                else:
+                    out_entries[2 * k + side].other = n
+                    out_entries[2 * k + side].base = 1.0
+                    out_entries[2 * k + side].qx = 0.0
+                    out_entries[2 * k + side].qy = -1.0
+            k += 1
+    return ptr, out_groups, out_entries
 
 
 # --------------------------------------------------------------------------- the march
@@ -498,9 +538,9 @@ def _prefetch_block(ptr, groups, entries, p):
     """
     start = ptr[p]
     end = ptr[p + 1]
-    for g in range(start, end + 1, 5):
+    for g in range(start, end, 8):
         _prefetch(groups, g)
-    for j in range(groups[start].first, groups[end].first, 4):
+    for j in range(2 * start, 2 * end, 4):
         _prefetch(entries, j)
 
 
@@ -625,20 +665,19 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
     """
     ptr, groups, entries = table
     most_groups = 0
-    most_entries = 0
     for p in range(ptr.shape[0] - 1):
         most_groups = max(most_groups, ptr[p + 1] - ptr[p])
-        most_entries = max(most_entries, groups[ptr[p + 1]].first - groups[ptr[p]].first)
     candidate = np.empty(most_groups)
     open_group = np.empty(most_groups, np.int32)
-    useful_entry = np.empty(most_entries, np.int32)
-    useful_group = np.empty(most_entries, np.int32)
+    useful_entry = np.empty(2 * most_groups, np.int32)
+    useful_group = np.empty(2 * most_groups, np.int32)
     n = dist.shape[0]
-    accepted = np.zeros(n, np.bool_)
+    # one more vertex, never accepted: the other base of the padding entries
+    accepted = np.zeros(n + 1, np.bool_)
     final = np.full(n, np.inf)  # accepted values, inf elsewhere: the bases of triangle updates
     use_limit = limit.shape[0] > 0
     several = sources.shape[0] > 1
-    label = np.empty(n if several else 0, np.int64)
+    label = np.empty(n + 1 if several else 0, np.int64)
     size = 0
     pos = np.full(n, -1, np.int32)
     for i in range(sources.shape[0]):
@@ -687,23 +726,20 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
                 edge *= 0.5 * (cost[p] + cost[group.target])
             candidate[n_open] = t_p + edge
             open_group[n_open] = start + i
-            first = group.first
-            last = groups[start + i + 1].first
-            if last - first == 2 and not several:
-                # the usual group (one triangle on each side of the edge): no inner loop
-                useful_entry[n_useful] = first
-                useful_group[n_useful] = n_open
-                n_useful += is_open and accepted[entries[first].other]
-                useful_entry[n_useful] = first + 1
-                useful_group[n_useful] = n_open
-                n_useful += is_open and accepted[entries[first + 1].other]
-            else:
-                for j in range(first, last):
-                    o = entries[j].other
-                    useful_entry[n_useful] = j
-                    useful_group[n_useful] = n_open
-                    ok = accepted[o] and (not several or label[o] == label[p])
-                    n_useful += is_open and ok
+            j = 2 * (start + i)  # the group's two entries, j and j + 1
+            o0 = entries[j].other
+            o1 = entries[j + 1].other
+            ok0 = accepted[o0]
+            ok1 = accepted[o1]
+            if several:
+                ok0 = ok0 & (label[o0] == label[p])
+                ok1 = ok1 & (label[o1] == label[p])
+            useful_entry[n_useful] = j
+            useful_group[n_useful] = n_open
+            n_useful += is_open & ok0
+            useful_entry[n_useful] = j + 1
+            useful_group[n_useful] = n_open
+            n_useful += is_open & ok1
             n_open += is_open
         for k in range(n_useful):
             entry = entries[useful_entry[k]]
