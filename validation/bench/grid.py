@@ -123,7 +123,7 @@ def run(quick=False):
     with_skfmm = skfmm_available()
     solvers = _solvers(with_skfmm)
     sizes = (200, 400) if quick else (1000, 4000)
-    repeats = {200: 3, 400: 3, 1000: 7, 4000: 3}
+    repeats = {200: 3, 400: 3, 1000: 15, 4000: 3}
     # JIT warm-up of every solver and order
     for order in (1, 2):
         for solve in solvers.values():
