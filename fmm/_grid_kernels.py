@@ -213,27 +213,29 @@ def _upwind_axis(D, x, offset, flip=False):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _second_order_value(D, x, f, width, axis_consts, flip0, flip1):
+def _second_order_value(D, x, f, width, consts, flip0, flip1):
     """:func:`_update_second_order` with the upwind sides chosen by ``flip0``, ``flip1``."""
     t0, beta0, second0, _ = _upwind_axis(D, x, width, flip0)
     t1, beta1, second1, _ = _upwind_axis(D, x, 1, flip1)
+    # chosen by selects, not loaded at computed indices (order 2 at 1000²: 100 -> 90 ms a march)
+    alpha0 = consts[2] if second0 else consts[0]
+    alpha1 = consts[6] if second1 else consts[4]
     if t0 < INF and t1 < INF:
         f_sq = f * f
-        combo = 2 * second0 + second1
-        value = _solve_two_axes(axis_consts[0, 2 * second0], beta0, axis_consts[1, 2 * second1],
-                                beta1, axis_consts[2, combo], f_sq)
+        inv_a = ((consts[11] if second1 else consts[10]) if second0
+                 else (consts[9] if second1 else consts[8]))
+        value = _solve_two_axes(alpha0, beta0, alpha1, beta1, inv_a, f_sq)
         if value < INF:
             return value
-        if combo:
-            value = _solve_two_axes(axis_consts[0, 0], t0, axis_consts[1, 0], t1, axis_consts[2, 0],
-                                    f_sq)
+        if second0 or second1:
+            value = _solve_two_axes(consts[0], t0, consts[4], t1, consts[8], f_sq)
             if value < INF:
                 return value
     value = INF
     if t0 < INF:
-        value = beta0 + f * axis_consts[0, 1 + 2 * second0]
+        value = beta0 + f * (consts[3] if second0 else consts[1])
     if t1 < INF:
-        value = min(value, beta1 + f * axis_consts[1, 1 + 2 * second1])
+        value = min(value, beta1 + f * (consts[7] if second1 else consts[5]))
     return value
 
 
@@ -247,19 +249,20 @@ def _tie(D, x, offset):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _update_second_order(D, x, f, width, h0, h1, axis_consts):
+def _update_second_order(D, x, f, width, h0, h1, consts):
     """Second-order upwind value at ``x`` (cost ``f``), falling back to first order, never NaN.
 
     Tries both axes at their best available order, then both axes at first order, then the
-    smaller one-axis value (always defined). ``axis_consts`` is :func:`axis_constants`. The
+    smaller one-axis value (always defined). ``consts`` is :func:`axis_constants` as a flat
+    tuple (``consts[4 * axis + column]``, ``consts[8 + combination]``). The
     march passes the value through :func:`_tied_update` where both neighbours along an axis are
     accepted.
     """
-    return _second_order_value(D, x, f, width, axis_consts, False, False)
+    return _second_order_value(D, x, f, width, consts, False, False)
 
 
 @njit(cache=True, nogil=True)
-def _tied_update(D, x, f, width, axis_consts, value):
+def _tied_update(D, x, f, width, consts, value):
     """``value`` (:func:`_update_second_order`'s) lowered to the smallest over the other side
     choices of the tied axes, if any.
 
@@ -273,20 +276,20 @@ def _tied_update(D, x, f, width, axis_consts, value):
     tie0 = _tie(D, x, width)
     tie1 = _tie(D, x, 1)
     if tie0 or tie1:
-        value = min(value, _second_order_flips(D, x, f, width, axis_consts, tie0, tie1))
+        value = min(value, _second_order_flips(D, x, f, width, consts, tie0, tie1))
     return value
 
 
 @njit(cache=True, nogil=True)
-def _second_order_flips(D, x, f, width, axis_consts, tie0, tie1):
+def _second_order_flips(D, x, f, width, consts, tie0, tie1):
     """The smallest second-order value over the other side choices of the tied axes (rare)."""
     value = INF
     if tie0:
-        value = _second_order_value(D, x, f, width, axis_consts, True, False)
+        value = _second_order_value(D, x, f, width, consts, True, False)
     if tie1:
-        value = min(value, _second_order_value(D, x, f, width, axis_consts, False, True))
+        value = min(value, _second_order_value(D, x, f, width, consts, False, True))
         if tie0:
-            value = min(value, _second_order_value(D, x, f, width, axis_consts, True, True))
+            value = min(value, _second_order_value(D, x, f, width, consts, True, True))
     return value
 
 
@@ -366,7 +369,7 @@ def _factored_value(D, x, f, width, h0, h1, src_row, src_col, c0, flip0, flip1):
 
 
 @njit(cache=True, nogil=True)
-def _update_factored(D, x, f, width, h0, h1, src_row, src_col, c0, axis_consts):
+def _update_factored(D, x, f, width, h0, h1, src_row, src_col, c0, consts):
     """Second-order update of the additively factored unknown ``u = T - c0 |x - source|``.
 
     ``|grad T0 + grad u| = f`` with ``grad T0 = p`` exact: along an axis with upwind data the
@@ -391,7 +394,7 @@ def _update_factored(D, x, f, width, h0, h1, src_row, src_col, c0, axis_consts):
             value = min(value, _factored_value(D, x, f, width, h0, h1, src_row, src_col, c0, True, True))
     if value < INF:
         return value
-    return _update_second_order(D, x, f, width, h0, h1, axis_consts)
+    return _update_second_order(D, x, f, width, h0, h1, consts)
 
 
 # ------------------------------------------------------------------------------------------ march
@@ -418,6 +421,11 @@ def march(D, width, order, h0, h1, axis_consts, sources, ball_of, ball_rows, bal
     for s in sources:
         size = _heap_push(keys, nodes, D, size, s, 0.0)
     accepted = 0
+    # the constants as scalars in a tuple: loop invariants the compiler keeps in registers (loads
+    # from an array could alias D)
+    consts = (axis_consts[0, 0], axis_consts[0, 1], axis_consts[0, 2], axis_consts[0, 3],
+              axis_consts[1, 0], axis_consts[1, 1], axis_consts[1, 2], axis_consts[1, 3],
+              axis_consts[2, 0], axis_consts[2, 1], axis_consts[2, 2], axis_consts[2, 3])
     neighbour_steps = ((-width, h0, 1), (width, h0, 1), (-1, h1, width), (1, h1, width))
     flat = D.reshape(-1)  # the records as one array, for the prefetch
     while size > 0:
@@ -455,15 +463,16 @@ def march(D, width, order, h0, h1, axis_consts, sources, ball_of, ball_rows, bal
             elif order == 1:
                 value = _update_first_order(D, y, width, inv_h0_sq, inv_h1_sq, h0, h1, half_inv_a)
             elif f > 0.0:
-                value = _update_second_order(D, y, f, width, h0, h1, axis_consts)
-                both_along = D[y + offset, STATE] >= 0.0  # y - offset is x, accepted
-                both_across = D[y + cross, STATE] >= 0.0 and D[y - cross, STATE] >= 0.0
-                if both_along or both_across:
-                    value = _tied_update(D, y, f, width, axis_consts, value)
+                value = _update_second_order(D, y, f, width, h0, h1, consts)
+                tied = D[y + offset, STATE] >= 0.0  # both along x's axis (y - offset is x)
+                if not tied:
+                    tied = D[y + cross, STATE] >= 0.0 and D[y - cross, STATE] >= 0.0
+                if tied:
+                    value = _tied_update(D, y, f, width, consts, value)
             else:
                 b = ball_of[y] if ball_of.size > 1 else 0
                 value = _update_factored(D, y, -f, width, h0, h1, ball_rows[b], ball_cols[b],
-                                         ball_c0[b], axis_consts)
+                                         ball_c0[b], consts)
             size = _heap_push(keys, nodes, D, size, y, value)
     return accepted
 
