@@ -72,7 +72,8 @@ class MeshMarcher:
     the coarse, messy assignment meshes man1 / man2 (493 vertices, cleaned) 0.85% / 0.66%
     (``"compact"``: 1.4% / 1.0%). First order in the edge length (icospheres against the great
     circle distance). Exact on flat meshes (convex: the 1-ring is exact and each update is then
-    exact). Never below the straight 3-D distance to the source: every value is the length of a
+    exact), to the float32 rounding of the stored lengths and layouts (relative 1e-6; every update
+    computes in float64). Never below the straight 3-D distance to the source: every value is the length of a
     surface path (edge updates, virtual edges inside an unfolded strip) or a point-source update
     on a real face or a one-step unfolding, which is monotone in its inputs and bounded below by
     the chord (split triangles across several unfolded faces are not used for that reason).
