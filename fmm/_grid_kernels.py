@@ -25,6 +25,7 @@ order 2 106 -> 102 ms).
 import numpy as np
 from numba import njit
 
+from ._heap import least_of_four, least_of_rest
 from ._prefetch import prefetch as _prefetch
 
 INF = np.inf
@@ -95,36 +96,12 @@ def _heap_pop_root(keys, nodes, D, size):
         if child >= size:
             break
         if child + 7 < size:
-            # the least of eight children by a tournament: selects, not unpredictable branches
-            k0 = keys[child]
-            k1 = keys[child + 1]
-            k2 = keys[child + 2]
-            k3 = keys[child + 3]
-            k4 = keys[child + 4]
-            k5 = keys[child + 5]
-            k6 = keys[child + 6]
-            k7 = keys[child + 7]
-            a = child + 1 if k1 < k0 else child
-            ka = min(k0, k1)
-            b = child + 3 if k3 < k2 else child + 2
-            kb = min(k2, k3)
-            c = child + 5 if k5 < k4 else child + 4
-            kc = min(k4, k5)
-            d = child + 7 if k7 < k6 else child + 6
-            kd = min(k6, k7)
-            ab = b if kb < ka else a
-            kab = min(ka, kb)
-            cd = d if kd < kc else c
-            kcd = min(kc, kd)
-            best = cd if kcd < kab else ab
-            best_key = min(kab, kcd)
+            # the least of eight children: two tournaments of four, then the final
+            low, low_key = least_of_four(keys, child)
+            high, high_key = least_of_four(keys, child + 4)
+            best, best_key = (high, high_key) if high_key < low_key else (low, low_key)
         else:
-            best = child
-            best_key = keys[child]
-            for other in range(child + 1, size):
-                if keys[other] < best_key:
-                    best_key = keys[other]
-                    best = other
+            best, best_key = least_of_rest(keys, child, size)
         if best_key >= last_key:
             break
         keys[slot] = best_key

@@ -23,6 +23,7 @@ update of Kimmel and Sethian is its limit for a far source.
 import numpy as np
 from numba import njit
 
+from ._heap import least_of_four, least_of_rest
 from ._prefetch import prefetch as _prefetch
 
 # Unfolding steps when searching a vertex in the acute cone of an obtuse corner. Kimmel and
@@ -589,23 +590,9 @@ def _pop(keys, nodes, pos, size):
         if child >= size:
             break
         if child + 3 < size:
-            k0 = keys[child]
-            k1 = keys[child + 1]
-            k2 = keys[child + 2]
-            k3 = keys[child + 3]
-            low = child + 1 if k1 < k0 else child
-            low_key = min(k0, k1)
-            high = child + 3 if k3 < k2 else child + 2
-            high_key = min(k2, k3)
-            best = high if high_key < low_key else low
-            best_key = min(low_key, high_key)
+            best, best_key = least_of_four(keys, child)
         else:
-            best = child
-            best_key = keys[child]
-            for c in range(child + 1, size):
-                if keys[c] < best_key:
-                    best_key = keys[c]
-                    best = c
+            best, best_key = least_of_rest(keys, child, size)
         if best_key >= last_key:
             break
         keys[slot] = best_key
