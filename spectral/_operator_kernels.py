@@ -25,6 +25,18 @@ def _double_area_kahan(a, b, c):
     return 0.5 * np.sqrt(arg)
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _squared_edge_lengths(v, f, k, sq):
+    """``sq[c]`` = squared length of the edge of face ``k`` opposite its corner ``c``."""
+    for c in range(3):
+        i = f[k, (c + 1) % 3]
+        j = f[k, (c + 2) % 3]
+        dx = v[i, 0] - v[j, 0]
+        dy = v[i, 1] - v[j, 1]
+        dz = v[i, 2] - v[j, 2]
+        sq[c] = dx * dx + dy * dy + dz * dz
+
+
 @njit(cache=True, nogil=True)
 def half_cotangents(v, f, degenerate_ratio):
     """Half cotangent of each corner angle, (m, 3), and the number of degenerate faces.
@@ -37,13 +49,7 @@ def half_cotangents(v, f, degenerate_ratio):
     n_degenerate = 0
     sq = np.empty(3)
     for k in range(m):
-        for c in range(3):
-            i = f[k, (c + 1) % 3]
-            j = f[k, (c + 2) % 3]
-            dx = v[i, 0] - v[j, 0]
-            dy = v[i, 1] - v[j, 1]
-            dz = v[i, 2] - v[j, 2]
-            sq[c] = dx * dx + dy * dy + dz * dz
+        _squared_edge_lengths(v, f, k, sq)
         dbl = _double_area_kahan(np.sqrt(sq[0]), np.sqrt(sq[1]), np.sqrt(sq[2]))
         longest = max(sq[0], max(sq[1], sq[2]))
         if not dbl > degenerate_ratio * longest:
@@ -176,13 +182,7 @@ def mixed_voronoi_areas(v, f, n):
     n_zero = 0
     sq = np.empty(3)
     for k in range(f.shape[0]):
-        for c in range(3):
-            i = f[k, (c + 1) % 3]
-            j = f[k, (c + 2) % 3]
-            dx = v[i, 0] - v[j, 0]
-            dy = v[i, 1] - v[j, 1]
-            dz = v[i, 2] - v[j, 2]
-            sq[c] = dx * dx + dy * dy + dz * dz
+        _squared_edge_lengths(v, f, k, sq)
         dbl = _double_area_kahan(np.sqrt(sq[0]), np.sqrt(sq[1]), np.sqrt(sq[2]))
         if dbl == 0.0:
             n_zero += 1
