@@ -139,6 +139,18 @@ def _source_near(T, r, c):
 
 
 @njit(cache=True, nogil=True)
+def _appended(path, m, r, c):
+    """``path`` (``m`` points used) with ``(r, c)`` at row ``m``, doubled first if it is full."""
+    if m == path.shape[0]:
+        grown = np.full((2 * m, 2), np.nan)
+        grown[:m] = path[:m]
+        path = grown
+    path[m, 0] = r
+    path[m, 1] = c
+    return path
+
+
+@njit(cache=True, nogil=True)
 def trace(T, start_r, start_c, h0, h1, step, max_steps):
     """Descend ``T`` from (start_r, start_c) to a cell with ``T = 0``.
 
@@ -149,8 +161,7 @@ def trace(T, start_r, start_c, h0, h1, step, max_steps):
     jumps to the centre of the lowest cell around that it can reach in a straight line, lowering
     ``T`` strictly. Returns ``(path (m, 2), status)``.
     """
-    capacity = 1024
-    path = np.full((capacity, 2), np.nan)
+    path = np.full((1024, 2), np.nan)
     path[0, 0] = start_r
     path[0, 1] = start_c
     m = 1
@@ -163,13 +174,7 @@ def trace(T, start_r, start_c, h0, h1, step, max_steps):
         si, sj = _source_near(T, r, c)
         if si >= 0:
             if si != r or sj != c:
-                if m == capacity:
-                    capacity *= 2
-                    grown = np.full((capacity, 2), np.nan)
-                    grown[:m] = path[:m]
-                    path = grown
-                path[m, 0] = si
-                path[m, 1] = sj
+                path = _appended(path, m, si, sj)
                 m += 1
             status = REACHED
             break
@@ -229,13 +234,7 @@ def trace(T, start_r, start_c, h0, h1, step, max_steps):
                     status = LOCAL_MINIMUM
                     break
             r, c, t_here = float(best_i), float(best_j), best_t
-        if m == capacity:
-            capacity *= 2
-            grown = np.full((capacity, 2), np.nan)
-            grown[:m] = path[:m]
-            path = grown
-        path[m, 0] = r
-        path[m, 1] = c
+        path = _appended(path, m, r, c)
         m += 1
     return path[:m].copy(), status
 
