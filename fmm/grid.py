@@ -4,6 +4,8 @@ import numbers
 
 import numpy as np
 
+from meshgeo import is_real_dtype
+
 from . import _grid_kernels
 
 #: Radius of the factored disc around a point source, as a fraction of the grid's smaller
@@ -18,8 +20,7 @@ FACTORED_MAX_COST_RATIO = 2.0
 def _as_cost_array(cost):
     """``cost`` as a 2-D float64 array; its values are checked by :func:`_check_cost_values`."""
     cost = np.asarray(cost)
-    if cost.dtype == bool or not (np.issubdtype(cost.dtype, np.integer)
-                                  or np.issubdtype(cost.dtype, np.floating)):
+    if not is_real_dtype(cost.dtype):
         raise TypeError(f"`cost` must be a real array; got dtype {cost.dtype} "
                         "(use cost.astype(float))")
     if cost.ndim != 2:
@@ -47,8 +48,7 @@ def _as_cost(cost):
 
 def _as_spacing(spacing):
     values = np.asarray(spacing)
-    if values.dtype == bool or not (np.issubdtype(values.dtype, np.integer)
-                                    or np.issubdtype(values.dtype, np.floating)):
+    if not is_real_dtype(values.dtype):
         raise TypeError(f"`spacing` must be a real number or a (row, col) pair; got {spacing!r}")
     if values.ndim == 0:
         values = np.repeat(values, 2)

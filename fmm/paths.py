@@ -4,13 +4,15 @@ import numbers
 
 import numpy as np
 
+from meshgeo import is_real_dtype
+
 from . import _path_kernels
 from .grid import _as_cost, _as_spacing
 
 
 def _as_times(T):
     T = np.asarray(T)
-    if T.dtype == bool or not (np.issubdtype(T.dtype, np.integer) or np.issubdtype(T.dtype, np.floating)):
+    if not is_real_dtype(T.dtype):
         raise TypeError(f"`T` must be a real array; got dtype {T.dtype}")
     if T.ndim != 2:
         raise ValueError(f"`T` must be a 2-D array; got {T.ndim} dimension(s), shape {T.shape}")
@@ -26,8 +28,7 @@ def _as_times(T):
 
 def _as_path(path):
     path = np.asarray(path)
-    if path.dtype == bool or not (np.issubdtype(path.dtype, np.integer)
-                                  or np.issubdtype(path.dtype, np.floating)):
+    if not is_real_dtype(path.dtype):
         raise TypeError(f"`path` must be a real (m, 2) array; got dtype {path.dtype}")
     if path.ndim != 2 or path.shape[1] != 2:
         raise ValueError(f"`path` must be an (m, 2) array of (row, col) positions; got shape {path.shape}")
@@ -95,8 +96,7 @@ def trace_path(T, start, *, spacing=1.0, step=0.5):
     T = _as_times(T)
     h0, h1 = _as_spacing(spacing)
     start = np.asarray(start)
-    if start.dtype == bool or not (np.issubdtype(start.dtype, np.integer)
-                                   or np.issubdtype(start.dtype, np.floating)):
+    if not is_real_dtype(start.dtype):
         raise TypeError(f"`start` must be a real (row, col) pair; got {start!r}")
     if start.shape != (2,):
         raise ValueError(f"`start` must be a (row, col) pair; got shape {start.shape}")

@@ -3,7 +3,9 @@
 The ground floor of eikonal-geometry: it imports no other package of the project.
 """
 
-from ._checks import MeshWarning, as_faces, as_mesh, as_vertex_field, as_vertex_indices, as_vertices
+from ._checks import (
+    MeshWarning, as_faces, as_mesh, as_vertex_field, as_vertex_indices, as_vertices, is_real_dtype,
+)
 from .array_store import atomic_write, content_key, load_arrays, save_arrays
 from .cleaning import CleanReport, MeshDefects, clean_mesh, find_defects, zero_area_faces
 from .io import MeshFileError, read_mesh, write_mesh
@@ -69,6 +71,7 @@ __all__ = [
     "halfedges",
     "icosphere",
     "is_manifold",
+    "is_real_dtype",
     "is_watertight",
     "load_arrays",
     "misoriented_edges",

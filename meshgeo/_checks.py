@@ -7,12 +7,16 @@ class MeshWarning(UserWarning):
     """Degenerate but usable input (zero-area faces, repaired files, regularized matrices)."""
 
 
+def is_real_dtype(dtype):
+    """Whether ``dtype`` holds real numbers: any integer or floating type, not bool (nor object,
+    complex or strings)."""
+    return np.issubdtype(dtype, np.integer) or np.issubdtype(dtype, np.floating)
+
+
 def as_vertices(vertices, name="vertices"):
     """Return ``vertices`` as a C-contiguous (n, 3) float64 array of finite coordinates."""
     array = np.asarray(vertices)
-    if array.dtype == object or not (
-        np.issubdtype(array.dtype, np.floating) or np.issubdtype(array.dtype, np.integer)
-    ):
+    if not is_real_dtype(array.dtype):
         raise TypeError(f"`{name}` must be a real array; got dtype {array.dtype}")
     if array.ndim != 2 or array.shape[1] != 3:
         raise ValueError(f"`{name}` must have shape (n, 3); got shape {array.shape}")
@@ -58,9 +62,7 @@ def as_mesh(vertices, faces):
 def as_vertex_field(values, n_vertices, name, *, positive=False):
     """Return a per-vertex (n,) float64 field; with ``positive`` every value must be > 0 and finite."""
     array = np.asarray(values)
-    if array.dtype == object or not (
-        np.issubdtype(array.dtype, np.floating) or np.issubdtype(array.dtype, np.integer)
-    ):
+    if not is_real_dtype(array.dtype):
         raise TypeError(f"`{name}` must be a real array; got dtype {array.dtype}")
     if array.shape != (n_vertices,):
         raise ValueError(f"`{name}` must have shape ({n_vertices},), one value a vertex; got {array.shape}")
