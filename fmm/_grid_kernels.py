@@ -346,7 +346,7 @@ def _factored_value(D, x, f, width, h0, h1, src_row, src_col, c0, flip0, flip1):
 
 
 @njit(cache=True, nogil=True)
-def _update_factored(D, x, f, width, h0, h1, src_row, src_col, c0, consts):
+def _update_factored(D, x, f, width, h0, h1, src_row, src_col, c0, consts, both_accepted):
     """Second-order update of the additively factored unknown ``u = T - c0 |x - source|``.
 
     ``|grad T0 + grad u| = f`` with ``grad T0 = p`` exact: along an axis with upwind data the
@@ -357,18 +357,19 @@ def _update_factored(D, x, f, width, h0, h1, src_row, src_col, c0, consts):
     ``c0``. Falls back to the plain second-order update when the factored
     quadratic has no upwind root or its value is below an upwind neighbour's time (not causal:
     happens where the cost differs much from ``c0``). A constant cost ``c0`` gives ``u = 0``
-    exactly. Ties between the two neighbours of an axis take the smaller value over both
-    choices, as in :func:`_update_second_order`.
+    exactly. Where ``both_accepted`` (both neighbours along an axis are accepted, see the march),
+    ties between them take the smaller value over both choices, as in :func:`_tied_update`.
     """
     value = _factored_value(D, x, f, width, h0, h1, src_row, src_col, c0, False, False)
-    tie0 = _tie(D, x, width)
-    tie1 = _tie(D, x, 1)
-    if tie0:
-        value = min(value, _factored_value(D, x, f, width, h0, h1, src_row, src_col, c0, True, False))
-    if tie1:
-        value = min(value, _factored_value(D, x, f, width, h0, h1, src_row, src_col, c0, False, True))
+    if both_accepted:
+        tie0 = _tie(D, x, width)
+        tie1 = _tie(D, x, 1)
         if tie0:
-            value = min(value, _factored_value(D, x, f, width, h0, h1, src_row, src_col, c0, True, True))
+            value = min(value, _factored_value(D, x, f, width, h0, h1, src_row, src_col, c0, True, False))
+        if tie1:
+            value = min(value, _factored_value(D, x, f, width, h0, h1, src_row, src_col, c0, False, True))
+            if tie0:
+                value = min(value, _factored_value(D, x, f, width, h0, h1, src_row, src_col, c0, True, True))
     if value < INF:
         return value
     return _update_second_order(D, x, f, width, h0, h1, consts)
@@ -439,17 +440,19 @@ def march(D, width, order, h0, h1, axis_consts, sources, ball_of, ball_rows, bal
                         value = (4.0 * key - behind) * ONE_THIRD + f * h * TWO_THIRDS
             elif order == 1:
                 value = _update_first_order(D, y, width, inv_h0_sq, inv_h1_sq, h0, h1, half_inv_a)
-            elif f > 0.0:
-                value = _update_second_order(D, y, f, width, h0, h1, consts)
-                tied = D[y + offset, STATE] >= 0.0  # both along x's axis (y - offset is x)
-                if not tied:
-                    tied = D[y + cross, STATE] >= 0.0 and D[y - cross, STATE] >= 0.0
-                if tied:
-                    value = _tied_update(D, y, f, width, consts, value)
             else:
-                b = ball_of[y] if ball_of.size > 1 else 0
-                value = _update_factored(D, y, -f, width, h0, h1, ball_rows[b], ball_cols[b],
-                                         ball_c0[b], consts)
+                # both neighbours along an axis accepted: only then can they tie (rare)
+                both_accepted = D[y + offset, STATE] >= 0.0  # along x's axis (y - offset is x)
+                if not both_accepted:
+                    both_accepted = D[y + cross, STATE] >= 0.0 and D[y - cross, STATE] >= 0.0
+                if f > 0.0:
+                    value = _update_second_order(D, y, f, width, h0, h1, consts)
+                    if both_accepted:
+                        value = _tied_update(D, y, f, width, consts, value)
+                else:
+                    b = ball_of[y] if ball_of.size > 1 else 0
+                    value = _update_factored(D, y, -f, width, h0, h1, ball_rows[b], ball_cols[b],
+                                             ball_c0[b], consts, both_accepted)
             size = _heap_push(keys, nodes, D, size, y, value)
     return accepted
 

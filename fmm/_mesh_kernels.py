@@ -605,6 +605,7 @@ def _pop(keys, nodes, pos, size):
     pos[last_node] = slot
     return node, key, size
 
+
 @njit(cache=True, nogil=True, inline="always")
 def _two_point(t_p, t_o, entry):
     """Point-source update of ``entry``'s target from bases at distances t_p, t_o; inf when

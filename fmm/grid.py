@@ -30,7 +30,7 @@ def _as_cost_array(cost):
     return np.asarray(cost, dtype=np.float64)
 
 
-def _check_cost_values(cost, n_nan, low):
+def _check_cost_values(n_nan, low):
     """Raise on NaN or values <= 0, given their count and the minimum over the non-NaN cells."""
     if n_nan:
         raise ValueError(f"`cost` must not contain NaN; found {n_nan} NaN cell(s)")
@@ -42,7 +42,7 @@ def _as_cost(cost):
     """``cost`` as a 2-D float64 array of values > 0 (``inf`` allowed), else a clear error."""
     cost = _as_cost_array(cost)
     nan = np.isnan(cost)
-    _check_cost_values(cost, int(nan.sum()), np.min(cost, where=~nan, initial=np.inf))
+    _check_cost_values(int(nan.sum()), np.min(cost, where=~nan, initial=np.inf))
     return cost
 
 
@@ -211,7 +211,7 @@ def travel_time(cost, sources, *, spacing=1.0, order=2, stop_at=None):
 
     D = np.empty((n_padded, 2))
     n_nan, low = _grid_kernels.fill_records(D, cost)  # every record: FAR, cost, inf border
-    _check_cost_values(cost, n_nan, low)
+    _check_cost_values(n_nan, low)
     ball_of = np.full(1, -1, dtype=np.int64)
     points = np.zeros(0, dtype=np.int64)
     if order == 2:
