@@ -20,6 +20,8 @@ from .measures import (
 )
 from .mds import classical_mds, embedding_error, great_circle_distances, spherical_mds
 from .shapes import capsule, grid_mesh, icosphere, torus
+from . import tolerances
+from .work import Progress, as_cache_dir, available_cores, limited_threads, resolve_n_jobs
 from .topology import (
     boundary_edges,
     connected_components,
@@ -38,6 +40,12 @@ from .topology import (
 )
 
 __all__ = [
+    "Progress",
+    "as_cache_dir",
+    "available_cores",
+    "limited_threads",
+    "resolve_n_jobs",
+    "tolerances",
     "CleanReport",
     "MeshDefects",
     "MeshFileError",

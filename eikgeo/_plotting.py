@@ -1,0 +1,96 @@
+"""Shared plotting helpers for the applications (matplotlib, Agg backend, no ``show()``)."""
+
+import os
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib import patheffects  # noqa: E402
+from mpl_toolkits.axes_grid1 import make_axes_locatable  # noqa: E402
+
+from eikgeo._io import atomic_path  # noqa: E402
+
+
+def image_axes(shape, ncols=1, nrows=1, *, width=7.0, extra_height=0.6):
+    """A figure whose panels have the aspect ratio of an image of ``shape`` (rows, cols)."""
+    rows, cols = shape[:2]
+    panel_w = width / ncols
+    height = nrows * panel_w * rows / cols + extra_height * nrows
+    fig, axes = plt.subplots(nrows, ncols, figsize=(width, height), squeeze=False)
+    if ncols > 1:
+        fig.subplots_adjust(wspace=0.4)
+    return fig, axes
+
+
+def pixel_axes(ax, title=None):
+    """Label an image axis in pixel coordinates: x is the column, y the row (downwards)."""
+    ax.set_xlabel("x (column, px)")
+    ax.set_ylabel("y (row, px)")
+    ax.set_aspect("equal")
+    if title:
+        ax.set_title(title, fontsize=10)
+
+
+def show_field(ax, field, *, cmap="viridis", label=None, vmin=None, vmax=None, title=None,
+               background=None):
+    """``imshow`` a scalar field with a colour bar of the same height; inf/NaN cells are masked.
+
+    ``background`` (an RGB(A) or grey image of the same shape) is drawn underneath, so masked cells
+    (walls, say) show it.
+    """
+    if background is not None:
+        ax.imshow(background, cmap="gray", interpolation="nearest")
+    data = np.ma.masked_invalid(np.asarray(field, float))
+    im = ax.imshow(data, cmap=cmap, vmin=vmin, vmax=vmax, interpolation="nearest")
+    bar = make_axes_locatable(ax).append_axes("right", size="3%", pad=0.05)
+    cb = ax.figure.colorbar(im, cax=bar)
+    if label:
+        cb.set_label(label)
+    pixel_axes(ax, title)
+    return im
+
+
+def plot_path(ax, path, *, label=None, **style):
+    """Plot a path given as (m, 2) positions (row, col): x = column, y = row."""
+    path = np.asarray(path, float)
+    style.setdefault("lw", 1.5)
+    (line,) = ax.plot(path[:, 1], path[:, 0], label=label, **style)
+    return line
+
+
+def mark_points(ax, points, labels, *, color="red", **style):
+    """Mark (row, col) points with a dot and a text label."""
+    for (r, c), text in zip(points, labels):
+        ax.plot(c, r, "o", color=color, ms=5, mec="black", mew=0.6, **style)
+        ax.annotate(text, (c, r), textcoords="offset points", xytext=(5, 5), color=color,
+                    fontsize=8, weight="bold",
+                    path_effects=[patheffects.withStroke(linewidth=2.5, foreground="white")])
+
+
+def figure_to_rgb(fig):
+    """Render a figure to an (h, w, 3) uint8 array and close it."""
+    fig.canvas.draw()
+    rgba = np.asarray(fig.canvas.buffer_rgba())
+    rgb = rgba[..., :3].copy()
+    plt.close(fig)
+    return rgb
+
+
+def save_gif(frames, path, *, frame_ms=400, last_frame_ms=1500):
+    """Write RGB uint8 frames (equal shapes) as a looping GIF, atomically."""
+    from PIL import Image
+
+    if not frames:
+        raise ValueError("`frames` must hold at least one frame; got none")
+    path = Path(path)
+    images = [Image.fromarray(np.asarray(f, np.uint8)).convert("P", palette=Image.ADAPTIVE)
+              for f in frames]
+    durations = [frame_ms] * (len(images) - 1) + [last_frame_ms]
+    tmp = atomic_path(path)
+    images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:], duration=durations,
+                   loop=0)
+    os.replace(tmp, path)
+    return path

@@ -1,0 +1,166 @@
+"""One vocabulary for long-running work: ``n_jobs``, ``progress``/``callback`` and ``cache_dir``.
+
+Every long call of the project (geodesic matrices, spectra, sampling, per-mesh jobs) takes the same
+three options and resolves them here:
+
+- ``n_jobs``: ``None`` or ``-1`` = every core, else a positive integer;
+- ``progress=True`` shows a tqdm bar, ``callback(done, total)`` receives the same counts;
+- ``cache_dir``: a directory (created on first write) of checksummed array stores.
+"""
+
+import numbers
+import os
+from contextlib import contextmanager
+from pathlib import Path
+
+from threadpoolctl import threadpool_limits
+
+
+def available_cores():
+    """Cores this process may run on (its CPU affinity where the platform tells it)."""
+    try:
+        return len(os.sched_getaffinity(0)) or 1
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def resolve_n_jobs(n_jobs, name="n_jobs"):
+    """Number of workers for ``n_jobs``: ``None`` or ``-1`` mean every available core.
+
+    Parameters
+    ----------
+    n_jobs : int or None
+    name : str
+        Argument name used in error messages.
+
+    Returns
+    -------
+    workers : int
+        At least 1.
+
+    Raises
+    ------
+    TypeError
+        ``n_jobs`` is not an integer or None.
+    ValueError
+        ``n_jobs`` is 0 or below -1.
+
+    Examples
+    --------
+    >>> resolve_n_jobs(1)
+    1
+    >>> resolve_n_jobs(None) == available_cores()
+    True
+    """
+    cores = available_cores()
+    if n_jobs is None:
+        return cores
+    if isinstance(n_jobs, bool) or not isinstance(n_jobs, numbers.Integral):
+        raise TypeError(f"`{name}` must be an integer or None; got {type(n_jobs).__name__}")
+    if n_jobs == -1:
+        return cores
+    if n_jobs < 1:
+        raise ValueError(f"`{name}` must be >= 1, or -1 / None for all {cores} cores; got {n_jobs}")
+    return int(n_jobs)
+
+
+def as_cache_dir(cache_dir, name="cache_dir"):
+    """Validate a cache directory argument; ``None`` (no cache) passes through.
+
+    The directory need not exist yet (it is created on first write), but the path must not be an
+    existing file.
+
+    Parameters
+    ----------
+    cache_dir : str, os.PathLike or None
+    name : str
+        Argument name used in error messages.
+
+    Returns
+    -------
+    directory : pathlib.Path or None
+
+    Raises
+    ------
+    TypeError
+        Not a path.
+    ValueError
+        The path exists and is not a directory.
+    """
+    if cache_dir is None:
+        return None
+    if not isinstance(cache_dir, (str, os.PathLike)):
+        raise TypeError(f"`{name}` must be a path (str or os.PathLike); got {type(cache_dir).__name__}")
+    directory = Path(cache_dir)
+    if directory.exists() and not directory.is_dir():
+        raise ValueError(f"`{name}` {directory} exists and is not a directory")
+    return directory
+
+
+class Progress:
+    """Counts finished units of work for a tqdm bar (``progress=True``) and/or a ``callback``.
+
+    Use as a context manager; ``advance(n)`` records ``n`` more units done and calls
+    ``callback(done, total)``.
+
+    Parameters
+    ----------
+    total : int
+        Units of work in all.
+    progress : bool
+        Show a tqdm bar.
+    callback : callable, optional
+        ``callback(done, total)`` after each advance; an exception it raises stops the work.
+    desc : str
+        Label of the bar.
+    """
+
+    def __init__(self, total, *, progress=False, callback=None, desc=None):
+        if callback is not None and not callable(callback):
+            raise TypeError(f"`callback` must be callable, called as callback(done, total); "
+                            f"got {type(callback).__name__}")
+        self.total = int(total)
+        self.done = 0
+        self._callback = callback
+        self._bar = None
+        if progress:
+            from tqdm.auto import tqdm  # tqdm.auto picks the notebook widget at run time
+
+            self._bar = tqdm(total=self.total, desc=desc, unit="it", leave=False)
+
+    def advance(self, n=1):
+        self.done += n
+        if self._bar is not None:
+            self._bar.update(n)
+        if self._callback is not None:
+            self._callback(self.done, self.total)
+
+    def close(self):
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+
+@contextmanager
+def limited_threads(threads=1):
+    """Cap BLAS/OpenMP and numba threads in this process for the duration of the block.
+
+    Workers of a process pool each run inside ``limited_threads(1)``: oversubscribed BLAS (two
+    ``eigsh`` calls each using every core) runs 10-20x slower on a 2-core machine.
+    """
+    import numba  # numba is heavy; only a worker that caps threads needs it
+
+    previous = numba.get_num_threads()
+    numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
+    try:
+        with threadpool_limits(limits=int(threads)):
+            yield
+    finally:
+        numba.set_num_threads(previous)

@@ -1,0 +1,68 @@
+"""Part 8 (scale invariance): contract, Gauss–Bonnet of the scale-invariant mass, overlaps."""
+
+import numpy as np
+import pytest
+
+import meshgeo
+from eikgeo import scale_invariance
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("si")
+    return out, scale_invariance.run(out, quick=True, cache_dir=out / "cache", progress=False)
+
+
+def test_result_follows_the_contract(quick_run):
+    out, result = quick_run
+    assert result["part"] == "scale-invariance" and "capsule" in result["data_source"]
+    assert len(result["figures"]) == 3
+    for fig in result["figures"]:
+        assert (out / fig["file"]).stat().st_size > 10_000
+    assert len(result["answers"]) == 3
+
+
+def test_scale_invariant_mass_is_the_total_curvature(quick_run):
+    _, result = quick_run
+    for name in ("sphero_cyl1", "sphero_cyl2"):
+        x = result["numbers"][name]
+        # Gauss–Bonnet: a closed genus-0 surface has total |K| dA = 4π when K >= 0 everywhere;
+        # the floor on zero-defect vertices adds at most 1% of the mean defect per vertex
+        floor_bound = 0.01 * 4 * np.pi / x["vertices"] * x["floored_vertices"]
+        assert abs(x["scale_invariant_total_mass"] - 4 * np.pi) <= floor_bound + 1e-9
+        assert x["scale_invariant_upper_half_mass"] == pytest.approx(2 * np.pi, rel=1e-3)
+        assert x["regular_eigenvalues"][0] == pytest.approx(0.0, abs=1e-8)
+
+
+def test_scale_invariant_spectra_agree_better(quick_run):
+    _, result = quick_run
+    x = result["numbers"]
+    assert x["same_triangulation"]
+    assert (x["scale_invariant_eigenvalue_relative_difference_mean"]
+            < x["regular_eigenvalue_relative_difference_mean"])
+
+
+@pytest.mark.filterwarnings("ignore:.*angle defect.*:meshgeo.MeshWarning")
+def test_scaling_a_mesh_leaves_the_scale_invariant_spectrum(tmp_path):
+    # the defining property: eigenvalues of L φ = λ M̃ φ do not change under uniform scaling
+    v, f = meshgeo.capsule(0.3, 0.4, n_around=12, n_along=2, n_cap=4)
+    from eikgeo import _mesh_cache
+
+    a, _ = _mesh_cache.spectrum(v, f, 6, cache_dir=None, mass="scale_invariant")
+    b, _ = _mesh_cache.spectrum(3.0 * v, f, 6, cache_dir=None, mass="scale_invariant")
+    r, _ = _mesh_cache.spectrum(3.0 * v, f, 6, cache_dir=None, mass="barycentric")
+    r0, _ = _mesh_cache.spectrum(v, f, 6, cache_dir=None, mass="barycentric")
+    assert np.allclose(a, b, rtol=1e-8, atol=1e-9)
+    assert np.allclose(r[1:] * 9.0, r0[1:], rtol=1e-8)  # regular: λ scales by 1/s²
+
+
+def test_overlap_of_a_rotated_basis_is_full_span():
+    rng = np.random.default_rng(0)
+    mass = rng.uniform(0.5, 1.5, 50)
+    basis = np.linalg.qr(rng.standard_normal((50, 4)))[0]
+    q = np.linalg.qr(rng.standard_normal((4, 4)))[0]
+    cosines, in_span = scale_invariance.correspondence_overlap(basis, basis @ q, mass)
+    assert np.allclose(in_span, 1.0)
+    assert np.abs(np.diag(cosines)).max() < 1.0
+    _, self_span = scale_invariance.correspondence_overlap(basis, basis, mass)
+    assert np.allclose(self_span, 1.0)
