@@ -1,0 +1,39 @@
+"""The parts of the assignment, listed once: command name, module, one-line help, report items.
+
+The command line (`eikgeo.cli`) and the report (`eikgeo.report`) both read this list; each part's
+own options are declared in its module as ``OPTIONS`` (`eikgeo.options.Option`).
+"""
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Part:
+    """One part: ``eikgeo <name>`` runs ``<module>.run``; the report files it under ``items``."""
+
+    name: str
+    module: str
+    help: str
+    items: tuple  # the assignment's item numbers this part answers, e.g. ("1.1",)
+
+
+PARTS = (
+    Part("maze", "eikgeo.maze", "maze distances by FMM, gradient-descent paths, Dijkstra on pixel graphs",
+         ("1.1",)),
+    Part("pool", "eikgeo.pool", "optical path length in the pool, Snell's law, Dijkstra on the index image",
+         ("1.2",)),
+    Part("segment", "eikgeo.segmentation", "four-pronged geodesic active contour segmentation", ("1.3",)),
+    Part("mds", "eikgeo.canonical_forms", "canonical forms: classical and spherical MDS of geodesic distances",
+         ("1.4",)),
+    Part("fps", "eikgeo.sampling", "farthest point sampling on meshes", ("1.5",)),
+    Part("spectral", "eikgeo.spectral_figures",
+         "Laplacians, spectra, eigenfunctions, mean curvature, band-limited approximations",
+         ("2.1", "2.2", "2.3", "2.4", "2.5")),
+    Part("classify", "eikgeo.classification",
+         "ShapeDNA / GPS / HKS / curvature descriptors and nearest-neighbour accuracy", ("2.6",)),
+    Part("scale-invariance", "eikgeo.scale_invariance",
+         "regular vs scale-invariant Laplacian on the sphero-cylinders", ("2.7",)),
+)
+
+#: name -> Part
+BY_NAME = {part.name: part for part in PARTS}
