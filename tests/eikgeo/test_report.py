@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from eikgeo import report
+from eikgeo import report, report_html
 from tests.conftest import REPO_ROOT
 
 
@@ -65,9 +65,9 @@ def check_report(out_dir):
         assert path.is_file() and path.stat().st_size > 0, f"report.html links missing {link}"
     for data_path, data_value, text in parser.cells:
         path = json.loads(data_path)
-        expected = report.lookup(results, path)
+        expected = report_html.lookup(results, path)
         assert json.loads(data_value) == expected, path
-        assert text == report.format_value(expected), path
+        assert text == report_html.format_value(expected), path
     assert len(parser.cells) == sum(_count_leaves(e["numbers"]) for e in results.values())
     assert parser.sections == list(results)
     for name, entry in results.items():
@@ -82,22 +82,22 @@ def check_report(out_dir):
     (2.5e9, "2.5000e+09"), ("abc", "abc"), (None, "null"), ([1, 2.5, "x"], "[1, 2.5, x]"),
 ])
 def test_format_value(value, text):
-    assert report.format_value(value) == text
+    assert report_html.format_value(value) == text
 
 
 def test_format_value_abbreviates_long_lists():
-    text = report.format_value(list(range(100)))
+    text = report_html.format_value(list(range(100)))
     assert text.startswith("[0, 1,") and text.endswith("96, 97, 98, 99] (100 values)")
 
 
 def test_flatten_and_lookup_round_trip():
     numbers = {"a": 1.5, "b": {"c": [1, 2], "d": {"e": "x"}}, "f": [{"g": 1}, {"g": 2.0}], "h": []}
     results = {"p": {"numbers": numbers}}
-    leaves = report.flatten(numbers)
+    leaves = report_html.flatten(numbers)
     assert [p for p, _ in leaves] == [("a",), ("b", "c"), ("b", "d", "e"), ("f", 0, "g"), ("f", 1, "g"),
                                      ("h",)]
     for path, value in leaves:
-        assert report.lookup(results, ("p", *path)) == value
+        assert report_html.lookup(results, ("p", *path)) == value
 
 
 def test_checked_result_converts_and_flags(tmp_path):
