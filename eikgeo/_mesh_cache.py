@@ -21,7 +21,7 @@ def mesh_digest(v, f):
     return content_key(np.asarray(v, dtype=np.float64), np.asarray(f, dtype=np.int64))[:24]
 
 
-def geodesic_matrix(v, f, cache_dir=None, *, jobs=None, progress=False):
+def geodesic_matrix(v, f, cache_dir=None, *, n_jobs=None, progress=False):
     """All-pairs fast-marching geodesic distances ``(n, n)``, symmetrised, cached.
 
     Uses the checksummed cache of :func:`fmm.geodesic_matrix` under ``cache_dir/geodesics``.
@@ -29,25 +29,24 @@ def geodesic_matrix(v, f, cache_dir=None, *, jobs=None, progress=False):
     import fmm
 
     directory = None if cache_dir is None else Path(cache_dir) / "geodesics"
-    return fmm.geodesic_matrix(v, f, symmetric=True, n_jobs=jobs, progress=progress,
+    return fmm.geodesic_matrix(v, f, symmetric=True, n_jobs=n_jobs, progress=progress,
                                cache_dir=directory)
 
 
-def spectrum(v, f, k, cls="half_cotangent", cache_dir=None, *, mass="barycentric", workers=None):
+def spectrum(v, f, k, cls="half_cotangent", cache_dir=None, *, mass="barycentric", n_jobs=None):
     """The first ``k`` eigenpairs of ``L φ = λ M φ`` by :func:`spectral.laplacian_spectrum`.
 
     Cached under ``cache_dir/spectra`` (checksummed files of :mod:`spectral.cache`). ``mass`` is
     ``'barycentric'`` (the assignment's ``M``) or ``'scale_invariant'``. Returns
     ``(evals (k,), evecs (n, k))``: ascending, M-orthonormal, signs by spectral's intrinsic rule.
     """
-    import os
-
     import spectral
+    from meshgeo import resolve_n_jobs
 
     directory = None if cache_dir is None else Path(cache_dir) / "spectra"
-    workers = max(1, min(2, workers or os.cpu_count() or 1))
+    # TODO(merge): pass n_jobs once spectral.laplacian_spectrum takes it (it took `workers`)
     return spectral.laplacian_spectrum(v, f, int(k), cls, mass=mass, cache_dir=directory,
-                                       workers=workers)
+                                       workers=resolve_n_jobs(n_jobs))
 
 
 def _stable_numbers(numbers):

@@ -118,7 +118,7 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, fau
         name = mesh.name
         clock = time.perf_counter()
         bar.set_postfix_str(f"{name}: geodesic matrix")
-        D = _mesh_cache.geodesic_matrix(v, f, cache_dir, jobs=jobs)
+        D = _mesh_cache.geodesic_matrix(v, f, cache_dir, n_jobs=jobs)
         timings[f"{name}_geodesic_matrix_s"] = time.perf_counter() - clock
         bar.update()
 
@@ -135,7 +135,7 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, fau
             with warnings.catch_warnings():  # flipped/degenerate embedded faces are expected
                 warnings.simplefilter("ignore", meshgeo.MeshWarning)
                 d_hat[method, "mesh_geodesic"] = _mesh_cache.geodesic_matrix(X, f, cache_dir,
-                                                                             jobs=jobs)
+                                                                             n_jobs=jobs)
             d_hat[method, "embedding"] = (cdist(X, X) if method == "classical"
                                           else meshgeo.mds.great_circle_distances(X))
         timings[f"{name}_embedded_geodesics_s"] = time.perf_counter() - clock

@@ -80,7 +80,7 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, fau
         for metric in METRICS:
             clock = time.perf_counter()
             evals, evecs = _mesh_cache.spectrum(mesh.v, mesh.f, N_COMPUTED, "half_cotangent",
-                                                cache_dir, mass=MASS[metric], workers=jobs)
+                                                cache_dir, mass=MASS[metric], n_jobs=jobs)
             timings[f"{mesh.name}_{metric}_s"] = round(time.perf_counter() - clock, 3)
             spectra[mesh.name, metric] = (evals, evecs)
             masses[mesh.name, metric] = mass_diagonal(mesh.v, mesh.f, metric)

@@ -108,7 +108,7 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, fau
         masses[i] = spectral.barycenter_vertex_mass_matrix(v, f).diagonal()
         for cls in CLASSES:
             clock = time.perf_counter()
-            spectra[i, cls] = _mesh_cache.spectrum(v, f, N_COMPARED, cls, cache_dir, workers=jobs)
+            spectra[i, cls] = _mesh_cache.spectrum(v, f, N_COMPARED, cls, cache_dir, n_jobs=jobs)
             timings[f"{names[i]}_{cls}_k{N_COMPARED}_s"] = round(time.perf_counter() - clock, 3)
             bar.update()
     first = {}
@@ -193,7 +193,7 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, fau
     band = {}
     for cls in CLASSES:
         clock = time.perf_counter()
-        evals, evecs = _mesh_cache.spectrum(v, f, k_max, cls, cache_dir, workers=jobs)
+        evals, evecs = _mesh_cache.spectrum(v, f, k_max, cls, cache_dir, n_jobs=jobs)
         timings[f"{names[band_index]}_{cls}_k{k_max}_s"] = round(time.perf_counter() - clock, 3)
         L = spectral.laplacian(v, f, cls)
         for fname, values in functions.items():

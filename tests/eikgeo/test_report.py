@@ -111,7 +111,7 @@ def test_checked_result_converts_and_flags(tmp_path):
     entry, problems = report.checked_result("p", result, tmp_path)
     assert entry["numbers"] == {"x": 2.5, "v": [0, 1, 2], "bad": "inf"}
     assert type(entry["numbers"]["x"]) is float and type(entry["numbers"]["v"][0]) is int
-    assert entry["figures"] == [{"file": "p/ok.png", "caption": "c"}]
+    assert entry["figures"] == [{"file": "p/ok.png", "caption": "c", "item": ""}]
     assert entry["answers"] == [{"question": "q", "answer": "a"}]
     text = "; ".join(problems)
     assert "p/gone.png is missing" in text and "relative" in text and "numbers.bad is inf" in text
