@@ -1,0 +1,155 @@
+"""Markdown tables of the benchmarks' JSON output, for the README.
+
+``python -m validation.bench.tables [--write]`` reads ``docs/bench/{grid,mesh,spectral}.json``
+(written by ``python -m validation.bench SUITE --json docs/bench/SUITE.json``) and prints the
+tables, or with ``--write`` replaces the README's block between ``<!-- bench:begin -->`` and
+``<!-- bench:end -->``; a test checks that the README holds exactly these tables, so no number in
+it is copied by hand.
+"""
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+BENCH_DIR = ROOT / "docs" / "bench"
+README = ROOT / "README.md"
+BEGIN, END = "<!-- bench:begin -->", "<!-- bench:end -->"
+
+
+def _seconds(value):
+    """A duration in the unit that keeps three significant digits readable."""
+    if value is None:
+        return "–"
+    if value < 1e-3:
+        return f"{value * 1e6:.0f} µs"
+    if value < 1:
+        return f"{value * 1e3:.3g} ms"
+    return f"{value:.3g} s"
+
+
+def _ratio(value):
+    return "–" if value is None else f"{value:.2f}"
+
+
+def _load(suite, bench_dir):
+    path = Path(bench_dir) / f"{suite}.json"
+    if not path.is_file():
+        return None
+    return json.loads(path.read_text(encoding="utf-8"))
+
+
+def _header(payload, command):
+    machine = payload.get("machine", {})
+    quick = " --quick" if payload.get("quick") else ""
+    return (f"`{command}{quick}`, measured {payload.get('when', '?')} on {machine.get('cpus', '?')} "
+            f"cores (Python {machine.get('python', '?')}); ours and the reference timed alternately "
+            "in one process after a warm-up, medians; ratio = ours / reference.")
+
+
+def grid_table(payload):
+    lines = [_header(payload, "python -m validation.bench grid"), "",
+             "| case | order | ours | eikonalfm | scikit-fmm | ours / eikonalfm | ours / scikit-fmm "
+             "| mean error, ours / eikonalfm (cells) |", "|---|---|---|---|---|---|---|---|"]
+    for row in payload["results"]["cases"]:
+        error = ""
+        if row.get("ours_mean_error") is not None:
+            error = f"{row['ours_mean_error']:.3g} / {row.get('eikonalfm_mean_error', float('nan')):.3g}"
+        lines.append(f"| {row['case']} | {row['order']} | {_seconds(row.get('ours_s'))} | "
+                     f"{_seconds(row.get('eikonalfm_s'))} | {_seconds(row.get('skfmm_s'))} | "
+                     f"{_ratio(row.get('ratio_eikonalfm'))} | {_ratio(row.get('ratio_skfmm'))} | {error} |")
+    first = payload["results"].get("first_result")
+    if first:
+        lines += ["", f"A fresh process with cached kernels reaches its first `travel_time` result in "
+                      f"{_seconds(first['process_wall_s'])} (interpreter start included)."]
+    return "\n".join(lines)
+
+
+def mesh_table(payload):
+    results = payload["results"]
+    lines = [_header(payload, "python -m validation.bench mesh"), "",
+             f"{results['mesh']} ({results['vertices']} vertices); error = mean relative error "
+             "against tvb-gdist (exact).", "",
+             "| method | precompute | per source | ours (wide) / this | mean rel. error |",
+             "|---|---|---|---|---|"]
+    for name, row in results["methods"].items():
+        error = row.get("mean_relative_error")
+        lines.append(f"| {name} | {_seconds(row.get('precompute_s'))} | {_seconds(row.get('per_source_s'))} "
+                     f"| {_ratio(row.get('ratio_ours_wide'))} | "
+                     f"{'–' if error is None else f'{100 * error:.2f}%'} |")
+    pairs = "extrapolated from a tenth of the rows" if results.get("all_pairs_extrapolated") else "measured"
+    lines += ["", f"All pairs with ours: {_seconds(results['all_pairs_ours_s'])} ({pairs}); one-off "
+                  f"`geodesic_distance` (precomputation included): "
+                  f"{_seconds(results['one_off_geodesic_distance_s'])}; farthest point sampling of "
+                  f"1000 points: {_seconds(results['fps_1000_s'])}."]
+    return "\n".join(lines)
+
+
+def spectral_table(payload):
+    results = payload["results"]
+    ops = results["operators_seconds"]
+    k200 = results["k200_seconds"]
+    lines = [_header(payload, "python -m validation.bench spectral"), "",
+             "| case (" + results["mesh"] + ") | ours | reference | ratio |", "|---|---|---|---|",
+             f"| build `L` vs `igl.cotmatrix` | {_seconds(ops['laplacian'])} | {_seconds(ops['igl.cotmatrix'])} "
+             f"| {_ratio(ops['laplacian'] / ops['igl.cotmatrix'])} |",
+             f"| build `M` vs `igl.massmatrix` | {_seconds(ops['mass'])} | {_seconds(ops['igl.massmatrix'])} "
+             f"| {_ratio(ops['mass'] / ops['igl.massmatrix'])} |",
+             f"| `laplacian_spectrum` k = 200 vs `eigsh(L, 200, M, sigma=-0.01)` | {_seconds(k200['ours'])} "
+             f"| {_seconds(k200['eigsh'])} | {_ratio(k200['ours'] / k200['eigsh'])} |"]
+    eigsh_1000 = results.get("k1000_eigsh_seconds")
+    lines.append(f"| `laplacian_spectrum` k = 1000 vs `eigsh` k = 1000 | {_seconds(results['k1000_seconds'])} "
+                 f"| {_seconds(eigsh_1000)} | "
+                 f"{_ratio(None if eigsh_1000 is None else results['k1000_seconds'] / eigsh_1000)} |")
+    lines.append(f"| `laplacian_spectrum` k = 1000 vs `eigsh` k = 200 | {_seconds(results['k1000_seconds'])} "
+                 f"| {_seconds(k200['eigsh'])} | {_ratio(results['k1000_seconds'] / k200['eigsh'])} |")
+    quality = results["k1000_quality"]
+    lines += ["", f"k = 1000: largest relative residual ‖Lφ − λMφ‖/‖Lφ‖ = "
+                  f"{quality['max_relative_residual']:.1e}, ‖ΦᵀMΦ − I‖max = {quality['orthonormality_error']:.1e}."]
+    return "\n".join(lines)
+
+
+TABLES = {"grid": ("Grid fast marching", grid_table), "mesh": ("Mesh geodesics", mesh_table),
+          "spectral": ("Spectra", spectral_table)}
+
+
+def tables(bench_dir=BENCH_DIR):
+    """The README's measured-figures block, from the JSON files present in ``bench_dir``."""
+    blocks = []
+    for suite, (title, render) in TABLES.items():
+        payload = _load(suite, bench_dir)
+        if payload is not None:
+            blocks.append(f"### {title}\n\n{render(payload)}")
+    if not blocks:
+        return "No benchmark has been recorded yet (`docs/bench/` is empty)."
+    return "\n\n".join(blocks)
+
+
+def readme_block(text):
+    """The text between the README's markers (None when the markers are absent)."""
+    if BEGIN not in text or END not in text:
+        return None
+    return text.split(BEGIN, 1)[1].split(END, 1)[0].strip("\n")
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog="python -m validation.bench.tables", description=__doc__)
+    parser.add_argument("--write", action="store_true", help="replace the README's block")
+    args = parser.parse_args(argv)
+    block = tables()
+    if not args.write:
+        print(block)
+        return 0
+    text = README.read_text(encoding="utf-8")
+    if readme_block(text) is None:
+        print(f"{README} has no {BEGIN} … {END} block", file=sys.stderr)
+        return 2
+    head, rest = text.split(BEGIN, 1)
+    tail = rest.split(END, 1)[1]
+    README.write_text(f"{head}{BEGIN}\n{block}\n{END}{tail}", encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
