@@ -11,8 +11,16 @@ Conventions of every spectrum returned here:
   Where the moment vanishes to ``1e-6`` of ``Σ m_i |φ_i|³`` (odd functions of a symmetric shape,
   the constant eigenvector excepted), the entry of largest magnitude (lowest index on ties) is made
   positive instead. Within a repeated eigenvalue the basis is whatever the solver produced.
-- Both arrays are rounded to 12 decimals, as the assignment asks (``-0.0`` is cleared to ``0.0``);
-  eigenvalues within ``1e-12 ‖L‖₁/‖M‖₁`` of 0 (rounding noise of the null space) are set to 0.
+- Both arrays are rounded to 12 decimals in the unit of length of the problem, as the assignment
+  asks (to safeguard against numerical inaccuracies), so that the rounding keeps the same relative
+  precision whatever the unit of the coordinates. That unit is ``u = 10**q``, the largest power of
+  ten not above ``sqrt(total mass)`` (the square root of the surface area for an area mass): an
+  eigenvalue, of dimension 1/length², is ``round(λ u², 12) / u²`` and an eigenvector entry, of
+  dimension 1/length, ``round(φ u, 12) / u``. Meshes whose area lies in ``[1, 100)`` (FAUST in
+  metres, the unit sphere) have ``u = 1``: exactly 12 decimals. A mesh in micrometres keeps
+  the same significant digits as in metres instead of rounding to zero. ``-0.0`` is cleared to
+  ``0.0``; eigenvalues within ``1e-12 ‖L‖₁/‖M‖₁`` of 0 (rounding noise of the null space) are set
+  to 0.
 """
 
 import numbers
@@ -132,15 +140,40 @@ def orient_eigenvectors(evecs, weights):
     return evecs
 
 
+def _unit_exponent(total_mass):
+    """``q`` with ``10**q <= sqrt(total_mass) < 10**(q + 1)``: the problem's unit of length."""
+    return int(np.floor(0.5 * np.log10(total_mass)))
+
+
+def _round_in_place(x, decimals):
+    """Round ``x`` to ``decimals`` decimal places in place (``-0.0`` cleared to ``0.0``)."""
+    if abs(decimals) <= 300:
+        np.round(x, decimals, out=x)
+    else:  # 10**decimals would overflow: scale in two steps (only for areas beyond ~1e290)
+        first = 10.0 ** (decimals // 2)
+        second = 10.0 ** (decimals - decimals // 2)
+        x *= first
+        x *= second
+        np.rint(x, out=x)
+        x /= second
+        x /= first
+    x += 0.0
+    return x
+
+
 def _finish(evals, evecs, stiffness, mass):
     weights = np.asarray(mass.sum(axis=1)).ravel()
-    evecs = orient_eigenvectors(np.array(evecs, dtype=np.float64), weights)
+    # the solvers return fresh float64 arrays: orient and round them in place, no copies
+    evecs = orient_eigenvectors(np.asarray(evecs, dtype=np.float64), weights)
     evals = np.array(evals, dtype=np.float64)
     # numerical zeros (|λ| at rounding level of ‖L‖₁/‖M‖₁ ~ λ_max) are the exact zeros of L 1 = 0
     scale = abs(stiffness).sum(axis=0).max() / abs(mass).sum(axis=0).max()
     evals[np.abs(evals) <= ZERO_EIGENVALUE * scale] = 0.0
-    evals = np.round(evals, DECIMALS) + 0.0
-    evecs = np.round(evecs, DECIMALS) + 0.0
+    # 12 decimals in the unit u = 10**q: round(λ u², 12) / u² is round(λ, 12 + 2q), and
+    # round(φ u, 12) / u is round(φ, 12 + q)
+    q = _unit_exponent(float(weights.sum()))
+    _round_in_place(evals, DECIMALS + 2 * q)
+    _round_in_place(evecs, DECIMALS + q)
     return evals, evecs
 
 
@@ -234,7 +267,10 @@ def laplacian_spectrum(v, f, k, cls="half_cotangent", *, mass="barycentric", met
     evals : (k,) float64 array
         Ascending, ``≥ 0`` up to rounding; 0 first on a connected mesh.
     evecs : (n, k) float64 array
-        ``M``-orthonormal, signs by the rule in the module docstring; both rounded to 12 decimals.
+        ``M``-orthonormal, signs by the rule in the module docstring. Both are rounded to 12
+        decimals in the mesh's unit of length ``u`` (module docstring): ``round(λ u², 12) / u²``
+        and ``round(φ u, 12) / u``, ``u = 1`` for areas in ``[1, 100)``; so scaling the mesh by
+        ``s`` divides the eigenvalues by ``s²`` whatever ``s`` (to the rounding).
 
     Raises
     ------

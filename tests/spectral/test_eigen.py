@@ -169,6 +169,31 @@ def test_scaling_divides_eigenvalues_by_s_squared(bumpy):
         assert np.allclose(scaled_vecs * s, evecs, atol=1e-8)  # M scales by s²
 
 
+@pytest.mark.parametrize("s", [1e-6, 1e-3, 1e3, 1e6, 1e7, 1e8, 1e12])
+def test_rounding_follows_the_unit_of_length(bumpy, s):
+    # a fixed 12-decimal rounding zeroed every eigenvalue from s = 1e7 on and every eigenvector
+    # entry at s = 1e12; rounding in the mesh's own unit keeps the digits at every scale
+    v, f = bumpy
+    evals, evecs = laplacian_spectrum(v, f, 10)
+    scaled, scaled_vecs = laplacian_spectrum(s * v, f, 10)
+    assert scaled[0] == 0.0
+    assert np.allclose(scaled[1:] * s**2, evals[1:], rtol=1e-9, atol=0)
+    assert np.allclose(scaled_vecs * s, evecs, rtol=0, atol=1e-9 * np.abs(evecs).max())
+    M = _mass(s * v, f)
+    assert np.abs(scaled_vecs.T @ (M @ scaled_vecs) - np.eye(10)).max() < 1e-9
+
+
+def test_unit_scale_rounding_is_twelve_decimals(bumpy):
+    v, f = bumpy  # area about 13: the unit is 1, the assignment's 12 decimals exactly
+    for scale in (1.0, 0.3):  # areas 13 and 1.2, still in [1, 100)
+        evals, evecs = laplacian_spectrum(scale * v, f, 10)
+        assert np.array_equal(evals, np.round(evals, 12))
+        assert np.array_equal(evecs, np.round(evecs, 12))
+    evals, _ = laplacian_spectrum(0.1 * v, f, 10)  # area 0.13: unit 0.1, eigenvalues ~ 100 λ
+    assert np.array_equal(evals, np.round(evals, 10)) and not np.array_equal(
+        evals, np.round(evals, 9))
+
+
 def test_first_pair_is_zero_and_constant(bumpy):
     v, f = bumpy
     for method in ("dense", "slicing"):
