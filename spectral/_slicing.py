@@ -21,14 +21,16 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import scipy.linalg as sl
 import scipy.sparse as sp
+import scipy.sparse.linalg as sla
 from threadpoolctl import threadpool_limits
 
 from ._ldl import ShiftedPencil
 
 
-# |λ| below this fraction of ‖L‖₁/‖M‖₁ (~ the largest eigenvalue) is a numerical zero: its ‖Lφ‖ is
-# rounding noise, so the pair is judged by its backward error, which cannot go below ~n ε.
-ZERO_EIGENVALUE = 1e-10
+# A pair whose relative residual ‖Lφ − λMφ‖/‖Lφ‖ cannot reach tol in floating point (λ numerically 0,
+# where ‖Lφ‖ is rounding noise, or ‖Lφ‖ tiny against ‖L‖‖φ‖, as next to a vertex of valence 8000
+# whose row of L is 1000 times the typical one) is judged by its normwise backward error instead,
+# whose floor is ~n ε.
 ZERO_BACKWARD_ERROR = 1e-13
 # a folded shift keeps every eigenvalue at least this many slice half-widths away
 SAFE_DISTANCE = 1.0 / 200
@@ -38,6 +40,11 @@ TOO_CLOSE = "too close"
 
 class SlicingError(RuntimeError):
     """The slicing solver could not certify a slice (count mismatch after all retries)."""
+
+
+class NotConvergedError(SlicingError):
+    """A slice (or the whole count) could not be certified within the solver's budget; the input
+    itself is fine, another solver may succeed."""
 
 
 def _identity(x):
@@ -98,7 +105,7 @@ class _Problem:
             if not factor.singular:
                 return factor
             shift = shift + scale * 1e-9 * 10.0**attempt
-        raise SlicingError(f"L − σM stays singular near σ = {shift:g}")
+        raise NotConvergedError(f"L − σM stays singular near σ = {shift:g}")
 
     def count_below(self, bound, *, keep=False):
         """``(bound, ν)``: the exact number of eigenvalues below ``bound`` (possibly nudged).
@@ -135,12 +142,14 @@ class _Problem:
         )
         return relative, backward
 
-    def accepted(self, evals, evecs, zero_level):
-        """Relative residual ≤ tol; for numerically zero λ (``|λ| ≤ zero_level``), where ``‖Lφ‖``
-        is rounding noise, a backward error at the rounding floor instead."""
+    def accepted(self, evals, evecs):
+        """Relative residual ≤ tol, or a backward error at the rounding floor: the pair is then an
+        exact eigenpair of ``(L + E, M + F)``, ``‖E‖ ≤ 1e-13 ‖L‖``, ``‖F‖ ≤ 1e-13 ‖M‖``, as
+        accurate as floating point allows (the relative residual's own floor ``ε ‖L‖ ‖φ‖ / ‖Lφ‖``
+        is above tol for numerically zero λ and for smooth φ on meshes with a huge vertex
+        valence)."""
         relative, backward = self.residuals(evals, evecs)
-        zero = np.abs(evals) <= zero_level
-        return np.where(zero, backward <= ZERO_BACKWARD_ERROR, relative <= self.tol)
+        return (relative <= self.tol) | (backward <= ZERO_BACKWARD_ERROR)
 
     # ------------------------------------------------------------------ orthonormalization
     def _orthonormalize(self, w, basis, mass_basis, rng):
@@ -305,7 +314,7 @@ class _Problem:
             return 1
         vecs = ritz @ z[:, inside]
         vals = lam[inside]
-        if not self.accepted(vals, vecs, ZERO_EIGENVALUE * self.scale).all():
+        if not self.accepted(vals, vecs).all():
             return 1
         return vals, vecs
 
@@ -326,7 +335,7 @@ def _plan(problem, k, estimate, n_slices):
         low, low_count = upper, count
         upper = upper * (max(1.2, 1.2 * k / count) if count > 0 else 4.0)
     else:
-        raise SlicingError(f"could not bracket the first {k} eigenvalues")
+        raise NotConvergedError(f"could not bracket the first {k} eigenvalues")
     target = 1.015 * k + 4
     for _ in range(6):
         if count <= 1.04 * k + 8:
@@ -394,7 +403,7 @@ def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, worke
             results[task[3]] = out
     evals = np.concatenate([results[j][0] for j in range(len(tasks))])
     if len(evals) != counts[-1]:
-        raise SlicingError(
+        raise NotConvergedError(
             f"found {len(evals)} eigenvalues below {bounds[-1]:g}, expected {counts[-1]}"
         )
     # slices are disjoint consecutive intervals, each sorted: the concatenation is ascending
@@ -426,7 +435,7 @@ def _solve_recursive(problem, lower, upper, count, index, depth=0):
     if out is not None:
         return out
     if depth >= 5:
-        raise SlicingError(
+        raise NotConvergedError(
             f"slice [{lower:g}, {upper:g}) with {count} eigenvalues did not converge"
         )
     problem.splits += 1
@@ -437,3 +446,60 @@ def _solve_recursive(problem, lower, upper, count, index, depth=0):
     right = _solve_recursive(problem, middle, upper, nu_up - nu_mid, 2 * index + 1001, depth + 1)
     stats = {"krylov": left[2]["krylov"] + right[2]["krylov"]}
     return (np.concatenate([left[0], right[0]]), np.concatenate([left[1], right[1]], axis=1), stats)
+
+
+# extra pairs the shift-invert fallback computes, to find a gap above the k-th eigenvalue
+FALLBACK_EXTRA = 8
+# eigenvalues closer than this (relative to the larger) count as one cluster for the gap search
+CLUSTER_RTOL = 1e-8
+# largest |ΦᵀMΦ − I| accepted from eigsh
+ORTHONORMALITY_TOL = 1e-9
+
+
+def shift_invert_spectrum(stiffness, mass, k, *, tol=1e-10, seed=0):
+    """The ``k`` smallest eigenpairs by ARPACK shift-invert (``eigsh``), certified as slicing is.
+
+    The fallback for pencils the slicing solver cannot certify. ``eigsh`` at σ below 0 computes
+    ``k + 8`` pairs; every pair must pass :meth:`_Problem.accepted`, and the inertia of ``L − βM``,
+    β in the first gap above the k-th eigenvalue (and at σ), must count exactly the pairs found
+    below β (and none below σ): then no eigenvalue was missed. Returns ``(evals, evecs, info)``.
+
+    Raises
+    ------
+    NotConvergedError
+        When the pairs or the counts cannot be certified.
+    """
+    started = time.perf_counter()
+    problem = _Problem(stiffness, mass, tol=tol, block=1, seed=seed)
+    wanted = min(k + FALLBACK_EXTRA, problem.n - 1)
+    estimate = 4.0 * np.pi * k / float(problem.mass.sum())  # Weyl's law
+    sigma, below = problem.count_below(-1e-3 * estimate)
+    if below:
+        raise SlicingError("L − σM has negative eigenvalues below σ < 0: L is not semi-definite")
+    start = np.random.default_rng(seed).standard_normal(problem.n)
+    if problem.identity_mass:
+        evals, evecs = sla.eigsh(problem.work_stiffness.tocsc(), wanted, sigma=sigma, v0=start)
+    else:
+        evals, evecs = sla.eigsh(problem.work_stiffness.tocsc(), wanted, problem.mass.tocsc(),
+                                 sigma=sigma, v0=start)
+    order = np.argsort(evals)
+    evals, evecs = evals[order], evecs[:, order]
+    if not problem.accepted(evals, evecs).all():
+        raise NotConvergedError("shift-invert eigsh: some pairs fail the residual test")
+    gram = evecs.T @ problem.apply_mass(evecs)
+    if np.abs(gram - np.eye(wanted)).max() > ORTHONORMALITY_TOL:
+        raise NotConvergedError("shift-invert eigsh: the eigenvectors are not M-orthonormal")
+    # the first gap at or above the k-th eigenvalue: β between two clusters
+    gaps = np.flatnonzero(np.diff(evals) > CLUSTER_RTOL * np.abs(evals[1:]))
+    gaps = gaps[gaps >= k - 1]
+    if len(gaps) == 0:
+        raise NotConvergedError(f"no gap among the {wanted} computed eigenvalues above the k-th")
+    j = int(gaps[0]) + 1  # pairs below β
+    bound, count = problem.count_below(0.5 * (evals[j - 1] + evals[j]))
+    if count != j or not evals[j - 1] < bound < evals[j]:
+        raise NotConvergedError(
+            f"shift-invert eigsh found {j} eigenvalues below {bound:g}; the inertia counts {count}"
+        )
+    info = {"bounds": [sigma, bound], "counts": [0, count], "factorizations":
+            problem.factorizations, "seconds": time.perf_counter() - started}
+    return evals[:k], problem.to_original(evecs[:, :k]), info

@@ -35,7 +35,7 @@ from threadpoolctl import threadpool_limits
 from meshgeo import MeshWarning, as_mesh
 
 from . import cache as _cache
-from ._slicing import slice_spectrum
+from ._slicing import NotConvergedError, shift_invert_spectrum, slice_spectrum
 from .operators import (
     _check_cls,
     barycenter_vertex_mass_matrix,
@@ -55,6 +55,8 @@ MOMENT_TIE = 1e-6
 DENSE_BELOW = 200
 # dense problems below this size run on one BLAS thread (threads only add overhead there)
 DENSE_THREADED_FROM = 2000
+# 'auto' falls back from slicing to dense LAPACK up to this size (~1 min, 0.6 GB), else to eigsh
+DENSE_FALLBACK_MAX = 4000
 
 
 def _check_k(k, n):
@@ -177,6 +179,23 @@ def _finish(evals, evecs, stiffness, mass):
     return evals, evecs
 
 
+def _dense(stiffness, mass, k):
+    n = stiffness.shape[0]
+    with threadpool_limits(limits=1 if n < DENSE_THREADED_FROM else None):
+        return sl.eigh(stiffness.toarray(), mass.toarray(), subset_by_index=[0, k - 1],
+                       driver="gvx")
+
+
+def _fallback(stiffness, mass, k, tol):
+    """When slicing cannot certify a pencil: dense LAPACK if small, else certified eigsh."""
+    if stiffness.shape[0] <= DENSE_FALLBACK_MAX:
+        evals, evecs = _dense(stiffness, mass, k)
+        return evals, evecs, {"method": "dense"}
+    evals, evecs, info = shift_invert_spectrum(stiffness, mass, k, tol=tol)
+    info["method"] = "shift_invert"
+    return evals, evecs, info
+
+
 def sparse_spectrum(stiffness, mass, k, *, method="auto", tol=1e-10, workers=2):
     """First ``k`` eigenpairs of a symmetric pencil ``stiffness φ = λ mass φ`` (mass SPD).
 
@@ -188,9 +207,14 @@ def sparse_spectrum(stiffness, mass, k, *, method="auto", tol=1e-10, workers=2):
         ``1 <= k < n``.
     method : {'auto', 'slicing', 'dense'}
         ``'slicing'``: the certified spectrum-slicing solver; ``'dense'``: LAPACK on dense
-        matrices (O(n³), for small n); ``'auto'``: dense below 200 vertices or for k > n/3.
+        matrices (O(n³), for small n); ``'auto'``: dense below 200 vertices or for k > n/3,
+        slicing otherwise; should slicing fail to certify a slice, dense LAPACK (n ≤ 4000) or
+        ARPACK shift-invert ``eigsh`` under the same certificate (every pair's residual, and the
+        inertia count in a gap above the k-th eigenvalue equal to the pairs found below it).
     tol : float
-        Relative residual ``‖Lφ − λMφ‖ / ‖Lφ‖`` required of each slicing pair.
+        Relative residual ``‖Lφ − λMφ‖ / ‖Lφ‖`` required of each pair (slicing, shift-invert); a
+        pair whose ratio rounding keeps above ``tol`` (λ numerically 0, or ``‖Lφ‖`` tiny against
+        ``‖L‖ ‖φ‖`` near a vertex of huge valence) passes with a normwise backward error ≤ 1e-13.
     workers : int
         Threads for the slices (each with one BLAS thread).
 
@@ -199,8 +223,10 @@ def sparse_spectrum(stiffness, mass, k, *, method="auto", tol=1e-10, workers=2):
     evals : (k,) float64 array
     evecs : (n, k) float64 array
     info : dict
-        ``method``, ``seconds`` and, for slicing, ``slices``, ``krylov`` (vectors built),
-        ``factorizations``, ``bounds`` and ``counts`` (the inertia certificate).
+        ``method`` (``'dense'``, ``'slicing'`` or ``'shift_invert'``), ``seconds``; for slicing,
+        ``slices``, ``krylov`` (vectors built), ``factorizations``, ``splits``; for slicing and
+        shift-invert, ``bounds`` and ``counts`` (the inertia certificate); after a fallback,
+        ``fallback_from`` says why slicing gave up.
 
     Notes
     -----
@@ -216,20 +242,24 @@ def sparse_spectrum(stiffness, mass, k, *, method="auto", tol=1e-10, workers=2):
     mass = _check_mass_matrix(mass, n)
     k = _check_k(k, n)
     _check_options(method, tol, workers)
-    if method == "auto":
+    automatic = method == "auto"
+    if automatic:
         method = "dense" if n < DENSE_BELOW or 3 * k > n else "slicing"
     started = time.perf_counter()
     if method == "dense":
-        with threadpool_limits(limits=1 if n < DENSE_THREADED_FROM else None):
-            evals, evecs = sl.eigh(
-                stiffness.toarray(), mass.toarray(), subset_by_index=[0, k - 1], driver="gvx"
-            )
+        evals, evecs = _dense(stiffness, mass, k)
         info = {"method": "dense"}
     else:
-        evals, evecs, info = slice_spectrum(
-            stiffness, mass, k, tol=float(tol), workers=int(workers)
-        )
-        info["method"] = "slicing"
+        try:
+            evals, evecs, info = slice_spectrum(
+                stiffness, mass, k, tol=float(tol), workers=int(workers)
+            )
+            info["method"] = "slicing"
+        except NotConvergedError as error:
+            if not automatic:
+                raise
+            evals, evecs, info = _fallback(stiffness, mass, k, float(tol))
+            info["fallback_from"] = f"slicing: {error}"
     info["seconds"] = time.perf_counter() - started
     return evals, evecs, info
 
@@ -281,7 +311,9 @@ def laplacian_spectrum(v, f, k, cls="half_cotangent", *, mass="barycentric", met
     TypeError
         For a non-integer ``k`` or a ``mass`` of the wrong kind.
     spectral._slicing.SlicingError
-        (a ``RuntimeError``) if a slice cannot be certified even after splitting; not observed.
+        (a ``RuntimeError``) when ``L − σM`` has negative eigenvalues for σ < 0 (``L`` not
+        semi-definite), or with ``method='slicing'`` when a slice cannot be certified even after
+        splitting (``'auto'`` then falls back, see :func:`sparse_spectrum`).
 
     Notes
     -----

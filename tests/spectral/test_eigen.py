@@ -13,7 +13,7 @@ from spectral import (
     laplacian_spectrum,
     sparse_spectrum,
 )
-from spectral import _slicing
+from spectral import _slicing, eigen
 from spectral._ldl import ShiftedPencil
 from tests.spectral.meshes import bumpy_sphere, random_rotation, right_triangle
 
@@ -108,6 +108,72 @@ def test_a_wrong_total_count_raises(bumpy, monkeypatch):
     _tamper(monkeypatch, -1)
     with pytest.raises(_slicing.SlicingError, match="expected"):
         _slicing.slice_spectrum(laplacian(v, f), _mass(v, f), 60, slices=2, workers=1)
+
+
+def _certify(L, M, evals, evecs):
+    """Independent checks of a spectrum: M-orthonormality, an eigenvalue within the residual
+    bound ‖M^-½ r‖ of each λ, and inertia counts between the distinct computed eigenvalues."""
+    k = len(evals)
+    assert np.abs(evecs.T @ (M @ evecs) - np.eye(k)).max() < 1e-9
+    residual = L @ evecs - (M @ evecs) * evals
+    bound = np.sqrt(np.einsum("ij,ij->j", residual, residual / M.diagonal()[:, None]))
+    assert np.all(bound <= 1e-8 * evals[-1])  # a true eigenvalue lies within `bound` of each λ
+    pencil = ShiftedPencil(L, M)
+    edges = np.flatnonzero(np.diff(evals) > 1e-6 * evals[-1])
+    for j in edges:  # between distinct eigenvalues: exactly j + 1 below
+        assert pencil.factor(0.5 * (evals[j] + evals[j + 1])).negative == j + 1
+    assert pencil.factor(evals[-1] * (1 + 1e-6)).negative >= k
+    assert pencil.factor(-1e-3 * evals[1]).negative == 0
+
+
+def test_vertex_of_valence_8000_gets_a_certified_spectrum():
+    # a capsule closed by 8000-triangle fans: the poles' rows of L are ~1000 times the others, so
+    # ‖Lφ − λMφ‖/‖Lφ‖ of the smooth low modes cannot get below ~2.5e-10 (slicing used to give up
+    # with SlicingError); their backward error is 1.6e-16, which the certificate now accepts
+    v, f = capsule(1.0, 2.0, n_around=8000, n_along=2, n_cap=2)
+    evals, evecs, info = laplacian_spectrum(v, f, 10, return_info=True)
+    assert info["method"] == "slicing" and evals[0] == 0.0
+    L, M = laplacian(v, f), _mass(v, f)
+    raw_vals, raw_vecs, _ = sparse_spectrum(L, M, 10)  # before rounding (which moves r by ~1e-7)
+    _certify(L, M, raw_vals, raw_vecs)
+    assert np.abs(evals - raw_vals).max() < 1e-9
+    # rotational symmetry: modes cos mθ, sin mθ come in exact pairs
+    assert np.allclose(evals[2], evals[3], rtol=1e-9) and np.allclose(evals[5], evals[6], rtol=1e-9)
+
+
+def _never_converges(monkeypatch):
+    monkeypatch.setattr(_slicing._Problem, "solve_slice", lambda self, *args: None)
+
+
+def test_auto_falls_back_when_slicing_cannot_certify(bumpy, bumpy_dense, monkeypatch):
+    v, f = bumpy
+    L, M = laplacian(v, f), _mass(v, f)
+    _never_converges(monkeypatch)
+    with pytest.raises(_slicing.NotConvergedError, match="did not converge"):
+        sparse_spectrum(L, M, 12, method="slicing")
+    ref_vals = bumpy_dense[0][:12]
+    evals, evecs, info = sparse_spectrum(L, M, 12)  # 642 vertices: dense fallback
+    assert info["method"] == "dense" and "did not converge" in info["fallback_from"]
+    assert np.abs(evals - ref_vals).max() < 1e-9 * ref_vals.max()
+    monkeypatch.setattr(eigen, "DENSE_FALLBACK_MAX", 100)  # as if the mesh were large
+    evals, evecs, info = sparse_spectrum(L, M, 12)
+    assert info["method"] == "shift_invert"
+    assert np.abs(evals - ref_vals).max() < 1e-9 * ref_vals.max()
+    _certify(L, M, evals, evecs)
+    assert info["counts"][-1] >= 12 and info["bounds"][-1] > evals[-1]
+
+
+def test_shift_invert_fallback_checks_its_count(bumpy, monkeypatch):
+    v, f = bumpy
+    count_below = _slicing._Problem.count_below
+
+    def miscounted(self, bound, **kwargs):
+        shift, count = count_below(self, bound, **kwargs)
+        return shift, count + (bound > 0)  # one phantom eigenvalue the solver did not find
+
+    monkeypatch.setattr(_slicing._Problem, "count_below", miscounted)
+    with pytest.raises(_slicing.NotConvergedError, match="the inertia counts"):
+        _slicing.shift_invert_spectrum(laplacian(v, f), _mass(v, f), 12)
 
 
 def test_single_vector_lanczos_finds_repeated_eigenvalues():
