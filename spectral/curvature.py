@@ -5,7 +5,7 @@ import numpy as np
 from meshgeo import as_mesh, vertex_normals
 
 from . import _operator_kernels as _k
-from .operators import _check_cls, laplacian
+from .operators import _check_cls, _unit_scaled, laplacian
 
 
 AREAS = ("voronoi", "barycentric")
@@ -58,10 +58,12 @@ def mean_curvature(v, f, cls="half_cotangent", *, area="voronoi"):
     if area not in AREAS:
         raise ValueError(f"`area` must be one of {AREAS}; got {area!r}")
     kernel = _k.mixed_voronoi_areas if area == "voronoi" else _k.barycentric_areas
-    areas, _ = kernel(v, f, len(v))
-    normal_field = laplacian(v, f, cls) @ v
+    # on the mesh scaled by 2**-e to magnitude 1 (exact): H there is 2**e times the mesh's H
+    unit, exponent = _unit_scaled(v)
+    areas, _ = kernel(unit, f, len(v))
+    normal_field = laplacian(unit, f, cls) @ unit
     ok = areas > 0
     magnitude = np.zeros(len(v))
     magnitude[ok] = 0.5 * np.linalg.norm(normal_field[ok], axis=1) / areas[ok]
-    side = np.sign(np.einsum("ij,ij->i", normal_field, vertex_normals(v, f)))
-    return magnitude * side
+    side = np.sign(np.einsum("ij,ij->i", normal_field, vertex_normals(unit, f)))
+    return np.ldexp(magnitude * side, -exponent)

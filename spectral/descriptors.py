@@ -9,21 +9,30 @@ import numbers
 import numpy as np
 import scipy.sparse as sp
 
+from meshgeo import is_real_dtype
+
 # eigenvalues below this fraction of the largest one are the (numerically) zero ones
 ZERO_EIGENVALUE = 1e-9
 
 
-def _as_evals(evals, name="evals"):
-    array = np.asarray(evals)
-    if array.dtype == object or not np.issubdtype(array.dtype, np.number) or np.iscomplexobj(array):
+def _as_real(values, name):
+    """``values`` as a finite float64 array; TypeError for a non-real dtype, ValueError for NaN/inf."""
+    array = np.asarray(values)
+    if not is_real_dtype(array.dtype):
         raise TypeError(f"`{name}` must be a real array; got dtype {array.dtype}")
     array = np.asarray(array, dtype=np.float64)
+    if not np.isfinite(array).all():
+        bad = int((~np.isfinite(array)).sum())
+        raise ValueError(f"`{name}` must be finite; found {bad} NaN or inf values")
+    return array
+
+
+def _as_evals(evals, name="evals"):
+    array = _as_real(evals, name)
     if array.ndim < 1 or array.shape[-1] == 0:
         raise ValueError(
             f"`{name}` must be a non-empty array of eigenvalues; got shape {array.shape}"
         )
-    if not np.isfinite(array).all():
-        raise ValueError(f"`{name}` must be finite")
     return array
 
 
@@ -31,17 +40,12 @@ def _as_spectrum(evals, evecs):
     evals = _as_evals(evals)
     if evals.ndim != 1:
         raise ValueError(f"`evals` must have shape (k,); got {evals.shape}")
-    evecs = np.asarray(evecs)
-    if evecs.dtype == object or not np.issubdtype(evecs.dtype, np.number) or np.iscomplexobj(evecs):
-        raise TypeError(f"`evecs` must be a real array; got dtype {evecs.dtype}")
+    evecs = _as_real(evecs, "evecs")
     if evecs.ndim != 2 or evecs.shape[1] != len(evals):
         raise ValueError(
             f"`evecs` must have shape (n, {len(evals)}), one column per eigenvalue; "
             f"got {evecs.shape}"
         )
-    evecs = np.asarray(evecs, dtype=np.float64)
-    if not np.isfinite(evecs).all():
-        raise ValueError("`evecs` must be finite")
     return evals, evecs
 
 
@@ -189,11 +193,11 @@ def band_limited(values, evecs, mass, k):
     approx : same shape as ``values``
         The ``M``-orthogonal projection; with ``k = n`` it returns ``values`` itself.
     """
-    evecs = np.asarray(evecs, dtype=np.float64)
+    evecs = _as_real(evecs, "evecs")
     if evecs.ndim != 2:
         raise ValueError(f"`evecs` must have shape (n, K); got {evecs.shape}")
     n, available = evecs.shape
-    values = np.asarray(values, dtype=np.float64)
+    values = _as_real(values, "values")
     if values.shape[:1] != (n,) or values.ndim > 2:
         raise ValueError(f"`values` must have shape ({n},) or ({n}, c); got {values.shape}")
     if isinstance(k, bool) or not isinstance(k, numbers.Integral) or not 1 <= k <= available:
@@ -201,9 +205,11 @@ def band_limited(values, evecs, mass, k):
     if sp.issparse(mass):
         if mass.shape != (n, n):
             raise ValueError(f"`mass` must have shape ({n}, {n}); got {mass.shape}")
+        if not np.isfinite(mass.data).all():
+            raise ValueError("`mass` must be finite; found NaN or inf entries")
         weighted = mass @ values
     else:
-        mass = np.asarray(mass, dtype=np.float64)
+        mass = _as_real(mass, "mass")
         if mass.shape != (n,):
             raise ValueError(f"`mass` must be a sparse ({n}, {n}) matrix or its ({n},) diagonal; "
                              f"got shape {mass.shape}")

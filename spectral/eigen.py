@@ -32,7 +32,7 @@ import scipy.linalg as sl
 import scipy.sparse as sp
 from threadpoolctl import threadpool_limits
 
-from meshgeo import MeshWarning, as_mesh
+from meshgeo import MeshWarning, as_mesh, is_real_dtype
 
 from . import cache as _cache
 from ._slicing import NotConvergedError, shift_invert_spectrum, slice_spectrum
@@ -125,7 +125,63 @@ def _mass_matrix(v, f, mass):
 
 
 def orient_eigenvectors(evecs, weights):
-    """Apply the sign rule of this module to the columns of ``evecs`` (in place); returns them."""
+    """Apply the sign rule of this module to the columns of ``evecs``, in place; returns them.
+
+    Column ``j`` is multiplied by the sign of its weighted third moment ``Σ_i w_i φ_ij³``, or,
+    where that moment is below ``1e-6 Σ_i w_i |φ_ij|³``, by the sign of its entry of largest
+    magnitude (lowest index on ties).
+
+    Parameters
+    ----------
+    evecs : (n, k) float64 ndarray
+        Eigenvectors as columns; modified in place (so it must be a writable float64 array).
+    weights : (n,) array_like of float
+        Finite, non-negative vertex weights: the row sums of ``M``.
+
+    Returns
+    -------
+    evecs : (n, k) float64 ndarray
+        The same array.
+
+    Raises
+    ------
+    TypeError
+        ``evecs`` is not a float64 ndarray, or ``weights`` not real.
+    ValueError
+        Wrong shapes, a read-only ``evecs``, NaN/inf entries or negative weights.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> orient_eigenvectors(np.array([[-3.0], [1.0], [1.0], [1.0]]), np.ones(4)).ravel()
+    array([ 3., -1., -1., -1.])
+    """
+    if not isinstance(evecs, np.ndarray) or evecs.dtype != np.float64:
+        kind = evecs.dtype if isinstance(evecs, np.ndarray) else type(evecs).__name__
+        raise TypeError(f"`evecs` must be a float64 numpy array (it is oriented in place); got "
+                        f"{kind} (use np.asarray(evecs, dtype=float))")
+    if evecs.ndim != 2:
+        raise ValueError(f"`evecs` must have shape (n, k), one eigenvector a column; got shape "
+                         f"{evecs.shape}")
+    if not evecs.flags.writeable:
+        raise ValueError("`evecs` is read-only; it is oriented in place (pass a copy)")
+    if not np.isfinite(evecs).all():
+        raise ValueError(f"`evecs` must be finite; found {int((~np.isfinite(evecs)).sum())} "
+                         "NaN or inf entries")
+    weights = np.asarray(weights)
+    if not is_real_dtype(weights.dtype):
+        raise TypeError(f"`weights` must be a real array; got dtype {weights.dtype}")
+    if weights.shape != (evecs.shape[0],):
+        raise ValueError(f"`weights` must have shape ({evecs.shape[0]},), one per row of "
+                         f"`evecs`; got shape {weights.shape}")
+    weights = weights.astype(np.float64, copy=False)
+    if not (np.isfinite(weights).all() and (weights >= 0).all()):
+        raise ValueError("`weights` must be finite and >= 0 (the row sums of the mass matrix)")
+    return _orient(evecs, weights)
+
+
+def _orient(evecs, weights):
+    """:func:`orient_eigenvectors` without the checks (the solvers' output is valid)."""
     work = evecs * evecs  # one (n, k) buffer, reused: large temporaries are slow to map
     work *= evecs
     moment = weights @ work
@@ -166,7 +222,7 @@ def _round_in_place(x, decimals):
 def _finish(evals, evecs, stiffness, mass):
     weights = np.asarray(mass.sum(axis=1)).ravel()
     # the solvers return fresh float64 arrays: orient and round them in place, no copies
-    evecs = orient_eigenvectors(np.asarray(evecs, dtype=np.float64), weights)
+    evecs = _orient(np.asarray(evecs, dtype=np.float64), weights)
     evals = np.array(evals, dtype=np.float64)
     # numerical zeros (|λ| at rounding level of ‖L‖₁/‖M‖₁ ~ λ_max) are the exact zeros of L 1 = 0
     scale = abs(stiffness).sum(axis=0).max() / abs(mass).sum(axis=0).max()

@@ -24,6 +24,42 @@ DEGENERATE_FACE_RATIO = 1e-12
 # mean |angle defect| (radians) below which a mesh is flat: angle sums carry ~1e-16 rounding
 FLAT_DEFECT = 1e-10
 
+# coordinates of magnitude 2**±200 (about 1e±60) and below are used as they are; beyond, the
+# kernels see them scaled by a power of two to magnitude 1 (fourth powers of lengths stay finite)
+SAFE_EXPONENT = 200
+
+
+def _unit_scaled(v):
+    """``(v · 2**-e, e)``: the coordinates scaled by a power of two to magnitude about 1 when theirs
+    is outside ``[2**-SAFE_EXPONENT, 2**SAFE_EXPONENT]``, else ``(v, 0)``.
+
+    Power-of-two scaling is exact, so cotangents (scale invariant) come out bit for bit the same
+    as at the original scale, and areas are ``ldexp(area, 2 e)``; without it, the fourth powers of
+    edge lengths in Kahan's area formula overflow from coordinates of about 1e77 and underflow
+    below about 1e-77.
+    """
+    top = float(np.abs(v).max()) if v.size else 0.0
+    exponent = int(np.frexp(top)[1]) if top > 0 else 0
+    if -SAFE_EXPONENT <= exponent <= SAFE_EXPONENT:
+        return v, 0
+    return np.ldexp(v, -exponent), exponent
+
+
+def _scaled_areas(areas, exponent, kind, name="v"):
+    """Areas of the unit-scaled mesh back at the mesh's scale; ValueError outside float64."""
+    if exponent == 0:
+        return areas
+    with np.errstate(over="ignore", under="ignore"):  # reported below
+        scaled = np.ldexp(areas, 2 * exponent)
+    if not np.isfinite(scaled).all() or (scaled[areas > 0] < np.finfo(np.float64).tiny).any():
+        raise ValueError(
+            f"`{name}`: the {kind} vertex areas of a mesh with coordinates of magnitude "
+            f"2**{exponent} (about 1e{exponent * np.log10(2):.0f}) are outside the float64 range; "
+            "mass matrices support coordinates of magnitude about 1e-150 to 1e150 "
+            "(rescale the mesh, e.g. to metres)"
+        )
+    return scaled
+
 
 def _check_cls(cls):
     if not isinstance(cls, str) or cls not in LAPLACIAN_CLASSES:
@@ -36,7 +72,7 @@ def _assemble(v, f, cls, with_diagonal):
     if cls == "uniform":
         weights = np.zeros((1, 3))
     else:
-        weights, n_degenerate = _k.half_cotangents(v, f, DEGENERATE_FACE_RATIO)
+        weights, n_degenerate = _k.half_cotangents(_unit_scaled(v)[0], f, DEGENERATE_FACE_RATIO)
         if n_degenerate:
             warnings.warn(
                 f"{n_degenerate} of {len(f)} faces are degenerate (zero or near-zero area); "
@@ -160,7 +196,8 @@ def barycenter_vertex_mass_matrix(v, f):
         and :func:`spectral.laplacian_spectrum` refuses the mesh.
     """
     v, f = as_mesh(v, f)
-    areas, _ = _k.barycentric_areas(v, f, len(v))
+    unit, exponent = _unit_scaled(v)
+    areas = _scaled_areas(_k.barycentric_areas(unit, f, len(v))[0], exponent, "barycentric")
     zero = int((areas == 0).sum())
     if zero:
         warnings.warn(
@@ -199,7 +236,8 @@ def voronoi_vertex_mass_matrix(v, f):
     area is not (on an icosphere its valence-5 vertices stay 14 % off at every refinement).
     """
     v, f = as_mesh(v, f)
-    areas, _ = _k.mixed_voronoi_areas(v, f, len(v))
+    unit, exponent = _unit_scaled(v)
+    areas = _scaled_areas(_k.mixed_voronoi_areas(unit, f, len(v))[0], exponent, "Voronoi")
     zero = int((areas == 0).sum())
     if zero:
         warnings.warn(
@@ -253,7 +291,7 @@ def scale_invariant_mass_matrix(v, f, *, floor=0.01):
     floor = float(floor)
     if not 0.0 < floor <= 1.0:
         raise ValueError(f"`floor` must be in (0, 1], a fraction of the mean |defect|; got {floor}")
-    magnitude = np.abs(angle_defects(v, f))
+    magnitude = np.abs(angle_defects(_unit_scaled(v)[0], f))  # angles: scale invariant
     mean = magnitude.mean()
     if not mean > FLAT_DEFECT:
         raise ValueError(

@@ -139,6 +139,25 @@ def test_band_limited_projection(rng):
         band_limited(values, full[0], mass, 3)
 
 
+def test_band_limited_refuses_nan_and_non_real_input(rng):
+    n = 12
+    mass = rng.uniform(0.5, 2.0, n)
+    evecs = np.linalg.qr(rng.standard_normal((n, n)))[0] / np.sqrt(mass)[:, None]
+    values = rng.standard_normal(n)
+    for name, args in [
+        ("values", (np.r_[np.nan, values[1:]], evecs, mass)),
+        ("evecs", (values, np.where(np.eye(n, dtype=bool), np.inf, evecs), mass)),
+        ("mass", (values, evecs, np.r_[mass[:-1], np.nan])),
+        ("mass", (values, evecs, sp.diags(np.r_[mass[:-1], np.nan]).tocsr())),
+    ]:
+        with pytest.raises(ValueError, match=f"`{name}` must be finite"):
+            band_limited(*args, 4)  # NaN used to pass through into the projection
+    with pytest.raises(TypeError, match="`values` must be a real array; got dtype complex"):
+        band_limited(values + 1j, evecs, mass, 4)
+    with pytest.raises(TypeError, match="`evecs` must be a real array; got dtype <U1"):
+        band_limited(values, np.full((n, n), "a"), mass, 4)
+
+
 def test_band_limited_smooth_function_converges():
     v, f = icosphere(3)
     evals, evecs = laplacian_spectrum(v, f, 16)  # l <= 3

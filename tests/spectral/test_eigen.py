@@ -249,6 +249,15 @@ def test_rounding_follows_the_unit_of_length(bumpy, s):
     assert np.abs(scaled_vecs.T @ (M @ scaled_vecs) - np.eye(10)).max() < 1e-9
 
 
+def test_spectrum_at_extreme_scales(bumpy):
+    v, f = bumpy
+    evals = laplacian_spectrum(v, f, 6)[0]
+    for s in (1e-50, 1e50):
+        assert np.allclose(laplacian_spectrum(s * v, f, 6)[0][1:] * s**2, evals[1:], rtol=1e-9)
+    with pytest.raises(ValueError, match="barycentric vertex areas .* outside the float64 range"):
+        laplacian_spectrum(1e200 * v, f, 6)  # areas 1e400: the mass matrix held NaN
+
+
 def test_unit_scale_rounding_is_twelve_decimals(bumpy):
     v, f = bumpy  # area about 13: the unit is 1, the assignment's 12 decimals exactly
     for scale in (1.0, 0.3):  # areas 13 and 1.2, still in [1, 100)
@@ -444,3 +453,29 @@ def test_orient_eigenvectors_rule():
     evecs = orient_eigenvectors(np.c_[skewed, odd, -odd], weights)
     assert np.array_equal(evecs[:, 0], -skewed)
     assert np.array_equal(evecs[:, 1], -odd) and np.array_equal(evecs[:, 2], -odd)
+
+
+def test_orient_eigenvectors_checks_its_input():
+    from spectral import orient_eigenvectors
+
+    evecs = np.array([[1.0, -2.0], [-3.0, 0.5], [0.5, 0.5]])
+    weights = np.ones(3)
+    cases = [
+        ((evecs.astype(np.float32), weights), TypeError, "float64 numpy array.*got float32"),
+        ((evecs.tolist(), weights), TypeError, "float64 numpy array.*got list"),
+        ((evecs[:, 0], weights), ValueError, r"shape \(n, k\).*got shape \(3,\)"),
+        ((np.where(evecs > 0, evecs, np.nan), weights), ValueError, "`evecs` must be finite"),
+        ((evecs.copy(), np.ones(4)), ValueError, r"`weights` must have shape \(3,\)"),
+        ((evecs.copy(), np.array([1.0, -1.0, 1.0])), ValueError, "finite and >= 0"),
+        ((evecs.copy(), np.array([1.0, np.nan, 1.0])), ValueError, "finite and >= 0"),
+        ((evecs.copy(), np.array(["a", "b", "c"])), TypeError, "`weights` must be a real array"),
+    ]
+    for args, error, match in cases:
+        with pytest.raises(error, match=match):
+            orient_eigenvectors(*args)
+    frozen = evecs.copy()
+    frozen.flags.writeable = False
+    with pytest.raises(ValueError, match="read-only"):
+        orient_eigenvectors(frozen, weights)
+    out = evecs.copy()
+    assert orient_eigenvectors(out, weights) is out  # in place

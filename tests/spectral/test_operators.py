@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from meshgeo import MeshWarning, angle_defects, face_areas, grid_mesh, icosphere, vertex_adjacency
 from spectral import (
     LAPLACIAN_CLASSES,
+    mean_curvature,
     barycenter_vertex_mass_matrix,
     laplacian,
     scale_invariant_mass_matrix,
@@ -177,3 +178,36 @@ def test_scale_invariant_mass_refuses_a_closed_flat_metric():
     f = np.vstack([np.c_[i, j, i + n], np.c_[j, j + n, i + n]])
     with pytest.raises(ValueError, match="every angle defect is zero"):
         scale_invariant_mass_matrix(v, f)
+
+
+@pytest.mark.parametrize("exponent", [-300, -100, -50, 50, 100, 300])
+def test_operators_are_scale_invariant_at_extreme_scales(exponent):
+    # cotangents depend on length ratios only; Kahan's area formula takes fourth powers of lengths,
+    # which overflowed from 1e77 (weights 0, silently) and underflowed below 1e-77 (all faces
+    # "degenerate"); the kernels now see the mesh scaled by a power of two to magnitude 1
+    v, f = icosphere(2)
+    v = bumpy_sphere(v)
+    s = 2.0 ** round(exponent * np.log2(10))  # a power of two: the scaled mesh is exact
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no degenerate-face warning
+        for cls in LAPLACIAN_CLASSES:
+            assert (weighted_adjacency(s * v, f, cls) != weighted_adjacency(v, f, cls)).nnz == 0
+            assert (laplacian(s * v, f, cls) != laplacian(v, f, cls)).nnz == 0
+    assert np.allclose(scale_invariant_mass_matrix(s * v, f).diagonal(),
+                       scale_invariant_mass_matrix(v, f).diagonal(), rtol=1e-12)
+    assert np.array_equal(mean_curvature(s * v, f), mean_curvature(v, f) / s)
+
+
+@pytest.mark.parametrize("build", [barycenter_vertex_mass_matrix, voronoi_vertex_mass_matrix])
+def test_mass_matrices_at_extreme_scales(build):
+    v, f = icosphere(2)
+    v = bumpy_sphere(v)
+    reference = build(v, f).diagonal()
+    for exponent in (-140, -60, 60, 140):  # areas 1e±280, 1e±120: representable, computed
+        s = 2.0 ** round(exponent * np.log2(10))
+        assert np.array_equal(build(s * v, f).diagonal(), reference * s * s)
+    for exponent in (-200, 160, 200):  # areas beyond float64 (were NaN or inf): a clear error
+        with pytest.raises(ValueError, match=r"`v`: the \w+ vertex areas .* outside the float64 "
+                                             r"range; mass matrices support coordinates of "
+                                             r"magnitude about 1e-150 to 1e150"):
+            build(10.0**exponent * v, f)
