@@ -4,11 +4,11 @@ One :class:`ShiftedPencil` per pencil: it fixes the fill-reducing ordering and t
 factorization once, then :meth:`ShiftedPencil.factor` costs one numeric pass per shift.
 """
 
-import hashlib
-
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as sla
+
+from meshgeo import content_key
 
 from . import _ldl_kernels as _k
 
@@ -38,11 +38,8 @@ _STRUCTURES_KEPT = 8
 
 def _symbolic(union):
     """Ordering, permuted upper-triangle pattern, source map and elimination tree of a pattern."""
-    digest = hashlib.sha1()
-    for part in (np.int64(union.shape[0]), union.indptr.astype(np.int64),
-                 union.indices.astype(np.int64)):
-        digest.update(np.ascontiguousarray(part).tobytes())
-    key = digest.hexdigest()
+    key = content_key(union.shape[0], union.indptr.astype(np.int64),
+                      union.indices.astype(np.int64))
     if key in _STRUCTURES:
         return _STRUCTURES[key]
     n = union.shape[0]

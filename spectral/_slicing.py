@@ -16,7 +16,7 @@ recounted. Slices run on a thread pool, one BLAS thread each.
 """
 
 import time
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor, as_completed
 
 import numpy as np
 import scipy.linalg as sl
@@ -24,7 +24,10 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as sla
 from threadpoolctl import threadpool_limits
 
+from meshgeo import Progress
+
 from ._ldl import ShiftedPencil
+from ._options import UNSET, resolve_jobs
 
 
 # A pair whose relative residual ‖Lφ − λMφ‖/‖Lφ‖ cannot reach tol in floating point (λ numerically 0,
@@ -370,12 +373,16 @@ def _plan(problem, k, estimate, n_slices):
     return bounds, counts
 
 
-def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, workers=2,
-                   estimate=None, seed=0):
+def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, n_jobs=None,
+                   estimate=None, seed=0, progress=False, callback=None, workers=UNSET):
     """The ``k`` smallest eigenpairs of the pencil, certified by inertia counts.
 
-    Returns ``(evals (k,), evecs (n, k), info)`` with ``info`` a dict of statistics.
+    ``n_jobs`` threads (``None`` or ``-1``: every core) solve the slices, each with one BLAS
+    thread; ``progress``/``callback`` count finished slices (:class:`meshgeo.Progress`);
+    ``workers`` is the deprecated name of ``n_jobs``. Returns ``(evals (k,), evecs (n, k), info)``
+    with ``info`` a dict of statistics.
     """
+    n_jobs = resolve_jobs(n_jobs, workers)
     started = time.perf_counter()
     problem = _Problem(stiffness, mass, tol=tol, block=block, seed=seed)
     if estimate is None:
@@ -383,24 +390,36 @@ def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, worke
         estimate = 4.0 * np.pi * k / area  # Weyl's law on a closed surface of that area
     if slices is None:
         slices = max(1, int(round(k / 60)))
-        if slices > 1 and workers > 1:
-            slices = -(-slices // workers) * workers  # whole rounds of the worker pool
+        if slices > 1 and n_jobs > 1:
+            slices = -(-slices // n_jobs) * n_jobs  # whole rounds of the thread pool
     results = {}
-
-    def run(task):
-        return task, _solve_recursive(problem, *task)
-
+    parallel = n_jobs > 1 and slices > 1
     # thin (n, b) products are memory bound: one BLAS thread per worker is fastest
-    with threadpool_limits(limits=1), ThreadPoolExecutor(max(workers, 1)) as pool:
-        if workers > 1 and slices > 1:
+    with threadpool_limits(limits=1), ThreadPoolExecutor(n_jobs if parallel else 1) as pool:
+        if parallel:
             problem.map = pool.map
         bounds, counts = _plan(problem, k, estimate, slices)
         tasks = [
             (bounds[j], bounds[j + 1], counts[j + 1] - counts[j], j)
             for j in range(len(bounds) - 1)
         ]
-        for task, out in problem.map(run, tasks):
-            results[task[3]] = out
+        with Progress(len(tasks), progress=progress, callback=callback,
+                      desc="spectrum slices") as bar:
+            if not parallel:
+                for task in tasks:
+                    results[task[3]] = _solve_recursive(problem, *task)
+                    bar.advance()
+            else:
+                futures = {pool.submit(_solve_recursive, problem, *task): task[3]
+                           for task in tasks}
+                try:
+                    for future in as_completed(futures):
+                        results[futures[future]] = future.result()
+                        bar.advance()  # here, in the calling thread: callbacks need no lock
+                except BaseException:  # a failed slice, an interrupt or a callback's exception
+                    for future in futures:
+                        future.cancel()
+                    raise
     evals = np.concatenate([results[j][0] for j in range(len(tasks))])
     if len(evals) != counts[-1]:
         raise NotConvergedError(

@@ -6,6 +6,7 @@ cannot be read, holds another key or fails its checksum is reported with a
 :class:`meshgeo.MeshWarning` and ignored, so the caller recomputes it.
 """
 
+import functools
 from pathlib import Path
 
 import numpy as np
@@ -13,8 +14,19 @@ import scipy.sparse as sp
 
 from meshgeo import content_key, load_arrays, save_arrays
 
-# Part of every key; "-2": files of meshgeo.array_store (the "-1" files are simply never read).
-FORMAT_VERSION = "spectral-cache-2"
+# the modules whose code decides the numbers of a cached spectrum
+_SOLVER_MODULES = ("operators.py", "_operator_kernels.py", "eigen.py", "_slicing.py", "_ldl.py",
+                   "_ldl_kernels.py", "cache.py")
+
+
+@functools.cache
+def algorithm_key():
+    """Content hash of the source files of the solver modules: part of every key, so a change to
+    the operators, the solvers, the rounding or this file's format makes old entries unreachable
+    (no version number to bump by hand)."""
+    here = Path(__file__).resolve().parent
+    return content_key(*[np.frombuffer((here / name).read_bytes(), dtype=np.uint8)
+                         for name in _SOLVER_MODULES])
 
 
 def matrix_token(matrix):
@@ -26,10 +38,11 @@ def matrix_token(matrix):
                                    csr.indices.astype(np.int64), csr.data.astype(np.float64))
 
 
-def spectrum_key(v, f, cls, mass, k, tol):
-    """Hex key of a spectrum: hash of the vertex and face arrays and every solver setting."""
-    return content_key(FORMAT_VERSION, np.asarray(v, np.float64), np.asarray(f, np.int64),
-                       cls, mass, int(k), float(tol))
+def spectrum_key(v, f, cls, mass, k, tol, method="auto"):
+    """Hex key of a spectrum: hash of the solver code, the vertex and face arrays and every
+    setting that changes the numbers (``n_jobs`` does not, beyond the solver's tolerance)."""
+    return content_key("spectrum", algorithm_key(), np.asarray(v, np.float64),
+                       np.asarray(f, np.int64), cls, mass, int(k), float(tol), method)
 
 
 def _path(cache_dir, key):

@@ -32,9 +32,10 @@ import scipy.linalg as sl
 import scipy.sparse as sp
 from threadpoolctl import threadpool_limits
 
-from meshgeo import MeshWarning, as_mesh, is_real_dtype
+from meshgeo import MeshWarning, Progress, as_cache_dir, as_mesh, is_real_dtype
 
 from . import cache as _cache
+from ._options import UNSET, resolve_jobs
 from ._slicing import NotConvergedError, shift_invert_spectrum, slice_spectrum
 from .operators import (
     _check_cls,
@@ -68,13 +69,11 @@ def _check_k(k, n):
     return k
 
 
-def _check_options(method, tol, workers):
+def _check_options(method, tol):
     if method not in METHODS:
         raise ValueError(f"`method` must be one of {METHODS}; got {method!r}")
     if isinstance(tol, bool) or not (isinstance(tol, numbers.Real) and 1e-14 <= tol < 1e-2):
         raise ValueError(f"`tol` must be a real number in [1e-14, 1e-2); got {tol!r}")
-    if isinstance(workers, bool) or not isinstance(workers, numbers.Integral) or workers < 1:
-        raise ValueError(f"`workers` must be a positive integer; got {workers!r}")
 
 
 def _check_mass_matrix(mass, n, name="mass"):
@@ -235,24 +234,26 @@ def _finish(evals, evecs, stiffness, mass):
     return evals, evecs
 
 
-def _dense(stiffness, mass, k):
+def _dense(stiffness, mass, k, n_jobs):
     n = stiffness.shape[0]
-    with threadpool_limits(limits=1 if n < DENSE_THREADED_FROM else None):
+    with threadpool_limits(limits=1 if n < DENSE_THREADED_FROM else n_jobs):
         return sl.eigh(stiffness.toarray(), mass.toarray(), subset_by_index=[0, k - 1],
                        driver="gvx")
 
 
-def _fallback(stiffness, mass, k, tol):
+def _fallback(stiffness, mass, k, tol, n_jobs):
     """When slicing cannot certify a pencil: dense LAPACK if small, else certified eigsh."""
     if stiffness.shape[0] <= DENSE_FALLBACK_MAX:
-        evals, evecs = _dense(stiffness, mass, k)
+        evals, evecs = _dense(stiffness, mass, k, n_jobs)
         return evals, evecs, {"method": "dense"}
-    evals, evecs, info = shift_invert_spectrum(stiffness, mass, k, tol=tol)
+    with threadpool_limits(limits=n_jobs):
+        evals, evecs, info = shift_invert_spectrum(stiffness, mass, k, tol=tol)
     info["method"] = "shift_invert"
     return evals, evecs, info
 
 
-def sparse_spectrum(stiffness, mass, k, *, method="auto", tol=1e-10, workers=2):
+def sparse_spectrum(stiffness, mass, k, *, method="auto", tol=1e-10, n_jobs=None,
+                    progress=False, callback=None, workers=UNSET):
     """First ``k`` eigenpairs of a symmetric pencil ``stiffness φ = λ mass φ`` (mass SPD).
 
     Parameters
@@ -271,8 +272,16 @@ def sparse_spectrum(stiffness, mass, k, *, method="auto", tol=1e-10, workers=2):
         Relative residual ``‖Lφ − λMφ‖ / ‖Lφ‖`` required of each pair (slicing, shift-invert); a
         pair whose ratio rounding keeps above ``tol`` (λ numerically 0, or ``‖Lφ‖`` tiny against
         ``‖L‖ ‖φ‖`` near a vertex of huge valence) passes with a normwise backward error ≤ 1e-13.
-    workers : int
-        Threads for the slices (each with one BLAS thread).
+    n_jobs : int or None
+        Threads: the slicing solver's thread pool (each thread with one BLAS thread), the BLAS
+        threads of the dense and shift-invert solvers. ``None`` or ``-1``: every core.
+    progress : bool
+        Show a progress bar (tqdm): slices solved, or one unit for the dense solvers.
+    callback : callable, optional
+        ``callback(done, total)`` after each unit of :func:`meshgeo.Progress`; an exception it
+        raises stops the solve.
+    workers : int, optional
+        Deprecated alias of ``n_jobs`` (a ``DeprecationWarning``); removed in the next release.
 
     Returns
     -------
@@ -297,31 +306,36 @@ def sparse_spectrum(stiffness, mass, k, *, method="auto", tol=1e-10, workers=2):
     stiffness = sp.csr_matrix(stiffness, dtype=np.float64)
     mass = _check_mass_matrix(mass, n)
     k = _check_k(k, n)
-    _check_options(method, tol, workers)
+    _check_options(method, tol)
+    n_jobs = resolve_jobs(n_jobs, workers)
     automatic = method == "auto"
     if automatic:
         method = "dense" if n < DENSE_BELOW or 3 * k > n else "slicing"
     started = time.perf_counter()
-    if method == "dense":
-        evals, evecs = _dense(stiffness, mass, k)
-        info = {"method": "dense"}
-    else:
+    if method == "slicing":
         try:
-            evals, evecs, info = slice_spectrum(
-                stiffness, mass, k, tol=float(tol), workers=int(workers)
-            )
+            evals, evecs, info = slice_spectrum(stiffness, mass, k, tol=float(tol), n_jobs=n_jobs,
+                                                progress=progress, callback=callback)
             info["method"] = "slicing"
         except NotConvergedError as error:
             if not automatic:
                 raise
-            evals, evecs, info = _fallback(stiffness, mass, k, float(tol))
+            with Progress(1, progress=progress, callback=callback, desc="spectrum") as bar:
+                evals, evecs, info = _fallback(stiffness, mass, k, float(tol), n_jobs)
+                bar.advance()
             info["fallback_from"] = f"slicing: {error}"
+    else:
+        with Progress(1, progress=progress, callback=callback, desc="spectrum") as bar:
+            evals, evecs = _dense(stiffness, mass, k, n_jobs)
+            bar.advance()
+        info = {"method": "dense"}
     info["seconds"] = time.perf_counter() - started
     return evals, evecs, info
 
 
 def laplacian_spectrum(v, f, k, cls="half_cotangent", *, mass="barycentric", method="auto",
-                       tol=1e-10, workers=2, cache_dir=None, return_info=False):
+                       tol=1e-10, n_jobs=None, progress=False, callback=None, cache_dir=None,
+                       return_info=False, workers=UNSET):
     """First ``k`` eigenpairs of ``L φ = λ M φ`` on a triangle mesh.
 
     Parameters
@@ -340,13 +354,20 @@ def laplacian_spectrum(v, f, k, cls="half_cotangent", *, mass="barycentric", met
         See :func:`sparse_spectrum`.
     tol : float
         Relative residual ``‖Lφ − λMφ‖ / ‖Lφ‖`` of each pair (slicing), default 1e-10.
-    workers : int
-        Threads used by the slicing solver (default 2).
+    n_jobs : int or None
+        Threads of the solver (:func:`sparse_spectrum`); ``None`` or ``-1``: every core.
+    progress : bool
+        Show a progress bar of the slices solved.
+    callback : callable, optional
+        ``callback(done, total)`` as slices are solved (:class:`meshgeo.Progress`).
     cache_dir : str or path, optional
-        Directory of the on-disk cache (:mod:`spectral.cache`); ``None`` disables it. The key
-        hashes ``v``, ``f``, ``cls``, the mass, ``k`` and ``tol``.
+        Directory of the on-disk cache (:mod:`spectral.cache`), created on first write; ``None``
+        disables it. The key hashes the solver's source code, ``v``, ``f``, ``cls``, the mass,
+        ``k``, ``tol`` and ``method``.
     return_info : bool
         Also return a dict of solver statistics (``cached`` says whether it came from disk).
+    workers : int, optional
+        Deprecated alias of ``n_jobs`` (a ``DeprecationWarning``); removed in the next release.
 
     Returns
     -------
@@ -389,7 +410,9 @@ def laplacian_spectrum(v, f, k, cls="half_cotangent", *, mass="barycentric", met
     n = len(v)
     k = _check_k(k, n)
     _check_cls(cls)
-    _check_options(method, tol, workers)
+    _check_options(method, tol)
+    n_jobs = resolve_jobs(n_jobs, workers)
+    cache_dir = as_cache_dir(cache_dir)
     isolated = np.flatnonzero(np.bincount(f.ravel(), minlength=n) == 0)
     if len(isolated):
         raise ValueError(
@@ -399,14 +422,14 @@ def laplacian_spectrum(v, f, k, cls="half_cotangent", *, mass="barycentric", met
     matrix, token = _mass_matrix(v, f, mass)
     key = None
     if cache_dir is not None:
-        key = _cache.spectrum_key(v, f, cls, token, k, tol)
+        key = _cache.spectrum_key(v, f, cls, token, k, tol, method)
         hit = _cache.load_spectrum(cache_dir, key)
         if hit is not None:
             evals, evecs = hit
             return (evals, evecs, {"cached": True}) if return_info else (evals, evecs)
     stiffness = laplacian(v, f, cls)
     evals, evecs, info = sparse_spectrum(stiffness, matrix, k, method=method, tol=tol,
-                                         workers=workers)
+                                         n_jobs=n_jobs, progress=progress, callback=callback)
     evals, evecs = _finish(evals, evecs, stiffness, matrix)
     if key is not None:
         _cache.save_spectrum(cache_dir, key, evals, evecs)

@@ -1,6 +1,8 @@
 """laplacian_spectrum: dense oracle, analytic spectra, invariances, inertia certificate, errors."""
 
+import threading
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -97,7 +99,7 @@ def test_a_slice_disagreeing_with_its_count_is_not_accepted(bumpy, bumpy_dense, 
     v, f = bumpy
     L, M = laplacian(v, f), _mass(v, f)
     _tamper(monkeypatch, 1)  # slice 0 now "needs" one pair more than it holds, slice 1 one less
-    evals, _, info = _slicing.slice_spectrum(L, M, 60, slices=2, workers=1)
+    evals, _, info = _slicing.slice_spectrum(L, M, 60, slices=2, n_jobs=1)
     # neither slice could be certified, so both were split and recounted: the result is right
     assert info["splits"] >= 2
     assert np.abs(evals - bumpy_dense[0][:60]).max() < 1e-9 * evals.max()
@@ -107,7 +109,7 @@ def test_a_wrong_total_count_raises(bumpy, monkeypatch):
     v, f = bumpy
     _tamper(monkeypatch, -1)
     with pytest.raises(_slicing.SlicingError, match="expected"):
-        _slicing.slice_spectrum(laplacian(v, f), _mass(v, f), 60, slices=2, workers=1)
+        _slicing.slice_spectrum(laplacian(v, f), _mass(v, f), 60, slices=2, n_jobs=1)
 
 
 def _certify(L, M, evals, evecs):
@@ -181,7 +183,7 @@ def test_single_vector_lanczos_finds_repeated_eigenvalues():
     # copy at a time, and only the inertia count tells the solver to keep going
     v, f = icosphere(3)
     L, M = laplacian(v, f), _mass(v, f)
-    evals, _, _ = _slicing.slice_spectrum(L, M, 60, block=1, workers=1)
+    evals, _, _ = _slicing.slice_spectrum(L, M, 60, block=1, n_jobs=1)
     ref = sparse_spectrum(L, M, 60, method="dense")[0]
     assert np.abs(evals - ref).max() < 1e-9 * ref.max()
 
@@ -357,7 +359,9 @@ def test_zero_area_face_among_good_ones_gives_finite_spectrum():
         ({"mass": sp.identity(642) * np.nan}, ValueError, "NaN or inf"),
         ({"method": "arpack"}, ValueError, "`method` must be one of"),
         ({"tol": 0.5}, ValueError, "`tol`"),
-        ({"workers": 0, "method": "slicing"}, ValueError, "`workers`"),
+        ({"n_jobs": 0, "method": "slicing"}, ValueError, "`n_jobs` must be >= 1"),
+        ({"n_jobs": 1.5}, TypeError, "`n_jobs` must be an integer or None"),
+        ({"cache_dir": 3}, TypeError, "`cache_dir` must be a path"),
         ({"tol": "tight"}, ValueError, "`tol`"),
     ],
 )
@@ -479,3 +483,98 @@ def test_orient_eigenvectors_checks_its_input():
         orient_eigenvectors(frozen, weights)
     out = evecs.copy()
     assert orient_eigenvectors(out, weights) is out  # in place
+
+
+def _record_threads(monkeypatch, barrier=None):
+    """Record the thread of every slice solve and the pool sizes asked for."""
+    threads, pools = set(), []
+    solve = _slicing._solve_recursive
+    executor = _slicing.ThreadPoolExecutor
+
+    def recording(problem, *task):
+        threads.add(threading.get_ident())
+        if barrier is not None and task[3] < barrier.parties:
+            barrier.wait()  # the first slices meet: they run in distinct threads at once
+        return solve(problem, *task)
+
+    def pool(max_workers, *args, **kwargs):
+        pools.append(max_workers)
+        return executor(max_workers, *args, **kwargs)
+
+    monkeypatch.setattr(_slicing, "_solve_recursive", recording)
+    monkeypatch.setattr(_slicing, "ThreadPoolExecutor", pool)
+    return threads, pools
+
+
+def test_n_jobs_one_solves_every_slice_in_the_calling_thread(bumpy, monkeypatch):
+    v, f = bumpy
+    threads, pools = _record_threads(monkeypatch)
+    _, _, info = laplacian_spectrum(v, f, 200, method="slicing", n_jobs=1, return_info=True)
+    assert info["slices"] >= 3 and threads == {threading.get_ident()} and pools == [1]
+
+
+def test_n_jobs_two_uses_two_threads(bumpy, bumpy_dense, monkeypatch):
+    v, f = bumpy
+    threads, pools = _record_threads(monkeypatch, threading.Barrier(2, timeout=30))
+    evals, _, info = laplacian_spectrum(v, f, 200, method="slicing", n_jobs=2, return_info=True)
+    assert pools == [2] and len(threads) == 2 and threading.get_ident() not in threads
+    assert info["slices"] % 2 == 0  # whole rounds of the pool
+    assert np.abs(evals[1:] - bumpy_dense[0][1:]).max() < 1e-9 * bumpy_dense[0].max()
+
+
+def test_workers_is_a_deprecated_alias_of_n_jobs(bumpy, monkeypatch):
+    v, f = bumpy
+    threads, pools = _record_threads(monkeypatch)
+    with pytest.warns(DeprecationWarning, match="`workers` is deprecated.*use `n_jobs`"):
+        old = laplacian_spectrum(v, f, 120, method="slicing", workers=1)
+    assert pools == [1] and np.array_equal(old[0], laplacian_spectrum(v, f, 120, n_jobs=1)[0])
+    L, M = laplacian(v, f), _mass(v, f)
+    with pytest.warns(DeprecationWarning, match="`workers` is deprecated"):
+        sparse_spectrum(L, M, 5, method="dense", workers=1)
+    with pytest.warns(DeprecationWarning), pytest.raises(TypeError, match="not both"):
+        laplacian_spectrum(v, f, 5, n_jobs=2, workers=2)
+    with pytest.warns(DeprecationWarning), pytest.raises(ValueError, match="`workers` must be"):
+        _slicing.slice_spectrum(L, M, 5, workers=0)
+
+
+def test_progress_callback_counts_the_slices(bumpy):
+    v, f = bumpy
+    calls = []
+    _, _, info = laplacian_spectrum(v, f, 200, method="slicing", n_jobs=2, return_info=True,
+                                    callback=lambda done, total: calls.append((done, total)))
+    total = info["slices"]
+    assert calls == [(j, total) for j in range(1, total + 1)]
+    calls.clear()
+    laplacian_spectrum(v, f, 10, method="dense", callback=lambda *a: calls.append(a))
+    assert calls == [(1, 1)]
+
+    def stop(done, total):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):  # a callback's exception stops the solve
+        laplacian_spectrum(v, f, 200, method="slicing", n_jobs=2, callback=stop)
+
+
+def test_cache_dir_must_be_a_directory(bumpy, tmp_path):
+    v, f = bumpy
+    file = tmp_path / "a-file"
+    file.write_text("x")
+    with pytest.raises(ValueError, match="`cache_dir` .* exists and is not a directory"):
+        laplacian_spectrum(v, f, 5, cache_dir=file)
+
+
+def test_cache_key_follows_the_solver_source(bumpy, tmp_path, monkeypatch):
+    from spectral import cache
+
+    v, f = bumpy
+    laplacian_spectrum(v, f, 6, cache_dir=tmp_path)
+    assert laplacian_spectrum(v, f, 6, cache_dir=tmp_path, return_info=True)[2]["cached"]
+    # another solver source (any edit of the solver modules) gives another key: recomputed
+    monkeypatch.setattr(cache, "algorithm_key", lambda: "edited solver")
+    assert not laplacian_spectrum(v, f, 6, cache_dir=tmp_path, return_info=True)[2]["cached"]
+    monkeypatch.undo()
+    key = cache.algorithm_key()
+    assert len(key) == 64 and key == cache.content_key(*[
+        np.frombuffer((Path(cache.__file__).parent / name).read_bytes(), dtype=np.uint8)
+        for name in cache._SOLVER_MODULES])
+    assert not hasattr(cache, "FORMAT_VERSION")
