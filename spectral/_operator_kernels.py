@@ -1,33 +1,25 @@
 """Private numba kernels assembling the Laplacian and mass matrices straight into CSR arrays.
 
 No checks here: ``v`` is C-contiguous (n, 3) float64, ``f`` C-contiguous (m, 3) int64 indexing
-``0 .. n - 1``. Cotangents follow libigl's ``cotmatrix_entries`` (squared edge lengths and Kahan's
-stable doubled area) so that the two agree to rounding.
+``0 .. n - 1``. One helper, :func:`_face_geometry`, gives every kernel a face's squared edge
+lengths and doubled area (the cross product's norm, the area meshgeo's zero-area rule uses).
+Cotangents are libigl's ``cotmatrix_entries`` formula ``(b² + c² − a²) / (4 A)``; they agree with
+libigl's (which takes A from the side lengths by Kahan's formula) to rounding, and stay accurate
+on slivers, where an area from rounded side lengths loses ``ε / θ²`` of its digits.
 """
 
 import numpy as np
 from numba import njit
 
 
-@njit(cache=True, nogil=True)
-def _double_area_kahan(a, b, c):
-    """Twice the area of a triangle with side lengths a, b, c (Kahan's cancellation-free Heron)."""
-    # sort so that a >= b >= c
-    if a < b:
-        a, b = b, a
-    if b < c:
-        b, c = c, b
-    if a < b:
-        a, b = b, a
-    arg = (a + (b + c)) * (c - (a - b)) * (c + (a - b)) * (a + (b - c))
-    if arg <= 0.0:
-        return 0.0
-    return 0.5 * np.sqrt(arg)
-
-
 @njit(cache=True, nogil=True, inline="always")
-def _squared_edge_lengths(v, f, k, sq):
-    """``sq[c]`` = squared length of the edge of face ``k`` opposite its corner ``c``."""
+def _face_geometry(v, f, k, sq):
+    """Twice the area of face ``k``; fills ``sq[c]``, the squared length of the edge opposite its
+    corner ``c``.
+
+    The area is the norm of the cross product of the edges from corner 0, as
+    :func:`meshgeo.zero_area_faces` computes it, so that both count the same faces as zero-area.
+    """
     for c in range(3):
         i = f[k, (c + 1) % 3]
         j = f[k, (c + 2) % 3]
@@ -35,6 +27,19 @@ def _squared_edge_lengths(v, f, k, sq):
         dy = v[i, 1] - v[j, 1]
         dz = v[i, 2] - v[j, 2]
         sq[c] = dx * dx + dy * dy + dz * dz
+    a = f[k, 0]
+    b = f[k, 1]
+    c = f[k, 2]
+    ux = v[b, 0] - v[a, 0]
+    uy = v[b, 1] - v[a, 1]
+    uz = v[b, 2] - v[a, 2]
+    wx = v[c, 0] - v[a, 0]
+    wy = v[c, 1] - v[a, 1]
+    wz = v[c, 2] - v[a, 2]
+    cx = uy * wz - uz * wy
+    cy = uz * wx - ux * wz
+    cz = ux * wy - uy * wx
+    return np.sqrt(cx * cx + cy * cy + cz * cz)
 
 
 @njit(cache=True, nogil=True)
@@ -49,8 +54,7 @@ def half_cotangents(v, f, degenerate_ratio):
     n_degenerate = 0
     sq = np.empty(3)
     for k in range(m):
-        _squared_edge_lengths(v, f, k, sq)
-        dbl = _double_area_kahan(np.sqrt(sq[0]), np.sqrt(sq[1]), np.sqrt(sq[2]))
+        dbl = _face_geometry(v, f, k, sq)
         longest = max(sq[0], max(sq[1], sq[2]))
         if not dbl > degenerate_ratio * longest:
             n_degenerate += 1
@@ -149,25 +153,13 @@ def barycentric_areas(v, f, n):
     """One third of the area of the faces around each vertex, (n,), and how many faces are zero."""
     areas = np.zeros(n)
     n_zero = 0
+    sq = np.empty(3)
     for k in range(f.shape[0]):
-        a = f[k, 0]
-        b = f[k, 1]
-        c = f[k, 2]
-        ux = v[b, 0] - v[a, 0]
-        uy = v[b, 1] - v[a, 1]
-        uz = v[b, 2] - v[a, 2]
-        wx = v[c, 0] - v[a, 0]
-        wy = v[c, 1] - v[a, 1]
-        wz = v[c, 2] - v[a, 2]
-        cx = uy * wz - uz * wy
-        cy = uz * wx - ux * wz
-        cz = ux * wy - uy * wx
-        third = np.sqrt(cx * cx + cy * cy + cz * cz) / 6.0
+        third = _face_geometry(v, f, k, sq) / 6.0
         if third == 0.0:
             n_zero += 1
-        areas[a] += third
-        areas[b] += third
-        areas[c] += third
+        for c in range(3):
+            areas[f[k, c]] += third
     return areas, n_zero
 
 
@@ -182,8 +174,7 @@ def mixed_voronoi_areas(v, f, n):
     n_zero = 0
     sq = np.empty(3)
     for k in range(f.shape[0]):
-        _squared_edge_lengths(v, f, k, sq)
-        dbl = _double_area_kahan(np.sqrt(sq[0]), np.sqrt(sq[1]), np.sqrt(sq[2]))
+        dbl = _face_geometry(v, f, k, sq)
         if dbl == 0.0:
             n_zero += 1
             continue

@@ -25,16 +25,12 @@ import scipy.sparse.linalg as sla
 from threadpoolctl import threadpool_limits
 
 from meshgeo import Progress
+from meshgeo.tolerances import BACKWARD_ERROR_FLOOR, EIGENVALUE_CLUSTER_RTOL, ORTHONORMALITY_ATOL
 
 from ._ldl import ShiftedPencil
 from ._options import UNSET, resolve_jobs
 
 
-# A pair whose relative residual ‖Lφ − λMφ‖/‖Lφ‖ cannot reach tol in floating point (λ numerically 0,
-# where ‖Lφ‖ is rounding noise, or ‖Lφ‖ tiny against ‖L‖‖φ‖, as next to a vertex of valence 8000
-# whose row of L is 1000 times the typical one) is judged by its normwise backward error instead,
-# whose floor is ~n ε.
-ZERO_BACKWARD_ERROR = 1e-13
 # a folded shift keeps every eigenvalue at least this many slice half-widths away
 SAFE_DISTANCE = 1.0 / 200
 SHIFT_ATTEMPTS = 12
@@ -152,7 +148,7 @@ class _Problem:
         is above tol for numerically zero λ and for smooth φ on meshes with a huge vertex
         valence)."""
         relative, backward = self.residuals(evals, evecs)
-        return (relative <= self.tol) | (backward <= ZERO_BACKWARD_ERROR)
+        return (relative <= self.tol) | (backward <= BACKWARD_ERROR_FLOOR)
 
     # ------------------------------------------------------------------ orthonormalization
     def _orthonormalize(self, w, basis, mass_basis, rng):
@@ -469,10 +465,6 @@ def _solve_recursive(problem, lower, upper, count, index, depth=0):
 
 # extra pairs the shift-invert fallback computes, to find a gap above the k-th eigenvalue
 FALLBACK_EXTRA = 8
-# eigenvalues closer than this (relative to the larger) count as one cluster for the gap search
-CLUSTER_RTOL = 1e-8
-# largest |ΦᵀMΦ − I| accepted from eigsh
-ORTHONORMALITY_TOL = 1e-9
 
 
 def shift_invert_spectrum(stiffness, mass, k, *, tol=1e-10, seed=0):
@@ -506,10 +498,10 @@ def shift_invert_spectrum(stiffness, mass, k, *, tol=1e-10, seed=0):
     if not problem.accepted(evals, evecs).all():
         raise NotConvergedError("shift-invert eigsh: some pairs fail the residual test")
     gram = evecs.T @ problem.apply_mass(evecs)
-    if np.abs(gram - np.eye(wanted)).max() > ORTHONORMALITY_TOL:
+    if np.abs(gram - np.eye(wanted)).max() > ORTHONORMALITY_ATOL:
         raise NotConvergedError("shift-invert eigsh: the eigenvectors are not M-orthonormal")
     # the first gap at or above the k-th eigenvalue: β between two clusters
-    gaps = np.flatnonzero(np.diff(evals) > CLUSTER_RTOL * np.abs(evals[1:]))
+    gaps = np.flatnonzero(np.diff(evals) > EIGENVALUE_CLUSTER_RTOL * np.abs(evals[1:]))
     gaps = gaps[gaps >= k - 1]
     if len(gaps) == 0:
         raise NotConvergedError(f"no gap among the {wanted} computed eigenvalues above the k-th")

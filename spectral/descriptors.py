@@ -10,9 +10,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from meshgeo import is_real_dtype
+from meshgeo.tolerances import ZERO_MODE_RTOL
 
-# eigenvalues below this fraction of the largest one are the (numerically) zero ones
-ZERO_EIGENVALUE = 1e-9
 
 
 def _as_real(values, name):
@@ -51,7 +50,7 @@ def _as_spectrum(evals, evecs):
 
 def _nonzero(evals):
     scale = max(float(np.abs(evals).max()), np.finfo(float).tiny)
-    return evals > ZERO_EIGENVALUE * scale
+    return evals > ZERO_MODE_RTOL * scale
 
 
 def expspace(start, stop, n):

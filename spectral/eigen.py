@@ -33,6 +33,12 @@ import scipy.sparse as sp
 from threadpoolctl import threadpool_limits
 
 from meshgeo import MeshWarning, Progress, as_cache_dir, as_mesh, is_real_dtype
+from meshgeo.tolerances import (
+    MASS_SYMMETRY_RTOL,
+    NULL_EIGENVALUE_RTOL,
+    SIGN_MOMENT_RTOL,
+    SPECTRUM_DECIMALS,
+)
 
 from . import cache as _cache
 from ._options import UNSET, resolve_jobs
@@ -47,11 +53,6 @@ from .operators import (
 
 MASS_TYPES = ("barycentric", "voronoi", "scale_invariant")
 METHODS = ("auto", "slicing", "dense")
-DECIMALS = 12
-# |λ| below this fraction of ‖L‖₁/‖M‖₁ (about the largest eigenvalue) is returned as exactly 0
-ZERO_EIGENVALUE = 1e-12
-# third moments below this fraction of Σ m |φ|³ count as zero for the sign rule
-MOMENT_TIE = 1e-6
 # 'auto' uses dense LAPACK below this many vertices or when k is a large part of n
 DENSE_BELOW = 200
 # dense problems below this size run on one BLAS thread (threads only add overhead there)
@@ -88,7 +89,7 @@ def _check_mass_matrix(mass, n, name="mass"):
     if not np.isfinite(mass.data).all():
         raise ValueError(f"`{name}` has NaN or inf entries")
     asym = abs(mass - mass.T).max() if mass.nnz else 0.0
-    if asym > 1e-12 * max(abs(mass).max(), 1e-300):
+    if asym > MASS_SYMMETRY_RTOL * max(abs(mass).max(), 1e-300):
         raise ValueError(f"`{name}` must be symmetric; found |M - Mᵀ| up to {asym:.3g}")
     diagonal = mass.diagonal()
     if not (diagonal > 0).all():
@@ -187,7 +188,7 @@ def _orient(evecs, weights):
     np.abs(work, out=work)
     scale = weights @ work
     sign = np.sign(moment)
-    tie = ~(np.abs(moment) > MOMENT_TIE * scale)
+    tie = ~(np.abs(moment) > SIGN_MOMENT_RTOL * scale)
     if tie.any():  # few columns: the largest-magnitude entry decides
         columns = np.flatnonzero(tie)
         rows = np.abs(evecs[:, columns]).argmax(axis=0)
@@ -225,12 +226,12 @@ def _finish(evals, evecs, stiffness, mass):
     evals = np.array(evals, dtype=np.float64)
     # numerical zeros (|λ| at rounding level of ‖L‖₁/‖M‖₁ ~ λ_max) are the exact zeros of L 1 = 0
     scale = abs(stiffness).sum(axis=0).max() / abs(mass).sum(axis=0).max()
-    evals[np.abs(evals) <= ZERO_EIGENVALUE * scale] = 0.0
+    evals[np.abs(evals) <= NULL_EIGENVALUE_RTOL * scale] = 0.0
     # 12 decimals in the unit u = 10**q: round(λ u², 12) / u² is round(λ, 12 + 2q), and
     # round(φ u, 12) / u is round(φ, 12 + q)
     q = _unit_exponent(float(weights.sum()))
-    _round_in_place(evals, DECIMALS + 2 * q)
-    _round_in_place(evecs, DECIMALS + q)
+    _round_in_place(evals, SPECTRUM_DECIMALS + 2 * q)
+    _round_in_place(evecs, SPECTRUM_DECIMALS + q)
     return evals, evecs
 
 

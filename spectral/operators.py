@@ -11,21 +11,14 @@ import numpy as np
 import scipy.sparse as sp
 
 from meshgeo import MeshWarning, angle_defects, as_mesh
+from meshgeo.tolerances import FLAT_DEFECT_ATOL, ZERO_AREA_RTOL
 
 from . import _operator_kernels as _k
 
 LAPLACIAN_CLASSES = ("half_cotangent", "uniform")
 
-# A face is degenerate when its doubled area is at most this fraction of its longest squared edge,
-# i.e. its smallest angle is below ~1e-12 rad: its cotangents (~1e12 and more) carry no geometry.
-DEGENERATE_FACE_RATIO = 1e-12
-
-
-# mean |angle defect| (radians) below which a mesh is flat: angle sums carry ~1e-16 rounding
-FLAT_DEFECT = 1e-10
-
-# coordinates of magnitude 2**±200 (about 1e±60) and below are used as they are; beyond, the
-# kernels see them scaled by a power of two to magnitude 1 (fourth powers of lengths stay finite)
+# coordinates of magnitude within 2**±200 (about 1e±60) are used as they are; beyond, the kernels
+# see them scaled by a power of two to magnitude 1 (squares of edge lengths far from over/underflow)
 SAFE_EXPONENT = 200
 
 
@@ -34,9 +27,9 @@ def _unit_scaled(v):
     is outside ``[2**-SAFE_EXPONENT, 2**SAFE_EXPONENT]``, else ``(v, 0)``.
 
     Power-of-two scaling is exact, so cotangents (scale invariant) come out bit for bit the same
-    as at the original scale, and areas are ``ldexp(area, 2 e)``; without it, the fourth powers of
-    edge lengths in Kahan's area formula overflow from coordinates of about 1e77 and underflow
-    below about 1e-77.
+    as at the original scale, and areas are ``ldexp(area, 2 e)``; without it, squared lengths
+    and cross products overflow from coordinates of about 1e154 and lose digits (subnormal)
+    below about 1e-154.
     """
     top = float(np.abs(v).max()) if v.size else 0.0
     exponent = int(np.frexp(top)[1]) if top > 0 else 0
@@ -72,7 +65,7 @@ def _assemble(v, f, cls, with_diagonal):
     if cls == "uniform":
         weights = np.zeros((1, 3))
     else:
-        weights, n_degenerate = _k.half_cotangents(_unit_scaled(v)[0], f, DEGENERATE_FACE_RATIO)
+        weights, n_degenerate = _k.half_cotangents(_unit_scaled(v)[0], f, ZERO_AREA_RTOL)
         if n_degenerate:
             warnings.warn(
                 f"{n_degenerate} of {len(f)} faces are degenerate (zero or near-zero area); "
@@ -117,9 +110,12 @@ def weighted_adjacency(v, f, cls="half_cotangent"):
 
     Notes
     -----
-    Cotangents are computed from squared edge lengths and Kahan's stable area formula, as libigl's
-    ``cotmatrix_entries`` does, so the off-diagonals equal ``igl.cotmatrix``'s to rounding. They
-    depend on edge lengths only: invariant under rigid motions and scaling. Cost O(m).
+    ``cot θ = (b² + c² − a²) / (4 A)`` from squared edge lengths and the face's area (the norm of
+    the cross product, the area by which ``meshgeo`` counts zero-area faces, so both count the
+    same faces), libigl's ``cotmatrix_entries`` formula: the off-diagonals equal
+    ``igl.cotmatrix``'s to rounding (1e-12 relative, tested). Invariant under rigid motions and
+    scaling; coordinates beyond about 1e±60 are first scaled by a power of two (exact), so the
+    weights are the same at any scale float64 holds. Cost O(m).
 
     Examples
     --------
@@ -293,7 +289,7 @@ def scale_invariant_mass_matrix(v, f, *, floor=0.01):
         raise ValueError(f"`floor` must be in (0, 1], a fraction of the mean |defect|; got {floor}")
     magnitude = np.abs(angle_defects(_unit_scaled(v)[0], f))  # angles: scale invariant
     mean = magnitude.mean()
-    if not mean > FLAT_DEFECT:
+    if not mean > FLAT_DEFECT_ATOL:
         raise ValueError(
             f"every angle defect is zero (mean |defect| {mean:.2g} rad: a flat or developable "
             "mesh without boundary turning): the scale-invariant metric |K| g vanishes"

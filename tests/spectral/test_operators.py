@@ -182,9 +182,9 @@ def test_scale_invariant_mass_refuses_a_closed_flat_metric():
 
 @pytest.mark.parametrize("exponent", [-300, -100, -50, 50, 100, 300])
 def test_operators_are_scale_invariant_at_extreme_scales(exponent):
-    # cotangents depend on length ratios only; Kahan's area formula takes fourth powers of lengths,
-    # which overflowed from 1e77 (weights 0, silently) and underflowed below 1e-77 (all faces
-    # "degenerate"); the kernels now see the mesh scaled by a power of two to magnitude 1
+    # cotangents depend on length ratios only, but the kernels' products of lengths overflowed
+    # (weights 0, silently, from 1e77 with Kahan's area formula) and underflowed (all faces
+    # "degenerate" below 1e-77); they now see the mesh scaled by a power of two to magnitude 1
     v, f = icosphere(2)
     v = bumpy_sphere(v)
     s = 2.0 ** round(exponent * np.log2(10))  # a power of two: the scaled mesh is exact
