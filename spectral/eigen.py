@@ -57,6 +57,8 @@ METHODS = ("auto", "slicing", "dense")
 DENSE_BELOW = 200
 # dense problems below this size run on one BLAS thread (threads only add overhead there)
 DENSE_THREADED_FROM = 2000
+# pencils whose entries sum beyond 4**±25 (about 1e±15) are solved scaled by a power of four
+SAFE_EXPONENT4 = 25
 # 'auto' falls back from slicing to dense LAPACK up to this size (~1 min, 0.6 GB), else to eigsh
 DENSE_FALLBACK_MAX = 4000
 
@@ -180,10 +182,17 @@ def orient_eigenvectors(evecs, weights):
     return _orient(evecs, weights)
 
 
-def _orient(evecs, weights):
-    """:func:`orient_eigenvectors` without the checks (the solvers' output is valid)."""
-    work = evecs * evecs  # one (n, k) buffer, reused: large temporaries are slow to map
-    work *= evecs
+def _orient(evecs, weights, unit=1.0):
+    """:func:`orient_eigenvectors` without the checks (the solvers' output is valid); the moments
+    are those of ``evecs * unit`` (entries about 1, so that their cubes neither overflow nor
+    underflow) with weights divided by their sum, which does not change the signs."""
+    if unit == 1.0:
+        work = evecs * evecs  # one (n, k) buffer, reused: large temporaries are slow to map
+        work *= evecs
+    else:  # a mesh of extreme size: an extra pass
+        work = evecs * unit
+        work *= work * (evecs * unit)
+        weights = weights / weights.sum()
     moment = weights @ work
     np.abs(work, out=work)
     scale = weights @ work
@@ -222,17 +231,26 @@ def _round_in_place(x, decimals):
 def _finish(evals, evecs, stiffness, mass):
     weights = np.asarray(mass.sum(axis=1)).ravel()
     # the solvers return fresh float64 arrays: orient and round them in place, no copies
-    evecs = _orient(np.asarray(evecs, dtype=np.float64), weights)
+    q = _unit_exponent(float(weights.sum()))
+    unit = 1.0 if abs(q) <= 30 else 10.0**q  # φ u is about 1
+    evecs = _orient(np.asarray(evecs, dtype=np.float64), weights, unit)
     evals = np.array(evals, dtype=np.float64)
     # numerical zeros (|λ| at rounding level of ‖L‖₁/‖M‖₁ ~ λ_max) are the exact zeros of L 1 = 0
     scale = abs(stiffness).sum(axis=0).max() / abs(mass).sum(axis=0).max()
     evals[np.abs(evals) <= NULL_EIGENVALUE_RTOL * scale] = 0.0
     # 12 decimals in the unit u = 10**q: round(λ u², 12) / u² is round(λ, 12 + 2q), and
     # round(φ u, 12) / u is round(φ, 12 + q)
-    q = _unit_exponent(float(weights.sum()))
     _round_in_place(evals, SPECTRUM_DECIMALS + 2 * q)
     _round_in_place(evecs, SPECTRUM_DECIMALS + q)
     return evals, evecs
+
+
+def _magnitude_exponent(matrix):
+    """0 when the entries' sum is within ``4**±SAFE_EXPONENT4``, else ``p`` with ``4**p`` about it."""
+    total = abs(float(matrix.sum()))
+    if not total > 0 or 4.0**-SAFE_EXPONENT4 <= total <= 4.0**SAFE_EXPONENT4:
+        return 0
+    return int(np.floor(0.5 * np.log2(total)))
 
 
 def _dense(stiffness, mass, k, n_jobs):
@@ -296,7 +314,18 @@ def sparse_spectrum(stiffness, mass, k, *, method="auto", tol=1e-10, n_jobs=None
 
     Notes
     -----
-    Returned as computed (no rounding, no sign rule); :func:`laplacian_spectrum` adds those.
+    Returned as computed (no rounding, no sign rule); :func:`laplacian_spectrum` adds those. A
+    pencil whose entries sum beyond ``4**±25`` is solved as ``(L 4**-a, M 4**-b)`` (exact powers
+    of four) and the pairs scaled back, so any magnitude float64 holds is solved alike.
+
+    Examples
+    --------
+    >>> import numpy as np, scipy.sparse as sp
+    >>> path = sp.diags([-np.ones(4), 2 * np.ones(5), -np.ones(4)], [-1, 0, 1]).tocsr()
+    >>> path[0, 0] = path[4, 4] = 1.0  # the path graph's Laplacian: λ_j = 2 - 2 cos(jπ/5)
+    >>> evals, evecs, info = sparse_spectrum(path, sp.identity(5, format="csr"), 3)
+    >>> np.round(evals[1:], 6), info["method"]  # evals[0] is 0 to rounding, unrounded here
+    (array([0.381966, 1.381966]), 'dense')
     """
     if not sp.issparse(stiffness) or stiffness.shape[0] != stiffness.shape[1]:
         raise TypeError(
@@ -313,6 +342,13 @@ def sparse_spectrum(stiffness, mass, k, *, method="auto", tol=1e-10, n_jobs=None
     if automatic:
         method = "dense" if n < DENSE_BELOW or 3 * k > n else "slicing"
     started = time.perf_counter()
+    # a pencil of extreme magnitude (a mesh in units far from its size) is solved scaled by
+    # powers of four, exactly: L' = L 4**-a, M' = M 4**-b, then λ = λ' 4**(a - b), φ = φ' 2**-b
+    a, b = _magnitude_exponent(stiffness), _magnitude_exponent(mass)
+    if a:
+        stiffness = stiffness * 4.0**-a
+    if b:
+        mass = mass * 4.0**-b
     if method == "slicing":
         try:
             evals, evecs, info = slice_spectrum(stiffness, mass, k, tol=float(tol), n_jobs=n_jobs,
@@ -330,6 +366,12 @@ def sparse_spectrum(stiffness, mass, k, *, method="auto", tol=1e-10, n_jobs=None
             evals, evecs = _dense(stiffness, mass, k, n_jobs)
             bar.advance()
         info = {"method": "dense"}
+    if a != b:
+        evals = np.ldexp(evals, 2 * (a - b))
+        if "bounds" in info:
+            info["bounds"] = [float(np.ldexp(bound, 2 * (a - b))) for bound in info["bounds"]]
+    if b:
+        evecs = np.ldexp(evecs, -b)
     info["seconds"] = time.perf_counter() - started
     return evals, evecs, info
 
@@ -397,7 +439,14 @@ def laplacian_spectrum(v, f, k, cls="half_cotangent", *, mass="barycentric", met
     -----
     The slicing solver (used from 200 vertices) certifies completeness: the Sylvester inertia of
     ``L − βM`` at every slice boundary β counts the eigenvalues below β, and each slice must
-    deliver exactly that many pairs. Measured on FAUST (6890 vertices): see the README.
+    deliver exactly that many pairs; each pair's relative residual is at most ``tol`` (or its
+    backward error at the rounding floor), so each eigenvalue is within about ``tol · λ`` of an
+    exact one and no eigenvalue below the last is missed or repeated.
+
+    Any scale: the operators are exact at any coordinate magnitude (powers-of-two scaling inside),
+    the mass matrix holds areas from coordinates of magnitude about 1e-150 to 1e150 (beyond, a
+    ``ValueError``), and the pencil is solved scaled by powers of four, so that the eigenvalues of
+    ``s · v`` are those of ``v`` divided by ``s²`` to about 1e-15 relative throughout that range.
 
     Examples
     --------

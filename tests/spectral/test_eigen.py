@@ -251,13 +251,32 @@ def test_rounding_follows_the_unit_of_length(bumpy, s):
     assert np.abs(scaled_vecs.T @ (M @ scaled_vecs) - np.eye(10)).max() < 1e-9
 
 
-def test_spectrum_at_extreme_scales(bumpy):
+@pytest.mark.parametrize("s", [1e-150, 1e-50, 1e50, 1e150])
+def test_spectrum_at_extreme_scales(bumpy, s):
+    # the pencil is solved scaled by powers of four (the solver raised LinAlgError from 1e145)
     v, f = bumpy
-    evals = laplacian_spectrum(v, f, 6)[0]
-    for s in (1e-50, 1e50):
-        assert np.allclose(laplacian_spectrum(s * v, f, 6)[0][1:] * s**2, evals[1:], rtol=1e-9)
+    evals, evecs = laplacian_spectrum(v, f, 10)
+    scaled, scaled_vecs = laplacian_spectrum(s * v, f, 10)
+    assert np.allclose(scaled[1:] * s**2, evals[1:], rtol=1e-9, atol=0)
+    assert np.allclose(scaled_vecs * s, evecs, rtol=0, atol=1e-9 * np.abs(evecs).max())
+
+
+def test_spectrum_beyond_float64_areas_is_refused(bumpy):
+    v, f = bumpy
     with pytest.raises(ValueError, match="barycentric vertex areas .* outside the float64 range"):
         laplacian_spectrum(1e200 * v, f, 6)  # areas 1e400: the mass matrix held NaN
+
+
+@pytest.mark.parametrize("method", ["dense", "slicing"])
+def test_pencil_of_extreme_magnitude(bumpy, bumpy_dense, method):
+    v, f = bumpy
+    L, M = laplacian(v, f), _mass(v, f)
+    ref_vals = bumpy_dense[0][:12]
+    evals, evecs, info = sparse_spectrum(1e100 * L, 1e-100 * M, 12, method=method)
+    assert np.allclose(evals[1:], 1e200 * ref_vals[1:], rtol=1e-9, atol=0)
+    assert np.abs(evecs.T @ (1e-100 * M @ evecs) - np.eye(12)).max() < 1e-9
+    if method == "slicing":
+        assert info["bounds"][-1] > evals[-1] and info["bounds"][-1] < 1e200 * ref_vals.max() * 2
 
 
 def test_unit_scale_rounding_is_twelve_decimals(bumpy):
