@@ -1,4 +1,16 @@
-"""Spectral geometry: Laplace–Beltrami operators, their spectra and spectral shape descriptors."""
+"""Spectral geometry: Laplace–Beltrami operators, their spectra and spectral shape descriptors.
+
+Examples
+--------
+>>> import numpy as np
+>>> from meshgeo import icosphere
+>>> v, f = icosphere(3)
+>>> evals, evecs = laplacian_spectrum(v, f, 4)  # the unit sphere: 0, then l(l+1) = 2 three times
+>>> np.round(evals, 2)
+array([0., 2., 2., 2.])
+>>> heat_kernel_signature(evals, evecs, [0.1, 1.0]).shape  # one row a vertex, one column a time
+(642, 2)
+"""
 
 from .curvature import mean_curvature
 from .descriptors import (

@@ -112,11 +112,6 @@ class ShiftedFactor:
         self.negative = int(negative)
         self.singular = bool(zero)
 
-    def min_relative_pivot(self):
-        """``min |d| / max |d|``: small values flag an ill-conditioned (unreliable) factor."""
-        a = np.abs(self.d)
-        return float(a.min() / a.max()) if a.max() > 0 else 0.0
-
     def solve(self, rhs):
         """``(L − σ M)⁻¹ rhs`` for an (n,) or (n, b) array."""
         rhs = np.asarray(rhs, dtype=np.float64)

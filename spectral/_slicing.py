@@ -369,8 +369,8 @@ def _plan(problem, k, estimate, n_slices):
     return bounds, counts
 
 
-def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, n_jobs=None,
-                   estimate=None, seed=0, progress=False, callback=None, workers=UNSET):
+def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, n_jobs=None, seed=0,
+                   progress=False, callback=None, workers=UNSET):
     """The ``k`` smallest eigenpairs of the pencil, certified by inertia counts.
 
     ``n_jobs`` threads (``None`` or ``-1``: every core) solve the slices, each with one BLAS
@@ -381,9 +381,7 @@ def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, n_job
     n_jobs = resolve_jobs(n_jobs, workers)
     started = time.perf_counter()
     problem = _Problem(stiffness, mass, tol=tol, block=block, seed=seed)
-    if estimate is None:
-        area = float(problem.mass.sum())
-        estimate = 4.0 * np.pi * k / area  # Weyl's law on a closed surface of that area
+    estimate = 4.0 * np.pi * k / float(problem.mass.sum())  # Weyl's law: a closed surface
     if slices is None:
         slices = max(1, int(round(k / 60)))
         if slices > 1 and n_jobs > 1:
@@ -437,11 +435,7 @@ def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, n_job
         "splits": problem.splits,
         "seconds": time.perf_counter() - started,
     }
-    evals = evals[:k]
-    if np.any(np.diff(evals) < 0):  # cannot happen for disjoint slices; kept as a safeguard
-        order = np.argsort(evals, kind="stable")
-        evals, evecs = evals[order], evecs[:, order]
-    return evals, evecs, info
+    return evals[:k], evecs, info
 
 
 def _solve_recursive(problem, lower, upper, count, index, depth=0):

@@ -57,5 +57,19 @@ def load_spectrum(cache_dir, key):
 
 
 def save_spectrum(cache_dir, key, evals, evecs):
-    """Store a spectrum atomically; returns the file path."""
+    """Store a spectrum atomically; returns the file path.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from meshgeo import icosphere
+    >>> v, f = icosphere(1)
+    >>> key = spectrum_key(v, f, "half_cotangent", "barycentric", 4, 1e-10)
+    >>> with tempfile.TemporaryDirectory() as directory:
+    ...     _ = save_spectrum(directory, key, np.arange(4.0), np.eye(42, 4))
+    ...     evals, evecs = load_spectrum(directory, key)
+    ...     missing = load_spectrum(directory, key[::-1])
+    >>> evals.tolist(), evecs.shape, missing
+    ([0.0, 1.0, 2.0, 3.0], (42, 4), None)
+    """
     return save_arrays(_path(cache_dir, key), key, evals=evals, evecs=evecs)

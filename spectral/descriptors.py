@@ -95,6 +95,11 @@ def shape_dna(evals, area=1.0, *, skip_zero=True):
     Returns
     -------
     dna : (..., k - 1) or (..., k) float64 array
+
+    Examples
+    --------
+    >>> shape_dna([0.0, 2.0, 2.0, 6.0], area=4 * np.pi)  # the unit sphere: 4π l(l+1)
+    array([25.13274123, 25.13274123, 75.39822369])
     """
     evals = _as_evals(evals)
     area = np.asarray(area, dtype=np.float64)
@@ -132,6 +137,13 @@ def global_point_signature(evals, evecs):
     -----
     Invariant under isometries up to the sign (and, for repeated eigenvalues, the basis) of each
     eigenvector. ``‖gps_i − gps_j‖²`` is a truncated commute-time distance.
+
+    Examples
+    --------
+    >>> evecs = np.array([[1.0, 1.0], [1.0, -1.0]]) / np.sqrt(2)
+    >>> global_point_signature([0.0, 4.0], evecs)  # the constant mode is dropped
+    array([[ 0.35355339],
+           [-0.35355339]])
     """
     evals, evecs = _as_spectrum(evals, evecs)
     keep = _nonzero(evals)
@@ -164,6 +176,13 @@ def heat_kernel_signature(evals, evecs, times):
     Independent of eigenvector signs and of the basis chosen in repeated eigenvalues, so exactly
     invariant under isometries (up to discretization). Small ``t`` is local (curvature-like),
     large ``t`` global. Cost ``O(n k t)``.
+
+    Examples
+    --------
+    >>> evecs = np.array([[0.5, 0.5], [0.5, -0.5]]) * np.sqrt(2)  # two vertices of mass 1
+    >>> heat_kernel_signature([0.0, 2.0], evecs, [0.5, 100.0])  # (1 + e^-2t) / 2, then 1/2
+    array([[0.68393972, 0.5       ],
+           [0.68393972, 0.5       ]])
     """
     evals, evecs = _as_spectrum(evals, evecs)
     times = np.atleast_1d(np.asarray(times, dtype=np.float64))
@@ -191,6 +210,19 @@ def band_limited(values, evecs, mass, k):
     -------
     approx : same shape as ``values``
         The ``M``-orthogonal projection; with ``k = n`` it returns ``values`` itself.
+
+    Raises
+    ------
+    ValueError
+        Wrong shapes, ``k`` outside ``1..K``, NaN or inf in any argument.
+    TypeError
+        A non-real array.
+
+    Examples
+    --------
+    >>> evecs = np.array([[1.0, 1.0], [1.0, -1.0]]) / np.sqrt(2)  # mass 1 at both vertices
+    >>> band_limited(np.array([3.0, 1.0]), evecs, np.ones(2), 1)  # the mean, the constant part
+    array([2., 2.])
     """
     evecs = _as_real(evecs, "evecs")
     if evecs.ndim != 2:

@@ -160,6 +160,15 @@ def laplacian(v, f, cls="half_cotangent"):
     ``x @ L @ x = ½ Σ_ij W_ij (x_i − x_j)²`` is the Dirichlet energy of the piecewise-linear
     function ``x`` (half cotangent) or the graph's edge energy (uniform). Assembled in one O(m)
     numba pass.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> v = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]])
+    >>> laplacian(v, np.array([[0, 1, 2]])).toarray()
+    array([[ 1. , -0.5, -0.5],
+           [-0.5,  0.5,  0. ],
+           [-0.5,  0. ,  0.5]])
     """
     v, f = as_mesh(v, f)
     return _assemble(v, f, _check_cls(cls), with_diagonal=True)
@@ -190,6 +199,19 @@ def barycenter_vertex_mass_matrix(v, f):
     MeshWarning
         When some vertex has zero mass (it is in no face of positive area): ``M`` is then singular
         and :func:`spectral.laplacian_spectrum` refuses the mesh.
+
+    Raises
+    ------
+    ValueError
+        For a malformed mesh, or coordinates so large or small (beyond about 1e±150) that the
+        areas are outside float64.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> v = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]])  # area 1/2
+    >>> barycenter_vertex_mass_matrix(v, np.array([[0, 1, 2]])).diagonal()
+    array([0.16666667, 0.16666667, 0.16666667])
     """
     v, f = as_mesh(v, f)
     unit, exponent = _unit_scaled(v)

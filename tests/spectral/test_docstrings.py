@@ -1,18 +1,31 @@
-"""The docstring examples of spectral run and print what they say."""
+"""The docstring examples of every spectral module run and print what they say."""
 
 import doctest
+import importlib
+import pkgutil
 
 import pytest
 
-import spectral.curvature
-import spectral.descriptors
-import spectral.eigen
-import spectral.operators
+import spectral
 
-MODULES = [spectral.operators, spectral.eigen, spectral.descriptors, spectral.curvature]
+MODULES = ["spectral"] + sorted(
+    f"spectral.{info.name}" for info in pkgutil.iter_modules(spectral.__path__)
+)
 
 
-@pytest.mark.parametrize("module", MODULES, ids=lambda m: m.__name__)
-def test_examples(module):
+def _public(name):
+    return not name.rsplit(".", 1)[-1].startswith("_")
+
+
+def test_every_module_is_listed():
+    assert {"spectral.eigen", "spectral.cache", "spectral._slicing", "spectral._ldl"} <= set(
+        MODULES)
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_examples(name):
+    module = importlib.import_module(name)
     result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
-    assert result.attempted > 0 and result.failed == 0
+    assert result.failed == 0
+    if _public(name):  # every public module shows how it is used
+        assert result.attempted > 0, f"{name} has no docstring example"
