@@ -15,7 +15,7 @@ from meshgeo.tolerances import ZERO_MODE_RTOL
 
 
 def _as_real(values, name):
-    """``values`` as a finite float64 array; TypeError for a non-real dtype, ValueError for NaN/inf."""
+    """``values`` as a finite float64 array (TypeError: not real; ValueError: NaN or inf)."""
     array = np.asarray(values)
     if not is_real_dtype(array.dtype):
         raise TypeError(f"`{name}` must be a real array; got dtype {array.dtype}")

@@ -57,7 +57,7 @@ METHODS = ("auto", "slicing", "dense")
 DENSE_BELOW = 200
 # dense problems below this size run on one BLAS thread (threads only add overhead there)
 DENSE_THREADED_FROM = 2000
-# pencils whose entries sum beyond 4**±25 (about 1e±15) are solved scaled by a power of four
+# pencils whose |entries| sum beyond 4**±25 (about 1e±15) are solved scaled by a power of four
 SAFE_EXPONENT4 = 25
 # 'auto' falls back from slicing to dense LAPACK up to this size (~1 min, 0.6 GB), else to eigsh
 DENSE_FALLBACK_MAX = 4000
@@ -246,8 +246,9 @@ def _finish(evals, evecs, stiffness, mass):
 
 
 def _magnitude_exponent(matrix):
-    """0 when the entries' sum is within ``4**±SAFE_EXPONENT4``, else ``p`` with ``4**p`` about it."""
-    total = abs(float(matrix.sum()))
+    """0 when the sum of ``|entries|`` is within ``4**±SAFE_EXPONENT4``, else ``p`` with ``4**p``
+    about it (``|·|``: a Laplacian's entries sum to 0)."""
+    total = float(np.abs(matrix.data).sum())
     if not total > 0 or 4.0**-SAFE_EXPONENT4 <= total <= 4.0**SAFE_EXPONENT4:
         return 0
     return int(np.floor(0.5 * np.log2(total)))
@@ -314,9 +315,9 @@ def sparse_spectrum(stiffness, mass, k, *, method="auto", tol=1e-10, n_jobs=None
 
     Notes
     -----
-    Returned as computed (no rounding, no sign rule); :func:`laplacian_spectrum` adds those. A
-    pencil whose entries sum beyond ``4**±25`` is solved as ``(L 4**-a, M 4**-b)`` (exact powers
-    of four) and the pairs scaled back, so any magnitude float64 holds is solved alike.
+    Returned as computed (no rounding, no sign rule); :func:`laplacian_spectrum` adds those.
+    Matrices whose ``|entries|`` sum beyond ``4**±25`` are solved as ``(L 4**-a, M 4**-b)``
+    (exact powers of four) and the pairs scaled back: any magnitude float64 holds is solved alike.
 
     Examples
     --------
