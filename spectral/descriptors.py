@@ -9,21 +9,29 @@ import numbers
 import numpy as np
 import scipy.sparse as sp
 
-# eigenvalues below this fraction of the largest one are the (numerically) zero ones
-ZERO_EIGENVALUE = 1e-9
+from meshgeo import is_real_dtype
+from meshgeo.tolerances import ZERO_MODE_RTOL
+
+
+
+def _as_real(values, name):
+    """``values`` as a finite float64 array (TypeError: not real; ValueError: NaN or inf)."""
+    array = np.asarray(values)
+    if not is_real_dtype(array.dtype):
+        raise TypeError(f"`{name}` must be a real array; got dtype {array.dtype}")
+    array = np.asarray(array, dtype=np.float64)
+    if not np.isfinite(array).all():
+        bad = int((~np.isfinite(array)).sum())
+        raise ValueError(f"`{name}` must be finite; found {bad} NaN or inf values")
+    return array
 
 
 def _as_evals(evals, name="evals"):
-    array = np.asarray(evals)
-    if array.dtype == object or not np.issubdtype(array.dtype, np.number) or np.iscomplexobj(array):
-        raise TypeError(f"`{name}` must be a real array; got dtype {array.dtype}")
-    array = np.asarray(array, dtype=np.float64)
+    array = _as_real(evals, name)
     if array.ndim < 1 or array.shape[-1] == 0:
         raise ValueError(
             f"`{name}` must be a non-empty array of eigenvalues; got shape {array.shape}"
         )
-    if not np.isfinite(array).all():
-        raise ValueError(f"`{name}` must be finite")
     return array
 
 
@@ -31,23 +39,18 @@ def _as_spectrum(evals, evecs):
     evals = _as_evals(evals)
     if evals.ndim != 1:
         raise ValueError(f"`evals` must have shape (k,); got {evals.shape}")
-    evecs = np.asarray(evecs)
-    if evecs.dtype == object or not np.issubdtype(evecs.dtype, np.number) or np.iscomplexobj(evecs):
-        raise TypeError(f"`evecs` must be a real array; got dtype {evecs.dtype}")
+    evecs = _as_real(evecs, "evecs")
     if evecs.ndim != 2 or evecs.shape[1] != len(evals):
         raise ValueError(
             f"`evecs` must have shape (n, {len(evals)}), one column per eigenvalue; "
             f"got {evecs.shape}"
         )
-    evecs = np.asarray(evecs, dtype=np.float64)
-    if not np.isfinite(evecs).all():
-        raise ValueError("`evecs` must be finite")
     return evals, evecs
 
 
 def _nonzero(evals):
     scale = max(float(np.abs(evals).max()), np.finfo(float).tiny)
-    return evals > ZERO_EIGENVALUE * scale
+    return evals > ZERO_MODE_RTOL * scale
 
 
 def expspace(start, stop, n):
@@ -92,6 +95,11 @@ def shape_dna(evals, area=1.0, *, skip_zero=True):
     Returns
     -------
     dna : (..., k - 1) or (..., k) float64 array
+
+    Examples
+    --------
+    >>> shape_dna([0.0, 2.0, 2.0, 6.0], area=4 * np.pi)  # the unit sphere: 4π l(l+1)
+    array([25.13274123, 25.13274123, 75.39822369])
     """
     evals = _as_evals(evals)
     area = np.asarray(area, dtype=np.float64)
@@ -129,6 +137,13 @@ def global_point_signature(evals, evecs):
     -----
     Invariant under isometries up to the sign (and, for repeated eigenvalues, the basis) of each
     eigenvector. ``‖gps_i − gps_j‖²`` is a truncated commute-time distance.
+
+    Examples
+    --------
+    >>> evecs = np.array([[1.0, 1.0], [1.0, -1.0]]) / np.sqrt(2)
+    >>> global_point_signature([0.0, 4.0], evecs)  # the constant mode is dropped
+    array([[ 0.35355339],
+           [-0.35355339]])
     """
     evals, evecs = _as_spectrum(evals, evecs)
     keep = _nonzero(evals)
@@ -161,6 +176,13 @@ def heat_kernel_signature(evals, evecs, times):
     Independent of eigenvector signs and of the basis chosen in repeated eigenvalues, so exactly
     invariant under isometries (up to discretization). Small ``t`` is local (curvature-like),
     large ``t`` global. Cost ``O(n k t)``.
+
+    Examples
+    --------
+    >>> evecs = np.array([[0.5, 0.5], [0.5, -0.5]]) * np.sqrt(2)  # two vertices of mass 1
+    >>> heat_kernel_signature([0.0, 2.0], evecs, [0.5, 100.0])  # (1 + e^-2t) / 2, then 1/2
+    array([[0.68393972, 0.5       ],
+           [0.68393972, 0.5       ]])
     """
     evals, evecs = _as_spectrum(evals, evecs)
     times = np.atleast_1d(np.asarray(times, dtype=np.float64))
@@ -188,12 +210,25 @@ def band_limited(values, evecs, mass, k):
     -------
     approx : same shape as ``values``
         The ``M``-orthogonal projection; with ``k = n`` it returns ``values`` itself.
+
+    Raises
+    ------
+    ValueError
+        Wrong shapes, ``k`` outside ``1..K``, NaN or inf in any argument.
+    TypeError
+        A non-real array.
+
+    Examples
+    --------
+    >>> evecs = np.array([[1.0, 1.0], [1.0, -1.0]]) / np.sqrt(2)  # mass 1 at both vertices
+    >>> band_limited(np.array([3.0, 1.0]), evecs, np.ones(2), 1)  # the mean, the constant part
+    array([2., 2.])
     """
-    evecs = np.asarray(evecs, dtype=np.float64)
+    evecs = _as_real(evecs, "evecs")
     if evecs.ndim != 2:
         raise ValueError(f"`evecs` must have shape (n, K); got {evecs.shape}")
     n, available = evecs.shape
-    values = np.asarray(values, dtype=np.float64)
+    values = _as_real(values, "values")
     if values.shape[:1] != (n,) or values.ndim > 2:
         raise ValueError(f"`values` must have shape ({n},) or ({n}, c); got {values.shape}")
     if isinstance(k, bool) or not isinstance(k, numbers.Integral) or not 1 <= k <= available:
@@ -201,9 +236,11 @@ def band_limited(values, evecs, mass, k):
     if sp.issparse(mass):
         if mass.shape != (n, n):
             raise ValueError(f"`mass` must have shape ({n}, {n}); got {mass.shape}")
+        if not np.isfinite(mass.data).all():
+            raise ValueError("`mass` must be finite; found NaN or inf entries")
         weighted = mass @ values
     else:
-        mass = np.asarray(mass, dtype=np.float64)
+        mass = _as_real(mass, "mass")
         if mass.shape != (n,):
             raise ValueError(f"`mass` must be a sparse ({n}, {n}) matrix or its ({n},) diagonal; "
                              f"got shape {mass.shape}")

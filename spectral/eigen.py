@@ -11,8 +11,16 @@ Conventions of every spectrum returned here:
   Where the moment vanishes to ``1e-6`` of ``Σ m_i |φ_i|³`` (odd functions of a symmetric shape,
   the constant eigenvector excepted), the entry of largest magnitude (lowest index on ties) is made
   positive instead. Within a repeated eigenvalue the basis is whatever the solver produced.
-- Both arrays are rounded to 12 decimals, as the assignment asks (``-0.0`` is cleared to ``0.0``);
-  eigenvalues within ``1e-12 ‖L‖₁/‖M‖₁`` of 0 (rounding noise of the null space) are set to 0.
+- Both arrays are rounded to 12 decimals in the unit of length of the problem, as the assignment
+  asks (to safeguard against numerical inaccuracies), so that the rounding keeps the same relative
+  precision whatever the unit of the coordinates. That unit is ``u = 10**q``, the largest power of
+  ten not above ``sqrt(total mass)`` (the square root of the surface area for an area mass): an
+  eigenvalue, of dimension 1/length², is ``round(λ u², 12) / u²`` and an eigenvector entry, of
+  dimension 1/length, ``round(φ u, 12) / u``. Meshes whose area lies in ``[1, 100)`` (FAUST in
+  metres, the unit sphere) have ``u = 1``: exactly 12 decimals. A mesh in micrometres keeps
+  the same significant digits as in metres instead of rounding to zero. ``-0.0`` is cleared to
+  ``0.0``; eigenvalues within ``1e-12 ‖L‖₁/‖M‖₁`` of 0 (rounding noise of the null space) are set
+  to 0.
 """
 
 import numbers
@@ -24,10 +32,17 @@ import scipy.linalg as sl
 import scipy.sparse as sp
 from threadpoolctl import threadpool_limits
 
-from meshgeo import MeshWarning, as_mesh
+from meshgeo import MeshWarning, Progress, as_cache_dir, as_mesh, is_real_dtype
+from meshgeo.tolerances import (
+    MASS_SYMMETRY_RTOL,
+    NULL_EIGENVALUE_RTOL,
+    SIGN_MOMENT_RTOL,
+    SPECTRUM_DECIMALS,
+)
 
 from . import cache as _cache
-from ._slicing import slice_spectrum
+from ._options import UNSET, resolve_jobs
+from ._slicing import NotConvergedError, shift_invert_spectrum, slice_spectrum
 from .operators import (
     _check_cls,
     barycenter_vertex_mass_matrix,
@@ -38,15 +53,14 @@ from .operators import (
 
 MASS_TYPES = ("barycentric", "voronoi", "scale_invariant")
 METHODS = ("auto", "slicing", "dense")
-DECIMALS = 12
-# |λ| below this fraction of ‖L‖₁/‖M‖₁ (about the largest eigenvalue) is returned as exactly 0
-ZERO_EIGENVALUE = 1e-12
-# third moments below this fraction of Σ m |φ|³ count as zero for the sign rule
-MOMENT_TIE = 1e-6
 # 'auto' uses dense LAPACK below this many vertices or when k is a large part of n
 DENSE_BELOW = 200
 # dense problems below this size run on one BLAS thread (threads only add overhead there)
 DENSE_THREADED_FROM = 2000
+# pencils whose |entries| sum beyond 4**±25 (about 1e±15) are solved scaled by a power of four
+SAFE_EXPONENT4 = 25
+# 'auto' falls back from slicing to dense LAPACK up to this size (~1 min, 0.6 GB), else to eigsh
+DENSE_FALLBACK_MAX = 4000
 
 
 def _check_k(k, n):
@@ -58,13 +72,11 @@ def _check_k(k, n):
     return k
 
 
-def _check_options(method, tol, workers):
+def _check_options(method, tol):
     if method not in METHODS:
         raise ValueError(f"`method` must be one of {METHODS}; got {method!r}")
     if isinstance(tol, bool) or not (isinstance(tol, numbers.Real) and 1e-14 <= tol < 1e-2):
         raise ValueError(f"`tol` must be a real number in [1e-14, 1e-2); got {tol!r}")
-    if isinstance(workers, bool) or not isinstance(workers, numbers.Integral) or workers < 1:
-        raise ValueError(f"`workers` must be a positive integer; got {workers!r}")
 
 
 def _check_mass_matrix(mass, n, name="mass"):
@@ -79,7 +91,7 @@ def _check_mass_matrix(mass, n, name="mass"):
     if not np.isfinite(mass.data).all():
         raise ValueError(f"`{name}` has NaN or inf entries")
     asym = abs(mass - mass.T).max() if mass.nnz else 0.0
-    if asym > 1e-12 * max(abs(mass).max(), 1e-300):
+    if asym > MASS_SYMMETRY_RTOL * max(abs(mass).max(), 1e-300):
         raise ValueError(f"`{name}` must be symmetric; found |M - Mᵀ| up to {asym:.3g}")
     diagonal = mass.diagonal()
     if not (diagonal > 0).all():
@@ -115,14 +127,77 @@ def _mass_matrix(v, f, mass):
 
 
 def orient_eigenvectors(evecs, weights):
-    """Apply the sign rule of this module to the columns of ``evecs`` (in place); returns them."""
-    work = evecs * evecs  # one (n, k) buffer, reused: large temporaries are slow to map
-    work *= evecs
+    """Apply the sign rule of this module to the columns of ``evecs``, in place; returns them.
+
+    Column ``j`` is multiplied by the sign of its weighted third moment ``Σ_i w_i φ_ij³``, or,
+    where that moment is below ``1e-6 Σ_i w_i |φ_ij|³``, by the sign of its entry of largest
+    magnitude (lowest index on ties).
+
+    Parameters
+    ----------
+    evecs : (n, k) float64 ndarray
+        Eigenvectors as columns; modified in place (so it must be a writable float64 array).
+    weights : (n,) array_like of float
+        Finite, non-negative vertex weights: the row sums of ``M``.
+
+    Returns
+    -------
+    evecs : (n, k) float64 ndarray
+        The same array.
+
+    Raises
+    ------
+    TypeError
+        ``evecs`` is not a float64 ndarray, or ``weights`` not real.
+    ValueError
+        Wrong shapes, a read-only ``evecs``, NaN/inf entries or negative weights.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> orient_eigenvectors(np.array([[-3.0], [1.0], [1.0], [1.0]]), np.ones(4)).ravel()
+    array([ 3., -1., -1., -1.])
+    """
+    if not isinstance(evecs, np.ndarray) or evecs.dtype != np.float64:
+        kind = evecs.dtype if isinstance(evecs, np.ndarray) else type(evecs).__name__
+        raise TypeError(f"`evecs` must be a float64 numpy array (it is oriented in place); got "
+                        f"{kind} (use np.asarray(evecs, dtype=float))")
+    if evecs.ndim != 2:
+        raise ValueError(f"`evecs` must have shape (n, k), one eigenvector a column; got shape "
+                         f"{evecs.shape}")
+    if not evecs.flags.writeable:
+        raise ValueError("`evecs` is read-only; it is oriented in place (pass a copy)")
+    if not np.isfinite(evecs).all():
+        raise ValueError(f"`evecs` must be finite; found {int((~np.isfinite(evecs)).sum())} "
+                         "NaN or inf entries")
+    weights = np.asarray(weights)
+    if not is_real_dtype(weights.dtype):
+        raise TypeError(f"`weights` must be a real array; got dtype {weights.dtype}")
+    if weights.shape != (evecs.shape[0],):
+        raise ValueError(f"`weights` must have shape ({evecs.shape[0]},), one per row of "
+                         f"`evecs`; got shape {weights.shape}")
+    weights = weights.astype(np.float64, copy=False)
+    if not (np.isfinite(weights).all() and (weights >= 0).all()):
+        raise ValueError("`weights` must be finite and >= 0 (the row sums of the mass matrix)")
+    return _orient(evecs, weights)
+
+
+def _orient(evecs, weights, unit=1.0):
+    """:func:`orient_eigenvectors` without the checks (the solvers' output is valid); the moments
+    are those of ``evecs * unit`` (entries about 1, so that their cubes neither overflow nor
+    underflow) with weights divided by their sum, which does not change the signs."""
+    if unit == 1.0:
+        work = evecs * evecs  # one (n, k) buffer, reused: large temporaries are slow to map
+        work *= evecs
+    else:  # a mesh of extreme size: an extra pass
+        work = evecs * unit
+        work *= work * (evecs * unit)
+        weights = weights / weights.sum()
     moment = weights @ work
     np.abs(work, out=work)
     scale = weights @ work
     sign = np.sign(moment)
-    tie = ~(np.abs(moment) > MOMENT_TIE * scale)
+    tie = ~(np.abs(moment) > SIGN_MOMENT_RTOL * scale)
     if tie.any():  # few columns: the largest-magnitude entry decides
         columns = np.flatnonzero(tie)
         rows = np.abs(evecs[:, columns]).argmax(axis=0)
@@ -132,19 +207,73 @@ def orient_eigenvectors(evecs, weights):
     return evecs
 
 
+def _unit_exponent(total_mass):
+    """``q`` with ``10**q <= sqrt(total_mass) < 10**(q + 1)``: the problem's unit of length."""
+    return int(np.floor(0.5 * np.log10(total_mass)))
+
+
+def _round_in_place(x, decimals):
+    """Round ``x`` to ``decimals`` decimal places in place (``-0.0`` cleared to ``0.0``)."""
+    if abs(decimals) <= 300:
+        np.round(x, decimals, out=x)
+    else:  # 10**decimals would overflow: scale in two steps (only for areas beyond ~1e290)
+        first = 10.0 ** (decimals // 2)
+        second = 10.0 ** (decimals - decimals // 2)
+        x *= first
+        x *= second
+        np.rint(x, out=x)
+        x /= second
+        x /= first
+    x += 0.0
+    return x
+
+
 def _finish(evals, evecs, stiffness, mass):
     weights = np.asarray(mass.sum(axis=1)).ravel()
-    evecs = orient_eigenvectors(np.array(evecs, dtype=np.float64), weights)
+    # the solvers return fresh float64 arrays: orient and round them in place, no copies
+    q = _unit_exponent(float(weights.sum()))
+    unit = 1.0 if abs(q) <= 30 else 10.0**q  # φ u is about 1
+    evecs = _orient(np.asarray(evecs, dtype=np.float64), weights, unit)
     evals = np.array(evals, dtype=np.float64)
     # numerical zeros (|λ| at rounding level of ‖L‖₁/‖M‖₁ ~ λ_max) are the exact zeros of L 1 = 0
     scale = abs(stiffness).sum(axis=0).max() / abs(mass).sum(axis=0).max()
-    evals[np.abs(evals) <= ZERO_EIGENVALUE * scale] = 0.0
-    evals = np.round(evals, DECIMALS) + 0.0
-    evecs = np.round(evecs, DECIMALS) + 0.0
+    evals[np.abs(evals) <= NULL_EIGENVALUE_RTOL * scale] = 0.0
+    # 12 decimals in the unit u = 10**q: round(λ u², 12) / u² is round(λ, 12 + 2q), and
+    # round(φ u, 12) / u is round(φ, 12 + q)
+    _round_in_place(evals, SPECTRUM_DECIMALS + 2 * q)
+    _round_in_place(evecs, SPECTRUM_DECIMALS + q)
     return evals, evecs
 
 
-def sparse_spectrum(stiffness, mass, k, *, method="auto", tol=1e-10, workers=2):
+def _magnitude_exponent(matrix):
+    """0 when the sum of ``|entries|`` is within ``4**±SAFE_EXPONENT4``, else ``p`` with ``4**p``
+    about it (``|·|``: a Laplacian's entries sum to 0)."""
+    total = float(np.abs(matrix.data).sum())
+    if not total > 0 or 4.0**-SAFE_EXPONENT4 <= total <= 4.0**SAFE_EXPONENT4:
+        return 0
+    return int(np.floor(0.5 * np.log2(total)))
+
+
+def _dense(stiffness, mass, k, n_jobs):
+    n = stiffness.shape[0]
+    with threadpool_limits(limits=1 if n < DENSE_THREADED_FROM else n_jobs):
+        return sl.eigh(stiffness.toarray(), mass.toarray(), subset_by_index=[0, k - 1],
+                       driver="gvx")
+
+
+def _fallback(stiffness, mass, k, tol, n_jobs):
+    """When slicing cannot certify a pencil: dense LAPACK if small, else certified eigsh."""
+    if stiffness.shape[0] <= DENSE_FALLBACK_MAX:
+        evals, evecs = _dense(stiffness, mass, k, n_jobs)
+        return evals, evecs, {"method": "dense"}
+    with threadpool_limits(limits=n_jobs):
+        evals, evecs, info = shift_invert_spectrum(stiffness, mass, k, tol=tol)
+    info["method"] = "shift_invert"
+    return evals, evecs, info
+
+
+def sparse_spectrum(stiffness, mass, k, *, method="auto", tol=1e-10, n_jobs=None,
+                    progress=False, callback=None, workers=UNSET):
     """First ``k`` eigenpairs of a symmetric pencil ``stiffness φ = λ mass φ`` (mass SPD).
 
     Parameters
@@ -155,23 +284,49 @@ def sparse_spectrum(stiffness, mass, k, *, method="auto", tol=1e-10, workers=2):
         ``1 <= k < n``.
     method : {'auto', 'slicing', 'dense'}
         ``'slicing'``: the certified spectrum-slicing solver; ``'dense'``: LAPACK on dense
-        matrices (O(n³), for small n); ``'auto'``: dense below 200 vertices or for k > n/3.
+        matrices (O(n³), for small n); ``'auto'``: dense below 200 vertices or for k > n/3,
+        slicing otherwise; should slicing fail to certify a slice, dense LAPACK (n ≤ 4000) or
+        ARPACK shift-invert ``eigsh`` under the same certificate (every pair's residual, and the
+        inertia count in a gap above the k-th eigenvalue equal to the pairs found below it).
     tol : float
-        Relative residual ``‖Lφ − λMφ‖ / ‖Lφ‖`` required of each slicing pair.
-    workers : int
-        Threads for the slices (each with one BLAS thread).
+        Relative residual ``‖Lφ − λMφ‖ / ‖Lφ‖`` required of each pair (slicing, shift-invert); a
+        pair whose ratio rounding keeps above ``tol`` (λ numerically 0, or ``‖Lφ‖`` tiny against
+        ``‖L‖ ‖φ‖`` near a vertex of huge valence) passes with a normwise backward error ≤ 1e-13.
+    n_jobs : int or None
+        Threads: the slicing solver's thread pool (each thread with one BLAS thread), the BLAS
+        threads of the dense and shift-invert solvers. ``None`` or ``-1``: every core.
+    progress : bool
+        Show a progress bar (tqdm): slices solved, or one unit for the dense solvers.
+    callback : callable, optional
+        ``callback(done, total)`` after each unit of :func:`meshgeo.Progress`; an exception it
+        raises stops the solve.
+    workers : int, optional
+        Deprecated alias of ``n_jobs`` (a ``DeprecationWarning``); removed in the next release.
 
     Returns
     -------
     evals : (k,) float64 array
     evecs : (n, k) float64 array
     info : dict
-        ``method``, ``seconds`` and, for slicing, ``slices``, ``krylov`` (vectors built),
-        ``factorizations``, ``bounds`` and ``counts`` (the inertia certificate).
+        ``method`` (``'dense'``, ``'slicing'`` or ``'shift_invert'``), ``seconds``; for slicing,
+        ``slices``, ``krylov`` (vectors built), ``factorizations``, ``splits``; for slicing and
+        shift-invert, ``bounds`` and ``counts`` (the inertia certificate); after a fallback,
+        ``fallback_from`` says why slicing gave up.
 
     Notes
     -----
     Returned as computed (no rounding, no sign rule); :func:`laplacian_spectrum` adds those.
+    Matrices whose ``|entries|`` sum beyond ``4**±25`` are solved as ``(L 4**-a, M 4**-b)``
+    (exact powers of four) and the pairs scaled back: any magnitude float64 holds is solved alike.
+
+    Examples
+    --------
+    >>> import numpy as np, scipy.sparse as sp
+    >>> path = sp.diags([-np.ones(4), 2 * np.ones(5), -np.ones(4)], [-1, 0, 1]).tocsr()
+    >>> path[0, 0] = path[4, 4] = 1.0  # the path graph's Laplacian: λ_j = 2 - 2 cos(jπ/5)
+    >>> evals, evecs, info = sparse_spectrum(path, sp.identity(5, format="csr"), 3)
+    >>> np.round(evals[1:], 6), info["method"]  # evals[0] is 0 to rounding, unrounded here
+    (array([0.381966, 1.381966]), 'dense')
     """
     if not sp.issparse(stiffness) or stiffness.shape[0] != stiffness.shape[1]:
         raise TypeError(
@@ -182,27 +337,49 @@ def sparse_spectrum(stiffness, mass, k, *, method="auto", tol=1e-10, workers=2):
     stiffness = sp.csr_matrix(stiffness, dtype=np.float64)
     mass = _check_mass_matrix(mass, n)
     k = _check_k(k, n)
-    _check_options(method, tol, workers)
-    if method == "auto":
+    _check_options(method, tol)
+    n_jobs = resolve_jobs(n_jobs, workers)
+    automatic = method == "auto"
+    if automatic:
         method = "dense" if n < DENSE_BELOW or 3 * k > n else "slicing"
     started = time.perf_counter()
-    if method == "dense":
-        with threadpool_limits(limits=1 if n < DENSE_THREADED_FROM else None):
-            evals, evecs = sl.eigh(
-                stiffness.toarray(), mass.toarray(), subset_by_index=[0, k - 1], driver="gvx"
-            )
-        info = {"method": "dense"}
+    # a pencil of extreme magnitude (a mesh in units far from its size) is solved scaled by
+    # powers of four, exactly: L' = L 4**-a, M' = M 4**-b, then λ = λ' 4**(a - b), φ = φ' 2**-b
+    a, b = _magnitude_exponent(stiffness), _magnitude_exponent(mass)
+    if a:
+        stiffness = stiffness * 4.0**-a
+    if b:
+        mass = mass * 4.0**-b
+    if method == "slicing":
+        try:
+            evals, evecs, info = slice_spectrum(stiffness, mass, k, tol=float(tol), n_jobs=n_jobs,
+                                                progress=progress, callback=callback)
+            info["method"] = "slicing"
+        except NotConvergedError as error:
+            if not automatic:
+                raise
+            with Progress(1, progress=progress, callback=callback, desc="spectrum") as bar:
+                evals, evecs, info = _fallback(stiffness, mass, k, float(tol), n_jobs)
+                bar.advance()
+            info["fallback_from"] = f"slicing: {error}"
     else:
-        evals, evecs, info = slice_spectrum(
-            stiffness, mass, k, tol=float(tol), workers=int(workers)
-        )
-        info["method"] = "slicing"
+        with Progress(1, progress=progress, callback=callback, desc="spectrum") as bar:
+            evals, evecs = _dense(stiffness, mass, k, n_jobs)
+            bar.advance()
+        info = {"method": "dense"}
+    if a != b:
+        evals = np.ldexp(evals, 2 * (a - b))
+        if "bounds" in info:
+            info["bounds"] = [float(np.ldexp(bound, 2 * (a - b))) for bound in info["bounds"]]
+    if b:
+        evecs = np.ldexp(evecs, -b)
     info["seconds"] = time.perf_counter() - started
     return evals, evecs, info
 
 
 def laplacian_spectrum(v, f, k, cls="half_cotangent", *, mass="barycentric", method="auto",
-                       tol=1e-10, workers=2, cache_dir=None, return_info=False):
+                       tol=1e-10, n_jobs=None, progress=False, callback=None, cache_dir=None,
+                       return_info=False, workers=UNSET):
     """First ``k`` eigenpairs of ``L φ = λ M φ`` on a triangle mesh.
 
     Parameters
@@ -221,20 +398,30 @@ def laplacian_spectrum(v, f, k, cls="half_cotangent", *, mass="barycentric", met
         See :func:`sparse_spectrum`.
     tol : float
         Relative residual ``‖Lφ − λMφ‖ / ‖Lφ‖`` of each pair (slicing), default 1e-10.
-    workers : int
-        Threads used by the slicing solver (default 2).
+    n_jobs : int or None
+        Threads of the solver (:func:`sparse_spectrum`); ``None`` or ``-1``: every core.
+    progress : bool
+        Show a progress bar of the slices solved.
+    callback : callable, optional
+        ``callback(done, total)`` as slices are solved (:class:`meshgeo.Progress`).
     cache_dir : str or path, optional
-        Directory of the on-disk cache (:mod:`spectral.cache`); ``None`` disables it. The key
-        hashes ``v``, ``f``, ``cls``, the mass, ``k`` and ``tol``.
+        Directory of the on-disk cache (:mod:`spectral.cache`), created on first write; ``None``
+        disables it. The key hashes the solver's source code, ``v``, ``f``, ``cls``, the mass,
+        ``k``, ``tol`` and ``method``.
     return_info : bool
         Also return a dict of solver statistics (``cached`` says whether it came from disk).
+    workers : int, optional
+        Deprecated alias of ``n_jobs`` (a ``DeprecationWarning``); removed in the next release.
 
     Returns
     -------
     evals : (k,) float64 array
         Ascending, ``≥ 0`` up to rounding; 0 first on a connected mesh.
     evecs : (n, k) float64 array
-        ``M``-orthonormal, signs by the rule in the module docstring; both rounded to 12 decimals.
+        ``M``-orthonormal, signs by the rule in the module docstring. Both are rounded to 12
+        decimals in the mesh's unit of length ``u`` (module docstring): ``round(λ u², 12) / u²``
+        and ``round(φ u, 12) / u``, ``u = 1`` for areas in ``[1, 100)``; so scaling the mesh by
+        ``s`` divides the eigenvalues by ``s²`` whatever ``s`` (to the rounding).
 
     Raises
     ------
@@ -245,13 +432,22 @@ def laplacian_spectrum(v, f, k, cls="half_cotangent", *, mass="barycentric", met
     TypeError
         For a non-integer ``k`` or a ``mass`` of the wrong kind.
     spectral._slicing.SlicingError
-        (a ``RuntimeError``) if a slice cannot be certified even after splitting; not observed.
+        (a ``RuntimeError``) when ``L − σM`` has negative eigenvalues for σ < 0 (``L`` not
+        semi-definite), or with ``method='slicing'`` when a slice cannot be certified even after
+        splitting (``'auto'`` then falls back, see :func:`sparse_spectrum`).
 
     Notes
     -----
     The slicing solver (used from 200 vertices) certifies completeness: the Sylvester inertia of
     ``L − βM`` at every slice boundary β counts the eigenvalues below β, and each slice must
-    deliver exactly that many pairs. Measured on FAUST (6890 vertices): see the README.
+    deliver exactly that many pairs; each pair's relative residual is at most ``tol`` (or its
+    backward error at the rounding floor), so each eigenvalue is within about ``tol · λ`` of an
+    exact one and no eigenvalue below the last is missed or repeated.
+
+    Any scale: the operators are exact at any coordinate magnitude (powers-of-two scaling inside),
+    the mass matrix holds areas from coordinates of magnitude about 1e-150 to 1e150 (beyond, a
+    ``ValueError``), and the pencil is solved scaled by powers of four, so that the eigenvalues of
+    ``s · v`` are those of ``v`` divided by ``s²`` to about 1e-15 relative throughout that range.
 
     Examples
     --------
@@ -265,7 +461,9 @@ def laplacian_spectrum(v, f, k, cls="half_cotangent", *, mass="barycentric", met
     n = len(v)
     k = _check_k(k, n)
     _check_cls(cls)
-    _check_options(method, tol, workers)
+    _check_options(method, tol)
+    n_jobs = resolve_jobs(n_jobs, workers)
+    cache_dir = as_cache_dir(cache_dir)
     isolated = np.flatnonzero(np.bincount(f.ravel(), minlength=n) == 0)
     if len(isolated):
         raise ValueError(
@@ -275,14 +473,14 @@ def laplacian_spectrum(v, f, k, cls="half_cotangent", *, mass="barycentric", met
     matrix, token = _mass_matrix(v, f, mass)
     key = None
     if cache_dir is not None:
-        key = _cache.spectrum_key(v, f, cls, token, k, tol)
+        key = _cache.spectrum_key(v, f, cls, token, k, tol, method)
         hit = _cache.load_spectrum(cache_dir, key)
         if hit is not None:
             evals, evecs = hit
             return (evals, evecs, {"cached": True}) if return_info else (evals, evecs)
     stiffness = laplacian(v, f, cls)
     evals, evecs, info = sparse_spectrum(stiffness, matrix, k, method=method, tol=tol,
-                                         workers=workers)
+                                         n_jobs=n_jobs, progress=progress, callback=callback)
     evals, evecs = _finish(evals, evecs, stiffness, matrix)
     if key is not None:
         _cache.save_spectrum(cache_dir, key, evals, evecs)

@@ -11,18 +11,47 @@ import numpy as np
 import scipy.sparse as sp
 
 from meshgeo import MeshWarning, angle_defects, as_mesh
+from meshgeo.tolerances import FLAT_DEFECT_ATOL, ZERO_AREA_RTOL
 
 from . import _operator_kernels as _k
 
 LAPLACIAN_CLASSES = ("half_cotangent", "uniform")
 
-# A face is degenerate when its doubled area is at most this fraction of its longest squared edge,
-# i.e. its smallest angle is below ~1e-12 rad: its cotangents (~1e12 and more) carry no geometry.
-DEGENERATE_FACE_RATIO = 1e-12
+# coordinates of magnitude within 2**±200 (about 1e±60) are used as they are; beyond, the kernels
+# see them scaled by a power of two to magnitude 1 (squares of edge lengths far from over/underflow)
+SAFE_EXPONENT = 200
 
 
-# mean |angle defect| (radians) below which a mesh is flat: angle sums carry ~1e-16 rounding
-FLAT_DEFECT = 1e-10
+def _unit_scaled(v):
+    """``(v · 2**-e, e)``: the coordinates scaled by a power of two to magnitude about 1 when theirs
+    is outside ``[2**-SAFE_EXPONENT, 2**SAFE_EXPONENT]``, else ``(v, 0)``.
+
+    Power-of-two scaling is exact, so cotangents (scale invariant) come out bit for bit the same
+    as at the original scale, and areas are ``ldexp(area, 2 e)``; without it, squared lengths
+    and cross products overflow from coordinates of about 1e154 and lose digits (subnormal)
+    below about 1e-154.
+    """
+    top = float(np.abs(v).max()) if v.size else 0.0
+    exponent = int(np.frexp(top)[1]) if top > 0 else 0
+    if -SAFE_EXPONENT <= exponent <= SAFE_EXPONENT:
+        return v, 0
+    return np.ldexp(v, -exponent), exponent
+
+
+def _scaled_areas(areas, exponent, kind, name="v"):
+    """Areas of the unit-scaled mesh back at the mesh's scale; ValueError outside float64."""
+    if exponent == 0:
+        return areas
+    with np.errstate(over="ignore", under="ignore"):  # reported below
+        scaled = np.ldexp(areas, 2 * exponent)
+    if not np.isfinite(scaled).all() or (scaled[areas > 0] < np.finfo(np.float64).tiny).any():
+        raise ValueError(
+            f"`{name}`: the {kind} vertex areas of a mesh with coordinates of magnitude "
+            f"2**{exponent} (about 1e{exponent * np.log10(2):.0f}) are outside the float64 range; "
+            "mass matrices support coordinates of magnitude about 1e-150 to 1e150 "
+            "(rescale the mesh, e.g. to metres)"
+        )
+    return scaled
 
 
 def _check_cls(cls):
@@ -36,7 +65,7 @@ def _assemble(v, f, cls, with_diagonal):
     if cls == "uniform":
         weights = np.zeros((1, 3))
     else:
-        weights, n_degenerate = _k.half_cotangents(v, f, DEGENERATE_FACE_RATIO)
+        weights, n_degenerate = _k.half_cotangents(_unit_scaled(v)[0], f, ZERO_AREA_RTOL)
         if n_degenerate:
             warnings.warn(
                 f"{n_degenerate} of {len(f)} faces are degenerate (zero or near-zero area); "
@@ -81,9 +110,12 @@ def weighted_adjacency(v, f, cls="half_cotangent"):
 
     Notes
     -----
-    Cotangents are computed from squared edge lengths and Kahan's stable area formula, as libigl's
-    ``cotmatrix_entries`` does, so the off-diagonals equal ``igl.cotmatrix``'s to rounding. They
-    depend on edge lengths only: invariant under rigid motions and scaling. Cost O(m).
+    ``cot θ = (b² + c² − a²) / (4 A)`` from squared edge lengths and the face's area (the norm of
+    the cross product, the area by which ``meshgeo`` counts zero-area faces, so both count the
+    same faces), libigl's ``cotmatrix_entries`` formula: the off-diagonals equal
+    ``igl.cotmatrix``'s to rounding (1e-12 relative, tested). Invariant under rigid motions and
+    scaling; coordinates beyond about 1e±60 are first scaled by a power of two (exact), so the
+    weights are the same at any scale float64 holds. Cost O(m).
 
     Examples
     --------
@@ -128,6 +160,15 @@ def laplacian(v, f, cls="half_cotangent"):
     ``x @ L @ x = ½ Σ_ij W_ij (x_i − x_j)²`` is the Dirichlet energy of the piecewise-linear
     function ``x`` (half cotangent) or the graph's edge energy (uniform). Assembled in one O(m)
     numba pass.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> v = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]])
+    >>> laplacian(v, np.array([[0, 1, 2]])).toarray()
+    array([[ 1. , -0.5, -0.5],
+           [-0.5,  0.5,  0. ],
+           [-0.5,  0. ,  0.5]])
     """
     v, f = as_mesh(v, f)
     return _assemble(v, f, _check_cls(cls), with_diagonal=True)
@@ -158,9 +199,23 @@ def barycenter_vertex_mass_matrix(v, f):
     MeshWarning
         When some vertex has zero mass (it is in no face of positive area): ``M`` is then singular
         and :func:`spectral.laplacian_spectrum` refuses the mesh.
+
+    Raises
+    ------
+    ValueError
+        For a malformed mesh, or coordinates so large or small (beyond about 1e±150) that the
+        areas are outside float64.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> v = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]])  # area 1/2
+    >>> barycenter_vertex_mass_matrix(v, np.array([[0, 1, 2]])).diagonal()
+    array([0.16666667, 0.16666667, 0.16666667])
     """
     v, f = as_mesh(v, f)
-    areas, _ = _k.barycentric_areas(v, f, len(v))
+    unit, exponent = _unit_scaled(v)
+    areas = _scaled_areas(_k.barycentric_areas(unit, f, len(v))[0], exponent, "barycentric")
     zero = int((areas == 0).sum())
     if zero:
         warnings.warn(
@@ -199,7 +254,8 @@ def voronoi_vertex_mass_matrix(v, f):
     area is not (on an icosphere its valence-5 vertices stay 14 % off at every refinement).
     """
     v, f = as_mesh(v, f)
-    areas, _ = _k.mixed_voronoi_areas(v, f, len(v))
+    unit, exponent = _unit_scaled(v)
+    areas = _scaled_areas(_k.mixed_voronoi_areas(unit, f, len(v))[0], exponent, "Voronoi")
     zero = int((areas == 0).sum())
     if zero:
         warnings.warn(
@@ -253,9 +309,9 @@ def scale_invariant_mass_matrix(v, f, *, floor=0.01):
     floor = float(floor)
     if not 0.0 < floor <= 1.0:
         raise ValueError(f"`floor` must be in (0, 1], a fraction of the mean |defect|; got {floor}")
-    magnitude = np.abs(angle_defects(v, f))
+    magnitude = np.abs(angle_defects(_unit_scaled(v)[0], f))  # angles: scale invariant
     mean = magnitude.mean()
-    if not mean > FLAT_DEFECT:
+    if not mean > FLAT_DEFECT_ATOL:
         raise ValueError(
             f"every angle defect is zero (mean |defect| {mean:.2g} rad: a flat or developable "
             "mesh without boundary turning): the scale-invariant metric |K| g vanishes"

@@ -1,6 +1,8 @@
 """laplacian_spectrum: dense oracle, analytic spectra, invariances, inertia certificate, errors."""
 
+import threading
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,7 +15,7 @@ from spectral import (
     laplacian_spectrum,
     sparse_spectrum,
 )
-from spectral import _slicing
+from spectral import _slicing, eigen
 from spectral._ldl import ShiftedPencil
 from tests.spectral.meshes import bumpy_sphere, random_rotation, right_triangle
 
@@ -97,7 +99,7 @@ def test_a_slice_disagreeing_with_its_count_is_not_accepted(bumpy, bumpy_dense, 
     v, f = bumpy
     L, M = laplacian(v, f), _mass(v, f)
     _tamper(monkeypatch, 1)  # slice 0 now "needs" one pair more than it holds, slice 1 one less
-    evals, _, info = _slicing.slice_spectrum(L, M, 60, slices=2, workers=1)
+    evals, _, info = _slicing.slice_spectrum(L, M, 60, slices=2, n_jobs=1)
     # neither slice could be certified, so both were split and recounted: the result is right
     assert info["splits"] >= 2
     assert np.abs(evals - bumpy_dense[0][:60]).max() < 1e-9 * evals.max()
@@ -107,7 +109,73 @@ def test_a_wrong_total_count_raises(bumpy, monkeypatch):
     v, f = bumpy
     _tamper(monkeypatch, -1)
     with pytest.raises(_slicing.SlicingError, match="expected"):
-        _slicing.slice_spectrum(laplacian(v, f), _mass(v, f), 60, slices=2, workers=1)
+        _slicing.slice_spectrum(laplacian(v, f), _mass(v, f), 60, slices=2, n_jobs=1)
+
+
+def _certify(L, M, evals, evecs):
+    """Independent checks of a spectrum: M-orthonormality, an eigenvalue within the residual
+    bound ‖M^-½ r‖ of each λ, and inertia counts between the distinct computed eigenvalues."""
+    k = len(evals)
+    assert np.abs(evecs.T @ (M @ evecs) - np.eye(k)).max() < 1e-9
+    residual = L @ evecs - (M @ evecs) * evals
+    bound = np.sqrt(np.einsum("ij,ij->j", residual, residual / M.diagonal()[:, None]))
+    assert np.all(bound <= 1e-8 * evals[-1])  # a true eigenvalue lies within `bound` of each λ
+    pencil = ShiftedPencil(L, M)
+    edges = np.flatnonzero(np.diff(evals) > 1e-6 * evals[-1])
+    for j in edges:  # between distinct eigenvalues: exactly j + 1 below
+        assert pencil.factor(0.5 * (evals[j] + evals[j + 1])).negative == j + 1
+    assert pencil.factor(evals[-1] * (1 + 1e-6)).negative >= k
+    assert pencil.factor(-1e-3 * evals[1]).negative == 0
+
+
+def test_vertex_of_valence_8000_gets_a_certified_spectrum():
+    # a capsule closed by 8000-triangle fans: the poles' rows of L are ~1000 times the others, so
+    # ‖Lφ − λMφ‖/‖Lφ‖ of the smooth low modes cannot get below ~2.5e-10 (slicing used to give up
+    # with SlicingError); their backward error is 1.6e-16, which the certificate now accepts
+    v, f = capsule(1.0, 2.0, n_around=8000, n_along=2, n_cap=2)
+    evals, evecs, info = laplacian_spectrum(v, f, 10, return_info=True)
+    assert info["method"] == "slicing" and evals[0] == 0.0
+    L, M = laplacian(v, f), _mass(v, f)
+    raw_vals, raw_vecs, _ = sparse_spectrum(L, M, 10)  # before rounding (which moves r by ~1e-7)
+    _certify(L, M, raw_vals, raw_vecs)
+    assert np.abs(evals - raw_vals).max() < 1e-9
+    # rotational symmetry: modes cos mθ, sin mθ come in exact pairs
+    assert np.allclose(evals[2], evals[3], rtol=1e-9) and np.allclose(evals[5], evals[6], rtol=1e-9)
+
+
+def _never_converges(monkeypatch):
+    monkeypatch.setattr(_slicing._Problem, "solve_slice", lambda self, *args: None)
+
+
+def test_auto_falls_back_when_slicing_cannot_certify(bumpy, bumpy_dense, monkeypatch):
+    v, f = bumpy
+    L, M = laplacian(v, f), _mass(v, f)
+    _never_converges(monkeypatch)
+    with pytest.raises(_slicing.NotConvergedError, match="did not converge"):
+        sparse_spectrum(L, M, 12, method="slicing")
+    ref_vals = bumpy_dense[0][:12]
+    evals, evecs, info = sparse_spectrum(L, M, 12)  # 642 vertices: dense fallback
+    assert info["method"] == "dense" and "did not converge" in info["fallback_from"]
+    assert np.abs(evals - ref_vals).max() < 1e-9 * ref_vals.max()
+    monkeypatch.setattr(eigen, "DENSE_FALLBACK_MAX", 100)  # as if the mesh were large
+    evals, evecs, info = sparse_spectrum(L, M, 12)
+    assert info["method"] == "shift_invert"
+    assert np.abs(evals - ref_vals).max() < 1e-9 * ref_vals.max()
+    _certify(L, M, evals, evecs)
+    assert info["counts"][-1] >= 12 and info["bounds"][-1] > evals[-1]
+
+
+def test_shift_invert_fallback_checks_its_count(bumpy, monkeypatch):
+    v, f = bumpy
+    count_below = _slicing._Problem.count_below
+
+    def miscounted(self, bound, **kwargs):
+        shift, count = count_below(self, bound, **kwargs)
+        return shift, count + (bound > 0)  # one phantom eigenvalue the solver did not find
+
+    monkeypatch.setattr(_slicing._Problem, "count_below", miscounted)
+    with pytest.raises(_slicing.NotConvergedError, match="the inertia counts"):
+        _slicing.shift_invert_spectrum(laplacian(v, f), _mass(v, f), 12)
 
 
 def test_single_vector_lanczos_finds_repeated_eigenvalues():
@@ -115,7 +183,7 @@ def test_single_vector_lanczos_finds_repeated_eigenvalues():
     # copy at a time, and only the inertia count tells the solver to keep going
     v, f = icosphere(3)
     L, M = laplacian(v, f), _mass(v, f)
-    evals, _, _ = _slicing.slice_spectrum(L, M, 60, block=1, workers=1)
+    evals, _, _ = _slicing.slice_spectrum(L, M, 60, block=1, n_jobs=1)
     ref = sparse_spectrum(L, M, 60, method="dense")[0]
     assert np.abs(evals - ref).max() < 1e-9 * ref.max()
 
@@ -167,6 +235,59 @@ def test_scaling_divides_eigenvalues_by_s_squared(bumpy):
         scaled, scaled_vecs = laplacian_spectrum(s * v, f, 30)
         assert np.allclose(scaled * s**2, evals, rtol=1e-9, atol=1e-9)
         assert np.allclose(scaled_vecs * s, evecs, atol=1e-8)  # M scales by s²
+
+
+@pytest.mark.parametrize("s", [1e-6, 1e-3, 1e3, 1e6, 1e7, 1e8, 1e12])
+def test_rounding_follows_the_unit_of_length(bumpy, s):
+    # a fixed 12-decimal rounding zeroed every eigenvalue from s = 1e7 on and every eigenvector
+    # entry at s = 1e12; rounding in the mesh's own unit keeps the digits at every scale
+    v, f = bumpy
+    evals, evecs = laplacian_spectrum(v, f, 10)
+    scaled, scaled_vecs = laplacian_spectrum(s * v, f, 10)
+    assert scaled[0] == 0.0
+    assert np.allclose(scaled[1:] * s**2, evals[1:], rtol=1e-9, atol=0)
+    assert np.allclose(scaled_vecs * s, evecs, rtol=0, atol=1e-9 * np.abs(evecs).max())
+    M = _mass(s * v, f)
+    assert np.abs(scaled_vecs.T @ (M @ scaled_vecs) - np.eye(10)).max() < 1e-9
+
+
+@pytest.mark.parametrize("s", [1e-150, 1e-50, 1e50, 1e150])
+def test_spectrum_at_extreme_scales(bumpy, s):
+    # the pencil is solved scaled by powers of four (the solver raised LinAlgError from 1e145)
+    v, f = bumpy
+    evals, evecs = laplacian_spectrum(v, f, 10)
+    scaled, scaled_vecs = laplacian_spectrum(s * v, f, 10)
+    assert np.allclose(scaled[1:] * s**2, evals[1:], rtol=1e-9, atol=0)
+    assert np.allclose(scaled_vecs * s, evecs, rtol=0, atol=1e-9 * np.abs(evecs).max())
+
+
+def test_spectrum_beyond_float64_areas_is_refused(bumpy):
+    v, f = bumpy
+    with pytest.raises(ValueError, match="barycentric vertex areas .* outside the float64 range"):
+        laplacian_spectrum(1e200 * v, f, 6)  # areas 1e400: the mass matrix held NaN
+
+
+@pytest.mark.parametrize("method", ["dense", "slicing"])
+def test_pencil_of_extreme_magnitude(bumpy, bumpy_dense, method):
+    v, f = bumpy
+    L, M = laplacian(v, f), _mass(v, f)
+    ref_vals = bumpy_dense[0][:12]
+    evals, evecs, info = sparse_spectrum(1e100 * L, 1e-100 * M, 12, method=method)
+    assert np.allclose(evals[1:], 1e200 * ref_vals[1:], rtol=1e-9, atol=0)
+    assert np.abs(evecs.T @ (1e-100 * M @ evecs) - np.eye(12)).max() < 1e-9
+    if method == "slicing":
+        assert info["bounds"][-1] > evals[-1] and info["bounds"][-1] < 1e200 * ref_vals.max() * 2
+
+
+def test_unit_scale_rounding_is_twelve_decimals(bumpy):
+    v, f = bumpy  # area about 13: the unit is 1, the assignment's 12 decimals exactly
+    for scale in (1.0, 0.3):  # areas 13 and 1.2, still in [1, 100)
+        evals, evecs = laplacian_spectrum(scale * v, f, 10)
+        assert np.array_equal(evals, np.round(evals, 12))
+        assert np.array_equal(evecs, np.round(evecs, 12))
+    evals, _ = laplacian_spectrum(0.1 * v, f, 10)  # area 0.13: unit 0.1, eigenvalues ~ 100 λ
+    assert np.array_equal(evals, np.round(evals, 10)) and not np.array_equal(
+        evals, np.round(evals, 9))
 
 
 def test_first_pair_is_zero_and_constant(bumpy):
@@ -257,7 +378,9 @@ def test_zero_area_face_among_good_ones_gives_finite_spectrum():
         ({"mass": sp.identity(642) * np.nan}, ValueError, "NaN or inf"),
         ({"method": "arpack"}, ValueError, "`method` must be one of"),
         ({"tol": 0.5}, ValueError, "`tol`"),
-        ({"workers": 0, "method": "slicing"}, ValueError, "`workers`"),
+        ({"n_jobs": 0, "method": "slicing"}, ValueError, "`n_jobs` must be >= 1"),
+        ({"n_jobs": 1.5}, TypeError, "`n_jobs` must be an integer or None"),
+        ({"cache_dir": 3}, TypeError, "`cache_dir` must be a path"),
         ({"tol": "tight"}, ValueError, "`tol`"),
     ],
 )
@@ -353,3 +476,124 @@ def test_orient_eigenvectors_rule():
     evecs = orient_eigenvectors(np.c_[skewed, odd, -odd], weights)
     assert np.array_equal(evecs[:, 0], -skewed)
     assert np.array_equal(evecs[:, 1], -odd) and np.array_equal(evecs[:, 2], -odd)
+
+
+def test_orient_eigenvectors_checks_its_input():
+    from spectral import orient_eigenvectors
+
+    evecs = np.array([[1.0, -2.0], [-3.0, 0.5], [0.5, 0.5]])
+    weights = np.ones(3)
+    cases = [
+        ((evecs.astype(np.float32), weights), TypeError, "float64 numpy array.*got float32"),
+        ((evecs.tolist(), weights), TypeError, "float64 numpy array.*got list"),
+        ((evecs[:, 0], weights), ValueError, r"shape \(n, k\).*got shape \(3,\)"),
+        ((np.where(evecs > 0, evecs, np.nan), weights), ValueError, "`evecs` must be finite"),
+        ((evecs.copy(), np.ones(4)), ValueError, r"`weights` must have shape \(3,\)"),
+        ((evecs.copy(), np.array([1.0, -1.0, 1.0])), ValueError, "finite and >= 0"),
+        ((evecs.copy(), np.array([1.0, np.nan, 1.0])), ValueError, "finite and >= 0"),
+        ((evecs.copy(), np.array(["a", "b", "c"])), TypeError, "`weights` must be a real array"),
+    ]
+    for args, error, match in cases:
+        with pytest.raises(error, match=match):
+            orient_eigenvectors(*args)
+    frozen = evecs.copy()
+    frozen.flags.writeable = False
+    with pytest.raises(ValueError, match="read-only"):
+        orient_eigenvectors(frozen, weights)
+    out = evecs.copy()
+    assert orient_eigenvectors(out, weights) is out  # in place
+
+
+def _record_threads(monkeypatch, barrier=None):
+    """Record the thread of every slice solve and the pool sizes asked for."""
+    threads, pools = set(), []
+    solve = _slicing._solve_recursive
+    executor = _slicing.ThreadPoolExecutor
+
+    def recording(problem, *task):
+        threads.add(threading.get_ident())
+        if barrier is not None and task[3] < barrier.parties:
+            barrier.wait()  # the first slices meet: they run in distinct threads at once
+        return solve(problem, *task)
+
+    def pool(max_workers, *args, **kwargs):
+        pools.append(max_workers)
+        return executor(max_workers, *args, **kwargs)
+
+    monkeypatch.setattr(_slicing, "_solve_recursive", recording)
+    monkeypatch.setattr(_slicing, "ThreadPoolExecutor", pool)
+    return threads, pools
+
+
+def test_n_jobs_one_solves_every_slice_in_the_calling_thread(bumpy, monkeypatch):
+    v, f = bumpy
+    threads, pools = _record_threads(monkeypatch)
+    _, _, info = laplacian_spectrum(v, f, 200, method="slicing", n_jobs=1, return_info=True)
+    assert info["slices"] >= 3 and threads == {threading.get_ident()} and pools == [1]
+
+
+def test_n_jobs_two_uses_two_threads(bumpy, bumpy_dense, monkeypatch):
+    v, f = bumpy
+    threads, pools = _record_threads(monkeypatch, threading.Barrier(2, timeout=30))
+    evals, _, info = laplacian_spectrum(v, f, 200, method="slicing", n_jobs=2, return_info=True)
+    assert pools == [2] and len(threads) == 2 and threading.get_ident() not in threads
+    assert info["slices"] % 2 == 0  # whole rounds of the pool
+    assert np.abs(evals[1:] - bumpy_dense[0][1:]).max() < 1e-9 * bumpy_dense[0].max()
+
+
+def test_workers_is_a_deprecated_alias_of_n_jobs(bumpy, monkeypatch):
+    v, f = bumpy
+    threads, pools = _record_threads(monkeypatch)
+    with pytest.warns(DeprecationWarning, match="`workers` is deprecated.*use `n_jobs`"):
+        old = laplacian_spectrum(v, f, 120, method="slicing", workers=1)
+    assert pools == [1] and np.array_equal(old[0], laplacian_spectrum(v, f, 120, n_jobs=1)[0])
+    L, M = laplacian(v, f), _mass(v, f)
+    with pytest.warns(DeprecationWarning, match="`workers` is deprecated"):
+        sparse_spectrum(L, M, 5, method="dense", workers=1)
+    with pytest.warns(DeprecationWarning), pytest.raises(TypeError, match="not both"):
+        laplacian_spectrum(v, f, 5, n_jobs=2, workers=2)
+    with pytest.warns(DeprecationWarning), pytest.raises(ValueError, match="`workers` must be"):
+        _slicing.slice_spectrum(L, M, 5, workers=0)
+
+
+def test_progress_callback_counts_the_slices(bumpy):
+    v, f = bumpy
+    calls = []
+    _, _, info = laplacian_spectrum(v, f, 200, method="slicing", n_jobs=2, return_info=True,
+                                    callback=lambda done, total: calls.append((done, total)))
+    total = info["slices"]
+    assert calls == [(j, total) for j in range(1, total + 1)]
+    calls.clear()
+    laplacian_spectrum(v, f, 10, method="dense", callback=lambda *a: calls.append(a))
+    assert calls == [(1, 1)]
+
+    def stop(done, total):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):  # a callback's exception stops the solve
+        laplacian_spectrum(v, f, 200, method="slicing", n_jobs=2, callback=stop)
+
+
+def test_cache_dir_must_be_a_directory(bumpy, tmp_path):
+    v, f = bumpy
+    file = tmp_path / "a-file"
+    file.write_text("x")
+    with pytest.raises(ValueError, match="`cache_dir` .* exists and is not a directory"):
+        laplacian_spectrum(v, f, 5, cache_dir=file)
+
+
+def test_cache_key_follows_the_solver_source(bumpy, tmp_path, monkeypatch):
+    from spectral import cache
+
+    v, f = bumpy
+    laplacian_spectrum(v, f, 6, cache_dir=tmp_path)
+    assert laplacian_spectrum(v, f, 6, cache_dir=tmp_path, return_info=True)[2]["cached"]
+    # another solver source (any edit of the solver modules) gives another key: recomputed
+    monkeypatch.setattr(cache, "algorithm_key", lambda: "edited solver")
+    assert not laplacian_spectrum(v, f, 6, cache_dir=tmp_path, return_info=True)[2]["cached"]
+    monkeypatch.undo()
+    key = cache.algorithm_key()
+    assert len(key) == 64 and key == cache.content_key(*[
+        np.frombuffer((Path(cache.__file__).parent / name).read_bytes(), dtype=np.uint8)
+        for name in cache._SOLVER_MODULES])
+    assert not hasattr(cache, "FORMAT_VERSION")
