@@ -5,15 +5,15 @@ hash the vertex and face arrays and every parameter, so an entry is reused exact
 mesh is asked for the same thing, whatever its file name.
 """
 
-from pathlib import Path
+import hashlib
+import json
+import warnings
+from pathlib import Path, PurePosixPath, PureWindowsPath
 
 import numpy as np
 
+from eikgeo._io import cache_key, write_json
 from meshgeo import MeshWarning, atomic_write, content_key
-
-
-#: Bump when the meaning of a cached array changes.
-CACHE_VERSION = 1
 
 
 def mesh_digest(v, f):
@@ -61,41 +61,109 @@ def _stable_numbers(numbers):
 
 def figures_key(part, numbers, data_source, version):
     """A key for a part's figures: they are a function of its inputs, as are its numbers."""
-    from eikgeo._io import cache_key
-
     return cache_key(part=part, numbers=_stable_numbers(numbers), source=data_source,
                      version=version)
+
+
+def confined_path(directory, name, what="figure"):
+    """``directory / name`` if ``name`` stays inside ``directory``, else `ValueError`.
+
+    ``name`` must be a non-empty relative path (a plain file name or ``sub/file``, no backslash)
+    with no ``..`` component; the resolved path (symbolic links followed) must lie inside the resolved
+    ``directory``. Names read from a cache are untrusted: this is the check that keeps a planted
+    entry such as ``"../../evil.sh"`` from writing outside the output folder.
+    """
+    if not isinstance(name, str) or not name or "\x00" in name or "\\" in name:
+        raise ValueError(f"{what} name must be a non-empty string of '/'-separated parts; "
+                         f"got {name!r}")
+    relative = PurePosixPath(name)
+    if relative.is_absolute() or PureWindowsPath(name).drive:
+        raise ValueError(f"{what} name {name!r} is an absolute path; a name relative to the part's "
+                         f"folder is expected")
+    if ".." in relative.parts:
+        raise ValueError(f"{what} name {name!r} contains '..'; it must stay inside the part's folder")
+    root = Path(directory).resolve()
+    path = (root / relative).resolve()
+    if path == root or root not in path.parents:
+        raise ValueError(f"{what} name {name!r} leads outside {root} (to {path})")
+    return Path(directory) / relative
+
+
+def _sha256(path):
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def _cached_entries(store, part_dir, index):
+    """The checked entries of ``index``: ``[(name, caption, sha256)]``, or `ValueError` saying why.
+
+    Every name is confined to both ``part_dir`` and ``store`` and every stored file's checksum is
+    verified here, before anything is copied, so a bad entry copies nothing.
+    """
+    entries = json.loads(index.read_text(encoding="utf-8"))
+    if not isinstance(entries, list):
+        raise ValueError(f"{index.name} holds {type(entries).__name__}, not a list of figures")
+    checked = []
+    for entry in entries:
+        if not (isinstance(entry, dict) and isinstance(entry.get("caption"), str)
+                and isinstance(entry.get("sha256"), str)):
+            raise ValueError(f"malformed entry {entry!r:.80} (expected file, caption, sha256)")
+        name = entry.get("file")
+        confined_path(part_dir, name)
+        source = confined_path(store, name)
+        if not source.is_file():
+            raise ValueError(f"cached figure {name} is missing")
+        if _sha256(source) != entry["sha256"]:
+            raise ValueError(f"cached figure {name} does not match its checksum")
+        checked.append((name, entry["caption"], entry["sha256"]))
+    return checked
 
 
 def cached_figures(cache_dir, part_dir, key, render):
     """Figures of a part, copied from ``cache_dir/figures/<key>/`` when rendered before.
 
     ``render()`` draws the figures into ``part_dir`` and returns ``[(file name, caption)]``. The
-    rendered files and captions are stored under the key, so a second run with the same numbers
-    copies them instead of drawing again (3-D mesh rendering dominates a cached run otherwise).
+    rendered files, their captions and SHA-256 checksums are stored under the key, so a second run
+    with the same numbers copies them instead of drawing again (3-D mesh rendering dominates a
+    cached run otherwise).
+
+    The store is untrusted input: every name is confined to ``part_dir`` (see
+    :func:`confined_path`) and every file's checksum verified before anything is copied. A damaged
+    or tampered store gives a ``MeshWarning`` naming it and the problem, and the figures are
+    rendered again and the store rewritten.
+
+    Raises
+    ------
+    ValueError
+        ``render()`` returned a name that would leave ``part_dir``.
     """
-    import json
-    import shutil
-    import warnings
-
-    from eikgeo._io import write_json
-
     if cache_dir is None:
         return render()
+    if not (isinstance(key, str) and key and all(c.isalnum() or c in "-_" for c in key)):
+        raise ValueError(f"`key` must be a non-empty alphanumeric string; got {key!r}")
     store = Path(cache_dir) / "figures" / key
     index = store / "figures.json"
     part_dir = Path(part_dir)
     if index.is_file():
         try:
-            entries = json.loads(index.read_text(encoding="utf-8"))
-            for name, _ in entries:
-                atomic_write(part_dir / name, lambda tmp, name=name: shutil.copyfile(store / name, tmp))
-            return [tuple(e) for e in entries]
-        except (OSError, ValueError, TypeError) as exc:  # incomplete or corrupt: render again
-            warnings.warn(f"ignoring the damaged figure cache {store}: it cannot be used "
+            entries = _cached_entries(store, part_dir, index)
+        except (OSError, ValueError, TypeError) as exc:  # damaged or tampered: render again
+            warnings.warn(f"ignoring the figure cache {store}: it cannot be used "
                           f"({type(exc).__name__}: {exc}); rendering again", MeshWarning, stacklevel=2)
-    entries = render()
-    for name, _ in entries:
-        atomic_write(store / name, lambda tmp, name=name: shutil.copyfile(part_dir / name, tmp))
-    write_json(index, [list(e) for e in entries])
+        else:
+            for name, _, digest in entries:
+                data = confined_path(store, name).read_bytes()
+                if hashlib.sha256(data).hexdigest() != digest:  # changed since it was checked
+                    warnings.warn(f"ignoring the figure cache {store}: cached figure {name} changed "
+                                  f"while being copied; rendering again", MeshWarning, stacklevel=2)
+                    break
+                atomic_write(confined_path(part_dir, name), lambda tmp, data=data: tmp.write_bytes(data))
+            else:
+                return [(name, caption) for name, caption, _ in entries]
+    entries = [tuple(e) for e in render()]
+    stored = []
+    for name, caption in entries:
+        data = confined_path(part_dir, name).read_bytes()
+        atomic_write(confined_path(store, name), lambda tmp, data=data: tmp.write_bytes(data))
+        stored.append({"file": name, "caption": caption, "sha256": hashlib.sha256(data).hexdigest()})
+    write_json(index, stored)
     return entries

@@ -1,11 +1,10 @@
-"""eikgeo._io and eikgeo._mesh_cache caches: reuse, damaged files reported and recomputed, atomic writes."""
+"""eikgeo._io: cached arrays (reuse, damaged files reported and recomputed), atomic writes, input readers."""
 
 import os
 
 import numpy as np
 import pytest
 
-from eikgeo import _mesh_cache
 from eikgeo._io import cached_arrays, write_text
 from meshgeo import MeshWarning
 
@@ -68,31 +67,3 @@ def test_write_text_failure_leaves_no_file(tmp_path, monkeypatch):
     with pytest.raises(OSError, match="disk full"):
         write_text(tmp_path / "r.txt", "x")
     assert list(tmp_path.iterdir()) == []
-
-
-def test_cached_figures_copy_back_and_report_a_damaged_store(tmp_path):
-    part, cache = tmp_path / "part", tmp_path / "cache"
-    part.mkdir()
-    renders = []
-
-    def render():
-        renders.append(1)
-        write_text(part / "fig.txt", f"render {len(renders)}")
-        return [("fig.txt", "caption")]
-
-    assert _mesh_cache.cached_figures(cache, part, "k", render) == [("fig.txt", "caption")]
-    (part / "fig.txt").unlink()
-    assert _mesh_cache.cached_figures(cache, part, "k", render) == [("fig.txt", "caption")]
-    assert len(renders) == 1 and (part / "fig.txt").read_text() == "render 1"
-    (cache / "figures" / "k" / "fig.txt").unlink()
-    with pytest.warns(MeshWarning, match=r"damaged figure cache .*k: it cannot be used \(FileNotFoundError"):
-        _mesh_cache.cached_figures(cache, part, "k", render)
-    assert len(renders) == 2 and (cache / "figures" / "k" / "fig.txt").read_text() == "render 2"
-
-
-def test_mesh_digest_depends_on_content_not_dtype():
-    v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]])
-    f = np.array([[0, 1, 2]], np.int32)
-    assert _mesh_cache.mesh_digest(v, f) == _mesh_cache.mesh_digest(v.astype(float), f.astype(np.int64))
-    assert _mesh_cache.mesh_digest(v * 2, f) != _mesh_cache.mesh_digest(v, f)
-    assert len(_mesh_cache.mesh_digest(v, f)) == 24

@@ -1,0 +1,183 @@
+"""eikgeo._mesh_cache: cached figures confined to the part's folder and checksummed; mesh keys."""
+
+import hashlib
+import json
+import warnings
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from eikgeo import _mesh_cache
+from meshgeo import MeshWarning
+
+
+def _files(root):
+    """Every file under ``root`` (relative paths), to see what a call wrote."""
+    return {p.relative_to(root).as_posix() for p in root.rglob("*") if p.is_file()}
+
+
+class _Renderer:
+    """A part's render step: writes ``fig.png`` (a distinct picture each call) and counts calls."""
+
+    def __init__(self, part_dir, names=("fig.png",)):
+        self.part_dir, self.names, self.calls = part_dir, names, 0
+
+    def __call__(self):
+        self.calls += 1
+        for name in self.names:
+            path = self.part_dir / name
+            path.parent.mkdir(parents=True, exist_ok=True)
+            Image.new("L", (4, 4), color=10 * self.calls).save(path)
+        return [(name, f"caption of {name}") for name in self.names]
+
+
+@pytest.fixture
+def layout(tmp_path):
+    """``tmp/out/part`` (a part's folder) and ``tmp/out/cache``: the issue's layout."""
+    out = tmp_path / "out"
+    part = out / "part"
+    part.mkdir(parents=True)
+    return tmp_path, out, part, out / "cache"
+
+
+def test_second_run_copies_from_the_store_and_does_not_render(layout):
+    _, _, part, cache = layout
+    render = _Renderer(part, ("fig.png", "sub/other.png"))
+    first = _mesh_cache.cached_figures(cache, part, "k1", render)
+    original = (part / "fig.png").read_bytes()
+    for name in ("fig.png", "sub/other.png"):
+        (part / name).unlink()
+    again = _mesh_cache.cached_figures(cache, part, "k1", render)
+    assert again == first == [("fig.png", "caption of fig.png"), ("sub/other.png", "caption of sub/other.png")]
+    assert render.calls == 1                                   # fails if the store is not used
+    assert (part / "fig.png").read_bytes() == original          # the copy came from the store
+    index = json.loads((cache / "figures" / "k1" / "figures.json").read_text())
+    assert [e["sha256"] for e in index] == [
+        hashlib.sha256((cache / "figures" / "k1" / n).read_bytes()).hexdigest()
+        for n in ("fig.png", "sub/other.png")]
+
+
+@pytest.mark.parametrize("old_format", [False, True], ids=["checksummed", "main's [name, caption]"])
+def test_planted_traversal_entry_writes_nothing_outside_the_output(layout, old_format):
+    root, out, part, cache = layout
+    store = cache / "figures" / "k"
+    store.mkdir(parents=True)
+    payload = b"#!/bin/sh\necho owned\n"
+    (cache / "evil.sh").write_bytes(payload)                   # store/../../evil.sh
+    entry = {"file": "../../evil.sh", "caption": "x", "sha256": hashlib.sha256(payload).hexdigest()}
+    (store / "figures.json").write_text(json.dumps([["../../evil.sh", "x"]] if old_format else [entry]))
+    before = _files(root)
+    render = _Renderer(part)
+    message = "malformed entry" if old_format else r"'\.\./\.\./evil\.sh' contains '\.\.'"
+    with pytest.warns(MeshWarning, match=r"figure cache .*k: it cannot be used .*" + message):
+        figures = _mesh_cache.cached_figures(cache, part, "k", render)
+    assert figures == [("fig.png", "caption of fig.png")] and render.calls == 1
+    assert not (root / "evil.sh").exists()
+    written = _files(root) - before
+    assert written == {"out/part/fig.png", "out/cache/figures/k/fig.png"}
+
+
+def test_a_bad_entry_after_a_good_one_copies_nothing(layout):
+    root, out, part, cache = layout
+    render = _Renderer(part)
+    _mesh_cache.cached_figures(cache, part, "k", render)
+    (part / "fig.png").unlink()
+    index = cache / "figures" / "k" / "figures.json"
+    entries = json.loads(index.read_text())
+    entries.append({"file": str(root / "abs.sh"), "caption": "", "sha256": "0" * 64})
+    index.write_text(json.dumps(entries))
+    with pytest.warns(MeshWarning, match="is an absolute path"):
+        _mesh_cache.cached_figures(cache, part, "k", render)
+    assert render.calls == 2 and not (root / "abs.sh").exists()
+
+
+def test_symlinked_folder_leading_out_is_refused(layout):
+    root, out, part, cache = layout
+    (root / "elsewhere").mkdir()
+    (part / "link").symlink_to(root / "elsewhere", target_is_directory=True)
+    with pytest.raises(ValueError, match="leads outside"):
+        _mesh_cache.confined_path(part, "link/fig.png")
+
+
+@pytest.mark.parametrize("name, message", [
+    ("../x.png", "contains '..'"), ("a/../../x.png", "contains '..'"), ("/etc/passwd", "absolute path"),
+    ("C:/x.png", "absolute path"), ("a\\..\\x.png", "'/'-separated"), ("", "non-empty"),
+    (None, "non-empty string"), (".", "leads outside"),
+])
+def test_confined_path_refuses(tmp_path, name, message):
+    with pytest.raises(ValueError, match=message):
+        _mesh_cache.confined_path(tmp_path, name)
+
+
+def test_confined_path_accepts_names_inside(tmp_path):
+    assert _mesh_cache.confined_path(tmp_path, "a.png") == tmp_path / "a.png"
+    assert _mesh_cache.confined_path(tmp_path, "sub/b.gif") == tmp_path / "sub" / "b.gif"
+
+
+def test_render_returning_a_name_outside_is_an_error(layout):
+    root, out, part, cache = layout
+    (root / "x.png").write_bytes(b"outside")
+
+    def render():
+        return [("../../x.png", "c")]
+
+    with pytest.raises(ValueError, match="contains '..'"):
+        _mesh_cache.cached_figures(cache, part, "k", render)
+    assert not (cache / "figures" / "k" / "figures.json").exists()
+
+
+def test_swapped_png_is_detected_and_rendered_again(layout):
+    _, _, part, cache = layout
+    render = _Renderer(part)
+    _mesh_cache.cached_figures(cache, part, "k", render)
+    stored = cache / "figures" / "k" / "fig.png"
+    Image.new("L", (4, 4), color=255).save(stored)            # another valid PNG, same name
+    with pytest.warns(MeshWarning, match=r"cached figure fig\.png does not match its checksum"):
+        _mesh_cache.cached_figures(cache, part, "k", render)
+    assert render.calls == 2
+    assert np.asarray(Image.open(part / "fig.png")).max() == 20          # the second render
+    assert stored.read_bytes() == (part / "fig.png").read_bytes()        # store repaired
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")                                   # a clean copy: no warning
+        _mesh_cache.cached_figures(cache, part, "k", render)
+    assert render.calls == 2
+
+
+@pytest.mark.parametrize("damage, message", [
+    (lambda store: (store / "fig.png").unlink(), "cached figure fig.png is missing"),
+    (lambda store: (store / "figures.json").write_text("{not json"), "JSONDecodeError"),
+    (lambda store: (store / "figures.json").write_text('[["fig.png", "old format"]]'), "malformed entry"),
+    (lambda store: (store / "figures.json").write_text('{"a": 1}'), "not a list"),
+])
+def test_damaged_store_warns_and_renders_again(layout, damage, message):
+    _, _, part, cache = layout
+    render = _Renderer(part)
+    _mesh_cache.cached_figures(cache, part, "k", render)
+    damage(cache / "figures" / "k")
+    with pytest.warns(MeshWarning, match=message):
+        assert _mesh_cache.cached_figures(cache, part, "k", render) == [("fig.png", "caption of fig.png")]
+    assert render.calls == 2
+
+
+def test_without_a_cache_it_renders_each_time(layout):
+    _, out, part, _ = layout
+    render = _Renderer(part)
+    _mesh_cache.cached_figures(None, part, "k", render)
+    _mesh_cache.cached_figures(None, part, "k", render)
+    assert render.calls == 2 and _files(out) == {"part/fig.png"}
+
+
+def test_key_must_be_a_plain_name(layout):
+    _, _, part, cache = layout
+    with pytest.raises(ValueError, match="`key` must be"):
+        _mesh_cache.cached_figures(cache, part, "../k", _Renderer(part))
+
+
+def test_mesh_digest_depends_on_content_not_dtype():
+    v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]])
+    f = np.array([[0, 1, 2]], np.int32)
+    assert _mesh_cache.mesh_digest(v, f) == _mesh_cache.mesh_digest(v.astype(float), f.astype(np.int64))
+    assert _mesh_cache.mesh_digest(v * 2, f) != _mesh_cache.mesh_digest(v, f)
+    assert len(_mesh_cache.mesh_digest(v, f)) == 24
+
