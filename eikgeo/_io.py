@@ -1,8 +1,14 @@
 """Atomic output for the applications: nothing is ever half-written."""
 
+import hashlib
 import json
 import os
+import warnings
 from pathlib import Path
+
+import numpy as np
+import scipy.io
+from PIL import Image, UnidentifiedImageError
 
 from meshgeo import atomic_write, load_arrays, save_arrays
 
@@ -15,6 +21,8 @@ def _temporary(path):
 
 def save_figure(fig, path, **savefig_kwargs):
     """Save a matplotlib figure to ``path`` through a temporary file, then close it."""
+    # pyplot only when a figure is saved: importing it picks a backend, and `import eikgeo` must
+    # not (the CLI and library users without figures never need it)
     import matplotlib.pyplot as plt
 
     path = Path(path)
@@ -60,26 +68,97 @@ def require_file(path, what):
     return path
 
 
-def load_image(path, what="image"):
-    """Read an image file into an ndarray (any dtype/channels as stored), or raise `InputError`."""
-    from PIL import Image, UnidentifiedImageError
+#: Luma weights of ITU-R BT.601 (the weights of PIL's own ``convert("L")``).
+LUMA = np.array([0.299, 0.587, 0.114])
+#: 16-bit grey modes (``np.asarray`` gives uint16 in the stated byte order).
+_GREY16 = ("I;16", "I;16L", "I;16B", "I;16N")
+_ALPHA = ("LA", "La", "PA", "RGBA", "RGBa")
 
+
+def image_grey(im, path, what="image"):
+    """Grey levels in [0, 1], ``(h, w)`` float64, of an opened PIL image of any mode.
+
+    8-bit modes are divided by 255, 16-bit grey (``I;16*``, and ``I`` holding 0…65535, as Pillow
+    opens 16-bit PNGs) by 65535; ``F`` (float) must already lie in [0, 1]. Colour modes (palette
+    ``P``, ``CMYK``, ``YCbCr``, ``HSV``, 1-bit ``1``, …) are converted to RGB by PIL, then to grey
+    with the BT.601 luma weights. Transparent pixels are composited over white (the paper), so
+    a drawing on a transparent background reads as drawn on white.
+
+    Raises
+    ------
+    InputError
+        A mode PIL cannot convert, or ``I``/``F`` values outside the stated ranges.
+    """
+    mode = im.mode
+    if mode in ("1", "L"):
+        return np.asarray(im.convert("L"), dtype=np.float64) / 255.0
+    if mode in _GREY16:
+        return np.asarray(im).astype(np.float64) / 65535.0
+    if mode in ("I", "F"):
+        values = np.asarray(im).astype(np.float64)
+        top = 65535.0 if mode == "I" else 1.0
+        if not np.isfinite(values).all() or values.min() < 0 or values.max() > top:
+            raise InputError(f"{what} unreadable: {path} has mode {mode} with values in "
+                             f"[{values.min():.6g}, {values.max():.6g}]; expected [0, {top:g}]")
+        return values / top
+    alpha = mode in _ALPHA or (mode == "P" and "transparency" in im.info)
+    try:
+        rgb = im.convert("RGBA" if alpha else "RGB")
+    except (ValueError, OSError) as exc:
+        raise InputError(f"{what} unreadable: {path} has image mode {mode}, which PIL cannot "
+                         f"convert to RGB ({exc})") from None
+    values = np.asarray(rgb, dtype=np.float64) / 255.0
+    grey = values[..., :3] @ LUMA
+    if alpha:
+        opacity = values[..., 3]
+        grey = grey * opacity + (1.0 - opacity)
+    return np.clip(grey, 0.0, 1.0)
+
+
+def load_image(path, what="image"):
+    """Read an image file as grey levels in [0, 1], or raise `InputError` naming the file.
+
+    Every PIL mode is converted properly (see :func:`image_grey`): a palette or CMYK file gives
+    the same grey as the same picture saved as RGB. An image larger than
+    ``PIL.Image.MAX_IMAGE_PIXELS`` (a possible decompression bomb) is refused before it is decoded.
+
+    Returns
+    -------
+    grey : (h, w) float64 array
+        0 = black, 1 = white.
+
+    Raises
+    ------
+    InputError
+        The file is missing, not an image, too large, or of a mode that cannot be converted.
+    """
     path = require_file(path, what)
     try:
-        with Image.open(path) as im:
-            im.load()
-            import numpy as np
-
-            return np.asarray(im)
-    except (UnidentifiedImageError, OSError, ValueError) as exc:
+        with warnings.catch_warnings():
+            # PIL only warns between MAX_IMAGE_PIXELS and twice that; refuse both alike
+            warnings.simplefilter("error", Image.DecompressionBombWarning)
+            with Image.open(path) as im:
+                im.load()
+                return image_grey(im, path, what)
+    except InputError:
+        raise
+    except (Image.DecompressionBombError, Image.DecompressionBombWarning) as exc:
+        raise InputError(f"{what} refused: {path} is too large to decode safely "
+                         f"(limit {Image.MAX_IMAGE_PIXELS} pixels): {exc}") from None
+    except (UnidentifiedImageError, OSError, ValueError, SyntaxError) as exc:
         raise InputError(f"{what} unreadable: {path} is not an image PIL can decode ({exc})") from None
 
 
 def load_mat_array(path, key, what="MAT file"):
-    """Read array ``key`` from a MATLAB ``.mat`` file, or raise `InputError`."""
-    import numpy as np
-    import scipy.io
+    """Real numeric array ``key`` from a MATLAB ``.mat`` file, or raise `InputError`.
 
+    Raises
+    ------
+    InputError
+        The file is missing or unreadable, has no variable ``key``, or ``key`` is not a real
+        numeric array (complex values, cells, structs, strings, sparse matrices are refused:
+        a complex ``n`` would otherwise lose its imaginary part silently).
+    """
     path = require_file(path, what)
     try:
         contents = scipy.io.loadmat(path)
@@ -88,14 +167,23 @@ def load_mat_array(path, key, what="MAT file"):
     if key not in contents:
         found = sorted(k for k in contents if not k.startswith("__"))
         raise InputError(f"{what} unreadable: {path} has no variable {key!r} (found {found})")
-    return np.asarray(contents[key])
+    value = contents[key]
+    if not isinstance(value, np.ndarray):
+        raise InputError(f"{what} unreadable: {path} variable {key!r} is a {type(value).__name__}, "
+                         f"not a dense numeric array")
+    if np.iscomplexobj(value):
+        imag = float(np.abs(value.imag).max()) if value.size else 0.0
+        raise InputError(f"{what} unreadable: {path} variable {key!r} is complex (largest "
+                         f"|imaginary part| {imag:.3g}); a real array is expected")
+    if value.dtype.kind not in "biuf":
+        raise InputError(f"{what} unreadable: {path} variable {key!r} has dtype {value.dtype} "
+                         f"(a cell, struct or string?); a real numeric array is expected")
+    return value
 
 
 # --------------------------------------------------------------------------- cache
 def file_digest(path, chunk=1 << 20):
     """SHA-256 of a file's bytes (hex), to key caches on input content rather than names."""
-    import hashlib
-
     h = hashlib.sha256()
     with open(path, "rb") as fh:
         for block in iter(lambda: fh.read(chunk), b""):
@@ -105,8 +193,6 @@ def file_digest(path, chunk=1 << 20):
 
 def cache_key(**parts):
     """A short stable hex key for a dict of JSON-serialisable parameters."""
-    import hashlib
-
     blob = json.dumps(parts, sort_keys=True, default=str).encode()
     return hashlib.sha256(blob).hexdigest()[:16]
 
@@ -119,8 +205,6 @@ def cached_arrays(cache_dir, name, key, compute):
     checksummed): a damaged one is reported with a ``MeshWarning`` naming it, then recomputed and
     replaced.
     """
-    import numpy as np
-
     if cache_dir is None:
         return {k: np.asarray(v) for k, v in compute().items()}
     path = Path(cache_dir) / f"{name}-{key}.npz"
