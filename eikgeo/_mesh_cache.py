@@ -6,14 +6,17 @@ mesh is asked for the same thing, whatever its file name.
 """
 
 import hashlib
+import inspect
 import json
 import warnings
 from pathlib import Path, PurePosixPath, PureWindowsPath
 
 import numpy as np
 
+import fmm
+import spectral
 from eikgeo._io import cache_key, write_json
-from meshgeo import MeshWarning, atomic_write, content_key
+from meshgeo import MeshWarning, atomic_write, content_key, resolve_n_jobs
 
 
 def mesh_digest(v, f):
@@ -24,29 +27,36 @@ def mesh_digest(v, f):
 def geodesic_matrix(v, f, cache_dir=None, *, n_jobs=None, progress=False):
     """All-pairs fast-marching geodesic distances ``(n, n)``, symmetrised, cached.
 
-    Uses the checksummed cache of :func:`fmm.geodesic_matrix` under ``cache_dir/geodesics``.
+    Uses the checksummed cache of :func:`fmm.geodesic_matrix` under ``cache_dir/geodesics``;
+    ``n_jobs`` threads (None = all cores).
     """
-    import fmm
-
     directory = None if cache_dir is None else Path(cache_dir) / "geodesics"
     return fmm.geodesic_matrix(v, f, symmetric=True, n_jobs=n_jobs, progress=progress,
                                cache_dir=directory)
+
+
+def _spectrum_threads(n_jobs):
+    """The thread keyword of :func:`spectral.laplacian_spectrum` for ``n_jobs``.
+
+    Transitional (remove once spectral takes ``n_jobs`` on main): main's spectral calls it
+    ``workers`` and wants a number.
+    """
+    if "n_jobs" in inspect.signature(spectral.laplacian_spectrum).parameters:
+        return {"n_jobs": n_jobs}
+    return {"workers": resolve_n_jobs(n_jobs)}
 
 
 def spectrum(v, f, k, cls="half_cotangent", cache_dir=None, *, mass="barycentric", n_jobs=None):
     """The first ``k`` eigenpairs of ``L φ = λ M φ`` by :func:`spectral.laplacian_spectrum`.
 
     Cached under ``cache_dir/spectra`` (checksummed files of :mod:`spectral.cache`). ``mass`` is
-    ``'barycentric'`` (the assignment's ``M``) or ``'scale_invariant'``. Returns
-    ``(evals (k,), evecs (n, k))``: ascending, M-orthonormal, signs by spectral's intrinsic rule.
+    ``'barycentric'`` (the assignment's ``M``) or ``'scale_invariant'``; ``n_jobs`` threads (None =
+    all cores). Returns ``(evals (k,), evecs (n, k))``: ascending, M-orthonormal, signs by
+    spectral's intrinsic rule.
     """
-    import spectral
-    from meshgeo import resolve_n_jobs
-
     directory = None if cache_dir is None else Path(cache_dir) / "spectra"
-    # TODO(merge): pass n_jobs once spectral.laplacian_spectrum takes it (it took `workers`)
     return spectral.laplacian_spectrum(v, f, int(k), cls, mass=mass, cache_dir=directory,
-                                       workers=resolve_n_jobs(n_jobs))
+                                       **_spectrum_threads(n_jobs))
 
 
 def _stable_numbers(numbers):

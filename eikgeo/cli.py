@@ -1,162 +1,362 @@
 """The ``eikgeo`` command: parse options, run the parts, write ``results.json`` and ``report.html``.
 
 ``eikgeo report --out DIR [--assets DIR] [--faust DIR] [--quick] [--jobs N]`` runs every part;
-``eikgeo maze|pool|segment|mds|fps|spectral|classify|scale-invariance --out DIR ...`` runs one and
-merges it into ``DIR/results.json`` and ``DIR/report.html``. Caches live in ``DIR/cache``.
+``eikgeo <part> --out DIR ...`` (``eikgeo list`` names the parts) runs one and merges it into
+``DIR/results.json`` and ``DIR/report.html``.
+
+Each subcommand has the common options (:func:`add_common_options`) and exactly the options its
+part module declares in ``OPTIONS`` (`eikgeo.options.Option`), so an option a part does not use is
+refused; ``report`` has the common options and every part option marked ``in_report``. A part
+option reaches the part's ``run`` only when the user gave it, so ``run``'s defaults hold otherwise.
+
+Caches live outside ``--out``: ``--cache-dir DIR``, else ``$EIKGEO_CACHE``, else the platform's
+user cache folder (``platformdirs.user_cache_dir("eikgeo")``); ``--no-cache`` uses none.
 """
 
 import argparse
+import importlib.util
 import os
 import sys
 import time
 from pathlib import Path
 
-PARTS = ("maze", "pool", "segment", "mds", "fps", "spectral", "classify", "scale-invariance")
-HELP = {
-    "maze": "maze distances by FMM, gradient-descent paths, Dijkstra on pixel graphs",
-    "pool": "optical path length in the pool, Snell's law",
-    "segment": "four-pronged geodesic active contour segmentation",
-    "mds": "canonical forms: classical and spherical MDS of geodesic distances",
-    "fps": "farthest point sampling on FAUST meshes",
-    "spectral": "Laplacian eigenfunctions, mean curvature, band-limited approximations",
-    "classify": "ShapeDNA / GPS / HKS / curvature descriptors and nearest-neighbour accuracy",
-    "scale-invariance": "regular vs scale-invariant Laplacian on the sphero-cylinders",
-}
+import platformdirs
+
+from eikgeo import __version__
+from eikgeo._io import InputError
+from eikgeo.options import positive_int
+from eikgeo.parts import BY_NAME, PARTS, part_options
+from eikgeo.report import load_part, run_part, write_report
+from meshgeo import as_cache_dir
+
+#: Keyword names of the common options; a part option may not reuse one.
+COMMON = ("out", "quick", "jobs", "no_progress", "cache_dir", "no_cache")
+#: Environment variable naming the cache folder (below --cache-dir, above the platform default).
+CACHE_ENV = "EIKGEO_CACHE"
 
 
-def _directory(text):
-    path = Path(text).expanduser()
-    if not path.exists():
-        raise argparse.ArgumentTypeError(f"{path} does not exist")
-    if not path.is_dir():
-        raise argparse.ArgumentTypeError(f"{path} is not a directory")
-    return path
+# --------------------------------------------------------------------------- parser
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line (what is wrong, where to look), exit 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-def _jobs(text):
+def _cache_path(text):
     try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a positive integer; got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be a positive integer; got {value}")
-    return value
-
-
-def _sigma(text):
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number > 0; got {text!r}") from None
-    if not value > 0 or value == float("inf"):
-        raise argparse.ArgumentTypeError(f"must be a finite number > 0; got {value}")
-    return value
-
-
-def _box(text):
-    from eikgeo.segmentation import parse_box
-
-    try:
-        return parse_box(text)
+        return as_cache_dir(Path(text).expanduser(), "--cache-dir")
     except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc).replace("--box ", "")) from None
+        raise argparse.ArgumentTypeError(str(exc).replace("`--cache-dir` ", "")) from None
 
 
-def _common(parser):
+def add_common_options(parser):
+    """The options every subcommand has."""
     parser.add_argument("--out", required=True, type=Path, metavar="DIR",
-                        help="output folder (figures, results.json, report.html, cache/)")
-    parser.add_argument("--assets", type=_directory, metavar="DIR",
-                        help="the assignment's files (maze.png, pool.mat, man1.ply, ...); "
-                             "without it, built-in procedural data are used")
-    parser.add_argument("--faust", type=_directory, metavar="DIR",
-                        help="FAUST registrations tr_reg_000 ... tr_reg_099 (.ply or .off); "
-                             "without it, a synthetic labelled shape family is used")
+                        help="output folder (figures, results.json, report.html)")
     parser.add_argument("--quick", action="store_true",
                         help="small sizes for a fast end-to-end check (numbers are less accurate)")
-    parser.add_argument("--jobs", type=_jobs, metavar="N",
+    parser.add_argument("--jobs", type=positive_int, metavar="N",
                         help="worker threads/processes (default: all cores)")
-    parser.add_argument("--no-progress", action="store_true", help="hide progress bars")
-    parser.add_argument("--no-cache", action="store_true", help="neither read nor write DIR/cache")
+    parser.add_argument("--no-progress", action="store_true", help="hide progress bars and notices")
+    cache = parser.add_mutually_exclusive_group()
+    cache.add_argument("--cache-dir", type=_cache_path, metavar="DIR",
+                       help=f"cache folder (default: ${CACHE_ENV}, else "
+                            f"{platformdirs.user_cache_dir('eikgeo')})")
+    cache.add_argument("--no-cache", action="store_true", help="neither read nor write a cache")
 
 
-def build_parser():
-    parser = argparse.ArgumentParser(prog="eikgeo", description="eikonal-geometry applications: "
+def add_part_option(parser, option, owner):
+    """``option`` as a ``--flag`` whose value is set only when given (``argparse.SUPPRESS``)."""
+    if option.name in COMMON:
+        raise ValueError(f"{owner}: option {option.flag} clashes with the common option of that name")
+    kwargs = {"type": option.type, "help": option.help, "default": argparse.SUPPRESS,
+              "dest": option.name}
+    if option.metavar is not None:
+        kwargs["metavar"] = option.metavar
+    if option.repeat:
+        kwargs["action"] = "append"
+    parser.add_argument(option.flag, **kwargs)
+
+
+def options_of(name):
+    """The options of part ``name`` (none when its module is not available)."""
+    module = load_part(name)
+    return () if module is None else part_options(module)
+
+
+def report_options():
+    """Every part option with ``in_report``, once per name, in part order."""
+    seen = {}
+    for part in PARTS:
+        for option in options_of(part.name):
+            if option.in_report:
+                seen.setdefault(option.name, option)
+    return tuple(seen.values())
+
+
+def build_parser(commands=None):
+    """The ``eikgeo`` parser.
+
+    Parameters
+    ----------
+    commands : iterable of str, optional
+        Subcommands whose options to add (each needs its part module imported to read its
+        ``OPTIONS``); default all. The others are still listed, with their common options.
+    """
+    commands = None if commands is None else set(commands)
+    parser = Parser(prog="eikgeo", description="eikonal-geometry applications: "
                                      "every part of the assignment, and one report")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.add_parser("list", help="list the parts")
-    _common(sub.add_parser("report", help="run every part and write the report"))
+    report = sub.add_parser("report", help="run every part and write the report",
+                            description="Run every part and write results.json and report.html.")
+    add_common_options(report)
+    if commands is None or "report" in commands:
+        for option in report_options():
+            add_part_option(report, option, "eikgeo report")
     for part in PARTS:
-        p = sub.add_parser(part, help=HELP[part])
-        _common(p)
-        if part == "segment":
-            p.add_argument("--image", type=Path, metavar="PATH",
-                           help="segment this image instead of the built-in set")
-            p.add_argument("--box", type=_box, metavar="X0,Y0,X1,Y1",
-                           help="bounding box around the object, in pixels (x = column)")
-            p.add_argument("--sigma", type=_sigma, metavar="S",
-                           help="Gaussian smoothing σ in pixels for the edge weight")
+        p = sub.add_parser(part.name, help=part.help,
+                           description=f"{part.help} (assignment item {', '.join(part.items)}).")
+        add_common_options(p)
+        if commands is None or part.name in commands:
+            for option in options_of(part.name):
+                add_part_option(p, option, part.module)
     return parser
 
 
-def main(argv=None):
-    from eikgeo._io import InputError
-    from eikgeo.report import PART_OPTIONS, missing_result, run_part, write_report
+# --------------------------------------------------------------------------- cache and notices
+def cache_location(cache_dir=None, *, no_cache=False, environ=None):
+    """The cache folder: ``cache_dir`` > ``$EIKGEO_CACHE`` > the platform's user cache; or None.
 
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if args.command in (None, "list"):
+    ``None`` when ``no_cache``. The folder is not created here.
+    """
+    if no_cache:
+        return None
+    if cache_dir is not None:
+        return Path(cache_dir)
+    environ = os.environ if environ is None else environ
+    if environ.get(CACHE_ENV):
+        return as_cache_dir(Path(environ[CACHE_ENV]).expanduser(), CACHE_ENV)
+    return Path(platformdirs.user_cache_dir("eikgeo"))
+
+
+#: Packages whose kernels numba compiles on first use (``cache=True``).
+KERNEL_PACKAGES = ("fmm", "spectral")
+
+
+def kernels_compiled(packages=KERNEL_PACKAGES):
+    """Whether numba's on-disk cache holds every kernel module of ``packages``.
+
+    A module with ``cache=True`` kernels is compiled once its index files
+    (``<module>.<function>-<line>.pyXY.nbi``) exist in ``__pycache__`` beside it, or under
+    ``$NUMBA_CACHE_DIR`` when that is set.
+    """
+    override = os.environ.get("NUMBA_CACHE_DIR")
+    for package in packages:
+        spec = importlib.util.find_spec(package)
+        if spec is None or not spec.submodule_search_locations:
+            continue
+        for folder in spec.submodule_search_locations:
+            for source in Path(folder).glob("*.py"):
+                if "cache=True" not in source.read_text(encoding="utf-8", errors="replace"):
+                    continue
+                where = Path(override) if override else source.parent / "__pycache__"
+                pattern = f"{source.stem}.*.nbi"
+                found = any(where.rglob(pattern)) if override else any(where.glob(pattern))
+                if not found:
+                    return False
+    return True
+
+
+# --------------------------------------------------------------------------- progress across parts
+#: Typical seconds of each part on a quiet 2-core machine with compiled kernels, by data: the
+#: report's ``--quick`` run, the built-in data and the real data (``--assets``/``--faust``). Only
+#: their ratios matter: :class:`Eta` scales them by the measured/expected ratio of finished parts.
+#: From the README's report timings (quick 21 s, built-in 180 s with classify 112 s, real 252 s
+#: with classify 203 s) and a cold ``--quick`` run on this machine.
+TYPICAL_SECONDS = {
+    "quick": {"maze": 2, "pool": 1.5, "segment": 5, "mds": 2, "fps": 3, "spectral": 4,
+              "classify": 6, "scale-invariance": 1.5},
+    "builtin": {"maze": 8, "pool": 3, "segment": 20, "mds": 8, "fps": 8, "spectral": 15,
+                "classify": 112, "scale-invariance": 3},
+    "real": {"maze": 10, "pool": 3, "segment": 20, "mds": 6, "fps": 5, "spectral": 10,
+             "classify": 200, "scale-invariance": 3},
+}
+#: Extra seconds when numba's cache is cold, borne by the first part to use each kernel family
+#: (grid marching: maze; mesh marching: mds; sampling: fps; spectra: spectral). A cold ``--quick``
+#: report on this machine (busy, about 4.6 times slower than the table) spent maze 176 s, pool 7 s,
+#: segment 23 s, mds 181 s, fps 48 s, spectral 59 s, classify 29 s, scale-invariance 8 s.
+COMPILE_SECONDS = {"maze": 35, "mds": 35, "fps": 7, "spectral": 9}
+_UNKNOWN_PART_SECONDS = 10
+
+
+def _duration(seconds):
+    seconds = int(round(seconds))
+    if seconds < 60:
+        return f"{seconds} s"
+    minutes, seconds = divmod(seconds, 60)
+    if minutes < 60:
+        return f"{minutes} min {seconds:02d} s"
+    hours, minutes = divmod(minutes, 60)
+    return f"{hours} h {minutes:02d} min"
+
+
+class Eta:
+    """Expected time left across parts: the typical seconds of the remaining parts, scaled by the
+    ratio measured/expected of the finished ones.
+
+    Parameters
+    ----------
+    parts : sequence of str
+        The parts to run, in order.
+    kinds : dict
+        ``part -> "quick" | "builtin" | "real"`` (the row of :data:`TYPICAL_SECONDS`).
+    cold : bool
+        Numba's cache is cold: add :data:`COMPILE_SECONDS`.
+    """
+
+    def __init__(self, parts, kinds, *, cold=False):
+        self.expected = {}
+        for part in parts:
+            seconds = TYPICAL_SECONDS.get(kinds.get(part, "builtin"), {}).get(part, _UNKNOWN_PART_SECONDS)
+            self.expected[part] = seconds + (COMPILE_SECONDS.get(part, 0) if cold else 0)
+        self.measured = {}
+
+    def finished(self, part, seconds):
+        self.measured[part] = float(seconds)
+
+    def remaining(self):
+        """Seconds expected for the parts not finished, or None before the first one finishes."""
+        if not self.measured:
+            return None
+        ratio = sum(self.measured.values()) / max(sum(self.expected[p] for p in self.measured), 1e-9)
+        return ratio * sum(s for p, s in self.expected.items() if p not in self.measured)
+
+
+def _data_kind(quick, options):
+    if quick:
+        return "quick"
+    return "real" if options else "builtin"
+
+
+# --------------------------------------------------------------------------- main
+def _remove_empty_tree(root):
+    """Remove ``root`` and the folders under it if they hold no file (a run that wrote nothing)."""
+    root = Path(root)
+    if not root.is_dir():
+        return
+    for folder in sorted((p for p in root.rglob("*") if p.is_dir()), key=lambda p: -len(p.parts)):
+        try:
+            folder.rmdir()
+        except OSError:
+            return
+    try:
+        root.rmdir()
+    except OSError:
+        pass
+
+
+def _command_of(argv):
+    """The subcommand named by ``argv`` (its first word), or None."""
+    return argv[0] if argv and argv[0] in {"report", "list", *BY_NAME} else None
+
+
+def main(argv=None):
+    """Run the ``eikgeo`` command; return its exit status (0 ok, 1 a part failed, 2 bad input)."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    command = _command_of(argv)
+    parser = build_parser(() if command is None else (command,))
+    if not argv:
+        parser.print_usage(sys.stderr)
+        print("eikgeo: error: a command is required (eikgeo list names the parts)", file=sys.stderr)
+        return 2
+    args, extra = parser.parse_known_args(argv)
+    if extra:
+        unknown = " ".join(extra)
+        if args.command in (None, "list"):
+            parser.error(f"unrecognized arguments: {unknown}")
+        print(f"eikgeo {args.command}: error: eikgeo {args.command} does not take {unknown} "
+              f"(see eikgeo {args.command} --help)", file=sys.stderr)
+        return 2
+    if args.command == "list":
         for part in PARTS:
-            print(f"{part:18s} {HELP[part]}")
+            print(f"{part.name:18s} {part.help}")
         return 0
-    parts = PARTS if args.command == "report" else (args.command,)
+
+    names = [part.name for part in PARTS] if args.command == "report" else [args.command]
+    given = {}
+    for name in names:
+        options = options_of(name)
+        if args.command == "report":
+            options = [o for o in options if o.in_report]
+        given[name] = {o.name: getattr(args, o.name) for o in options if hasattr(args, o.name)}
+    # TRANSITIONAL (until segmentation.py declares OPTIONS and checks this itself)
+    if (args.command == "segment" and "box" in given["segment"] and "image" not in given["segment"]
+            and not hasattr(load_part("segment"), "OPTIONS")):
+        print("eikgeo segment: error: --box needs --image (the built-in images have their own boxes)",
+              file=sys.stderr)
+        return 2
+
     out_dir = args.out
     if out_dir.exists() and not out_dir.is_dir():
         print(f"eikgeo: error: --out {out_dir} exists and is not a directory", file=sys.stderr)
         return 2
+    created = not out_dir.exists()
     out_dir.mkdir(parents=True, exist_ok=True)
-    cache_dir = None if args.no_cache else out_dir / "cache"
+    cache_dir = cache_location(args.cache_dir, no_cache=args.no_cache)
     if cache_dir is not None:
-        cache_dir.mkdir(exist_ok=True)
-    common = {"assets": args.assets, "faust": args.faust, "jobs": args.jobs or os.cpu_count()}
-    if args.command == "segment":
-        if args.box is not None and args.image is None:
-            parser.error("--box needs --image (the built-in images have their own boxes)")
+        try:
+            cache_dir.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            print(f"eikgeo: error: cache folder {cache_dir} cannot be created ({exc}); "
+                  f"use --cache-dir DIR or --no-cache", file=sys.stderr)
+            return 2
     progress = not args.no_progress
+    cold = not kernels_compiled()
+    if cold and progress:
+        print("eikgeo: compiling the numerical kernels (first run only, about a minute)",
+              file=sys.stderr, flush=True)
+    eta = Eta(names, {n: _data_kind(args.quick, given[n]) for n in names}, cold=cold)
 
     results, failed = {}, []
     clock = time.perf_counter()
-    for k, part in enumerate(parts, 1):
-        if len(parts) > 1 and progress:
-            print(f"[{k}/{len(parts)}] {part}", file=sys.stderr, flush=True)
-        inputs = dict(common)
-        for option in PART_OPTIONS.get(part, ()):
-            value = getattr(args, option, None)
-            if value is not None:
-                inputs[option] = value
+    for k, name in enumerate(names, 1):
+        if len(names) > 1 and progress:
+            left = eta.remaining()
+            tail = "" if left is None else f", about {_duration(left)} left"
+            print(f"[{k}/{len(names)}] {name} ({_duration(time.perf_counter() - clock)} elapsed{tail})",
+                  file=sys.stderr, flush=True)
+        started = time.perf_counter()
         try:
-            entry = run_part(part, out_dir, quick=args.quick, cache_dir=cache_dir,
-                             progress=progress, **inputs)
+            entry = run_part(name, out_dir, quick=args.quick, cache_dir=cache_dir, progress=progress,
+                             n_jobs=args.jobs, **given[name])
         except InputError as exc:
             print(f"eikgeo: {exc}", file=sys.stderr)
+            if created and not results:
+                _remove_empty_tree(out_dir)
             return 2
         except KeyboardInterrupt:
             print("eikgeo: interrupted; results.json and report.html left unchanged", file=sys.stderr)
             return 130
+        eta.finished(name, time.perf_counter() - started)
         if entry["status"] == "failed":
-            failed.append(part)
+            failed.append(name)
             if entry.get("note"):
-                print(f"eikgeo: {part} failed: {entry['note']}", file=sys.stderr)
-        if entry["status"] == "missing" and len(parts) == 1:
-            print(f"eikgeo: {part}: {entry['note']}", file=sys.stderr)
+                print(f"eikgeo: {name} failed: {entry['note']}", file=sys.stderr)
+        if entry["status"] == "missing" and len(names) == 1:
+            print(f"eikgeo: {name}: {entry['note']}", file=sys.stderr)
             return 2
-        results[part] = entry
+        results[name] = entry
     total = time.perf_counter() - clock
-    meta = {"command": " ".join(["eikgeo", *(argv if argv is not None else sys.argv[1:])]),
-            "wall time": f"{total:.1f} s", "generated": time.strftime("%Y-%m-%d %H:%M:%S")}
+    meta = {"command": " ".join(["eikgeo", *argv]), "wall time": f"{total:.1f} s",
+            "generated": time.strftime("%Y-%m-%d %H:%M:%S"), "version": __version__,
+            "cache": str(cache_dir) if cache_dir is not None else "none"}
     write_report(out_dir, results, merge=True, meta=meta)
-    for part, entry in results.items():
+    for name, entry in results.items():
         seconds = entry.get("seconds")
-        print(f"{part:18s} {entry['status']:8s} {seconds if seconds is not None else '-':>8}")
+        print(f"{name:18s} {entry['status']:8s} {seconds if seconds is not None else '-':>8}")
     print(f"wrote {out_dir / 'report.html'} and {out_dir / 'results.json'} in {total:.1f} s")
     return 1 if failed else 0
 

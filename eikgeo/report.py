@@ -16,8 +16,6 @@ The report adds ``status`` ("ok", "missing" or "failed"), ``seconds`` and, when 
 wrong, ``note`` to each entry of ``results.json``.
 """
 
-import importlib
-import importlib.util
 import json
 import math
 import sys
@@ -27,31 +25,20 @@ from pathlib import Path
 
 import numpy as np
 
-from eikgeo._io import write_json, write_text
+from eikgeo._io import InputError, write_json, write_text
+from eikgeo.parts import PARTS, load_module, run_parameters
 from eikgeo.report_html import render_html
+from meshgeo import resolve_n_jobs
 
-#: Part name (CLI command) -> module, in report order.
-PART_MODULES = {
-    "maze": "eikgeo.maze",
-    "pool": "eikgeo.pool",
-    "segment": "eikgeo.segmentation",
-    "mds": "eikgeo.canonical_forms",
-    "fps": "eikgeo.sampling",
-    "spectral": "eikgeo.spectral_figures",
-    "classify": "eikgeo.classification",
-    "scale-invariance": "eikgeo.scale_invariance",
-}
-#: Part-specific keyword inputs, beyond the common ``assets``, ``faust`` and ``jobs``.
-PART_OPTIONS = {"segment": ("image", "box", "sigma")}
+#: Part name (CLI command) -> module, in report order: a view of `eikgeo.parts.PARTS` (the one
+#: list), kept as a dict so a test can swap in a module for one part.
+PART_MODULES = {part.name: part.module for part in PARTS}
 
 
 # --------------------------------------------------------------------------- running parts
 def load_part(name):
     """The module of part ``name``, or None when that module does not exist (yet)."""
-    module_name = PART_MODULES[name]
-    if importlib.util.find_spec(module_name) is None:
-        return None
-    return importlib.import_module(module_name)
+    return load_module(PART_MODULES[name])
 
 
 def missing_result(name, note, status="missing"):
@@ -60,20 +47,34 @@ def missing_result(name, note, status="missing"):
             "data_source": "", "status": status, "note": note}
 
 
-def run_part(name, out_dir, *, quick=False, cache_dir=None, progress=True, **inputs):
-    """Import part ``name`` lazily, run it, and return its checked, JSON-ready result dict.
+def run_keywords(module, n_jobs, options):
+    """The keywords for ``module.run``: ``n_jobs`` and the given ``options``.
 
-    `eikgeo.InputError` (a missing or unreadable input file) propagates to the caller; a missing
-    module gives a "missing" entry; any other exception is recorded as "failed" with its message.
+    Transitional (remove when every part's ``run`` takes ``n_jobs``): main's parts take ``jobs``
+    instead and read ``None`` as "2"; they get ``jobs=resolve_n_jobs(n_jobs)``, the number of
+    cores for ``None``, as the command line gave them before.
     """
-    from eikgeo._io import InputError
+    parameters = run_parameters(module)
+    if "n_jobs" in parameters or "jobs" not in parameters:
+        return {"n_jobs": n_jobs, **options}
+    return {"jobs": resolve_n_jobs(n_jobs), **options}
 
+
+def run_part(name, out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, **options):
+    """Run part ``name`` and return its checked, JSON-ready result dict.
+
+    ``n_jobs`` (None = all cores) and ``options`` (only those the user gave) go to the part's
+    ``run``. `eikgeo.InputError` (a missing or unreadable input file) propagates to the caller; a
+    missing module gives a "missing" entry; any other exception is recorded as "failed" with its
+    message.
+    """
     module = load_part(name)
     if module is None:
         return missing_result(name, f"module {PART_MODULES[name]} is not available yet")
     clock = time.perf_counter()
     try:
-        result = module.run(out_dir, quick=quick, cache_dir=cache_dir, progress=progress, **inputs)
+        result = module.run(out_dir, quick=quick, cache_dir=cache_dir, progress=progress,
+                            **run_keywords(module, n_jobs, options))
     except InputError:
         raise
     except Exception as exc:  # a bug in one part must not lose the others' report
