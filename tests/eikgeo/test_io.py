@@ -11,7 +11,7 @@ import scipy.sparse
 from PIL import Image
 
 from eikgeo._io import InputError, cached_arrays, image_grey, load_image, load_mat_array, write_text
-from meshgeo import MeshWarning
+from meshgeo import MeshWarning, save_arrays
 
 
 def _counting(result):
@@ -31,6 +31,18 @@ def test_cached_arrays_computes_once_and_reuses(tmp_path):
     assert len(calls) == 1 and [p.name for p in tmp_path.iterdir()] == ["part-0123.npz"]
     for name in ("a", "b"):
         np.testing.assert_array_equal(again[name], first[name])
+
+
+def test_cached_arrays_second_run_returns_what_the_store_holds(tmp_path):
+    """Fails if the second call recomputes, or returns the first result without reading the file."""
+    compute, calls = _counting({"a": np.arange(3.0)})
+    cached_arrays(tmp_path, "part", "0123", compute)
+    save_arrays(tmp_path / "part-0123.npz", "part-0123", a=np.array([7.0, 8.0]))   # a valid store
+    again = cached_arrays(tmp_path, "part", "0123", compute)
+    np.testing.assert_array_equal(again["a"], [7.0, 8.0])
+    assert len(calls) == 1
+    cached_arrays(tmp_path, "part", "4567", compute)                            # another key
+    assert len(calls) == 2
 
 
 def test_cached_arrays_without_a_directory_writes_nothing(tmp_path):

@@ -1,15 +1,18 @@
-"""eikgeo._mesh_cache: cached figures confined to the part's folder and checksummed; mesh keys."""
+"""eikgeo._mesh_cache: cached figures confined to the part's folder and checksummed; cached
+geodesic matrices and spectra read back from their stores; mesh keys."""
 
 import hashlib
 import json
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
 from PIL import Image
 
+import meshgeo
 from eikgeo import _mesh_cache
-from meshgeo import MeshWarning
+from meshgeo import MeshWarning, save_arrays
 
 
 def _files(root):
@@ -181,3 +184,37 @@ def test_mesh_digest_depends_on_content_not_dtype():
     assert _mesh_cache.mesh_digest(v * 2, f) != _mesh_cache.mesh_digest(v, f)
     assert len(_mesh_cache.mesh_digest(v, f)) == 24
 
+
+
+# --------------------------------------------------------------------------- cached mesh arrays
+def _double_the_store(folder):
+    """Rewrite the one array store in ``folder`` (same key, valid checksum) with doubled values.
+
+    A later call that returns doubled values read the store and did not recompute.
+    """
+    (path,) = sorted(Path(folder).glob("*.npz"))
+    with np.load(path) as z:
+        key = str(z["key"])
+        arrays = {name: z[name] * 2 for name in z.files if name not in ("key", "checksum", "store_format")}
+    save_arrays(path, key, **arrays)
+    return path
+
+
+def test_geodesic_matrix_second_run_reads_the_cache(tmp_path):
+    v, f = meshgeo.icosphere(1)
+    first = _mesh_cache.geodesic_matrix(v, f, tmp_path, n_jobs=1)
+    assert first.shape == (len(v), len(v)) and np.isfinite(first).all()
+    _double_the_store(tmp_path / "geodesics")
+    np.testing.assert_array_equal(_mesh_cache.geodesic_matrix(v, f, tmp_path, n_jobs=1), 2 * first)
+    np.testing.assert_array_equal(_mesh_cache.geodesic_matrix(v, f, None, n_jobs=1), first)
+
+
+def test_spectrum_second_run_reads_the_cache(tmp_path):
+    v, f = meshgeo.icosphere(1)
+    evals, evecs = _mesh_cache.spectrum(v, f, 5, "half_cotangent", tmp_path, n_jobs=1)
+    _double_the_store(tmp_path / "spectra")
+    again, again_vecs = _mesh_cache.spectrum(v, f, 5, "half_cotangent", tmp_path, n_jobs=1)
+    np.testing.assert_array_equal(again, 2 * evals)
+    np.testing.assert_array_equal(again_vecs, 2 * evecs)
+    other, _ = _mesh_cache.spectrum(v, f, 5, "uniform", tmp_path, n_jobs=1)   # another key
+    assert not np.allclose(other, 2 * evals)
