@@ -17,6 +17,7 @@ import numpy as np
 
 import meshgeo
 from eikgeo._io import InputError, cache_key, file_digest
+from eikgeo.shape_family import shape_family
 
 #: FAUST training registrations: ``tr_reg_000`` … ``tr_reg_099``; subject ``i // 10``, pose ``i % 10``.
 FAUST_COUNT = 100
@@ -107,7 +108,7 @@ def faust_file(faust_dir, index):
     return None
 
 
-def faust_collection(faust_dir, *, indices=None):
+def faust_collection(faust_dir, *, indices=None, missing="raise"):
     """The FAUST training registrations in ``faust_dir`` as a :class:`MeshCollection`.
 
     Parameters
@@ -116,6 +117,9 @@ def faust_collection(faust_dir, *, indices=None):
         Directory holding ``tr_reg_000`` … ``tr_reg_099`` as ``.off`` or ``.ply``.
     indices : sequence of int, optional
         Which registrations (default all 100).
+    missing : {'raise', 'skip'}
+        A requested registration that is absent raises (``'raise'``), or is left out
+        (``'skip'``: any subset present is used, in index order; none present still raises).
 
     Raises
     ------
@@ -123,6 +127,8 @@ def faust_collection(faust_dir, *, indices=None):
         The directory does not exist, or a requested file is missing (the first one is named,
         with the number missing). Unreadable files raise when loaded.
     """
+    if missing not in ("raise", "skip"):
+        raise ValueError(f"`missing` must be 'raise' or 'skip'; got {missing!r}")
     faust_dir = Path(faust_dir)
     if not faust_dir.is_dir():
         raise InputError(f"FAUST directory not found: {faust_dir} is not a directory")
@@ -131,11 +137,13 @@ def faust_collection(faust_dir, *, indices=None):
     if bad:
         raise ValueError(f"`indices` must lie in 0..{FAUST_COUNT - 1}; got {bad[:5]}")
     paths = [faust_file(faust_dir, i) for i in indices]
-    missing = [i for i, p in zip(indices, paths) if p is None]
-    if missing:
+    absent = [i for i, p in zip(indices, paths) if p is None]
+    if absent and (missing == "raise" or len(absent) == len(indices)):
         raise InputError(
-            f"FAUST mesh not found: {faust_dir / f'tr_reg_{missing[0]:03d}'}.off (or .ply) does not "
-            f"exist ({len(missing)} of {len(indices)} registrations missing)")
+            f"FAUST mesh not found: {faust_dir / f'tr_reg_{absent[0]:03d}'}.off (or .ply) does not "
+            f"exist ({len(absent)} of {len(indices)} registrations missing)")
+    if absent:
+        indices, paths = zip(*[(i, p) for i, p in zip(indices, paths) if p is not None])
 
     def loader(j):
         v, f, _ = load_mesh_file(paths[j], "FAUST mesh")
@@ -146,6 +154,53 @@ def faust_collection(faust_dir, *, indices=None):
         names=tuple(p.stem for p in paths), subjects=idx // FAUST_POSES, poses=idx % FAUST_POSES,
         description=f"FAUST training registrations from {faust_dir} ({len(paths)} meshes)",
         up="y", loader=loader, keys=tuple(file_digest(p)[:24] for p in paths), paths=tuple(paths))
+
+
+def file_collection(paths, *, labels=None, what="mesh"):
+    """User mesh files as a :class:`MeshCollection` (each file checked to exist before any work).
+
+    Parameters
+    ----------
+    paths : sequence of path
+        ``.ply`` / ``.off`` / ``.obj`` files; their stems name the meshes (distinct stems needed,
+        since output files are named after them).
+    labels : sequence of int, optional
+        A class label per mesh (the ``subjects``); default one class per mesh.
+    what : str
+        What the files are, for error messages (e.g. ``"--mesh"``).
+
+    Raises
+    ------
+    InputError
+        A file is missing or not a regular file (all missing ones are named), or two files share
+        a stem. Unreadable files raise when loaded.
+    """
+    paths = [Path(p) for p in paths]
+    if not paths:
+        raise InputError(f"{what}: no mesh files given")
+    absent = [str(p) for p in paths if not p.is_file()]
+    if absent:
+        raise InputError(f"{what} not found: {', '.join(absent)} "
+                         f"({'does' if len(absent) == 1 else 'do'} not exist or not a regular file)")
+    stems = [p.stem for p in paths]
+    clash = sorted({s for s in stems if stems.count(s) > 1})
+    if clash:
+        raise InputError(f"{what}: several files are named {clash[0]!r} (outputs are named after "
+                         f"the file stem; rename one)")
+    labels = np.arange(len(paths)) if labels is None else np.asarray(labels, dtype=np.int64)
+    if labels.shape != (len(paths),):
+        raise ValueError(f"`labels` must have one entry per path ({len(paths)}); got shape {labels.shape}")
+
+    def loader(j):
+        v, f, _ = load_mesh_file(paths[j], what)
+        return v, f
+
+    return MeshCollection(
+        names=tuple(stems), subjects=labels, poses=np.zeros(len(paths), np.int64),
+        description=f"{len(paths)} mesh file(s): {', '.join(p.name for p in paths[:5])}"
+                    f"{' ...' if len(paths) > 5 else ''}",
+        up="y", loader=loader, keys=tuple(file_digest(p)[:24] for p in paths),
+        shared_faces=False, paths=tuple(paths))
 
 
 def family_collection(family):
@@ -167,8 +222,6 @@ def shape_collection(faust=None, *, quick=False):
     if faust is not None:
         indices = [10 * s + p for s in range(4) for p in range(4)] if quick else None
         return faust_collection(faust, indices=indices)
-    from eikgeo.shape_family import shape_family
-
     if quick:
         return family_collection(shape_family(4, 4, resolution="low"))
     return family_collection(shape_family(10, 10, resolution="normal"))
@@ -211,8 +264,6 @@ def man_pair(assets=None, *, quick=False):
     """``man1``/``man2`` from ``assets`` (cleaned), or two poses of one family subject."""
     if assets is not None:
         return [assignment_mesh(assets, f"man{i}.ply") for i in (1, 2)]
-    from eikgeo.shape_family import shape_family
-
     family = shape_family(1, 4, resolution="low")
     out = []
     for label, pose in (("man1", 0), ("man2", 3)):

@@ -92,3 +92,39 @@ def test_real_faust_registration():
     c = datasets.faust_collection(path.parent, indices=[0])
     v, f = c.load(0)
     assert v.shape == (6890, 3) and meshgeo.is_watertight(f)
+
+
+def test_any_subset_of_faust_with_missing_skip(tmp_path):
+    _write_faust_dir(tmp_path, n=12, skip=(3,))
+    c = datasets.faust_collection(tmp_path, indices=[1, 3, 11, 50], missing="skip")
+    assert c.names == ("tr_reg_001", "tr_reg_011") and c.subjects.tolist() == [0, 1]
+    assert c.poses.tolist() == [1, 1] and c.load(1)[0].shape == (12, 3)
+    with pytest.raises(InputError, match=r"tr_reg_050\.off \(or \.ply\) does not exist \(2 of 2"):
+        datasets.faust_collection(tmp_path, indices=[50, 60], missing="skip")
+    with pytest.raises(ValueError, match="`missing` must be 'raise' or 'skip'"):
+        datasets.faust_collection(tmp_path, missing="ignore")
+
+
+def test_file_collection_of_user_meshes(tmp_path):
+    v, f = meshgeo.icosphere(0)
+    for name in ("a.off", "b.ply"):
+        meshgeo.write_mesh(tmp_path / name, v, f)
+    c = datasets.file_collection([tmp_path / "a.off", tmp_path / "b.ply"], labels=[4, 5])
+    assert c.names == ("a", "b") and c.subjects.tolist() == [4, 5] and not c.shared_faces
+    assert c.load(1)[1].shape == (20, 3) and c.paths[0] == tmp_path / "a.off"
+    assert len(set(c.keys)) == 2                     # keyed by file content
+
+
+def test_file_collection_names_every_missing_file_before_work(tmp_path):
+    v, f = meshgeo.icosphere(0)
+    meshgeo.write_mesh(tmp_path / "a.off", v, f)
+    with pytest.raises(InputError, match=r"--mesh not found: .*x\.ply, .*y\.off \(do not exist"):
+        datasets.file_collection([tmp_path / "a.off", tmp_path / "x.ply", tmp_path / "y.off"], what="--mesh")
+    (tmp_path / "sub").mkdir()
+    meshgeo.write_mesh(tmp_path / "sub" / "a.ply", v, f)
+    with pytest.raises(InputError, match=r"several files are named 'a'"):
+        datasets.file_collection([tmp_path / "a.off", tmp_path / "sub" / "a.ply"])
+    with pytest.raises(InputError, match="no mesh files given"):
+        datasets.file_collection([])
+    with pytest.raises(ValueError, match="`labels` must have one entry per path"):
+        datasets.file_collection([tmp_path / "a.off"], labels=[1, 2])
