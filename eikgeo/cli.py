@@ -26,7 +26,7 @@ from eikgeo import __version__
 from eikgeo._io import InputError
 from eikgeo.options import positive_int
 from eikgeo.parts import BY_NAME, PARTS, part_options
-from eikgeo.report import load_part, run_part, write_report
+from eikgeo.report import load_part, missing_inputs, run_part, write_report
 from meshgeo import as_cache_dir
 
 #: Keyword names of the common options; a part option may not reuse one.
@@ -299,6 +299,11 @@ def main(argv=None):
               file=sys.stderr)
         return 2
 
+    missing = [line for name in names for line in missing_inputs(name, given[name])]
+    if missing:  # say every missing input at once, before any work
+        for line in dict.fromkeys(missing):
+            print(f"eikgeo: {line}", file=sys.stderr)
+        return 2
     out_dir = args.out
     if out_dir.exists() and not out_dir.is_dir():
         print(f"eikgeo: error: --out {out_dir} exists and is not a directory", file=sys.stderr)

@@ -12,6 +12,12 @@ returning::
      "answers": [answers, see eikgeo.answers.answer],
      "data_source": str}
 
+``run`` receives a part option only when the user gave it, and ``n_jobs`` as given (None = all
+cores). A part may also define ``missing_inputs(**options) -> list of str``: one line per input
+file it would need and cannot find, given the same options (e.g. ``"maze image not found:
+DIR/maze.png does not exist"``); the command calls it for every part it is about to run, before
+any of them starts, and stops with those lines (exit 2) if there are any.
+
 The report adds ``status`` ("ok", "missing" or "failed"), ``seconds`` and, when something is
 wrong, ``note`` to each entry of ``results.json``.
 """
@@ -58,6 +64,15 @@ def run_keywords(module, n_jobs, options):
     if "n_jobs" in parameters or "jobs" not in parameters:
         return {"n_jobs": n_jobs, **options}
     return {"jobs": resolve_n_jobs(n_jobs), **options}
+
+
+def missing_inputs(name, options):
+    """The lines of part ``name``'s ``missing_inputs(**options)`` hook ([] if it has none)."""
+    module = load_part(name)
+    hook = getattr(module, "missing_inputs", None)
+    if hook is None:
+        return []
+    return [str(line) for line in hook(**options)]
 
 
 def run_part(name, out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, **options):

@@ -430,3 +430,26 @@ def test_eta_scales_with_the_machine():
 @pytest.mark.parametrize("seconds, text", [(4.4, "4 s"), (61, "1 min 01 s"), (3725, "1 h 02 min")])
 def test_duration(seconds, text):
     assert cli._duration(seconds) == text
+
+
+def test_missing_inputs_of_every_part_are_named_before_any_work(tmp_path, fake_part, capsys):
+    module = _all_parts(fake_part, WITH_OPTIONS + '''
+
+def missing_inputs(assets=None, **options):
+    if assets is None:
+        return []
+    return [f"{name} not found: {assets / name} does not exist" for name in ("maze.png", "pool.mat")
+            if not (assets / name).exists()]
+''')
+    out = tmp_path / "o"
+    assert cli.main(["report", "--out", str(out), "--no-cache", "--no-progress",
+                     "--assets", str(tmp_path)]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert lines == [f"eikgeo: maze.png not found: {tmp_path / 'maze.png'} does not exist",
+                     f"eikgeo: pool.mat not found: {tmp_path / 'pool.mat'} does not exist"]
+    assert module.CALLS == [] and not out.exists()
+    (tmp_path / "maze.png").write_bytes(b"x")
+    (tmp_path / "pool.mat").write_bytes(b"x")
+    assert cli.main(["report", "--out", str(out), "--no-cache", "--no-progress",
+                     "--assets", str(tmp_path)]) == 0
+    assert len(module.CALLS) == len(parts.PARTS)
