@@ -146,14 +146,15 @@ def cache_location(cache_dir=None, *, no_cache=False, environ=None):
 KERNEL_PACKAGES = ("fmm", "spectral")
 
 
-def kernels_compiled(packages=KERNEL_PACKAGES):
-    """Whether numba's on-disk cache holds every kernel module of ``packages``.
+def cold_kernels(packages=KERNEL_PACKAGES):
+    """The packages of ``packages`` whose numba kernels are not all in numba's on-disk cache.
 
     A module with ``cache=True`` kernels is compiled once its index files
     (``<module>.<function>-<line>.pyXY.nbi``) exist in ``__pycache__`` beside it, or under
     ``$NUMBA_CACHE_DIR`` when that is set.
     """
     override = os.environ.get("NUMBA_CACHE_DIR")
+    cold = set()
     for package in packages:
         spec = importlib.util.find_spec(package)
         if spec is None or not spec.submodule_search_locations:
@@ -164,10 +165,14 @@ def kernels_compiled(packages=KERNEL_PACKAGES):
                     continue
                 where = Path(override) if override else source.parent / "__pycache__"
                 pattern = f"{source.stem}.*.nbi"
-                found = any(where.rglob(pattern)) if override else any(where.glob(pattern))
-                if not found:
-                    return False
-    return True
+                if not (any(where.rglob(pattern)) if override else any(where.glob(pattern))):
+                    cold.add(package)
+    return cold
+
+
+def kernels_compiled(packages=KERNEL_PACKAGES):
+    """Whether numba's on-disk cache holds every kernel module of ``packages``."""
+    return not cold_kernels(packages)
 
 
 # --------------------------------------------------------------------------- progress across parts
@@ -184,11 +189,13 @@ TYPICAL_SECONDS = {
     "real": {"maze": 10, "pool": 3, "segment": 20, "mds": 6, "fps": 5, "spectral": 10,
              "classify": 200, "scale-invariance": 3},
 }
-#: Extra seconds when numba's cache is cold, borne by the first part to use each kernel family
-#: (grid marching: maze; mesh marching: mds; sampling: fps; spectra: spectral). A cold ``--quick``
+#: Extra seconds when a package's kernels are not in numba's cache, borne by the first part to use
+#: each kernel family (grid marching: maze; mesh marching: mds; sampling: fps; spectra: spectral):
+#: part -> (package, seconds). A cold ``--quick``
 #: report on this machine (busy, about 4.6 times slower than the table) spent maze 176 s, pool 7 s,
 #: segment 23 s, mds 181 s, fps 48 s, spectral 59 s, classify 29 s, scale-invariance 8 s.
-COMPILE_SECONDS = {"maze": 35, "mds": 35, "fps": 7, "spectral": 9}
+COMPILE_SECONDS = {"maze": ("fmm", 35), "mds": ("fmm", 35), "fps": ("fmm", 7),
+                   "spectral": ("spectral", 9)}
 _UNKNOWN_PART_SECONDS = 10
 
 
@@ -213,15 +220,19 @@ class Eta:
         The parts to run, in order.
     kinds : dict
         ``part -> "quick" | "builtin" | "real"`` (the row of :data:`TYPICAL_SECONDS`).
-    cold : bool
-        Numba's cache is cold: add :data:`COMPILE_SECONDS`.
+    cold : bool or set of str
+        The packages whose kernels numba must compile (:func:`cold_kernels`; True: all): add
+        their :data:`COMPILE_SECONDS`.
     """
 
     def __init__(self, parts, kinds, *, cold=False):
         self.expected = {}
         for part in parts:
             seconds = TYPICAL_SECONDS.get(kinds.get(part, "builtin"), {}).get(part, _UNKNOWN_PART_SECONDS)
-            self.expected[part] = seconds + (COMPILE_SECONDS.get(part, 0) if cold else 0)
+            package, compile_seconds = COMPILE_SECONDS.get(part, (None, 0))
+            if cold is True or (cold and package in cold):
+                seconds += compile_seconds
+            self.expected[part] = seconds
         self.measured = {}
 
     def finished(self, part, seconds):
@@ -319,7 +330,7 @@ def main(argv=None):
                   f"use --cache-dir DIR or --no-cache", file=sys.stderr)
             return 2
     progress = not args.no_progress
-    cold = not kernels_compiled()
+    cold = cold_kernels()
     if cold and progress:
         print("eikgeo: compiling the numerical kernels (first run only, about a minute)",
               file=sys.stderr, flush=True)

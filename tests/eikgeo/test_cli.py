@@ -373,7 +373,7 @@ def test_kernels_compiled_reads_numba_index_files(tmp_path, monkeypatch):
     (tmp_path / package / "plain.py").write_text("x = 1\n")
     monkeypatch.syspath_prepend(str(tmp_path))
     importlib.invalidate_caches()
-    assert not cli.kernels_compiled((package,))
+    assert not cli.kernels_compiled((package,)) and cli.cold_kernels((package, "json")) == {package}
     (tmp_path / package / "__pycache__").mkdir()
     (tmp_path / package / "__pycache__" / "_k.f-1.py311.nbi").write_bytes(b"")
     assert cli.kernels_compiled((package,))
@@ -387,7 +387,7 @@ def test_kernels_compiled_reads_numba_index_files(tmp_path, monkeypatch):
 @pytest.mark.parametrize("cold", [True, False])
 def test_compile_notice_once_before_the_first_part_and_progress_lines(tmp_path, fake_part, monkeypatch,
                                                                       capsys, cold):
-    monkeypatch.setattr(cli, "kernels_compiled", lambda: not cold)
+    monkeypatch.setattr(cli, "cold_kernels", lambda: {"fmm"} if cold else set())
     _all_parts(fake_part)
     assert cli.main(["report", "--out", str(tmp_path / "o"), "--no-cache"]) == 0
     lines = capsys.readouterr().err.strip().splitlines()
@@ -416,6 +416,16 @@ def test_eta_within_2x_after_the_first_part_on_a_recorded_run():
         eta.finished(name, COLD_QUICK_RUN[name])
         truth = sum(COLD_QUICK_RUN[n] for n in names[k + 1:])
         assert 0.5 * truth <= eta.remaining() <= 2 * truth, (name, eta.remaining(), truth)
+
+
+def test_eta_adds_compile_time_only_for_cold_packages():
+    names = ["maze", "mds", "spectral"]
+    quick = cli.TYPICAL_SECONDS["quick"]
+    warm = cli.Eta(names, dict.fromkeys(names, "quick"))
+    assert warm.expected == {n: quick[n] for n in names}
+    spectral_cold = cli.Eta(names, dict.fromkeys(names, "quick"), cold={"spectral"})
+    assert spectral_cold.expected == {"maze": quick["maze"], "mds": quick["mds"],
+                                      "spectral": quick["spectral"] + cli.COMPILE_SECONDS["spectral"][1]}
 
 
 def test_eta_scales_with_the_machine():
