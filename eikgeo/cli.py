@@ -179,23 +179,25 @@ def kernels_compiled(packages=KERNEL_PACKAGES):
 #: Typical seconds of each part on a quiet 2-core machine with compiled kernels, by data: the
 #: report's ``--quick`` run, the built-in data and the real data (``--assets``/``--faust``). Only
 #: their ratios matter: :class:`Eta` scales them by the measured/expected ratio of finished parts.
-#: From the README's report timings (quick 21 s, built-in 180 s with classify 112 s, real 252 s
-#: with classify 203 s) and a cold ``--quick`` run on this machine.
+#: quick: a warm ``--quick`` report on this machine (busy, about 5 times slower: maze 9.8 s, pool
+#: 6.2, segment 39.6, mds 42.1, fps 15.6, spectral 38.6 with its kernels compiling, classify 37.8,
+#: scale-invariance 15.4) divided by 5; built-in and real: the README's report timings (built-in
+#: 180 s with classify 112 s, real 252 s with classify 203 s) spread like the quick run.
 TYPICAL_SECONDS = {
-    "quick": {"maze": 2, "pool": 1.5, "segment": 5, "mds": 2, "fps": 3, "spectral": 4,
-              "classify": 6, "scale-invariance": 1.5},
-    "builtin": {"maze": 8, "pool": 3, "segment": 20, "mds": 8, "fps": 8, "spectral": 15,
-                "classify": 112, "scale-invariance": 3},
-    "real": {"maze": 10, "pool": 3, "segment": 20, "mds": 6, "fps": 5, "spectral": 10,
-             "classify": 200, "scale-invariance": 3},
+    "quick": {"maze": 2, "pool": 1.2, "segment": 8, "mds": 8.5, "fps": 3, "spectral": 6,
+              "classify": 7.5, "scale-invariance": 3},
+    "builtin": {"maze": 6, "pool": 3, "segment": 20, "mds": 12, "fps": 8, "spectral": 12,
+                "classify": 112, "scale-invariance": 5},
+    "real": {"maze": 6, "pool": 2, "segment": 15, "mds": 8, "fps": 5, "spectral": 8,
+             "classify": 200, "scale-invariance": 5},
 }
 #: Extra seconds when a package's kernels are not in numba's cache, borne by the first part to use
 #: each kernel family (grid marching: maze; mesh marching: mds; sampling: fps; spectra: spectral):
-#: part -> (package, seconds). A cold ``--quick``
-#: report on this machine (busy, about 4.6 times slower than the table) spent maze 176 s, pool 7 s,
-#: segment 23 s, mds 181 s, fps 48 s, spectral 59 s, classify 29 s, scale-invariance 8 s.
-COMPILE_SECONDS = {"maze": ("fmm", 35), "mds": ("fmm", 35), "fps": ("fmm", 7),
-                   "spectral": ("spectral", 9)}
+#: part -> (package, seconds). A cold ``--quick`` report on this machine spent maze 176 s, pool
+#: 7 s, segment 23 s, mds 181 s, fps 48 s, spectral 59 s, classify 29 s, scale-invariance 8 s:
+#: the excess over the warm run, divided by 5.
+COMPILE_SECONDS = {"maze": ("fmm", 33), "mds": ("fmm", 28), "fps": ("fmm", 6),
+                   "spectral": ("spectral", 6)}
 _UNKNOWN_PART_SECONDS = 10
 
 

@@ -402,19 +402,24 @@ def test_compile_notice_once_before_the_first_part_and_progress_lines(tmp_path, 
     assert steps[-1].startswith(f"[{len(parts.PARTS)}/{len(parts.PARTS)}] scale-invariance (")
 
 
-#: Seconds per part of a cold ``eikgeo report --quick`` on this machine (busy, 2 cores, numba cache
-#: cold; results.json of that run): the ETA must be within 2x of the truth after the first part.
-COLD_QUICK_RUN = {"maze": 176.4, "pool": 7.2, "segment": 22.6, "mds": 180.9, "fps": 47.9,
-                  "spectral": 58.9, "classify": 28.6, "scale-invariance": 8.4}
+#: Seconds per part of two ``eikgeo report --quick`` runs on this machine (busy, 2 cores; from
+#: their results.json): numba's cache cold for every package, and cold for spectral only.
+RECORDED_RUNS = [
+    ({"maze": 176.4, "pool": 7.2, "segment": 22.6, "mds": 180.9, "fps": 47.9, "spectral": 58.9,
+      "classify": 28.6, "scale-invariance": 8.4}, True),
+    ({"maze": 9.8, "pool": 6.2, "segment": 39.6, "mds": 42.1, "fps": 15.6, "spectral": 38.6,
+      "classify": 37.8, "scale-invariance": 15.4}, {"spectral"}),
+]
 
 
-def test_eta_within_2x_after_the_first_part_on_a_recorded_run():
-    names = list(COLD_QUICK_RUN)
-    eta = cli.Eta(names, dict.fromkeys(names, "quick"), cold=True)
+@pytest.mark.parametrize("seconds, cold", RECORDED_RUNS, ids=["cold", "spectral cold"])
+def test_eta_within_2x_after_the_first_part_on_recorded_runs(seconds, cold):
+    names = list(seconds)
+    eta = cli.Eta(names, dict.fromkeys(names, "quick"), cold=cold)
     assert eta.remaining() is None
     for k, name in enumerate(names[:-1]):
-        eta.finished(name, COLD_QUICK_RUN[name])
-        truth = sum(COLD_QUICK_RUN[n] for n in names[k + 1:])
+        eta.finished(name, seconds[name])
+        truth = sum(seconds[n] for n in names[k + 1:])
         assert 0.5 * truth <= eta.remaining() <= 2 * truth, (name, eta.remaining(), truth)
 
 
