@@ -106,7 +106,9 @@ def build_parser(commands=None):
     """
     commands = None if commands is None else set(commands)
     parser = Parser(prog="eikgeo", description="eikonal-geometry applications: "
-                                     "every part of the assignment, and one report")
+                    "every part of the assignment, and one report",
+                    epilog="'eikgeo COMMAND --help' lists a command's options. Caches: --cache-dir "
+                           f"DIR, else ${CACHE_ENV}, else {platformdirs.user_cache_dir('eikgeo')}.")
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.add_parser("list", help="list the parts")
