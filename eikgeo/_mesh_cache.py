@@ -6,7 +6,6 @@ mesh is asked for the same thing, whatever its file name.
 """
 
 import hashlib
-import inspect
 import json
 import warnings
 from pathlib import Path, PurePosixPath, PureWindowsPath
@@ -16,7 +15,7 @@ import numpy as np
 import fmm
 import spectral
 from eikgeo._io import cache_key, write_json
-from meshgeo import MeshWarning, atomic_write, content_key, resolve_n_jobs
+from meshgeo import MeshWarning, atomic_write, content_key
 
 
 def mesh_digest(v, f):
@@ -35,17 +34,6 @@ def geodesic_matrix(v, f, cache_dir=None, *, n_jobs=None, progress=False):
                                cache_dir=directory)
 
 
-def _spectrum_threads(n_jobs):
-    """The thread keyword of :func:`spectral.laplacian_spectrum` for ``n_jobs``.
-
-    Transitional (remove once spectral takes ``n_jobs`` on main): main's spectral calls it
-    ``workers`` and wants a number.
-    """
-    if "n_jobs" in inspect.signature(spectral.laplacian_spectrum).parameters:
-        return {"n_jobs": n_jobs}
-    return {"workers": resolve_n_jobs(n_jobs)}
-
-
 def spectrum(v, f, k, cls="half_cotangent", cache_dir=None, *, mass="barycentric", n_jobs=None):
     """The first ``k`` eigenpairs of ``L φ = λ M φ`` by :func:`spectral.laplacian_spectrum`.
 
@@ -56,7 +44,7 @@ def spectrum(v, f, k, cls="half_cotangent", cache_dir=None, *, mass="barycentric
     """
     directory = None if cache_dir is None else Path(cache_dir) / "spectra"
     return spectral.laplacian_spectrum(v, f, int(k), cls, mass=mass, cache_dir=directory,
-                                       **_spectrum_threads(n_jobs))
+                                       n_jobs=n_jobs)
 
 
 def _stable_numbers(numbers):
