@@ -1,24 +1,22 @@
 """Fast marching: the weighted Eikonal equation on image grids and geodesics on triangle meshes.
 
 The public names are imported lazily, on first access (PEP 562), so that ``fmm.travel_time``
-does not pay for loading the mesh modules and scipy.sparse.
+does not pay for loading the mesh modules.
 """
 
 import importlib
-import sys
-import types
 
 #: public name -> submodule that defines it
 _EXPORTS = {
-    "geodesic_matrix": "geodesic_matrix",
     "travel_time": "grid",
     "path_cost": "paths",
     "path_length": "paths",
     "trace_path": "paths",
     "MeshMarcher": "mesh",
+    "farthest_point_sampling": "mesh",
     "geodesic_distance": "mesh",
-    "trace_mesh_path": "mesh_paths",
-    "farthest_point_sampling": "sampling",
+    "geodesic_matrix": "mesh",
+    "trace_mesh_path": "mesh",
 }
 
 __all__ = []
@@ -37,16 +35,3 @@ def __getattr__(name):
 
 def __dir__():
     return sorted(set(globals()) | set(__all__))
-
-
-class _Package(types.ModuleType):
-    """The package module: loading the submodule ``geodesic_matrix`` binds it as an attribute of
-    the package; the function of that name wins, as it did when everything was imported eagerly."""
-
-    def __setattr__(self, name, value):
-        if isinstance(value, types.ModuleType) and _EXPORTS.get(name) == name:
-            value = getattr(value, name)
-        super().__setattr__(name, value)
-
-
-sys.modules[__name__].__class__ = _Package

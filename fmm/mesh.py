@@ -1,23 +1,43 @@
 """Geodesic distances on triangle meshes by fast marching (Kimmel and Sethian 1998).
 
-``MeshMarcher(v, f)`` does the per-mesh precomputation once (numba: edge lengths, the
-vertex-to-face adjacency, the unfolding of obtuse corners and the update table) and
-``.distance(sources)`` marches from it; ``geodesic_distance(v, f, sources)`` is the one-off call
-that builds a marcher and uses it once.
+:class:`MeshMarcher` does the per-mesh precomputation once (edge lengths, vertex-to-face
+adjacency, the unfolding of obtuse corners and the update table) and owns everything done on
+its mesh: single marches (:meth:`~MeshMarcher.distance`), distance matrices
+(:meth:`~MeshMarcher.distances`), farthest point sampling (:meth:`~MeshMarcher.farthest_points`)
+and shortest paths down a distance field (:meth:`~MeshMarcher.trace_path`).
+:func:`geodesic_distance`, :func:`geodesic_matrix`, :func:`farthest_point_sampling` and
+:func:`trace_mesh_path` are the one-off forms: each builds a marcher and calls it once.
 """
 
+import functools
 import numbers
 import threading
 import warnings
+from pathlib import Path
 
 import numpy as np
 
-from meshgeo import MeshWarning, as_mesh, as_vertex_field, as_vertex_indices
+from meshgeo import (
+    MeshWarning, Progress, as_cache_dir, as_mesh, as_vertex_field, as_vertex_indices, content_key,
+    load_arrays, resolve_n_jobs, save_arrays,
+)
+from meshgeo.tolerances import ZERO_AREA_RTOL
 
-from ._mesh_kernels import build_update_table, count_degenerate_faces, heap_capacity, march
+from . import _mesh_kernels, _mesh_matrix, _mesh_path_kernels, _mesh_table
 
-# Stencil name -> split the acute corners whose cosine is below this (see _mesh_kernels).
+# Stencil name -> split the acute corners whose cosine is below this (see _mesh_table).
 STENCILS = {"compact": 0.0, "wide": 2.0}
+_CACHE_PREFIX = "geodesic_matrix-"
+
+
+@functools.cache
+def _kernel_identity():
+    """Content key of the code that computes a distance matrix: a cache key part that changes
+    whenever that code does (no hand-bumped version)."""
+    here = Path(__file__).resolve().parent
+    names = ("mesh.py", "_mesh_table.py", "_mesh_kernels.py", "_heap.py", "_prefetch.py")
+    return content_key(*(np.frombuffer((here / name).read_bytes(), np.uint8) for name in names),
+                       ZERO_AREA_RTOL)
 
 
 def _max_distance(value):
@@ -27,6 +47,20 @@ def _max_distance(value):
     if np.isnan(value) or value < 0:
         raise ValueError(f"`max_distance` must be >= 0 (inf for no limit); got {value}")
     return value
+
+
+def _max_steps(n_vertices, n_faces):
+    """Bound on the steps of a path descent (a descent never revisits a face crossing)."""
+    return 4 * (n_vertices + n_faces) + 16
+
+
+def _length_scale(v, used):
+    """The largest extent of the vertices used by faces: the unit the marcher computes in."""
+    extent = float(np.max(np.ptp(v[used], axis=0)))
+    if not np.isfinite(extent):
+        raise ValueError("`vertices` span more than the float64 range (their extent overflows); "
+                         "rescale the mesh")
+    return extent if extent > 0.0 else 1.0
 
 
 class MeshMarcher:
@@ -50,13 +84,15 @@ class MeshMarcher:
     Raises
     ------
     TypeError, ValueError
-        Invalid mesh (see :func:`meshgeo.as_mesh`), unknown ``stencil``.
+        Invalid mesh (see :func:`meshgeo.as_mesh`), unknown ``stencil``, vertices whose extent
+        overflows float64.
 
     Warns
     -----
     MeshWarning
-        When some faces are degenerate (zero area or a repeated index): they only propagate along
-        their edges.
+        When some faces are degenerate (a repeated index, or zero area:
+        ``2 * area <= meshgeo.tolerances.ZERO_AREA_RTOL * longest_edge**2``): they only propagate
+        along their edges.
 
     Notes
     -----
@@ -67,31 +103,47 @@ class MeshMarcher:
     This is exact on a flat unfolding given exact ``T_a``, ``T_b``, so the 1-ring and 2-ring of a
     source are exact; it tends to the planar-wave update of Kimmel and Sethian far from the source.
 
-    Accuracy, mean relative error against the exact polyhedral distance of tvb-gdist (random
-    sources): FAUST (6890 vertices, five meshes) 0.23% with ``"wide"``, 0.47% with ``"compact"``;
-    the coarse, messy assignment meshes man1 / man2 (493 vertices, cleaned) 0.85% / 0.66%
-    (``"compact"``: 1.4% / 1.0%). First order in the edge length (icospheres against the great
-    circle distance). Exact on flat meshes (convex: the 1-ring is exact and each update is then
-    exact), to the float32 rounding of the stored lengths and layouts (relative 1e-6; every update
-    computes in float64). Never below the straight 3-D distance to the source: every value is the length of a
-    surface path (edge updates, virtual edges inside an unfolded strip) or a point-source update
-    on a real face or a one-step unfolding, which is monotone in its inputs and bounded below by
-    the chord (split triangles across several unfolded faces are not used for that reason).
+    Accuracy: first order in the edge length (icospheres against the great circle distance);
+    ``"wide"`` has about half the error of ``"compact"`` against the exact polyhedral distance
+    (tvb-gdist) on FAUST and the assignment meshes (the README has the figures). Exact on flat
+    convex meshes up to the float32 rounding of the stored lengths and layouts (relative 1e-6;
+    every update computes in float64). Never below the straight 3-D distance to the source: every
+    value is the length of a surface path (edge updates, virtual edges inside an unfolded strip)
+    or a point-source update on a real face or a one-step unfolding, which is monotone in its
+    inputs and bounded below by the chord (split triangles across several unfolded faces are not
+    used for that reason).
+
+    Scale: the marcher works on the mesh divided by its largest extent and multiplies the
+    results back, so distances scale with the mesh (``s * v`` gives ``s`` times the distances to
+    about 1e-12 relative) over the whole float64 range.
 
     Several sources: a triangle update combines two bases only if both were reached from the same
     source; across a bisector the edge updates take over (real paths, at most one edge longer).
 
-    Cost: O(n log n) a march, the precomputation O(m).
+    Cost: O(n log n) a march, the precomputation O(m). One marcher may serve several threads.
 
     Non-manifold edges, boundaries and degenerate faces stop the unfolding there (the corner keeps
     its own triangle); vertices in no face get ``inf`` unless they are sources themselves.
+
+    Examples
+    --------
+    >>> import meshgeo
+    >>> v, f = meshgeo.icosphere(3)
+    >>> marcher = MeshMarcher(v, f)
+    >>> d = marcher.distance(0)
+    >>> bool(abs(d.max() - np.pi) < 0.05)
+    True
     """
 
     def __init__(self, vertices, faces, *, stencil="wide"):
         v, f = as_mesh(vertices, faces)
         if not isinstance(stencil, str) or stencil not in STENCILS:
             raise ValueError(f"`stencil` must be one of {tuple(STENCILS)}; got {stencil!r}")
-        n_degenerate = count_degenerate_faces(v, f)
+        used = np.zeros(len(v), np.bool_)
+        used[f.ravel()] = True
+        scale = _length_scale(v, used)
+        unit_v = v / scale
+        n_degenerate = _mesh_table.count_degenerate_faces(unit_v, f, ZERO_AREA_RTOL)
         if n_degenerate:
             warnings.warn(
                 f"{n_degenerate} of {len(f)} faces are degenerate (zero area or a repeated index); "
@@ -102,18 +154,32 @@ class MeshMarcher:
         self.n_vertices = len(v)
         self.n_faces = len(f)
         self.stencil = stencil
-        self._table, self.n_split, self._order, self._rank = build_update_table(v, f, STENCILS[stencil])
+        self._vertices, self._faces, self._unit_vertices, self._used = v, f, unit_v, used
+        self._scale = scale
+        self._table, self.n_split, self._order, self._rank = _mesh_table.build_update_table(
+            unit_v, f, STENCILS[stencil], ZERO_AREA_RTOL
+        )
         self._heaps = threading.local()  # heap storage reused by each thread's marches
+        self._face_csr = None  # faces around each vertex, built by the first trace_path
 
-    def _check_sources(self, sources, name="sources"):
+    # ----------------------------------------------------------------------------- checks
+    def _sources(self, sources, name="sources"):
         return as_vertex_indices(sources, self.n_vertices, name)
 
-    def _check_cost(self, cost):
+    def _slowness(self, cost):
         """The slowness in the table's vertex labels, and whether there is one."""
         if cost is None:
             return np.empty(0), False
         return as_vertex_field(cost, self.n_vertices, "cost", positive=True)[self._order], True
 
+    def _heap(self):
+        heap = getattr(self._heaps, "arrays", None)
+        if heap is None:
+            capacity = _mesh_kernels.heap_capacity(self._table)
+            heap = self._heaps.arrays = (np.empty(capacity), np.empty(capacity, np.int64))
+        return heap
+
+    # ----------------------------------------------------------------------------- marching
     def distance(self, sources, *, cost=None, max_distance=np.inf, stop_at=None):
         """Geodesic distance (or weighted travel time) from the nearest source to every vertex.
 
@@ -141,38 +207,310 @@ class MeshMarcher:
         TypeError, ValueError
             Sources or ``stop_at`` not integer indices in ``0 .. n-1``, ``cost`` of the wrong
             shape, not positive and finite, ``max_distance`` negative or NaN.
+
+        Examples
+        --------
+        >>> import meshgeo
+        >>> v, f = meshgeo.grid_mesh(11)
+        >>> d = MeshMarcher(v, f).distance(0)
+        >>> bool(np.allclose(d, np.linalg.norm(v - v[0], axis=1)))
+        True
         """
         n = self.n_vertices
-        sources = self._check_sources(sources)
-        cost, weighted = self._check_cost(cost)
-        max_distance = _max_distance(max_distance)
-        stop_at = np.empty(0, np.int64) if stop_at is None else self._check_sources(stop_at, "stop_at")
+        sources = self._sources(sources)
+        cost, weighted = self._slowness(cost)
+        max_distance = _max_distance(max_distance) / self._scale
+        stop_at = np.empty(0, np.int64) if stop_at is None else self._sources(stop_at, "stop_at")
         dist = np.full(n, np.inf)
         rank = self._rank
         keys, nodes = self._heap()
-        march(self._table, cost, weighted, rank[sources], max_distance, rank[stop_at], np.empty(0), dist,
-              keys, nodes)
-        return dist[rank]
+        _mesh_kernels.march(self._table, cost, weighted, rank[sources], max_distance, rank[stop_at],
+                            np.empty(0), dist, keys, nodes)
+        return dist[rank] * self._scale
 
-    def _heap(self):
-        heap = getattr(self._heaps, "arrays", None)
-        if heap is None:
-            capacity = heap_capacity(self._table)
-            heap = self._heaps.arrays = (np.empty(capacity), np.empty(capacity, np.int64))
-        return heap
+    def distances(self, sources=None, *, cost=None, symmetric=True, n_jobs=None, progress=False,
+                  callback=None, cache_dir=None):
+        """Geodesic distances from each source to every vertex, one full march a source.
+
+        Parameters
+        ----------
+        sources : (k,) int array, optional
+            Source vertices (rows of the result); default all ``n`` vertices.
+        cost : (n,) float array, optional
+            Per-vertex slowness, as in :meth:`distance`.
+        symmetric : bool, optional
+            Average the matrix with its transpose where both are known: on all pairs the result
+            is ``(D + D.T) / 2``; with given sources the ``(k, k)`` block of the source columns
+            ``D[:, sources]`` is averaged with its transpose. Fast marching is not exactly
+            symmetric (``D[i, j]`` and ``D[j, i]`` differ by the discretisation error).
+        n_jobs : int, optional
+            Threads (each runs ``nogil`` marches on its own buffers); ``None`` or ``-1``: all
+            cores.
+        progress : bool, optional
+            Show a progress bar (updated once per block of sources).
+        callback : callable, optional
+            ``callback(done, total)`` with the number of rows done; an exception it raises stops
+            the work.
+        cache_dir : str or os.PathLike, optional
+            Directory of an on-disk cache. The file name is a hash of the mesh, the stencil,
+            ``cost``, ``sources``, ``symmetric`` and the marching code itself; the file is written
+            atomically with a checksum, and one that fails to load or check is reported with a
+            ``MeshWarning`` and recomputed.
+
+        Returns
+        -------
+        D : (k, n) float64 array
+            ``D[r, j]`` the distance from ``sources[r]`` to vertex ``j``; ``inf`` where
+            unreachable.
+
+        Raises
+        ------
+        TypeError, ValueError
+            Invalid sources, ``cost``, ``n_jobs``, ``callback`` or ``cache_dir``; a matrix larger
+            than the available memory (the message gives both sizes).
+        KeyboardInterrupt
+            On Ctrl-C, after the marches under way (one a thread) end.
+
+        Notes
+        -----
+        Cost: ``k`` marches spread over ``n_jobs`` threads, and ``8 k n`` bytes of memory (380 MB
+        for all pairs of a 6890-vertex mesh). The memory check reads ``MemAvailable`` of
+        ``/proc/meminfo`` (none where that is missing).
+
+        Examples
+        --------
+        >>> import meshgeo
+        >>> v, f = meshgeo.icosphere(1)
+        >>> D = MeshMarcher(v, f).distances(n_jobs=1)
+        >>> D.shape, bool(np.array_equal(D, D.T))
+        ((42, 42), True)
+        """
+        n = self.n_vertices
+        given = sources is not None
+        rows = self._sources(sources) if given else np.arange(n, dtype=np.int64)
+        slowness, weighted = self._slowness(cost)
+        if not isinstance(symmetric, (bool, np.bool_)):
+            raise TypeError(f"`symmetric` must be a bool; got {type(symmetric).__name__}")
+        symmetric = bool(symmetric)
+        workers = resolve_n_jobs(n_jobs)
+        directory = as_cache_dir(cache_dir)
+        shape = (len(rows), n)
+        _mesh_matrix.check_memory(shape)
+        path = key = None
+        if directory is not None:
+            key = content_key(_kernel_identity(), self._vertices, self._faces, self.stencil,
+                              "uniform" if cost is None else slowness, rows if given else "all",
+                              symmetric)
+            path = directory / f"{_CACHE_PREFIX}{key}.npz"
+            cached = load_arrays(path, key, expect={"distance": (shape, np.float64)})
+            if cached is not None:
+                return cached["distance"]
+
+        out = np.full(shape, np.inf)
+        table, rank, scale = self._table, self._rank, self._scale
+
+        def march_block(a, b, stop):
+            _mesh_kernels.march_rows(table, rank, slowness, weighted, rows[a:b], out[a:b], scale, stop)
+
+        _mesh_matrix.run_rows(march_block, len(rows), workers, progress=progress, callback=callback,
+                              desc="geodesic matrix")
+        if symmetric:
+            if given:
+                block = out[:, rows]
+                out[:, rows] = 0.5 * (block + block.T)
+            else:
+                _mesh_kernels.symmetrize_in_place(out)
+        if path is not None:
+            directory.mkdir(parents=True, exist_ok=True)
+            save_arrays(path, key, distance=out)
+        return out
+
+    def farthest_points(self, n, *, first=0, cost=None, return_radius=False, progress=False,
+                        callback=None):
+        """Greedy farthest point sampling: each point is the vertex farthest from all earlier ones.
+
+        ``points[j + 1] = argmax_i min_{l <= j} d(points[l], i)``, ``d`` the fast-marching
+        geodesic distance (or weighted travel time with ``cost``).
+
+        Parameters
+        ----------
+        n : int
+            Number of points, ``1 <= n <=`` the number of vertices used by some face.
+        first : int, optional
+            The first point.
+        cost : (n_vertices,) float array, optional
+            Per-vertex slowness ``> 0``, as in :meth:`distance`.
+        return_radius : bool, optional
+            Also return ``radius[j]``, the distance from ``points[j]`` to the earlier points when
+            it was chosen (the covering radius of the first ``j`` points; ``inf`` for ``j = 0``).
+        progress : bool, optional
+            Show a progress bar (counting points).
+        callback : callable, optional
+            ``callback(done, total)`` with the number of points done; an exception it raises
+            stops the work.
+
+        Returns
+        -------
+        points : (n,) int64 array
+            Distinct vertex indices, ``points[0] == first``.
+        radius : (n,) float64 array
+            Only with ``return_radius``; non-increasing within one connected component.
+
+        Raises
+        ------
+        TypeError, ValueError
+            Invalid ``cost`` or ``callback``, ``n`` not an integer in range, ``first`` not a
+            vertex used by a face.
+
+        Notes
+        -----
+        Each new point updates the running minimum distance with one march from that point only,
+        stopped early: a vertex is not expanded when its distance is not below the running
+        minimum there (what lies beyond is closer to an earlier point); it is still accepted, as
+        a base for the triangle updates of its neighbours. The total work is about that of a few
+        full marches. Near that boundary a vertex can still lack a base and take an edge update,
+        a little above the distance a full march would give it (by less than one edge length),
+        which can only change the choice between nearly equally far candidates.
+
+        Vertices used by no face are never chosen. On a mesh with several connected components
+        the other components are infinitely far, so each gets a point as soon as possible.
+
+        Examples
+        --------
+        >>> import meshgeo
+        >>> v, f = meshgeo.icosphere(3)
+        >>> points = MeshMarcher(v, f).farthest_points(2)
+        >>> bool(v[points[0]] @ v[points[1]] < -0.95)
+        True
+        """
+        eligible = self._used
+        n_eligible = int(eligible.sum())
+        if isinstance(n, bool) or not isinstance(n, numbers.Integral):
+            raise TypeError(f"`n` must be an integer; got {type(n).__name__}")
+        if not 1 <= n <= n_eligible:
+            raise ValueError(f"`n` must be in 1..{n_eligible} (the vertices used by faces); got {n}")
+        if isinstance(first, bool) or not isinstance(first, numbers.Integral):
+            raise TypeError(f"`first` must be an integer vertex index; got {type(first).__name__}")
+        if not 0 <= first < self.n_vertices:
+            raise ValueError(f"`first` must be in 0..{self.n_vertices - 1}; got {first}")
+        if not eligible[first]:
+            raise ValueError(f"`first` = {first} is a vertex used by no face; pick a mesh vertex")
+        slowness, weighted = self._slowness(cost)
+        n = int(n)
+        points = np.empty(n, np.int64)
+        radius = np.empty(n)
+        points[0] = first
+        radius[0] = np.inf
+        limit = np.full(self.n_vertices, np.inf)
+        chosen = np.zeros(self.n_vertices, np.bool_)
+        keys, nodes = self._heap()
+        reporting = progress or callback is not None
+        # One kernel call for all points, or about a hundred blocks when someone is watching.
+        block = max(1, n // 100) if reporting else n
+        with Progress(n, progress=progress, callback=callback, desc="farthest points") as bar:
+            for begin in range(0, n, block):
+                end = min(begin + block, n)
+                _mesh_kernels.farthest_points(self._table, self._rank, slowness, weighted, eligible,
+                                              points, radius, limit, chosen, begin, end, keys, nodes)
+                bar.advance(end - begin)
+        radius *= self._scale
+        if return_radius:
+            return points, radius
+        return points
+
+    # ----------------------------------------------------------------------------- paths
+    def trace_path(self, distance, start):
+        """Polyline on the surface from vertex ``start`` down ``-grad distance`` to a source.
+
+        Parameters
+        ----------
+        distance : (n,) float array
+            A distance field, typically from :meth:`distance`; ``inf`` marks unreachable
+            vertices (faces touching them are not used), NaN is refused.
+        start : int
+            Vertex to start from; ``distance[start]`` must be finite.
+
+        Returns
+        -------
+        path : (p, 3) float64 array
+            ``path[0] = vertices[start]``; then the points where the path crosses edges and the
+            vertices it passes through; the last point is a vertex with ``distance <= 0`` (a
+            source).
+
+        Raises
+        ------
+        TypeError, ValueError
+            Invalid ``distance``, ``start`` not a vertex index or unreachable; a descent that
+            ends at a local minimum with ``distance > 0`` (a field that is not a distance from
+            its zero set; the message names the vertex and its value) or runs out of steps.
+
+        Notes
+        -----
+        In each face the field is linear; the path follows its negative gradient straight across
+        the face and continues in the face on the other side of the edge it crosses. Where the
+        gradient points out of the face (at a vertex, or back across the edge it came through: a
+        valley along an edge), it follows the steepest descending edge instead. The interpolated
+        distance decreases strictly along the path, so it cannot cycle; the steps are bounded by
+        ``4 (n + m) + 16`` all the same. Faces with ``2 * area <= ZERO_AREA_RTOL * longest**2``
+        are not entered. Cost: O(path length) face visits.
+
+        Examples
+        --------
+        >>> import meshgeo
+        >>> v, f = meshgeo.grid_mesh(11)
+        >>> marcher = MeshMarcher(v, f)
+        >>> path = marcher.trace_path(marcher.distance(0), 120)
+        >>> bool(np.array_equal(path[0], v[120]) and np.array_equal(path[-1], v[0]))
+        True
+        """
+        n = self.n_vertices
+        array = np.asarray(distance)
+        if array.dtype.kind == "f" and np.isposinf(array).any():
+            as_vertex_field(np.where(np.isposinf(array), 0.0, array), n, "distance")
+            dist = np.ascontiguousarray(array, dtype=np.float64)
+        else:
+            dist = as_vertex_field(array, n, "distance")
+        if np.isneginf(dist).any():
+            raise ValueError("`distance` must not contain -inf")
+        if isinstance(start, bool) or not isinstance(start, numbers.Integral):
+            raise TypeError(f"`start` must be an integer vertex index; got {type(start).__name__}")
+        if not 0 <= start < n:
+            raise ValueError(f"`start` must be in 0..{n - 1}; got {start}")
+        if not np.isfinite(dist[start]):
+            raise ValueError(f"`start` = {start} is unreachable: distance[{start}] is {dist[start]}")
+        if self._face_csr is None:
+            self._face_csr = _mesh_table.vertex_face_csr(self._faces, n)
+        ptr, face_of = self._face_csr
+        max_steps = _max_steps(n, self.n_faces)
+        path, status = _mesh_path_kernels.trace_path(
+            self._unit_vertices, self._faces, dist / self._scale, int(start), ptr, face_of, max_steps,
+            ZERO_AREA_RTOL, self._vertices,
+        )
+        if status == _mesh_path_kernels.LOCAL_MINIMUM:
+            end = int(np.argmin(np.sum((self._vertices - path[-1]) ** 2, axis=1)))
+            raise ValueError(f"`distance` has a local minimum distance = {dist[end]:.6g} at vertex {end} "
+                             "that is not a source (distance <= 0); is it a distance field?")
+        if status == _mesh_path_kernels.STEP_LIMIT:
+            raise ValueError(f"the descent of `distance` did not reach a source in {max_steps} steps; "
+                             "is it a distance field?")
+        return path
 
 
-def geodesic_distance(vertices, faces, sources, *, cost=None, max_distance=np.inf, stop_at=None):
+# --------------------------------------------------------------------------------- one-off forms
+def geodesic_distance(vertices, faces, sources, *, stencil="wide", cost=None, max_distance=np.inf,
+                      stop_at=None):
     """Geodesic distance from the nearest source to every vertex of a triangle mesh.
 
-    One-off form of ``MeshMarcher(vertices, faces).distance(sources, ...)``; build a
-    :class:`MeshMarcher` to march several times on one mesh.
+    One-off form of ``MeshMarcher(vertices, faces, stencil=stencil).distance(sources, ...)``;
+    build a :class:`MeshMarcher` to march several times on one mesh.
 
     Parameters
     ----------
     vertices : (n, 3) float array
     faces : (m, 3) int array
     sources : int or (k,) int array
+    stencil
+        See :class:`MeshMarcher`.
     cost, max_distance, stop_at
         See :meth:`MeshMarcher.distance`.
 
@@ -189,6 +527,105 @@ def geodesic_distance(vertices, faces, sources, *, cost=None, max_distance=np.in
     >>> bool(abs(d.max() - np.pi) < 0.02)
     True
     """
-    return MeshMarcher(vertices, faces).distance(
+    return MeshMarcher(vertices, faces, stencil=stencil).distance(
         sources, cost=cost, max_distance=max_distance, stop_at=stop_at
     )
+
+
+def geodesic_matrix(vertices, faces, sources=None, *, stencil="wide", cost=None, symmetric=True,
+                    n_jobs=None, progress=False, callback=None, cache_dir=None):
+    """Geodesic distances from each source to every vertex, one fast march a source.
+
+    One-off form of ``MeshMarcher(vertices, faces, stencil=stencil).distances(sources, ...)``.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float array
+    faces : (m, 3) int array
+    sources : (k,) int array, optional
+        Source vertices (rows of the result); default all ``n`` vertices.
+    stencil
+        See :class:`MeshMarcher`.
+    cost, symmetric, n_jobs, progress, callback, cache_dir
+        See :meth:`MeshMarcher.distances`.
+
+    Returns
+    -------
+    D : (k, n) float64 array
+        ``D[r, j]`` the distance from ``sources[r]`` to vertex ``j``; ``inf`` where unreachable.
+
+    Examples
+    --------
+    >>> import meshgeo
+    >>> v, f = meshgeo.icosphere(2)
+    >>> D = geodesic_matrix(v, f, [0, 5], n_jobs=1)
+    >>> D.shape, float(D[0, 0])
+    ((2, 162), 0.0)
+    """
+    return MeshMarcher(vertices, faces, stencil=stencil).distances(
+        sources, cost=cost, symmetric=symmetric, n_jobs=n_jobs, progress=progress, callback=callback,
+        cache_dir=cache_dir,
+    )
+
+
+def farthest_point_sampling(vertices, faces, n, *, stencil="wide", first=0, cost=None,
+                            return_radius=False, progress=False, callback=None):
+    """Greedy farthest point sampling of mesh vertices by geodesic distance.
+
+    One-off form of ``MeshMarcher(vertices, faces, stencil=stencil).farthest_points(n, ...)``.
+
+    Parameters
+    ----------
+    vertices : (n_vertices, 3) float array
+    faces : (m, 3) int array
+    n : int
+        Number of points.
+    stencil
+        See :class:`MeshMarcher`.
+    first, cost, return_radius, progress, callback
+        See :meth:`MeshMarcher.farthest_points`.
+
+    Returns
+    -------
+    points : (n,) int64 array
+    radius : (n,) float64 array
+        Only with ``return_radius``.
+
+    Examples
+    --------
+    >>> import meshgeo
+    >>> v, f = meshgeo.grid_mesh(5)
+    >>> farthest_point_sampling(v, f, 2).tolist()
+    [0, 24]
+    """
+    return MeshMarcher(vertices, faces, stencil=stencil).farthest_points(
+        n, first=first, cost=cost, return_radius=return_radius, progress=progress, callback=callback
+    )
+
+
+def trace_mesh_path(vertices, faces, distance, start):
+    """Polyline on the surface from vertex ``start`` down ``-grad distance`` to a source.
+
+    One-off form of ``MeshMarcher(vertices, faces).trace_path(distance, start)``.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float array
+    faces : (m, 3) int array
+    distance : (n,) float array
+    start : int
+        See :meth:`MeshMarcher.trace_path`.
+
+    Returns
+    -------
+    path : (p, 3) float64 array
+
+    Examples
+    --------
+    >>> import meshgeo
+    >>> v, f = meshgeo.grid_mesh(11)
+    >>> path = trace_mesh_path(v, f, geodesic_distance(v, f, 0), 120)
+    >>> bool(np.allclose(path[:, 0], path[:, 1]))
+    True
+    """
+    return MeshMarcher(vertices, faces).trace_path(distance, start)

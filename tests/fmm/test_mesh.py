@@ -170,7 +170,8 @@ def test_other_components_and_unreferenced_vertices_are_unreachable():
     v = np.concatenate([v1, v2 + [5.0, 0, 0], [[9.0, 9, 9]]])
     f = np.concatenate([f1, f2 + len(v1)])
     d = geodesic_distance(v, f, 0)
-    np.testing.assert_array_equal(d[: len(v1)], geodesic_distance(v1, f1, 0))
+    # Equal up to the table's rounding: the marcher computes in units of the whole mesh's extent.
+    np.testing.assert_allclose(d[: len(v1)], geodesic_distance(v1, f1, 0), rtol=ROUNDING)
     assert np.all(np.isinf(d[len(v1):]))
     lonely = geodesic_distance(v, f, len(v) - 1)
     assert lonely[-1] == 0 and np.all(np.isinf(lonely[:-1]))

@@ -1,12 +1,12 @@
-"""fmm.trace_mesh_path: straight on flat meshes, geodesic length on curved ones, and errors."""
-
-import sys
+"""MeshMarcher.trace_path and fmm.trace_mesh_path: straight on flat meshes, geodesic length on
+curved ones, and errors."""
 
 import numpy as np
 import pytest
 
-from fmm import geodesic_distance, trace_mesh_path
-from meshgeo import MeshWarning, edge_lengths, grid_mesh, icosphere
+import fmm.mesh
+from fmm import MeshMarcher, geodesic_distance, trace_mesh_path
+from meshgeo import edge_lengths, grid_mesh, icosphere
 
 
 def path_length(path):
@@ -93,22 +93,28 @@ def test_unreachable_faces_are_not_entered():
     assert np.all(np.linalg.norm(path, axis=1) <= 1 + 1e-12)
 
 
-def test_local_minimum_is_reported():
+def test_local_minimum_is_an_error():
+    # The grid's trace_path and this one follow one rule: a stuck descent raises.
     v, f = grid_mesh(11, jitter=0.0)
     field = np.linalg.norm(v - v[60], axis=1) + 1.0  # minimum 1 at vertex 60, no zero
-    with pytest.warns(MeshWarning, match=r"stopped at vertex 60, a local minimum of `distance` \(1 > 0\)"):
-        path = trace_mesh_path(v, f, field, 0)
-    np.testing.assert_array_equal(path[-1], v[60])
+    with pytest.raises(ValueError, match=r"`distance` has a local minimum distance = 1 at vertex 60 that is not a source"):
+        trace_mesh_path(v, f, field, 0)
 
 
-def test_step_bound_is_reported(monkeypatch):
-    module = sys.modules["fmm.mesh_paths"]
-    monkeypatch.setattr(module, "_max_steps", lambda n_vertices, n_faces: 2)
+def test_step_bound_is_an_error(monkeypatch):
+    monkeypatch.setattr(fmm.mesh, "_max_steps", lambda n_vertices, n_faces: 2)
     v, f = icosphere(3)
     d = geodesic_distance(v, f, 0)
-    with pytest.warns(MeshWarning, match="stopped after the bound of 2 steps"):
-        path = trace_mesh_path(v, f, d, int(np.argmax(d)))
-    assert len(path) == 3
+    with pytest.raises(ValueError, match="did not reach a source in 2 steps"):
+        trace_mesh_path(v, f, d, int(np.argmax(d)))
+
+
+def test_marcher_traces_like_the_one_off_call():
+    v, f = icosphere(3)
+    marcher = MeshMarcher(v, f)
+    d = marcher.distance(4)
+    for start in (10, 300, 600):
+        np.testing.assert_array_equal(marcher.trace_path(d, start), trace_mesh_path(v, f, d, start))
 
 
 @pytest.mark.parametrize(

@@ -1,4 +1,5 @@
-"""fmm.farthest_point_sampling against a brute-force reference built on full marches."""
+"""MeshMarcher.farthest_points and fmm.farthest_point_sampling against a brute-force reference
+built on full marches."""
 
 import numpy as np
 import pytest
@@ -93,6 +94,8 @@ def test_every_component_gets_a_point_and_loose_vertices_none():
         ({"n": 2, "first": 42}, ValueError, r"`first` = 42 is a vertex used by no face"),
         ({"n": 2, "cost": np.zeros(43)}, ValueError, r"`cost` must be > 0 and finite"),
         ({"n": 2, "cost": np.ones(3)}, ValueError, r"`cost` must have shape \(43,\)"),
+        ({"n": 2, "callback": "print"}, TypeError, r"`callback` must be callable"),
+        ({"n": 2, "stencil": "huge"}, ValueError, r"`stencil` must be one of"),
     ],
 )
 def test_rejects_bad_arguments(kwargs, error, match):
@@ -100,3 +103,33 @@ def test_rejects_bad_arguments(kwargs, error, match):
     v = np.concatenate([v, [[5.0, 5, 5]]])  # vertex 42 is in no face
     with pytest.raises(error, match=match):
         farthest_point_sampling(v, f, **kwargs)
+
+
+@pytest.mark.parametrize("stencil", ["compact", "wide"])
+def test_one_off_call_equals_the_marcher_with_every_option(stencil, rng):
+    v, f = grid_mesh(12, jitter=0.2, seed=4)
+    cost = rng.uniform(0.5, 3.0, len(v))
+    marcher = MeshMarcher(v, f, stencil=stencil)
+    points, radius = farthest_point_sampling(v, f, 12, stencil=stencil, first=3, cost=cost, return_radius=True)
+    want_points, want_radius = marcher.farthest_points(12, first=3, cost=cost, return_radius=True)
+    np.testing.assert_array_equal(points, want_points)
+    np.testing.assert_array_equal(radius, want_radius)
+    # The cost is used: the first radius is the full weighted march's farthest value.
+    np.testing.assert_allclose(radius[1], marcher.distance(3, cost=cost).max(), rtol=1e-12)
+    assert radius[1] != MeshMarcher(v, f, stencil=stencil).distance(3).max()
+
+
+def test_progress_and_callback_count_points_without_changing_the_result(capsys):
+    v, f = icosphere(2)
+    marcher = MeshMarcher(v, f)
+    seen = []
+    points = marcher.farthest_points(30, callback=lambda done, total: seen.append((done, total)), progress=True)
+    np.testing.assert_array_equal(points, marcher.farthest_points(30))
+    assert seen[-1] == (30, 30) and len(seen) == 30
+    assert "farthest points" in capsys.readouterr().err
+
+    def stop(done, total):
+        raise RuntimeError("enough")
+
+    with pytest.raises(RuntimeError, match="enough"):
+        marcher.farthest_points(30, callback=stop)

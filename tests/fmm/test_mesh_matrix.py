@@ -1,14 +1,21 @@
-"""fmm.geodesic_matrix: rows equal single marches, symmetry, threads, progress, the cache."""
+"""MeshMarcher.distances and fmm.geodesic_matrix: rows equal single marches, symmetry, threads,
+progress, the cache, the memory check and Ctrl-C."""
 
 import os
+import signal
+import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
 
 from fmm import MeshMarcher, geodesic_matrix
-from fmm.geodesic_matrix import _CACHE_PREFIX
-from meshgeo import MeshWarning, icosphere
+import fmm.mesh
+from meshgeo import MeshWarning, grid_mesh, icosphere
+from tests.conftest import REPO_ROOT
+
+_CACHE_PREFIX = "geodesic_matrix-"
 
 
 @pytest.fixture(scope="module")
@@ -60,25 +67,26 @@ def test_unreachable_pairs_are_inf():
 
 def test_progress_bar_counts_every_source(sphere, capsys):
     v, f = sphere
+    # The bar (meshgeo.Progress, cleared when done) shows its label and total; the counts it
+    # receives are those of the callback, tested below.
     geodesic_matrix(v, f, progress=True, n_jobs=2)
     err = capsys.readouterr().err
-    assert "geodesic matrix" in err and f"{len(v)}/{len(v)}" in err
+    assert "geodesic matrix" in err and f"/{len(v)}" in err
 
 
-def test_cache_is_written_once_and_reused(sphere, tmp_path, monkeypatch):
+def test_cache_is_written_once_and_reused(sphere, tmp_path):
     v, f = sphere
-    D = geodesic_matrix(v, f, cache_dir=tmp_path)
+    calls = []
+    D = geodesic_matrix(v, f, cache_dir=tmp_path, callback=lambda done, total: calls.append(done))
+    assert calls and calls[-1] == len(v)
     files = list(tmp_path.iterdir())
     assert len(files) == 1 and files[0].name.startswith(_CACHE_PREFIX) and files[0].suffix == ".npz"
     assert not list(tmp_path.glob("*.tmp"))
-
-    module = sys.modules["fmm.geodesic_matrix"]  # the package's attribute is the function
-
-    def fail(*args, **kwargs):
-        raise AssertionError("recomputed although cached")
-
-    monkeypatch.setattr(module, "_march_all", fail)
-    np.testing.assert_array_equal(geodesic_matrix(v, f, cache_dir=str(tmp_path)), D)
+    calls.clear()  # a cache hit marches no row, so the callback is never called
+    np.testing.assert_array_equal(
+        geodesic_matrix(v, f, cache_dir=str(tmp_path), callback=lambda done, total: calls.append(done)), D
+    )
+    assert calls == []
 
 
 def test_cache_key_separates_inputs(sphere, tmp_path):
@@ -87,7 +95,9 @@ def test_cache_key_separates_inputs(sphere, tmp_path):
     geodesic_matrix(v, f, symmetric=False, cache_dir=tmp_path)
     geodesic_matrix(v, f, [1, 2], cache_dir=tmp_path)
     geodesic_matrix(v * 2, f, cache_dir=tmp_path)
-    assert len(list(tmp_path.iterdir())) == 4
+    geodesic_matrix(v, f, stencil="compact", cache_dir=tmp_path)
+    geodesic_matrix(v, f, cost=np.full(len(v), 2.0), cache_dir=tmp_path)
+    assert len(list(tmp_path.iterdir())) == 6
 
 
 @pytest.mark.parametrize(
@@ -152,6 +162,9 @@ def test_failed_write_leaves_no_temporary_file(sphere, tmp_path, monkeypatch):
         ({"n_jobs": True}, TypeError, r"`n_jobs` must be an integer or None; got bool"),
         ({"symmetric": "yes"}, TypeError, r"`symmetric` must be a bool; got str"),
         ({"cache_dir": 42}, TypeError, r"`cache_dir` must be a path"),
+        ({"callback": 42}, TypeError, r"`callback` must be callable"),
+        ({"stencil": "huge"}, ValueError, r"`stencil` must be one of"),
+        ({"cost": np.ones(3)}, ValueError, r"`cost` must have shape \(162,\)"),
     ],
 )
 def test_rejects_bad_arguments(sphere, kwargs, error, match):
@@ -171,3 +184,96 @@ def test_cache_dir_that_is_a_file_is_rejected(sphere, tmp_path):
 def test_bad_mesh_is_rejected():
     with pytest.raises(ValueError, match=r"`faces` must index vertices"):
         geodesic_matrix(np.eye(3), [[0, 1, 5]])
+
+
+# --------------------------------------------------------------------------- options reach the matrix
+def test_stencil_and_cost_reach_the_matrix(sphere, rng):
+    v, f = sphere
+    cost = rng.uniform(0.5, 2.0, len(v))
+    sources = [0, 17, 100]
+    for stencil in ("compact", "wide"):
+        marcher = MeshMarcher(v, f, stencil=stencil)
+        D = geodesic_matrix(v, f, sources, stencil=stencil, cost=cost, symmetric=False)
+        np.testing.assert_array_equal(D, marcher.distances(sources, cost=cost, symmetric=False))
+        for row, source in zip(D, sources):
+            np.testing.assert_array_equal(row, marcher.distance(source, cost=cost))
+    wide = geodesic_matrix(v, f, sources, symmetric=False)
+    compact = geodesic_matrix(v, f, sources, stencil="compact", symmetric=False)
+    assert not np.array_equal(wide, compact)
+
+
+def test_callback_counts_rows_and_its_exception_stops_the_work(sphere):
+    v, f = sphere
+    seen = []
+    geodesic_matrix(v, f, n_jobs=2, callback=lambda done, total: seen.append((done, total)))
+    assert seen[-1] == (len(v), len(v)) and all(a < b for (a, _), (b, _) in zip(seen, seen[1:]))
+
+    def stop(done, total):
+        raise RuntimeError("enough")
+
+    with pytest.raises(RuntimeError, match="enough"):
+        geodesic_matrix(v, f, n_jobs=2, callback=stop)
+
+
+# --------------------------------------------------------------------------- memory check
+def test_a_matrix_too_large_for_memory_is_refused(sphere, monkeypatch):
+    v, f = sphere
+    monkeypatch.setattr(fmm.mesh._mesh_matrix, "available_memory", lambda: 100_000)
+    needed = 8 * len(v) * len(v)
+    with pytest.raises(ValueError, match=rf"needs {needed} bytes .* only 100000 bytes .* fewer `sources` "
+                                          rf"\(about 77 rows fit\)"):
+        geodesic_matrix(v, f)
+    assert geodesic_matrix(v, f, [0, 1, 2]).shape == (3, len(v))  # 3 rows fit
+
+
+def test_available_memory_reads_meminfo():
+    available = fmm.mesh._mesh_matrix.available_memory()
+    if not os.path.exists("/proc/meminfo"):
+        assert available is None
+    else:
+        assert isinstance(available, int) and available > 0
+
+
+# --------------------------------------------------------------------------- Ctrl-C
+_INTERRUPTED = """
+import sys
+import numpy as np
+import fmm, meshgeo
+v, f = meshgeo.grid_mesh(150)
+marcher = fmm.MeshMarcher(v, f)
+marcher.distances([0, 1], n_jobs=2)  # compiled before the clock starts
+
+first = [None]
+
+def started(done, total):
+    if first[0] is None:
+        first[0] = done
+        print("started", flush=True)
+
+try:
+    marcher.distances(np.arange(600), n_jobs=2, callback=started, symmetric=False)
+except KeyboardInterrupt:
+    print("interrupted", flush=True)
+    sys.exit(3)
+print("finished", flush=True)
+"""
+
+
+@pytest.mark.parametrize("n_jobs", [1, 2])
+def test_ctrl_c_stops_the_matrix_within_seconds(n_jobs):
+    # 600 rows of 22500 vertices: many seconds of work; Ctrl-C must end it after the marches under
+    # way (one a thread, tens of milliseconds each).
+    code = _INTERRUPTED.replace("n_jobs=2, callback", f"n_jobs={n_jobs}, callback")
+    env = dict(os.environ, PYTHONPATH=str(REPO_ROOT))
+    child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True, env=env, cwd=REPO_ROOT)
+    try:
+        assert child.stdout.readline().strip() == "started", child.stderr.read()
+        sent = time.perf_counter()
+        child.send_signal(signal.SIGINT)
+        out, err = child.communicate(timeout=30)
+    finally:
+        child.kill()
+    elapsed = time.perf_counter() - sent
+    assert child.returncode == 3 and out.split() == ["interrupted"], err
+    assert elapsed < 4.0

@@ -1,0 +1,84 @@
+"""Many marches on one mesh: rows of a distance matrix spread over threads, interruptible, and the
+memory check done before a matrix is allocated (private helpers of ``fmm.MeshMarcher.distances``).
+"""
+
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+
+import numpy as np
+
+from meshgeo import Progress
+
+#: Chunks queued per worker thread: enough to keep every thread busy, few enough that an
+#: interrupt leaves little queued work behind.
+_IN_FLIGHT_PER_WORKER = 2
+
+
+def available_memory():
+    """Bytes of memory available to a new allocation (``MemAvailable`` of ``/proc/meminfo``), or
+    ``None`` where the platform does not tell."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
+
+
+def check_memory(shape, itemsize=8, *, available=None):
+    """Raise ``ValueError`` when an array of ``shape`` and ``itemsize`` cannot fit in memory.
+
+    ``available`` defaults to :func:`available_memory`; nothing is checked when that is unknown.
+    """
+    needed = int(np.prod(shape, dtype=object)) * itemsize
+    if available is None:
+        available = available_memory()
+    if available is not None and needed > available:
+        rows = max(1, available // max(1, shape[1] * itemsize))
+        raise ValueError(
+            f"the {shape[0]} x {shape[1]} float64 distance matrix needs {needed} bytes "
+            f"({needed / 2**30:.3g} GiB) but only {available} bytes ({available / 2**30:.3g} GiB) "
+            f"of memory are available; pass fewer `sources` (about {rows} rows fit), in batches"
+        )
+
+
+def run_rows(march_block, k, workers, *, progress=False, callback=None, desc=None):
+    """Call ``march_block(a, b, stop)`` for consecutive row blocks ``[a, b)`` covering ``0 .. k``,
+    on ``workers`` threads.
+
+    ``march_block`` fills its rows and returns; ``stop`` is a one-element bool array that it must
+    check between rows (set on an interrupt, an error or an exception of ``callback``). At most
+    ``2 * workers`` blocks are queued at a time, and the calling thread waits in a loop that
+    signals reach, so Ctrl-C stops the work after the marches under way (one per thread).
+    Progress counts rows.
+    """
+    # Enough blocks for load balance and a lively progress bar, few enough to keep overhead low.
+    chunk = int(max(1, min(64, -(-k // (8 * workers)))))
+    starts = iter(range(0, k, chunk))
+    stop = np.zeros(1, np.bool_)
+    with Progress(k, progress=progress, callback=callback, desc=desc) as bar, \
+            ThreadPoolExecutor(max_workers=workers) as pool:
+        pending = {}
+
+        def submit():
+            a = next(starts, None)
+            if a is not None:
+                b = min(a + chunk, k)
+                pending[pool.submit(march_block, a, b, stop)] = b - a
+
+        try:
+            for _ in range(_IN_FLIGHT_PER_WORKER * workers):
+                submit()
+            while pending:
+                done, _ = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+                for future in done:
+                    rows = pending.pop(future)
+                    future.result()
+                    bar.advance(rows)
+                    submit()
+        except BaseException:
+            stop[0] = True  # the running marches return after their current row
+            for future in pending:
+                future.cancel()
+            raise

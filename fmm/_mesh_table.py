@@ -1,0 +1,537 @@
+"""Per-mesh precomputation of fast marching on triangle meshes (private numba kernels).
+
+Conventions: ``faces`` (m, 3) int64, ``lengths[k, c]`` the length of the edge opposite corner ``c``
+of face ``k``. The per-mesh precomputation turns the mesh into an *update table*, a tuple
+
+    (ptr, groups, entries)
+
+of records (:data:`GROUP`, :data:`ENTRY`). Accepting vertex ``p`` scans its *groups* ``g`` in
+``ptr[p] : ptr[p + 1]``: each names a ``target`` q, updated from ``p`` along the (real or
+virtual) edge of ``length`` |pq| and through two triangles, real or virtual, the entries
+``2 g`` and ``2 g + 1`` (see :func:`_two_entry_groups`). Entry ``j`` is a triangle (q; p, o)
+with the ``other`` base o (used once o is accepted), laid out in the plane with ``p = (0, 0)``,
+``o = (base, 0)`` and ``q = (qx, qy)``, ``qy < 0``.
+
+A triangle whose layout has ``2 * area <= rtol * longest**2`` (``rtol`` is
+``meshgeo.tolerances.ZERO_AREA_RTOL``, passed in by the caller) gives no entry: its vertices are
+joined by its edges only, the same rule that counts a face as degenerate.
+"""
+
+import numpy as np
+from numba import njit
+
+# Unfolding steps when searching a vertex in the acute cone of an obtuse corner. Kimmel and
+# Sethian show the search ends after a few steps on reasonable meshes; a bound keeps slivers cheap.
+MAX_UNFOLD_STEPS = 12
+# Records of the update table (see the module doc). Lengths and layouts are stored in float32 and
+# every update computes in float64: the table is half the size, and a march that starts with the
+# table out of cache (another program ran in between) fetches half as much from memory. The
+# rounding is 6e-8 relative per stored length, far below the discretisation error.
+GROUP = np.dtype([("target", np.int32), ("length", np.float32)])
+ENTRY = np.dtype([("other", np.int32), ("base", np.float32), ("qx", np.float32), ("qy", np.float32)])
+# While building, a group also points at its first entry (a sentinel group ends the array).
+BUILD_GROUP = np.dtype([("target", np.int32), ("length", np.float32), ("first", np.int32)])
+
+
+@njit(cache=True, nogil=True)
+def face_edge_lengths(v, faces):
+    """(m, 3) length of the edge opposite each corner."""
+    m = faces.shape[0]
+    lengths = np.empty((m, 3))
+    for k in range(m):
+        for c in range(3):
+            i = faces[k, (c + 1) % 3]
+            j = faces[k, (c + 2) % 3]
+            dx = v[i, 0] - v[j, 0]
+            dy = v[i, 1] - v[j, 1]
+            dz = v[i, 2] - v[j, 2]
+            lengths[k, c] = np.sqrt(dx * dx + dy * dy + dz * dz)
+    return lengths
+
+
+@njit(cache=True, nogil=True)
+def has_repeated_index(faces, k):
+    return faces[k, 0] == faces[k, 1] or faces[k, 1] == faces[k, 2] or faces[k, 0] == faces[k, 2]
+
+
+@njit(cache=True, nogil=True)
+def vertex_face_csr(faces, n_vertices):
+    """Faces around each vertex: faces ``face_of[ptr[i]:ptr[i+1]]`` contain vertex ``i``."""
+    m = faces.shape[0]
+    ptr = np.zeros(n_vertices + 1, np.int64)
+    for k in range(m):
+        for c in range(3):
+            ptr[faces[k, c] + 1] += 1
+    for i in range(n_vertices):
+        ptr[i + 1] += ptr[i]
+    fill = ptr[:-1].copy()
+    face_of = np.empty(3 * m, np.int64)
+    for k in range(m):
+        for c in range(3):
+            i = faces[k, c]
+            face_of[fill[i]] = k
+            fill[i] += 1
+    return ptr, face_of
+
+
+@njit(cache=True, nogil=True)
+def face_neighbours(faces, ptr, face_of):
+    """(m, 3) the face across the edge opposite each corner; -1 on boundary or non-manifold edges.
+
+    Faces with a repeated vertex index neither have nor are neighbours.
+    """
+    m = faces.shape[0]
+    neighbour = np.full((m, 3), -1, np.int64)
+    for k in range(m):
+        if has_repeated_index(faces, k):
+            continue
+        for c in range(3):
+            a = faces[k, (c + 1) % 3]
+            b = faces[k, (c + 2) % 3]
+            found = -1
+            count = 0
+            for j in range(ptr[a], ptr[a + 1]):
+                other = face_of[j]
+                if other == k or has_repeated_index(faces, other):
+                    continue
+                if faces[other, 0] == b or faces[other, 1] == b or faces[other, 2] == b:
+                    count += 1
+                    found = other
+            if count == 1:
+                neighbour[k, c] = found
+    return neighbour
+
+
+@njit(cache=True, nogil=True)
+def corner_of(faces, k, vertex):
+    for c in range(3):
+        if faces[k, c] == vertex:
+            return c
+    return -1
+
+
+@njit(cache=True, nogil=True)
+def _unfold_vertex(ux, uy, wx, wy, r_u, r_w, px, py):
+    """Apex X with |XU| = r_u, |XW| = r_w on the side of line UW away from P."""
+    ex = wx - ux
+    ey = wy - uy
+    length = np.sqrt(ex * ex + ey * ey)
+    if length <= 0.0:
+        return np.nan, np.nan
+    tx = ex / length
+    ty = ey / length
+    along = ((r_u - r_w) * (r_u + r_w) + length * length) / (2.0 * length)
+    h2 = (r_u - along) * (r_u + along)
+    height = np.sqrt(h2) if h2 > 0.0 else 0.0
+    # Left normal (-ty, tx); put X on the side opposite to P.
+    side = ex * (py - uy) - ey * (px - ux)
+    sign = -1.0 if side > 0.0 else 1.0
+    return ux + along * tx - sign * height * ty, uy + along * ty + sign * height * tx
+
+
+@njit(cache=True, nogil=True)
+def _split_vertex(faces, lengths, neighbour, k, c, ax, ay, bx, by, seen_vertex, seen_pos):
+    """Unfold across the edge opposite the obtuse corner ``c`` of face ``k`` (at the origin, with
+    its other corners at A, B) until a vertex falls in the acute cone ``{D : D.A >= 0, D.B >= 0}``.
+
+    Returns ``(vertex, dx, dy, n_seen, steps)``: that vertex in the unfolded plane, or
+    ``(-1, nan, nan)``; the number of faces unfolded; and in ``seen_vertex[:n_seen]``,
+    ``seen_pos[:n_seen]`` the other unfolded vertices seen from the corner through every edge
+    crossed so far: their straight segment to the corner lies in the unfolded strip, a path on
+    the surface (a virtual edge). The cone stays inside every crossed edge's wedge, so the
+    segment to the cone vertex lies in the strip too.
+    """
+    q = faces[k, c]
+    u = faces[k, (c + 1) % 3]
+    w = faces[k, (c + 2) % 3]
+    ux, uy, wx, wy = ax, ay, bx, by
+    px, py = 0.0, 0.0
+    # The wedge seen through all crossed edges, between the rays (lx, ly) and (hx, hy).
+    lx, ly, hx, hy = ax, ay, bx, by
+    face = k
+    edge_corner = c
+    n_seen = 0
+    for step in range(1, MAX_UNFOLD_STEPS + 1):
+        nxt = neighbour[face, edge_corner]
+        if nxt < 0:
+            break
+        cu = corner_of(faces, nxt, u)
+        cw = corner_of(faces, nxt, w)
+        cx = 3 - cu - cw
+        x = faces[nxt, cx]
+        if x == q:
+            break
+        # In face ``nxt``: |ux| is the edge opposite corner cw, |wx| the edge opposite cu.
+        xx, xy = _unfold_vertex(ux, uy, wx, wy, lengths[nxt, cw], lengths[nxt, cu], px, py)
+        if not (xx == xx):
+            break
+        dot_a = xx * ax + xy * ay
+        dot_b = xx * bx + xy * by
+        if dot_a >= 0.0 and dot_b >= 0.0:
+            return x, xx, xy, n_seen, step
+        if lx * xy - ly * xx >= 0.0 and xx * hy - xy * hx >= 0.0:
+            seen_vertex[n_seen] = x
+            seen_pos[n_seen, 0] = xx
+            seen_pos[n_seen, 1] = xy
+            n_seen += 1
+        if dot_b < 0.0:
+            # X lies on A's side of the cone: the cone crosses edge (x, w), opposite u.
+            px, py = ux, uy
+            u = x
+            ux, uy = xx, xy
+            edge_corner = cu
+            if lx * xy - ly * xx > 0.0:
+                lx, ly = xx, xy
+        else:
+            # X lies on B's side: cross edge (u, x), opposite w.
+            px, py = wx, wy
+            w = x
+            wx, wy = xx, xy
+            edge_corner = cw
+            if xx * hy - xy * hx > 0.0:
+                hx, hy = xx, xy
+        face = nxt
+    return -1, np.nan, np.nan, n_seen, MAX_UNFOLD_STEPS
+
+
+@njit(cache=True, nogil=True)
+def _across_vertex(faces, lengths, neighbour, k, c, ax, ay, bx, by):
+    """The vertex across the edge opposite corner ``c`` (at the origin, its other corners at A, B)
+    and its unfolded position, if it lies strictly inside the wedge at the corner; else -1."""
+    q = faces[k, c]
+    u = faces[k, (c + 1) % 3]
+    w = faces[k, (c + 2) % 3]
+    nxt = neighbour[k, c]
+    if nxt < 0:
+        return -1, np.nan, np.nan
+    cu = corner_of(faces, nxt, u)
+    cw = corner_of(faces, nxt, w)
+    x = faces[nxt, 3 - cu - cw]
+    if x == q:
+        return -1, np.nan, np.nan
+    xx, xy = _unfold_vertex(ax, ay, bx, by, lengths[nxt, cw], lengths[nxt, cu], 0.0, 0.0)
+    if not (xx == xx):
+        return -1, np.nan, np.nan
+    if ax * xy - ay * xx > 0.0 and xx * by - xy * bx > 0.0:
+        return x, xx, xy
+    return -1, np.nan, np.nan
+
+
+@njit(cache=True, nogil=True)
+def _grown(array, capacity):
+    out = np.empty((capacity,) + array.shape[1:], array.dtype)
+    out[: array.shape[0]] = array
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _corner_triangles(v, faces, lengths, neighbour, ptr, face_of, wide_below):
+    """Update triangles (q; u, w) of every corner, q at the origin, u at (ux, uy), w at (wx, wy).
+
+    A corner (q; a, b) gives its own face, except that
+
+    - an obtuse corner gives the two acute triangles (q; a, d), (q; d, b) of its Kimmel-Sethian
+      virtual split when d is the vertex across ab (else its own face and a virtual edge to d),
+      and virtual edges (triangles (q; x, x)) to the vertices x of the unfolded strip that are
+      seen from q through every edge crossed (their segment to q is a surface path);
+    - an acute corner with ``cos(angle) < wide_below`` whose vertex d across ab lies inside its
+      wedge is split the same way (a wider stencil; ``wide_below = 0`` gives the Kimmel-Sethian
+      table, ``> 1`` splits every such corner).
+
+    A face with a repeated index gives bare edges between its distinct vertices. The corners
+    are visited vertex after vertex (``ptr``, ``face_of``: the faces around each vertex), so that
+    the triangles of neighbouring vertices come out together. Returns ``(tq, tu, tw, pos, n_split)``.
+    """
+    m = faces.shape[0]
+    n = ptr.shape[0] - 1
+    capacity = 6 * m + 64
+    tq = np.empty(capacity, np.int32)
+    tu = np.empty(capacity, np.int32)
+    tw = np.empty(capacity, np.int32)
+    pos = np.empty((capacity, 4))
+    seen_vertex = np.empty(MAX_UNFOLD_STEPS, np.int64)
+    seen_pos = np.empty((MAX_UNFOLD_STEPS, 2))
+    n_tri = 0
+    n_split = 0
+    for k in range(m):
+        if not has_repeated_index(faces, k):
+            continue
+        for c in range(3):
+            for s in range(1, 3):
+                q = faces[k, c]
+                x = faces[k, (c + s) % 3]
+                if q != x:
+                    if n_tri + 1 > capacity:
+                        capacity = 2 * capacity
+                        tq, tu = _grown(tq, capacity), _grown(tu, capacity)
+                        tw, pos = _grown(tw, capacity), _grown(pos, capacity)
+                    r = lengths[k, (c + 3 - s) % 3]  # the edge opposite the third corner
+                    _put(tq, tu, tw, pos, n_tri, q, x, x, r, 0.0, r, 0.0)
+                    n_tri += 1
+    for q in range(n):
+        for jj in range(ptr[q], ptr[q + 1]):
+            k = face_of[jj]
+            if has_repeated_index(faces, k):
+                continue
+            c = corner_of(faces, k, q)
+            if n_tri + MAX_UNFOLD_STEPS + 2 > capacity:  # grow: long strips of virtual edges
+                capacity = 2 * capacity
+                tq, tu = _grown(tq, capacity), _grown(tu, capacity)
+                tw, pos = _grown(tw, capacity), _grown(pos, capacity)
+            a = faces[k, (c + 1) % 3]
+            b = faces[k, (c + 2) % 3]
+            la = lengths[k, (c + 2) % 3]
+            lb = lengths[k, (c + 1) % 3]
+            lab = lengths[k, c]
+            ax, ay = la, 0.0
+            bx, by = lb, 0.0
+            split = -1
+            steps = 1
+            dx, dy = 0.0, 0.0
+            if la > 0.0 and lb > 0.0:
+                cos_q = ((la - lab) * (la + lab) + lb * lb) / (2.0 * la * lb)
+                cos_q = min(1.0, max(-1.0, cos_q))
+                bx = lb * cos_q
+                by = lb * np.sqrt(max(0.0, 1.0 - cos_q * cos_q))
+                if by > 0.0 and cos_q < 0.0:
+                    split, dx, dy, n_seen, steps = _split_vertex(
+                        faces, lengths, neighbour, k, c, ax, ay, bx, by, seen_vertex, seen_pos
+                    )
+                    for i in range(n_seen):
+                        x = seen_vertex[i]
+                        _put(tq, tu, tw, pos, n_tri, q, x, x, seen_pos[i, 0], seen_pos[i, 1],
+                             seen_pos[i, 0], seen_pos[i, 1])
+                        n_tri += 1
+                elif by > 0.0 and cos_q < wide_below:
+                    split, dx, dy = _across_vertex(faces, lengths, neighbour, k, c, ax, ay, bx, by)
+            if split >= 0 and steps > 1:
+                # Split vertex several faces away: the unfolded bases a-d, d-b need not be surface
+                # distances (triangles on them can undercut the straight 3-D distance, as seen on
+                # rough meshes), so only the virtual edge q-d is kept, beside the corner's own face.
+                _put(tq, tu, tw, pos, n_tri, q, split, split, dx, dy, dx, dy)
+                n_tri += 1
+                split = -1
+            if split >= 0:
+                n_split += 1
+                _put(tq, tu, tw, pos, n_tri, q, a, split, ax, ay, dx, dy)
+                _put(tq, tu, tw, pos, n_tri + 1, q, split, b, dx, dy, bx, by)
+                n_tri += 2
+            else:
+                _put(tq, tu, tw, pos, n_tri, q, a, b, ax, ay, bx, by)
+                n_tri += 1
+    return tq[:n_tri], tu[:n_tri], tw[:n_tri], pos[:n_tri], n_split
+
+
+@njit(cache=True, nogil=True)
+def _put(tq, tu, tw, pos, t, q, u, w, ux, uy, wx, wy):
+    tq[t] = q
+    tu[t] = u
+    tw[t] = w
+    pos[t, 0] = ux
+    pos[t, 1] = uy
+    pos[t, 2] = wx
+    pos[t, 3] = wy
+
+
+@njit(cache=True, nogil=True)
+def locality_order(faces, n_vertices):
+    """Breadth-first order of the vertices through their faces, component after component:
+    ``(order, rank)`` with ``order[internal] = vertex`` and ``rank[vertex] = internal``.
+
+    Marching in these labels, the front's neighbours sit close together in the update table;
+    on FAUST this makes a march about 20% faster than in the file's order.
+    """
+    ptr, face_of = vertex_face_csr(faces, n_vertices)
+    order = np.empty(n_vertices, np.int64)
+    seen = np.zeros(n_vertices, np.bool_)
+    head = 0
+    tail = 0
+    for start in range(n_vertices):
+        if seen[start]:
+            continue
+        seen[start] = True
+        order[tail] = start
+        tail += 1
+        while head < tail:
+            p = order[head]
+            head += 1
+            for j in range(ptr[p], ptr[p + 1]):
+                k = face_of[j]
+                for c in range(3):
+                    q = faces[k, c]
+                    if not seen[q]:
+                        seen[q] = True
+                        order[tail] = q
+                        tail += 1
+    rank = np.empty(n_vertices, np.int64)
+    for i in range(n_vertices):
+        rank[order[i]] = i
+    return order, rank
+
+
+@njit(cache=True, nogil=True)
+def build_update_table(v, faces, wide_below, rtol):
+    """Per-mesh precomputation: ``(table, n_split, order, rank)``.
+
+    The update table (see the module doc) is built on the vertices relabelled by
+    :func:`locality_order`; marches run in those labels (``rank`` maps a vertex to its label,
+    ``order`` back). ``wide_below`` selects the stencil (see ``_corner_triangles``); triangles with
+    ``2 * area <= rtol * longest**2`` give no entry. ``n_split`` counts the corners replaced by two
+    virtual triangles.
+    """
+    order, rank = locality_order(faces, v.shape[0])
+    relabelled = np.empty_like(faces)
+    for k in range(faces.shape[0]):
+        for c in range(3):
+            relabelled[k, c] = rank[faces[k, c]]
+    table, n_split = _build_update_table(v[order], relabelled, wide_below, rtol)
+    return table, n_split, order, rank
+
+
+@njit(cache=True, nogil=True)
+def _build_update_table(v, faces, wide_below, rtol):
+    n = v.shape[0]
+    lengths = face_edge_lengths(v, faces)
+    ptr, face_of = vertex_face_csr(faces, n)
+    neighbour = face_neighbours(faces, ptr, face_of)
+    tq, tu, tw, pos, n_split = _corner_triangles(v, faces, lengths, neighbour, ptr, face_of, wide_below)
+    n_tri = tq.shape[0]
+
+    # The triangles laid out with the target q at the origin: base lengths, edge lengths |uq|,
+    # |wq|, and q = (qx, qy) in the frame of each base; proper = not a zero-area triangle.
+    length_u = np.empty(n_tri)
+    length_w = np.empty(n_tri)
+    base_length = np.zeros(n_tri)
+    base_qx = np.zeros(n_tri)
+    base_qy = np.zeros(n_tri)
+    proper = np.zeros(n_tri, np.bool_)
+    for t in range(n_tri):
+        ux, uy, wx, wy = pos[t, 0], pos[t, 1], pos[t, 2], pos[t, 3]
+        length_u[t] = np.sqrt(ux * ux + uy * uy)
+        length_w[t] = np.sqrt(wx * wx + wy * wy)
+        ex = wx - ux
+        ey = wy - uy
+        base = np.sqrt(ex * ex + ey * ey)
+        twice_area = abs(ex * uy - ey * ux)
+        longest = max(base, length_u[t], length_w[t])
+        if tu[t] != tw[t] and twice_area > rtol * longest * longest:
+            proper[t] = True
+            base_length[t] = base
+            base_qx[t] = (-ux * ex - uy * ey) / base
+            base_qy[t] = -twice_area / base
+
+    # Each triangle (q; u, w) gives an entry under each base (one for a bare edge, u == w),
+    # scattered into per-base blocks in one sequential pass over the triangles. The triangles
+    # come corner after corner, target after target, so a base's entries with the same target
+    # arrive one after another: they are merged into one *group* on the way (the march tests
+    # the target, does the edge update and pushes once per group; a target can get two groups
+    # under one base, which is harmless). Counts first, then the fill.
+    group_ptr = np.zeros(n + 1, np.int32)
+    tri_start = np.zeros(n + 1, np.int64)
+    last = np.full(n, -1, np.int64)
+    for t in range(n_tri):
+        for side in range(2):
+            if side == 1 and tw[t] == tu[t]:
+                break
+            p = tu[t] if side == 0 else tw[t]
+            if last[p] != tq[t]:
+                last[p] = tq[t]
+                group_ptr[p + 1] += 1
+            if proper[t]:
+                tri_start[p + 1] += 1
+    for i in range(n):
+        group_ptr[i + 1] += group_ptr[i]
+        tri_start[i + 1] += tri_start[i]
+    n_groups = group_ptr[n]
+    groups = np.empty(n_groups + 1, BUILD_GROUP)
+    groups[n_groups].target = -1
+    groups[n_groups].length = np.inf
+    groups[n_groups].first = tri_start[n]
+    entries = np.empty(tri_start[n], ENTRY)
+    group_fill = group_ptr[:-1].astype(np.int64)
+    tri_fill = tri_start[:-1].copy()
+    current = np.empty(n, np.int64)
+    last[:] = -1
+    for t in range(n_tri):
+        for side in range(2):
+            if side == 1 and tw[t] == tu[t]:
+                break
+            p = tu[t] if side == 0 else tw[t]
+            edge = length_u[t] if side == 0 else length_w[t]
+            if last[p] != tq[t]:
+                last[p] = tq[t]
+                g = group_fill[p]
+                group_fill[p] += 1
+                current[p] = g
+                groups[g].target = tq[t]
+                groups[g].length = edge
+                groups[g].first = tri_fill[p]
+            else:
+                g = current[p]
+                groups[g].length = min(groups[g].length, edge)  # equal up to rounding
+            if proper[t]:
+                j = tri_fill[p]
+                tri_fill[p] += 1
+                base = base_length[t]
+                entries[j].other = tw[t] if side == 0 else tu[t]
+                entries[j].base = base
+                entries[j].qx = base_qx[t] if side == 0 else base - base_qx[t]
+                entries[j].qy = base_qy[t]
+    return _two_entry_groups(group_ptr, groups, entries), n_split
+
+
+@njit(cache=True, nogil=True)
+def _two_entry_groups(group_ptr, groups, entries):
+    """The table with exactly two entries a group, entries ``2 g``, ``2 g + 1`` of group ``g``.
+
+    Nearly every group has two (one triangle on each side of the edge: 99.4% on FAUST); one with
+    ``c`` entries becomes ``max(1, ceil(c / 2))`` groups of the same target, padded with an entry
+    whose other base is the vertex ``n`` that the march never accepts. The march then needs no
+    per-group entry pointer (a smaller table) and no inner loop.
+    """
+    n = group_ptr.shape[0] - 1
+    ptr = np.zeros(n + 1, np.int32)
+    for p in range(n):
+        count = 0
+        for g in range(group_ptr[p], group_ptr[p + 1]):
+            count += max(1, (groups[g + 1].first - groups[g].first + 1) // 2)
+        ptr[p + 1] = ptr[p] + count
+    out_groups = np.empty(ptr[n], GROUP)
+    out_entries = np.empty(2 * ptr[n], ENTRY)
+    k = 0
+    for g in range(group_ptr[n]):
+        first = groups[g].first
+        count = groups[g + 1].first - first
+        for i in range(max(1, (count + 1) // 2)):
+            out_groups[k].target = groups[g].target
+            out_groups[k].length = groups[g].length
+            for side in range(2):
+                j = 2 * i + side
+                if j < count:
+                    out_entries[2 * k + side] = entries[first + j]
+                else:
+                    out_entries[2 * k + side].other = n
+                    out_entries[2 * k + side].base = 1.0
+                    out_entries[2 * k + side].qx = 0.0
+                    out_entries[2 * k + side].qy = -1.0
+            k += 1
+    return ptr, out_groups, out_entries
+
+
+@njit(cache=True, nogil=True)
+def count_degenerate_faces(v, faces, rtol):
+    """Faces with a repeated index or zero area (``2 * area <= rtol * longest_edge**2``)."""
+    count = 0
+    for k in range(faces.shape[0]):
+        if has_repeated_index(faces, k):
+            count += 1
+            continue
+        i, j, l = faces[k, 0], faces[k, 1], faces[k, 2]
+        ax, ay, az = v[j, 0] - v[i, 0], v[j, 1] - v[i, 1], v[j, 2] - v[i, 2]
+        bx, by, bz = v[l, 0] - v[i, 0], v[l, 1] - v[i, 1], v[l, 2] - v[i, 2]
+        cx, cy, cz = v[l, 0] - v[j, 0], v[l, 1] - v[j, 1], v[l, 2] - v[j, 2]
+        nx, ny, nz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+        longest = max(ax * ax + ay * ay + az * az, bx * bx + by * by + bz * bz, cx * cx + cy * cy + cz * cz)
+        if np.sqrt(nx * nx + ny * ny + nz * nz) <= rtol * longest:
+            count += 1
+    return count
