@@ -56,7 +56,8 @@ def _max_steps(n_vertices, n_faces):
 
 def _length_scale(v, used):
     """The largest extent of the vertices used by faces: the unit the marcher computes in."""
-    extent = float(np.max(np.ptp(v[used], axis=0)))
+    with np.errstate(over="ignore"):
+        extent = float(np.max(np.ptp(v[used], axis=0)))
     if not np.isfinite(extent):
         raise ValueError("`vertices` span more than the float64 range (their extent overflows); "
                          "rescale the mesh")

@@ -325,3 +325,32 @@ def test_one_marcher_serves_several_threads():
         results = list(pool.map(marcher.distance, range(20)))
     for got, want in zip(results, expected):
         np.testing.assert_array_equal(got, want)
+
+
+# --------------------------------------------------------------------------- extreme scales
+@pytest.mark.parametrize("scale", [1e-300, 1e-50, 1e-6, 1.0, 3.7, 1e6, 1e40, 1e300])
+def test_distances_scale_with_the_mesh_over_the_float64_range(scale):
+    # The marcher computes on the mesh divided by its extent, so the float32 table sees the same
+    # numbers at every scale (up to the float64 rounding of the division).
+    v, f = icosphere(3)
+    cost = 1.0 + 0.5 * np.abs(v[:, 0])
+    marcher, scaled = MeshMarcher(v, f), MeshMarcher(v * scale, f)
+    for kwargs in ({}, {"cost": cost}):
+        d = marcher.distance([0, 50], **kwargs)
+        np.testing.assert_allclose(scaled.distance([0, 50], **kwargs), scale * d, rtol=1e-9, atol=0)
+    D = marcher.distances([3, 7])
+    np.testing.assert_allclose(scaled.distances([3, 7]), scale * D, rtol=1e-9, atol=0)
+    limited = scaled.distance(0, max_distance=scale * 1.0)
+    np.testing.assert_array_equal(np.isfinite(limited), np.isfinite(marcher.distance(0, max_distance=1.0)))
+    points, radius = marcher.farthest_points(10, return_radius=True)
+    scaled_points, scaled_radius = scaled.farthest_points(10, return_radius=True)
+    np.testing.assert_array_equal(scaled_points, points)
+    np.testing.assert_allclose(scaled_radius, scale * radius, rtol=1e-9)
+    path = marcher.trace_path(d, 600)
+    np.testing.assert_allclose(scaled.trace_path(scale * d, 600), scale * path, rtol=1e-9, atol=scale * 1e-12)
+
+
+def test_a_mesh_whose_extent_overflows_is_refused():
+    v, f = icosphere(1)
+    with pytest.raises(ValueError, match=r"`vertices` span more than the float64 range"):
+        MeshMarcher(v * 1e308, f)
