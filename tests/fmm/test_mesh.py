@@ -354,3 +354,63 @@ def test_a_mesh_whose_extent_overflows_is_refused():
     v, f = icosphere(1)
     with pytest.raises(ValueError, match=r"`vertices` span more than the float64 range"):
         MeshMarcher(v * 1e308, f)
+
+
+# --------------------------------------------------------------------------- one rule for bad faces
+def _degenerate_count(call):
+    """The count in the ``"<k> of <m> faces are degenerate"`` MeshWarning of ``call()`` (0 if none)."""
+    import re
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        call()
+    counts = [int(match.group(1)) for w in caught if issubclass(w.category, MeshWarning)
+              for match in [re.search(r"(\d+) of \d+ faces are degenerate", str(w.message))] if match]
+    assert len(counts) <= 1, [str(w.message) for w in caught]
+    return counts[0] if counts else 0
+
+
+_HERON = pytest.mark.xfail(reason="spectral.laplacian takes the doubled area from the edge lengths "
+                                   "(Kahan's Heron), which cannot resolve a height below about 1e-8 of "
+                                   "the longest edge, so it misjudges these faces")
+
+
+@pytest.mark.parametrize("name", ["man1", "man2"])
+@pytest.mark.parametrize("height, bad", [
+    (None, 0),  # the file as read
+    ("repeated", 2),  # faces (a, a, b), (b, c, c)
+    ("coincident", 1),  # a face on a new vertex at a's place: one edge of length 0
+    (1e-6, 0),  # a sliver of height 1e-6 x its longest edge: a real face
+    pytest.param(0.0, 1, marks=_HERON),  # a new vertex at the middle of ab
+    pytest.param(1e-14, 1, marks=_HERON),
+    pytest.param(1e-9, 0, marks=_HERON),
+])
+def test_reading_marching_and_the_laplacian_count_the_same_bad_faces(name, height, bad):
+    # meshgeo.find_defects (repeated index + zero area), the MeshMarcher warning and the
+    # spectral.laplacian warning apply one rule, meshgeo.tolerances.ZERO_AREA_RTOL.
+    import meshgeo
+    import spectral
+    from tests.conftest import data_file
+
+    path = data_file("assignment", f"{name}.ply")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MeshWarning)  # the file's other defects, reported on read
+        v, f = meshgeo.read_mesh(path)
+    a, b, c = f[0]
+    n = len(v)
+    if height == "repeated":
+        f = np.concatenate([f, [[a, a, b], [b, c, c]]])
+    elif height == "coincident":
+        v, f = np.concatenate([v, v[[a]]]), np.concatenate([f, [[a, b, n]]])
+    elif height is not None:
+        edge = v[b] - v[a]
+        normal = np.cross(edge, v[c] - v[a])
+        point = 0.5 * (v[a] + v[b]) + height * np.linalg.norm(edge) * normal / np.linalg.norm(normal)
+        v, f = np.concatenate([v, [point]]), np.concatenate([f, [[a, b, n]]])
+    defects = meshgeo.find_defects(v, f)
+    read = len(defects.degenerate_faces) + len(defects.zero_area_faces)
+    marched = _degenerate_count(lambda: MeshMarcher(v, f))
+    laplacian = _degenerate_count(lambda: spectral.laplacian(v, f, "half_cotangent"))
+    assert read == bad
+    assert marched == read
+    assert laplacian == read  # the expected failure of the marked cases
