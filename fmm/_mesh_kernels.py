@@ -23,8 +23,7 @@ def _prefetch_block(ptr, groups, entries, p):
     The march asks for a vertex's block of the update table when the front first reaches it,
     long before it is accepted: a table that starts cold in cache (another program ran in
     between) then streams in while other vertices are processed instead of stalling at each
-    block; the front's blocks (a few hundred) fit in L2. Measured on FAUST after a tvb-gdist
-    call: 3.0 -> 2.8 ms a march (with the float64 table of the time).
+    block; the front's blocks (a few hundred) fit in L2.
     """
     start = ptr[p]
     end = ptr[p + 1]
@@ -37,13 +36,14 @@ def _prefetch_block(ptr, groups, entries, p):
 # A heap specialised for this kernel: a 4-ary indexed min-heap (``pos[node]`` its
 # slot, -1 when not in the heap; a push inserts or decreases the key). Four children halve the
 # tree depth of the binary heap, and the pop picks the least child by a branch-free tournament.
-# Decrease-key instead of pushing copies: on FAUST (wide) the lazy variant popped 17k items,
-# 10k of them stale, for 6890 vertices; this one pops each vertex once, 2.21 -> 1.87 ms a march
-# (A/B in one process). Capacity: the number of vertices.
+# Decrease-key instead of pushing copies: a lazy heap pops every stale copy too, this one pops
+# each vertex once, and no popped vertex is ever accepted already. Capacity: the number of
+# vertices. Tested against heapq in tests/fmm/test_mesh_heap.py.
 
 
 @njit(cache=True, nogil=True)
 def _push(keys, nodes, pos, size, node, key):
+    """Insert ``node`` with ``key``, or lower its key if queued (never raise it); returns the size."""
     slot = pos[node]
     if slot < 0:
         slot = size
@@ -65,6 +65,7 @@ def _push(keys, nodes, pos, size, node, key):
 
 @njit(cache=True, nogil=True)
 def _pop(keys, nodes, pos, size):
+    """Remove the least item (``size > 0``): returns ``(node, key, size)``."""
     node = nodes[0]
     key = keys[0]
     pos[node] = -1
@@ -127,8 +128,7 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
     """Fast marching from ``sources`` (distance 0); fills ``dist`` (inf on entry) in place.
 
     ``keys``, ``nodes`` are the heap's storage, ``heap_capacity(table)`` items (reused across
-    calls by the callers: a fresh block that size costs page faults, 0.6 ms on FAUST when other
-    code ran in between).
+    calls by the callers: a fresh block that size costs page faults at every march).
 
     ``cost`` is the per-vertex slowness, read only when ``weighted``. The march stops past
     ``max_distance`` or once every vertex of ``stop_at`` (may be empty) is accepted. With
@@ -174,8 +174,6 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
     n_accepted = 0
     while size > 0:
         p, t_p, size = _pop(keys, nodes, pos, size)
-        if accepted[p] or t_p > dist[p]:
-            continue  # cannot happen with decrease-key; kept as a guard
         if t_p > max_distance:
             break
         accepted[p] = True
@@ -191,7 +189,7 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
                 break
         # Three passes instead of one loop with two unpredictable branches (is the target
         # accepted? is the other base?): list, branch-free, the entries worth evaluating (about
-        # 5 of the 24 of a vertex on FAUST), evaluate them, then push the targets that improved.
+        # one in five of a vertex's), evaluate them, then push the targets that improved.
         start = ptr[p]
         n_groups = ptr[p + 1] - start
         n_useful = 0

@@ -225,7 +225,7 @@ def _grown(array, capacity):
 
 
 @njit(cache=True, nogil=True)
-def _corner_triangles(v, faces, lengths, neighbour, ptr, face_of, wide_below):
+def _corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below):
     """Update triangles (q; u, w) of every corner, q at the origin, u at (ux, uy), w at (wx, wy).
 
     A corner (q; a, b) gives its own face, except that
@@ -339,7 +339,7 @@ def locality_order(faces, n_vertices):
     ``(order, rank)`` with ``order[internal] = vertex`` and ``rank[vertex] = internal``.
 
     Marching in these labels, the front's neighbours sit close together in the update table;
-    on FAUST this makes a march about 20% faster than in the file's order.
+    a march has fewer cache misses than in the file's order.
     """
     ptr, face_of = vertex_face_csr(faces, n_vertices)
     order = np.empty(n_vertices, np.int64)
@@ -394,7 +394,7 @@ def _build_update_table(v, faces, wide_below, rtol):
     lengths = face_edge_lengths(v, faces)
     ptr, face_of = vertex_face_csr(faces, n)
     neighbour = face_neighbours(faces, ptr, face_of)
-    tq, tu, tw, pos, n_split = _corner_triangles(v, faces, lengths, neighbour, ptr, face_of, wide_below)
+    tq, tu, tw, pos, n_split = _corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below)
     n_tri = tq.shape[0]
 
     # The triangles laid out with the target q at the origin: base lengths, edge lengths |uq|,
@@ -484,7 +484,7 @@ def _build_update_table(v, faces, wide_below, rtol):
 def _two_entry_groups(group_ptr, groups, entries):
     """The table with exactly two entries a group, entries ``2 g``, ``2 g + 1`` of group ``g``.
 
-    Nearly every group has two (one triangle on each side of the edge: 99.4% on FAUST); one with
+    Nearly every group has two (one triangle on each side of the edge); one with
     ``c`` entries becomes ``max(1, ceil(c / 2))`` groups of the same target, padded with an entry
     whose other base is the vertex ``n`` that the march never accepts. The march then needs no
     per-group entry pointer (a smaller table) and no inner loop.
