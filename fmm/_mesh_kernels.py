@@ -320,3 +320,26 @@ def symmetrize_in_place(matrix):
                     mean = 0.5 * (matrix[i, j] + matrix[j, i])
                     matrix[i, j] = mean
                     matrix[j, i] = mean
+
+
+@njit(cache=True, nogil=True)
+def symmetrize_columns_in_place(matrix, columns, first):
+    """Average the ``(k, k)`` block ``B = matrix[:, columns]`` with its transpose, in place.
+
+    ``first[i]`` is the first row with the same column as row ``i`` (rows of one source are
+    equal): pairs of distinct sources are averaged once, then repeated rows copy their first.
+    Equal to ``matrix[:, columns] = 0.5 * (B + B.T)``, without the two ``(k, k)`` temporaries.
+    """
+    k = columns.shape[0]
+    for i in range(k):
+        if first[i] != i:
+            continue
+        for j in range(i + 1, k):
+            if first[j] != j:
+                continue
+            mean = 0.5 * (matrix[i, columns[j]] + matrix[j, columns[i]])
+            matrix[i, columns[j]] = mean
+            matrix[j, columns[i]] = mean
+    for i in range(k):
+        if first[i] != i:
+            matrix[i, :] = matrix[first[i], :]

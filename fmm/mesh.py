@@ -230,53 +230,70 @@ class MeshMarcher:
         return dist[rank] * self._scale
 
     def distances(self, sources=None, *, cost=None, symmetric=True, n_jobs=None, progress=False,
-                  callback=None, cache_dir=None):
+                  callback=None, cache_dir=None, out=None, dtype=np.float64, mask=None):
         """Geodesic distances from each source to every vertex, one full march a source.
 
         Parameters
         ----------
         sources : (k,) int array, optional
-            Source vertices (rows of the result); default all ``n`` vertices.
+            Source vertices (rows of the result); default all ``n`` vertices (all not excluded
+            by ``mask``).
         cost : (n,) float array, optional
             Per-vertex slowness, as in :meth:`distance`.
         symmetric : bool, optional
             Average the matrix with its transpose where both are known: on all pairs the result
             is ``(D + D.T) / 2``; with given sources the ``(k, k)`` block of the source columns
-            ``D[:, sources]`` is averaged with its transpose. Fast marching is not exactly
-            symmetric (``D[i, j]`` and ``D[j, i]`` differ by the discretisation error).
+            is averaged with its transpose. Fast marching is not exactly symmetric (``D[i, j]``
+            and ``D[j, i]`` differ by the discretisation error).
         n_jobs : int, optional
             Threads (each runs ``nogil`` marches on its own buffers); ``None`` or ``-1``: all
             cores.
         progress : bool, optional
             Show a progress bar (updated once per block of sources).
         callback : callable, optional
-            ``callback(done, total)`` with the number of rows done; an exception it raises stops
-            the work.
+            ``callback(done, total)`` with the number of rows done (of the rows left to do, when
+            resuming ``out``); an exception it raises stops the work.
         cache_dir : str or os.PathLike, optional
             Directory of an on-disk cache. The file name is a hash of the mesh, the stencil,
-            ``cost``, ``sources``, ``symmetric`` and the marching code itself; the file is written
-            atomically with a checksum, and one that fails to load or check is reported with a
-            ``MeshWarning`` and recomputed.
+            ``cost``, ``sources``, ``symmetric``, ``dtype``, ``mask`` and the marching code
+            itself; the file is written atomically with a checksum, and one that fails to load
+            or check is reported with a ``MeshWarning`` and recomputed. Not with ``out``.
+        out : str or os.PathLike, optional
+            A ``.npy`` file to stream the matrix to, block of rows after block of rows, for
+            matrices larger than memory: memory use besides the file is a few blocks of rows.
+            ``PATH.progress.npz`` beside it records the rows done, so a run that was interrupted
+            (Ctrl-C, a crash) resumes where it stopped with the same arguments, and a finished one
+            is returned at once. An existing file that is not a result of this computation is
+            refused.
+        dtype : {numpy.float64, numpy.float32}, optional
+            Of the result; float32 halves the memory (or file) and keeps 7 digits, more than the
+            accuracy of the march.
+        mask : (n,) bool array, optional
+            ``True`` at vertices excluded as sources and targets (e.g. a medial wall): their rows
+            and columns are left out. Paths may still cross them; remove their faces to forbid
+            that.
 
         Returns
         -------
-        D : (k, n) float64 array
-            ``D[r, j]`` the distance from ``sources[r]`` to vertex ``j``; ``inf`` where
-            unreachable.
+        D : (k, c) array of ``dtype``
+            ``D[r, j]`` the distance from ``sources[r]`` to the ``j``-th vertex not excluded by
+            ``mask`` (every vertex: ``c = n``); ``inf`` where unreachable. With ``out``, the file
+            opened read-only (``np.load(out, mmap_mode="r")``).
 
         Raises
         ------
         TypeError, ValueError
-            Invalid sources, ``cost``, ``n_jobs``, ``callback`` or ``cache_dir``; a matrix larger
-            than the available memory (the message gives both sizes).
+            Invalid sources (or sources excluded by ``mask``), ``cost``, ``n_jobs``,
+            ``callback``, ``cache_dir``, ``out``, ``dtype`` or ``mask``; a matrix larger than the
+            available memory (the message gives both sizes) or, with ``out``, than the free disk.
         KeyboardInterrupt
             On Ctrl-C, after the marches under way (one a thread) end.
 
         Notes
         -----
-        Cost: ``k`` marches spread over ``n_jobs`` threads, and ``8 k n`` bytes of memory (380 MB
-        for all pairs of a 6890-vertex mesh). The memory check reads ``MemAvailable`` of
-        ``/proc/meminfo`` (none where that is missing).
+        Cost: ``k`` marches spread over ``n_jobs`` threads, and ``k c`` items of memory (380 MB of
+        float64 for all pairs of a 6890-vertex mesh) unless streamed to ``out``. The memory check
+        reads ``MemAvailable`` of ``/proc/meminfo`` (none where that is missing).
 
         Examples
         --------
@@ -287,44 +304,97 @@ class MeshMarcher:
         ((42, 42), True)
         """
         n = self.n_vertices
+        keep = excluded = None
+        if mask is not None:
+            excluded = np.asarray(mask)
+            if excluded.dtype != np.bool_:
+                raise TypeError(f"`mask` must be a bool array (True = excluded); got dtype {excluded.dtype}")
+            if excluded.shape != (n,):
+                raise ValueError(f"`mask` must have shape ({n},), one flag a vertex; got {excluded.shape}")
+            keep = np.flatnonzero(~excluded)
+            if keep.size == 0:
+                raise ValueError("`mask` excludes every vertex")
         given = sources is not None
-        rows = self._sources(sources) if given else np.arange(n, dtype=np.int64)
+        if given:
+            rows = self._sources(sources)
+            if excluded is not None and excluded[rows].any():
+                raise ValueError(f"`sources` include vertices excluded by `mask`: "
+                                 f"{rows[excluded[rows]][:5].tolist()}")
+        else:
+            rows = np.arange(n, dtype=np.int64) if keep is None else keep
         slowness, weighted = self._slowness(cost)
         if not isinstance(symmetric, (bool, np.bool_)):
             raise TypeError(f"`symmetric` must be a bool; got {type(symmetric).__name__}")
         symmetric = bool(symmetric)
+        try:
+            dtype = np.dtype(dtype)
+        except TypeError:
+            dtype = None
+        if dtype not in (np.float64, np.float32):
+            raise ValueError("`dtype` must be numpy.float64 or numpy.float32")
         workers = resolve_n_jobs(n_jobs)
         directory = as_cache_dir(cache_dir)
-        shape = (len(rows), n)
-        _mesh_matrix.check_memory(shape)
-        path = key = None
-        if directory is not None:
-            key = content_key(_kernel_identity(), self._vertices, self._faces, self.stencil,
-                              "uniform" if cost is None else slowness, rows if given else "all",
-                              symmetric)
-            path = directory / f"{_CACHE_PREFIX}{key}.npz"
-            cached = load_arrays(path, key, expect={"distance": (shape, np.float64)})
-            if cached is not None:
-                return cached["distance"]
-
-        out = np.full(shape, np.inf)
-        table, rank, scale = self._table, self._rank, self._scale
-
-        def march_block(a, b, stop):
-            _mesh_kernels.march_rows(table, rank, slowness, weighted, rows[a:b], out[a:b], scale, stop)
-
-        _mesh_matrix.run_rows(march_block, len(rows), workers, progress=progress, callback=callback,
-                              desc="geodesic matrix")
+        if out is not None and directory is not None:
+            raise ValueError("give `cache_dir` or `out`, not both (`out` keeps its own progress record)")
+        shape = (len(rows), n if keep is None else len(keep))
+        key = content_key(_kernel_identity(), self._vertices, self._faces, self.stencil,
+                          "uniform" if cost is None else slowness, rows if given else "all", symmetric,
+                          dtype.str, "all" if keep is None else keep)
+        todo = np.arange(len(rows))
+        stream = None
+        if out is not None:
+            stream = _mesh_matrix.MatrixFile(out, shape, dtype, key)
+            if stream.complete:
+                return stream.finish()
+            matrix = stream.matrix
+            todo = np.flatnonzero(~stream.done)
+        else:
+            _mesh_matrix.check_memory(shape, dtype)
+            path = None
+            if directory is not None:
+                path = directory / f"{_CACHE_PREFIX}{key}.npz"
+                cached = load_arrays(path, key, expect={"distance": (shape, dtype)})
+                if cached is not None:
+                    return cached["distance"]
+            matrix = np.full(shape, np.inf, dtype)
+        self._march_rows(rows, matrix, todo, keep, slowness, weighted, workers, progress, callback,
+                         None if stream is None else stream.mark_done)
         if symmetric:
             if given:
-                block = out[:, rows]
-                out[:, rows] = 0.5 * (block + block.T)
+                columns = rows if keep is None else np.searchsorted(keep, rows)
+                unique, first = np.unique(rows, return_index=True)
+                _mesh_kernels.symmetrize_columns_in_place(np.asarray(matrix), columns,
+                                                          first[np.searchsorted(unique, rows)])
             else:
-                _mesh_kernels.symmetrize_in_place(out)
+                _mesh_kernels.symmetrize_in_place(np.asarray(matrix))
+        if stream is not None:
+            return stream.finish()
         if path is not None:
             directory.mkdir(parents=True, exist_ok=True)
-            save_arrays(path, key, distance=out)
-        return out
+            save_arrays(path, key, distance=matrix)
+        return matrix
+
+    def _march_rows(self, rows, matrix, todo, keep, slowness, weighted, workers, progress, callback,
+                    mark_done):
+        """Fill ``matrix[i]`` with the march from ``rows[i]`` for each ``i`` in ``todo``, its
+        columns the vertices ``keep`` (all: None), on ``workers`` threads."""
+        table, rank, scale = self._table, self._rank, self._scale
+        direct = keep is None and isinstance(matrix, np.ndarray) and not isinstance(matrix, np.memmap) \
+            and len(todo) == len(rows)
+
+        def march_block(a, b, stop):
+            if direct:  # straight into the result
+                _mesh_kernels.march_rows(table, rank, slowness, weighted, rows[a:b], matrix[a:b], scale, stop)
+                return
+            index = todo[a:b]
+            buffer = np.empty((b - a, self.n_vertices))
+            done = _mesh_kernels.march_rows(table, rank, slowness, weighted, rows[index], buffer, scale, stop)
+            if done == b - a:  # an interrupted block is not written
+                matrix[index] = buffer if keep is None else buffer[:, keep]
+
+        on_done = None if mark_done is None else (lambda a, b: mark_done(todo[a:b]))
+        _mesh_matrix.run_rows(march_block, len(todo), workers, progress=progress, callback=callback,
+                              desc="geodesic matrix", on_done=on_done)
 
     def farthest_points(self, n, *, first=0, cost=None, return_radius=False, progress=False,
                         callback=None):
@@ -534,7 +604,8 @@ def geodesic_distance(vertices, faces, sources, *, stencil="wide", cost=None, ma
 
 
 def geodesic_matrix(vertices, faces, sources=None, *, stencil="wide", cost=None, symmetric=True,
-                    n_jobs=None, progress=False, callback=None, cache_dir=None):
+                    n_jobs=None, progress=False, callback=None, cache_dir=None, out=None,
+                    dtype=np.float64, mask=None):
     """Geodesic distances from each source to every vertex, one fast march a source.
 
     One-off form of ``MeshMarcher(vertices, faces, stencil=stencil).distances(sources, ...)``.
@@ -547,13 +618,14 @@ def geodesic_matrix(vertices, faces, sources=None, *, stencil="wide", cost=None,
         Source vertices (rows of the result); default all ``n`` vertices.
     stencil
         See :class:`MeshMarcher`.
-    cost, symmetric, n_jobs, progress, callback, cache_dir
+    cost, symmetric, n_jobs, progress, callback, cache_dir, out, dtype, mask
         See :meth:`MeshMarcher.distances`.
 
     Returns
     -------
-    D : (k, n) float64 array
-        ``D[r, j]`` the distance from ``sources[r]`` to vertex ``j``; ``inf`` where unreachable.
+    D : (k, n) array of ``dtype``
+        ``D[r, j]`` the distance from ``sources[r]`` to vertex ``j``; ``inf`` where unreachable
+        (columns of the vertices not excluded by ``mask``; the file opened read-only with ``out``).
 
     Examples
     --------
@@ -565,7 +637,7 @@ def geodesic_matrix(vertices, faces, sources=None, *, stencil="wide", cost=None,
     """
     return MeshMarcher(vertices, faces, stencil=stencil).distances(
         sources, cost=cost, symmetric=symmetric, n_jobs=n_jobs, progress=progress, callback=callback,
-        cache_dir=cache_dir,
+        cache_dir=cache_dir, out=out, dtype=dtype, mask=mask,
     )
 
 

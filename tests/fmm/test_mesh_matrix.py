@@ -216,14 +216,19 @@ def test_callback_counts_rows_and_its_exception_stops_the_work(sphere):
 
 
 # --------------------------------------------------------------------------- memory check
-def test_a_matrix_too_large_for_memory_is_refused(sphere, monkeypatch):
+def test_a_matrix_too_large_for_memory_is_refused(sphere, monkeypatch, tmp_path):
     v, f = sphere
+    full = geodesic_matrix(v, f)
     monkeypatch.setattr(fmm.mesh._mesh_matrix, "available_memory", lambda: 100_000)
     needed = 8 * len(v) * len(v)
-    with pytest.raises(ValueError, match=rf"needs {needed} bytes .* only 100000 bytes .* fewer `sources` "
-                                          rf"\(about 77 rows fit\)"):
+    with pytest.raises(ValueError, match=rf"162 x 162 float64 distance matrix needs {needed} bytes .* only "
+                                          rf"100000 bytes .* fewer `sources` \(about 77 rows fit.*float32.*out=PATH"):
         geodesic_matrix(v, f)
+    with pytest.raises(ValueError, match=rf"float32 distance matrix needs {needed // 2} bytes"):
+        geodesic_matrix(v, f, dtype=np.float32)
     assert geodesic_matrix(v, f, [0, 1, 2]).shape == (3, len(v))  # 3 rows fit
+    # Streamed to a file, the matrix needs no memory of its size.
+    np.testing.assert_array_equal(geodesic_matrix(v, f, out=tmp_path / "D.npy"), full)
 
 
 def test_available_memory_reads_meminfo():
@@ -277,3 +282,159 @@ def test_ctrl_c_stops_the_matrix_within_seconds(n_jobs):
     elapsed = time.perf_counter() - sent
     assert child.returncode == 3 and out.split() == ["interrupted"], err
     assert elapsed < 4.0
+
+
+# --------------------------------------------------------------------------- dtype, mask, out=PATH
+def test_float32_result_is_the_rounded_float64_one(sphere):
+    v, f = sphere
+    D64 = geodesic_matrix(v, f, symmetric=False)
+    D32 = geodesic_matrix(v, f, symmetric=False, dtype=np.float32)
+    assert D32.dtype == np.float32
+    np.testing.assert_array_equal(D32, D64.astype(np.float32))
+    np.testing.assert_allclose(geodesic_matrix(v, f, dtype=np.float32), geodesic_matrix(v, f), rtol=1e-7)
+
+
+def test_mask_leaves_out_rows_and_columns(sphere):
+    v, f = sphere
+    mask = v[:, 2] > 0.6  # a cap, like a cortex's medial wall
+    keep = np.flatnonzero(~mask)
+    full = geodesic_matrix(v, f)
+    np.testing.assert_array_equal(geodesic_matrix(v, f, mask=mask), full[np.ix_(keep, keep)])
+    sources = keep[[0, 5, 9]]
+    np.testing.assert_array_equal(geodesic_matrix(v, f, sources, mask=mask),
+                                  geodesic_matrix(v, f, sources)[:, keep])
+
+
+@pytest.mark.parametrize(
+    "kwargs, error, match",
+    [
+        ({"mask": np.zeros(162, int)}, TypeError, r"`mask` must be a bool array \(True = excluded\); got dtype int64"),
+        ({"mask": np.zeros(5, bool)}, ValueError, r"`mask` must have shape \(162,\)"),
+        ({"mask": np.ones(162, bool)}, ValueError, r"`mask` excludes every vertex"),
+        ({"mask": np.arange(162) < 3, "sources": [1, 7]}, ValueError, r"`sources` include vertices excluded by `mask`: \[1\]"),
+        ({"dtype": np.int32}, ValueError, r"`dtype` must be numpy.float64 or numpy.float32"),
+        ({"dtype": "nonsense"}, ValueError, r"`dtype` must be numpy.float64 or numpy.float32"),
+        ({"out": 3}, TypeError, r"`out` must be a path"),
+        ({"out": "D.txt"}, ValueError, r"`out` must name a .npy file"),
+        ({"out": "D.npy", "cache_dir": "cache"}, ValueError, r"give `cache_dir` or `out`, not both"),
+    ],
+)
+def test_rejects_bad_streaming_arguments(sphere, kwargs, error, match, tmp_path, monkeypatch):
+    v, f = sphere
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(error, match=match):
+        geodesic_matrix(v, f, **kwargs)
+
+
+def test_out_streams_the_matrix_to_a_npy_file(sphere, tmp_path):
+    v, f = sphere
+    for dtype in (np.float64, np.float32):
+        path = tmp_path / f"D-{np.dtype(dtype).name}.npy"
+        D = geodesic_matrix(v, f, out=path, dtype=dtype, n_jobs=2)
+        assert isinstance(D, np.memmap) and D.dtype == dtype and not D.flags.writeable
+        np.testing.assert_array_equal(np.load(path, mmap_mode="r"), geodesic_matrix(v, f, dtype=dtype))
+    sources = [4, 60, 61]
+    np.testing.assert_array_equal(geodesic_matrix(v, f, sources, out=tmp_path / "rows.npy"),
+                                  geodesic_matrix(v, f, sources))
+
+
+def test_out_refuses_a_file_it_did_not_write(sphere, tmp_path):
+    v, f = sphere
+    path = tmp_path / "D.npy"
+    np.save(path, np.zeros(3))
+    with pytest.raises(ValueError, match=r"exists and is not a result of this computation"):
+        geodesic_matrix(v, f, out=path)
+    other = tmp_path / "E.npy"
+    geodesic_matrix(v, f, [1, 2], out=other)
+    with pytest.raises(ValueError, match=r"exists and is not a result of this computation"):
+        geodesic_matrix(v, f, [1, 3], out=other)  # another computation's file
+    np.testing.assert_array_equal(np.load(path), np.zeros(3))
+
+
+def test_interrupted_stream_resumes_with_only_the_missing_rows(sphere, tmp_path):
+    v, f = sphere
+    path = tmp_path / "D.npy"
+
+    def stop_after_two_blocks(done, total):
+        if done > 40:
+            raise RuntimeError("stopped")
+
+    with pytest.raises(RuntimeError, match="stopped"):
+        geodesic_matrix(v, f, out=path, n_jobs=1, callback=stop_after_two_blocks)
+    totals = []
+    D = geodesic_matrix(v, f, out=path, n_jobs=2, callback=lambda done, total: totals.append(total))
+    assert 0 < totals[0] < len(v) - 40  # only the rest was marched
+    np.testing.assert_array_equal(D, geodesic_matrix(v, f))
+    totals.clear()
+    np.testing.assert_array_equal(geodesic_matrix(v, f, out=path, callback=lambda d, t: totals.append(t)), D)
+    assert totals == []  # finished: returned at once
+
+
+_STREAM_INTERRUPTED = """
+import sys, time
+import numpy as np
+import fmm, meshgeo
+v, f = meshgeo.grid_mesh(30)
+
+def slow(done, total):
+    print("started", flush=True)
+    time.sleep(0.3)  # keeps the run going long enough to be interrupted
+
+try:
+    fmm.geodesic_matrix(v, f, out=sys.argv[1], n_jobs=2, callback=slow)
+except KeyboardInterrupt:
+    print("interrupted", flush=True)
+    sys.exit(3)
+"""
+
+
+def test_stream_interrupted_by_ctrl_c_resumes_to_the_uninterrupted_result(tmp_path):
+    path = tmp_path / "D.npy"
+    env = dict(os.environ, PYTHONPATH=str(REPO_ROOT))
+    child = subprocess.Popen([sys.executable, "-c", _STREAM_INTERRUPTED, str(path)], stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True, env=env, cwd=REPO_ROOT)
+    try:
+        assert child.stdout.readline().strip() == "started", child.stderr.read()
+        child.send_signal(signal.SIGINT)
+        out, err = child.communicate(timeout=60)
+    finally:
+        child.kill()
+    assert child.returncode == 3 and "interrupted" in out, err
+    v, f = grid_mesh(30)
+    totals = []
+    D = geodesic_matrix(v, f, out=path, callback=lambda done, total: totals.append(total))
+    assert totals and totals[0] < len(v)
+    np.testing.assert_array_equal(D, geodesic_matrix(v, f))
+
+
+def test_streaming_memory_stays_far_below_the_matrix_size(tmp_path):
+    # tracemalloc sees numpy's allocations: the in-memory matrix is one of them, the file is not.
+    import tracemalloc
+
+    # Streaming keeps two blocks of 64 rows in flight a thread: 1/6 of these 800 rows.
+    v, f = icosphere(4)
+    sources = np.arange(800)
+    size = 8 * len(sources) * len(v)
+    marcher = MeshMarcher(v, f)
+    marcher.distances([0, 1], out=tmp_path / "warm.npy")  # compile outside the measurement
+    tracemalloc.start()
+    try:
+        marcher.distances(sources, out=tmp_path / "D.npy", n_jobs=1)
+        _, streamed = tracemalloc.get_traced_memory()
+        tracemalloc.reset_peak()
+        marcher.distances(sources, n_jobs=1)
+        _, in_memory = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert in_memory >= size
+    assert streamed < size / 4
+
+
+def test_block_symmetrisation_equals_the_numpy_formula_with_repeated_sources(sphere):
+    v, f = sphere
+    sources = np.array([5, 0, 161, 5, 40, 0])
+    raw = geodesic_matrix(v, f, sources, symmetric=False)
+    want = raw.copy()
+    block = raw[:, sources]
+    want[:, sources] = 0.5 * (block + block.T)
+    np.testing.assert_array_equal(geodesic_matrix(v, f, sources), want)
