@@ -115,8 +115,9 @@ class MeshMarcher:
     used for that reason).
 
     Scale: the marcher works on the mesh divided by its largest extent and multiplies the
-    results back, so distances scale with the mesh (``s * v`` gives ``s`` times the distances to
-    about 1e-12 relative) over the whole float64 range.
+    results back, so distances scale with the mesh over the whole float64 range: ``s * v`` gives
+    ``s`` times the distances up to the rounding of that division (4e-16 relative on FAUST for
+    ``s`` from 1e-50 to 1e40; a stored float32 length that rounds the other way can add 1e-7).
 
     Several sources: a triangle update combines two bases only if both were reached from the same
     source; across a bisector the edge updates take over (real paths, at most one edge longer).
