@@ -370,20 +370,15 @@ def _degenerate_count(call):
     return counts[0] if counts else 0
 
 
-_HERON = pytest.mark.xfail(reason="spectral.laplacian takes the doubled area from the edge lengths "
-                                   "(Kahan's Heron), which cannot resolve a height below about 1e-8 of "
-                                   "the longest edge, so it misjudges these faces")
-
-
 @pytest.mark.parametrize("name", ["man1", "man2"])
 @pytest.mark.parametrize("height, bad", [
     (None, 0),  # the file as read
     ("repeated", 2),  # faces (a, a, b), (b, c, c)
     ("coincident", 1),  # a face on a new vertex at a's place: one edge of length 0
     (1e-6, 0),  # a sliver of height 1e-6 x its longest edge: a real face
-    pytest.param(0.0, 1, marks=_HERON),  # a new vertex at the middle of ab
-    pytest.param(1e-14, 1, marks=_HERON),
-    pytest.param(1e-9, 0, marks=_HERON),
+    (0.0, 1),  # a new vertex at the middle of ab
+    (1e-14, 1),
+    (1e-9, 0),
 ])
 def test_reading_marching_and_the_laplacian_count_the_same_bad_faces(name, height, bad):
     # meshgeo.find_defects (repeated index + zero area), the MeshMarcher warning and the
@@ -413,4 +408,4 @@ def test_reading_marching_and_the_laplacian_count_the_same_bad_faces(name, heigh
     laplacian = _degenerate_count(lambda: spectral.laplacian(v, f, "half_cotangent"))
     assert read == bad
     assert marched == read
-    assert laplacian == read  # the expected failure of the marked cases
+    assert laplacian == read
