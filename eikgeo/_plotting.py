@@ -1,4 +1,6 @@
-"""Shared plotting helpers for the applications (matplotlib, Agg backend, no ``show()``)."""
+"""Shared helpers of the 2-D parts: plotting (matplotlib, Agg backend, no ``show()``) and the files
+a user takes elsewhere (paths as ``x,y`` CSV, arrays as ``.npy``, masks as PNG), named from the
+input's stem and kept inside the output folder."""
 
 import os
 from pathlib import Path
@@ -11,7 +13,10 @@ import numpy as np  # noqa: E402
 from matplotlib import patheffects  # noqa: E402
 from mpl_toolkits.axes_grid1 import make_axes_locatable  # noqa: E402
 
-from eikgeo._io import atomic_path  # noqa: E402
+from meshgeo import atomic_write  # noqa: E402
+from PIL import Image  # noqa: E402
+
+from eikgeo._io import InputError, atomic_path  # noqa: E402
 
 
 def image_axes(shape, ncols=1, nrows=1, *, width=7.0, extra_height=0.6):
@@ -81,8 +86,6 @@ def figure_to_rgb(fig):
 
 def save_gif(frames, path, *, frame_ms=400, last_frame_ms=1500):
     """Write RGB uint8 frames (equal shapes) as a looping GIF, atomically."""
-    from PIL import Image
-
     if not frames:
         raise ValueError("`frames` must hold at least one frame; got none")
     path = Path(path)
@@ -94,3 +97,57 @@ def save_gif(frames, path, *, frame_ms=400, last_frame_ms=1500):
                    loop=0)
     os.replace(tmp, path)
     return path
+
+
+# --------------------------------------------------------------------------- output files
+def output_path(folder, stem, suffix, *, what="input"):
+    """``folder / (stem + suffix)``, refused (`InputError`) if that name would leave ``folder``.
+
+    ``stem`` comes from a user's file name (``Path(name).stem``); names such as ``"."``, ``".."``,
+    empty ones or ones holding a path separator are refused with a one-line reason naming ``what``.
+    """
+    name = f"{stem}{suffix}"
+    folder = Path(folder)
+    bad = (not str(stem) or str(stem) in (".", "..") or any(sep in str(stem) for sep in ("/", "\\", "\0")))
+    if not bad:
+        target = (folder / name).resolve()
+        bad = target.parent != folder.resolve()
+    if bad:
+        raise InputError(f"{what} name unusable: output file {name!r} would not stay inside {folder} "
+                         f"(rename the file)")
+    return folder / name
+
+
+def write_xy_csv(path, points_rc):
+    """Write (m, 2) positions (row, col) as a CSV with header ``x,y`` (x = column, y = row)."""
+    points = np.asarray(points_rc, float).reshape(-1, 2)
+    lines = ["x,y"] + [f"{c:.8g},{r:.8g}" for r, c in points]
+    return atomic_write(Path(path), lambda tmp: tmp.write_text("\n".join(lines) + "\n", encoding="utf-8"))
+
+
+def read_xy_csv(path):
+    """Read a CSV written by :func:`write_xy_csv`: (m, 2) float array of (x, y) = (column, row)."""
+    with open(path, encoding="utf-8") as fh:
+        header = fh.readline().strip()
+        if header != "x,y":
+            raise ValueError(f"{path}: expected the header 'x,y'; found {header!r}")
+        data = np.loadtxt(fh, delimiter=",", ndmin=2)
+    return data.reshape(-1, 2)
+
+
+def write_npy(path, array):
+    """Save one array as ``.npy`` atomically."""
+    array = np.asarray(array)
+
+    def write(tmp):
+        with open(tmp, "wb") as fh:  # a file object: np.save would append ".npy" to a name
+            np.save(fh, array, allow_pickle=False)
+
+    return atomic_write(Path(path), write)
+
+
+def write_mask_png(path, mask):
+    """Save a boolean mask as an 8-bit PNG with values 0 and 255, of the mask's shape."""
+    mask = np.asarray(mask, bool)
+    data = np.where(mask, 255, 0).astype(np.uint8)
+    return atomic_write(Path(path), lambda tmp: Image.fromarray(data, mode="L").save(tmp, format="PNG"))

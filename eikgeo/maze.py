@@ -2,55 +2,102 @@
 
 Coordinates: the assignment gives points as ``(x, y)`` with ``x`` the column; arrays are indexed
 ``(row, col) = (y, x)``. Walls and everything outside the image are impassable (slowness ``inf``).
+
+The part runs in three steps: :func:`load_input` (the image and the two points),
+:func:`compute_maze` (walls, FMM maps, paths, Dijkstra paths; pure, the graph paths cached) and
+:func:`write_outputs` / :func:`draw_figures` (files); :func:`maze_numbers` and
+:func:`maze_answers` turn the computed arrays into the report's numbers and answers.
 """
 
 import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+import matplotlib.pyplot as plt
+import networkx as nx
 import numpy as np
+import scipy.sparse as sp
+from scipy.spatial import cKDTree
+from skimage.filters import threshold_otsu
 
-from eikgeo._io import InputError, cache_key, cached_arrays, load_image, part_result
+import fmm
+from eikgeo._io import InputError, cached_arrays, load_image, save_figure
+from eikgeo._plotting import (image_axes, mark_points, output_path, pixel_axes, plot_path,
+                              show_field, write_npy, write_xy_csv)
+from eikgeo.answers import answer, row
+from eikgeo.options import ASSETS, Option, existing_file, point_xy, unit_float
+from eikgeo.procedural import maze_image
+from eikgeo.texts import maze as text
+from meshgeo import Progress, content_key, resolve_n_jobs
 
 PART = "maze"
 TITLE = "Maze: fast marching vs. graph shortest paths"
-#: Points of the assignment, (x, y) = (column, row).
+#: Points of the assignment on maze.png, (x, y) = (column, row).
 SOURCE_XY = (814, 383)
 TARGET_XY = (8, 233)
+
+OPTIONS = (
+    ASSETS,
+    Option("image", "maze image (grey, RGB, RGBA or palette; walls are its dark pixels); default: "
+           "maze.png of --assets, else a generated maze; needs --source and --target",
+           existing_file, metavar="PATH"),
+    Option("threshold", "grey level in [0, 1] at or below which a pixel is a wall (default: Otsu's "
+           "threshold of the image's grey levels)", unit_float, metavar="T"),
+    Option("source", "source pixel X,Y (x = column, y = row); default 814,383 on maze.png",
+           point_xy, metavar="X,Y"),
+    Option("target", "target pixel X,Y (x = column, y = row); default 8,233 on maze.png",
+           point_xy, metavar="X,Y"),
+)
 
 
 # --------------------------------------------------------------------------- image -> walls
 def grey_levels(image):
-    """Grey levels in [0, 1] of a grey, RGB or RGBA image (alpha ignored; bool: True is free)."""
+    """Grey levels in [0, 1] of a grey, grey+alpha, RGB or RGBA image (alpha ignored; bool: True is free)."""
     image = np.asarray(image)
     if image.dtype == bool:
         return image.astype(float)
-    if image.ndim not in (2, 3) or (image.ndim == 3 and image.shape[2] not in (3, 4)):
-        raise ValueError(f"`image` must be (h, w), (h, w, 3) or (h, w, 4); got shape {image.shape}")
+    if image.ndim not in (2, 3) or (image.ndim == 3 and image.shape[2] not in (2, 3, 4)):
+        raise ValueError(f"`image` must be (h, w), (h, w, 2), (h, w, 3) or (h, w, 4); got shape "
+                         f"{image.shape}")
+    if not (np.issubdtype(image.dtype, np.integer) or np.issubdtype(image.dtype, np.floating)):
+        raise TypeError(f"`image` must hold integers or floats; got dtype {image.dtype}")
     scale = float(np.iinfo(image.dtype).max) if np.issubdtype(image.dtype, np.integer) else 1.0
     if image.ndim == 3:
-        image = image[..., :3].mean(axis=2)
+        image = image[..., :1] if image.shape[2] == 2 else image[..., :3]
+        image = image.mean(axis=2)
     return image.astype(float) / scale
 
 
-def wall_mask(image):
-    """Walls of a maze image: pixels darker than Otsu's threshold of its grey levels.
+def wall_mask(image, threshold=None):
+    """Walls of a maze image: pixels whose grey level is at most ``threshold``.
+
+    Parameters
+    ----------
+    image : (h, w) or (h, w, c) array
+        Any image `grey_levels` accepts.
+    threshold : float in [0, 1], optional
+        Default: Otsu's threshold of the grey levels. A black-on-white maze with anti-aliased
+        edges has two well separated modes, and Otsu's between-class variance criterion puts the
+        cut between them without a hand-picked constant.
 
     Returns
     -------
     walls : (h, w) bool array
     threshold : float
-        Otsu's threshold in grey levels [0, 1]. The maze is black-on-white with anti-aliased
-        edges, so its histogram has two well separated modes and Otsu's between-class variance
-        criterion puts the cut between them, without a hand-picked constant.
+        The threshold used, in grey levels [0, 1].
     """
-    from skimage.filters import threshold_otsu
-
     grey = grey_levels(image)
-    if grey.min() == grey.max():
-        raise ValueError("`image` is constant: no walls and corridors to separate")
-    threshold = float(threshold_otsu(grey))
-    return grey <= threshold, threshold
+    if threshold is None:
+        if grey.min() == grey.max():
+            raise ValueError("`image` is constant: no walls and corridors to separate")
+        threshold = float(threshold_otsu(grey))
+    elif not 0 <= threshold <= 1:
+        raise ValueError(f"`threshold` must be a grey level in [0, 1]; got {threshold}")
+    walls = grey <= threshold
+    if walls.all():
+        raise ValueError(f"`threshold` {threshold:.3f} makes every pixel a wall (grey levels "
+                         f"{grey.min():.3f}..{grey.max():.3f}); give a lower one")
+    return walls, float(threshold)
 
 
 def downsample_grey(grey, factor):
@@ -86,9 +133,6 @@ def pixel_graph(free):
     index : (h, w) int64 array
         Node of each free pixel, -1 on walls.
     """
-    import networkx as nx
-    import scipy.sparse as sp
-
     h, w = free.shape
     index = np.full(free.shape, -1, np.int64)
     pixels = np.argwhere(free)
@@ -114,12 +158,13 @@ GRAPH_VARIANTS = {
     "8-connected": lambda u, v, d: 1.0,
     "8-connected, √2 weights": lambda u, v, d: d["weight"],
 }
+#: Short names of the variants in numbers and file names.
+SLUG = {"4-connected": "graph4", "8-connected": "graph8", "8-connected, √2 weights": "graph8w"}
+DIRECTIONS = {"s2t": ("source", "target"), "t2s": ("target", "source")}
 
 
 def graph_path(graph, pixels, index, start, goal, variant):
     """networkx (bidirectional) Dijkstra between two pixels; returns ((m, 2) positions, graph length)."""
-    import networkx as nx
-
     length, nodes = nx.bidirectional_dijkstra(graph, int(index[start]), int(index[goal]),
                                               weight=GRAPH_VARIANTS[variant])
     return pixels[np.asarray(nodes)].astype(float), float(length)
@@ -130,208 +175,332 @@ def polyline_length(path):
     return float(np.hypot(*np.diff(np.asarray(path, float), axis=0).T).sum())
 
 
-# --------------------------------------------------------------------------- the part
-def load_maze(assets, quick):
-    """Grey image, source, target and a description of where they came from."""
-    from eikgeo.procedural import maze_image
-
-    if assets is None:
-        cells = (8, 14) if quick else (14, 24)
-        image, source, target = maze_image(cells)
-        return grey_levels(image), source, target, (
-            f"procedural maze {cells[0]}×{cells[1]} cells (eikgeo.procedural.maze_image, seed 0), "
-            f"{image.shape[0]}×{image.shape[1]} px")
-    path = Path(assets) / "maze.png"
-    grey = grey_levels(load_image(path, "maze image"))
-    source, target = SOURCE_XY[::-1], TARGET_XY[::-1]
-    h, w = grey.shape
-    for name, (r, c) in (("source", source), ("target", target)):
-        if not (0 <= r < h and 0 <= c < w):
-            raise InputError(f"maze image unreadable: {path} is {w}×{h} px, the {name} (x, y) = "
-                             f"({c}, {r}) lies outside it")
-    description = f"{path} ({h}×{w} px)"
-    if quick:
-        grey = downsample_grey(grey, 2)
-        source, target = tuple(s // 2 for s in source), tuple(t // 2 for t in target)
-        description += ", downsampled ×2 (block mean) for --quick"
-    return grey, source, target, description
-
-
-def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, faust=None, jobs=None):
-    """Solve the maze by FMM and by Dijkstra on pixel graphs; save figures, return the numbers."""
-    import fmm
-    from tqdm import tqdm
-
-    timings = {}
-    clock = time.perf_counter()
-    grey, source0, target0, data_source = load_maze(assets, quick)
-    walls, threshold = wall_mask(grey)
-    free = ~walls
-    source, source_moved = snap_to_free(free, source0)
-    target, target_moved = snap_to_free(free, target0)
-    cost = np.where(free, 1.0, np.inf)
-    part_dir = Path(out_dir) / PART
-    part_dir.mkdir(parents=True, exist_ok=True)
-    bar = tqdm(total=5, desc="maze", disable=not progress, leave=False)
-
-    bar.set_postfix_str("fast marching")
-    with ThreadPoolExecutor(max_workers=max(1, min(2, jobs or 2))) as pool:
-        from_source, from_target = pool.map(lambda p: fmm.travel_time(cost, p), (source, target))
-    timings["fmm_two_maps_s"] = time.perf_counter() - clock
-    bar.update()
-
-    bar.set_postfix_str("tracing paths")
-    path_t2s = fmm.trace_path(from_source, target)
-    path_s2t = fmm.trace_path(from_target, source)
-    fmm_len_t2s, fmm_len_s2t = fmm.path_length(path_t2s), fmm.path_length(path_s2t)
-    dist_at_target, dist_at_source = float(from_source[target]), float(from_target[source])
-    bar.update()
-
-    bar.set_postfix_str("pixel graph + Dijkstra")
-    clock = time.perf_counter()
-    key = cache_key(free=_mask_digest(free), source=source, target=target, version=1)
-    graph_paths = cached_arrays(cache_dir, "maze-graph", key,
-                                lambda: _all_graph_paths(free, source, target, progress))
-    timings["graph_build_and_dijkstra_s"] = time.perf_counter() - clock
-    bar.update()
-
-    graph = {}
-    for variant in GRAPH_VARIANTS:
-        for direction in ("s2t", "t2s"):
-            path = graph_paths[f"{variant}|{direction}"]
-            graph[variant, direction] = (path, float(graph_paths[f"{variant}|{direction}|len"]))
-
-    bar.set_postfix_str("figures")
-    clock = time.perf_counter()
-    fig_list = _figures(part_dir, grey, walls, from_source, source, target, path_t2s, path_s2t,
-                        graph)
-    timings["figures_s"] = time.perf_counter() - clock
-    bar.update()
-    bar.close()
-
-    fmm_len = 0.5 * (fmm_len_t2s + fmm_len_s2t)
-    numbers = {
-        "image_shape": list(grey.shape),
-        "wall_threshold_grey": threshold,
-        "free_pixels": int(free.sum()),
-        "source_rc": list(source), "target_rc": list(target),
-        "points_snapped_px": max(source_moved, target_moved),
-        "fmm_distance_at_target": dist_at_target,
-        "fmm_distance_at_source_swapped": dist_at_source,
-        "fmm_path_length_target_to_source": fmm_len_t2s,
-        "fmm_path_length_source_to_target": fmm_len_s2t,
-        "fmm_symmetry_rel_diff": abs(fmm_len_t2s - fmm_len_s2t) / fmm_len,
-        "fmm_path_vs_distance_rel_diff": abs(fmm_len_t2s - dist_at_target) / dist_at_target,
-        "fmm_distance_symmetry_rel_diff": abs(dist_at_target - dist_at_source) / dist_at_target,
-    }
-    slug = {"4-connected": "graph4", "8-connected": "graph8", "8-connected, √2 weights": "graph8w"}
-    for variant in GRAPH_VARIANTS:
-        for direction in ("s2t", "t2s"):
-            path, glen = graph[variant, direction]
-            name = f"{slug[variant]}_{direction}"
-            numbers[f"{name}_graph_length"] = glen
-            numbers[f"{name}_euclidean_length"] = polyline_length(path)
-            numbers[f"{name}_steps"] = int(len(path) - 1)
-        numbers[f"{slug[variant]}_euclidean_over_fmm"] = numbers[f"{slug[variant]}_s2t_euclidean_length"] / fmm_len
-        numbers[f"{slug[variant]}_graph_length_over_fmm"] = numbers[f"{slug[variant]}_s2t_graph_length"] / fmm_len
-    numbers.update({k: round(v, 3) for k, v in timings.items()})
-    return part_result(PART, TITLE, fig_list, numbers, _answers(numbers),
-                       data_source)
-
-
-def _mask_digest(mask):
-    import hashlib
-
-    return hashlib.sha256(np.packbits(mask).tobytes() + str(mask.shape).encode()).hexdigest()
-
-
-def _all_graph_paths(free, source, target, progress):
-    from tqdm import tqdm
-
+def all_graph_paths(free, source, target, progress=False):
+    """Dijkstra paths of every variant in both directions, as a flat dict of arrays (for the cache)."""
     graph, pixels, index = pixel_graph(free)
     out = {}
-    jobs = [(v, d) for v in GRAPH_VARIANTS for d in ("s2t", "t2s")]
-    for variant, direction in tqdm(jobs, desc="maze Dijkstra", disable=not progress, leave=False):
-        start, goal = (source, target) if direction == "s2t" else (target, source)
-        path, length = graph_path(graph, pixels, index, start, goal, variant)
-        out[f"{variant}|{direction}"] = path
-        out[f"{variant}|{direction}|len"] = np.float64(length)
+    jobs = [(v, d) for v in GRAPH_VARIANTS for d in DIRECTIONS]
+    with Progress(len(jobs), progress=progress, desc="maze Dijkstra") as bar:
+        for variant, direction in jobs:
+            start, goal = (source, target) if direction == "s2t" else (target, source)
+            path, length = graph_path(graph, pixels, index, start, goal, variant)
+            out[f"{variant}|{direction}"] = path
+            out[f"{variant}|{direction}|len"] = np.float64(length)
+            bar.advance()
     return out
 
 
-def _answers(x):
-    f = x["fmm_path_length_target_to_source"]
-    b = x["fmm_path_length_source_to_target"]
-    d = x["fmm_distance_at_target"]
-    g4, g8 = x["graph4_s2t_euclidean_length"], x["graph8_s2t_euclidean_length"]
-    h8 = x["graph8_s2t_graph_length"]
-    g8w = x["graph8w_s2t_graph_length"]
+#: Identity of the graph computation for its cache key: this module's source.
+_ALGORITHM = content_key(Path(__file__).read_bytes())
+
+
+# --------------------------------------------------------------------------- inputs
+def _pixel_rc(point, name, shape, where):
+    """(x, y) → (row, col), checked against the image (one-line `InputError` naming ``name``)."""
+    try:
+        x, y = (int(v) for v in point)
+    except (TypeError, ValueError):
+        raise InputError(f"--{name} must be a pixel X,Y; got {point!r}") from None
+    h, w = shape
+    if not (0 <= x < w and 0 <= y < h):
+        raise InputError(f"--{name} (x, y) = ({x}, {y}) lies outside {where}, which is {w}×{h} px "
+                         f"(x in 0..{w - 1}, y in 0..{h - 1})")
+    return y, x
+
+
+def load_input(assets=None, image=None, source=None, target=None, quick=False):
+    """The grey image, source and target (row, col), the stem for file names, and a description.
+
+    Default: ``maze.png`` of ``assets`` with the assignment's points, else a generated maze with its
+    own points; ``image`` (a file) replaces either and then needs both points.
+    """
+    if image is None and assets is None:
+        if source is not None or target is not None:
+            raise InputError("--source/--target need --image or --assets (the generated maze has "
+                             "its own points)")
+        cells = (8, 14) if quick else (14, 24)
+        picture, source_rc, target_rc = maze_image(cells)
+        return grey_levels(picture), source_rc, target_rc, "maze", (
+            f"procedural maze {cells[0]}×{cells[1]} cells (eikgeo.procedural.maze_image, seed 0), "
+            f"{picture.shape[0]}×{picture.shape[1]} px")
+    if image is not None:
+        path, what = Path(image), "maze image (--image)"
+        if source is None or target is None:
+            raise InputError(f"maze image {path}: give --source X,Y and --target X,Y (x = column, "
+                             f"y = row); the defaults belong to the assignment's maze.png")
+    else:
+        path, what = Path(assets) / "maze.png", "maze image"
+        source = SOURCE_XY if source is None else source
+        target = TARGET_XY if target is None else target
+    try:
+        grey = grey_levels(load_image(path, what))
+    except (ValueError, TypeError) as exc:
+        if isinstance(exc, InputError):
+            raise
+        raise InputError(f"{what} unusable: {path}: {exc}") from None
+    source_rc = _pixel_rc(source, "source", grey.shape, path)
+    target_rc = _pixel_rc(target, "target", grey.shape, path)
+    description = f"{path} ({grey.shape[0]}×{grey.shape[1]} px)"
+    if quick:
+        grey = downsample_grey(grey, 2)
+        source_rc = tuple(min(s // 2, n - 1) for s, n in zip(source_rc, grey.shape))
+        target_rc = tuple(min(t // 2, n - 1) for t, n in zip(target_rc, grey.shape))
+        description += ", downsampled ×2 (block mean) for --quick"
+    return grey, source_rc, target_rc, path.stem, description
+
+
+# --------------------------------------------------------------------------- compute
+def compute_maze(grey, source, target, *, threshold=None, n_jobs=None, cache_dir=None,
+                 progress=False):
+    """Walls, both FMM distance maps, the descent paths both ways and the Dijkstra paths.
+
+    Parameters
+    ----------
+    grey : (h, w) float array
+        Grey levels in [0, 1].
+    source, target : (row, col)
+        Pixels; a point on a wall moves to the nearest free pixel (the move is recorded).
+    threshold : float, optional
+        Wall threshold (default Otsu, see `wall_mask`).
+    n_jobs : int, optional
+        Threads for the two distance maps (None = all cores; more than two are not used).
+    cache_dir : path, optional
+        Where the Dijkstra paths (the slow step) are cached, keyed on the free mask and points.
+
+    Returns
+    -------
+    dict
+        ``walls`` (h, w) bool, ``threshold`` float, ``source``/``target`` (row, col) after snapping,
+        ``snapped`` (px moved, max of both), ``from_source``/``from_target`` (h, w) float64 (inf on
+        walls), ``path_t2s``/``path_s2t`` (m, 2) float (row, col), ``graph`` {(variant, direction):
+        ((m, 2) path, graph length)} and ``seconds`` {step: wall time}.
+    """
+    seconds = {}
+    try:
+        walls, threshold = wall_mask(grey, threshold)
+    except ValueError as exc:
+        raise InputError(f"maze walls unusable (--threshold): {exc}") from None
+    free = ~walls
+    source, source_moved = snap_to_free(free, source)
+    target, target_moved = snap_to_free(free, target)
+    if source == target:
+        raise InputError(f"--source and --target fall on the same free pixel (x, y) = "
+                         f"({source[1]}, {source[0]}): nothing to connect")
+    cost = np.where(free, 1.0, np.inf)
+    clock = time.perf_counter()
+    with ThreadPoolExecutor(max_workers=min(2, resolve_n_jobs(n_jobs))) as pool:
+        from_source, from_target = pool.map(lambda p: fmm.travel_time(cost, p), (source, target))
+    seconds["fmm_two_maps_s"] = time.perf_counter() - clock
+    if not np.isfinite(from_source[target]):
+        raise InputError(f"--target (x, y) = ({target[1]}, {target[0]}) is not reachable from "
+                         f"--source (x, y) = ({source[1]}, {source[0]}): walls (grey <= "
+                         f"{threshold:.3f}) separate them")
+    path_t2s = fmm.trace_path(from_source, target)
+    path_s2t = fmm.trace_path(from_target, source)
+
+    clock = time.perf_counter()
+    key = content_key(np.packbits(free), free.shape, source, target, _ALGORITHM)
+    flat = cached_arrays(cache_dir, "maze-graph", key[:16],
+                         lambda: all_graph_paths(free, source, target, progress))
+    seconds["graph_build_and_dijkstra_s"] = time.perf_counter() - clock
+    graph = {(v, d): (flat[f"{v}|{d}"], float(flat[f"{v}|{d}|len"]))
+             for v in GRAPH_VARIANTS for d in DIRECTIONS}
+    return {"walls": walls, "threshold": threshold, "source": source, "target": target,
+            "snapped": max(source_moved, target_moved), "from_source": from_source,
+            "from_target": from_target, "path_t2s": path_t2s, "path_s2t": path_s2t,
+            "graph": graph, "seconds": seconds}
+
+
+def _pct(a, b):
+    return 100.0 * (a / b - 1.0)
+
+
+def maze_numbers(grey, computed, threshold_given):
+    """The report's numbers of one maze from `compute_maze`'s arrays."""
+    c = computed
+    walls = c["walls"]
+    t2s, s2t = fmm.path_length(c["path_t2s"]), fmm.path_length(c["path_s2t"])
+    at_target, at_source = float(c["from_source"][c["target"]]), float(c["from_target"][c["source"]])
+    fmm_len = 0.5 * (t2s + s2t)
+    x = {
+        "image_shape": list(grey.shape),
+        "wall_threshold_grey": c["threshold"],
+        "wall_threshold_method": ("given with --threshold" if threshold_given
+                                  else "Otsu's threshold of the grey levels"),
+        "free_pixels": int((~walls).sum()),
+        "pixels": int(walls.size),
+        "source_rc": list(c["source"]), "target_rc": list(c["target"]),
+        "points_snapped_px": c["snapped"],
+        "fmm_distance_at_target": at_target,
+        "fmm_distance_at_source_swapped": at_source,
+        "fmm_path_length_target_to_source": t2s,
+        "fmm_path_length_source_to_target": s2t,
+        "fmm_symmetry_rel_diff": abs(t2s - s2t) / fmm_len,
+        "fmm_path_vs_distance_rel_diff": abs(t2s - at_target) / at_target,
+        "fmm_distance_symmetry_rel_diff": abs(at_target - at_source) / at_target,
+    }
+    x["fmm_symmetry_pct"] = 100 * x["fmm_symmetry_rel_diff"]
+    x["fmm_path_vs_distance_pct"] = 100 * x["fmm_path_vs_distance_rel_diff"]
+    x["fmm_distance_symmetry_pct"] = 100 * x["fmm_distance_symmetry_rel_diff"]
+    x["traced_vs_map_reason"] = text.TRACED_SHORTER if t2s < at_target else text.TRACED_NOT_SHORTER
+    for variant, slug in SLUG.items():
+        for direction in DIRECTIONS:
+            path, length = c["graph"][variant, direction]
+            x[f"{slug}_{direction}_graph_length"] = length
+            x[f"{slug}_{direction}_euclidean_length"] = polyline_length(path)
+            x[f"{slug}_{direction}_steps"] = int(len(path) - 1)
+        x[f"{slug}_euclidean_over_fmm"] = x[f"{slug}_s2t_euclidean_length"] / fmm_len
+        x[f"{slug}_graph_length_over_fmm"] = x[f"{slug}_s2t_graph_length"] / fmm_len
+        x[f"{slug}_euclidean_vs_fmm_pct"] = _pct(x[f"{slug}_s2t_euclidean_length"], t2s)
+        x[f"{slug}_graph_vs_fmm_pct"] = _pct(x[f"{slug}_s2t_graph_length"], t2s)
+        x[f"{slug}_vs_fmm_word"] = ("longer" if x[f"{slug}_s2t_euclidean_length"] > t2s
+                                    else "not longer")
+    x.update({k: round(v, 3) for k, v in c["seconds"].items()})
+    return x
+
+
+def maze_answers(x):
+    """The answers of items 1.1a-c, filled from the numbers ``x``."""
     return [
-        {"question": "What speed/slowness represents walls and the image border?",
-         "answer": (f"Slowness 1 (speed 1) on free pixels and slowness ∞ (speed 0) on walls, "
-                    f"which are the pixels darker than Otsu's threshold {x['wall_threshold_grey']:.3f} "
-                    f"of the grey levels ({x['free_pixels']} free pixels). Fast marching never "
-                    f"accepts an infinite-slowness cell and the stencil has no neighbour outside the "
-                    f"array, so walls and the image border are both impassable.")},
-        {"question": "Is the path length the same when source and target are swapped (symmetry)?",
-         "answer": (f"Target→source path {f:.1f} px, source→target path {b:.1f} px: they differ by "
-                    f"{100 * x['fmm_symmetry_rel_diff']:.2f}%. The distance map value at the target is "
-                    f"{d:.1f} px, {100 * x['fmm_path_vs_distance_rel_diff']:.2f}% from the traced "
-                    f"length; swapping the roles gives {x['fmm_distance_at_source_swapped']:.1f} px "
-                    f"({100 * x['fmm_distance_symmetry_rel_diff']:.2f}% apart). The geodesic distance "
-                    f"is symmetric; the residual differences are discretisation errors of the "
-                    f"distance map and of the gradient descent, which start from different ends."
-                    + (" The traced curves are shorter than the distance value: the descent slides "
-                       "along walls at sub-pixel distance and cuts every corner, while the marching "
-                       "front only spreads through free cell centres and turns each wall corner "
-                       "with an O(h) first-order error, so the map slightly overestimates the "
-                       "corridor length." if f < d else ""))},
-        {"question": "How do the graph (Dijkstra) paths compare with FMM, and why?",
-         "answer": (f"Measured as Euclidean polylines through pixel centres, the 4-connected path is "
-                    f"{g4:.1f} px ({100 * (g4 / f - 1):+.1f}% vs FMM {f:.1f} px) and the 8-connected "
-                    f"unweighted path {g8:.1f} px ({100 * (g8 / f - 1):+.1f}%). The 8-connected graph "
-                    f"distance itself, counting every edge as 1, is {h8:.0f} "
-                    f"({100 * (h8 / f - 1):+.1f}%), and with √2 diagonal weights {g8w:.1f} "
-                    f"({100 * (g8w / f - 1):+.1f}%). This is metrication: a graph measures length "
-                    f"only along its lattice directions. The 4-neighbour graph measures the L1 "
-                    f"(Manhattan) length |dx|+|dy|, up to √2 too long off-axis; the unweighted "
-                    f"8-neighbour graph measures max(|dx|,|dy|), which undercounts diagonal steps, "
-                    f"so its optimal paths zig-zag freely (many equal-cost paths, one picked by "
-                    f"tie-breaking) and are longer as curves; √2 weights bound the error by "
-                    f"1/cos(22.5°) ≈ 1.082 but do not remove it. FMM solves the continuous eikonal "
-                    f"equation, so its path cuts corners at any angle. The graph paths are longer "
-                    f"than the FMM path by {100 * (g4 / f - 1):.1f}% (4-connected) and "
-                    f"{100 * (g8 / f - 1):.1f}% (8-connected) although the maze's corridors are "
-                    f"axis-aligned; the excess comes from the turns and the diagonal runs across "
-                    f"junctions, and would grow in open, diagonal terrain.")},
+        answer("1.1a", text.Q_SPEED, text.A_SPEED, x, threshold="wall_threshold_grey",
+               threshold_method="wall_threshold_method", free="free_pixels", pixels="pixels",
+               dist="fmm_distance_at_target"),
+        answer("1.1b", text.Q_SYMMETRY, text.A_SYMMETRY, x, t2s="fmm_path_length_target_to_source",
+               s2t="fmm_path_length_source_to_target", sym_pct="fmm_symmetry_pct",
+               dist="fmm_distance_at_target", path_vs_map_pct="fmm_path_vs_distance_pct",
+               dist_swapped="fmm_distance_at_source_swapped", dist_sym_pct="fmm_distance_symmetry_pct",
+               path_vs_map_reason="traced_vs_map_reason"),
+        answer("1.1c", text.Q_GRAPH, text.A_GRAPH, x, g4="graph4_s2t_euclidean_length",
+               g4_pct="graph4_euclidean_vs_fmm_pct", fmm="fmm_path_length_target_to_source",
+               g8="graph8_s2t_euclidean_length", g8_pct="graph8_euclidean_vs_fmm_pct",
+               h8="graph8_s2t_graph_length", h8_pct="graph8_graph_vs_fmm_pct",
+               g8w="graph8w_s2t_graph_length", g8w_pct="graph8w_graph_vs_fmm_pct",
+               g4_word="graph4_vs_fmm_word", g8_word="graph8_vs_fmm_word"),
     ]
+
+
+MAZE_ROWS = (
+    row("1.1a", "image size (rows, columns)", "image_shape", unit="px"),
+    row("1.1a", "wall threshold (grey level)", "wall_threshold_grey", digits=3),
+    row("1.1a", "free pixels", "free_pixels", digits=7),
+    row("1.1a", "FMM distance at the target", "fmm_distance_at_target", unit="px", digits=5),
+    row("1.1b", "FMM path length, target → source", "fmm_path_length_target_to_source", unit="px",
+        digits=5),
+    row("1.1b", "FMM path length, source → target", "fmm_path_length_source_to_target", unit="px",
+        digits=5),
+    row("1.1b", "symmetry: relative difference of the two path lengths", "fmm_symmetry_pct",
+        unit="%", digits=2),
+    row("1.1c", "Dijkstra 4-connected path (Euclidean length)", "graph4_s2t_euclidean_length",
+        unit="px", digits=5),
+    row("1.1c", "Dijkstra 8-connected path (Euclidean length)", "graph8_s2t_euclidean_length",
+        unit="px", digits=5),
+    row("1.1c", "Dijkstra 8-connected graph distance (edges count 1)", "graph8_s2t_graph_length",
+        unit="edges", digits=5),
+    row("1.1c", "Dijkstra 8-connected with √2 diagonals (graph distance)", "graph8w_s2t_graph_length",
+        unit="px", digits=5),
+)
+
+
+# --------------------------------------------------------------------------- write
+def write_outputs(part_dir, stem, computed):
+    """Write the distance map and every path; return the written files (relative names).
+
+    ``<stem>_distance.npy`` is the FMM distance from the source, (h, w) float64, inf on walls;
+    ``<stem>_path_<from>_to_<to>.csv`` are the FMM descent paths and
+    ``<stem>_<graph>_path_<from>_to_<to>.csv`` the Dijkstra paths (graph4, graph8, graph8w), each
+    with columns ``x,y`` (x = column, y = row, in pixels).
+    """
+    part_dir = Path(part_dir)
+    files = [write_npy(output_path(part_dir, stem, "_distance.npy", what="maze image"),
+                       computed["from_source"])]
+    for key, (start, end) in DIRECTIONS.items():
+        path = computed["path_s2t" if key == "s2t" else "path_t2s"]
+        files.append(write_xy_csv(output_path(part_dir, stem, f"_path_{start}_to_{end}.csv"), path))
+        for variant, slug in SLUG.items():
+            files.append(write_xy_csv(output_path(part_dir, stem, f"_{slug}_path_{start}_to_{end}.csv"),
+                                      computed["graph"][variant, key][0]))
+    return [Path(f).name for f in files]
+
+
+# --------------------------------------------------------------------------- the part
+def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, assets=None,
+        image=None, threshold=None, source=None, target=None):
+    """Solve the maze by FMM and by Dijkstra on pixel graphs; save figures and files, return numbers.
+
+    Parameters
+    ----------
+    out_dir : path
+        Output folder; this part writes into ``out_dir/maze``.
+    assets : path, optional
+        Folder holding the assignment's ``maze.png``.
+    image : path, optional
+        A maze image of the user's (dark walls); needs ``source`` and ``target``.
+    threshold : float in [0, 1], optional
+        Wall threshold; default Otsu.
+    source, target : (x, y), optional
+        Pixels, x = column and y = row; defaults (814, 383) and (8, 233) on maze.png.
+
+    Returns
+    -------
+    dict
+        The part result (see `eikgeo.report`).
+    """
+    grey, source_rc, target_rc, stem, data_source = load_input(assets, image, source, target, quick)
+    part_dir = Path(out_dir) / PART
+    output_path(part_dir, stem, "_distance.npy", what="maze image")  # refuse a bad name before work
+    with Progress(3, progress=progress, desc="maze") as bar:
+        computed = compute_maze(grey, source_rc, target_rc, threshold=threshold, n_jobs=n_jobs,
+                                cache_dir=cache_dir, progress=progress)
+        bar.advance()
+        numbers = maze_numbers(grey, computed, threshold is not None)
+        numbers["output_files"] = write_outputs(part_dir, stem, computed)
+        bar.advance()
+        clock = time.perf_counter()
+        figures = draw_figures(part_dir, grey, computed)
+        numbers["figures_s"] = round(time.perf_counter() - clock, 3)
+        bar.advance()
+    return {"part": PART, "title": TITLE, "figures": figures, "numbers": numbers,
+            "rows": list(MAZE_ROWS), "answers": maze_answers(numbers), "data_source": data_source}
 
 
 # --------------------------------------------------------------------------- figures
 _COLOURS = {"fmm": "#d62728", "fmm_back": "#17becf", "4-connected": "#1f77b4",
             "8-connected": "#ff7f0e", "8-connected, √2 weights": "#2ca02c"}
+#: Walls in the distance figure: a light neutral grey, apart from every colour of the colormap.
+WALL_RGB = (0.80, 0.80, 0.80)
+#: Distance colormap: its low end is light yellow (viridis reversed ends in dark purple far from
+#: the source), so neither end is mistaken for the grey walls.
+DISTANCE_CMAP = "viridis_r"
 
 
-def _figures(part_dir, grey, walls, from_source, source, target, path_t2s, path_s2t, graph):
-    from eikgeo._io import save_figure
-    from eikgeo._plotting import image_axes, mark_points, pixel_axes, plot_path, show_field
+def _figure(part_dir, name, fig, caption, item):
+    save_figure(fig, Path(part_dir) / name)
+    return {"file": f"{PART}/{name}", "caption": caption, "item": item}
 
+
+def draw_figures(part_dir, grey, computed):
+    """The figures of items 1.1a (distance map), 1.1b (both directions), 1.1c (Dijkstra, zoom)."""
+    c = computed
+    walls, source, target = c["walls"], c["source"], c["target"]
+    path_t2s, path_s2t, graph = c["path_t2s"], c["path_s2t"], c["graph"]
     points, labels = (source, target), ("source", "target")
-    figures = []
     len_t2s, len_s2t = polyline_length(path_t2s), polyline_length(path_s2t)
+    figures = []
 
     fig, axes = image_axes(grey.shape, width=10)
     ax = axes[0, 0]
-    show_field(ax, np.where(walls, np.nan, from_source), cmap="magma_r", background=grey,
-               label="geodesic distance from the source (px)",
-               title="FMM distance from the source (walls black) and the path target → source")
-    plot_path(ax, path_t2s, color="#00c0ff", lw=1.6, label=f"gradient descent, {len_t2s:.1f} px")
-    mark_points(ax, points, labels, color="#00ff66")
+    background = np.ones(grey.shape + (3,))
+    background[walls] = WALL_RGB
+    show_field(ax, np.where(walls, np.nan, c["from_source"]), cmap=DISTANCE_CMAP,
+               background=background, label="geodesic distance from the source (px)",
+               title="FMM distance from the source (walls light grey) and the path target → source")
+    plot_path(ax, path_t2s, color="#e8000b", lw=1.8, label=f"gradient descent, {len_t2s:.1f} px")
+    mark_points(ax, points, labels, color="#e8000b")
     ax.legend(loc="lower right", fontsize=8)
-    figures.append(("maze_distance.png", save_figure(fig, part_dir / "maze_distance.png"),
-                    "Fast-marching distance map from the source inside the maze (slowness 1 in "
-                    "corridors, ∞ on walls), with the shortest path found by descending its "
-                    "gradient from the target."))
+    figures.append(_figure(part_dir, "maze_distance.png", fig,
+                           "Fast-marching distance map from the source (slowness 1 in corridors, ∞ on "
+                           "walls, drawn light grey), with the shortest path found by descending its "
+                           "gradient from the target.", "1.1a"))
 
     fig, axes = image_axes(grey.shape, width=10)
     ax = axes[0, 0]
@@ -342,10 +511,9 @@ def _figures(part_dir, grey, walls, from_source, source, target, path_t2s, path_
     mark_points(ax, points, labels)
     pixel_axes(ax, "FMM shortest paths in both directions")
     ax.legend(loc="lower right", fontsize=8)
-    figures.append(("maze_fmm_both_directions.png",
-                    save_figure(fig, part_dir / "maze_fmm_both_directions.png"),
-                    "FMM paths traced from the target on the source's distance map (solid) and from "
-                    "the source on the target's map (dashed): symmetry."))
+    figures.append(_figure(part_dir, "maze_fmm_both_directions.png", fig,
+                           "FMM paths traced from the target on the source's distance map (solid) "
+                           "and from the source on the target's map (dashed): symmetry.", "1.1b"))
 
     fig, axes = image_axes(grey.shape, ncols=2, width=14)
     for ax, variant in zip(axes[0], ("4-connected", "8-connected")):
@@ -359,22 +527,15 @@ def _figures(part_dir, grey, walls, from_source, source, target, path_t2s, path_
         mark_points(ax, points, labels)
         pixel_axes(ax, f"networkx Dijkstra, {variant} unweighted graph")
         ax.legend(loc="lower right", fontsize=7)
-    figures.append(("maze_dijkstra.png", save_figure(fig, part_dir / "maze_dijkstra.png"),
-                    "Dijkstra shortest paths on the unweighted 4- and 8-connected pixel graphs, both "
-                    "directions, over the FMM path; lengths are Euclidean polyline lengths through "
-                    "pixel centres."))
-
+    figures.append(_figure(part_dir, "maze_dijkstra.png", fig,
+                           "Dijkstra shortest paths on the unweighted 4- and 8-connected pixel "
+                           "graphs, both directions, over the FMM path; lengths are Euclidean "
+                           "polyline lengths through pixel centres.", "1.1c"))
     figures.append(_zoom_figure(part_dir, grey, walls, path_t2s, graph))
-    return [(name, caption) for name, _, caption in figures]
+    return figures
 
 
 def _zoom_figure(part_dir, grey, walls, path_fmm, graph):
-    from scipy.spatial import cKDTree
-
-    from eikgeo._io import save_figure
-    from eikgeo._plotting import pixel_axes, plot_path
-    import matplotlib.pyplot as plt
-
     reference, _ = graph["8-connected", "s2t"]
     gap, _ = cKDTree(path_fmm).query(reference)
     centre = reference[int(np.argmax(gap))]
@@ -392,8 +553,7 @@ def _zoom_figure(part_dir, grey, walls, path_fmm, graph):
     ax.set_ylim(r1 - 0.5, r0 - 0.5)
     pixel_axes(ax, f"Zoom where the 8-connected path strays most from FMM ({gap.max():.1f} px)")
     ax.legend(loc="best", fontsize=7, framealpha=0.85)
-    name = "maze_metrication_zoom.png"
-    return (name, save_figure(fig, part_dir / name),
-            "Close-up of the paths over the thresholded walls (dark): dots are pixel centres. Graph "
-            "paths move only along lattice directions (metrication); the FMM path cuts corners at "
-            "any angle.")
+    return _figure(part_dir, "maze_metrication_zoom.png", fig,
+                   "Close-up of the paths over the thresholded walls (dark): dots are pixel centres. "
+                   "Graph paths move only along lattice directions (metrication); the FMM path cuts "
+                   "corners at any angle.", "1.1c")

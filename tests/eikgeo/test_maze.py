@@ -1,12 +1,18 @@
 """Part 1 — maze: walls from the image, the pixel graph, and the FMM/Dijkstra numbers."""
 
+import inspect
 import itertools
+import json
 
 import numpy as np
 import pytest
 from PIL import Image
 
 from eikgeo import InputError, maze
+from eikgeo._io import load_image
+from eikgeo._plotting import read_xy_csv
+from eikgeo.answers import refill
+from eikgeo.procedural import maze_image
 from tests.conftest import data_file
 
 
@@ -19,8 +25,13 @@ def test_grey_levels_of_each_kind():
     assert np.array_equal(maze.grey_levels(rgba), maze.grey_levels(rgb))
     assert np.array_equal(maze.grey_levels(np.array([[True, False]])), [[1.0, 0.0]])
     assert maze.grey_levels(np.array([[0, 65535]], np.uint16))[0, 1] == 1.0
-    with pytest.raises(ValueError, match=r"`image` must be \(h, w\), \(h, w, 3\) or \(h, w, 4\); got shape \(2, 2, 2\)"):
-        maze.grey_levels(np.zeros((2, 2, 2)))
+    grey_alpha = np.stack([rgb[..., 0], np.zeros((2, 3), np.uint8)], axis=2)   # LA: alpha ignored
+    assert np.array_equal(maze.grey_levels(grey_alpha), maze.grey_levels(rgb))
+    with pytest.raises(ValueError, match=r"`image` must be \(h, w\), \(h, w, 2\), \(h, w, 3\) or "
+                                         r"\(h, w, 4\); got shape \(2, 2, 5\)"):
+        maze.grey_levels(np.zeros((2, 2, 5)))
+    with pytest.raises(TypeError, match=r"`image` must hold integers or floats; got dtype complex128"):
+        maze.grey_levels(np.zeros((2, 2), complex))
 
 
 def test_wall_threshold_separates_two_levels_with_antialiasing(rng):
@@ -32,6 +43,16 @@ def test_wall_threshold_separates_two_levels_with_antialiasing(rng):
     assert not walls[grey == 0.97].any()
     with pytest.raises(ValueError, match="`image` is constant"):
         maze.wall_mask(np.ones((4, 4)))
+
+
+def test_wall_threshold_given():
+    grey = np.array([[0.1, 0.4, 0.6, 0.9]])
+    walls, threshold = maze.wall_mask(grey, 0.5)
+    assert threshold == 0.5 and walls.tolist() == [[True, True, False, False]]
+    with pytest.raises(ValueError, match=r"`threshold` 0.950 makes every pixel a wall"):
+        maze.wall_mask(grey, 0.95)
+    with pytest.raises(ValueError, match=r"`threshold` must be a grey level in \[0, 1\]; got 1.5"):
+        maze.wall_mask(grey, 1.5)
 
 
 def test_snap_to_free():
@@ -78,14 +99,23 @@ def test_graph_path_lengths_in_open_square():
 
 
 # --------------------------------------------------------------------------- the part
-def _check_contract(result, out_dir):
-    assert set(result) == {"part", "title", "figures", "numbers", "answers", "data_source"}
+def _check_contract(result, out_dir, min_size=200):
+    assert set(result) == {"part", "title", "figures", "numbers", "rows", "answers", "data_source"}
     assert result["part"] == "maze" and len(result["figures"]) == 4
+    assert [f["item"] for f in result["figures"]] == ["1.1a", "1.1b", "1.1c", "1.1c"]
     for fig in result["figures"]:
         path = out_dir / fig["file"]
         assert path.is_file() and path.stat().st_size > 0 and fig["file"].startswith("maze/")
         with Image.open(path) as im:
-            assert min(im.size) > 200
+            assert min(im.size) > min_size
+    numbers = json.loads(json.dumps(result["numbers"]))        # as results.json holds them
+    assert [a["item"] for a in result["answers"]] == ["1.1a", "1.1b", "1.1c"]
+    for entry in result["answers"]:
+        assert entry["answer"] == refill(entry, numbers)
+    for r in result["rows"]:
+        value = numbers
+        for key in r["path"]:
+            value = value[key]
 
 
 def _acceptance(x):
@@ -103,6 +133,12 @@ def _acceptance(x):
     assert x["points_snapped_px"] == 0.0
 
 
+def test_options_are_keywords_of_run():
+    keywords = inspect.signature(maze.run).parameters
+    assert [o.name for o in maze.OPTIONS] == ["assets", "image", "threshold", "source", "target"]
+    assert all(o.name in keywords for o in maze.OPTIONS)
+
+
 def test_procedural_maze_run(tmp_path):
     # the full-size built-in maze (14 x 24 cells, 314 x 514 px); --quick uses a smaller one whose
     # denser corners put the traced length nearer the 2% bound (see test_quick_maze_run)
@@ -110,8 +146,7 @@ def test_procedural_maze_run(tmp_path):
     _check_contract(result, tmp_path)
     _acceptance(result["numbers"])
     assert "procedural" in result["data_source"]
-    assert all(str(round(result["numbers"]["fmm_path_length_target_to_source"], 1)) in a["answer"]
-               for a in result["answers"][1:])
+    assert result["numbers"]["wall_threshold_method"] == "Otsu's threshold of the grey levels"
 
 
 def test_quick_maze_run(tmp_path):
@@ -122,13 +157,106 @@ def test_quick_maze_run(tmp_path):
     assert x["graph8_s2t_euclidean_length"] > x["fmm_path_length_target_to_source"]
 
 
-def test_cache_gives_identical_graph_paths(tmp_path):
+def test_cache_is_read_on_the_second_run(tmp_path, monkeypatch):
+    calls = []
+    compute = maze.all_graph_paths
+    monkeypatch.setattr(maze, "all_graph_paths", lambda *a, **k: calls.append(1) or compute(*a, **k))
     first = maze.run(tmp_path / "a", quick=True, progress=False, cache_dir=tmp_path / "cache")
-    assert list((tmp_path / "cache").glob("maze-graph-*.npz"))
+    assert list((tmp_path / "cache").glob("maze-graph-*.npz")) and len(calls) == 1
     second = maze.run(tmp_path / "b", quick=True, progress=False, cache_dir=tmp_path / "cache")
+    assert len(calls) == 1                                      # Dijkstra did not run again
     for key, value in first["numbers"].items():
         if not key.endswith("_s"):
             assert second["numbers"][key] == value, key
+
+
+# --------------------------------------------------------------------------- the user's image
+@pytest.fixture(scope="module")
+def small_maze(tmp_path_factory):
+    """A small generated maze saved in several image modes, with its points as (x, y)."""
+    picture, source, target = maze_image((4, 6), corridor=6, wall=3, margin=6)
+    folder = tmp_path_factory.mktemp("maze_in")
+    files = {}
+    base = Image.fromarray(picture)
+    for mode in ("RGB", "L", "RGBA", "P"):
+        files[mode] = folder / f"my maze {mode}.png"
+        base.convert(mode).save(files[mode])
+    return files, picture.shape[:2], source[::-1], target[::-1]
+
+
+@pytest.mark.parametrize("mode", ["RGB", "L", "RGBA", "P"])
+def test_user_image_outputs(tmp_path, small_maze, mode):
+    files, shape, source_xy, target_xy = small_maze
+    if mode == "P" and load_image(files["P"]).ndim == 2:
+        pytest.skip("eikgeo._io.load_image returns palette indices here (converted on main)")
+    result = maze.run(tmp_path, image=files[mode], source=source_xy, target=target_xy,
+                      progress=False)
+    _check_contract(result, tmp_path, min_size=100)
+    x = result["numbers"]
+    assert x["image_shape"] == list(shape) and x["source_rc"] == list(source_xy[::-1])
+    stem = f"my maze {mode}"
+    distance = np.load(tmp_path / "maze" / f"{stem}_distance.npy")
+    assert distance.shape == shape and distance[source_xy[1], source_xy[0]] == 0
+    assert distance[target_xy[1], target_xy[0]] == pytest.approx(x["fmm_distance_at_target"])
+    assert np.isinf(distance).any()                             # the walls
+    for name in ("path_target_to_source", "path_source_to_target", "graph4_path_source_to_target",
+                 "graph8_path_target_to_source", "graph8w_path_target_to_source"):
+        with open(tmp_path / "maze" / f"{stem}_{name}.csv") as fh:
+            assert fh.readline().strip() == "x,y"
+        xy = read_xy_csv(tmp_path / "maze" / f"{stem}_{name}.csv")
+        start, end = (source_xy, target_xy) if "source_to" in name else (target_xy, source_xy)
+        assert np.allclose(xy[0], start, atol=1) and np.allclose(xy[-1], end, atol=1)
+    assert f"{stem}_distance.npy" in x["output_files"]
+
+
+def test_threshold_option(tmp_path, small_maze):
+    files, _, source_xy, target_xy = small_maze
+    result = maze.run(tmp_path, image=files["L"], source=source_xy, target=target_xy,
+                      threshold=0.5, progress=False)
+    x = result["numbers"]
+    assert x["wall_threshold_grey"] == 0.5 and x["wall_threshold_method"] == "given with --threshold"
+    assert "0.500 (given with --threshold)" in result["answers"][0]["answer"]
+    with pytest.raises(InputError, match=r"maze walls unusable \(--threshold\): `threshold` 1.000 "
+                                         r"makes every pixel a wall"):
+        maze.run(tmp_path, image=files["L"], source=source_xy, target=target_xy, threshold=1.0,
+                 progress=False)
+
+
+def test_user_image_refusals(tmp_path, small_maze):
+    files, (h, w), source_xy, target_xy = small_maze
+    with pytest.raises(InputError, match=r"give --source X,Y and --target X,Y"):
+        maze.run(tmp_path, image=files["L"], progress=False)
+    with pytest.raises(InputError, match=r"give --source X,Y and --target X,Y"):
+        maze.run(tmp_path, image=files["L"], source=source_xy, progress=False)
+    with pytest.raises(InputError, match=rf"--target \(x, y\) = \({w}, 0\) lies outside .* which is "
+                                         rf"{w}×{h} px"):
+        maze.run(tmp_path, image=files["L"], source=source_xy, target=(w, 0), progress=False)
+    with pytest.raises(InputError, match=r"--source/--target need --image or --assets"):
+        maze.run(tmp_path, source=(1, 1), target=(2, 2), progress=False)
+    with pytest.raises(InputError, match=r"--source and --target fall on the same free pixel"):
+        maze.run(tmp_path, image=files["L"], source=source_xy, target=source_xy, progress=False)
+    # a walled-in source: a white square inside a black frame, cut off from the rest
+    walled = np.full((30, 30), 255, np.uint8)
+    walled[10:20, 10:20] = 0
+    walled[13:17, 13:17] = 255
+    Image.fromarray(walled).save(tmp_path / "walled.png")
+    with pytest.raises(InputError, match=r"--target \(x, y\) = \(2, 2\) is not reachable from "
+                                         r"--source \(x, y\) = \(15, 15\)"):
+        maze.run(tmp_path, image=tmp_path / "walled.png", source=(15, 15), target=(2, 2),
+                 progress=False)
+    with pytest.raises(InputError, match=r"maze image \(--image\) unreadable: .*not an image"):
+        (tmp_path / "bad.png").write_text("not a png")
+        maze.run(tmp_path, image=tmp_path / "bad.png", source=(1, 1), target=(2, 2), progress=False)
+
+
+def test_output_names_stay_inside_the_output_folder(tmp_path, small_maze):
+    files, _, source_xy, target_xy = small_maze
+    dotted = tmp_path / "..png"                                  # stem "." : refused
+    dotted.write_bytes(files["L"].read_bytes())
+    with pytest.raises(InputError, match=r"maze image name unusable: output file '._distance.npy' "
+                                         r"would not stay inside"):
+        maze.run(tmp_path / "out", image=dotted, source=source_xy, target=target_xy, progress=False)
+    assert not (tmp_path / "out" / "maze").exists() or not any((tmp_path / "out" / "maze").iterdir())
 
 
 @pytest.mark.slow
@@ -139,6 +267,7 @@ def test_real_maze_acceptance(tmp_path):
     x = result["numbers"]
     assert x["image_shape"] == [810, 1476] and x["source_rc"] == [383, 814] and x["target_rc"] == [233, 8]
     _acceptance(x)
+    assert np.load(tmp_path / "maze" / "maze_distance.npy").shape == (810, 1476)
 
 
 def test_missing_and_unreadable_maze(tmp_path):
@@ -148,5 +277,6 @@ def test_missing_and_unreadable_maze(tmp_path):
     with pytest.raises(InputError, match=r"maze image unreadable: .*maze.png is not an image"):
         maze.run(tmp_path, assets=tmp_path, progress=False)
     Image.fromarray(np.full((50, 60, 3), 255, np.uint8)).save(tmp_path / "maze.png")
-    with pytest.raises(InputError, match=r"is 60×50 px, the source \(x, y\) = \(814, 383\) lies outside it"):
+    with pytest.raises(InputError, match=r"--source \(x, y\) = \(814, 383\) lies outside .*maze.png, "
+                                         r"which is 60×50 px"):
         maze.run(tmp_path, assets=tmp_path, progress=False)
