@@ -4,55 +4,460 @@ The optical path length (OPL) of a curve is ``∫ n ds``; the light path between
 it (Fermat), so it is the geodesic of the metric ``n ds`` and the OPL is the eikonal solution
 ``|∇T| = n``. Snell's law ``n1 sin θ1 = n2 sin θ2`` is this minimisation at an interface, and for a
 smoothly layered medium ``n(y) sin θ(y)`` is constant along the ray.
+
+The graph view (as item 1.1c for the maze): Dijkstra on the 8-connected pixel graph with edge
+weight ``(n_u + n_v) / 2 × |e|``, its path and length against the FMM optical path.
+
+Steps: :func:`load_input` (indices and points), :func:`compute_pool` (FMM maps, rays, Snell check,
+Dijkstra), :func:`pool_numbers` / :func:`pool_answers`, :func:`write_outputs` / :func:`draw_figures`.
 """
 
+import argparse
 import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+import matplotlib.pyplot as plt
+from matplotlib import patheffects
 import numpy as np
+import scipy.sparse as sp
+from scipy.ndimage import map_coordinates
+from scipy.sparse.csgraph import dijkstra
+from scipy.spatial import cKDTree
 
-from eikgeo._io import InputError, load_mat_array, part_result
+import fmm
+from eikgeo._io import InputError, cached_arrays, load_image, load_mat_array, save_figure
+from eikgeo._plotting import (image_axes, mark_points, output_path, pixel_axes, plot_path,
+                              show_field, write_npy, write_xy_csv)
+from eikgeo.answers import answer, row
+from eikgeo.maze import grey_levels
+from eikgeo.options import ASSETS, Option, existing_file, float_pair, point_xy
+from eikgeo.procedural import pool_indices
+from eikgeo.texts import pool as text
+from meshgeo import Progress, content_key, resolve_n_jobs
 
 PART = "pool"
 TITLE = "Optical path length and Snell's law in a pool"
-#: Points of the assignment, (x, y) = (column, row).
+#: Points of the assignment on pool.mat, (x, y) = (column, row): the source in water, the target
+#: in air.
 WATER_XY = (399, 499)
 AIR_XY = (0, 0)
+#: Indices of refraction that grey levels 0 and 1 of an --image map to (air, water).
+DEFAULT_INDEX_RANGE = (1.0, 1.333)
 
 
-def load_pool(assets, quick):
-    """Index image, water point, air point (row, col) and a description of the data."""
-    from eikgeo.procedural import pool_indices
+def _key_name(text_):
+    """A MAT variable name: letters, digits and underscores, starting with a letter."""
+    if not (text_[:1].isalpha() and text_.replace("_", "a").isalnum() and text_.isascii()):
+        raise argparse.ArgumentTypeError(f"must be a MAT variable name (letters, digits, _); got {text_!r}")
+    return text_
 
-    if assets is None:
-        shape = (125, 200) if quick else (500, 800)
-        n, water, air = pool_indices(shape)
-        return n, water, air, (f"procedural pool {shape[0]}×{shape[1]} (eikgeo.procedural."
-                               f"pool_indices: air 1.0, water 1.333, smooth-edged air blocks)")
-    path = Path(assets) / "pool.mat"
-    n = load_mat_array(path, "n", "pool indices of refraction")
-    if n.ndim != 2 or not np.issubdtype(n.dtype, np.number):
-        raise InputError(f"pool indices of refraction unreadable: {path} variable 'n' must be a 2-D "
-                         f"numeric array; found shape {n.shape}, dtype {n.dtype}")
+
+OPTIONS = (
+    ASSETS,
+    Option("mat", "MAT file holding the indices of refraction as a 2-D real array (variable "
+           "--key); default: pool.mat of --assets, else a generated pool; needs --source and "
+           "--target", existing_file, metavar="PATH"),
+    Option("key", "variable of the MAT file (--mat or the assets' pool.mat) holding the indices; "
+           "default n", _key_name, metavar="NAME"),
+    Option("image", "grey image mapped linearly to indices of refraction instead of a MAT file "
+           "(black -> LOW, white -> HIGH of --index-range); needs --source and --target",
+           existing_file, metavar="PATH"),
+    Option("index_range", "indices of refraction of black and white in --image, LOW,HIGH with "
+           "0 < LOW < HIGH; default 1.0,1.333 (air, water)", float_pair, metavar="LOW,HIGH"),
+    Option("source", "source pixel X,Y (x = column, y = row), in the water; default 399,499 on "
+           "pool.mat", point_xy, metavar="X,Y"),
+    Option("target", "target pixel X,Y, in the air (the lower index, for the Snell check); "
+           "default 0,0 on pool.mat", point_xy, metavar="X,Y"),
+)
+
+
+# --------------------------------------------------------------------------- inputs
+def _pixel_rc(point, name, shape, where):
+    """(x, y) → (row, col), checked against the grid (one-line `InputError` naming ``name``)."""
+    try:
+        x, y = (int(v) for v in point)
+    except (TypeError, ValueError):
+        raise InputError(f"--{name} must be a pixel X,Y; got {point!r}") from None
+    h, w = shape
+    if not (0 <= x < w and 0 <= y < h):
+        raise InputError(f"--{name} (x, y) = ({x}, {y}) lies outside {where}, which is {w}×{h} "
+                         f"(x in 0..{w - 1}, y in 0..{h - 1})")
+    return y, x
+
+
+def checked_indices(n, where):
+    """``n`` as a 2-D float64 array of finite indices > 0, else a one-line `InputError`."""
+    n = np.asarray(n)
+    if n.ndim != 2 or np.iscomplexobj(n) or not np.issubdtype(n.dtype, np.number) or min(n.shape) < 2:
+        raise InputError(f"{where} must be a 2-D real numeric array of at least 2×2; found shape "
+                         f"{n.shape}, dtype {n.dtype}")
     n = n.astype(float)
     if not (np.isfinite(n).all() and n.min() > 0):
-        raise InputError(f"pool indices of refraction unreadable: {path} variable 'n' must be finite "
-                         f"and > 0; found range [{np.nanmin(n)}, {np.nanmax(n)}]")
-    water, air = WATER_XY[::-1], AIR_XY[::-1]
-    h, w = n.shape
-    for name, (r, c) in (("water point", water), ("air point", air)):
-        if not (0 <= r < h and 0 <= c < w):
-            raise InputError(f"pool indices of refraction unreadable: {path} 'n' is {w}×{h}, the "
-                             f"{name} (x, y) = ({c}, {r}) lies outside it")
-    description = f"{path} (variable 'n', {h}×{w})"
+        raise InputError(f"{where} must be finite and > 0; found range [{np.nanmin(n)}, "
+                         f"{np.nanmax(n)}]")
+    return n
+
+
+def load_input(assets=None, mat=None, key=None, image=None, index_range=None, source=None,
+               target=None, quick=False):
+    """Indices of refraction, source and target (row, col), spacing, file stem and a description.
+
+    Default: ``pool.mat`` of ``assets`` (variable ``key``, default ``n``) with the assignment's
+    points, else a generated pool with its own points. ``mat`` or ``image`` (grey levels mapped
+    linearly onto ``index_range``) replace either and then need both points.
+    """
+    if mat is not None and image is not None:
+        raise InputError("give --mat or --image, not both")
+    if key is not None and mat is None and assets is None:
+        raise InputError("--key names a variable of a MAT file: it needs --mat or --assets")
+    if index_range is not None and image is None:
+        raise InputError("--index-range maps the grey levels of --image: it needs --image")
+    if mat is None and image is None and assets is None:
+        if source is not None or target is not None:
+            raise InputError("--source/--target need --mat, --image or --assets (the generated "
+                             "pool has its own points)")
+        shape = (125, 200) if quick else (500, 800)
+        n, water, air = pool_indices(shape)
+        return n, water, air, 1.0, "pool", (
+            f"procedural pool {shape[0]}×{shape[1]} (eikgeo.procedural.pool_indices: air 1.0, water "
+            f"1.333, smooth-edged air blocks)")
+    key = "n" if key is None else key
+    if image is not None:
+        path = Path(image)
+        low, high = DEFAULT_INDEX_RANGE if index_range is None else index_range
+        if not 0 < low < high:
+            raise InputError(f"--index-range must be LOW,HIGH with 0 < LOW < HIGH; got {low},{high}")
+        try:
+            grey = grey_levels(load_image(path, "pool index image (--image)"))
+        except (ValueError, TypeError) as exc:
+            if isinstance(exc, InputError):
+                raise
+            raise InputError(f"pool index image (--image) unusable: {path}: {exc}") from None
+        n = checked_indices(low + (high - low) * grey, f"pool index image {path}")
+        description = f"{path} (grey 0..1 mapped to n = {low:g}..{high:g}, {n.shape[0]}×{n.shape[1]})"
+    else:
+        path = Path(mat) if mat is not None else Path(assets) / "pool.mat"
+        what = "pool indices of refraction" + (" (--mat)" if mat is not None else "")
+        n = checked_indices(load_mat_array(path, key, what),
+                            f"pool indices of refraction unreadable: {path} variable {key!r}")
+        description = f"{path} (variable {key!r}, {n.shape[0]}×{n.shape[1]})"
+    if mat is not None or image is not None:
+        if source is None or target is None:
+            raise InputError(f"pool input {path}: give --source X,Y and --target X,Y (x = column, "
+                             f"y = row); the defaults belong to the assignment's pool.mat")
+    else:
+        source = WATER_XY if source is None else source
+        target = AIR_XY if target is None else target
+    water = _pixel_rc(source, "source", n.shape, path)
+    air = _pixel_rc(target, "target", n.shape, path)
+    spacing = 1.0
     if quick:
         n = n[::2, ::2]
         water, air = (water[0] // 2, water[1] // 2), (air[0] // 2, air[1] // 2)
+        spacing = 2.0
         description += ", subsampled ×2 for --quick (spacing 2 px)"
-    return n, water, air, description
+    if water == air:
+        raise InputError(f"--source and --target are the same pixel (x, y) = ({source[0]}, "
+                         f"{source[1]}): nothing to connect")
+    return n, water, air, spacing, path.stem, description
 
 
+# --------------------------------------------------------------------------- graph view
+def index_graph(n, spacing=1.0):
+    """The 8-connected pixel graph of ``n`` with weight ``(n_u + n_v) / 2 × edge length``.
+
+    Returns
+    -------
+    graph : (h*w, h*w) scipy.sparse.csr_array
+        Symmetric; node ``r * w + c`` is pixel ``(r, c)``.
+    """
+    h, w = n.shape
+    index = np.arange(h * w).reshape(h, w)
+    heads, tails, weights = [], [], []
+    for dr, dc in ((0, 1), (1, 0), (1, 1), (1, -1)):
+        a = (slice(0, h - dr), slice(max(0, -dc), w - max(0, dc)))
+        b = (slice(dr, h), slice(max(0, dc), w - max(0, -dc)))
+        heads.append(index[a].ravel())
+        tails.append(index[b].ravel())
+        weights.append((0.5 * (n[a] + n[b]) * np.hypot(dr, dc) * spacing).ravel())
+    heads, tails, weights = (np.concatenate(v) for v in (heads, tails, weights))
+    return sp.coo_array((np.r_[weights, weights], (np.r_[heads, tails], np.r_[tails, heads])),
+                        shape=(h * w, h * w)).tocsr()
+
+
+def graph_shortest_path(graph, shape, start, goal):
+    """Dijkstra from pixel ``start`` to ``goal``: ((m, 2) float positions (row, col), length)."""
+    w = shape[1]
+    s, t = start[0] * w + start[1], goal[0] * w + goal[1]
+    dist, pred = dijkstra(graph, directed=False, indices=s, return_predecessors=True)
+    nodes = [t]
+    while nodes[-1] != s:
+        nodes.append(pred[nodes[-1]])
+    nodes = np.array(nodes[::-1])
+    return np.c_[nodes // w, nodes % w].astype(float), float(dist[t])
+
+
+def dijkstra_paths(n, source, target, spacing):
+    """Dijkstra paths both ways on `index_graph`, as a flat dict of arrays (for the cache)."""
+    graph = index_graph(n, spacing)
+    s2t, len_s2t = graph_shortest_path(graph, n.shape, source, target)
+    t2s, len_t2s = graph_shortest_path(graph, n.shape, target, source)
+    return {"s2t": s2t, "t2s": t2s, "len_s2t": np.float64(len_s2t), "len_t2s": np.float64(len_t2s)}
+
+
+def lattice_cost(path, n, spacing=1.0):
+    """OPL of a polyline measured by the 8-neighbour lattice metric (what the graph would charge).
+
+    A segment ``(dr, dc)`` costs ``max(|dr|, |dc|) + (√2 − 1) min(|dr|, |dc|)`` times ``n`` at its
+    midpoint: the length of the cheapest staircase of axis and diagonal steps with the same ends.
+    """
+    d = np.abs(np.diff(np.asarray(path, float), axis=0))
+    steps = d.max(axis=1) + (np.sqrt(2) - 1) * d.min(axis=1)
+    return float((_sample(n, 0.5 * (path[1:] + path[:-1])) * steps).sum() * spacing)
+
+
+#: Identity of the Dijkstra computation for its cache key: this module's source.
+_ALGORITHM = content_key(Path(__file__).read_bytes())
+
+
+# --------------------------------------------------------------------------- compute
+def compute_pool(n, source, target, *, spacing=1.0, n_jobs=None, cache_dir=None):
+    """Both OPL maps, the rays both ways, the Snell check and the Dijkstra paths.
+
+    Parameters
+    ----------
+    n : (h, w) float64 array
+        Indices of refraction (slowness), finite and > 0.
+    source, target : (row, col)
+        The water point and the air point.
+    spacing : float
+        Grid spacing in pixels of the original image.
+    n_jobs : int, optional
+        Threads for the two maps (None = all cores; more than two are not used).
+    cache_dir : path, optional
+        Where the Dijkstra paths are cached, keyed on ``n``, the points and the spacing.
+
+    Returns
+    -------
+    dict
+        ``from_source``, ``from_target`` (h, w); ``path_t2s`` (air → water, traced on the source's
+        map), ``path_s2t``; ``crossing``, ``snell``, ``invariant``, ``window`` (``snell`` is None
+        and ``snell_status`` says why when the check does not apply); ``dijkstra`` (flat dict of
+        `dijkstra_paths`); ``seconds``.
+    """
+    seconds = {}
+    clock = time.perf_counter()
+    with ThreadPoolExecutor(max_workers=min(2, resolve_n_jobs(n_jobs))) as pool:
+        from_source, from_target = pool.map(lambda p: fmm.travel_time(n, p, spacing=spacing),
+                                            (source, target))
+    path_t2s = fmm.trace_path(from_source, target, spacing=spacing)
+    path_s2t = fmm.trace_path(from_target, source, spacing=spacing)
+    seconds["fmm_s"] = time.perf_counter() - clock
+    out = {"from_source": from_source, "from_target": from_target, "path_t2s": path_t2s,
+           "path_s2t": path_s2t, "window": max(5, int(round(25 / spacing))), "seconds": seconds}
+    out.update(snell_analysis(path_t2s, n, out["window"], spacing))
+    clock = time.perf_counter()
+    key = content_key(n, source, target, spacing, _ALGORITHM)
+    out["dijkstra"] = cached_arrays(cache_dir, "pool-dijkstra", key[:16],
+                                    lambda: dijkstra_paths(n, source, target, spacing))
+    seconds["dijkstra_s"] = time.perf_counter() - clock
+    return out
+
+
+def snell_analysis(path_air_to_water, n, window, spacing):
+    """`interface_crossing`, `snell_check` and `snell_invariant` of the ray, or why they do not apply."""
+    if n.max() - n.min() < 1e-9 * n.max():
+        return {"crossing": None, "snell": None, "invariant": None,
+                "snell_status": "the index image is uniform (no surface to refract at)"}
+    crossing = interface_crossing(path_air_to_water, n)
+    try:
+        snell = snell_check(path_air_to_water, n, crossing, window)
+    except ValueError as exc:
+        return {"crossing": crossing, "snell": None, "invariant": None, "snell_status": str(exc)}
+    return {"crossing": crossing, "snell": snell, "snell_status": "measured",
+            "invariant": snell_invariant(path_air_to_water, n, arc=4.0 / spacing)}
+
+
+def pool_numbers(n, source, target, spacing, c):
+    """The report's numbers from `compute_pool`'s arrays (keys of the graph view: ``dijkstra_``)."""
+    path_t2s, path_s2t = c["path_t2s"], c["path_s2t"]
+    opl_s2t, opl_t2s = float(c["from_source"][target]), float(c["from_target"][source])
+    cost_t2s = fmm.path_cost(path_t2s, n, spacing=spacing)
+    x = {
+        "image_shape": list(n.shape),
+        "spacing_px": spacing,
+        "water_point_rc": list(source), "air_point_rc": list(target),
+        "n_air": float(n.min()), "n_water": float(n.max()),
+        "opl_water_to_air_fmm": opl_s2t,
+        "opl_air_to_water_fmm": opl_t2s,
+        "opl_symmetry_rel_diff": abs(opl_s2t - opl_t2s) / opl_s2t,
+        "opl_along_traced_path_air_to_water": cost_t2s,
+        "opl_along_traced_path_water_to_air": fmm.path_cost(path_s2t, n, spacing=spacing),
+        "traced_opl_vs_fmm_rel_diff": abs(cost_t2s - opl_s2t) / opl_s2t,
+        "euclidean_length_air_to_water": fmm.path_length(path_t2s, spacing=spacing),
+        "straight_line_opl": _straight_opl(n, target, source, spacing),
+    }
+    x["opl_symmetry_pct"] = 100 * x["opl_symmetry_rel_diff"]
+    x["bent_vs_straight_opl_pct"] = 100 * (opl_s2t / x["straight_line_opl"] - 1)
+    crossing, snell = c["crossing"], c["snell"]
+    x["snell_status"] = c["snell_status"]
+    if crossing is not None:
+        x["interface_column"] = crossing["column"]
+        x["interface_layer_rows"] = [crossing["top"], crossing["bottom"]]
+        x["ray_length_in_air_pockets_px"] = _length_in_pockets(path_t2s, n, crossing, spacing)
+    else:
+        x["ray_length_in_air_pockets_px"] = 0.0
+    if snell is not None:
+        s_air, s_water = snell["air"]["n_sin_theta"], snell["water"]["n_sin_theta"]
+        ratio = x["n_air"] * np.sin(np.radians(snell["air"]["theta_deg"])) / x["n_water"]
+        x.update({
+            "snell_theta_air_deg": snell["air"]["theta_deg"],
+            "snell_theta_water_deg": snell["water"]["theta_deg"],
+            "snell_n_air_sin_theta": s_air,
+            "snell_n_water_sin_theta": s_water,
+            "snell_rel_diff": abs(s_air - s_water) / max(s_air, s_water),
+            "snell_window_rows": c["window"],
+            "snell_air_chord_rows": snell["air"]["rows"],
+            "snell_water_chord_rows": snell["water"]["rows"],
+            "snell_predicted_theta_water_deg": float(np.degrees(np.arcsin(min(1.0, ratio)))),
+            "snell_bend": ("bends towards" if snell["water"]["theta_deg"] < snell["air"]["theta_deg"]
+                           else "does not bend towards"),
+        })
+        x["snell_pct"] = 100 * x["snell_rel_diff"]
+    d = c["dijkstra"]
+    dij_s2t, dij_t2s = float(d["len_s2t"]), float(d["len_t2s"])
+    gap, _ = cKDTree(path_t2s).query(d["t2s"])
+    lattice = lattice_cost(path_t2s, n, spacing)
+    x.update({
+        "dijkstra_opl_water_to_air": dij_s2t,
+        "dijkstra_opl_air_to_water": dij_t2s,
+        "dijkstra_symmetry_rel_diff": abs(dij_s2t - dij_t2s) / dij_s2t,
+        "dijkstra_vs_fmm_rel_diff": dij_s2t / opl_s2t - 1,
+        "dijkstra_vs_fmm_pct": 100 * (dij_s2t / opl_s2t - 1),
+        "dijkstra_vs_fmm_word": "longer" if dij_s2t > opl_s2t else "not longer",
+        "dijkstra_lattice_cost_of_fmm_ray": lattice,
+        "dijkstra_lattice_cost_of_fmm_ray_pct": 100 * (lattice / opl_s2t - 1),
+        "dijkstra_vs_lattice_word": (text.BELOW_LATTICE if dij_s2t <= lattice * (1 + 1e-9)
+                                     else text.ABOVE_LATTICE),
+        "dijkstra_path_steps": int(len(d["t2s"]) - 1),
+        "dijkstra_path_euclidean_length": fmm.path_length(d["t2s"], spacing=spacing),
+        "dijkstra_path_max_distance_from_fmm_px": float(gap.max()) * spacing,
+        "dijkstra_path_mean_distance_from_fmm_px": float(gap.mean()) * spacing,
+        "dijkstra_seconds": round(c["seconds"]["dijkstra_s"], 3),
+    })
+    x["fmm_seconds"] = round(c["seconds"]["fmm_s"], 3)
+    return x
+
+
+def pool_answers(x):
+    """The answers of item 1.2, filled from the numbers ``x``."""
+    answers = [answer("1.2", text.Q_OPL, text.A_OPL, x, opl_s2t="opl_water_to_air_fmm",
+                      opl_t2s="opl_air_to_water_fmm", sym_pct="opl_symmetry_pct",
+                      cost_t2s="opl_along_traced_path_air_to_water",
+                      cost_s2t="opl_along_traced_path_water_to_air", straight="straight_line_opl",
+                      saving_pct="bent_vs_straight_opl_pct", length="euclidean_length_air_to_water",
+                      pockets="ray_length_in_air_pockets_px")]
+    if x["snell_status"] == "measured":
+        answers.append(answer(
+            "1.2", text.Q_SNELL, text.A_SNELL, x, air_r0=["snell_air_chord_rows", 0],
+            air_r1=["snell_air_chord_rows", 1], water_r0=["snell_water_chord_rows", 0],
+            water_r1=["snell_water_chord_rows", 1], layer_top=["interface_layer_rows", 0],
+            layer_bottom=["interface_layer_rows", 1], theta_air="snell_theta_air_deg",
+            theta_water="snell_theta_water_deg", s_air="snell_n_air_sin_theta",
+            s_water="snell_n_water_sin_theta", snell_pct="snell_pct", bend="snell_bend",
+            predicted="snell_predicted_theta_water_deg"))
+    else:
+        answers.append(answer("1.2", text.Q_SNELL, text.A_SNELL_NOT_APPLICABLE, x,
+                              reason="snell_status"))
+    answers.append(answer(
+        "1.2", text.Q_GRAPH, text.A_GRAPH, x, dij_s2t="dijkstra_opl_water_to_air",
+        dij_t2s="dijkstra_opl_air_to_water", dij_pct="dijkstra_vs_fmm_pct",
+        fmm="opl_water_to_air_fmm", dij_word="dijkstra_vs_fmm_word",
+        lattice_fmm="dijkstra_lattice_cost_of_fmm_ray",
+        lattice_pct="dijkstra_lattice_cost_of_fmm_ray_pct", dij_vs_lattice="dijkstra_vs_lattice_word",
+        steps="dijkstra_path_steps", max_dev="dijkstra_path_max_distance_from_fmm_px",
+        mean_dev="dijkstra_path_mean_distance_from_fmm_px"))
+    return answers
+
+
+def pool_rows(x):
+    """Table rows of the numbers present in ``x`` (the Snell rows only when it was measured)."""
+    rows = [
+        row("1.2", "image size (rows, columns)", "image_shape"),
+        row("1.2", "OPL water → air (FMM)", "opl_water_to_air_fmm", digits=6),
+        row("1.2", "OPL air → water (FMM)", "opl_air_to_water_fmm", digits=6),
+        row("1.2", "symmetry: relative difference", "opl_symmetry_pct", unit="%", digits=2),
+        row("1.2", "OPL of the straight segment", "straight_line_opl", digits=6),
+        row("1.2", "ray length (Euclidean)", "euclidean_length_air_to_water", unit="px", digits=5),
+    ]
+    if "snell_theta_air_deg" in x:
+        rows += [row("1.2", "angle to the normal in air", "snell_theta_air_deg", unit="°", digits=4),
+                 row("1.2", "angle to the normal in water", "snell_theta_water_deg", unit="°", digits=4),
+                 row("1.2", "Snell: relative difference of n sin θ", "snell_pct", unit="%", digits=2)]
+    rows += [
+        row("1.2", "OPL by Dijkstra, 8-connected index graph", "dijkstra_opl_water_to_air", digits=6),
+        row("1.2", "Dijkstra against FMM", "dijkstra_vs_fmm_pct", unit="%", digits=3),
+        row("1.2", "lattice cost of the FMM ray", "dijkstra_lattice_cost_of_fmm_ray", digits=6),
+        row("1.2", "largest distance of the Dijkstra path from the FMM ray",
+            "dijkstra_path_max_distance_from_fmm_px", unit="px", digits=3),
+    ]
+    return rows
+
+
+# --------------------------------------------------------------------------- write
+def write_outputs(part_dir, stem, c, spacing):
+    """Write ``<stem>_distance.npy`` (OPL from the source, the grid's shape) and every path as
+    ``<stem>_[dijkstra_]path_<from>_to_<to>.csv`` (columns ``x,y`` in pixels of the input)."""
+    files = [write_npy(output_path(part_dir, stem, "_distance.npy", what="pool input"),
+                       c["from_source"])]
+    paths = {"path_source_to_target": c["path_s2t"], "path_target_to_source": c["path_t2s"],
+             "dijkstra_path_source_to_target": c["dijkstra"]["s2t"],
+             "dijkstra_path_target_to_source": c["dijkstra"]["t2s"]}
+    for name, path in paths.items():
+        files.append(write_xy_csv(output_path(part_dir, stem, f"_{name}.csv"),
+                                  np.asarray(path, float) * spacing))
+    return [Path(f).name for f in files]
+
+
+# --------------------------------------------------------------------------- the part
+def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, assets=None, mat=None,
+        key=None, image=None, index_range=None, source=None, target=None):
+    """OPL between the source (water) and target (air) points both ways, the rays, the Snell check
+    and the Dijkstra comparison; save figures and files, return the numbers.
+
+    Parameters
+    ----------
+    out_dir : path
+        Output folder; this part writes into ``out_dir/pool``.
+    assets : path, optional
+        Folder holding the assignment's ``pool.mat``.
+    mat, key : path, str, optional
+        A MAT file of the user's and its variable (default ``n``); needs ``source``, ``target``.
+    image, index_range : path, (float, float), optional
+        A grey image mapped linearly onto indices ``LOW..HIGH`` (default 1.0..1.333).
+    source, target : (x, y), optional
+        x = column, y = row; defaults (399, 499) and (0, 0) on pool.mat.
+    """
+    n, source_rc, target_rc, spacing, stem, data_source = load_input(
+        assets, mat, key, image, index_range, source, target, quick)
+    part_dir = Path(out_dir) / PART
+    output_path(part_dir, stem, "_distance.npy", what="pool input")   # refuse a bad name first
+    with Progress(3, progress=progress, desc="pool") as bar:
+        computed = compute_pool(n, source_rc, target_rc, spacing=spacing, n_jobs=n_jobs,
+                                cache_dir=cache_dir)
+        bar.advance()
+        numbers = pool_numbers(n, source_rc, target_rc, spacing, computed)
+        numbers["output_files"] = write_outputs(part_dir, stem, computed, spacing)
+        bar.advance()
+        figures = draw_figures(part_dir, n, source_rc, target_rc, computed, spacing)
+        bar.advance()
+    return {"part": PART, "title": TITLE, "figures": figures, "numbers": numbers,
+            "rows": pool_rows(numbers), "answers": pool_answers(numbers),
+            "data_source": data_source}
+
+
+# --------------------------------------------------------------------------- analysis of the ray
 def interface_crossing(path, n):
     """Where the path crosses the air–water surface, and the extent of the transition layer there.
 
@@ -136,76 +541,7 @@ def snell_window(snell):
 
 
 def _sample(field, points):
-    from scipy.ndimage import map_coordinates
-
     return map_coordinates(field, np.asarray(points, float).T, order=1, mode="nearest")
-
-
-def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, faust=None, jobs=None):
-    """OPL between the water and air points both ways, paths, and the Snell's-law check."""
-    import fmm
-    from tqdm import tqdm
-
-    clock = time.perf_counter()
-    n, water, air, data_source = load_pool(assets, quick)
-    spacing = 2.0 if (quick and assets is not None) else 1.0
-    part_dir = Path(out_dir) / PART
-    part_dir.mkdir(parents=True, exist_ok=True)
-    bar = tqdm(total=3, desc="pool", disable=not progress, leave=False)
-
-    bar.set_postfix_str("fast marching")
-    with ThreadPoolExecutor(max_workers=max(1, min(2, jobs or 2))) as pool:
-        from_water, from_air = pool.map(lambda p: fmm.travel_time(n, p, spacing=spacing),
-                                        (water, air))
-    bar.update()
-    bar.set_postfix_str("tracing")
-    path_air_to_water = fmm.trace_path(from_water, air, spacing=spacing)
-    path_water_to_air = fmm.trace_path(from_air, water, spacing=spacing)
-    opl_w2a, opl_a2w = float(from_water[air]), float(from_air[water])
-    cost_a2w = fmm.path_cost(path_air_to_water, n, spacing=spacing)
-    cost_w2a = fmm.path_cost(path_water_to_air, n, spacing=spacing)
-    crossing = interface_crossing(path_air_to_water, n)
-    window = max(5, int(round(25 / spacing)))
-    snell = snell_check(path_air_to_water, n, crossing, window)
-    invariant = snell_invariant(path_air_to_water, n, arc=4.0 / spacing)
-    pocket_length = _length_in_pockets(path_air_to_water, n, crossing, spacing)
-    bar.update()
-
-    bar.set_postfix_str("figures")
-    figs = _figures(part_dir, n, from_water, water, air, path_air_to_water, path_water_to_air,
-                    crossing, snell, invariant, spacing)
-    bar.update()
-    bar.close()
-
-    s_air, s_water = snell["air"]["n_sin_theta"], snell["water"]["n_sin_theta"]
-    numbers = {
-        "image_shape": list(n.shape),
-        "spacing_px": spacing,
-        "water_point_rc": list(water), "air_point_rc": list(air),
-        "n_air": crossing["n_air"], "n_water": crossing["n_water"],
-        "opl_water_to_air_fmm": opl_w2a,
-        "opl_air_to_water_fmm": opl_a2w,
-        "opl_symmetry_rel_diff": abs(opl_w2a - opl_a2w) / opl_w2a,
-        "opl_along_traced_path_air_to_water": cost_a2w,
-        "opl_along_traced_path_water_to_air": cost_w2a,
-        "traced_opl_vs_fmm_rel_diff": abs(cost_a2w - opl_w2a) / opl_w2a,
-        "euclidean_length_air_to_water": fmm.path_length(path_air_to_water, spacing=spacing),
-        "straight_line_opl": _straight_opl(n, air, water, spacing),
-        "interface_column": crossing["column"],
-        "interface_layer_rows": [crossing["top"], crossing["bottom"]],
-        "snell_theta_air_deg": snell["air"]["theta_deg"],
-        "snell_theta_water_deg": snell["water"]["theta_deg"],
-        "snell_n_air_sin_theta": s_air,
-        "snell_n_water_sin_theta": s_water,
-        "snell_rel_diff": abs(s_air - s_water) / max(s_air, s_water),
-        "snell_window_rows": window,
-        "snell_air_chord_rows": snell["air"]["rows"],
-        "snell_water_chord_rows": snell["water"]["rows"],
-        "ray_length_in_air_pockets_px": pocket_length,
-        "seconds": round(time.perf_counter() - clock, 3),
-    }
-    return part_result(PART, TITLE, figs, numbers, _answers(numbers),
-                       data_source)
 
 
 def _length_in_pockets(path, n, crossing, spacing):
@@ -224,75 +560,54 @@ def _straight_opl(n, a, b, spacing):
                  * np.hypot(b[0] - a[0], b[1] - a[1]) / (m - 1) * spacing)
 
 
-def _answers(x):
-    bend = ("bends towards" if x["snell_theta_water_deg"] < x["snell_theta_air_deg"]
-            else "does not bend towards")
-    ratio = x["n_air"] * np.sin(np.radians(x["snell_theta_air_deg"])) / x["n_water"]
-    predicted = float(np.degrees(np.arcsin(min(1.0, ratio))))
-    return [
-        {"question": "What is the optical path length between the two points, and is it symmetric?",
-         "answer": (f"FMM with slowness n gives OPL {x['opl_water_to_air_fmm']:.2f} from the water "
-                    f"point to the air point and {x['opl_air_to_water_fmm']:.2f} the other way "
-                    f"({100 * x['opl_symmetry_rel_diff']:.3f}% apart). Integrating n along the traced "
-                    f"paths gives {x['opl_along_traced_path_air_to_water']:.2f} and "
-                    f"{x['opl_along_traced_path_water_to_air']:.2f}; the straight segment would cost "
-                    f"{x['straight_line_opl']:.2f}, so bending the ray saves "
-                    f"{100 * (1 - x['opl_water_to_air_fmm'] / x['straight_line_opl']):.1f}% of optical "
-                    f"path: the ray is {x['euclidean_length_air_to_water']:.1f} px long, of which "
-                    f"{x['ray_length_in_air_pockets_px']:.1f} px run through air pockets below the "
-                    f"surface, where light is faster.")},
-        {"question": "Does the traced path obey Snell's law at the air–water surface?",
-         "answer": (f"Measured on chords of the traced path in uniform air (rows "
-                    f"{x['snell_air_chord_rows'][0]:.0f}–{x['snell_air_chord_rows'][1]:.0f}) and "
-                    f"uniform water (rows {x['snell_water_chord_rows'][0]:.0f}–"
-                    f"{x['snell_water_chord_rows'][1]:.0f}) on either side of the transition layer "
-                    f"(rows {x['interface_layer_rows'][0]}–{x['interface_layer_rows'][1]}, 98% of "
-                    f"the index change): θ = {x['snell_theta_air_deg']:.2f}° to the "
-                    f"normal in air and {x['snell_theta_water_deg']:.2f}° in water, so "
-                    f"n₁ sin θ₁ = {x['snell_n_air_sin_theta']:.4f} against n₂ sin θ₂ = "
-                    f"{x['snell_n_water_sin_theta']:.4f} ({100 * x['snell_rel_diff']:.2f}% apart). "
-                    f"The ray {bend} the normal on entering the slower (denser) medium, and "
-                    f"Snell's law predicts θ₂ = {predicted:.2f}° in water from the measured θ₁. "
-                    f"In a layered medium n·sin θ is constant along the ray, the continuous form of "
-                    f"the same law; the figure shows it along the traced path through the layer.")},
-    ]
-
 
 # --------------------------------------------------------------------------- figures
-def _figures(part_dir, n, from_water, water, air, path_a2w, path_w2a, crossing, snell, invariant,
-             spacing):
-    import matplotlib.pyplot as plt
+def _figure(part_dir, name, fig, caption):
+    save_figure(fig, Path(part_dir) / name)
+    return {"file": f"{PART}/{name}", "caption": caption, "item": "1.2"}
 
-    from eikgeo._io import save_figure
-    from eikgeo._plotting import image_axes, mark_points, pixel_axes, plot_path, show_field
 
+def draw_figures(part_dir, n, water, air, c, spacing):
+    """Rays on the indices, the OPL map, the Snell check (when measured) and the Dijkstra view."""
+    path_a2w, path_w2a = c["path_t2s"], c["path_s2t"]
+    crossing, snell, invariant = c["crossing"], c["snell"], c["invariant"]
     figures = []
-    points, labels = (water, air), ("water (399, 499)", "air (0, 0)")
+    points = (water, air)
+    labels = tuple(f"{name} ({int(p[1] * spacing)}, {int(p[0] * spacing)})"
+                   for name, p in (("source", water), ("target", air)))
     fig, axes = image_axes(n.shape, width=10)
     ax = axes[0, 0]
     show_field(ax, n, cmap="viridis", label="index of refraction n",
                title="Optical paths on the indices of refraction (both directions)")
-    plot_path(ax, path_a2w, color="#ff3030", lw=2.4, label="air → water (descent on T_water)")
-    plot_path(ax, path_w2a, color="white", lw=1.1, ls="--", label="water → air (descent on T_air)")
+    plot_path(ax, path_a2w, color="#ff3030", lw=2.4, label="target → source (descent on T_source)")
+    plot_path(ax, path_w2a, color="white", lw=1.1, ls="--", label="source → target (descent on T_target)")
     mark_points(ax, points, labels, color="#ff3030")
     ax.legend(loc="lower right", fontsize=8)
-    figures.append(("pool_paths.png", save_figure(fig, part_dir / "pool_paths.png"),
-                    "The least-OPL paths between the water and air points traced both ways over the "
-                    "image of indices of refraction."))
+    figures.append(_figure(part_dir, "pool_paths.png", fig,
+                           "The least-OPL paths between the source (water) and target (air) points "
+                           "traced both ways over the image of indices of refraction."))
 
     fig, axes = image_axes(n.shape, width=10)
     ax = axes[0, 0]
-    show_field(ax, from_water, cmap="magma", label="optical path length from the water point",
-               title="OPL map from the water point with wavefronts")
+    from_water = c["from_source"]
+    show_field(ax, from_water, cmap="magma", label="optical path length from the source",
+               title="OPL map from the source with wavefronts")
     levels = np.linspace(0, np.nanmax(from_water[np.isfinite(from_water)]), 25)[1:]
     ax.contour(from_water, levels=levels, colors="white", linewidths=0.5, alpha=0.7)
     plot_path(ax, path_a2w, color="#00e0ff", lw=2.0, label="ray")
     mark_points(ax, points, labels, color="#00e0ff")
     ax.legend(loc="lower right", fontsize=8)
-    figures.append(("pool_opl_map.png", save_figure(fig, part_dir / "pool_opl_map.png"),
-                    "FMM optical distance from the water point; wavefronts (white) bend at the "
-                    "surface and run ahead through the air pockets; the ray is orthogonal to them."))
+    figures.append(_figure(part_dir, "pool_opl_map.png", fig,
+                           "FMM optical distance from the source; wavefronts (white) bend at the "
+                           "surface and run ahead through the air pockets; the ray is orthogonal to "
+                           "them."))
+    if snell is not None:
+        figures.append(_snell_figure(part_dir, n, path_a2w, crossing, snell, invariant))
+    figures.append(_dijkstra_figure(part_dir, n, points, labels, path_a2w, c["dijkstra"], crossing))
+    return figures
 
+
+def _snell_figure(part_dir, n, path_a2w, crossing, snell, invariant):
     fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(12, 4.8), gridspec_kw={"width_ratios": [1.2, 1]})
     top, bottom, col = crossing["top"], crossing["bottom"], crossing["column"]
     half = max(30, 2 * (bottom - top))
@@ -326,7 +641,32 @@ def _figures(part_dir, n, from_water, water, air, path_a2w, path_w2a, crossing, 
     pad = max(0.05 * (hi - lo), 0.02 * hi)
     ax1.set_ylim(lo - 3 * pad, hi + 3 * pad)
     ax1.legend(fontsize=8)
-    figures.append(("pool_snell.png", save_figure(fig, part_dir / "pool_snell.png"),
-                    "Snell's law on the traced ray: the chord angles just above and below the "
-                    "surface layer, and n·sin θ along the ray through the layer."))
-    return [(name, caption) for name, _, caption in figures]
+    return _figure(part_dir, "pool_snell.png", fig,
+                   "Snell's law on the traced ray: the chord angles just above and below the surface "
+                   "layer, and n·sin θ along the ray through the layer.")
+
+
+def _dijkstra_figure(part_dir, n, points, labels, path_fmm, dij, crossing):
+    path_dij = dij["t2s"]
+    fig, axes = image_axes(n.shape, ncols=2, width=14)
+    ax0, ax1 = axes[0]
+    outline = [patheffects.withStroke(linewidth=3.2, foreground="black")]
+    for ax in (ax0, ax1):
+        ax.imshow(n, cmap="viridis", interpolation="nearest")
+        plot_path(ax, path_fmm, color="#ff3030", lw=2.0, label="FMM ray (gradient descent)")
+        plot_path(ax, path_dij, color="white", lw=1.3, marker="." if ax is ax1 else None, ms=3,
+                  path_effects=outline, label="Dijkstra, 8-connected index graph")
+    mark_points(ax0, points, labels, color="#ff3030")
+    pixel_axes(ax0, f"FMM vs Dijkstra (graph OPL {float(dij['len_t2s']):.2f})")
+    ax0.title.set_position((0.5, 1.04))
+    ax0.legend(loc="upper right", fontsize=8)
+    gap, _ = cKDTree(path_fmm).query(path_dij)
+    centre = path_dij[int(np.argmax(gap))] if crossing is None else (crossing["row"], crossing["column"])
+    half = max(10, int(min(n.shape) / 14))
+    ax1.set_xlim(centre[1] - half, centre[1] + half)
+    ax1.set_ylim(centre[0] + half, centre[0] - half)
+    pixel_axes(ax1, "Close-up" + (" at the surface" if crossing is not None else "")
+               + ": the graph path is a lattice staircase")
+    return _figure(part_dir, "pool_dijkstra.png", fig,
+                   "Dijkstra on the 8-connected pixel graph with edge weight (n_u + n_v)/2 × edge "
+                   "length, against the FMM ray; right: close-up where dots are pixel centres.")
