@@ -1,4 +1,5 @@
-"""Built-in stand-ins for the assignment's grid data: a procedural maze and a procedural pool.
+"""Built-in stand-ins for the assignment's grid data: a procedural maze, a procedural pool, and a
+segmentation test image whose true mask is known.
 
 Both are deterministic functions of their arguments (a seeded generator), so runs, caches and tests
 are reproducible without any file.
@@ -170,6 +171,57 @@ def pool_indices(shape=(500, 800), *, n_air=1.0, n_water=1.333, surface=0.26, ed
         water = ndimage.gaussian_filter(water, edge, mode="nearest")
     n = n_air + (n_water - n_air) * np.clip(water, 0.0, 1.0)
     return n, (rows - 1, int(round(0.5 * cols)) - 1), (0, 0)
+
+
+def star_on_texture(shape=(240, 320), *, arms=5, depth=0.35, radius=0.32, texture=0.08,
+                    contrast=0.45, seed=0):
+    """A smooth star on a textured background, with its exact mask (ground truth for segmentation).
+
+    The star is ``r(θ) <= R (1 + depth cos(arms θ))`` about the image centre, with
+    ``R = radius * min(rows, cols)``; it is darker than the background by ``contrast`` grey levels,
+    and both carry Gaussian-smoothed noise of standard deviation about ``texture``, so the edge
+    weight also sees clutter. The concavities between the arms are what a four-pronged minimal-path
+    contour cannot follow.
+
+    Parameters
+    ----------
+    shape : (int, int)
+        ``(rows, cols)``, each >= 16.
+    arms : int
+        Number of arms, >= 2.
+    depth : float
+        Relative depth of the arms, in [0, 1).
+    radius : float
+        Mean radius as a fraction of the smaller side, in (0, 0.5).
+    texture, contrast : float
+        Noise level and the object's darkness, grey levels, >= 0.
+    seed : int
+        Seed of the noise.
+
+    Returns
+    -------
+    image : (rows, cols) float64 array
+        Grey levels in [0, 1].
+    mask : (rows, cols) bool array
+        True inside the star.
+    """
+    rows, cols = (_positive_int(s, "shape", 16) for s in shape)
+    arms = _positive_int(arms, "arms", 2)
+    if not 0 <= depth < 1:
+        raise ValueError(f"`depth` must be in [0, 1); got {depth}")
+    if not 0 < radius < 0.5:
+        raise ValueError(f"`radius` must be in (0, 0.5); got {radius}")
+    if texture < 0 or contrast < 0:
+        raise ValueError(f"`texture` and `contrast` must be >= 0; got {texture}, {contrast}")
+    rr, cc = np.mgrid[:rows, :cols].astype(float)
+    dy, dx = rr - (rows - 1) / 2, cc - (cols - 1) / 2
+    theta = np.arctan2(dy, dx) + np.pi / 2          # an arm points up
+    mask = np.hypot(dy, dx) <= radius * min(rows, cols) * (1 + depth * np.cos(arms * theta))
+    rng = np.random.default_rng(seed)
+    noise = ndimage.gaussian_filter(rng.standard_normal((rows, cols)), 2.0)
+    noise *= texture / max(noise.std(), 1e-12)
+    image = np.where(mask, 0.75 - contrast, 0.75) + noise
+    return np.clip(image, 0.0, 1.0), mask
 
 
 def _positive_int(value, name, minimum):

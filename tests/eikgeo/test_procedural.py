@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from eikgeo.procedural import maze_cells, maze_image, pool_indices
+from eikgeo.procedural import maze_cells, maze_image, pool_indices, star_on_texture
 
 
 @pytest.mark.parametrize("rows, cols, seed", [(2, 2, 0), (5, 9, 1), (14, 24, 0)])
@@ -71,7 +71,26 @@ def test_pool_has_air_pockets_below_the_surface():
     assert below.min() < 1.01 and below.max() > 1.33
 
 
+def test_star_on_texture_mask_and_contrast():
+    image, mask = star_on_texture((120, 160), arms=5, depth=0.35, radius=0.3, seed=2)
+    assert image.shape == mask.shape == (120, 160) and mask.dtype == bool
+    assert 0 <= image.min() and image.max() <= 1
+    assert image[mask].mean() < image[~mask].mean() - 0.3          # a dark star on light ground
+    assert not mask[0].any() and not mask[:, 0].any()               # inside the frame
+    # the area of r <= R (1 + d cos kθ) is π R² (1 + d²/2)
+    r = 0.3 * 120
+    assert mask.sum() == pytest.approx(np.pi * r ** 2 * (1 + 0.35 ** 2 / 2), rel=0.02)
+    assert ndimage.label(mask)[1] == 1
+    again, _ = star_on_texture((120, 160), arms=5, depth=0.35, radius=0.3, seed=2)
+    assert np.array_equal(image, again)
+
+
 @pytest.mark.parametrize("call, error, match", [
+    (lambda: star_on_texture((10, 40)), ValueError, r"`shape` must be >= 16; got 10"),
+    (lambda: star_on_texture(depth=1.0), ValueError, r"`depth` must be in \[0, 1\); got 1.0"),
+    (lambda: star_on_texture(radius=0.6), ValueError, r"`radius` must be in \(0, 0.5\); got 0.6"),
+    (lambda: star_on_texture(texture=-1), ValueError, r"`texture` and `contrast` must be >= 0"),
+    (lambda: star_on_texture(arms=1), ValueError, r"`arms` must be >= 2; got 1"),
     (lambda: maze_cells(1, 5), ValueError, r"`rows` must be >= 2; got 1"),
     (lambda: maze_cells(3, 2.5), TypeError, r"`cols` must be an int; got float"),
     (lambda: maze_image((4, 4), corridor=0), ValueError, r"`corridor` must be >= 1"),

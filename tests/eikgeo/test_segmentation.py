@@ -1,10 +1,16 @@
 """Part 3 — the four-pronged geodesic active contour."""
 
+import inspect
+import json
+
+import fmm
 import numpy as np
 import pytest
 from PIL import Image
 
 from eikgeo import InputError, segmentation as seg
+from eikgeo._plotting import read_xy_csv
+from eikgeo.answers import refill
 
 
 def test_grey_image_kinds():
@@ -46,8 +52,6 @@ def test_box_and_parse_box():
 
 
 def test_geodesic_midpoint_on_uniform_cost():
-    import fmm
-
     cost = np.ones((40, 60))
     a, b = (5, 5), (30, 50)
     da, db = fmm.travel_time(cost, a), fmm.travel_time(cost, b)
@@ -67,7 +71,7 @@ def test_four_pronged_finds_a_disk():
     radius = 35
     image = _disk_image(radius=radius)
     g = seg.edge_weight(image, 1.5)
-    out = seg.four_pronged(g, (5, 5, 114, 114), jobs=2)
+    out = seg.four_pronged(g, (5, 5, 114, 114), n_jobs=2)
     assert out["converged"] and len(out["energy"]) < seg.MAX_ITERATIONS
     assert out["energy"][-1] < 0.5 * out["energy"][0]
     # the final points lie on the disk's edge (within the smoothing scale plus a pixel)
@@ -80,33 +84,171 @@ def test_four_pronged_finds_a_disk():
     assert np.allclose(out["path_integral"], out["energy"], rtol=0.05)
 
 
-def test_run_quick_builtin_images(tmp_path):
-    result = seg.run(tmp_path, quick=True, progress=False)
-    assert set(result) == {"part", "title", "figures", "numbers", "answers", "data_source"}
-    names = [name for name, *_ in seg.BUILTIN_IMAGES]
+def test_closed_contour_and_mask_of_a_square():
+    # four geodesics p_(i+1) -> p_i around the square with corners (2, 2), (2, 7), (7, 7), (7, 2)
+    p = np.array([(2, 2), (2, 7), (7, 7), (7, 2)], float)
+    paths = [np.linspace(p[(i + 1) % 4], p[i], 6) for i in range(4)]
+    contour = seg.closed_contour(paths)
+    assert contour[0].tolist() == [2, 2] and contour[-1].tolist() == [2, 2]
+    mask = seg.contour_mask(contour, (10, 10))
+    expected = np.zeros((10, 10), bool)
+    expected[2:8, 2:8] = True
+    assert np.array_equal(mask, expected)
+
+
+def test_coverage_iou_and_missed_parts():
+    truth = np.zeros((30, 30), bool)
+    truth[0:30, 0:30] = True
+    mask = truth.copy()
+    mask[20:, :10] = False                                   # the lower-left ninth cut off
+    out = seg.coverage(mask, truth)
+    assert out["iou"] == pytest.approx(800 / 900) and out["covered"] == pytest.approx(800 / 900)
+    assert out["extra"] == 0.0
+    assert out["missed_parts"] == [{"where": "lower left", "fraction": pytest.approx(100 / 900), "count": 1}]
+    with pytest.raises(ValueError, match=r"`truth` is empty"):
+        seg.coverage(mask, np.zeros_like(truth))
+    with pytest.raises(ValueError, match=r"`mask` and `truth` must have one shape"):
+        seg.coverage(mask[:5], truth)
+
+
+def test_options_are_keywords_of_run():
+    keywords = inspect.signature(seg.run).parameters
+    assert [o.name for o in seg.OPTIONS] == ["image", "box", "sigma", "gain", "eps", "max_iterations"]
+    assert all(o.name in keywords for o in seg.OPTIONS)
+    by_name = {o.name: o for o in seg.OPTIONS}
+    assert by_name["image"].repeat and by_name["box"].repeat
+    assert by_name["box"].type("1,2,3,4") == (1, 2, 3, 4)
+    with pytest.raises(Exception, match=r"must be four numbers X0,Y0,X1,Y1; got 'a'"):
+        by_name["box"].type("a")
+
+
+def _check(result, out_dir):
+    assert set(result) == {"part", "title", "figures", "numbers", "rows", "answers", "data_source"}
+    assert {f["item"] for f in result["figures"]} == {"1.3"}
+    numbers = json.loads(json.dumps(result["numbers"]))
+    for entry in result["answers"]:
+        assert entry["item"] == "1.3" and entry["answer"] == refill(entry, numbers)
+    for r in result["rows"]:
+        value = numbers
+        for key in r["path"]:
+            value = value[key]
+    return numbers
+
+
+def _check_outputs(folder, name, shape):
+    with Image.open(folder / f"{name}_mask.png") as im:
+        mask = np.asarray(im)
+    assert mask.shape == shape and mask.dtype == np.uint8 and set(np.unique(mask)) <= {0, 255}
+    assert (folder / f"{name}_contour.csv").read_text().splitlines()[0] == "x,y"
+    xy = read_xy_csv(folder / f"{name}_contour.csv")
+    assert np.allclose(xy[0], xy[-1])                       # closed
+    assert (xy[:, 0] >= 0).all() and (xy[:, 0] < shape[1]).all() and (xy[:, 1] < shape[0]).all()
+    return mask > 0
+
+
+def test_run_quick_builtin_images(tmp_path, monkeypatch):
+    monkeypatch.setattr(seg, "SWEEP_SIGMAS", (1.0, 2.0))      # a short sweep keeps the test fast
+    monkeypatch.setattr(seg, "SWEEP_GAINS", (100.0,))
     kinds = [kind for _, kind, *_ in seg.BUILTIN_IMAGES]
-    assert kinds.count("clear background") >= 2 and kinds.count("cluttered") >= 2
+    assert sum("clear" in k for k in kinds) >= 2 and sum("clutter" in k or "textured" in k for k in kinds) >= 2
+    # four of the six (both with a ground truth; the large retina and the astronaut run alike)
+    monkeypatch.setattr(seg, "BUILTIN_IMAGES", tuple(
+        b for b in seg.BUILTIN_IMAGES if b[0] in ("shepp_logan_phantom", "horse", "star", "coffee")))
+    result = seg.run(tmp_path, quick=True, progress=False)
+    x = _check(result, tmp_path)
+    names = [name for name, *_ in seg.BUILTIN_IMAGES]
+    assert len(names) == 4
     assert len(result["figures"]) == 3 * len(names)
     for name in names:
-        x = result["numbers"][name]
+        n = x[name]
         gif = tmp_path / "segment" / f"{name}_iterations.gif"
         with Image.open(gif) as im:
-            assert im.n_frames == x["iterations"]
+            assert im.n_frames == n["iterations"]
         for suffix in ("contour.png", "energy.png"):
             assert (tmp_path / "segment" / f"{name}_{suffix}").stat().st_size > 0
-        assert x["energy_final"] <= x["energy_initial"]
+        assert n["energy_final"] <= n["energy_initial"]
+        _check_outputs(tmp_path / "segment", name, tuple(n["input_shape"]))
+    # issue 9 §4: IoU where a ground truth exists, and only there
+    assert x["images_with_truth"] == ["horse", "star"]
+    for name in names:
+        assert ("iou" in x[name]) == (name in ("horse", "star"))
+    for name in ("horse", "star"):
+        assert 0 <= x[name]["iou"] <= 1 and x[name]["iou_sweep"][x[name]["setting"]] == x[name]["iou"]
+        assert f"IoU {x[name]['iou']:.3f}" in x[name]["coverage"]
 
 
-def test_run_user_image_and_errors(tmp_path):
+def test_star_iou_against_its_known_mask(tmp_path):
+    from eikgeo.procedural import star_on_texture
+
+    image, truth = star_on_texture((120, 160), seed=1)
+    Image.fromarray((image * 255).astype(np.uint8)).save(tmp_path / "star.png")
+    result = seg.run(tmp_path / "out", image=tmp_path / "star.png", box="20,8,140,112", sigma=1.5,
+                     progress=False)
+    x = _check(result, tmp_path / "out")
+    mask = _check_outputs(tmp_path / "out" / "segment", "star", truth.shape)
+    iou = (mask & truth).sum() / (mask | truth).sum()
+    assert iou > 0.8                                         # the star, not a collapse
+    assert x["star"]["contour_area_px"] == mask.sum()
+    assert "No ground truth" in x["star"]["coverage"]       # a user image has none
+
+
+def test_run_user_images_and_options(tmp_path):
     image = (_disk_image(80, 22) * 255).astype(np.uint8)
     Image.fromarray(image).save(tmp_path / "blob.png")
-    result = seg.run(tmp_path / "out", image=tmp_path / "blob.png", box="4,4,75,75", sigma=1.5,
-                     progress=False)
-    assert list(result["numbers"]["blob"]["box_x0y0x1y1"]) == [4, 4, 75, 75]
+    Image.fromarray(np.dstack([image] * 3)[:70]).save(tmp_path / "blob2.png")
+    result = seg.run(tmp_path / "out", image=[tmp_path / "blob.png", tmp_path / "blob2.png"],
+                     box=["4,4,75,75", (4, 4, 75, 65)], sigma=1.5, gain=50.0, eps=1e-2,
+                     max_iterations=2, progress=False)
+    x = _check(result, tmp_path / "out")
+    assert list(x["blob"]["box_x0y0x1y1"]) == [4, 4, 75, 75] and list(x["blob2"]["box_x0y0x1y1"]) == [4, 4, 75, 65]
+    assert x["gain"] == 50.0 and x["relative_eps"] == 1e-2 and x["max_iterations"] == 2
+    assert x["blob"]["iterations"] <= 2 and x["blob"]["sigma"] == 1.5
+    mask = _check_outputs(tmp_path / "out" / "segment", "blob", (80, 80))
+    _check_outputs(tmp_path / "out" / "segment", "blob2", (70, 80))
+    disk = _disk_image(80, 22) > 0
+    assert (mask & disk).sum() / (mask | disk).sum() > 0.5
     assert (tmp_path / "out" / "segment" / "blob_iterations.gif").is_file()
+    one_box = seg.run(tmp_path / "out2", image=[tmp_path / "blob.png"], box=["4,4,75,75"],
+                      max_iterations=1, progress=False)
+    assert one_box["numbers"]["blob"]["iterations"] == 1
+
+
+def test_run_user_image_errors(tmp_path):
+    image = (_disk_image(80, 22) * 255).astype(np.uint8)
+    Image.fromarray(image).save(tmp_path / "blob.png")
+    (tmp_path / "other").mkdir()
+    Image.fromarray(image).save(tmp_path / "other" / "blob.png")
     with pytest.raises(InputError, match=r"segmentation image not found: .*nope.png does not exist"):
         seg.run(tmp_path, image=tmp_path / "nope.png", progress=False)
     with pytest.raises(InputError, match=r"segmentation box unusable for .*blob.png: `box`"):
         seg.run(tmp_path, image=tmp_path / "blob.png", box=(0, 0, 500, 10), progress=False)
     with pytest.raises(ValueError, match="--box needs --image"):
         seg.run(tmp_path, box=(0, 0, 5, 5), progress=False)
+    with pytest.raises(InputError, match=r"give --box once \(for every image\) or once per --image; "
+                                         r"got 2 boxes for 3 images"):
+        seg.run(tmp_path, image=[tmp_path / "blob.png"] * 3, box=["1,1,5,5", "1,1,6,6"], progress=False)
+    with pytest.raises(InputError, match=r"two --image files share the name 'blob'"):
+        seg.run(tmp_path, image=[tmp_path / "blob.png", tmp_path / "other" / "blob.png"], progress=False)
+    for name, value, match in (("gain", -1.0, r"--gain must be a finite number > 0; got -1.0"),
+                               ("eps", 0.0, r"--eps must be a finite number > 0; got 0.0"),
+                               ("sigma", float("inf"), r"--sigma must be a finite number > 0; got inf"),
+                               ("max_iterations", 0, r"--max-iterations must be a positive integer; got 0")):
+        with pytest.raises(InputError, match=match):
+            seg.run(tmp_path, image=tmp_path / "blob.png", progress=False, **{name: value})
+    dotted = tmp_path / "..png"
+    dotted.write_bytes((tmp_path / "blob.png").read_bytes())
+    with pytest.raises(InputError, match=r"segmentation image name unusable: output file '._mask.png' "
+                                         r"would not stay inside"):
+        seg.run(tmp_path / "out", image=dotted, progress=False)
+
+
+def test_cache_is_read_on_the_second_run(tmp_path, monkeypatch):
+    image = (_disk_image(60, 18) * 255).astype(np.uint8)
+    Image.fromarray(image).save(tmp_path / "blob.png")
+    calls = []
+    compute = seg.four_pronged
+    monkeypatch.setattr(seg, "four_pronged", lambda *a, **k: calls.append(1) or compute(*a, **k))
+    first = seg.run(tmp_path / "a", image=tmp_path / "blob.png", progress=False, cache_dir=tmp_path / "c")
+    second = seg.run(tmp_path / "b", image=tmp_path / "blob.png", progress=False, cache_dir=tmp_path / "c")
+    assert len(calls) == 1
+    assert second["numbers"]["blob"]["energy_final"] == first["numbers"]["blob"]["energy_final"]
