@@ -105,10 +105,15 @@ OPTIONS = (
 
 # --------------------------------------------------------------------------- the method
 def grey_image(image):
-    """Grey levels in [0, 1] from a bool, grey or RGB(A) image of any numeric dtype."""
+    """Grey levels in [0, 1] from a bool, grey, grey+alpha or RGB(A) image of any real dtype
+    (alpha ignored)."""
     image = np.asarray(image)
     if image.dtype == bool:
         return image.astype(float)
+    if not (np.issubdtype(image.dtype, np.integer) or np.issubdtype(image.dtype, np.floating)):
+        raise TypeError(f"`image` must hold integers or floats; got dtype {image.dtype}")
+    if image.ndim == 3 and image.shape[2] == 2:
+        image = image[..., 0]
     if image.ndim == 3 and image.shape[2] == 4:
         image = image[..., :3]
     if image.ndim == 3 and image.shape[2] == 3:
@@ -116,7 +121,8 @@ def grey_image(image):
             image = image.astype(float) / np.iinfo(image.dtype).max
         return rgb2gray(image)
     if image.ndim != 2:
-        raise ValueError(f"`image` must be (h, w), (h, w, 3) or (h, w, 4); got shape {image.shape}")
+        raise ValueError(f"`image` must be (h, w), (h, w, 2), (h, w, 3) or (h, w, 4); got shape "
+                         f"{image.shape}")
     if np.issubdtype(image.dtype, np.integer):
         return image.astype(float) / np.iinfo(image.dtype).max
     image = image.astype(float)
@@ -385,7 +391,15 @@ def load_cases(image=None, box=None, sigma=None, quick=False):
             raise InputError(f"two --image files share the name {repeated[0]!r}; their outputs "
                              f"({repeated[0]}_mask.png, ...) would overwrite each other")
         for k, path in enumerate(images):
-            grey = grey_image(load_image(path, "segmentation image"))
+            try:
+                grey = grey_image(load_image(path, "segmentation image"))
+            except (ValueError, TypeError) as exc:
+                if isinstance(exc, InputError):
+                    raise
+                raise InputError(f"segmentation image unusable: {path}: {exc}") from None
+            if min(grey.shape) < 8:
+                raise InputError(f"segmentation image unusable: {path} is {grey.shape[1]}×"
+                                 f"{grey.shape[0]} px; need at least 8×8")
             h, w = grey.shape
             b = boxes[0] if len(boxes) == 1 else boxes[k] if boxes else (
                 int(0.05 * w), int(0.05 * h), int(0.95 * w) - 1, int(0.95 * h) - 1)

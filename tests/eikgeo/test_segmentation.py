@@ -20,8 +20,12 @@ def test_grey_image_kinds():
     rgb = np.zeros((1, 2, 3), np.uint8)
     rgb[0, 1] = 255
     assert seg.grey_image(rgb) == pytest.approx(np.array([[0.0, 1.0]]))
+    la = np.stack([np.array([[0, 255]], np.uint8), np.zeros((1, 2), np.uint8)], axis=2)
+    assert seg.grey_image(la).tolist() == [[0.0, 1.0]]                    # grey + alpha
     with pytest.raises(ValueError, match=r"got shape \(2, 2, 5\)"):
         seg.grey_image(np.zeros((2, 2, 5)))
+    with pytest.raises(TypeError, match=r"must hold integers or floats; got dtype complex128"):
+        seg.grey_image(np.zeros((2, 2), complex))
 
 
 def test_edge_weight_values():
@@ -235,6 +239,10 @@ def test_run_user_image_errors(tmp_path):
                                ("max_iterations", 0, r"--max-iterations must be a positive integer; got 0")):
         with pytest.raises(InputError, match=match):
             seg.run(tmp_path, image=tmp_path / "blob.png", progress=False, **{name: value})
+    Image.fromarray(np.zeros((4, 30), np.uint8)).save(tmp_path / "thin.png")
+    with pytest.raises(InputError, match=r"segmentation image unusable: .*thin.png is 30×4 px; need at "
+                                         r"least 8×8"):
+        seg.run(tmp_path, image=tmp_path / "thin.png", progress=False)
     dotted = tmp_path / "..png"
     dotted.write_bytes((tmp_path / "blob.png").read_bytes())
     with pytest.raises(InputError, match=r"segmentation image name unusable: output file '._mask.png' "
