@@ -109,8 +109,9 @@ def load_input(assets=None, mat=None, key=None, image=None, index_range=None, so
     """
     if mat is not None and image is not None:
         raise InputError("give --mat or --image, not both")
-    if key is not None and mat is None and assets is None:
-        raise InputError("--key names a variable of a MAT file: it needs --mat or --assets")
+    if key is not None and mat is None and (assets is None or image is not None):
+        raise InputError("--key names a variable of a MAT file: it needs --mat or --assets "
+                         "(not --image)")
     if index_range is not None and image is None:
         raise InputError("--index-range maps the grey levels of --image: it needs --image")
     if mat is None and image is None and assets is None:

@@ -204,6 +204,8 @@ def test_user_input_refusals(tmp_path, layered):
     cases = [
         (dict(mat=mat, image=png, source=(1, 1), target=(2, 2)), r"give --mat or --image, not both"),
         (dict(key="n"), r"--key names a variable of a MAT file: it needs --mat or --assets"),
+        (dict(key="n", image=png, assets=folder, source=(1, 1), target=(2, 2)),
+         r"--key names a variable of a MAT file: it needs --mat or --assets \(not --image\)"),
         (dict(mat=mat, index_range=(1, 2), source=(1, 1), target=(2, 2)),
          r"--index-range maps the grey levels of --image: it needs --image"),
         (dict(mat=mat, key="ior"), r"pool input .*tank.mat: give --source X,Y and --target X,Y"),
