@@ -380,7 +380,6 @@ def maze_answers(x):
 
 
 MAZE_ROWS = (
-    row("1.1a", "image size (rows, columns)", "image_shape", unit="px"),
     row("1.1a", "wall threshold (grey level)", "wall_threshold_grey", digits=3),
     row("1.1a", "free pixels", "free_pixels", digits=7),
     row("1.1a", "FMM distance at the target", "fmm_distance_at_target", unit="px", digits=5),

@@ -385,7 +385,6 @@ def pool_answers(x):
 def pool_rows(x):
     """Table rows of the numbers present in ``x`` (the Snell rows only when it was measured)."""
     rows = [
-        row("1.2", "image size (rows, columns)", "image_shape"),
         row("1.2", "OPL water → air (FMM)", "opl_water_to_air_fmm", digits=6),
         row("1.2", "OPL air → water (FMM)", "opl_air_to_water_fmm", digits=6),
         row("1.2", "symmetry: relative difference", "opl_symmetry_pct", unit="%", digits=2),
