@@ -92,6 +92,9 @@ OPTIONS = (
     Option("box", "bounding box X0,Y0,X1,Y1 around the object, in pixels (x = column); once for all "
            "images or once per --image; default: the image inset by 5%", _box_option, repeat=True,
            metavar="X0,Y0,X1,Y1"),
+    Option("truth", "ground-truth mask of each --image (white or nonzero = object), of the "
+           "image's size, one per --image in the same order; adds the IoU to the numbers",
+           existing_file, repeat=True, metavar="PATH"),
     Option("sigma", "Gaussian smoothing σ in pixels for the edge weight (default: per built-in "
            "image, 2 for user images)", positive_float, metavar="S"),
     Option("gain", f"gain λ in g = 1/(1 + λ|∇(K_σ*I)|), grey levels in [0, 1] (default {DEFAULT_GAIN:g})",
@@ -373,10 +376,31 @@ def _as_list(value):
         value[0], (list, tuple, str, Path)) else [value]
 
 
-def load_cases(image=None, box=None, sigma=None, quick=False):
+def load_truth(path, shape):
+    """A ground-truth mask file (white or nonzero = object) of the given shape, as bool."""
+    try:
+        truth = grey_image(load_image(path, "ground-truth mask (--truth)")) > 0.5
+    except (ValueError, TypeError) as exc:
+        if isinstance(exc, InputError):
+            raise
+        raise InputError(f"ground-truth mask (--truth) unusable: {path}: {exc}") from None
+    if truth.shape != tuple(shape):
+        raise InputError(f"ground-truth mask (--truth) {path} is {truth.shape[1]}×{truth.shape[0]} px; "
+                         f"its image is {shape[1]}×{shape[0]} px")
+    if not truth.any():
+        raise InputError(f"ground-truth mask (--truth) {path} marks no object pixel (all black)")
+    return truth
+
+
+def load_cases(image=None, box=None, sigma=None, quick=False, truth=None):
     """The list of `Case` to segment: the user's images (``image``: a path or a list) or the
-    built-in set. ``box``: one box for all images or one per image."""
+    built-in set. ``box``: one box for all images or one per image; ``truth``: one ground-truth
+    mask per image."""
     images = [Path(p) for p in _as_list(image)]
+    truths = [Path(p) for p in _as_list(truth)]
+    if truths and len(truths) != len(images):
+        raise InputError(f"give one --truth per --image; got {len(truths)} masks for {len(images)} "
+                         f"images")
     boxes = [parse_box(b) if isinstance(b, str) else tuple(b) for b in _as_list(box)]
     if boxes and not images:
         raise InputError("--box needs --image (the built-in images have their own boxes)")
@@ -403,10 +427,11 @@ def load_cases(image=None, box=None, sigma=None, quick=False):
             h, w = grey.shape
             b = boxes[0] if len(boxes) == 1 else boxes[k] if boxes else (
                 int(0.05 * w), int(0.05 * h), int(0.95 * w) - 1, int(0.95 * h) - 1)
-            cases.append(Case(path.stem, "user image", grey, tuple(b),
-                              DEFAULT_SIGMA if sigma is None else sigma,
+            cases.append(Case(path.stem, "user image" + (", ground truth" if truths else ""), grey,
+                              tuple(b), DEFAULT_SIGMA if sigma is None else sigma,
                               "it is the default for user images" if sigma is None else "it was given",
-                              str(path), grey.shape))
+                              str(path), grey.shape,
+                              truth=load_truth(truths[k], grey.shape) if truths else None))
     else:
         for name, kind, b, s, scale, reason in BUILTIN_IMAGES:
             grey, truth, desc = _builtin(name)
@@ -598,7 +623,7 @@ def write_outputs(part_dir, case, mask, contour):
 
 # --------------------------------------------------------------------------- the part
 def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, image=None, box=None,
-        sigma=None, gain=DEFAULT_GAIN, eps=RELATIVE_EPS, max_iterations=MAX_ITERATIONS):
+        truth=None, sigma=None, gain=DEFAULT_GAIN, eps=RELATIVE_EPS, max_iterations=MAX_ITERATIONS):
     """Segment each image; save a GIF, the contour and energy figures, the mask and the contour.
 
     Parameters
@@ -609,6 +634,8 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, ima
         The user's images; default the built-in set.
     box : (x0, y0, x1, y1) or list of them, optional
         One for all images or one per image.
+    truth : path or list of paths, optional
+        A ground-truth mask per image (white = object); adds IoU and the parts cut off.
     sigma, gain, eps, max_iterations : optional
         σ (px), λ, the relative stopping threshold and the iteration bound.
     """
@@ -621,7 +648,7 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, ima
                 check(str(value))
             except argparse.ArgumentTypeError as exc:
                 raise InputError(f"--{name} {exc}") from None
-    cases = load_cases(image, box, sigma, quick)
+    cases = load_cases(image, box, sigma, quick, truth)
     part_dir = Path(out_dir) / PART
     for case in cases:
         output_path(part_dir, case.name, "_mask.png", what="segmentation image")

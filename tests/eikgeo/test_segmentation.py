@@ -117,7 +117,8 @@ def test_coverage_iou_and_missed_parts():
 
 def test_options_are_keywords_of_run():
     keywords = inspect.signature(seg.run).parameters
-    assert [o.name for o in seg.OPTIONS] == ["image", "box", "sigma", "gain", "eps", "max_iterations"]
+    assert [o.name for o in seg.OPTIONS] == ["image", "box", "truth", "sigma", "gain", "eps",
+                                             "max_iterations"]
     assert all(o.name in keywords for o in seg.OPTIONS)
     by_name = {o.name: o for o in seg.OPTIONS}
     assert by_name["image"].repeat and by_name["box"].repeat
@@ -194,6 +195,23 @@ def test_star_iou_against_its_known_mask(tmp_path):
     assert iou > 0.8                                         # the star, not a collapse
     assert x["star"]["contour_area_px"] == mask.sum()
     assert "No ground truth" in x["star"]["coverage"]       # a user image has none
+    # ... unless its mask is given: then the IoU is measured, on the input's pixels
+    Image.fromarray(np.where(truth, 255, 0).astype(np.uint8)).save(tmp_path / "star_truth.png")
+    with_truth = seg.run(tmp_path / "out2", image=tmp_path / "star.png", box="20,8,140,112",
+                         sigma=1.5, truth=tmp_path / "star_truth.png", progress=False)
+    y = _check(with_truth, tmp_path / "out2")
+    assert y["star"]["iou"] == pytest.approx(iou) and y["images_with_truth"] == ["star"]
+    assert f"IoU {iou:.3f}" in y["star"]["coverage"]
+    with pytest.raises(InputError, match=r"give one --truth per --image; got 1 masks for 2 images"):
+        seg.run(tmp_path, image=[tmp_path / "star.png", tmp_path / "star_truth.png"],
+                truth=tmp_path / "star_truth.png", progress=False)
+    Image.fromarray(np.zeros((10, 12), np.uint8)).save(tmp_path / "small.png")
+    with pytest.raises(InputError, match=r"ground-truth mask \(--truth\) .*small.png is 12×10 px; its "
+                                         r"image is 160×120 px"):
+        seg.run(tmp_path, image=tmp_path / "star.png", truth=tmp_path / "small.png", progress=False)
+    Image.fromarray(np.zeros((120, 160), np.uint8)).save(tmp_path / "black.png")
+    with pytest.raises(InputError, match=r"marks no object pixel"):
+        seg.run(tmp_path, image=tmp_path / "star.png", truth=tmp_path / "black.png", progress=False)
 
 
 def test_run_user_images_and_options(tmp_path):
