@@ -70,7 +70,8 @@ def add_part_option(parser, option, owner):
     """``option`` as a ``--flag`` whose value is set only when given (``argparse.SUPPRESS``)."""
     if option.name in COMMON:
         raise ValueError(f"{owner}: option {option.flag} clashes with the common option of that name")
-    kwargs = {"type": option.type, "help": option.help, "default": argparse.SUPPRESS,
+    # argparse %-formats help strings, so a literal % must be doubled
+    kwargs = {"type": option.type, "help": option.help.replace("%", "%%"), "default": argparse.SUPPRESS,
               "dest": option.name}
     if option.metavar is not None:
         kwargs["metavar"] = option.metavar

@@ -392,21 +392,35 @@ def load_truth(path, shape):
     return truth
 
 
+def _check_counts(images, boxes, truths):
+    """Raise `InputError` unless the numbers of --image, --box and --truth fit together."""
+    if truths and len(truths) != len(images):
+        raise InputError(f"give one --truth per --image; got {len(truths)} masks for {len(images)} "
+                         f"images")
+    if boxes and not images:
+        raise InputError("--box needs --image (the built-in images have their own boxes)")
+    if images and len(boxes) not in (0, 1, len(images)):
+        raise InputError(f"give --box once (for every image) or once per --image; got {len(boxes)} "
+                         f"boxes for {len(images)} images")
+
+
+def missing_inputs(image=None, box=None, truth=None, **_):
+    """The command line's check before any work: the counts of --image, --box and --truth."""
+    try:
+        _check_counts(_as_list(image), _as_list(box), _as_list(truth))
+    except InputError as exc:
+        return [str(exc)]
+    return []
+
+
 def load_cases(image=None, box=None, sigma=None, quick=False, truth=None):
     """The list of `Case` to segment: the user's images (``image``: a path or a list) or the
     built-in set. ``box``: one box for all images or one per image; ``truth``: one ground-truth
     mask per image."""
     images = [Path(p) for p in _as_list(image)]
     truths = [Path(p) for p in _as_list(truth)]
-    if truths and len(truths) != len(images):
-        raise InputError(f"give one --truth per --image; got {len(truths)} masks for {len(images)} "
-                         f"images")
     boxes = [parse_box(b) if isinstance(b, str) else tuple(b) for b in _as_list(box)]
-    if boxes and not images:
-        raise InputError("--box needs --image (the built-in images have their own boxes)")
-    if images and len(boxes) not in (0, 1, len(images)):
-        raise InputError(f"give --box once (for every image) or once per --image; got {len(boxes)} "
-                         f"boxes for {len(images)} images")
+    _check_counts(images, boxes, truths)
     cases = []
     if images:
         stems = [p.stem for p in images]

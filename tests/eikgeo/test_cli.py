@@ -128,7 +128,7 @@ def test_segment_options_parse(tmp_path):
     image.write_bytes(b"x")
     args = cli.build_parser().parse_args(
         ["segment", "--out", str(tmp_path), "--image", str(image), "--box", "1, 2,30,40", "--sigma", "1.5"])
-    assert args.image == image and args.box == (1, 2, 30, 40) and args.sigma == 1.5
+    assert args.image == [image] and args.box == [(1, 2, 30, 40)] and args.sigma == 1.5
 
 
 def test_options_not_given_are_absent(tmp_path):
@@ -163,7 +163,7 @@ def test_bad_options_exit_2_with_one_line(argv, message, capsys):
 
 
 @pytest.mark.parametrize("argv, refused", [
-    (["maze", "--image", "x.png"], "--image x.png"),          # segment's option
+    (["mds", "--image", "x.png"], "--image x.png"),           # an image part's option
     (["pool", "--box", "1,2,3,4"], "--box 1,2,3,4"),
     (["report", "--sigma", "2"], "--sigma 2"),                # not an in_report option
 ])
