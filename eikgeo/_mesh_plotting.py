@@ -7,6 +7,10 @@ ranges so a mesh is never squashed. World coordinates are mapped to the plot so 
 on the page and the viewer looks at the front (``+z`` for y-up meshes).
 """
 
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -14,6 +18,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib import cm, colors  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
+
+import meshgeo  # noqa: E402
+from eikgeo._io import InputError  # noqa: E402
 
 #: World axis -> plotted (X, Y, Z) with Z vertical; the default view looks along +Y.
 _UP = {
@@ -142,3 +149,110 @@ def colorbar(fig, mappable, axes, *, label=None, shrink=0.7, **kwargs):
         bar.set_label(label, fontsize=8)
     bar.ax.tick_params(labelsize=7)
     return bar
+
+
+# --------------------------------------------------------------------------- user meshes and outputs
+# Shared by the mesh parts (mds, fps, spectral, classify, scale-invariance): a user's mesh file
+# read and cleaned the same way everywhere, missing inputs named before any work, and output files
+# named from the input's stem inside the output folder only.
+@dataclass(frozen=True)
+class UserMesh:
+    """A mesh read from a file (or built in) and cleaned, with what cleaning changed.
+
+    Attributes
+    ----------
+    name : str
+        The file's stem (or the built-in name); output files are named after it.
+    v : (n, 3) float64 array
+    f : (m, 3) int64 array
+    source : str
+        Where it came from and what was removed, one line for the report.
+    up : str
+        The axis pointing up in the mesh (``'y'`` or ``'z'``), for drawing.
+    cleaning : dict
+        ``{change: count}`` of :meth:`meshgeo.CleanReport.counts` (all zero for built-ins).
+    """
+
+    name: str
+    v: np.ndarray
+    f: np.ndarray
+    source: str
+    up: str = "z"
+    cleaning: dict = field(default_factory=dict)
+
+
+def guess_up(v):
+    """``'y'`` when the mesh is tallest along y (FAUST's convention), else ``'z'``."""
+    span = np.ptp(np.asarray(v, dtype=np.float64), axis=0)
+    return "y" if span[1] >= span[2] and span[1] >= span[0] else "z"
+
+
+def require_inputs(paths, what):
+    """Raise `eikgeo.InputError` naming every path of ``paths`` that is not a file, before work.
+
+    ``what`` says what the files are for (``"--mesh"``, ``"FAUST mesh"``), so the one line reads
+    e.g. ``--mesh not found: /x/a.ply, /x/b.off do not exist``.
+    """
+    missing = [Path(p) for p in paths if not Path(p).is_file()]
+    if missing:
+        listed = ", ".join(str(p) for p in missing)
+        verb = "does" if len(missing) == 1 else "do"
+        raise InputError(f"{what} not found: {listed} {verb} not exist (or are not regular files)")
+
+
+def read_user_mesh(path, what="--mesh", *, up=None):
+    """Read a ``.ply``/``.off``/``.obj`` file with :func:`meshgeo.read_mesh` and clean it.
+
+    Cleaning is :func:`meshgeo.clean_mesh` with ``make_manifold=True``: duplicated and degenerate
+    faces removed, non-manifold edges cut to two faces, pinched vertices split, unreferenced
+    vertices dropped; the counts land in ``UserMesh.cleaning`` and ``source``.
+
+    Raises
+    ------
+    InputError
+        The file is missing, unreadable, or left with no faces after cleaning.
+    """
+    from eikgeo.datasets import load_mesh_file
+
+    path = Path(path)
+    v, f, notes = load_mesh_file(path, what)
+    with warnings.catch_warnings():  # the defects are counted by the report below
+        warnings.simplefilter("ignore", meshgeo.MeshWarning)
+        v2, f2, _, report = meshgeo.clean_mesh(v, f, make_manifold=True, return_report=True)
+    if len(f2) == 0:
+        raise InputError(f"{what} unusable: {path} has no faces left after cleaning "
+                         f"({report.summary()})")
+    source = f"{path} ({len(v)} vertices, {len(f)} faces)"
+    source += (f"; cleaned: {report.summary()} → {len(v2)} vertices, {len(f2)} faces"
+               if report.changed else "; clean as stored")
+    return UserMesh(path.stem, v2, f2, source, up or guess_up(v2), report.counts())
+
+
+def output_file(out_dir, stem, suffix):
+    """``out_dir / (stem + suffix)``, refusing a name that would leave ``out_dir``.
+
+    Raises
+    ------
+    ValueError
+        ``stem`` is empty, absolute, has a path separator or is ``.``/``..``.
+    """
+    stem = str(stem)
+    if (not stem or stem in (".", "..") or "/" in stem or "\\" in stem or "\x00" in stem
+            or Path(stem).is_absolute()):
+        raise ValueError(f"output name {stem!r} would leave the output folder {out_dir}; "
+                         f"use a plain file stem")
+    path = Path(out_dir) / f"{stem}{suffix}"
+    if path.resolve().parent != Path(out_dir).resolve():
+        raise ValueError(f"output name {stem!r} would leave the output folder {out_dir}")
+    return path
+
+
+def unique_names(meshes):
+    """Refuse two inputs with one stem (their output files would overwrite each other)."""
+    seen = {}
+    for mesh in meshes:
+        if mesh.name in seen:
+            raise InputError(f"two input meshes share the name {mesh.name!r} ({seen[mesh.name]} and "
+                             f"{mesh.source.split(' (')[0]}): outputs are named after the file stem; "
+                             f"rename one")
+        seen[mesh.name] = mesh.source.split(" (")[0]
