@@ -1,13 +1,16 @@
-"""Part 4 (canonical forms): the contract, the errors, and the helpers."""
+"""Part 4 (canonical forms): inputs, outputs, the contract, the errors, warnings, the helpers."""
 
 import re
+import warnings
 
+import meshio
 import numpy as np
 import pytest
 
 import meshgeo
 from eikgeo import canonical_forms
 from eikgeo._io import InputError
+from eikgeo.answers import refill
 
 
 @pytest.fixture(scope="module")
@@ -18,6 +21,12 @@ def quick_run(tmp_path_factory):
     return out, first, second
 
 
+def _ellipsoid(path, level=2):
+    v, f = meshgeo.icosphere(level)
+    meshgeo.write_mesh(path, v * [1.0, 0.6, 2.0], f)
+    return path
+
+
 def test_result_follows_the_contract(quick_run):
     out, result, _ = quick_run
     assert result["part"] == "mds" and result["title"] and result["data_source"]
@@ -25,7 +34,10 @@ def test_result_follows_the_contract(quick_run):
     for fig in result["figures"]:
         path = out / fig["file"]
         assert path.is_file() and path.stat().st_size > 10_000 and fig["caption"]
-    assert all(qa["question"] and qa["answer"] for qa in result["answers"])
+        assert fig["item"] == "1.4"
+    for qa in result["answers"]:
+        assert qa["item"] == "1.4" and qa["answer"] == refill(qa, result["numbers"])
+    assert result["rows"]
 
 
 def test_four_errors_are_reported_and_quoted_in_the_answer(quick_run):
@@ -47,17 +59,86 @@ def test_canonical_forms_remove_the_pose(quick_run):
     _, result, _ = quick_run
     x = result["numbers"]
     assert x["spread_difference_canonical"] < x["spread_difference_original"]
+    assert "are closer than the poses" in result["answers"][1]["answer"]
+
+
+def test_canonical_forms_are_written_as_ply_meshes(quick_run):
+    out, result, _ = quick_run
+    assert result["numbers"]["outputs"] == ["man1_mds_classical.ply", "man1_mds_spherical.ply",
+                                            "man2_mds_classical.ply", "man2_mds_spherical.ply"]
+    back = meshio.read(out / "mds" / "man1_mds_spherical.ply")
+    x = result["numbers"]["man1"]
+    assert back.points.shape == (x["vertices"], 3) and len(back.cells_dict["triangle"]) == x["faces"]
+    # spherical MDS puts every vertex on the sphere of the reported radius
+    assert np.allclose(np.linalg.norm(back.points, axis=1), x["spherical_radius"])
+    assert back.point_data["geodesic_from_top"].max() == pytest.approx(x["max_geodesic"], rel=0.5)
 
 
 def test_second_run_reads_the_cache_and_gives_the_same_numbers(quick_run):
     _, first, second = quick_run
-    strip = lambda x: {k: v for k, v in x.items() if k != "timings_s"}  # noqa: E731
+    def strip(x):
+        if isinstance(x, dict):
+            return {k: strip(v) for k, v in x.items() if k != "timings_s"}
+        return x
+
     assert strip(first["numbers"]) == strip(second["numbers"])
 
 
-def test_missing_assignment_mesh_is_an_input_error(tmp_path):
-    with pytest.raises(InputError, match=re.escape(str(tmp_path / "man1.ply")) + " does not exist"):
+def test_one_user_mesh_alone(tmp_path):
+    mesh = _ellipsoid(tmp_path / "egg.off")
+    result = canonical_forms.run(tmp_path / "out", mesh=[mesh], progress=False)
+    assert result["numbers"]["meshes"] == ["egg"]
+    assert "no second pose" in result["answers"][1]["answer"]
+    assert "found nothing to remove" in result["answers"][2]["answer"]
+    assert (tmp_path / "out" / "mds" / "egg_mds_classical.ply").is_file()
+    for qa in result["answers"]:
+        assert qa["answer"] == refill(qa, result["numbers"])
+
+
+def test_damaged_cache_warnings_reach_the_user(tmp_path):
+    # every geodesic matrix of the run (the original's and both embeddings') is cached; damage
+    # them all: each must be reported, including those marched on the embeddings
+    mesh = _ellipsoid(tmp_path / "egg.ply", level=1)
+    cache = tmp_path / "cache"
+    canonical_forms.run(tmp_path / "out", mesh=[mesh], cache_dir=cache, progress=False)
+    files = sorted((cache / "geodesics").glob("*.npz"))
+    assert len(files) == 3
+    for path in files:
+        path.write_bytes(path.read_bytes()[:-40])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        canonical_forms.run(tmp_path / "out", mesh=[mesh], cache_dir=cache, progress=False)
+    damaged = [w for w in caught if "damaged cache" in str(w.message)]
+    assert sorted(str(p) for p in files) == sorted(
+        next(str(p) for p in files if str(p) in str(w.message)) for w in damaged)
+
+
+def test_only_the_degenerate_face_warning_is_silenced():
+    v, f = meshgeo.icosphere(1)
+    flat = v.copy()
+    flat[:, 2] = 0.0  # squashed: many faces degenerate, which is expected of an embedding
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        D = canonical_forms.embedded_geodesics(flat, f, None, 1)
+    assert D.shape == (len(v), len(v)) and not caught
+    assert canonical_forms.degenerate_face_count(flat, f) > 0
+
+
+def test_too_many_meshes_are_refused(tmp_path):
+    meshes = [_ellipsoid(tmp_path / f"m{i}.ply", level=0) for i in range(3)]
+    with pytest.raises(ValueError, match="--mesh: give one mesh or a pair; got 3"):
+        canonical_forms.run(tmp_path / "out", mesh=meshes, progress=False)
+
+
+def test_missing_assignment_meshes_are_all_named(tmp_path):
+    names = f"{tmp_path / 'man1.ply'}, {tmp_path / 'man2.ply'} do not exist"
+    with pytest.raises(InputError, match=re.escape(names)):
         canonical_forms.run(tmp_path / "out", assets=tmp_path, progress=False)
+
+
+def test_missing_user_mesh_is_an_input_error(tmp_path):
+    with pytest.raises(InputError, match=re.escape(str(tmp_path / "x.ply")) + " does not exist"):
+        canonical_forms.run(tmp_path / "out", mesh=[tmp_path / "x.ply"], progress=False)
 
 
 def test_procrustes_recovers_a_rigid_motion(rng):
