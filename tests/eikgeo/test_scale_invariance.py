@@ -1,10 +1,14 @@
 """Part 8 (scale invariance): contract, Gauss–Bonnet of the scale-invariant mass, overlaps."""
 
+import re
+
 import numpy as np
 import pytest
 
 import meshgeo
 from eikgeo import scale_invariance
+from eikgeo._io import InputError
+from eikgeo.answers import refill
 
 
 @pytest.fixture(scope="module")
@@ -20,6 +24,9 @@ def test_result_follows_the_contract(quick_run):
     for fig in result["figures"]:
         assert (out / fig["file"]).stat().st_size > 10_000
     assert len(result["answers"]) == 3
+    for qa in result["answers"]:
+        assert qa["item"] == "2.7" and qa["answer"] == refill(qa, result["numbers"])
+    assert all(fig["item"] == "2.7" for fig in result["figures"]) and result["rows"]
 
 
 def test_scale_invariant_mass_is_the_total_curvature(quick_run):
@@ -66,3 +73,41 @@ def test_overlap_of_a_rotated_basis_is_full_span():
     assert np.abs(np.diag(cosines)).max() < 1.0
     _, self_span = scale_invariance.correspondence_overlap(basis, basis, mass)
     assert np.allclose(self_span, 1.0)
+
+
+def _capsule(path, radius, **kw):
+    v, f = meshgeo.capsule(radius, 1.0 - 2 * radius, n_around=12, n_along=1, n_cap=4, **kw)
+    meshgeo.write_mesh(path, v, f)
+    return path
+
+
+def test_two_user_meshes(tmp_path):
+    a = _capsule(tmp_path / "fat.ply", 0.3)
+    b = _capsule(tmp_path / "thin.off", 0.15)
+    result = scale_invariance.run(tmp_path / "out", mesh=[a, b], progress=False)
+    x = result["numbers"]
+    assert x["meshes"] == ["fat", "thin"] and x["same_triangulation"] and not x["spherocylinders"]
+    assert "total |K| dA" in result["answers"][1]["answer"]
+    for qa in result["answers"]:
+        assert qa["answer"] == refill(qa, x)
+
+
+def test_user_meshes_of_different_triangulations_compare_spectra_only(tmp_path):
+    a = _capsule(tmp_path / "a.ply", 0.3)
+    v, f = meshgeo.icosphere(2)
+    meshgeo.write_mesh(tmp_path / "ball.ply", v, f)
+    result = scale_invariance.run(tmp_path / "out", mesh=[a, tmp_path / "ball.ply"], progress=False)
+    assert not result["numbers"]["same_triangulation"]
+    assert "cannot be compared vertex by vertex" in result["answers"][0]["answer"]
+
+
+def test_mesh_must_be_given_twice(tmp_path):
+    a = _capsule(tmp_path / "a.ply", 0.3)
+    with pytest.raises(ValueError, match="--mesh: give exactly two meshes to compare; got 1"):
+        scale_invariance.run(tmp_path / "out", mesh=[a], progress=False)
+
+
+def test_missing_spherocylinders_are_named_before_work(tmp_path):
+    both = f"{tmp_path / 'sphero_cyl1.ply'}, {tmp_path / 'sphero_cyl2.ply'} do not exist"
+    with pytest.raises(InputError, match=re.escape(both)):
+        scale_invariance.run(tmp_path / "out", assets=tmp_path, progress=False)
