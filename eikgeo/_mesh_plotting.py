@@ -256,3 +256,18 @@ def unique_names(meshes):
                              f"{mesh.source.split(' (')[0]}): outputs are named after the file stem; "
                              f"rename one")
         seen[mesh.name] = mesh.source.split(" (")[0]
+
+
+def aligned_for_display(points, reference):
+    """``points`` (n, 3) rigidly rotated and moved onto ``reference`` (n, 3), vertex i to vertex i.
+
+    Kabsch: the proper rotation (no reflection) minimising ``‖(P − p̄) R − (Q − q̄)‖_F``. For
+    drawing the second mesh of a corresponding pair from the same side as the first.
+    """
+    P = np.asarray(points, dtype=np.float64)
+    Q = np.asarray(reference, dtype=np.float64)
+    p0, q0 = P.mean(axis=0), Q.mean(axis=0)
+    u, _, wt = np.linalg.svd((P - p0).T @ (Q - q0))
+    d = np.sign(np.linalg.det(u @ wt)) or 1.0
+    R = u @ np.diag([1.0, 1.0, d]) @ wt
+    return (P - p0) @ R + q0

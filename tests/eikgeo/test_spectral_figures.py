@@ -1,10 +1,18 @@
 """Part 6 (spectral figures): contract and the numbers the answers are written from."""
 
+import re
+
+import meshio
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 import meshgeo
+import spectral
 from eikgeo import spectral_figures
+from eikgeo._io import InputError
+from eikgeo._mesh_plotting import aligned_for_display
+from eikgeo.answers import refill
 
 
 @pytest.fixture(scope="module")
@@ -22,6 +30,13 @@ def test_result_follows_the_contract(quick_run):
     for fig in result["figures"]:
         assert (out / fig["file"]).stat().st_size > 10_000
     assert len(result["answers"]) == 6
+    for qa in result["answers"]:
+        assert qa["answer"] == refill(qa, result["numbers"])
+    assert [qa["item"] for qa in result["answers"]] == ["2.2", "2.3", "2.4", "2.5", "2.5", "2.5"]
+    items = {fig["file"].split("/")[-1]: fig["item"] for fig in result["figures"]}
+    assert items["mean_curvature.png"] == "2.4" and items["eigenfunctions_uniform.png"] == "2.3"
+    assert "percentile of |H|" in next(f["caption"] for f in result["figures"]
+                                       if f["file"].endswith("mean_curvature.png"))
 
 
 def test_first_eigenpair_is_zero_and_constant(quick_run):
@@ -42,18 +57,20 @@ def test_isometric_pairs_have_matching_eigenfunctions(quick_run):
 
 def test_band_limited_error_decreases_with_k(quick_run):
     _, result = quick_run
-    for errors in result["numbers"]["band_limited_relative_error"].values():
+    (band,) = result["numbers"]["band_limited"].values()
+    for errors in band["relative_error"].values():
         values = list(errors.values())
         assert all(a >= b for a, b in zip(values, values[1:]))
     # the smooth distance function is captured far better than the delta
-    err = result["numbers"]["band_limited_relative_error"]
+    err = band["relative_error"]
     assert err["half_cotangent_distance"]["k50"] < 0.2 * err["half_cotangent_delta"]["k50"]
 
 
 def test_distance_laplacian_is_about_one_over_r(quick_run):
     # Δr = 1/r near a point source on a smooth surface; M⁻¹L = −Δ with L = D − W
     _, result = quick_run
-    assert 0.5 < result["numbers"]["half_cotangent_minus_r_times_MinvL_distance_near_source"] < 1.5
+    (band,) = result["numbers"]["band_limited"].values()
+    assert 0.5 < band["half_cotangent_minus_r_times_MinvL_distance_near_source"] < 1.5
 
 
 def test_cosine_matrix_sees_sign_flips():
@@ -68,3 +85,108 @@ def test_mean_curvature_of_a_sphere():
     v, f = meshgeo.icosphere(3, radius=2.0)
     h = spectral_figures.signed_mean_curvature(v, f, "half_cotangent")
     assert np.allclose(h, 0.5, rtol=1e-3)  # H = 1/R, outward normals give H > 0
+
+
+
+@pytest.fixture(scope="module")
+def user_run(tmp_path_factory):
+    # an ellipsoid and a rotated copy (an exact isometry, same triangulation), and a sphere
+    tmp = tmp_path_factory.mktemp("spectral_user")
+    v, f = meshgeo.icosphere(3)
+    v = v * [1.0, 1.8, 0.7]
+    R = Rotation.from_euler("zyx", [40, 70, 10], degrees=True).as_matrix()
+    meshgeo.write_mesh(tmp / "egg.ply", v, f)
+    meshgeo.write_mesh(tmp / "turned.off", v @ R.T + 3.0, f)
+    meshgeo.write_mesh(tmp / "ball.ply", *meshgeo.icosphere(2))
+    out = tmp / "out"
+    result = spectral_figures.run(out, mesh=[tmp / "egg.ply", tmp / "turned.off", tmp / "ball.ply"],
+                                  pair=[("egg", "turned")], k=[5, 20, 60], progress=False)
+    return tmp, out, result
+
+
+def test_user_meshes_and_pair(user_run):
+    _, _, result = user_run
+    x = result["numbers"]
+    assert x["meshes"] == ["egg", "turned", "ball"] and x["pairs_shown"] == [["egg", "turned"]]
+    p = x["pairs"]["egg-turned_half_cotangent"]
+    assert all(abs(c) > 0.99 for c in p["cosine_diagonal"])  # an isometry: the same functions
+    for qa in result["answers"]:
+        assert qa["answer"] == refill(qa, x)
+    assert set(x["outputs"]) == {f"{n}_{kind}" for n in ("egg", "turned", "ball")
+                                 for kind in ("spectrum.npz", "fields.ply")}
+
+
+def test_spectrum_file_solves_the_eigenproblem(user_run):
+    tmp, out, _ = user_run
+    v, f = meshgeo.read_mesh(tmp / "egg.ply")
+    data = np.load(out / "spectral" / "egg_spectrum.npz")
+    evals, evecs = data["evals"], data["evecs"]
+    assert evals.shape == (60,) and evecs.shape == (len(v), 60)
+    assert list(data["cls"]) == ["half_cotangent", "uniform"] and data["evecs_uniform"].shape == evecs.shape
+    L = spectral.laplacian(v, f, "half_cotangent")
+    M = spectral.barycenter_vertex_mass_matrix(v, f)
+    residual = np.abs(L @ evecs - (M @ evecs) * evals).max() / (evals.max() * M.diagonal().max())
+    assert residual < 1e-8
+    assert np.allclose(evecs.T @ (M @ evecs), np.eye(60), atol=1e-8)  # M-orthonormal
+
+
+def test_fields_ply_round_trips_through_meshio(user_run):
+    tmp, out, _ = user_run
+    back = meshio.read(out / "spectral" / "egg_fields.ply")
+    v, f = meshgeo.read_mesh(tmp / "egg.ply")
+    assert np.allclose(back.points, v) and np.array_equal(back.cells_dict["triangle"], f)
+    assert {"phi0", "phi1", "phi2", "phi3", "phi4", "mean_curvature",
+            "geodesic_distance"} <= set(back.point_data)
+    evecs = np.load(out / "spectral" / "egg_spectrum.npz")["evecs"]
+    assert np.allclose(back.point_data["phi3"], evecs[:, 3])
+    d = back.point_data["geodesic_distance"]
+    assert d.min() == 0.0 and np.isfinite(d).all()
+    assert np.allclose(back.point_data["mean_curvature"],
+                       spectral_figures.signed_mean_curvature(v, f, "half_cotangent"))
+
+
+def test_one_laplacian_only(tmp_path):
+    meshgeo.write_mesh(tmp_path / "ball.ply", *meshgeo.icosphere(2))
+    result = spectral_figures.run(tmp_path / "out", mesh=[tmp_path / "ball.ply"], k=[5, 10],
+                                  cls="uniform", progress=False)
+    assert result["numbers"]["laplacians"] == ["uniform"]
+    assert "Only the uniform Laplacian" in result["answers"][5]["answer"]
+    assert "No isometric pair" in result["answers"][1]["answer"]
+    assert list(np.load(tmp_path / "out" / "spectral" / "ball_spectrum.npz")["cls"]) == ["uniform"]
+
+
+def test_pair_errors(tmp_path):
+    meshgeo.write_mesh(tmp_path / "a.ply", *meshgeo.icosphere(1))
+    meshgeo.write_mesh(tmp_path / "b.ply", *meshgeo.icosphere(2))
+    meshes = [tmp_path / "a.ply", tmp_path / "b.ply"]
+    with pytest.raises(ValueError, match=r"--pair a,c: c is not the name of a --mesh \(names: a, b\)"):
+        spectral_figures.run(tmp_path / "out", mesh=meshes, pair=[("a", "c")], progress=False)
+    with pytest.raises(ValueError, match="the meshes have 42 and 162 vertices"):
+        spectral_figures.run(tmp_path / "out", mesh=meshes, pair=[("a", "b")], progress=False)
+    with pytest.raises(ValueError, match="--pair names --mesh inputs"):
+        spectral_figures.run(tmp_path / "out", pair=[("a", "b")], progress=False)
+    with pytest.raises(ValueError, match="--k 100 needs more than 100 vertices"):
+        spectral_figures.run(tmp_path / "out", mesh=meshes, k=[5, 100], progress=False)
+    with pytest.raises(ValueError, match="--cls must be"):
+        spectral_figures.run(tmp_path / "out", mesh=meshes, cls="cotan", progress=False)
+
+
+def test_missing_faust_meshes_are_all_named(tmp_path):
+    meshgeo.write_mesh(tmp_path / "tr_reg_000.off", *meshgeo.icosphere(1))
+    with pytest.raises(InputError, match=re.escape("tr_reg_001, tr_reg_037, tr_reg_050, tr_reg_058, "
+                                                   "tr_reg_081 (.off or .ply) missing")):
+        spectral_figures.run(tmp_path / "out", faust=tmp_path, progress=False)
+
+
+def test_pair_names_option():
+    assert spectral_figures.name_pair("a, b") == ("a", "b")
+    for bad in ("a", "a,a", "a,b,c", ",b"):
+        with pytest.raises(Exception, match="two different mesh names"):
+            spectral_figures.name_pair(bad)
+
+
+def test_display_alignment_undoes_a_rotation(rng):
+    v, _ = meshgeo.icosphere(1)
+    v = v * [1.0, 2.0, 3.0]
+    R = Rotation.from_euler("xyz", [20, -50, 130], degrees=True).as_matrix()
+    assert np.allclose(aligned_for_display(v @ R.T + 5.0, v), v, atol=1e-12)
