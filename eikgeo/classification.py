@@ -1,210 +1,349 @@
 """Part 7 — non-rigid shape classification with ShapeDNA, GPS, HKS and mean curvature.
 
-Each mesh's cotangent spectrum is computed once, up to ``k = 1000`` (``spectral.laplacian_spectrum``,
-certified slicing), in worker processes with one BLAS thread each; the descriptors for
-``k = 50, 200, 1000`` are taken from prefixes of it, and only the descriptors are cached per
-mesh (``cache_dir/classify``), so a second run reads 100 small files.
+Each mesh's cotangent spectrum is computed once, up to the largest ``k`` (1000 by default), in
+worker processes with one thread each (``min(n_jobs, meshes)`` of them); the descriptors for every
+``k`` are taken from prefixes of it. Only the descriptors are kept (per mesh, in
+``cache_dir/classify``), so a second run reads small files.
 
-Shape-level vectors (FAUST's 1:1 correspondence makes vertex-wise comparison meaningful):
+Shape-level vectors (the meshes must correspond vertex by vertex, as FAUST's registrations do):
 
-- ShapeDNA: ``area · λ_1 … λ_{k−1}`` (scale-normalised eigenvalues), a vector of ``k − 1``.
-- GPS: the per-vertex signature ``φ_j / √λ_j`` (``j = 1 … k−1``) at 300 common vertices (farthest
-  point samples of the first mesh, carried to every mesh by the correspondence), concatenated.
-  Also a sign-aligned variant: each eigenfunction's sign flipped to agree with the first mesh's on
-  those vertices — it shows how much of GPS's failure is the sign ambiguity alone.
-- HKS: the per-vertex ``Σ_j exp(−λ_j t) φ_j²`` at 10 times ``expspace(t_min, t_max)`` at every
-  vertex, concatenated. ``t_min = 4 ln 10 / λ_{k−1}`` and ``t_max = 4 ln 10 / λ_1`` of the first
-  mesh (Sun et al.: below ``t_min`` the truncated sum is inaccurate, beyond ``t_max`` the signature
-  is nearly constant), so the range depends on ``k``.
+- ShapeDNA: ``area · λ_1 … λ_{k−1}`` (scale-normalised eigenvalues).
+- GPS: the per-vertex signature ``φ_l / √λ_l`` (``l = 1 … k−1``) at **every** vertex,
+  concatenated. The pairwise distances are streamed: each mesh's float32 signature is written to
+  disk by its worker, and ``c_l^{ij} = Σ_v gps_i[v, l] gps_j[v, l]`` is accumulated pair by pair
+  from memory-mapped files, so ``‖gps_i − gps_j‖²`` for every prefix ``k`` (and the sign-aligned
+  variant, each eigenfunction's sign flipped to agree with the first mesh's) follows without ever
+  holding all signatures (100 × 6890 × 999 floats for FAUST) at once.
+- HKS: ``Σ_j exp(−λ_j t) φ_j²`` at 10 times ``expspace(start, stop, 10)`` at every vertex,
+  concatenated. Tried ranges: thirds of Sun et al.'s ``[4 ln10/λ_(k−1), 4 ln10/λ_1]`` of the first
+  mesh (local, middle, global) and the whole of it; the range with the best leave-one-out subject
+  accuracy at the largest ``k`` is chosen (or ``--hks-times`` is used) and used in the tables.
 - Mean curvature: the per-vertex signed ``H`` concatenated.
 
 Distances are Euclidean (L2) between those vectors; each distance matrix is embedded in R² by
 classical MDS; leave-one-out nearest-neighbour accuracy for subject and pose scores them.
 
+Inputs: ``--faust DIR`` (the registrations present), ``--meshes DIR`` with ``--labels CSV``
+(columns ``file,label[,pose]``; files named ``tr_reg_XYZ`` need no CSV: subject ``XYZ // 10``,
+pose ``XYZ % 10``), or the built-in family. Ids are shown 1-based. See ``docs/classify.md``.
+
 The worker processes are started with ``spawn`` (no fork of a process whose BLAS or numba threads
-are running), so a script calling :func:`run` with ``jobs > 1`` needs the usual
+are running), so a script calling :func:`run` with ``n_jobs > 1`` needs the usual
 ``if __name__ == "__main__":`` guard; the ``eikgeo`` command has it.
 """
 
-import os
+import csv
+import multiprocessing
+import re
+import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.ticker import MaxNLocator
 
+import fmm
+import meshgeo
+import spectral
 from eikgeo import _mesh_cache
-from eikgeo._io import part_result
-from eikgeo.datasets import shape_collection
+from eikgeo._io import InputError, cache_key, cached_arrays, file_digest, part_result, save_figure
+from eikgeo._mesh_plotting import colorbar, mesh_figure, plot_mesh, read_user_mesh, value_norm
+from eikgeo.answers import answer, row
+from eikgeo.datasets import (FAUST_COUNT, FAUST_POSES, MeshCollection, faust_collection, faust_file,
+                             load_mesh_file, shape_collection)
+from eikgeo.options import FAUST, Option, existing_dir, existing_file, float_pair, int_list
+from eikgeo.shape_family import geodesic_distortion
+from eikgeo.texts import classify as texts
 
 PART = "classify"
+ITEM = "2.6"
 TITLE = "Shape classification: ShapeDNA, GPS, HKS and mean curvature"
 KS = (50, 200, 1000)
 QUICK_KS = (10, 20, 50)
 N_TIMES = 10
-GPS_SAMPLES = 300
-QUICK_GPS_SAMPLES = 60
 #: Eigenvectors kept per mesh (at every vertex) to study signs and order across meshes.
 N_TRACKED = 10
-#: Version of the per-mesh bundle, part of its cache key.
-BUNDLE_VERSION = 1
 #: Version of the figures (bump when the plotting changes, to refresh cached figures).
-FIGURE_VERSION = 2
-#: HKS time ranges compared at the largest k (factors on Sun et al.'s range [t_min, t_max]).
-HKS_RANGES = {"sun": (1.0, 1.0), "early": (1.0, 0.01), "late": (100.0, 10.0)}
+FIGURE_VERSION = 3
 LN10x4 = 4.0 * np.log(10.0)
+#: Tried HKS ranges as slices of a 28-point log grid over Sun's [t_min, t_max]: each slice of 10
+#: consecutive points (or every third point) is itself expspace(start, stop, 10).
+GRID_POINTS = 28
+HKS_RANGES = {"local": slice(0, 10), "middle": slice(9, 19), "global": slice(18, 28),
+              "full": slice(0, 28, 3)}
+MESH_SUFFIXES = (".ply", ".off", ".obj")
+FAUST_NAME = re.compile(r"tr_reg_(\d{3})$")
+
+OPTIONS = (
+    FAUST,
+    Option("meshes", "a folder of meshes to classify (.ply/.off/.obj, one vertex count, vertex i "
+           "corresponding); labels from --labels, or from tr_reg_XYZ names", existing_dir,
+           metavar="DIR"),
+    Option("labels", "CSV with columns file,label[,pose] for --meshes (file names relative to it)",
+           existing_file, metavar="CSV"),
+    Option("k", "bandwidths k, ascending (default 50,200,1000)", int_list, metavar="K1,K2,..."),
+    Option("hks_times", "HKS time range START,STOP (10 log-spaced times; default: chosen among "
+           "local/middle/global/full ranges by subject accuracy)", float_pair, metavar="START,STOP"),
+)
 
 
-def hks_times(evals, k, factors=(1.0, 1.0)):
-    """``expspace(a · 4 ln10 / λ_{k−1}, b · 4 ln10 / λ_1, 10)`` for the first ``k`` eigenvalues."""
-    import spectral
+# --------------------------------------------------------------------------- inputs
+def read_labels(csv_path, folder):
+    """``{path: (label, pose or None)}`` from a CSV with columns ``file,label[,pose]``.
 
-    t_min = factors[0] * LN10x4 / evals[k - 1]
-    t_max = factors[1] * LN10x4 / evals[1]
-    if t_min >= t_max:
-        t_max = t_min * 10.0
-    return spectral.expspace(t_min, t_max, N_TIMES)
-
-
-# --------------------------------------------------------------------------- per-mesh work
-def mesh_bundle(v, f, *, k_max, ks, gps_vertices, times, workers=1):
-    """Spectrum up to ``k_max`` and every descriptor derived from it, for one mesh.
-
-    ``times`` maps ``'k<k>'`` and ``'range_<name>'`` to HKS times, or is ``None`` (the reference
-    mesh: its own eigenvalues set the times, returned as ``times_*`` arrays).
+    Raises
+    ------
+    InputError
+        Missing columns, empty labels, duplicated files, or files that do not exist (all named).
     """
-    import spectral
-
-    clock, cpu = time.perf_counter(), time.process_time()
-    method = "slicing" if len(v) >= 700 else "auto"  # slicing beats dense LAPACK from ~700 vertices
-    evals, evecs = spectral.laplacian_spectrum(v, f, k_max, "half_cotangent", method=method,
-                                               workers=workers)
-    spectrum_seconds = time.perf_counter() - clock
-    spectrum_cpu = time.process_time() - cpu
-    mass = spectral.barycenter_vertex_mass_matrix(v, f).diagonal()
-    area = float(mass.sum())
-    out = {"evals": evals, "area": np.float64(area)}
-    if times is None:
-        times = {f"k{k}": hks_times(evals, k) for k in ks}
-        times.update({f"range_{name}": hks_times(evals, k_max, fac) for name, fac in HKS_RANGES.items()})
-        out.update({f"times_{key}": t for key, t in times.items()})
-    for k in ks:
-        out[f"hks_k{k}"] = spectral.heat_kernel_signature(evals[:k], evecs[:, :k], times[f"k{k}"]).astype(np.float32)
-    for name in HKS_RANGES:
-        out[f"hks_range_{name}"] = spectral.heat_kernel_signature(evals, evecs, times[f"range_{name}"]).astype(np.float32)
-    out["gps"] = spectral.global_point_signature(evals, evecs)[gps_vertices].astype(np.float32)
-    out["phi"] = evecs[:, :N_TRACKED].astype(np.float32)
-    out["mass"] = mass.astype(np.float32)
-    out["mean_curvature"] = spectral.mean_curvature(v, f).astype(np.float32)
-    # wall and CPU seconds of the solve, wall seconds of the whole bundle (CPU time of this
-    # process: on a loaded machine it is the better estimate of the quiet-machine cost)
-    out["seconds"] = np.array([spectrum_seconds, time.perf_counter() - clock, spectrum_cpu])
+    csv_path = Path(csv_path)
+    try:
+        with open(csv_path, newline="", encoding="utf-8") as fh:
+            reader = csv.DictReader(fh)
+            fields = [c.strip() for c in (reader.fieldnames or [])]
+            if "file" not in fields or "label" not in fields:
+                raise InputError(f"--labels {csv_path}: needs columns file,label[,pose]; found "
+                                 f"{','.join(fields) or 'no header'}")
+            rows_ = [{k.strip(): (v or "").strip() for k, v in r.items() if k} for r in reader]
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise InputError(f"--labels {csv_path} unreadable: {exc}") from None
+    out, missing = {}, []
+    for number, r in enumerate(rows_, start=2):
+        if not r.get("file") or not r.get("label"):
+            raise InputError(f"--labels {csv_path}: line {number} has an empty file or label")
+        path = Path(folder) / r["file"]
+        if path in out:
+            raise InputError(f"--labels {csv_path}: {r['file']} is listed twice")
+        if not path.is_file():
+            missing.append(str(path))
+        out[path] = (r["label"], r.get("pose") or None)
+    if missing:
+        raise InputError(f"--labels {csv_path}: mesh not found: {', '.join(missing)}")
+    if not out:
+        raise InputError(f"--labels {csv_path}: no rows")
     return out
 
 
-def _worker_init():
-    """Cap every thread pool of a worker process at one thread (the pool uses the cores)."""
-    from threadpoolctl import threadpool_limits
+def faust_labels(folder):
+    """``{path: (subject, pose)}`` for the files of ``folder`` named ``tr_reg_XYZ``."""
+    out = {}
+    for path in sorted(Path(folder).iterdir()):
+        match = FAUST_NAME.match(path.stem)
+        if match and path.suffix.lower() in MESH_SUFFIXES and path.is_file():
+            i = int(match.group(1))
+            if not any(p.stem == path.stem for p in out):
+                out[path] = (str(i // FAUST_POSES), str(i % FAUST_POSES))
+    return out
 
-    global _LIMITS
-    _LIMITS = threadpool_limits(1)
-    try:
-        import numba
 
-        numba.set_num_threads(1)
-    except Exception:  # pragma: no cover - numba missing or already fixed
-        pass
+def _ids(values):
+    """0-based integer ids of label strings (numeric labels in numeric order), and the names."""
+    names = sorted(set(values), key=lambda s: (0, int(s)) if s.isdigit() else (1, s))
+    index = {name: i for i, name in enumerate(names)}
+    return np.array([index[v] for v in values], dtype=np.int64), names
+
+
+def folder_collection(folder, labels=None):
+    """A :class:`MeshCollection` of the meshes in ``folder``, labelled by ``labels`` or FAUST names."""
+    entries = read_labels(labels, folder) if labels is not None else faust_labels(folder)
+    if not entries:
+        raise InputError(f"--meshes {folder}: no file named tr_reg_XYZ (.ply/.off/.obj); give the "
+                         f"labels with --labels CSV (columns file,label[,pose])")
+    paths = sorted(entries)
+    subjects, subject_names = _ids([entries[p][0] for p in paths])
+    has_pose = all(entries[p][1] is not None for p in paths)
+    poses, pose_names = _ids([entries[p][1] for p in paths]) if has_pose else (
+        np.zeros(len(paths), dtype=np.int64), [])
+
+    def loader(j):
+        m = read_user_mesh(paths[j], "--meshes")
+        return m.v, m.f
+
+    collection = MeshCollection(
+        names=tuple(p.stem for p in paths), subjects=subjects, poses=poses,
+        description=f"{len(paths)} meshes from {folder}" + (f", labels from {labels}" if labels else
+                                                            ", labels from their tr_reg_XYZ names"),
+        up="y", loader=loader, keys=tuple(file_digest(p)[:24] for p in paths),
+        paths=tuple(paths))
+    return collection, has_pose, subject_names, pose_names
+
+
+def select_collection(meshes=None, labels=None, faust=None, *, quick=False):
+    """``(collection, has_pose, subject names, pose names)`` for the inputs given."""
+    if labels is not None and meshes is None:
+        raise ValueError("--labels labels the files of --meshes DIR; give --meshes too")
+    if meshes is not None:
+        return folder_collection(meshes, labels)
+    if faust is not None:
+        present = [i for i in range(FAUST_COUNT) if faust_file(faust, i) is not None]
+        if quick:
+            present = [i for i in present if i // FAUST_POSES < 4 and i % FAUST_POSES < 4]
+        if len(present) < 2:
+            raise InputError(f"--faust {faust}: classification needs at least two registrations "
+                             f"tr_reg_XYZ (.off or .ply); found {len(present)}")
+        c = faust_collection(faust, indices=present)
+        return c, True, [str(i) for i in range(10)], [str(i) for i in range(10)]
+    c = shape_collection(None, quick=quick)
+    return c, True, [str(i) for i in range(int(c.subjects.max()) + 1)], \
+        [str(i) for i in range(int(c.poses.max()) + 1)]
+
+
+# --------------------------------------------------------------------------- per-mesh work
+def time_grid(evals, k_max, given=None):
+    """The HKS times: a log grid over Sun's range ``[4 ln10/λ_(k−1), 4 ln10/λ_1]`` of ``evals``.
+
+    With ``given = (start, stop)`` its 10 times are appended (range ``'given'``).
+    """
+    t_min = LN10x4 / evals[k_max - 1]
+    t_max = LN10x4 / evals[1]
+    if not t_min < t_max:
+        t_max = 10.0 * t_min
+    grid = spectral.expspace(t_min, t_max, GRID_POINTS)
+    if given is not None:
+        grid = np.concatenate([grid, spectral.expspace(given[0], given[1], N_TIMES)])
+    return grid
+
+
+def grid_ranges(given=None):
+    """``{range name: indices into the time grid}`` of every tried range."""
+    ranges = {name: np.arange(GRID_POINTS)[s] for name, s in HKS_RANGES.items()}
+    if given is not None:
+        ranges["given"] = np.arange(GRID_POINTS, GRID_POINTS + N_TIMES)
+    return ranges
+
+
+def hks_blocks(evals, evecs, ks, times):
+    """``(len(ks), n, t)`` float32: the HKS sums over eigenpairs ``[k_{b−1}, k_b)`` per block."""
+    out, start = [], 0
+    for k in ks:
+        out.append(spectral.heat_kernel_signature(evals[start:k], evecs[:, start:k], times)
+                   if k > start else np.zeros((len(evecs), len(times))))
+        start = k
+    return np.array(out, dtype=np.float32)
+
+
+def mesh_bundle(v, f, *, k_max, ks, times, given, gps_path, n_jobs=1):
+    """Spectrum up to ``k_max`` and every descriptor derived from it, for one mesh.
+
+    ``times`` are the HKS times, or ``None`` for the reference mesh, whose own eigenvalues set them
+    (:func:`time_grid`; returned as ``"times"``). The GPS at every vertex (float32,
+    ``(n, k_max − 1)``) goes to ``gps_path`` (``.npy``); the bundle keeps its content key.
+    """
+    clock, cpu = time.perf_counter(), time.process_time()
+    evals, evecs = _mesh_cache.spectrum(v, f, k_max, "half_cotangent", None, n_jobs=n_jobs)
+    spectrum_seconds = time.perf_counter() - clock
+    spectrum_cpu = time.process_time() - cpu
+    mass = spectral.barycenter_vertex_mass_matrix(v, f).diagonal()
+    if times is None:
+        times = time_grid(evals, k_max, given)
+    gps = spectral.global_point_signature(evals, evecs).astype(np.float32)
+    gps_path = Path(gps_path)
+    meshgeo.atomic_write(gps_path, lambda tmp: np.save(open(tmp, "wb"), gps))
+    return {"evals": evals, "area": np.float64(mass.sum()), "times": np.asarray(times),
+            "hks": hks_blocks(evals, evecs, ks, times),
+            "gps_key": np.array(meshgeo.content_key(gps)), "gps_shape": np.array(gps.shape),
+            "phi": evecs[:, :N_TRACKED].astype(np.float32), "mass": mass.astype(np.float32),
+            "mean_curvature": spectral.mean_curvature(v, f).astype(np.float32),
+            "seconds": np.array([spectrum_seconds, time.perf_counter() - clock, spectrum_cpu])}
 
 
 def _task(args):
-    """Worker entry: load one mesh, compute its bundle, cache it; return ``(index, bundle)``."""
-    index, source, cache_dir, name, key, params, workers = args
-    from eikgeo._io import cached_arrays
+    """Worker entry: load one mesh, compute its bundle (cached); return ``(index, bundle)``."""
+    index, source, bundle_dir, key, params, gps_path, threads, in_worker = args
 
     def compute():
-        if source[0] == "file":
-            from eikgeo.datasets import load_mesh_file
-
+        if source[0] == "file" and source[2]:  # a user's file: cleaned like every user mesh
+            m = read_user_mesh(source[1], "--meshes")
+            v, f = m.v, m.f
+        elif source[0] == "file":
             v, f, _ = load_mesh_file(source[1], "FAUST mesh")
         else:
             v, f = source[1], source[2]
-        return mesh_bundle(v, f, workers=workers, **params)
+        return mesh_bundle(v, f, gps_path=gps_path, n_jobs=threads, **params)
 
-    return index, cached_arrays(cache_dir, name, key, compute)
-
-
-def _bundle_key(collection, i, params):
-    from eikgeo._io import cache_key
-
-    times = params["times"]
-    return cache_key(mesh=collection.keys[i], k_max=params["k_max"], ks=list(params["ks"]),
-                     gps=hash_array(params["gps_vertices"]), version=BUNDLE_VERSION,
-                     times=None if times is None else {k: [float(x) for x in t] for k, t in times.items()})
+    if in_worker:
+        with meshgeo.limited_threads(1):
+            return index, _cached_bundle(bundle_dir, key, compute, gps_path)
+    return index, _cached_bundle(bundle_dir, key, compute, gps_path)
 
 
-def hash_array(a):
-    import hashlib
+def _cached_bundle(bundle_dir, key, compute, gps_path):
+    """The cached bundle if its GPS file is also present and intact, else recomputed."""
+    bundle = cached_arrays(bundle_dir, "bundle", key, compute)
+    if not _gps_intact(gps_path, bundle):
+        bundle = compute()
+        if bundle_dir is not None:
+            meshgeo.save_arrays(Path(bundle_dir) / f"bundle-{key}.npz", f"bundle-{key}", **bundle)
+    return bundle
 
-    return hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest()[:16]
+
+def _gps_intact(path, bundle):
+    try:
+        gps = np.load(path, mmap_mode="r")
+        return (tuple(gps.shape) == tuple(bundle["gps_shape"])
+                and meshgeo.content_key(np.asarray(gps)) == str(bundle["gps_key"]))
+    except (OSError, ValueError):
+        return False
 
 
-def compute_bundles(collection, *, k_max, ks, cache_dir, jobs, progress, gps_count, in_process=False):
-    """Bundles of every mesh (index order) and the reference information."""
-    from concurrent.futures import ProcessPoolExecutor
-    import multiprocessing
-
-    from tqdm.auto import tqdm
-
-    from eikgeo._io import cache_key, cached_arrays
-
+def compute_bundles(collection, *, ks, k_max, given, cache_dir, n_jobs, progress, quick, clean):
+    """Bundles of every mesh (index order), the HKS time grid, and where the GPS files are."""
     bundle_dir = None if cache_dir is None else Path(cache_dir) / "classify"
-    reference = 0
-    ref_v, ref_f = collection.load(reference)
+    gps_dir = Path(tempfile.mkdtemp(prefix="eikgeo-gps-")) if cache_dir is None else bundle_dir / "gps"
+    gps_dir.mkdir(parents=True, exist_ok=True)
+    cores = meshgeo.resolve_n_jobs(n_jobs)
+    ref_v, ref_f = collection.load(0)
     k_max = min(k_max, len(ref_v) - 1)
+    ks = [k for k in ks if k <= k_max] or [k_max]
+    params = {"k_max": k_max, "ks": tuple(ks), "times": None, "given": given}
 
-    def fps():
-        import fmm
-
-        return {"points": fmm.farthest_point_sampling(ref_v, ref_f, gps_count, first=0)}
-
-    gps_vertices = cached_arrays(bundle_dir, "gps-vertices",
-                                 cache_key(mesh=collection.keys[reference], n=gps_count), fps)["points"]
-    params = {"k_max": k_max, "ks": tuple(ks), "gps_vertices": gps_vertices, "times": None}
-    bundles = [None] * len(collection)
+    def key(i, times):
+        return cache_key(mesh=collection.keys[i], k_max=k_max, ks=list(ks), given=given,
+                         times=None if times is None else meshgeo.content_key(times))
 
     def source(i):
         if collection.paths:
-            return ("file", collection.paths[i])
+            return ("file", str(collection.paths[i]), bool(clean))
         v, f = collection.load(i)
         return ("arrays", v, f)
 
+    bundles = [None] * len(collection)
     clock = time.perf_counter()
-    cores = max(1, min(int(jobs or os.cpu_count() or 1), 2))
-    _, bundles[reference] = _task((reference, ("arrays", ref_v, ref_f), bundle_dir, "bundle",
-                                   _bundle_key(collection, reference, params), params, cores))
-    times = {k[6:]: bundles[reference][k] for k in bundles[reference] if k.startswith("times_")}
-    params = dict(params, times=times)
-    rest = [i for i in range(len(collection)) if i != reference]
-    bar = tqdm(total=len(collection), initial=1, desc="classify: spectra", disable=not progress,
-               leave=False)
-    tasks = [(i, source(i), bundle_dir, "bundle", _bundle_key(collection, i, params), params, 1)
-             for i in rest]
-    workers = 1 if in_process else max(1, min(cores, len(tasks)))
-    if workers == 1:  # here, one mesh at a time, each solve on up to two threads
-        tasks = [t[:-1] + (cores,) for t in tasks]
-        for task in tasks:
-            i, b = _task(task)
-            bundles[i] = b
-            bar.update()
-    else:
-        ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init) as pool:
-            for i, b in pool.map(_task, tasks, chunksize=1):
+    with meshgeo.Progress(len(collection), progress=progress, desc="classify: spectra") as bar:
+        # the reference first, in this process: its eigenvalues set the HKS times of every mesh
+        k0 = key(0, None)
+        first = (0, ("arrays", ref_v, ref_f), bundle_dir, k0, params, gps_dir / f"gps-{k0}.npy",
+                 cores, False)
+        bundles[0] = _task(first)[1]
+        bar.advance()
+        times = bundles[0]["times"]
+        params = dict(params, times=times)
+        workers = 1 if quick else max(1, min(cores, len(collection) - 1))
+        tasks = [first] + [(i, source(i), bundle_dir, key(i, times), params,
+                            gps_dir / f"gps-{key(i, times)}.npy", cores if workers == 1 else 1,
+                            workers > 1) for i in range(1, len(collection))]
+        if workers == 1:
+            for task in tasks[1:]:
+                i, b = _task(task)
                 bundles[i] = b
-                bar.update()
-    bar.close()
-    wall = time.perf_counter() - clock
-    return bundles, {"reference": reference, "gps_vertices": gps_vertices, "times": times,
-                     "k_max": k_max, "workers": workers, "wall_seconds": wall}
+                bar.advance()
+        else:
+            ctx = multiprocessing.get_context("spawn")
+            with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+                for i, b in pool.map(_task, tasks[1:], chunksize=1):
+                    bundles[i] = b
+                    bar.advance()
+    n = len(bundles[0]["mass"])
+    bad = [collection.names[i] for i, b in enumerate(bundles) if len(b["mass"]) != n]
+    if bad:
+        raise ValueError(f"the meshes must correspond vertex by vertex (one vertex count); "
+                         f"{collection.names[0]} has {n} vertices but {', '.join(bad[:5])} differ")
+    return bundles, {"times": times, "ranges": grid_ranges(given), "k_max": k_max, "ks": ks,
+                     "gps_files": [t[5] for t in tasks], "workers": workers,
+                     "solver_threads": cores if workers == 1 else 1,
+                     "wall_seconds": time.perf_counter() - clock}
 
 
 # --------------------------------------------------------------------------- descriptors → distances
@@ -225,23 +364,35 @@ def _gram_to_distances(G):
     return np.sqrt(D2)
 
 
-def prefix_distances(blocks, ks):
-    """Distances of ``blocks[:, :, :k − 1]`` flattened, for every ``k`` in ``ks``, in one pass.
+def column_products(files):
+    """``c[i, j, l] = Σ_v gps_i[v, l] gps_j[v, l]`` for the GPS files, streamed pair by pair.
 
-    ``blocks`` is ``(n_shapes, m, K)``; the Gram matrix of the first ``j`` columns is the sum of
-    the per-column Gram matrices, so all prefixes cost one sweep over the columns.
+    Each file is a float32 ``(n, K)`` ``.npy``; only two are mapped at a time, and the products are
+    accumulated in float64.
     """
-    blocks = np.asarray(blocks)
-    n, _, width = blocks.shape
-    G = np.zeros((n, n))
-    out, start = {}, 0
-    for k in sorted(ks):
-        stop = min(k - 1, width)
-        chunk = blocks[:, :, start:stop].astype(np.float64)
-        G += np.einsum("amj,bmj->ab", chunk, chunk, optimize=True)
-        out[k] = _gram_to_distances(G.copy())
-        start = stop
-    return out
+    first = np.load(files[0], mmap_mode="r")
+    width = first.shape[1]
+    c = np.zeros((len(files), len(files), width))
+    for i, fi in enumerate(files):
+        a = np.asarray(np.load(fi, mmap_mode="r"), dtype=np.float64)
+        for j in range(i, len(files)):
+            b = a if j == i else np.load(files[j], mmap_mode="r")
+            c[i, j] = c[j, i] = np.einsum("vl,vl->l", a, b)
+    return c
+
+
+def gps_distances(c, ks, *, aligned=False):
+    """``{k: GPS distance matrix}`` of prefixes ``k`` (columns ``1 … k−1``) from :func:`column_products`.
+
+    With ``aligned``, each mesh's columns are first flipped to agree in sign with mesh 0's:
+    ``s_l^i = sign(c[i, 0, l])``, so ``c → s^i s^j c``.
+    """
+    if aligned:
+        s = np.sign(c[:, 0, :])
+        s[s == 0] = 1.0
+        c = c * s[:, None, :] * s[None, :, :]
+    cumulative = np.cumsum(c, axis=2)
+    return {k: _gram_to_distances(cumulative[:, :, min(k - 1, c.shape[2]) - 1]) for k in ks}
 
 
 def loo_nearest_neighbour_accuracy(D, labels):
@@ -252,27 +403,60 @@ def loo_nearest_neighbour_accuracy(D, labels):
     return float(np.mean(np.asarray(labels)[nearest] == np.asarray(labels)))
 
 
-def sign_aligned(gps, reference):
-    """GPS columns flipped to agree in sign with ``reference``'s on the same vertices."""
-    signs = np.sign(np.einsum("ij,ij->j", gps.astype(np.float64), reference.astype(np.float64)))
-    signs[signs == 0] = 1.0
-    return gps * signs.astype(gps.dtype)
+def separation_ratio(D, labels):
+    """Mean over shapes of (nearest other-label distance) / (nearest same-label distance).
+
+    Above 1 when shapes lie nearer their own class; shapes alone in their class are skipped.
+    """
+    D = np.array(D, dtype=np.float64)
+    labels = np.asarray(labels)
+    np.fill_diagonal(D, np.inf)
+    ratios = []
+    for i in range(len(D)):
+        same = labels == labels[i]
+        same[i] = False
+        if same.any() and (~same).sum() > 1:
+            other = ~same
+            other[i] = False
+            ratios.append(D[i, other].min() / max(D[i, same].min(), 1e-300))
+    return float(np.mean(ratios)) if ratios else 0.0
 
 
-def descriptor_distances(bundles, ks, k_max):
+def hks_matrix(bundles, k_index, columns):
+    """HKS distance matrix with eigenpairs up to block ``k_index`` at the grid ``columns``."""
+    return pairwise_distances([b["hks"][:k_index + 1, :, columns].astype(np.float64).sum(axis=0)
+                               for b in bundles])
+
+
+def choose_hks_range(bundles, info, subjects, poses):
+    """Score every tried HKS range at the largest k; the chosen one (given, or best subject)."""
+    last = len(info["ks"]) - 1
+    scores = {}
+    for name, columns in info["ranges"].items():
+        D = hks_matrix(bundles, last, columns)
+        t = info["times"][columns]
+        scores[name] = {"start": float(t[0]), "stop": float(t[-1]),
+                        "subject": loo_nearest_neighbour_accuracy(D, subjects),
+                        "pose": loo_nearest_neighbour_accuracy(D, poses),
+                        "separation": separation_ratio(D, subjects)}
+    if "given" in scores:
+        chosen = "given"
+    else:
+        chosen = max((n for n in scores), key=lambda n: (scores[n]["subject"], scores[n]["separation"]))
+    return scores, chosen
+
+
+def descriptor_distances(bundles, info, chosen, c):
     """``{(descriptor, k): (n_shapes, n_shapes) L2 distance matrix}`` for every descriptor and k."""
-    ks = [k for k in ks if k <= k_max]
+    ks = info["ks"]
+    columns = info["ranges"][chosen]
     out = {}
-    for k in ks:
+    gps, gpsa = gps_distances(c, ks), gps_distances(c, ks, aligned=True)
+    for b_index, k in enumerate(ks):
         out["ShapeDNA", k] = pairwise_distances([b["area"] * b["evals"][1:k] for b in bundles])
-        out["HKS", k] = pairwise_distances([b[f"hks_k{k}"] for b in bundles])
-    gps = np.array([b["gps"] for b in bundles])  # (n_shapes, m, K − 1)
-    aligned = np.array([sign_aligned(g, gps[0]) for g in gps])
-    for name, blocks in (("GPS", gps), ("GPS sign-aligned", aligned)):
-        for k, D in prefix_distances(blocks, ks).items():
-            out[name, k] = D
-    order = ["ShapeDNA", "GPS", "GPS sign-aligned", "HKS"]
-    out = {key: out[key] for key in sorted(out, key=lambda key: (key[1], order.index(key[0])))}
+        out["GPS", k] = gps[k]
+        out["GPS sign-aligned", k] = gpsa[k]
+        out["HKS", k] = hks_matrix(bundles, b_index, columns)
     out["mean curvature", None] = pairwise_distances([b["mean_curvature"] for b in bundles])
     return out
 
@@ -290,104 +474,27 @@ def sign_order_statistics(bundles, subjects):
         C = gram / norms
         diag = np.diag(C)[1:]
         best = np.argmax(np.abs(C), axis=1)[1:]
-        row = {"flips": int(np.sum(diag < -0.5)), "swaps": int(np.sum(best != np.arange(1, len(C)))),
-               "abs_diag": float(np.mean(np.abs(diag)))}
-        (same if subjects[i] == subjects[0] else other).append(row)
+        entry = {"flips": int(np.sum(diag < -0.5)), "swaps": int(np.sum(best != np.arange(1, len(C)))),
+                 "abs_diag": float(np.mean(np.abs(diag)))}
+        (same if subjects[i] == subjects[0] else other).append(entry)
 
-    def summary(rows):
-        if not rows:
-            return {}
-        return {"meshes": len(rows), "mean_sign_flips": float(np.mean([r["flips"] for r in rows])),
-                "mean_order_swaps": float(np.mean([r["swaps"] for r in rows])),
-                "mean_abs_cosine": float(np.mean([r["abs_diag"] for r in rows]))}
+    def summary(entries):
+        if not entries:
+            return {"meshes": 0, "mean_sign_flips": 0.0, "mean_order_swaps": 0.0, "mean_abs_cosine": 0.0}
+        return {"meshes": len(entries), "mean_sign_flips": float(np.mean([r["flips"] for r in entries])),
+                "mean_order_swaps": float(np.mean([r["swaps"] for r in entries])),
+                "mean_abs_cosine": float(np.mean([r["abs_diag"] for r in entries]))}
 
     return {"same_subject_as_reference": summary(same), "other_subjects": summary(other),
             "tracked_eigenfunctions": int(ref.shape[1] - 1)}
 
 
-# --------------------------------------------------------------------------- the part
-def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None, faust=None, jobs=None):
-    """Descriptors of every mesh, distance matrices, MDS plots and nearest-neighbour accuracy."""
-    import meshgeo
-
-    part_dir = Path(out_dir) / PART
-    part_dir.mkdir(parents=True, exist_ok=True)
-    collection = shape_collection(faust, quick=quick)
-    ks = QUICK_KS if quick else KS
-    bundles, info = compute_bundles(collection, k_max=max(ks), ks=ks, cache_dir=cache_dir,
-                                    jobs=jobs, progress=progress,
-                                    gps_count=QUICK_GPS_SAMPLES if quick else GPS_SAMPLES,
-                                    in_process=quick)
-    subjects, poses = collection.subjects, collection.poses
-    clock = time.perf_counter()
-    distances = descriptor_distances(bundles, ks, info["k_max"])
-    accuracy = {}
-    for (name, k), D in distances.items():
-        label = name if k is None else f"{name} k={k}"
-        accuracy[label] = {"subject": loo_nearest_neighbour_accuracy(D, subjects),
-                           "pose": loo_nearest_neighbour_accuracy(D, poses)}
-    hks_ranges = {}
-    k_max = info["k_max"]
-    iu = np.triu_indices(len(collection), 1)
-    stability = {}
-    for (name, k), D in distances.items():
-        if k is not None and k != k_max and (name, k_max) in distances:
-            stability[f"{name} k={k}"] = float(np.corrcoef(D[iu], distances[name, k_max][iu])[0, 1])
-    for name in HKS_RANGES:
-        D = pairwise_distances([b[f"hks_range_{name}"] for b in bundles])
-        t = info["times"][f"range_{name}"]
-        hks_ranges[name] = {"t_min": float(t[0]), "t_max": float(t[-1]),
-                            "subject": loo_nearest_neighbour_accuracy(D, subjects),
-                            "pose": loo_nearest_neighbour_accuracy(D, poses)}
-    embeddings = {}
-    for key, D in distances.items():
-        if np.ptp(D) > 0:
-            embeddings[key] = meshgeo.classical_mds(D, 2)
-    analysis_seconds = time.perf_counter() - clock
-    spectrum_seconds = np.array([b["seconds"][0] for b in bundles])
-    spectrum_cpu = np.array([b["seconds"][-1] for b in bundles])
-    numbers = {
-        "meshes": len(collection),
-        "classes": int(max(len(np.unique(subjects)), len(np.unique(poses)))),
-        "vertices": int(len(bundles[0]["mass"])),
-        "ks": [k for k in ks if k <= k_max],
-        "laplacian": "half_cotangent, barycentric mass",
-        "gps_sample_vertices": int(len(info["gps_vertices"])),
-        "hks_times": {key: [float(x) for x in t] for key, t in info["times"].items() if key.startswith("k")},
-        "hks_time_ranges_at_kmax": hks_ranges,
-        "accuracy": accuracy,
-        "distance_correlation_with_kmax": stability,
-        "sign_and_order": sign_order_statistics(bundles, subjects),
-        "spectrum_seconds_per_mesh_median": float(np.median(spectrum_seconds)),
-        "spectrum_seconds_per_mesh_max": float(np.max(spectrum_seconds)),
-        "spectrum_cpu_seconds_per_mesh_median": float(np.median(spectrum_cpu)),
-        "descriptor_wall_seconds": round(info["wall_seconds"], 3),
-        "analysis_seconds": round(analysis_seconds, 3),
-        "workers": info["workers"],
-    }
-    if faust is None:
-        numbers["geodesic_distortion"] = family_distortion(collection, cache_dir, jobs)
-    clock = time.perf_counter()
-    key = _mesh_cache.figures_key(PART, numbers, collection.description, FIGURE_VERSION)
-    figures = _mesh_cache.cached_figures(
-        cache_dir, part_dir, key,
-        lambda: _figures(part_dir, collection, bundles, info, embeddings, distances, accuracy))
-    numbers["figures_seconds"] = round(time.perf_counter() - clock, 3)
-    return part_result(PART, TITLE, figures, numbers, _answers(numbers),
-                       collection.description)
-
-
-def family_distortion(collection, cache_dir, jobs, n_sources=40):
+def family_distortion(collection, cache_dir, n_jobs, n_sources=40):
     """Within- vs between-subject geodesic distortion of the built-in family (cached)."""
-    from eikgeo._io import cache_key, cached_arrays
-    from eikgeo.shape_family import geodesic_distortion
-
     def compute():
-        import fmm
-
         v0, _ = collection.load(0)
         sources = np.linspace(0, len(v0) - 1, n_sources).astype(np.int64)
-        d = np.array([fmm.geodesic_matrix(*collection.load(i), sources, n_jobs=jobs)
+        d = np.array([fmm.geodesic_matrix(*collection.load(i), sources, n_jobs=n_jobs)
                       for i in range(len(collection))], dtype=np.float32)
         return {"d": d}
 
@@ -399,210 +506,309 @@ def family_distortion(collection, cache_dir, jobs, n_sources=40):
     return out
 
 
+# --------------------------------------------------------------------------- the part
+def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, faust=None, meshes=None,
+        labels=None, k=None, hks_times=None):
+    """Descriptors of every mesh, distance matrices, MDS plots and nearest-neighbour accuracy.
+
+    ``n_jobs`` worker processes (None: all cores), at most one per mesh, each on one thread; in
+    ``quick`` mode one in-process worker whose eigensolver uses ``n_jobs`` threads.
+    """
+    collection, has_pose, subject_names, pose_names = select_collection(meshes, labels, faust,
+                                                                        quick=quick)
+    ks = list(k or (QUICK_KS if quick else KS))
+    part_dir = Path(out_dir) / PART
+    part_dir.mkdir(parents=True, exist_ok=True)
+    bundles, info = compute_bundles(collection, ks=ks, k_max=max(ks), given=hks_times,
+                                    cache_dir=cache_dir, n_jobs=n_jobs, progress=progress, quick=quick,
+                                    clean=meshes is not None)
+    subjects, poses = collection.subjects, collection.poses
+    clock = time.perf_counter()
+    c = column_products(info["gps_files"])
+    hks_scores, chosen = choose_hks_range(bundles, info, subjects, poses)
+    distances = descriptor_distances(bundles, info, chosen, c)
+    numbers = summarise(collection, bundles, info, distances, hks_scores, chosen, has_pose,
+                        subject_names, pose_names)
+    numbers["analysis_seconds"] = round(time.perf_counter() - clock, 3)
+    if faust is None and meshes is None:
+        numbers["geodesic_distortion"] = family_distortion(collection, cache_dir, n_jobs)
+    numbers["words"] = words(numbers)
+    embeddings = {key: meshgeo.classical_mds(D, 2) for key, D in distances.items() if np.ptp(D) > 0}
+    clock = time.perf_counter()
+    key = _mesh_cache.figures_key(PART, numbers, collection.description, FIGURE_VERSION)
+    figures = _mesh_cache.cached_figures(
+        cache_dir, part_dir, key,
+        lambda: _figures(part_dir, collection, bundles, info, embeddings, distances, numbers))
+    numbers["figures_seconds"] = round(time.perf_counter() - clock, 3)
+    result = part_result(PART, TITLE, figures, numbers, answers(numbers), collection.description)
+    for fig in result["figures"]:
+        fig["item"] = ITEM
+    result["rows"] = rows(numbers)
+    return result
+
+
+def summarise(collection, bundles, info, distances, hks_scores, chosen, has_pose, subject_names,
+              pose_names):
+    """The part's numbers from the distance matrices."""
+    subjects, poses = collection.subjects, collection.poses
+    accuracy = {}
+    for (name, k), D in distances.items():
+        label = name if k is None else f"{name} k={k}"
+        accuracy[label] = {"subject": loo_nearest_neighbour_accuracy(D, subjects)}
+        if has_pose:
+            accuracy[label]["pose"] = loo_nearest_neighbour_accuracy(D, poses)
+    k_max = info["ks"][-1]
+    iu = np.triu_indices(len(collection), 1)
+    stability = {}
+    for (name, k), D in distances.items():
+        if k is not None and k != k_max and len(iu[0]) > 1:
+            stability[f"{name} k={k}"] = float(np.corrcoef(D[iu], distances[name, k_max][iu])[0, 1])
+    spectrum_seconds = np.array([b["seconds"][0] for b in bundles])
+    return {
+        "meshes": len(collection), "mesh_names": list(collection.names),
+        "has_pose": bool(has_pose),
+        "subject_ids": [int(s) + 1 for s in subjects], "pose_ids": [int(p) + 1 for p in poses],
+        "subject_names": subject_names, "pose_names": pose_names,
+        "classes": int(max(len(np.unique(subjects)), len(np.unique(poses)) if has_pose else 1)),
+        "vertices": int(len(bundles[0]["mass"])), "ks": info["ks"],
+        "laplacian": "half_cotangent, barycentric mass",
+        "gps_vertices": int(len(bundles[0]["mass"])),
+        "hks_ranges": hks_scores, "hks_chosen": chosen,
+        "hks_chosen_times": [float(t) for t in info["times"][info["ranges"][chosen]]],
+        "accuracy": accuracy, "distance_correlation_with_kmax": stability,
+        "sign_and_order": sign_order_statistics(bundles, subjects),
+        "spectrum_seconds_per_mesh_median": float(np.median(spectrum_seconds)),
+        "descriptor_wall_seconds": round(info["wall_seconds"], 3),
+        "workers": info["workers"], "solver_threads": info["solver_threads"],
+    }
+
+
 # --------------------------------------------------------------------------- answers
 def _best(accuracy, what, prefix=None):
-    items = [(k, v[what]) for k, v in accuracy.items() if prefix is None or k.startswith(prefix)]
+    items = [(k, v[what]) for k, v in accuracy.items()
+             if what in v and (prefix is None or k.startswith(prefix))]
     return max(items, key=lambda kv: kv[1])
 
 
-def _answers(x):
-    acc = x["accuracy"]
-    table = "; ".join(f"{name}: subject {100 * a['subject']:.0f}%, pose {100 * a['pose']:.0f}%"
-                      for name, a in acc.items())
+def words(x):
+    """Run-dependent words and sentences of the answers, chosen and filled from the numbers."""
+    acc, ks, has_pose = x["accuracy"], x["ks"], x["has_pose"]
+    pct = lambda a: f"{100 * a:.0f}%"  # noqa: E731
+    kmax = ks[-1]
+    out = {"kmax": kmax, "chance": 1.0 / x["classes"]}
+    out["table"] = "; ".join(
+        f"{name}: subject {pct(a['subject'])}" + (f", pose {pct(a['pose'])}" if has_pose else "")
+        for name, a in acc.items())
     best_subject = _best(acc, "subject")
-    best_pose = _best(acc, "pose")
-    intrinsic = [a for name, a in acc.items() if name.startswith(("ShapeDNA", "HKS"))]
-    intrinsic_pose = max(a["pose"] for a in intrinsic)
-    intrinsic_subject = max(a["subject"] for a in intrinsic)
-    gps = [a for name, a in acc.items() if name.startswith("GPS k")]
-    gpsa = [a for name, a in acc.items() if name.startswith("GPS sign-aligned")]
-    gps_pose, gps_subject = max(a["pose"] for a in gps), max(a["subject"] for a in gps)
-    gpsa_pose, gpsa_subject = max(a["pose"] for a in gpsa), max(a["subject"] for a in gpsa)
-    if gpsa_subject > gps_subject:
-        gps_verdict = ("the sign ambiguity alone costs GPS that much subject accuracy; what it keeps "
-                       "of pose is the eigenvectors' order and mixing, which depend on the pose, "
-                       "rather than geometry the pose would change.")
+    out["best_subject"], out["best_subject_acc"] = best_subject
+    if has_pose:
+        name, value = _best(acc, "pose")
+        out["pose_best"] = texts.POSE_BEST.format(name=name, acc=value, chance=out["chance"])
     else:
-        gps_verdict = ("sign alignment does not help here, so GPS's errors come from order swaps and "
-                       "mixing of near-degenerate eigenfunctions rather than from signs.")
-    ks = x["ks"]
+        out["pose_best"] = texts.NO_POSE
+
+    def top(prefix, what):
+        values = [a[what] for n, a in acc.items() if n.startswith(prefix) and what in a]
+        return max(values) if values else 0.0
+
+    pose_phrase = lambda value: f" and {pct(value)} on pose" if has_pose else ""  # noqa: E731
+    out["intrinsic_subject"] = max(top("ShapeDNA", "subject"), top("HKS", "subject"))
+    out["intrinsic_pose"] = pose_phrase(max(top("ShapeDNA", "pose"), top("HKS", "pose")))
+    out["curv_subject"] = acc["mean curvature"]["subject"]
+    out["curv_pose"] = pose_phrase(acc["mean curvature"].get("pose", 0.0))
+    out["gps_subject"] = top("GPS k", "subject")
+    out["gps_pose"] = pose_phrase(top("GPS k", "pose"))
+    out["gpsa_subject"] = top("GPS sign-aligned", "subject")
+    out["gpsa_pose"] = pose_phrase(top("GPS sign-aligned", "pose"))
+    out["gps_verdict"] = (texts.GPS_SIGNS_MATTER if out["gpsa_subject"] > out["gps_subject"]
+                          else texts.GPS_SIGNS_DO_NOT)
+    g = x.get("geodesic_distortion")
+    out["distortion"] = "" if g is None else texts.DISTORTION.format(
+        within=g["within_subject"], within_max=g["within_subject_max"], between=g["between_subjects"],
+        between_min=g["between_subjects_min"])
     bandwidth = []
     for name in ("ShapeDNA", "GPS", "HKS"):
-        row = ", ".join(f"k={k}: {100 * acc[f'{name} k={k}']['subject']:.0f}/{100 * acc[f'{name} k={k}']['pose']:.0f}%"
-                        for k in ks if f"{name} k={k}" in acc)
-        bandwidth.append(f"{name} (subject/pose) {row}")
+        bandwidth.append(f"{name} (subject" + ("/pose" if has_pose else "") + ") " + ", ".join(
+            f"k={k}: {pct(acc[f'{name} k={k}']['subject'])}"
+            + (f"/{pct(acc[f'{name} k={k}']['pose'])}" if has_pose else "") for k in ks))
+    out["bandwidth"] = "; ".join(bandwidth)
+    stab = x["distance_correlation_with_kmax"]
+    out["stability"] = ", ".join(f"{n} {v:.3f}" for n, v in stab.items()) or "only one k"
+    gps_corr = [v for n, v in stab.items() if n.startswith("GPS k")]
+    lowest = min(gps_corr) if gps_corr else 1.0
+    out["gps_change"] = (texts.GPS_STABLE if lowest > 0.95 else texts.GPS_CHANGES).format(
+        corr=lowest, kmax=kmax)
+    r = x["hks_ranges"]
+    out["ranges"] = "; ".join(texts.RANGE_ONE.format(
+        name=name, start=s["start"], stop=s["stop"], subject=s["subject"],
+        pose=pct(s["pose"]) if has_pose else "not scored", sep=s["separation"]) for name, s in r.items())
+    chosen = x["hks_chosen"]
+    out["chosen"] = chosen
+    out["chosen_start"], out["chosen_stop"] = r[chosen]["start"], r[chosen]["stop"]
+    out["why"] = texts.WHY_GIVEN if chosen == "given" else texts.WHY_CRITERION
     so = x["sign_and_order"]
     same, other = so["same_subject_as_reference"], so["other_subjects"]
-    chance = 1.0 / x["classes"]
-    r = x["hks_time_ranges_at_kmax"]
-    hk = x["hks_times"]
-    kmax = ks[-1]
-    distortion = ""
-    if "geodesic_distortion" in x:
-        g = x["geodesic_distortion"]
-        distortion = (f" On this built-in family the poses of a subject change geodesic distances by "
-                      f"{100 * g['within_subject']:.1f}% on average (at most {100 * g['within_subject_max']:.1f}%), "
-                      f"different subjects in one pose by {100 * g['between_subjects']:.1f}% (at least "
-                      f"{100 * g['between_subjects_min']:.1f}%).")
+    out.update(tracked=so["tracked_eigenfunctions"], same_flips=same["mean_sign_flips"],
+               same_swaps=same["mean_order_swaps"], same_cos=same["mean_abs_cosine"],
+               other_flips=other["mean_sign_flips"], other_swaps=other["mean_order_swaps"],
+               other_cos=other["mean_abs_cosine"])
+    return out
+
+
+def answers(x):
+    """The answers of item 2.6, filled from the numbers."""
+    def fields(*names):
+        return {n: ["words", n] for n in names}
+
     return [
-        {"question": "Leave-one-out nearest-neighbour accuracy per descriptor and k",
-         "answer": table + f". Chance is about {100 * chance:.0f}% for either label."},
-        {"question": "Which descriptor is most useful for shape (subject) classification, which for pose?",
-         "answer": (f"Subject: {best_subject[0]} ({100 * best_subject[1]:.0f}%). Pose: {best_pose[0]} "
-                    f"({100 * best_pose[1]:.0f}%), against a chance level of {100 * chance:.0f}%. "
-                    f"ShapeDNA and HKS, functions of the Laplace–Beltrami spectrum that an isometry "
-                    f"leaves unchanged (HKS through squares of eigenfunctions, blind to their signs), "
-                    f"reach at most {100 * intrinsic_pose:.0f}% on pose and "
-                    f"{100 * intrinsic_subject:.0f}% on subject: they describe the body, not its "
-                    f"posture. Mean curvature is extrinsic — it changes where the body bends — and "
-                    f"scores {100 * acc['mean curvature']['subject']:.0f}% on subject, "
-                    f"{100 * acc['mean curvature']['pose']:.0f}% on pose: per-vertex curvature is "
-                    f"dominated by the body's own thickness and shape, the bends touch few vertices. "
-                    f"Plain GPS reaches {100 * gps_pose:.0f}% on pose and {100 * gps_subject:.0f}% on "
-                    f"subject; aligning its eigenvector signs to the first mesh gives "
-                    f"{100 * gpsa_pose:.0f}% and {100 * gpsa_subject:.0f}%: {gps_verdict}{distortion}")},
-        {"question": "What is the effect of the bandwidth k?",
-         "answer": ("; ".join(bandwidth) + ". Correlation of each distance matrix with the one at "
-                    f"k = {ks[-1]}: " + ", ".join(f"{name} {c:.3f}" for name, c in
-                                                 x["distance_correlation_with_kmax"].items())
-                    + ". Larger k adds finer geometric detail (higher eigenvalues, shorter HKS "
-                    "times) but also more of the spectrum that is sensitive to the triangulation "
-                    "and to non-isometric deformation, and — for GPS — more eigenvectors with "
-                    "unstable signs and order. ShapeDNA's distance is dominated by its largest "
-                    "entries (λ grows about linearly with the index), so its high end weighs most; "
-                    "GPS damps high frequencies by 1/√λ, so its distances are set by the first "
-                    "eigenfunctions.")},
-        {"question": "HKS: which time range, and why is small t local and large t global?",
-         "answer": (f"Per k the times are expspace(4 ln10/λ_(k−1), 4 ln10/λ_1, 10) of the first mesh "
-                    f"(k={kmax}: {hk[f'k{kmax}'][0]:.3g} … {hk[f'k{kmax}'][-1]:.3g}). Alternatives at "
-                    f"k={kmax}: early range {r['early']['t_min']:.3g}–{r['early']['t_max']:.3g} gives "
-                    f"subject/pose {100 * r['early']['subject']:.0f}/{100 * r['early']['pose']:.0f}%, "
-                    f"the standard range {100 * r['sun']['subject']:.0f}/{100 * r['sun']['pose']:.0f}%, "
-                    f"late range {r['late']['t_min']:.3g}–{r['late']['t_max']:.3g} "
-                    f"{100 * r['late']['subject']:.0f}/{100 * r['late']['pose']:.0f}%. HKS(x, t) is the "
-                    f"heat remaining at x after time t from a unit of heat put at x; heat spreads a "
-                    f"distance ~√t, so for small t it only feels a neighbourhood of x (HKS ≈ "
-                    f"1/(4πt) + K(x)/(12π) + …, the Gaussian curvature) — a local descriptor — while "
-                    f"for large t it has explored the whole shape and is dominated by the first "
-                    f"eigenfunctions (global), tending to 1/area for t → ∞. Below t_min the "
-                    f"truncated sum misses the eigenvalues it would need; beyond t_max every vertex "
-                    f"has the same value.")},
-        {"question": "Problems: eigenvector signs and ordering",
-         "answer": (f"Compared vertex by vertex with the first mesh through the correspondence, its "
-                    f"first {so['tracked_eigenfunctions']} non-constant eigenfunctions on the other "
-                    f"poses of the same subject show on average {same.get('mean_sign_flips', 0):.1f} sign "
-                    f"flips and {same.get('mean_order_swaps', 0):.1f} order swaps (mean |cos| "
-                    f"{same.get('mean_abs_cosine', float('nan')):.2f}); on other subjects "
-                    f"{other.get('mean_sign_flips', 0):.1f} flips and {other.get('mean_order_swaps', 0):.1f} "
-                    f"swaps (mean |cos| {other.get('mean_abs_cosine', float('nan')):.2f}). GPS uses "
-                    f"the eigenvectors themselves, so each flip negates a coordinate and each swap "
-                    f"exchanges two: the concatenated GPS vectors of isometric shapes end up far apart. "
-                    f"Aligning signs to the first mesh (GPS sign-aligned) removes the first problem "
-                    f"only; order swaps between nearly equal eigenvalues (and rotations within "
-                    f"repeated ones) remain. ShapeDNA (eigenvalues only) and HKS (squares, summed over "
-                    f"all eigenvectors) are immune to both. Without FAUST's correspondence GPS would "
-                    f"have to be compared through distributions (e.g. histograms of GPS distances), "
-                    f"and per-vertex HKS and curvature too.")},
+        answer(ITEM, texts.Q_TABLE, texts.A_TABLE, x, **fields("table", "chance")),
+        answer(ITEM, texts.Q_BEST, texts.A_BEST, x, **fields(
+            "best_subject", "best_subject_acc", "pose_best", "intrinsic_subject", "intrinsic_pose",
+            "curv_subject", "curv_pose", "gps_subject", "gps_pose", "gpsa_subject", "gpsa_pose",
+            "gps_verdict", "distortion")),
+        answer(ITEM, texts.Q_BANDWIDTH, texts.A_BANDWIDTH, x,
+               **fields("bandwidth", "kmax", "stability", "gps_change")),
+        answer(ITEM, texts.Q_HKS, texts.A_HKS, x,
+               **fields("kmax", "ranges", "chosen", "chosen_start", "chosen_stop", "why")),
+        answer(ITEM, texts.Q_PROBLEMS, texts.A_PROBLEMS, x, vertices=["gps_vertices"], **fields(
+            "tracked", "same_flips", "same_swaps", "same_cos", "other_flips", "other_swaps",
+            "other_cos")),
     ]
 
 
-# --------------------------------------------------------------------------- figures
-def _figures(part_dir, collection, bundles, info, embeddings, distances, accuracy):
-    import matplotlib.pyplot as plt
-    from matplotlib.ticker import MaxNLocator
-
-    from eikgeo._io import save_figure
-    from eikgeo._mesh_plotting import colorbar, mesh_figure, plot_mesh, value_norm
-
+def rows(x):
+    """Table rows: the accuracy of every descriptor and k, and of each tried HKS range."""
     out = []
+    for name, a in x["accuracy"].items():
+        for what in a:
+            out.append(row(ITEM, f"{name}: {what} 1-NN accuracy", ["accuracy", name, what], digits=2))
+    for name in x["hks_ranges"]:
+        out.append(row(ITEM, f"HKS range {name}: subject 1-NN accuracy at k = {x['ks'][-1]}",
+                       ["hks_ranges", name, "subject"], digits=2))
+    return out
+
+
+# --------------------------------------------------------------------------- figures
+def _label_bar(fig, ax, sc, n_labels, what):
+    bar = fig.colorbar(sc, ax=ax, ticks=range(n_labels), fraction=0.046,
+                       boundaries=np.arange(n_labels + 1) - 0.5)
+    bar.set_ticklabels([str(i + 1) for i in range(n_labels)])  # ids 1..n as in the assignment
+    bar.set_label(f"{what} id", fontsize=8)
+    bar.ax.tick_params(labelsize=7)
+
+
+def _figures(part_dir, collection, bundles, info, embeddings, distances, numbers):
+    out = []
+    accuracy, has_pose = numbers["accuracy"], numbers["has_pose"]
+    stability = numbers["distance_correlation_with_kmax"]
     subjects, poses = collection.subjects, collection.poses
-    names = sorted({name for name, _ in embeddings}, key=["ShapeDNA", "GPS", "GPS sign-aligned", "HKS",
-                                                          "mean curvature"].index)
+    labelings = [(subjects, "subject")] + ([(poses, "pose")] if has_pose else [])
+    order = ["ShapeDNA", "GPS", "GPS sign-aligned", "HKS", "mean curvature"]
+    names = sorted({name for name, _ in embeddings}, key=order.index)
     for name in names:
         keys = [key for key in embeddings if key[0] == name]
-        fig, axes = plt.subplots(len(keys), 2, figsize=(8.0, 3.4 * len(keys)), squeeze=False)
+        fig, axes = plt.subplots(len(keys), len(labelings), figsize=(4.0 * len(labelings), 3.4 * len(keys)),
+                                 squeeze=False)
         for r, key in enumerate(keys):
             X = embeddings[key]
             label = name if key[1] is None else f"{name} k={key[1]}"
-            for c, (labels, what) in enumerate(((subjects, "subject"), (poses, "pose"))):
-                ax = axes[r, c]
+            for col, (labels, what) in enumerate(labelings):
+                ax = axes[r, col]
                 n_labels = int(labels.max()) + 1
                 sc = ax.scatter(X[:, 0], X[:, 1], c=labels, cmap="tab10", vmin=-0.5, vmax=9.5,
                                 s=22, edgecolors="black", linewidths=0.3)
-                ax.set_title(f"{label}: coloured by {what} (1-NN {100 * accuracy[label][what]:.0f}%)",
-                             fontsize=8)
+                title = f"{label}: by {what} (1-NN {100 * accuracy[label][what]:.0f}%)"
+                if label in stability:
+                    title += f"\ncorr. with k={numbers['ks'][-1]}: {stability[label]:.3f}"
+                ax.set_title(title, fontsize=8)
                 ax.set_xlabel("MDS axis 1")
                 ax.set_ylabel("MDS axis 2")
                 ax.set_aspect("equal", adjustable="datalim")
-                bar = fig.colorbar(sc, ax=ax, ticks=range(n_labels), fraction=0.046,
-                                   boundaries=np.arange(n_labels + 1) - 0.5)
-                bar.set_label(f"{what} id", fontsize=8)
-                bar.ax.tick_params(labelsize=7)
+                _label_bar(fig, ax, sc, n_labels, what)
         fig.tight_layout()
         slug = name.lower().replace(" ", "_").replace("-", "_")
-        out.append((save_figure(fig, part_dir / f"mds_{slug}.png").name,
-                    f"{name}: the pairwise L2 distance matrix of the {len(bundles)} shapes embedded in "
-                    f"R² by classical MDS, coloured by subject (left) and by pose (right)"
-                    + ("" if name == "mean curvature" else ", one row per bandwidth k") + "."))
+        caption = texts.CAPTION_MDS.format(
+            name=name, n=len(bundles), labels="subject (left) and pose (right)" if has_pose else "subject",
+            rows="" if name == "mean curvature" else ", one row per bandwidth k")
+        if name.startswith("GPS"):
+            caption += texts.CAPTION_GPS_NOTE
+        out.append((save_figure(fig, part_dir / f"mds_{slug}.png").name, caption))
 
-    keys = [key for key in distances if key[1] in (None, info["k_max"]) and key[0] != "GPS sign-aligned"]
+    keys = [key for key in distances if key[1] in (None, info["ks"][-1]) and key[0] != "GPS sign-aligned"]
     fig, axes = plt.subplots(1, len(keys), figsize=(3.3 * len(keys), 3.3), squeeze=False)
     for ax, key in zip(axes[0], keys):
         im = ax.imshow(distances[key], cmap="viridis")
-        ax.xaxis.get_major_locator().set_params(integer=True)
-        ax.yaxis.get_major_locator().set_params(integer=True)
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
         ax.set_title(key[0] if key[1] is None else f"{key[0]} k={key[1]}", fontsize=8)
-        ax.set_xlabel("shape index (subject-major)")
+        ax.set_xlabel("shape index")
         ax.set_ylabel("shape index")
         fig.colorbar(im, ax=ax, fraction=0.046).ax.tick_params(labelsize=7)
     fig.tight_layout()
-    out.append((save_figure(fig, part_dir / "distance_matrices.png").name,
-                "L2 distance matrices (shapes ordered subject by subject, poses within): blocks on "
-                "the diagonal mean a descriptor groups the poses of a subject."))
+    out.append((save_figure(fig, part_dir / "distance_matrices.png").name, texts.CAPTION_MATRICES))
 
-    # HKS at each time on an isometric pair (the first two poses of the first subject)
-    pair = [0, 1]
-    k_max = info["k_max"]
-    times = info["times"][f"k{k_max}"]
-    fig, axes = mesh_figure(2, N_TIMES, panel=(1.5, 2.4))
-    meshes = [collection.load(i) for i in pair]
-    for c in range(N_TIMES):
-        # HKS relative to its mean over the surface: at large t it tends to 1/area everywhere,
-        # and the pair's small area difference would otherwise fill the whole colour range
-        values = []
-        for i in pair:
-            h = bundles[i][f"hks_k{k_max}"][:, c].astype(np.float64)
-            m = bundles[i]["mass"].astype(np.float64)
-            values.append(np.log10(np.maximum(h / (np.sum(m * h) / m.sum()), 1e-300)))
-        norm = value_norm(np.concatenate(values), robust=1.0)  # shared by the pair at this time
-        for r, i in enumerate(pair):
-            v, f = meshes[r]
-            mappable = plot_mesh(axes[r, c], v, f, values[r], cmap="inferno", norm=norm,
-                                 up=collection.up, title=f"{collection.names[i]}\nt = {times[c]:.3g}")
-        bar = colorbar(fig, mappable, axes[:, c], label="log10 HKS/mean", shrink=0.5,
-                       orientation="horizontal")
-        bar.ax.xaxis.set_major_locator(MaxNLocator(nbins=2))
-    fig.suptitle(f"HKS (k = {k_max}) at the 10 times expspace(4 ln10/λ_(k−1), 4 ln10/λ_1) on an "
-                 f"isometric pair: local detail at small t, global at large t", fontsize=9)
-    out.append((save_figure(fig, part_dir / "hks_times.png").name,
-                f"Heat kernel signature at each of the 10 log-spaced times (columns) on two poses of "
-                f"one subject (rows), k = {k_max}; colour log10 of HKS divided by its area-weighted "
-                f"mean over the surface, with a scale shared by the pair in each column."))
+    out.append(_hks_figure(part_dir, collection, bundles, info, numbers))
 
     fig, ax = plt.subplots(figsize=(7.5, 0.32 * len(accuracy) + 1.0))
     labels = list(accuracy)
     y = np.arange(len(labels))
     ax.barh(y - 0.2, [accuracy[k]["subject"] for k in labels], height=0.4, label="subject")
-    ax.barh(y + 0.2, [accuracy[k]["pose"] for k in labels], height=0.4, label="pose")
+    if has_pose:
+        ax.barh(y + 0.2, [accuracy[k]["pose"] for k in labels], height=0.4, label="pose")
     ax.set_yticks(y)
     ax.set_yticklabels(labels, fontsize=7)
     ax.invert_yaxis()
     ax.set_xlim(0, 1)
-    n_classes = int(max(subjects.max(), poses.max())) + 1
-    ax.axvline(1.0 / n_classes, color="grey", lw=0.8, ls="--", label=f"chance ({n_classes} classes)")
+    ax.axvline(1.0 / numbers["classes"], color="grey", lw=0.8, ls="--",
+               label=f"chance ({numbers['classes']} classes)")
     ax.set_xlabel("leave-one-out 1-NN accuracy")
     ax.legend(fontsize=7, loc="lower right")
     fig.tight_layout()
-    out.append((save_figure(fig, part_dir / "accuracy.png").name,
-                "Leave-one-out nearest-neighbour accuracy for subject and pose, per descriptor and k."))
+    out.append((save_figure(fig, part_dir / "accuracy.png").name, texts.CAPTION_ACCURACY))
     return out
+
+
+def _pair(collection):
+    """Two meshes of one subject (an isometric pair), or the first two."""
+    s = collection.subjects
+    for i in range(len(s)):
+        same = np.flatnonzero(s == s[i])
+        if len(same) > 1:
+            return [int(same[0]), int(same[1])]
+    return [0, 1]
+
+
+def _hks_figure(part_dir, collection, bundles, info, numbers):
+    """Every tried HKS range (rows, two meshes each) at five of its times (columns)."""
+    pair = _pair(collection)
+    meshes = [collection.load(i) for i in pair]
+    ranges = info["ranges"]
+    shown = [0, 2, 4, 7, 9]
+    fig, axes = mesh_figure(2 * len(ranges), len(shown), panel=(1.5, 2.3))
+    for r, (name, columns) in enumerate(ranges.items()):
+        for c, j in enumerate(shown):
+            column = columns[j]
+            values = []
+            for i in pair:
+                h = bundles[i]["hks"][:, :, column].astype(np.float64).sum(axis=0)
+                m = bundles[i]["mass"].astype(np.float64)
+                # HKS over its mean: at large t it tends to 1/area everywhere, and the pair's
+                # small area difference would otherwise fill the colour range
+                values.append(np.log10(np.maximum(h / (np.sum(m * h) / m.sum()), 1e-300)))
+            norm = value_norm(np.concatenate(values), robust=1.0)
+            for q, i in enumerate(pair):
+                v, f = meshes[q]
+                mappable = plot_mesh(axes[2 * r + q, c], v, f, values[q], cmap="inferno", norm=norm,
+                                     up=collection.up,
+                                     title=f"{name}{' (chosen)' if name == numbers['hks_chosen'] else ''}: "
+                                           f"{collection.names[i]}\nt = {info['times'][column]:.3g}")
+            bar = colorbar(fig, mappable, axes[2 * r:2 * r + 2, c], label="log10 HKS/mean", shrink=0.5,
+                           orientation="horizontal")
+            bar.ax.xaxis.set_major_locator(MaxNLocator(nbins=2))
+    fig.suptitle(f"HKS (k = {info['ks'][-1]}) for each tried time range on an isometric pair",
+                 fontsize=9)
+    caption = texts.CAPTION_HKS.format(kmax=info["ks"][-1], a=collection.names[pair[0]],
+                                       b=collection.names[pair[1]],
+                                       given=", and the range given" if "given" in ranges else "",
+                                       chosen=numbers["hks_chosen"])
+    return save_figure(fig, part_dir / "hks_times.png").name, caption
