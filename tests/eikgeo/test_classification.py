@@ -18,6 +18,12 @@ def quick_run(tmp_path_factory):
     return out, first
 
 
+@pytest.fixture
+def no_figures(monkeypatch):
+    """Skip drawing (the figures are checked on the quick run): these tests check numbers."""
+    monkeypatch.setattr(classification, "_figures", lambda *args, **kwargs: [])
+
+
 def _family(folder, names, level=2):
     """Ellipsoids of one triangulation: 'subject' sets the proportions, 'pose' a small bend."""
     folder.mkdir(parents=True, exist_ok=True)
@@ -108,7 +114,7 @@ def test_streamed_gps_distances_equal_the_direct_ones(tmp_path, rng):
     assert np.allclose(aligned, direct, atol=1e-9)
 
 
-def test_labels_csv(tmp_path):
+def test_labels_csv(tmp_path, no_figures):
     names = {"a.ply": (0, 0), "b.ply": (0, 1), "c.off": (1, 0), "d.ply": (1, 1)}
     folder = _family(tmp_path / "m", names)
     (tmp_path / "labels.csv").write_text(
@@ -124,23 +130,23 @@ def test_labels_csv(tmp_path):
         assert qa["answer"] == refill(qa, x)
 
 
-def test_labels_without_pose_score_subjects_only(tmp_path):
+def test_labels_without_pose_score_subjects_only(tmp_path, no_figures):
     folder = _family(tmp_path / "m", {"a.ply": (0, 0), "b.ply": (0, 1), "c.ply": (1, 0)}, level=1)
     (tmp_path / "l.csv").write_text("file,label\na.ply,x\nb.ply,x\nc.ply,y\n")
     result = classification.run(tmp_path / "out", meshes=folder, labels=tmp_path / "l.csv",
-                                k=[4, 8], progress=False)
+                                k=[4, 8], progress=False, n_jobs=1)
     assert not result["numbers"]["has_pose"]
     assert "pose" not in result["numbers"]["accuracy"]["ShapeDNA k=8"]
     assert "No pose labels" in result["answers"][1]["answer"]
 
 
-def test_faust_names_need_no_csv_and_the_given_hks_range_is_used(tmp_path):
+def test_faust_names_need_no_csv_and_the_given_hks_range_is_used(tmp_path, no_figures):
     names = {"tr_reg_000.ply": (0, 0), "tr_reg_001.ply": (0, 1), "tr_reg_010.off": (1, 0),
              "tr_reg_011.ply": (1, 1), "notes.txt": (0, 0)}
     folder = _family(tmp_path / "m", {n: sp for n, sp in names.items() if n != "notes.txt"}, level=1)
     (folder / "notes.txt").write_text("not a mesh")
     result = classification.run(tmp_path / "out", meshes=folder, k=[4, 8], hks_times=(0.01, 1.0),
-                                progress=False)
+                                progress=False, n_jobs=1)
     x = result["numbers"]
     assert x["subject_ids"] == [1, 1, 2, 2] and x["pose_ids"] == [1, 2, 1, 2]
     assert x["hks_chosen"] == "given"
@@ -174,14 +180,14 @@ def test_meshes_must_share_a_vertex_count(tmp_path):
                            progress=False)
 
 
-def test_n_jobs_reaches_the_process_pool(tmp_path):
+def test_n_jobs_reaches_the_process_pool(tmp_path, no_figures):
     names = {f"tr_reg_{i:03d}.ply": (i // 10, i % 10) for i in (0, 1, 10)}
     folder = _family(tmp_path / "m", names, level=1)
     result = classification.run(tmp_path / "out", meshes=folder, k=[4, 8], n_jobs=2, progress=False)
     assert result["numbers"]["workers"] == 2 and result["numbers"]["solver_threads"] == 1
 
 
-def test_second_run_uses_the_cache_and_a_lost_gps_file_is_recomputed(tmp_path, monkeypatch):
+def test_second_run_uses_the_cache_and_a_lost_gps_file_is_recomputed(tmp_path, monkeypatch, no_figures):
     names = {f"tr_reg_{i:03d}.ply": (i // 10, i % 10) for i in (0, 1, 10, 11)}
     folder = _family(tmp_path / "m", names, level=1)
     run = lambda: classification.run(tmp_path / "out", meshes=folder, k=[4, 8], quick=True,  # noqa: E731
