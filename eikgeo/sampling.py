@@ -37,7 +37,7 @@ PART = "fps"
 ITEM = "1.5"
 TITLE = "Farthest point sampling: uniform and curvature-weighted"
 #: Version of the figures (bump when the plotting changes, to refresh cached figures).
-FIGURE_VERSION = 2
+FIGURE_VERSION = 4
 SAMPLE_COUNTS = (10, 50, 200, 1000)
 QUICK_SAMPLE_COUNTS = (10, 50, 200)
 #: FAUST meshes shown when present (different subjects and poses): tr_reg_000, tr_reg_037, tr_reg_081.
@@ -46,6 +46,8 @@ MESH_INDICES = (0, 37, 81)
 FAUST_SHOWN = 3
 #: Percentile at which |H| is clipped before it becomes a cost.
 CURVATURE_CLIP_PERCENTILE = 95.0
+#: The slowness map's colour saturates at this percentile (a few finger tips would pale the rest).
+SLOWNESS_COLOUR_PERCENTILE = 90.0
 
 OPTIONS = (
     Option("mesh", "a mesh file (.ply/.off/.obj) to sample; repeatable; cleaned before use",
@@ -326,8 +328,10 @@ def _figures(part_dir, shown, counts):
         cost = s["cost"]
         # a light-to-dark sequential map starting at 1 (no curvature): the shading of the mesh
         # darkens every colour, so a map whose low end is black left the panel almost black
+        top = max(float(np.percentile(cost, SLOWNESS_COLOUR_PERCENTILE)), 1.0 + 1e-9)
         mappable = plot_mesh(axes[r, 0], m.v, m.f, cost, cmap="YlOrRd",
-                             norm=value_norm(cost, vmin=1.0), up=m.up, title=f"{m.name}: slowness")
+                             norm=value_norm(cost, vmin=1.0, vmax=top), up=m.up,
+                             title=f"{m.name}: slowness")
         colorbar(fig, mappable, axes[r, 0], label="1 + |H| / mean|H|", shrink=0.6)
         for j, n in enumerate(n_show):
             for k, kind in enumerate(("uniform", "weighted")):
@@ -340,5 +344,6 @@ def _figures(part_dir, shown, counts):
     fig.suptitle("Weighted FPS: slowness from the mean curvature (left) and the samples it gives",
                  fontsize=9)
     out.append((save_figure(fig, part_dir / "fps_weighted.png").name,
-                texts.CAPTION_WEIGHTED.format(clip=CURVATURE_CLIP_PERCENTILE)))
+                texts.CAPTION_WEIGHTED.format(clip=CURVATURE_CLIP_PERCENTILE,
+                                              colour=SLOWNESS_COLOUR_PERCENTILE)))
     return out

@@ -33,5 +33,6 @@ CAPTION_UNIFORM = (
     "larger ones.")
 CAPTION_WEIGHTED = (
     "Anisotropic FPS: the slowness 1 + |H|/mean|H| (left; |H| the unsigned mean curvature clipped "
-    "at its {clip:.0f}th percentile; colour from 1 to the largest slowness) and the samplings it "
+    "at its {clip:.0f}th percentile; colour from 1 to the {colour:.0f}th percentile of the slowness, "
+    "saturated above) and the samplings it "
     "gives (blue) next to uniform FPS (red) for the same n.")
