@@ -21,6 +21,7 @@ from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
 import meshgeo  # noqa: E402
 from eikgeo._io import InputError  # noqa: E402
+from eikgeo.datasets import load_mesh_file  # noqa: E402
 
 #: World axis -> plotted (X, Y, Z) with Z vertical; the default view looks along +Y.
 _UP = {
@@ -212,8 +213,6 @@ def read_user_mesh(path, what="--mesh", *, up=None):
     InputError
         The file is missing, unreadable, or left with no faces after cleaning.
     """
-    from eikgeo.datasets import load_mesh_file
-
     path = Path(path)
     v, f, notes = load_mesh_file(path, what)
     with warnings.catch_warnings():  # the defects are counted by the report below
