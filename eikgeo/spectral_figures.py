@@ -24,6 +24,7 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib import colors
 
 import fmm
 import meshgeo
@@ -42,7 +43,7 @@ PART = "spectral"
 ITEMS = ("2.2", "2.3", "2.4", "2.5")
 TITLE = "Spectral geometry: eigenfunctions, mean curvature, band-limited approximations"
 #: Version of the figures (bump when the plotting changes, to refresh cached figures).
-FIGURE_VERSION = 5
+FIGURE_VERSION = 6
 CLASSES = ("half_cotangent", "uniform")
 CLASS_LABEL = {"half_cotangent": "cotangent", "uniform": "uniform"}
 N_SHOWN = 5
@@ -52,8 +53,9 @@ QUICK_BAND_KS = (5, 20, 50)
 #: FAUST: isometric pairs (subject 0 in poses 0/1, subject 5 in poses 0/8), curvature meshes.
 FAUST_PAIRS = ((0, 1), (50, 58))
 FAUST_CURVATURE = (0, 37, 81)
-#: Percentile of |H| that sets the symmetric colour range of the mean-curvature maps.
-CURVATURE_PERCENTILE = 90.0
+#: Percentile of |H| that sets the symmetric colour range of the mean-curvature maps (the scale
+#: is linear up to the median |H| and logarithmic beyond).
+CURVATURE_PERCENTILE = 98.0
 
 
 def name_pair(text):
@@ -560,9 +562,12 @@ def _figures(part_dir, meshes, pairs, curvature_idx, classes, c, numbers):
         for r, cls in enumerate(shown_classes):
             h = c["curvature"][i][cls]
             clip = float(np.percentile(np.abs(h), CURVATURE_PERCENTILE))
+            linear = max(float(np.median(np.abs(h))), 1e-12 * clip, 1e-300)
             if r == 0:
-                scales.append(f"{clip:.3g}")
-            norm = value_norm(h, symmetric=True, vmin=-clip, vmax=clip)
+                scales.append(f"{linear:.3g} / {clip:.3g}")
+            # symmetric about 0; linear up to the median |H|, logarithmic beyond: thin parts
+            # (fingers) have H tens of times the trunk's, and a linear scale shows only them
+            norm = colors.SymLogNorm(linthresh=linear, linscale=1.0, vmin=-clip, vmax=clip, base=10)
             mappable = plot_mesh(axes[r, col], m.v, m.f, h, cmap="RdBu_r", norm=norm, up=m.up,
                                  title=f"{m.name}: {CLASS_LABEL[cls]}")
             colorbar(fig, mappable, axes[r, col], label="signed H", shrink=0.5)

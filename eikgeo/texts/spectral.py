@@ -107,9 +107,10 @@ CAPTION_CORRESPONDENCE = (
     "off-diagonal weight = order swap or mixing within a near-degenerate eigenspace.")
 CAPTION_CURVATURE = (
     "Signed mean curvature ½|M⁻¹LV|·sign(⟨M⁻¹LV, n⟩) from the cotangent Laplacian{uniform} (red "
-    "convex, blue saddle or concave). Colour scale symmetric about 0 and robust: ±the {pct:.0f}th "
-    "percentile of |H| of each mesh (±{scales}), so that the few extreme vertices (finger tips, "
-    "creases) saturate instead of flattening the rest to one colour.")
+    "convex, blue saddle or concave). Colour scale symmetric about 0 and robust: linear up to ±the "
+    "median |H| of each mesh, logarithmic beyond, saturating at ±the {pct:.0f}th percentile of |H| "
+    "(median / {pct:.0f}th percentile per mesh: {scales}), so that thin parts (fingers, toes), "
+    "whose H is tens of times the trunk's, do not flatten the rest to one colour.")
 CAPTION_BAND = (
     "Rows: delta (δ) and geodesic distance (r) from the yellow vertex, for each Laplacian. Columns: "
     "the function, its band-limited approximations for increasing k (delta panels each scaled to "
