@@ -99,8 +99,10 @@ def user_run(tmp_path_factory):
     meshgeo.write_mesh(tmp / "turned.off", v @ R.T + 3.0, f)
     meshgeo.write_mesh(tmp / "ball.ply", *meshgeo.icosphere(2))
     out = tmp / "out"
-    result = spectral_figures.run(out, mesh=[tmp / "egg.ply", tmp / "turned.off", tmp / "ball.ply"],
-                                  pair=[("egg", "turned")], k=[5, 20, 60], progress=False)
+    with pytest.MonkeyPatch.context() as patch:  # numbers and files only: skip drawing
+        patch.setattr(spectral_figures, "_figures", lambda *args, **kwargs: [])
+        result = spectral_figures.run(out, mesh=[tmp / "egg.ply", tmp / "turned.off", tmp / "ball.ply"],
+                                      pair=[("egg", "turned")], k=[5, 20, 60], progress=False)
     return tmp, out, result
 
 
@@ -149,6 +151,8 @@ def test_one_laplacian_only(tmp_path):
     meshgeo.write_mesh(tmp_path / "ball.ply", *meshgeo.icosphere(2))
     result = spectral_figures.run(tmp_path / "out", mesh=[tmp_path / "ball.ply"], k=[5, 10],
                                   cls="uniform", progress=False)
+    assert {f["file"] for f in result["figures"]} == {
+        "spectral/mean_curvature.png", "spectral/band_limited.png", "spectral/band_limited_error.png"}
     assert result["numbers"]["laplacians"] == ["uniform"]
     assert "Only the uniform Laplacian" in result["answers"][5]["answer"]
     assert "No isometric pair" in result["answers"][1]["answer"]
