@@ -613,7 +613,10 @@ def words(x):
 
     pose_phrase = lambda value: f" and {pct(value)} on pose" if has_pose else ""  # noqa: E731
     out["intrinsic_subject"] = max(top("ShapeDNA", "subject"), top("HKS", "subject"))
-    out["intrinsic_pose"] = pose_phrase(max(top("ShapeDNA", "pose"), top("HKS", "pose")))
+    intrinsic_pose = max(top("ShapeDNA", "pose"), top("HKS", "pose"))
+    out["intrinsic_pose"] = pose_phrase(intrinsic_pose)
+    out["intrinsic_verdict"] = (texts.INTRINSIC_POSE if has_pose and intrinsic_pose >= out["intrinsic_subject"]
+                                else texts.INTRINSIC_BODY)
     out["curv_subject"] = acc["mean curvature"]["subject"]
     out["curv_pose"] = pose_phrase(acc["mean curvature"].get("pose", 0.0))
     out["gps_subject"] = top("GPS k", "subject")
@@ -664,6 +667,7 @@ def answers(x):
         answer(ITEM, texts.Q_TABLE, texts.A_TABLE, x, **fields("table", "chance")),
         answer(ITEM, texts.Q_BEST, texts.A_BEST, x, **fields(
             "best_subject", "best_subject_acc", "pose_best", "intrinsic_subject", "intrinsic_pose",
+            "intrinsic_verdict",
             "curv_subject", "curv_pose", "gps_subject", "gps_pose", "gpsa_subject", "gpsa_pose",
             "gps_verdict", "distortion")),
         answer(ITEM, texts.Q_BANDWIDTH, texts.A_BANDWIDTH, x,

@@ -14,10 +14,13 @@ A_BEST = (
     "Subject: {best_subject} ({best_subject_acc:.0%}). {pose_best} ShapeDNA and HKS, functions of "
     "the Laplace–Beltrami spectrum that an isometry leaves unchanged (HKS through squares of "
     "eigenfunctions, blind to their signs), reach at most {intrinsic_subject:.0%} on subject{intrinsic_pose}: "
-    "they describe the body more than its posture. Mean curvature is extrinsic — it changes where the "
+    "{intrinsic_verdict} Mean curvature is extrinsic — it changes where the "
     "body bends — and scores {curv_subject:.0%} on subject{curv_pose}. Plain GPS reaches "
     "{gps_subject:.0%} on subject{gps_pose}; aligning its eigenvector signs to the first mesh gives "
     "{gpsa_subject:.0%} on subject{gpsa_pose}: {gps_verdict}{distortion}")
+INTRINSIC_BODY = "they describe the body more than its posture."
+INTRINSIC_POSE = ("here they score at least as high on pose as on subject, so the subjects of this "
+                  "collection differ less in their intrinsic geometry than its poses do.")
 POSE_BEST = "Pose: {name} ({acc:.0%}), against a chance level of {chance:.0%}."
 NO_POSE = "No pose labels were given, so pose classification is not scored."
 GPS_SIGNS_MATTER = ("the sign ambiguity alone costs GPS that much subject accuracy; order swaps and "

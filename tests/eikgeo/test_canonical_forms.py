@@ -160,3 +160,14 @@ def test_largest_component_is_kept():
     kept_v, kept_f, kept = canonical_forms.largest_component(v, f)
     assert np.array_equal(kept, np.arange(len(small), len(v)))
     assert np.array_equal(kept_v, big + 5.0) and np.array_equal(kept_f, fb)
+
+
+def test_n_jobs_reaches_the_geodesic_matrices(tmp_path, monkeypatch):
+    mesh = _ellipsoid(tmp_path / "egg.ply", level=1)
+    seen = []
+    real = canonical_forms._mesh_cache.geodesic_matrix
+    monkeypatch.setattr(canonical_forms._mesh_cache, "geodesic_matrix",
+                        lambda *a, n_jobs=None, **kw: seen.append(n_jobs) or real(*a, n_jobs=n_jobs, **kw))
+    monkeypatch.setattr(canonical_forms, "_figures", lambda *args, **kwargs: [])
+    canonical_forms.run(tmp_path / "out", mesh=[mesh], n_jobs=2, progress=False)
+    assert seen == [2, 2, 2]  # the original's matrix and both embeddings'

@@ -111,3 +111,15 @@ def test_missing_spherocylinders_are_named_before_work(tmp_path):
     both = f"{tmp_path / 'sphero_cyl1.ply'}, {tmp_path / 'sphero_cyl2.ply'} do not exist"
     with pytest.raises(InputError, match=re.escape(both)):
         scale_invariance.run(tmp_path / "out", assets=tmp_path, progress=False)
+
+
+def test_n_jobs_reaches_the_eigensolver(tmp_path, monkeypatch):
+    a = _capsule(tmp_path / "a.ply", 0.3)
+    b = _capsule(tmp_path / "b.ply", 0.2)
+    seen = []
+    real = scale_invariance._mesh_cache.spectrum
+    monkeypatch.setattr(scale_invariance._mesh_cache, "spectrum",
+                        lambda *args, n_jobs=None, **kw: seen.append(n_jobs) or real(*args, n_jobs=n_jobs, **kw))
+    monkeypatch.setattr(scale_invariance, "_figures", lambda *args, **kwargs: [])
+    scale_invariance.run(tmp_path / "out", mesh=[a, b], n_jobs=1, progress=False)
+    assert seen == [1, 1, 1, 1]
