@@ -5,6 +5,12 @@ three vertex values and shaded by a headlight (Lambert), with the axes box scale
 ranges so a mesh is never squashed. World coordinates are mapped to the plot so that the mesh's
 "up" axis (``y`` for FAUST and the shape family, ``z`` for the assignment's meshes) is vertical
 on the page and the viewer looks at the front (``+z`` for y-up meshes).
+
+The module also holds what the mesh parts share about their inputs and outputs: a user's mesh file
+read and cleaned one way (:func:`read_user_mesh`), missing files named before any work
+(:func:`require_inputs`), output files named from the input's stem inside the output folder only
+(:func:`output_file`), and the rigid alignment of a corresponding mesh for display
+(:func:`aligned_for_display`).
 """
 
 import warnings
