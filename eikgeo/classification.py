@@ -603,7 +603,9 @@ def words(x):
     out["best_subject"], out["best_subject_acc"] = best_subject
     if has_pose:
         name, value = _best(acc, "pose")
-        out["pose_best"] = texts.POSE_BEST.format(name=name, acc=value, chance=out["chance"])
+        out["pose_best"] = texts.POSE_BEST.format(
+            name=name, acc=value, chance=out["chance"],
+            relation="" if value > out["chance"] else texts.POSE_AT_CHANCE)
     else:
         out["pose_best"] = texts.NO_POSE
 

@@ -10,10 +10,11 @@
 - Band-limited approximations ``f̂ = Φ_k Φ_kᵀ M f`` of a delta function and of a geodesic
   distance function for several ``k``, and ``M⁻¹ L f`` of each.
 
-Outputs beside the figures, for each ``--mesh`` (or, on FAUST and the built-in family, the
-band-limited mesh): ``<mesh>_spectrum.npz`` (``evals (k,)``, ``evecs (n, k)``, M-orthonormal; with
-``--cls both`` also ``evals_uniform``/``evecs_uniform``) and ``<mesh>_fields.ply`` (per-vertex
-``phi0`` … ``phi4``, ``mean_curvature``, ``geodesic_distance``). See ``docs/spectral.md``.
+Outputs beside the figures, for each ``--mesh``: ``<mesh>_spectrum.npz`` (``evals (k,)``,
+``evecs (n, k)``, M-orthonormal; with ``--cls both`` also ``evals_uniform``/``evecs_uniform``) and
+``<mesh>_fields.ply`` (per-vertex ``phi0`` … ``phi4``, ``mean_curvature``, ``geodesic_distance``);
+on FAUST and the built-in family only the fields of the band-limited mesh (its spectra would
+outgrow the report). See ``docs/spectral.md``.
 
 Sign convention: ``L = D − W`` is positive semi-definite, so ``M⁻¹ L f ≈ −Δ f``.
 """
@@ -324,8 +325,12 @@ def summarise(meshes, pairs, curvature_idx, band_idx, classes, band_ks, c):
 
 
 # --------------------------------------------------------------------------- outputs
-def write_outputs(part_dir, c, classes):
-    """``<mesh>_spectrum.npz`` and ``<mesh>_fields.ply`` of every band-limited mesh."""
+def write_outputs(part_dir, c, classes, *, spectra=True):
+    """``<mesh>_fields.ply`` and (with ``spectra``) ``<mesh>_spectrum.npz`` of every band-limited mesh.
+
+    The spectra are written for the user's meshes only: on FAUST at k = 1000 each would be 55 MB
+    a Laplacian, more than the whole report may take.
+    """
     written = []
     for b in c["bands"].values():
         m = b["mesh"]
@@ -335,14 +340,15 @@ def write_outputs(part_dir, c, classes):
             suffix = "" if j == 0 else f"_{cls}"
             arrays[f"evals{suffix}"], arrays[f"evecs{suffix}"] = evals, evecs
         arrays["cls"] = np.array(list(classes))
-        path = output_file(part_dir, m.name, "_spectrum.npz")
+        if spectra:
+            path = output_file(part_dir, m.name, "_spectrum.npz")
 
-        def save(tmp, arrays=arrays):
-            with open(tmp, "wb") as fh:
-                np.savez(fh, **arrays)
+            def save(tmp, arrays=arrays):
+                with open(tmp, "wb") as fh:
+                    np.savez(fh, **arrays)
 
-        meshgeo.atomic_write(path, save)
-        written.append(path.name)
+            meshgeo.atomic_write(path, save)
+            written.append(path.name)
         evecs = arrays["evecs"]
         fields = {f"phi{i}": evecs[:, i] for i in range(min(N_SHOWN, evecs.shape[1]))}
         fields["mean_curvature"] = signed_mean_curvature(m.v, m.f, "half_cotangent")
@@ -376,7 +382,7 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, mes
     with meshgeo.Progress(total, progress=progress, desc="spectral") as bar:
         c = compute(meshes, pairs, curvature_idx, band_idx, classes, band_ks, cache_dir, n_jobs, bar)
     numbers = summarise(meshes, pairs, curvature_idx, band_idx, classes, band_ks, c)
-    numbers["outputs"] = write_outputs(part_dir, c, classes)
+    numbers["outputs"] = write_outputs(part_dir, c, classes, spectra=bool(mesh))
     numbers["words"] = words(numbers)
     source = "; ".join(m.source for m in meshes)
     clock = time.perf_counter()

@@ -21,7 +21,8 @@ A_BEST = (
 INTRINSIC_BODY = "they describe the body more than its posture."
 INTRINSIC_POSE = ("here they score at least as high on pose as on subject, so the subjects of this "
                   "collection differ less in their intrinsic geometry than its poses do.")
-POSE_BEST = "Pose: {name} ({acc:.0%}), against a chance level of {chance:.0%}."
+POSE_BEST = "Pose: {name} ({acc:.0%}), against a chance level of {chance:.0%}{relation}."
+POSE_AT_CHANCE = ": no descriptor classifies pose better than chance here"
 NO_POSE = "No pose labels were given, so pose classification is not scored."
 GPS_SIGNS_MATTER = ("the sign ambiguity alone costs GPS that much subject accuracy; order swaps and "
                     "mixing of near-degenerate eigenfunctions account for the rest.")

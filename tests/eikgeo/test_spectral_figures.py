@@ -30,6 +30,8 @@ def test_result_follows_the_contract(quick_run):
     for fig in result["figures"]:
         assert (out / fig["file"]).stat().st_size > 10_000
     assert len(result["answers"]) == 6
+    # built-in meshes: the fields of the band-limited mesh, no spectrum file (it would be large)
+    assert result["numbers"]["outputs"] == ["s0_p0_fields.ply"]
     for qa in result["answers"]:
         assert qa["answer"] == refill(qa, result["numbers"])
     assert [qa["item"] for qa in result["answers"]] == ["2.2", "2.3", "2.4", "2.5", "2.5", "2.5"]
