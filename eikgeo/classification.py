@@ -66,7 +66,7 @@ N_TIMES = 10
 #: Eigenvectors kept per mesh (at every vertex) to study signs and order across meshes.
 N_TRACKED = 10
 #: Version of the figures (bump when the plotting changes, to refresh cached figures).
-FIGURE_VERSION = 3
+FIGURE_VERSION = 4
 LN10x4 = 4.0 * np.log(10.0)
 #: Tried HKS ranges as slices of a 28-point log grid over Sun's [t_min, t_max]: each slice of 10
 #: consecutive points (or every third point) is itself expspace(start, stop, 10).
@@ -806,7 +806,7 @@ def _hks_figure(part_dir, collection, bundles, info, numbers):
                 v, f = meshes[q]
                 mappable = plot_mesh(axes[2 * r + q, c], v, f, values[q], cmap="inferno", norm=norm,
                                      up=collection.up,
-                                     title=f"{name}{' (chosen)' if name == numbers['hks_chosen'] else ''}: "
+                                     title=f"{name}{'*' if name == numbers['hks_chosen'] else ''}: "
                                            f"{collection.names[i]}\nt = {info['times'][column]:.3g}")
             bar = colorbar(fig, mappable, axes[2 * r:2 * r + 2, c], label="log10 HKS/mean", shrink=0.5,
                            orientation="horizontal")

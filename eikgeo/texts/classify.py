@@ -91,6 +91,6 @@ CAPTION_HKS = (
     "Heat kernel signature (k = {kmax}) on an isometric pair ({a} and {b}, rows per range) at five of "
     "the ten times of each tried range (local, middle, global, and the full range 4 ln10/λ_(k−1) … "
     "4 ln10/λ_1{given}); colour log10 of HKS over its area-weighted mean, one scale per column "
-    "shared by the pair. Chosen by subject accuracy: {chosen}.")
+    "shared by the pair. The chosen range (*): {chosen}.")
 CAPTION_ACCURACY = ("Leave-one-out nearest-neighbour accuracy for subject and pose, per descriptor "
                     "and k (HKS with the chosen range).")
