@@ -288,10 +288,15 @@ def _gps_intact(path, bundle):
         return False
 
 
-def compute_bundles(collection, *, ks, k_max, given, cache_dir, n_jobs, progress, quick, clean):
-    """Bundles of every mesh (index order), the HKS time grid, and where the GPS files are."""
+def compute_bundles(collection, *, ks, k_max, given, cache_dir, gps_dir, n_jobs, progress, quick,
+                    clean):
+    """Bundles of every mesh (index order), the HKS time grid, and where the GPS files are.
+
+    The per-mesh GPS files go to ``gps_dir`` (kept beside the cached bundles, or a temporary
+    folder the caller removes).
+    """
     bundle_dir = None if cache_dir is None else Path(cache_dir) / "classify"
-    gps_dir = Path(tempfile.mkdtemp(prefix="eikgeo-gps-")) if cache_dir is None else bundle_dir / "gps"
+    gps_dir = Path(gps_dir)
     gps_dir.mkdir(parents=True, exist_ok=True)
     cores = meshgeo.resolve_n_jobs(n_jobs)
     ref_v, ref_f = collection.load(0)
@@ -519,12 +524,14 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, fau
     ks = list(k or (QUICK_KS if quick else KS))
     part_dir = Path(out_dir) / PART
     part_dir.mkdir(parents=True, exist_ok=True)
-    bundles, info = compute_bundles(collection, ks=ks, k_max=max(ks), given=hks_times,
-                                    cache_dir=cache_dir, n_jobs=n_jobs, progress=progress, quick=quick,
-                                    clean=meshes is not None)
+    with tempfile.TemporaryDirectory(prefix="eikgeo-gps-") as scratch:
+        gps_dir = Path(scratch) if cache_dir is None else Path(cache_dir) / "classify" / "gps"
+        bundles, info = compute_bundles(collection, ks=ks, k_max=max(ks), given=hks_times,
+                                        cache_dir=cache_dir, gps_dir=gps_dir, n_jobs=n_jobs,
+                                        progress=progress, quick=quick, clean=meshes is not None)
+        clock = time.perf_counter()
+        c = column_products(info["gps_files"])  # the GPS files are read here, then dropped
     subjects, poses = collection.subjects, collection.poses
-    clock = time.perf_counter()
-    c = column_products(info["gps_files"])
     hks_scores, chosen = choose_hks_range(bundles, info, subjects, poses)
     distances = descriptor_distances(bundles, info, chosen, c)
     numbers = summarise(collection, bundles, info, distances, hks_scores, chosen, has_pose,

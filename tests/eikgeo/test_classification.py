@@ -1,6 +1,7 @@
 """Part 7 (classification): inputs, the contract, the HKS range choice, streamed GPS, the cache."""
 
 import re
+import tempfile
 
 import numpy as np
 import pytest
@@ -222,3 +223,13 @@ def test_time_grid_contains_every_range():
         assert len(idx) == classification.N_TIMES
         times = t[idx]
         assert np.allclose(np.diff(np.log(times)), np.log(times[1] / times[0]))  # an expspace
+
+
+def test_without_a_cache_the_gps_files_are_removed(tmp_path, monkeypatch, no_figures):
+    monkeypatch.setenv("TMPDIR", str(tmp_path / "tmp"))
+    (tmp_path / "tmp").mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", None)  # re-read TMPDIR
+    names = {f"tr_reg_{i:03d}.ply": (i // 10, i % 10) for i in (0, 1, 10)}
+    folder = _family(tmp_path / "m", names, level=1)
+    classification.run(tmp_path / "out", meshes=folder, k=[4, 8], quick=True, progress=False)
+    assert list((tmp_path / "tmp").iterdir()) == []
