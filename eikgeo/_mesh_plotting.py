@@ -5,7 +5,17 @@ three vertex values and shaded by a headlight (Lambert), with the axes box scale
 ranges so a mesh is never squashed. World coordinates are mapped to the plot so that the mesh's
 "up" axis (``y`` for FAUST and the shape family, ``z`` for the assignment's meshes) is vertical
 on the page and the viewer looks at the front (``+z`` for y-up meshes).
+
+The module also holds what the mesh parts share about their inputs and outputs: a user's mesh file
+read and cleaned one way (:func:`read_user_mesh`), missing files named before any work
+(:func:`require_inputs`), output files named from the input's stem inside the output folder only
+(:func:`output_file`), and the rigid alignment of a corresponding mesh for display
+(:func:`aligned_for_display`).
 """
+
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
 
 import matplotlib
 
@@ -14,6 +24,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib import cm, colors  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
+
+import meshgeo  # noqa: E402
+from eikgeo._io import InputError  # noqa: E402
+from eikgeo.datasets import load_mesh_file  # noqa: E402
 
 #: World axis -> plotted (X, Y, Z) with Z vertical; the default view looks along +Y.
 _UP = {
@@ -142,3 +156,123 @@ def colorbar(fig, mappable, axes, *, label=None, shrink=0.7, **kwargs):
         bar.set_label(label, fontsize=8)
     bar.ax.tick_params(labelsize=7)
     return bar
+
+
+# --------------------------------------------------------------------------- user meshes and outputs
+# Shared by the mesh parts (mds, fps, spectral, classify, scale-invariance): a user's mesh file
+# read and cleaned the same way everywhere, missing inputs named before any work, and output files
+# named from the input's stem inside the output folder only.
+@dataclass(frozen=True)
+class UserMesh:
+    """A mesh read from a file (or built in) and cleaned, with what cleaning changed.
+
+    Attributes
+    ----------
+    name : str
+        The file's stem (or the built-in name); output files are named after it.
+    v : (n, 3) float64 array
+    f : (m, 3) int64 array
+    source : str
+        Where it came from and what was removed, one line for the report.
+    up : str
+        The axis pointing up in the mesh (``'y'`` or ``'z'``), for drawing.
+    cleaning : dict
+        ``{change: count}`` of :meth:`meshgeo.CleanReport.counts` (all zero for built-ins).
+    """
+
+    name: str
+    v: np.ndarray
+    f: np.ndarray
+    source: str
+    up: str = "z"
+    cleaning: dict = field(default_factory=dict)
+
+
+def guess_up(v):
+    """``'y'`` when the mesh is tallest along y (FAUST's convention), else ``'z'``."""
+    span = np.ptp(np.asarray(v, dtype=np.float64), axis=0)
+    return "y" if span[1] >= span[2] and span[1] >= span[0] else "z"
+
+
+def require_inputs(paths, what):
+    """Raise `eikgeo.InputError` naming every path of ``paths`` that is not a file, before work.
+
+    ``what`` says what the files are for (``"--mesh"``, ``"FAUST mesh"``), so the one line reads
+    e.g. ``--mesh not found: /x/a.ply, /x/b.off do not exist``.
+    """
+    missing = [Path(p) for p in paths if not Path(p).is_file()]
+    if missing:
+        listed = ", ".join(str(p) for p in missing)
+        verb = "does" if len(missing) == 1 else "do"
+        raise InputError(f"{what} not found: {listed} {verb} not exist (or are not regular files)")
+
+
+def read_user_mesh(path, what="--mesh", *, up=None):
+    """Read a ``.ply``/``.off``/``.obj`` file with :func:`meshgeo.read_mesh` and clean it.
+
+    Cleaning is :func:`meshgeo.clean_mesh` with ``make_manifold=True``: duplicated and degenerate
+    faces removed, non-manifold edges cut to two faces, pinched vertices split, unreferenced
+    vertices dropped; the counts land in ``UserMesh.cleaning`` and ``source``.
+
+    Raises
+    ------
+    InputError
+        The file is missing, unreadable, or left with no faces after cleaning.
+    """
+    path = Path(path)
+    v, f, notes = load_mesh_file(path, what)
+    with warnings.catch_warnings():  # the defects are counted by the report below
+        warnings.simplefilter("ignore", meshgeo.MeshWarning)
+        v2, f2, _, report = meshgeo.clean_mesh(v, f, make_manifold=True, return_report=True)
+    if len(f2) == 0:
+        raise InputError(f"{what} unusable: {path} has no faces left after cleaning "
+                         f"({report.summary()})")
+    source = f"{path} ({len(v)} vertices, {len(f)} faces)"
+    source += (f"; cleaned: {report.summary()} → {len(v2)} vertices, {len(f2)} faces"
+               if report.changed else "; clean as stored")
+    return UserMesh(path.stem, v2, f2, source, up or guess_up(v2), report.counts())
+
+
+def output_file(out_dir, stem, suffix):
+    """``out_dir / (stem + suffix)``, refusing a name that would leave ``out_dir``.
+
+    Raises
+    ------
+    ValueError
+        ``stem`` is empty, absolute, has a path separator or is ``.``/``..``.
+    """
+    stem = str(stem)
+    if (not stem or stem in (".", "..") or "/" in stem or "\\" in stem or "\x00" in stem
+            or Path(stem).is_absolute()):
+        raise ValueError(f"output name {stem!r} would leave the output folder {out_dir}; "
+                         f"use a plain file stem")
+    path = Path(out_dir) / f"{stem}{suffix}"
+    if path.resolve().parent != Path(out_dir).resolve():
+        raise ValueError(f"output name {stem!r} would leave the output folder {out_dir}")
+    return path
+
+
+def unique_names(meshes):
+    """Refuse two inputs with one stem (their output files would overwrite each other)."""
+    seen = {}
+    for mesh in meshes:
+        if mesh.name in seen:
+            raise InputError(f"two input meshes share the name {mesh.name!r} ({seen[mesh.name]} and "
+                             f"{mesh.source.split(' (')[0]}): outputs are named after the file stem; "
+                             f"rename one")
+        seen[mesh.name] = mesh.source.split(" (")[0]
+
+
+def aligned_for_display(points, reference):
+    """``points`` (n, 3) rigidly rotated and moved onto ``reference`` (n, 3), vertex i to vertex i.
+
+    Kabsch: the proper rotation (no reflection) minimising ``‖(P − p̄) R − (Q − q̄)‖_F``. For
+    drawing the second mesh of a corresponding pair from the same side as the first.
+    """
+    P = np.asarray(points, dtype=np.float64)
+    Q = np.asarray(reference, dtype=np.float64)
+    p0, q0 = P.mean(axis=0), Q.mean(axis=0)
+    u, _, wt = np.linalg.svd((P - p0).T @ (Q - q0))
+    d = np.sign(np.linalg.det(u @ wt)) or 1.0
+    R = u @ np.diag([1.0, 1.0, d]) @ wt
+    return (P - p0) @ R + q0
