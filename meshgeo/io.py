@@ -21,6 +21,14 @@ PLY and OBJ go through meshio's format readers (``meshio.ply``, ``meshio.obj``),
 - the OFF reader splits the counts line on single spaces, rejects ``OFF n m e`` on one line,
   ``COFF``/``NOFF`` and per-face colours, and reports a short file as a reshape error: OFF is
   parsed here instead (plain text, so nothing is lost).
+
+Every count a header announces is checked against the file before anything is allocated: a file
+whose header announces more than its size can hold, whose data stop short of the announced counts
+(a cut file, even one cut at a record boundary), or which goes on past them, is refused with a
+:class:`MeshFileError` naming the counts. A text file whose last record has no end of line is
+refused too (it may have been cut inside a number). Limits: at most ``2**31 - 1`` vertices and
+faces (what the formats index with 32-bit integers), and a file no larger than the memory available
+when it is read.
 """
 
 import io as _io
@@ -43,6 +51,13 @@ _FORMATS = {".ply": "ply", ".off": "off", ".obj": "obj"}
 _OFF_KEYWORDS = {"OFF", "COFF", "NOFF", "CNOFF", "NCOFF", "STOFF", "STCOFF", "STNOFF"}
 _MAX_FILE_INDEX = int(np.iinfo(np.int32).max)  # faces are written as 32-bit integers
 _PLY_HEADER_LIMIT = 1 << 20  # bytes; a header longer than 1 MiB is not a mesh header
+_MAX_COUNT = _MAX_FILE_INDEX  # vertices or faces announced by a header
+# PLY scalar types and their sizes in bytes (binary), from the PLY format description.
+_PLY_SIZES = {
+    "char": 1, "int8": 1, "uchar": 1, "uint8": 1, "short": 2, "int16": 2, "ushort": 2,
+    "uint16": 2, "int": 4, "int32": 4, "uint": 4, "uint32": 4, "float": 4, "float32": 4,
+    "double": 8, "float64": 8, "int64": 8, "uint64": 8,
+}
 
 
 class MeshFileError(ValueError):
@@ -59,6 +74,43 @@ def _mesh_path(path):
             f"{path}: unsupported extension {path.suffix!r}; expected one of .ply, .off, .obj"
         )
     return path, fmt
+
+
+def _available_memory():
+    """Bytes of memory available now (Linux: MemAvailable; elsewhere free pages; None if unknown)."""
+    try:
+        with open("/proc/meminfo", "rb") as meminfo:
+            for line in meminfo:
+                if line.startswith(b"MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, OSError, ValueError):
+        return None
+
+
+def _check_count(path, what, count):
+    if count < 0:
+        raise MeshFileError(f"{path}: negative {what} count in the header ({count})")
+    if count > _MAX_COUNT:
+        raise MeshFileError(
+            f"{path}: the header announces {count} {what}; at most {_MAX_COUNT} are supported "
+            "(mesh files index vertices with 32-bit integers)"
+        )
+
+
+def _check_ends_with_newline(path, data):
+    # A text record without its end of line may have been cut inside a number ('4687' -> '46').
+    tail = data.rstrip(b" \t")
+    if tail and not tail.endswith((b"\n", b"\r")):
+        last = tail.rsplit(b"\n", 1)[-1].split(b"#", 1)[0].strip()
+        if last:
+            raise MeshFileError(
+                f"{path}: the last line ({last[-40:].decode('utf-8', 'replace')!r}) has no end of "
+                "line: the file may be cut inside a record (if it is complete, add a final newline)"
+            )
 
 
 # --------------------------------------------------------------------------- OFF
@@ -97,17 +149,30 @@ def _read_off(path, data):
         raise MeshFileError(
             f"{path}: negative counts in the header ({n_vertices} vertices, {n_faces} faces)"
         )
+    _check_count(path, "vertices", n_vertices)
+    _check_count(path, "faces", n_faces)
     if len(body) < n_vertices + n_faces:
         raise MeshFileError(
             f"{path}: the header announces {n_vertices} vertices and {n_faces} faces, "
             f"but only {len(body)} data lines follow (truncated file?)"
         )
+    if len(body) > n_vertices + n_faces:
+        raise MeshFileError(
+            f"{path}: the header announces {n_vertices} vertices and {n_faces} faces, "
+            f"but {len(body)} data lines follow (the counts disagree with the content)"
+        )
+    _check_ends_with_newline(path, data)
     try:
         vertices = _parse_off_vertices(body[:n_vertices])
-    except ValueError as exc:
+    except (ValueError, OverflowError) as exc:
         raise MeshFileError(f"{path}: bad vertex line ({exc})") from None
     try:
         faces = _parse_off_faces(path, body[n_vertices : n_vertices + n_faces])
+    except OverflowError:
+        raise MeshFileError(
+            f"{path}: a face line holds an index beyond 64-bit integers (at most {_MAX_FILE_INDEX} "
+            "is meaningful)"
+        ) from None
     except ValueError as exc:
         if isinstance(exc, MeshFileError):
             raise
@@ -163,6 +228,132 @@ def _ply_buffer(path, data):
     return _io.BytesIO(b"\n".join(patched) + data[end:])
 
 
+def _ply_layout(path, data):
+    """Parse the PLY header: format, ``[(element, count, properties)]`` and the data offset.
+
+    A property is ``(name, type)`` or ``(name, (count_type, item_type))`` for a list.
+    """
+    end = data.find(b"end_header", 0, _PLY_HEADER_LIMIT)
+    stop = data.find(b"\n", end)
+    offset = len(data) if stop < 0 else stop + 1
+    fmt, elements = None, []
+    for raw in data[:end].split(b"\n")[1:]:
+        words = raw.decode("ascii", "replace").split()
+        if not words or words[0] in ("comment", "obj_info"):
+            continue
+        if words[0] == "format" and len(words) >= 2:
+            fmt = words[1]
+        elif words[0] == "element" and len(words) == 3:
+            try:
+                count = int(words[2])
+            except ValueError:
+                raise MeshFileError(f"{path}: bad PLY element count in {raw[:60]!r}") from None
+            _check_count(path, {"vertex": "vertices", "face": "faces"}.get(words[1], words[1]), count)
+            elements.append((words[1], count, []))
+        elif words[0] == "property" and elements:
+            if len(words) == 5 and words[1] == "list":
+                elements[-1][2].append((words[4], (words[2], words[3])))
+            elif len(words) == 3:
+                elements[-1][2].append((words[2], words[1]))
+            else:
+                raise MeshFileError(f"{path}: bad PLY property line {raw[:60]!r}")
+    if fmt not in ("ascii", "binary_little_endian", "binary_big_endian"):
+        raise MeshFileError(f"{path}: unknown PLY format {fmt!r} (expected ascii or binary)")
+    for name, _, properties in elements:
+        for prop, kind in properties:
+            for t in kind if isinstance(kind, tuple) else (kind,):
+                if t not in _PLY_SIZES:
+                    raise MeshFileError(f"{path}: unknown PLY type {t!r} of {name}.{prop}")
+    return fmt, elements, offset
+
+
+def _ply_counts(elements):
+    counts = {name: count for name, count, _ in elements}
+    return counts.get("vertex", 0), counts.get("face", 0)
+
+
+def _check_ply_size(path, fmt, elements, n_data):
+    """Refuse a header announcing more data than the file holds (before anything is allocated)."""
+    need = 0
+    for _, count, properties in elements:
+        if fmt == "ascii":  # each value is at least one character and a separator
+            per = 2 * len(properties)
+        else:  # lists counted as empty: a lower bound
+            per = sum(_PLY_SIZES[k[0] if isinstance(k, tuple) else k] for _, k in properties)
+        need += count * per
+    if need > n_data:
+        nv, nf = _ply_counts(elements)
+        raise MeshFileError(
+            f"{path}: the header announces {nv} vertices and {nf} faces, which need at least "
+            f"{need} bytes of data; the file holds {n_data} after its header "
+            "(truncated file or corrupt header)"
+        )
+
+
+def _check_ply_records(path, elements, body):
+    """ASCII PLY: one line per record, each with as many values as its properties need."""
+    _check_ends_with_newline(path, body)
+    lines = [line for line in body.split(b"\n") if line.strip()]
+    expected = sum(count for _, count, _ in elements)
+    if len(lines) != expected:
+        nv, nf = _ply_counts(elements)
+        raise MeshFileError(
+            f"{path}: the header announces {nv} vertices and {nf} faces ({expected} lines); "
+            f"{len(lines)} data lines follow "
+            f"({'truncated file' if len(lines) < expected else 'the counts disagree with the content'})"
+        )
+    start = 0
+    for name, count, properties in elements:
+        kinds = [k for _, k in properties]
+        n_lists = sum(isinstance(k, tuple) for k in kinds)
+        if n_lists > 1 or (n_lists == 1 and not isinstance(kinds[0], tuple)):
+            start += count
+            continue  # a layout this reader does not check value by value
+        for i, line in enumerate(lines[start : start + count]):
+            values = line.split()
+            want = len(kinds)
+            if n_lists:
+                try:
+                    want += int(values[0])
+                except (IndexError, ValueError):
+                    want = -1
+            if len(values) != want:
+                raise MeshFileError(
+                    f"{path}: {name} {i} has {len(values)} values where its properties need "
+                    f"{want if want >= 0 else 'a list length first'}: "
+                    f"{line[:60].decode('utf-8', 'replace')!r}"
+                )
+        start += count
+
+
+def _check_ply_content(path, fmt, elements, body, n_points, faces):
+    """The content read must match the header: counts, and every byte accounted for."""
+    nv, nf = _ply_counts(elements)
+    if n_points != nv or len(faces) != nf:
+        raise MeshFileError(
+            f"{path}: the header announces {nv} vertices and {nf} faces; the file holds "
+            f"{n_points} vertices and {len(faces)} faces (truncated file?)"
+        )
+    if fmt == "ascii":
+        return  # checked record by record before parsing
+    expected = 0
+    for name, count, properties in elements:
+        fixed = [k for _, k in properties if not isinstance(k, tuple)]
+        lists = [k for _, k in properties if isinstance(k, tuple)]
+        per = sum(_PLY_SIZES[k] for k in fixed) + sum(_PLY_SIZES[k[0]] for k in lists)
+        expected += count * per
+        if lists:
+            if name != "face" or len(lists) != 1:
+                return  # other lists are not read: their length is unknown here
+            expected += faces.size * _PLY_SIZES[lists[0][1]]
+    if expected != len(body):
+        raise MeshFileError(
+            f"{path}: the header announces {nv} vertices and {nf} faces, which take {expected} "
+            f"bytes; the file holds {len(body)} after its header "
+            f"({'truncated file' if expected > len(body) else 'data past the announced counts'})"
+        )
+
+
 def _obj_without_attributes(text):
     """Drop ``vt``/``vn`` lines: meshio rejects files whose counts differ from the vertex count."""
     return "\n".join(
@@ -173,7 +364,12 @@ def _obj_without_attributes(text):
 def _read_with_meshio(path, fmt, data):
     try:
         if fmt == "ply":
-            mesh = _ply_read_buffer(_ply_buffer(path, data))
+            buffer = _ply_buffer(path, data)
+            ply_format, elements, offset = _ply_layout(path, data)
+            _check_ply_size(path, ply_format, elements, len(data) - offset)
+            if ply_format == "ascii":
+                _check_ply_records(path, elements, data[offset:])
+            mesh = _ply_read_buffer(buffer)
         else:
             mesh = _obj_read_buffer(_io.StringIO(_obj_without_attributes(data.decode("utf-8"))))
     except MeshFileError:
@@ -194,6 +390,8 @@ def _read_with_meshio(path, fmt, data):
     blocks = [c.data for c in mesh.cells if c.type == "triangle"]
     faces = np.concatenate(blocks) if blocks else np.zeros((0, 3), dtype=np.int64)
     points = np.asarray(mesh.points)
+    if fmt == "ply":
+        _check_ply_content(path, ply_format, elements, data[offset:], len(points), faces)
     vertex_data = {
         name: np.asarray(values, dtype=np.float64)
         for name, values in mesh.point_data.items()
@@ -249,7 +447,9 @@ def read_mesh(path, *, return_vertex_data=False):
         ``path`` does not exist.
     MeshFileError (a ValueError)
         Unsupported extension; unparsable file; non-triangle faces (quads, polygons, mixed);
-        no vertices or no triangles; NaN or inf coordinates; face indices out of range.
+        no vertices or no triangles; NaN or inf coordinates; face indices out of range;
+        content that disagrees with the counts of the header (truncated file, cut last line,
+        data past the counts); counts above ``2**31 - 1``; a file larger than available memory.
 
     Warns
     -----
@@ -265,6 +465,12 @@ def read_mesh(path, *, return_vertex_data=False):
         raise FileNotFoundError(f"mesh file not found: {path}")
     if not path.is_file():
         raise MeshFileError(f"{path}: not a regular file")
+    size, available = path.stat().st_size, _available_memory()
+    if available is not None and size > available:
+        raise MeshFileError(
+            f"{path}: the file has {size} bytes, more than the {available} bytes of memory "
+            "available to read it"
+        )
     try:
         data = path.read_bytes()
     except OSError as exc:

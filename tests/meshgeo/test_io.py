@@ -206,7 +206,7 @@ def test_obj_with_texture_and_normal_indices(tmp_path):
         ("kw.off", "PLY\n3 1 0\n", "expected an OFF header"),
         ("noend.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n", "no 'end_header'"),
         ("garbage.ply", "hello\n", "not a PLY file"),
-        ("short.ply", HEADER.format(nv=4, nf=2) + SQUARE_POINTS + "3 0 1 2\n", "not a readable PLY mesh"),
+        ("short.ply", HEADER.format(nv=4, nf=2) + SQUARE_POINTS + "3 0 1 2\n", r"\(6 lines\); 5 data lines follow \(truncated"),
         ("flat.obj", "v 0 0\nv 1 0\nv 0 1\nf 1 2 3\n", "vertices must have 3 coordinates"),
         ("latin.obj", b"v 0 0 0\xff\n", "not a readable OBJ mesh"),
         ("binary.off", b"OFF\n\xff\xfe\x00", "not a text OFF file"),
@@ -222,7 +222,98 @@ def test_bad_files_raise_naming_the_path(tmp_path, name, text, match):
 def test_truncated_binary_ply(tmp_path):
     header = HEADER.format(nv=3, nf=1).replace("ascii", "binary_little_endian").encode()
     path = write(tmp_path, "cut.ply", header + np.zeros(5, np.float32).tobytes())
-    with pytest.raises(MeshFileError, match="not a readable PLY mesh"):
+    with pytest.raises(MeshFileError, match="announces 3 vertices and 1 faces, which need at least 37"):
+        read_mesh(path)
+
+
+# --------------------------------------------------------------------------- header counts
+def binary_ply_bytes(tmp_path, subdivisions=1):
+    v, f = icosphere(subdivisions)
+    path = write_mesh(tmp_path / "whole.ply", v, f)
+    return v, f, path.read_bytes()
+
+
+def test_binary_ply_cut_at_a_face_boundary_is_refused(tmp_path):
+    v, f, data = binary_ply_bytes(tmp_path)
+    # meshio writes a face as a uchar count and three int32 indices: 13 bytes.
+    path = write(tmp_path, "cut.ply", data[:-13])
+    with pytest.raises(MeshFileError, match=rf"announces {len(v)} vertices and {len(f)} faces") as info:
+        read_mesh(path)
+    assert "cut.ply" in str(info.value)
+
+
+def test_faust_binary_ply_cut_at_a_face_boundary_is_refused(tmp_path):
+    source = data_file("faust_ply", "tr_reg_000.ply")
+    path = write(tmp_path, "faust_cut.ply", source.read_bytes()[:-13])
+    with pytest.raises(MeshFileError, match="announces 6890 vertices and 13776 faces; the file holds "
+                       "6890 vertices and 13775 faces"):
+        read_mesh(path)
+
+
+def test_binary_ply_with_data_past_the_counts_is_refused(tmp_path):
+    _, _, data = binary_ply_bytes(tmp_path)
+    path = write(tmp_path, "long.ply", data + bytes(13))
+    with pytest.raises(MeshFileError, match="data past the announced counts"):
+        read_mesh(path)
+
+
+def test_header_announcing_more_than_the_file_holds_is_refused_before_allocating(tmp_path):
+    # 225 bytes claiming 10**8 faces: refused from the header (meshio took 91 s and 2.4 GB).
+    header = HEADER.format(nv=3, nf=10**8).replace("ascii", "binary_little_endian").encode()
+    body = np.zeros(9, "<f4").tobytes() + b"\x03" + np.array([0, 1, 2], "<i4").tobytes()
+    path = write(tmp_path, "bomb.ply", header + body)
+    with pytest.raises(MeshFileError, match=r"announces 3 vertices and 100000000 faces, which need "
+                       r"at least 100000036 bytes of data; the file holds 49"):
+        read_mesh(path)
+
+
+@pytest.mark.parametrize(
+    ("name", "text", "match"),
+    [
+        ("big.ply", HEADER.format(nv=3, nf=2**31) + "0 0 0\n", "announces 2147483648 faces; at most"),
+        ("big.off", "OFF\n3 2147483648 0\n", "announces 2147483648 faces; at most 2147483647"),
+        ("neg.ply", HEADER.format(nv=-3, nf=1), "negative vertices count"),
+        ("word.ply", HEADER.format(nv="three", nf=1), "bad PLY element count"),
+        # cut inside the last number: '4687' would be read as '46'
+        ("cut.off", "OFF\n4 2 0\n" + SQUARE_POINTS + "3 0 1 2\n3 1 3 2", r"last line \('3 1 3 2'\) has no end"),
+        ("cut.ply", HEADER.format(nv=4, nf=2) + SQUARE_POINTS + "3 0 1 2\n3 1 3 2", "has no end of line"),
+        ("long.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n3 0 1 2\n", "but 5 data lines follow"),
+        ("long.ply", HEADER.format(nv=3, nf=1) + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n3 0 1 2\n",
+         r"\(4 lines\); 5 data lines follow \(the counts disagree"),
+        ("short.ply", HEADER.format(nv=3, nf=1) + "0 0 0\n1 0 0\n0 1 0\n3 0 1\n",
+         "face 0 has 3 values where its properties need 4"),
+        ("shortv.ply", HEADER.format(nv=3, nf=1) + "0 0 0\n1 0\n0 1 0 0\n3 0 1 2\n",
+         "vertex 1 has 2 values where its properties need 3"),
+        ("extra.ply", HEADER.format(nv=3, nf=1) + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2 7\n",
+         "face 0 has 5 values where its properties need 4"),
+        ("huge.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 9223372036854775808\n",
+         "an index beyond 64-bit integers"),
+        ("huge_count.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n9223372036854775808 0 1 2\n",
+         "an index beyond 64-bit integers"),
+    ],
+)
+def test_content_disagreeing_with_the_header_is_refused(tmp_path, name, text, match):
+    path = write(tmp_path, name, text)
+    with pytest.raises(MeshFileError, match=match) as info:
+        read_mesh(path)
+    assert str(path) in str(info.value)
+
+
+def test_last_line_without_newline_but_complete_comment_is_accepted(tmp_path):
+    # Only a cut record is refused: a trailing comment without end of line is harmless.
+    v, f = read_mesh(write(tmp_path, "c.off", "OFF\n4 2 0\n" + SQUARE_POINTS + "3 0 1 2\n3 1 3 2\n# end"))
+    np.testing.assert_array_equal(f, [[0, 1, 2], [1, 3, 2]])
+
+
+def test_file_larger_than_available_memory_is_refused_before_reading(tmp_path, monkeypatch):
+    path = write(tmp_path, "s.off", "OFF\n4 2 0\n" + SQUARE_POINTS + "3 0 1 2\n3 1 3 2\n")
+    monkeypatch.setattr(meshgeo.io, "_available_memory", lambda: 10)
+
+    def no_read(self):
+        raise AssertionError("the file was read")
+
+    monkeypatch.setattr(type(path), "read_bytes", no_read)
+    with pytest.raises(MeshFileError, match=r"s\.off: the file has 50 bytes, more than the 10 bytes"):
         read_mesh(path)
 
 
