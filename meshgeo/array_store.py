@@ -6,12 +6,22 @@ asks for, matches its checksum and, optionally, holds the shapes and dtypes it e
 it gets a :class:`meshgeo.MeshWarning` naming the file and the problem, and ``None``, so the
 caller recomputes and overwrites the file. Writers never leave a half-written target: data go to a
 temporary sibling that is fsynced and then renamed onto the target with ``os.replace``.
+
+A reader trusts nothing in a file before checking it, and checks before it reads any data: the zip
+directory (every member an uncompressed ``.npy``, as :func:`numpy.savez` writes them, their sizes
+within the file's), then each member's ``.npy`` header (no object dtype; shape times item size
+must be the member's size), then the store format and key, then the expected shapes and dtypes;
+only then are the data read, and their checksum compared. A compressed member (a possible
+decompression bomb) or a header that disagrees with its member is refused without decompressing
+or allocating anything.
 """
 
 import hashlib
+import math
 import os
 import tempfile
 import warnings
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -147,24 +157,98 @@ def _text(array):
     return str(array[()])
 
 
-def _problem(arrays, stored, key, expect):
-    """What is wrong with a file's contents, or None."""
-    if _text(stored["store_format"]) != STORE_FORMAT:
-        return f"it was not written by {STORE_FORMAT}"
-    if _text(stored["key"]) != key:
-        return "its key does not match"
-    if _text(stored["checksum"]) != _checksum(key, arrays):
-        return "its checksum does not match its data"
+class _Refused(Exception):
+    """A store file that fails a check; the message says which."""
+
+
+def _member_headers(archive, file_size):
+    """``{name: (info, shape, dtype, data_offset)}`` from the zip directory and ``.npy`` headers.
+
+    Reads no array data. Raises :class:`_Refused` for anything :func:`save_arrays` never writes.
+    """
+    infos = archive.infolist()
+    declared = 0
+    for info in infos:
+        if not info.filename.endswith(".npy") or info.is_dir():
+            raise _Refused(f"it holds {info.filename!r}, which is not an array member")
+        if info.compress_type != zipfile.ZIP_STORED:
+            raise _Refused(f"its member {info.filename!r} is compressed (method {info.compress_type}); "
+                           "the store never writes compressed members")
+        if info.file_size != info.compress_size:
+            raise _Refused(f"its member {info.filename!r} declares {info.file_size} bytes but stores "
+                           f"{info.compress_size}")
+        declared += info.file_size
+    if declared > file_size:
+        raise _Refused(f"its members declare {declared} bytes, more than the file's {file_size}")
+    headers = {}
+    for info in infos:
+        name = info.filename[: -len(".npy")]
+        if name in headers:
+            raise _Refused(f"it holds the member {info.filename!r} twice")
+        with archive.open(info) as stream:
+            version = np.lib.format.read_magic(stream)
+            if version == (1, 0):
+                shape, _, dtype = np.lib.format.read_array_header_1_0(stream)
+            elif version == (2, 0):
+                shape, _, dtype = np.lib.format.read_array_header_2_0(stream)
+            else:
+                raise _Refused(f"its member {info.filename!r} has .npy version {version}")
+            offset = stream.tell()
+        if dtype.hasobject:
+            raise _Refused(f"its member {info.filename!r} has dtype {dtype}, which needs pickle")
+        size = math.prod(shape) * dtype.itemsize
+        if offset + size != info.file_size:
+            raise _Refused(f"its member {info.filename!r} declares a {dtype} array of shape {shape} "
+                           f"({size} bytes) in {info.file_size - offset} bytes of data")
+        headers[name] = (info, shape, dtype)
+    return headers
+
+
+def _read_member(archive, info):
+    with archive.open(info) as stream:
+        return np.lib.format.read_array(stream, allow_pickle=False)
+
+
+def _small_text(archive, headers, name):
+    """The str held by the reserved 0-d unicode member ``name``, else None (no data read if not)."""
+    if name not in headers:
+        return None
+    info, shape, dtype = headers[name]
+    if shape != () or dtype.kind != "U":
+        return None
+    return _text(_read_member(archive, info))
+
+
+def _expect_problem(headers, expect):
     for name, (shape, dtype) in (expect or {}).items():
-        if name not in arrays:
+        if name not in headers or name in _RESERVED:
             return f"it holds no array {name!r}"
-        array = arrays[name]
-        shape_ok = len(array.shape) == len(shape) and all(
-            want is None or want == got for want, got in zip(shape, array.shape))
-        if not shape_ok or (dtype is not None and array.dtype != np.dtype(dtype)):
-            return (f"it holds a {array.dtype} array of shape {array.shape} as {name!r}, "
+        _, got_shape, got_dtype = headers[name]
+        shape_ok = len(got_shape) == len(shape) and all(
+            want is None or want == got for want, got in zip(shape, got_shape))
+        if not shape_ok or (dtype is not None and got_dtype != np.dtype(dtype)):
+            return (f"it holds a {got_dtype} array of shape {got_shape} as {name!r}, "
                     f"not {np.dtype(dtype) if dtype is not None else 'any dtype'} of shape {shape}")
     return None
+
+
+def _read_store(path, key, expect):
+    """The arrays of a store file, or raise :class:`_Refused`; checks run before data are read."""
+    with zipfile.ZipFile(path) as archive:
+        headers = _member_headers(archive, path.stat().st_size)
+        if _small_text(archive, headers, "store_format") != STORE_FORMAT:
+            raise _Refused(f"it was not written by {STORE_FORMAT}")
+        if _small_text(archive, headers, "key") != key:
+            raise _Refused("its key does not match")
+        problem = _expect_problem(headers, expect)
+        if problem is not None:
+            raise _Refused(problem)
+        checksum = _small_text(archive, headers, "checksum")
+        contents = {name: _read_member(archive, info)
+                    for name, (info, _, _) in headers.items() if name not in _RESERVED}
+    if checksum != _checksum(key, contents):
+        raise _Refused("its checksum does not match its data")
+    return contents
 
 
 def load_arrays(path, key, *, expect=None):
@@ -185,20 +269,20 @@ def load_arrays(path, key, *, expect=None):
         Every stored array (fully read; the file is closed). None if ``path`` does not exist, or,
         after a :class:`meshgeo.MeshWarning` naming the file and the problem, if it cannot be read,
         was not written by this store, holds another key, fails its checksum or does not hold
-        what ``expect`` asks for.
+        what ``expect`` asks for, or holds anything :func:`save_arrays` never writes (compressed
+        or non-array members, object dtypes, ``.npy`` headers that disagree with their member's
+        size). These checks read only the zip directory and the ``.npy`` headers, so a
+        decompression bomb or a header announcing a huge array costs nothing.
     """
     path = Path(path)
     if not path.exists():
         return None
     try:
-        with np.load(path, allow_pickle=False) as data:
-            contents = {name: np.array(data[name]) for name in data.files}
-        stored = {name: contents.pop(name, None) for name in _RESERVED}
-        problem = _problem(contents, stored, key, expect)
+        return _read_store(path, key, expect)
+    except _Refused as exc:
+        problem = str(exc)
     except Exception as exc:  # a truncated or garbled file raises anything from zipfile or numpy
         problem = f"it cannot be read ({type(exc).__name__}: {exc})"
-    if problem is None:
-        return contents
     warnings.warn(f"ignoring the damaged cache file {path}: {problem}; recomputing", MeshWarning,
                   stacklevel=2)
     return None

@@ -2,6 +2,7 @@
 
 import os
 import warnings
+import zipfile
 
 import numpy as np
 import pytest
@@ -171,6 +172,85 @@ def test_non_text_key_is_a_key_mismatch(stored):
 def test_unexpected_shape_dtype_or_name_warns(stored, expect, match):
     with pytest.warns(MeshWarning, match=match):
         assert load_arrays(stored, KEY, expect=expect) is None
+
+
+# ------------------------------------------------------------------ hostile files
+def _members_of_a_valid_store(key, **arrays):
+    """What save_arrays would write, as (name, array) pairs, for hand-made variants."""
+    return {**arrays, "key": np.array(key), "checksum": np.array(array_store._checksum(key, arrays)),
+            "store_format": np.array(array_store.STORE_FORMAT)}
+
+
+def _npy_bytes(array):
+    import io
+
+    buffer = io.BytesIO()
+    np.lib.format.write_array(buffer, array, allow_pickle=False)
+    return buffer.getvalue()
+
+
+def test_deflate_bomb_is_refused_without_decompressing(tmp_path, monkeypatch):
+    # A valid store in every other way (format, key, checksum), but deflated: 64 MiB of zeros in a
+    # file of about 64 KiB. The old reader decompressed it and returned it.
+    path = tmp_path / "bomb.npz"
+    with open(path, "wb") as fh:
+        np.savez_compressed(fh, **_members_of_a_valid_store(KEY, distance=np.zeros(1 << 23)))
+    assert path.stat().st_size < 1 << 20
+
+    def no_inflate(*args, **kwargs):
+        raise AssertionError("a member was decompressed")
+
+    monkeypatch.setattr(zipfile.zlib, "decompressobj", no_inflate)
+    with pytest.warns(MeshWarning, match=r"bomb\.npz: its member 'distance\.npy' is compressed "
+                      r"\(method 8\); the store never writes compressed members"):
+        assert load_arrays(path, KEY) is None
+
+
+def _hand_made_store(path, members):
+    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_STORED) as archive:
+        for name, data in members.items():
+            archive.writestr(name, data)
+    return path
+
+
+@pytest.mark.parametrize(
+    ("member", "match"),
+    [
+        # a header announcing 10**6 float64 (8 MB) over 16 bytes of data
+        (_npy_bytes(np.zeros(10**6))[:128] + bytes(16),
+         r"declares a float64 array of shape \(1000000,\) \(8000000 bytes\) in 16 bytes of data"),
+        (_npy_bytes(np.zeros(3)) + bytes(8), r"declares a float64 array of shape \(3,\) \(24 bytes\) in 32"),
+        (_npy_bytes(np.zeros(2, dtype="i8")).replace(b"'<i8'", b"'|O' "), "has dtype object, which needs pickle"),
+        (b"\x93NUMPY\x03\x00" + bytes(8), r"has \.npy version \(3, 0\)"),
+    ],
+    ids=["huge-shape", "long-data", "object", "version"],
+)
+def test_member_headers_that_disagree_with_their_member_are_refused(tmp_path, member, match):
+    members = {name + ".npy": _npy_bytes(array)
+               for name, array in _members_of_a_valid_store(KEY, labels=np.arange(2)).items()}
+    members["distance.npy"] = member
+    path = _hand_made_store(tmp_path / "lie.npz", members)
+    with pytest.warns(MeshWarning, match=rf"lie\.npz: its member 'distance\.npy' {match}"):
+        assert load_arrays(path, KEY) is None
+
+
+def test_non_array_member_is_refused(tmp_path):
+    members = {name + ".npy": _npy_bytes(array)
+               for name, array in _members_of_a_valid_store(KEY, labels=np.arange(2)).items()}
+    members["script.py"] = b"import os"
+    path = _hand_made_store(tmp_path / "odd.npz", members)
+    with pytest.warns(MeshWarning, match=r"odd\.npz: it holds 'script\.py', which is not an array member"):
+        assert load_arrays(path, KEY) is None
+
+
+def test_wrong_key_is_refused_before_any_array_data_is_read(stored, monkeypatch):
+    reads = []
+    real = array_store._read_member
+    monkeypatch.setattr(array_store, "_read_member", lambda archive, info: reads.append(info.filename)
+                        or real(archive, info))
+    with pytest.warns(MeshWarning, match="its key does not match"):
+        assert load_arrays(stored, "another key") is None
+    assert sorted(reads) == ["key.npy", "store_format.npy"]
 
 
 # ------------------------------------------------------------------ atomic writes
