@@ -19,7 +19,10 @@ or allocating anything.
 import hashlib
 import math
 import os
+import re
+import socket
 import tempfile
+import time
 import warnings
 import zipfile
 from pathlib import Path
@@ -64,6 +67,81 @@ def content_key(*parts):
     return digest.hexdigest()
 
 
+#: Seconds after which a temporary of ours is stale whatever its writer's state: one hour for the
+#: names of earlier versions (no pid in them), a day for a writer that may be alive on another host
+#: or whose pid was reused.
+STALE_TMP_SECONDS = 3600
+STALE_TMP_SECONDS_WITH_PID = 86400
+_HOST = hashlib.sha256(socket.gethostname().encode()).hexdigest()[:8]
+_MKSTEMP_CHARS = "[a-z0-9_]{8}"  # what tempfile.mkstemp puts between prefix and suffix
+
+
+def _pid_is_dead(pid):
+    if os.name == "nt":  # os.kill(pid, 0) would terminate the process on Windows
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    except OSError:  # EPERM: alive, someone else's
+        return False
+    return False
+
+
+def remove_stale_temporaries(path, *, now=None):
+    """Remove the temporaries that :func:`atomic_write` left beside ``path`` in a killed run.
+
+    Only files named as ``atomic_write`` names its temporaries for this very target are touched:
+    ``.<name>.<pid>.<host>.<random>.tmp`` (removed when that pid is dead on this host, or after
+    :data:`STALE_TMP_SECONDS_WITH_PID`) and the older ``.<name>.<random>.tmp`` (removed after
+    :data:`STALE_TMP_SECONDS`). Other files, directories and symlinks are left alone.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The target whose temporaries are looked for.
+    now : float, optional
+        Current time (``time.time()``); for tests.
+
+    Returns
+    -------
+    removed : list of pathlib.Path
+    """
+    path = Path(path)
+    now = time.time() if now is None else now
+    name = re.escape(path.name)
+    with_pid = re.compile(rf"\.{name}\.(\d+)\.([0-9a-f]{{8}})\.{_MKSTEMP_CHARS}\.tmp")
+    legacy = re.compile(rf"\.{name}\.{_MKSTEMP_CHARS}\.tmp")
+    prefix = f".{path.name}."
+    removed = []
+    try:
+        entries = list(os.scandir(path.parent))
+    except OSError:
+        return removed
+    for entry in entries:
+        if not (entry.name.startswith(prefix) and entry.name.endswith(".tmp")):
+            continue
+        try:
+            if not entry.is_file(follow_symlinks=False):
+                continue
+            age = now - entry.stat(follow_symlinks=False).st_mtime
+        except OSError:
+            continue
+        match = with_pid.fullmatch(entry.name)
+        if match:
+            stale = age > STALE_TMP_SECONDS_WITH_PID or (
+                match.group(2) == _HOST and _pid_is_dead(int(match.group(1))))
+        else:
+            stale = legacy.fullmatch(entry.name) is not None and age > STALE_TMP_SECONDS
+        if stale:
+            try:
+                os.unlink(entry.path)
+                removed.append(Path(entry.path))
+            except OSError:  # another process removed it first, or no permission: not ours to force
+                pass
+    return removed
+
+
 def atomic_write(path, write_fn):
     """Write a file through a temporary sibling: ``write_fn(tmp)``, fsync, ``os.replace``.
 
@@ -83,11 +161,15 @@ def atomic_write(path, write_fn):
     -----
     The temporary file lives in the target's directory (so the rename is atomic on one file
     system) and is removed if ``write_fn``, the fsync or the rename fails; the exception then
-    propagates and the target keeps its previous content, if any.
+    propagates and the target keeps its previous content, if any. Its name,
+    ``.<name>.<pid>.<host>.<random>.tmp``, records the writer, so that a later write to the same
+    target removes what a killed run left (see :func:`remove_stale_temporaries`).
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    handle, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    remove_stale_temporaries(path)
+    handle, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.{os.getpid()}.{_HOST}.",
+                                   suffix=".tmp")
     os.close(handle)
     tmp = Path(tmp)
     try:

@@ -311,3 +311,51 @@ def test_save_rejects_bad_arguments_and_writes_nothing(tmp_path, key, arrays, er
     with pytest.raises(error, match=match):
         save_arrays(tmp_path / "a.npz", key, **arrays)
     assert list(tmp_path.iterdir()) == []
+
+
+# ------------------------------------------------------------------ litter of killed runs
+def _dead_pid():
+    import subprocess
+    import sys
+
+    child = subprocess.Popen([sys.executable, "-c", "pass"])
+    child.wait()
+    return child.pid
+
+
+def test_a_write_removes_stale_temporaries_of_its_own_target_only(tmp_path, arrays):
+    host = array_store._HOST
+    old = 2 * array_store.STALE_TMP_SECONDS
+    files = {
+        f".a.npz.{_dead_pid()}.{host}.abcd_123.tmp": (0, "removed"),  # killed writer on this host
+        f".a.npz.{os.getpid()}.{host}.abcdefgh.tmp": (old, "kept"),  # a live writer (this one)
+        f".a.npz.{_dead_pid()}.ffffffff.abcdefgh.tmp": (0, "kept"),  # another host: pid unknown
+        f".a.npz.{os.getpid()}.{host}.zzzzzzzz.tmp": (2 * array_store.STALE_TMP_SECONDS_WITH_PID,
+                                                      "removed"),  # pid reused, a day old
+        ".a.npz.k3j_9x2q.tmp": (old, "removed"),  # an earlier version's name, an hour old
+        ".a.npz.k3j_9x2r.tmp": (0, "kept"),  # ... and a fresh one
+        ".b.npz.k3j_9x2q.tmp": (old, "kept"),  # another target's
+        ".a.npz.notours.tmp": (old, "kept"),  # not our pattern
+        "a.npz.k3j_9x2q.tmp": (old, "kept"),
+    }
+    now = os.path.getmtime(tmp_path)
+    for name, (age, _) in files.items():
+        (tmp_path / name).write_bytes(b"half")
+        os.utime(tmp_path / name, (now - age, now - age))
+    (tmp_path / ".a.npz.qqqqqqqq.tmp").mkdir()  # a directory of that name is not touched
+    os.utime(tmp_path / ".a.npz.qqqqqqqq.tmp", (now - old, now - old))
+    (tmp_path / ".a.npz.rrrrrrrr.tmp").symlink_to(tmp_path / ".b.npz.k3j_9x2q.tmp")
+
+    save_arrays(tmp_path / "a.npz", KEY, **arrays)
+
+    left = {p.name for p in tmp_path.iterdir()}
+    expected = {name for name, (_, fate) in files.items() if fate == "kept"}
+    assert left == expected | {"a.npz", ".a.npz.qqqqqqqq.tmp", ".a.npz.rrrrrrrr.tmp"}
+    assert (tmp_path / ".b.npz.k3j_9x2q.tmp").read_bytes() == b"half"
+
+
+def test_atomic_write_names_its_temporary_with_its_pid(tmp_path):
+    seen = []
+    atomic_write(tmp_path / "n.txt", lambda tmp: seen.append(tmp.name) or tmp.write_text("x"))
+    assert seen[0].startswith(f".n.txt.{os.getpid()}.{array_store._HOST}.") and seen[0].endswith(".tmp")
+    assert [p.name for p in tmp_path.iterdir()] == ["n.txt"]
