@@ -139,10 +139,11 @@ def _source_near(T, r, c):
 
 
 @njit(cache=True, nogil=True)
-def _appended(path, m, r, c):
-    """``path`` (``m`` points used) with ``(r, c)`` at row ``m``, doubled first if it is full."""
+def _appended(path, m, r, c, cap):
+    """``path`` (``m`` points used) with ``(r, c)`` at row ``m``, grown first if it is full:
+    doubled, but to at most ``cap`` rows (the most a descent can use)."""
     if m == path.shape[0]:
-        grown = np.full((2 * m, 2), np.nan)
+        grown = np.full((max(min(2 * m, cap), m + 1), 2), np.nan)
         grown[:m] = path[:m]
         path = grown
     path[m, 0] = r
@@ -159,9 +160,10 @@ def trace(T, start_r, start_c, h0, h1, step, max_steps):
     interpolated ``T`` and its segment stays on finite cells. A step blocked by a wall first tries
     to slide along it (one axis only); a step that fails is halved (3 times), and then the path
     jumps to the centre of the lowest cell around that it can reach in a straight line, lowering
-    ``T`` strictly. Returns ``(path (m, 2), status)``.
+    ``T`` strictly. Returns ``(path (m, 2), status)``, ``m <= max_steps + 1``.
     """
-    path = np.full((1024, 2), np.nan)
+    cap = max_steps + 1
+    path = np.full((min(1024, cap), 2), np.nan)
     path[0, 0] = start_r
     path[0, 1] = start_c
     m = 1
@@ -174,7 +176,7 @@ def trace(T, start_r, start_c, h0, h1, step, max_steps):
         si, sj = _source_near(T, r, c)
         if si >= 0:
             if si != r or sj != c:
-                path = _appended(path, m, si, sj)
+                path = _appended(path, m, si, sj, cap)
                 m += 1
             status = REACHED
             break
@@ -234,7 +236,7 @@ def trace(T, start_r, start_c, h0, h1, step, max_steps):
                     status = LOCAL_MINIMUM
                     break
             r, c, t_here = float(best_i), float(best_j), best_t
-        path = _appended(path, m, r, c)
+        path = _appended(path, m, r, c, cap)
         m += 1
     return path[:m].copy(), status
 

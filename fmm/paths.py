@@ -9,6 +9,12 @@ from meshgeo import is_real_dtype
 from . import _path_kernels
 from .grid import _as_cost, _as_spacing
 
+#: Smallest ``step`` of :func:`trace_path`, in cells: shorter steps add nothing (the gradient is a
+#: per-cell finite difference) and only multiply the points.
+MIN_STEP = 1e-3
+#: Most points a traced path may have (16 bytes each: 160 MB), so a descent always ends quickly.
+MAX_PATH_POINTS = 10_000_000
+
 
 def _as_times(T):
     T = np.asarray(T)
@@ -54,7 +60,8 @@ def trace_path(T, start, *, spacing=1.0, step=0.5):
     spacing : float or (2,) float, optional
         The grid spacing ``T`` was computed with (it sets the direction of the gradient).
     step : float, optional
-        Step length in units of the smaller spacing (cells, when isotropic). Default 0.5.
+        Step length in units of the smaller spacing (cells, when isotropic), in
+        ``[MIN_STEP, 1]`` (``MIN_STEP = 1e-3``). Default 0.5.
 
     Returns
     -------
@@ -68,9 +75,10 @@ def trace_path(T, start, *, spacing=1.0, step=0.5):
         ``T``, ``start``, ``spacing`` or ``step`` are not real.
     ValueError
         ``T`` is not 2-D, has NaN or negative values or no zero; ``start`` is outside the grid or
-        unreachable (its nearest cell has ``T = inf``); ``step`` is not in (0, 1]; the descent
-        ends in a local minimum of ``T`` that is not a source or does not arrive (``T`` is then not
-        a travel-time map).
+        unreachable (its nearest cell has ``T = inf``); ``step`` is not in ``[MIN_STEP, 1]``; the
+        descent ends in a local minimum of ``T`` that is not a source or does not arrive (``T`` is
+        then not a travel-time map); the path would need more than ``MAX_PATH_POINTS`` (10**7)
+        points (the step is too small for the grid).
 
     Notes
     -----
@@ -81,8 +89,9 @@ def trace_path(T, start, *, spacing=1.0, step=0.5):
     unit descent direction; a step that would land on an ``inf`` cell or not lower ``T`` is halved,
     up to three times, and then replaced by a jump to the lowest neighbouring cell, which strictly
     lowers ``T`` (in a travel-time map every cell but a source has a lower neighbour). The number
-    of steps is bounded by ``2 * n_cells / step + 100``, so the function always terminates. Near a
-    source, within one cell, the path snaps onto the source cell.
+    of steps is bounded by ``min(2 * n_cells / step + 100, MAX_PATH_POINTS)``, so the function
+    always terminates, within seconds. Near a source, within one cell, the path snaps onto the
+    source cell.
 
     Examples
     --------
@@ -112,12 +121,21 @@ def trace_path(T, start, *, spacing=1.0, step=0.5):
         raise TypeError(f"`step` must be a real number; got {step!r}")
     if not 0 < step <= 1:
         raise ValueError(f"`step` must be in (0, 1] (cells); got {step}")
-    max_steps = int(2 * T.size / step) + 100
+    if step < MIN_STEP:
+        raise ValueError(f"`step` must be at least MIN_STEP = {MIN_STEP} cells (a finer step adds "
+                         f"no accuracy and only points); got {step}")
+    bound = int(2 * T.size / step) + 100
+    max_steps = min(bound, MAX_PATH_POINTS - 1)
     path, status = _path_kernels.trace(T, r, c, h0, h1, float(step), max_steps)
     if status == _path_kernels.LOCAL_MINIMUM:
         i, j = (int(np.floor(v + 0.5)) for v in path[-1])
         raise ValueError(f"`T` has a local minimum T = {T[i, j]} at cell ({i}, {j}) that is not a "
                          "source (T = 0); is T a travel-time map?")
+    if status == _path_kernels.OUT_OF_STEPS and bound > max_steps:
+        raise ValueError(f"the descent of `T` reached MAX_PATH_POINTS = {MAX_PATH_POINTS} points "
+                         f"without reaching a source: `step` = {step} is too small for this "
+                         f"{T.shape[0]} x {T.shape[1]} grid (a descent may need up to {bound} "
+                         "points); use a larger step")
     if status == _path_kernels.OUT_OF_STEPS:
         raise ValueError(f"the descent of `T` did not reach a source in {max_steps} steps; "
                          "is T a travel-time map?")

@@ -181,12 +181,28 @@ def _map():
         (None, (3, 3), {"step": 0.0}, ValueError, r"`step` must be in \(0, 1\]"),
         (None, (3, 3), {"step": 2.0}, ValueError, r"`step` must be in \(0, 1\]"),
         (None, (3, 3), {"step": "big"}, TypeError, "`step` must be a real number"),
+        # step=1e-9 ran for minutes, its memory growing (not run here: it would hang the old code);
+        # any step below MIN_STEP is refused at once
+        (None, (3, 3), {"step": 1e-5}, ValueError, r"`step` must be at least MIN_STEP = 0\.001 cells"),
         (None, (3, 3), {"spacing": -1.0}, ValueError, "`spacing` must be finite and > 0"),
     ],
 )
 def test_bad_trace_input(T, start, kwargs, exc, match):
     with pytest.raises(exc, match=match):
         trace_path(_map() if T is None else T, start, **kwargs)
+
+
+def test_a_path_needing_more_than_max_path_points_is_refused(monkeypatch):
+    import fmm.paths
+
+    T = travel_time(np.ones((40, 40)), (0, 0))
+    assert len(trace_path(T, (39, 39), step=0.01)) > 1000  # about 5500 points
+    monkeypatch.setattr(fmm.paths, "MAX_PATH_POINTS", 1000)
+    with pytest.raises(ValueError, match=r"reached MAX_PATH_POINTS = 1000 points without reaching a "
+                       r"source: `step` = 0\.01 is too small for this 40 x 40 grid \(a descent may "
+                       r"need up to 320100 points\)"):
+        trace_path(T, (39, 39), step=0.01)
+    assert len(trace_path(T, (39, 39), step=0.5)) < 1000  # a coarser step still fits
 
 
 def test_unreachable_start_raises():
