@@ -462,12 +462,14 @@ def march(D, width, order, h0, h1, axis_consts, sources, ball_of, ball_rows, bal
 def fill_records(D, cost):
     """Fill every record of ``D`` in one pass: state ``FAR``, cost ``cost`` inside, ``inf`` on the
     border (``D`` may be uninitialised: one pass instead of ``np.full`` and a copy). Returns
-    ``(n_nan, low)``: the NaN cells of ``cost`` and the minimum of the others, checked by the
-    caller (the pass reads every value anyway)."""
+    ``(n_nan, low, high)``: the NaN cells of ``cost``, the minimum of the others and the maximum
+    of the finite ones (``-inf`` if none), checked by the caller (the pass reads every value
+    anyway)."""
     n_rows, n_cols = cost.shape
     width = n_cols + 2 * PAD
     n_nan = 0
     low = INF
+    high = -INF
     for r in range(n_rows + 2 * PAD):
         base = r * width
         inside = PAD <= r < n_rows + PAD
@@ -478,8 +480,9 @@ def fill_records(D, cost):
                 value = cost[r - PAD, c - PAD]
                 n_nan += value != value
                 low = min(low, value) if value == value else low
+                high = max(high, value) if value < INF else high
             D[base + c, COST] = value
-    return n_nan, low
+    return n_nan, low, high
 
 
 @njit(cache=True, nogil=True)

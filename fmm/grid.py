@@ -1,5 +1,6 @@
 """Weighted Eikonal equation ``|grad T| = cost`` on image grids by the Fast Marching Method."""
 
+import math
 import numbers
 
 import numpy as np
@@ -15,6 +16,14 @@ FACTORED_RADIUS_FRACTION = 0.1
 FACTORED_RADIUS_MIN_CELLS = 5.0
 #: The disc stops short of cells whose cost differs from the source's by more than this factor.
 FACTORED_MAX_COST_RATIO = 2.0
+#: Supported ranges of :func:`travel_time` (a ValueError beyond): the largest finite cost over the
+#: smallest, and the larger spacing over the smaller. Within them any scale of ``cost * spacing``
+#: works whose travel times are normal float64 numbers (about 2.2e-308 to 1.8e308).
+MAX_COST_RATIO = 1e50
+MAX_SPACING_RATIO = 1e50
+#: Costs (the largest times the number of cells) and spacings within 2**-60 .. 2**60 are marched
+#: as given; beyond, they are rescaled by powers of two (exactly).
+_PLAIN_SCALE_LOG2 = 60.0
 
 
 def _as_cost_array(cost):
@@ -59,6 +68,52 @@ def _as_spacing(spacing):
     if not (np.isfinite(values).all() and (values > 0).all()):
         raise ValueError(f"`spacing` must be finite and > 0; got {tuple(values)}")
     return float(values[0]), float(values[1])
+
+
+def _normalised_scale(D, low, high, spacing, n_cells):
+    """Rescale the costs in ``D`` and the spacing so the march's squares neither overflow nor
+    underflow: returns ``(h0, h1, exponent)``, ``T = 2**exponent * (the march's T)``.
+
+    By powers of two, so nothing is rounded: within the plain range (the usual case, where no pass
+    is made) and beyond it, ``T(2**k cost) = 2**k T(cost)`` bit for bit. Raises ValueError past the
+    supported ranges (:data:`MAX_COST_RATIO`, :data:`MAX_SPACING_RATIO`, normal float64 times).
+    """
+    h0, h1 = spacing
+    if high / low > MAX_COST_RATIO:
+        raise ValueError(f"`cost` ranges from {low:.3g} to {high:.3g} (finite values); a ratio above "
+                         f"MAX_COST_RATIO = {MAX_COST_RATIO:g} is not supported (the quadratic "
+                         "updates would overflow or underflow)")
+    if max(h0, h1) / min(h0, h1) > MAX_SPACING_RATIO:
+        raise ValueError(f"`spacing` {spacing} is too anisotropic: a ratio above MAX_SPACING_RATIO = "
+                         f"{MAX_SPACING_RATIO:g} is not supported")
+    bound = _PLAIN_SCALE_LOG2
+    if (-bound <= math.log2(low) and math.log2(high) + math.log2(n_cells) <= bound
+            and -bound <= math.log2(min(h0, h1)) and math.log2(max(h0, h1)) <= bound):
+        return h0, h1, 0
+    if math.log2(low) + math.log2(min(h0, h1)) < -1022:
+        raise ValueError(f"`cost * spacing` is too small: {low:.3g} x {min(h0, h1):.3g} is below "
+                         "the smallest normal float64 (2.2e-308), so travel times would lose "
+                         "precision; rescale the units")
+    cost_exponent = math.frexp(low)[1]
+    spacing_exponent = math.frexp(max(h0, h1))[1]
+    costs = D[:, _grid_kernels.COST]
+    costs[:] = np.ldexp(costs, -cost_exponent)
+    return (math.ldexp(h0, -spacing_exponent), math.ldexp(h1, -spacing_exponent),
+            cost_exponent + spacing_exponent)
+
+
+def _rescaled_times(T, exponent):
+    """``2**exponent * T`` in place, or ValueError if a finite time would overflow."""
+    if exponent == 0:
+        return T
+    finite = T < np.inf
+    top = float(T.max(where=finite, initial=0.0))
+    if top > 0 and math.log2(top) + exponent >= 1024:
+        raise ValueError(f"travel times exceed the float64 range (up to about 2**"
+                         f"{math.log2(top) + exponent:.0f}, above 1.8e308): `cost * spacing` is too "
+                         "large for this grid; rescale the units")
+    np.ldexp(T, exponent, out=T)
+    return T
 
 
 def as_cells(cells, shape, name):
@@ -140,7 +195,9 @@ def travel_time(cost, sources, *, spacing=1.0, order=2, stop_at=None):
     ValueError
         ``cost`` is not 2-D, empty, has NaN or values <= 0; a source lies outside the grid or on a
         wall, or there is none; ``spacing`` is not > 0 and finite or has the wrong length; ``order``
-        is not 1 or 2.
+        is not 1 or 2; beyond the supported ranges: finite costs spanning more than
+        :data:`MAX_COST_RATIO` (1e50), spacings more than :data:`MAX_SPACING_RATIO` (1e50), or
+        travel times outside the normal float64 range.
 
     Notes
     -----
@@ -169,6 +226,12 @@ def travel_time(cost, sources, *, spacing=1.0, order=2, stop_at=None):
     falls back to first order on both axes, then to the smaller one-axis value: never NaN.
     Order 1 is monotone (a lower cost never gives a larger ``T``); order 2, like any second-order
     FMM (eikonalfm's too), is not, notably on rough media.
+
+    Scale. ``T`` is homogeneous: ``T(s cost, spacing) = s T(cost, spacing)`` and likewise for the
+    spacing. Where ``cost * spacing`` lies beyond ``2**±60`` the march runs on costs and spacing
+    rescaled by powers of two, and ``T`` is scaled back, so every scale whose times are normal
+    float64 numbers gets the same relative accuracy (without it, the squares in the updates would
+    overflow or underflow beyond about ``1e±154``).
 
     Cost: ``O(n log n)`` for ``n`` cells, one pass; memory about 3 float64 arrays of the grid.
 
@@ -210,8 +273,9 @@ def travel_time(cost, sources, *, spacing=1.0, order=2, stop_at=None):
         stop_flag[_padded_index(stop_cells, width)] = 1
 
     D = np.empty((n_padded, 2))
-    n_nan, low = _grid_kernels.fill_records(D, cost)  # every record: FAR, cost, inf border
+    n_nan, low, high = _grid_kernels.fill_records(D, cost)  # every record: FAR, cost, inf border
     _check_cost_values(n_nan, low)
+    *spacing, exponent = _normalised_scale(D, low, high, spacing, cost.size)
     ball_of = np.full(1, -1, dtype=np.int64)
     points = np.zeros(0, dtype=np.int64)
     if order == 2:
@@ -237,4 +301,4 @@ def travel_time(cost, sources, *, spacing=1.0, order=2, stop_at=None):
                         stop_flag, n_stop)
     T = np.empty(shape)  # read_times writes inf on cells never accepted (walls, unreachable, stopped)
     _grid_kernels.read_times(D, T)
-    return T
+    return _rescaled_times(T, exponent)

@@ -212,6 +212,69 @@ def test_bad_stop_at():
         travel_time(np.ones((3, 3)), (0, 0), stop_at=np.zeros((3, 3), dtype=bool))
 
 
+# ------------------------------------------------------------------------------ extreme scales
+SCALES = [1e-300, 1e-250, 1e-200, 1e-160, 1e-150, 1e-60, 1e60, 1e150, 1e160, 1e200, 1e250, 1e300]
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_time_scales_with_cost_and_spacing_over_the_float64_range(order):
+    # beyond about 1e±154 the squares of the updates overflowed or underflowed: T was off by
+    # 14-90% with no error (1e-300 and 1e160 as a spacing raised ZeroDivisionError/OverflowError)
+    cost = np.random.default_rng(3).uniform(0.5, 2.0, (30, 40))
+    cost[10:20, 15] = np.inf
+    sources = np.array([[5, 7], [25, 30]])
+    T = travel_time(cost, sources, order=order)
+    finite = np.isfinite(T)
+    for s in SCALES:
+        for kwargs in ({"cost": cost * s}, {"cost": cost, "spacing": s},
+                       {"cost": cost * np.sqrt(s), "spacing": (np.sqrt(s), np.sqrt(s))}):
+            scaled = travel_time(kwargs.pop("cost"), sources, order=order, **kwargs)
+            assert np.array_equal(np.isfinite(scaled), finite), (s, kwargs)
+            np.testing.assert_allclose(scaled[finite], s * T[finite], rtol=1e-12, atol=0,
+                                       err_msg=f"scale {s}, {kwargs}")
+
+
+def test_a_power_of_two_scale_beyond_the_plain_range_is_exact():
+    cost = np.random.default_rng(4).uniform(0.5, 2.0, (20, 20))
+    T = travel_time(cost, (3, 4))
+    for k in (-1000, -200, 200, 1000):
+        assert np.array_equal(travel_time(cost * 2.0**k, (3, 4)), T * 2.0**k)
+        assert np.array_equal(travel_time(cost, (3, 4), spacing=2.0**k), T * 2.0**k)
+
+
+def test_anisotropic_spacing_at_an_extreme_scale():
+    T = travel_time(np.ones((11, 11)), (5, 5), spacing=(2.0, 0.5), order=1)
+    far = travel_time(np.ones((11, 11)), (5, 5), spacing=(2e-280, 0.5e-280), order=1)
+    np.testing.assert_allclose(far, 1e-280 * T, rtol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("cost_scale", "spacing", "match"),
+    [
+        (1e300, 1e10, r"travel times exceed the float64 range \(up to about 2\*\*10\d\d"),
+        (1e-300, 1e-10, r"`cost \* spacing` is too small: 5e-301 x 1e-10 is below the smallest normal"),
+        (1.0, (1.0, 1e-60), r"`spacing` \(1\.0, 1e-60\) is too anisotropic: a ratio above "
+                            r"MAX_SPACING_RATIO = 1e\+50"),
+    ],
+)
+def test_scales_beyond_the_supported_range_raise(cost_scale, spacing, match):
+    cost = np.random.default_rng(5).uniform(0.5, 2.0, (8, 8))
+    cost[0, 0] = 0.5
+    with pytest.raises(ValueError, match=match):
+        travel_time(cost * cost_scale, (3, 3), spacing=spacing)
+
+
+def test_cost_spanning_more_than_max_cost_ratio_raises():
+    cost = np.ones((5, 5))
+    cost[4, 4] = 1e60
+    with pytest.raises(ValueError, match=r"`cost` ranges from 1 to 1e\+60 \(finite values\); a "
+                       r"ratio above MAX_COST_RATIO = 1e\+50 is not supported"):
+        travel_time(cost, (0, 0))
+    cost[4, 4] = 1e49  # within the range: fine, and still scales
+    np.testing.assert_allclose(travel_time(cost * 1e-250, (0, 0)), 1e-250 * travel_time(cost, (0, 0)),
+                               rtol=1e-12)
+
+
 def test_options_are_keyword_only():
     with pytest.raises(TypeError):
         travel_time(np.ones((3, 3)), (0, 0), 1.0)   # spacing is keyword-only
