@@ -156,6 +156,12 @@ def path_length(path, spacing=1.0):
     -------
     length : float
         ``sum |p[k+1] - p[k]|`` in physical units; 0 for a single point.
+
+    Examples
+    --------
+    >>> from fmm import path_length
+    >>> path_length([[0, 0], [3, 4], [3, 6]], spacing=0.5)
+    3.5
     """
     path = _as_path(path)
     h0, h1 = _as_spacing(spacing)
@@ -185,6 +191,13 @@ def path_cost(path, cost, spacing=1.0):
     -----
     On a path from :func:`trace_path` this approximates ``T[start]``; for a constant cost it is
     ``cost * path_length(path)`` exactly.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from fmm import path_cost
+    >>> path_cost([[0, 0], [0, 2]], np.full((3, 3), 2.5))
+    5.0
     """
     path = _as_path(path)
     cost = _as_cost(cost)
