@@ -13,6 +13,35 @@ def is_real_dtype(dtype):
     return np.issubdtype(dtype, np.integer) or np.issubdtype(dtype, np.floating)
 
 
+def unit_scaled(vertices):
+    """``(vertices * 2**-e, e)`` with the largest coordinate magnitude in [0.5, 1) (or ``e = 0``).
+
+    A power of two, so the scaling is exact: lengths, areas and angles computed on the scaled
+    vertices and scaled back by ``2**e``, ``2**(2e)`` are those of the input, without the squares of
+    coordinates beyond about ``1e±154`` overflowing or underflowing.
+    """
+    top = float(np.max(np.abs(vertices))) if vertices.size else 0.0
+    if top == 0.0:
+        return vertices, 0
+    exponent = int(np.frexp(top)[1])
+    return np.ldexp(vertices, -exponent), exponent
+
+
+def scaled_back(values, exponent, what):
+    """``values * 2**exponent``; ValueError naming ``what`` if a nonzero value leaves the float64
+    range (overflows to inf, or the largest underflows below the smallest normal number)."""
+    with np.errstate(over="ignore", under="ignore"):
+        out = np.ldexp(values, exponent)
+    if not np.isfinite(out).all():
+        raise ValueError(f"{what} exceed the float64 range (up to about 2**"
+                         f"{np.log2(np.max(np.abs(values))) + exponent:.0f}); rescale the vertices")
+    top = np.max(np.abs(values)) if values.size else 0.0
+    if top > 0 and np.max(np.abs(out)) < np.finfo(np.float64).tiny:
+        raise ValueError(f"{what} fall below the float64 range (about 2**"
+                         f"{np.log2(top) + exponent:.0f}); rescale the vertices")
+    return out
+
+
 def as_vertices(vertices, name="vertices"):
     """Return ``vertices`` as a C-contiguous (n, 3) float64 array of finite coordinates."""
     array = np.asarray(vertices)

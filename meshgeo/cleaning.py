@@ -11,7 +11,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._checks import MeshWarning, as_mesh
+from ._checks import MeshWarning, as_mesh, unit_scaled
+from .tolerances import ZERO_AREA_RTOL  # noqa: F401  (also meshgeo.cleaning.ZERO_AREA_RTOL)
 from .topology import (
     _corner_fans,
     _unique_rows,
@@ -23,22 +24,18 @@ from .topology import (
     unreferenced_vertices,
 )
 
-ZERO_AREA_RTOL = 1e-12
-"""A face is zero-area when ``2 * area <= ZERO_AREA_RTOL * (longest edge)**2``.
-
-That is, its height is below ``1e-12`` of its longest edge: far above the rounding error of the
-cross product (about ``1e-16``) and far below anything a mesh file stores on purpose (float32
-coordinates carry 7 digits). A face whose three vertices coincide has area 0 and counts too.
-"""
-
 
 def zero_area_faces(vertices, faces):
     """Indices of faces with distinct vertex indices but (numerically) zero area, ``(z,)`` int64.
 
     The rule is ``2 * area <= ZERO_AREA_RTOL * (longest edge)**2`` with ``ZERO_AREA_RTOL = 1e-12``;
     faces with a repeated index are *degenerate* (:func:`meshgeo.degenerate_faces`), not listed here.
+    The rule is scale-invariant and so is the test: it runs on the vertices scaled by a power of two
+    to coordinates below 1 (at ``1e200`` or ``1e-200`` the squares would overflow or underflow and
+    every face would count). A face whose three vertices coincide has area 0 and counts too.
     """
     v, f = as_mesh(vertices, faces)
+    v, _ = unit_scaled(v)
     p = v[f]
     twice_area = np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
     longest_sq = np.max(np.sum((p - np.roll(p, 1, axis=1)) ** 2, axis=2), axis=1)

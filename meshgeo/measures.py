@@ -2,11 +2,17 @@
 
 All functions take ``vertices`` (n, 3) float64 and ``faces`` (m, 3) int, and never return NaN:
 zero-area faces get zero normals and zero angles are reported as such.
+
+Scale. Every function works on the vertices scaled by a power of two (exactly) to coordinates
+below 1 and scales lengths and areas back, so any coordinates whose lengths and areas are float64
+numbers are measured to full precision (without it, squares overflow or underflow beyond about
+``1e±154``: areas at ``1e200`` became inf or NaN, at ``1e-200`` zero). Lengths or areas outside the
+float64 range raise a ValueError instead of returning inf or 0.
 """
 
 import numpy as np
 
-from ._checks import as_mesh
+from ._checks import as_mesh, scaled_back, unit_scaled
 
 
 def edge_lengths(vertices, faces):
@@ -17,8 +23,9 @@ def edge_lengths(vertices, faces):
     motions by construction.
     """
     v, f = as_mesh(vertices, faces)
+    v, exponent = unit_scaled(v)
     p = v[f]
-    return np.stack(
+    lengths = np.stack(
         [
             np.linalg.norm(p[:, 2] - p[:, 1], axis=1),
             np.linalg.norm(p[:, 0] - p[:, 2], axis=1),
@@ -26,22 +33,33 @@ def edge_lengths(vertices, faces):
         ],
         axis=1,
     )
+    return scaled_back(lengths, exponent, "edge lengths")
 
 
 def _face_cross(v, f):
+    """Cross products of the edges of every face of the UNIT-SCALED vertices (see module notes)."""
     p = v[f]
     return np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
 
 
 def face_areas(vertices, faces):
-    """Area of every face, ``(m,)`` float64."""
+    """Area of every face, ``(m,)`` float64.
+
+    Raises
+    ------
+    ValueError
+        The areas leave the float64 range (coordinates beyond about ``1e±154`` times the mesh's
+        relative size; the message says how far).
+    """
     v, f = as_mesh(vertices, faces)
-    return 0.5 * np.linalg.norm(_face_cross(v, f), axis=1)
+    v, exponent = unit_scaled(v)
+    return scaled_back(0.5 * np.linalg.norm(_face_cross(v, f), axis=1), 2 * exponent, "face areas")
 
 
 def face_normals(vertices, faces):
     """Unit normal of every face by the right-hand rule, ``(m, 3)``; zero for zero-area faces."""
     v, f = as_mesh(vertices, faces)
+    v, _ = unit_scaled(v)
     cross = _face_cross(v, f)
     norm = np.linalg.norm(cross, axis=1, keepdims=True)
     return np.divide(cross, norm, out=np.zeros_like(cross), where=norm > 0)
@@ -50,6 +68,7 @@ def face_normals(vertices, faces):
 def vertex_normals(vertices, faces):
     """Area-weighted unit vertex normals, ``(n, 3)``; zero where the weighted sum vanishes."""
     v, f = as_mesh(vertices, faces)
+    v, _ = unit_scaled(v)
     cross = _face_cross(v, f)  # 2 * area * unit normal
     summed = np.zeros_like(v)
     for corner in range(3):
@@ -64,6 +83,7 @@ def corner_angles(vertices, faces):
     Computed as ``atan2(|a x b|, a . b)``, accurate for angles near 0 and π alike.
     """
     v, f = as_mesh(vertices, faces)
+    v, _ = unit_scaled(v)
     p = v[f]
     angles = np.empty(f.shape)
     for corner in range(3):

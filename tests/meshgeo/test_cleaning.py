@@ -86,6 +86,29 @@ def test_zero_area_rule():
     assert len(f3) == 3 and report.zero_area_faces == 0
 
 
+@pytest.mark.parametrize("scale", [1e-300, 1e-200, 1e200, 1e300])
+def test_zero_area_rule_is_scale_free(scale):
+    # at 1e200 (squares overflow) and 1e-200 (squares underflow) every face counted as zero-area
+    L = 2.0
+    v = np.array([[0.0, 0, 0], [L, 0, 0], [L / 2, 0, 0], [L / 2, 1e-13 * L, 0], [L / 2, 1e-11 * L, 0]])
+    f = np.array([[0, 1, 2], [0, 1, 3], [0, 1, 4]])
+    np.testing.assert_array_equal(zero_area_faces(v * scale, f), [0, 1])
+    sphere_v, sphere_f = icosphere(1)
+    assert zero_area_faces(sphere_v * scale, sphere_f).size == 0
+    assert find_defects(sphere_v * scale, sphere_f).is_clean
+
+
+def test_zero_area_rtol_is_the_one_of_meshgeo_tolerances():
+    import meshgeo.cleaning
+    import meshgeo.tolerances
+
+    assert meshgeo.cleaning.ZERO_AREA_RTOL is meshgeo.tolerances.ZERO_AREA_RTOL
+    import re
+
+    source = open(meshgeo.cleaning.__file__, encoding="utf-8").read()
+    assert not re.search(r"^ZERO_AREA_RTOL\s*=", source, re.MULTILINE), "defined twice"
+
+
 def test_fin_on_an_interior_edge_is_removed():
     # Square split on 0-2, plus a fin (0, 2, 4) standing up on the diagonal.
     v = np.r_[SQUARE_V, [[0.5, 0.5, 1.0]]]

@@ -173,3 +173,38 @@ def test_vertex_field_and_indices_checks():
         as_vertex_indices([0.0], 3)
     with pytest.raises(ValueError, match="`sources` must be an index or a 1-D array"):
         as_vertex_indices([[0]], 3)
+
+
+# ------------------------------------------------------------------------------ extreme scales
+@pytest.mark.parametrize("scale", [1e-150, 1e-100, 1e100, 1e150, 2.0**500])
+def test_measures_scale_over_the_float64_range(scale):
+    # at 1e150 the areas were inf (squares in the norm overflowed), at 1e-150 zero
+    v, f = icosphere(1)
+    np.testing.assert_allclose(edge_lengths(v * scale, f), scale * edge_lengths(v, f), rtol=1e-14)
+    np.testing.assert_allclose(face_areas(v * scale, f), scale**2 * face_areas(v, f), rtol=1e-14)
+    np.testing.assert_allclose(barycentric_vertex_areas(v * scale, f),
+                               scale**2 * barycentric_vertex_areas(v, f), rtol=1e-14)
+
+
+@pytest.mark.parametrize("scale", [1e-200, 1e-150, 1e150, 1e200, 1e300])
+def test_scale_free_measures_at_any_scale(scale):
+    # at 1e200 normals were zero, angle defects NaN; at 1e-200 the angles were wrong
+    v, f = icosphere(1)
+    np.testing.assert_allclose(face_normals(v * scale, f), face_normals(v, f), atol=1e-14)
+    np.testing.assert_allclose(vertex_normals(v * scale, f), vertex_normals(v, f), atol=1e-14)
+    np.testing.assert_allclose(corner_angles(v * scale, f), corner_angles(v, f), atol=1e-14)
+    np.testing.assert_allclose(angle_defects(v * scale, f), angle_defects(v, f), atol=1e-13)
+    np.testing.assert_allclose(edge_lengths(v * scale, f), scale * edge_lengths(v, f), rtol=1e-14)
+
+
+@pytest.mark.parametrize(
+    ("scale", "match"),
+    [(1e200, r"face areas exceed the float64 range \(up to about 2\*\*13\d\d\); rescale"),
+     (1e-200, r"face areas fall below the float64 range \(about 2\*\*-13\d\d\); rescale")],
+)
+def test_areas_beyond_float64_raise_instead_of_inf_or_zero(scale, match):
+    v, f = icosphere(1)
+    with pytest.raises(ValueError, match=match):
+        face_areas(v * scale, f)
+    with pytest.raises(ValueError, match=match):
+        barycentric_vertex_areas(v * scale, f)
