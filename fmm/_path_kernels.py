@@ -84,7 +84,16 @@ def _descent_direction(T, r, c, h0, h1):
             a, b = _cell_gradient(T, rows[k], cols[k], h0, h1)
             g0 += weights[k] * a
             g1 += weights[k] * b
-    norm = np.sqrt(g0 * g0 + g1 * g1)
+    squared = g0 * g0 + g1 * g1
+    if not 1e-300 < squared < 1e300:
+        # T of an extreme scale (beyond about 1e+-150 per cell): the squares would overflow or
+        # underflow, so normalise first (the direction does not depend on the scale)
+        scale = max(abs(g0), abs(g1))
+        if scale > 0.0 and scale < INF:
+            g0 /= scale
+            g1 /= scale
+            squared = g0 * g0 + g1 * g1
+    norm = np.sqrt(squared)
     if total <= 0.0 or not norm > 0.0:
         return 0.0, 0.0, False
     return -g0 / norm, -g1 / norm, True
@@ -249,7 +258,7 @@ def path_cost(path, cost, h0, h1):
     for k in range(path.shape[0] - 1):
         dr = path[k + 1, 0] - path[k, 0]
         dc = path[k + 1, 1] - path[k, 1]
-        length = np.sqrt((dr * h0) ** 2 + (dc * h1) ** 2)
+        length = np.hypot(dr * h0, dc * h1)  # no overflow of the squares at extreme spacings
         if length == 0.0:
             continue
         pieces = _n_pieces(dr, dc)

@@ -165,8 +165,8 @@ def path_length(path, spacing=1.0):
     """
     path = _as_path(path)
     h0, h1 = _as_spacing(spacing)
-    steps = np.diff(path, axis=0) * np.array([h0, h1])
-    return float(np.sqrt((steps**2).sum(axis=1)).sum())
+    steps = np.diff(path, axis=0)
+    return float(np.hypot(steps[:, 0] * h0, steps[:, 1] * h1).sum())  # hypot: any spacing
 
 
 def path_cost(path, cost, spacing=1.0):

@@ -247,3 +247,18 @@ def test_path_cost_checks_its_grid():
         path_cost([[0.0, 0.0]], np.zeros((4, 4)))
     with pytest.raises(ValueError, match="`spacing` must be finite and > 0"):
         path_length([[0.0, 0.0]], spacing=0.0)
+
+
+# ------------------------------------------------------------------------------ extreme scales
+@pytest.mark.parametrize("scale", [1e-300, 1e-200, 1e200, 1e300])
+def test_paths_at_extreme_scales_of_time_and_spacing(scale):
+    # T scaled beyond about 1e+-150 made the gradient's squares overflow or underflow: the descent
+    # fell back to cell jumps (33 points instead of 84); path_length/path_cost gave 0 or inf
+    cost = np.random.default_rng(0).uniform(0.5, 2, (40, 40))
+    T = travel_time(cost, (3, 4))
+    path = trace_path(T, (35, 30))
+    np.testing.assert_allclose(trace_path(T * scale, (35, 30)), path, rtol=0, atol=1e-10)
+    far = trace_path(travel_time(cost, (3, 4), spacing=scale), (35, 30), spacing=scale)
+    np.testing.assert_allclose(far, path, rtol=0, atol=1e-10)
+    assert path_length(far, spacing=scale) == pytest.approx(scale * path_length(path), rel=1e-12)
+    assert path_cost(far, cost, spacing=scale) == pytest.approx(scale * path_cost(path, cost), rel=1e-12)
