@@ -371,6 +371,7 @@ def _read_with_meshio(path, fmt, data):
                 _check_ply_records(path, elements, data[offset:])
             mesh = _ply_read_buffer(buffer)
         else:
+            _check_ends_with_newline(path, data)
             mesh = _obj_read_buffer(_io.StringIO(_obj_without_attributes(data.decode("utf-8"))))
     except MeshFileError:
         raise

@@ -277,6 +277,7 @@ def test_header_announcing_more_than_the_file_holds_is_refused_before_allocating
         # cut inside the last number: '4687' would be read as '46'
         ("cut.off", "OFF\n4 2 0\n" + SQUARE_POINTS + "3 0 1 2\n3 1 3 2", r"last line \('3 1 3 2'\) has no end"),
         ("cut.ply", HEADER.format(nv=4, nf=2) + SQUARE_POINTS + "3 0 1 2\n3 1 3 2", "has no end of line"),
+        ("cut.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3", r"last line \('f 2 4 3'\) has no end"),
         ("long.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n3 0 1 2\n", "but 5 data lines follow"),
         ("long.ply", HEADER.format(nv=3, nf=1) + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n3 0 1 2\n",
          r"\(4 lines\); 5 data lines follow \(the counts disagree"),
