@@ -181,12 +181,28 @@ def _map():
         (None, (3, 3), {"step": 0.0}, ValueError, r"`step` must be in \(0, 1\]"),
         (None, (3, 3), {"step": 2.0}, ValueError, r"`step` must be in \(0, 1\]"),
         (None, (3, 3), {"step": "big"}, TypeError, "`step` must be a real number"),
+        # step=1e-9 ran for minutes, its memory growing (not run here: it would hang the old code);
+        # any step below MIN_STEP is refused at once
+        (None, (3, 3), {"step": 1e-5}, ValueError, r"`step` must be at least MIN_STEP = 0\.001 cells"),
         (None, (3, 3), {"spacing": -1.0}, ValueError, "`spacing` must be finite and > 0"),
     ],
 )
 def test_bad_trace_input(T, start, kwargs, exc, match):
     with pytest.raises(exc, match=match):
         trace_path(_map() if T is None else T, start, **kwargs)
+
+
+def test_a_path_needing_more_than_max_path_points_is_refused(monkeypatch):
+    import fmm.paths
+
+    T = travel_time(np.ones((40, 40)), (0, 0))
+    assert len(trace_path(T, (39, 39), step=0.01)) > 1000  # about 5500 points
+    monkeypatch.setattr(fmm.paths, "MAX_PATH_POINTS", 1000)
+    with pytest.raises(ValueError, match=r"reached MAX_PATH_POINTS = 1000 points without reaching a "
+                       r"source: `step` = 0\.01 is too small for this 40 x 40 grid \(a descent may "
+                       r"need up to 320100 points\)"):
+        trace_path(T, (39, 39), step=0.01)
+    assert len(trace_path(T, (39, 39), step=0.5)) < 1000  # a coarser step still fits
 
 
 def test_unreachable_start_raises():
@@ -231,3 +247,18 @@ def test_path_cost_checks_its_grid():
         path_cost([[0.0, 0.0]], np.zeros((4, 4)))
     with pytest.raises(ValueError, match="`spacing` must be finite and > 0"):
         path_length([[0.0, 0.0]], spacing=0.0)
+
+
+# ------------------------------------------------------------------------------ extreme scales
+@pytest.mark.parametrize("scale", [1e-300, 1e-200, 1e200, 1e300])
+def test_paths_at_extreme_scales_of_time_and_spacing(scale):
+    # T scaled beyond about 1e+-150 made the gradient's squares overflow or underflow: the descent
+    # fell back to cell jumps (33 points instead of 84); path_length/path_cost gave 0 or inf
+    cost = np.random.default_rng(0).uniform(0.5, 2, (40, 40))
+    T = travel_time(cost, (3, 4))
+    path = trace_path(T, (35, 30))
+    np.testing.assert_allclose(trace_path(T * scale, (35, 30)), path, rtol=0, atol=1e-10)
+    far = trace_path(travel_time(cost, (3, 4), spacing=scale), (35, 30), spacing=scale)
+    np.testing.assert_allclose(far, path, rtol=0, atol=1e-10)
+    assert path_length(far, spacing=scale) == pytest.approx(scale * path_length(path), rel=1e-12)
+    assert path_cost(far, cost, spacing=scale) == pytest.approx(scale * path_cost(path, cost), rel=1e-12)
