@@ -2,7 +2,6 @@
 
 import hashlib
 import json
-import os
 import warnings
 from pathlib import Path
 
@@ -11,12 +10,6 @@ import scipy.io
 from PIL import Image, UnidentifiedImageError
 
 from meshgeo import atomic_write, load_arrays, save_arrays
-
-
-def _temporary(path):
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    return path.with_name(f".{path.name}.tmp{os.getpid()}")
 
 
 def save_figure(fig, path, **savefig_kwargs):
@@ -43,14 +36,6 @@ def write_text(path, text):
 def write_json(path, payload):
     """Write a JSON document atomically (NaN/inf are refused, so the report never shows them)."""
     return write_text(path, json.dumps(payload, indent=2, allow_nan=False))
-
-
-def atomic_path(path):
-    """A temporary sibling of ``path`` to write into; ``os.replace`` it onto ``path`` when done.
-
-    Prefer :func:`meshgeo.atomic_write`, which also fsyncs and removes the temporary on failure.
-    """
-    return _temporary(path)
 
 
 # --------------------------------------------------------------------------- input errors

@@ -2,7 +2,6 @@
 a user takes elsewhere (paths as ``x,y`` CSV, arrays as ``.npy``, masks as PNG), named from the
 input's stem and kept inside the output folder."""
 
-import os
 from pathlib import Path
 
 import matplotlib
@@ -13,10 +12,10 @@ import numpy as np  # noqa: E402
 from matplotlib import patheffects  # noqa: E402
 from mpl_toolkits.axes_grid1 import make_axes_locatable  # noqa: E402
 
-from meshgeo import atomic_write  # noqa: E402
 from PIL import Image  # noqa: E402
 
-from eikgeo._io import InputError, atomic_path  # noqa: E402
+from eikgeo._io import InputError  # noqa: E402
+from meshgeo import atomic_write  # noqa: E402
 
 
 def image_axes(shape, ncols=1, nrows=1, *, width=7.0, extra_height=0.6):
@@ -92,11 +91,9 @@ def save_gif(frames, path, *, frame_ms=400, last_frame_ms=1500):
     images = [Image.fromarray(np.asarray(f, np.uint8)).convert("P", palette=Image.ADAPTIVE)
               for f in frames]
     durations = [frame_ms] * (len(images) - 1) + [last_frame_ms]
-    tmp = atomic_path(path)
-    images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:], duration=durations,
-                   loop=0)
-    os.replace(tmp, path)
-    return path
+    return atomic_write(path, lambda tmp: images[0].save(tmp, format="GIF", save_all=True,
+                                                         append_images=images[1:],
+                                                         duration=durations, loop=0))
 
 
 # --------------------------------------------------------------------------- output files

@@ -73,6 +73,14 @@ def content_key(*parts):
 STALE_TMP_SECONDS = 3600
 STALE_TMP_SECONDS_WITH_PID = 86400
 _HOST = hashlib.sha256(socket.gethostname().encode()).hexdigest()[:8]
+def _umask_file_mode():
+    mask = os.umask(0o022)  # reading the umask means setting it; restored at once
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+#: Mode of the files written by :func:`atomic_write`, as ``open`` would give them.
+_FILE_MODE = _umask_file_mode()
 _MKSTEMP_CHARS = "[a-z0-9_]{8}"  # what tempfile.mkstemp puts between prefix and suffix
 
 
@@ -173,6 +181,7 @@ def atomic_write(path, write_fn):
     os.close(handle)
     tmp = Path(tmp)
     try:
+        os.chmod(tmp, _FILE_MODE)  # mkstemp makes 0600; the target gets the usual umask mode
         write_fn(tmp)
         with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())

@@ -1,6 +1,7 @@
 """meshgeo.array_store: round trip, absent and damaged files, atomic writes, every error path."""
 
 import os
+import stat
 import warnings
 import zipfile
 
@@ -359,3 +360,11 @@ def test_atomic_write_names_its_temporary_with_its_pid(tmp_path):
     atomic_write(tmp_path / "n.txt", lambda tmp: seen.append(tmp.name) or tmp.write_text("x"))
     assert seen[0].startswith(f".n.txt.{os.getpid()}.{array_store._HOST}.") and seen[0].endswith(".tmp")
     assert [p.name for p in tmp_path.iterdir()] == ["n.txt"]
+
+
+def test_atomic_write_gives_the_umask_mode_not_mkstemps_0600(tmp_path):
+    # users' outputs (figures, meshes, reports) must be readable as files written by open() are
+    mask = os.umask(0o022)
+    os.umask(mask)
+    path = atomic_write(tmp_path / "out.txt", lambda tmp: tmp.write_text("x"))
+    assert stat.S_IMODE(path.stat().st_mode) == 0o666 & ~mask
