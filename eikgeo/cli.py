@@ -308,13 +308,6 @@ def main(argv=None):
         if args.command == "report":
             options = [o for o in options if o.in_report]
         given[name] = {o.name: getattr(args, o.name) for o in options if hasattr(args, o.name)}
-    # TRANSITIONAL (until segmentation.py declares OPTIONS and checks this itself)
-    if (args.command == "segment" and "box" in given["segment"] and "image" not in given["segment"]
-            and not hasattr(load_part("segment"), "OPTIONS")):
-        print("eikgeo segment: error: --box needs --image (the built-in images have their own boxes)",
-              file=sys.stderr)
-        return 2
-
     missing = [line for name in names for line in missing_inputs(name, given[name])]
     if missing:  # say every missing input at once, before any work
         for line in dict.fromkeys(missing):

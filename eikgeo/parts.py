@@ -4,13 +4,11 @@ The command line (`eikgeo.cli`) and the report (`eikgeo.report`) both read this 
 own options are declared in its module as ``OPTIONS`` (`eikgeo.options.Option`).
 """
 
-import argparse
 import importlib
 import importlib.util
-import inspect
 from dataclasses import dataclass
 
-from eikgeo.options import ASSETS, FAUST, Option, existing_file, positive_float
+from eikgeo.options import Option
 
 
 @dataclass(frozen=True)
@@ -53,51 +51,9 @@ def load_module(module_name):
     return importlib.import_module(module_name)
 
 
-def _box(text):
-    """Transitional converter of segment's ``--box`` (the image helper's OPTIONS will own it)."""
-    items = str(text).replace(" ", "").split(",")
-    try:
-        values = tuple(int(float(item)) for item in items)
-    except ValueError:
-        values = ()
-    if len(values) != 4:
-        raise argparse.ArgumentTypeError(f"must be four numbers X0,Y0,X1,Y1; got {text!r}")
-    return values
-
-
-#: TRANSITIONAL (remove once every part module declares ``OPTIONS``): the options the part
-#: modules of main take as keywords of ``run`` before they declare them. A module that declares
-#: ``OPTIONS`` is read from those alone and this table is ignored for it, so the CLI works
-#: whichever branch is merged first.
-TRANSITIONAL_OPTIONS = {
-    "assets": ASSETS,
-    "faust": FAUST,
-    "image": Option("image", "segment this image instead of the built-in set", existing_file,
-                    metavar="PATH"),
-    "box": Option("box", "bounding box around the object, in pixels (x = column); needs --image",
-                  _box, metavar="X0,Y0,X1,Y1"),
-    "sigma": Option("sigma", "Gaussian smoothing σ in pixels for the edge weight", positive_float,
-                    metavar="S"),
-}
-
-
-def run_parameters(module):
-    """Names of the keyword parameters of ``module.run``."""
-    return tuple(inspect.signature(module.run).parameters)
-
-
 def part_options(module):
-    """The :class:`eikgeo.options.Option` s of a part module: its ``OPTIONS``.
-
-    Transitional: a module without ``OPTIONS`` gets those of :data:`TRANSITIONAL_OPTIONS` that its
-    ``run`` takes as keywords (main's parts take ``assets``, ``faust`` and segment's ``image``,
-    ``box``, ``sigma``), and nothing else.
-    """
-    options = getattr(module, "OPTIONS", None)
-    if options is None:
-        parameters = run_parameters(module)
-        options = tuple(option for name, option in TRANSITIONAL_OPTIONS.items() if name in parameters)
-    options = tuple(options)
+    """The :class:`eikgeo.options.Option` s of a part module: its ``OPTIONS`` (none if absent)."""
+    options = tuple(getattr(module, "OPTIONS", ()))
     for option in options:
         if not isinstance(option, Option):
             raise TypeError(f"{module.__name__}.OPTIONS must hold eikgeo.options.Option; "

@@ -32,9 +32,8 @@ from pathlib import Path
 import numpy as np
 
 from eikgeo._io import InputError, write_json, write_text
-from eikgeo.parts import PARTS, load_module, run_parameters
+from eikgeo.parts import PARTS, load_module
 from eikgeo.report_html import render_html
-from meshgeo import resolve_n_jobs
 
 #: Part name (CLI command) -> module, in report order: a view of `eikgeo.parts.PARTS` (the one
 #: list), kept as a dict so a test can swap in a module for one part.
@@ -51,19 +50,6 @@ def missing_result(name, note, status="missing"):
     """Placeholder entry for a part that could not produce results."""
     return {"part": name, "title": name, "figures": [], "numbers": {}, "answers": [],
             "data_source": "", "status": status, "note": note}
-
-
-def run_keywords(module, n_jobs, options):
-    """The keywords for ``module.run``: ``n_jobs`` and the given ``options``.
-
-    Transitional (remove when every part's ``run`` takes ``n_jobs``): main's parts take ``jobs``
-    instead and read ``None`` as "2"; they get ``jobs=resolve_n_jobs(n_jobs)``, the number of
-    cores for ``None``, as the command line gave them before.
-    """
-    parameters = run_parameters(module)
-    if "n_jobs" in parameters or "jobs" not in parameters:
-        return {"n_jobs": n_jobs, **options}
-    return {"jobs": resolve_n_jobs(n_jobs), **options}
 
 
 def missing_inputs(name, options):
@@ -89,7 +75,7 @@ def run_part(name, out_dir, *, quick=False, cache_dir=None, progress=True, n_job
     clock = time.perf_counter()
     try:
         result = module.run(out_dir, quick=quick, cache_dir=cache_dir, progress=progress,
-                            **run_keywords(module, n_jobs, options))
+                            n_jobs=n_jobs, **options)
     except InputError:
         raise
     except Exception as exc:  # a bug in one part must not lose the others' report

@@ -197,7 +197,7 @@ def test_declared_options_reach_run_only_when_given(tmp_path, fake_part, capsys)
     first, second = module.CALLS
     assert set(first) == {"out_dir", "quick", "cache_dir", "progress", "n_jobs"}
     assert second["count"] == 3 and second["tag"] == ["a", "b"] and second["assets"] == tmp_path
-    # a module with OPTIONS is read from them alone: main's transitional --image is refused
+    # a module is read from its OPTIONS alone: another part's --image is refused
     assert cli.main(["maze", "--out", str(out), "--image", "x.png"]) == 2
     assert "does not take --image" in capsys.readouterr().err
     with pytest.raises(SystemExit) as exc:
@@ -227,14 +227,6 @@ def test_options_must_be_option_objects(fake_part):
         cli.build_parser(["maze"])
 
 
-def test_transitional_modules_get_the_options_their_run_takes(fake_part):
-    module = fake_part("def run(out_dir, *, quick=False, cache_dir=None, progress=True, assets=None,"
-                       " jobs=None, image=None):\n    pass\n")
-    assert [o.name for o in parts.part_options(module)] == ["assets", "image"]
-    module = fake_part("OPTIONS = ()\ndef run(out_dir, *, assets=None, image=None):\n    pass\n")
-    assert parts.part_options(module) == ()
-
-
 def test_input_error_is_one_line_and_leaves_nothing(tmp_path, fake_part, capsys):
     fake_part("from eikgeo import InputError\n"
               "def run(out_dir, **kw):\n"
@@ -253,20 +245,6 @@ def test_jobs_reaches_run(tmp_path, fake_part, jobs):
     argv = ["maze", "--out", str(tmp_path / "o"), "--no-cache", "--no-progress"]
     assert cli.main(argv + ([] if jobs is None else ["--jobs", str(jobs)])) == 0
     assert module.CALLS[-1]["n_jobs"] == jobs
-
-
-@pytest.mark.parametrize("jobs, expected", [(None, "cores"), (1, 1), (2, 2)])
-def test_jobs_reaches_a_transitional_run_taking_jobs(tmp_path, fake_part, jobs, expected):
-    from meshgeo import available_cores
-
-    module = fake_part("CALLS = []\n"
-                       "def run(out_dir, *, quick=False, cache_dir=None, progress=True, jobs=None):\n"
-                       "    CALLS.append(jobs)\n"
-                       "    return {'part': 'p', 'title': 't', 'figures': [], 'numbers': {},"
-                       " 'answers': [], 'data_source': ''}\n")
-    argv = ["maze", "--out", str(tmp_path / "o"), "--no-cache", "--no-progress"]
-    assert cli.main(argv + ([] if jobs is None else ["--jobs", str(jobs)])) == 0
-    assert module.CALLS == [available_cores() if expected == "cores" else expected]
 
 
 MESH_WORK = '''
