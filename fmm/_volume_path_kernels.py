@@ -1,0 +1,275 @@
+"""numba kernels of the path tracing on 3-D travel-time grids (private; ``fmm.volume`` checks input).
+
+The 3-D port of :mod:`fmm._path_kernels`: positions are (i, j, k) in index units, gradients
+physical; trilinear interpolation over the finite corner cells; a cell with ``T = inf`` is never
+interpolated from nor entered.
+"""
+
+import numpy as np
+from numba import njit
+
+from ._path_kernels import LOCAL_MINIMUM, OUT_OF_STEPS, REACHED, _axis_difference
+
+INF = np.inf
+
+__all__ = ["LOCAL_MINIMUM", "OUT_OF_STEPS", "REACHED", "interpolate_time", "path_cost", "trace"]
+
+
+@njit(cache=True, nogil=True)
+def _cell_gradient(T, i, j, k, h0, h1, h2):
+    """Finite-difference gradient of ``T`` at cell (i, j, k) (see the 2-D kernel)."""
+    n0, n1, n2 = T.shape
+    t = T[i, j, k]
+    g0 = _axis_difference(T[i - 1, j, k] if i > 0 else INF, t, T[i + 1, j, k] if i < n0 - 1 else INF, h0)
+    g1 = _axis_difference(T[i, j - 1, k] if j > 0 else INF, t, T[i, j + 1, k] if j < n1 - 1 else INF, h1)
+    g2 = _axis_difference(T[i, j, k - 1] if k > 0 else INF, t, T[i, j, k + 1] if k < n2 - 1 else INF, h2)
+    return g0, g1, g2
+
+
+@njit(cache=True, nogil=True)
+def _corners(T, p0, p1, p2):
+    """The 8 cells around (p0, p1, p2) as (8, 3) indices and their trilinear weights (0 for an
+    inf cell); returns ``(cells, weights, total)``."""
+    n0, n1, n2 = T.shape
+    a0 = min(max(int(np.floor(p0)), 0), n0 - 1)
+    b0 = min(max(int(np.floor(p1)), 0), n1 - 1)
+    c0 = min(max(int(np.floor(p2)), 0), n2 - 1)
+    a1 = min(a0 + 1, n0 - 1)
+    b1 = min(b0 + 1, n1 - 1)
+    c1 = min(c0 + 1, n2 - 1)
+    f0 = min(max(p0 - a0, 0.0), 1.0)
+    f1 = min(max(p1 - b0, 0.0), 1.0)
+    f2 = min(max(p2 - c0, 0.0), 1.0)
+    cells = np.empty((8, 3), dtype=np.int64)
+    weights = np.empty(8)
+    total = 0.0
+    for m in range(8):
+        hi0 = (m >> 2) & 1
+        hi1 = (m >> 1) & 1
+        hi2 = m & 1
+        cells[m, 0] = a1 if hi0 else a0
+        cells[m, 1] = b1 if hi1 else b0
+        cells[m, 2] = c1 if hi2 else c0
+        w = (f0 if hi0 else 1.0 - f0) * (f1 if hi1 else 1.0 - f1) * (f2 if hi2 else 1.0 - f2)
+        if T[cells[m, 0], cells[m, 1], cells[m, 2]] == INF:
+            w = 0.0
+        weights[m] = w
+        total += w
+    return cells, weights, total
+
+
+@njit(cache=True, nogil=True)
+def interpolate_time(T, p0, p1, p2):
+    """Trilinear ``T`` at (p0, p1, p2) over the finite corner cells; inf if none is finite."""
+    cells, weights, total = _corners(T, p0, p1, p2)
+    if total <= 0.0:
+        return INF
+    value = 0.0
+    for m in range(8):
+        if weights[m] > 0.0:
+            value += weights[m] * T[cells[m, 0], cells[m, 1], cells[m, 2]]
+    return value / total
+
+
+@njit(cache=True, nogil=True)
+def _descent_direction(T, p0, p1, p2, h0, h1, h2):
+    """Unit physical direction of ``-grad T`` (trilinear of the cell gradients); ok flag."""
+    cells, weights, total = _corners(T, p0, p1, p2)
+    g0 = g1 = g2 = 0.0
+    for m in range(8):
+        if weights[m] > 0.0:
+            a, b, c = _cell_gradient(T, cells[m, 0], cells[m, 1], cells[m, 2], h0, h1, h2)
+            g0 += weights[m] * a
+            g1 += weights[m] * b
+            g2 += weights[m] * c
+    norm = np.sqrt(g0 * g0 + g1 * g1 + g2 * g2)
+    if total <= 0.0 or not norm > 0.0:
+        return 0.0, 0.0, 0.0, False
+    return -g0 / norm, -g1 / norm, -g2 / norm, True
+
+
+@njit(cache=True, nogil=True)
+def _enterable(T, p0, p1, p2):
+    """Position inside the grid whose nearest cell is finite."""
+    n0, n1, n2 = T.shape
+    if not (0.0 <= p0 <= n0 - 1 and 0.0 <= p1 <= n1 - 1 and 0.0 <= p2 <= n2 - 1):
+        return False
+    return T[int(np.floor(p0 + 0.5)), int(np.floor(p1 + 0.5)), int(np.floor(p2 + 0.5))] < INF
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _n_pieces(d0, d1, d2):
+    """Pieces of at most a quarter cell that :func:`path_cost` cuts a segment into."""
+    return max(1, int(np.ceil(4.0 * max(abs(d0), max(abs(d1), abs(d2))))))
+
+
+@njit(cache=True, nogil=True)
+def _segment_clear(T, a0, a1, a2, b0, b1, b2):
+    """The end point and every sample point :func:`path_cost` takes lie on finite cells."""
+    if not _enterable(T, b0, b1, b2):
+        return False
+    d0 = b0 - a0
+    d1 = b1 - a1
+    d2 = b2 - a2
+    pieces = _n_pieces(d0, d1, d2)
+    for p in range(pieces):
+        s = (p + 0.5) / pieces
+        if not _enterable(T, a0 + s * d0, a1 + s * d1, a2 + s * d2):
+            return False
+    return True
+
+
+@njit(cache=True, nogil=True)
+def _source_near(T, p0, p1, p2):
+    """The nearest cell with ``T = 0`` within one cell (Chebyshev) of the nearest cell of the
+    position; (-1, -1, -1) if none."""
+    n0, n1, n2 = T.shape
+    i = int(np.floor(p0 + 0.5))
+    j = int(np.floor(p1 + 0.5))
+    k = int(np.floor(p2 + 0.5))
+    best = (-1, -1, -1)
+    best_d = INF
+    for a in range(max(i - 1, 0), min(i + 2, n0)):
+        for b in range(max(j - 1, 0), min(j + 2, n1)):
+            for c in range(max(k - 1, 0), min(k + 2, n2)):
+                if T[a, b, c] == 0.0:
+                    d = (a - p0) ** 2 + (b - p1) ** 2 + (c - p2) ** 2
+                    if d < best_d:
+                        best = (a, b, c)
+                        best_d = d
+    return best
+
+
+@njit(cache=True, nogil=True)
+def _appended(path, m, p0, p1, p2):
+    """``path`` (``m`` points used) with the position at row ``m``, doubled first if full."""
+    if m == path.shape[0]:
+        grown = np.full((2 * m, 3), np.nan)
+        grown[:m] = path[:m]
+        path = grown
+    path[m, 0] = p0
+    path[m, 1] = p1
+    path[m, 2] = p2
+    return path
+
+
+@njit(cache=True, nogil=True)
+def trace(T, q0, q1, q2, h0, h1, h2, step, max_steps):
+    """Descend ``T`` from (q0, q1, q2) to a cell with ``T = 0``; ``(path (m, 3), status)``.
+
+    As the 2-D :func:`fmm._path_kernels.trace`: Heun (RK2) steps of physical length
+    ``step * min(h)`` along the unit direction of ``-grad T``, kept only if the segment stays on
+    finite cells and the interpolated ``T`` decreases; a step blocked by a wall first slides along
+    one axis; a failing step is halved three times, then the path jumps to the centre of the
+    lowest of the 26 cells around that it reaches in a straight line (then the lowest
+    6-neighbour), lowering ``T`` strictly.
+    """
+    n0, n1, n2 = T.shape
+    path = np.full((1024, 3), np.nan)
+    path[0, 0] = q0
+    path[0, 1] = q1
+    path[0, 2] = q2
+    m = 1
+    p0, p1, p2 = q0, q1, q2
+    t_here = interpolate_time(T, p0, p1, p2)
+    length = step * min(h0, min(h1, h2))
+    status = OUT_OF_STEPS
+    for _ in range(max_steps):
+        si, sj, sk = _source_near(T, p0, p1, p2)
+        if si >= 0:
+            if si != p0 or sj != p1 or sk != p2:
+                path = _appended(path, m, si, sj, sk)
+                m += 1
+            status = REACHED
+            break
+        moved = False
+        d0, d1, d2, ok = _descent_direction(T, p0, p1, p2, h0, h1, h2)
+        scale = 1.0
+        for attempt in range(4 if ok else 0):
+            s = length * scale
+            m0 = p0 + s * d0 / h0
+            m1 = p1 + s * d1 / h1
+            m2 = p2 + s * d2 / h2
+            e0, e1, e2 = d0, d1, d2
+            if _enterable(T, m0, m1, m2):
+                e0, e1, e2, ok2 = _descent_direction(T, m0, m1, m2, h0, h1, h2)
+                if not ok2:
+                    e0, e1, e2 = d0, d1, d2
+            n_0 = p0 + 0.5 * s * (d0 + e0) / h0
+            n_1 = p1 + 0.5 * s * (d1 + e1) / h1
+            n_2 = p2 + 0.5 * s * (d2 + e2) / h2
+            if _segment_clear(T, p0, p1, p2, n_0, n_1, n_2):
+                t_new = interpolate_time(T, n_0, n_1, n_2)
+                if t_new < t_here:
+                    p0, p1, p2, t_here = n_0, n_1, n_2, t_new
+                    moved = True
+                    break
+            elif attempt == 0:
+                # blocked by a wall: slide along it, moving along one axis only
+                b0, b1, b2, best_t = p0, p1, p2, t_here
+                for axis in range(3):
+                    c0 = p0 + (length * np.sign(d0) / h0 if axis == 0 else 0.0)
+                    c1 = p1 + (length * np.sign(d1) / h1 if axis == 1 else 0.0)
+                    c2 = p2 + (length * np.sign(d2) / h2 if axis == 2 else 0.0)
+                    if ((c0 != p0 or c1 != p1 or c2 != p2)
+                            and _segment_clear(T, p0, p1, p2, c0, c1, c2)):
+                        t_slide = interpolate_time(T, c0, c1, c2)
+                        if t_slide < best_t:
+                            b0, b1, b2, best_t = c0, c1, c2, t_slide
+                if best_t < t_here:
+                    p0, p1, p2, t_here = b0, b1, b2, best_t
+                    moved = True
+                    break
+            scale *= 0.5
+        if not moved:
+            # discrete descent onto the centre of the lowest cell around, lowering T strictly
+            i = int(np.floor(p0 + 0.5))
+            j = int(np.floor(p1 + 0.5))
+            k = int(np.floor(p2 + 0.5))
+            bi, bj, bk, best_t = -1, -1, -1, t_here
+            for a in range(max(i - 1, 0), min(i + 2, n0)):
+                for b in range(max(j - 1, 0), min(j + 2, n1)):
+                    for c in range(max(k - 1, 0), min(k + 2, n2)):
+                        if T[a, b, c] < best_t and _segment_clear(T, p0, p1, p2, float(a), float(b),
+                                                                  float(c)):
+                            bi, bj, bk, best_t = a, b, c, T[a, b, c]
+            if bi < 0:
+                # no clear lower cell (a pinch between walls): the lowest 6-neighbour of the
+                # nearest cell, always reachable along the axis, even if T rises a little
+                bi, bj, bk, best_t = i, j, k, T[i, j, k]
+                for axis in range(3):
+                    for sign in (-1, 1):
+                        a = i + (sign if axis == 0 else 0)
+                        b = j + (sign if axis == 1 else 0)
+                        c = k + (sign if axis == 2 else 0)
+                        if 0 <= a < n0 and 0 <= b < n1 and 0 <= c < n2 and T[a, b, c] < best_t:
+                            bi, bj, bk, best_t = a, b, c, T[a, b, c]
+                if bi == i and bj == j and bk == k:
+                    status = LOCAL_MINIMUM
+                    break
+            p0, p1, p2, t_here = float(bi), float(bj), float(bk), best_t
+        path = _appended(path, m, p0, p1, p2)
+        m += 1
+    return path[:m].copy(), status
+
+
+@njit(cache=True, nogil=True)
+def path_cost(path, cost, h0, h1, h2):
+    """``sum cost * ds`` along the polyline: pieces of at most 1/4 cell, midpoint rule with the
+    cost of the nearest cell."""
+    total = 0.0
+    for m in range(path.shape[0] - 1):
+        d0 = path[m + 1, 0] - path[m, 0]
+        d1 = path[m + 1, 1] - path[m, 1]
+        d2 = path[m + 1, 2] - path[m, 2]
+        length = np.sqrt((d0 * h0) ** 2 + (d1 * h1) ** 2 + (d2 * h2) ** 2)
+        if length == 0.0:
+            continue
+        pieces = _n_pieces(d0, d1, d2)
+        for p in range(pieces):
+            s = (p + 0.5) / pieces
+            i = int(np.floor(path[m, 0] + s * d0 + 0.5))
+            j = int(np.floor(path[m, 1] + s * d1 + 0.5))
+            k = int(np.floor(path[m, 2] + s * d2 + 0.5))
+            total += cost[i, j, k] * length / pieces
+    return total
