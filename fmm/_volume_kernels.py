@@ -15,6 +15,7 @@ import numpy as np
 from numba import njit
 
 from ._grid_kernels import COST, FAR, PAD, STATE, TIE, _grow, _heap_pop_root, _heap_push, _time
+from ._prefetch import prefetch as _prefetch
 
 INF = np.inf
 ONE_THIRD = 1.0 / 3.0
@@ -179,16 +180,16 @@ def _tie(D, x, offset):
     return back < INF and front < INF and abs(back - front) <= TIE * min(back, front)
 
 
-@njit(cache=True, nogil=True)
-def _plain_value(D, x, f, s0, s1, h0, h1, h2, flips):
+@njit(cache=True, nogil=True, inline="always")
+def _plain_value(D, x, f, s0, s1, i0, i1, i2, flips):
     """Second-order upwind value at ``x`` with the sides of the axes in bit mask ``flips``
-    flipped: the causal root over the axes at their best order; never NaN."""
+    flipped: the causal root over the axes at their best order; never NaN. ``i_d = 1 / h_d^2``."""
     t0, b0, q0, _ = _upwind_axis(D, x, s0, (flips & 1) != 0)
     t1, b1, q1, _ = _upwind_axis(D, x, s1, (flips & 2) != 0)
     t2, b2, q2, _ = _upwind_axis(D, x, 1, (flips & 4) != 0)
-    a0 = 0.0 if t0 == INF else (2.25 if q0 else 1.0) / (h0 * h0)
-    a1 = 0.0 if t1 == INF else (2.25 if q1 else 1.0) / (h1 * h1)
-    a2 = 0.0 if t2 == INF else (2.25 if q2 else 1.0) / (h2 * h2)
+    a0 = 0.0 if t0 == INF else (2.25 * i0 if q0 else i0)
+    a1 = 0.0 if t1 == INF else (2.25 * i1 if q1 else i1)
+    a2 = 0.0 if t2 == INF else (2.25 * i2 if q2 else i2)
     if a0 == 0.0 and a1 == 0.0 and a2 == 0.0:
         return INF
     return _root_causal(a0, b0, a1, b1, a2, b2, f * f)
@@ -277,6 +278,13 @@ def _update_second_order(D, x, f, s0, s1, h0, h1, h2, ball, si, sj, sk, c0, both
     over both side choices is taken (Godunov's ``max(D-, -D+)``), so the result does not hang on
     how two equal times were rounded (checked only when ``both_accepted``: rare)."""
     ties = _tie_mask(D, x, s0, s1) if both_accepted else 0
+    if ties == 0:
+        # the common case: no tie, one side choice
+        if ball:
+            value = _factored_value(D, x, f, s0, s1, h0, h1, h2, si, sj, sk, c0, 0)
+            if value < INF:
+                return value
+        return _plain_value(D, x, f, s0, s1, 1.0 / (h0 * h0), 1.0 / (h1 * h1), 1.0 / (h2 * h2), 0)
     value = INF
     if ball:
         for flips in range(8):
@@ -288,7 +296,8 @@ def _update_second_order(D, x, f, s0, s1, h0, h1, h2, ball, si, sj, sk, c0, both
     for flips in range(8):
         if flips & ~ties:
             continue
-        value = min(value, _plain_value(D, x, f, s0, s1, h0, h1, h2, flips))
+        value = min(value, _plain_value(D, x, f, s0, s1, 1.0 / (h0 * h0), 1.0 / (h1 * h1),
+                                        1.0 / (h2 * h2), flips))
     return value
 
 
@@ -317,11 +326,21 @@ def march(D, s0, s1, order, h0, h1, h2, sources, ball_of, ball_i, ball_j, ball_k
     accepted = 0
     steps = ((-s0, h0, s1, 1), (s0, h0, s1, 1), (-s1, h1, s0, 1), (s1, h1, s0, 1),
              (-1, h2, s0, s1), (1, h2, s0, s1))
+    flat = D.reshape(-1)  # the records as one array, for the prefetch
     while size > 0:
         x = nodes[0]
         key = keys[0]
         size = _heap_pop_root(keys, nodes, D, size)
         D[x, STATE] = key
+        if size > 0:
+            # the next cell's neighbours one plane away (and two, at order 2) are likely out of
+            # cache: ask for them while this cell's neighbours are updated
+            upcoming = nodes[0]
+            _prefetch(flat, 2 * (upcoming - s0))
+            _prefetch(flat, 2 * (upcoming + s0))
+            if order == 2:
+                _prefetch(flat, 2 * (upcoming - 2 * s0))
+                _prefetch(flat, 2 * (upcoming + 2 * s0))
         accepted += 1
         if n_stop > 0 and stop_flag[x]:
             n_stop -= 1

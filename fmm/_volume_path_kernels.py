@@ -161,8 +161,10 @@ def trace(T, q0, q1, q2, h0, h1, h2, step, max_steps):
     ``step * min(h)`` along the unit direction of ``-grad T``, kept only if the segment stays on
     finite cells and the interpolated ``T`` decreases; a step blocked by a wall first slides along
     one axis; a failing step is halved three times, then the path jumps to the centre of the
-    lowest of the 26 cells around that it reaches in a straight line (then the lowest
-    6-neighbour), lowering ``T`` strictly.
+    lowest of the 26 cells around that it reaches in a straight line, lowering ``T`` strictly. If
+    there is none (a diagonal pinch between walls) it jumps to the lowest 6-neighbour of the
+    nearest cell, where ``T`` may rise once by less than a cell's cost; from a cell centre the
+    descent continues strictly. The final snap onto a source is taken only along a clear segment.
     """
     n0, n1, n2 = T.shape
     path = np.full((1024, 3), np.nan)
@@ -176,7 +178,10 @@ def trace(T, q0, q1, q2, h0, h1, h2, step, max_steps):
     status = OUT_OF_STEPS
     for _ in range(max_steps):
         si, sj, sk = _source_near(T, p0, p1, p2)
-        if si >= 0:
+        # snap onto the source only in a straight line that stays off walls (in 3-D a diagonal
+        # snap can cut through a wall cell); otherwise descend further
+        if si >= 0 and ((si == p0 and sj == p1 and sk == p2)
+                        or _segment_clear(T, p0, p1, p2, float(si), float(sj), float(sk))):
             if si != p0 or sj != p1 or sk != p2:
                 path = _appended(path, m, si, sj, sk)
                 m += 1

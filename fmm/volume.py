@@ -291,7 +291,8 @@ def trace_path_volume(T, start, *, spacing=1.0, step=0.5):
     -------
     path : (m, 3) float64 array
         Positions (i, j, k) in INDEX units, from ``start`` to the source cell (integers there).
-        ``T`` interpolated trilinearly decreases strictly along it.
+        ``T`` interpolated trilinearly decreases strictly along it, except at a diagonal pinch
+        between walls (see Notes).
 
     Raises
     ------
@@ -310,7 +311,12 @@ def trace_path_volume(T, start, *, spacing=1.0, step=0.5):
     8 surrounding cells; Heun (RK2) steps along the unit descent direction, each kept only if
     its segment stays on finite cells and ``T`` decreases; a blocked step slides along one axis,
     a failing one is halved up to three times and then replaced by a jump to the lowest of the
-    26 cells around, which strictly lowers ``T``. At most ``2 * n_cells / step + 100`` steps, so
+    26 cells around, which strictly lowers ``T``; where no such cell can be reached in a straight
+    line that stays off walls (a diagonal pinch between wall cells, more common in 3-D than in
+    2-D) the path steps to the lowest 6-neighbour of its nearest cell, where ``T`` may rise once,
+    by less than one cell's cost, and then descends strictly from cell centre to cell centre.
+    The final snap onto the source (within one cell) is also taken only along a clear segment.
+    At most ``2 * n_cells / step + 100`` steps, so
     the function always terminates.
 
     Examples

@@ -410,7 +410,15 @@ def test_traced_paths_descend_to_the_source(problem, data):
         return
     path = trace_path_volume(T, start, spacing=spacing)
     assert path[-1].tolist() == [float(v) for v in source]
-    assert (np.diff(_interpolated(T, path)) < 0).all()
+    # T decreases strictly, except where the path steps onto a cell centre out of a diagonal pinch
+    # between walls (documented): there it may rise by less than one cell's cost, and only there
+    steps = np.diff(_interpolated(T, path))
+    rises = np.flatnonzero(steps >= 0)
+    on_centre = (path[rises + 1] == np.floor(path[rises + 1])).all(axis=1)
+    assert on_centre.all()
+    assert (steps[rises] < np.nanmax(np.where(np.isinf(cost), np.nan, cost)) * max(spacing)).all()
+    if not np.isinf(cost).any():
+        assert len(rises) == 0
     cells = np.floor(path + 0.5).astype(int)
     assert np.isfinite(T[cells[:, 0], cells[:, 1], cells[:, 2]]).all()
     assert path_cost_volume(path, cost, spacing) < np.inf
