@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from fmm.volume import path_length_volume, trace_path_volume, travel_time_volume
+from fmm.volume import path_cost_volume, path_length_volume, trace_path_volume, travel_time_volume
 from tests.conftest import require_oracle
 from validation.bench.volume import (_segment_distance, dijkstra_26, far_pair, porous_medium,
                                      tube_network)
@@ -133,23 +133,27 @@ def test_porous_medium_against_26_connected_dijkstra():
     assert np.isfinite(cost[cells[:, 0], cells[:, 1], cells[:, 2]]).all()
 
 
-TUBE_NODES = np.array([(4, 4, 4), (20, 28, 12), (36, 10, 30), (8, 36, 34)], dtype=float)
+TUBE_NODES = 2.0 * np.array([(4, 4, 4), (20, 28, 12), (36, 10, 30), (8, 36, 34)], dtype=float)
 TUBE_EDGES = [(0, 1), (1, 2), (1, 3)]
 
 
 def test_minimal_path_follows_the_tube_centre_line():
-    """A branching network of straight tubes (radius 3 cells, cost 1 on the centre line rising to
-    21 at the wall, inf outside): the path from one end to the source at another follows the
-    centre line through the junction. It cuts the junction's corner a little, so it is shorter
-    than the centre line (measured: 58.93 against 60.00 cells, -1.8 %, at most 0.68 cells from
-    it)."""
-    cost = tube_network((41, 41, 41), TUBE_NODES, TUBE_EDGES, 3.0, profile=20.0)
-    T = travel_time_volume(cost, (4, 4, 4))
-    path = trace_path_volume(T, (36.0, 10.0, 30.0))
+    """A branching network of straight tubes in 81^3 (radius 6 cells, cost 1 on the centre line
+    rising to 5 at the tube wall, inf outside): the path from one end to the source at another
+    follows the centre line through the junction, cutting the junction's corner a little, so it
+    is shorter than the centre line and no more costly. Measured: length -2.8 %, at most 2.05
+    cells off the line, path cost 0.998 and T 1.034 times the centre line's cost (120 cells)."""
+    cost = tube_network((81, 81, 81), TUBE_NODES, TUBE_EDGES, 6.0, profile=4.0)
+    T = travel_time_volume(cost, (8, 8, 8))
+    end = (72, 20, 60)
+    path = trace_path_volume(T, end)
     centre = (np.linalg.norm(TUBE_NODES[1] - TUBE_NODES[0])
               + np.linalg.norm(TUBE_NODES[2] - TUBE_NODES[1]))
     error = (path_length_volume(path) - centre) / centre
-    assert -0.03 <= error <= 0.005
+    assert -0.04 <= error <= 0.0
     off = np.minimum(_segment_distance(path, TUBE_NODES[0], TUBE_NODES[1]),
                      _segment_distance(path, TUBE_NODES[1], TUBE_NODES[2]))
-    assert off.max() < 1.0
+    assert off.max() < 3.0                        # half the radius
+    cost_along = path_cost_volume(path, cost)
+    assert cost_along <= 1.005 * centre           # cost 1 on the centre line: its cost is its length
+    assert cost_along <= T[end] <= 1.05 * cost_along
