@@ -97,18 +97,17 @@ def _point_sources(source_cells):
     """Rows of ``source_cells`` with no other source among their 26 neighbours."""
     if len(source_cells) == 1:
         return source_cells
-    keys = {tuple(c) for c in source_cells.tolist()}
-    isolated = []
-    for row, (a, b, c) in enumerate(source_cells.tolist()):
-        alone = True
-        for da in (-1, 0, 1):
-            for db in (-1, 0, 1):
-                for dc in (-1, 0, 1):
-                    if (da or db or dc) and (a + da, b + db, c + dc) in keys:
-                        alone = False
-        if alone:
-            isolated.append(row)
-    return source_cells[np.asarray(isolated, dtype=np.int64)]
+    low = source_cells.min(axis=0)
+    local = source_cells - low + 1  # in a box around the sources, with a one-cell margin
+    mask = np.zeros(tuple(local.max(axis=0) + 2), dtype=bool)
+    mask[local[:, 0], local[:, 1], local[:, 2]] = True
+    count = np.zeros(len(source_cells), dtype=np.int64)
+    for da in (-1, 0, 1):
+        for db in (-1, 0, 1):
+            for dc in (-1, 0, 1):
+                if da or db or dc:
+                    count += mask[local[:, 0] + da, local[:, 1] + db, local[:, 2] + dc]
+    return source_cells[count == 0]
 
 
 # --------------------------------------------------------------------------------- travel time

@@ -130,6 +130,23 @@ def test_bytes_per_cell_is_what_the_march_allocates():
     assert peak >= 16 * padded
 
 
+def test_point_sources_are_the_isolated_ones():
+    from fmm.volume import _point_sources
+
+    cells = np.array([[0, 0, 0], [1, 1, 1], [5, 5, 5], [9, 0, 3], [9, 1, 5]])
+    assert _point_sources(cells).tolist() == [[5, 5, 5], [9, 0, 3], [9, 1, 5]]
+    assert _point_sources(cells[:1]).tolist() == [[0, 0, 0]]
+
+
+def test_docstring_examples():
+    import doctest
+
+    import fmm.volume
+
+    result = doctest.testmod(fmm.volume, optionflags=doctest.NORMALIZE_WHITESPACE)
+    assert result.attempted > 0 and result.failed == 0
+
+
 # --------------------------------------------------------------------------------- input checks
 @pytest.mark.parametrize(
     "cost, exc, match",
