@@ -157,3 +157,53 @@ def test_minimal_path_follows_the_tube_centre_line():
     cost_along = path_cost_volume(path, cost)
     assert cost_along <= 1.005 * centre           # cost 1 on the centre line: its cost is its length
     assert cost_along <= T[end] <= 1.05 * cost_along
+
+
+# ------------------------------------------------------------------------ order 2, varying cost
+def test_order_2_agrees_with_eikonalfm_order_2_on_smooth_fields():
+    """As in 2-D: both second-order solvers approximate the same T, and eikonalfm's order 2 keeps
+    the first-order error of the point source, so |ours - eik2| is bounded by eikonalfm's own
+    |eik1 - eik2|, max and mean (measured: 0.21 - 0.44 max, 0.39 - 0.60 mean)."""
+    eikonalfm = require_oracle("eikonalfm")
+    for shape, source in (((36, 28, 30), (12, 14, 7)), ((36, 28, 30), (0, 0, 0)),
+                          ((40, 40, 40), (20, 20, 20))):
+        cost = smooth_field(shape, 3)
+        ours = travel_time_volume(cost, source, order=2)
+        first = eikonalfm.fast_marching(1.0 / cost, source, (1.0, 1.0, 1.0), 1)
+        second = eikonalfm.fast_marching(1.0 / cost, source, (1.0, 1.0, 1.0), 2)
+        assert np.abs(ours - second).max() <= np.abs(first - second).max()
+        assert np.abs(ours - second).mean() <= np.abs(first - second).mean()
+
+
+def _smooth_cost(n):
+    """A smooth slowness on [0, 1]^3 sampled on n^3 points (the same function at every n)."""
+    x = np.indices((n, n, n)) / (n - 1)
+    rng = np.random.default_rng(5)
+    field = np.ones((n, n, n))
+    for k in range(3):
+        a = rng.uniform(1, 3, 3)
+        field += 0.3 * np.sin(2 * np.pi * np.tensordot(a, x, axes=1) + rng.uniform(0, 6)) / (k + 1)
+    return field
+
+
+def test_order_2_against_a_refined_solution_in_a_smooth_medium():
+    """Varying cost, point source: ours at 25^3 and 49^3 against our own 97^3 solution at the
+    shared points, beside eikonalfm's order 2. Measured mean errors (cells): ours 0.199, 0.079;
+    eikonalfm 0.49, 0.38 (it keeps the source's first-order error)."""
+    eikonalfm = require_oracle("eikonalfm")
+    fine = 97
+    source = (24, 48, 36)
+    reference = travel_time_volume(_smooth_cost(fine), source, spacing=1.0 / (fine - 1), order=2)
+    ours_errors = []
+    for n in (25, 49):
+        r = (fine - 1) // (n - 1)
+        h = 1.0 / (n - 1)
+        cost = _smooth_cost(n)
+        coarse_source = tuple(v // r for v in source)
+        exact = reference[::r, ::r, ::r]
+        ours = np.abs(travel_time_volume(cost, coarse_source, spacing=h, order=2) - exact).mean() / h
+        theirs = np.abs(eikonalfm.fast_marching(1.0 / cost, coarse_source, (h, h, h), 2)
+                        - exact).mean() / h
+        assert ours <= 0.5 * theirs
+        ours_errors.append(ours)
+    assert ours_errors[1] <= 0.5 * ours_errors[0]
