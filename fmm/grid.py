@@ -33,7 +33,8 @@ def _as_cost_array(cost):
         raise TypeError(f"`cost` must be a real array; got dtype {cost.dtype} "
                         "(use cost.astype(float))")
     if cost.ndim != 2:
-        raise ValueError(f"`cost` must be a 2-D array; got {cost.ndim} dimension(s), shape {cost.shape}")
+        raise ValueError(f"`cost` must be a 2-D array (or a 3-D volume); got {cost.ndim} dimension(s), "
+                         f"shape {cost.shape}")
     if cost.size == 0:
         raise ValueError(f"`cost` must not be empty; got shape {cost.shape}")
     return np.asarray(cost, dtype=np.float64)
@@ -168,7 +169,8 @@ def travel_time(cost, sources, *, spacing=1.0, order=2, stop_at=None):
     ----------
     cost : (n_rows, n_cols) array_like of float
         Slowness (the reciprocal of the speed), > 0. ``np.inf`` marks walls: cells the front never
-        enters.
+        enters. A 3-D ``cost`` (a volume) is marched by :func:`fmm.volume.travel_time_volume`, with
+        the same options and ``(k, 3)`` sources.
     sources : (2,) int pair, (k, 2) int array, or (n_rows, n_cols) bool array
         Source cells as (row, col) indices (numpy's order), or a mask. Not on walls.
     spacing : float or (2,) float, optional
@@ -243,6 +245,10 @@ def travel_time(cost, sources, *, spacing=1.0, order=2, stop_at=None):
     >>> float(T[2, 4])
     2.0
     """
+    if np.ndim(cost) == 3:  # a volume: fmm.volume (imported here: it builds on this module)
+        from .volume import travel_time_volume
+
+        return travel_time_volume(cost, sources, spacing=spacing, order=order, stop_at=stop_at)
     cost = _as_cost_array(cost)  # its values are checked while the records are filled
     spacing = _as_spacing(spacing)
     if isinstance(order, bool) or not isinstance(order, numbers.Integral):

@@ -21,7 +21,8 @@ def _as_times(T):
     if not is_real_dtype(T.dtype):
         raise TypeError(f"`T` must be a real array; got dtype {T.dtype}")
     if T.ndim != 2:
-        raise ValueError(f"`T` must be a 2-D array; got {T.ndim} dimension(s), shape {T.shape}")
+        raise ValueError(f"`T` must be a 2-D array (or a 3-D volume); got {T.ndim} dimension(s), "
+                         f"shape {T.shape}")
     T = np.ascontiguousarray(T, dtype=np.float64)
     if np.isnan(T).any():
         raise ValueError(f"`T` must not contain NaN; found {int(np.isnan(T).sum())} NaN cell(s)")
@@ -37,7 +38,8 @@ def _as_path(path):
     if not is_real_dtype(path.dtype):
         raise TypeError(f"`path` must be a real (m, 2) array; got dtype {path.dtype}")
     if path.ndim != 2 or path.shape[1] != 2:
-        raise ValueError(f"`path` must be an (m, 2) array of (row, col) positions; got shape {path.shape}")
+        raise ValueError(f"`path` must be an (m, 2) array of (row, col) positions (or (m, 3) in a volume); "
+                         f"got shape {path.shape}")
     path = np.ascontiguousarray(path, dtype=np.float64)
     if not np.isfinite(path).all():
         raise ValueError("`path` must hold finite positions; found NaN or inf")
@@ -102,6 +104,10 @@ def trace_path(T, start, *, spacing=1.0, step=0.5):
     >>> path[-1].tolist()
     [0.0, 0.0]
     """
+    if np.ndim(T) == 3:  # volumes: fmm.volume (imported here: it builds on this module)
+        from .volume import trace_path_volume
+
+        return trace_path_volume(T, start, spacing=spacing, step=step)
     T = _as_times(T)
     h0, h1 = _as_spacing(spacing)
     start = np.asarray(start)
@@ -163,6 +169,10 @@ def path_length(path, spacing=1.0):
     >>> path_length([[0, 0], [3, 4], [3, 6]], spacing=0.5)
     3.5
     """
+    if np.ndim(path) == 2 and np.shape(path)[1] == 3:  # a path in a volume
+        from .volume import path_length_volume
+
+        return path_length_volume(path, spacing)
     path = _as_path(path)
     h0, h1 = _as_spacing(spacing)
     steps = np.diff(path, axis=0)
@@ -199,6 +209,10 @@ def path_cost(path, cost, spacing=1.0):
     >>> path_cost([[0, 0], [0, 2]], np.full((3, 3), 2.5))
     5.0
     """
+    if np.ndim(cost) == 3:  # a volume
+        from .volume import path_cost_volume
+
+        return path_cost_volume(path, cost, spacing)
     path = _as_path(path)
     cost = _as_cost(cost)
     h0, h1 = _as_spacing(spacing)

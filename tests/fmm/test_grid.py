@@ -138,8 +138,8 @@ def test_stop_at_an_unreachable_cell_runs_the_full_march():
 @pytest.mark.parametrize(
     "cost, exc, match",
     [
-        (np.ones(5), ValueError, "`cost` must be a 2-D array; got 1"),
-        (np.ones((2, 3, 4)), ValueError, "`cost` must be a 2-D array; got 3"),
+        (np.ones(5), ValueError, r"`cost` must be a 2-D array \(or a 3-D volume\); got 1"),
+        (np.ones((2, 3, 4, 5)), ValueError, r"`cost` must be a 2-D array \(or a 3-D volume\); got 4"),
         (np.ones((0, 4)), ValueError, "`cost` must not be empty"),
         (np.ones((3, 3), dtype=complex), TypeError, "`cost` must be a real array; got dtype complex"),
         (np.ones((3, 3), dtype=bool), TypeError, "`cost` must be a real array; got dtype bool"),

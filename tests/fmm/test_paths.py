@@ -228,7 +228,7 @@ def test_a_map_with_a_false_minimum_raises():
     "path, exc, match",
     [
         (np.ones(3), ValueError, r"`path` must be an \(m, 2\) array"),
-        (np.ones((3, 3)), ValueError, r"`path` must be an \(m, 2\) array"),
+        (np.ones((3, 4)), ValueError, r"`path` must be an \(m, 2\) array"),
         (np.array([[0, 0], [np.nan, 1]]), ValueError, "`path` must hold finite positions"),
         (np.array([["a", "b"]]), TypeError, "`path` must be a real"),
     ],

@@ -439,3 +439,19 @@ def test_traced_paths_descend_to_the_source(problem, data):
     cells = np.floor(path + 0.5).astype(int)
     assert np.isfinite(T[cells[:, 0], cells[:, 1], cells[:, 2]]).all()
     assert path_cost_volume(path, cost, spacing) < np.inf
+
+
+def test_the_2d_functions_dispatch_volumes_to_fmm_volume():
+    import fmm
+    from fmm.volume import path_cost_volume, path_length_volume, trace_path_volume, travel_time_volume
+
+    rng = np.random.default_rng(3)
+    cost = rng.uniform(1.0, 2.0, (9, 10, 11))
+    T = fmm.travel_time(cost, (4, 5, 6), spacing=(1.0, 0.5, 2.0), order=1)
+    np.testing.assert_array_equal(T, travel_time_volume(cost, (4, 5, 6), spacing=(1.0, 0.5, 2.0), order=1))
+    path = fmm.trace_path(T, (0, 0, 0), spacing=(1.0, 0.5, 2.0))
+    np.testing.assert_array_equal(path, trace_path_volume(T, (0, 0, 0), spacing=(1.0, 0.5, 2.0)))
+    assert fmm.path_length(path, (1.0, 0.5, 2.0)) == path_length_volume(path, (1.0, 0.5, 2.0))
+    assert fmm.path_cost(path, cost, (1.0, 0.5, 2.0)) == path_cost_volume(path, cost, (1.0, 0.5, 2.0))
+    with pytest.raises(ValueError, match=r"`cost` must be a 2-D array \(or a 3-D volume\); got 4"):
+        fmm.travel_time(np.ones((2, 2, 2, 2)), (0, 0, 0, 0))
