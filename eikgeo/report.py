@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from eikgeo._io import write_json, write_text
-from eikgeo.report_html import render_html
+from meshgeo import atomic_write
 
 #: Part name (CLI command) -> module, in report order.
 PART_MODULES = {
@@ -162,13 +162,44 @@ def ordered(results):
 
 
 def write_report(out_dir, results, *, merge=True, meta=None):
-    """Write ``results.json`` then ``report.html`` (both atomically); return the merged results."""
+    """Write ``results.json``, ``report.pdf`` and ``report.html`` (each atomically).
+
+    The HTML and the PDF are two renderings of one `eikgeo.document.Document`. ``meta`` says what
+    was run (``command``, ``generated``, ``data``, ``versions``, ``cached_parts``; missing versions
+    are measured). A ``"validation"`` entry of ``results`` (`eikgeo.validation_report.run`) fills
+    the Validation section. When Typst fails, ``results.json`` and ``report.html`` are still
+    written, the error is printed to stderr and recorded in the returned results under
+    ``results["_report"]["pdf_error"]`` (not in results.json), and any older ``report.pdf`` is
+    removed so it cannot be mistaken for this run's.
+
+    Returns
+    -------
+    dict
+        The merged results, as written to ``results.json``.
+    """
+    from eikgeo import document as doc
+    from eikgeo.report_html import render_document
+    from eikgeo.report_pdf import PdfError, compile_pdf, render_typst
+
     out_dir = Path(out_dir)
     merged = read_results(out_dir) if merge else {}
     merged.update(results)
     merged = ordered(merged)
     write_json(out_dir / "results.json", merged)
-    write_text(out_dir / "report.html", render_html(merged, out_dir, meta=meta))
+    meta = dict(meta or {})
+    meta.setdefault("versions", doc.versions())
+    document = doc.build_document(merged, meta, out_dir)
+    pdf_error = None
+    try:
+        pdf = compile_pdf(render_typst(document, out_dir), out_dir)
+    except PdfError as exc:
+        pdf_error = str(exc)
+    else:
+        atomic_write(out_dir / "report.pdf", lambda tmp: Path(tmp).write_bytes(pdf))
+    if pdf_error is not None:
+        (out_dir / "report.pdf").unlink(missing_ok=True)
+        print(f"eikgeo: report.pdf not written: {pdf_error}", file=sys.stderr)
+    write_text(out_dir / "report.html", render_document(document, out_dir))
+    if pdf_error is not None:
+        return {**merged, "_report": {"pdf_error": pdf_error}}
     return merged
-
-

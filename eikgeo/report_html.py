@@ -1,19 +1,23 @@
-"""The HTML page of the report, rendered from the parts' entries of ``results.json``.
+"""The HTML page of the report: a rendering of `eikgeo.document` (the same content as the PDF).
 
-Each number cell carries ``data-path`` (the JSON list of keys from the part down to the value) and
-``data-value`` (``json.dumps`` of the value), and its text is ``format_value(value)``.
+The page is self-contained apart from its figure files: no scripts, no external fonts or style
+sheets, math in MathML. Each number cell carries ``data-path`` (the JSON list of keys from the
+part down to the value), ``data-value`` (``json.dumps`` of the value) and ``data-digits``; its
+text is ``document.format_quantity(value, digits)`` followed by the unit.
 """
 
 import html
 import json
 from pathlib import Path
 
-#: Lists longer than this are shown abbreviated (head … tail) in the HTML.
+from eikgeo import document as doc
+
+#: Lists longer than this are shown abbreviated (head … tail) by :func:`format_value`.
 LIST_DISPLAY_MAX = 16
 
 
 def format_value(value):
-    """The text shown for a JSON value in the report."""
+    """A JSON value as plain text (for notes and legacy callers; tables use format_quantity)."""
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, int):
@@ -34,25 +38,6 @@ def format_value(value):
     return str(value)
 
 
-def _is_leaf(value):
-    if isinstance(value, dict):
-        return False
-    if isinstance(value, list):
-        return all(not isinstance(v, (dict, list)) for v in value)
-    return True
-
-
-def flatten(numbers, prefix=()):
-    """(path, value) for every leaf: scalars and lists of scalars; dicts and nested lists recurse."""
-    if _is_leaf(numbers) and prefix:
-        return [(prefix, numbers)]
-    items = numbers.items() if isinstance(numbers, dict) else enumerate(numbers)
-    out = []
-    for key, value in items:
-        out.extend(flatten(value, prefix + (key,)))
-    return out
-
-
 def lookup(results, path):
     """The value at ``path`` = (part, key, key-or-index, ...) inside ``results[part]["numbers"]``."""
     value = results[path[0]]["numbers"]
@@ -62,80 +47,129 @@ def lookup(results, path):
 
 
 _CSS = """
-body{font-family:system-ui,-apple-system,Segoe UI,sans-serif;max-width:1180px;margin:2em auto;
-padding:0 1em;color:#222;line-height:1.45}
-h1{margin-bottom:.2em} h2{border-bottom:2px solid #ddd;padding-bottom:.2em;margin-top:2em}
+body{font-family:Georgia,'Times New Roman',serif;max-width:60em;margin:2em auto;padding:0 1em;
+color:#222;line-height:1.45}
+h1{font-size:1.9em;margin:.2em 0} h2{border-bottom:2px solid #ccc;padding-bottom:.2em;margin-top:2em}
+h3{margin-top:1.6em} h4{margin-top:1.2em}
+header.title{border-bottom:3px double #999;padding-bottom:1em;margin-bottom:1em}
+table.meta td,table.meta th{text-align:left;vertical-align:top;padding:1px 10px 1px 0;font-size:.9em}
+nav.toc ol{list-style:none;padding-left:1.2em} nav.toc>ol{padding-left:0}
 figure{margin:1em 0;display:inline-block;max-width:100%;vertical-align:top}
-figure img{max-width:100%;border:1px solid #ddd}
-figcaption{font-size:.9em;color:#555;max-width:1100px}
-table.numbers{border-collapse:collapse;font-size:.85em;margin:.5em 0}
-table.numbers td,table.numbers th{border:1px solid #ddd;padding:2px 8px;text-align:left}
-table.numbers td.num{font-family:ui-monospace,Menlo,monospace}
-.status-missing,.status-failed{background:#fff3f3;border-left:4px solid #d33;padding:.5em 1em}
-dt{font-weight:600;margin-top:.6em} dd{margin-left:1.2em}
-.meta{color:#666;font-size:.9em}
+figure.half{max-width:49%}
+figure img{max-width:100%;max-height:36em;border:1px solid #ddd;display:block}
+figcaption{font-size:.9em;color:#444;max-width:58em}
+figcaption b{color:#000}
+table.numbers{border-collapse:collapse;font-size:.9em;margin:.6em 0}
+table.numbers caption{text-align:left;font-style:italic;color:#555;padding-bottom:.2em}
+table.numbers td,table.numbers th{border-bottom:1px solid #ddd;padding:2px 10px;text-align:left;
+font-weight:normal;vertical-align:top}
+table.numbers td.num{font-family:'DejaVu Sans Mono',Menlo,monospace;white-space:nowrap}
+.note{padding:.4em 1em;margin:.6em 0;border-left:4px solid #888;background:#f6f6f6}
+.note-missing,.note-failed{border-color:#c33;background:#fff3f3}
+.note-builtin{border-color:#c90;background:#fff9ec}
+.formula{margin:.8em 0 .8em 2em;font-size:1.1em}
+dl.answers dt{font-weight:bold;margin-top:.7em} dl.answers dd{margin-left:1.2em}
+@media print{
+ body{max-width:none;margin:0;font-size:10.5pt}
+ nav.toc{page-break-after:always}
+ header.title{page-break-after:always}
+ h2{page-break-before:always} h2,h3,h4{page-break-after:avoid}
+ figure,table.numbers,.formula{page-break-inside:avoid}
+ figure img{max-height:12cm}
+ a{color:inherit;text-decoration:none}
+}
 """
 
 
-def render_html(results, out_dir, *, meta=None):
-    """One HTML page: a section per part with figures, a table of numbers and the Q&A.
+def _text(text):
+    return html.escape(str(text))
 
-    Only figures whose files exist under ``out_dir`` are referenced.
-    """
-    out_dir = Path(out_dir)
+
+def _block(block, out_dir):
     esc = html.escape
+    if isinstance(block, doc.Paragraph):
+        return [f"<p>{_text(block.text)}</p>"]
+    if isinstance(block, doc.Math):
+        return [f'<div class="formula"><math display="block">{block.mathml}</math></div>']
+    if isinstance(block, doc.Note):
+        return [f'<p class="note note-{esc(block.kind, quote=True)}">{_text(block.text)}</p>']
+    if isinstance(block, doc.Figure):
+        caption = f"<b>{esc(block.label)}.</b> {_text(block.caption)}"
+        if out_dir is not None and not (Path(out_dir) / block.file).is_file():
+            return [f'<p class="note note-failed">{esc(block.label)}: figure file {_text(block.file)} '
+                    "is missing</p>"]
+        half = ' class="half"' if block.width and block.height and block.width < 0.9 * block.height else ""
+        size = f' width="{block.width}" height="{block.height}"' if block.width and block.height else ""
+        return [f'<figure id="fig-{block.number}"{half}><img src="{esc(block.file, quote=True)}"{size} '
+                f'alt="{esc(block.label, quote=True)}: {esc(block.caption, quote=True)}">'
+                f"<figcaption>{caption}</figcaption></figure>"]
+    if isinstance(block, doc.Table):
+        out = [f'<table class="numbers"><caption>{_text(block.caption)}</caption>']
+        for row in block.rows:
+            data_path = json.dumps(row.path, ensure_ascii=False)
+            value = json.dumps(row.value, ensure_ascii=False)
+            out.append(f"<tr><th>{_text(row.label)}</th>"
+                       f'<td class="num" data-path="{esc(data_path, quote=True)}" '
+                       f'data-value="{esc(value, quote=True)}" data-digits="{row.digits}" '
+                       f'data-unit="{esc(row.unit, quote=True)}">{_text(row.text)}</td></tr>')
+        out.append("</table>")
+        return out
+    if isinstance(block, doc.Answers):
+        out = ['<dl class="answers">']
+        for qa in block.items:
+            out.append(f"<dt>{_text(qa.question)}</dt><dd>{_text(qa.answer)}</dd>")
+        out.append("</dl>")
+        return out
+    raise TypeError(f"unknown block {type(block).__name__}")
+
+
+def _section(section, out_dir):
+    tag = f"h{section.level + 1}"
+    out = [f'<section id="{section.anchor}">', f"<{tag}>{_text(section.heading)}</{tag}>"]
+    for block in section.blocks:
+        out.extend(_block(block, out_dir))
+    for child in section.children:
+        out.extend(_section(child, out_dir))
+    out.append("</section>")
+    return out
+
+
+def _toc(sections):
+    out = ["<ol>"]
+    for section in sections:
+        out.append(f'<li><a href="#{section.anchor}">{_text(section.heading)}</a>')
+        if section.children:
+            out.extend(_toc(section.children))
+        out.append("</li>")
+    out.append("</ol>")
+    return out
+
+
+def render_document(document, out_dir=None):
+    """The HTML text of a :class:`eikgeo.document.Document`."""
     lines = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
-             "<title>eikonal-geometry: assignment report</title>", f"<style>{_CSS}</style>",
-             "</head><body>", "<h1>The Eikonal equation &amp; spectral geometry</h1>"]
-    meta = meta or {}
-    info = ", ".join(f"{esc(str(k))}: {esc(str(v))}" for k, v in meta.items())
-    lines.append(f'<p class="meta">Generated by <code>eikgeo</code>{"; " + info if info else ""}. '
-                 'All numbers below are read from <a href="results.json">results.json</a>.</p>')
-    lines.append("<nav><ul>")
-    for name, entry in results.items():
-        lines.append(f'<li><a href="#{esc(name)}">{esc(entry.get("title", name))}</a>'
-                     f' <span class="meta">({esc(entry.get("status", "ok"))})</span></li>')
-    lines.append("</ul></nav>")
-    for name, entry in results.items():
-        lines.extend(_section(name, entry, out_dir))
+             '<meta name="viewport" content="width=device-width, initial-scale=1">',
+             f"<title>{_text(document.title)}</title>", f"<style>{_CSS}</style>", "</head><body>",
+             '<header class="title">', f"<h1>{_text(document.title)}</h1>",
+             f"<p>{_text(document.subtitle)}</p>", '<table class="meta">']
+    for label, value in document.meta:
+        lines.append(f"<tr><th>{_text(label)}</th><td>{_text(value)}</td></tr>")
+    lines.append("</table>")
+    lines.append('<p>All numbers are read from <a href="results.json">results.json</a>; '
+                 'the same report as a PDF: <a href="report.pdf">report.pdf</a>.</p></header>')
+    lines.append('<nav class="toc" id="contents"><h2>Contents</h2>')
+    lines.extend(_toc(document.sections))
+    lines.append("</nav>")
+    lines.append('<section id="introduction"><h2>Introduction</h2>')
+    for block in document.intro:
+        lines.extend(_block(block, out_dir))
+    lines.append("</section>")
+    for section in document.sections:
+        lines.extend(_section(section, out_dir))
     lines.append("</body></html>")
     return "\n".join(lines) + "\n"
 
 
-def _section(name, entry, out_dir):
-    esc = html.escape
-    out = [f'<section id="{esc(name)}">',
-           f'<h2>{esc(entry.get("title", name))} <small class="meta">[{esc(name)}]</small></h2>']
-    status = entry.get("status", "ok")
-    if status != "ok" or entry.get("note"):
-        out.append(f'<p class="status-{esc(status)}"><b>{esc(status)}</b>: '
-                   f'{esc(entry.get("note", ""))}</p>')
-    if entry.get("data_source"):
-        out.append(f'<p class="meta">Data: {esc(entry["data_source"])}'
-                   + (f'; {entry["seconds"]:.1f} s' if isinstance(entry.get("seconds"), (int, float))
-                      else "") + "</p>")
-    for fig in entry.get("figures", []):
-        file = fig.get("file", "")
-        if not (out_dir / file).is_file():
-            out.append(f'<p class="status-failed">figure {esc(file)} is missing</p>')
-            continue
-        out.append(f'<figure><img src="{esc(file, quote=True)}" alt="{esc(fig.get("caption", ""), quote=True)}" '
-                   f'loading="lazy"><figcaption>{esc(fig.get("caption", ""))}</figcaption></figure>')
-    leaves = flatten(entry.get("numbers", {}))
-    if leaves:
-        out.append('<table class="numbers"><tr><th>quantity</th><th>value</th></tr>')
-        for path, value in leaves:
-            label = " › ".join(str(p) for p in path)
-            data_path = json.dumps([name, *path], ensure_ascii=False)
-            out.append(f"<tr><th>{esc(label)}</th>"
-                       f'<td class="num" data-path="{esc(data_path, quote=True)}" '
-                       f'data-value="{esc(json.dumps(value, ensure_ascii=False), quote=True)}">'
-                       f"{esc(format_value(value))}</td></tr>")
-        out.append("</table>")
-    if entry.get("answers"):
-        out.append("<dl>")
-        for qa in entry["answers"]:
-            out.append(f"<dt>{esc(qa['question'])}</dt><dd>{esc(qa['answer'])}</dd>")
-        out.append("</dl>")
-    out.append("</section>")
-    return out
+def render_html(results, out_dir, *, meta=None):
+    """The HTML report of ``results`` (built through :func:`eikgeo.document.build_document`)."""
+    return render_document(doc.build_document(results, meta, out_dir), out_dir)

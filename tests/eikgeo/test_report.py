@@ -11,16 +11,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from eikgeo import report, report_html
+from eikgeo import document, report, report_html
 from tests.conftest import REPO_ROOT
 
 
 class _Cells(HTMLParser):
-    """Collects every src/href and every number cell (data-path, data-value, text)."""
+    """Collects every src/href, every element id and every number cell (path, value, digits, unit, text)."""
 
     def __init__(self):
         super().__init__()
-        self.links, self.cells, self.sections = [], [], []
+        self.links, self.cells, self.ids = [], [], []
         self._cell = None
 
     def handle_starttag(self, tag, attrs):
@@ -28,14 +28,15 @@ class _Cells(HTMLParser):
         for key in ("src", "href"):
             if key in attrs:
                 self.links.append(attrs[key])
-        if tag == "section":
-            self.sections.append(attrs.get("id"))
+        if "id" in attrs:
+            self.ids.append(attrs["id"])
         if tag == "td" and "num" in attrs.get("class", "").split():
-            self._cell = [attrs["data-path"], attrs["data-value"], ""]
+            self._cell = [attrs["data-path"], attrs["data-value"], attrs["data-digits"],
+                          attrs["data-unit"], ""]
 
     def handle_data(self, data):
         if self._cell is not None:
-            self._cell[2] += data
+            self._cell[4] += data
 
     def handle_endtag(self, tag):
         if tag == "td" and self._cell is not None:
@@ -43,17 +44,18 @@ class _Cells(HTMLParser):
             self._cell = None
 
 
-def _count_leaves(value):
-    """Independent count of displayed values: scalars, and lists of scalars count as one."""
+def _scalar_leaves(value, prefix=()):
+    """Independent list of the scalar numbers of a part (what a fallback table must show)."""
     if isinstance(value, dict):
-        return sum(_count_leaves(v) for v in value.values())
-    if isinstance(value, list) and any(isinstance(v, (dict, list)) for v in value):
-        return sum(_count_leaves(v) for v in value)
-    return 1
+        return [p for k, v in value.items() for p in _scalar_leaves(v, prefix + (k,))]
+    if isinstance(value, list):
+        return [p for i, v in enumerate(value) if isinstance(v, (dict, list))
+                for p in _scalar_leaves(v, prefix + (i,))]
+    return [prefix] if not isinstance(value, str) else []
 
 
 def check_report(out_dir):
-    """The report's contract: links resolve to non-empty files, numbers equal results.json's."""
+    """The report's contract: links resolve, every number shown equals results.json's."""
     out_dir = Path(out_dir)
     results = json.loads((out_dir / "results.json").read_text(encoding="utf-8"))
     parser = _Cells()
@@ -63,16 +65,27 @@ def check_report(out_dir):
     for link in local:
         path = out_dir / link
         assert path.is_file() and path.stat().st_size > 0, f"report.html links missing {link}"
-    for data_path, data_value, text in parser.cells:
+    anchors = [link[1:] for link in parser.links if link.startswith("#")]
+    assert anchors and set(anchors) <= set(parser.ids), "table-of-contents links without target"
+    shown = {}
+    for data_path, data_value, digits, unit, text in parser.cells:
         path = json.loads(data_path)
         expected = report_html.lookup(results, path)
         assert json.loads(data_value) == expected, path
-        assert text == report_html.format_value(expected), path
-    assert len(parser.cells) == sum(_count_leaves(e["numbers"]) for e in results.values())
-    assert parser.sections == list(results)
+        assert text == document.with_unit(document.format_quantity(expected, int(digits)), unit), path
+        shown.setdefault(path[0], set()).add(tuple(path[1:]))
     for name, entry in results.items():
+        if entry.get("rows"):
+            expected = {tuple(r["path"]) for r in entry["rows"]}
+            assert shown.get(name, set()) == expected, f"{name}: rows shown differ from its rows"
+        else:
+            missing = set(_scalar_leaves(entry["numbers"])) - shown.get(name, set())
+            assert not missing, f"{name}: numbers not shown: {sorted(missing)[:5]}"
         figures = {f["file"] for f in entry["figures"]}
         assert figures <= set(local), f"{name}: figures not shown in the report"
+    for item in ("1.1", "1.1a", "1.1b", "1.1c", "1.2", "1.3", "1.4", "1.5", "2.1", "2.2", "2.3",
+                 "2.4", "2.5", "2.6", "2.7", "3"):
+        assert "sec-" + item.replace(".", "-") in parser.ids, f"no section {item}"
     return results, parser
 
 
@@ -90,14 +103,33 @@ def test_format_value_abbreviates_long_lists():
     assert text.startswith("[0, 1,") and text.endswith("96, 97, 98, 99] (100 values)")
 
 
-def test_flatten_and_lookup_round_trip():
-    numbers = {"a": 1.5, "b": {"c": [1, 2], "d": {"e": "x"}}, "f": [{"g": 1}, {"g": 2.0}], "h": []}
-    results = {"p": {"numbers": numbers}}
-    leaves = report_html.flatten(numbers)
-    assert [p for p, _ in leaves] == [("a",), ("b", "c"), ("b", "d", "e"), ("f", 0, "g"), ("f", 1, "g"),
-                                     ("h",)]
-    for path, value in leaves:
-        assert report_html.lookup(results, ("p", *path)) == value
+def test_lookup_reads_results_paths():
+    results = {"p": {"numbers": {"a": 1.5, "b": {"c": [1, 2]}, "f": [{"g": 2.0}]}}}
+    assert report_html.lookup(results, ["p", "a"]) == 1.5
+    assert report_html.lookup(results, ["p", "b", "c"]) == [1, 2]
+    assert report_html.lookup(results, ["p", "f", 0, "g"]) == 2.0
+
+
+def test_synthetic_report_html(tmp_path):
+    from tests.eikgeo.test_pdf import synthetic_results
+
+    report.write_report(tmp_path, synthetic_results(tmp_path), merge=False)
+    results, parser = check_report(tmp_path)
+    page = (tmp_path / "report.html").read_text(encoding="utf-8")
+    assert "<script" not in page and "http://" not in page and "https://" not in page
+    assert "<math" in page and "@media print" in page
+    assert page.index('id="sec-1-1a"') < page.index('id="sec-1-2"') < page.index('id="sec-2-7"') \
+        < page.index('id="sec-3"')
+    figures = [f for e in results.values() for f in e["figures"]]
+    assert page.count("<figure") == len(figures)
+    assert f"Figure {len(figures)}." in page
+
+
+def test_html_fallback_without_rows(tmp_path):
+    from tests.eikgeo.test_pdf import synthetic_results
+
+    report.write_report(tmp_path, synthetic_results(tmp_path, with_rows=False), merge=False)
+    check_report(tmp_path)
 
 
 def test_checked_result_converts_and_flags(tmp_path):
@@ -157,6 +189,10 @@ def test_write_report_merges_and_escapes(tmp_path):
     page = (tmp_path / "report.html").read_text(encoding="utf-8")
     assert "&lt;A &amp; B&gt;" in page and "<tag>" not in page
     assert "not available yet" in page
+    from tests.eikgeo.test_pdf import pdf_text
+
+    _, pages = pdf_text(tmp_path / "report.pdf")    # the fake PNG is named, not fatal
+    assert "a/f.png is missing or not a readable image" in " ".join(pages).replace("\n", " ")
 
 
 # --------------------------------------------------------------------------- end to end
@@ -173,6 +209,7 @@ def test_report_quick_end_to_end(tmp_path):
     assert proc.returncode in (0, 1), proc.stderr
     results, parser = check_report(out)
     assert list(results) == list(report.PART_MODULES)
+    assert (out / "report.pdf").stat().st_size > 0
     for name in ("maze", "pool", "segment"):
         entry = results[name]
         assert entry["status"] == "ok", entry.get("note")

@@ -1,0 +1,177 @@
+"""The PDF of the report: `eikgeo.document` rendered to Typst markup and compiled with ``typst``.
+
+Why Typst: the ``typst`` wheel on PyPI carries the whole typesetter (and its fonts) for every
+common platform, so ``pip install`` alone gives a typed PDF with real math, without LaTeX, a
+browser or any system package. All text from the results is passed to Typst as string literals
+(``#"..."``), never as markup, so no character of a caption or an answer can change the layout;
+formulas are the fixed Typst math of `eikgeo.document.ITEMS`. Images are referenced by their
+path relative to the output folder, which is the compilation root.
+"""
+
+from pathlib import Path
+
+from eikgeo import document as doc
+
+#: A4 text width with 2 cm margins, and the tallest a figure may be (cm)
+TEXT_WIDTH_CM = 17.0
+MAX_FIGURE_HEIGHT_CM = 9.0
+#: two figures are set side by side when each fits in this width at full height (cm)
+HALF_WIDTH_CM = 8.3
+
+
+class PdfError(RuntimeError):
+    """Typst could not compile the report (the message says why)."""
+
+
+def typst_string(text):
+    """A Typst string literal holding ``text`` exactly."""
+    text = str(text)
+    escaped = (text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
+               .replace("\r", "\\r").replace("\t", "\\t"))
+    return f'"{escaped}"'
+
+
+def _figure_size(fig, max_height=MAX_FIGURE_HEIGHT_CM, max_width=TEXT_WIDTH_CM):
+    """Width in cm so that the figure is at most ``max_width`` wide and ``max_height`` tall."""
+    if not (fig.width and fig.height):
+        return max_width
+    aspect = fig.width / fig.height
+    return min(max_width, max_height * aspect)
+
+
+def _figure(fig, width_cm, out_dir):
+    caption = f'strong({typst_string(fig.label + ".")}) + " " + {typst_string(fig.caption)}'
+    if not fig.readable or (out_dir is not None and not (Path(out_dir) / fig.file).is_file()):
+        text = f"{fig.label}: figure file {fig.file} is missing or not a readable image. {fig.caption}"
+        return f'#block(fill: rgb("#fff3f3"), inset: 6pt, width: 100%, {typst_string(text)})\n'
+    path = "/" + Path(fig.file).as_posix().lstrip("/")
+    return (f"#figure(image({typst_string(path)}, width: {width_cm:.2f}cm), numbering: none, "
+            f"caption: {caption})\n")
+
+
+def _figures(figs, out_dir):
+    """A run of consecutive figures: narrow ones in pairs side by side, the rest one per row."""
+    out, i = [], 0
+    while i < len(figs):
+        a = figs[i]
+        b = figs[i + 1] if i + 1 < len(figs) else None
+        if b is not None and _figure_size(a) <= HALF_WIDTH_CM and _figure_size(b) <= HALF_WIDTH_CM:
+            wa, wb = (_figure_size(f, max_width=HALF_WIDTH_CM) for f in (a, b))
+            out.append("#grid(columns: (1fr, 1fr), column-gutter: 0.4cm, align: center + top,\n  [" +
+                       _figure(a, wa, out_dir).strip() + "],\n  [" + _figure(b, wb, out_dir).strip()
+                       + "])\n")
+            i += 2
+            continue
+        out.append(_figure(a, _figure_size(a), out_dir))
+        i += 1
+    return out
+
+
+_NOTE_FILL = {"missing": "#fff0f0", "failed": "#fff0f0", "builtin": "#fff8e6", "cache": "#eef4ff",
+              "info": "#f2f2f2"}
+
+
+def _block(block):
+    if isinstance(block, doc.Paragraph):
+        return f"#{typst_string(block.text)}\n\n"
+    if isinstance(block, doc.Math):
+        return f"$ {block.typst} $\n\n"
+    if isinstance(block, doc.Note):
+        fill = _NOTE_FILL.get(block.kind, "#f2f2f2")
+        return (f'#block(fill: rgb("{fill}"), inset: 6pt, radius: 2pt, width: 100%, '
+                f"{typst_string(block.text)})\n\n")
+    if isinstance(block, doc.Table):
+        cells = []
+        for row in block.rows:
+            cells.append(f"  {typst_string(row.label)}, {typst_string(row.text)},")
+        return ("#block(breakable: true, width: 100%)[\n"
+                f"#text(style: \"italic\", size: 9pt, {typst_string(block.caption)})\n"
+                "#text(size: 9pt, table(columns: (1fr, auto), stroke: (x: none, y: 0.4pt + luma(200)), "
+                "inset: (x: 4pt, y: 2.5pt), align: (left, right),\n" + "\n".join(cells) + "\n))\n]\n\n")
+    if isinstance(block, doc.Answers):
+        out = []
+        for qa in block.items:
+            out.append(f"#block(above: 0.9em, below: 0.3em, strong({typst_string(qa.question)}))\n"
+                       f"#{typst_string(qa.answer)}\n\n")
+        return "".join(out)
+    raise TypeError(f"unknown block {type(block).__name__}")
+
+
+def _section(section, out_dir):
+    out = []
+    if section.level == 1:
+        out.append("#pagebreak(weak: true)\n")
+    out.append(f"#heading(level: {section.level}, {typst_string(section.heading)})\n")
+    blocks = section.blocks
+    i = 0
+    while i < len(blocks):
+        if isinstance(blocks[i], doc.Figure):
+            j = i
+            while j < len(blocks) and isinstance(blocks[j], doc.Figure):
+                j += 1
+            out.extend(_figures(blocks[i:j], out_dir))
+            out.append("\n")
+            i = j
+            continue
+        out.append(_block(blocks[i]))
+        i += 1
+    for child in section.children:
+        out.extend(_section(child, out_dir))
+    return out
+
+
+_PREAMBLE = """#set document(title: {title})
+#set page(paper: "a4", margin: (x: 2cm, y: 2cm), numbering: "1")
+#set text(size: 10.5pt, lang: "en")
+#set par(justify: true)
+#set heading(numbering: none)
+#show heading.where(level: 1): set text(size: 16pt)
+#show heading.where(level: 2): set text(size: 13pt)
+#show heading.where(level: 3): set text(size: 11pt)
+#show figure.caption: set text(size: 9pt)
+#show figure: set block(above: 0.8em, below: 0.8em)
+"""
+
+
+def render_typst(document, out_dir=None):
+    """The Typst source of a :class:`eikgeo.document.Document`."""
+    out = [_PREAMBLE.format(title=typst_string(document.title))]
+    out.append("#page(numbering: none)[\n#v(3cm)\n"
+               f"#align(center, text(size: 22pt, weight: \"bold\", {typst_string(document.title)}))\n"
+               f"#align(center, text(size: 13pt, {typst_string(document.subtitle)}))\n#v(1.5cm)\n"
+               "#text(size: 9.5pt, table(columns: (auto, 1fr), stroke: none, inset: (x: 4pt, y: 3pt),\n")
+    for label, value in document.meta:
+        out.append(f"  strong({typst_string(label)}), {typst_string(value)},\n")
+    out.append("))\n]\n")
+    out.append("#outline(title: \"Contents\", depth: 2)\n\n")
+    out.append(f"#heading(level: 1, {typst_string('Introduction')})\n")
+    for block in document.intro:
+        out.append(_block(block))
+    for section in document.sections:
+        out.extend(_section(section, out_dir))
+    return "".join(out)
+
+
+def compile_pdf(source, out_dir):
+    """PDF bytes of Typst ``source`` with ``out_dir`` as the root for image paths.
+
+    Raises
+    ------
+    PdfError
+        ``typst`` is not installed or the compilation failed; the message holds Typst's.
+    """
+    try:
+        import typst
+    except ImportError as exc:
+        raise PdfError(f"the `typst` package is not installed ({exc}); pip install typst") from None
+    try:
+        return typst.compile(source.encode("utf-8"), root=str(Path(out_dir).resolve()),
+                             ignore_system_fonts=True)
+    except Exception as exc:  # typst raises its own TypstError; keep its message
+        raise PdfError(f"typst could not compile the report: {type(exc).__name__}: {exc}") from exc
+
+
+def render_pdf(results, out_dir, *, meta=None):
+    """PDF bytes of the report of ``results`` (via :func:`eikgeo.document.build_document`)."""
+    document = doc.build_document(results, meta, out_dir)
+    return compile_pdf(render_typst(document, out_dir), out_dir)
