@@ -254,6 +254,17 @@ ITEMS = {
              "<mi>π</mi><mo>−</mo><mo>∑</mo><msub><mi>θ</mi><mi>i</mi></msub></mrow>")),
 }
 
+#: sub-item -> what the assignment asks there
+SUB_ITEMS = {
+    "1.1a": "Distances inside the maze by fast marching from the source (x, y) = (814, 383), with "
+            "the image border treated as wall.",
+    "1.1b": "The shortest path from the source to the target (8, 233), traced along the negative "
+            "gradient from target to source (finite differences), and the same with source and "
+            "target swapped.",
+    "1.1c": "The maze as a graph of neighbouring free pixels with unweighted edges, Dijkstra "
+            "(networkx) in both directions, and the discrepancy with the fast-marching path.",
+}
+
 VALIDATION_NUMBER = "3"
 VALIDATION_TITLE = "Validation against the reference packages"
 ORACLES_HINT = 'pip install -e ".[oracles]"'
@@ -584,6 +595,11 @@ def _part_blocks(name, entry, items, sections, counter, out_dir):
         section.blocks.append(Answers(answers))
 
 
+def item_is_empty(section):
+    """Whether a section holds no figure, table or answer of a part."""
+    return not any(isinstance(b, (Figure, Table, Answers)) for b in section.blocks)
+
+
 def build_document(results, meta=None, out_dir=None):
     """The :class:`Document` of a run.
 
@@ -607,7 +623,9 @@ def build_document(results, meta=None, out_dir=None):
         if formula is not None:
             section.blocks.append(Math(*formula))
         for letter, subtitle in subs.items():
-            section.children.append(Section(item + letter, subtitle, 3))
+            child = Section(item + letter, subtitle, 3)
+            child.blocks.append(Paragraph(SUB_ITEMS.get(item + letter, "")))
+            section.children.append(child)
         groups[item[0]].children.append(section)
         sections[item] = section
 
@@ -620,6 +638,11 @@ def build_document(results, meta=None, out_dir=None):
             continue
         covered.update(items)
         _part_blocks(name, entry, items, sections, counter, out_dir)
+    for section in sections.values():
+        for child in section.children:
+            if item_is_empty(child):
+                child.blocks.append(Note("info", f"The part files its results for this sub-item "
+                                         f"under {section.number} as a whole (above)."))
     for item, section in sections.items():
         if item not in covered:
             owner = [name for name, its in part_items.items() if item in its]

@@ -14,9 +14,13 @@ from eikgeo import document as doc
 
 #: A4 text width with 2 cm margins, and the tallest a figure may be (cm)
 TEXT_WIDTH_CM = 17.0
-MAX_FIGURE_HEIGHT_CM = 9.0
+MAX_FIGURE_HEIGHT_CM = 8.0
 #: two figures are set side by side when each fits in this width at full height (cm)
 HALF_WIDTH_CM = 8.3
+#: figures at most this wide for their height may also be set at half width (height >= 4.4 cm)
+MAX_PAIR_ASPECT = 1.9
+#: tables with more rows are set as two label/value column pairs
+WIDE_TABLE_ROWS = 10
 
 
 class PdfError(RuntimeError):
@@ -39,13 +43,21 @@ def _figure_size(fig, max_height=MAX_FIGURE_HEIGHT_CM, max_width=TEXT_WIDTH_CM):
     return min(max_width, max_height * aspect)
 
 
-def _figure(fig, width_cm, out_dir):
+def _pairable(fig):
+    """Whether ``fig`` can be set at half width without getting too small to read."""
+    if not (fig.width and fig.height):
+        return False
+    return _figure_size(fig) <= HALF_WIDTH_CM or fig.width / fig.height <= MAX_PAIR_ASPECT
+
+
+def _figure(fig, width_cm, out_dir, *, floating=True):
     caption = f'strong({typst_string(fig.label + ".")}) + " " + {typst_string(fig.caption)}'
     if not fig.readable or (out_dir is not None and not (Path(out_dir) / fig.file).is_file()):
         text = f"{fig.label}: figure file {fig.file} is missing or not a readable image. {fig.caption}"
         return f'#block(fill: rgb("#fff3f3"), inset: 6pt, width: 100%, {typst_string(text)})\n'
     path = "/" + Path(fig.file).as_posix().lstrip("/")
-    return (f"#figure(image({typst_string(path)}, width: {width_cm:.2f}cm), numbering: none, "
+    place = "placement: bottom, " if floating else ""
+    return (f"#figure(image({typst_string(path)}, width: {width_cm:.2f}cm), {place}numbering: none, "
             f"caption: {caption})\n")
 
 
@@ -55,11 +67,12 @@ def _figures(figs, out_dir):
     while i < len(figs):
         a = figs[i]
         b = figs[i + 1] if i + 1 < len(figs) else None
-        if b is not None and _figure_size(a) <= HALF_WIDTH_CM and _figure_size(b) <= HALF_WIDTH_CM:
+        if b is not None and _pairable(a) and _pairable(b):
             wa, wb = (_figure_size(f, max_width=HALF_WIDTH_CM) for f in (a, b))
-            out.append("#grid(columns: (1fr, 1fr), column-gutter: 0.4cm, align: center + top,\n  [" +
-                       _figure(a, wa, out_dir).strip() + "],\n  [" + _figure(b, wb, out_dir).strip()
-                       + "])\n")
+            out.append("#place(bottom, float: true, clearance: 1.2em, grid(columns: (1fr, 1fr), "
+                       "column-gutter: 0.4cm, align: center + top,\n  [" +
+                       _figure(a, wa, out_dir, floating=False).strip() + "],\n  [" +
+                       _figure(b, wb, out_dir, floating=False).strip() + "]))\n")
             i += 2
             continue
         out.append(_figure(a, _figure_size(a), out_dir))
@@ -81,13 +94,16 @@ def _block(block):
         return (f'#block(fill: rgb("{fill}"), inset: 6pt, radius: 2pt, width: 100%, '
                 f"{typst_string(block.text)})\n\n")
     if isinstance(block, doc.Table):
-        cells = []
-        for row in block.rows:
-            cells.append(f"  {typst_string(row.label)}, {typst_string(row.text)},")
+        cells = [f"  {typst_string(row.label)}, {typst_string(row.text)}," for row in block.rows]
+        wide = len(block.rows) > WIDE_TABLE_ROWS
+        if wide:  # long tables in two column pairs, read row by row
+            columns, align, size = "(1fr, auto, 1fr, auto)", "(left, right, left, right)", "8pt"
+        else:
+            columns, align, size = "(1fr, auto)", "(left, right)", "9pt"
         return ("#block(breakable: true, width: 100%)[\n"
                 f"#text(style: \"italic\", size: 9pt, {typst_string(block.caption)})\n"
-                "#text(size: 9pt, table(columns: (1fr, auto), stroke: (x: none, y: 0.4pt + luma(200)), "
-                "inset: (x: 4pt, y: 2.5pt), align: (left, right),\n" + "\n".join(cells) + "\n))\n]\n\n")
+                f"#text(size: {size}, table(columns: {columns}, stroke: (x: none, y: 0.4pt + luma(200)), "
+                f"inset: (x: 4pt, y: 2.2pt), align: {align},\n" + "\n".join(cells) + "\n))\n]\n\n")
     if isinstance(block, doc.Answers):
         out = []
         for qa in block.items:
@@ -117,6 +133,8 @@ def _section(section, out_dir):
         i += 1
     for child in section.children:
         out.extend(_section(child, out_dir))
+    if section.level == 2:
+        out.append("#place.flush()\n")  # an item's floating figures stay inside the item
     return out
 
 
@@ -165,8 +183,9 @@ def compile_pdf(source, out_dir):
     except ImportError as exc:
         raise PdfError(f"the `typst` package is not installed ({exc}); pip install typst") from None
     try:
+        # pdf_tags=False: typst-pdf 0.15.1 fails on tagging floating figures ("parent group")
         return typst.compile(source.encode("utf-8"), root=str(Path(out_dir).resolve()),
-                             ignore_system_fonts=True)
+                             ignore_system_fonts=True, pdf_tags=False)
     except Exception as exc:  # typst raises its own TypstError; keep its message
         raise PdfError(f"typst could not compile the report: {type(exc).__name__}: {exc}") from exc
 

@@ -244,3 +244,51 @@ def test_unreadable_input_is_named(tmp_path):
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "pool.mat" in lines[0] and "unreadable" in lines[0]
+
+
+# --------------------------------------------------------------------------- validation section
+def _check_part_contract(result):
+    from eikgeo.answers import lookup, refill
+
+    assert {"part", "title", "figures", "numbers", "rows", "answers", "data_source"} <= set(result)
+    json.dumps(result["numbers"], allow_nan=False)
+    for spec in result["rows"]:
+        lookup(result["numbers"], spec["path"])
+    for qa in result["answers"]:
+        if "template" in qa:
+            assert refill(qa, result["numbers"]) == qa["answer"]
+
+
+def test_validation_without_references_says_how_to_enable(tmp_path, monkeypatch):
+    from eikgeo import validation_report
+
+    monkeypatch.setattr(validation_report, "available", lambda: dict.fromkeys(validation_report.REFERENCES,
+                                                                              False))
+    result = validation_report.run(tmp_path, quick=True, progress=False)
+    _check_part_contract(result)
+    assert "grid_order1" not in result["numbers"] and "mesh_geodesics" not in result["numbers"]
+    text = " ".join(qa["answer"] for qa in result["answers"])
+    assert 'pip install -e ".[oracles]"' in text and "tvb-gdist" in text
+    assert result["numbers"]["spectrum"]["max_rel_eigenvalue_diff"] < 1e-6   # eigsh is scipy's
+
+
+@pytest.mark.slow
+def test_validation_measures_against_references(tmp_path):
+    pytest.importorskip("eikonalfm")
+    pytest.importorskip("gdist")
+    pytest.importorskip("igl")
+    from eikgeo import validation_report
+
+    result = validation_report.run(tmp_path, quick=True, progress=False)
+    _check_part_contract(result)
+    numbers = result["numbers"]
+    assert numbers["grid_order1"]["maze"]["max_rel_diff"] < 1e-6
+    assert numbers["grid_order1"]["pool"]["max_rel_diff"] < 1e-6
+    assert numbers["grid_order2"]["runs"][-1]["ours_order"] > 1.5
+    assert all(m["mean_rel_error"] < 0.05 for m in numbers["mesh_geodesics"].values())
+    assert all(o["laplacian_rel_diff"] < 1e-9 for o in numbers["operators"].values())
+    entry, problems = report.checked_result("validation", result, tmp_path)
+    assert not problems
+    report.write_report(tmp_path, {"validation": {**entry, "status": "ok"}}, merge=False)
+    page = (tmp_path / "report.html").read_text(encoding="utf-8")
+    assert "against eikonalfm" in page and "tvb-gdist" in page and "libigl" in page
