@@ -435,13 +435,12 @@ def _title_meta(results, meta):
         if key in meta and not any(r[0] == label for r in rows):
             rows.append((label, str(meta[key])))
     data = meta.get("data")
-    if data is None:
-        sources = []
-        for name, entry in results.items():
-            if entry.get("data_source"):
-                sources.append(f"{name}: {'built-in, ' if is_builtin(entry) else ''}"
-                               f"{entry['data_source']}")
-        data = "; ".join(sources) if sources else "—"
+    if data is None:  # a summary; each item states its own data in full
+        builtin = [name for name, e in results.items() if e.get("data_source") and is_builtin(e)]
+        files = [name for name, e in results.items() if e.get("data_source") and not is_builtin(e)]
+        data = "; ".join(([f"from the given files: {', '.join(files)}"] if files else [])
+                         + ([f"built-in data (no --assets / --faust): {', '.join(builtin)}"]
+                            if builtin else [])) or "—"
     rows.append(("Data", str(data)))
     ver = meta.get("versions") or versions()
     if isinstance(ver, dict):

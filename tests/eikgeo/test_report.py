@@ -210,6 +210,11 @@ def test_report_quick_end_to_end(tmp_path):
     results, parser = check_report(out)
     assert list(results) == list(report.PART_MODULES)
     assert (out / "report.pdf").stat().st_size > 0
+    from tests.eikgeo.test_browser import check_in_browser
+    from tests.eikgeo.test_pdf import check_pdf
+
+    check_pdf(out)
+    check_in_browser(out)
     for name in ("maze", "pool", "segment"):
         entry = results[name]
         assert entry["status"] == "ok", entry.get("note")
