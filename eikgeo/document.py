@@ -396,7 +396,7 @@ def is_builtin(entry):
     if "builtin" in entry:
         return bool(entry["builtin"])
     text = str(entry.get("data_source", "")).lower()
-    return any(word in text for word in ("procedural", "built-in", "builtin", "synthetic",
+    return any(word in text for word in ("procedural", "built-in", "builtin", "synthetic", "skimage.data",
                                          "shape family", "stand-in"))
 
 

@@ -59,7 +59,7 @@ figure.half{max-width:49%}
 figure img{max-width:100%;max-height:36em;border:1px solid #ddd;display:block}
 figcaption{font-size:.9em;color:#444;max-width:58em}
 figcaption b{color:#000}
-table.numbers{border-collapse:collapse;font-size:.9em;margin:.6em 0}
+table.numbers{border-collapse:collapse;font-size:.9em;margin:.6em 0;min-width:34em}
 table.numbers caption{text-align:left;font-style:italic;color:#555;padding-bottom:.2em}
 table.numbers td,table.numbers th{border-bottom:1px solid #ddd;padding:2px 10px;text-align:left;
 font-weight:normal;vertical-align:top}

@@ -51,7 +51,10 @@ def _pairable(fig):
 
 
 def _figure(fig, width_cm, out_dir, *, floating=True):
-    caption = f'strong({typst_string(fig.label + ".")}) + " " + {typst_string(fig.caption)}'
+    text = fig.caption
+    if Path(fig.file).suffix.lower() == ".gif":
+        text += " (First frame of the animation; report.html shows it animated.)"
+    caption = f'strong({typst_string(fig.label + ".")}) + " " + {typst_string(text)}'
     if not fig.readable or (out_dir is not None and not (Path(out_dir) / fig.file).is_file()):
         text = f"{fig.label}: figure file {fig.file} is missing or not a readable image. {fig.caption}"
         return f'#block(fill: rgb("#fff3f3"), inset: 6pt, width: 100%, {typst_string(text)})\n'

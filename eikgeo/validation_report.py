@@ -237,7 +237,7 @@ def _rows(numbers):
                             digits=2))
             if f"{who}_order" in run:
                 rows.append(row(G2, f"{size}: observed order, {word}", ["grid_order2", "runs", i, f"{who}_order"],
-                                digits=2))
+                                digits=3))
             rows.append(row(G2, f"{size}: time, {word}", ["grid_order2", "runs", i, f"{who}_s"], unit="s",
                             digits=2))
     for name, m in numbers.get("mesh_geodesics", {}).items():
