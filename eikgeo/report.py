@@ -179,7 +179,7 @@ def write_report(out_dir, results, *, merge=True, meta=None):
     """
     from eikgeo import document as doc
     from eikgeo.report_html import render_document
-    from eikgeo.report_pdf import PdfError, compile_pdf, render_typst
+    from eikgeo.report_pdf import MAX_PAGES, PdfError, fitted_pdf
 
     out_dir = Path(out_dir)
     merged = read_results(out_dir) if merge else {}
@@ -191,10 +191,13 @@ def write_report(out_dir, results, *, merge=True, meta=None):
     document = doc.build_document(merged, meta, out_dir)
     pdf_error = None
     try:
-        pdf = compile_pdf(render_typst(document, out_dir), out_dir)
+        pdf, pages, _ = fitted_pdf(document, out_dir)
     except PdfError as exc:
         pdf_error = str(exc)
     else:
+        if pages is not None and pages > MAX_PAGES:
+            print(f"eikgeo: warning: report.pdf has {pages} pages, more than {MAX_PAGES} even with "
+                  "the smallest figures", file=sys.stderr)
         atomic_write(out_dir / "report.pdf", lambda tmp: Path(tmp).write_bytes(pdf))
     if pdf_error is not None:
         (out_dir / "report.pdf").unlink(missing_ok=True)

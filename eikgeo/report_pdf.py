@@ -8,6 +8,7 @@ formulas are the fixed Typst math of `eikgeo.document.ITEMS`. Images are referen
 path relative to the output folder, which is the compilation root.
 """
 
+import re
 from pathlib import Path
 
 from eikgeo import document as doc
@@ -15,6 +16,9 @@ from eikgeo import document as doc
 #: A4 text width with 2 cm margins, and the tallest a figure may be (cm)
 TEXT_WIDTH_CM = 17.0
 MAX_FIGURE_HEIGHT_CM = 8.0
+#: the assignment's page budget, and the figure heights tried in turn to stay within it (cm)
+MAX_PAGES = 40
+FIGURE_HEIGHTS_CM = (8.0, 7.0, 6.0, 5.0)
 #: two figures are set side by side when each fits in this width at full height (cm)
 HALF_WIDTH_CM = 8.3
 #: figures at most this wide for their height may also be set at half width (height >= 4.4 cm)
@@ -43,11 +47,11 @@ def _figure_size(fig, max_height=MAX_FIGURE_HEIGHT_CM, max_width=TEXT_WIDTH_CM):
     return min(max_width, max_height * aspect)
 
 
-def _pairable(fig):
+def _pairable(fig, max_height):
     """Whether ``fig`` can be set at half width without getting too small to read."""
     if not (fig.width and fig.height):
         return False
-    return _figure_size(fig) <= HALF_WIDTH_CM or fig.width / fig.height <= MAX_PAIR_ASPECT
+    return _figure_size(fig, max_height) <= HALF_WIDTH_CM or fig.width / fig.height <= MAX_PAIR_ASPECT
 
 
 def _figure(fig, width_cm, out_dir, *, floating=True):
@@ -64,21 +68,21 @@ def _figure(fig, width_cm, out_dir, *, floating=True):
             f"caption: {caption})\n")
 
 
-def _figures(figs, out_dir):
+def _figures(figs, out_dir, max_height):
     """A run of consecutive figures: narrow ones in pairs side by side, the rest one per row."""
     out, i = [], 0
     while i < len(figs):
         a = figs[i]
         b = figs[i + 1] if i + 1 < len(figs) else None
-        if b is not None and _pairable(a) and _pairable(b):
-            wa, wb = (_figure_size(f, max_width=HALF_WIDTH_CM) for f in (a, b))
+        if b is not None and _pairable(a, max_height) and _pairable(b, max_height):
+            wa, wb = (_figure_size(f, max_height, HALF_WIDTH_CM) for f in (a, b))
             out.append("#place(bottom, float: true, clearance: 1.2em, grid(columns: (1fr, 1fr), "
                        "column-gutter: 0.4cm, align: center + top,\n  [" +
                        _figure(a, wa, out_dir, floating=False).strip() + "],\n  [" +
                        _figure(b, wb, out_dir, floating=False).strip() + "]))\n")
             i += 2
             continue
-        out.append(_figure(a, _figure_size(a), out_dir))
+        out.append(_figure(a, _figure_size(a, max_height), out_dir))
         i += 1
     return out
 
@@ -116,7 +120,7 @@ def _block(block):
     raise TypeError(f"unknown block {type(block).__name__}")
 
 
-def _section(section, out_dir):
+def _section(section, out_dir, max_height):
     out = []
     if section.level == 1:
         out.append("#pagebreak(weak: true)\n")
@@ -128,14 +132,14 @@ def _section(section, out_dir):
             j = i
             while j < len(blocks) and isinstance(blocks[j], doc.Figure):
                 j += 1
-            out.extend(_figures(blocks[i:j], out_dir))
+            out.extend(_figures(blocks[i:j], out_dir, max_height))
             out.append("\n")
             i = j
             continue
         out.append(_block(blocks[i]))
         i += 1
     for child in section.children:
-        out.extend(_section(child, out_dir))
+        out.extend(_section(child, out_dir, max_height))
     if section.level == 2:
         out.append("#place.flush()\n")  # an item's floating figures stay inside the item
     return out
@@ -154,8 +158,8 @@ _PREAMBLE = """#set document(title: {title})
 """
 
 
-def render_typst(document, out_dir=None):
-    """The Typst source of a :class:`eikgeo.document.Document`."""
+def render_typst(document, out_dir=None, *, max_figure_height=MAX_FIGURE_HEIGHT_CM):
+    """The Typst source of a :class:`eikgeo.document.Document`; figures at most that tall (cm)."""
     out = [_PREAMBLE.format(title=typst_string(document.title))]
     out.append("#page(numbering: none)[\n#v(3cm)\n"
                f"#align(center, text(size: 22pt, weight: \"bold\", {typst_string(document.title)}))\n"
@@ -169,7 +173,7 @@ def render_typst(document, out_dir=None):
     for block in document.intro:
         out.append(_block(block))
     for section in document.sections:
-        out.extend(_section(section, out_dir))
+        out.extend(_section(section, out_dir, max_figure_height))
     return "".join(out)
 
 
@@ -193,7 +197,24 @@ def compile_pdf(source, out_dir):
         raise PdfError(f"typst could not compile the report: {type(exc).__name__}: {exc}") from exc
 
 
+def page_count(pdf):
+    """Number of pages of PDF bytes written by Typst (its page tree's /Count), or None."""
+    found = re.search(rb"/Type\s*/Pages\b[^>]*?/Count\s+(\d+)", pdf)
+    return int(found.group(1)) if found else None
+
+
+def fitted_pdf(document, out_dir, *, max_pages=MAX_PAGES):
+    """(pdf bytes, pages, figure height): the tallest figures in `FIGURE_HEIGHTS_CM` that keep
+    the report within ``max_pages`` (the smallest height if none does)."""
+    for height in FIGURE_HEIGHTS_CM:
+        pdf = compile_pdf(render_typst(document, out_dir, max_figure_height=height), out_dir)
+        pages = page_count(pdf)
+        if pages is None or pages <= max_pages:
+            break
+    return pdf, pages, height
+
+
 def render_pdf(results, out_dir, *, meta=None):
     """PDF bytes of the report of ``results`` (via :func:`eikgeo.document.build_document`)."""
     document = doc.build_document(results, meta, out_dir)
-    return compile_pdf(render_typst(document, out_dir), out_dir)
+    return fitted_pdf(document, out_dir)[0]

@@ -197,6 +197,20 @@ def test_missing_part_and_validation_say_so(tmp_path):
     assert 'pip install -e ".[oracles]"' in flat
 
 
+def test_figures_shrink_to_keep_the_page_budget(tmp_path):
+    results = synthetic_results(tmp_path)
+    model = document.build_document(results, {}, tmp_path)
+    pdf, pages, height = report_pdf.fitted_pdf(model, tmp_path)
+    (tmp_path / "a.pdf").write_bytes(pdf)
+    assert pages == len(pypdf.PdfReader(str(tmp_path / "a.pdf")).pages)
+    assert height == report_pdf.FIGURE_HEIGHTS_CM[0]
+    budget = pages - 1
+    pdf, smaller, height = report_pdf.fitted_pdf(model, tmp_path, max_pages=budget)
+    assert height < report_pdf.FIGURE_HEIGHTS_CM[0] and (smaller <= budget or
+                                                         height == report_pdf.FIGURE_HEIGHTS_CM[-1])
+    assert smaller < pages
+
+
 def test_typst_failure_keeps_html_and_json(tmp_path, monkeypatch, capsys):
     results = synthetic_results(tmp_path)
     (tmp_path / "report.pdf").write_bytes(b"old")
