@@ -54,35 +54,63 @@ def _pairable(fig, max_height):
     return _figure_size(fig, max_height) <= HALF_WIDTH_CM or fig.width / fig.height <= MAX_PAIR_ASPECT
 
 
-def _figure(fig, width_cm, out_dir, *, floating=True):
+#: figures are shrunk to the space left on the page down to this height (cm), else start a page
+MIN_FIGURE_HEIGHT_CM = 4.5
+
+
+def _caption_cm(text, width_cm):
+    """A generous estimate of a 9 pt caption's height for a column ``width_cm`` wide."""
+    chars_per_line = max(20, int(width_cm * 6.3))
+    return 0.5 + 0.42 * (len(text) // chars_per_line + 1)
+
+
+def _caption(fig):
     text = fig.caption
     if Path(fig.file).suffix.lower() == ".gif":
         text += " (First frame of the animation; report.html shows it animated.)"
-    caption = f'strong({typst_string(fig.label + ".")}) + " " + {typst_string(text)}'
-    if not fig.readable or (out_dir is not None and not (Path(out_dir) / fig.file).is_file()):
-        text = f"{fig.label}: figure file {fig.file} is missing or not a readable image. {fig.caption}"
-        return f'#block(fill: rgb("#fff3f3"), inset: 6pt, width: 100%, {typst_string(text)})\n'
-    path = "/" + Path(fig.file).as_posix().lstrip("/")
-    place = "placement: bottom, " if floating else ""
-    return (f"#figure(image({typst_string(path)}, width: {width_cm:.2f}cm), {place}numbering: none, "
-            f"caption: {caption})\n")
+    return text
+
+
+def _missing(fig, out_dir):
+    return not fig.readable or (out_dir is not None and not (Path(out_dir) / fig.file).is_file())
+
+
+def _figure_row(figs, out_dir, max_height):
+    """One row of one or two figures, via the preamble's ``figrow``: sized to the space left on the
+    page (down to `MIN_FIGURE_HEIGHT_CM`), so a figure rarely leaves half a page empty."""
+    out = []
+    shown = []
+    for fig in figs:
+        if _missing(fig, out_dir):
+            text = f"{fig.label}: figure file {fig.file} is missing or not a readable image. {fig.caption}"
+            out.append(f'#block(fill: rgb("#fff3f3"), inset: 6pt, width: 100%, {typst_string(text)})\n')
+        else:
+            shown.append(fig)
+    if not shown:
+        return out
+    column = (TEXT_WIDTH_CM - 0.4 * (len(shown) - 1)) / len(shown)
+    entries = []
+    for fig in shown:
+        aspect = fig.width / fig.height if fig.width and fig.height else 1.5
+        caption = f'strong({typst_string(fig.label + ".")}) + " " + {typst_string(_caption(fig))}'
+        path = "/" + Path(fig.file).as_posix().lstrip("/")
+        entries.append(f"({typst_string(path)}, {aspect:.4f}, {caption})")
+    cap = max(_caption_cm(_caption(f), column) for f in shown)
+    out.append(f"#figrow(({', '.join(entries)},), {max_height:.2f}cm, {column:.2f}cm, {cap:.2f}cm)\n")
+    return out
 
 
 def _figures(figs, out_dir, max_height):
-    """A run of consecutive figures: narrow ones in pairs side by side, the rest one per row."""
+    """A run of consecutive figures: readable ones in pairs side by side, the rest one per row."""
     out, i = [], 0
     while i < len(figs):
         a = figs[i]
         b = figs[i + 1] if i + 1 < len(figs) else None
         if b is not None and _pairable(a, max_height) and _pairable(b, max_height):
-            wa, wb = (_figure_size(f, max_height, HALF_WIDTH_CM) for f in (a, b))
-            out.append("#place(bottom, float: true, clearance: 1.2em, grid(columns: (1fr, 1fr), "
-                       "column-gutter: 0.4cm, align: center + top,\n  [" +
-                       _figure(a, wa, out_dir, floating=False).strip() + "],\n  [" +
-                       _figure(b, wb, out_dir, floating=False).strip() + "]))\n")
+            out.extend(_figure_row([a, b], out_dir, max_height))
             i += 2
             continue
-        out.append(_figure(a, _figure_size(a, max_height), out_dir))
+        out.extend(_figure_row([a], out_dir, max_height))
         i += 1
     return out
 
@@ -140,8 +168,6 @@ def _section(section, out_dir, max_height):
         i += 1
     for child in section.children:
         out.extend(_section(child, out_dir, max_height))
-    if section.level == 2:
-        out.append("#place.flush()\n")  # an item's floating figures stay inside the item
     return out
 
 
@@ -155,12 +181,25 @@ _PREAMBLE = """#set document(title: {title})
 #show heading.where(level: 3): set text(size: 11pt)
 #show figure.caption: set text(size: 9pt)
 #show figure: set block(above: 0.8em, below: 0.8em)
+// A row of figures ((path, width / height, caption), ...): at most `maxh` tall, shrunk to the
+// room left above the bottom margin (less `cap` for the captions) down to {min_h}; with less
+// room than that, full size on the next page.
+#let figrow(figs, maxh, colw, cap) = context {{
+  let room = 27.7cm - here().position().y - cap - 0.6cm  // A4 height less the 2 cm bottom margin
+  let h = calc.min(maxh, room)
+  if h < {min_h} {{ h = maxh }}
+  let cells = figs.map(f => figure(image(f.at(0), width: calc.min(colw, h * f.at(1))),
+                                   numbering: none, caption: f.at(2)))
+  if cells.len() == 1 {{ cells.at(0) }} else {{
+    grid(columns: (1fr,) * cells.len(), column-gutter: 0.4cm, align: center + top, ..cells)
+  }}
+}}
 """
 
 
 def render_typst(document, out_dir=None, *, max_figure_height=MAX_FIGURE_HEIGHT_CM):
     """The Typst source of a :class:`eikgeo.document.Document`; figures at most that tall (cm)."""
-    out = [_PREAMBLE.format(title=typst_string(document.title))]
+    out = [_PREAMBLE.format(title=typst_string(document.title), min_h=f"{MIN_FIGURE_HEIGHT_CM}cm")]
     out.append("#page(numbering: none)[\n#v(3cm)\n"
                f"#align(center, text(size: 22pt, weight: \"bold\", {typst_string(document.title)}))\n"
                f"#align(center, text(size: 13pt, {typst_string(document.subtitle)}))\n#v(1.5cm)\n"
