@@ -176,7 +176,8 @@ ITEMS = {
             "Four-pronged geodesic active contour: geodesics under the edge weight g join adjacent "
             "prongs, the prongs move to the midpoints of the geodesics (equal distance from both "
             "ends), until the energy E_t stops changing.",
-            ("g = 1 / (1 + norm(nabla K_sigma * I)), quad cal(E)_t = sum_(i=0)^3 integral_(p_i^t)^(p_j^t) g(C(s)) dif s",
+            ("g = 1 / (1 + norm(nabla K_sigma * I)), quad "
+             "cal(E)_t = sum_(i=0)^3 integral_(p_i^t)^(p_j^t) g(C(s)) dif s",
              "<mrow><mi>g</mi><mo>=</mo><mfrac><mn>1</mn><mrow><mn>1</mn><mo>+</mo><mo>‖</mo><mo>∇</mo>"
              "<msub><mi>K</mi><mi>σ</mi></msub><mo>*</mo><mi>I</mi><mo>‖</mo></mrow></mfrac><mo>,</mo>"
              "<mspace width=\"1em\"/><msub><mi>ℰ</mi><mi>t</mi></msub><mo>=</mo><munderover><mo>∑</mo>"
@@ -204,7 +205,8 @@ ITEMS = {
             "weights (or the uniform adjacency), L = D − W with D the row sums of W, and M the "
             "diagonal of barycentric vertex areas (a third of the area of the faces around a "
             "vertex).",
-            ("W_(i j) = 1/2 (cot alpha_(i j) + cot beta_(i j)), quad cal(L) = cal(D) - cal(W), quad cal(M)_(i i) = m_i",
+            ("W_(i j) = 1/2 (cot alpha_(i j) + cot beta_(i j)), quad cal(L) = cal(D) - cal(W), quad "
+             "cal(M)_(i i) = m_i",
              "<mrow><msub><mi>W</mi><mrow><mi>i</mi><mi>j</mi></mrow></msub><mo>=</mo><mfrac><mn>1</mn>"
              "<mn>2</mn></mfrac><mo>(</mo><mi>cot</mi><msub><mi>α</mi><mrow><mi>i</mi><mi>j</mi></mrow>"
              "</msub><mo>+</mo><mi>cot</mi><msub><mi>β</mi><mrow><mi>i</mi><mi>j</mi></mrow></msub>"
@@ -236,7 +238,8 @@ ITEMS = {
             "ShapeDNA (the first eigenvalues), the Global Point Signature and the Heat Kernel "
             "Signature, with the mean curvature, on every shape; pairwise L2 distances embedded "
             "into the plane by MDS and coloured by subject and by pose.",
-            ("\"HKS\"(x, t) = sum_k e^(-lambda_k t) phi_k (x)^2, quad \"GPS\"(x) = (phi_1(x) / sqrt(lambda_1), phi_2(x) / sqrt(lambda_2), ...)",
+            ("\"HKS\"(x, t) = sum_k e^(-lambda_k t) phi_k (x)^2, quad "
+             "\"GPS\"(x) = (phi_1(x) / sqrt(lambda_1), phi_2(x) / sqrt(lambda_2), ...)",
              "<mrow><mi>HKS</mi><mo>(</mo><mi>x</mi><mo>,</mo><mi>t</mi><mo>)</mo><mo>=</mo><munder>"
              "<mo>∑</mo><mi>k</mi></munder><msup><mi>e</mi><mrow><mo>−</mo><msub><mi>λ</mi><mi>k</mi>"
              "</msub><mi>t</mi></mrow></msup><msub><mi>φ</mi><mi>k</mi></msub><msup><mrow><mo>(</mo>"
@@ -461,6 +464,12 @@ def _intro(results):
     validation = results.get("validation")
     where = (f"Section {VALIDATION_NUMBER} (Validation) compares them with the reference packages, "
              "measured in this same run.")
+    installed = ((validation or {}).get("numbers") or {}).get("references_installed") or {}
+    if installed and not all(installed.values()):
+        where = (f"Section {VALIDATION_NUMBER} (Validation) compares them, in this same run, with "
+                 "the reference packages that are installed here ("
+                 + (", ".join(k for k, v in installed.items() if v) or "none")
+                 + f"); install the others with {ORACLES_HINT}.")
     if not validation or validation.get("status") not in ("ok", None):
         where = (f"Section {VALIDATION_NUMBER} (Validation) would compare them with the reference "
                  f"packages in this same run; it was not measured here (install them with "
@@ -572,10 +581,11 @@ def _part_blocks(name, entry, items, sections, counter, out_dir):
     for fig in entry.get("figures", []):
         target(fig.get("item")).blocks.append(_figure(fig, counter, out_dir))
     rows = entry.get("rows") or []
-    by_section = {}
+    by_section = {}  # id(section) -> (section, its row specs), in first-appearance order
     if rows:
         for spec in rows:
-            by_section.setdefault(id(target(spec.get("item"))), (target(spec.get("item")), []))[1].append(spec)
+            section = target(spec.get("item"))
+            by_section.setdefault(id(section), (section, []))[1].append(spec)
         for section, specs in by_section.values():
             table = _rows_table(name, entry, specs, f"Numbers of item {section.number}")
             if table is not None:

@@ -28,18 +28,15 @@ import time
 import numpy as np
 
 from eikgeo.answers import answer, row
+from eikgeo.texts import validation as T
 
 PART = "validation"
 TITLE = "Validation against the reference packages"
-HINT = 'pip install -e ".[oracles]"'
+HINT = T.HINT
 #: the references: import name -> package name
 REFERENCES = {"eikonalfm": "eikonalfm", "gdist": "tvb-gdist", "igl": "libigl"}
 
-G1 = "Grid, order 1: fmm.travel_time against eikonalfm"
-G2 = "Grid, order 2: point source in a uniform medium, against the exact distance"
-GM = "Mesh geodesics: fmm.MeshMarcher against tvb-gdist (exact polyhedral)"
-GS = "Spectrum: spectral.laplacian_spectrum against scipy eigsh(L, k, M, sigma=-0.01)"
-GO = "Operators: spectral against libigl (cotmatrix, massmatrix barycentric)"
+G1, G2, GM, GS, GO = T.G_ORDER1, T.G_ORDER2, T.G_MESH, T.G_SPECTRUM, T.G_OPERATORS
 
 
 def available():
@@ -271,37 +268,44 @@ def _rows(numbers):
 def _answers(numbers, missing):
     out = []
     if missing:
-        out.append({"item": "", "question": "Which measurements were skipped?",
-                    "answer": ("Not installed: " + ", ".join(missing) + f". Install the references with "
-                               f"{HINT} to measure the skipped comparisons in the report.")})
+        numbers["references_missing"] = ", ".join(missing)
+        out.append(answer("", T.Q_SKIPPED, T.A_SKIPPED, numbers, missing="references_missing"))
     g1 = numbers.get("grid_order1", {})
     if "maze" in g1 and "pool" in g1:
-        out.append(answer("", "Does order 1 agree with eikonalfm?",
-                          "Largest relative difference {m:.1e} on the maze and {p:.1e} on the pool; "
-                          "ours took {mo:.3f} s and {po:.3f} s, eikonalfm {mr:.3f} s and {pr:.3f} s.",
-                          numbers, m=["grid_order1", "maze", "max_rel_diff"],
-                          p=["grid_order1", "pool", "max_rel_diff"], mo=["grid_order1", "maze", "ours_s"],
-                          po=["grid_order1", "pool", "ours_s"], mr=["grid_order1", "maze", "eikonalfm_s"],
-                          pr=["grid_order1", "pool", "eikonalfm_s"]))
+        out.append(answer("", T.Q_ORDER1, T.A_ORDER1, numbers,
+                          m=["grid_order1", "maze", "max_rel_diff"], p=["grid_order1", "pool", "max_rel_diff"],
+                          mo=["grid_order1", "maze", "ours_s"], po=["grid_order1", "pool", "ours_s"],
+                          mr=["grid_order1", "maze", "eikonalfm_s"], pr=["grid_order1", "pool", "eikonalfm_s"]))
     runs = numbers.get("grid_order2", {}).get("runs", [])
     if len(runs) >= 2 and "ours_order" in runs[-1]:
-        out.append(answer("", "What order does the second-order scheme reach?",
-                          "From {n0}² to {n1}² cells the largest error of ours goes from {e0:.2e} to "
-                          "{e1:.2e} (observed order {o:.2f} on the last refinement).",
-                          numbers, n0=["grid_order2", "runs", 0, "n"], n1=["grid_order2", "runs", -1, "n"],
-                          e0=["grid_order2", "runs", 0, "ours_max_error"],
-                          e1=["grid_order2", "runs", -1, "ours_max_error"],
-                          o=["grid_order2", "runs", -1, "ours_order"]))
+        run = ["grid_order2", "runs"]
+        fields = dict(n0=run + [0, "n"], n1=run + [-1, "n"], e0=run + [0, "ours_max_error"],
+                      e1=run + [-1, "ours_max_error"], o=run + [-1, "ours_order"])
+        template = T.A_ORDER2
+        if "eikonalfm_order" in runs[-1]:
+            template += T.A_ORDER2_REF
+            fields.update(r0=run + [0, "eikonalfm_max_error"], r1=run + [-1, "eikonalfm_max_error"],
+                          ro=run + [-1, "eikonalfm_order"])
+        out.append(answer("", T.Q_ORDER2, template, numbers, **fields))
     meshes = [k for k, m in numbers.get("mesh_geodesics", {}).items() if "skipped" not in m]
     if meshes:
         worst = numbers["mesh_geodesics_worst"] = max(
             meshes, key=lambda k: numbers["mesh_geodesics"][k]["mean_rel_error"])
-        out.append(answer("", "How close are the mesh geodesics to the exact ones?",
-                          "The largest mean relative error against tvb-gdist is {e:.2%} (on {name}), "
-                          "at {t:.4f} s per source for ours and {r:.3f} s for tvb-gdist there.",
-                          numbers, e=["mesh_geodesics", worst, "mean_rel_error"],
-                          name="mesh_geodesics_worst", t=["mesh_geodesics", worst, "ours_s_per_source"],
-                          r=["mesh_geodesics", worst, "gdist_s_per_source"]))
+        base = ["mesh_geodesics", worst]
+        out.append(answer("", T.Q_MESH, T.A_MESH, numbers, e=base + ["mean_rel_error"],
+                          name="mesh_geodesics_worst", t=base + ["ours_s_per_source"],
+                          r=base + ["gdist_s_per_source"]))
+    if "spectrum" in numbers:
+        s = ["spectrum"]
+        out.append(answer("", T.Q_SPECTRUM, T.A_SPECTRUM, numbers, mesh=s + ["mesh"], n=s + ["vertices"],
+                          k=s + ["k"], d=s + ["max_rel_eigenvalue_diff"], t=s + ["ours_s"], r=s + ["eigsh_s"]))
+    ops = numbers.get("operators", {})
+    if ops:
+        numbers["operators_worst"] = {
+            "laplacian_rel_diff": max(o["laplacian_rel_diff"] for o in ops.values()),
+            "mass_rel_diff": max(o["mass_rel_diff"] for o in ops.values())}
+        out.append(answer("", T.Q_OPERATORS, T.A_OPERATORS, numbers,
+                          l=["operators_worst", "laplacian_rel_diff"], m=["operators_worst", "mass_rel_diff"]))
     return out
 
 
@@ -339,6 +343,7 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, ass
             numbers["operators"] = operators(meshes)
             bar.advance()
     data = "; ".join(f"{m[0]}: {m[3]}" for m in meshes)
+    answers = _answers(numbers, missing)  # adds the summary fields its templates read
     return {"part": PART, "title": TITLE, "figures": [], "numbers": numbers, "rows": _rows(numbers),
-            "answers": _answers(numbers, missing),
+            "answers": answers,
             "data_source": ("quick sizes; " if quick else "") + data}

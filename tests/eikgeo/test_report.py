@@ -1,7 +1,6 @@
 """results.json / report.html assembly, and the end-to-end ``eikgeo report --quick`` run."""
 
 import json
-import math
 import os
 import subprocess
 import sys

@@ -1,0 +1,1 @@
+"""Answer templates of the parts, one module per part, filled from each part's numbers."""
