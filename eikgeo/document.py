@@ -509,6 +509,7 @@ def _rows_table(name, entry, rows, caption):
         digits = int(spec.get("digits", 3))
         unit = str(spec.get("unit", ""))
         label = str(spec.get("label", "")) or label_from_key(path)[0]
+        label = label[:1].upper() + label[1:]  # rows are table lines: capitalised like sentences
         if cached and unit in ("s", "ms"):
             label += " (read from the cache, not computed in this run)"
         out.append(Row(label, with_unit(format_quantity(value, digits), unit), unit,
