@@ -166,7 +166,7 @@ ITEMS = {
             "The optical path length between two points is the minimum over paths of the integral "
             "of the index of refraction n along the path; it is the travel time of the Eikonal "
             "equation with slowness n, and its minimisers obey Snell's law at the water surface.",
-            (""  "\"OPL\"(p, q) = min_C integral_C n(C(s)) dif s, quad abs(nabla T) = n",
+            ("\"OPL\"(p, q) = min_C integral_C n(C(s)) dif s, quad abs(nabla T) = n",
              "<mrow><mi>OPL</mi><mo>(</mo><mi>p</mi><mo>,</mo><mi>q</mi><mo>)</mo><mo>=</mo>"
              "<munder><mo>min</mo><mi>C</mi></munder><msub><mo>∫</mo><mi>C</mi></msub><mi>n</mi>"
              "<mo>(</mo><mi>C</mi><mo>(</mo><mi>s</mi><mo>)</mo><mo>)</mo><mi>d</mi><mi>s</mi>"
@@ -572,8 +572,8 @@ def _part_blocks(name, entry, items, sections, counter, out_dir):
         if isinstance(seconds, (int, float)):
             when = (f"; read from the cache in {seconds:.1f} s" if entry.get("cached") is True
                     else f"; {seconds:.1f} s")
-        head.blocks.append(Paragraph(f"Data (part '{name}'{', also items ' + others if others else ''}): "
-                                     f"{entry['data_source']}{when}."))
+        scope = f"part '{name}', items {', '.join(items)}" if others else f"part '{name}'"
+        head.blocks.append(Paragraph(f"Data ({scope}): {entry['data_source']}{when}."))
     if is_builtin(entry):
         for item in items:
             sections[item].blocks.append(Note(
@@ -588,7 +588,8 @@ def _part_blocks(name, entry, items, sections, counter, out_dir):
             section = target(spec.get("item"))
             by_section.setdefault(id(section), (section, []))[1].append(spec)
         for section, specs in by_section.values():
-            table = _rows_table(name, entry, specs, f"Numbers of item {section.number}")
+            label = section.number if section.level == 2 else f"{section.number[:-1]} ({section.number[-1]})"
+            table = _rows_table(name, entry, specs, f"Numbers of item {label}")
             if table is not None:
                 section.blocks.append(table)
     elif entry.get("numbers"):
