@@ -1,10 +1,7 @@
 """report.pdf: typeset from the same document as report.html, read back with pypdf."""
 
 import json
-import os
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -13,7 +10,6 @@ import pytest
 from eikgeo import document, report, report_pdf
 from eikgeo.answers import answer, row
 from eikgeo.parts import PARTS
-from tests.conftest import REPO_ROOT
 
 pypdf = pytest.importorskip("pypdf")
 
@@ -226,14 +222,5 @@ def test_typst_failure_keeps_html_and_json(tmp_path, monkeypatch, capsys):
     assert (tmp_path / "report.html").stat().st_size > 0
     assert "_report" not in json.loads((tmp_path / "results.json").read_text())
 
-
-# --------------------------------------------------------------------------- a real run
-@pytest.mark.slow
-def test_quick_run_pdf(tmp_path):
-    out = tmp_path / "out"
-    env = dict(os.environ, MPLBACKEND="Agg", PYTHONPATH=str(REPO_ROOT))
-    proc = subprocess.run([sys.executable, "-m", "eikgeo.cli", "report", "--out", str(out), "--quick",
-                           "--no-progress"], cwd=REPO_ROOT, env=env, capture_output=True, text=True,
-                          timeout=1200)
-    assert (out / "report.pdf").is_file(), proc.stderr[-3000:]
-    check_pdf(out)
+# The PDF of a real `eikgeo report --quick` run is checked with check_pdf (and opened in the
+# browser) by tests/eikgeo/test_report.py::test_report_quick_end_to_end, one run for both.
