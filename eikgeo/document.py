@@ -175,7 +175,7 @@ ITEMS = {
     "1.3": ("Segmentation of objects (2D Euclidean domain)", {},
             "Four-pronged geodesic active contour: geodesics under the edge weight g join adjacent "
             "prongs, the prongs move to the midpoints of the geodesics (equal distance from both "
-            "ends), until the energy E_t stops changing.",
+            "ends), until the energy ℰₜ stops changing.",
             ("g = 1 / (1 + norm(nabla K_sigma * I)), quad "
              "cal(E)_t = sum_(i=0)^3 integral_(p_i^t)^(p_j^t) g(C(s)) dif s",
              "<mrow><mi>g</mi><mo>=</mo><mfrac><mn>1</mn><mrow><mn>1</mn><mo>+</mo><mo>‖</mo><mo>∇</mo>"
