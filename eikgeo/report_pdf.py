@@ -21,8 +21,12 @@ MAX_PAGES = 40
 FIGURE_HEIGHTS_CM = (8.0, 7.0, 6.0, 5.0)
 #: two figures are set side by side when each fits in this width at full height (cm)
 HALF_WIDTH_CM = 8.3
-#: figures at most this wide for their height may also be set at half width (height >= 4.4 cm)
-MAX_PAIR_ASPECT = 1.9
+#: two figures share a row when both are at most this many pixels wide and this wide for their height
+PAIR_MAX_PX = 900
+MAX_PAIR_ASPECT = 2.2
+#: figures taller than DENSE_PX pixels may be up to DENSE_FACTOR times the usual height
+DENSE_PX = 600
+DENSE_FACTOR = 1.5
 #: tables with more rows are set as two label/value column pairs
 WIDE_TABLE_ROWS = 10
 
@@ -47,15 +51,24 @@ def _figure_size(fig, max_height=MAX_FIGURE_HEIGHT_CM, max_width=TEXT_WIDTH_CM):
     return min(max_width, max_height * aspect)
 
 
-def _pairable(fig, max_height):
-    """Whether ``fig`` can be set at half width without getting too small to read."""
+def _max_height(fig, base):
+    """Tallest a figure may be: ``base``, up to 1.5 × for figures with many pixel rows (dense grids
+    of panels), so their lettering is not shrunk below about half its size."""
+    return base * min(DENSE_FACTOR, max(1.0, (fig.height or 0) / DENSE_PX))
+
+
+def _pairable(fig):
+    """Whether ``fig`` can be set at half width and stay legible: at most `PAIR_MAX_PX` pixels
+    wide (saved at 110 dpi, so scaled by at least about 0.4) and not a thin strip."""
     if not (fig.width and fig.height):
         return False
-    return _figure_size(fig, max_height) <= HALF_WIDTH_CM or fig.width / fig.height <= MAX_PAIR_ASPECT
+    return fig.width <= PAIR_MAX_PX and fig.width / fig.height <= MAX_PAIR_ASPECT
 
 
-#: figures are shrunk to the space left on the page down to this height (cm), else start a page
+#: figures are shrunk to the space left on the page down to this height (cm), or to
+#: `SHRINK_FLOOR` of their own maximum if that is more; with less room they start a page
 MIN_FIGURE_HEIGHT_CM = 4.5
+SHRINK_FLOOR = 0.6
 
 
 def _caption_cm(text, width_cm):
@@ -96,7 +109,10 @@ def _figure_row(figs, out_dir, max_height):
         path = "/" + Path(fig.file).as_posix().lstrip("/")
         entries.append(f"({typst_string(path)}, {aspect:.4f}, {caption})")
     cap = max(_caption_cm(_caption(f), column) for f in shown)
-    out.append(f"#figrow(({', '.join(entries)},), {max_height:.2f}cm, {column:.2f}cm, {cap:.2f}cm)\n")
+    tallest = min(_max_height(f, max_height) for f in shown)
+    floor = max(MIN_FIGURE_HEIGHT_CM, SHRINK_FLOOR * tallest)
+    out.append(f"#figrow(({', '.join(entries)},), {tallest:.2f}cm, {column:.2f}cm, {cap:.2f}cm, "
+               f"{floor:.2f}cm)\n")
     return out
 
 
@@ -106,7 +122,7 @@ def _figures(figs, out_dir, max_height):
     while i < len(figs):
         a = figs[i]
         b = figs[i + 1] if i + 1 < len(figs) else None
-        if b is not None and _pairable(a, max_height) and _pairable(b, max_height):
+        if b is not None and _pairable(a) and _pairable(b):
             out.extend(_figure_row([a, b], out_dir, max_height))
             i += 2
             continue
@@ -182,12 +198,12 @@ _PREAMBLE = """#set document(title: {title})
 #show figure.caption: set text(size: 9pt)
 #show figure: set block(above: 0.8em, below: 0.8em)
 // A row of figures ((path, width / height, caption), ...): at most `maxh` tall, shrunk to the
-// room left above the bottom margin (less `cap` for the captions) down to {min_h}; with less
+// room left above the bottom margin (less `cap` for the captions) down to `floor`; with less
 // room than that, full size on the next page.
-#let figrow(figs, maxh, colw, cap) = context {{
+#let figrow(figs, maxh, colw, cap, floor) = context {{
   let room = 27.7cm - here().position().y - cap - 0.6cm  // A4 height less the 2 cm bottom margin
   let h = calc.min(maxh, room)
-  if h < {min_h} {{ h = maxh }}
+  if h < floor {{ h = maxh }}
   let cells = figs.map(f => figure(image(f.at(0), width: calc.min(colw, h * f.at(1))),
                                    numbering: none, caption: f.at(2)))
   if cells.len() == 1 {{ cells.at(0) }} else {{
@@ -199,7 +215,7 @@ _PREAMBLE = """#set document(title: {title})
 
 def render_typst(document, out_dir=None, *, max_figure_height=MAX_FIGURE_HEIGHT_CM):
     """The Typst source of a :class:`eikgeo.document.Document`; figures at most that tall (cm)."""
-    out = [_PREAMBLE.format(title=typst_string(document.title), min_h=f"{MIN_FIGURE_HEIGHT_CM}cm")]
+    out = [_PREAMBLE.format(title=typst_string(document.title))]
     out.append("#page(numbering: none)[\n#v(3cm)\n"
                f"#align(center, text(size: 22pt, weight: \"bold\", {typst_string(document.title)}))\n"
                f"#align(center, text(size: 13pt, {typst_string(document.subtitle)}))\n#v(1.5cm)\n"
