@@ -509,7 +509,9 @@ def _rows_table(name, entry, rows, caption):
         digits = int(spec.get("digits", 3))
         unit = str(spec.get("unit", ""))
         label = str(spec.get("label", "")) or label_from_key(path)[0]
-        label = label[:1].upper() + label[1:]  # rows are table lines: capitalised like sentences
+        first = label.split(" ", 1)[0]
+        if first.isalpha():  # table lines start with a capital, but names (man1, tr_reg_000) do not
+            label = label[:1].upper() + label[1:]
         if cached and unit in ("s", "ms"):
             label += " (read from the cache, not computed in this run)"
         out.append(Row(label, with_unit(format_quantity(value, digits), unit), unit,
