@@ -56,7 +56,8 @@ table.meta td,table.meta th{text-align:left;vertical-align:top;padding:1px 10px 
 nav.toc ol{list-style:none;padding-left:1.2em} nav.toc>ol{padding-left:0}
 figure{margin:1em 0;display:inline-block;max-width:100%;vertical-align:top}
 figure.half{max-width:49%}
-figure img{max-width:100%;max-height:36em;border:1px solid #ddd;display:block}
+figure img{width:auto;height:auto;max-width:100%;max-height:36em;object-fit:contain;border:1px solid #ddd;
+display:block}
 figcaption{font-size:.9em;color:#444;max-width:58em}
 figcaption b{color:#000}
 table.numbers{border-collapse:collapse;font-size:.9em;margin:.6em 0;min-width:34em}
@@ -75,7 +76,7 @@ dl.answers dt{font-weight:bold;margin-top:.7em} dl.answers dd{margin-left:1.2em}
  header.title{page-break-after:always}
  h2{page-break-before:always} h2,h3,h4{page-break-after:avoid}
  figure,table.numbers,.formula{page-break-inside:avoid}
- figure img{max-height:12cm}
+ figure img{max-height:12cm;width:auto;height:auto}
  a{color:inherit;text-decoration:none}
 }
 """

@@ -176,7 +176,9 @@ _PROBE = """
       new Promise(done => { img.onload = img.onerror = done; })));
   const links = Array.from(document.querySelectorAll('nav.toc a[href^="#"]'));
   return JSON.stringify({
-    images: images.map(img => ({src: img.getAttribute('src'), width: img.naturalWidth})),
+    images: images.map(img => ({src: img.getAttribute('src'), width: img.naturalWidth,
+                                height: img.naturalHeight, shownWidth: img.width,
+                                shownHeight: img.height})),
     toc: links.map(a => ({href: a.getAttribute('href'),
                           found: document.getElementById(a.getAttribute('href').slice(1)) !== null})),
     math: document.querySelectorAll('math').length,
@@ -240,11 +242,15 @@ def inspect_page(html_path, screenshot=None):
 
 
 def check_in_browser(out_dir, screenshot=None):
-    """Every image loaded, every contents link resolves, no console errors, nothing off-disk fetched."""
+    """Every image loaded and undistorted, every contents link resolves, no console errors, nothing
+    fetched from the network."""
     result = inspect_page(Path(out_dir) / "report.html", screenshot)
     assert result["images"], "the page shows no images"
     broken = [img["src"] for img in result["images"] if not img["width"] > 0]
     assert not broken, f"images that did not load: {broken[:5]}"
+    distorted = [img["src"] for img in result["images"]
+                 if abs(img["shownWidth"] * img["height"] / (img["shownHeight"] * img["width"]) - 1) > 0.03]
+    assert not distorted, f"images shown with another aspect ratio than their own: {distorted[:5]}"
     assert result["toc"], "no table-of-contents links"
     dangling = [link["href"] for link in result["toc"] if not link["found"]]
     assert not dangling, f"contents links without target: {dangling[:5]}"
@@ -258,7 +264,11 @@ def check_in_browser(out_dir, screenshot=None):
 def test_synthetic_report_in_chromium(tmp_path):
     from tests.eikgeo.test_pdf import synthetic_results
 
+    from tests.eikgeo.test_pdf import _png
+
     results = synthetic_results(tmp_path)
+    _png(tmp_path / "spectral" / "tall.png", (1400, 500), 99)   # taller than the page allows
+    results["spectral"]["figures"].append({"file": "spectral/tall.png", "caption": "tall", "item": "2.3"})
     report.write_report(tmp_path, results, merge=False)
     shot = tmp_path / "screenshot.png"
     result = check_in_browser(tmp_path, shot)
