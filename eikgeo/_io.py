@@ -3,6 +3,8 @@
 import hashlib
 import json
 import warnings
+from collections import Counter
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -182,6 +184,22 @@ def cache_key(**parts):
     return hashlib.sha256(blob).hexdigest()[:16]
 
 
+#: Reads and computations of :func:`cached_arrays` in this process, for :func:`cache_tally`.
+_CACHE_USE = Counter()
+
+
+@contextmanager
+def cache_tally():
+    """Count the cache reads (``"read"``) and computations (``"computed"``) of `cached_arrays`
+    inside the block: the report labels a part "from the cache" when it only read."""
+    before = Counter(_CACHE_USE)
+    tally = Counter()
+    try:
+        yield tally
+    finally:
+        tally.update(_CACHE_USE - before)
+
+
 def cached_arrays(cache_dir, name, key, compute):
     """Arrays from ``cache_dir/name-key.npz`` if present, else ``compute()`` saved there atomically.
 
@@ -191,12 +209,16 @@ def cached_arrays(cache_dir, name, key, compute):
     replaced.
     """
     if cache_dir is None:
+        _CACHE_USE["computed"] += 1
         return {k: np.asarray(v) for k, v in compute().items()}
     path = Path(cache_dir) / f"{name}-{key}.npz"
     arrays = load_arrays(path, f"{name}-{key}")
     if arrays is None:
+        _CACHE_USE["computed"] += 1
         arrays = {k: np.asarray(v) for k, v in compute().items()}
         save_arrays(path, f"{name}-{key}", **arrays)
+    else:
+        _CACHE_USE["read"] += 1
     return arrays
 
 

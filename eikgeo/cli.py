@@ -121,7 +121,7 @@ def build_parser(commands=None):
             add_part_option(report, option, "eikgeo report")
     for part in PARTS:
         p = sub.add_parser(part.name, help=part.help,
-                           description=f"{part.help} (assignment item {', '.join(part.items)}).")
+                           description=f"{part.help}" + (f" (assignment item {', '.join(part.items)})." if part.items else "."))
         add_common_options(p)
         if commands is None or part.name in commands:
             for option in options_of(part.name):

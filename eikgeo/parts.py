@@ -37,6 +37,9 @@ PARTS = (
          "ShapeDNA / GPS / HKS / curvature descriptors and nearest-neighbour accuracy", ("2.6",)),
     Part("scale-invariance", "eikgeo.scale_invariance",
          "regular vs scale-invariant Laplacian on the sphero-cylinders", ("2.7",)),
+    # not an item of the assignment: the report's Validation section, after the items
+    Part("validation", "eikgeo.validation_report",
+         "our solvers against eikonalfm, tvb-gdist, eigsh and libigl, measured in this run", ()),
 )
 
 #: name -> Part

@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from eikgeo import document as doc
-from eikgeo._io import InputError, write_json, write_text
+from eikgeo._io import InputError, cache_tally, write_json, write_text
 from eikgeo.parts import PARTS, load_module
 from eikgeo.report_html import render_document
 from eikgeo.report_pdf import MAX_PAGES, PdfError, fitted_pdf
@@ -77,8 +77,9 @@ def run_part(name, out_dir, *, quick=False, cache_dir=None, progress=True, n_job
         return missing_result(name, f"module {PART_MODULES[name]} is not available yet")
     clock = time.perf_counter()
     try:
-        result = module.run(out_dir, quick=quick, cache_dir=cache_dir, progress=progress,
-                            n_jobs=n_jobs, **options)
+        with cache_tally() as tally:
+            result = module.run(out_dir, quick=quick, cache_dir=cache_dir, progress=progress,
+                                n_jobs=n_jobs, **options)
     except InputError:
         raise
     except Exception as exc:  # a bug in one part must not lose the others' report
@@ -89,6 +90,8 @@ def run_part(name, out_dir, *, quick=False, cache_dir=None, progress=True, n_job
     entry, problems = checked_result(name, result, out_dir)
     entry["status"] = "failed" if problems else "ok"
     entry["seconds"] = round(time.perf_counter() - clock, 3)
+    # its results were read, not computed: the seconds are those of reading the cache
+    entry["cached"] = bool(tally["read"]) and not tally["computed"]
     if problems:
         entry["note"] = "; ".join(problems)
     return entry

@@ -28,6 +28,7 @@ import time
 import numpy as np
 
 from eikgeo.answers import answer, row
+from eikgeo.options import ASSETS, FAUST
 from eikgeo.texts import validation as T
 
 PART = "validation"
@@ -310,6 +311,10 @@ def _answers(numbers, missing):
 
 
 # --------------------------------------------------------------------------- the part
+#: Command-line options (`eikgeo.options`): the data folders the measurements read.
+OPTIONS = (ASSETS, FAUST)
+
+
 def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, assets=None, faust=None,
         **_ignored):
     """Measure the solvers against the installed references; a part's result dict.

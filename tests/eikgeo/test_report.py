@@ -195,8 +195,10 @@ def test_write_report_merges_and_escapes(tmp_path):
 
 
 # --------------------------------------------------------------------------- end to end
-def _eikgeo(*args, cwd):
+def _eikgeo(*args, cwd, cache=None):
     env = dict(os.environ, MPLBACKEND="Agg")
+    if cache is not None:
+        env["EIKGEO_CACHE"] = str(cache)
     return subprocess.run([sys.executable, "-m", "eikgeo.cli", *args], cwd=cwd, env=env,
                           capture_output=True, text=True, timeout=600)
 
@@ -204,7 +206,8 @@ def _eikgeo(*args, cwd):
 @pytest.mark.slow
 def test_report_quick_end_to_end(tmp_path):
     out = tmp_path / "out"
-    proc = _eikgeo("report", "--out", str(out), "--quick", "--no-progress", cwd=REPO_ROOT)
+    cache = tmp_path / "cache"
+    proc = _eikgeo("report", "--out", str(out), "--quick", "--no-progress", cwd=REPO_ROOT, cache=cache)
     assert proc.returncode in (0, 1), proc.stderr
     results, parser = check_report(out)
     assert list(results) == list(report.PART_MODULES)
@@ -223,7 +226,9 @@ def test_report_quick_end_to_end(tmp_path):
             pytest.fail(f"part {name} failed: {entry.get('note')}\n{proc.stderr[-3000:]}")
         assert entry["status"] in ("ok", "missing")
     assert proc.returncode == 0
-    assert (out / "cache").is_dir()
+    # the deliverable folder holds the report only: the cache lives where EIKGEO_CACHE says
+    assert not (out / "cache").exists() and any(cache.rglob("*.npz"))
+    assert sum(f.stat().st_size for f in out.rglob("*") if f.is_file()) < 30e6
     gifs = [f for f in results["segment"]["figures"] if f["file"].endswith(".gif")]
     assert len(gifs) >= 4
 
