@@ -134,7 +134,7 @@ def _crash_errors():
 
 
 def map_meshes(function, items, *, params=None, n_jobs=None, scheduler=None, progress=True,
-               callback=None, cache_dir=None, name=None):
+               callback=None, cache_dir=None, name=None, identity=None):
     """``function(path, **params)`` for every mesh file, in parallel, cached, failures by item.
 
     Parameters
@@ -161,6 +161,11 @@ def map_meshes(function, items, *, params=None, n_jobs=None, scheduler=None, pro
         Directory of the per-item results (created on first write); ``None``: no cache.
     name : str, optional
         Prefix of the cache files and label of the progress bar (default the function's name).
+    identity : str, optional
+        What the cached results are a function of besides the file and ``params`` (default
+        :func:`function_identity`: the function's name and the digest of its whole source file).
+        A caller passes a narrower identity, e.g. a :func:`meshgeo.content_key` of the sources
+        the computation depends on, so that editing unrelated code keeps the cache.
 
     Returns
     -------
@@ -195,7 +200,10 @@ def map_meshes(function, items, *, params=None, n_jobs=None, scheduler=None, pro
     scheduler = resolve_scheduler(scheduler)
     workers = resolve_n_jobs(n_jobs)
     label = name or getattr(function, "__name__", "task")
-    identity = function_identity(function)
+    if identity is None:
+        identity = function_identity(function)
+    elif not isinstance(identity, str):
+        raise TypeError(f"`identity` must be a str; got {type(identity).__name__}")
 
     found, failures, keys = {}, {}, {}
     cached = 0

@@ -131,6 +131,27 @@ def mesh_summary(path, *, k, mass="barycentric"):
             "hks": np.log(np.maximum(quantiles.T, np.finfo(float).tiny))}
 
 
+def summary_identity():
+    """What a cached :func:`mesh_summary` is a function of: its code and the spectral solver's.
+
+    A :func:`meshgeo.content_key` of the source of :func:`mesh_summary` and its helpers, the HKS
+    constants, and the bytes of the :mod:`spectral` and :mod:`meshgeo` modules it calls, so edits
+    elsewhere in this module keep the cache and a change of the solver invalidates it.
+    """
+    import inspect
+
+    import meshgeo
+    import spectral
+
+    sources = [inspect.getsource(fn) for fn in (mesh_summary, scale_free_times, weighted_quantiles)]
+    modules = [Path(spectral.__file__).parent / name for name in
+               ("eigen.py", "_slicing.py", "_ldl.py", "_ldl_kernels.py", "operators.py",
+                "_operator_kernels.py", "descriptors.py")]
+    modules += [Path(meshgeo.__file__).parent / name for name in ("io.py", "cleaning.py")]
+    return meshgeo.content_key("eikgeo.retrieval.mesh_summary", *sources, HKS_QUANTILES,
+                               HKS_TIMES, *(path.read_bytes() for path in modules))
+
+
 def descriptor(summary, name, k=None):
     """The descriptor vector ``name`` (one of :data:`DESCRIPTORS`) of a :func:`mesh_summary`.
 
@@ -415,7 +436,7 @@ def summarise(files, *, k, mass="barycentric", cache_dir=None, n_jobs=None, sche
     cache = None if cache_dir is None else Path(cache_dir) / "retrieval"
     mapped = engine.map_meshes(mesh_summary, unique, params={"k": int(k), "mass": mass},
                                n_jobs=n_jobs, scheduler=scheduler, progress=progress,
-                               cache_dir=cache, name=f"spectra-k{k}")
+                               cache_dir=cache, name=f"spectra-k{k}", identity=summary_identity())
     return mapped.results, mapped.failures, {"computed": mapped.computed, "cached": mapped.cached}
 
 

@@ -1,6 +1,10 @@
 """The per-mesh front door: same results on every backend, failures by item, the cache."""
 
 import os
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +32,13 @@ def crashing(path, *, log_dir):
     if Path(path).name.startswith("crash"):
         os._exit(3)
     return summary(path, log_dir=log_dir)
+
+
+def sleepy(path, *, log_dir):
+    """Records its process id, then sleeps far longer than the test waits."""
+    (Path(log_dir) / f"started-{os.getpid()}").write_text(str(os.getpid()))
+    time.sleep(120)
+    return {"x": np.zeros(1)}
 
 
 def _numba_threads():
@@ -176,3 +187,39 @@ def test_a_function_returning_no_arrays_fails_by_item(collection):
 
 def _returns_none(path):
     return None
+
+
+def test_ctrl_c_stops_the_workers(collection):
+    files, log = collection
+    script = ("from tests.eikgeo.test_engine import sleepy\n"
+              "from eikgeo import engine\n"
+              f"engine.map_meshes(sleepy, {[str(f) for f in files]!r}, "
+              f"params={{'log_dir': {str(log)!r}}}, n_jobs=2, progress=False)\n")
+    env = {**os.environ, "PYTHONPATH": str(REPO_ROOT)}
+    child = subprocess.Popen([sys.executable, "-c", script], cwd=REPO_ROOT, env=env,
+                             stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while len(list(log.glob("started-*"))) < 2:  # both workers are inside a task
+            assert child.poll() is None, child.stderr.read()
+            assert time.monotonic() < deadline, "the workers never started"
+            time.sleep(0.2)
+        child.send_signal(signal.SIGINT)
+        _, stderr = child.communicate(timeout=60)  # a hang fails here, long before the tasks end
+    finally:
+        if child.poll() is None:
+            child.kill()
+    assert child.returncode != 0 and "KeyboardInterrupt" in stderr
+    workers = [int(p.read_text()) for p in log.glob("started-*")]
+    deadline = time.monotonic() + 30
+    while any(_alive(pid) for pid in workers):
+        assert time.monotonic() < deadline, "worker processes outlived the interrupted run"
+        time.sleep(0.2)
+
+
+def _alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
