@@ -445,8 +445,9 @@ def retrieve(query_files, gallery_files, summaries, *, descriptor, labels=None, 
     """Rankings and metrics of the queries against the gallery from computed summaries.
 
     A query whose file is also in the gallery is left out of its own ranking (leave-one-out). With
-    ``exclude_same_name``, gallery files with the query's file name are left out too (a remeshed
-    query then cannot be matched with the registration it was made from).
+    ``exclude_same_name``, gallery files with the query's file stem (``tr_reg_011`` for
+    ``tr_reg_011.ply``) are left out too, so a remeshed query cannot be matched with the
+    registration it was made from.
 
     Returns
     -------
@@ -460,7 +461,7 @@ def retrieve(query_files, gallery_files, summaries, *, descriptor, labels=None, 
     q = np.array([descriptor_of(summaries[str(p)], descriptor, k) for p in query_files])
     distances = distance_matrix(q, g)
     g_resolved = [p.resolve() for p in gallery_files]
-    exclude = np.array([[qp.resolve() == gp or (exclude_same_name and qp.name == gp.name)
+    exclude = np.array([[qp.resolve() == gp or (exclude_same_name and qp.stem == gp.stem)
                          for gp in g_resolved] for qp in query_files], bool)
     order = rankings(distances, exclude=exclude, names=[p.name for p in gallery_files])
     g_labels = [label_of(p, labels) for p in gallery_files]
@@ -483,17 +484,18 @@ def descriptor_of(summary, name, k=None):
 
 # --------------------------------------------------------------------------- the study
 def study(gallery, query_sets, *, ks=(50, 200), descriptors=DESCRIPTORS, masses=("barycentric",),
-          cache_dir=None, n_jobs=None, scheduler=None, progress=True):
+          truncations=(), cache_dir=None, n_jobs=None, scheduler=None, progress=True):
     """The metrics table of ``docs/retrieval.md``: each descriptor, k and mass on each setup.
 
     Setups: ``faust-loo`` (gallery leave-one-out), and for each ``name: folder`` of
     ``query_sets`` the queries against the gallery (``name``) and the same with each query's own
-    source registration (same file name) left out (``name-nosource``).
+    source registration (same file stem) left out (``name-nosource``). ``truncations`` adds rows
+    of each descriptor computed from the first ``t < k`` eigenpairs of the k-spectrum.
 
     Returns
     -------
     list of dict
-        One row per (setup, mass, k, descriptor) with the mean metrics.
+        One row per (setup, mass, k, k_used, descriptor) with the mean metrics.
     """
     gallery_files = mesh_files(gallery, "gallery")
     sets = {name: mesh_files(folder, f"queries {name}") for name, folder in query_sets.items()}
@@ -511,22 +513,25 @@ def study(gallery, query_sets, *, ks=(50, 200), descriptors=DESCRIPTORS, masses=
             for name, fs in sets.items():
                 ok = [p for p in fs if str(p) in summaries]
                 setups += [(name, ok, False), (f"{name}-nosource", ok, True)]
+            used = [k, *(t for t in truncations if 3 <= t < k)]
             for setup, queries, nosource in setups:
-                for name in descriptors:
-                    result = retrieve(queries, g_ok, summaries, descriptor=name,
-                                      exclude_same_name=nosource)
-                    rows.append({"setup": setup, "mass": mass, "k": k, "descriptor": name,
-                                 **(result["metrics"] or {})})
+                for k_used in used:
+                    for name in descriptors:
+                        result = retrieve(queries, g_ok, summaries, descriptor=name, k=k_used,
+                                          exclude_same_name=nosource)
+                        rows.append({"setup": setup, "mass": mass, "k": k, "k_used": k_used,
+                                     "descriptor": name, **(result["metrics"] or {})})
     return rows
 
 
 def markdown_table(rows, setup):
     """Rows of :func:`study` for one setup as a Markdown table (NN / FT / ST / E / DCG)."""
-    lines = ["| descriptor | mass | k | NN | FT | ST | E | DCG |",
-             "|---|---|---:|---:|---:|---:|---:|---:|"]
+    lines = ["| descriptor | mass | k | eigenvalues used | NN | FT | ST | E | DCG |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         if r["setup"] == setup and "nn" in r:
-            lines.append(f"| {r['descriptor']} | {r['mass']} | {r['k']} | {r['nn']:.3f} | "
+            lines.append(f"| {r['descriptor']} | {r['mass']} | {r['k']} | {r['k_used']} | "
+                         f"{r['nn']:.3f} | "
                          f"{r['first_tier']:.3f} | {r['second_tier']:.3f} | {r['e_measure']:.3f} | "
                          f"{r['dcg']:.3f} |")
     return "\n".join(lines)
@@ -540,6 +545,8 @@ if __name__ == "__main__":  # the study of docs/retrieval.md: python -m eikgeo.r
     parser.add_argument("queries", nargs="*", type=Path, help="query folders (name = folder name)")
     parser.add_argument("--ks", default="50,200")
     parser.add_argument("--masses", default="barycentric")
+    parser.add_argument("--truncations", default="", help="e.g. 20,30,100")
+    parser.add_argument("--descriptors", default=",".join(DESCRIPTORS))
     parser.add_argument("--cache-dir", type=Path, default=None)
     parser.add_argument("--jobs", type=int, default=None)
     parser.add_argument("--out", type=Path, default=None, help="write the rows as JSON here")
@@ -547,6 +554,8 @@ if __name__ == "__main__":  # the study of docs/retrieval.md: python -m eikgeo.r
     found = study(args.gallery, {p.name: p for p in args.queries},
                   ks=tuple(int(x) for x in args.ks.split(",")),
                   masses=tuple(args.masses.split(",")), cache_dir=args.cache_dir,
+                  truncations=tuple(int(x) for x in args.truncations.split(",") if x),
+                  descriptors=tuple(args.descriptors.split(",")),
                   n_jobs=args.jobs)
     if args.out:
         args.out.write_text(json.dumps(found, indent=1))

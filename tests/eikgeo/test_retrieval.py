@@ -253,3 +253,24 @@ def test_options_match_run():
     names = [o.name for o in retrieval.OPTIONS]
     assert names == ["gallery", "queries", "labels", "descriptor", "k", "scheduler"]
     assert all(name in parameters for name in names)
+
+
+def test_retrieve_excludes_the_source_of_a_query():
+    fake = {"evals": np.array([0.0, 1.0, 2.0, 3.0]), "area": np.array(1.0), "hks": np.zeros((1, 1))}
+    summaries = {}
+    for name, scale in [("g/tr_reg_000.off", 1.0), ("g/tr_reg_001.off", 1.1),
+                        ("g/tr_reg_010.off", 1.5), ("q/tr_reg_000.ply", 1.01)]:
+        summaries[name] = {**fake, "evals": fake["evals"] * scale}
+    gallery = ["g/tr_reg_000.off", "g/tr_reg_001.off", "g/tr_reg_010.off"]
+    plain = retrieval.retrieve(["q/tr_reg_000.ply"], gallery, summaries, descriptor="shapedna")
+    assert [r["file"] for r in plain["queries"][0]["ranking"]] == [
+        "tr_reg_000.off", "tr_reg_001.off", "tr_reg_010.off"]
+    assert plain["metrics"]["nn"] == 1.0 and plain["metrics"]["first_tier"] == 1.0
+    hard = retrieval.retrieve(["q/tr_reg_000.ply"], gallery, summaries, descriptor="shapedna",
+                              exclude_same_name=True)
+    ranking = hard["queries"][0]["ranking"]
+    assert [r["file"] for r in ranking] == ["tr_reg_001.off", "tr_reg_010.off"]
+    assert [r["label"] for r in ranking] == ["0", "1"]
+    # truncation to the first 2 eigenvalues: one number per mesh
+    short = retrieval.retrieve(["q/tr_reg_000.ply"], gallery, summaries, descriptor="shapedna", k=2)
+    assert short["queries"][0]["ranking"][0]["distance"] == pytest.approx(0.01)
