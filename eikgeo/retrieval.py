@@ -6,6 +6,10 @@ known. The meshes may be triangulated differently and have different vertex coun
 *global* descriptors are used, functions of the spectrum and of distributions over the surface
 (never values at vertex ``j``, which mean nothing across triangulations):
 
+- ``shapedna-taper`` (the default): ShapeDNA with a smooth cut-off,
+  ``A λ_i · exp(−(i/50)⁴)``: the eigenvalues past ~60, which a remeshing of a human body changes
+  more than the subjects differ, weigh nothing, so the result no longer depends on ``k`` once
+  ``k ≳ 80`` (the study of ``docs/retrieval.md``);
 - ``shapedna``: ``A λ_1 … A λ_{k-1}`` (Reuter et al. 2006; :func:`spectral.shape_dna`);
 - ``shapedna-ratio``: ``λ_i / λ_1``, ``i = 2 … k-1`` (scale-free without the area);
 - ``shapedna-weyl``: ``A λ_i / (4π i)`` (Weyl's law makes every entry about 1, so all eigenvalues
@@ -42,9 +46,15 @@ from eikgeo.options import Option, choice, existing_dir, existing_file, positive
 PART = "retrieve"
 TITLE = "Shape retrieval across triangulations"
 MESH_EXTENSIONS = (".ply", ".off", ".obj")
-DESCRIPTORS = ("shapedna", "shapedna-ratio", "shapedna-weyl", "shapedna-log", "shapedna-logw",
-               "heat-trace", "hks")
-DEFAULT_DESCRIPTOR = "shapedna"
+DESCRIPTORS = ("shapedna-taper", "shapedna", "shapedna-ratio", "shapedna-weyl", "shapedna-log",
+               "shapedna-logw", "heat-trace", "hks")
+#: The choice of the study in docs/retrieval.md.
+DEFAULT_DESCRIPTOR = "shapedna-taper"
+#: ``shapedna-taper`` weighs ``A λ_i`` by ``exp(−(i / TAPER_INDEX)^TAPER_POWER)``: about 1 up to
+#: i ≈ 35, 0.37 at 50, 0.002 at 80. The index where remeshing FAUST (isotropic, 1–1.6× its mean edge
+#: length) changes the eigenvalues by more than the subjects differ (docs/retrieval.md).
+TAPER_INDEX = 50
+TAPER_POWER = 4
 DEFAULT_K = 50
 MASSES = ("barycentric", "voronoi")
 #: The E-measure looks at this many retrieved items (Shilane et al. 2004).
@@ -155,7 +165,8 @@ def summary_identity():
 def descriptor(summary, name, k=None):
     """The descriptor vector ``name`` (one of :data:`DESCRIPTORS`) of a :func:`mesh_summary`.
 
-    ``k`` truncates the spectrum to its first ``k`` eigenvalues (default: all of them).
+    ``k`` truncates the spectrum to its first ``k`` eigenvalues (default: all of them); ``hks``
+    is computed per mesh from the whole spectrum of :func:`mesh_summary` and ignores it.
     """
     if name not in DESCRIPTORS:
         raise ValueError(f"`descriptor` must be one of {', '.join(DESCRIPTORS)}; got {name!r}")
@@ -166,6 +177,8 @@ def descriptor(summary, name, k=None):
     index = np.arange(1, k)
     if name == "shapedna":
         return dna
+    if name == "shapedna-taper":
+        return dna * np.exp(-((index / TAPER_INDEX) ** TAPER_POWER))
     if name == "shapedna-ratio":
         return dna[1:] / dna[0]
     if name == "shapedna-weyl":
@@ -517,6 +530,8 @@ def study(gallery, query_sets, *, ks=(50, 200), descriptors=DESCRIPTORS, masses=
             for setup, queries, nosource in setups:
                 for k_used in used:
                     for name in descriptors:
+                        if name == "hks" and k_used != k:  # computed from all k pairs per mesh
+                            continue
                         result = retrieve(queries, g_ok, summaries, descriptor=name, k=k_used,
                                           exclude_same_name=nosource)
                         rows.append({"setup": setup, "mass": mass, "k": k, "k_used": k_used,

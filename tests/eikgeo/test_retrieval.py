@@ -143,6 +143,12 @@ def test_descriptors_of_a_known_spectrum():
     np.testing.assert_allclose(retrieval.descriptor(s, "shapedna-logw"),
                                np.log([2, 4, 8]) / [1, 2, 3])
     np.testing.assert_allclose(retrieval.descriptor(s, "shapedna", k=2), [2])
+    np.testing.assert_allclose(retrieval.descriptor(s, "shapedna-taper"),
+                               np.array([2, 4, 8]) * np.exp(-(np.arange(1, 4) / 50) ** 4))
+    # the taper makes the descriptor of a long spectrum independent of its length
+    long = _summary(np.r_[0.0, 4 * np.pi * np.arange(1, 400) / 2.0])
+    d200, d400 = (retrieval.descriptor(long, "shapedna-taper", k=k) for k in (200, 400))
+    assert np.linalg.norm(d400[199:]) < 1e-12 * np.linalg.norm(d200)
     tau = retrieval.scale_free_times(4, retrieval.HEAT_TRACE_TIMES)
     trace = retrieval.descriptor(s, "heat-trace")
     np.testing.assert_allclose(trace, np.log(1 + np.exp(-2 * tau) + np.exp(-4 * tau)
