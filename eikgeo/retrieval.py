@@ -473,9 +473,12 @@ def retrieve(query_files, gallery_files, summaries, *, descriptor, labels=None, 
     g = np.array([descriptor_of(summaries[str(p)], descriptor, k) for p in gallery_files])
     q = np.array([descriptor_of(summaries[str(p)], descriptor, k) for p in query_files])
     distances = distance_matrix(q, g)
-    g_resolved = [p.resolve() for p in gallery_files]
-    exclude = np.array([[qp.resolve() == gp or (exclude_same_name and qp.stem == gp.stem)
-                         for gp in g_resolved] for qp in query_files], bool)
+    g_keys = np.array([str(p.resolve()) for p in gallery_files])
+    q_keys = np.array([str(p.resolve()) for p in query_files])
+    exclude = q_keys[:, None] == g_keys[None, :]
+    if exclude_same_name:
+        exclude |= (np.array([p.stem for p in query_files])[:, None]
+                    == np.array([p.stem for p in gallery_files])[None, :])
     order = rankings(distances, exclude=exclude, names=[p.name for p in gallery_files])
     g_labels = [label_of(p, labels) for p in gallery_files]
     q_labels = [label_of(p, labels) for p in query_files]
