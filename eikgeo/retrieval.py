@@ -542,6 +542,63 @@ def study(gallery, query_sets, *, ks=(50, 200), descriptors=DESCRIPTORS, masses=
     return rows
 
 
+def remeshing_errors(gallery, query_sets, *, k, indices, mass="barycentric", cache_dir=None,
+                     n_jobs=None, progress=True):
+    """How much remeshing moves ``A λ_i`` compared with how much the subjects differ (percent).
+
+    For each ``i`` of ``indices``: ``within`` = the mean over subjects of the relative standard
+    deviation of ``A λ_i`` over the subject's poses; ``between`` = the relative standard deviation
+    of the subjects' means; and for each query set the mean and standard deviation over its
+    queries of ``(A λ_i(query) − A λ_i(source)) / A λ_i(source)``, with the source the gallery file
+    of the same stem. Labels by FAUST naming. Also the mean area ratio query / source.
+
+    Returns
+    -------
+    dict
+    """
+    gallery_files = mesh_files(gallery, "gallery")
+    sets = {name: mesh_files(folder, f"queries {name}") for name, folder in query_sets.items()}
+    summaries, _, _ = summarise([*gallery_files, *(p for fs in sets.values() for p in fs)], k=k,
+                                mass=mass, cache_dir=cache_dir, n_jobs=n_jobs, progress=progress)
+    index = np.asarray(indices)
+    dna = {p.stem: descriptor(summaries[str(p)], "shapedna")[index - 1] for p in gallery_files
+           if str(p) in summaries}
+    labels = {stem: faust_label(stem) for stem in dna}
+    classes = sorted(set(labels.values()) - {None})
+    by_class = [np.array([dna[s] for s in dna if labels[s] == c]) for c in classes]
+    everything = np.array(list(dna.values()))
+    out = {"k": k, "indices": index.tolist(),
+           "within": (100 * np.mean([c.std(0) for c in by_class], 0) / everything.mean(0)).tolist(),
+           "between": (100 * np.array([c.mean(0) for c in by_class]).std(0)
+                       / everything.mean(0)).tolist(), "sets": {}}
+    for name, files in sets.items():
+        pairs = [(p, p.stem) for p in files if str(p) in summaries and p.stem in dna]
+        change = np.array([descriptor(summaries[str(p)], "shapedna")[index - 1] / dna[stem] - 1
+                           for p, stem in pairs])
+        src = {p.stem: p for p in gallery_files}
+        area = [float(summaries[str(p)]["area"]) / float(summaries[str(src[stem])]["area"])
+                for p, stem in pairs]
+        vertices = [int(summaries[str(p)]["vertices"]) for p, _ in pairs]
+        out["sets"][name] = {"mean": (100 * change.mean(0)).tolist(),
+                             "std": (100 * change.std(0)).tolist(),
+                             "area_ratio": float(np.mean(area)),
+                             "vertices": [min(vertices), max(vertices)]}
+    return out
+
+
+def markdown_errors(errors):
+    """:func:`remeshing_errors` as a Markdown table (percent)."""
+    head = "| | " + " | ".join(f"i = {i}" for i in errors["indices"]) + " |"
+    lines = [head, "|---|" + "---:|" * len(errors["indices"])]
+    fmt = lambda values: " | ".join(f"{v:.2f}" for v in values)  # noqa: E731
+    lines.append(f"| poses of a subject (within) | {fmt(errors['within'])} |")
+    lines.append(f"| subjects (between) | {fmt(errors['between'])} |")
+    for name, entry in errors["sets"].items():
+        lines.append(f"| {name}: change | " + " | ".join(
+            f"{m:+.2f} ± {s:.2f}" for m, s in zip(entry["mean"], entry["std"])) + " |")
+    return "\n".join(lines)
+
+
 def markdown_table(rows, setup):
     """Rows of :func:`study` for one setup as a Markdown table (NN / FT / ST / E / DCG)."""
     lines = ["| descriptor | mass | k | eigenvalues used | NN | FT | ST | E | DCG |",
@@ -568,6 +625,8 @@ if __name__ == "__main__":  # the study of docs/retrieval.md: python -m eikgeo.r
     parser.add_argument("--cache-dir", type=Path, default=None)
     parser.add_argument("--jobs", type=int, default=None)
     parser.add_argument("--out", type=Path, default=None, help="write the rows as JSON here")
+    parser.add_argument("--errors", default="", help="also the remeshing errors of A λ_i at these "
+                        "indices, from the largest k (e.g. 1,5,10,20,30,50,100,150,199)")
     args = parser.parse_args()
     found = study(args.gallery, {p.name: p for p in args.queries},
                   ks=tuple(int(x) for x in args.ks.split(",")),
@@ -579,3 +638,12 @@ if __name__ == "__main__":  # the study of docs/retrieval.md: python -m eikgeo.r
         args.out.write_text(json.dumps(found, indent=1))
     for setup in dict.fromkeys(r["setup"] for r in found):
         print(f"\n### {setup}\n\n{markdown_table(found, setup)}")
+    if args.errors:
+        k_max = max(int(x) for x in args.ks.split(","))
+        errors = remeshing_errors(args.gallery, {p.name: p for p in args.queries}, k=k_max,
+                                  indices=[int(x) for x in args.errors.split(",")],
+                                  cache_dir=args.cache_dir, n_jobs=args.jobs)
+        print(f"\n### remeshing changes of A λ_i (percent, k = {k_max})\n\n{markdown_errors(errors)}")
+        for name, entry in errors["sets"].items():
+            print(f"- {name}: {entry['vertices'][0]}–{entry['vertices'][1]} vertices, area "
+                  f"{entry['area_ratio']:.4f} of the source's")
