@@ -34,6 +34,8 @@ from meshgeo import (
 
 #: Environment variable holding a default Dask scheduler address (``tcp://host:8786``).
 SCHEDULER_ENV = "EIKGEO_SCHEDULER"
+#: How long to try to connect to a scheduler before giving up.
+CONNECT_TIMEOUT = "20s"
 
 
 @dataclass(frozen=True)
@@ -178,6 +180,8 @@ def map_meshes(function, items, *, params=None, n_jobs=None, scheduler=None, pro
         ``function`` is not callable, an item is not a path, ``params`` is not a dict.
     ValueError
         Duplicated items.
+    ConnectionError
+        The scheduler cannot be reached (after ``CONNECT_TIMEOUT``).
     KeyboardInterrupt
         Propagated after the workers are stopped.
     """
@@ -258,7 +262,12 @@ def _run(function, todo, params, backend, workers, scheduler, receive, failures)
         except ImportError:
             raise ImportError("a Dask scheduler needs dask[distributed]: pip install "
                               "'eikonal-geometry[dask]'") from None
-        with Client(scheduler) as client:  # noqa: F841 - parallel_config(backend='dask') uses it
+        try:
+            client = Client(scheduler, timeout=CONNECT_TIMEOUT)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise ConnectionError(f"cannot reach the Dask scheduler at {scheduler!r} (from "
+                                  f"`scheduler` or ${SCHEDULER_ENV}): {_one_line(exc)}") from None
+        with client:  # parallel_config(backend='dask') runs on this (the current) client
             _rounds(function, todo, params, lambda: _parallel("dask", -1), receive, failures)
         return
     _rounds(function, todo, params, lambda: _parallel("loky", workers), receive, failures)

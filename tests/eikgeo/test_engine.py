@@ -109,6 +109,21 @@ def test_scheduler_from_environment(monkeypatch):
         engine.resolve_scheduler(8786)
 
 
+def test_unreachable_scheduler_is_one_clear_error(collection, monkeypatch):
+    pytest.importorskip("distributed")
+    import socket
+
+    files, log = collection
+    with socket.socket() as probe:  # a local port nothing listens on
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    monkeypatch.setattr(engine, "CONNECT_TIMEOUT", "1s")
+    monkeypatch.setenv(engine.SCHEDULER_ENV, f"tcp://127.0.0.1:{port}")
+    with pytest.raises(ConnectionError, match=rf"cannot reach the Dask scheduler at 'tcp://127.0.0.1:{port}'"):
+        engine.map_meshes(summary, files, params={"log_dir": str(log)}, progress=False)
+    assert calls(log) == []
+
+
 @pytest.mark.parametrize("n_jobs", [1, 2])
 def test_failing_items_are_named_and_the_rest_kept(collection, n_jobs, workers_import_tests):
     files, log = collection
