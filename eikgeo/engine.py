@@ -88,7 +88,8 @@ def resolve_scheduler(scheduler):
 
 def function_identity(function):
     """``module.qualname`` and a digest of the function's source file, for cache keys."""
-    name = f"{getattr(function, '__module__', '?')}.{getattr(function, '__qualname__', repr(function))}"
+    module = getattr(function, "__module__", "?")
+    name = f"{module}.{getattr(function, '__qualname__', repr(function))}"
     try:
         source = Path(inspect.getsourcefile(function)).read_bytes()
     except (TypeError, OSError):  # a builtin or a function without a file: its name only

@@ -333,7 +333,7 @@ def read_labels(path):
 
 
 def label_of(path, labels):
-    """The label of a mesh file: from ``labels`` (by name, then stem), else FAUST naming, else None."""
+    """A mesh file's label: from ``labels`` (by name, then stem), else FAUST naming, else None."""
     path = Path(path)
     if labels is not None:
         return labels.get(path.name, labels.get(path.stem))
@@ -371,7 +371,8 @@ OPTIONS = (
 
 
 def run(out_dir, *, cache_dir=None, progress=True, n_jobs=None, gallery, queries=None,
-        labels=None, descriptor=DEFAULT_DESCRIPTOR, k=DEFAULT_K, scheduler=None, mass="barycentric"):
+        labels=None, descriptor=DEFAULT_DESCRIPTOR, k=DEFAULT_K, scheduler=None,
+        mass="barycentric"):
     """Rank the gallery for every query; write ``out_dir/retrieval.json``; return its summary.
 
     Parameters
@@ -412,7 +413,8 @@ def run(out_dir, *, cache_dir=None, progress=True, n_jobs=None, gallery, queries
     """
     clock = time.perf_counter()
     if descriptor not in DESCRIPTORS:
-        raise ValueError(f"`descriptor` must be one of {', '.join(DESCRIPTORS)}; got {descriptor!r}")
+        raise ValueError(f"`descriptor` must be one of {', '.join(DESCRIPTORS)}; "
+                         f"got {descriptor!r}")
     if mass not in MASSES:
         raise ValueError(f"`mass` must be one of {MASSES}; got {mass!r}")
     if isinstance(k, bool) or not isinstance(k, int) or k < 3:
@@ -444,7 +446,7 @@ def run(out_dir, *, cache_dir=None, progress=True, n_jobs=None, gallery, queries
 
 def summarise(files, *, k, mass="barycentric", cache_dir=None, n_jobs=None, scheduler=None,
               progress=True):
-    """:func:`mesh_summary` of each distinct file through the engine: ``(by name, failures, counts)``."""
+    """:func:`mesh_summary` of each distinct file by the engine: ``(by name, failures, counts)``."""
     unique = list(dict.fromkeys(str(p) for p in files))
     cache = None if cache_dir is None else Path(cache_dir) / "retrieval"
     mapped = engine.map_meshes(mesh_summary, unique, params={"k": int(k), "mass": mass},
@@ -643,7 +645,8 @@ if __name__ == "__main__":  # the study of docs/retrieval.md: python -m eikgeo.r
         errors = remeshing_errors(args.gallery, {p.name: p for p in args.queries}, k=k_max,
                                   indices=[int(x) for x in args.errors.split(",")],
                                   cache_dir=args.cache_dir, n_jobs=args.jobs)
-        print(f"\n### remeshing changes of A λ_i (percent, k = {k_max})\n\n{markdown_errors(errors)}")
+        print(f"\n### remeshing changes of A λ_i (percent, k = {k_max})\n")
+        print(markdown_errors(errors))
         for name, entry in errors["sets"].items():
             print(f"- {name}: {entry['vertices'][0]}–{entry['vertices'][1]} vertices, area "
                   f"{entry['area_ratio']:.4f} of the source's")

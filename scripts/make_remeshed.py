@@ -20,7 +20,7 @@ The data are written where the user says, never into the repository::
 
 ``--poses diagonal`` (default) takes pose ``s`` of subject ``s`` (registrations 0, 11, 22, ..., 99),
 one pose of each subject in ten different poses; ``--poses all`` takes all 100. Needs
-``gpytoolbox`` and ``libigl`` (``pip install gpytoolbox libigl``). Deterministic: the same input gives the same files.
+``gpytoolbox`` and ``libigl`` (``pip install gpytoolbox libigl``).
 """
 
 import argparse
@@ -62,9 +62,11 @@ def main(argv=None):
     parser.add_argument("faust", type=Path, help="folder of tr_reg_000 ... tr_reg_099 (.off/.ply)")
     parser.add_argument("out", type=Path, help="output folder (created; not inside the repository)")
     parser.add_argument("--factors", default="1.6,0.9",
-                        help="target edge lengths as multiples of the mean edge length (default 1.6,0.9)")
+                        help="target edge lengths as multiples of the mean edge length "
+                             "(default 1.6,0.9)")
     parser.add_argument("--qslim", default="9000",
-                        help="face counts for subdivision + quadric decimation (default 9000; '' for none)")
+                        help="face counts for subdivision + quadric decimation "
+                             "(default 9000; '' for none)")
     parser.add_argument("--poses", choices=("diagonal", "all"), default="diagonal")
     parser.add_argument("--iterations", type=int, default=10)
     args = parser.parse_args(argv)

@@ -18,7 +18,7 @@ from tests.conftest import REPO_ROOT
 # --------------------------------------------------------------------------- mapped functions
 # Module-level, so worker processes import them by name (tests.eikgeo.test_engine).
 def summary(path, *, log_dir, power=1.0):
-    """A deterministic per-mesh result; appends the file name to ``log_dir/calls`` (counts calls)."""
+    """A deterministic per-mesh result; appends the file name to ``log_dir/calls-PID``."""
     with open(Path(log_dir) / f"calls-{os.getpid()}", "a") as fh:
         fh.write(Path(path).name + "\n")
     v, f = meshgeo.read_mesh(path)
@@ -119,7 +119,8 @@ def test_unreachable_scheduler_is_one_clear_error(collection, monkeypatch):
         port = probe.getsockname()[1]
     monkeypatch.setattr(engine, "CONNECT_TIMEOUT", "1s")
     monkeypatch.setenv(engine.SCHEDULER_ENV, f"tcp://127.0.0.1:{port}")
-    with pytest.raises(ConnectionError, match=rf"cannot reach the Dask scheduler at 'tcp://127.0.0.1:{port}'"):
+    message = rf"cannot reach the Dask scheduler at 'tcp://127.0.0.1:{port}'"
+    with pytest.raises(ConnectionError, match=message):
         engine.map_meshes(summary, files, params={"log_dir": str(log)}, progress=False)
     assert calls(log) == []
 

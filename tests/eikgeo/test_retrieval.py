@@ -78,8 +78,8 @@ def test_distance_matrix():
 def test_weighted_quantiles():
     values = np.array([3.0, 1.0, 2.0])
     # equal weights: midpoints of the CDF at 1/6, 1/2, 5/6
-    np.testing.assert_allclose(retrieval.weighted_quantiles(values, np.ones(3), [1 / 6, 0.5, 5 / 6]),
-                               [1, 2, 3])
+    levels = [1 / 6, 0.5, 5 / 6]
+    np.testing.assert_allclose(retrieval.weighted_quantiles(values, np.ones(3), levels), [1, 2, 3])
     # a heavy value pulls the median: CDF midpoints 0.5/12, 1.5/12, 7/12 at the values 1, 2, 3
     median = retrieval.weighted_quantiles(values, np.array([10.0, 1.0, 1.0]), [0.5])
     np.testing.assert_allclose(median, [2 + (0.5 - 1.5 / 12) / (7 / 12 - 1.5 / 12)])
@@ -177,7 +177,8 @@ def tiny_collection(tmp_path):
         "sphere_a.ply": meshgeo.icosphere(2), "sphere_b.ply": meshgeo.icosphere(3, 2.0),
         "capsule_a.ply": meshgeo.capsule(0.5, 2.0, n_around=12),
         "capsule_b.ply": meshgeo.capsule(1.0, 4.0, n_around=16),
-        "torus_a.ply": meshgeo.torus(1.0, 0.3, 24, 10), "torus_b.ply": meshgeo.torus(2.0, 0.6, 30, 12),
+        "torus_a.ply": meshgeo.torus(1.0, 0.3, 24, 10),
+        "torus_b.ply": meshgeo.torus(2.0, 0.6, 30, 12),
     }
     for name, (v, f) in shapes.items():
         meshgeo.write_mesh(gallery / name, v, f)
