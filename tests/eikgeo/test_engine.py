@@ -12,7 +12,7 @@ import pytest
 
 import meshgeo
 from eikgeo import engine
-from tests.conftest import REPO_ROOT
+from tests.conftest import REPO_ROOT, require_oracle
 
 
 # --------------------------------------------------------------------------- mapped functions
@@ -80,7 +80,7 @@ def _same(a, b):
 
 
 def test_results_identical_on_every_backend(collection, workers_import_tests):
-    distributed = pytest.importorskip("distributed")
+    distributed = require_oracle("distributed")  # in CI its absence fails the test
     files, log = collection
     params = {"log_dir": str(log)}
     one = engine.map_meshes(summary, files, params=params, n_jobs=1, progress=False)
@@ -110,7 +110,7 @@ def test_scheduler_from_environment(monkeypatch):
 
 
 def test_unreachable_scheduler_is_one_clear_error(collection, monkeypatch):
-    pytest.importorskip("distributed")
+    require_oracle("distributed")
     import socket
 
     files, log = collection
