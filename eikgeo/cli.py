@@ -22,7 +22,7 @@ from pathlib import Path
 
 import platformdirs
 
-from eikgeo import __version__
+from eikgeo import __version__, retrieval
 from eikgeo._io import InputError
 from eikgeo.options import positive_int
 from eikgeo.parts import BY_NAME, PARTS, part_options
@@ -119,9 +119,16 @@ def build_parser(commands=None):
     if commands is None or "report" in commands:
         for option in report_options():
             add_part_option(report, option, "eikgeo report")
+    retrieve = sub.add_parser("retrieve", help="shape retrieval: rank a gallery of meshes for each query",
+                              description="Rank the gallery's meshes for every query by a global "
+                                          "spectral descriptor; write DIR/retrieval.json.")
+    add_common_options(retrieve)
+    if commands is None or "retrieve" in commands:
+        for option in retrieval.OPTIONS:
+            add_part_option(retrieve, option, "eikgeo retrieve")
     for part in PARTS:
-        p = sub.add_parser(part.name, help=part.help,
-                           description=f"{part.help}" + (f" (assignment item {', '.join(part.items)})." if part.items else "."))
+        items = f" (assignment item {', '.join(part.items)})." if part.items else "."
+        p = sub.add_parser(part.name, help=part.help, description=part.help + items)
         add_common_options(p)
         if commands is None or part.name in commands:
             for option in options_of(part.name):
@@ -276,7 +283,29 @@ def _remove_empty_tree(root):
 
 def _command_of(argv):
     """The subcommand named by ``argv`` (its first word), or None."""
-    return argv[0] if argv and argv[0] in {"report", "list", *BY_NAME} else None
+    return argv[0] if argv and argv[0] in {"report", "list", "retrieve", *BY_NAME} else None
+
+
+def _retrieve(args):
+    """``eikgeo retrieve``: `eikgeo.retrieval.run` with the given options; failures named."""
+    given = {o.name: getattr(args, o.name) for o in retrieval.OPTIONS if hasattr(args, o.name)}
+    if args.quick:
+        print("eikgeo retrieve: error: eikgeo retrieve does not take --quick", file=sys.stderr)
+        return 2
+    if "gallery" not in given:
+        print("eikgeo retrieve: error: --gallery DIR is required", file=sys.stderr)
+        return 2
+    cache_dir = cache_location(args.cache_dir, no_cache=args.no_cache)
+    try:
+        summary = retrieval.run(args.out, cache_dir=cache_dir, progress=not args.no_progress,
+                                n_jobs=args.jobs, **given)
+    except (InputError, ValueError, ConnectionError, ImportError) as exc:
+        print(f"eikgeo: {exc}", file=sys.stderr)
+        return 2
+    for failure in summary.get("failures", []):
+        print(f"eikgeo retrieve: {failure}", file=sys.stderr)
+    print(f"wrote {Path(args.out) / 'retrieval.json'}")
+    return 1 if summary.get("failures") else 0
 
 
 def main(argv=None):
@@ -296,6 +325,8 @@ def main(argv=None):
         print(f"eikgeo {args.command}: error: eikgeo {args.command} does not take {unknown} "
               f"(see eikgeo {args.command} --help)", file=sys.stderr)
         return 2
+    if args.command == "retrieve":
+        return _retrieve(args)
     if args.command == "list":
         for part in PARTS:
             print(f"{part.name:18s} {part.help}")

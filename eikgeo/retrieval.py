@@ -131,7 +131,8 @@ def mesh_summary(path, *, k, mass="barycentric"):
         v, f, _ = meshgeo.clean_mesh(v, f)
     if k >= len(v):
         raise ValueError(f"k = {k} eigenpairs need more than {k} vertices; the mesh has {len(v)}")
-    evals, evecs = spectral.laplacian_spectrum(v, f, int(k), "half_cotangent", mass=mass)
+    evals, evecs = spectral.laplacian_spectrum(v, f, int(k), "half_cotangent", mass=mass,
+                                               n_jobs=1)  # one thread: a worker of map_meshes
     weights = (spectral.voronoi_vertex_mass_matrix(v, f) if mass == "voronoi"
                else spectral.barycenter_vertex_mass_matrix(v, f)).diagonal()
     area = float(meshgeo.face_areas(v, f).sum())

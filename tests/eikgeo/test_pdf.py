@@ -32,6 +32,8 @@ def synthetic_results(out_dir, *, with_rows=True, validation=True):
     results = {}
     seed = 0
     for part in PARTS:
+        if not part.items:  # the Validation section: its own entry below
+            continue
         numbers = {"length_px": 123.456789, "ratio": 0.000012345, "count": 42, "flag": True,
                    "nested": {"inner_rel_diff": 0.5, "series": list(range(50))}, "time_s": 1.25}
         figures = []

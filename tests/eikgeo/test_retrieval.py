@@ -281,3 +281,21 @@ def test_retrieve_excludes_the_source_of_a_query():
     # truncation to the first 2 eigenvalues: one number per mesh
     short = retrieval.retrieve(["q/tr_reg_000.ply"], gallery, summaries, descriptor="shapedna", k=2)
     assert short["queries"][0]["ranking"][0]["distance"] == pytest.approx(0.01)
+
+
+def test_the_retrieve_command(tiny_collection, tmp_path, capsys):
+    from eikgeo import cli
+
+    gallery, queries, labels = tiny_collection
+    out = tmp_path / "cmd"
+    argv = ["retrieve", "--out", str(out), "--gallery", str(gallery), "--queries", str(queries),
+            "--labels", str(labels), "--k", "12", "--jobs", "1", "--no-progress",
+            "--cache-dir", str(tmp_path / "cache")]
+    assert cli.main(argv) == 0
+    payload = json.loads((out / "retrieval.json").read_text())
+    assert [q["file"] for q in payload["queries"]] == ["sphere_q.ply", "torus_q.ply"]
+    assert all(q["ranking"][0]["label"] == q["label"] for q in payload["queries"])
+    assert cli.main(["retrieve", "--out", str(out)]) == 2
+    assert "--gallery DIR is required" in capsys.readouterr().err
+    assert cli.main(["retrieve", "--out", str(out), "--gallery", str(gallery), "--quick"]) == 2
+    assert "does not take --quick" in capsys.readouterr().err
