@@ -26,10 +26,20 @@ import math
 import time
 
 import numpy as np
+import scipy.sparse.linalg as sla
 
+import fmm
+import meshgeo
+import spectral
+from eikgeo import maze, pool
 from eikgeo.answers import answer, row
+from eikgeo.datasets import faust_file, load_mesh_file, man_pair
 from eikgeo.options import ASSETS, FAUST
 from eikgeo.texts import validation as T
+from meshgeo import Progress, resolve_n_jobs
+from validation.eikonal_oracle import eikonalfm_travel_time
+from validation.gdist_oracle import gdist_distance
+from validation.igl_oracle import igl_laplacian, igl_mass_matrix, relative_difference
 
 PART = "validation"
 TITLE = "Validation against the reference packages"
@@ -66,22 +76,18 @@ def _max_rel_diff(ours, ref):
 
 # --------------------------------------------------------------------------- grids
 def grid_order1(assets, quick, repeats):
-    """Maze and pool at order 1: ours against eikonalfm."""
-    import fmm
-    from eikgeo.maze import load_maze, snap_to_free, wall_mask
-    from eikgeo.pool import load_pool
-    from validation.eikonal_oracle import eikonalfm_travel_time
-
+    """Maze and pool at order 1: ours against eikonalfm (the parts' own inputs and spacing)."""
     fmm.travel_time(np.ones((8, 8)), (0, 0), order=1)  # compile outside the clock
     out = {}
-    grey, source, _, maze_data = load_maze(assets, quick)
-    walls, _ = wall_mask(grey)
-    source, _ = snap_to_free(~walls, source)
+    grey, source, _, _, maze_data = maze.load_input(assets, quick=quick)
+    walls, _ = maze.wall_mask(grey)
+    source, _ = maze.snap_to_free(~walls, source)
     cost = np.where(walls, np.inf, 1.0)
-    n, water, _, pool_data = load_pool(assets, quick)
-    for name, c, src, data in (("maze", cost, source, maze_data), ("pool", n, water, pool_data)):
-        ours, t_ours = _best_time(lambda: fmm.travel_time(c, src, order=1), repeats)
-        ref, t_ref = _best_time(lambda: eikonalfm_travel_time(c, src, order=1), repeats)
+    n, water, _, spacing, _, pool_data = pool.load_input(assets, quick=quick)
+    cases = (("maze", cost, source, 1.0, maze_data), ("pool", n, water, spacing, pool_data))
+    for name, c, src, h, data in cases:
+        ours, t_ours = _best_time(lambda: fmm.travel_time(c, src, spacing=h, order=1), repeats)
+        ref, t_ref = _best_time(lambda: eikonalfm_travel_time(c, src, spacing=h, order=1), repeats)
         diff, mismatch = _max_rel_diff(ours, ref)
         out[name] = {"shape": list(c.shape), "data": data, "max_rel_diff": diff,
                      "reach_mismatch_cells": mismatch, "ours_s": t_ours, "eikonalfm_s": t_ref,
@@ -91,10 +97,6 @@ def grid_order1(assets, quick, repeats):
 
 def grid_order2(quick, repeats, with_eikonalfm):
     """Point source in a unit square of slowness 1, order 2, over resolutions: errors and orders."""
-    import fmm
-
-    if with_eikonalfm:
-        from validation.eikonal_oracle import eikonalfm_travel_time
     sizes = (41, 81, 161) if quick else (101, 201, 401, 801)
     fmm.travel_time(np.ones((8, 8)), (0, 0), order=2)
     runs = []
@@ -123,7 +125,6 @@ def grid_order2(quick, repeats, with_eikonalfm):
 # --------------------------------------------------------------------------- meshes
 def _validation_meshes(assets, faust, quick):
     """[(name, v, f, description)]: man1/man2 (cleaned) or stand-ins, and two FAUST meshes."""
-    from eikgeo.datasets import faust_file, load_mesh_file, man_pair
 
     meshes = [(m.name, m.v, m.f, m.source) for m in man_pair(assets, quick=quick)]
     if faust is not None:
@@ -137,8 +138,6 @@ def _validation_meshes(assets, faust, quick):
 
 def mesh_geodesics(meshes, n_sources):
     """Ours against tvb-gdist from a few sources per mesh: mean/max relative error, time per source."""
-    import fmm
-    from validation.gdist_oracle import gdist_distance
 
     out = {}
     rng = np.random.default_rng(0)
@@ -170,15 +169,11 @@ def mesh_geodesics(meshes, n_sources):
 
 def spectrum(name, v, f, k, n_jobs):
     """Ours against eigsh(L, k, M, sigma=-0.01): largest relative eigenvalue difference, times."""
-    import scipy.sparse.linalg as sla
 
-    import spectral
-    from meshgeo.work import resolve_n_jobs
 
     L = spectral.laplacian(v, f, "half_cotangent").tocsc()
     M = spectral.barycenter_vertex_mass_matrix(v, f).tocsc()
     workers = resolve_n_jobs(n_jobs)
-    import meshgeo
 
     spectral.laplacian_spectrum(*meshgeo.icosphere(1), 4, workers=workers)  # compile outside the clock
     (ours, _), t_ours = _best_time(lambda: spectral.laplacian_spectrum(v, f, k, workers=workers), 1)
@@ -196,8 +191,6 @@ def spectrum(name, v, f, k, n_jobs):
 
 def operators(meshes):
     """``max |ours − igl| / max |igl|`` of L and M on each mesh."""
-    import spectral
-    from validation.igl_oracle import igl_laplacian, igl_mass_matrix, relative_difference
 
     out = {}
     for name, v, f, _ in meshes:
@@ -323,7 +316,6 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, ass
     Without any reference installed, the result has no rows and one answer saying how to
     install them.
     """
-    from meshgeo.work import Progress
 
     have = available()
     missing = [REFERENCES[name] for name, ok in have.items() if not ok]

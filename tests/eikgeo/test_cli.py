@@ -338,7 +338,7 @@ def test_the_cache_reaches_run_and_stays_out_of_out(tmp_path, fake_part, monkeyp
     assert cli.main(argv) == 0
     cache = module.CALLS[-1]["cache_dir"]
     assert cache == (None if expected is None else tmp_path / expected)
-    assert sorted(p.name for p in out.iterdir()) == ["report.html", "results.json"]
+    assert sorted(p.name for p in out.iterdir()) == ["report.html", "report.pdf", "results.json"]
 
 
 # --------------------------------------------------------------------------- notices and ETA
@@ -377,7 +377,7 @@ def test_compile_notice_once_before_the_first_part_and_progress_lines(tmp_path, 
     steps = [line for line in lines if line.startswith("[")]
     assert [s.split()[1] for s in steps] == [p.name for p in parts.PARTS]
     assert "left" not in steps[0] and all("left)" in s for s in steps[1:])
-    assert steps[-1].startswith(f"[{len(parts.PARTS)}/{len(parts.PARTS)}] scale-invariance (")
+    assert steps[-1].startswith(f"[{len(parts.PARTS)}/{len(parts.PARTS)}] {parts.PARTS[-1].name} (")
 
 
 #: Seconds per part of two ``eikgeo report --quick`` runs on this machine (busy, 2 cores; from
