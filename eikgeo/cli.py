@@ -402,7 +402,8 @@ def main(argv=None):
     for name, entry in results.items():
         seconds = entry.get("seconds")
         print(f"{name:18s} {entry['status']:8s} {seconds if seconds is not None else '-':>8}")
-    print(f"wrote {out_dir / 'report.html'} and {out_dir / 'results.json'} in {total:.1f} s")
+    written = [name for name in ("report.pdf", "report.html", "results.json") if (out_dir / name).is_file()]
+    print(f"wrote {', '.join(str(out_dir / name) for name in written)} in {total:.1f} s")
     return 1 if failed else 0
 
 

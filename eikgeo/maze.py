@@ -411,7 +411,7 @@ def write_outputs(part_dir, stem, computed):
     """
     part_dir = Path(part_dir)
     files = [write_npy(output_path(part_dir, stem, "_distance.npy", what="maze image"),
-                       computed["from_source"])]
+                       computed["from_source"].astype(np.float32))]  # 7 digits: half the bytes of float64
     for key, (start, end) in DIRECTIONS.items():
         path = computed["path_s2t" if key == "s2t" else "path_t2s"]
         files.append(write_xy_csv(output_path(part_dir, stem, f"_path_{start}_to_{end}.csv"), path))

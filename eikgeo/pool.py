@@ -410,7 +410,7 @@ def write_outputs(part_dir, stem, c, spacing):
     """Write ``<stem>_distance.npy`` (OPL from the source, the grid's shape) and every path as
     ``<stem>_[dijkstra_]path_<from>_to_<to>.csv`` (columns ``x,y`` in pixels of the input)."""
     files = [write_npy(output_path(part_dir, stem, "_distance.npy", what="pool input"),
-                       c["from_source"])]
+                       c["from_source"].astype(np.float32))]  # 7 digits: half the bytes of float64
     paths = {"path_source_to_target": c["path_s2t"], "path_target_to_source": c["path_t2s"],
              "dijkstra_path_source_to_target": c["dijkstra"]["s2t"],
              "dijkstra_path_target_to_source": c["dijkstra"]["t2s"]}

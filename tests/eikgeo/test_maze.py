@@ -197,7 +197,8 @@ def test_user_image_outputs(tmp_path, small_maze, mode):
     stem = f"my maze {mode}"
     distance = np.load(tmp_path / "maze" / f"{stem}_distance.npy")
     assert distance.shape == shape and distance[source_xy[1], source_xy[0]] == 0
-    assert distance[target_xy[1], target_xy[0]] == pytest.approx(x["fmm_distance_at_target"])
+    assert distance.dtype == np.float32
+    assert distance[target_xy[1], target_xy[0]] == pytest.approx(x["fmm_distance_at_target"], rel=1e-6)
     assert np.isinf(distance).any()                             # the walls
     for name in ("path_target_to_source", "path_source_to_target", "graph4_path_source_to_target",
                  "graph8_path_target_to_source", "graph8w_path_target_to_source"):

@@ -157,6 +157,7 @@ def layered(tmp_path):
 def _outputs(out_dir, stem, shape, start_xy, end_xy):
     distance = np.load(out_dir / "pool" / f"{stem}_distance.npy")
     assert distance.shape == shape and distance[start_xy[1], start_xy[0]] == 0
+    assert distance.dtype == np.float32
     for name in ("path", "dijkstra_path"):
         for a, b, first, last in (("source", "target", start_xy, end_xy),
                                   ("target", "source", end_xy, start_xy)):
