@@ -9,7 +9,6 @@ import pytest
 from PIL import Image
 
 from eikgeo import InputError, maze
-from eikgeo._io import load_image
 from eikgeo._plotting import read_xy_csv
 from eikgeo.answers import refill
 from eikgeo.procedural import maze_image
@@ -187,8 +186,6 @@ def small_maze(tmp_path_factory):
 @pytest.mark.parametrize("mode", ["RGB", "L", "RGBA", "P"])
 def test_user_image_outputs(tmp_path, small_maze, mode):
     files, shape, source_xy, target_xy = small_maze
-    if mode == "P" and load_image(files["P"]).ndim == 2:
-        pytest.skip("eikgeo._io.load_image returns palette indices here (converted on main)")
     result = maze.run(tmp_path, image=files[mode], source=source_xy, target=target_xy,
                       progress=False)
     _check_contract(result, tmp_path, min_size=100)
