@@ -11,7 +11,7 @@ from .operators import _check_cls, _unit_scaled, laplacian
 AREAS = ("voronoi", "barycentric")
 
 
-def mean_curvature(v, f, cls="half_cotangent", *, area="voronoi"):
+def mean_curvature(vertices, faces, cls="half_cotangent", *, area="voronoi"):
     """Signed mean curvature ``H = (κ₁ + κ₂) / 2`` at every vertex, ``1/R`` on a sphere of radius R.
 
     ``H n ≈ ½ M⁻¹ L V``: the area-normalized Laplacian of the positions is the mean-curvature normal
@@ -20,8 +20,8 @@ def mean_curvature(v, f, cls="half_cotangent", *, area="voronoi"):
 
     Parameters
     ----------
-    v : (n, 3) float64 array
-    f : (m, 3) int array
+    vertices : (n, 3) float64 array
+    faces : (m, 3) int array
         Faces oriented consistently; the right-hand normals decide the sign.
     cls : {'half_cotangent', 'uniform'}
         Laplacian used. Only ``'half_cotangent'`` approximates the mean curvature; ``'uniform'``
@@ -53,7 +53,7 @@ def mean_curvature(v, f, cls="half_cotangent", *, area="voronoi"):
     >>> round(float(H.min()), 3), round(float(H.max()), 3)
     (0.5, 0.5)
     """
-    v, f = as_mesh(v, f)
+    v, f = as_mesh(vertices, faces)
     _check_cls(cls)
     if area not in AREAS:
         raise ValueError(f"`area` must be one of {AREAS}; got {area!r}")

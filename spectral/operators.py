@@ -227,7 +227,7 @@ def barycenter_vertex_mass_matrix(v, f):
     return _diagonal(areas)
 
 
-def voronoi_vertex_mass_matrix(v, f):
+def voronoi_vertex_mass_matrix(vertices, faces):
     """Sparse diagonal mass matrix of Meyer et al.'s mixed Voronoi vertex areas.
 
     Each non-obtuse face gives each corner its Voronoi region; an obtuse face gives half its area
@@ -235,8 +235,8 @@ def voronoi_vertex_mass_matrix(v, f):
 
     Parameters
     ----------
-    v : (n, 3) float64 array
-    f : (m, 3) int array
+    vertices : (n, 3) float64 array
+    faces : (m, 3) int array
 
     Returns
     -------
@@ -253,7 +253,7 @@ def voronoi_vertex_mass_matrix(v, f):
     This is the area that makes ``M⁻¹ L V`` a consistent mean-curvature normal; the barycentric
     area is not (on an icosphere its valence-5 vertices stay 14 % off at every refinement).
     """
-    v, f = as_mesh(v, f)
+    v, f = as_mesh(vertices, faces)
     unit, exponent = _unit_scaled(v)
     areas = _scaled_areas(_k.mixed_voronoi_areas(unit, f, len(v))[0], exponent, "Voronoi")
     zero = int((areas == 0).sum())
@@ -267,7 +267,7 @@ def voronoi_vertex_mass_matrix(v, f):
     return _diagonal(areas)
 
 
-def scale_invariant_mass_matrix(v, f, *, floor=0.01):
+def scale_invariant_mass_matrix(vertices, faces, *, floor=0.01):
     """Diagonal mass matrix of the scale-invariant metric ``|K| g``: the vertex angle defects.
 
     ``M_ii = max(|δ_i|, floor · mean_j |δ_j|)``, ``δ_i = 2π − Σθ_i`` (``π − Σθ_i`` on the boundary),
@@ -275,8 +275,8 @@ def scale_invariant_mass_matrix(v, f, *, floor=0.01):
 
     Parameters
     ----------
-    v : (n, 3) float64 array
-    f : (m, 3) int array
+    vertices : (n, 3) float64 array
+    faces : (m, 3) int array
     floor : float, optional
         Regularization, a fraction in ``(0, 1]`` of the mean absolute defect (default 0.01).
 
@@ -305,7 +305,7 @@ def scale_invariant_mass_matrix(v, f, *, floor=0.01):
     enter through their absolute value, as ``|K|`` does in the metric. The floor keeps ``M``
     positive definite; it makes flat regions weigh ``floor`` times an average vertex.
     """
-    v, f = as_mesh(v, f)
+    v, f = as_mesh(vertices, faces)
     floor = float(floor)
     if not 0.0 < floor <= 1.0:
         raise ValueError(f"`floor` must be in (0, 1], a fraction of the mean |defect|; got {floor}")
