@@ -20,6 +20,7 @@ def main(argv=None):
     if args.json:
         payload = {
             "suite": args.suite,
+            "quick": bool(args.quick),
             "when": time.strftime("%Y-%m-%dT%H:%M:%S"),
             "machine": {"cpus": os.cpu_count(), "python": platform.python_version()},
             "results": results,

@@ -42,7 +42,7 @@ def _load(suite, bench_dir):
 
 def _header(payload, command):
     machine = payload.get("machine", {})
-    quick = " --quick" if payload.get("quick") else ""
+    quick = " --quick" if payload.get("quick") else ""  # recorded by validation.bench since its --quick flag
     return (f"`{command}{quick}`, measured {payload.get('when', '?')} on {machine.get('cpus', '?')} "
             f"cores (Python {machine.get('python', '?')}); ours and the reference timed alternately "
             "in one process after a warm-up, medians; ratio = ours / reference.")
@@ -110,8 +110,29 @@ def spectral_table(payload):
     return "\n".join(lines)
 
 
+def volume_table(payload):
+    lines = [_header(payload, "python -m validation.bench volume"), "",
+             "| case | order | ours | eikonalfm | scikit-fmm | ours / eikonalfm | ours / scikit-fmm "
+             "| mean error, ours / eikonalfm (cells) |", "|---|---|---|---|---|---|---|---|"]
+    porous = []
+    for row in payload["results"]["cases"]:
+        if "dijkstra26_s" in row:
+            porous.append(row)
+            continue
+        lines.append(f"| {row['case']} | {row['order']} | {_seconds(row.get('ours_s'))} | "
+                     f"{_seconds(row.get('eikonalfm_s'))} | {_seconds(row.get('skfmm_s'))} | "
+                     f"{_ratio(row.get('ratio_eikonalfm'))} | {_ratio(row.get('ratio_skfmm'))} | "
+                     f"{row['ours_mean_error']:.3g} / {row['eikonalfm_mean_error']:.3g} |")
+    for row in porous:
+        lines += ["", f"{row['case']} (walls, {100 * row['open_fraction']:.0f}% open): march and path "
+                      f"{_seconds(row['ours_s'])} against a 26-connected Dijkstra's "
+                      f"{_seconds(row['dijkstra26_s'])} (ratio {_ratio(row['ratio_dijkstra26'])}); path "
+                      f"length {row['ours_length']:.4g} against Dijkstra's {row['dijkstra_length']:.4g} cells."]
+    return "\n".join(lines)
+
+
 TABLES = {"grid": ("Grid fast marching", grid_table), "mesh": ("Mesh geodesics", mesh_table),
-          "spectral": ("Spectra", spectral_table)}
+          "spectral": ("Spectra", spectral_table), "volume": ("Volumes (3-D grids)", volume_table)}
 
 
 def tables(bench_dir=BENCH_DIR):
