@@ -222,12 +222,14 @@ def cached_arrays(cache_dir, name, key, compute):
     return arrays
 
 
-def part_result(part, title, figures, numbers, answers, data_source):
+def part_result(part, title, figures, numbers, answers, data_source, *, item=None, rows=None):
     """The dict every part's ``run`` returns (the contract of :mod:`eikgeo.report`).
 
-    ``figures`` are ``(file, caption)`` pairs with ``file`` relative to ``out_dir / part``.
+    ``figures`` are ``(file, caption)`` pairs with ``file`` relative to ``out_dir / part``;
+    ``item`` (the assignment's item of every figure: a string, or a function of the figure's
+    file) and ``rows`` (`eikgeo.answers.row` table rows) are added when given.
     """
-    return {
+    result = {
         "part": part,
         "title": title,
         "figures": [{"file": str(Path(part) / file), "caption": caption} for file, caption in figures],
@@ -235,3 +237,9 @@ def part_result(part, title, figures, numbers, answers, data_source):
         "answers": answers,
         "data_source": data_source,
     }
+    if item is not None:
+        for fig in result["figures"]:
+            fig["item"] = item(fig["file"]) if callable(item) else item
+    if rows is not None:
+        result["rows"] = rows
+    return result

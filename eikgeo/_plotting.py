@@ -96,6 +96,21 @@ def save_gif(frames, path, *, frame_ms=400, last_frame_ms=1500):
                                                          duration=durations, loop=0))
 
 
+# --------------------------------------------------------------------------- inputs
+def pixel_rc(point, name, shape, where, *, unit=""):
+    """(x, y) → (row, col), checked against an image or grid of ``shape`` (one-line `InputError`
+    naming the option ``--name``; ``where`` names the file, ``unit`` follows its size)."""
+    try:
+        x, y = (int(v) for v in point)
+    except (TypeError, ValueError):
+        raise InputError(f"--{name} must be a pixel X,Y; got {point!r}") from None
+    h, w = shape
+    if not (0 <= x < w and 0 <= y < h):
+        raise InputError(f"--{name} (x, y) = ({x}, {y}) lies outside {where}, which is {w}×{h}{unit} "
+                         f"(x in 0..{w - 1}, y in 0..{h - 1})")
+    return y, x
+
+
 # --------------------------------------------------------------------------- output files
 def output_path(folder, stem, suffix, *, what="input"):
     """``folder / (stem + suffix)``, refused (`InputError`) if that name would leave ``folder``.

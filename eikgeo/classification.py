@@ -547,11 +547,8 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, fau
         cache_dir, part_dir, key,
         lambda: _figures(part_dir, collection, bundles, info, embeddings, distances, numbers))
     numbers["figures_seconds"] = round(time.perf_counter() - clock, 3)
-    result = part_result(PART, TITLE, figures, numbers, answers(numbers), collection.description)
-    for fig in result["figures"]:
-        fig["item"] = ITEM
-    result["rows"] = rows(numbers)
-    return result
+    return part_result(PART, TITLE, figures, numbers, answers(numbers), collection.description,
+                       item=ITEM, rows=rows(numbers))
 
 
 def summarise(collection, bundles, info, distances, hks_scores, chosen, has_pose, subject_names,

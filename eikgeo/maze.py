@@ -22,7 +22,7 @@ from skimage.filters import threshold_otsu
 
 import fmm
 from eikgeo._io import InputError, cached_arrays, load_image, save_figure
-from eikgeo._plotting import (image_axes, mark_points, output_path, pixel_axes, plot_path,
+from eikgeo._plotting import (image_axes, mark_points, output_path, pixel_axes, pixel_rc, plot_path,
                               show_field, write_npy, write_xy_csv)
 from eikgeo.answers import answer, row
 from eikgeo.options import ASSETS, Option, existing_file, point_xy, unit_float
@@ -195,19 +195,6 @@ _ALGORITHM = content_key(Path(__file__).read_bytes())
 
 
 # --------------------------------------------------------------------------- inputs
-def _pixel_rc(point, name, shape, where):
-    """(x, y) → (row, col), checked against the image (one-line `InputError` naming ``name``)."""
-    try:
-        x, y = (int(v) for v in point)
-    except (TypeError, ValueError):
-        raise InputError(f"--{name} must be a pixel X,Y; got {point!r}") from None
-    h, w = shape
-    if not (0 <= x < w and 0 <= y < h):
-        raise InputError(f"--{name} (x, y) = ({x}, {y}) lies outside {where}, which is {w}×{h} px "
-                         f"(x in 0..{w - 1}, y in 0..{h - 1})")
-    return y, x
-
-
 def load_input(assets=None, image=None, source=None, target=None, quick=False):
     """The grey image, source and target (row, col), the stem for file names, and a description.
 
@@ -238,8 +225,8 @@ def load_input(assets=None, image=None, source=None, target=None, quick=False):
         if isinstance(exc, InputError):
             raise
         raise InputError(f"{what} unusable: {path}: {exc}") from None
-    source_rc = _pixel_rc(source, "source", grey.shape, path)
-    target_rc = _pixel_rc(target, "target", grey.shape, path)
+    source_rc = pixel_rc(source, "source", grey.shape, path, unit=" px")
+    target_rc = pixel_rc(target, "target", grey.shape, path, unit=" px")
     description = f"{path} ({grey.shape[0]}×{grey.shape[1]} px)"
     if quick:
         grey = downsample_grey(grey, 2)

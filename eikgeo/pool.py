@@ -27,7 +27,7 @@ from scipy.spatial import cKDTree
 
 import fmm
 from eikgeo._io import InputError, cached_arrays, load_image, load_mat_array, save_figure
-from eikgeo._plotting import (image_axes, mark_points, output_path, pixel_axes, plot_path,
+from eikgeo._plotting import (image_axes, mark_points, output_path, pixel_axes, pixel_rc, plot_path,
                               show_field, write_npy, write_xy_csv)
 from eikgeo.answers import answer, row
 from eikgeo.maze import grey_levels
@@ -73,19 +73,6 @@ OPTIONS = (
 
 
 # --------------------------------------------------------------------------- inputs
-def _pixel_rc(point, name, shape, where):
-    """(x, y) → (row, col), checked against the grid (one-line `InputError` naming ``name``)."""
-    try:
-        x, y = (int(v) for v in point)
-    except (TypeError, ValueError):
-        raise InputError(f"--{name} must be a pixel X,Y; got {point!r}") from None
-    h, w = shape
-    if not (0 <= x < w and 0 <= y < h):
-        raise InputError(f"--{name} (x, y) = ({x}, {y}) lies outside {where}, which is {w}×{h} "
-                         f"(x in 0..{w - 1}, y in 0..{h - 1})")
-    return y, x
-
-
 def checked_indices(n, where):
     """``n`` as a 2-D float64 array of finite indices > 0, else a one-line `InputError`."""
     n = np.asarray(n)
@@ -150,8 +137,8 @@ def load_input(assets=None, mat=None, key=None, image=None, index_range=None, so
     else:
         source = WATER_XY if source is None else source
         target = AIR_XY if target is None else target
-    water = _pixel_rc(source, "source", n.shape, path)
-    air = _pixel_rc(target, "target", n.shape, path)
+    water = pixel_rc(source, "source", n.shape, path)
+    air = pixel_rc(target, "target", n.shape, path)
     spacing = 1.0
     if quick:
         n = n[::2, ::2]

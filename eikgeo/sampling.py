@@ -250,11 +250,8 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, mes
     figures = _mesh_cache.cached_figures(cache_dir, part_dir, key,
                                          lambda: _figures(part_dir, shown, counts))
     numbers["timings_s"]["figures"] = round(time.perf_counter() - clock, 3)
-    result = part_result(PART, TITLE, figures, numbers, answers(numbers), source)
-    for fig in result["figures"]:
-        fig["item"] = ITEM
-    result["rows"] = rows(numbers)
-    return result
+    return part_result(PART, TITLE, figures, numbers, answers(numbers), source,
+                       item=ITEM, rows=rows(numbers))
 
 
 # --------------------------------------------------------------------------- answers

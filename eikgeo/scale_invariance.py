@@ -175,11 +175,8 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, ass
                                          lambda: _figures(part_dir, meshes, spectra, masses))
     timings["figures"] = round(time.perf_counter() - clock, 3)
     numbers["timings_s"] = timings
-    result = part_result(PART, TITLE, figures, numbers, answers(numbers), source)
-    for fig in result["figures"]:
-        fig["item"] = ITEM
-    result["rows"] = rows(numbers)
-    return result
+    return part_result(PART, TITLE, figures, numbers, answers(numbers), source,
+                       item=ITEM, rows=rows(numbers))
 
 
 # --------------------------------------------------------------------------- answers

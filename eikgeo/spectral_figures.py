@@ -392,11 +392,8 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, mes
         lambda: _figures(part_dir, meshes, pairs, curvature_idx, classes, c, numbers))
     c["timings"]["figures"] = round(time.perf_counter() - clock, 3)
     numbers["timings_s"] = c["timings"]
-    result = part_result(PART, TITLE, figures, numbers, answers(numbers), source)
-    for fig in result["figures"]:
-        fig["item"] = figure_item(fig["file"])
-    result["rows"] = rows(numbers)
-    return result
+    return part_result(PART, TITLE, figures, numbers, answers(numbers), source,
+                       item=figure_item, rows=rows(numbers))
 
 
 def figure_item(file):
