@@ -22,10 +22,10 @@ from pathlib import Path
 
 import platformdirs
 
-from eikgeo import __version__, retrieval
+from eikgeo import __version__
 from eikgeo._io import InputError
 from eikgeo.options import positive_int
-from eikgeo.parts import BY_NAME, PARTS, part_options
+from eikgeo.parts import BY_NAME, PARTS, load_module, part_options
 from eikgeo.report import load_part, missing_inputs, run_part, write_report
 from meshgeo import as_cache_dir
 
@@ -33,6 +33,9 @@ from meshgeo import as_cache_dir
 COMMON = ("out", "quick", "jobs", "no_progress", "cache_dir", "no_cache")
 #: Environment variable naming the cache folder (below --cache-dir, above the platform default).
 CACHE_ENV = "EIKGEO_CACHE"
+#: The module of ``eikgeo retrieve``, loaded like a part's only when that command is built or run
+#: (it imports spectral, hence numba).
+RETRIEVAL = "eikgeo.retrieval"
 
 
 # --------------------------------------------------------------------------- parser
@@ -124,7 +127,7 @@ def build_parser(commands=None):
                                           "spectral descriptor; write DIR/retrieval.json.")
     add_common_options(retrieve)
     if commands is None or "retrieve" in commands:
-        for option in retrieval.OPTIONS:
+        for option in part_options(load_module(RETRIEVAL)):
             add_part_option(retrieve, option, "eikgeo retrieve")
     for part in PARTS:
         items = f" (assignment item {', '.join(part.items)})." if part.items else "."
@@ -288,6 +291,7 @@ def _command_of(argv):
 
 def _retrieve(args):
     """``eikgeo retrieve``: `eikgeo.retrieval.run` with the given options; failures named."""
+    retrieval = load_module(RETRIEVAL)
     given = {o.name: getattr(args, o.name) for o in retrieval.OPTIONS if hasattr(args, o.name)}
     if args.quick:
         print("eikgeo retrieve: error: eikgeo retrieve does not take --quick", file=sys.stderr)

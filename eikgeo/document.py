@@ -18,13 +18,17 @@ Where things go:
   section; without it, the section says it was not run and how to run it.
 """
 
+import importlib.metadata
 import math
 import platform
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from PIL import Image
+
 from eikgeo.answers import lookup
+from eikgeo.parts import PARTS
 
 # --------------------------------------------------------------------------- the model
 
@@ -379,8 +383,6 @@ def _split_item(item, known_items):
 def _image_size(path):
     """(width, height) in pixels, or None when the file is missing or not a readable image."""
     try:
-        from PIL import Image
-
         with Image.open(path) as image:
             image.verify()
             return image.size
@@ -389,8 +391,6 @@ def _image_size(path):
 
 
 def _part_items():
-    from eikgeo.parts import PARTS
-
     return {part.name: tuple(part.items) for part in PARTS}
 
 
@@ -404,15 +404,12 @@ def is_builtin(entry):
 
 
 def versions():
-    """Versions of python, numpy, scipy, numba and eikgeo (``"absent"`` when not importable)."""
-    import importlib
-    import importlib.metadata
-
+    """Versions of python, numpy, scipy, numba and eikgeo (``"absent"`` when not installed)."""
     out = {"python": platform.python_version()}
     for name in ("numpy", "scipy", "numba"):
         try:
-            out[name] = importlib.import_module(name).__version__
-        except Exception:
+            out[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
             out[name] = "absent"
     try:
         out["eikgeo"] = importlib.metadata.version("eikonal-geometry")

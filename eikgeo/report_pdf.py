@@ -241,6 +241,8 @@ def compile_pdf(source, out_dir):
         ``typst`` is not installed or the compilation failed; the message holds Typst's.
     """
     try:
+        # imported here, not at the top: a broken typst install must cost the PDF only (a
+        # PdfError), never results.json and report.html, which eikgeo.report writes without it
         import typst
     except ImportError as exc:
         raise PdfError(f"the `typst` package is not installed ({exc}); pip install typst") from None

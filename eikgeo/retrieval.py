@@ -31,7 +31,9 @@ The study of which descriptor survives remeshing (FAUST, k = 50, 200, 1000) is i
 ``docs/retrieval.md``; :func:`study` reproduces its tables.
 """
 
+import argparse
 import csv
+import inspect
 import json
 import re
 import time
@@ -40,7 +42,10 @@ from pathlib import Path
 
 import numpy as np
 
+import meshgeo
+import spectral
 from eikgeo import engine
+from eikgeo._io import write_json
 from eikgeo.options import Option, choice, existing_dir, existing_file, positive_int
 
 PART = "retrieve"
@@ -122,9 +127,6 @@ def mesh_summary(path, *, k, mass="barycentric"):
         ``evals (k,)``, ``area ()`` (surface area), ``vertices ()``, ``hks (8, 10)`` =
         ``log`` of the area-weighted quantiles of ``A · HKS(x, A τ_j)`` over the surface.
     """
-    import meshgeo
-    import spectral
-
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", meshgeo.MeshWarning)
         v, f = meshgeo.read_mesh(path)
@@ -149,11 +151,6 @@ def summary_identity():
     constants, and the bytes of the :mod:`spectral` and :mod:`meshgeo` modules it calls, so edits
     elsewhere in this module keep the cache and a change of the solver invalidates it.
     """
-    import inspect
-
-    import meshgeo
-    import spectral
-
     sources = [inspect.getsource(fn) for fn in (mesh_summary, scale_free_times, weighted_quantiles)]
     modules = [Path(spectral.__file__).parent / name for name in
                ("eigen.py", "_slicing.py", "_ldl.py", "_ldl_kernels.py", "operators.py",
@@ -437,8 +434,6 @@ def run(out_dir, *, cache_dir=None, progress=True, n_jobs=None, gallery, queries
                "failures": [{"file": f.name, "reason": f.reason} for f in failures]}
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    from eikgeo._io import write_json
-
     path = write_json(out / "retrieval.json", payload)
     return {"json": str(path), "metrics": result["metrics"], "failures": [str(f) for f in failures],
             "gallery": len(gallery_ok), "queries": len(query_ok), **counts,
@@ -616,8 +611,6 @@ def markdown_table(rows, setup):
 
 
 if __name__ == "__main__":  # the study of docs/retrieval.md: python -m eikgeo.retrieval --help
-    import argparse
-
     parser = argparse.ArgumentParser(description="the retrieval study of docs/retrieval.md")
     parser.add_argument("gallery", type=Path)
     parser.add_argument("queries", nargs="*", type=Path, help="query folders (name = folder name)")

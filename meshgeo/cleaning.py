@@ -10,6 +10,8 @@ import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components as _csgraph_components
 
 from ._checks import MeshWarning, as_mesh, unit_scaled
 from .tolerances import ZERO_AREA_RTOL  # noqa: F401  (also meshgeo.cleaning.ZERO_AREA_RTOL)
@@ -191,9 +193,6 @@ class CleanReport:
 
 def _face_patches(f):
     """Label faces by patch: components of faces connected across edges shared by exactly two faces."""
-    import scipy.sparse as sp
-    from scipy.sparse.csgraph import connected_components
-
     m = len(f)
     pairs = np.sort(f[:, [[1, 2], [2, 0], [0, 1]]], axis=2).reshape(-1, 2)
     _, inverse, counts = _unique_rows(pairs, return_inverse=True, return_counts=True)
@@ -202,7 +201,7 @@ def _face_patches(f):
     order = manifold[np.argsort(inverse[manifold], kind="stable")]
     a, b = face_of[order[0::2]], face_of[order[1::2]]
     graph = sp.csr_matrix((np.ones(len(a)), (a, b)), shape=(m, m))
-    _, labels = connected_components(graph, directed=False)
+    _, labels = _csgraph_components(graph, directed=False)
     return labels, pairs, inverse, counts
 
 

@@ -44,8 +44,9 @@ import numpy as np
 from meshio.obj._obj import read_buffer as _obj_read_buffer
 from meshio.ply._ply import read_buffer as _ply_read_buffer
 
-from ._checks import MeshWarning
+from ._checks import MeshWarning, as_mesh
 from .array_store import atomic_write
+from .cleaning import find_defects
 
 _FORMATS = {".ply": "ply", ".off": "off", ".obj": "obj"}
 _OFF_KEYWORDS = {"OFF", "COFF", "NOFF", "CNOFF", "NCOFF", "STOFF", "STCOFF", "STNOFF"}
@@ -459,8 +460,6 @@ def read_mesh(path, *, return_vertex_data=False):
         vertices, or unreferenced vertices, with the count of each (see
         :func:`meshgeo.find_defects`). The mesh is returned unchanged.
     """
-    from .cleaning import find_defects
-
     path, fmt = _mesh_path(path)
     if not path.exists():
         raise FileNotFoundError(f"mesh file not found: {path}")
@@ -522,8 +521,6 @@ def write_mesh(path, v, f, vertex_data=None, *, binary=True):
     (shortest repr of each float). A reader never sees a half-written file: the data go to a
     temporary sibling first, which is fsynced and then renamed onto ``path``.
     """
-    from ._checks import as_mesh
-
     path, fmt = _mesh_path(path)
     v, f = as_mesh(v, f)
     point_data = {}

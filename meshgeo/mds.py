@@ -296,6 +296,8 @@ def spherical_mds(
     >>> bool(np.allclose(great_circle_distances(Y), D, atol=1e-6))
     True
     """
+    # scipy.optimize costs about 0.3 s to import and only this function needs it; meshgeo is
+    # imported by the eikgeo command at start-up, which should not pay for it
     from scipy.optimize import minimize
 
     D = _as_distance_matrix(D, symmetry_rtol=symmetry_rtol)

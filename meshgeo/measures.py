@@ -13,6 +13,7 @@ float64 range raise a ValueError instead of returning inf or 0.
 import numpy as np
 
 from ._checks import as_mesh, scaled_back, unit_scaled
+from .topology import boundary_edges
 
 
 def edge_lengths(vertices, faces):
@@ -111,8 +112,6 @@ def angle_defects(vertices, faces):
     By Gauss–Bonnet the defects sum to ``2π χ`` on a closed mesh. Vertices on a boundary edge
     (used by one face only) count as boundary vertices; unreferenced vertices get 0.
     """
-    from .topology import boundary_edges
-
     v, f = as_mesh(vertices, faces)
     angle_sum = np.bincount(f.ravel(), weights=corner_angles(v, f).ravel(), minlength=len(v))
     referenced = np.bincount(f.ravel(), minlength=len(v)) > 0

@@ -30,12 +30,12 @@ from pathlib import Path
 
 import numpy as np
 
+import meshgeo
+
 
 def remesh(vertices, faces, factor, *, iterations=10):
     """Isotropic remesh to edge length ``factor × mean edge length``; cleaned ``(v, f)``."""
-    import gpytoolbox
-
-    import meshgeo
+    import gpytoolbox  # optional (pip install gpytoolbox): imported where it is called
 
     lengths = meshgeo.edge_lengths(vertices, faces)
     target = float(factor) * float(np.mean(lengths))
@@ -47,9 +47,7 @@ def remesh(vertices, faces, factor, *, iterations=10):
 
 def decimate(vertices, faces, n_faces):
     """Midpoint subdivision then quadric decimation to ``n_faces`` triangles; cleaned ``(v, f)``."""
-    import igl
-
-    import meshgeo
+    import igl  # optional (pip install libigl): imported where it is called
 
     v, f = igl.upsample(np.asarray(vertices, np.float64), np.asarray(faces, np.int64))
     out = igl.qslim(v, np.asfortranarray(f, dtype=np.int32), int(n_faces))
@@ -70,9 +68,6 @@ def main(argv=None):
     parser.add_argument("--poses", choices=("diagonal", "all"), default="diagonal")
     parser.add_argument("--iterations", type=int, default=10)
     args = parser.parse_args(argv)
-
-    import meshgeo
-
     repo = Path(__file__).resolve().parents[1]
     out = args.out.expanduser().resolve()
     if out == repo or repo in out.parents:

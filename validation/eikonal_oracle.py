@@ -45,7 +45,7 @@ def eikonalfm_travel_time(cost, source, spacing=1.0, order=2, wall_speed=WALL_SP
         ``inf`` on walls and on cells whose time passes through a wall (time above half the cost
         of crossing one wall cell, ``min(spacing) / wall_speed / 2``).
     """
-    import eikonalfm
+    import eikonalfm  # an optional (oracle) dependency: imported where it is called
 
     cost = np.asarray(cost, dtype=np.float64)
     walls = np.isinf(cost)
@@ -61,7 +61,7 @@ def eikonalfm_travel_time(cost, source, spacing=1.0, order=2, wall_speed=WALL_SP
 def skfmm_available():
     """Whether scikit-fmm imports."""
     try:
-        import skfmm  # noqa: F401
+        import skfmm  # noqa: F401  (optional; only whether it imports is asked)
     except ImportError:
         return False
     return True
@@ -78,7 +78,7 @@ def skfmm_travel_time(cost, source, spacing=1.0, order=2):
     T : (n_rows, n_cols) float64 array
         ``inf`` on walls and unreachable cells.
     """
-    import skfmm
+    import skfmm  # an optional (oracle) dependency: imported where it is called
 
     cost = np.asarray(cost, dtype=np.float64)
     walls = np.isinf(cost)

@@ -17,8 +17,11 @@ distances to the given targets only (empty without targets).
 """
 
 import argparse
+import ctypes
 import multiprocessing
+import os
 import sys
+import time
 
 import numpy as np
 
@@ -42,7 +45,8 @@ def _prepared(vertices, faces, sources, targets):
 
 
 def _gdist(v, f, sources, targets, max_distance):
-    import gdist
+    import gdist  # an optional (oracle) dependency: imported where it is called
+
 
     kwargs = {} if max_distance is None else {"max_distance": float(max_distance)}
     distance = np.array(
@@ -60,7 +64,8 @@ def _gdist(v, f, sources, targets, max_distance):
 
 
 def _igl(v, f, sources, targets, max_distance):
-    import igl
+    import igl  # an optional (oracle) dependency: imported where it is called
+
 
     if max_distance is not None:
         raise ValueError("libigl's exact_geodesic has no `max_distance`")
@@ -71,9 +76,6 @@ def _igl(v, f, sources, targets, max_distance):
 
 def _crash(kind):
     """Die the way the references do (for testing the isolation)."""
-    import ctypes
-    import os
-
     if kind == "abort":
         os.abort()
     ctypes.string_at(0)  # segmentation fault
@@ -81,8 +83,6 @@ def _crash(kind):
 
 def _sleep(seconds):
     """Hang for a while (for testing the timeout)."""
-    import time
-
     time.sleep(seconds)
 
 
