@@ -25,8 +25,11 @@ PLY and OBJ go through meshio's format readers (``meshio.ply``, ``meshio.obj``),
 Every count a header announces is checked against the file before anything is allocated: a file
 whose header announces more than its size can hold, whose data stop short of the announced counts
 (a cut file, even one cut at a record boundary), or which goes on past them, is refused with a
-:class:`MeshFileError` naming the counts. A text file whose last record has no end of line is
-refused too (it may have been cut inside a number). Limits: at most ``2**31 - 1`` vertices and
+:class:`MeshFileError` naming the counts. A text file may end without a final end of line, as
+other readers allow; its last record must then be complete (a face line with all its vertices, a
+vertex line with its three coordinates), so a file cut inside its last record is refused. A cut
+that leaves a complete record (``4687`` cut to ``46`` in the last face) cannot be told from a
+file written that way: it is caught only when the index falls out of range. Limits: at most ``2**31 - 1`` vertices and
 faces (what the formats index with 32-bit integers), and a file no larger than the memory available
 when it is read.
 """
@@ -102,16 +105,46 @@ def _check_count(path, what, count):
         )
 
 
-def _check_ends_with_newline(path, data):
-    # A text record without its end of line may have been cut inside a number ('4687' -> '46').
+def _last_line(data):
+    """The last line of a text file without its end of line, or None when the file ends with one."""
     tail = data.rstrip(b" \t")
-    if tail and not tail.endswith((b"\n", b"\r")):
-        last = tail.rsplit(b"\n", 1)[-1].split(b"#", 1)[0].strip()
-        if last:
-            raise MeshFileError(
-                f"{path}: the last line ({last[-40:].decode('utf-8', 'replace')!r}) has no end of "
-                "line: the file may be cut inside a record (if it is complete, add a final newline)"
-            )
+    if not tail or tail.endswith((b"\n", b"\r")):
+        return None
+    return tail.rsplit(b"\n", 1)[-1].split(b"#", 1)[0].strip() or None
+
+
+def _cut_record(path, line, need):
+    """The error for a last line without end of line that lacks values: the file was cut in it."""
+    return MeshFileError(
+        f"{path}: the last line ({line[-40:].decode('utf-8', 'replace')!r}) has no end of line and "
+        f"{need}: the file is cut inside its last record"
+    )
+
+
+def _check_last_off_record(path, data, n_faces):
+    # the counts hold, so only the last face line can be cut short: it must hold its vertex count
+    line = _last_line(data)
+    if line is None or n_faces == 0:
+        return
+    words = line.split()
+    try:
+        need = int(words[0])
+    except ValueError:
+        return  # not a count: the face parser names it
+    if len(words) - 1 < need:
+        raise _cut_record(path, line, f"holds {len(words) - 1} of its face's {need} vertices")
+
+
+def _check_last_obj_record(path, data):
+    # OBJ has no counts: a last line cut inside its record is seen by what it lacks
+    line = _last_line(data)
+    if line is None:
+        return
+    words = line.split()
+    if words[0] == b"f" and len(words) < 4:
+        raise _cut_record(path, line, f"holds {len(words) - 1} of a face's 3 vertices")
+    if words[0] == b"v" and len(words) < 4:
+        raise _cut_record(path, line, f"holds {len(words) - 1} of a vertex's 3 coordinates")
 
 
 # --------------------------------------------------------------------------- OFF
@@ -162,7 +195,7 @@ def _read_off(path, data):
             f"{path}: the header announces {n_vertices} vertices and {n_faces} faces, "
             f"but {len(body)} data lines follow (the counts disagree with the content)"
         )
-    _check_ends_with_newline(path, data)
+    _check_last_off_record(path, data, n_faces)
     try:
         vertices = _parse_off_vertices(body[:n_vertices])
     except (ValueError, OverflowError) as exc:
@@ -292,8 +325,8 @@ def _check_ply_size(path, fmt, elements, n_data):
 
 
 def _check_ply_records(path, elements, body):
-    """ASCII PLY: one line per record, each with as many values as its properties need."""
-    _check_ends_with_newline(path, body)
+    """ASCII PLY: one line per record, each with as many values as its properties need (so a last
+    record cut short is refused; one without its end of line but complete is read)."""
     lines = [line for line in body.split(b"\n") if line.strip()]
     expected = sum(count for _, count, _ in elements)
     if len(lines) != expected:
@@ -372,7 +405,7 @@ def _read_with_meshio(path, fmt, data):
                 _check_ply_records(path, elements, data[offset:])
             mesh = _ply_read_buffer(buffer)
         else:
-            _check_ends_with_newline(path, data)
+            _check_last_obj_record(path, data)
             mesh = _obj_read_buffer(_io.StringIO(_obj_without_attributes(data.decode("utf-8"))))
     except MeshFileError:
         raise
@@ -450,7 +483,7 @@ def read_mesh(path, *, return_vertex_data=False):
     MeshFileError (a ValueError)
         Unsupported extension; unparsable file; non-triangle faces (quads, polygons, mixed);
         no vertices or no triangles; NaN or inf coordinates; face indices out of range;
-        content that disagrees with the counts of the header (truncated file, cut last line,
+        content that disagrees with the counts of the header (truncated file, last record cut short,
         data past the counts); counts above ``2**31 - 1``; a file larger than available memory.
 
     Warns

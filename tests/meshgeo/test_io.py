@@ -274,10 +274,16 @@ def test_header_announcing_more_than_the_file_holds_is_refused_before_allocating
         ("big.off", "OFF\n3 2147483648 0\n", "announces 2147483648 faces; at most 2147483647"),
         ("neg.ply", HEADER.format(nv=-3, nf=1), "negative vertices count"),
         ("word.ply", HEADER.format(nv="three", nf=1), "bad PLY element count"),
-        # cut inside the last number: '4687' would be read as '46'
-        ("cut.off", "OFF\n4 2 0\n" + SQUARE_POINTS + "3 0 1 2\n3 1 3 2", r"last line \('3 1 3 2'\) has no end"),
-        ("cut.ply", HEADER.format(nv=4, nf=2) + SQUARE_POINTS + "3 0 1 2\n3 1 3 2", "has no end of line"),
-        ("cut.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3", r"last line \('f 2 4 3'\) has no end"),
+        # cut inside the last record (no end of line, values missing): refused, whatever the format
+        ("cut.off", "OFF\n4 2 0\n" + SQUARE_POINTS + "3 0 1 2\n3 1 3",
+         r"last line \('3 1 3'\) has no end of line and holds 2 of its face's 3 vertices: the file is cut"),
+        ("cut.ply", HEADER.format(nv=4, nf=2) + SQUARE_POINTS + "3 0 1 2\n3 1 3",
+         "face 1 has 3 values where its properties need 4"),
+        ("cut.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4",
+         r"last line \('f 2 4'\) has no end of line and holds 2 of a face's 3 vertices: the file is cut"),
+        ("cutv.obj", "f 1 2 3\nv 0 0 0\nv 1 0 0\nv 0 1",
+         r"last line \('v 0 1'\) has no end of line and holds 2 of a vertex's 3 coordinates"),
+        ("cut_count.off", "OFF\n4 2 0\n" + SQUARE_POINTS + "3 0 1 2\n", "only 5 data lines follow"),
         ("long.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n3 0 1 2\n", "but 5 data lines follow"),
         ("long.ply", HEADER.format(nv=3, nf=1) + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n3 0 1 2\n",
          r"\(4 lines\); 5 data lines follow \(the counts disagree"),
@@ -298,6 +304,32 @@ def test_content_disagreeing_with_the_header_is_refused(tmp_path, name, text, ma
     with pytest.raises(MeshFileError, match=match) as info:
         read_mesh(path)
     assert str(path) in str(info.value)
+
+
+COMPLETE = {
+    "square.off": "OFF\n4 2 0\n" + SQUARE_POINTS + "3 0 1 2\n3 1 3 2",
+    "square.ply": HEADER.format(nv=4, nf=2) + SQUARE_POINTS + "3 0 1 2\n3 1 3 2",
+    "square.obj": "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3",
+}
+
+
+@pytest.mark.parametrize("name", sorted(COMPLETE))
+@pytest.mark.parametrize("newline", ["\n", "\r\n"])
+def test_complete_last_record_without_final_newline_is_read(tmp_path, name, newline):
+    # other readers (meshio, trimesh, libigl) read these: the last record holds all its values
+    text = COMPLETE[name].replace("\n", newline)
+    v, f = read_mesh(write(tmp_path, name, text))
+    v_nl, f_nl = read_mesh(write(tmp_path, "nl_" + name, text + newline))
+    np.testing.assert_array_equal(f, [[0, 1, 2], [1, 3, 2]])
+    np.testing.assert_array_equal(f, f_nl)
+    np.testing.assert_array_equal(v, v_nl)
+
+
+def test_vertex_last_without_final_newline_is_read(tmp_path):
+    # OBJ puts records in any order: a complete vertex line may come last
+    v, f = read_mesh(write(tmp_path, "vlast.obj", "v 0 0 0\nv 1 0 0\nf 1 2 3\nv 0 1 0.25"))
+    np.testing.assert_array_equal(v[2], [0, 1, 0.25])
+    np.testing.assert_array_equal(f, [[0, 1, 2]])
 
 
 def test_last_line_without_newline_but_complete_comment_is_accepted(tmp_path):
