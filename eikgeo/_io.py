@@ -1,6 +1,7 @@
 """Atomic output for the applications: nothing is ever half-written."""
 
 import hashlib
+import importlib
 import json
 import warnings
 from collections import Counter
@@ -11,7 +12,7 @@ import numpy as np
 import scipy.io
 from PIL import Image, UnidentifiedImageError
 
-from meshgeo import atomic_write, load_arrays, save_arrays
+from meshgeo import atomic_write, content_key, load_arrays, save_arrays
 
 
 def save_figure(fig, path, **savefig_kwargs):
@@ -136,6 +137,22 @@ def load_image(path, what="image"):
         raise InputError(f"{what} unreadable: {path} is not an image PIL can decode ({exc})") from None
 
 
+def load_converted_image(path, what, convert):
+    """``convert(load_image(path, what))``: an image file as a part needs it, or `InputError`.
+
+    ``convert`` turns the grey levels into what the part uses (a maze's free-space levels, a mask)
+    and raises ValueError or TypeError for an image it cannot use; that becomes an `InputError`
+    ``"<what> unusable: <path>: <reason>"``, as :func:`load_image`'s own errors are.
+    """
+    grey = load_image(path, what)
+    try:
+        return convert(grey)
+    except (ValueError, TypeError) as exc:
+        if isinstance(exc, InputError):
+            raise
+        raise InputError(f"{what} unusable: {path}: {exc}") from None
+
+
 def load_mat_array(path, key, what="MAT file"):
     """Real numeric array ``key`` from a MATLAB ``.mat`` file, or raise `InputError`.
 
@@ -176,6 +193,22 @@ def file_digest(path, chunk=1 << 20):
         for block in iter(lambda: fh.read(chunk), b""):
             h.update(block)
     return h.hexdigest()
+
+
+def code_key(*modules):
+    """A :func:`meshgeo.content_key` of the source files of ``modules`` (dotted names).
+
+    A cache of what some code computes or draws is keyed on this instead of a version number
+    bumped by hand: it changes exactly when one of those files changes. A part passes its own
+    module (``__name__``) and the modules whose code shapes the cached result.
+    """
+    if not modules:
+        raise ValueError("`modules` must name at least one module")
+    parts = []
+    for name in modules:
+        source = Path(importlib.import_module(name).__file__).read_bytes()
+        parts += [name, np.frombuffer(source, dtype=np.uint8)]
+    return content_key(*parts)
 
 
 def cache_key(**parts):

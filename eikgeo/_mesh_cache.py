@@ -14,7 +14,7 @@ import numpy as np
 
 import fmm
 import spectral
-from eikgeo._io import cache_key, write_json
+from eikgeo._io import cache_key, code_key, write_json
 from meshgeo import MeshWarning, atomic_write, content_key
 
 
@@ -57,10 +57,19 @@ def _stable_numbers(numbers):
     return numbers
 
 
-def figures_key(part, numbers, data_source, version):
-    """A key for a part's figures: they are a function of its inputs, as are its numbers."""
+#: Modules whose code draws every mesh part's figures, in every figure key.
+PLOTTING_MODULES = ("eikgeo._mesh_plotting", "eikgeo._plotting")
+
+
+def figures_key(part, numbers, data_source, *modules):
+    """A key for a part's figures: a function of its inputs (as its numbers are) and of its code.
+
+    ``modules`` are the modules that draw and caption the figures (the part's own ``__name__`` and
+    its texts module); their source and that of :data:`PLOTTING_MODULES` enter the key through
+    :func:`eikgeo._io.code_key`, so editing any of them renders the figures again.
+    """
     return cache_key(part=part, numbers=_stable_numbers(numbers), source=data_source,
-                     version=version)
+                     code=code_key(*modules, *PLOTTING_MODULES))
 
 
 def confined_path(directory, name, what="figure"):

@@ -158,6 +158,21 @@ def write_npy(path, array):
     return atomic_write(Path(path), write)
 
 
+def write_distance_and_paths(part_dir, stem, distance, paths, *, what):
+    """Write ``<stem>_distance.npy`` and one ``<stem>_<name>.csv`` per path; the file names.
+
+    ``distance`` is stored as float32 (7 digits, half the bytes of float64; ``inf`` kept);
+    ``paths`` maps a name to an (m, 2) polyline of (row, col) positions, written by
+    :func:`write_xy_csv`. ``what`` names the input in the error when ``stem`` is unusable
+    (see :func:`output_path`).
+    """
+    files = [write_npy(output_path(part_dir, stem, "_distance.npy", what=what),
+                       np.asarray(distance).astype(np.float32))]
+    for name, path in paths.items():
+        files.append(write_xy_csv(output_path(part_dir, stem, f"_{name}.csv", what=what), path))
+    return [Path(f).name for f in files]
+
+
 def write_mask_png(path, mask):
     """Save a boolean mask as an 8-bit PNG with values 0 and 255, of the mask's shape."""
     mask = np.asarray(mask, bool)

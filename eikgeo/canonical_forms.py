@@ -36,8 +36,6 @@ from eikgeo.texts import mds as texts
 PART = "mds"
 ITEM = "1.4"
 TITLE = "Canonical forms: classical MDS (R³) and spherical MDS (S²) of geodesic distances"
-#: Version of the figures (bump when the plotting changes, to refresh cached figures).
-FIGURE_VERSION = 2
 METHODS = ("classical", "spherical")
 DISTANCES = ("mesh_geodesic", "embedding")
 #: The one warning expected while marching on an embedding: its folded faces may be degenerate.
@@ -266,7 +264,7 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, ass
     numbers["words"] = words(numbers)
     source = "; ".join(m.source for m in meshes)
     clock = time.perf_counter()
-    key = _mesh_cache.figures_key(PART, numbers, source, FIGURE_VERSION)
+    key = _mesh_cache.figures_key(PART, numbers, source, __name__, texts.__name__)
     figures = _mesh_cache.cached_figures(cache_dir, part_dir, key,
                                          lambda: _figures(part_dir, computed))
     numbers["timings_s"] = {"figures": round(time.perf_counter() - clock, 3)}

@@ -542,7 +542,7 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, fau
     numbers["words"] = words(numbers)
     embeddings = {key: meshgeo.classical_mds(D, 2) for key, D in distances.items() if np.ptp(D) > 0}
     clock = time.perf_counter()
-    key = _mesh_cache.figures_key(PART, numbers, collection.description, FIGURE_VERSION)
+    key = _mesh_cache.figures_key(PART, numbers, collection.description, __name__, texts.__name__)
     figures = _mesh_cache.cached_figures(
         cache_dir, part_dir, key,
         lambda: _figures(part_dir, collection, bundles, info, embeddings, distances, numbers))

@@ -21,9 +21,9 @@ from scipy.spatial import cKDTree
 from skimage.filters import threshold_otsu
 
 import fmm
-from eikgeo._io import InputError, cached_arrays, load_image, save_figure
+from eikgeo._io import InputError, cached_arrays, code_key, load_converted_image, save_figure
 from eikgeo._plotting import (image_axes, mark_points, output_path, pixel_axes, pixel_rc, plot_path,
-                              show_field, write_npy, write_xy_csv)
+                              show_field, write_distance_and_paths)
 from eikgeo.answers import answer, row
 from eikgeo.options import ASSETS, Option, existing_file, point_xy, unit_float
 from eikgeo.procedural import maze_image
@@ -120,9 +120,10 @@ def snap_to_free(free, point):
 def pixel_graph(free):
     """The 8-connected graph of free pixels, edge attribute ``weight`` = Euclidean step (1 or √2).
 
-    Built from a sparse adjacency assembled with numpy (``nx.from_scipy_sparse_array``), which is
-    several times faster than adding edges pixel by pixel. The 4-connected graph is the same graph
-    with its diagonal edges hidden (see `graph_path`).
+    Built from a sparse adjacency assembled with numpy in one pass over the image
+    (``nx.from_scipy_sparse_array``): each free pixel is joined to each of its right, lower and two
+    lower-diagonal neighbours that is free (a diagonal step may pass between two wall pixels that
+    touch at a corner). The 4-connected graph is the same graph with its diagonal edges hidden (see `graph_path`).
 
     Returns
     -------
@@ -191,7 +192,7 @@ def all_graph_paths(free, source, target, progress=False):
 
 
 #: Identity of the graph computation for its cache key: this module's source.
-_ALGORITHM = content_key(Path(__file__).read_bytes())
+_ALGORITHM = code_key(__name__)
 
 
 # --------------------------------------------------------------------------- inputs
@@ -219,12 +220,7 @@ def load_input(assets=None, image=None, source=None, target=None, quick=False):
         path, what = Path(assets) / "maze.png", "maze image"
         source = SOURCE_XY if source is None else source
         target = TARGET_XY if target is None else target
-    try:
-        grey = grey_levels(load_image(path, what))
-    except (ValueError, TypeError) as exc:
-        if isinstance(exc, InputError):
-            raise
-        raise InputError(f"{what} unusable: {path}: {exc}") from None
+    grey = load_converted_image(path, what, grey_levels)
     source_rc = pixel_rc(source, "source", grey.shape, path, unit=" px")
     target_rc = pixel_rc(target, "target", grey.shape, path, unit=" px")
     description = f"{path} ({grey.shape[0]}×{grey.shape[1]} px)"
@@ -396,16 +392,12 @@ def write_outputs(part_dir, stem, computed):
     ``<stem>_<graph>_path_<from>_to_<to>.csv`` the Dijkstra paths (graph4, graph8, graph8w), each
     with columns ``x,y`` (x = column, y = row, in pixels).
     """
-    part_dir = Path(part_dir)
-    files = [write_npy(output_path(part_dir, stem, "_distance.npy", what="maze image"),
-                       computed["from_source"].astype(np.float32))]  # 7 digits: half the bytes of float64
+    paths = {}
     for key, (start, end) in DIRECTIONS.items():
-        path = computed["path_s2t" if key == "s2t" else "path_t2s"]
-        files.append(write_xy_csv(output_path(part_dir, stem, f"_path_{start}_to_{end}.csv"), path))
+        paths[f"path_{start}_to_{end}"] = computed["path_s2t" if key == "s2t" else "path_t2s"]
         for variant, slug in SLUG.items():
-            files.append(write_xy_csv(output_path(part_dir, stem, f"_{slug}_path_{start}_to_{end}.csv"),
-                                      computed["graph"][variant, key][0]))
-    return [Path(f).name for f in files]
+            paths[f"{slug}_path_{start}_to_{end}"] = computed["graph"][variant, key][0]
+    return write_distance_and_paths(part_dir, stem, computed["from_source"], paths, what="maze image")
 
 
 # --------------------------------------------------------------------------- the part

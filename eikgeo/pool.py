@@ -26,9 +26,9 @@ from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
 import fmm
-from eikgeo._io import InputError, cached_arrays, load_image, load_mat_array, save_figure
+from eikgeo._io import InputError, cached_arrays, code_key, load_converted_image, load_mat_array, save_figure
 from eikgeo._plotting import (image_axes, mark_points, output_path, pixel_axes, pixel_rc, plot_path,
-                              show_field, write_npy, write_xy_csv)
+                              show_field, write_distance_and_paths)
 from eikgeo.answers import answer, row
 from eikgeo.maze import grey_levels
 from eikgeo.options import ASSETS, Option, existing_file, float_pair, point_xy
@@ -116,12 +116,7 @@ def load_input(assets=None, mat=None, key=None, image=None, index_range=None, so
         low, high = DEFAULT_INDEX_RANGE if index_range is None else index_range
         if not 0 < low < high:
             raise InputError(f"--index-range must be LOW,HIGH with 0 < LOW < HIGH; got {low},{high}")
-        try:
-            grey = grey_levels(load_image(path, "pool index image (--image)"))
-        except (ValueError, TypeError) as exc:
-            if isinstance(exc, InputError):
-                raise
-            raise InputError(f"pool index image (--image) unusable: {path}: {exc}") from None
+        grey = load_converted_image(path, "pool index image (--image)", grey_levels)
         n = checked_indices(low + (high - low) * grey, f"pool index image {path}")
         description = f"{path} (grey 0..1 mapped to n = {low:g}..{high:g}, {n.shape[0]}×{n.shape[1]})"
     else:
@@ -206,7 +201,7 @@ def lattice_cost(path, n, spacing=1.0):
 
 
 #: Identity of the Dijkstra computation for its cache key: this module's source.
-_ALGORITHM = content_key(Path(__file__).read_bytes())
+_ALGORITHM = code_key(__name__)
 
 
 # --------------------------------------------------------------------------- compute
@@ -396,15 +391,12 @@ def pool_rows(x):
 def write_outputs(part_dir, stem, c, spacing):
     """Write ``<stem>_distance.npy`` (OPL from the source, the grid's shape) and every path as
     ``<stem>_[dijkstra_]path_<from>_to_<to>.csv`` (columns ``x,y`` in pixels of the input)."""
-    files = [write_npy(output_path(part_dir, stem, "_distance.npy", what="pool input"),
-                       c["from_source"].astype(np.float32))]  # 7 digits: half the bytes of float64
     paths = {"path_source_to_target": c["path_s2t"], "path_target_to_source": c["path_t2s"],
              "dijkstra_path_source_to_target": c["dijkstra"]["s2t"],
              "dijkstra_path_target_to_source": c["dijkstra"]["t2s"]}
-    for name, path in paths.items():
-        files.append(write_xy_csv(output_path(part_dir, stem, f"_{name}.csv"),
-                                  np.asarray(path, float) * spacing))
-    return [Path(f).name for f in files]
+    return write_distance_and_paths(part_dir, stem, c["from_source"],
+                                    {name: np.asarray(path, float) * spacing for name, path in paths.items()},
+                                    what="pool input")
 
 
 # --------------------------------------------------------------------------- the part

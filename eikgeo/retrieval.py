@@ -45,7 +45,7 @@ import numpy as np
 import meshgeo
 import spectral
 from eikgeo import engine
-from eikgeo._io import write_json
+from eikgeo._io import code_key, write_json
 from eikgeo.options import Option, choice, existing_dir, existing_file, positive_int
 
 PART = "retrieve"
@@ -152,12 +152,10 @@ def summary_identity():
     elsewhere in this module keep the cache and a change of the solver invalidates it.
     """
     sources = [inspect.getsource(fn) for fn in (mesh_summary, scale_free_times, weighted_quantiles)]
-    modules = [Path(spectral.__file__).parent / name for name in
-               ("eigen.py", "_slicing.py", "_ldl.py", "_ldl_kernels.py", "operators.py",
-                "_operator_kernels.py", "descriptors.py")]
-    modules += [Path(meshgeo.__file__).parent / name for name in ("io.py", "cleaning.py")]
-    return meshgeo.content_key("eikgeo.retrieval.mesh_summary", *sources, HKS_QUANTILES,
-                               HKS_TIMES, *(path.read_bytes() for path in modules))
+    modules = [f"spectral.{name}" for name in ("eigen", "_slicing", "_ldl", "_ldl_kernels", "operators",
+                                               "_operator_kernels", "descriptors")]
+    return meshgeo.content_key("eikgeo.retrieval.mesh_summary", *sources, HKS_QUANTILES, HKS_TIMES,
+                               code_key(*modules, "meshgeo.io", "meshgeo.cleaning"))
 
 
 def descriptor(summary, name, k=None):

@@ -36,8 +36,6 @@ from eikgeo.texts import fps as texts
 PART = "fps"
 ITEM = "1.5"
 TITLE = "Farthest point sampling: uniform and curvature-weighted"
-#: Version of the figures (bump when the plotting changes, to refresh cached figures).
-FIGURE_VERSION = 4
 SAMPLE_COUNTS = (10, 50, 200, 1000)
 QUICK_SAMPLE_COUNTS = (10, 50, 200)
 #: FAUST meshes shown when present (different subjects and poses): tr_reg_000, tr_reg_037, tr_reg_081.
@@ -246,7 +244,7 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, mes
     numbers["words"] = words(numbers)
     clock = time.perf_counter()
     source = "; ".join(m.source for m in meshes)
-    key = _mesh_cache.figures_key(PART, numbers, source, FIGURE_VERSION)
+    key = _mesh_cache.figures_key(PART, numbers, source, __name__, texts.__name__)
     figures = _mesh_cache.cached_figures(cache_dir, part_dir, key,
                                          lambda: _figures(part_dir, shown, counts))
     numbers["timings_s"]["figures"] = round(time.perf_counter() - clock, 3)

@@ -34,8 +34,6 @@ from eikgeo.texts import scale_invariance as texts
 PART = "scale-invariance"
 ITEM = "2.7"
 TITLE = "Scale invariance: regular vs scale-invariant Laplace–Beltrami operator"
-#: Version of the figures (bump when the plotting changes, to refresh cached figures).
-FIGURE_VERSION = 2
 METRICS = ("regular", "scale_invariant")
 MASS = {"regular": "barycentric", "scale_invariant": "scale_invariant"}
 N_SHOWN = 5
@@ -170,7 +168,7 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, ass
     numbers["words"] = words(numbers)
     source = "; ".join(m.source for m in meshes)
     clock = time.perf_counter()
-    key = _mesh_cache.figures_key(PART, numbers, source, FIGURE_VERSION)
+    key = _mesh_cache.figures_key(PART, numbers, source, __name__, texts.__name__)
     figures = _mesh_cache.cached_figures(cache_dir, part_dir, key,
                                          lambda: _figures(part_dir, meshes, spectra, masses))
     timings["figures"] = round(time.perf_counter() - clock, 3)

@@ -30,7 +30,7 @@ from skimage.draw import polygon
 from skimage.transform import rescale
 
 import fmm
-from eikgeo._io import InputError, cached_arrays, load_image, save_figure
+from eikgeo._io import InputError, cached_arrays, code_key, load_converted_image, save_figure
 from eikgeo._plotting import (figure_to_rgb, image_axes, output_path, pixel_axes, plot_path,
                               save_gif, show_field, write_mask_png, write_xy_csv)
 from eikgeo.answers import answer, row
@@ -378,12 +378,7 @@ def _as_list(value):
 
 def load_truth(path, shape):
     """A ground-truth mask file (white or nonzero = object) of the given shape, as bool."""
-    try:
-        truth = grey_image(load_image(path, "ground-truth mask (--truth)")) > 0.5
-    except (ValueError, TypeError) as exc:
-        if isinstance(exc, InputError):
-            raise
-        raise InputError(f"ground-truth mask (--truth) unusable: {path}: {exc}") from None
+    truth = load_converted_image(path, "ground-truth mask (--truth)", grey_image) > 0.5
     if truth.shape != tuple(shape):
         raise InputError(f"ground-truth mask (--truth) {path} is {truth.shape[1]}×{truth.shape[0]} px; "
                          f"its image is {shape[1]}×{shape[0]} px")
@@ -429,12 +424,7 @@ def load_cases(image=None, box=None, sigma=None, quick=False, truth=None):
             raise InputError(f"two --image files share the name {repeated[0]!r}; their outputs "
                              f"({repeated[0]}_mask.png, ...) would overwrite each other")
         for k, path in enumerate(images):
-            try:
-                grey = grey_image(load_image(path, "segmentation image"))
-            except (ValueError, TypeError) as exc:
-                if isinstance(exc, InputError):
-                    raise
-                raise InputError(f"segmentation image unusable: {path}: {exc}") from None
+            grey = load_converted_image(path, "segmentation image", grey_image)
             if min(grey.shape) < 8:
                 raise InputError(f"segmentation image unusable: {path} is {grey.shape[1]}×"
                                  f"{grey.shape[0]} px; need at least 8×8")
@@ -476,7 +466,7 @@ def load_cases(image=None, box=None, sigma=None, quick=False, truth=None):
 
 # --------------------------------------------------------------------------- compute
 #: Identity of the method for cache keys: this module's source.
-_ALGORITHM = content_key(Path(__file__).read_bytes())
+_ALGORITHM = code_key(__name__)
 
 
 def segment_case(case, *, sigma=None, gain=DEFAULT_GAIN, eps=RELATIVE_EPS,

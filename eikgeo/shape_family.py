@@ -27,9 +27,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 import meshgeo
+from eikgeo._io import code_key
 
-#: Version of the construction, part of every cache key built from the family.
-VERSION = 1
+#: Identity of the construction, part of every cache key built from the family: this module's source.
+CONSTRUCTION = code_key(__name__)[:16]
 
 #: Resolution name -> (icosphere level of the torso, target edge length along the limbs relative to
 #: the edge length around them).
@@ -426,7 +427,7 @@ class ShapeFamily:
 
     def cache_key(self):
         """A string identifying this family's construction (for caches keyed on it)."""
-        return (f"family-v{VERSION}-{self.resolution}-s{len(np.unique(self.subjects))}"
+        return (f"family-{CONSTRUCTION}-{self.resolution}-s{len(np.unique(self.subjects))}"
                 f"-p{len(np.unique(self.poses))}-seed{self.seed}")
 
     def description(self):

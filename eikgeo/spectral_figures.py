@@ -43,8 +43,6 @@ from eikgeo.texts import spectral as texts
 PART = "spectral"
 ITEMS = ("2.2", "2.3", "2.4", "2.5")
 TITLE = "Spectral geometry: eigenfunctions, mean curvature, band-limited approximations"
-#: Version of the figures (bump when the plotting changes, to refresh cached figures).
-FIGURE_VERSION = 6
 CLASSES = ("half_cotangent", "uniform")
 CLASS_LABEL = {"half_cotangent": "cotangent", "uniform": "uniform"}
 N_SHOWN = 5
@@ -386,7 +384,7 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, mes
     numbers["words"] = words(numbers)
     source = "; ".join(m.source for m in meshes)
     clock = time.perf_counter()
-    key = _mesh_cache.figures_key(PART, numbers, source, FIGURE_VERSION)
+    key = _mesh_cache.figures_key(PART, numbers, source, __name__, texts.__name__)
     figures = _mesh_cache.cached_figures(
         cache_dir, part_dir, key,
         lambda: _figures(part_dir, meshes, pairs, curvature_idx, classes, c, numbers))

@@ -13,8 +13,7 @@ ZERO_AREA_RTOL = 1e-12
 
 
 # --------------------------------------------------------------------------------------- spectral
-# Tolerances of :mod:`spectral`. Three different "zero eigenvalue" rules used to share one name
-# with three values; each meaning now has its own name.
+# Tolerances of :mod:`spectral`: three different "zero eigenvalue" rules, one name for each.
 
 #: Decimals kept by :func:`spectral.laplacian_spectrum` (the assignment's "round to 12 decimals to
 #: safeguard against numerical inaccuracies"), counted in the mesh's unit of length ``u = 10**q``,

@@ -14,7 +14,7 @@ def _as_faces_any(faces):
 
 
 def _unique_rows(rows, return_index=False, return_inverse=False, return_counts=False):
-    """``np.unique(rows, axis=0, ...)`` for non-negative int rows, through scalar keys (5x faster).
+    """``np.unique(rows, axis=0, ...)`` for non-negative int rows, through scalar keys.
 
     Each row becomes one int64 key in base ``rows.max() + 1``, which preserves the lexicographic
     order; falls back to ``np.unique(axis=0)`` when the key would overflow.

@@ -3,6 +3,7 @@ geodesic matrices and spectra read back from their stores; mesh keys."""
 
 import hashlib
 import json
+import sys
 import warnings
 from pathlib import Path
 
@@ -12,6 +13,7 @@ from PIL import Image
 
 import meshgeo
 from eikgeo import _mesh_cache
+from eikgeo._io import code_key
 from meshgeo import MeshWarning, save_arrays
 
 
@@ -218,3 +220,29 @@ def test_spectrum_second_run_reads_the_cache(tmp_path):
     np.testing.assert_array_equal(again_vecs, 2 * evecs)
     other, _ = _mesh_cache.spectrum(v, f, 5, "uniform", tmp_path, n_jobs=1)   # another key
     assert not np.allclose(other, 2 * evals)
+
+
+# --------------------------------------------------------------------------- keys from the code
+def test_code_key_follows_the_source_of_the_modules(tmp_path, monkeypatch):
+    module = tmp_path / "drawn_by.py"
+    module.write_text("COLOUR = 'red'\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.delitem(sys.modules, "drawn_by", raising=False)  # imported by code_key: undone after
+    first = code_key("drawn_by")
+    assert code_key("drawn_by") == first
+    module.write_text("COLOUR = 'blue'\n")  # an edit of the drawing code: a new key
+    assert code_key("drawn_by") != first
+    assert code_key("drawn_by", "eikgeo._plotting") != code_key("drawn_by")
+    with pytest.raises(ValueError, match="at least one module"):
+        code_key()
+
+
+def test_figures_key_changes_with_the_numbers_and_the_drawing_modules():
+    numbers = {"error": 0.5, "fps_seconds": 1.25}
+    key = _mesh_cache.figures_key("fps", numbers, "man1", "eikgeo.sampling", "eikgeo.texts.fps")
+    # run-dependent timings are left out; the numbers and the modules drawing the figures are not
+    assert key == _mesh_cache.figures_key("fps", {**numbers, "fps_seconds": 9.0}, "man1",
+                                          "eikgeo.sampling", "eikgeo.texts.fps")
+    assert key != _mesh_cache.figures_key("fps", {**numbers, "error": 0.6}, "man1",
+                                          "eikgeo.sampling", "eikgeo.texts.fps")
+    assert key != _mesh_cache.figures_key("fps", numbers, "man1", "eikgeo.sampling")
