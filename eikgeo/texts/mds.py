@@ -4,14 +4,14 @@ Every ``{field}`` is a path into the part's numbers (see `eikgeo.answers.answer`
 hold for some runs only are chosen by the numbers and stored under ``numbers["words"]``.
 """
 
-Q_ERRORS = "What are the embedding errors ‖D − D̂‖_F for the four cases?"
+Q_ERRORS = "What are the embedding errors ‖D − D̂‖ (Frobenius norm) for the four cases?"
 A_ERRORS = "{per_mesh}"
 #: One mesh's sentence of A_ERRORS (formatted from that mesh's numbers).
 PER_MESH = (
-    "{name} ({vertices} vertices, ‖D‖_F = {norm_D:.4g}): classical MDS ‖D − D̂‖_F = "
+    "{name} ({vertices} vertices, ‖D‖ = {norm_D:.4g}): classical MDS ‖D − D̂‖ = "
     "{error_classical_mesh_geodesic:.4g} with geodesics recomputed on the embedded mesh "
-    "({relative_error_classical_mesh_geodesic:.1%} of ‖D‖_F) and {error_classical_embedding:.4g} "
-    "with Euclidean distances in R³ ({relative_error_classical_embedding:.1%}); spherical MDS "
+    "({relative_error_classical_mesh_geodesic:.1%} of ‖D‖) and {error_classical_embedding:.4g} "
+    "with Euclidean distances in ℝ³ ({relative_error_classical_embedding:.1%}); spherical MDS "
     "{error_spherical_mesh_geodesic:.4g} with mesh geodesics "
     "({relative_error_spherical_mesh_geodesic:.1%}) and {error_spherical_embedding:.4g} with "
     "great-circle distances ({relative_error_spherical_embedding:.1%}) on a sphere of radius "
@@ -19,7 +19,7 @@ PER_MESH = (
 
 Q_EXPLAIN = "Explain the results."
 A_EXPLAIN = (
-    "Geodesic distances on a bent surface are not the distances of any point set in R³, so no "
+    "Geodesic distances on a bent surface are not the distances of any point set in ℝ³, so no "
     "embedding reproduces them exactly; MDS finds the configuration whose own distances fit them "
     "best, the canonical form, which undoes the bending. {pose} Classical MDS minimises the strain "
     "of the double-centred squared distances; {chord} {mesh_geodesic} On the sphere of radius "
@@ -69,7 +69,7 @@ BUILT_IN = (
     "is embedded ({dropped} vertices outside it dropped).")
 
 CAPTION_FORMS = (
-    "Originals (left) and their canonical forms: classical MDS of the geodesic matrix into R³ "
+    "Originals (left) and their canonical forms: classical MDS of the geodesic matrix into ℝ³ "
     "(middle) and spherical MDS onto S² (right), same faces, coloured by the geodesic distance on "
     "the original from the topmost vertex (red dot). Each embedding is rotated/reflected onto the "
     "original by orthogonal Procrustes, for display only.")

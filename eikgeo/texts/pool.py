@@ -31,7 +31,7 @@ A_SNELL_NOT_APPLICABLE = (
 Q_GRAPH = ("Repeating 1.1c: how does Dijkstra on the index-of-refraction image compare with the FMM "
            "optical path?")
 A_GRAPH = (
-    "On the 8-connected pixel graph with edge weight (n_u + n_v)/2 × edge length (1 or √2 px), "
+    "On the 8-connected pixel graph with edge weight (nᵤ + nᵥ)/2 × edge length (1 or √2 px), "
     "Dijkstra (scipy.sparse.csgraph, exact on its graph) gives OPL {dij_s2t:.2f} from the source and "
     "{dij_t2s:.2f} from the target, {dij_pct:+.2f}% against FMM's {fmm:.2f}: the graph path is "
     "{dij_word}. The graph measures each step only along its eight lattice directions, so a "

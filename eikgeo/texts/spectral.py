@@ -14,7 +14,7 @@ ZERO_NO = "Not exactly"
 
 Q_ISOMETRY = "Are the eigenfunctions approximately isometry invariant? Explain; showcase discrepancies."
 A_ISOMETRY = "{per_pair}. {verdict} {gap} {causes}"
-PER_PAIR = ("{a}/{b}, {cls}: cos(φ_i^a, φ_i^b) for i = 0..4 = {cosines} ({flips} sign flips, "
+PER_PAIR = ("{a}/{b}, {cls}: cos(φᵢᵃ, φᵢᵇ) for i = 0..4 = {cosines} ({flips} sign flips, "
             "{swaps} of 5 best-matched by another index)")
 AGREE = (
     "Yes: on these pairs the first five eigenfunctions of the two poses agree vertex by vertex to "
@@ -43,7 +43,7 @@ CAUSES = (
 Q_CURVATURE = "How is the mean curvature connected to M⁻¹LV?"
 A_CURVATURE = (
     "M⁻¹LV is the discrete Laplace–Beltrami operator applied to the coordinate functions, and on a "
-    "surface Δ_g x = −2H n (with L = D − W, M⁻¹LV ≈ 2H n): the Laplacian of the embedding is normal "
+    "surface Δx = −2H n (with L = D − W, M⁻¹LV ≈ 2H n): the Laplacian of the embedding is normal "
     "to the surface and proportional to the mean curvature. The cotangent formula is exactly the "
     "gradient of the surface area with respect to the vertex positions, divided by the vertex area, "
     "i.e. the mean curvature flow direction: moving vertices against it shrinks the area fastest. "
@@ -63,8 +63,8 @@ A_BAND = (
     "On {mesh}, relative M-norm errors ‖f − f̂‖/‖f‖ of the band-limited approximations: {errors}. "
     "The geodesic distance is smooth except for a cone at the source and creases at the cut locus, "
     "so its energy sits in the low frequencies and {few} eigenfunctions reproduce it; the delta has "
-    "a flat spectrum (⟨δ, φ_i⟩_M = m_s φ_i(s) for every i), so any truncation leaves most of it "
-    "out: f̂ is a blurred bump of width about the wavelength of φ_k, with Gibbs ringing around it, "
+    "a flat spectrum (its M-inner product with φᵢ is mₛ φᵢ(s) for every i), so any truncation leaves "
+    "most of it out: f̂ is a blurred bump of width about the wavelength of φₖ, with Gibbs ringing around it, "
     "that sharpens as k grows (it is the spectral analogue of a sinc).")
 
 Q_LAPLACIAN = "For a given function f, plot M⁻¹Lf. Explain what you see."
@@ -86,7 +86,7 @@ A_DISCRETISATIONS = (
     "under refinement and sees only the metric: angles and areas); the uniform (graph) Laplacian "
     "ignores edge lengths and angles and sees only the connectivity, so its eigenfunctions follow "
     "the triangulation (dense regions get more of the spectrum, the same shape with another mesh "
-    "gives another spectrum) and M⁻¹L_u V is no mean curvature. {shared}{comparison}")
+    "gives another spectrum) and M⁻¹Lᵤ V is no mean curvature. {shared}{comparison}")
 SHARED_TRIANGULATION = (
     "On these pairs the triangulation is shared, so the uniform stiffness matrix is identical for "
     "the two poses (checked: exactly equal) and only the mass matrix differs; its eigenfunctions are "
@@ -100,7 +100,7 @@ ONE_CLASS = "Only the {cls} Laplacian was computed in this run (--cls), so the t
 CAPTION_EIGENFUNCTIONS = (
     "φ0–φ4 of the {cls} Laplacian (M-orthonormal, each scaled to max |φ| = 1){pairs}; the second "
     "mesh of a pair is rigidly aligned to the first for display (Kabsch rotation through the "
-    "correspondence), and shows the cosine with its partner's φ_i (−1: a sign flip).")
+    "correspondence), and shows the cosine with its partner's φᵢ (−1: a sign flip).")
 CAPTION_CORRESPONDENCE = (
     "Cosines between the first {k} eigenfunctions of the two poses of each pair, vertex by vertex "
     "through the correspondence: red diagonal = same function, blue diagonal = sign flip, "

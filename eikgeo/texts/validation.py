@@ -30,7 +30,7 @@ A_MESH = ("The largest mean relative error against tvb-gdist is {e:.2%} (on {nam
           "per source for ours and {r:.3f} s for tvb-gdist there.")
 
 Q_SPECTRUM = "Does the spectrum agree with eigsh?"
-A_SPECTRUM = ("On {mesh} ({n} vertices) at k = {k} the eigenvalues λ₁ … λ_k−1 differ by at most "
+A_SPECTRUM = ("On {mesh} ({n} vertices) at k = {k} the eigenvalues λ₁ … λₖ₋₁ differ by at most "
               "{d:.1e} (relative); ours took {t:.2f} s, eigsh {r:.2f} s.")
 
 Q_OPERATORS = "Do L and M equal libigl's?"
