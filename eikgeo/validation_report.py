@@ -36,7 +36,7 @@ from eikgeo.answers import answer, row
 from eikgeo.datasets import faust_file, load_mesh_file, man_pair
 from eikgeo.options import ASSETS, FAUST
 from eikgeo.texts import validation as T
-from meshgeo import Progress, resolve_n_jobs
+from meshgeo import Progress
 from validation.eikonal_oracle import eikonalfm_travel_time
 from validation.gdist_oracle import gdist_distance
 from validation.igl_oracle import igl_laplacian, igl_mass_matrix, relative_difference
@@ -169,14 +169,10 @@ def mesh_geodesics(meshes, n_sources):
 
 def spectrum(name, v, f, k, n_jobs):
     """Ours against eigsh(L, k, M, sigma=-0.01): largest relative eigenvalue difference, times."""
-
-
     L = spectral.laplacian(v, f, "half_cotangent").tocsc()
     M = spectral.barycenter_vertex_mass_matrix(v, f).tocsc()
-    workers = resolve_n_jobs(n_jobs)
-
-    spectral.laplacian_spectrum(*meshgeo.icosphere(1), 4, workers=workers)  # compile outside the clock
-    (ours, _), t_ours = _best_time(lambda: spectral.laplacian_spectrum(v, f, k, workers=workers), 1)
+    spectral.laplacian_spectrum(*meshgeo.icosphere(1), 4, n_jobs=n_jobs)  # compile outside the clock
+    (ours, _), t_ours = _best_time(lambda: spectral.laplacian_spectrum(v, f, k, n_jobs=n_jobs), 1)
     (ref, _), t_ref = _best_time(lambda: sla.eigsh(L, k, M, sigma=-0.01), 1)
     ref = np.sort(ref)
     ours = np.sort(np.asarray(ours))
