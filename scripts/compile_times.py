@@ -79,6 +79,20 @@ def _frames():
     return frames[::-1]
 
 
+def _other_threads_modules():
+    """Module names on the stacks of the other threads, outermost first."""
+    names = []
+    for ident, frame in sys._current_frames().items():
+        if ident == threading.get_ident():
+            continue
+        stack = []
+        while frame is not None:
+            stack.append(frame.f_globals.get("__name__", ""))
+            frame = frame.f_back
+        names += stack[::-1]
+    return names
+
+
 def install(log_path):
     """Install the ``"numba:compile"`` listener of this process, appending JSON lines to ``log_path``."""
     parts = _part_modules()
@@ -93,7 +107,8 @@ def install(log_path):
                 stack = state.stack = []
             counter[0] += 1
             stack.append({"id": f"{pid}-{counter[0]}", "wall": time.perf_counter(),
-                          "cpu": time.thread_time(), "children_wall": 0.0, "children_cpu": 0.0})
+                          "cpu": time.thread_time(), "children_wall": 0.0, "children_cpu": 0.0,
+                          "llvm": 0.0})
 
         def on_end(self, ev):
             stack = state.stack
@@ -107,6 +122,8 @@ def install(log_path):
             function = dispatcher.py_func
             frames = _frames()
             part = next((parts[m] for _, _, m, _ in frames if m in parts), None)
+            if part is None:  # compiled in a worker thread: the part is on another thread's stack
+                part = next((parts[m] for m in _other_threads_modules() if m in parts), None)
             if part is None and any("importlib._bootstrap" in f or f.startswith("<frozen importlib")
                                     for _, _, _, f in frames):
                 part = "import"
@@ -127,12 +144,27 @@ def install(log_path):
                 "args": [str(a) for a in ev.data["args"]],
                 "wall": wall, "cpu": cpu,
                 "self_wall": wall - record["children_wall"], "self_cpu": cpu - record["children_cpu"],
+                "self_llvm": record["llvm"],
                 "part": part, "site": site, "library_site": library_site, "end": time.time(),
             }
             with open(log_path, "a", encoding="utf-8") as log:
                 log.write(json.dumps(line) + "\n")
 
+    class LlvmListener(event.Listener):
+        """Seconds holding numba's LLVM lock (optimisation and code generation), charged to the
+        innermost compilation open on this thread; the rest of a compilation is typing and
+        numba's own lowering."""
+
+        def on_start(self, ev):
+            state.llvm_start = time.perf_counter()
+
+        def on_end(self, ev):
+            stack = getattr(state, "stack", None)
+            if stack:
+                stack[-1]["llvm"] += time.perf_counter() - state.llvm_start
+
     event.register("numba:compile", CompileListener())
+    event.register("numba:llvm_lock", LlvmListener())
 
 
 def _relative(function):
@@ -191,13 +223,27 @@ def markdown(records, wall, command):
     out += ["", "| process | compile wall s | CPU s | outermost compilations |", "|---|---:|---:|---:|"]
     for pid, (w, c, n) in totals["by_pid"].items():
         out.append(f"| {pid} | {w:.1f} | {c:.1f} | {n} |")
+    by_id = {r["id"]: r for r in records}
+    files = defaultdict(lambda: [0.0, 0.0, 0.0])
+    for r in records:
+        owner = r
+        while owner is not None and owner["file"].startswith("/"):  # numba's own overloads
+            owner = by_id.get(owner["parent"])
+        key = (owner or r)["file"]
+        files[key][0] += r["self_wall"]
+        files[key][1] += r["self_cpu"]
+        files[key][2] += r.get("self_llvm", 0.0)
+    out += ["", "By file (numba's own overloads charged to the kernel of ours that needed them):", "",
+            "| file | self wall s | self CPU s | of which LLVM s (wall) |", "|---|---:|---:|---:|"]
+    for file, (w, c, ll) in sorted(files.items(), key=lambda kv: -kv[1][1]):
+        out.append(f"| {file} | {w:.1f} | {c:.1f} | {ll:.1f} |")
     functions = defaultdict(list)
     for r in records:
         functions[(r["function"], r["file"], r["line"], r["inline"])].append(r)
     out += ["", "Per function: exclusive seconds (nested compilations subtracted), summed over "
             "signatures and processes; `sigs` distinct signatures, `×` compilations.", "",
-            "| function | inline | self wall s | self CPU s | sigs | × | parts | call site | signatures |",
-            "|---|---|---:|---:|---:|---:|---|---|---|"]
+            "| function | inline | self wall s | self CPU s | of which LLVM s (wall) | sigs | × | parts | call site | signatures |",
+            "|---|---|---:|---:|---:|---:|---:|---|---|---|"]
     rows = sorted(functions.items(), key=lambda kv: -sum(r["self_wall"] for r in kv[1]))
     for (name, file, line, inline), rs in rows:
         sigs = sorted({"(" + ", ".join(r["args"]) + ")" for r in rs})
@@ -205,7 +251,8 @@ def markdown(records, wall, command):
         sites = ", ".join(sorted({r["library_site"] or r["site"] or "?" for r in rs if r["depth"] == 0}
                                  or {"(nested)"}))
         out.append(f"| `{name}` ({file}:{line}) | {inline} | {sum(r['self_wall'] for r in rs):.2f} | "
-                   f"{sum(r['self_cpu'] for r in rs):.2f} | {len(sigs)} | {len(rs)} | {parts} | "
+                   f"{sum(r['self_cpu'] for r in rs):.2f} | {sum(r.get('self_llvm', 0.0) for r in rs):.2f} | "
+                   f"{len(sigs)} | {len(rs)} | {parts} | "
                    f"{sites} | {'<br>'.join(s.replace('|', '/') for s in sigs)} |")
     return "\n".join(out) + "\n"
 
