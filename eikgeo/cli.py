@@ -206,11 +206,11 @@ TYPICAL_SECONDS = {
 }
 #: Extra seconds when a package's kernels are not in numba's cache, borne by the first part to use
 #: each kernel family (grid marching: maze; mesh marching: mds; sampling: fps; spectra: spectral):
-#: part -> (package, seconds). A cold ``--quick`` report on this machine spent maze 176 s, pool
-#: 7 s, segment 23 s, mds 181 s, fps 48 s, spectral 59 s, classify 29 s, scale-invariance 8 s:
-#: the excess over the warm run, divided by 5.
-COMPILE_SECONDS = {"maze": ("fmm", 33), "mds": ("fmm", 28), "fps": ("fmm", 6),
-                   "spectral": ("spectral", 6)}
+#: part -> (package, seconds): the CPU seconds of compilation each part bore in a cold
+#: ``--quick`` report, as ``python scripts/compile_times.py -- report --quick --out DIR`` measures
+#: them (numba's compile events; CPU time, so the load of the machine matters little).
+COMPILE_SECONDS = {"maze": ("fmm", 46), "mds": ("fmm", 23), "fps": ("fmm", 5),
+                   "spectral": ("spectral", 4)}
 _UNKNOWN_PART_SECONDS = 10
 
 

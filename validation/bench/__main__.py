@@ -1,3 +1,10 @@
+"""``python -m validation.bench SUITE [--quick] [--json FILE]``: run one benchmark suite.
+
+Each suite times ours and its reference alternately in this process after a warm-up (see
+:mod:`validation.bench`); ``--json`` writes the results with the date, the core count and the
+Python version, atomically, for :mod:`validation.bench.tables`.
+"""
+
 import argparse
 import importlib
 import json
@@ -5,6 +12,9 @@ import os
 import platform
 import sys
 import time
+from pathlib import Path
+
+from meshgeo import atomic_write
 
 from . import SUITES
 
@@ -25,10 +35,8 @@ def main(argv=None):
             "machine": {"cpus": os.cpu_count(), "python": platform.python_version()},
             "results": results,
         }
-        tmp = args.json + ".tmp"
-        with open(tmp, "w") as fh:
-            json.dump(payload, fh, indent=2)
-        os.replace(tmp, args.json)
+        atomic_write(Path(args.json), lambda tmp: tmp.write_text(json.dumps(payload, indent=2),
+                                                                 encoding="utf-8"))
     return 0
 
 

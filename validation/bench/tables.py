@@ -42,7 +42,7 @@ def _load(suite, bench_dir):
 
 def _header(payload, command):
     machine = payload.get("machine", {})
-    quick = " --quick" if payload.get("quick") else ""  # recorded by validation.bench since its --quick flag
+    quick = " --quick" if payload.get("quick") else ""  # the JSON records whether --quick was given
     return (f"`{command}{quick}`, measured {payload.get('when', '?')} on {machine.get('cpus', '?')} "
             f"cores (Python {machine.get('python', '?')}); ours and the reference timed alternately "
             "in one process after a warm-up, medians; ratio = ours / reference.")
