@@ -290,7 +290,7 @@ def _figures(part_dir, meshes, spectra, masses):
                     label=f"{mesh.name}, {label[metric]}")
     ax.set_yscale("log")
     ax.set_xlabel("index i")
-    ax.set_ylabel("eigenvalue λ_i")
+    ax.set_ylabel(r"eigenvalue $\lambda_i$")
     ax.set_title("Spectra of both spherocylinders in both metrics", fontsize=9)
     ax.legend(fontsize=7)
     ax.grid(True, which="both", alpha=0.3)
