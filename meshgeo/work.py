@@ -152,8 +152,9 @@ class Progress:
 def limited_threads(threads=1):
     """Cap BLAS/OpenMP and numba threads in this process for the duration of the block.
 
-    Workers of a process pool each run inside ``limited_threads(1)``: oversubscribed BLAS (two
-    ``eigsh`` calls each using every core) runs 10-20x slower on a 2-core machine.
+    Workers of a process pool each run inside ``limited_threads(1)``, so ``n`` workers use ``n``
+    cores: without the cap each worker's BLAS and numba would start a thread per core, and the
+    oversubscribed threads (``n`` times as many as cores) spend their time waiting on each other.
     """
     import numba  # numba is heavy; only a worker that caps threads needs it
 
