@@ -148,6 +148,16 @@ def run(quick=False):
         "fps_1000_full_marches_extrapolated_s": per_source["ours wide"] * 1000,
         "methods": {},
     }
+    # Issue #14's targets: one source against libigl's heat solve (precomputed), both from the
+    # round-robin above, the mean error beside each; all pairs on 2 threads against n heat solves.
+    heat = per_source["libigl heat"]
+    results["vs_heat_solve"] = {
+        "per_source": {name: {"ratio": per_source[name] / heat,
+                              "mean_relative_error": float(np.mean(errors[name]))}
+                       for name in ("ours wide", "ours compact", "libigl heat")},
+        "all_pairs_ratio": float(all_pairs_s / (n * heat)),
+        "all_pairs_extrapolated": bool(quick),
+    }
     for name in methods:
         results["methods"][name] = {
             "precompute_s": float(build_s[name]),
@@ -195,3 +205,89 @@ def _print(results):
           f"scipy csgraph Dijkstra: {results['all_pairs_csgraph_s']:.2f} s")
     print(f"farthest point sampling, 1000 points: {results['fps_1000_s']:.3f} s "
           f"(1000 full marches would take {results['fps_1000_full_marches_extrapolated_s']:.2f} s)")
+    heat = results["vs_heat_solve"]
+    print("against libigl heat geodesics solve (precomputed HeatGeodesicsData), same round-robin:")
+    for name, row in heat["per_source"].items():
+        print(f"  {name:<13} per source / heat solve = {row['ratio']:.3f}   mean rel err "
+              f"{100 * row['mean_relative_error']:.3f}%")
+    print(f"  all pairs, 2 threads / (n x heat solve) = {heat['all_pairs_ratio']:.3f} ({kind})")
+
+
+def midpoint_subdivision(v, f):
+    """Every face split into four at its edge midpoints: ``n + n_edges`` vertices, ``4 m`` faces."""
+    e = edges(f)  # (n_edges, 2), sorted pairs, sorted rows
+    pairs = np.sort(f[:, [[0, 1], [1, 2], [2, 0]]], axis=2).reshape(-1, 2)
+    mid = (len(v) + np.searchsorted(e[:, 0] * len(v) + e[:, 1], pairs[:, 0] * len(v) + pairs[:, 1])).reshape(-1, 3)
+    a, b, c = f.T
+    m01, m12, m20 = mid.T
+    faces = np.concatenate([np.c_[a, m01, m20], np.c_[b, m12, m01], np.c_[c, m20, m12], np.c_[m01, m12, m20]])
+    return np.concatenate([v, 0.5 * (v[e[:, 0]] + v[e[:, 1]])]), faces
+
+
+def _anonymous_rss():
+    """Resident anonymous memory of this process in bytes (``RssAnon``: excludes file pages, such
+    as those of a memory-mapped output file)."""
+    with open("/proc/self/status") as fh:
+        for line in fh:
+            if line.startswith("RssAnon:"):
+                return int(line.split()[1]) * 1024
+    return 0
+
+
+def stream_all_pairs(path="/tmp/eikgeo-stream-all-pairs.npy", n_jobs=2, keep=False):
+    """Issue #13's measurement: all pairs of FAUST tr_reg_000 subdivided once (27554 vertices)
+    streamed to ``path`` as float32 with ``n_jobs`` threads; wall time and the peak resident
+    anonymous memory (``RssAnon`` sampled every 50 ms, minus its value before the call: the
+    memory besides the mapped file's pages). The file is deleted afterwards unless ``keep``."""
+    import threading
+
+    from fmm import geodesic_matrix
+
+    v, f = midpoint_subdivision(*read_mesh(DATA / "faust" / "tr_reg_000.off"))
+    geodesic_matrix(v[:100], f[np.all(f < 100, axis=1)], [0], n_jobs=1)  # JIT warm-up
+    path = Path(path)
+    for stale in (path, path.with_name(path.name + ".progress.npz")):
+        stale.unlink(missing_ok=True)
+    base = _anonymous_rss()
+    peak = [base]
+    done = threading.Event()
+
+    def sample():
+        while not done.wait(0.05):
+            peak[0] = max(peak[0], _anonymous_rss())
+
+    sampler = threading.Thread(target=sample, daemon=True)
+    sampler.start()
+    start = time.perf_counter()
+    matrix = geodesic_matrix(v, f, out=path, dtype=np.float32, n_jobs=n_jobs)
+    wall = time.perf_counter() - start
+    done.set()
+    sampler.join()
+    check = {"rows": int(matrix.shape[0]), "finite": bool(np.isfinite(matrix[::997]).all()),
+             "symmetric": bool(np.array_equal(matrix[:50, 1000:1050], matrix[1000:1050, :50].T))}
+    size = path.stat().st_size
+    del matrix
+    if not keep:
+        path.unlink()
+        path.with_name(path.name + ".progress.npz").unlink(missing_ok=True)
+    result = {"vertices": int(len(v)), "faces": int(len(f)), "n_jobs": n_jobs, "wall_s": wall,
+              "file_bytes": size, "peak_anonymous_rss_bytes": peak[0] - base,
+              "anonymous_rss_before_bytes": base, "load_before": os.getloadavg(), **check}
+    print(f"all pairs of FAUST tr_reg_000 subdivided ({len(v)} vertices), float32 streamed to {path} "
+          f"on {n_jobs} threads: {wall:.1f} s; file {size / 2**30:.2f} GiB; peak memory besides the "
+          f"file (RssAnon above its start) {result['peak_anonymous_rss_bytes'] / 2**20:.0f} MiB")
+    return result
+
+
+if __name__ == "__main__":
+    import argparse
+    import json
+
+    parser = argparse.ArgumentParser(prog="python -m validation.bench.mesh")
+    parser.add_argument("--stream", metavar="PATH", nargs="?", const="/tmp/eikgeo-stream-all-pairs.npy",
+                        help="the streamed all-pairs measurement of issue #13 (file deleted after)")
+    parser.add_argument("--json", metavar="FILE")
+    args = parser.parse_args()
+    out = stream_all_pairs(args.stream) if args.stream else run()
+    if args.json:
+        Path(args.json).write_text(json.dumps(out, indent=2), encoding="utf-8")
