@@ -156,7 +156,7 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
     use_limit = limit.shape[0] > 0
     several = sources.shape[0] > 1
     label = np.empty(n + 1 if several else 0, np.int64)
-    size = 0
+    size = np.int64(0)  # one signature for _push and _pop (a literal 0 would be a second)
     pos = np.full(n, -1, np.int32)
     for i in range(sources.shape[0]):
         s = sources[i]
@@ -229,7 +229,7 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
                 through = _two_point(t_p, t_o, entry)
             candidate[i] = min(candidate[i], through)
         for i in range(n_open):
-            q = groups[open_group[i]].target
+            q = np.int64(groups[open_group[i]].target)
             value = candidate[i]
             if value < dist[q]:
                 if dist[q] == np.inf:  # reached for the first time: its block is needed soon
@@ -342,4 +342,5 @@ def symmetrize_columns_in_place(matrix, columns, first):
             matrix[j, columns[i]] = mean
     for i in range(k):
         if first[i] != i:
-            matrix[i, :] = matrix[first[i], :]
+            for j in range(matrix.shape[1]):  # a loop, not a slice copy: no shape-check code
+                matrix[i, j] = matrix[first[i], j]

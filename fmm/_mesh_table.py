@@ -220,7 +220,9 @@ def _across_vertex(faces, lengths, neighbour, k, c, ax, ay, bx, by):
 @njit(cache=True, nogil=True)
 def _grown(array, capacity):
     out = np.empty((capacity,) + array.shape[1:], array.dtype)
-    out[: array.shape[0]] = array
+    flat, old = out.reshape(-1), array.reshape(-1)
+    for i in range(old.shape[0]):  # a loop, not a slice copy: no shape-check code to compile
+        flat[i] = old[i]
     return out
 
 
@@ -251,7 +253,7 @@ def _corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below):
     pos = np.empty((capacity, 4))
     seen_vertex = np.empty(MAX_UNFOLD_STEPS, np.int64)
     seen_pos = np.empty((MAX_UNFOLD_STEPS, 2))
-    n_tri = 0
+    n_tri = np.int64(0)  # not a literal: one signature for _put
     n_split = 0
     for k in range(m):
         if not has_repeated_index(faces, k):
@@ -369,7 +371,6 @@ def locality_order(faces, n_vertices):
     return order, rank
 
 
-@njit(cache=True, nogil=True)
 def build_update_table(v, faces, wide_below, rtol):
     """Per-mesh precomputation: ``(table, n_split, order, rank)``.
 
@@ -379,22 +380,30 @@ def build_update_table(v, faces, wide_below, rtol):
     ``2 * area <= rtol * longest**2`` give no entry. ``n_split`` counts the corners replaced by two
     virtual triangles.
     """
+    # Plain Python around two kernels: a numba caller would link and re-optimise the whole
+    # table builder once more when compiled (seconds on a cold cache), for a relabelling numpy
+    # does in microseconds.
     order, rank = locality_order(faces, v.shape[0])
-    relabelled = np.empty_like(faces)
-    for k in range(faces.shape[0]):
-        for c in range(3):
-            relabelled[k, c] = rank[faces[k, c]]
-    table, n_split = _build_update_table(v[order], relabelled, wide_below, rtol)
+    table, n_split = _build_update_table(np.ascontiguousarray(v[order]), np.ascontiguousarray(rank[faces]),
+                                         float(wide_below), float(rtol))
     return table, n_split, order, rank
 
 
-@njit(cache=True, nogil=True)
 def _build_update_table(v, faces, wide_below, rtol):
+    # Each step a kernel called from Python (not one kernel calling them): cheaper to compile.
     n = v.shape[0]
     lengths = face_edge_lengths(v, faces)
     ptr, face_of = vertex_face_csr(faces, n)
     neighbour = face_neighbours(faces, ptr, face_of)
     tq, tu, tw, pos, n_split = _corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below)
+    return _two_entry_groups(*_group_table(n, tq, tu, tw, pos, rtol)), n_split
+
+
+@njit(cache=True, nogil=True)
+def _group_table(n, tq, tu, tw, pos, rtol):
+    """``(group_ptr, groups, entries)`` of the triangles ``(tq; tu, tw)`` laid out in ``pos`` (from
+    :func:`_corner_triangles`) on ``n`` vertices, groups in :data:`BUILD_GROUP` records (the input
+    of :func:`_two_entry_groups`)."""
     n_tri = tq.shape[0]
 
     # The triangles laid out with the target q at the origin: base lengths, edge lengths |uq|,
@@ -477,7 +486,7 @@ def _build_update_table(v, faces, wide_below, rtol):
                 entries[j].base = base
                 entries[j].qx = base_qx[t] if side == 0 else base - base_qx[t]
                 entries[j].qy = base_qy[t]
-    return _two_entry_groups(group_ptr, groups, entries), n_split
+    return group_ptr, groups, entries
 
 
 @njit(cache=True, nogil=True)

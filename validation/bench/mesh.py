@@ -244,7 +244,11 @@ def stream_all_pairs(path="/tmp/eikgeo-stream-all-pairs.npy", n_jobs=2, keep=Fal
     from fmm import geodesic_matrix
 
     v, f = midpoint_subdivision(*read_mesh(DATA / "faust" / "tr_reg_000.off"))
-    geodesic_matrix(v[:100], f[np.all(f < 100, axis=1)], [0], n_jobs=1)  # JIT warm-up
+    from meshgeo import icosphere
+
+    geodesic_matrix(*icosphere(1), out=Path(path).with_name("warm-up.npy"), dtype=np.float32)  # JIT
+    for warm in Path(path).parent.glob("warm-up.npy*"):
+        warm.unlink()
     path = Path(path)
     for stale in (path, path.with_name(path.name + ".progress.npz")):
         stale.unlink(missing_ok=True)
