@@ -20,27 +20,41 @@ def _descent(v, faces, dist, k, rtol):
     rates ``delta[c] = w . grad(lambda_c)`` of its barycentric coordinates, and the slope ``|w|``.
 
     ``slope = -1`` for a face that cannot be used (``2 * area <= rtol * longest**2``, or a corner
-    value not finite).
+    value not finite). Written out in scalars (no ``np.cross``/``np.dot``: cheaper to compile).
     """
     delta = np.zeros(3)
     i0, i1, i2 = faces[k, 0], faces[k, 1], faces[k, 2]
     if not (np.isfinite(dist[i0]) and np.isfinite(dist[i1]) and np.isfinite(dist[i2])):
         return delta, -1.0
-    e1 = v[i1] - v[i0]
-    e2 = v[i2] - v[i0]
-    normal = np.cross(e1, e2)
-    area2 = np.dot(normal, normal)
-    longest = max(np.dot(e1, e1), np.dot(e2, e2), np.dot(v[i2] - v[i1], v[i2] - v[i1]))
+    ax, ay, az = v[i1, 0] - v[i0, 0], v[i1, 1] - v[i0, 1], v[i1, 2] - v[i0, 2]
+    bx, by, bz = v[i2, 0] - v[i0, 0], v[i2, 1] - v[i0, 1], v[i2, 2] - v[i0, 2]
+    cx, cy, cz = v[i2, 0] - v[i1, 0], v[i2, 1] - v[i1, 1], v[i2, 2] - v[i1, 2]
+    nx, ny, nz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+    area2 = nx * nx + ny * ny + nz * nz
+    longest = max(ax * ax + ay * ay + az * az, bx * bx + by * by + bz * bz, cx * cx + cy * cy + cz * cz)
     if area2 <= (rtol * longest) ** 2:
         return delta, -1.0
     grads = np.empty((3, 3))
     for c in range(3):
-        edge = v[faces[k, (c + 2) % 3]] - v[faces[k, (c + 1) % 3]]
-        grads[c] = np.cross(normal, edge) / area2
-    gradient = dist[i0] * grads[0] + dist[i1] * grads[1] + dist[i2] * grads[2]
+        head = faces[k, (c + 2) % 3]
+        tail = faces[k, (c + 1) % 3]
+        ex, ey, ez = v[head, 0] - v[tail, 0], v[head, 1] - v[tail, 1], v[head, 2] - v[tail, 2]
+        grads[c, 0] = (ny * ez - nz * ey) / area2
+        grads[c, 1] = (nz * ex - nx * ez) / area2
+        grads[c, 2] = (nx * ey - ny * ex) / area2
+    gx = dist[i0] * grads[0, 0] + dist[i1] * grads[1, 0] + dist[i2] * grads[2, 0]
+    gy = dist[i0] * grads[0, 1] + dist[i1] * grads[1, 1] + dist[i2] * grads[2, 1]
+    gz = dist[i0] * grads[0, 2] + dist[i1] * grads[1, 2] + dist[i2] * grads[2, 2]
     for c in range(3):
-        delta[c] = -np.dot(gradient, grads[c])
-    return delta, np.sqrt(np.dot(gradient, gradient))
+        delta[c] = -(gx * grads[c, 0] + gy * grads[c, 1] + gz * grads[c, 2])
+    return delta, np.sqrt(gx * gx + gy * gy + gz * gz)
+
+
+@njit(cache=True, nogil=True)
+def _put_point(points, i, out_v, p):
+    """``points[i] = out_v[p]`` by elements (a row copy would compile numba's shape checks)."""
+    for d in range(3):
+        points[i, d] = out_v[p, d]
 
 
 @njit(cache=True, nogil=True)
@@ -57,7 +71,7 @@ def trace_path(v, faces, dist, start, ptr, face_of, max_steps, rtol, out_v):
     LOCAL_MINIMUM (a vertex with no descending direction) or STEP_LIMIT.
     """
     points = np.empty((max_steps + 2, 3))
-    points[0] = out_v[start]
+    _put_point(points, 0, out_v, start)
     n_points = 1
     at_vertex = True
     p = start
@@ -88,7 +102,8 @@ def trace_path(v, faces, dist, start, ptr, face_of, max_steps, rtol, out_v):
                     q = faces[k, c]
                     if q == p or not np.isfinite(dist[q]):
                         continue
-                    length = np.sqrt(np.sum((v[q] - v[p]) ** 2))
+                    dx, dy, dz = v[q, 0] - v[p, 0], v[q, 1] - v[p, 1], v[q, 2] - v[p, 2]
+                    length = np.sqrt(dx * dx + dy * dy + dz * dz)
                     if length > 0.0 and (dist[p] - dist[q]) / length > best_slope:
                         best_slope = (dist[p] - dist[q]) / length
                         best_vertex = q
@@ -99,7 +114,7 @@ def trace_path(v, faces, dist, start, ptr, face_of, max_steps, rtol, out_v):
                         best_face = -1
             if best_vertex >= 0:
                 p = best_vertex
-                points[n_points] = out_v[p]
+                _put_point(points, n_points, out_v, p)
                 n_points += 1
                 continue
             if best_face < 0:
@@ -142,7 +157,7 @@ def trace_path(v, faces, dist, start, ptr, face_of, max_steps, rtol, out_v):
                 # -grad leaves both ways (a valley along the edge) or there is no face across.
                 p = a if dist[a] <= dist[b] else b
                 at_vertex = True
-                points[n_points] = out_v[p]
+                _put_point(points, n_points, out_v, p)
                 n_points += 1
                 continue
             ca = corner_of(faces, best_face, a)
@@ -158,7 +173,9 @@ def trace_path(v, faces, dist, start, ptr, face_of, max_steps, rtol, out_v):
             face = best_face
             for i in range(3):
                 lam[i] = max(0.0, entry[i] + s * best_delta[i])
-            lam /= lam.sum()
+            total = lam[0] + lam[1] + lam[2]
+            for i in range(3):
+                lam[i] /= total
         # At a crossing point: snap to a vertex when it is (numerically) one.
         top = 0
         for i in range(3):
@@ -167,9 +184,10 @@ def trace_path(v, faces, dist, start, ptr, face_of, max_steps, rtol, out_v):
         if lam[top] >= 1.0 - _SNAP:
             p = faces[face, top]
             at_vertex = True
-            points[n_points] = out_v[p]
+            _put_point(points, n_points, out_v, p)
         else:
             i0, i1, i2 = faces[face, 0], faces[face, 1], faces[face, 2]
-            points[n_points] = lam[0] * out_v[i0] + lam[1] * out_v[i1] + lam[2] * out_v[i2]
+            for d in range(3):
+                points[n_points, d] = lam[0] * out_v[i0, d] + lam[1] * out_v[i1, d] + lam[2] * out_v[i2, d]
         n_points += 1
     return points[:n_points].copy(), STEP_LIMIT
