@@ -153,9 +153,13 @@ def run(quick=False):
     heat = per_source["libigl heat"]
     results["vs_heat_solve"] = {
         "per_source": {name: {"ratio": per_source[name] / heat,
+                              # thread CPU times: the same ratio less sensitive to a busy machine
+                              "cpu_ratio": float(np.median(cpu_times[name]) / np.median(cpu_times["libigl heat"])),
                               "mean_relative_error": float(np.mean(errors[name]))}
                        for name in ("ours wide", "ours compact", "libigl heat")},
         "all_pairs_ratio": float(all_pairs_s / (n * heat)),
+        # CPU of both threads over n heat solves' CPU: twice the wall ratio on two idle cores
+        "all_pairs_cpu_ratio": float(all_pairs_cpu_s / (n * np.median(cpu_times["libigl heat"]))),
         "all_pairs_extrapolated": bool(quick),
     }
     for name in methods:
@@ -208,9 +212,10 @@ def _print(results):
     heat = results["vs_heat_solve"]
     print("against libigl heat geodesics solve (precomputed HeatGeodesicsData), same round-robin:")
     for name, row in heat["per_source"].items():
-        print(f"  {name:<13} per source / heat solve = {row['ratio']:.3f}   mean rel err "
-              f"{100 * row['mean_relative_error']:.3f}%")
-    print(f"  all pairs, 2 threads / (n x heat solve) = {heat['all_pairs_ratio']:.3f} ({kind})")
+        print(f"  {name:<13} per source / heat solve = {row['ratio']:.3f} (CPU {row['cpu_ratio']:.3f})"
+              f"   mean rel err {100 * row['mean_relative_error']:.3f}%")
+    print(f"  all pairs, 2 threads / (n x heat solve) = {heat['all_pairs_ratio']:.3f} ({kind}; CPU of "
+          f"both threads / n heat solves' CPU = {heat['all_pairs_cpu_ratio']:.3f})")
 
 
 def midpoint_subdivision(v, f):
