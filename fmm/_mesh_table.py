@@ -219,10 +219,21 @@ def _across_vertex(faces, lengths, neighbour, k, c, ax, ay, bx, by):
 
 @njit(cache=True, nogil=True)
 def _grown(array, capacity):
-    out = np.empty((capacity,) + array.shape[1:], array.dtype)
-    flat, old = out.reshape(-1), array.reshape(-1)
-    for i in range(old.shape[0]):  # a loop, not a slice copy: no shape-check code to compile
-        flat[i] = old[i]
+    """``array`` (1-D) copied into a new array of ``capacity`` items (element by element: a
+    slice copy or a reshape would compile numba's shape-error code)."""
+    out = np.empty(capacity, array.dtype)
+    for i in range(array.shape[0]):
+        out[i] = array[i]
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _grown_rows(array, capacity):
+    """``_grown`` of a (k, 4) float64 array."""
+    out = np.empty((capacity, 4))
+    for i in range(array.shape[0]):
+        for j in range(4):
+            out[i, j] = array[i, j]
     return out
 
 
@@ -266,7 +277,7 @@ def _corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below):
                     if n_tri + 1 > capacity:
                         capacity = 2 * capacity
                         tq, tu = _grown(tq, capacity), _grown(tu, capacity)
-                        tw, pos = _grown(tw, capacity), _grown(pos, capacity)
+                        tw, pos = _grown(tw, capacity), _grown_rows(pos, capacity)
                     r = lengths[k, (c + 3 - s) % 3]  # the edge opposite the third corner
                     _put(tq, tu, tw, pos, n_tri, q, x, x, r, 0.0, r, 0.0)
                     n_tri += 1
@@ -279,7 +290,7 @@ def _corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below):
             if n_tri + MAX_UNFOLD_STEPS + 2 > capacity:  # grow: long strips of virtual edges
                 capacity = 2 * capacity
                 tq, tu = _grown(tq, capacity), _grown(tu, capacity)
-                tw, pos = _grown(tw, capacity), _grown(pos, capacity)
+                tw, pos = _grown(tw, capacity), _grown_rows(pos, capacity)
             a = faces[k, (c + 1) % 3]
             b = faces[k, (c + 2) % 3]
             la = lengths[k, (c + 2) % 3]
