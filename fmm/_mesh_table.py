@@ -219,8 +219,21 @@ def _across_vertex(faces, lengths, neighbour, k, c, ax, ay, bx, by):
 
 @njit(cache=True, nogil=True)
 def _grown(array, capacity):
-    out = np.empty((capacity,) + array.shape[1:], array.dtype)
-    out[: array.shape[0]] = array
+    """``array`` (1-D) copied into a new array of ``capacity`` items (element by element: a
+    slice copy or a reshape would compile numba's shape-error code)."""
+    out = np.empty(capacity, array.dtype)
+    for i in range(array.shape[0]):
+        out[i] = array[i]
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _grown_rows(array, capacity):
+    """``_grown`` of a (k, 4) float64 array."""
+    out = np.empty((capacity, 4))
+    for i in range(array.shape[0]):
+        for j in range(4):
+            out[i, j] = array[i, j]
     return out
 
 
@@ -251,7 +264,7 @@ def _corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below):
     pos = np.empty((capacity, 4))
     seen_vertex = np.empty(MAX_UNFOLD_STEPS, np.int64)
     seen_pos = np.empty((MAX_UNFOLD_STEPS, 2))
-    n_tri = 0
+    n_tri = np.int64(0)  # not a literal: one signature for _put
     n_split = 0
     for k in range(m):
         if not has_repeated_index(faces, k):
@@ -264,7 +277,7 @@ def _corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below):
                     if n_tri + 1 > capacity:
                         capacity = 2 * capacity
                         tq, tu = _grown(tq, capacity), _grown(tu, capacity)
-                        tw, pos = _grown(tw, capacity), _grown(pos, capacity)
+                        tw, pos = _grown(tw, capacity), _grown_rows(pos, capacity)
                     r = lengths[k, (c + 3 - s) % 3]  # the edge opposite the third corner
                     _put(tq, tu, tw, pos, n_tri, q, x, x, r, 0.0, r, 0.0)
                     n_tri += 1
@@ -277,7 +290,7 @@ def _corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below):
             if n_tri + MAX_UNFOLD_STEPS + 2 > capacity:  # grow: long strips of virtual edges
                 capacity = 2 * capacity
                 tq, tu = _grown(tq, capacity), _grown(tu, capacity)
-                tw, pos = _grown(tw, capacity), _grown(pos, capacity)
+                tw, pos = _grown(tw, capacity), _grown_rows(pos, capacity)
             a = faces[k, (c + 1) % 3]
             b = faces[k, (c + 2) % 3]
             la = lengths[k, (c + 2) % 3]
@@ -369,7 +382,6 @@ def locality_order(faces, n_vertices):
     return order, rank
 
 
-@njit(cache=True, nogil=True)
 def build_update_table(v, faces, wide_below, rtol):
     """Per-mesh precomputation: ``(table, n_split, order, rank)``.
 
@@ -379,22 +391,30 @@ def build_update_table(v, faces, wide_below, rtol):
     ``2 * area <= rtol * longest**2`` give no entry. ``n_split`` counts the corners replaced by two
     virtual triangles.
     """
+    # Plain Python around two kernels: a numba caller would link and re-optimise the whole
+    # table builder once more when compiled (seconds on a cold cache), for a relabelling numpy
+    # does in microseconds.
     order, rank = locality_order(faces, v.shape[0])
-    relabelled = np.empty_like(faces)
-    for k in range(faces.shape[0]):
-        for c in range(3):
-            relabelled[k, c] = rank[faces[k, c]]
-    table, n_split = _build_update_table(v[order], relabelled, wide_below, rtol)
+    table, n_split = _build_update_table(np.ascontiguousarray(v[order]), np.ascontiguousarray(rank[faces]),
+                                         float(wide_below), float(rtol))
     return table, n_split, order, rank
 
 
-@njit(cache=True, nogil=True)
 def _build_update_table(v, faces, wide_below, rtol):
+    # Each step a kernel called from Python (not one kernel calling them): cheaper to compile.
     n = v.shape[0]
     lengths = face_edge_lengths(v, faces)
     ptr, face_of = vertex_face_csr(faces, n)
     neighbour = face_neighbours(faces, ptr, face_of)
     tq, tu, tw, pos, n_split = _corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below)
+    return _two_entry_groups(*_group_table(n, tq, tu, tw, pos, rtol)), n_split
+
+
+@njit(cache=True, nogil=True)
+def _group_table(n, tq, tu, tw, pos, rtol):
+    """``(group_ptr, groups, entries)`` of the triangles ``(tq; tu, tw)`` laid out in ``pos`` (from
+    :func:`_corner_triangles`) on ``n`` vertices, groups in :data:`BUILD_GROUP` records (the input
+    of :func:`_two_entry_groups`)."""
     n_tri = tq.shape[0]
 
     # The triangles laid out with the target q at the origin: base lengths, edge lengths |uq|,
@@ -477,7 +497,7 @@ def _build_update_table(v, faces, wide_below, rtol):
                 entries[j].base = base
                 entries[j].qx = base_qx[t] if side == 0 else base - base_qx[t]
                 entries[j].qy = base_qy[t]
-    return _two_entry_groups(group_ptr, groups, entries), n_split
+    return group_ptr, groups, entries
 
 
 @njit(cache=True, nogil=True)
