@@ -43,12 +43,15 @@ TIE = 1e-9
 # ----------------------------------------------------------------------------------------- heap
 @njit(cache=True, nogil=True)
 def _grow(keys, nodes):
-    """Double the heap capacity, keeping its content."""
+    """Double the heap capacity, keeping its content (plain loops: a slice assignment and
+    ``np.full`` would each compile numba's generic array machinery, seconds of compile time)."""
     capacity = 2 * keys.size
-    new_keys = np.full(capacity, INF)
-    new_nodes = np.full(capacity, -1, dtype=np.int64)
-    new_keys[: keys.size] = keys
-    new_nodes[: nodes.size] = nodes
+    new_keys = np.empty(capacity)
+    new_nodes = np.empty(capacity, dtype=np.int64)
+    for i in range(capacity):
+        inside = i < keys.size
+        new_keys[i] = keys[i] if inside else INF
+        new_nodes[i] = nodes[i] if inside else -1
     return new_keys, new_nodes
 
 
@@ -123,7 +126,7 @@ def _time(D, x):
     return state if state >= 0.0 else INF
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _update_first_order(D, x, width, inv_h0_sq, inv_h1_sq, h0, h1, half_inv_a):
     """First-order upwind value at ``x`` from its accepted neighbours.
 
@@ -148,7 +151,7 @@ def _update_first_order(D, x, width, inv_h0_sq, inv_h1_sq, h0, h1, half_inv_a):
     return t1 + f * h1
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _solve_two_axes(alpha0, beta0, alpha1, beta1, inv_a, f_sq):
     """Root of ``alpha0 (t - beta0)^2 + alpha1 (t - beta1)^2 = f^2`` with ``t >= max(beta)``.
 
@@ -169,7 +172,7 @@ def _solve_two_axes(alpha0, beta0, alpha1, beta1, inv_a, f_sq):
     return low + u
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _upwind_axis(D, x, offset, flip=False):
     """Upwind data along one axis: (t1, beta, second, step).
 
@@ -189,7 +192,7 @@ def _upwind_axis(D, x, offset, flip=False):
     return t1, beta, second, step
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _second_order_value(D, x, f, width, consts, flip0, flip1):
     """:func:`_update_second_order` with the upwind sides chosen by ``flip0``, ``flip1``."""
     t0, beta0, second0, _ = _upwind_axis(D, x, width, flip0)
@@ -216,7 +219,7 @@ def _second_order_value(D, x, f, width, consts, flip0, flip1):
     return value
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _tie(D, x, offset):
     """Whether the two neighbours of ``x`` along an axis are both accepted and equal to
     :data:`TIE` relative: then both are upwind."""
@@ -225,7 +228,7 @@ def _tie(D, x, offset):
     return back < INF and front < INF and abs(back - front) <= TIE * min(back, front)
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _update_second_order(D, x, f, width, h0, h1, consts):
     """Second-order upwind value at ``x`` (cost ``f``), falling back to first order, never NaN.
 
@@ -261,12 +264,11 @@ def _tied_update(D, x, f, width, consts, value):
 def _second_order_flips(D, x, f, width, consts, tie0, tie1):
     """The smallest second-order value over the other side choices of the tied axes (rare)."""
     value = INF
-    if tie0:
-        value = _second_order_value(D, x, f, width, consts, True, False)
-    if tie1:
-        value = min(value, _second_order_value(D, x, f, width, consts, False, True))
-        if tie0:
-            value = min(value, _second_order_value(D, x, f, width, consts, True, True))
+    for combo in range(1, 4):  # one call site: one inlined copy of the update to compile
+        flip0 = (combo & 1) == 1
+        flip1 = (combo & 2) == 2
+        if (tie0 or not flip0) and (tie1 or not flip1):
+            value = min(value, _second_order_value(D, x, f, width, consts, flip0, flip1))
     return value
 
 
@@ -282,7 +284,7 @@ def axis_constants(h0, h1):
     return table
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _reference_at(rows, cols, c0, h0, h1):
     """``T0 = c0 |x - source|`` at ``rows``, ``cols`` cells from the source."""
     dr = rows * h0
@@ -290,7 +292,7 @@ def _reference_at(rows, cols, c0, h0, h1):
     return c0 * np.sqrt(dr * dr + dc * dc)
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _factored_axis(D, x, offset, rows, cols, along_rows, c0, h0, h1, flip):
     """Upwind data along one axis for ``u = T - T0``: (t1, beta_u, k, sign).
 
@@ -313,7 +315,7 @@ def _factored_axis(D, x, offset, rows, cols, along_rows, c0, h0, h1, flip):
     return t1, u1, 1.0, sign
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _factored_value(D, x, f, width, h0, h1, src_row, src_col, c0, flip0, flip1):
     """The factored value with the upwind sides chosen by ``flip0``, ``flip1``; ``inf`` where
     not causal (see :func:`_update_factored`)."""
@@ -360,16 +362,14 @@ def _update_factored(D, x, f, width, h0, h1, src_row, src_col, c0, consts, both_
     exactly. Where ``both_accepted`` (both neighbours along an axis are accepted, see the march),
     ties between them take the smaller value over both choices, as in :func:`_tied_update`.
     """
-    value = _factored_value(D, x, f, width, h0, h1, src_row, src_col, c0, False, False)
-    if both_accepted:
-        tie0 = _tie(D, x, width)
-        tie1 = _tie(D, x, 1)
-        if tie0:
-            value = min(value, _factored_value(D, x, f, width, h0, h1, src_row, src_col, c0, True, False))
-        if tie1:
-            value = min(value, _factored_value(D, x, f, width, h0, h1, src_row, src_col, c0, False, True))
-            if tie0:
-                value = min(value, _factored_value(D, x, f, width, h0, h1, src_row, src_col, c0, True, True))
+    tie0 = both_accepted and _tie(D, x, width)
+    tie1 = both_accepted and _tie(D, x, 1)
+    value = INF
+    for combo in range(4):  # one call site: one inlined copy of the factored update to compile
+        flip0 = (combo & 1) == 1
+        flip1 = (combo & 2) == 2
+        if (tie0 or not flip0) and (tie1 or not flip1):
+            value = min(value, _factored_value(D, x, f, width, h0, h1, src_row, src_col, c0, flip0, flip1))
     if value < INF:
         return value
     return _update_second_order(D, x, f, width, h0, h1, consts)
@@ -393,8 +393,11 @@ def march(D, width, order, h0, h1, axis_consts, sources, ball_of, ball_rows, bal
     capacity = 1024
     while capacity < 2 * sources.size:
         capacity *= 2
-    keys = np.full(capacity, INF)
-    nodes = np.full(capacity, -1, dtype=np.int64)
+    keys = np.empty(capacity)
+    nodes = np.empty(capacity, dtype=np.int64)
+    for i in range(capacity):
+        keys[i] = INF
+        nodes[i] = -1
     size = 0
     for s in sources:
         size = _heap_push(keys, nodes, D, size, s, 0.0)
@@ -411,9 +414,10 @@ def march(D, width, order, h0, h1, axis_consts, sources, ball_of, ball_rows, bal
         key = keys[0]
         size = _heap_pop_root(keys, nodes, D, size)
         D[x, STATE] = key
-        if order == 2 and size > 0:
-            # the next cell's second neighbours two rows away are likely out of L1: ask for
-            # them now, while this cell's neighbours are updated
+        if size > 0:
+            # the next cell's second neighbours two rows away (read by the updates of its
+            # neighbours, at both orders) are likely out of L1: ask for them now, while this
+            # cell's neighbours are updated
             upcoming = nodes[0]
             _prefetch(flat, 2 * (upcoming - 2 * width))
             _prefetch(flat, 2 * (upcoming + 2 * width))
@@ -464,24 +468,30 @@ def fill_records(D, cost):
     border (``D`` may be uninitialised: one pass instead of ``np.full`` and a copy). Returns
     ``(n_nan, low, high)``: the NaN cells of ``cost``, the minimum of the others and the maximum
     of the finite ones (``-inf`` if none), checked by the caller (the pass reads every value
-    anyway)."""
+    anyway). ``low`` is meaningless when ``n_nan > 0`` (the caller raises then). The interior loop
+    has no branch on the values (walls at random made the branchy one 3x slower on the maze)."""
     n_rows, n_cols = cost.shape
     width = n_cols + 2 * PAD
     n_nan = 0
     low = INF
     high = -INF
-    for r in range(n_rows + 2 * PAD):
-        base = r * width
-        inside = PAD <= r < n_rows + PAD
-        for c in range(width):
+    for x in range(PAD * width + PAD):  # the top border rows and the first left border
+        D[x, STATE] = FAR
+        D[x, COST] = INF
+    for r in range(n_rows):
+        base = (r + PAD) * width + PAD
+        for c in range(n_cols):
+            value = cost[r, c]
             D[base + c, STATE] = FAR
-            value = INF
-            if inside and PAD <= c < n_cols + PAD:
-                value = cost[r - PAD, c - PAD]
-                n_nan += value != value
-                low = min(low, value) if value == value else low
-                high = max(high, value) if value < INF else high
             D[base + c, COST] = value
+            n_nan += value != value
+            low = min(low, value)
+            high = max(high, value if value < INF else -INF)
+        # this row's right border and the next row's left border (or the bottom border rows)
+        end = base + n_cols + 2 * PAD if r < n_rows - 1 else D.shape[0]
+        for x in range(base + n_cols, end):
+            D[x, STATE] = FAR
+            D[x, COST] = INF
     return n_nan, low, high
 
 

@@ -26,7 +26,7 @@ def _cell_gradient(T, i, j, h0, h1):
     return _axis_difference(up, t, down, h0), _axis_difference(left, t, right, h1)
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _axis_difference(back, centre, front, h):
     """Derivative along one axis: central, one-sided beside an ``inf`` neighbour, 0 between two."""
     if back < INF and front < INF:
@@ -108,7 +108,7 @@ def _enterable(T, r, c):
     return T[int(np.floor(r + 0.5)), int(np.floor(c + 0.5))] < INF
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _n_pieces(dr, dc):
     """Pieces of at most a quarter cell that :func:`path_cost` cuts a segment into."""
     return max(1, int(np.ceil(4.0 * max(abs(dr), abs(dc)))))
