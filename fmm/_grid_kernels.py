@@ -519,7 +519,7 @@ def mark_balls(D, n_rows, n_cols, width, is_source, points, radius, max_ratio, h
     any other source cell; the grid edge does not shrink it (the disc is cut by the grid).
     Returns the effective radius of each disc.
     """
-    effective = np.zeros(points.size)
+    effective = np.empty(points.size)  # every entry is written below
     h_min = min(h0, h1)
     for b in range(points.size):
         p = points[b]

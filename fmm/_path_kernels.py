@@ -51,12 +51,12 @@ def _corners(T, r, c):
     fc = min(max(c - j0, 0.0), 1.0)
     rows = (i0, i0, i1, i1)
     cols = (j0, j1, j0, j1)
-    weights = np.array([(1 - fr) * (1 - fc), (1 - fr) * fc, fr * (1 - fc), fr * fc])
-    total = 0.0
-    for k in range(4):
-        if T[rows[k], cols[k]] == INF:
-            weights[k] = 0.0
-        total += weights[k]
+    # a tuple, not an array: no allocation, and no array machinery to compile
+    weights = (0.0 if T[i0, j0] == INF else (1 - fr) * (1 - fc),
+               0.0 if T[i0, j1] == INF else (1 - fr) * fc,
+               0.0 if T[i1, j0] == INF else fr * (1 - fc),
+               0.0 if T[i1, j1] == INF else fr * fc)
+    total = weights[0] + weights[1] + weights[2] + weights[3]
     return rows, cols, weights, total
 
 
@@ -152,8 +152,10 @@ def _appended(path, m, r, c, cap):
     """``path`` (``m`` points used) with ``(r, c)`` at row ``m``, grown first if it is full:
     doubled, but to at most ``cap`` rows (the most a descent can use)."""
     if m == path.shape[0]:
-        grown = np.full((max(min(2 * m, cap), m + 1), 2), np.nan)
-        grown[:m] = path[:m]
+        grown = np.empty((max(min(2 * m, cap), m + 1), 2))
+        for k in range(m):  # plain loops: a slice copy compiles numba's generic array machinery
+            grown[k, 0] = path[k, 0]
+            grown[k, 1] = path[k, 1]
         path = grown
     path[m, 0] = r
     path[m, 1] = c
@@ -172,7 +174,7 @@ def trace(T, start_r, start_c, h0, h1, step, max_steps):
     ``T`` strictly. Returns ``(path (m, 2), status)``, ``m <= max_steps + 1``.
     """
     cap = max_steps + 1
-    path = np.full((min(1024, cap), 2), np.nan)
+    path = np.empty((min(1024, cap), 2))  # rows from m on are never read
     path[0, 0] = start_r
     path[0, 1] = start_c
     m = 1
@@ -247,7 +249,11 @@ def trace(T, start_r, start_c, h0, h1, step, max_steps):
             r, c, t_here = float(best_i), float(best_j), best_t
         path = _appended(path, m, r, c, cap)
         m += 1
-    return path[:m].copy(), status
+    out = np.empty((m, 2))
+    for k in range(m):
+        out[k, 0] = path[k, 0]
+        out[k, 1] = path[k, 1]
+    return out, status
 
 
 @njit(cache=True, nogil=True)
