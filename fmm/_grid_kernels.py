@@ -126,7 +126,7 @@ def _time(D, x):
     return state if state >= 0.0 else INF
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _update_first_order(D, x, width, inv_h0_sq, inv_h1_sq, h0, h1, half_inv_a):
     """First-order upwind value at ``x`` from its accepted neighbours.
 
@@ -151,7 +151,7 @@ def _update_first_order(D, x, width, inv_h0_sq, inv_h1_sq, h0, h1, half_inv_a):
     return t1 + f * h1
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _solve_two_axes(alpha0, beta0, alpha1, beta1, inv_a, f_sq):
     """Root of ``alpha0 (t - beta0)^2 + alpha1 (t - beta1)^2 = f^2`` with ``t >= max(beta)``.
 
@@ -172,7 +172,7 @@ def _solve_two_axes(alpha0, beta0, alpha1, beta1, inv_a, f_sq):
     return low + u
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _upwind_axis(D, x, offset, flip=False):
     """Upwind data along one axis: (t1, beta, second, step).
 
@@ -192,7 +192,7 @@ def _upwind_axis(D, x, offset, flip=False):
     return t1, beta, second, step
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _second_order_value(D, x, f, width, consts, flip0, flip1):
     """:func:`_update_second_order` with the upwind sides chosen by ``flip0``, ``flip1``."""
     t0, beta0, second0, _ = _upwind_axis(D, x, width, flip0)
@@ -228,7 +228,7 @@ def _tie(D, x, offset):
     return back < INF and front < INF and abs(back - front) <= TIE * min(back, front)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _update_second_order(D, x, f, width, h0, h1, consts):
     """Second-order upwind value at ``x`` (cost ``f``), falling back to first order, never NaN.
 
