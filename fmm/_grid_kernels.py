@@ -9,8 +9,16 @@ time ``T >= 0``; for a cell not yet accepted it is negative: ``FAR = -inf``, or 
 while the cell is queued at heap slot ``slot``. An update reads ``T`` of a neighbour as ``state``
 if ``state >= 0`` else ``inf``, so an accepted upwind cell is one with a finite time. At order 2
 the upwind side's second neighbour ``x -+ 2 * offset`` is read too (the two-cell border keeps
-it inside the array), and the rows two away from the next cell to accept are prefetched while the
-current one is processed (1000², order 2: 122 -> 107 ms a march, best of 11).
+it inside the array). The rows two away from the next cell to accept (read by the updates of
+its neighbours at both orders) are prefetched while the current one is processed (1000², order 2:
+122 -> 107 ms a march, best of 11).
+
+Compile cost (a fresh numba cache pays it once): numba-level ``inline="always"`` only on the heap,
+``_time`` and the common first- and second-order updates; the tied and factored variants are
+separate functions, each with one call site of the update it varies, and the kernels use loops
+rather than ``np.full`` or slice copies (each of which compiles numba's generic array code). The
+march compiles in about 0.7 of the time of the fully inlined version (14 against 20 s CPU on a busy
+machine), at the same speed.
 
 Heap. An indexed 8-ary min-heap with decrease-key, specialised for this kernel: keys
 beside nodes in two small arrays that stay in cache (the front is short), the slot of a queued
