@@ -1,7 +1,8 @@
 """Markdown tables of the benchmarks' JSON output, for the README.
 
-``python -m validation.bench.tables [--write]`` reads ``docs/bench/{grid,mesh,spectral}.json``
-(written by ``python -m validation.bench SUITE --json docs/bench/SUITE.json``) and prints the
+``python -m validation.bench.tables [--write]`` reads ``docs/bench/{grid,mesh,spectral,volume}.json``
+(written by ``python -m validation.bench SUITE --json docs/bench/SUITE.json``), and the ratios of a
+second run from ``docs/bench/SUITE-run2.json`` where present, and prints the
 tables, or with ``--write`` replaces the README's block between ``<!-- bench:begin -->`` and
 ``<!-- bench:end -->``; a test checks that the README holds exactly these tables, so no number in
 it is copied by hand.
@@ -78,6 +79,18 @@ def mesh_table(payload):
         lines.append(f"| {name} | {_seconds(row.get('precompute_s'))} | {_seconds(row.get('per_source_s'))} "
                      f"| {_ratio(row.get('ratio_ours_wide'))} | "
                      f"{'–' if error is None else f'{100 * error:.2f}%'} |")
+    heat = results.get("vs_heat_solve")
+    if heat:
+        lines += ["", "Against libigl's heat-method solve (`HeatGeodesicsData` precomputed), per source, "
+                      "wall / CPU time ratio and mean error: " + "; ".join(
+                          f"{name} {_ratio(row['ratio'])} / {_ratio(row.get('cpu_ratio'))} at "
+                          f"{100 * row['mean_relative_error']:.2f}%"
+                          for name, row in heat["per_source"].items() if name != "libigl heat")
+                  + f" (the heat method's own error: "
+                    f"{100 * heat['per_source']['libigl heat']['mean_relative_error']:.2f}%). All pairs "
+                    f"on 2 threads against n heat solves: {_ratio(heat['all_pairs_ratio'])} wall, "
+                    f"{_ratio(heat.get('all_pairs_cpu_ratio'))} CPU"
+                  + (" (extrapolated)." if heat.get("all_pairs_extrapolated") else ".")]
     pairs = "extrapolated from a tenth of the rows" if results.get("all_pairs_extrapolated") else "measured"
     lines += ["", f"All pairs with ours: {_seconds(results['all_pairs_ours_s'])} ({pairs}); one-off "
                   f"`geodesic_distance` (precomputation included): "
@@ -131,6 +144,33 @@ def volume_table(payload):
     return "\n".join(lines)
 
 
+def _ratio_summary(suite, payload):
+    """The ratios of one run, as short ``label ratio`` phrases (for the second run's line)."""
+    results = payload["results"]
+    if suite in ("grid", "volume"):
+        return [f"{row['case']} order {row['order']} {_ratio(row['ratio_eikonalfm'])} of eikonalfm"
+                + (f" ({_ratio(row['ratio_skfmm'])} of scikit-fmm)" if row.get("ratio_skfmm") else "")
+                for row in results["cases"] if row.get("ratio_eikonalfm") is not None]
+    if suite == "mesh":
+        heat = results.get("vs_heat_solve")
+        if not heat:
+            return []
+        return ([f"{name} per source {_ratio(row['ratio'])} of libigl heat"
+                 for name, row in heat["per_source"].items() if name != "libigl heat"]
+                + [f"all pairs {_ratio(heat['all_pairs_ratio'])} of n heat solves"])
+    if suite == "spectral":
+        eigsh = results["k200_seconds"]["eigsh"]
+        return [f"k = 200 {_ratio(results['k200_seconds']['ours'] / eigsh)}",
+                f"k = 1000 {_ratio(results['k1000_seconds'] / eigsh)} of eigsh k = 200"]
+    return []
+
+
+def second_run(suite, payload):
+    """One line with the ratios of a second run of the same suite."""
+    return (f"Second run, measured {payload.get('when', '?')}"
+            f"{' (--quick)' if payload.get('quick') else ''}: " + "; ".join(_ratio_summary(suite, payload)) + ".")
+
+
 TABLES = {"grid": ("Grid fast marching", grid_table), "mesh": ("Mesh geodesics", mesh_table),
           "spectral": ("Spectra", spectral_table), "volume": ("Volumes (3-D grids)", volume_table)}
 
@@ -141,7 +181,11 @@ def tables(bench_dir=BENCH_DIR):
     for suite, (title, render) in TABLES.items():
         payload = _load(suite, bench_dir)
         if payload is not None:
-            blocks.append(f"### {title}\n\n{render(payload)}")
+            block = f"### {title}\n\n{render(payload)}"
+            again = _load(f"{suite}-run2", bench_dir)
+            if again is not None:
+                block += "\n\n" + second_run(suite, again)
+            blocks.append(block)
     if not blocks:
         return "No benchmark has been recorded yet (`docs/bench/` is empty)."
     return "\n\n".join(blocks)
