@@ -14,12 +14,119 @@ fastmath.
 import numpy as np
 from numba import njit
 
-from ._grid_kernels import COST, FAR, PAD, STATE, TIE, _grow, _heap_pop_root, _heap_push, _time
 from ._prefetch import prefetch as _prefetch
 
 INF = np.inf
+#: columns of the per-cell record ``D``: state (accepted time, or FAR, or -(heap slot + 1)), cost
+STATE, COST = 0, 1
+FAR = -np.inf
+#: width of the wall border around the volume
+PAD = 2
 ONE_THIRD = 1.0 / 3.0
 TWO_THIRDS = 2.0 / 3.0
+#: relative difference below which the two neighbours along an axis tie (both are upwind); the
+#: value of :data:`fmm._grid_kernels.TIE`
+TIE = 1e-9
+
+
+# ----------------------------------------------------------------------------------------- heap
+@njit(cache=True, nogil=True, inline="always")
+def _time(D, x):
+    """Accepted time of ``x``, ``inf`` when not accepted."""
+    state = D[x, STATE]
+    return state if state >= 0.0 else INF
+
+
+@njit(cache=True, nogil=True)
+def _grow(keys, nodes):
+    """Double the heap capacity, keeping its content."""
+    capacity = 2 * keys.size
+    new_keys = np.full(capacity, INF)
+    new_nodes = np.full(capacity, -1, dtype=nodes.dtype)
+    new_keys[: keys.size] = keys
+    new_nodes[: nodes.size] = nodes
+    return new_keys, new_nodes
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _least_of_four(keys, first):
+    """``(index, key)`` of the least of ``keys[first : first + 4]`` by a tournament of selects."""
+    k0 = keys[first]
+    k1 = keys[first + 1]
+    k2 = keys[first + 2]
+    k3 = keys[first + 3]
+    low = first + 1 if k1 < k0 else first
+    low_key = min(k0, k1)
+    high = first + 3 if k3 < k2 else first + 2
+    high_key = min(k2, k3)
+    return (high, high_key) if high_key < low_key else (low, low_key)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _heap_push(keys, nodes, D, size, node, key):
+    """Insert ``node`` with ``key`` or lower its key; a key not lower is ignored. Returns size.
+
+    The caller guarantees ``size < keys.size`` and that ``node`` is not accepted.
+    """
+    state = D[node, STATE]
+    if state == FAR:
+        slot = size
+        size += 1
+    else:
+        slot = np.int64(-state) - 1
+        if keys[slot] <= key:
+            return size
+    while slot > 0:
+        parent = (slot - 1) >> 3
+        parent_key = keys[parent]
+        if parent_key <= key:
+            break
+        keys[slot] = parent_key
+        moved = nodes[parent]
+        nodes[slot] = moved
+        D[moved, STATE] = -(slot + 1.0)
+        slot = parent
+    keys[slot] = key
+    nodes[slot] = node
+    D[node, STATE] = -(slot + 1.0)
+    return size
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _heap_pop_root(keys, nodes, D, size):
+    """Remove the root (the caller has read it and sets its state) from a heap of ``size`` > 0."""
+    size -= 1
+    if size == 0:
+        return size
+    last_key = keys[size]
+    last_node = nodes[size]
+    slot = 0
+    while True:
+        child = 8 * slot + 1
+        if child >= size:
+            break
+        if child + 7 < size:
+            low, low_key = _least_of_four(keys, child)
+            high, high_key = _least_of_four(keys, child + 4)
+            best, best_key = (high, high_key) if high_key < low_key else (low, low_key)
+        else:
+            best = child
+            best_key = keys[child]
+            for other in range(child + 1, size):
+                if keys[other] < best_key:
+                    best_key = keys[other]
+                    best = other
+        if best_key >= last_key:
+            break
+        keys[slot] = best_key
+        moved = nodes[best]
+        nodes[slot] = moved
+        D[moved, STATE] = -(slot + 1.0)
+        slot = best
+    keys[slot] = last_key
+    nodes[slot] = last_node
+    D[last_node, STATE] = -(slot + 1.0)
+    return size
 
 
 # ---------------------------------------------------------------------------------- root finding
@@ -67,6 +174,12 @@ def _root_causal(a0, b0, a1, b1, a2, b2, f_sq):
         b1 = INF
     if not a2 > 0.0:
         b2 = INF
+    return _root_sorted(a0, b0, a1, b1, a2, b2, f_sq)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _root_sorted(a0, b0, a1, b1, a2, b2, f_sq):
+    """:func:`_root_causal` where the absent axes already have ``b_d = inf``."""
     if b1 < b0:
         b0, b1 = b1, b0
         a0, a1 = a1, a0
@@ -265,6 +378,50 @@ def _factored_value(D, x, f, s0, s1, h0, h1, h2, si, sj, sk, c0, flips):
     return INF
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _tied(back, front):
+    """Both neighbours along an axis accepted (finite) and equal to :data:`TIE` relative."""
+    return back < INF and front < INF and abs(back - front) <= TIE * min(back, front)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _axis_terms(D, x, back, front, offset, inv_sq):
+    """``(a, beta)`` of one axis for the plain update, from its two neighbours' times: ``a = 0``
+    and ``beta = inf`` without an accepted neighbour (the second neighbour is then not read)."""
+    if back <= front:
+        t1 = back
+        beyond = x - 2 * offset
+    else:
+        t1 = front
+        beyond = x + 2 * offset
+    if t1 == INF:
+        return 0.0, INF
+    t2 = _time(D, beyond)
+    if t2 < t1:
+        return 2.25 * inv_sq, (4.0 * t1 - t2) * ONE_THIRD
+    return inv_sq, t1
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _plain_update(D, x, f, s0, s1, h0, h1, h2, i0, i1, i2):
+    """Order-2 value at ``x`` outside the factored balls: :func:`_update_second_order` with
+    ``ball=False``, reading each neighbour once. The six neighbours decide whether an axis ties
+    (then the rare general update runs); else the upwind sides are fixed and only their second
+    neighbours are read. The same arithmetic as :func:`_plain_value` (the same bits)."""
+    b0 = _time(D, x - s0)
+    f0 = _time(D, x + s0)
+    b1 = _time(D, x - s1)
+    f1 = _time(D, x + s1)
+    b2 = _time(D, x - 1)
+    f2 = _time(D, x + 1)
+    if _tied(b0, f0) or _tied(b1, f1) or _tied(b2, f2):
+        return _update_second_order(D, x, f, s0, s1, h0, h1, h2, False, 0.0, 0.0, 0.0, 0.0, True)
+    a0, beta0 = _axis_terms(D, x, b0, f0, s0, i0)
+    a1, beta1 = _axis_terms(D, x, b1, f1, s1, i1)
+    a2, beta2 = _axis_terms(D, x, b2, f2, 1, i2)
+    return _root_sorted(a0, beta0, a1, beta1, a2, beta2, f * f)
+
+
 @njit(cache=True, nogil=True)
 def _tie_mask(D, x, s0, s1):
     """Bit mask of the axes whose two neighbours tie (both upwind, see :func:`_tie`)."""
@@ -363,18 +520,16 @@ def march(D, s0, s1, order, h0, h1, h2, sources, ball_of, ball_i, ball_j, ball_k
                         value = (4.0 * key - behind) * ONE_THIRD + f * h * TWO_THIRDS
             elif order == 1:
                 value = _update_first_order(D, y, s0, s1, i0, i1, i2, h0, h1, h2)
+            elif f > 0.0:
+                value = _plain_update(D, y, f, s0, s1, h0, h1, h2, i0, i1, i2)
             else:
                 both = D[y + offset, STATE] >= 0.0  # along x's axis (y - offset is x)
                 if not both:
                     both = ((D[y + cross_a, STATE] >= 0.0 and D[y - cross_a, STATE] >= 0.0)
                             or (D[y + cross_b, STATE] >= 0.0 and D[y - cross_b, STATE] >= 0.0))
-                if f > 0.0:
-                    value = _update_second_order(D, y, f, s0, s1, h0, h1, h2, False,
-                                                 0.0, 0.0, 0.0, 0.0, both)
-                else:
-                    b = ball_of[y] if ball_of.size > 1 else 0
-                    value = _update_second_order(D, y, -f, s0, s1, h0, h1, h2, True, ball_i[b],
-                                                 ball_j[b], ball_k[b], ball_c0[b], both)
+                b = ball_of[y] if ball_of.size > 1 else 0
+                value = _update_second_order(D, y, -f, s0, s1, h0, h1, h2, True, ball_i[b],
+                                             ball_j[b], ball_k[b], ball_c0[b], both)
             size = _heap_push(keys, nodes, D, size, y, value)
     return accepted
 
