@@ -665,7 +665,7 @@ def build_document(results, meta=None, out_dir=None):
     _validation_blocks(results.get("validation"), validation, counter, out_dir)
     extras = []  # entries that are no part of the assignment, after the validation
     for name, entry in results.items():
-        if name != "validation" and name not in part_items and isinstance(entry, dict):
+        if name != "validation" and not part_items.get(name) and isinstance(entry, dict):
             extra = Section(str(int(VALIDATION_NUMBER) + 1 + len(extras)), entry.get("title", name), 1)
             _extra_blocks(name, entry, extra, counter, out_dir)
             extras.append(extra)

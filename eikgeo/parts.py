@@ -40,6 +40,9 @@ PARTS = (
     # not an item of the assignment: the report's Validation section, after the items
     Part("validation", "eikgeo.validation_report",
          "our solvers against eikonalfm, tvb-gdist, eigsh and libigl, measured in this run", ()),
+    # not an item either: an optional section after the Validation (volumes, issue #15)
+    Part("tubes", "eikgeo.tubes", "a minimal path through a generated 3-D tube network, against its "
+         "centre line", ()),
 )
 
 #: name -> Part

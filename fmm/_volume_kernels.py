@@ -405,9 +405,10 @@ def _axis_terms(D, x, back, front, offset, inv_sq):
 @njit(cache=True, nogil=True, inline="always")
 def _plain_update(D, x, f, s0, s1, h0, h1, h2, i0, i1, i2):
     """Order-2 value at ``x`` outside the factored balls: :func:`_update_second_order` with
-    ``ball=False``, reading each neighbour once. The six neighbours decide whether an axis ties
-    (then the rare general update runs); else the upwind sides are fixed and only their second
-    neighbours are read. The same arithmetic as :func:`_plain_value` (the same bits)."""
+    ``ball=False``, reading each neighbour once; NaN where an axis ties (the six neighbours
+    decide it), and the march then runs the general update. Else the upwind sides are fixed and
+    only their second neighbours are read. The same arithmetic as :func:`_plain_value` (the same
+    bits)."""
     b0 = _time(D, x - s0)
     f0 = _time(D, x + s0)
     b1 = _time(D, x - s1)
@@ -415,7 +416,7 @@ def _plain_update(D, x, f, s0, s1, h0, h1, h2, i0, i1, i2):
     b2 = _time(D, x - 1)
     f2 = _time(D, x + 1)
     if _tied(b0, f0) or _tied(b1, f1) or _tied(b2, f2):
-        return _update_second_order(D, x, f, s0, s1, h0, h1, h2, False, 0.0, 0.0, 0.0, 0.0, True)
+        return np.nan  # the march runs the general update
     a0, beta0 = _axis_terms(D, x, b0, f0, s0, i0)
     a1, beta1 = _axis_terms(D, x, b1, f1, s1, i1)
     a2, beta2 = _axis_terms(D, x, b2, f2, 1, i2)
@@ -438,10 +439,11 @@ def _update_second_order(D, x, f, s0, s1, h0, h1, h2, ball, si, sj, sk, c0, both
     if ties == 0:
         # the common case: no tie, one side choice
         if ball:
-            value = _factored_value(D, x, f, s0, s1, h0, h1, h2, si, sj, sk, c0, 0)
+            # ``ties`` (0 here) rather than a literal 0: one compiled signature for both calls
+            value = _factored_value(D, x, f, s0, s1, h0, h1, h2, si, sj, sk, c0, ties)
             if value < INF:
                 return value
-        return _plain_value(D, x, f, s0, s1, 1.0 / (h0 * h0), 1.0 / (h1 * h1), 1.0 / (h2 * h2), 0)
+        return _plain_value(D, x, f, s0, s1, 1.0 / (h0 * h0), 1.0 / (h1 * h1), 1.0 / (h2 * h2), ties)
     value = INF
     if ball:
         for flips in range(8):
@@ -520,16 +522,24 @@ def march(D, s0, s1, order, h0, h1, h2, sources, ball_of, ball_i, ball_j, ball_k
                         value = (4.0 * key - behind) * ONE_THIRD + f * h * TWO_THIRDS
             elif order == 1:
                 value = _update_first_order(D, y, s0, s1, i0, i1, i2, h0, h1, h2)
-            elif f > 0.0:
-                value = _plain_update(D, y, f, s0, s1, h0, h1, h2, i0, i1, i2)
             else:
-                both = D[y + offset, STATE] >= 0.0  # along x's axis (y - offset is x)
-                if not both:
-                    both = ((D[y + cross_a, STATE] >= 0.0 and D[y - cross_a, STATE] >= 0.0)
-                            or (D[y + cross_b, STATE] >= 0.0 and D[y - cross_b, STATE] >= 0.0))
-                b = ball_of[y] if ball_of.size > 1 else 0
-                value = _update_second_order(D, y, -f, s0, s1, h0, h1, h2, True, ball_i[b],
-                                             ball_j[b], ball_k[b], ball_c0[b], both)
+                ball = f < 0.0
+                value = np.nan if ball else _plain_update(D, y, f, s0, s1, h0, h1, h2, i0, i1, i2)
+                if value != value:
+                    # a tie, or a cell of a factored ball: the general update (one call site,
+                    # runtime flags: one compiled signature)
+                    both = True
+                    b = 0
+                    if ball:
+                        both = D[y + offset, STATE] >= 0.0  # along x's axis (y - offset is x)
+                        if not both:
+                            both = ((D[y + cross_a, STATE] >= 0.0 and D[y - cross_a, STATE] >= 0.0)
+                                    or (D[y + cross_b, STATE] >= 0.0 and D[y - cross_b, STATE] >= 0.0))
+                        b = ball_of[y] if ball_of.size > 1 else 0
+                    value = _update_second_order(D, y, abs(f), s0, s1, h0, h1, h2, ball,
+                                                 ball_i[b] if ball else 0.0, ball_j[b] if ball else 0.0,
+                                                 ball_k[b] if ball else 0.0, ball_c0[b] if ball else 0.0,
+                                                 both)
             size = _heap_push(keys, nodes, D, size, y, value)
     return accepted
 
