@@ -26,8 +26,9 @@ A_ROUTE = (
     "The network has a loop: from the source the target is reached through node {via_short} "
     "({short:.2f} cells of centre line) or through node {via_long} ({long:.2f} cells). The traced "
     "path runs along the tubes of route {taken}, which {match_word} the shortest route. Fast "
-    "marching compares both routes in one pass: the fronts arriving by the two branches meet "
-    "beyond the target, and the descent follows the earlier one.")
+    "marching compares both routes in one pass: the front of the shorter branch reaches the "
+    "target first and runs on into the longer branch, where it meets the other front; the "
+    "descent from the target follows the earlier one.")
 
 Q_TIME = "Does the travel time agree with the cost along the path?"
 A_TIME = (
