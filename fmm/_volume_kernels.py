@@ -7,8 +7,8 @@ Array conventions, as in :mod:`fmm._grid_kernels` one dimension up. The volume i
 cell is one 16-byte record ``D[x] = (state, cost)``: ``state`` is the accepted time ``T >= 0``,
 ``FAR = -inf``, or ``-(slot + 1)`` while queued at heap slot ``slot``; a negative cost marks a cell
 of a factored ball (order 2). The heap is the 8-ary indexed heap of :mod:`fmm._grid_kernels`
-(imported: it only reads and writes ``D[:, STATE]``). ``inf`` is a sentinel throughout, so no
-fastmath.
+(keys beside nodes, the slot of a queued cell in its state), copied here so that the grid kernels
+can change without touching the volume march. ``inf`` is a sentinel throughout, so no fastmath.
 """
 
 import numpy as np
