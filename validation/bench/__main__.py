@@ -2,7 +2,8 @@
 
 Each suite times ours and its reference alternately in this process after a warm-up (see
 :mod:`validation.bench`); ``--json`` writes the results with the date, the core count and the
-Python version, atomically, for :mod:`validation.bench.tables`.
+Python version and the one-minute load average at the start and the end (other work on the
+cores slows the references too, but not equally), atomically, for :mod:`validation.bench.tables`.
 """
 
 import argparse
@@ -26,13 +27,16 @@ def main(argv=None):
     parser.add_argument("--quick", action="store_true", help="small sizes and few repeats")
     args = parser.parse_args(argv)
     module = importlib.import_module(f"{__package__}.{args.suite}")
+    load_before = os.getloadavg()[0]
     results = module.run(quick=args.quick)
+    load_after = os.getloadavg()[0]
     if args.json:
         payload = {
             "suite": args.suite,
             "quick": bool(args.quick),
             "when": time.strftime("%Y-%m-%dT%H:%M:%S"),
-            "machine": {"cpus": os.cpu_count(), "python": platform.python_version()},
+            "machine": {"cpus": os.cpu_count(), "python": platform.python_version(),
+                        "load": [round(load_before, 2), round(load_after, 2)]},
             "results": results,
         }
         atomic_write(Path(args.json), lambda tmp: tmp.write_text(json.dumps(payload, indent=2),

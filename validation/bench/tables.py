@@ -44,8 +44,10 @@ def _load(suite, bench_dir):
 def _header(payload, command):
     machine = payload.get("machine", {})
     quick = " --quick" if payload.get("quick") else ""  # the JSON records whether --quick was given
+    load = machine.get("load")
+    load = f", load average {load[0]:.1f} → {load[1]:.1f}" if load else ""
     return (f"`{command}{quick}`, measured {payload.get('when', '?')} on {machine.get('cpus', '?')} "
-            f"cores (Python {machine.get('python', '?')}); ours and the reference timed alternately "
+            f"cores (Python {machine.get('python', '?')}{load}); ours and the reference timed alternately "
             "in one process after a warm-up, medians; ratio = ours / reference.")
 
 
@@ -167,8 +169,10 @@ def _ratio_summary(suite, payload):
 
 def second_run(suite, payload):
     """One line with the ratios of a second run of the same suite."""
+    load = payload.get("machine", {}).get("load")
     return (f"Second run, measured {payload.get('when', '?')}"
-            f"{' (--quick)' if payload.get('quick') else ''}: " + "; ".join(_ratio_summary(suite, payload)) + ".")
+            f"{' (--quick)' if payload.get('quick') else ''}"
+            f"{f' (load average {load[0]:.1f} → {load[1]:.1f})' if load else ''}: " + "; ".join(_ratio_summary(suite, payload)) + ".")
 
 
 TABLES = {"grid": ("Grid fast marching", grid_table), "mesh": ("Mesh geodesics", mesh_table),
