@@ -1,19 +1,21 @@
 """Part 7 — non-rigid shape classification with ShapeDNA, GPS, HKS and mean curvature.
 
-Each mesh's cotangent spectrum is computed once, up to the largest ``k`` (1000 by default), in
-worker processes with one thread each (``min(n_jobs, meshes)`` of them); the descriptors for every
-``k`` are taken from prefixes of it. Only the descriptors are kept (per mesh, in
-``cache_dir/classify``), so a second run reads small files.
+Each mesh's cotangent spectrum is computed once, up to the largest ``k`` (1000 by default),
+through the per-mesh front door :func:`eikgeo.engine.map_meshes` (local worker processes with one
+thread each, ``min(n_jobs, meshes)`` of them, or a Dask cluster with ``scheduler``); the
+descriptors for every ``k`` are taken from prefixes of it. Only the descriptors are kept (per mesh,
+in ``cache_dir/classify``), so a second run reads small files.
 
 Shape-level vectors (the meshes must correspond vertex by vertex, as FAUST's registrations do):
 
 - ShapeDNA: ``area · λ_1 … λ_{k−1}`` (scale-normalised eigenvalues).
 - GPS: the per-vertex signature ``φ_l / √λ_l`` (``l = 1 … k−1``) at **every** vertex,
   concatenated. The pairwise distances are streamed: each mesh's float32 signature is written to
-  disk by its worker, and ``c_l^{ij} = Σ_v gps_i[v, l] gps_j[v, l]`` is accumulated pair by pair
-  from memory-mapped files, so ``‖gps_i − gps_j‖²`` for every prefix ``k`` (and the sign-aligned
-  variant, each eigenfunction's sign flipped to agree with the first mesh's) follows without ever
-  holding all signatures (100 × 6890 × 999 floats for FAUST) at once.
+  disk by its worker, and ``c_l^{ij} = Σ_v gps_i[v, l] gps_j[v, l]`` is accumulated from
+  memory-mapped files by blocks of rows (one batched BLAS product per block, each file read
+  once), so ``‖gps_i − gps_j‖²`` for every prefix ``k`` (and the sign-aligned variant, each
+  eigenfunction's sign flipped to agree with the first mesh's) follows without ever holding all
+  signatures (100 × 6890 × 999 floats for FAUST) at once; ``c`` is cached.
 - HKS: ``Σ_j exp(−λ_j t) φ_j²`` at 10 times ``expspace(start, stop, 10)`` at every vertex,
   concatenated. Tried ranges: thirds of Sun et al.'s ``[4 ln10/λ_(k−1), 4 ln10/λ_1]`` of the first
   mesh (local, middle, global) and the whole of it; the range with the best leave-one-out subject
@@ -27,17 +29,17 @@ Inputs: ``--faust DIR`` (the registrations present), ``--meshes DIR`` with ``--l
 (columns ``file,label[,pose]``; files named ``tr_reg_XYZ`` need no CSV: subject ``XYZ // 10``,
 pose ``XYZ % 10``), or the built-in family. Ids are shown 1-based. See ``docs/classify.md``.
 
-The worker processes are started with ``spawn`` (no fork of a process whose BLAS or numba threads
-are running), so a script calling :func:`run` with ``n_jobs > 1`` needs the usual
-``if __name__ == "__main__":`` guard; the ``eikgeo`` command has it.
+The local worker processes are joblib's ``loky`` processes (started fresh, not forked), so a
+script calling :func:`run` with ``n_jobs > 1`` needs the usual ``if __name__ == "__main__":``
+guard; the ``eikgeo`` command has it. With a scheduler, the mesh files and the cache folder must
+be readable (and the cache writable) by every worker at the same paths.
 """
 
 import csv
-import multiprocessing
 import re
 import tempfile
 import time
-from concurrent.futures import ProcessPoolExecutor
+import warnings
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -47,7 +49,7 @@ from matplotlib.ticker import MaxNLocator
 import fmm
 import meshgeo
 import spectral
-from eikgeo import _mesh_cache
+from eikgeo import _io, _mesh_cache, engine
 from eikgeo._io import InputError, cache_key, cached_arrays, file_digest, part_result, save_figure
 from eikgeo._mesh_plotting import colorbar, mesh_figure, plot_mesh, read_user_mesh, value_norm
 from eikgeo.answers import answer, row
@@ -86,6 +88,8 @@ OPTIONS = (
     Option("k", "bandwidths k, ascending (default 50,200,1000)", int_list, metavar="K1,K2,..."),
     Option("hks_times", "HKS time range START,STOP (10 log-spaced times; default: chosen among "
            "local/middle/global/full ranges by subject accuracy)", float_pair, metavar="START,STOP"),
+    Option("scheduler", "Dask scheduler address tcp://HOST:8786 to run the per-mesh work on "
+           "(default $EIKGEO_SCHEDULER; none: local processes)", str, metavar="ADDRESS"),
 )
 
 
@@ -249,34 +253,48 @@ def mesh_bundle(v, f, *, k_max, ks, times, given, gps_path, n_jobs=1):
             "seconds": np.array([spectrum_seconds, time.perf_counter() - clock, spectrum_cpu])}
 
 
-def _task(args):
-    """Worker entry: load one mesh, compute its bundle (cached); return ``(index, bundle)``."""
-    index, source, bundle_dir, key, params, gps_path, threads, in_worker = args
+def mesh_task(path, *, loader, k_max, ks, times, given, gps_dir, threads=1):
+    """One mesh file's bundle (:func:`mesh_bundle`), for :func:`eikgeo.engine.map_meshes`.
 
-    def compute():
-        if source[0] == "file" and source[2]:  # a user's file: cleaned like every user mesh
-            m = read_user_mesh(source[1], "--meshes")
-            v, f = m.v, m.f
-        elif source[0] == "file":
-            v, f, _ = load_mesh_file(source[1], "FAUST mesh")
-        else:
-            v, f = source[1], source[2]
-        return mesh_bundle(v, f, gps_path=gps_path, n_jobs=threads, **params)
-
-    if in_worker:
-        with meshgeo.limited_threads(1):
-            return index, _cached_bundle(bundle_dir, key, compute, gps_path)
-    return index, _cached_bundle(bundle_dir, key, compute, gps_path)
+    ``loader``: ``'user'`` (read and cleaned like every user mesh) or ``'file'`` (read as is:
+    FAUST, or the built-in family written to disk). ``times`` is a tuple of floats, or None for
+    the reference mesh. The GPS goes to ``gps_dir/`` :func:`gps_file_name`.
+    """
+    if loader == "user":
+        m = read_user_mesh(path, "--meshes")
+        v, f = m.v, m.f
+    else:
+        v, f, _ = load_mesh_file(path, "mesh")
+    return mesh_bundle(v, f, k_max=k_max, ks=ks, times=None if times is None else np.array(times),
+                       given=given, gps_path=Path(gps_dir) / gps_file_name(path, k_max),
+                       n_jobs=threads)
 
 
-def _cached_bundle(bundle_dir, key, compute, gps_path):
-    """The cached bundle if its GPS file is also present and intact, else recomputed."""
-    bundle = cached_arrays(bundle_dir, "bundle", key, compute)
-    if not _gps_intact(gps_path, bundle):
-        bundle = compute()
-        if bundle_dir is not None:
-            meshgeo.save_arrays(Path(bundle_dir) / f"bundle-{key}.npz", f"bundle-{key}", **bundle)
-    return bundle
+def gps_file_name(path, k_max):
+    """The GPS file of a mesh file: named by the file's content and ``k_max``."""
+    return f"gps-{file_digest(path)[:32]}-k{int(k_max)}.npy"
+
+
+def bundle_identity():
+    """What a cached bundle is a function of besides its file and parameters: the code of
+    :func:`mesh_task` and its helpers, their constants, and the bytes of the modules of
+    :mod:`spectral` and :mod:`meshgeo` they call (edits elsewhere in this module keep the cache)."""
+    import inspect
+
+    from spectral import cache as spectral_cache
+
+    sources = [inspect.getsource(fn) for fn in _BUNDLE_CODE]
+    here = Path(spectral.__file__).parent
+    modules = [here / name for name in ("descriptors.py", "curvature.py")]
+    modules += [Path(meshgeo.__file__).parent / name for name in ("io.py", "cleaning.py")]
+    return meshgeo.content_key("eikgeo.classification.mesh_task", *sources, GRID_POINTS, N_TIMES,
+                               N_TRACKED, spectral_cache.algorithm_key(),
+                               *(path.read_bytes() for path in modules))
+
+
+#: The functions a bundle is computed by (captured here: patching the module's names, as the
+#: tests do to count calls, keeps the cache key).
+_BUNDLE_CODE = (mesh_task, gps_file_name, mesh_bundle, hks_blocks, time_grid)
 
 
 def _gps_intact(path, bundle):
@@ -288,67 +306,123 @@ def _gps_intact(path, bundle):
         return False
 
 
-def compute_bundles(collection, *, ks, k_max, given, cache_dir, gps_dir, n_jobs, progress, quick,
-                    clean):
-    """Bundles of every mesh (index order), the HKS time grid, and where the GPS files are.
+def mesh_files(collection, folder, clean):
+    """``(files, loader)``: the collection's files, or its meshes written to ``folder`` as binary
+    PLY (exact coordinates) when they are built in, so that worker processes read files."""
+    if collection.paths:
+        return [Path(p) for p in collection.paths], "user" if clean else "file"
+    folder = Path(folder)
+    files = []
+    for i, key in enumerate(collection.keys):
+        path = folder / f"mesh-{key}.ply"
+        if not path.is_file():  # written atomically: an existing file is complete
+            meshgeo.write_mesh(path, *collection.load(i))
+        files.append(path)
+    return files, "file"
 
-    The per-mesh GPS files go to ``gps_dir`` (kept beside the cached bundles, or a temporary
-    folder the caller removes).
+
+def _count_cache_use(mapped):
+    """Count the engine's reads and computations like `cached_arrays`' ones (the report labels a
+    part "from the cache" only when nothing was computed)."""
+    _io._CACHE_USE["read"] += mapped.cached
+    _io._CACHE_USE["computed"] += mapped.computed
+
+
+def compute_bundles(collection, *, ks, k_max, given, cache_dir, work_dir, n_jobs, progress, quick,
+                    clean, scheduler=None):
+    """Bundles of the meshes through the engine, the HKS time grid, and where the GPS files are.
+
+    The reference (mesh 0) goes first, its eigenvalues set the HKS times of every mesh; then the
+    others, in ``min(n_jobs, meshes − 1)`` local worker processes with one thread each (one
+    in-process worker with ``n_jobs`` solver threads in ``quick`` mode), or on the Dask cluster
+    at ``scheduler``. Bundles are cached in ``cache_dir/classify``; the GPS files go to
+    ``work_dir/gps`` (and built-in meshes to ``work_dir/meshes``).
+
+    Returns ``(collection, bundles, info)``: a mesh whose work fails is left out (named in
+    ``info["failures"]``, with a warning), so ``collection`` may be a subset of the one given.
+
+    Raises
+    ------
+    InputError
+        The reference mesh fails, or fewer than two meshes are left.
+    ValueError
+        The meshes do not share one vertex count.
     """
-    bundle_dir = None if cache_dir is None else Path(cache_dir) / "classify"
-    gps_dir = Path(gps_dir)
+    engine_dir = None if cache_dir is None else Path(cache_dir) / "classify"
+    gps_dir = Path(work_dir) / "gps"
     gps_dir.mkdir(parents=True, exist_ok=True)
     cores = meshgeo.resolve_n_jobs(n_jobs)
-    ref_v, ref_f = collection.load(0)
-    k_max = min(k_max, len(ref_v) - 1)
+    files, loader = mesh_files(collection, Path(work_dir) / "meshes", clean)
+    n_vertices = len(collection.load(0)[0])
+    k_max = min(k_max, n_vertices - 1)
     ks = [k for k in ks if k <= k_max] or [k_max]
-    params = {"k_max": k_max, "ks": tuple(ks), "times": None, "given": given}
-
-    def key(i, times):
-        return cache_key(mesh=collection.keys[i], k_max=k_max, ks=list(ks), given=given,
-                         times=None if times is None else meshgeo.content_key(times))
-
-    def source(i):
-        if collection.paths:
-            return ("file", str(collection.paths[i]), bool(clean))
-        v, f = collection.load(i)
-        return ("arrays", v, f)
-
-    bundles = [None] * len(collection)
+    workers = 1 if quick else max(1, min(cores, len(collection) - 1))
+    threads = cores if workers == 1 else 1
+    base = {"loader": loader, "k_max": int(k_max), "ks": tuple(int(k) for k in ks),
+            "given": None if given is None else tuple(float(t) for t in given),
+            "gps_dir": str(gps_dir.resolve())}
+    common = {"scheduler": scheduler, "cache_dir": engine_dir, "name": "classify-bundle",
+              "identity": bundle_identity()}
     clock = time.perf_counter()
-    with meshgeo.Progress(len(collection), progress=progress, desc="classify: spectra") as bar:
-        # the reference first, in this process: its eigenvalues set the HKS times of every mesh
-        k0 = key(0, None)
-        first = (0, ("arrays", ref_v, ref_f), bundle_dir, k0, params, gps_dir / f"gps-{k0}.npy",
-                 cores, False)
-        bundles[0] = _task(first)[1]
-        bar.advance()
-        times = bundles[0]["times"]
-        params = dict(params, times=times)
-        workers = 1 if quick else max(1, min(cores, len(collection) - 1))
-        tasks = [first] + [(i, source(i), bundle_dir, key(i, times), params,
-                            gps_dir / f"gps-{key(i, times)}.npy", cores if workers == 1 else 1,
-                            workers > 1) for i in range(1, len(collection))]
-        if workers == 1:
-            for task in tasks[1:]:
-                i, b = _task(task)
-                bundles[i] = b
-                bar.advance()
-        else:
-            ctx = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-                for i, b in pool.map(_task, tasks[1:], chunksize=1):
-                    bundles[i] = b
-                    bar.advance()
-    n = len(bundles[0]["mass"])
-    bad = [collection.names[i] for i, b in enumerate(bundles) if len(b["mass"]) != n]
+    # the reference first, with every core: its eigenvalues set the HKS times of every mesh
+    first = engine.map_meshes(mesh_task, files[:1], params=dict(base, times=None, threads=cores),
+                              n_jobs=1, progress=False, **common)
+    _count_cache_use(first)
+    if first.failures:
+        raise InputError(f"classification: the reference mesh {collection.names[0]} failed: "
+                         f"{first.failures[0].reason}")
+    times = first.results[str(files[0])]["times"]
+    params = dict(base, times=tuple(float(t) for t in times), threads=threads)
+    rest = engine.map_meshes(mesh_task, files[1:], params=params, n_jobs=workers,
+                             progress=progress, **common)
+    _count_cache_use(rest)
+    results = {**first.results, **rest.results}
+    failures = {failure.name: failure.reason for failure in rest.failures}
+    kept = [i for i, p in enumerate(files) if str(p) in results]
+    if failures:
+        warnings.warn("classification leaves out the meshes that failed: " + "; ".join(
+            f"{collection.names[i]}: {failures[str(p)]}" for i, p in enumerate(files)
+            if str(p) in failures), meshgeo.MeshWarning, stacklevel=2)
+    if len(kept) < 2:
+        raise InputError(f"classification needs at least two meshes; {len(failures)} of "
+                         f"{len(files)} failed ({'; '.join(map(str, rest.failures))})")
+    bundles = [results[str(files[i])] for i in kept]
+    bad = [collection.names[i] for i, b in zip(kept, bundles) if len(b["mass"]) != n_vertices]
     if bad:
         raise ValueError(f"the meshes must correspond vertex by vertex (one vertex count); "
-                         f"{collection.names[0]} has {n} vertices but {', '.join(bad[:5])} differ")
-    return bundles, {"times": times, "ranges": grid_ranges(given), "k_max": k_max, "ks": ks,
-                     "gps_files": [t[5] for t in tasks], "workers": workers,
-                     "solver_threads": cores if workers == 1 else 1,
-                     "wall_seconds": time.perf_counter() - clock}
+                         f"{collection.names[0]} has {n_vertices} vertices but "
+                         f"{', '.join(bad[:5])} differ")
+    info = {"times": times, "ranges": grid_ranges(given), "k_max": k_max, "ks": ks,
+            "files": [files[i] for i in kept], "gps_dir": gps_dir, "params": params,
+            "reference_params": dict(base, times=None, threads=cores), "common": common,
+            "workers": workers, "solver_threads": threads, "backend": rest.backend,
+            "failures": [{"mesh": collection.names[i], "reason": failures[str(p)]}
+                         for i, p in enumerate(files) if str(p) in failures],
+            "wall_seconds": time.perf_counter() - clock}
+    if len(kept) < len(files):
+        collection = collection.subset(kept)
+    return collection, bundles, info
+
+
+def gps_files(bundles, info):
+    """The GPS file of every bundle, each checked against the content key in its bundle; the
+    missing or damaged ones are computed again (the engine recomputes their bundles)."""
+    paths = [info["gps_dir"] / gps_file_name(p, info["k_max"]) for p in info["files"]]
+    lost = [j for j, (path, b) in enumerate(zip(paths, bundles)) if not _gps_intact(path, b)]
+    for start, params in ((0, info["reference_params"]), (1, info["params"])):
+        items = [info["files"][j] for j in lost if (j == 0) == (start == 0)]
+        if not items:
+            continue
+        again = engine.map_meshes(mesh_task, items, params=params, n_jobs=info["workers"],
+                                  progress=False, recompute=items, **info["common"])
+        _count_cache_use(again)
+        if again.failures:
+            raise InputError("classification: recomputing the lost GPS files failed: "
+                             + "; ".join(map(str, again.failures)))
+        for j in lost:
+            if str(info["files"][j]) in again.results:
+                bundles[j] = again.results[str(info["files"][j])]
+    return paths
 
 
 # --------------------------------------------------------------------------- descriptors → distances
@@ -369,21 +443,39 @@ def _gram_to_distances(G):
     return np.sqrt(D2)
 
 
-def column_products(files):
-    """``c[i, j, l] = Σ_v gps_i[v, l] gps_j[v, l]`` for the GPS files, streamed pair by pair.
+def column_products(files, *, block_bytes=64 << 20):
+    """``c[i, j, l] = Σ_v gps_i[v, l] gps_j[v, l]`` for the GPS files, streamed by blocks of rows.
 
-    Each file is a float32 ``(n, K)`` ``.npy``; only two are mapped at a time, and the products are
-    accumulated in float64.
+    Each file is a float32 ``(n, K)`` ``.npy``, memory-mapped; rows ``[r, r + b)`` of every file
+    are gathered into one float64 ``(K, files, b)`` block (about ``block_bytes``) and
+    ``c[:, :, l] += X_l X_lᵀ`` is one batched BLAS product, so every file is read once and only
+    one block is held besides ``c``. Products are accumulated in float64.
     """
-    first = np.load(files[0], mmap_mode="r")
-    width = first.shape[1]
-    c = np.zeros((len(files), len(files), width))
-    for i, fi in enumerate(files):
-        a = np.asarray(np.load(fi, mmap_mode="r"), dtype=np.float64)
-        for j in range(i, len(files)):
-            b = a if j == i else np.load(files[j], mmap_mode="r")
-            c[i, j] = c[j, i] = np.einsum("vl,vl->l", a, b)
-    return c
+    maps = [np.load(path, mmap_mode="r") for path in files]
+    n, width = maps[0].shape
+    if any(a.shape != (n, width) for a in maps):
+        raise ValueError(f"the GPS files must share one shape; {files[0]} has {(n, width)}")
+    count = len(maps)
+    rows = max(1, min(n, block_bytes // (8 * width * count)))
+    c = np.zeros((width, count, count))
+    block = np.empty((width, count, rows))
+    for start in range(0, n, rows):
+        stop = min(n, start + rows)
+        x = block[:, :, : stop - start]
+        for i, a in enumerate(maps):
+            x[:, i, :] = a[start:stop].T
+        c += np.matmul(x, x.transpose(0, 2, 1))
+    del maps
+    return np.ascontiguousarray(c.transpose(1, 2, 0))
+
+
+def gps_products(bundles, info, cache_dir):
+    """:func:`column_products` of the meshes' GPS files, cached by their content keys (a rerun
+    reads this ``(meshes, meshes, K)`` array and needs no GPS file)."""
+    directory = None if cache_dir is None else Path(cache_dir) / "classify"
+    key = cache_key(gps=[str(b["gps_key"]) for b in bundles])
+    return cached_arrays(directory, "gps-products", key,
+                         lambda: {"c": column_products(gps_files(bundles, info))})["c"]
 
 
 def gps_distances(c, ks, *, aligned=False):
@@ -513,30 +605,37 @@ def family_distortion(collection, cache_dir, n_jobs, n_sources=40):
 
 # --------------------------------------------------------------------------- the part
 def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, faust=None, meshes=None,
-        labels=None, k=None, hks_times=None):
+        labels=None, k=None, hks_times=None, scheduler=None):
     """Descriptors of every mesh, distance matrices, MDS plots and nearest-neighbour accuracy.
 
-    ``n_jobs`` worker processes (None: all cores), at most one per mesh, each on one thread; in
-    ``quick`` mode one in-process worker whose eigensolver uses ``n_jobs`` threads.
+    The per-mesh work runs through :func:`eikgeo.engine.map_meshes`: ``n_jobs`` local worker
+    processes (None: all cores), at most one per mesh, each on one thread (in ``quick`` mode one
+    in-process worker whose eigensolver uses ``n_jobs`` threads), or the Dask cluster at
+    ``scheduler`` (default ``$EIKGEO_SCHEDULER``). A mesh whose work fails is named in a warning
+    and in ``numbers["failures"]`` and left out.
     """
     collection, has_pose, subject_names, pose_names = select_collection(meshes, labels, faust,
                                                                         quick=quick)
     ks = list(k or (QUICK_KS if quick else KS))
     part_dir = Path(out_dir) / PART
     part_dir.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(prefix="eikgeo-gps-") as scratch:
-        gps_dir = Path(scratch) if cache_dir is None else Path(cache_dir) / "classify" / "gps"
-        bundles, info = compute_bundles(collection, ks=ks, k_max=max(ks), given=hks_times,
-                                        cache_dir=cache_dir, gps_dir=gps_dir, n_jobs=n_jobs,
-                                        progress=progress, quick=quick, clean=meshes is not None)
+    with tempfile.TemporaryDirectory(prefix="eikgeo-classify-") as scratch:
+        work_dir = Path(scratch) if cache_dir is None else Path(cache_dir) / "classify"
+        collection, bundles, info = compute_bundles(
+            collection, ks=ks, k_max=max(ks), given=hks_times, cache_dir=cache_dir,
+            work_dir=work_dir, n_jobs=n_jobs, progress=progress, quick=quick,
+            clean=meshes is not None, scheduler=scheduler)
         clock = time.perf_counter()
-        c = column_products(info["gps_files"])  # the GPS files are read here, then dropped
+        c = gps_products(bundles, info, cache_dir)  # the GPS files are read here if needed
+        gps_seconds = time.perf_counter() - clock
     subjects, poses = collection.subjects, collection.poses
     hks_scores, chosen = choose_hks_range(bundles, info, subjects, poses)
     distances = descriptor_distances(bundles, info, chosen, c)
     numbers = summarise(collection, bundles, info, distances, hks_scores, chosen, has_pose,
                         subject_names, pose_names)
     numbers["analysis_seconds"] = round(time.perf_counter() - clock, 3)
+    numbers["gps_products_seconds"] = round(gps_seconds, 3)
+    numbers["failures"] = info["failures"]
     if faust is None and meshes is None:
         numbers["geodesic_distortion"] = family_distortion(collection, cache_dir, n_jobs)
     numbers["words"] = words(numbers)

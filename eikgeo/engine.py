@@ -137,7 +137,7 @@ def _crash_errors():
 
 
 def map_meshes(function, items, *, params=None, n_jobs=None, scheduler=None, progress=True,
-               callback=None, cache_dir=None, name=None, identity=None):
+               callback=None, cache_dir=None, name=None, identity=None, recompute=()):
     """``function(path, **params)`` for every mesh file, in parallel, cached, failures by item.
 
     Parameters
@@ -169,6 +169,9 @@ def map_meshes(function, items, *, params=None, n_jobs=None, scheduler=None, pro
         :func:`function_identity`: the function's name and the digest of its whole source file).
         A caller passes a narrower identity, e.g. a :func:`meshgeo.content_key` of the sources
         the computation depends on, so that editing unrelated code keeps the cache.
+    recompute : sequence of str or os.PathLike, optional
+        Items computed again even when cached (their new result replaces the cached one): for a
+        caller that found a side product of a cached result lost, e.g. a file the function wrote.
 
     Returns
     -------
@@ -180,7 +183,7 @@ def map_meshes(function, items, *, params=None, n_jobs=None, scheduler=None, pro
     TypeError
         ``function`` is not callable, an item is not a path, ``params`` is not a dict.
     ValueError
-        Duplicated items.
+        Duplicated items, or ``recompute`` naming an item not in ``items``.
     ConnectionError
         The scheduler cannot be reached (after ``CONNECT_TIMEOUT``).
     KeyboardInterrupt
@@ -201,6 +204,10 @@ def map_meshes(function, items, *, params=None, n_jobs=None, scheduler=None, pro
     duplicates = [p for p in paths if p in seen or seen.add(p)]
     if duplicates:
         raise ValueError(f"`items` must be distinct; {duplicates[0]} appears more than once")
+    again = {str(item) for item in recompute}
+    if not again <= seen:
+        raise ValueError(f"`recompute` must name items of `items`; {sorted(again - seen)[0]} "
+                         "is not one")
     cache_dir = as_cache_dir(cache_dir)
     scheduler = resolve_scheduler(scheduler)
     workers = resolve_n_jobs(n_jobs)
@@ -219,7 +226,7 @@ def map_meshes(function, items, *, params=None, n_jobs=None, scheduler=None, pro
         except OSError as exc:
             failures[path] = f"cannot be read ({exc.strerror or _one_line(exc)})"
             continue
-        if cache_dir is not None:
+        if cache_dir is not None and path not in again:
             hit = load_arrays(_cache_path(cache_dir, label, keys[path]), keys[path])
             if hit is not None:
                 found[path] = hit
@@ -240,7 +247,7 @@ def map_meshes(function, items, *, params=None, n_jobs=None, scheduler=None, pro
             bar.advance(1)
 
         if todo:
-            _run(function, todo, params, backend, workers, scheduler, receive, failures)
+            _run(function, todo, params, backend, workers, scheduler, receive)
 
     return MeshMap(results={p: found[p] for p in paths if p in found},
                    failures=[Failure(p, failures[p]) for p in paths if p in failures],
@@ -252,7 +259,7 @@ def _cache_path(cache_dir, label, key):
     return Path(cache_dir) / f"{safe}-{key[:32]}.npz"
 
 
-def _run(function, todo, params, backend, workers, scheduler, receive, failures):
+def _run(function, todo, params, backend, workers, scheduler, receive):
     if backend == "sequential":
         for path in todo:
             receive(path, *_task(function, path, params))
@@ -269,9 +276,9 @@ def _run(function, todo, params, backend, workers, scheduler, receive, failures)
             raise ConnectionError(f"cannot reach the Dask scheduler at {scheduler!r} (from "
                                   f"`scheduler` or ${SCHEDULER_ENV}): {_one_line(exc)}") from None
         with client:  # parallel_config(backend='dask') runs on this (the current) client
-            _rounds(function, todo, params, lambda: _parallel("dask", -1), receive, failures)
+            _rounds(function, todo, params, lambda: _parallel("dask", -1), receive)
         return
-    _rounds(function, todo, params, lambda: _parallel("loky", workers), receive, failures)
+    _rounds(function, todo, params, lambda: _parallel("loky", workers), receive)
 
 
 def _parallel(backend, n_jobs):
@@ -281,7 +288,7 @@ def _parallel(backend, n_jobs):
     return config, Parallel(return_as="generator_unordered", batch_size=1, pre_dispatch="all")
 
 
-def _rounds(function, todo, params, make, receive, failures):
+def _rounds(function, todo, params, make, receive):
     """Run ``todo`` in parallel; after a worker dies, rerun the rest, then isolate the culprit.
 
     A dead worker takes the pool down with it (and every task in flight). The unfinished items are

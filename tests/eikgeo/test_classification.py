@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import meshgeo
-from eikgeo import classification
+from eikgeo import _io, classification
 from eikgeo._io import InputError
 from eikgeo.answers import refill
 
@@ -193,17 +193,55 @@ def test_second_run_uses_the_cache_and_a_lost_gps_file_is_recomputed(tmp_path, m
     folder = _family(tmp_path / "m", names, level=1)
     run = lambda: classification.run(tmp_path / "out", meshes=folder, k=[4, 8], quick=True,  # noqa: E731
                                      cache_dir=tmp_path / "cache", progress=False)
-    first = run()
+    with _io.cache_tally() as tally:
+        first = run()
+    assert tally["computed"] >= 5  # four bundles and the GPS products
     calls = []
     real = classification.mesh_bundle
     monkeypatch.setattr(classification, "mesh_bundle", lambda *a, **kw: calls.append(1) or real(*a, **kw))
-    second = run()
-    assert calls == [] and first["numbers"]["accuracy"] == second["numbers"]["accuracy"]
+    with _io.cache_tally() as tally:
+        second = run()
+    # nothing is computed again: the report may call the part "from the cache"
+    assert calls == [] and tally["computed"] == 0 and tally["read"] >= 5
+    assert first["numbers"]["accuracy"] == second["numbers"]["accuracy"]
     lost = sorted((tmp_path / "cache" / "classify" / "gps").glob("*.npy"))[1]
     lost.unlink()
+    assert run()["numbers"]["accuracy"] == first["numbers"]["accuracy"]
+    assert calls == []  # the GPS products are cached: the GPS files are not needed
+    for products in (tmp_path / "cache" / "classify").glob("gps-products-*"):
+        products.unlink()
     third = run()
     assert len(calls) == 1 and lost.is_file()
     assert third["numbers"]["accuracy"] == first["numbers"]["accuracy"]
+    assert run()["numbers"]["accuracy"] == first["numbers"]["accuracy"] and len(calls) == 1
+
+
+def test_a_failing_mesh_is_named_and_left_out(tmp_path, no_figures):
+    names = {f"tr_reg_{i:03d}.ply": (i // 10, i % 10) for i in (0, 1, 10, 11)}
+    folder = _family(tmp_path / "m", names, level=1)
+    (folder / "tr_reg_011.ply").write_bytes(b"ply\nformat nonsense\n")
+    with pytest.warns(meshgeo.MeshWarning, match="tr_reg_011"):
+        result = classification.run(tmp_path / "out", meshes=folder, k=[4, 8], n_jobs=1,
+                                    progress=False)
+    x = result["numbers"]
+    assert x["mesh_names"] == ["tr_reg_000", "tr_reg_001", "tr_reg_010"]
+    assert [f["mesh"] for f in x["failures"]] == ["tr_reg_011"] and x["failures"][0]["reason"]
+    assert x["subject_ids"] == [1, 1, 2]
+
+
+def test_column_products_in_blocks_equal_the_pairwise_sums(tmp_path, rng):
+    gps = rng.standard_normal((4, 23, 5)).astype(np.float32)
+    files = []
+    for i, g in enumerate(gps):
+        files.append(tmp_path / f"g{i}.npy")
+        np.save(files[-1], g)
+    direct = np.einsum("ivl,jvl->ijl", gps.astype(np.float64), gps.astype(np.float64))
+    for block_bytes in (1, 8 * 5 * 4 * 7, 1 << 20):  # one row, 7 rows, everything at once
+        c = classification.column_products(files, block_bytes=block_bytes)
+        assert c.shape == (4, 4, 5) and np.allclose(c, direct, rtol=1e-12, atol=1e-12)
+    np.save(files[2], gps[2][:, :4])
+    with pytest.raises(ValueError, match="one shape"):
+        classification.column_products(files)
 
 
 def test_loo_accuracy_and_distances():

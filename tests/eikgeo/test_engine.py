@@ -177,6 +177,19 @@ def test_rerun_computes_only_what_is_missing(collection, tmp_path):
     fourth = engine.map_meshes(summary, files[:2], params=params, n_jobs=1, cache_dir=cache,
                                progress=False)
     assert (fourth.computed, fourth.cached) == (1, 1)
+    # `recompute` computes a cached item again and replaces its entry
+    before = len(calls(log))
+    fifth = engine.map_meshes(summary, files[:2], params=params, n_jobs=1, cache_dir=cache,
+                              progress=False, recompute=[str(files[0])])
+    assert (fifth.computed, fifth.cached) == (1, 1)
+    assert len(calls(log)) == before + 1
+    assert sorted(calls(log)).count(files[0].name) == 3
+
+
+def test_recompute_must_name_items(collection):
+    files, log = collection
+    with pytest.raises(ValueError, match="`recompute` must name items"):
+        engine.map_meshes(summary, files[:1], params={"log_dir": str(log)}, recompute=[files[1]])
 
 
 def test_bad_arguments(collection):
