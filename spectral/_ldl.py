@@ -115,8 +115,18 @@ class ShiftedFactor:
     def solve(self, rhs):
         """``(L − σ M)⁻¹ rhs`` for an (n,) or (n, b) array."""
         rhs = np.asarray(rhs, dtype=np.float64)
-        block = np.ascontiguousarray(rhs.reshape(self.pencil.n, -1))
+        block = rhs.reshape(self.pencil.n, -1)
+        width = block.shape[1]
+        lanes = _k.LANES
+        if width % lanes:  # the kernel solves groups of eight columns: pad with zeros
+            padded = np.zeros((self.pencil.n, width + lanes - width % lanes))
+            padded[:, :width] = block
+            block = padded
+        else:
+            block = np.ascontiguousarray(block)
         out = np.empty_like(block)
         p = self.pencil
         _k.ldl_solve(p.n, p.perm, p.l_ptr, self.l_idx, self.l_val, self.d, block, out)
+        if out.shape[1] != width:
+            out = out[:, :width].copy()
         return out.reshape(rhs.shape)

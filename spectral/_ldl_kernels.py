@@ -81,32 +81,64 @@ def ldl_numeric(n, col_ptr, row_idx, values, parent, l_ptr, l_idx, l_val, d):
     return negative, 0
 
 
+#: Right-hand sides are solved in groups of this many columns (the kernel below is unrolled for it).
+LANES = 8
+
+
 @njit(cache=True, nogil=True)
 def ldl_solve(n, perm, l_ptr, l_idx, l_val, d, rhs, out):
-    """``out = A⁻¹ rhs`` for (n, b) C-contiguous blocks, ``A[perm][:, perm] = L D Lᵀ``."""
-    b = rhs.shape[1]
-    x = np.empty((n, b))
-    for i in range(n):
-        src = perm[i]
-        for c in range(b):
-            x[i, c] = rhs[src, c]
-    for j in range(n):  # L y = x
-        for p in range(l_ptr[j], l_ptr[j + 1]):
-            i = l_idx[p]
-            lv = l_val[p]
-            for c in range(b):
-                x[i, c] -= lv * x[j, c]
-    for j in range(n):
-        inv = 1.0 / d[j]
-        for c in range(b):
-            x[j, c] *= inv
-    for j in range(n - 1, -1, -1):  # Lᵀ z = y
-        for p in range(l_ptr[j], l_ptr[j + 1]):
-            i = l_idx[p]
-            lv = l_val[p]
-            for c in range(b):
-                x[j, c] -= lv * x[i, c]
-    for i in range(n):
-        dst = perm[i]
-        for c in range(b):
-            out[dst, c] = x[i, c]
+    """``out = A⁻¹ rhs`` for (n, b) C-contiguous blocks with ``b`` a multiple of 8,
+    ``A[perm][:, perm] = L D Lᵀ``.
+
+    Eight columns at a time, unrolled: each entry of L is loaded once per group and applied to a
+    whole row of eight (the forward sweep scatters row j, the backward one gathers into row j).
+    """
+    x = np.empty((n, 8))
+    for g in range(0, rhs.shape[1], 8):
+        for i in range(n):
+            src = perm[i]
+            for c in range(8):
+                x[i, c] = rhs[src, g + c]
+        for j in range(n):  # L y = x
+            r0, r1, r2, r3 = x[j, 0], x[j, 1], x[j, 2], x[j, 3]
+            r4, r5, r6, r7 = x[j, 4], x[j, 5], x[j, 6], x[j, 7]
+            for p in range(l_ptr[j], l_ptr[j + 1]):
+                i = l_idx[p]
+                lv = l_val[p]
+                x[i, 0] -= lv * r0
+                x[i, 1] -= lv * r1
+                x[i, 2] -= lv * r2
+                x[i, 3] -= lv * r3
+                x[i, 4] -= lv * r4
+                x[i, 5] -= lv * r5
+                x[i, 6] -= lv * r6
+                x[i, 7] -= lv * r7
+        for j in range(n):
+            inv = 1.0 / d[j]
+            for c in range(8):
+                x[j, c] *= inv
+        for j in range(n - 1, -1, -1):  # Lᵀ z = y
+            a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = 0.0
+            for p in range(l_ptr[j], l_ptr[j + 1]):
+                i = l_idx[p]
+                lv = l_val[p]
+                a0 += lv * x[i, 0]
+                a1 += lv * x[i, 1]
+                a2 += lv * x[i, 2]
+                a3 += lv * x[i, 3]
+                a4 += lv * x[i, 4]
+                a5 += lv * x[i, 5]
+                a6 += lv * x[i, 6]
+                a7 += lv * x[i, 7]
+            x[j, 0] -= a0
+            x[j, 1] -= a1
+            x[j, 2] -= a2
+            x[j, 3] -= a3
+            x[j, 4] -= a4
+            x[j, 5] -= a5
+            x[j, 6] -= a6
+            x[j, 7] -= a7
+        for i in range(n):
+            dst = perm[i]
+            for c in range(8):
+                out[dst, g + c] = x[i, c]
