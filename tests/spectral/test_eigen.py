@@ -541,6 +541,16 @@ def test_n_jobs_two_uses_two_threads(bumpy, bumpy_dense, monkeypatch):
     assert np.abs(evals[1:] - bumpy_dense[0][1:]).max() < 1e-9 * bumpy_dense[0].max()
 
 
+def test_the_results_do_not_depend_on_n_jobs(bumpy):
+    # one plan whatever the threads, each slice solved alike: the same bits (so a cache keyed
+    # without n_jobs, and the engine's workers on one thread each, agree with a threaded run)
+    v, f = bumpy
+    one = laplacian_spectrum(v, f, 200, method="slicing", n_jobs=1, return_info=True)
+    two = laplacian_spectrum(v, f, 200, method="slicing", n_jobs=2, return_info=True)
+    assert one[2]["slices"] == two[2]["slices"] and one[2]["bounds"] == two[2]["bounds"]
+    assert np.array_equal(one[0], two[0]) and np.array_equal(one[1], two[1])
+
+
 def test_workers_is_a_deprecated_alias_of_n_jobs(bumpy, monkeypatch):
     v, f = bumpy
     threads, pools = _record_threads(monkeypatch)

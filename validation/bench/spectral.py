@@ -11,9 +11,21 @@
    ``scipy.linalg.eigh`` (``subset_by_index=[0, 999]``) and scipy's ``eigsh`` time.
 4. Unless ``--quick``: k = 1000 on a few more FAUST poses, the per-mesh time that the 100-mesh
    experiments will pay (cold, no cache).
+5. Unless ``--quick`` (or with ``EIKGEO_BENCH_CLASSIFY=0`` set): the classify part cold, i.e.
+   ``python -m eikgeo classify --faust EIKGEO_DATA/faust`` in a subprocess with an empty cache
+   (numba's compiled kernels are warm), against 100 × ``eigsh(L, 200, M, sigma=-0.01)``: eigsh is
+   timed on a few FAUST poses before and after the subprocess, in this process, and its median
+   times 100 is the reference. Several minutes; ``python -m validation.bench.spectral --classify
+   [--json FILE]`` runs this step alone.
 """
 
+import argparse
+import json
 import os
+import platform
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -158,6 +170,13 @@ def run(quick=False):
         results["k1000_projected_100_meshes_seconds"] = 100 * mean
         rows.append(("k=1000 per FAUST mesh [s]", mean, None))
 
+    # 5. the classify part cold ------------------------------------------------------------------
+    if not quick and os.environ.get("EIKGEO_BENCH_CLASSIFY", "1") != "0":
+        results["classify_cold"] = classify_cold()
+        cold = results["classify_cold"]
+        rows.append(("classify cold (vs 100 × eigsh k=200) [s]", cold["part_seconds"],
+                     cold["reference_seconds"]))
+
     _print_table(rows)
     q = results["k1000_quality"]
     print(f"k=1000: max ‖Lφ−λMφ‖/‖Lφ‖ (λ>0) = {q['max_relative_residual']:.2e}, "
@@ -168,3 +187,89 @@ def run(quick=False):
               f"{results['k1000_max_relative_eigenvalue_difference']:.2e} "
               f"(dense eigh {results['k1000_dense_eigh_seconds']:.1f} s)")
     return results
+
+
+# poses timed with eigsh k = 200 for the classify reference: before the subprocess, then after
+CLASSIFY_REFERENCE_POSES = ((3, 48, 91), (17, 62, 85))
+
+
+def _eigsh_k200(index):
+    vi, fi = read_mesh(DATA / "faust" / f"tr_reg_{index:03d}.off")
+    L, M = laplacian(vi, fi).tocsc(), barycenter_vertex_mass_matrix(vi, fi).tocsc()
+    start = time.perf_counter()
+    sla.eigsh(L, 200, M, sigma=-0.01)
+    return time.perf_counter() - start
+
+
+def classify_cold(jobs=None):
+    """The classify part on the 100 FAUST registrations, cold, against 100 × eigsh k = 200.
+
+    ``python -m eikgeo classify --faust DATA/faust`` runs in a subprocess with a fresh, empty
+    cache folder; its part time is read from its ``results.json`` (the subprocess's wall time,
+    interpreter start and report rendering included, is reported beside it). eigsh is timed on
+    three poses before the subprocess and three after (the machine's load may drift over the
+    minutes the part takes); the reference is 100 × the median of those six times.
+    """
+    laplacian_spectrum(*read_mesh(DATA / "faust" / "tr_reg_000.off"), 50)  # kernels compiled
+    _eigsh_k200(0)  # warm-up
+    before = [_eigsh_k200(i) for i in CLASSIFY_REFERENCE_POSES[0]]
+    load_before = os.getloadavg()[0]
+    with tempfile.TemporaryDirectory(prefix="bench-classify-") as scratch:
+        out = Path(scratch) / "out"
+        command = [sys.executable, "-m", "eikgeo", "classify", "--out", str(out), "--faust",
+                   str(DATA / "faust"), "--cache-dir", str(Path(scratch) / "cache"),
+                   "--no-progress"]
+        if jobs is not None:
+            command += ["--jobs", str(jobs)]
+        env = dict(os.environ, MPLBACKEND="Agg")
+        start = time.perf_counter()
+        subprocess.run(command, check=True, env=env, stdout=subprocess.DEVNULL)
+        wall = time.perf_counter() - start
+        entry = json.loads((out / "results.json").read_text(encoding="utf-8"))["classify"]
+    load_after = os.getloadavg()[0]
+    after = [_eigsh_k200(i) for i in CLASSIFY_REFERENCE_POSES[1]]
+    numbers = entry.get("numbers", {})
+    eigsh = float(np.median(before + after))
+    part = float(entry["seconds"])
+    return {
+        "meshes": int(numbers.get("meshes", 0)),
+        "part_seconds": part,
+        "process_wall_seconds": wall,
+        "eigsh_k200_seconds": eigsh,
+        "eigsh_k200_samples": before + after,
+        "reference_seconds": 100 * eigsh,
+        "ratio": part / (100 * eigsh),
+        "breakdown_seconds": {key: numbers.get(key) for key in (
+            "descriptor_wall_seconds", "gps_products_seconds", "analysis_seconds",
+            "figures_seconds")},
+        "spectrum_seconds_per_mesh_median": numbers.get("spectrum_seconds_per_mesh_median"),
+        "workers": numbers.get("workers"),
+        "load_average": [load_before, load_after],
+    }
+
+
+def main(argv=None):
+    """``python -m validation.bench.spectral --classify [--jobs N] [--json FILE]``: step 5 alone."""
+    parser = argparse.ArgumentParser(prog="python -m validation.bench.spectral",
+                                     description=main.__doc__)
+    parser.add_argument("--classify", action="store_true", required=True,
+                        help="time the classify part cold against 100 × eigsh k = 200")
+    parser.add_argument("--jobs", type=int, help="the part's --jobs (default: all cores)")
+    parser.add_argument("--json", metavar="FILE", help="write the numbers to FILE")
+    args = parser.parse_args(argv)
+    cold = classify_cold(args.jobs)
+    print(f"classify cold: {cold['part_seconds']:.1f} s for {cold['meshes']} meshes "
+          f"(process {cold['process_wall_seconds']:.1f} s); 100 × eigsh k=200 = "
+          f"{cold['reference_seconds']:.1f} s; ratio {cold['ratio']:.2f}; breakdown "
+          f"{cold['breakdown_seconds']}; load {cold['load_average']}")
+    if args.json:
+        payload = {"suite": "spectral-classify", "quick": False,
+                   "when": time.strftime("%Y-%m-%dT%H:%M:%S"),
+                   "machine": {"cpus": os.cpu_count(), "python": platform.python_version()},
+                   "results": {"classify_cold": cold}}
+        Path(args.json).write_text(json.dumps(payload, indent=2), encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
