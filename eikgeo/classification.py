@@ -67,8 +67,6 @@ QUICK_KS = (10, 20, 50)
 N_TIMES = 10
 #: Eigenvectors kept per mesh (at every vertex) to study signs and order across meshes.
 N_TRACKED = 10
-#: Version of the figures (bump when the plotting changes, to refresh cached figures).
-FIGURE_VERSION = 4
 LN10x4 = 4.0 * np.log(10.0)
 #: Tried HKS ranges as slices of a 28-point log grid over Sun's [t_min, t_max]: each slice of 10
 #: consecutive points (or every third point) is itself expspace(start, stop, 10).

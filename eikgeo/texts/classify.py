@@ -38,8 +38,8 @@ A_BANDWIDTH = (
     "Larger k adds finer geometric detail (higher eigenvalues) but also more of the spectrum that "
     "is sensitive to the triangulation and to non-isometric deformation, and — for GPS — more "
     "eigenvectors with unstable signs and order. ShapeDNA's distance is dominated by its largest "
-    "entries (λ grows about linearly with the index), so its high end weighs most. GPS divides φ_l "
-    "by √λ_l, so the first eigenfunctions set its distances and {gps_change}.")
+    "entries (λ grows about linearly with the index), so its high end weighs most. GPS divides φₗ "
+    "by √λₗ, so the first eigenfunctions set its distances and {gps_change}.")
 GPS_STABLE = ("its embeddings look alike at every k (the distance matrices correlate by "
               "{corr:.3f} or more with the one at k = {kmax})")
 GPS_CHANGES = ("its embeddings change with k (the distance matrices correlate by only {corr:.3f} "
@@ -57,7 +57,7 @@ A_HKS = (
     "x (HKS ≈ 1/(4πt) + K(x)/(12π) + …, the Gaussian curvature) — a local descriptor — while for "
     "large t it has explored the whole shape and is dominated by the first eigenfunctions (global), "
     "tending to 1/area for t → ∞. Below 4 ln10/λ_(k−1) the truncated sum misses the eigenvalues it "
-    "would need; far beyond 4 ln10/λ_1 every vertex has the same value.")
+    "would need; far beyond 4 ln10/λ₁ every vertex has the same value.")
 RANGE_ONE = "{name} {start:.3g}–{stop:.3g}: subject {subject:.0%}, pose {pose}, separation {sep:.2f}"
 WHY_CRITERION = ", the highest subject accuracy"
 WHY_GIVEN = ", given with --hks-times"
@@ -82,7 +82,7 @@ CAPTION_MDS = (
     "{name}: the pairwise L2 distance matrix of the {n} shapes embedded in R² by classical MDS, "
     "coloured by {labels}{rows}. Ids are 1-based as in the assignment.")
 CAPTION_GPS_NOTE = (
-    " GPS divides φ_l by √λ_l, so the first eigenfunctions dominate and the embeddings barely change "
+    " GPS divides φₗ by √λₗ, so the first eigenfunctions dominate and the embeddings barely change "
     "with k; each panel title gives the correlation of its distance matrix with the one at the "
     "largest k, which shows how small the difference is.")
 CAPTION_MATRICES = ("L2 distance matrices (shapes ordered by subject, then pose): blocks on the "
@@ -90,7 +90,7 @@ CAPTION_MATRICES = ("L2 distance matrices (shapes ordered by subject, then pose)
 CAPTION_HKS = (
     "Heat kernel signature (k = {kmax}) on an isometric pair ({a} and {b}, rows per range) at five of "
     "the ten times of each tried range (local, middle, global, and the full range 4 ln10/λ_(k−1) … "
-    "4 ln10/λ_1{given}); colour log10 of HKS over its area-weighted mean, one scale per column "
+    "4 ln10/λ₁{given}); colour log10 of HKS over its area-weighted mean, one scale per column "
     "shared by the pair. The chosen range (*): {chosen}.")
 CAPTION_ACCURACY = ("Leave-one-out nearest-neighbour accuracy for subject and pose, per descriptor "
                     "and k (HKS with the chosen range).")
