@@ -13,20 +13,9 @@ from numba import njit
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _face_geometry(v, f, k, sq):
-    """Twice the area of face ``k``; fills ``sq[c]``, the squared length of the edge opposite its
-    corner ``c``.
-
-    The area is the norm of the cross product of the edges from corner 0, as
-    :func:`meshgeo.zero_area_faces` computes it, so that both count the same faces as zero-area.
-    """
-    for c in range(3):
-        i = f[k, (c + 1) % 3]
-        j = f[k, (c + 2) % 3]
-        dx = v[i, 0] - v[j, 0]
-        dy = v[i, 1] - v[j, 1]
-        dz = v[i, 2] - v[j, 2]
-        sq[c] = dx * dx + dy * dy + dz * dz
+def _double_area(v, f, k):
+    """Twice the area of face ``k``: the norm of the cross product of the edges from corner 0, as
+    :func:`meshgeo.zero_area_faces` computes it, so that both count the same faces as zero-area."""
     a = f[k, 0]
     b = f[k, 1]
     c = f[k, 2]
@@ -40,6 +29,20 @@ def _face_geometry(v, f, k, sq):
     cy = uz * wx - ux * wz
     cz = ux * wy - uy * wx
     return np.sqrt(cx * cx + cy * cy + cz * cz)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _face_geometry(v, f, k, sq):
+    """Twice the area of face ``k`` (:func:`_double_area`); fills ``sq[c]``, the squared length of
+    the edge opposite its corner ``c``."""
+    for c in range(3):
+        i = f[k, (c + 1) % 3]
+        j = f[k, (c + 2) % 3]
+        dx = v[i, 0] - v[j, 0]
+        dy = v[i, 1] - v[j, 1]
+        dz = v[i, 2] - v[j, 2]
+        sq[c] = dx * dx + dy * dy + dz * dz
+    return _double_area(v, f, k)
 
 
 @njit(cache=True, nogil=True)
@@ -153,9 +156,8 @@ def barycentric_areas(v, f, n):
     """One third of the area of the faces around each vertex, (n,), and how many faces are zero."""
     areas = np.zeros(n)
     n_zero = 0
-    sq = np.empty(3)
     for k in range(f.shape[0]):
-        third = _face_geometry(v, f, k, sq) / 6.0
+        third = _double_area(v, f, k) / 6.0
         if third == 0.0:
             n_zero += 1
         for c in range(3):
