@@ -1,6 +1,6 @@
 """The README's examples run as written, and its measured figures are the benchmarks' JSON.
 
-The examples name user files (``photo.jpg``, ``bunny.ply``); the test makes small ones under those
+The examples name user files (``photo.jpg``, ``bunny.ply``, ``scan_cost.npy``); the test makes small ones under those
 names in a temporary folder and runs every ``bash`` line starting with ``eikgeo`` and every
 ``python`` block of the "Your own data" section there, in order (later blocks use the names of
 earlier ones, as a reader would).
@@ -52,6 +52,9 @@ def _make_user_files(folder):
     Image.fromarray(rgb).save(folder / "photo.jpg", quality=95)
     v, f = meshgeo.icosphere(3)
     meshgeo.write_mesh(folder / "bunny.ply", v * np.array([1.0, 0.8, 0.6]), f)
+    cost = np.ones((60, 64, 64))
+    cost[30, :, :40] = np.inf                          # a wall with a gap the path must go round
+    np.save(folder / "scan_cost.npy", cost)
 
 
 @pytest.mark.slow
@@ -90,3 +93,8 @@ def test_readme_user_data_examples_run_as_written(tmp_path):
     assert (tmp_path / "spec" / "spectral" / "bunny_fields.ply").is_file()
     assert namespace["samples"].shape == (500,) and namespace["hks"].shape[1] == 10
     assert namespace["T"].shape == (500, 800)
+    line = namespace["centre_line"]
+    assert namespace["T3"].shape == (60, 64, 64) and line.shape[1] == 3
+    assert np.allclose(line[0], (59, 50, 50)) and np.allclose(line[-1], (0, 10, 10), atol=1.0)
+    crossing = line[np.abs(line[:, 0] - 30) < 0.5]
+    assert len(crossing) and (crossing[:, 2] >= 39.5).all()    # through the gap, not the wall

@@ -298,5 +298,6 @@ if __name__ == "__main__":
     parser.add_argument("--json", metavar="FILE")
     args = parser.parse_args()
     out = stream_all_pairs(args.stream) if args.stream else run()
+    out["when"] = time.strftime("%Y-%m-%dT%H:%M:%S")
     if args.json:
         Path(args.json).write_text(json.dumps(out, indent=2), encoding="utf-8")

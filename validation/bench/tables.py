@@ -101,6 +101,18 @@ def mesh_table(payload):
     return "\n".join(lines)
 
 
+def stream_line(payload):
+    """The streamed all-pairs measurement (``python -m validation.bench.mesh --stream --json``)."""
+    load = payload.get("load_before")
+    return (f"All pairs of FAUST tr_reg_000 subdivided once ({payload['vertices']} vertices), streamed "
+            f"as float32 to a {payload['file_bytes'] / 2**30:.2f} GiB `.npy` with "
+            f"`geodesic_matrix(..., out=PATH, dtype=np.float32, n_jobs={payload['n_jobs']})`: "
+            f"{_seconds(payload['wall_s'])} wall, {payload['peak_anonymous_rss_bytes'] / 2**20:.0f} MiB "
+            f"of memory besides the file (peak anonymous resident memory above its level before the "
+            f"call), measured {payload.get('when', '?')}"
+            + (f" at load average {load[0]:.1f}" if load else "") + ".")
+
+
 def spectral_table(payload):
     results = payload["results"]
     ops = results["operators_seconds"]
@@ -119,6 +131,11 @@ def spectral_table(payload):
                  f"{_ratio(None if eigsh_1000 is None else results['k1000_seconds'] / eigsh_1000)} |")
     lines.append(f"| `laplacian_spectrum` k = 1000 vs `eigsh` k = 200 | {_seconds(results['k1000_seconds'])} "
                  f"| {_seconds(k200['eigsh'])} | {_ratio(results['k1000_seconds'] / k200['eigsh'])} |")
+    cold = results.get("classify_cold")
+    if cold:
+        lines.append(f"| classify part cold, {cold['meshes']} FAUST meshes, k = 1000, vs 100 × `eigsh` "
+                     f"k = 200 | {_seconds(cold['part_seconds'])} | {_seconds(cold['reference_seconds'])} "
+                     f"| {_ratio(cold['ratio'])} |")
     quality = results["k1000_quality"]
     lines += ["", f"k = 1000: largest relative residual ‖Lφ − λMφ‖/‖Lφ‖ = "
                   f"{quality['max_relative_residual']:.1e}, ‖ΦᵀMΦ − I‖max = {quality['orthonormality_error']:.1e}."]
@@ -162,8 +179,10 @@ def _ratio_summary(suite, payload):
                 + [f"all pairs {_ratio(heat['all_pairs_ratio'])} of n heat solves"])
     if suite == "spectral":
         eigsh = results["k200_seconds"]["eigsh"]
-        return [f"k = 200 {_ratio(results['k200_seconds']['ours'] / eigsh)}",
-                f"k = 1000 {_ratio(results['k1000_seconds'] / eigsh)} of eigsh k = 200"]
+        cold = results.get("classify_cold")
+        return ([f"k = 200 {_ratio(results['k200_seconds']['ours'] / eigsh)}",
+                 f"k = 1000 {_ratio(results['k1000_seconds'] / eigsh)} of eigsh k = 200"]
+                + ([f"classify cold {_ratio(cold['ratio'])} of 100 × eigsh k = 200"] if cold else []))
     return []
 
 
@@ -189,6 +208,9 @@ def tables(bench_dir=BENCH_DIR):
             again = _load(f"{suite}-run2", bench_dir)
             if again is not None:
                 block += "\n\n" + second_run(suite, again)
+            stream = _load("mesh-stream", bench_dir) if suite == "mesh" else None
+            if stream is not None:
+                block += "\n\n" + stream_line(stream)
             blocks.append(block)
     if not blocks:
         return "No benchmark has been recorded yet (`docs/bench/` is empty)."
