@@ -7,126 +7,24 @@ Array conventions, as in :mod:`fmm._grid_kernels` one dimension up. The volume i
 cell is one 16-byte record ``D[x] = (state, cost)``: ``state`` is the accepted time ``T >= 0``,
 ``FAR = -inf``, or ``-(slot + 1)`` while queued at heap slot ``slot``; a negative cost marks a cell
 of a factored ball (order 2). The heap is the 8-ary indexed heap of :mod:`fmm._grid_kernels`
-(keys beside nodes, the slot of a queued cell in its state), copied here so that the grid kernels
-can change without touching the volume march. ``inf`` is a sentinel throughout, so no fastmath.
+(keys beside nodes, the slot of a queued cell in its state). ``inf`` is a sentinel throughout, so no fastmath.
 """
 
 import numpy as np
 from numba import njit
 
+# the record layout, the sentinels and the heap are the grid march's, one dimension up
+from ._grid_kernels import (COST, FAR, INF, ONE_THIRD, PAD, STATE, TIE, TWO_THIRDS, _grow,
+                            _heap_pop_root, _heap_push)
 from ._prefetch import prefetch as _prefetch
 
-INF = np.inf
-#: columns of the per-cell record ``D``: state (accepted time, or FAR, or -(heap slot + 1)), cost
-STATE, COST = 0, 1
-FAR = -np.inf
-#: width of the wall border around the volume
-PAD = 2
-ONE_THIRD = 1.0 / 3.0
-TWO_THIRDS = 2.0 / 3.0
-#: relative difference below which the two neighbours along an axis tie (both are upwind); the
-#: value of :data:`fmm._grid_kernels.TIE`
-TIE = 1e-9
 
-
-# ----------------------------------------------------------------------------------------- heap
+# ---------------------------------------------------------------------------------- accepted time
 @njit(cache=True, nogil=True, inline="always")
 def _time(D, x):
     """Accepted time of ``x``, ``inf`` when not accepted."""
     state = D[x, STATE]
     return state if state >= 0.0 else INF
-
-
-@njit(cache=True, nogil=True)
-def _grow(keys, nodes):
-    """Double the heap capacity, keeping its content."""
-    capacity = 2 * keys.size
-    new_keys = np.full(capacity, INF)
-    new_nodes = np.full(capacity, -1, dtype=nodes.dtype)
-    new_keys[: keys.size] = keys
-    new_nodes[: nodes.size] = nodes
-    return new_keys, new_nodes
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _least_of_four(keys, first):
-    """``(index, key)`` of the least of ``keys[first : first + 4]`` by a tournament of selects."""
-    k0 = keys[first]
-    k1 = keys[first + 1]
-    k2 = keys[first + 2]
-    k3 = keys[first + 3]
-    low = first + 1 if k1 < k0 else first
-    low_key = min(k0, k1)
-    high = first + 3 if k3 < k2 else first + 2
-    high_key = min(k2, k3)
-    return (high, high_key) if high_key < low_key else (low, low_key)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _heap_push(keys, nodes, D, size, node, key):
-    """Insert ``node`` with ``key`` or lower its key; a key not lower is ignored. Returns size.
-
-    The caller guarantees ``size < keys.size`` and that ``node`` is not accepted.
-    """
-    state = D[node, STATE]
-    if state == FAR:
-        slot = size
-        size += 1
-    else:
-        slot = np.int64(-state) - 1
-        if keys[slot] <= key:
-            return size
-    while slot > 0:
-        parent = (slot - 1) >> 3
-        parent_key = keys[parent]
-        if parent_key <= key:
-            break
-        keys[slot] = parent_key
-        moved = nodes[parent]
-        nodes[slot] = moved
-        D[moved, STATE] = -(slot + 1.0)
-        slot = parent
-    keys[slot] = key
-    nodes[slot] = node
-    D[node, STATE] = -(slot + 1.0)
-    return size
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _heap_pop_root(keys, nodes, D, size):
-    """Remove the root (the caller has read it and sets its state) from a heap of ``size`` > 0."""
-    size -= 1
-    if size == 0:
-        return size
-    last_key = keys[size]
-    last_node = nodes[size]
-    slot = 0
-    while True:
-        child = 8 * slot + 1
-        if child >= size:
-            break
-        if child + 7 < size:
-            low, low_key = _least_of_four(keys, child)
-            high, high_key = _least_of_four(keys, child + 4)
-            best, best_key = (high, high_key) if high_key < low_key else (low, low_key)
-        else:
-            best = child
-            best_key = keys[child]
-            for other in range(child + 1, size):
-                if keys[other] < best_key:
-                    best_key = keys[other]
-                    best = other
-        if best_key >= last_key:
-            break
-        keys[slot] = best_key
-        moved = nodes[best]
-        nodes[slot] = moved
-        D[moved, STATE] = -(slot + 1.0)
-        slot = best
-    keys[slot] = last_key
-    nodes[slot] = last_node
-    D[last_node, STATE] = -(slot + 1.0)
-    return size
 
 
 # ---------------------------------------------------------------------------------- root finding
