@@ -41,11 +41,17 @@ def _load(suite, bench_dir):
     return json.loads(path.read_text(encoding="utf-8"))
 
 
+def _load_average(payload):
+    """``"load average 1.2 → 1.5"`` (start → end of the run) as recorded, or None."""
+    load = payload.get("machine", {}).get("load")
+    return f"load average {load[0]:.1f} → {load[1]:.1f}" if load else None
+
+
 def _header(payload, command):
     machine = payload.get("machine", {})
     quick = " --quick" if payload.get("quick") else ""  # the JSON records whether --quick was given
-    load = machine.get("load")
-    load = f", load average {load[0]:.1f} → {load[1]:.1f}" if load else ""
+    load = _load_average(payload)
+    load = f", {load}" if load else ""
     return (f"`{command}{quick}`, measured {payload.get('when', '?')} on {machine.get('cpus', '?')} "
             f"cores (Python {machine.get('python', '?')}{load}); ours and the reference timed alternately "
             "in one process after a warm-up, medians; ratio = ours / reference.")
@@ -188,10 +194,10 @@ def _ratio_summary(suite, payload):
 
 def second_run(suite, payload):
     """One line with the ratios of a second run of the same suite."""
-    load = payload.get("machine", {}).get("load")
+    load = _load_average(payload)
     return (f"Second run, measured {payload.get('when', '?')}"
-            f"{' (--quick)' if payload.get('quick') else ''}"
-            f"{f' (load average {load[0]:.1f} → {load[1]:.1f})' if load else ''}: " + "; ".join(_ratio_summary(suite, payload)) + ".")
+            f"{' (--quick)' if payload.get('quick') else ''}{f' ({load})' if load else ''}: "
+            + "; ".join(_ratio_summary(suite, payload)) + ".")
 
 
 TABLES = {"grid": ("Grid fast marching", grid_table), "mesh": ("Mesh geodesics", mesh_table),
