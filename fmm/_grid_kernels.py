@@ -6,12 +6,15 @@ inner loop needs no bounds checks. Each cell is one 16-byte record ``D[x] = (sta
 that checking a neighbour touches one cache line instead of several (measured: 1.9x faster than
 separate arrays on a 1000² grid, and the gap grows with the grid). ``state`` is the accepted
 time ``T >= 0``; for a cell not yet accepted it is negative: ``FAR = -inf``, or ``-(slot + 1)``
-while the cell is queued at heap slot ``slot``. An update reads ``T`` of a neighbour as ``state``
-if ``state >= 0`` else ``inf``, so an accepted upwind cell is one with a finite time. At order 2
+while the cell is queued at heap slot ``slot``. Walls and the border have state ``inf`` (as if
+accepted at time ``inf``): the march skips a neighbour with ``state >= 0`` in one test, and an
+update reads ``T`` of a neighbour as ``state`` if ``state >= 0`` else ``inf``, so an accepted
+upwind cell is one with a finite time. At order 2
 the upwind side's second neighbour ``x -+ 2 * offset`` is read too (the two-cell border keeps
-it inside the array). The rows two away from the next cell to accept (read by the updates of
-its neighbours at both orders) are prefetched while the current one is processed (1000², order 2:
-122 -> 107 ms a march, best of 11).
+it inside the array). The rows one and two away from the next cell to accept (read by the updates
+of its neighbours at both orders) are prefetched while the current one is processed (1000²,
+order 2: rows two away 122 -> 107 ms a march, best of 11; rows one away too, median CPU time of 11
+alternating: order 1 0.92x, order 2 0.92x, 2000² order 2 0.93x, maze order 2 unchanged).
 
 Compile cost (a fresh numba cache pays it once): numba-level ``inline="always"`` only on the heap,
 ``_time`` and the common first- and second-order updates; the tied and factored variants are
@@ -389,7 +392,8 @@ def march(D, width, order, h0, h1, axis_consts, sources, ball_of, ball_rows, bal
           stop_flag, n_stop):
     """Fast marching on the padded, raveled grid ``D``; accepted times go to ``D[:, STATE]``.
 
-    ``D[:, STATE]`` starts at ``FAR``, ``D[:, COST]`` is ``inf`` on walls and on the border.
+    ``D[:, STATE]`` starts at ``FAR``, but ``inf`` on walls and on the border, where ``D[:, COST]``
+    is ``inf`` (see :func:`fill_records`).
     Returns the number of accepted cells. ``sources`` are padded indices. A NEGATIVE cost ``-f`` marks a cell of a
     factored disc: ``ball_of[x]`` is then its point source (order 2 only; with a single point source
     ``ball_of`` may have size 1, meaning source 0 everywhere). With ``n_stop > 0`` the march ends
@@ -423,12 +427,14 @@ def march(D, width, order, h0, h1, axis_consts, sources, ball_of, ball_rows, bal
         size = _heap_pop_root(keys, nodes, D, size)
         D[x, STATE] = key
         if size > 0:
-            # the next cell's second neighbours two rows away (read by the updates of its
-            # neighbours, at both orders) are likely out of L1: ask for them now, while this
-            # cell's neighbours are updated
+            # the next cell's rows one and two away (read by the updates of its neighbours, at
+            # both orders) are likely out of L1: ask for them now, while this cell's neighbours
+            # are updated
             upcoming = nodes[0]
             _prefetch(flat, 2 * (upcoming - 2 * width))
             _prefetch(flat, 2 * (upcoming + 2 * width))
+            _prefetch(flat, 2 * (upcoming - width))
+            _prefetch(flat, 2 * (upcoming + width))
         accepted += 1
         if n_stop > 0 and stop_flag[x]:
             n_stop -= 1
@@ -438,10 +444,10 @@ def march(D, width, order, h0, h1, axis_consts, sources, ball_of, ball_rows, bal
             keys, nodes = _grow(keys, nodes)
         for offset, h, cross in neighbour_steps:
             y = x + offset
-            f = D[y, COST]
             state = D[y, STATE]
-            if state >= 0.0 or f == INF:
+            if state >= 0.0:  # accepted, a wall or the border (their state is inf)
                 continue
+            f = D[y, COST]
             if state == FAR and f > 0.0:
                 # first visit: x is the only accepted neighbour of y, so the update is the
                 # one-axis value along x's axis (what the full update computes, for less work)
@@ -472,8 +478,9 @@ def march(D, width, order, h0, h1, axis_consts, sources, ball_of, ball_rows, bal
 # ------------------------------------------------------------------------------------ conversion
 @njit(cache=True, nogil=True)
 def fill_records(D, cost):
-    """Fill every record of ``D`` in one pass: state ``FAR``, cost ``cost`` inside, ``inf`` on the
-    border (``D`` may be uninitialised: one pass instead of ``np.full`` and a copy). Returns
+    """Fill every record of ``D`` in one pass: state ``FAR`` and cost ``cost`` inside, state and
+    cost ``inf`` on walls and on the border (``D`` may be uninitialised: one pass instead of
+    ``np.full`` and a copy). Returns
     ``(n_nan, low, high)``: the NaN cells of ``cost``, the minimum of the others and the maximum
     of the finite ones (``-inf`` if none), checked by the caller (the pass reads every value
     anyway). ``low`` is meaningless when ``n_nan > 0`` (the caller raises then). The interior loop
@@ -484,13 +491,13 @@ def fill_records(D, cost):
     low = INF
     high = -INF
     for x in range(PAD * width + PAD):  # the top border rows and the first left border
-        D[x, STATE] = FAR
+        D[x, STATE] = INF
         D[x, COST] = INF
     for r in range(n_rows):
         base = (r + PAD) * width + PAD
         for c in range(n_cols):
             value = cost[r, c]
-            D[base + c, STATE] = FAR
+            D[base + c, STATE] = FAR if value < INF else INF  # a select, not a branch
             D[base + c, COST] = value
             n_nan += value != value
             low = min(low, value)
@@ -498,7 +505,7 @@ def fill_records(D, cost):
         # this row's right border and the next row's left border (or the bottom border rows)
         end = base + n_cols + 2 * PAD if r < n_rows - 1 else D.shape[0]
         for x in range(base + n_cols, end):
-            D[x, STATE] = FAR
+            D[x, STATE] = INF
             D[x, COST] = INF
     return n_nan, low, high
 

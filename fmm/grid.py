@@ -279,7 +279,7 @@ def travel_time(cost, sources, *, spacing=1.0, order=2, stop_at=None):
         stop_flag[_padded_index(stop_cells, width)] = 1
 
     D = np.empty((n_padded, 2))
-    n_nan, low, high = _grid_kernels.fill_records(D, cost)  # every record: FAR, cost, inf border
+    n_nan, low, high = _grid_kernels.fill_records(D, cost)  # every record: FAR and cost; inf on walls, border
     _check_cost_values(n_nan, low)
     *spacing, exponent = _normalised_scale(D, low, high, spacing, cost.size)
     ball_of = np.full(1, -1, dtype=np.int64)
