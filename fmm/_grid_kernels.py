@@ -460,9 +460,10 @@ def march(D, width, order, h0, h1, axis_consts, sources, ball_of, ball_rows, bal
                 value = _update_first_order(D, y, width, inv_h0_sq, inv_h1_sq, h0, h1, half_inv_a)
             else:
                 # both neighbours along an axis accepted: only then can they tie (rare)
-                both_accepted = D[y + offset, STATE] >= 0.0  # along x's axis (y - offset is x)
+                # (a finite time: walls and the border, at state inf, never tie)
+                both_accepted = _time(D, y + offset) < INF  # along x's axis (y - offset is x)
                 if not both_accepted:
-                    both_accepted = D[y + cross, STATE] >= 0.0 and D[y - cross, STATE] >= 0.0
+                    both_accepted = _time(D, y + cross) < INF and _time(D, y - cross) < INF
                 if f > 0.0:
                     value = _update_second_order(D, y, f, width, h0, h1, consts)
                     if both_accepted:
