@@ -30,7 +30,15 @@ node, whose least is found by a branch-free tournament: the sift-down that domin
 is a third as deep as a binary heap's, and each level reads eight adjacent keys (64 bytes) without
 unpredictable branches (1000², best of 11 marches: binary with a position array -> 4-ary was
 1.6x; 4-ary branchy -> 4-ary tournament, order 1, 95 -> 87 ms; -> 8-ary tournament 84 -> 81 ms,
-order 2 106 -> 102 ms).
+order 2 106 -> 102 ms). Where the time goes (1000², order 2): a pop sifts down 3.7 levels of a
+heap of ~1750 cells on average, a push almost never moves (0.01 moves a push), every cell is
+inserted once and lowered once; the queue is about half of the march, the updates the other half.
+Measured against this heap on the march's own push/pop sequence replayed alone (1000², median
+CPU of 11, machine loaded): the heap slot in a separate int32 array instead of the record 1.29x,
+child blocks aligned to cache lines 1.1x, 16 children 1.06-1.3x, the least child of each block
+kept up to date (a shorter sift-down chain, more work) 1.7x, a bucket queue in exact order
+(buckets of a fixed width, each emptied into a small heap) 0.92-1.1x on 1000² and 1.3-1.4x on the
+maze, depending on the width; none was kept.
 """
 
 import numpy as np
