@@ -123,7 +123,7 @@ def heap_capacity(table):
     return table[0].shape[0] - 1
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, keys, nodes):
     """Fast marching from ``sources`` (distance 0); fills ``dist`` (inf on entry) in place.
 
@@ -140,23 +140,26 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
     With several sources each vertex remembers the source whose front reached it, and triangle
     updates combine only bases of the same source: a point source fitted to distances from two
     different sources is meaningless (and undercuts the true distance near their bisector).
+
+    Indices are unsigned in the loops (numba then emits no negative-index wraparound) and the
+    weighted and unweighted updates are separate loops: the flags are tested once a vertex.
     """
     ptr, groups, entries = table
     most_groups = 0
     for p in range(ptr.shape[0] - 1):
         most_groups = max(most_groups, ptr[p + 1] - ptr[p])
     candidate = np.empty(most_groups)
-    open_group = np.empty(most_groups, np.int32)
-    useful_entry = np.empty(2 * most_groups, np.int32)
-    useful_group = np.empty(2 * most_groups, np.int32)
+    open_group = np.empty(most_groups, np.uint32)
+    useful_entry = np.empty(2 * most_groups, np.uint32)
+    useful_group = np.empty(2 * most_groups, np.uint32)
     n = dist.shape[0]
-    # one more vertex, never accepted: the other base of the padding entries
-    accepted = np.zeros(n + 1, np.bool_)
-    final = np.full(n, np.inf)  # accepted values, inf elsewhere: the bases of triangle updates
+    # state[i]: -1 until accepted, then the label of its source (0 with one source); one more
+    # vertex, never accepted: the other base of the padding entries
+    state = np.full(n + 1, -1, np.int32)
     use_limit = limit.shape[0] > 0
     several = sources.shape[0] > 1
-    label = np.empty(n + 1 if several else 0, np.int64)
-    size = np.int64(0)  # one signature for _push and _pop (a literal 0 would be a second)
+    label = np.zeros(n + 1 if several else 0, np.int32)
+    size = np.int64(0)
     pos = np.full(n, -1, np.int32)
     for i in range(sources.shape[0]):
         s = sources[i]
@@ -176,70 +179,66 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
         p, t_p, size = _pop(keys, nodes, pos, size)
         if t_p > max_distance:
             break
-        accepted[p] = True
-        final[p] = t_p
+        mine = label[p] if several else np.int32(0)
+        state[p] = mine
         n_accepted += 1
         if use_limit:
             if t_p >= limit[p]:
-                continue  # accepted (a base for its neighbours) but not expanded
+                continue
             limit[p] = t_p
         if goals_left > 0 and goal[p]:
             goals_left -= 1
             if goals_left == 0:
                 break
-        # Three passes instead of one loop with two unpredictable branches (is the target
-        # accepted? is the other base?): list, branch-free, the entries worth evaluating (about
-        # one in five of a vertex's), evaluate them, then push the targets that improved.
-        start = ptr[p]
-        n_groups = ptr[p + 1] - start
-        n_useful = 0
-        n_open = 0
-        for i in range(n_groups):
-            group = groups[start + i]
-            is_open = not accepted[group.target]
-            edge = np.float64(group.length)
-            if weighted:
-                edge *= 0.5 * (cost[p] + cost[group.target])
-            candidate[n_open] = t_p + edge
-            open_group[n_open] = start + i
-            j = 2 * (start + i)  # the group's two entries, j and j + 1
-            o0 = entries[j].other
-            o1 = entries[j + 1].other
-            ok0 = accepted[o0]
-            ok1 = accepted[o1]
-            if several:
-                ok0 = ok0 & (label[o0] == label[p])
-                ok1 = ok1 & (label[o1] == label[p])
+        start = np.uint64(ptr[p])
+        stop = np.uint64(ptr[p + 1])
+        n_useful = np.uint64(0)
+        n_open = np.uint64(0)
+        for g in range(start, stop):
+            is_open = state[np.uint64(groups[g].target)] < 0
+            candidate[n_open] = np.inf
+            open_group[n_open] = g
+            j = np.uint64(2) * g
+            ok0 = state[np.uint64(entries[j].other)] == mine
+            ok1 = state[np.uint64(entries[j + np.uint64(1)].other)] == mine
             useful_entry[n_useful] = j
             useful_group[n_useful] = n_open
-            n_useful += is_open & ok0
-            useful_entry[n_useful] = j + 1
+            n_useful += np.uint64(is_open & ok0)
+            useful_entry[n_useful] = j + np.uint64(1)
             useful_group[n_useful] = n_open
-            n_useful += is_open & ok1
-            n_open += is_open
-        for k in range(n_useful):
-            entry = entries[useful_entry[k]]
-            i = useful_group[k]
-            t_o = final[entry.other]
-            if weighted:
-                q = groups[open_group[i]].target
-                slowness = (cost[p] + cost[entry.other] + cost[q]) / 3.0
+            n_useful += np.uint64(is_open & ok1)
+            n_open += np.uint64(is_open)
+        if weighted:
+            for k in range(n_useful):
+                entry = entries[useful_entry[k]]
+                i = useful_group[k]
+                t_o = dist[np.uint64(entry.other)]
+                q = np.uint64(groups[open_group[i]].target)
+                slowness = (cost[p] + cost[np.uint64(entry.other)] + cost[q]) / 3.0
                 through = slowness * _two_point(t_p / slowness, t_o / slowness, entry)
-            else:
-                through = _two_point(t_p, t_o, entry)
-            candidate[i] = min(candidate[i], through)
+                candidate[i] = min(candidate[i], through)
+        else:
+            for k in range(n_useful):
+                entry = entries[useful_entry[k]]
+                i = useful_group[k]
+                through = _two_point(t_p, dist[np.uint64(entry.other)], entry)
+                candidate[i] = min(candidate[i], through)
         for i in range(n_open):
-            q = np.int64(groups[open_group[i]].target)
-            value = candidate[i]
+            group = groups[open_group[i]]
+            q = np.uint64(group.target)
+            edge = np.float64(group.length)
+            if weighted:
+                edge *= 0.5 * (cost[p] + cost[q])
+            value = min(t_p + edge, candidate[i])
             if value < dist[q]:
-                if dist[q] == np.inf:  # reached for the first time: its block is needed soon
+                if dist[q] == np.inf:
                     _prefetch_block(ptr, groups, entries, q)
                 dist[q] = value
                 if several:
-                    label[q] = label[p]
+                    label[q] = mine
                 size = _push(keys, nodes, pos, size, q, value)
     for i in range(n):
-        if not accepted[i]:
+        if state[i] < 0:
             dist[i] = np.inf
     return n_accepted
 
