@@ -16,21 +16,27 @@ from ._heap import least_of_four, least_of_rest
 from ._prefetch import prefetch as _prefetch
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _prefetch_block(ptr, groups, entries, p):
-    """Prefetch the table records of vertex ``p`` (one call per 64-byte line).
+    """Prefetch the table records of vertex ``p``: the first 16 groups and 24 entries (2 and 6
+    cache lines; a vertex has 12 groups on average), a fixed count without a loop to mispredict.
 
     The march asks for a vertex's block of the update table when the front first reaches it,
     long before it is accepted: a table that starts cold in cache (another program ran in
     between) then streams in while other vertices are processed instead of stalling at each
-    block; the front's blocks (a few hundred) fit in L2.
+    block; the front's blocks (a few hundred) fit in L2. A prefetch past the end of an array is
+    harmless (prefetches never fault).
     """
-    start = ptr[p]
-    end = ptr[p + 1]
-    for g in range(start, end, 8):
-        _prefetch(groups, g)
-    for j in range(2 * start, 2 * end, 4):
-        _prefetch(entries, j)
+    g = ptr[p]
+    _prefetch(groups, g)
+    _prefetch(groups, g + 8)
+    j = 2 * g
+    _prefetch(entries, j)
+    _prefetch(entries, j + 4)
+    _prefetch(entries, j + 8)
+    _prefetch(entries, j + 12)
+    _prefetch(entries, j + 16)
+    _prefetch(entries, j + 20)
 
 
 # A heap specialised for this kernel: a 4-ary indexed min-heap (``pos[node]`` its
@@ -124,8 +130,8 @@ def heap_capacity(table):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, keys, nodes):
-    """Fast marching from ``sources`` (distance 0); fills ``dist`` (inf on entry) in place.
+def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, keys, nodes, rank, scale, out):
+    """Fast marching from ``sources`` (distance 0); fills ``dist`` ((n,), any values on entry) in place.
 
     ``keys``, ``nodes`` are the heap's storage, ``heap_capacity(table)`` items (reused across
     calls by the callers: a fresh block that size costs page faults at every march).
@@ -135,7 +141,9 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
     ``limit`` non-empty (farthest point sampling) an accepted vertex is expanded only when its
     value is below ``limit`` there, which it then lowers: the others stay bases for the triangle
     updates of their expanded neighbours, but the front stops there. Vertices not accepted end
-    as inf. Returns the number of accepted vertices.
+    as inf. Returns the number of accepted vertices. With ``out`` non-empty ((n,) float64) the
+    result is also written there in the mesh's labels, ``out[i] = scale * dist[rank[i]]`` (one
+    pass here instead of numpy's gather and product in the caller).
 
     With several sources each vertex remembers the source whose front reached it, and triangle
     updates combine only bases of the same source: a point source fitted to distances from two
@@ -153,6 +161,7 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
     useful_entry = np.empty(2 * most_groups, np.uint32)
     useful_group = np.empty(2 * most_groups, np.uint32)
     n = dist.shape[0]
+    dist[:] = np.inf
     # state[i]: -1 until accepted, then the label of its source (0 with one source); one more
     # vertex, never accepted: the other base of the padding entries
     state = np.full(n + 1, -1, np.int32)
@@ -240,6 +249,9 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
     for i in range(n):
         if state[i] < 0:
             dist[i] = np.inf
+    if out.shape[0] > 0:
+        for i in range(n):
+            out[i] = dist[rank[i]] * scale
     return n_accepted
 
 
@@ -261,9 +273,8 @@ def march_rows(table, rank, cost, weighted, sources, out, scale, stop):
     for r in range(sources.shape[0]):
         if stop[0]:
             return r
-        dist[:] = np.inf
         one[0] = rank[sources[r]]
-        march(table, cost, weighted, one, np.inf, none, no_limit, dist, keys, nodes)
+        march(table, cost, weighted, one, np.inf, none, no_limit, dist, keys, nodes, rank, 1.0, no_limit)
         for i in range(n):
             out[r, i] = dist[rank[i]] * scale
     return sources.shape[0]
@@ -287,12 +298,12 @@ def farthest_points(table, rank, cost, weighted, eligible, points, radius, limit
     dist = np.empty(n)
     one = np.empty(1, np.int64)
     none = np.empty(0, np.int64)
+    none_f = np.empty(0)
     for j in range(begin, end):
         p = points[j]
         chosen[p] = True
-        dist[:] = np.inf
         one[0] = rank[p]
-        march(table, cost, weighted, one, np.inf, none, limit, dist, keys, nodes)
+        march(table, cost, weighted, one, np.inf, none, limit, dist, keys, nodes, rank, 1.0, none_f)
         if j + 1 == n_points:
             break
         best = -1.0

@@ -28,6 +28,10 @@ from . import _mesh_kernels, _mesh_matrix, _mesh_path_kernels, _mesh_table
 # Stencil name -> split the acute corners whose cosine is below this (see _mesh_table).
 STENCILS = {"compact": 0.0, "wide": 2.0}
 _CACHE_PREFIX = "geodesic_matrix-"
+# Empty placeholders for the kernels' optional arguments (nothing can be written to them; a
+# read-only flag would give numba another type, another compilation).
+_NO_INDEX = np.empty(0, np.int64)
+_NO_VALUE = np.empty(0)
 
 
 @functools.cache
@@ -219,16 +223,22 @@ class MeshMarcher:
         True
         """
         n = self.n_vertices
-        sources = self._sources(sources)
-        cost, weighted = self._slowness(cost)
-        max_distance = _max_distance(max_distance) / self._scale
-        stop_at = np.empty(0, np.int64) if stop_at is None else self._sources(stop_at, "stop_at")
-        dist = np.full(n, np.inf)
         rank = self._rank
+        # The common call, one plain index, skips the general checks (tens of microseconds).
+        if type(sources) is int and 0 <= sources < n:
+            sources = rank[sources:sources + 1]
+        else:
+            sources = rank[self._sources(sources)]
+        cost, weighted = self._slowness(cost)
+        if max_distance is not np.inf:
+            max_distance = _max_distance(max_distance) / self._scale
+        stop_at = _NO_INDEX if stop_at is None else rank[self._sources(stop_at, "stop_at")]
+        dist = np.empty(n)
+        out = np.empty(n)
         keys, nodes = self._heap()
-        _mesh_kernels.march(self._table, cost, weighted, rank[sources], max_distance, rank[stop_at],
-                            np.empty(0), dist, keys, nodes)
-        return dist[rank] * self._scale
+        _mesh_kernels.march(self._table, cost, weighted, sources, max_distance, stop_at, _NO_VALUE,
+                            dist, keys, nodes, rank, self._scale, out)
+        return out
 
     def distances(self, sources=None, *, cost=None, symmetric=True, n_jobs=None, progress=False,
                   callback=None, cache_dir=None, out=None, dtype=np.float64, mask=None):
