@@ -158,6 +158,7 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
         most_groups = max(most_groups, ptr[p + 1] - ptr[p])
     candidate = np.empty(most_groups)
     open_group = np.empty(most_groups, np.uint32)
+    better = np.empty(most_groups, np.uint32)
     useful_entry = np.empty(2 * most_groups, np.uint32)
     useful_group = np.empty(2 * most_groups, np.uint32)
     n = dist.shape[0]
@@ -232,6 +233,10 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
                 i = useful_group[k]
                 through = _two_point(t_p, dist[np.uint64(entry.other)], entry)
                 candidate[i] = min(candidate[i], through)
+        # Lower the targets branch-free, listing those improved, then push them: the test
+        # "improved?" is unpredictable, a branch on it is often wrong. A target in two groups
+        # is pushed twice, the second time with its key unchanged (a no-op).
+        n_better = np.uint64(0)
         for i in range(n_open):
             group = groups[open_group[i]]
             q = np.uint64(group.target)
@@ -239,13 +244,16 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
             if weighted:
                 edge *= 0.5 * (cost[p] + cost[q])
             value = min(t_p + edge, candidate[i])
-            if value < dist[q]:
-                if dist[q] == np.inf:
-                    _prefetch_block(ptr, groups, entries, q)
-                dist[q] = value
-                if several:
-                    label[q] = mine
-                size = _push(keys, nodes, pos, size, q, value)
+            before = dist[q]
+            dist[q] = min(value, before)
+            better[n_better] = q
+            n_better += np.uint64(value < before)
+        for k in range(n_better):
+            q = np.uint64(better[k])
+            _prefetch_block(ptr, groups, entries, q)  # needed soon if first reached (cheap if not)
+            if several:
+                label[q] = mine
+            size = _push(keys, nodes, pos, size, q, dist[q])
     for i in range(n):
         if state[i] < 0:
             dist[i] = np.inf
