@@ -367,7 +367,10 @@ class MeshMarcher:
                 cached = load_arrays(path, key, expect={"distance": (shape, dtype)})
                 if cached is not None:
                     return cached["distance"]
-            matrix = np.full(shape, np.inf, dtype)
+            # Every row is written by a march before the matrix is returned (an interrupted run
+            # raises): no fill, whose page faults and 380 MB of writes on FAUST would come
+            # before any march starts; the pages are touched by the marching threads instead.
+            matrix = np.empty(shape, dtype)
         self._march_rows(rows, matrix, todo, keep, slowness, weighted, workers, progress, callback,
                          None if stream is None else stream.mark_done)
         if symmetric:
