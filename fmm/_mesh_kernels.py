@@ -129,7 +129,7 @@ def heap_capacity(table):
     return table[0].shape[0] - 1
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True)
 def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, keys, nodes, rank, scale, out):
     """Fast marching from ``sources`` (distance 0); fills ``dist`` ((n,), any values on entry) in place.
 
@@ -162,13 +162,14 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
     useful_entry = np.empty(2 * most_groups, np.uint32)
     useful_group = np.empty(2 * most_groups, np.uint32)
     n = dist.shape[0]
-    dist[:] = np.inf
+    for i in range(n):  # a loop: a slice assignment compiles numba's broadcasting code
+        dist[i] = np.inf
     # state[i]: -1 until accepted, then the label of its source (0 with one source); one more
     # vertex, never accepted: the other base of the padding entries
     state = np.full(n + 1, -1, np.int32)
     use_limit = limit.shape[0] > 0
     several = sources.shape[0] > 1
-    label = np.zeros(n + 1 if several else 0, np.int32)
+    label = np.empty(n + 1 if several else 0, np.int32)  # set at each push
     size = np.int64(0)
     pos = np.full(n, -1, np.int32)
     for i in range(sources.shape[0]):
