@@ -83,6 +83,22 @@ def test_marcher_is_reusable_and_matches_the_one_off_call():
     assert marcher.n_vertices == len(v) and marcher.n_faces == len(f)
 
 
+def test_one_plain_index_takes_the_same_march_as_every_other_form():
+    # distance() skips the general index checks for a plain in-range int: same result, and a
+    # bad int still gets the checked error.
+    v, f = icosphere(2)
+    marcher = MeshMarcher(v, f)
+    d = marcher.distance(7)
+    for same in (np.int64(7), [7], np.array([7, 7])):
+        np.testing.assert_array_equal(marcher.distance(same), d)
+    with pytest.raises(ValueError, match="sources"):
+        marcher.distance(len(v))
+    with pytest.raises(ValueError, match="sources"):
+        marcher.distance(-1)
+    with pytest.raises(TypeError, match="sources"):
+        marcher.distance(True)
+
+
 def test_compact_stencil_is_close_to_the_wide_one():
     # Both approximate the same polyhedral distance; the sphere's discretisation error at level 3
     # is below 1% of the distance (see the convergence test), so they differ by less than 2%.
