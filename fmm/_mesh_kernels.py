@@ -16,21 +16,27 @@ from ._heap import least_of_four, least_of_rest
 from ._prefetch import prefetch as _prefetch
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _prefetch_block(ptr, groups, entries, p):
-    """Prefetch the table records of vertex ``p`` (one call per 64-byte line).
+    """Prefetch the table records of vertex ``p``: the first 16 groups and 24 entries (2 and 6
+    cache lines; a vertex has 12 groups on average), a fixed count without a loop to mispredict.
 
     The march asks for a vertex's block of the update table when the front first reaches it,
     long before it is accepted: a table that starts cold in cache (another program ran in
     between) then streams in while other vertices are processed instead of stalling at each
-    block; the front's blocks (a few hundred) fit in L2.
+    block; the front's blocks (a few hundred) fit in L2. A prefetch past the end of an array is
+    harmless (prefetches never fault).
     """
-    start = ptr[p]
-    end = ptr[p + 1]
-    for g in range(start, end, 8):
-        _prefetch(groups, g)
-    for j in range(2 * start, 2 * end, 4):
-        _prefetch(entries, j)
+    g = ptr[p]
+    _prefetch(groups, g)
+    _prefetch(groups, g + 8)
+    j = 2 * g
+    _prefetch(entries, j)
+    _prefetch(entries, j + 4)
+    _prefetch(entries, j + 8)
+    _prefetch(entries, j + 12)
+    _prefetch(entries, j + 16)
+    _prefetch(entries, j + 20)
 
 
 # A heap specialised for this kernel: a 4-ary indexed min-heap (``pos[node]`` its
@@ -124,8 +130,8 @@ def heap_capacity(table):
 
 
 @njit(cache=True, nogil=True)
-def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, keys, nodes):
-    """Fast marching from ``sources`` (distance 0); fills ``dist`` (inf on entry) in place.
+def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, keys, nodes, rank, scale, out):
+    """Fast marching from ``sources`` (distance 0); fills ``dist`` ((n,), any values on entry) in place.
 
     ``keys``, ``nodes`` are the heap's storage, ``heap_capacity(table)`` items (reused across
     calls by the callers: a fresh block that size costs page faults at every march).
@@ -135,28 +141,36 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
     ``limit`` non-empty (farthest point sampling) an accepted vertex is expanded only when its
     value is below ``limit`` there, which it then lowers: the others stay bases for the triangle
     updates of their expanded neighbours, but the front stops there. Vertices not accepted end
-    as inf. Returns the number of accepted vertices.
+    as inf. Returns the number of accepted vertices. With ``out`` non-empty ((n,) float64) the
+    result is also written there in the mesh's labels, ``out[i] = scale * dist[rank[i]]`` (one
+    pass here instead of numpy's gather and product in the caller).
 
     With several sources each vertex remembers the source whose front reached it, and triangle
     updates combine only bases of the same source: a point source fitted to distances from two
     different sources is meaningless (and undercuts the true distance near their bisector).
+
+    Indices are unsigned in the loops (numba then emits no negative-index wraparound) and the
+    weighted and unweighted updates are separate loops: the flags are tested once a vertex.
     """
     ptr, groups, entries = table
     most_groups = 0
     for p in range(ptr.shape[0] - 1):
         most_groups = max(most_groups, ptr[p + 1] - ptr[p])
     candidate = np.empty(most_groups)
-    open_group = np.empty(most_groups, np.int32)
-    useful_entry = np.empty(2 * most_groups, np.int32)
-    useful_group = np.empty(2 * most_groups, np.int32)
+    open_group = np.empty(most_groups, np.uint32)
+    better = np.empty(most_groups, np.uint32)
+    useful_entry = np.empty(2 * most_groups, np.uint32)
+    useful_group = np.empty(2 * most_groups, np.uint32)
     n = dist.shape[0]
-    # one more vertex, never accepted: the other base of the padding entries
-    accepted = np.zeros(n + 1, np.bool_)
-    final = np.full(n, np.inf)  # accepted values, inf elsewhere: the bases of triangle updates
+    for i in range(n):  # a loop: a slice assignment compiles numba's broadcasting code
+        dist[i] = np.inf
+    # state[i]: -1 until accepted, then the label of its source (0 with one source); one more
+    # vertex, never accepted: the other base of the padding entries
+    state = np.full(n + 1, -1, np.int32)
     use_limit = limit.shape[0] > 0
     several = sources.shape[0] > 1
-    label = np.empty(n + 1 if several else 0, np.int64)
-    size = np.int64(0)  # one signature for _push and _pop (a literal 0 would be a second)
+    label = np.empty(n + 1 if several else 0, np.int32)  # set at each push
+    size = np.int64(0)
     pos = np.full(n, -1, np.int32)
     for i in range(sources.shape[0]):
         s = sources[i]
@@ -176,71 +190,77 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
         p, t_p, size = _pop(keys, nodes, pos, size)
         if t_p > max_distance:
             break
-        accepted[p] = True
-        final[p] = t_p
+        mine = label[p] if several else np.int32(0)
+        state[p] = mine
         n_accepted += 1
         if use_limit:
             if t_p >= limit[p]:
-                continue  # accepted (a base for its neighbours) but not expanded
+                continue
             limit[p] = t_p
         if goals_left > 0 and goal[p]:
             goals_left -= 1
             if goals_left == 0:
                 break
-        # Three passes instead of one loop with two unpredictable branches (is the target
-        # accepted? is the other base?): list, branch-free, the entries worth evaluating (about
-        # one in five of a vertex's), evaluate them, then push the targets that improved.
-        start = ptr[p]
-        n_groups = ptr[p + 1] - start
-        n_useful = 0
-        n_open = 0
-        for i in range(n_groups):
-            group = groups[start + i]
-            is_open = not accepted[group.target]
-            edge = np.float64(group.length)
-            if weighted:
-                edge *= 0.5 * (cost[p] + cost[group.target])
-            candidate[n_open] = t_p + edge
-            open_group[n_open] = start + i
-            j = 2 * (start + i)  # the group's two entries, j and j + 1
-            o0 = entries[j].other
-            o1 = entries[j + 1].other
-            ok0 = accepted[o0]
-            ok1 = accepted[o1]
-            if several:
-                ok0 = ok0 & (label[o0] == label[p])
-                ok1 = ok1 & (label[o1] == label[p])
+        start = np.uint64(ptr[p])
+        stop = np.uint64(ptr[p + 1])
+        n_useful = np.uint64(0)
+        n_open = np.uint64(0)
+        for g in range(start, stop):
+            is_open = state[np.uint64(groups[g].target)] < 0
+            candidate[n_open] = np.inf
+            open_group[n_open] = g
+            j = np.uint64(2) * g
+            ok0 = state[np.uint64(entries[j].other)] == mine
+            ok1 = state[np.uint64(entries[j + np.uint64(1)].other)] == mine
             useful_entry[n_useful] = j
             useful_group[n_useful] = n_open
-            n_useful += is_open & ok0
-            useful_entry[n_useful] = j + 1
+            n_useful += np.uint64(is_open & ok0)
+            useful_entry[n_useful] = j + np.uint64(1)
             useful_group[n_useful] = n_open
-            n_useful += is_open & ok1
-            n_open += is_open
-        for k in range(n_useful):
-            entry = entries[useful_entry[k]]
-            i = useful_group[k]
-            t_o = final[entry.other]
-            if weighted:
-                q = groups[open_group[i]].target
-                slowness = (cost[p] + cost[entry.other] + cost[q]) / 3.0
+            n_useful += np.uint64(is_open & ok1)
+            n_open += np.uint64(is_open)
+        if weighted:
+            for k in range(n_useful):
+                entry = entries[useful_entry[k]]
+                i = useful_group[k]
+                t_o = dist[np.uint64(entry.other)]
+                q = np.uint64(groups[open_group[i]].target)
+                slowness = (cost[p] + cost[np.uint64(entry.other)] + cost[q]) / 3.0
                 through = slowness * _two_point(t_p / slowness, t_o / slowness, entry)
-            else:
-                through = _two_point(t_p, t_o, entry)
-            candidate[i] = min(candidate[i], through)
+                candidate[i] = min(candidate[i], through)
+        else:
+            for k in range(n_useful):
+                entry = entries[useful_entry[k]]
+                i = useful_group[k]
+                through = _two_point(t_p, dist[np.uint64(entry.other)], entry)
+                candidate[i] = min(candidate[i], through)
+        # Lower the targets branch-free, listing those improved, then push them: the test
+        # "improved?" is unpredictable, a branch on it is often wrong. A target in two groups
+        # is pushed twice, the second time with its key unchanged (a no-op).
+        n_better = np.uint64(0)
         for i in range(n_open):
-            q = np.int64(groups[open_group[i]].target)
-            value = candidate[i]
-            if value < dist[q]:
-                if dist[q] == np.inf:  # reached for the first time: its block is needed soon
-                    _prefetch_block(ptr, groups, entries, q)
-                dist[q] = value
-                if several:
-                    label[q] = label[p]
-                size = _push(keys, nodes, pos, size, q, value)
+            group = groups[open_group[i]]
+            q = np.uint64(group.target)
+            edge = np.float64(group.length)
+            if weighted:
+                edge *= 0.5 * (cost[p] + cost[q])
+            value = min(t_p + edge, candidate[i])
+            before = dist[q]
+            dist[q] = min(value, before)
+            better[n_better] = q
+            n_better += np.uint64(value < before)
+        for k in range(n_better):
+            q = np.uint64(better[k])
+            _prefetch_block(ptr, groups, entries, q)  # needed soon if first reached (cheap if not)
+            if several:
+                label[q] = mine
+            size = _push(keys, nodes, pos, size, q, dist[q])
     for i in range(n):
-        if not accepted[i]:
+        if state[i] < 0:
             dist[i] = np.inf
+    if out.shape[0] > 0:
+        for i in range(n):
+            out[i] = dist[rank[i]] * scale
     return n_accepted
 
 
@@ -262,9 +282,8 @@ def march_rows(table, rank, cost, weighted, sources, out, scale, stop):
     for r in range(sources.shape[0]):
         if stop[0]:
             return r
-        dist[:] = np.inf
         one[0] = rank[sources[r]]
-        march(table, cost, weighted, one, np.inf, none, no_limit, dist, keys, nodes)
+        march(table, cost, weighted, one, np.inf, none, no_limit, dist, keys, nodes, rank, 1.0, no_limit)
         for i in range(n):
             out[r, i] = dist[rank[i]] * scale
     return sources.shape[0]
@@ -288,12 +307,12 @@ def farthest_points(table, rank, cost, weighted, eligible, points, radius, limit
     dist = np.empty(n)
     one = np.empty(1, np.int64)
     none = np.empty(0, np.int64)
+    none_f = np.empty(0)
     for j in range(begin, end):
         p = points[j]
         chosen[p] = True
-        dist[:] = np.inf
         one[0] = rank[p]
-        march(table, cost, weighted, one, np.inf, none, limit, dist, keys, nodes)
+        march(table, cost, weighted, one, np.inf, none, limit, dist, keys, nodes, rank, 1.0, none_f)
         if j + 1 == n_points:
             break
         best = -1.0
