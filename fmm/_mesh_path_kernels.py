@@ -77,6 +77,7 @@ def trace_path(v, faces, dist, start, ptr, face_of, max_steps, rtol, out_v):
     p = start
     face = -1
     lam = np.zeros(3)
+    tried = np.zeros(v.shape[0], dtype=np.bool_)  # coincident vertices left, see below
     for _ in range(max_steps):
         if at_vertex:
             if dist[p] <= 0.0:
@@ -118,6 +119,19 @@ def trace_path(v, faces, dist, start, ptr, face_of, max_steps, rtol, out_v):
                 n_points += 1
                 continue
             if best_face < 0:
+                # Stuck on one of coincident vertices of equal distance (a zero-length edge): the
+                # descent may leave from the faces of another of them; try each once.
+                tried[p] = True
+                for j in range(ptr[p], ptr[p + 1]):
+                    k = face_of[j]
+                    for c in range(3):
+                        q = faces[k, c]
+                        if (not tried[q] and dist[q] == dist[p] and v[q, 0] == v[p, 0]
+                                and v[q, 1] == v[p, 1] and v[q, 2] == v[p, 2]):
+                            best_vertex = q
+                if best_vertex >= 0:
+                    p = best_vertex  # the same point: nothing to append
+                    continue
                 return points[:n_points].copy(), LOCAL_MINIMUM
             face = best_face
             c = corner_of(faces, face, p)

@@ -1,7 +1,7 @@
 """Properties of fmm.geodesic_distance on random meshes (hypothesis)."""
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from fmm import geodesic_distance, geodesic_matrix
@@ -134,8 +134,19 @@ def triangle_soups(draw):
     return v, f, draw(st.integers(0, n - 1))
 
 
+# found by hypothesis: the farthest vertex (6) coincides with vertex 7 at the same distance, and
+# only 7's face descends; the tracer used to stop at 6 as a local minimum
+_COINCIDENT_TIE = (
+    np.array([[-2, -1, 0], [-2, -1, 0], [0, 2, 1], [-2, -1, -2], [-2, 2, 2], [2, 1, 1],
+              [0, 2, -2], [0, 2, -2], [-2, -2, 1]], dtype=float),
+    np.array([[8, 8, 5], [2, 6, 7], [4, 7, 1]]),
+    1,
+)
+
+
 @settings(deadline=None, max_examples=60)
 @given(triangle_soups())
+@example(soup=_COINCIDENT_TIE)
 def test_triangle_soups_never_crash_and_reach_exactly_their_component(soup):
     import warnings
 
