@@ -11,9 +11,9 @@ Shape-level vectors (the meshes must correspond vertex by vertex, as FAUST's reg
 - ShapeDNA: ``area · λ_1 … λ_{k−1}`` (scale-normalised eigenvalues).
 - GPS: the per-vertex signature ``φ_l / √λ_l`` (``l = 1 … k−1``) at **every** vertex,
   concatenated. The pairwise distances are streamed: each mesh's float32 signature is written to
-  disk by its worker, and ``c_l^{ij} = Σ_v gps_i[v, l] gps_j[v, l]`` is accumulated from
-  memory-mapped files by blocks of rows (one batched BLAS product per block, each file read
-  once), so ``‖gps_i − gps_j‖²`` for every prefix ``k`` (and the sign-aligned variant, each
+  disk by its worker (one row per eigenfunction), and ``c_l^{ij} = Σ_v gps_i[l, v] gps_j[l, v]``
+  is computed from memory-mapped files by blocks of eigenfunctions (one BLAS product over every
+  vertex per eigenfunction, each file read once), so ``‖gps_i − gps_j‖²`` for every prefix ``k`` (and the sign-aligned variant, each
   eigenfunction's sign flipped to agree with the first mesh's) follows without ever holding all
   signatures (100 × 6890 × 999 floats for FAUST) at once; ``c`` is cached.
 - HKS: ``Σ_j exp(−λ_j t) φ_j²`` at 10 times ``expspace(start, stop, 10)`` at every vertex,
@@ -40,11 +40,13 @@ import re
 import tempfile
 import time
 import warnings
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.ticker import MaxNLocator
+from threadpoolctl import threadpool_limits
 
 import fmm
 import meshgeo
@@ -230,8 +232,9 @@ def mesh_bundle(v, f, *, k_max, ks, times, given, gps_path, n_jobs=1):
     """Spectrum up to ``k_max`` and every descriptor derived from it, for one mesh.
 
     ``times`` are the HKS times, or ``None`` for the reference mesh, whose own eigenvalues set them
-    (:func:`time_grid`; returned as ``"times"``). The GPS at every vertex (float32,
-    ``(n, k_max − 1)``) goes to ``gps_path`` (``.npy``); the bundle keeps its content key.
+    (:func:`time_grid`; returned as ``"times"``). The GPS at every vertex, transposed (float32,
+    ``(k_max − 1, n)``: one row per eigenfunction), goes to ``gps_path`` (``.npy``); the bundle
+    keeps its content key.
     """
     clock, cpu = time.perf_counter(), time.process_time()
     evals, evecs = _mesh_cache.spectrum(v, f, k_max, "half_cotangent", None, n_jobs=n_jobs)
@@ -240,7 +243,8 @@ def mesh_bundle(v, f, *, k_max, ks, times, given, gps_path, n_jobs=1):
     mass = spectral.barycenter_vertex_mass_matrix(v, f).diagonal()
     if times is None:
         times = time_grid(evals, k_max, given)
-    gps = spectral.global_point_signature(evals, evecs).astype(np.float32)
+    # stored transposed, (k_max − 1, n): column_products reads blocks of eigenfunctions whole
+    gps = np.ascontiguousarray(spectral.global_point_signature(evals, evecs).T, dtype=np.float32)
     gps_path = Path(gps_path)
     meshgeo.atomic_write(gps_path, lambda tmp: np.save(open(tmp, "wb"), gps))
     return {"evals": evals, "area": np.float64(mass.sum()), "times": np.asarray(times),
@@ -393,7 +397,7 @@ def compute_bundles(collection, *, ks, k_max, given, cache_dir, work_dir, n_jobs
     info = {"times": times, "ranges": grid_ranges(given), "k_max": k_max, "ks": ks,
             "files": [files[i] for i in kept], "gps_dir": gps_dir, "params": params,
             "reference_params": dict(base, times=None, threads=cores), "common": common,
-            "workers": workers, "solver_threads": threads, "backend": rest.backend,
+            "workers": workers, "solver_threads": threads, "cores": cores, "backend": rest.backend,
             "failures": [{"mesh": collection.names[i], "reason": failures[str(p)]}
                          for i, p in enumerate(files) if str(p) in failures],
             "wall_seconds": time.perf_counter() - clock}
@@ -441,28 +445,38 @@ def _gram_to_distances(G):
     return np.sqrt(D2)
 
 
-def column_products(files, *, block_bytes=64 << 20):
-    """``c[i, j, l] = Σ_v gps_i[v, l] gps_j[v, l]`` for the GPS files, streamed by blocks of rows.
+def column_products(files, *, block_bytes=64 << 20, n_jobs=None):
+    """``c[i, j, l] = Σ_v gps_i[l, v] gps_j[l, v]`` for the GPS files, streamed by blocks of rows.
 
-    Each file is a float32 ``(n, K)`` ``.npy``, memory-mapped; rows ``[r, r + b)`` of every file
-    are gathered into one float64 ``(K, files, b)`` block (about ``block_bytes``) and
-    ``c[:, :, l] += X_l X_lᵀ`` is one batched BLAS product, so every file is read once and only
-    one block is held besides ``c``. Products are accumulated in float64.
+    Each file is a float32 ``(K, n)`` ``.npy`` (one row per eigenfunction ``l``), memory-mapped;
+    rows ``[r, r + b)`` of every file are gathered into one float64 ``(b, files, n)`` block (about
+    ``block_bytes``, at least one row) and ``c[:, :, l] = X_l X_lᵀ`` is one BLAS product with inner
+    dimension ``n`` per row ``l`` (each file read once, contiguously; only one block is held
+    besides ``c``). Products are accumulated in float64. ``n_jobs`` threads (None: every core)
+    share the rows of a block, each with one BLAS thread (threaded BLAS on these small products
+    collapses when another process keeps a core busy).
     """
     maps = [np.load(path, mmap_mode="r") for path in files]
-    n, width = maps[0].shape
-    if any(a.shape != (n, width) for a in maps):
-        raise ValueError(f"the GPS files must share one shape; {files[0]} has {(n, width)}")
+    width, n = maps[0].shape
+    if any(a.shape != (width, n) for a in maps):
+        raise ValueError(f"the GPS files must share one shape; {files[0]} has {(width, n)}")
     count = len(maps)
-    rows = max(1, min(n, block_bytes // (8 * width * count)))
-    c = np.zeros((width, count, count))
-    block = np.empty((width, count, rows))
-    for start in range(0, n, rows):
-        stop = min(n, start + rows)
-        x = block[:, :, : stop - start]
-        for i, a in enumerate(maps):
-            x[:, i, :] = a[start:stop].T
-        c += np.matmul(x, x.transpose(0, 2, 1))
+    rows = max(1, min(width, block_bytes // (8 * n * count)))
+    c = np.empty((width, count, count))
+    block = np.empty((rows, count, n))
+    threads = max(1, min(meshgeo.resolve_n_jobs(n_jobs), rows))
+
+    def products(start, x, part):
+        for l in range(part, len(x), threads):
+            c[start + l] = x[l] @ x[l].T  # a symmetric rank-n update (BLAS syrk)
+
+    with threadpool_limits(limits=1), ThreadPoolExecutor(threads) as pool:
+        for start in range(0, width, rows):
+            stop = min(width, start + rows)
+            x = block[: stop - start]
+            for i, a in enumerate(maps):
+                x[:, i, :] = a[start:stop]
+            list(pool.map(products, [start] * threads, [x] * threads, range(threads)))
     del maps
     return np.ascontiguousarray(c.transpose(1, 2, 0))
 
@@ -473,7 +487,8 @@ def gps_products(bundles, info, cache_dir):
     directory = None if cache_dir is None else Path(cache_dir) / "classify"
     key = cache_key(gps=[str(b["gps_key"]) for b in bundles])
     return cached_arrays(directory, "gps-products", key,
-                         lambda: {"c": column_products(gps_files(bundles, info))})["c"]
+                         lambda: {"c": column_products(gps_files(bundles, info),
+                                                       n_jobs=info.get("cores"))})["c"]
 
 
 def gps_distances(c, ks, *, aligned=False):

@@ -101,14 +101,14 @@ def test_streamed_gps_distances_equal_the_direct_ones(tmp_path, rng):
     files = []
     for i, g in enumerate(gps):
         files.append(tmp_path / f"g{i}.npy")
-        np.save(files[-1], g)
+        np.save(files[-1], g.T)  # the files hold one row per eigenfunction
     c = classification.column_products(files)
     for k in (3, 8):
         direct = classification.pairwise_distances(gps[:, :, :k - 1].astype(np.float64))
         assert np.allclose(classification.gps_distances(c, [k])[k], direct, atol=1e-9)
     flipped = gps * np.where(rng.random((5, 1, 7)) < 0.5, -1.0, 1.0).astype(np.float32)
     for i, g in enumerate(flipped):
-        np.save(files[i], g)
+        np.save(files[i], g.T)
     aligned = classification.gps_distances(classification.column_products(files), [8], aligned=True)[8]
     signs = np.sign(np.einsum("avl,vl->al", flipped, flipped[0]))
     direct = classification.pairwise_distances((flipped * signs[:, None, :]).astype(np.float64))
@@ -234,12 +234,12 @@ def test_column_products_in_blocks_equal_the_pairwise_sums(tmp_path, rng):
     files = []
     for i, g in enumerate(gps):
         files.append(tmp_path / f"g{i}.npy")
-        np.save(files[-1], g)
+        np.save(files[-1], g.T)  # the files hold one row per eigenfunction
     direct = np.einsum("ivl,jvl->ijl", gps.astype(np.float64), gps.astype(np.float64))
-    for block_bytes in (1, 8 * 5 * 4 * 7, 1 << 20):  # one row, 7 rows, everything at once
+    for block_bytes in (1, 8 * 23 * 4 * 3, 1 << 20):  # one row, 3 rows, everything at once
         c = classification.column_products(files, block_bytes=block_bytes)
         assert c.shape == (4, 4, 5) and np.allclose(c, direct, rtol=1e-12, atol=1e-12)
-    np.save(files[2], gps[2][:, :4])
+    np.save(files[2], gps[2][:, :4].T)
     with pytest.raises(ValueError, match="one shape"):
         classification.column_products(files)
 
