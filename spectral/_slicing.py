@@ -428,6 +428,7 @@ def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, n_job
         if slices > 1:
             slices = max(2, 2 * int(round(k / 120)))
     results = {}
+    evecs = np.empty((problem.n, k))  # each slice writes its columns as it finishes
     parallel = n_jobs > 1 and slices > 1
     # thin (n, b) products are memory bound: one BLAS thread per worker is fastest
     with threadpool_limits(limits=1), ThreadPoolExecutor(n_jobs if parallel else 1) as pool:
@@ -435,17 +436,17 @@ def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, n_job
             problem.map = pool.map
         bounds, counts = _plan(problem, k, estimate, slices)
         tasks = [
-            (bounds[j], bounds[j + 1], counts[j + 1] - counts[j], j)
+            (bounds[j], bounds[j + 1], counts[j + 1] - counts[j], j, counts[j])
             for j in range(len(bounds) - 1)
         ]
         with Progress(len(tasks), progress=progress, callback=callback,
                       desc="spectrum slices") as bar:
             if not parallel:
                 for task in tasks:
-                    results[task[3]] = _solve_recursive(problem, *task)
+                    results[task[3]] = _solve_into(problem, evecs, *task)
                     bar.advance()
             else:
-                futures = {pool.submit(_solve_recursive, problem, *task): task[3]
+                futures = {pool.submit(_solve_into, problem, evecs, *task): task[3]
                            for task in tasks}
                 try:
                     for future in as_completed(futures):
@@ -461,12 +462,6 @@ def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, n_job
             f"found {len(evals)} eigenvalues below {bounds[-1]:g}, expected {counts[-1]}"
         )
     # slices are disjoint consecutive intervals, each sorted: the concatenation is ascending
-    evecs = np.empty((problem.n, k))
-    start = 0
-    for j in range(len(tasks)):
-        take = min(results[j][1].shape[1], k - start)
-        evecs[:, start : start + take] = problem.to_original(results[j][1][:, :take])
-        start += take
     info = {
         "slices": len(tasks),
         "bounds": bounds,
@@ -479,6 +474,20 @@ def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, n_job
         "seconds": time.perf_counter() - started,
     }
     return evals[:k], evecs, info
+
+
+def _solve_into(problem, out, lower, upper, count, index, start):
+    """Solve a slice (:func:`_solve_recursive`) and write its eigenvectors, as eigenvectors of the
+    original pencil, to columns ``start …`` of ``out`` (those below ``out``'s width); returns
+    ``(evals, None, stats)``."""
+    evals, vecs, stats = _solve_recursive(problem, lower, upper, count, index)
+    take = min(vecs.shape[1], out.shape[1] - start)
+    if len(evals) == count and take > 0:  # a wrong count fails the check of slice_spectrum
+        if problem.unscale is None:
+            out[:, start : start + take] = vecs[:, :take]
+        else:
+            np.multiply(vecs[:, :take], problem.unscale[:, None], out=out[:, start : start + take])
+    return evals, None, stats
 
 
 def _solve_recursive(problem, lower, upper, count, index, depth=0):

@@ -26,6 +26,7 @@ Conventions of every spectrum returned here:
 import numbers
 import time
 import warnings
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import scipy.linalg as sl
@@ -228,12 +229,55 @@ def _round_in_place(x, decimals):
     return x
 
 
-def _finish(evals, evecs, stiffness, mass):
+# rows of the eigenvector array handled at a time by _orient_and_round (about 2 MB at k = 1000)
+FINISH_BLOCK_ENTRIES = 1 << 18
+
+
+def _orient_and_round(evecs, weights, decimals, n_jobs):
+    """:func:`_orient` and :func:`_round_in_place` of a C-ordered ``evecs`` (entries about 1) by
+    blocks of rows on ``n_jobs`` threads: one pass sums the moments block by block (in a fixed
+    order, so the signs do not depend on ``n_jobs``), a second applies the signs and rounds, each
+    block while it is in cache."""
+    n, k = evecs.shape
+    rows = max(1, FINISH_BLOCK_ENTRIES // max(k, 1))
+    starts = range(0, n, rows)
+
+    def moments(start):
+        block = evecs[start : start + rows]
+        w = weights[start : start + rows]
+        work = block * block
+        work *= block
+        moment = w @ work
+        np.abs(work, out=work)
+        return moment, w @ work
+
+    def apply(start):
+        block = evecs[start : start + rows]
+        block *= sign
+        _round_in_place(block, decimals)
+
+    with threadpool_limits(limits=1), ThreadPoolExecutor(max(1, min(n_jobs, len(starts)))) as pool:
+        parts = list(pool.map(moments, starts))
+        moment = parts[0][0].copy()
+        scale = parts[0][1].copy()
+        for m, a in parts[1:]:
+            moment += m
+            scale += a
+        sign = np.sign(moment)
+        tie = ~(np.abs(moment) > SIGN_MOMENT_RTOL * scale)
+        if tie.any():  # few columns: the largest-magnitude entry decides
+            columns = np.flatnonzero(tie)
+            largest = np.abs(evecs[:, columns]).argmax(axis=0)
+            sign[columns] = np.sign(evecs[largest, columns])
+        sign[sign == 0] = 1.0
+        list(pool.map(apply, starts))
+    return evecs
+
+
+def _finish(evals, evecs, stiffness, mass, n_jobs=1):
     weights = np.asarray(mass.sum(axis=1)).ravel()
     # the solvers return fresh float64 arrays: orient and round them in place, no copies
     q = _unit_exponent(float(weights.sum()))
-    unit = 1.0 if abs(q) <= 30 else 10.0**q  # φ u is about 1
-    evecs = _orient(np.asarray(evecs, dtype=np.float64), weights, unit)
     evals = np.array(evals, dtype=np.float64)
     # numerical zeros (|λ| at rounding level of ‖L‖₁/‖M‖₁ ~ λ_max) are the exact zeros of L 1 = 0
     scale = abs(stiffness).sum(axis=0).max() / abs(mass).sum(axis=0).max()
@@ -241,7 +285,12 @@ def _finish(evals, evecs, stiffness, mass):
     # 12 decimals in the unit u = 10**q: round(λ u², 12) / u² is round(λ, 12 + 2q), and
     # round(φ u, 12) / u is round(φ, 12 + q)
     _round_in_place(evals, SPECTRUM_DECIMALS + 2 * q)
-    _round_in_place(evecs, SPECTRUM_DECIMALS + q)
+    evecs = np.asarray(evecs, dtype=np.float64)
+    if abs(q) <= 30 and evecs.flags.c_contiguous and evecs.flags.writeable:
+        evecs = _orient_and_round(evecs, weights, SPECTRUM_DECIMALS + q, n_jobs)
+    else:  # a mesh of extreme size (φ u is about 1), or a solver's Fortran-ordered output
+        evecs = _orient(evecs, weights, 1.0 if abs(q) <= 30 else 10.0**q)
+        _round_in_place(evecs, SPECTRUM_DECIMALS + q)
     return evals, evecs
 
 
@@ -481,7 +530,7 @@ def laplacian_spectrum(v, f, k, cls="half_cotangent", *, mass="barycentric", met
     stiffness = laplacian(v, f, cls)
     evals, evecs, info = sparse_spectrum(stiffness, matrix, k, method=method, tol=tol,
                                          n_jobs=n_jobs, progress=progress, callback=callback)
-    evals, evecs = _finish(evals, evecs, stiffness, matrix)
+    evals, evecs = _finish(evals, evecs, stiffness, matrix, n_jobs)
     if key is not None:
         _cache.save_spectrum(cache_dir, key, evals, evecs)
     info["cached"] = False
