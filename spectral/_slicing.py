@@ -446,8 +446,11 @@ def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, n_job
                     results[task[3]] = _solve_into(problem, evecs, *task)
                     bar.advance()
             else:
+                # the largest slices first (the bottom one, one-sided, converges slower), so
+                # that the last to finish are small ones and no thread idles long at the end
+                ordered = sorted(tasks, key=lambda t: -t[2] * (1.5 if t[0] < 0 else 1.0))
                 futures = {pool.submit(_solve_into, problem, evecs, *task): task[3]
-                           for task in tasks}
+                           for task in ordered}
                 try:
                     for future in as_completed(futures):
                         results[futures[future]] = future.result()

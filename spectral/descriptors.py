@@ -149,6 +149,9 @@ def global_point_signature(evals, evecs):
     keep = _nonzero(evals)
     if not keep.any():
         raise ValueError("global_point_signature needs at least one positive eigenvalue")
+    first = int(np.argmax(keep))
+    if keep[first:].all():  # the usual case, zeros first: a view, no copy of the kept columns
+        return evecs[:, first:] / np.sqrt(evals[first:])
     return evecs[:, keep] / np.sqrt(evals[keep])
 
 
