@@ -8,7 +8,8 @@ M-orthogonalization on the folded shift-invert operator ``T² = ((L − σM)⁻�
 midpoint: the slice's eigenvalues, on both sides of σ, are then the largest ones,
 ``1/(λ − σ)² ≥ 1/w²`` (w the half-width). The bottom slice (``a < 0``) is one-sided: σ = a and
 ``T`` itself. A shift found (after three block steps) to lie within ``w/200`` of an eigenvalue is
-moved, since folding squares the dynamic range. Converged Ritz vectors get one unfolded step and a
+moved, since folding squares the dynamic range: to the first trial shift (±5 %, ±10 %, … of w)
+clear of the eigenvalues near σ that those steps estimate. Converged Ritz vectors get one unfolded step and a
 Rayleigh–Ritz with ``L``. A slice is accepted only when the number of pairs found in it equals its
 inertia count and every pair passes the residual test: that proves that no eigenvalue was missed
 or repeated. A slice that fails within its Krylov budget is split in two and both halves are
@@ -234,19 +235,28 @@ class _Problem:
         # keeps ‖Lφ − λMφ‖/‖Lφ‖ small for the smallest λ, which a midpoint shift would not.
         one_sided = lower < 0
         half = 0.5 * (upper - lower)
+        near = np.zeros(0)  # eigenvalues seen too close to a shift tried before
         for attempt in range(SHIFT_ATTEMPTS):
             if one_sided:
                 shift = lower
             else:  # the middle, then ±5 %, ±10 %, … of the half-width
                 shift = lower + half * (1.0 + (-1) ** attempt * 0.05 * ((attempt + 1) // 2))
+                # skip, without factoring, a shift that would be too close to an eigenvalue
+                # estimated by an earlier attempt (twice the safe distance: estimates are rough)
+                reach = max(shift - lower, upper - shift)
+                if len(near) and np.abs(near - shift).min() < 2 * SAFE_DISTANCE * reach:
+                    continue
             factor = self.factor_kept(shift) if one_sided else self.factor(shift)
             out = self._lanczos(factor, lower, upper, count, index, one_sided)
-            if out is not TOO_CLOSE:
-                return out
+            if isinstance(out, tuple) and out[0] is TOO_CLOSE:
+                near = np.concatenate([near, out[1]])
+                continue
+            return out
         return None
 
     def _lanczos(self, factor, lower, upper, count, index, one_sided):
-        """Block Lanczos of one slice at one shift: pairs, None, or TOO_CLOSE (move the shift)."""
+        """Block Lanczos of one slice at one shift: pairs, None, or ``(TOO_CLOSE, estimates)``
+        (move the shift away from the eigenvalues estimated near it)."""
         shift = factor.shift
         rng = np.random.default_rng([self.seed, index])
         b = min(self.block, self.n)
@@ -285,9 +295,15 @@ class _Problem:
                 # edge eigenvalues (w/δ)² times smaller than the largest and drown them in
                 # rounding. That eigenvalue dominates the Krylov space at once, so three block
                 # steps show it; move the shift then.
-                largest = np.linalg.eigvalsh(self._projection(alphas, betas))[-1]
-                if largest * max(shift - lower, upper - shift) ** 2 > SAFE_DISTANCE**-2:
-                    return TOO_CLOSE
+                mu, s = np.linalg.eigh(self._projection(alphas, betas))
+                if mu[-1] * max(shift - lower, upper - shift) ** 2 > SAFE_DISTANCE**-2:
+                    # the eigenvalues nearest σ dominate the Krylov space: the Rayleigh quotients
+                    # of the top Ritz vectors estimate them (and their side of σ), so that the
+                    # next shift can avoid them
+                    y = basis[:, :dim] @ s[:, -b:]
+                    quotients = (np.einsum("ij,ij->j", y, self.work_stiffness @ y)
+                                 / np.einsum("ij,ij->j", y, self.apply_mass(y)))
+                    return TOO_CLOSE, quotients
             if dim >= next_check or dim + b > max_dim:
                 result = self._extract(
                     alphas, betas, basis[:, :dim], factor, lower, upper, count,
