@@ -8,7 +8,8 @@ M-orthogonalization on the folded shift-invert operator ``T² = ((L − σM)⁻�
 midpoint: the slice's eigenvalues, on both sides of σ, are then the largest ones,
 ``1/(λ − σ)² ≥ 1/w²`` (w the half-width). The bottom slice (``a < 0``) is one-sided: σ = a and
 ``T`` itself. A shift found (after three block steps) to lie within ``w/200`` of an eigenvalue is
-moved, since folding squares the dynamic range. Converged Ritz vectors get one unfolded step and a
+moved, since folding squares the dynamic range: to the first trial shift (±5 %, ±10 %, … of w)
+clear of the eigenvalues near σ that those steps estimate. Converged Ritz vectors get one unfolded step and a
 Rayleigh–Ritz with ``L``. A slice is accepted only when the number of pairs found in it equals its
 inertia count and every pair passes the residual test: that proves that no eigenvalue was missed
 or repeated. A slice that fails within its Krylov budget is split in two and both halves are
@@ -234,19 +235,28 @@ class _Problem:
         # keeps ‖Lφ − λMφ‖/‖Lφ‖ small for the smallest λ, which a midpoint shift would not.
         one_sided = lower < 0
         half = 0.5 * (upper - lower)
+        near = np.zeros(0)  # eigenvalues seen too close to a shift tried before
         for attempt in range(SHIFT_ATTEMPTS):
             if one_sided:
                 shift = lower
             else:  # the middle, then ±5 %, ±10 %, … of the half-width
                 shift = lower + half * (1.0 + (-1) ** attempt * 0.05 * ((attempt + 1) // 2))
+                # skip, without factoring, a shift that would be too close to an eigenvalue
+                # estimated by an earlier attempt (twice the safe distance: estimates are rough)
+                reach = max(shift - lower, upper - shift)
+                if len(near) and np.abs(near - shift).min() < 2 * SAFE_DISTANCE * reach:
+                    continue
             factor = self.factor_kept(shift) if one_sided else self.factor(shift)
             out = self._lanczos(factor, lower, upper, count, index, one_sided)
-            if out is not TOO_CLOSE:
-                return out
+            if isinstance(out, tuple) and out[0] is TOO_CLOSE:
+                near = np.concatenate([near, out[1]])
+                continue
+            return out
         return None
 
     def _lanczos(self, factor, lower, upper, count, index, one_sided):
-        """Block Lanczos of one slice at one shift: pairs, None, or TOO_CLOSE (move the shift)."""
+        """Block Lanczos of one slice at one shift: pairs, None, or ``(TOO_CLOSE, estimates)``
+        (move the shift away from the eigenvalues estimated near it)."""
         shift = factor.shift
         rng = np.random.default_rng([self.seed, index])
         b = min(self.block, self.n)
@@ -285,9 +295,15 @@ class _Problem:
                 # edge eigenvalues (w/δ)² times smaller than the largest and drown them in
                 # rounding. That eigenvalue dominates the Krylov space at once, so three block
                 # steps show it; move the shift then.
-                largest = np.linalg.eigvalsh(self._projection(alphas, betas))[-1]
-                if largest * max(shift - lower, upper - shift) ** 2 > SAFE_DISTANCE**-2:
-                    return TOO_CLOSE
+                mu, s = np.linalg.eigh(self._projection(alphas, betas))
+                if mu[-1] * max(shift - lower, upper - shift) ** 2 > SAFE_DISTANCE**-2:
+                    # the eigenvalues nearest σ dominate the Krylov space: the Rayleigh quotients
+                    # of the top Ritz vectors estimate them (and their side of σ), so that the
+                    # next shift can avoid them
+                    y = basis[:, :dim] @ s[:, -b:]
+                    quotients = (np.einsum("ij,ij->j", y, self.work_stiffness @ y)
+                                 / np.einsum("ij,ij->j", y, self.apply_mass(y)))
+                    return TOO_CLOSE, quotients
             if dim >= next_check or dim + b > max_dim:
                 result = self._extract(
                     alphas, betas, basis[:, :dim], factor, lower, upper, count,
@@ -428,6 +444,7 @@ def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, n_job
         if slices > 1:
             slices = max(2, 2 * int(round(k / 120)))
     results = {}
+    evecs = np.empty((problem.n, k))  # each slice writes its columns as it finishes
     parallel = n_jobs > 1 and slices > 1
     # thin (n, b) products are memory bound: one BLAS thread per worker is fastest
     with threadpool_limits(limits=1), ThreadPoolExecutor(n_jobs if parallel else 1) as pool:
@@ -435,18 +452,21 @@ def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, n_job
             problem.map = pool.map
         bounds, counts = _plan(problem, k, estimate, slices)
         tasks = [
-            (bounds[j], bounds[j + 1], counts[j + 1] - counts[j], j)
+            (bounds[j], bounds[j + 1], counts[j + 1] - counts[j], j, counts[j])
             for j in range(len(bounds) - 1)
         ]
         with Progress(len(tasks), progress=progress, callback=callback,
                       desc="spectrum slices") as bar:
             if not parallel:
                 for task in tasks:
-                    results[task[3]] = _solve_recursive(problem, *task)
+                    results[task[3]] = _solve_into(problem, evecs, *task)
                     bar.advance()
             else:
-                futures = {pool.submit(_solve_recursive, problem, *task): task[3]
-                           for task in tasks}
+                # the largest slices first (the bottom one, one-sided, converges slower), so
+                # that the last to finish are small ones and no thread idles long at the end
+                ordered = sorted(tasks, key=lambda t: -t[2] * (1.5 if t[0] < 0 else 1.0))
+                futures = {pool.submit(_solve_into, problem, evecs, *task): task[3]
+                           for task in ordered}
                 try:
                     for future in as_completed(futures):
                         results[futures[future]] = future.result()
@@ -461,12 +481,6 @@ def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, n_job
             f"found {len(evals)} eigenvalues below {bounds[-1]:g}, expected {counts[-1]}"
         )
     # slices are disjoint consecutive intervals, each sorted: the concatenation is ascending
-    evecs = np.empty((problem.n, k))
-    start = 0
-    for j in range(len(tasks)):
-        take = min(results[j][1].shape[1], k - start)
-        evecs[:, start : start + take] = problem.to_original(results[j][1][:, :take])
-        start += take
     info = {
         "slices": len(tasks),
         "bounds": bounds,
@@ -479,6 +493,20 @@ def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, n_job
         "seconds": time.perf_counter() - started,
     }
     return evals[:k], evecs, info
+
+
+def _solve_into(problem, out, lower, upper, count, index, start):
+    """Solve a slice (:func:`_solve_recursive`) and write its eigenvectors, as eigenvectors of the
+    original pencil, to columns ``start …`` of ``out`` (those below ``out``'s width); returns
+    ``(evals, None, stats)``."""
+    evals, vecs, stats = _solve_recursive(problem, lower, upper, count, index)
+    take = min(vecs.shape[1], out.shape[1] - start)
+    if len(evals) == count and take > 0:  # a wrong count fails the check of slice_spectrum
+        if problem.unscale is None:
+            out[:, start : start + take] = vecs[:, :take]
+        else:
+            np.multiply(vecs[:, :take], problem.unscale[:, None], out=out[:, start : start + take])
+    return evals, None, stats
 
 
 def _solve_recursive(problem, lower, upper, count, index, depth=0):
