@@ -164,7 +164,7 @@ def _update_first_order(D, x, s0, s1, i0, i1, i2, h0, h1, h2):
 
 
 # ---------------------------------------------------------------------------------- order 2
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _upwind_axis(D, x, offset, flip):
     """Upwind data along one axis: (t1, beta, second, step), as :func:`fmm._grid_kernels._upwind_axis`.
 
@@ -192,15 +192,28 @@ def _tie(D, x, offset):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _axis_offset(s0, s1, axis):
+    """Offset of a neighbour along ``axis`` (int64 for every axis: one compiled signature)."""
+    return s0 if axis == 0 else (s1 if axis == 1 else 1)
+
+
+@njit(cache=True, nogil=True)
 def _plain_value(D, x, f, s0, s1, i0, i1, i2, flips):
     """Second-order upwind value at ``x`` with the sides of the axes in bit mask ``flips``
-    flipped: the causal root over the axes at their best order; never NaN. ``i_d = 1 / h_d^2``."""
-    t0, b0, q0, _ = _upwind_axis(D, x, s0, (flips & 1) != 0)
-    t1, b1, q1, _ = _upwind_axis(D, x, s1, (flips & 2) != 0)
-    t2, b2, q2, _ = _upwind_axis(D, x, 1, (flips & 4) != 0)
-    a0 = 0.0 if t0 == INF else (2.25 * i0 if q0 else i0)
-    a1 = 0.0 if t1 == INF else (2.25 * i1 if q1 else i1)
-    a2 = 0.0 if t2 == INF else (2.25 * i2 if q2 else i2)
+    flipped: the causal root over the axes at their best order; never NaN. ``i_d = 1 / h_d^2``.
+    The axes in a loop: one inlined copy of :func:`_upwind_axis` to compile."""
+    a0 = a1 = a2 = 0.0
+    b0 = b1 = b2 = 0.0
+    for axis in range(3):
+        inv_sq = i0 if axis == 0 else (i1 if axis == 1 else i2)
+        t, beta, second, _ = _upwind_axis(D, x, _axis_offset(s0, s1, axis), ((flips >> axis) & 1) != 0)
+        a = 0.0 if t == INF else (2.25 * inv_sq if second else inv_sq)
+        if axis == 0:
+            a0, b0 = a, beta
+        elif axis == 1:
+            a1, b1 = a, beta
+        else:
+            a2, b2 = a, beta
     if a0 == 0.0 and a1 == 0.0 and a2 == 0.0:
         return INF
     return _root_causal(a0, b0, a1, b1, a2, b2, f * f)
@@ -215,7 +228,7 @@ def _reference(di, dj, dk, c0, h0, h1, h2):
     return c0 * np.sqrt(a * a + b * b + c * c)
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _factored_axis(D, x, offset, di, dj, dk, axis, c0, h0, h1, h2, flip):
     """Upwind data along ``axis`` for ``u = T - T0``: (t1, beta_u, k, sign); ``t1 = inf`` if
     none. ``sign`` is +1 for a backward neighbour, -1 for a forward one (see the 2-D kernel)."""
@@ -251,23 +264,25 @@ def _factored_value(D, x, f, s0, s1, h0, h1, h2, si, sj, sk, c0, flips):
     dk = np.float64(rest - j * s1) - sk
     t0_ref = _reference(di, dj, dk, c0, h0, h1, h2)
     r = t0_ref / c0
-    t0, b0, k0, g0 = _factored_axis(D, x, s0, di, dj, dk, 0, c0, h0, h1, h2, (flips & 1) != 0)
-    t1, b1, k1, g1 = _factored_axis(D, x, s1, di, dj, dk, 1, c0, h0, h1, h2, (flips & 2) != 0)
-    t2, b2, k2, g2 = _factored_axis(D, x, 1, di, dj, dk, 2, c0, h0, h1, h2, (flips & 4) != 0)
     a0 = a1 = a2 = 0.0
+    b0 = b1 = b2 = 0.0
     high = -INF
-    if t0 < INF:
-        a0 = (k0 / h0) ** 2
-        b0 -= g0 * h0 * (c0 * di * h0 / r) / k0
-        high = t0
-    if t1 < INF:
-        a1 = (k1 / h1) ** 2
-        b1 -= g1 * h1 * (c0 * dj * h1 / r) / k1
-        high = max(high, t1)
-    if t2 < INF:
-        a2 = (k2 / h2) ** 2
-        b2 -= g2 * h2 * (c0 * dk * h2 / r) / k2
-        high = max(high, t2)
+    for axis in range(3):  # one inlined copy of _factored_axis to compile
+        t, beta, k, sign = _factored_axis(D, x, _axis_offset(s0, s1, axis), di, dj, dk, axis, c0,
+                                          h0, h1, h2, ((flips >> axis) & 1) != 0)
+        a = 0.0
+        if t < INF:
+            h = h0 if axis == 0 else (h1 if axis == 1 else h2)
+            d = di if axis == 0 else (dj if axis == 1 else dk)
+            a = (k / h) ** 2
+            beta -= sign * h * (c0 * d * h / r) / k
+            high = max(high, t)
+        if axis == 0:
+            a0, b0 = a, beta
+        elif axis == 1:
+            a1, b1 = a, beta
+        else:
+            a2, b2 = a, beta
     if high == -INF:
         return INF
     value = t0_ref + _root_all(a0, b0, a1, b1, a2, b2, f * f)
@@ -324,7 +339,11 @@ def _plain_update(D, x, f, s0, s1, h0, h1, h2, i0, i1, i2):
 @njit(cache=True, nogil=True)
 def _tie_mask(D, x, s0, s1):
     """Bit mask of the axes whose two neighbours tie (both upwind, see :func:`_tie`)."""
-    return (1 if _tie(D, x, s0) else 0) | (2 if _tie(D, x, s1) else 0) | (4 if _tie(D, x, 1) else 0)
+    mask = 0
+    for axis in range(3):
+        if _tie(D, x, _axis_offset(s0, s1, axis)):
+            mask |= 1 << axis
+    return mask
 
 
 @njit(cache=True, nogil=True)
@@ -332,16 +351,9 @@ def _update_second_order(D, x, f, s0, s1, h0, h1, h2, ball, si, sj, sk, c0, both
     """Order-2 value at ``x``: factored in a ball (``ball``), falling back to the plain update
     where the factored one is not causal. Where two neighbours along an axis tie, the least value
     over both side choices is taken (Godunov's ``max(D-, -D+)``), so the result does not hang on
-    how two equal times were rounded (checked only when ``both_accepted``: rare)."""
+    how two equal times were rounded (checked only when ``both_accepted``: rare). Without a tie
+    only ``flips = 0`` passes; one call site of each update (one inlined copy to compile)."""
     ties = _tie_mask(D, x, s0, s1) if both_accepted else 0
-    if ties == 0:
-        # the common case: no tie, one side choice
-        if ball:
-            # ``ties`` (0 here) rather than a literal 0: one compiled signature for both calls
-            value = _factored_value(D, x, f, s0, s1, h0, h1, h2, si, sj, sk, c0, ties)
-            if value < INF:
-                return value
-        return _plain_value(D, x, f, s0, s1, 1.0 / (h0 * h0), 1.0 / (h1 * h1), 1.0 / (h2 * h2), ties)
     value = INF
     if ball:
         for flips in range(8):
@@ -350,11 +362,13 @@ def _update_second_order(D, x, f, s0, s1, h0, h1, h2, ball, si, sj, sk, c0, both
             value = min(value, _factored_value(D, x, f, s0, s1, h0, h1, h2, si, sj, sk, c0, flips))
         if value < INF:
             return value
+    i0 = 1.0 / (h0 * h0)
+    i1 = 1.0 / (h1 * h1)
+    i2 = 1.0 / (h2 * h2)
     for flips in range(8):
         if flips & ~ties:
             continue
-        value = min(value, _plain_value(D, x, f, s0, s1, 1.0 / (h0 * h0), 1.0 / (h1 * h1),
-                                        1.0 / (h2 * h2), flips))
+        value = min(value, _plain_value(D, x, f, s0, s1, i0, i1, i2, flips))
     return value
 
 
@@ -375,8 +389,11 @@ def march(D, s0, s1, order, h0, h1, h2, sources, ball_of, ball_i, ball_j, ball_k
     capacity = 1024
     while capacity < 2 * sources.size:
         capacity *= 2
-    keys = np.full(capacity, INF)
-    nodes = np.full(capacity, -1, dtype=np.int64)
+    keys = np.empty(capacity)  # loops, not np.full: no generic array code to compile
+    nodes = np.empty(capacity, dtype=np.int64)
+    for k in range(capacity):
+        keys[k] = INF
+        nodes[k] = -1
     size = 0
     for s in sources:
         size = _heap_push(keys, nodes, D, size, s, 0.0)
