@@ -373,90 +373,106 @@ def _update_second_order(D, x, f, s0, s1, h0, h1, h2, ball, si, sj, sk, c0, both
 
 
 # ------------------------------------------------------------------------------------------ march
-@njit(cache=True, nogil=True)
-def march(D, s0, s1, order, h0, h1, h2, sources, ball_of, ball_i, ball_j, ball_k, ball_c0,
-          stop_flag, n_stop):
-    """Fast marching on the padded, raveled volume ``D``; accepted times go to ``D[:, STATE]``.
+def _marcher(order):
+    """The march at ``order`` (1 or 2) as its own kernel: ``order`` is a constant of the closure,
+    so numba prunes the other order's branches before typing them and a run compiles only the
+    order it uses."""
 
-    ``sources`` are padded indices. A negative cost ``-f`` marks a cell of a factored ball (order
-    2): ``ball_of[x]`` its point source (size 1: a single point source, source 0 everywhere).
-    With ``n_stop > 0`` the march ends once ``n_stop`` cells with ``stop_flag`` set are accepted.
-    Returns the number of accepted cells.
-    """
-    i0 = 1.0 / (h0 * h0)
-    i1 = 1.0 / (h1 * h1)
-    i2 = 1.0 / (h2 * h2)
-    capacity = 1024
-    while capacity < 2 * sources.size:
-        capacity *= 2
-    keys = np.empty(capacity)  # loops, not np.full: no generic array code to compile
-    nodes = np.empty(capacity, dtype=np.int64)
-    for k in range(capacity):
-        keys[k] = INF
-        nodes[k] = -1
-    size = 0
-    for s in sources:
-        size = _heap_push(keys, nodes, D, size, s, 0.0)
-    accepted = 0
-    steps = ((-s0, h0, s1, 1), (s0, h0, s1, 1), (-s1, h1, s0, 1), (s1, h1, s0, 1),
-             (-1, h2, s0, s1), (1, h2, s0, s1))
-    flat = D.reshape(-1)  # the records as one array, for the prefetch
-    while size > 0:
-        x = nodes[0]
-        key = keys[0]
-        size = _heap_pop_root(keys, nodes, D, size)
-        D[x, STATE] = key
-        if size > 0:
-            # the next cell's neighbours one plane away (and two, at order 2) are likely out of
-            # cache: ask for them while this cell's neighbours are updated
-            upcoming = nodes[0]
-            _prefetch(flat, 2 * (upcoming - s0))
-            _prefetch(flat, 2 * (upcoming + s0))
-            if order == 2:
-                _prefetch(flat, 2 * (upcoming - 2 * s0))
-                _prefetch(flat, 2 * (upcoming + 2 * s0))
-        accepted += 1
-        if n_stop > 0 and stop_flag[x]:
-            n_stop -= 1
-            if n_stop == 0:
-                break
-        if size + 6 > keys.size:
-            keys, nodes = _grow(keys, nodes)
-        for offset, h, cross_a, cross_b in steps:
-            y = x + offset
-            f = D[y, COST]
-            state = D[y, STATE]
-            if state >= 0.0 or f == INF:
-                continue
-            if state == FAR and f > 0.0:
-                # first visit: x is y's only accepted neighbour, the one-axis value along x's axis
-                value = key + f * h
+    @njit(cache=True, nogil=True)
+    def march(D, s0, s1, h0, h1, h2, sources, ball_of, ball_i, ball_j, ball_k, ball_c0,
+              stop_flag, n_stop):
+        """Fast marching on the padded, raveled volume ``D``; accepted times go to ``D[:, STATE]``.
+
+        ``sources`` are padded indices. A negative cost ``-f`` marks a cell of a factored ball (order
+        2): ``ball_of[x]`` its point source (size 1: a single point source, source 0 everywhere).
+        With ``n_stop > 0`` the march ends once ``n_stop`` cells with ``stop_flag`` set are accepted.
+        Returns the number of accepted cells. ``order`` is fixed when the factory builds the kernel.
+        """
+        i0 = 1.0 / (h0 * h0)
+        i1 = 1.0 / (h1 * h1)
+        i2 = 1.0 / (h2 * h2)
+        capacity = 1024
+        while capacity < 2 * sources.size:
+            capacity *= 2
+        keys = np.empty(capacity)  # loops, not np.full: no generic array code to compile
+        nodes = np.empty(capacity, dtype=np.int64)
+        for k in range(capacity):
+            keys[k] = INF
+            nodes[k] = -1
+        # the sources, all at key 0: each goes to the next free slot, as _heap_push would put it
+        # (equal keys never move up), without a second inlined copy of the push to compile
+        size = sources.size
+        for k in range(size):
+            keys[k] = 0.0
+            nodes[k] = sources[k]
+            D[sources[k], STATE] = -(k + 1.0)
+        accepted = 0
+        steps = ((-s0, h0, s1, 1), (s0, h0, s1, 1), (-s1, h1, s0, 1), (s1, h1, s0, 1),
+                 (-1, h2, s0, s1), (1, h2, s0, s1))
+        flat = D.reshape(-1)  # the records as one array, for the prefetch
+        while size > 0:
+            x = nodes[0]
+            key = keys[0]
+            size = _heap_pop_root(keys, nodes, D, size)
+            D[x, STATE] = key
+            if size > 0:
+                # the next cell's neighbours one plane away (and two, at order 2) are likely out of
+                # cache: ask for them while this cell's neighbours are updated
+                upcoming = nodes[0]
+                _prefetch(flat, 2 * (upcoming - s0))
+                _prefetch(flat, 2 * (upcoming + s0))
                 if order == 2:
-                    behind = _time(D, x - offset)
-                    if behind < key:
-                        value = (4.0 * key - behind) * ONE_THIRD + f * h * TWO_THIRDS
-            elif order == 1:
-                value = _update_first_order(D, y, s0, s1, i0, i1, i2, h0, h1, h2)
-            else:
-                ball = f < 0.0
-                value = np.nan if ball else _plain_update(D, y, f, s0, s1, h0, h1, h2, i0, i1, i2)
-                if value != value:
-                    # a tie, or a cell of a factored ball: the general update (one call site,
-                    # runtime flags: one compiled signature)
-                    both = True
-                    b = 0
-                    if ball:
-                        both = D[y + offset, STATE] >= 0.0  # along x's axis (y - offset is x)
-                        if not both:
-                            both = ((D[y + cross_a, STATE] >= 0.0 and D[y - cross_a, STATE] >= 0.0)
-                                    or (D[y + cross_b, STATE] >= 0.0 and D[y - cross_b, STATE] >= 0.0))
-                        b = ball_of[y] if ball_of.size > 1 else 0
-                    value = _update_second_order(D, y, abs(f), s0, s1, h0, h1, h2, ball,
-                                                 ball_i[b] if ball else 0.0, ball_j[b] if ball else 0.0,
-                                                 ball_k[b] if ball else 0.0, ball_c0[b] if ball else 0.0,
-                                                 both)
-            size = _heap_push(keys, nodes, D, size, y, value)
-    return accepted
+                    _prefetch(flat, 2 * (upcoming - 2 * s0))
+                    _prefetch(flat, 2 * (upcoming + 2 * s0))
+            accepted += 1
+            if n_stop > 0 and stop_flag[x]:
+                n_stop -= 1
+                if n_stop == 0:
+                    break
+            if size + 6 > keys.size:
+                keys, nodes = _grow(keys, nodes)
+            for offset, h, cross_a, cross_b in steps:
+                y = x + offset
+                f = D[y, COST]
+                state = D[y, STATE]
+                if state >= 0.0 or f == INF:
+                    continue
+                if state == FAR and f > 0.0:
+                    # first visit: x is y's only accepted neighbour, the one-axis value along x's axis
+                    value = key + f * h
+                    if order == 2:
+                        behind = _time(D, x - offset)
+                        if behind < key:
+                            value = (4.0 * key - behind) * ONE_THIRD + f * h * TWO_THIRDS
+                elif order == 1:
+                    value = _update_first_order(D, y, s0, s1, i0, i1, i2, h0, h1, h2)
+                else:
+                    ball = f < 0.0
+                    value = np.nan if ball else _plain_update(D, y, f, s0, s1, h0, h1, h2, i0, i1, i2)
+                    if value != value:
+                        # a tie, or a cell of a factored ball: the general update (one call site,
+                        # runtime flags: one compiled signature)
+                        both = True
+                        b = 0
+                        if ball:
+                            both = D[y + offset, STATE] >= 0.0  # along x's axis (y - offset is x)
+                            if not both:
+                                both = ((D[y + cross_a, STATE] >= 0.0 and D[y - cross_a, STATE] >= 0.0)
+                                        or (D[y + cross_b, STATE] >= 0.0 and D[y - cross_b, STATE] >= 0.0))
+                            b = ball_of[y] if ball_of.size > 1 else 0
+                        value = _update_second_order(D, y, abs(f), s0, s1, h0, h1, h2, ball,
+                                                     ball_i[b] if ball else 0.0, ball_j[b] if ball else 0.0,
+                                                     ball_k[b] if ball else 0.0, ball_c0[b] if ball else 0.0,
+                                                     both)
+                size = _heap_push(keys, nodes, D, size, y, value)
+        return accepted
+
+    return march
+
+
+#: the march kernels by order: ``MARCH[order](D, s0, s1, h0, h1, h2, sources, ball_of, ball_i,
+#: ball_j, ball_k, ball_c0, stop_flag, n_stop)``
+MARCH = {1: _marcher(1), 2: _marcher(2)}
 
 
 # ------------------------------------------------------------------------------------ conversion

@@ -231,7 +231,7 @@ def travel_time_volume(cost, sources, *, spacing=1.0, order=2, stop_at=None):
                                    radius, FACTORED_MAX_COST_RATIO, *spacing, ball_of)
     ball_c0 = np.abs(D[_padded_index(points, shape), _volume_kernels.COST])
     ball = [np.ascontiguousarray(points[:, axis] + PAD, dtype=np.float64) for axis in range(3)]
-    _volume_kernels.march(D, s0, s1, order, *spacing, _padded_index(source_cells, shape), ball_of,
+    _volume_kernels.MARCH[order](D, s0, s1, *spacing, _padded_index(source_cells, shape), ball_of,
                           ball[0], ball[1], ball[2], ball_c0, stop_flag, n_stop)
     del ball_of, stop_flag
     T = np.empty(shape)  # read_times writes inf on cells never accepted
