@@ -28,8 +28,10 @@ def _cell_gradient(T, i, j, k, h0, h1, h2):
 
 @njit(cache=True, nogil=True)
 def _corners(T, p0, p1, p2):
-    """The 8 cells around (p0, p1, p2) as (8, 3) indices and their trilinear weights (0 for an
-    inf cell); returns ``(cells, weights, total)``."""
+    """The 8 cells around (p0, p1, p2) and their trilinear weights (0 for an inf cell); returns
+    ``(rows, cols, layers, weights, total)``, four 8-tuples (corner ``m`` has the high index along
+    axis 0, 1, 2 where bit 2, 1, 0 of ``m`` is set) and the sum of the weights. Tuples, not
+    arrays: no allocation and no array machinery to compile."""
     n0, n1, n2 = T.shape
     a0 = min(max(int(np.floor(p0)), 0), n0 - 1)
     b0 = min(max(int(np.floor(p1)), 0), n1 - 1)
@@ -40,45 +42,47 @@ def _corners(T, p0, p1, p2):
     f0 = min(max(p0 - a0, 0.0), 1.0)
     f1 = min(max(p1 - b0, 0.0), 1.0)
     f2 = min(max(p2 - c0, 0.0), 1.0)
-    cells = np.empty((8, 3), dtype=np.int64)
-    weights = np.empty(8)
+    e0 = 1.0 - f0
+    e1 = 1.0 - f1
+    e2 = 1.0 - f2
+    rows = (a0, a0, a0, a0, a1, a1, a1, a1)
+    cols = (b0, b0, b1, b1, b0, b0, b1, b1)
+    layers = (c0, c1, c0, c1, c0, c1, c0, c1)
+    weights = (0.0 if T[a0, b0, c0] == INF else e0 * e1 * e2,
+               0.0 if T[a0, b0, c1] == INF else e0 * e1 * f2,
+               0.0 if T[a0, b1, c0] == INF else e0 * f1 * e2,
+               0.0 if T[a0, b1, c1] == INF else e0 * f1 * f2,
+               0.0 if T[a1, b0, c0] == INF else f0 * e1 * e2,
+               0.0 if T[a1, b0, c1] == INF else f0 * e1 * f2,
+               0.0 if T[a1, b1, c0] == INF else f0 * f1 * e2,
+               0.0 if T[a1, b1, c1] == INF else f0 * f1 * f2)
     total = 0.0
     for m in range(8):
-        hi0 = (m >> 2) & 1
-        hi1 = (m >> 1) & 1
-        hi2 = m & 1
-        cells[m, 0] = a1 if hi0 else a0
-        cells[m, 1] = b1 if hi1 else b0
-        cells[m, 2] = c1 if hi2 else c0
-        w = (f0 if hi0 else 1.0 - f0) * (f1 if hi1 else 1.0 - f1) * (f2 if hi2 else 1.0 - f2)
-        if T[cells[m, 0], cells[m, 1], cells[m, 2]] == INF:
-            w = 0.0
-        weights[m] = w
-        total += w
-    return cells, weights, total
+        total += weights[m]
+    return rows, cols, layers, weights, total
 
 
 @njit(cache=True, nogil=True)
 def interpolate_time(T, p0, p1, p2):
     """Trilinear ``T`` at (p0, p1, p2) over the finite corner cells; inf if none is finite."""
-    cells, weights, total = _corners(T, p0, p1, p2)
+    rows, cols, layers, weights, total = _corners(T, p0, p1, p2)
     if total <= 0.0:
         return INF
     value = 0.0
     for m in range(8):
         if weights[m] > 0.0:
-            value += weights[m] * T[cells[m, 0], cells[m, 1], cells[m, 2]]
+            value += weights[m] * T[rows[m], cols[m], layers[m]]
     return value / total
 
 
 @njit(cache=True, nogil=True)
 def _descent_direction(T, p0, p1, p2, h0, h1, h2):
     """Unit physical direction of ``-grad T`` (trilinear of the cell gradients); ok flag."""
-    cells, weights, total = _corners(T, p0, p1, p2)
+    rows, cols, layers, weights, total = _corners(T, p0, p1, p2)
     g0 = g1 = g2 = 0.0
     for m in range(8):
         if weights[m] > 0.0:
-            a, b, c = _cell_gradient(T, cells[m, 0], cells[m, 1], cells[m, 2], h0, h1, h2)
+            a, b, c = _cell_gradient(T, rows[m], cols[m], layers[m], h0, h1, h2)
             g0 += weights[m] * a
             g1 += weights[m] * b
             g2 += weights[m] * c
@@ -142,10 +146,15 @@ def _source_near(T, p0, p1, p2):
 
 @njit(cache=True, nogil=True)
 def _appended(path, m, p0, p1, p2):
-    """``path`` (``m`` points used) with the position at row ``m``, doubled first if full."""
+    """``path`` (``m`` points used) with the position at row ``m``, doubled first if full (plain
+    loops: a slice copy compiles numba's generic array machinery). Called with float positions
+    and an int64 ``m`` everywhere: one compiled signature."""
     if m == path.shape[0]:
-        grown = np.full((2 * m, 3), np.nan)
-        grown[:m] = path[:m]
+        grown = np.empty((2 * m, 3))  # rows from m on are never read
+        for k in range(m):
+            grown[k, 0] = path[k, 0]
+            grown[k, 1] = path[k, 1]
+            grown[k, 2] = path[k, 2]
         path = grown
     path[m, 0] = p0
     path[m, 1] = p1
@@ -167,11 +176,11 @@ def trace(T, q0, q1, q2, h0, h1, h2, step, max_steps):
     descent continues strictly. The final snap onto a source is taken only along a clear segment.
     """
     n0, n1, n2 = T.shape
-    path = np.full((1024, 3), np.nan)
+    path = np.empty((1024, 3))  # rows from m on are never read
     path[0, 0] = q0
     path[0, 1] = q1
     path[0, 2] = q2
-    m = 1
+    m = np.int64(1)  # not the literal 1: _appended compiles for int64 only
     p0, p1, p2 = q0, q1, q2
     t_here = interpolate_time(T, p0, p1, p2)
     length = step * min(h0, min(h1, h2))
@@ -183,7 +192,7 @@ def trace(T, q0, q1, q2, h0, h1, h2, step, max_steps):
         if si >= 0 and ((si == p0 and sj == p1 and sk == p2)
                         or _segment_clear(T, p0, p1, p2, float(si), float(sj), float(sk))):
             if si != p0 or sj != p1 or sk != p2:
-                path = _appended(path, m, si, sj, sk)
+                path = _appended(path, m, float(si), float(sj), float(sk))
                 m += 1
             status = REACHED
             break
@@ -255,7 +264,12 @@ def trace(T, q0, q1, q2, h0, h1, h2, step, max_steps):
             p0, p1, p2, t_here = float(bi), float(bj), float(bk), best_t
         path = _appended(path, m, p0, p1, p2)
         m += 1
-    return path[:m].copy(), status
+    out = np.empty((m, 3))
+    for k in range(m):
+        out[k, 0] = path[k, 0]
+        out[k, 1] = path[k, 1]
+        out[k, 2] = path[k, 2]
+    return out, status
 
 
 @njit(cache=True, nogil=True)
