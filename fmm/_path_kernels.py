@@ -150,7 +150,8 @@ def _source_near(T, r, c):
 @njit(cache=True, nogil=True)
 def _appended(path, m, r, c, cap):
     """``path`` (``m`` points used) with ``(r, c)`` at row ``m``, grown first if it is full:
-    doubled, but to at most ``cap`` rows (the most a descent can use)."""
+    doubled, but to at most ``cap`` rows (the most a descent can use). Called with float
+    positions and an int64 ``m`` everywhere: one compiled signature."""
     if m == path.shape[0]:
         grown = np.empty((max(min(2 * m, cap), m + 1), 2))
         for k in range(m):  # plain loops: a slice copy compiles numba's generic array machinery
@@ -177,7 +178,7 @@ def trace(T, start_r, start_c, h0, h1, step, max_steps):
     path = np.empty((min(1024, cap), 2))  # rows from m on are never read
     path[0, 0] = start_r
     path[0, 1] = start_c
-    m = 1
+    m = np.int64(1)  # not the literal 1: _appended compiles for int64 only
     r = start_r
     c = start_c
     t_here = interpolate_time(T, r, c)
@@ -187,7 +188,7 @@ def trace(T, start_r, start_c, h0, h1, step, max_steps):
         si, sj = _source_near(T, r, c)
         if si >= 0:
             if si != r or sj != c:
-                path = _appended(path, m, si, sj, cap)
+                path = _appended(path, m, float(si), float(sj), cap)
                 m += 1
             status = REACHED
             break
