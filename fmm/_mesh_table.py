@@ -58,13 +58,17 @@ def has_repeated_index(faces, k):
 def vertex_face_csr(faces, n_vertices):
     """Faces around each vertex: faces ``face_of[ptr[i]:ptr[i+1]]`` contain vertex ``i``."""
     m = faces.shape[0]
-    ptr = np.zeros(n_vertices + 1, np.int64)
+    ptr = np.empty(n_vertices + 1, np.int64)
+    for i in range(n_vertices + 1):
+        ptr[i] = 0
     for k in range(m):
         for c in range(3):
             ptr[faces[k, c] + 1] += 1
     for i in range(n_vertices):
         ptr[i + 1] += ptr[i]
-    fill = ptr[:-1].copy()
+    fill = np.empty(n_vertices, np.int64)  # loops, not a slice copy: less array code to compile
+    for i in range(n_vertices):
+        fill[i] = ptr[i]
     face_of = np.empty(3 * m, np.int64)
     for k in range(m):
         for c in range(3):
@@ -81,8 +85,10 @@ def face_neighbours(faces, ptr, face_of):
     Faces with a repeated vertex index neither have nor are neighbours.
     """
     m = faces.shape[0]
-    neighbour = np.full((m, 3), -1, np.int64)
+    neighbour = np.empty((m, 3), np.int64)
     for k in range(m):
+        for c in range(3):
+            neighbour[k, c] = -1
         if has_repeated_index(faces, k):
             continue
         for c in range(3):
@@ -356,7 +362,9 @@ def locality_order(faces, n_vertices):
     """
     ptr, face_of = vertex_face_csr(faces, n_vertices)
     order = np.empty(n_vertices, np.int64)
-    seen = np.zeros(n_vertices, np.bool_)
+    seen = np.empty(n_vertices, np.bool_)
+    for i in range(n_vertices):
+        seen[i] = False
     head = 0
     tail = 0
     for start in range(n_vertices):
@@ -421,11 +429,12 @@ def _group_table(n, tq, tu, tw, pos, rtol):
     # |wq|, and q = (qx, qy) in the frame of each base; proper = not a zero-area triangle.
     length_u = np.empty(n_tri)
     length_w = np.empty(n_tri)
-    base_length = np.zeros(n_tri)
-    base_qx = np.zeros(n_tri)
-    base_qy = np.zeros(n_tri)
-    proper = np.zeros(n_tri, np.bool_)
+    base_length = np.empty(n_tri)  # read only where proper
+    base_qx = np.empty(n_tri)
+    base_qy = np.empty(n_tri)
+    proper = np.empty(n_tri, np.bool_)
     for t in range(n_tri):
+        proper[t] = False
         ux, uy, wx, wy = pos[t, 0], pos[t, 1], pos[t, 2], pos[t, 3]
         length_u[t] = np.sqrt(ux * ux + uy * uy)
         length_w[t] = np.sqrt(wx * wx + wy * wy)
@@ -446,9 +455,16 @@ def _group_table(n, tq, tu, tw, pos, rtol):
     # arrive one after another: they are merged into one *group* on the way (the march tests
     # the target, does the edge update and pushes once per group; a target can get two groups
     # under one base, which is harmless). Counts first, then the fill.
-    group_ptr = np.zeros(n + 1, np.int32)
-    tri_start = np.zeros(n + 1, np.int64)
-    last = np.full(n, -1, np.int64)
+    # (np.empty and loops throughout: np.zeros, np.full, astype and slice copies would each
+    # compile numba's generic array code for their dtype)
+    group_ptr = np.empty(n + 1, np.int32)
+    tri_start = np.empty(n + 1, np.int64)
+    last = np.empty(n, np.int64)
+    for i in range(n + 1):
+        group_ptr[i] = 0
+        tri_start[i] = 0
+    for i in range(n):
+        last[i] = -1
     for t in range(n_tri):
         for side in range(2):
             if side == 1 and tw[t] == tu[t]:
@@ -468,10 +484,13 @@ def _group_table(n, tq, tu, tw, pos, rtol):
     groups[n_groups].length = np.inf
     groups[n_groups].first = tri_start[n]
     entries = np.empty(tri_start[n], ENTRY)
-    group_fill = group_ptr[:-1].astype(np.int64)
-    tri_fill = tri_start[:-1].copy()
+    group_fill = np.empty(n, np.int64)
+    tri_fill = np.empty(n, np.int64)
     current = np.empty(n, np.int64)
-    last[:] = -1
+    for i in range(n):
+        group_fill[i] = group_ptr[i]
+        tri_fill[i] = tri_start[i]
+        last[i] = -1
     for t in range(n_tri):
         for side in range(2):
             if side == 1 and tw[t] == tu[t]:
@@ -510,7 +529,8 @@ def _two_entry_groups(group_ptr, groups, entries):
     per-group entry pointer (a smaller table) and no inner loop.
     """
     n = group_ptr.shape[0] - 1
-    ptr = np.zeros(n + 1, np.int32)
+    ptr = np.empty(n + 1, np.int32)
+    ptr[0] = 0
     for p in range(n):
         count = 0
         for g in range(group_ptr[p], group_ptr[p + 1]):
