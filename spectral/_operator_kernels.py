@@ -53,12 +53,14 @@ def half_cotangents(v, f, degenerate_ratio):
     doubled area is at most ``degenerate_ratio`` times their longest squared edge get zero weights.
     """
     m = f.shape[0]
-    out = np.zeros((m, 3))
+    out = np.empty((m, 3))  # np.empty and loops here: np.zeros and copies compile more array code
     n_degenerate = 0
     sq = np.empty(3)
     for k in range(m):
         dbl = _face_geometry(v, f, k, sq)
         longest = max(sq[0], max(sq[1], sq[2]))
+        for c in range(3):
+            out[k, c] = 0.0
         if not dbl > degenerate_ratio * longest:
             n_degenerate += 1
             continue
@@ -78,14 +80,18 @@ def assemble_csr(f, n, corner_weights, with_diagonal, uniform):
     """
     m = f.shape[0]
     extra = 1 if with_diagonal else 0
-    counts = np.zeros(n + 1, dtype=np.int64)
+    counts = np.empty(n + 1, dtype=np.int64)
+    for i in range(n + 1):
+        counts[i] = 0
     for k in range(m):
         for c in range(3):
             counts[f[k, c] + 1] += 2
     for i in range(n):
         counts[i + 1] += counts[i]
     raw_ptr = counts  # raw_ptr[i] .. raw_ptr[i+1]: unmerged entries of row i
-    fill = raw_ptr[:-1].copy()
+    fill = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        fill[i] = raw_ptr[i]
     raw_col = np.empty(raw_ptr[n], dtype=np.int64)
     raw_val = np.empty(raw_ptr[n])
     for k in range(m):
@@ -100,7 +106,8 @@ def assemble_csr(f, n, corner_weights, with_diagonal, uniform):
             raw_val[fill[j]] = w
             fill[j] += 1
     sign = -1.0 if with_diagonal else 1.0
-    indptr = np.zeros(n + 1, dtype=np.int64)
+    indptr = np.empty(n + 1, dtype=np.int64)
+    indptr[0] = 0  # the other entries are written row by row
     indices = np.empty(raw_ptr[n] + extra * n, dtype=np.int64)
     data = np.empty(raw_ptr[n] + extra * n)
     pos = 0
@@ -148,13 +155,20 @@ def assemble_csr(f, n, corner_weights, with_diagonal, uniform):
         if with_diagonal:
             data[diag_pos] = row_sum
         indptr[i + 1] = pos
-    return indptr, indices[:pos].copy(), data[:pos].copy()
+    out_indices = np.empty(pos, dtype=np.int64)
+    out_data = np.empty(pos)
+    for a in range(pos):
+        out_indices[a] = indices[a]
+        out_data[a] = data[a]
+    return indptr, out_indices, out_data
 
 
 @njit(cache=True, nogil=True)
 def barycentric_areas(v, f, n):
     """One third of the area of the faces around each vertex, (n,), and how many faces are zero."""
-    areas = np.zeros(n)
+    areas = np.empty(n)
+    for i in range(n):
+        areas[i] = 0.0
     n_zero = 0
     for k in range(f.shape[0]):
         third = _double_area(v, f, k) / 6.0
@@ -172,7 +186,9 @@ def mixed_voronoi_areas(v, f, n):
     Non-obtuse faces give each corner its Voronoi region, ``(|PR|² cot Q + |PQ|² cot R) / 8``; an
     obtuse face gives half its area to the obtuse corner and a quarter to each other corner.
     """
-    areas = np.zeros(n)
+    areas = np.empty(n)
+    for i in range(n):
+        areas[i] = 0.0
     n_zero = 0
     sq = np.empty(3)
     for k in range(f.shape[0]):
