@@ -8,6 +8,15 @@ cell is one 16-byte record ``D[x] = (state, cost)``: ``state`` is the accepted t
 ``FAR = -inf``, or ``-(slot + 1)`` while queued at heap slot ``slot``; a negative cost marks a cell
 of a factored ball (order 2). The heap is the 8-ary indexed heap of :mod:`fmm._grid_kernels`
 (keys beside nodes, the slot of a queued cell in its state). ``inf`` is a sentinel throughout, so no fastmath.
+
+Compile cost (paid once per fresh numba cache). numba's ``inline="always"`` re-reads, deep-copies
+and re-types the callee at every call site, so it is kept to the common path (the heap, ``_time``,
+the first-visit value, :func:`_update_first_order`, :func:`_plain_update`). The rare order-2
+updates (ties, factored balls) are separate kernels, each compiled once for one signature, whose
+per-axis work runs in a loop over the axes (one inlined copy of the axis helper each). The march
+is built once per order (:data:`MARCH`), so a run compiles only the order it uses. An order-2
+march compiles in under half the CPU time of the fully inlined single kernel, with the same
+results bit for bit.
 """
 
 import numpy as np
