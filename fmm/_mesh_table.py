@@ -33,20 +33,12 @@ ENTRY = np.dtype([("other", np.int32), ("base", np.float32), ("qx", np.float32),
 BUILD_GROUP = np.dtype([("target", np.int32), ("length", np.float32), ("first", np.int32)])
 
 
-@njit(cache=True, nogil=True)
 def face_edge_lengths(v, faces):
-    """(m, 3) length of the edge opposite each corner."""
-    m = faces.shape[0]
-    lengths = np.empty((m, 3))
-    for k in range(m):
-        for c in range(3):
-            i = faces[k, (c + 1) % 3]
-            j = faces[k, (c + 2) % 3]
-            dx = v[i, 0] - v[j, 0]
-            dy = v[i, 1] - v[j, 1]
-            dz = v[i, 2] - v[j, 2]
-            lengths[k, c] = np.sqrt(dx * dx + dy * dy + dz * dz)
-    return lengths
+    """(m, 3) length of the edge opposite each corner (numpy: the same float operations as a
+    loop, ``sqrt(dx*dx + dy*dy + dz*dz)``, and no kernel to compile)."""
+    d = v[faces[:, [1, 2, 0]]] - v[faces[:, [2, 0, 1]]]  # (m, 3 corners, 3 coordinates)
+    dx, dy, dz = d[:, :, 0], d[:, :, 1], d[:, :, 2]
+    return np.ascontiguousarray(np.sqrt(dx * dx + dy * dy + dz * dz))
 
 
 @njit(cache=True, nogil=True)
@@ -558,20 +550,18 @@ def _two_entry_groups(group_ptr, groups, entries):
     return ptr, out_groups, out_entries
 
 
-@njit(cache=True, nogil=True)
 def count_degenerate_faces(v, faces, rtol):
-    """Faces with a repeated index or zero area (``2 * area <= rtol * longest_edge**2``)."""
-    count = 0
-    for k in range(faces.shape[0]):
-        if has_repeated_index(faces, k):
-            count += 1
-            continue
-        i, j, l = faces[k, 0], faces[k, 1], faces[k, 2]
-        ax, ay, az = v[j, 0] - v[i, 0], v[j, 1] - v[i, 1], v[j, 2] - v[i, 2]
-        bx, by, bz = v[l, 0] - v[i, 0], v[l, 1] - v[i, 1], v[l, 2] - v[i, 2]
-        cx, cy, cz = v[l, 0] - v[j, 0], v[l, 1] - v[j, 1], v[l, 2] - v[j, 2]
-        nx, ny, nz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
-        longest = max(ax * ax + ay * ay + az * az, bx * bx + by * by + bz * bz, cx * cx + cy * cy + cz * cz)
-        if np.sqrt(nx * nx + ny * ny + nz * nz) <= rtol * longest:
-            count += 1
-    return count
+    """Faces with a repeated index or zero area (``2 * area <= rtol * longest_edge**2``).
+
+    numpy, with the float operations of a per-face loop in the same order (no kernel to compile).
+    """
+    i, j, l = faces[:, 0], faces[:, 1], faces[:, 2]
+    repeated = (i == j) | (j == l) | (i == l)
+    ax, ay, az = v[j, 0] - v[i, 0], v[j, 1] - v[i, 1], v[j, 2] - v[i, 2]
+    bx, by, bz = v[l, 0] - v[i, 0], v[l, 1] - v[i, 1], v[l, 2] - v[i, 2]
+    cx, cy, cz = v[l, 0] - v[j, 0], v[l, 1] - v[j, 1], v[l, 2] - v[j, 2]
+    nx, ny, nz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+    longest = np.maximum(np.maximum(ax * ax + ay * ay + az * az, bx * bx + by * by + bz * bz),
+                         cx * cx + cy * cy + cz * cz)
+    zero = np.sqrt(nx * nx + ny * ny + nz * nz) <= rtol * longest
+    return int(np.count_nonzero(repeated | zero))
