@@ -537,7 +537,7 @@ def mark_balls(D, shape, s0, s1, sources, points, radius, max_ratio, h0, h1, h2,
     Returns the effective radius of each ball.
     """
     n0, n1, n2 = shape
-    effective = np.zeros(points.shape[0])
+    effective = np.empty(points.shape[0])  # every entry is written below
     for b in range(points.shape[0]):
         p0, p1, p2 = points[b, 0], points[b, 1], points[b, 2]
         c0 = abs(D[(p0 + PAD) * s0 + (p1 + PAD) * s1 + p2 + PAD, COST])
@@ -550,27 +550,24 @@ def mark_balls(D, shape, s0, s1, sources, points, radius, max_ratio, h0, h1, h2,
         r0 = int(limit / h0) + 1
         r1 = int(limit / h1) + 1
         r2 = int(limit / h2) + 1
-        # shrink to the nearest offending cell within the limit
-        for a in range(max(0, p0 - r0), min(n0 - 1, p0 + r0) + 1):
-            for c1 in range(max(0, p1 - r1), min(n1 - 1, p1 + r1) + 1):
-                base = (a + PAD) * s0 + (c1 + PAD) * s1 + PAD
-                for c2 in range(max(0, p2 - r2), min(n2 - 1, p2 + r2) + 1):
-                    dist = np.sqrt(((a - p0) * h0) ** 2 + ((c1 - p1) * h1) ** 2
-                                   + ((c2 - p2) * h2) ** 2)
-                    if dist >= limit:
-                        continue
-                    cost = abs(D[base + c2, COST])
-                    if cost == INF or cost > max_ratio * c0 or cost * max_ratio < c0:
-                        limit = dist
+        # pass 0 shrinks the limit to the nearest offending cell, pass 1 marks the ball (one loop
+        # nest for both: half the code to compile)
+        for mark in range(2):
+            for a in range(max(0, p0 - r0), min(n0 - 1, p0 + r0) + 1):
+                for c1 in range(max(0, p1 - r1), min(n1 - 1, p1 + r1) + 1):
+                    base = (a + PAD) * s0 + (c1 + PAD) * s1 + PAD
+                    for c2 in range(max(0, p2 - r2), min(n2 - 1, p2 + r2) + 1):
+                        dist = np.sqrt(((a - p0) * h0) ** 2 + ((c1 - p1) * h1) ** 2
+                                       + ((c2 - p2) * h2) ** 2)
+                        if mark == 0:
+                            if dist >= limit:
+                                continue
+                            cost = abs(D[base + c2, COST])
+                            if cost == INF or cost > max_ratio * c0 or cost * max_ratio < c0:
+                                limit = dist
+                        elif 0.0 < dist < limit and D[base + c2, COST] > 0.0:
+                            if ball_of.size > 1:
+                                ball_of[base + c2] = b
+                            D[base + c2, COST] = -D[base + c2, COST]
         effective[b] = limit
-        for a in range(max(0, p0 - r0), min(n0 - 1, p0 + r0) + 1):
-            for c1 in range(max(0, p1 - r1), min(n1 - 1, p1 + r1) + 1):
-                base = (a + PAD) * s0 + (c1 + PAD) * s1 + PAD
-                for c2 in range(max(0, p2 - r2), min(n2 - 1, p2 + r2) + 1):
-                    dist = np.sqrt(((a - p0) * h0) ** 2 + ((c1 - p1) * h1) ** 2
-                                   + ((c2 - p2) * h2) ** 2)
-                    if 0.0 < dist < limit and D[base + c2, COST] > 0.0:
-                        if ball_of.size > 1:
-                            ball_of[base + c2] = b
-                        D[base + c2, COST] = -D[base + c2, COST]
     return effective
