@@ -8,6 +8,15 @@ cell is one 16-byte record ``D[x] = (state, cost)``: ``state`` is the accepted t
 ``FAR = -inf``, or ``-(slot + 1)`` while queued at heap slot ``slot``; a negative cost marks a cell
 of a factored ball (order 2). The heap is the 8-ary indexed heap of :mod:`fmm._grid_kernels`
 (keys beside nodes, the slot of a queued cell in its state). ``inf`` is a sentinel throughout, so no fastmath.
+
+Compile cost (paid once per fresh numba cache). numba's ``inline="always"`` re-reads, deep-copies
+and re-types the callee at every call site, so it is kept to the common path (the heap, ``_time``,
+the first-visit value, :func:`_update_first_order`, :func:`_plain_update`). The rare order-2
+updates (ties, factored balls) are separate kernels, each compiled once for one signature, whose
+per-axis work runs in a loop over the axes (one inlined copy of the axis helper each). The march
+is built once per order (:data:`MARCH`), so a run compiles only the order it uses. An order-2
+march compiles in under half the CPU time of the fully inlined single kernel, with the same
+results bit for bit.
 """
 
 import numpy as np
@@ -164,7 +173,7 @@ def _update_first_order(D, x, s0, s1, i0, i1, i2, h0, h1, h2):
 
 
 # ---------------------------------------------------------------------------------- order 2
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _upwind_axis(D, x, offset, flip):
     """Upwind data along one axis: (t1, beta, second, step), as :func:`fmm._grid_kernels._upwind_axis`.
 
@@ -192,15 +201,28 @@ def _tie(D, x, offset):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _axis_offset(s0, s1, axis):
+    """Offset of a neighbour along ``axis`` (int64 for every axis: one compiled signature)."""
+    return s0 if axis == 0 else (s1 if axis == 1 else 1)
+
+
+@njit(cache=True, nogil=True)
 def _plain_value(D, x, f, s0, s1, i0, i1, i2, flips):
     """Second-order upwind value at ``x`` with the sides of the axes in bit mask ``flips``
-    flipped: the causal root over the axes at their best order; never NaN. ``i_d = 1 / h_d^2``."""
-    t0, b0, q0, _ = _upwind_axis(D, x, s0, (flips & 1) != 0)
-    t1, b1, q1, _ = _upwind_axis(D, x, s1, (flips & 2) != 0)
-    t2, b2, q2, _ = _upwind_axis(D, x, 1, (flips & 4) != 0)
-    a0 = 0.0 if t0 == INF else (2.25 * i0 if q0 else i0)
-    a1 = 0.0 if t1 == INF else (2.25 * i1 if q1 else i1)
-    a2 = 0.0 if t2 == INF else (2.25 * i2 if q2 else i2)
+    flipped: the causal root over the axes at their best order; never NaN. ``i_d = 1 / h_d^2``.
+    The axes in a loop: one inlined copy of :func:`_upwind_axis` to compile."""
+    a0 = a1 = a2 = 0.0
+    b0 = b1 = b2 = 0.0
+    for axis in range(3):
+        inv_sq = i0 if axis == 0 else (i1 if axis == 1 else i2)
+        t, beta, second, _ = _upwind_axis(D, x, _axis_offset(s0, s1, axis), ((flips >> axis) & 1) != 0)
+        a = 0.0 if t == INF else (2.25 * inv_sq if second else inv_sq)
+        if axis == 0:
+            a0, b0 = a, beta
+        elif axis == 1:
+            a1, b1 = a, beta
+        else:
+            a2, b2 = a, beta
     if a0 == 0.0 and a1 == 0.0 and a2 == 0.0:
         return INF
     return _root_causal(a0, b0, a1, b1, a2, b2, f * f)
@@ -215,7 +237,7 @@ def _reference(di, dj, dk, c0, h0, h1, h2):
     return c0 * np.sqrt(a * a + b * b + c * c)
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _factored_axis(D, x, offset, di, dj, dk, axis, c0, h0, h1, h2, flip):
     """Upwind data along ``axis`` for ``u = T - T0``: (t1, beta_u, k, sign); ``t1 = inf`` if
     none. ``sign`` is +1 for a backward neighbour, -1 for a forward one (see the 2-D kernel)."""
@@ -251,23 +273,25 @@ def _factored_value(D, x, f, s0, s1, h0, h1, h2, si, sj, sk, c0, flips):
     dk = np.float64(rest - j * s1) - sk
     t0_ref = _reference(di, dj, dk, c0, h0, h1, h2)
     r = t0_ref / c0
-    t0, b0, k0, g0 = _factored_axis(D, x, s0, di, dj, dk, 0, c0, h0, h1, h2, (flips & 1) != 0)
-    t1, b1, k1, g1 = _factored_axis(D, x, s1, di, dj, dk, 1, c0, h0, h1, h2, (flips & 2) != 0)
-    t2, b2, k2, g2 = _factored_axis(D, x, 1, di, dj, dk, 2, c0, h0, h1, h2, (flips & 4) != 0)
     a0 = a1 = a2 = 0.0
+    b0 = b1 = b2 = 0.0
     high = -INF
-    if t0 < INF:
-        a0 = (k0 / h0) ** 2
-        b0 -= g0 * h0 * (c0 * di * h0 / r) / k0
-        high = t0
-    if t1 < INF:
-        a1 = (k1 / h1) ** 2
-        b1 -= g1 * h1 * (c0 * dj * h1 / r) / k1
-        high = max(high, t1)
-    if t2 < INF:
-        a2 = (k2 / h2) ** 2
-        b2 -= g2 * h2 * (c0 * dk * h2 / r) / k2
-        high = max(high, t2)
+    for axis in range(3):  # one inlined copy of _factored_axis to compile
+        t, beta, k, sign = _factored_axis(D, x, _axis_offset(s0, s1, axis), di, dj, dk, axis, c0,
+                                          h0, h1, h2, ((flips >> axis) & 1) != 0)
+        a = 0.0
+        if t < INF:
+            h = h0 if axis == 0 else (h1 if axis == 1 else h2)
+            d = di if axis == 0 else (dj if axis == 1 else dk)
+            a = (k / h) ** 2
+            beta -= sign * h * (c0 * d * h / r) / k
+            high = max(high, t)
+        if axis == 0:
+            a0, b0 = a, beta
+        elif axis == 1:
+            a1, b1 = a, beta
+        else:
+            a2, b2 = a, beta
     if high == -INF:
         return INF
     value = t0_ref + _root_all(a0, b0, a1, b1, a2, b2, f * f)
@@ -324,7 +348,11 @@ def _plain_update(D, x, f, s0, s1, h0, h1, h2, i0, i1, i2):
 @njit(cache=True, nogil=True)
 def _tie_mask(D, x, s0, s1):
     """Bit mask of the axes whose two neighbours tie (both upwind, see :func:`_tie`)."""
-    return (1 if _tie(D, x, s0) else 0) | (2 if _tie(D, x, s1) else 0) | (4 if _tie(D, x, 1) else 0)
+    mask = 0
+    for axis in range(3):
+        if _tie(D, x, _axis_offset(s0, s1, axis)):
+            mask |= 1 << axis
+    return mask
 
 
 @njit(cache=True, nogil=True)
@@ -332,16 +360,9 @@ def _update_second_order(D, x, f, s0, s1, h0, h1, h2, ball, si, sj, sk, c0, both
     """Order-2 value at ``x``: factored in a ball (``ball``), falling back to the plain update
     where the factored one is not causal. Where two neighbours along an axis tie, the least value
     over both side choices is taken (Godunov's ``max(D-, -D+)``), so the result does not hang on
-    how two equal times were rounded (checked only when ``both_accepted``: rare)."""
+    how two equal times were rounded (checked only when ``both_accepted``: rare). Without a tie
+    only ``flips = 0`` passes; one call site of each update (one inlined copy to compile)."""
     ties = _tie_mask(D, x, s0, s1) if both_accepted else 0
-    if ties == 0:
-        # the common case: no tie, one side choice
-        if ball:
-            # ``ties`` (0 here) rather than a literal 0: one compiled signature for both calls
-            value = _factored_value(D, x, f, s0, s1, h0, h1, h2, si, sj, sk, c0, ties)
-            if value < INF:
-                return value
-        return _plain_value(D, x, f, s0, s1, 1.0 / (h0 * h0), 1.0 / (h1 * h1), 1.0 / (h2 * h2), ties)
     value = INF
     if ball:
         for flips in range(8):
@@ -350,96 +371,117 @@ def _update_second_order(D, x, f, s0, s1, h0, h1, h2, ball, si, sj, sk, c0, both
             value = min(value, _factored_value(D, x, f, s0, s1, h0, h1, h2, si, sj, sk, c0, flips))
         if value < INF:
             return value
+    i0 = 1.0 / (h0 * h0)
+    i1 = 1.0 / (h1 * h1)
+    i2 = 1.0 / (h2 * h2)
     for flips in range(8):
         if flips & ~ties:
             continue
-        value = min(value, _plain_value(D, x, f, s0, s1, 1.0 / (h0 * h0), 1.0 / (h1 * h1),
-                                        1.0 / (h2 * h2), flips))
+        value = min(value, _plain_value(D, x, f, s0, s1, i0, i1, i2, flips))
     return value
 
 
 # ------------------------------------------------------------------------------------------ march
-@njit(cache=True, nogil=True)
-def march(D, s0, s1, order, h0, h1, h2, sources, ball_of, ball_i, ball_j, ball_k, ball_c0,
-          stop_flag, n_stop):
-    """Fast marching on the padded, raveled volume ``D``; accepted times go to ``D[:, STATE]``.
+def _marcher(order):
+    """The march at ``order`` (1 or 2) as its own kernel: ``order`` is a constant of the closure,
+    so numba prunes the other order's branches before typing them and a run compiles only the
+    order it uses."""
 
-    ``sources`` are padded indices. A negative cost ``-f`` marks a cell of a factored ball (order
-    2): ``ball_of[x]`` its point source (size 1: a single point source, source 0 everywhere).
-    With ``n_stop > 0`` the march ends once ``n_stop`` cells with ``stop_flag`` set are accepted.
-    Returns the number of accepted cells.
-    """
-    i0 = 1.0 / (h0 * h0)
-    i1 = 1.0 / (h1 * h1)
-    i2 = 1.0 / (h2 * h2)
-    capacity = 1024
-    while capacity < 2 * sources.size:
-        capacity *= 2
-    keys = np.full(capacity, INF)
-    nodes = np.full(capacity, -1, dtype=np.int64)
-    size = 0
-    for s in sources:
-        size = _heap_push(keys, nodes, D, size, s, 0.0)
-    accepted = 0
-    steps = ((-s0, h0, s1, 1), (s0, h0, s1, 1), (-s1, h1, s0, 1), (s1, h1, s0, 1),
-             (-1, h2, s0, s1), (1, h2, s0, s1))
-    flat = D.reshape(-1)  # the records as one array, for the prefetch
-    while size > 0:
-        x = nodes[0]
-        key = keys[0]
-        size = _heap_pop_root(keys, nodes, D, size)
-        D[x, STATE] = key
-        if size > 0:
-            # the next cell's neighbours one plane away (and two, at order 2) are likely out of
-            # cache: ask for them while this cell's neighbours are updated
-            upcoming = nodes[0]
-            _prefetch(flat, 2 * (upcoming - s0))
-            _prefetch(flat, 2 * (upcoming + s0))
-            if order == 2:
-                _prefetch(flat, 2 * (upcoming - 2 * s0))
-                _prefetch(flat, 2 * (upcoming + 2 * s0))
-        accepted += 1
-        if n_stop > 0 and stop_flag[x]:
-            n_stop -= 1
-            if n_stop == 0:
-                break
-        if size + 6 > keys.size:
-            keys, nodes = _grow(keys, nodes)
-        for offset, h, cross_a, cross_b in steps:
-            y = x + offset
-            f = D[y, COST]
-            state = D[y, STATE]
-            if state >= 0.0 or f == INF:
-                continue
-            if state == FAR and f > 0.0:
-                # first visit: x is y's only accepted neighbour, the one-axis value along x's axis
-                value = key + f * h
+    @njit(cache=True, nogil=True)
+    def march(D, s0, s1, h0, h1, h2, sources, ball_of, ball_i, ball_j, ball_k, ball_c0,
+              stop_flag, n_stop):
+        """Fast marching on the padded, raveled volume ``D``; accepted times go to ``D[:, STATE]``.
+
+        ``sources`` are padded indices. A negative cost ``-f`` marks a cell of a factored ball (order
+        2): ``ball_of[x]`` its point source (size 1: a single point source, source 0 everywhere).
+        With ``n_stop > 0`` the march ends once ``n_stop`` cells with ``stop_flag`` set are accepted.
+        Returns the number of accepted cells. ``order`` is fixed when the factory builds the kernel.
+        """
+        i0 = 1.0 / (h0 * h0)
+        i1 = 1.0 / (h1 * h1)
+        i2 = 1.0 / (h2 * h2)
+        capacity = 1024
+        while capacity < 2 * sources.size:
+            capacity *= 2
+        keys = np.empty(capacity)  # loops, not np.full: no generic array code to compile
+        nodes = np.empty(capacity, dtype=np.int64)
+        for k in range(capacity):
+            keys[k] = INF
+            nodes[k] = -1
+        # the sources, all at key 0: each goes to the next free slot, as _heap_push would put it
+        # (equal keys never move up), without a second inlined copy of the push to compile
+        size = sources.size
+        for k in range(size):
+            keys[k] = 0.0
+            nodes[k] = sources[k]
+            D[sources[k], STATE] = -(k + 1.0)
+        accepted = 0
+        steps = ((-s0, h0, s1, 1), (s0, h0, s1, 1), (-s1, h1, s0, 1), (s1, h1, s0, 1),
+                 (-1, h2, s0, s1), (1, h2, s0, s1))
+        flat = D.reshape(-1)  # the records as one array, for the prefetch
+        while size > 0:
+            x = nodes[0]
+            key = keys[0]
+            size = _heap_pop_root(keys, nodes, D, size)
+            D[x, STATE] = key
+            if size > 0:
+                # the next cell's neighbours one plane away (and two, at order 2) are likely out of
+                # cache: ask for them while this cell's neighbours are updated
+                upcoming = nodes[0]
+                _prefetch(flat, 2 * (upcoming - s0))
+                _prefetch(flat, 2 * (upcoming + s0))
                 if order == 2:
-                    behind = _time(D, x - offset)
-                    if behind < key:
-                        value = (4.0 * key - behind) * ONE_THIRD + f * h * TWO_THIRDS
-            elif order == 1:
-                value = _update_first_order(D, y, s0, s1, i0, i1, i2, h0, h1, h2)
-            else:
-                ball = f < 0.0
-                value = np.nan if ball else _plain_update(D, y, f, s0, s1, h0, h1, h2, i0, i1, i2)
-                if value != value:
-                    # a tie, or a cell of a factored ball: the general update (one call site,
-                    # runtime flags: one compiled signature)
-                    both = True
-                    b = 0
-                    if ball:
-                        both = D[y + offset, STATE] >= 0.0  # along x's axis (y - offset is x)
-                        if not both:
-                            both = ((D[y + cross_a, STATE] >= 0.0 and D[y - cross_a, STATE] >= 0.0)
-                                    or (D[y + cross_b, STATE] >= 0.0 and D[y - cross_b, STATE] >= 0.0))
-                        b = ball_of[y] if ball_of.size > 1 else 0
-                    value = _update_second_order(D, y, abs(f), s0, s1, h0, h1, h2, ball,
-                                                 ball_i[b] if ball else 0.0, ball_j[b] if ball else 0.0,
-                                                 ball_k[b] if ball else 0.0, ball_c0[b] if ball else 0.0,
-                                                 both)
-            size = _heap_push(keys, nodes, D, size, y, value)
-    return accepted
+                    _prefetch(flat, 2 * (upcoming - 2 * s0))
+                    _prefetch(flat, 2 * (upcoming + 2 * s0))
+            accepted += 1
+            if n_stop > 0 and stop_flag[x]:
+                n_stop -= 1
+                if n_stop == 0:
+                    break
+            if size + 6 > keys.size:
+                keys, nodes = _grow(keys, nodes)
+            for offset, h, cross_a, cross_b in steps:
+                y = x + offset
+                f = D[y, COST]
+                state = D[y, STATE]
+                if state >= 0.0 or f == INF:
+                    continue
+                if state == FAR and f > 0.0:
+                    # first visit: x is y's only accepted neighbour, the one-axis value along x's axis
+                    value = key + f * h
+                    if order == 2:
+                        behind = _time(D, x - offset)
+                        if behind < key:
+                            value = (4.0 * key - behind) * ONE_THIRD + f * h * TWO_THIRDS
+                elif order == 1:
+                    value = _update_first_order(D, y, s0, s1, i0, i1, i2, h0, h1, h2)
+                else:
+                    ball = f < 0.0
+                    value = np.nan if ball else _plain_update(D, y, f, s0, s1, h0, h1, h2, i0, i1, i2)
+                    if value != value:
+                        # a tie, or a cell of a factored ball: the general update (one call site,
+                        # runtime flags: one compiled signature)
+                        both = True
+                        b = 0
+                        if ball:
+                            both = D[y + offset, STATE] >= 0.0  # along x's axis (y - offset is x)
+                            if not both:
+                                both = ((D[y + cross_a, STATE] >= 0.0 and D[y - cross_a, STATE] >= 0.0)
+                                        or (D[y + cross_b, STATE] >= 0.0 and D[y - cross_b, STATE] >= 0.0))
+                            b = ball_of[y] if ball_of.size > 1 else 0
+                        value = _update_second_order(D, y, abs(f), s0, s1, h0, h1, h2, ball,
+                                                     ball_i[b] if ball else 0.0, ball_j[b] if ball else 0.0,
+                                                     ball_k[b] if ball else 0.0, ball_c0[b] if ball else 0.0,
+                                                     both)
+                size = _heap_push(keys, nodes, D, size, y, value)
+        return accepted
+
+    return march
+
+
+#: the march kernels by order: ``MARCH[order](D, s0, s1, h0, h1, h2, sources, ball_of, ball_i,
+#: ball_j, ball_k, ball_c0, stop_flag, n_stop)``
+MARCH = {1: _marcher(1), 2: _marcher(2)}
 
 
 # ------------------------------------------------------------------------------------ conversion
@@ -495,7 +537,7 @@ def mark_balls(D, shape, s0, s1, sources, points, radius, max_ratio, h0, h1, h2,
     Returns the effective radius of each ball.
     """
     n0, n1, n2 = shape
-    effective = np.zeros(points.shape[0])
+    effective = np.empty(points.shape[0])  # every entry is written below
     for b in range(points.shape[0]):
         p0, p1, p2 = points[b, 0], points[b, 1], points[b, 2]
         c0 = abs(D[(p0 + PAD) * s0 + (p1 + PAD) * s1 + p2 + PAD, COST])
@@ -508,27 +550,24 @@ def mark_balls(D, shape, s0, s1, sources, points, radius, max_ratio, h0, h1, h2,
         r0 = int(limit / h0) + 1
         r1 = int(limit / h1) + 1
         r2 = int(limit / h2) + 1
-        # shrink to the nearest offending cell within the limit
-        for a in range(max(0, p0 - r0), min(n0 - 1, p0 + r0) + 1):
-            for c1 in range(max(0, p1 - r1), min(n1 - 1, p1 + r1) + 1):
-                base = (a + PAD) * s0 + (c1 + PAD) * s1 + PAD
-                for c2 in range(max(0, p2 - r2), min(n2 - 1, p2 + r2) + 1):
-                    dist = np.sqrt(((a - p0) * h0) ** 2 + ((c1 - p1) * h1) ** 2
-                                   + ((c2 - p2) * h2) ** 2)
-                    if dist >= limit:
-                        continue
-                    cost = abs(D[base + c2, COST])
-                    if cost == INF or cost > max_ratio * c0 or cost * max_ratio < c0:
-                        limit = dist
+        # pass 0 shrinks the limit to the nearest offending cell, pass 1 marks the ball (one loop
+        # nest for both: half the code to compile)
+        for mark in range(2):
+            for a in range(max(0, p0 - r0), min(n0 - 1, p0 + r0) + 1):
+                for c1 in range(max(0, p1 - r1), min(n1 - 1, p1 + r1) + 1):
+                    base = (a + PAD) * s0 + (c1 + PAD) * s1 + PAD
+                    for c2 in range(max(0, p2 - r2), min(n2 - 1, p2 + r2) + 1):
+                        dist = np.sqrt(((a - p0) * h0) ** 2 + ((c1 - p1) * h1) ** 2
+                                       + ((c2 - p2) * h2) ** 2)
+                        if mark == 0:
+                            if dist >= limit:
+                                continue
+                            cost = abs(D[base + c2, COST])
+                            if cost == INF or cost > max_ratio * c0 or cost * max_ratio < c0:
+                                limit = dist
+                        elif 0.0 < dist < limit and D[base + c2, COST] > 0.0:
+                            if ball_of.size > 1:
+                                ball_of[base + c2] = b
+                            D[base + c2, COST] = -D[base + c2, COST]
         effective[b] = limit
-        for a in range(max(0, p0 - r0), min(n0 - 1, p0 + r0) + 1):
-            for c1 in range(max(0, p1 - r1), min(n1 - 1, p1 + r1) + 1):
-                base = (a + PAD) * s0 + (c1 + PAD) * s1 + PAD
-                for c2 in range(max(0, p2 - r2), min(n2 - 1, p2 + r2) + 1):
-                    dist = np.sqrt(((a - p0) * h0) ** 2 + ((c1 - p1) * h1) ** 2
-                                   + ((c2 - p2) * h2) ** 2)
-                    if 0.0 < dist < limit and D[base + c2, COST] > 0.0:
-                        if ball_of.size > 1:
-                            ball_of[base + c2] = b
-                        D[base + c2, COST] = -D[base + c2, COST]
     return effective
