@@ -16,6 +16,7 @@ user cache folder (``platformdirs.user_cache_dir("eikgeo")``); ``--no-cache`` us
 import argparse
 import importlib.util
 import os
+import re
 import sys
 import time
 from pathlib import Path
@@ -159,6 +160,16 @@ def cache_location(cache_dir=None, *, no_cache=False, environ=None):
 KERNEL_PACKAGES = ("fmm", "spectral")
 
 
+_DECORATOR = re.compile(r"@[\w.]*jit\(([^)]*)\)")
+
+
+def _has_cached_kernel(text):
+    """Whether a module's source has a ``cache=True`` kernel numba compiles on its own: one that is
+    ``inline="always"`` only ever compiles inside its callers and leaves no index file."""
+    return any("cache=True" in args and 'inline="always"' not in args
+               for args in _DECORATOR.findall(text))
+
+
 def cold_kernels(packages=KERNEL_PACKAGES):
     """The packages of ``packages`` whose numba kernels are not all in numba's on-disk cache.
 
@@ -174,7 +185,7 @@ def cold_kernels(packages=KERNEL_PACKAGES):
             continue
         for folder in spec.submodule_search_locations:
             for source in Path(folder).glob("*.py"):
-                if "cache=True" not in source.read_text(encoding="utf-8", errors="replace"):
+                if not _has_cached_kernel(source.read_text(encoding="utf-8", errors="replace")):
                     continue
                 where = Path(override) if override else source.parent / "__pycache__"
                 pattern = f"{source.stem}.*.nbi"

@@ -349,6 +349,8 @@ def test_kernels_compiled_reads_numba_index_files(tmp_path, monkeypatch):
     (tmp_path / package / "__init__.py").write_text("")
     (tmp_path / package / "_k.py").write_text("@njit(cache=True)\ndef f(x):\n    return x\n")
     (tmp_path / package / "plain.py").write_text("x = 1\n")
+    # only ever compiled inside its callers: numba writes no index file for it
+    (tmp_path / package / "_inlined.py").write_text('@njit(cache=True, inline="always")\ndef g(x):\n    return x\n')
     monkeypatch.syspath_prepend(str(tmp_path))
     importlib.invalidate_caches()
     assert not cli.kernels_compiled((package,)) and cli.cold_kernels((package, "json")) == {package}
