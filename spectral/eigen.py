@@ -196,16 +196,22 @@ def _orient(evecs, weights, unit=1.0):
         weights = weights / weights.sum()
     moment = weights @ work
     np.abs(work, out=work)
-    scale = weights @ work
+    evecs *= _signs(moment, weights @ work, evecs)
+    return evecs
+
+
+def _signs(moment, scale, evecs):
+    """(k,) signs making each column's third moment ``moment`` positive; where it is within
+    ``SIGN_MOMENT_RTOL * scale`` (``scale`` the moment of the absolute values) of zero, the column's
+    largest-magnitude entry is made positive instead."""
     sign = np.sign(moment)
     tie = ~(np.abs(moment) > SIGN_MOMENT_RTOL * scale)
-    if tie.any():  # few columns: the largest-magnitude entry decides
+    if tie.any():  # few columns
         columns = np.flatnonzero(tie)
         rows = np.abs(evecs[:, columns]).argmax(axis=0)
         sign[columns] = np.sign(evecs[rows, columns])
     sign[sign == 0] = 1.0
-    evecs *= sign
-    return evecs
+    return sign
 
 
 def _unit_exponent(total_mass):
@@ -263,13 +269,7 @@ def _orient_and_round(evecs, weights, decimals, n_jobs):
         for m, a in parts[1:]:
             moment += m
             scale += a
-        sign = np.sign(moment)
-        tie = ~(np.abs(moment) > SIGN_MOMENT_RTOL * scale)
-        if tie.any():  # few columns: the largest-magnitude entry decides
-            columns = np.flatnonzero(tie)
-            largest = np.abs(evecs[:, columns]).argmax(axis=0)
-            sign[columns] = np.sign(evecs[largest, columns])
-        sign[sign == 0] = 1.0
+        sign = _signs(moment, scale, evecs)
         list(pool.map(apply, starts))
     return evecs
 
