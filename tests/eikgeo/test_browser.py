@@ -10,6 +10,7 @@ import base64
 import json
 import os
 import shutil
+import signal
 import socket
 import struct
 import subprocess
@@ -188,13 +189,46 @@ _PROBE = """
 """
 
 
+def _stop_group(process):
+    """Terminate Chromium's whole process group, then kill what is left of it."""
+    try:
+        os.killpg(process.pid, signal.SIGTERM)
+    except ProcessLookupError:
+        pass
+    try:
+        process.wait(10)
+    except subprocess.TimeoutExpired:
+        pass
+    try:
+        os.killpg(process.pid, signal.SIGKILL)  # helpers that outlived the browser
+    except ProcessLookupError:
+        pass
+    process.wait()
+
+
+def _remove_profile(profile):
+    """Remove the profile folder; a helper still exiting may write a last file, so retry."""
+    for _ in range(50):
+        try:
+            shutil.rmtree(profile)
+            return
+        except FileNotFoundError:
+            return
+        except OSError:
+            time.sleep(0.1)
+    shutil.rmtree(profile)
+
+
 def inspect_page(html_path, screenshot=None):
     """Open ``html_path`` in headless Chromium; what loaded, what the console said, what was fetched."""
     chromium = chromium_path()
     html_path = Path(html_path).resolve()
-    with tempfile.TemporaryDirectory(prefix="eikgeo-chromium-") as profile:
+    profile = tempfile.mkdtemp(prefix="eikgeo-chromium-")
+    try:
+        # its own process group: the renderer and helper processes go down with it
         process = subprocess.Popen([chromium, *FLAGS, f"--user-data-dir={profile}", "about:blank"],
-                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                   start_new_session=True)
         try:
             port = _devtools_port(profile, process)
             with urllib.request.urlopen(f"http://127.0.0.1:{port}/json/list", timeout=30) as answer:
@@ -218,12 +252,9 @@ def inspect_page(html_path, screenshot=None):
             finally:
                 tools.ws.close()
         finally:
-            process.terminate()
-            try:
-                process.wait(10)
-            except subprocess.TimeoutExpired:
-                process.kill()
-                process.wait()
+            _stop_group(process)
+    finally:
+        _remove_profile(profile)
     errors = []
     fetched = []
     for event in tools.events:
