@@ -278,18 +278,3 @@ def test_missing_and_unreadable_maze(tmp_path):
     with pytest.raises(InputError, match=r"--source \(x, y\) = \(814, 383\) lies outside .*maze.png, "
                                          r"which is 60×50 px"):
         maze.run(tmp_path, assets=tmp_path, progress=False)
-
-
-def test_docs_example_runs(tmp_path, monkeypatch):
-    """The Python blocks of docs/maze.md, run in order in an empty folder."""
-    import re
-
-    from tests.conftest import REPO_ROOT
-
-    text = (REPO_ROOT / "docs" / "maze.md").read_text(encoding="utf-8")
-    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
-    assert len(blocks) >= 2
-    monkeypatch.chdir(tmp_path)
-    namespace = {}
-    for block in blocks:
-        exec(compile(block, "docs/maze.md", "exec"), namespace)

@@ -267,18 +267,3 @@ def test_missing_and_unreadable_pool(tmp_path):
     scipy.io.savemat(tmp_path / "pool.mat", {"n": np.ones((100, 100))})
     with pytest.raises(InputError, match=r"--source \(x, y\) = \(399, 499\) lies outside"):
         pool.run(tmp_path, assets=tmp_path, progress=False)
-
-
-def test_docs_example_runs(tmp_path, monkeypatch):
-    """The Python blocks of docs/pool.md, run in order in an empty folder."""
-    import re
-
-    from tests.conftest import REPO_ROOT
-
-    text = (REPO_ROOT / "docs" / "pool.md").read_text(encoding="utf-8")
-    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
-    assert len(blocks) >= 2
-    monkeypatch.chdir(tmp_path)
-    namespace = {}
-    for block in blocks:
-        exec(compile(block, "docs/pool.md", "exec"), namespace)

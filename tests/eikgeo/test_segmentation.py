@@ -278,18 +278,3 @@ def test_cache_is_read_on_the_second_run(tmp_path, monkeypatch):
     second = seg.run(tmp_path / "b", image=tmp_path / "blob.png", progress=False, cache_dir=tmp_path / "c")
     assert len(calls) == 1
     assert second["numbers"]["blob"]["energy_final"] == first["numbers"]["blob"]["energy_final"]
-
-
-def test_docs_example_runs(tmp_path, monkeypatch):
-    """The Python blocks of docs/segment.md, run in order in an empty folder."""
-    import re
-
-    from tests.conftest import REPO_ROOT
-
-    text = (REPO_ROOT / "docs" / "segment.md").read_text(encoding="utf-8")
-    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
-    assert len(blocks) >= 2
-    monkeypatch.chdir(tmp_path)
-    namespace = {}
-    for block in blocks:
-        exec(compile(block, "docs/segment.md", "exec"), namespace)

@@ -1,0 +1,42 @@
+"""Every Python example of the parts' user pages (``docs/*.md``) runs as written.
+
+Each page's ``python`` blocks run in order in an empty folder, in one namespace (later blocks use
+the names of earlier ones, as a reader would), so an example that needs a file it does not make, a
+folder nobody creates or an argument the code no longer takes fails here.
+"""
+
+import re
+
+import pytest
+
+from tests.conftest import REPO_ROOT
+
+DOCS = REPO_ROOT / "docs"
+# Pages whose examples cannot run on their own, and why.
+NOT_RUN = {"distributed.md": "needs a Dask cluster and the reader's own function and files"}
+PAGES = sorted(path.name for path in DOCS.glob("*.md")
+               if "```python" in path.read_text(encoding="utf-8") and path.name not in NOT_RUN)
+SLOW = {"classify.md", "spectral.md"}  # worker processes / several spectra: over 5 s each
+
+
+def _python_blocks(name):
+    return re.findall(r"```python\n(.*?)```", (DOCS / name).read_text(encoding="utf-8"), flags=re.S)
+
+
+def test_every_page_with_examples_is_run():
+    # a new page is picked up by the glob; this guards the glob itself and the exclusions
+    assert {"maze.md", "pool.md", "segment.md", "fps.md", "mds.md", "spectral.md", "classify.md",
+            "scale-invariance.md"} <= set(PAGES)
+    assert all((DOCS / name).is_file() for name in NOT_RUN)
+
+
+@pytest.mark.parametrize("name", [pytest.param(name, marks=pytest.mark.slow) if name in SLOW else name
+                                  for name in PAGES])
+def test_page_examples_run_as_written(name, tmp_path, monkeypatch):
+    blocks = _python_blocks(name)
+    assert blocks, f"docs/{name} has no python block"
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    namespace = {"__name__": "__main__"}  # the pages guard multi-process calls with it
+    for block in blocks:
+        exec(compile(block, f"docs/{name}", "exec"), namespace)
