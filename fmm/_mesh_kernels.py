@@ -160,7 +160,6 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
     open_group = np.empty(most_groups, np.uint32)
     better = np.empty(most_groups, np.uint32)
     useful_entry = np.empty(2 * most_groups, np.uint32)
-    useful_group = np.empty(2 * most_groups, np.uint32)
     n = dist.shape[0]
     for i in range(n):  # a loop: a slice assignment compiles numba's broadcasting code
         dist[i] = np.inf
@@ -203,35 +202,38 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
                 break
         start = np.uint64(ptr[p])
         stop = np.uint64(ptr[p + 1])
+        # The groups with an open target, and their entries whose other base is accepted (from
+        # the same source); a group's candidate sits at its offset in the vertex's block, so
+        # the list of entries needs no group index beside it (four stores a group, not six).
         n_useful = np.uint64(0)
         n_open = np.uint64(0)
         for g in range(start, stop):
             is_open = state[np.uint64(groups[g].target)] < 0
-            candidate[n_open] = np.inf
+            candidate[g - start] = np.inf
             open_group[n_open] = g
             j = np.uint64(2) * g
             ok0 = state[np.uint64(entries[j].other)] == mine
             ok1 = state[np.uint64(entries[j + np.uint64(1)].other)] == mine
             useful_entry[n_useful] = j
-            useful_group[n_useful] = n_open
             n_useful += np.uint64(is_open & ok0)
             useful_entry[n_useful] = j + np.uint64(1)
-            useful_group[n_useful] = n_open
             n_useful += np.uint64(is_open & ok1)
             n_open += np.uint64(is_open)
         if weighted:
             for k in range(n_useful):
-                entry = entries[useful_entry[k]]
-                i = useful_group[k]
+                j = np.uint64(useful_entry[k])
+                entry = entries[j]
+                i = (j >> np.uint64(1)) - start
                 t_o = dist[np.uint64(entry.other)]
-                q = np.uint64(groups[open_group[i]].target)
+                q = np.uint64(groups[j >> np.uint64(1)].target)
                 slowness = (cost[p] + cost[np.uint64(entry.other)] + cost[q]) / 3.0
                 through = slowness * _two_point(t_p / slowness, t_o / slowness, entry)
                 candidate[i] = min(candidate[i], through)
         else:
             for k in range(n_useful):
-                entry = entries[useful_entry[k]]
-                i = useful_group[k]
+                j = np.uint64(useful_entry[k])
+                entry = entries[j]
+                i = (j >> np.uint64(1)) - start
                 through = _two_point(t_p, dist[np.uint64(entry.other)], entry)
                 candidate[i] = min(candidate[i], through)
         # Lower the targets branch-free, listing those improved, then push them: the test
@@ -239,12 +241,13 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
         # is pushed twice, the second time with its key unchanged (a no-op).
         n_better = np.uint64(0)
         for i in range(n_open):
-            group = groups[open_group[i]]
+            g = np.uint64(open_group[i])
+            group = groups[g]
             q = np.uint64(group.target)
             edge = np.float64(group.length)
             if weighted:
                 edge *= 0.5 * (cost[p] + cost[q])
-            value = min(t_p + edge, candidate[i])
+            value = min(t_p + edge, candidate[g - start])
             before = dist[q]
             dist[q] = min(value, before)
             better[n_better] = q
