@@ -156,7 +156,9 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
     most_groups = 0
     for p in range(ptr.shape[0] - 1):
         most_groups = max(most_groups, ptr[p + 1] - ptr[p])
-    candidate = np.empty(most_groups)
+    candidate = np.empty(most_groups)  # inf between vertices: reset where used, below
+    for i in range(most_groups):
+        candidate[i] = np.inf
     open_group = np.empty(most_groups, np.uint32)
     better = np.empty(most_groups, np.uint32)
     useful_entry = np.empty(2 * most_groups, np.uint32)
@@ -204,12 +206,12 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
         stop = np.uint64(ptr[p + 1])
         # The groups with an open target, and their entries whose other base is accepted (from
         # the same source); a group's candidate sits at its offset in the vertex's block, so
-        # the list of entries needs no group index beside it (four stores a group, not six).
+        # the list of entries needs no group index beside it, and the candidates are reset to
+        # inf only where used (three stores a group, not six).
         n_useful = np.uint64(0)
         n_open = np.uint64(0)
         for g in range(start, stop):
             is_open = state[np.uint64(groups[g].target)] < 0
-            candidate[g - start] = np.inf
             open_group[n_open] = g
             j = np.uint64(2) * g
             ok0 = state[np.uint64(entries[j].other)] == mine
@@ -248,6 +250,7 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
             if weighted:
                 edge *= 0.5 * (cost[p] + cost[q])
             value = min(t_p + edge, candidate[g - start])
+            candidate[g - start] = np.inf
             before = dist[q]
             dist[q] = min(value, before)
             better[n_better] = q
