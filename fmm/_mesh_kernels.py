@@ -331,12 +331,19 @@ def farthest_points(table, rank, cost, weighted, eligible, points, radius, limit
         radius[j + 1] = best
 
 
+#: Rows and columns of the blocks :func:`symmetrize_in_place` averages at a time.
+SYMMETRIZE_BLOCK = 64
+
+
 @njit(cache=True, nogil=True)
-def symmetrize_in_place(matrix):
-    """``matrix <- (matrix + matrix.T) / 2`` for a square C-ordered array, in cache-sized blocks."""
+def symmetrize_in_place(matrix, first, last):
+    """``matrix <- (matrix + matrix.T) / 2`` for a square C-ordered array, in cache-sized blocks:
+    the pairs ``(i, j)``, ``i < j``, of the block rows ``first .. last - 1`` (rows
+    ``SYMMETRIZE_BLOCK * first`` on). Disjoint block-row ranges touch disjoint pairs, so several
+    threads may each take one."""
     n = matrix.shape[0]
-    block = 64
-    for i0 in range(0, n, block):
+    block = SYMMETRIZE_BLOCK
+    for i0 in range(block * first, min(block * last, n), block):
         i1 = min(i0 + block, n)
         for j0 in range(i0, n, block):
             j1 = min(j0 + block, n)

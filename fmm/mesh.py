@@ -13,6 +13,7 @@ import functools
 import numbers
 import threading
 import warnings
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -380,7 +381,7 @@ class MeshMarcher:
                 _mesh_kernels.symmetrize_columns_in_place(np.asarray(matrix), columns,
                                                           first[np.searchsorted(unique, rows)])
             else:
-                _mesh_kernels.symmetrize_in_place(np.asarray(matrix))
+                _symmetrize(np.asarray(matrix), workers)
         if stream is not None:
             return stream.finish()
         if path is not None:
@@ -582,6 +583,23 @@ class MeshMarcher:
 
 
 # --------------------------------------------------------------------------------- one-off forms
+def _symmetrize(matrix, workers):
+    """``matrix <- (matrix + matrix.T) / 2`` in place, on ``workers`` threads: block rows split
+    so that each thread averages about as many pairs (block row ``b`` of ``k`` holds ``k - b``
+    blocks of the upper triangle)."""
+    blocks = -(-matrix.shape[0] // _mesh_kernels.SYMMETRIZE_BLOCK)
+    parts = max(1, min(workers, blocks // 4))
+    # the first b block rows hold a share 1 - (1 - b / blocks)**2 of the triangle
+    bounds = [0] + [int(round(blocks * (1.0 - np.sqrt(1.0 - i / parts)))) for i in range(1, parts)] + [blocks]
+    if parts == 1:
+        _mesh_kernels.symmetrize_in_place(matrix, 0, blocks)
+        return
+    with ThreadPoolExecutor(max_workers=parts) as pool:
+        for future in [pool.submit(_mesh_kernels.symmetrize_in_place, matrix, a, b)
+                       for a, b in zip(bounds[:-1], bounds[1:])]:
+            future.result()
+
+
 def geodesic_distance(vertices, faces, sources, *, stencil="wide", cost=None, max_distance=np.inf,
                       stop_at=None):
     """Geodesic distance from the nearest source to every vertex of a triangle mesh.

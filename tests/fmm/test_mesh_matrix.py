@@ -44,6 +44,16 @@ def test_all_pairs_symmetrised_and_thread_count_independent(sphere):
     np.testing.assert_array_equal(symmetric, symmetric.T)
 
 
+@pytest.mark.parametrize("workers", [1, 2, 3])
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+def test_threaded_symmetrisation_averages_every_pair_once(workers, dtype):
+    # 1000 rows: 16 block rows, split over the threads (shares of the triangle, not of the rows)
+    matrix = np.random.default_rng(3).random((1000, 1000)).astype(dtype)
+    expected = 0.5 * (matrix + matrix.T)
+    fmm.mesh._symmetrize(matrix, workers)
+    np.testing.assert_array_equal(matrix, expected)
+
+
 def test_given_sources_symmetrise_their_block(sphere):
     v, f = sphere
     sources = np.array([3, 40, 100])
