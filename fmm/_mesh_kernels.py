@@ -12,7 +12,6 @@ update of Kimmel and Sethian is its limit for a far source.
 import numpy as np
 from numba import njit
 
-from ._heap import least_of_four, least_of_rest
 from ._prefetch import prefetch as _prefetch
 
 
@@ -44,22 +43,30 @@ def _prefetch_block(ptr, groups, entries, p):
 # tree depth of the binary heap, and the pop picks the least child by a branch-free tournament.
 # Decrease-key instead of pushing copies: a lazy heap pops every stale copy too, this one pops
 # each vertex once, and no popped vertex is ever accepted already. Capacity: the number of
-# vertices. Tested against heapq in tests/fmm/test_mesh_heap.py.
+# vertices. Tested against heapq in tests/fmm/test_mesh_heap.py. Slots are unsigned (uint64):
+# numba then emits no negative-index wraparound on the heap's loads and stores (the least-child
+# tournament is a copy of fmm._heap's in unsigned arithmetic; 2-6% of a FAUST march).
+
+
+_ONE = np.uint64(1)
+_TWO = np.uint64(2)
+_THREE = np.uint64(3)
+_FOUR = np.uint64(4)
 
 
 @njit(cache=True, nogil=True)
 def _push(keys, nodes, pos, size, node, key):
     """Insert ``node`` with ``key``, or lower its key if queued (never raise it); returns the size."""
-    slot = pos[node]
-    if slot < 0:
-        slot = size
+    slot = np.uint64(pos[node])
+    if pos[node] < 0:
+        slot = np.uint64(size)
         size += 1
     while slot > 0:
-        parent = (slot - 1) >> 2
+        parent = (slot - _ONE) >> _TWO
         if keys[parent] <= key:
             break
         keys[slot] = keys[parent]
-        moved = nodes[parent]
+        moved = np.uint64(nodes[parent])
         nodes[slot] = moved
         pos[moved] = slot
         slot = parent
@@ -69,30 +76,58 @@ def _push(keys, nodes, pos, size, node, key):
     return size
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _least_of_four(keys, first):
+    """``(index, key)`` of the least of ``keys[first : first + 4]`` (``first`` unsigned), by a
+    tournament of selects: whether one key beats another is unpredictable."""
+    k0 = keys[first]
+    k1 = keys[first + _ONE]
+    k2 = keys[first + _TWO]
+    k3 = keys[first + _THREE]
+    low = first + _ONE if k1 < k0 else first
+    low_key = min(k0, k1)
+    high = first + _THREE if k3 < k2 else first + _TWO
+    high_key = min(k2, k3)
+    return (high, high_key) if high_key < low_key else (low, low_key)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _least_of_rest(keys, first, size):
+    """``(index, key)`` of the least of ``keys[first:size]`` (a partial block, ``first < size``)."""
+    best = first
+    best_key = keys[first]
+    for other in range(first + _ONE, size):
+        if keys[other] < best_key:
+            best_key = keys[other]
+            best = other
+    return best, best_key
+
+
 @njit(cache=True, nogil=True)
 def _pop(keys, nodes, pos, size):
     """Remove the least item (``size > 0``): returns ``(node, key, size)``."""
     node = nodes[0]
     key = keys[0]
-    pos[node] = -1
+    pos[np.uint64(node)] = -1
     size -= 1
     if size == 0:
         return node, key, size
-    last_key = keys[size]
-    last_node = nodes[size]
-    slot = 0
+    end = np.uint64(size)
+    last_key = keys[end]
+    last_node = np.uint64(nodes[end])
+    slot = np.uint64(0)
     while True:
-        child = 4 * slot + 1
-        if child >= size:
+        child = _FOUR * slot + _ONE
+        if child >= end:
             break
-        if child + 3 < size:
-            best, best_key = least_of_four(keys, child)
+        if child + _THREE < end:
+            best, best_key = _least_of_four(keys, child)
         else:
-            best, best_key = least_of_rest(keys, child, size)
+            best, best_key = _least_of_rest(keys, child, end)
         if best_key >= last_key:
             break
         keys[slot] = best_key
-        moved = nodes[best]
+        moved = np.uint64(nodes[best])
         nodes[slot] = moved
         pos[moved] = slot
         slot = best
