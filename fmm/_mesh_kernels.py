@@ -223,7 +223,8 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
             goals_left += 1
     n_accepted = 0
     while size > 0:
-        p, t_p, size = _pop(keys, nodes, pos, size)
+        popped, t_p, size = _pop(keys, nodes, pos, size)
+        p = np.uint64(popped)  # unsigned: no wraparound on the indexing by p below
         if t_p > max_distance:
             break
         mine = label[p] if several else np.int32(0)
@@ -238,7 +239,7 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
             if goals_left == 0:
                 break
         start = np.uint64(ptr[p])
-        stop = np.uint64(ptr[p + 1])
+        stop = np.uint64(ptr[p + _ONE])
         # The groups with an open target, and their entries whose other base is accepted (from
         # the same source); a group's candidate sits at its offset in the vertex's block, so
         # the list of entries needs no group index beside it, and the candidates are reset to
