@@ -297,9 +297,10 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
             if several:
                 label[q] = mine
             size = _push(keys, nodes, pos, size, q, dist[q])
-    for i in range(n):
-        if state[i] < 0:
-            dist[i] = np.inf
+    if size > 0:  # stopped early (max_distance, stop_at): the queued vertices are not reached
+        for i in range(n):
+            if state[i] < 0:
+                dist[i] = np.inf
     if out.shape[0] > 0:
         for i in range(n):
             out[i] = dist[rank[i]] * scale
