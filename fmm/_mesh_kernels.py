@@ -45,7 +45,7 @@ def _prefetch_block(ptr, groups, entries, p):
 # each vertex once, and no popped vertex is ever accepted already. Capacity: the number of
 # vertices. Tested against heapq in tests/fmm/test_mesh_heap.py. Slots are unsigned (uint64):
 # numba then emits no negative-index wraparound on the heap's loads and stores (the least-child
-# tournament is a copy of fmm._heap's in unsigned arithmetic; 2-6% of a FAUST march).
+# tournament is a copy of the one in fmm/_heap.py, in unsigned arithmetic; 2-6% of a march).
 
 
 _ONE = np.uint64(1)
