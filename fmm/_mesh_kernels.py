@@ -222,10 +222,12 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
             goal[s] = True
             goals_left += 1
     n_accepted = 0
+    stopped = False
     while size > 0:
         popped, t_p, size = _pop(keys, nodes, pos, size)
         p = np.uint64(popped)  # unsigned: no wraparound on the indexing by p below
         if t_p > max_distance:
+            stopped = True
             break
         mine = label[p] if several else np.int32(0)
         state[p] = mine
@@ -237,6 +239,7 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
         if goals_left > 0 and goal[p]:
             goals_left -= 1
             if goals_left == 0:
+                stopped = True
                 break
         start = np.uint64(ptr[p])
         stop = np.uint64(ptr[p + _ONE])
@@ -297,7 +300,7 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
             if several:
                 label[q] = mine
             size = _push(keys, nodes, pos, size, q, dist[q])
-    if size > 0:  # stopped early (max_distance, stop_at): the queued vertices are not reached
+    if stopped:  # by max_distance or stop_at: the vertices still queued (or just popped) are not reached
         for i in range(n):
             if state[i] < 0:
                 dist[i] = np.inf

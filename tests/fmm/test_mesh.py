@@ -159,6 +159,17 @@ def test_higher_cost_never_gives_a_shorter_time(rng):
     assert np.all(d_high >= d_low * (1 - 1e-9))
 
 
+def test_max_distance_just_below_the_farthest_vertex_leaves_only_it_unreached():
+    # the farthest vertex is the last one queued: popped past max_distance with the heap empty
+    v, f = grid_mesh(9)
+    marcher = MeshMarcher(v, f)
+    full = marcher.distance(0)
+    far = int(np.argmax(full))
+    cut = marcher.distance(0, max_distance=float(np.sort(full)[-2]))
+    assert np.isinf(cut[far])
+    np.testing.assert_array_equal(np.delete(cut, far), np.delete(full, far))
+
+
 def test_max_distance_stops_the_front():
     v, f = icosphere(4)
     full = geodesic_distance(v, f, 0)
