@@ -215,28 +215,23 @@ def _across_vertex(faces, lengths, neighbour, k, c, ax, ay, bx, by):
     return -1, np.nan, np.nan
 
 
-@njit(cache=True, nogil=True)
-def _grown(array, capacity):
-    """``array`` (1-D) copied into a new array of ``capacity`` items (element by element: a
-    slice copy or a reshape would compile numba's shape-error code)."""
-    out = np.empty(capacity, array.dtype)
-    for i in range(array.shape[0]):
-        out[i] = array[i]
-    return out
+def _corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below, capacity=None):
+    """The update triangles of :func:`_fill_corner_triangles`, ``(tq, tu, tw, pos, n_split)``,
+    in arrays doubled here from ``capacity`` (default ``6 m + 64``) until they fit (plain Python:
+    no growth code in the kernel to compile); only long strips of virtual edges need more."""
+    capacity = 6 * faces.shape[0] + 64 if capacity is None else capacity
+    while True:
+        tq, tu, tw = (np.empty(capacity, np.int32) for _ in range(3))
+        pos = np.empty((capacity, 4))
+        n_tri, n_split = _fill_corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below,
+                                                tq, tu, tw, pos)
+        if n_tri >= 0:
+            return tq[:n_tri], tu[:n_tri], tw[:n_tri], pos[:n_tri], n_split
+        capacity *= 2
 
 
 @njit(cache=True, nogil=True)
-def _grown_rows(array, capacity):
-    """``_grown`` of a (k, 4) float64 array."""
-    out = np.empty((capacity, 4))
-    for i in range(array.shape[0]):
-        for j in range(4):
-            out[i, j] = array[i, j]
-    return out
-
-
-@njit(cache=True, nogil=True)
-def _corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below):
+def _fill_corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below, tq, tu, tw, pos):
     """Update triangles (q; u, w) of every corner, q at the origin, u at (ux, uy), w at (wx, wy).
 
     A corner (q; a, b) gives its own face, except that
@@ -251,15 +246,13 @@ def _corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below):
 
     A face with a repeated index gives bare edges between its distinct vertices. The corners
     are visited vertex after vertex (``ptr``, ``face_of``: the faces around each vertex), so that
-    the triangles of neighbouring vertices come out together. Returns ``(tq, tu, tw, pos, n_split)``.
+    the triangles of neighbouring vertices come out together. They are written to ``tq``, ``tu``,
+    ``tw`` and ``pos`` ((capacity,) int32 and (capacity, 4)); returns ``(n_tri, n_split)``, or
+    ``(-1, 0)`` when the arrays are too small.
     """
     m = faces.shape[0]
     n = ptr.shape[0] - 1
-    capacity = 6 * m + 64
-    tq = np.empty(capacity, np.int32)
-    tu = np.empty(capacity, np.int32)
-    tw = np.empty(capacity, np.int32)
-    pos = np.empty((capacity, 4))
+    capacity = tq.shape[0]
     seen_vertex = np.empty(MAX_UNFOLD_STEPS, np.int64)
     seen_pos = np.empty((MAX_UNFOLD_STEPS, 2))
     n_tri = np.int64(0)  # not a literal: one signature for _put
@@ -273,9 +266,7 @@ def _corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below):
                 x = faces[k, (c + s) % 3]
                 if q != x:
                     if n_tri + 1 > capacity:
-                        capacity = 2 * capacity
-                        tq, tu = _grown(tq, capacity), _grown(tu, capacity)
-                        tw, pos = _grown(tw, capacity), _grown_rows(pos, capacity)
+                        return -1, 0
                     r = lengths[k, (c + 3 - s) % 3]  # the edge opposite the third corner
                     _put(tq, tu, tw, pos, n_tri, q, x, x, r, 0.0, r, 0.0)
                     n_tri += 1
@@ -285,10 +276,8 @@ def _corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below):
             if has_repeated_index(faces, k):
                 continue
             c = corner_of(faces, k, q)
-            if n_tri + MAX_UNFOLD_STEPS + 2 > capacity:  # grow: long strips of virtual edges
-                capacity = 2 * capacity
-                tq, tu = _grown(tq, capacity), _grown(tu, capacity)
-                tw, pos = _grown(tw, capacity), _grown_rows(pos, capacity)
+            if n_tri + MAX_UNFOLD_STEPS + 2 > capacity:  # long strips of virtual edges
+                return -1, 0
             a = faces[k, (c + 1) % 3]
             b = faces[k, (c + 2) % 3]
             la = lengths[k, (c + 2) % 3]
@@ -330,7 +319,7 @@ def _corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below):
             else:
                 _put(tq, tu, tw, pos, n_tri, q, a, b, ax, ay, bx, by)
                 n_tri += 1
-    return tq[:n_tri], tu[:n_tri], tw[:n_tri], pos[:n_tri], n_split
+    return n_tri, n_split
 
 
 @njit(cache=True, nogil=True)
