@@ -12,7 +12,6 @@ update of Kimmel and Sethian is its limit for a far source.
 import numpy as np
 from numba import njit
 
-from ._heap import least_of_four, least_of_rest
 from ._prefetch import prefetch as _prefetch
 
 
@@ -44,22 +43,30 @@ def _prefetch_block(ptr, groups, entries, p):
 # tree depth of the binary heap, and the pop picks the least child by a branch-free tournament.
 # Decrease-key instead of pushing copies: a lazy heap pops every stale copy too, this one pops
 # each vertex once, and no popped vertex is ever accepted already. Capacity: the number of
-# vertices. Tested against heapq in tests/fmm/test_mesh_heap.py.
+# vertices. Tested against heapq in tests/fmm/test_mesh_heap.py. Slots are unsigned (uint64):
+# numba then emits no negative-index wraparound on the heap's loads and stores (the least-child
+# tournament is a copy of the one in fmm/_heap.py, in unsigned arithmetic; 2-6% of a march).
+
+
+_ONE = np.uint64(1)
+_TWO = np.uint64(2)
+_THREE = np.uint64(3)
+_FOUR = np.uint64(4)
 
 
 @njit(cache=True, nogil=True)
 def _push(keys, nodes, pos, size, node, key):
     """Insert ``node`` with ``key``, or lower its key if queued (never raise it); returns the size."""
-    slot = pos[node]
-    if slot < 0:
-        slot = size
+    slot = np.uint64(pos[node])
+    if pos[node] < 0:
+        slot = np.uint64(size)
         size += 1
     while slot > 0:
-        parent = (slot - 1) >> 2
+        parent = (slot - _ONE) >> _TWO
         if keys[parent] <= key:
             break
         keys[slot] = keys[parent]
-        moved = nodes[parent]
+        moved = np.uint64(nodes[parent])
         nodes[slot] = moved
         pos[moved] = slot
         slot = parent
@@ -69,30 +76,58 @@ def _push(keys, nodes, pos, size, node, key):
     return size
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _least_of_four(keys, first):
+    """``(index, key)`` of the least of ``keys[first : first + 4]`` (``first`` unsigned), by a
+    tournament of selects: whether one key beats another is unpredictable."""
+    k0 = keys[first]
+    k1 = keys[first + _ONE]
+    k2 = keys[first + _TWO]
+    k3 = keys[first + _THREE]
+    low = first + _ONE if k1 < k0 else first
+    low_key = min(k0, k1)
+    high = first + _THREE if k3 < k2 else first + _TWO
+    high_key = min(k2, k3)
+    return (high, high_key) if high_key < low_key else (low, low_key)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _least_of_rest(keys, first, size):
+    """``(index, key)`` of the least of ``keys[first:size]`` (a partial block, ``first < size``)."""
+    best = first
+    best_key = keys[first]
+    for other in range(first + _ONE, size):
+        if keys[other] < best_key:
+            best_key = keys[other]
+            best = other
+    return best, best_key
+
+
 @njit(cache=True, nogil=True)
 def _pop(keys, nodes, pos, size):
     """Remove the least item (``size > 0``): returns ``(node, key, size)``."""
     node = nodes[0]
     key = keys[0]
-    pos[node] = -1
+    pos[np.uint64(node)] = -1
     size -= 1
     if size == 0:
         return node, key, size
-    last_key = keys[size]
-    last_node = nodes[size]
-    slot = 0
+    end = np.uint64(size)
+    last_key = keys[end]
+    last_node = np.uint64(nodes[end])
+    slot = np.uint64(0)
     while True:
-        child = 4 * slot + 1
-        if child >= size:
+        child = _FOUR * slot + _ONE
+        if child >= end:
             break
-        if child + 3 < size:
-            best, best_key = least_of_four(keys, child)
+        if child + _THREE < end:
+            best, best_key = _least_of_four(keys, child)
         else:
-            best, best_key = least_of_rest(keys, child, size)
+            best, best_key = _least_of_rest(keys, child, end)
         if best_key >= last_key:
             break
         keys[slot] = best_key
-        moved = nodes[best]
+        moved = np.uint64(nodes[best])
         nodes[slot] = moved
         pos[moved] = slot
         slot = best
@@ -156,11 +191,12 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
     most_groups = 0
     for p in range(ptr.shape[0] - 1):
         most_groups = max(most_groups, ptr[p + 1] - ptr[p])
-    candidate = np.empty(most_groups)
+    candidate = np.empty(most_groups)  # inf between vertices: reset where used, below
+    for i in range(most_groups):
+        candidate[i] = np.inf
     open_group = np.empty(most_groups, np.uint32)
     better = np.empty(most_groups, np.uint32)
     useful_entry = np.empty(2 * most_groups, np.uint32)
-    useful_group = np.empty(2 * most_groups, np.uint32)
     n = dist.shape[0]
     for i in range(n):  # a loop: a slice assignment compiles numba's broadcasting code
         dist[i] = np.inf
@@ -186,9 +222,12 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
             goal[s] = True
             goals_left += 1
     n_accepted = 0
+    stopped = False
     while size > 0:
-        p, t_p, size = _pop(keys, nodes, pos, size)
+        popped, t_p, size = _pop(keys, nodes, pos, size)
+        p = np.uint64(popped)  # unsigned: no wraparound on the indexing by p below
         if t_p > max_distance:
+            stopped = True
             break
         mine = label[p] if several else np.int32(0)
         state[p] = mine
@@ -200,38 +239,42 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
         if goals_left > 0 and goal[p]:
             goals_left -= 1
             if goals_left == 0:
+                stopped = True
                 break
         start = np.uint64(ptr[p])
-        stop = np.uint64(ptr[p + 1])
+        stop = np.uint64(ptr[p + _ONE])
+        # The groups with an open target, and their entries whose other base is accepted (from
+        # the same source); a group's candidate sits at its offset in the vertex's block, so
+        # the list of entries needs no group index beside it, and the candidates are reset to
+        # inf only where used (three stores a group, not six).
         n_useful = np.uint64(0)
         n_open = np.uint64(0)
         for g in range(start, stop):
             is_open = state[np.uint64(groups[g].target)] < 0
-            candidate[n_open] = np.inf
             open_group[n_open] = g
             j = np.uint64(2) * g
             ok0 = state[np.uint64(entries[j].other)] == mine
             ok1 = state[np.uint64(entries[j + np.uint64(1)].other)] == mine
             useful_entry[n_useful] = j
-            useful_group[n_useful] = n_open
             n_useful += np.uint64(is_open & ok0)
             useful_entry[n_useful] = j + np.uint64(1)
-            useful_group[n_useful] = n_open
             n_useful += np.uint64(is_open & ok1)
             n_open += np.uint64(is_open)
         if weighted:
             for k in range(n_useful):
-                entry = entries[useful_entry[k]]
-                i = useful_group[k]
+                j = np.uint64(useful_entry[k])
+                entry = entries[j]
+                i = (j >> np.uint64(1)) - start
                 t_o = dist[np.uint64(entry.other)]
-                q = np.uint64(groups[open_group[i]].target)
+                q = np.uint64(groups[j >> np.uint64(1)].target)
                 slowness = (cost[p] + cost[np.uint64(entry.other)] + cost[q]) / 3.0
                 through = slowness * _two_point(t_p / slowness, t_o / slowness, entry)
                 candidate[i] = min(candidate[i], through)
         else:
             for k in range(n_useful):
-                entry = entries[useful_entry[k]]
-                i = useful_group[k]
+                j = np.uint64(useful_entry[k])
+                entry = entries[j]
+                i = (j >> np.uint64(1)) - start
                 through = _two_point(t_p, dist[np.uint64(entry.other)], entry)
                 candidate[i] = min(candidate[i], through)
         # Lower the targets branch-free, listing those improved, then push them: the test
@@ -239,12 +282,14 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
         # is pushed twice, the second time with its key unchanged (a no-op).
         n_better = np.uint64(0)
         for i in range(n_open):
-            group = groups[open_group[i]]
+            g = np.uint64(open_group[i])
+            group = groups[g]
             q = np.uint64(group.target)
             edge = np.float64(group.length)
             if weighted:
                 edge *= 0.5 * (cost[p] + cost[q])
-            value = min(t_p + edge, candidate[i])
+            value = min(t_p + edge, candidate[g - start])
+            candidate[g - start] = np.inf
             before = dist[q]
             dist[q] = min(value, before)
             better[n_better] = q
@@ -255,9 +300,10 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
             if several:
                 label[q] = mine
             size = _push(keys, nodes, pos, size, q, dist[q])
-    for i in range(n):
-        if state[i] < 0:
-            dist[i] = np.inf
+    if stopped:  # by max_distance or stop_at: the vertices still queued (or just popped) are not reached
+        for i in range(n):
+            if state[i] < 0:
+                dist[i] = np.inf
     if out.shape[0] > 0:
         for i in range(n):
             out[i] = dist[rank[i]] * scale
@@ -325,12 +371,19 @@ def farthest_points(table, rank, cost, weighted, eligible, points, radius, limit
         radius[j + 1] = best
 
 
+#: Rows and columns of the blocks :func:`symmetrize_in_place` averages at a time.
+SYMMETRIZE_BLOCK = 64
+
+
 @njit(cache=True, nogil=True)
-def symmetrize_in_place(matrix):
-    """``matrix <- (matrix + matrix.T) / 2`` for a square C-ordered array, in cache-sized blocks."""
+def symmetrize_in_place(matrix, first, last):
+    """``matrix <- (matrix + matrix.T) / 2`` for a square C-ordered array, in cache-sized blocks:
+    the pairs ``(i, j)``, ``i < j``, of the block rows ``first .. last - 1`` (rows
+    ``SYMMETRIZE_BLOCK * first`` on). Disjoint block-row ranges touch disjoint pairs, so several
+    threads may each take one."""
     n = matrix.shape[0]
-    block = 64
-    for i0 in range(0, n, block):
+    block = SYMMETRIZE_BLOCK
+    for i0 in range(block * first, min(block * last, n), block):
         i1 = min(i0 + block, n)
         for j0 in range(i0, n, block):
             j1 = min(j0 + block, n)

@@ -159,6 +159,17 @@ def test_higher_cost_never_gives_a_shorter_time(rng):
     assert np.all(d_high >= d_low * (1 - 1e-9))
 
 
+def test_max_distance_just_below_the_farthest_vertex_leaves_only_it_unreached():
+    # the farthest vertex is the last one queued: popped past max_distance with the heap empty
+    v, f = grid_mesh(9)
+    marcher = MeshMarcher(v, f)
+    full = marcher.distance(0)
+    far = int(np.argmax(full))
+    cut = marcher.distance(0, max_distance=float(np.sort(full)[-2]))
+    assert np.isinf(cut[far])
+    np.testing.assert_array_equal(np.delete(cut, far), np.delete(full, far))
+
+
 def test_max_distance_stops_the_front():
     v, f = icosphere(4)
     full = geodesic_distance(v, f, 0)
@@ -425,3 +436,22 @@ def test_reading_marching_and_the_laplacian_count_the_same_bad_faces(name, heigh
     assert read == bad
     assert marched == read
     assert laplacian == read
+
+
+def test_update_triangles_that_overflow_their_arrays_are_rebuilt_larger():
+    from fmm import _mesh_table
+
+    v, f = icosphere(2)
+    lengths = _mesh_table.face_edge_lengths(v, f)
+    ptr, face_of = _mesh_table.vertex_face_csr(f, len(v))
+    neighbour = _mesh_table.face_neighbours(f, ptr, face_of)
+    small = [np.empty(10, np.int32) for _ in range(3)] + [np.empty((10, 4))]
+    assert _mesh_table._fill_corner_triangles(f, lengths, neighbour, ptr, face_of, 2.0, *small) == (-1, 0)
+    tq, tu, tw, pos, n_split = _mesh_table._corner_triangles(f, lengths, neighbour, ptr, face_of, 2.0,
+                                                             capacity=10)  # doubled 7 times
+    assert n_split > 0 and len(tq) == len(tu) == len(tw) == len(pos) > 3 * len(f)
+    big = [np.empty(100 * len(f), np.int32) for _ in range(3)] + [np.empty((100 * len(f), 4))]
+    n_tri, n_big = _mesh_table._fill_corner_triangles(f, lengths, neighbour, ptr, face_of, 2.0, *big)
+    assert (n_tri, n_big) == (len(tq), n_split)
+    for got, want in zip((tq, tu, tw, pos), big):
+        np.testing.assert_array_equal(got, want[:n_tri])
