@@ -132,7 +132,10 @@ def trace_path(T, start, *, spacing=1.0, step=0.5):
                          f"no accuracy and only points); got {step}")
     bound = int(2 * T.size / step) + 100
     max_steps = min(bound, MAX_PATH_POINTS - 1)
-    path, status = _path_kernels.trace(T, r, c, h0, h1, float(step), max_steps)
+    # the grid as one layer of a volume: the kernel of fmm.volume, compiled once for both
+    path, status = _path_kernels.trace(T.reshape(T.shape + (1,)), r, c, 0.0, h0, h1, max(h0, h1),
+                                       float(step), max_steps, False)
+    path = np.ascontiguousarray(path[:, :2])
     if status == _path_kernels.LOCAL_MINIMUM:
         i, j = (int(np.floor(v + 0.5)) for v in path[-1])
         raise ValueError(f"`T` has a local minimum T = {T[i, j]} at cell ({i}, {j}) that is not a "
@@ -222,4 +225,8 @@ def path_cost(path, cost, spacing=1.0):
         raise ValueError(f"`path` must lie inside the grid of `cost` (shape {cost.shape}); "
                          f"found positions in rows [{path[:, 0].min()}, {path[:, 0].max()}], "
                          f"cols [{path[:, 1].min()}, {path[:, 1].max()}]")
-    return float(_path_kernels.path_cost(path, np.ascontiguousarray(cost), h0, h1))
+    # as one layer of a volume (the kernel of fmm.volume): the positions (r, c, 0)
+    path3 = np.zeros((path.shape[0], 3))
+    path3[:, :2] = path
+    return float(_path_kernels.path_cost(path3, np.ascontiguousarray(cost).reshape(cost.shape + (1,)),
+                                         h0, h1, 1.0))

@@ -11,7 +11,7 @@ import numpy as np
 
 from meshgeo import is_real_dtype
 
-from . import _volume_kernels, _volume_path_kernels
+from . import _path_kernels, _volume_kernels
 from .grid import (FACTORED_MAX_COST_RATIO, FACTORED_RADIUS_FRACTION, FACTORED_RADIUS_MIN_CELLS,
                    _check_cost_values)
 
@@ -346,12 +346,12 @@ def trace_path_volume(T, start, *, spacing=1.0, step=0.5):
     if not 0 < step <= 1:
         raise ValueError(f"`step` must be in (0, 1] (cells); got {step}")
     max_steps = int(2 * T.size / step) + 100
-    path, status = _volume_path_kernels.trace(T, *p, h0, h1, h2, float(step), max_steps)
-    if status == _volume_path_kernels.LOCAL_MINIMUM:
+    path, status = _path_kernels.trace(T, *p, h0, h1, h2, float(step), max_steps, True)
+    if status == _path_kernels.LOCAL_MINIMUM:
         cell = tuple(int(np.floor(v + 0.5)) for v in path[-1])
         raise ValueError(f"`T` has a local minimum T = {T[cell]} at cell {cell} that is not a "
                          "source (T = 0); is T a travel-time map?")
-    if status == _volume_path_kernels.OUT_OF_STEPS:
+    if status == _path_kernels.OUT_OF_STEPS:
         raise ValueError(f"the descent of `T` did not reach a source in {max_steps} steps; "
                          "is T a travel-time map?")
     return path
@@ -423,4 +423,4 @@ def path_cost_volume(path, cost, spacing=1.0):
         if not ((low >= -0.5).all() and (high < np.asarray(cost.shape) - 0.5).all()):
             raise ValueError(f"`path` must lie inside the grid of `cost` (shape {cost.shape}); "
                              f"found positions in [{low.tolist()}, {high.tolist()}]")
-    return float(_volume_path_kernels.path_cost(path, cost, h0, h1, h2))
+    return float(_path_kernels.path_cost(path, cost, h0, h1, h2))

@@ -12,7 +12,9 @@ from tests.conftest import data_file
 
 
 def _interpolated(T, path):
-    return np.array([interpolate_time(T, r, c) for r, c in path])
+    """``T`` bilinear along the path, by the kernel (a grid is one layer of a volume there)."""
+    T3 = np.ascontiguousarray(T, dtype=float).reshape(np.shape(T) + (1,))
+    return np.array([interpolate_time(T3, r, c, 0.0) for r, c in path])
 
 
 def _nearest_cells(path):

@@ -6,13 +6,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from fmm import _volume_path_kernels
+from fmm import _path_kernels
 from fmm.volume import (BYTES_PER_CELL, path_cost_volume, path_length_volume, trace_path_volume,
                         travel_time_volume)
 
 
 def _interpolated(T, path):
-    return np.array([_volume_path_kernels.interpolate_time(T, *p) for p in path])
+    return np.array([_path_kernels.interpolate_time(T, *p) for p in path])
 
 
 # ------------------------------------------------------------------------------ hand-derived
@@ -321,10 +321,10 @@ def test_out_of_steps_is_reported(monkeypatch):
     """The step bound ends the kernel (status OUT_OF_STEPS), and the wrapper says so (bound
     2 * 216 / 0.5 + 100 = 964 on 6^3)."""
     T = _map()
-    path, status = _volume_path_kernels.trace(T, 5.0, 5.0, 5.0, 1.0, 1.0, 1.0, 0.5, 2)
-    assert status == _volume_path_kernels.OUT_OF_STEPS and len(path) == 3
-    monkeypatch.setattr(_volume_path_kernels, "trace",
-                        lambda *args: (np.zeros((1, 3)), _volume_path_kernels.OUT_OF_STEPS))
+    path, status = _path_kernels.trace(T, 5.0, 5.0, 5.0, 1.0, 1.0, 1.0, 0.5, 2, True)
+    assert status == _path_kernels.OUT_OF_STEPS and len(path) == 3
+    monkeypatch.setattr(_path_kernels, "trace",
+                        lambda *args: (np.zeros((1, 3)), _path_kernels.OUT_OF_STEPS))
     with pytest.raises(ValueError, match="did not reach a source in 964 steps"):
         trace_path_volume(T, (5, 5, 5))
 
