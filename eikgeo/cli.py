@@ -25,6 +25,7 @@ import platformdirs
 
 from eikgeo import __version__
 from eikgeo._io import InputError
+from eikgeo.engine import KernelWarmer, warm_up_order
 from eikgeo.options import positive_int
 from eikgeo.parts import BY_NAME, PARTS, load_module, part_options
 from eikgeo.report import load_part, missing_inputs, run_part, write_report
@@ -380,6 +381,16 @@ def main(argv=None):
               file=sys.stderr, flush=True)
     eta = Eta(names, {n: _data_kind(args.quick, given[n]) for n in names}, cold=cold)
 
+    # with kernels to compile, a background process compiles those the later parts need (and the
+    # first part's later ones) while the first part compiles and runs: numba's on-disk cache
+    # hands them over, so on 2 cores most compilation is off the path to the first results
+    warmer = KernelWarmer(warm_up_order([BY_NAME[n] for n in names]) if cold else ())
+    with warmer:
+        return _run_parts(args, argv, names, given, out_dir, created, cache_dir, progress, eta)
+
+
+def _run_parts(args, argv, names, given, out_dir, created, cache_dir, progress, eta):
+    """Run the parts ``names`` in order and write the report; the exit status."""
     results, failed = {}, []
     clock = time.perf_counter()
     for k, name in enumerate(names, 1):

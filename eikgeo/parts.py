@@ -19,30 +19,37 @@ class Part:
     module: str
     help: str
     items: tuple  # the assignment's item numbers this part answers, e.g. ("1.1",)
+    #: the numba kernel groups it runs, in the order it first needs them (`eikgeo.engine.WARM_UPS`)
+    kernels: tuple = ()
 
 
 PARTS = (
     Part("maze", "eikgeo.maze", "maze distances by FMM, gradient-descent paths, Dijkstra on pixel graphs",
-         ("1.1",)),
+         ("1.1",), kernels=("grid", "paths")),
     Part("pool", "eikgeo.pool", "optical path length in the pool, Snell's law, Dijkstra on the index image",
-         ("1.2",)),
-    Part("segment", "eikgeo.segmentation", "four-pronged geodesic active contour segmentation", ("1.3",)),
+         ("1.2",), kernels=("grid", "paths")),
+    Part("segment", "eikgeo.segmentation", "four-pronged geodesic active contour segmentation", ("1.3",),
+         kernels=("grid", "paths")),
     Part("mds", "eikgeo.canonical_forms", "canonical forms: classical and spherical MDS of geodesic distances",
-         ("1.4",)),
-    Part("fps", "eikgeo.sampling", "farthest point sampling on meshes", ("1.5",)),
+         ("1.4",), kernels=("mesh",)),
+    Part("fps", "eikgeo.sampling", "farthest point sampling on meshes", ("1.5",),
+         kernels=("mesh",)),
     Part("spectral", "eikgeo.spectral_figures",
          "Laplacians, spectra, eigenfunctions, mean curvature, band-limited approximations",
-         ("2.1", "2.2", "2.3", "2.4", "2.5")),
+         ("2.1", "2.2", "2.3", "2.4", "2.5"), kernels=("spectral",)),
     Part("classify", "eikgeo.classification",
-         "ShapeDNA / GPS / HKS / curvature descriptors and nearest-neighbour accuracy", ("2.6",)),
+         "ShapeDNA / GPS / HKS / curvature descriptors and nearest-neighbour accuracy", ("2.6",),
+         kernels=("spectral",)),
     Part("scale-invariance", "eikgeo.scale_invariance",
-         "regular vs scale-invariant Laplacian on the sphero-cylinders", ("2.7",)),
+         "regular vs scale-invariant Laplacian on the sphero-cylinders", ("2.7",),
+         kernels=("spectral",)),
     # not an item of the assignment: the report's Validation section, after the items
     Part("validation", "eikgeo.validation_report",
-         "our solvers against eikonalfm, tvb-gdist, eigsh and libigl, measured in this run", ()),
+         "our solvers against eikonalfm, tvb-gdist, eigsh and libigl, measured in this run", (),
+         kernels=("grid", "mesh", "spectral")),
     # not an item either: an optional section after the Validation (volumes, issue #15)
     Part("tubes", "eikgeo.tubes", "a minimal path through a generated 3-D tube network, against its "
-         "centre line", ()),
+         "centre line", (), kernels=("volume", "paths")),
 )
 
 #: name -> Part

@@ -1,0 +1,100 @@
+"""The background kernel warm-up of a cold run: which kernel groups, and the process's lifetime."""
+
+import signal
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from eikgeo import cli, engine, parts
+from eikgeo.engine import WARM_UPS, KernelWarmer, warm_up_order
+from tests.eikgeo.test_cli import RUN, _all_parts, fake_part  # noqa: F401 (a fixture)
+
+
+def test_every_part_names_only_known_kernel_groups():
+    for part in parts.PARTS:
+        assert set(part.kernels) <= set(WARM_UPS), part.name
+
+
+def test_every_warm_up_runs():
+    """Each warm-up is a plain call of the public API (fast once the kernels are compiled); a
+    broken one would be skipped silently by `warm_up`, so call them here directly."""
+    for function in WARM_UPS.values():
+        function()
+
+
+def test_warm_up_order_skips_what_the_run_compiles_first():
+    by = parts.BY_NAME
+    assert warm_up_order(parts.PARTS) == ("paths", "mesh", "spectral", "volume")
+    assert warm_up_order([by["tubes"]]) == ("paths",)  # the run starts with the volume march
+    assert warm_up_order([by["mds"], by["maze"]]) == ("grid", "paths")
+    assert warm_up_order([by["mds"]]) == ()
+    assert warm_up_order([]) == ()
+
+
+def _sigint_ignored(pid):
+    status = Path(f"/proc/{pid}/status").read_text()
+    mask = int(next(line for line in status.splitlines() if line.startswith("SigIgn")).split()[1], 16)
+    return bool(mask & (1 << (signal.SIGINT - 1)))
+
+
+@pytest.mark.parametrize("error", [None, KeyboardInterrupt, ValueError])
+def test_the_warm_up_process_ends_with_the_block(error):
+    with pytest.raises(error) if error else _nothing():
+        with KernelWarmer(("grid", "paths")) as warmer:
+            process = warmer.process
+            assert process.poll() is None
+            if sys.platform.startswith("linux"):
+                time.sleep(0.3)  # past the first line of its program
+                assert _sigint_ignored(process.pid)
+            if error:
+                raise error
+    assert process.poll() is not None and warmer.process is None
+
+
+def test_no_process_for_no_groups():
+    with KernelWarmer(()) as warmer:
+        assert warmer.process is None
+
+
+class _nothing:
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+
+@pytest.mark.parametrize("cold", [True, False])
+def test_a_cold_run_warms_the_later_parts_kernels_while_its_parts_run(tmp_path, fake_part,
+                                                                       monkeypatch, cold):
+    events = []
+
+    class Recorder:
+        def __init__(self, groups):
+            events.append(("groups", tuple(groups)))
+
+        def __enter__(self):
+            events.append(("enter", len(module.CALLS)))
+            return self
+
+        def __exit__(self, *exc):
+            events.append(("exit", len(module.CALLS)))
+            return False
+
+    monkeypatch.setattr(cli, "cold_kernels", lambda: {"fmm"} if cold else set())
+    monkeypatch.setattr(cli, "KernelWarmer", Recorder)
+    module = _all_parts(fake_part, RUN)
+    assert cli.main(["report", "--out", str(tmp_path / "o"), "--no-cache", "--no-progress"]) == 0
+    n = len(parts.PARTS)
+    groups = warm_up_order(parts.PARTS) if cold else ()
+    assert events == [("groups", groups), ("enter", 0), ("exit", n)]
+
+
+def test_warm_up_stops_once_its_parent_has_ended(monkeypatch):
+    called = []
+    monkeypatch.setitem(engine.WARM_UPS, "grid", lambda: called.append("grid"))
+    engine.warm_up(("grid",), parent=-1)  # not our parent: nothing runs
+    engine.warm_up(("grid",), parent=engine.os.getppid())
+    assert called == ["grid"]
