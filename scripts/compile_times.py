@@ -12,7 +12,8 @@ that process and in every process it spawns (the worker pools), and appends one 
 compilation to a log: the dispatcher, the argument types, the wall and CPU seconds, the nesting (a
 kernel calling another compiles the callee inside its own compilation), the part whose code
 triggered it (the outermost ``eikgeo`` part module on the stack, by `eikgeo.parts.PARTS`) and
-the call site (the innermost frame of this repository outside numba).
+the call site (the innermost frame of this repository outside numba); compilations of the
+background warm-up (`eikgeo.engine.KernelWarmer`) are filed under the part ``warm-up``.
 
 The event fires only on a cache miss: a kernel loaded from the on-disk cache costs no event.
 
@@ -79,6 +80,17 @@ def _frames():
     return frames[::-1]
 
 
+def _in_warm_up():
+    """Whether this compilation runs under `eikgeo.engine.warm_up` (the background process of
+    `eikgeo.engine.KernelWarmer`)."""
+    frame = sys._getframe(1)
+    while frame is not None:
+        if frame.f_globals.get("__name__") == "eikgeo.engine" and frame.f_code.co_name == "warm_up":
+            return True
+        frame = frame.f_back
+    return False
+
+
 def _other_threads_modules():
     """Module names on the stacks of the other threads, outermost first."""
     names = []
@@ -124,6 +136,8 @@ def install(log_path):
             part = next((parts[m] for _, _, m, _ in frames if m in parts), None)
             if part is None:  # compiled in a worker thread: the part is on another thread's stack
                 part = next((parts[m] for m in _other_threads_modules() if m in parts), None)
+            if part is None and _in_warm_up():
+                part = "warm-up"  # the background process of eikgeo.engine.KernelWarmer
             if part is None and any("importlib._bootstrap" in f or f.startswith("<frozen importlib")
                                     for _, _, _, f in frames):
                 part = "import"
@@ -189,10 +203,13 @@ def measure(command, numba_cache, *, warm=False):
         env["PYTHONPATH"] = os.pathsep.join([hook, str(ROOT), *filter(None, [env.get("PYTHONPATH")])])
         env[LOG_ENV] = str(log)
         clock = time.perf_counter()
-        done = subprocess.run([sys.executable, "-m", "eikgeo", *command], cwd=ROOT, env=env)
+        done = subprocess.Popen([sys.executable, "-m", "eikgeo", *command], cwd=ROOT, env=env)
+        done.wait()
         wall = time.perf_counter() - clock
         records = [json.loads(line) for line in log.read_text(encoding="utf-8").splitlines()] \
             if log.is_file() else []
+    for record in records:
+        record["main"] = record["pid"] == done.pid
     return records, wall, done.returncode
 
 
@@ -205,8 +222,10 @@ def summary(records):
             table[key][0] += r["wall"]
             table[key][1] += r["cpu"]
             table[key][2] += 1
+    first = next((r["pid"] for r in records if r.get("main")), None)  # the command's process
     return {"wall": sum(r["wall"] for r in top), "cpu": sum(r["cpu"] for r in top),
-            "compilations": len(records), "by_part": dict(by_part), "by_pid": dict(by_pid)}
+            "compilations": len(records), "by_part": dict(by_part), "by_pid": dict(by_pid),
+            "main_pid": first}
 
 
 def markdown(records, wall, command):
@@ -216,7 +235,11 @@ def markdown(records, wall, command):
            f"wall {wall:.1f} s",
            f"total compile: **{totals['wall']:.1f} s wall, {totals['cpu']:.1f} s CPU**, "
            f"{totals['compilations']} compilations (function × signature) in "
-           f"{len(totals['by_pid'])} process(es)", "",
+           f"{len(totals['by_pid'])} process(es)",
+           *([f"in the command's own process: {totals['by_pid'][totals['main_pid']][0]:.1f} s wall, "
+              f"{totals['by_pid'][totals['main_pid']][1]:.1f} s CPU (the rest in other processes: "
+              f"the background warm-up, worker pools)"]
+             if len(totals["by_pid"]) > 1 and totals["main_pid"] in totals["by_pid"] else []), "",
            "| part | compile wall s | CPU s | outermost compilations |", "|---|---:|---:|---:|"]
     for part, (w, c, n) in sorted(totals["by_part"].items(), key=lambda kv: -kv[1][0]):
         out.append(f"| {part} | {w:.1f} | {c:.1f} | {n} |")
