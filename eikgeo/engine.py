@@ -346,7 +346,11 @@ def _warm_mesh():
     import fmm
     from meshgeo.shapes import icosphere
 
-    fmm.geodesic_matrix(*icosphere(1), symmetric=True, n_jobs=1)
+    v, f = icosphere(1)
+    fmm.geodesic_matrix(v, f, symmetric=True, n_jobs=1)  # all pairs (mds)
+    fmm.geodesic_matrix(v, f, np.arange(0, len(v), 5, dtype=np.int64), n_jobs=1)  # some sources
+    fmm.farthest_point_sampling(v, f, 4, return_radius=True)  # fps
+    fmm.farthest_point_sampling(v, f, 4, cost=np.ones(len(v)), return_radius=True)
 
 
 def _warm_spectral():
