@@ -29,7 +29,7 @@ from eikgeo.engine import KernelWarmer, warm_up_order
 from eikgeo.options import positive_int
 from eikgeo.parts import BY_NAME, PARTS, load_module, part_options
 from eikgeo.report import load_part, missing_inputs, run_part, write_report
-from meshgeo import as_cache_dir
+from meshgeo import as_cache_dir, resolve_n_jobs
 
 #: Keyword names of the common options; a part option may not reuse one.
 COMMON = ("out", "quick", "jobs", "no_progress", "cache_dir", "no_cache")
@@ -383,8 +383,10 @@ def main(argv=None):
 
     # with kernels to compile, a background process compiles those the later parts need (and the
     # first part's later ones) while the first part compiles and runs: numba's on-disk cache
-    # hands them over, so on 2 cores most compilation is off the path to the first results
-    warmer = KernelWarmer(warm_up_order([BY_NAME[n] for n in names]) if cold else ())
+    # hands them over, so on 2 cores most compilation is off the path to the first results. Not
+    # with --jobs 1 or a single core: the run then keeps to one core.
+    warm = cold and resolve_n_jobs(args.jobs) > 1
+    warmer = KernelWarmer(warm_up_order([BY_NAME[n] for n in names]) if warm else ())
     with warmer:
         return _run_parts(args, argv, names, given, out_dir, created, cache_dir, progress, eta)
 

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 
+import meshgeo.work
 from eikgeo import cli, engine, parts
 from eikgeo.engine import WARM_UPS, KernelWarmer, warm_up_order
 from tests.eikgeo.test_cli import RUN, _all_parts, fake_part  # noqa: F401 (a fixture)
@@ -66,9 +67,13 @@ class _nothing:
         return False
 
 
-@pytest.mark.parametrize("cold", [True, False])
+@pytest.mark.parametrize("cold, jobs, cores, warms", [(True, None, 2, True), (False, None, 2, False),
+                                                    (True, ["--jobs", "1"], 2, False),
+                                                    (True, None, 1, False), (True, ["--jobs", "2"], 1, True)])
 def test_a_cold_run_warms_the_later_parts_kernels_while_its_parts_run(tmp_path, fake_part,
-                                                                       monkeypatch, cold):
+                                                                       monkeypatch, cold, jobs,
+                                                                       cores, warms):
+    """Only with kernels to compile and more than one job (``--jobs``, else every core)."""
     events = []
 
     class Recorder:
@@ -85,10 +90,12 @@ def test_a_cold_run_warms_the_later_parts_kernels_while_its_parts_run(tmp_path, 
 
     monkeypatch.setattr(cli, "cold_kernels", lambda: {"fmm"} if cold else set())
     monkeypatch.setattr(cli, "KernelWarmer", Recorder)
+    monkeypatch.setattr(meshgeo.work, "available_cores", lambda: cores)
     module = _all_parts(fake_part, RUN)
-    assert cli.main(["report", "--out", str(tmp_path / "o"), "--no-cache", "--no-progress"]) == 0
+    assert cli.main(["report", "--out", str(tmp_path / "o"), "--no-cache", "--no-progress",
+                     *(jobs or [])]) == 0
     n = len(parts.PARTS)
-    groups = warm_up_order(parts.PARTS) if cold else ()
+    groups = warm_up_order(parts.PARTS) if warms else ()
     assert events == [("groups", groups), ("enter", 0), ("exit", n)]
 
 
