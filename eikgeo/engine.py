@@ -430,9 +430,10 @@ class KernelWarmer:
         self.process = None
 
     def __enter__(self):
-        if self.groups:
+        import sys
+
+        if self.groups and sys.executable:  # (an embedded interpreter has no executable)
             import subprocess
-            import sys
 
             program = _WARM_UP_PROGRAM.format(path=list(sys.path), groups=self.groups,
                                               parent=os.getpid())
