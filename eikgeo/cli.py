@@ -25,7 +25,7 @@ import platformdirs
 
 from eikgeo import __version__
 from eikgeo._io import InputError
-from eikgeo.engine import KernelWarmer, warm_up_order
+from eikgeo.engine import KernelWarmer, idle_cores, warm_up_order
 from eikgeo.options import positive_int
 from eikgeo.parts import BY_NAME, PARTS, load_module, part_options
 from eikgeo.report import load_part, missing_inputs, run_part, write_report
@@ -383,9 +383,10 @@ def main(argv=None):
 
     # with kernels to compile, a background process compiles those the later parts need (and the
     # first part's later ones) while the first part compiles and runs: numba's on-disk cache
-    # hands them over, so on 2 cores most compilation is off the path to the first results. Not
-    # with --jobs 1 or a single core: the run then keeps to one core.
-    warm = cold and resolve_n_jobs(args.jobs) > 1
+    # hands them over, so on 2 cores most compilation is off the path to the first results. Only
+    # with a core to spare: not with --jobs 1 or a single core (the run keeps to one core), nor
+    # when other work keeps the cores busy (it would only compete with the run).
+    warm = cold and resolve_n_jobs(args.jobs) > 1 and idle_cores() >= 1
     warmer = KernelWarmer(warm_up_order([BY_NAME[n] for n in names]) if warm else ())
     with warmer:
         return _run_parts(args, argv, names, given, out_dir, created, cache_dir, progress, eta)

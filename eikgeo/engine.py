@@ -29,7 +29,8 @@ from pathlib import Path
 import numpy as np
 
 from meshgeo import (
-    Progress, as_cache_dir, content_key, limited_threads, load_arrays, resolve_n_jobs, save_arrays,
+    Progress, as_cache_dir, available_cores, content_key, limited_threads, load_arrays, resolve_n_jobs,
+    save_arrays,
 )
 
 #: Environment variable holding a default Dask scheduler address (``tcp://host:8786``).
@@ -399,10 +400,29 @@ def warm_up_order(parts):
     return tuple(g for g in dict.fromkeys(order) if g not in first and g in WARM_UPS)
 
 
+#: CPU priority of the background process below the run's (``os.nice``): on an idle core it
+#: runs at full speed, and should the cores get busy the run's own work goes first.
+WARM_UP_NICE = 10
+
+
+def idle_cores():
+    """Cores this process may use minus the 1-minute load average (the cores nothing else runs
+    on, about); all of them where the platform has no load average."""
+    cores = available_cores()
+    try:
+        load = os.getloadavg()[0]
+    except (AttributeError, OSError):
+        return float(cores)
+    return max(0.0, cores - load)
+
 #: The background process's program: this interpreter's ``sys.path``, then :func:`warm_up`.
 _WARM_UP_PROGRAM = """\
-import signal, sys
+import os, signal, sys
 signal.signal(signal.SIGINT, signal.SIG_IGN)
+try:
+    os.nice({nice!r})
+except (AttributeError, OSError):
+    pass
 sys.path[:] = {path!r}
 from eikgeo.engine import warm_up
 warm_up({groups!r}, parent={parent!r})
@@ -436,7 +456,7 @@ class KernelWarmer:
             import subprocess
 
             program = _WARM_UP_PROGRAM.format(path=list(sys.path), groups=self.groups,
-                                              parent=os.getpid())
+                                              parent=os.getpid(), nice=WARM_UP_NICE)
             self.process = subprocess.Popen([sys.executable, "-c", program],
                                             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                                             stderr=subprocess.DEVNULL, start_new_session=True)

@@ -1,5 +1,6 @@
 """The background kernel warm-up of a cold run: which kernel groups, and the process's lifetime."""
 
+import os
 import signal
 import sys
 import time
@@ -47,8 +48,10 @@ def test_the_warm_up_process_ends_with_the_block(error):
             process = warmer.process
             assert process.poll() is None
             if sys.platform.startswith("linux"):
-                time.sleep(0.3)  # past the first line of its program
+                time.sleep(0.3)  # past the first lines of its program
                 assert _sigint_ignored(process.pid)
+                assert (os.getpriority(os.PRIO_PROCESS, process.pid)
+                        == min(os.getpriority(os.PRIO_PROCESS, 0) + engine.WARM_UP_NICE, 19))
             if error:
                 raise error
     assert process.poll() is not None and warmer.process is None
@@ -67,13 +70,15 @@ class _nothing:
         return False
 
 
-@pytest.mark.parametrize("cold, jobs, cores, warms", [(True, None, 2, True), (False, None, 2, False),
-                                                    (True, ["--jobs", "1"], 2, False),
-                                                    (True, None, 1, False), (True, ["--jobs", "2"], 1, True)])
+@pytest.mark.parametrize("cold, jobs, cores, idle, warms",
+                         [(True, None, 2, 2.0, True), (False, None, 2, 2.0, False),
+                          (True, ["--jobs", "1"], 2, 2.0, False), (True, None, 1, 1.0, False),
+                          (True, ["--jobs", "2"], 1, 1.0, True), (True, None, 2, 0.7, False)])
 def test_a_cold_run_warms_the_later_parts_kernels_while_its_parts_run(tmp_path, fake_part,
                                                                        monkeypatch, cold, jobs,
-                                                                       cores, warms):
-    """Only with kernels to compile and more than one job (``--jobs``, else every core)."""
+                                                                       cores, idle, warms):
+    """Only with kernels to compile, more than one job (``--jobs``, else every core) and a core
+    that nothing else keeps busy."""
     events = []
 
     class Recorder:
@@ -91,6 +96,7 @@ def test_a_cold_run_warms_the_later_parts_kernels_while_its_parts_run(tmp_path, 
     monkeypatch.setattr(cli, "cold_kernels", lambda: {"fmm"} if cold else set())
     monkeypatch.setattr(cli, "KernelWarmer", Recorder)
     monkeypatch.setattr(meshgeo.work, "available_cores", lambda: cores)
+    monkeypatch.setattr(cli, "idle_cores", lambda: idle)
     module = _all_parts(fake_part, RUN)
     assert cli.main(["report", "--out", str(tmp_path / "o"), "--no-cache", "--no-progress",
                      *(jobs or [])]) == 0
@@ -105,3 +111,11 @@ def test_warm_up_stops_once_its_parent_has_ended(monkeypatch):
     engine.warm_up(("grid",), parent=-1)  # not our parent: nothing runs
     engine.warm_up(("grid",), parent=engine.os.getppid())
     assert called == ["grid"]
+
+
+def test_idle_cores_subtracts_the_load(monkeypatch):
+    monkeypatch.setattr(engine, "available_cores", lambda: 2)
+    monkeypatch.setattr(engine.os, "getloadavg", lambda: (0.5, 0.0, 0.0))
+    assert engine.idle_cores() == 1.5
+    monkeypatch.setattr(engine.os, "getloadavg", lambda: (3.5, 0.0, 0.0))
+    assert engine.idle_cores() == 0.0
