@@ -214,7 +214,7 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
             dist[s] = 0.0
             if several:
                 label[s] = i
-            size = _push(keys, nodes, pos, size, s, 0.0)
+            size = _push(keys, nodes, pos, size, np.uint64(s), 0.0)  # uint64, as below: one compiled _push
     goal = np.zeros(n if stop_at.shape[0] > 0 else 0, np.bool_)
     goals_left = 0
     for s in stop_at:
