@@ -142,3 +142,33 @@ def ldl_solve(n, perm, l_ptr, l_idx, l_val, d, rhs, out):
             dst = perm[i]
             for c in range(8):
                 out[dst, g + c] = x[i, c]
+
+
+@njit(cache=True, nogil=True)
+def pair_residuals(indptr, indices, data, scale, mass, y, evals):
+    """Squared norms ``(‖Lφ − λMφ‖², ‖Lφ‖², ‖φ‖²)`` (each (k,)) of the pairs ``(λ_c, φ_c)``,
+    ``φ = scale ⊙ y`` (``y`` (n, k) C-contiguous), ``L`` in CSR form (``indptr``, ``indices``,
+    ``data``) and ``M = diag(mass)``: one pass over the rows, ``Lφ`` never stored.
+    """
+    n, k = y.shape
+    acc = np.empty(k)
+    res = np.zeros(k)
+    stiff = np.zeros(k)
+    norm = np.zeros(k)
+    for i in range(n):
+        acc[:] = 0.0
+        for p in range(indptr[i], indptr[i + 1]):
+            j = indices[p]
+            a = data[p] * scale[j]
+            for c in range(k):
+                acc[c] += a * y[j, c]
+        si = scale[i]
+        mi = mass[i] * si
+        for c in range(k):
+            yc = y[i, c]
+            r = acc[c] - evals[c] * (mi * yc)
+            res[c] += r * r
+            stiff[c] += acc[c] * acc[c]
+            phi = si * yc
+            norm[c] += phi * phi
+    return res, stiff, norm

@@ -28,6 +28,7 @@ from threadpoolctl import threadpool_limits
 from meshgeo import Progress
 from meshgeo.tolerances import BACKWARD_ERROR_FLOOR, EIGENVALUE_CLUSTER_RTOL, ORTHONORMALITY_ATOL
 
+from . import _ldl_kernels as _k
 from ._ldl import ShiftedPencil
 from ._options import UNSET, resolve_jobs
 
@@ -148,6 +149,17 @@ class _Problem:
     def residuals(self, evals, evecs):
         """Relative residuals ``‖Lφ − λMφ‖ / ‖Lφ‖`` and normwise backward errors of work-space
         pairs, measured on the original pencil."""
+        if self.mass_diagonal is not None:  # one fused pass over the rows (no (n, k) temporaries)
+            stiffness = self.stiffness
+            res, stiff, norm = _k.pair_residuals(
+                stiffness.indptr, stiffness.indices, stiffness.data, self.unscale,
+                self.mass_diagonal, np.ascontiguousarray(evecs, dtype=np.float64),
+                np.ascontiguousarray(evals, dtype=np.float64))
+            res, stiff, norm = np.sqrt(res), np.sqrt(stiff), np.sqrt(norm)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                relative = res / stiff
+            backward = res / ((self.stiffness_norm + np.abs(evals) * self.mass_norm) * norm)
+            return relative, backward
         evecs = self.to_original(evecs)
         stiff = self.stiffness @ evecs
         if self.mass_diagonal is not None:
@@ -181,22 +193,33 @@ class _Problem:
         norm), then Cholesky QR twice; directions lost to rank deficiency (an invariant subspace
         was found) are replaced by fresh random ones, with ``coef`` rows 0.
         """
+        mw = self.apply_mass(w)
+        gram = w.T @ mw
         if basis is not None:
             # "twice is enough" (Kahan–Parlett): a second pass only when the first removed most
             # of some column, i.e. when cancellation may have left it non-orthogonal
-            before = np.sqrt(np.einsum("ij,ij->j", w, self.apply_mass(w)))
-            h = mass_basis.T @ w
+            before = np.sqrt(gram.diagonal())
+            # thin products as (b, n)·(n, m): measured 1.2–1.5× the speed of (m, n)·(n, b) here
+            h = (w.T @ mass_basis).T
             if state is None or state["force"] or (np.abs(h) > PARTIAL_ORTHO * before).any():
-                w -= basis @ h
-                after = np.sqrt(np.einsum("ij,ij->j", w, self.apply_mass(w)))
-                if (after < 0.7 * before).any():
-                    w -= basis @ (mass_basis.T @ w)
+                wt = w.T
+                wt -= h.T @ basis.T
+                removed = np.einsum("ij,ij->j", h, h)
+                if (removed <= 0.01 * before**2).all():
+                    # w' = w − Q h has w'ᵀMw' = wᵀMw − hᵀh (QᵀMQ = I, h = QᵀMw), to ε‖w‖² as
+                    # the product itself; no cancellation: a column keeps ≥ 99 % of its norm²
+                    gram = gram - h.T @ h
+                else:
+                    mw = self.apply_mass(w)
+                    gram = w.T @ mw
+                    if (np.sqrt(np.maximum(gram.diagonal(), 0.0)) < 0.7 * before).any():
+                        wt -= (w.T @ mass_basis) @ basis.T
+                        gram = w.T @ self.apply_mass(w)
                 if state is not None:  # the next block is corrected too (partial reorth.)
                     state["force"] = not state["force"]
                     state["done"] += 1
             elif state is not None:
                 state["skipped"] += 1
-        gram = w.T @ self.apply_mass(w)
         gram = 0.5 * (gram + gram.T)
         chol = _cholesky_or_none(gram)
         if chol is not None:  # full rank (the usual case): gram = Rᵀ R, one Cholesky QR done
