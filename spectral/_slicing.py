@@ -12,7 +12,9 @@ moved, since folding squares the dynamic range: to the first trial shift (±5 %,
 clear of the eigenvalues near σ that those steps estimate. Converged Ritz vectors get one unfolded step and a
 Rayleigh–Ritz with ``L``. A slice is accepted only when the number of pairs found in it equals its
 inertia count and every pair passes the residual test: that proves that no eigenvalue was missed
-or repeated. A slice that fails within its Krylov budget is split in two and both halves are
+or repeated. A converged slice with a few pairs just above the residual bound (the folded edge's
+rounding floor) refines them by one inverse-iteration step at their own shifts and a new
+Rayleigh–Ritz. A slice that fails within its Krylov budget is split in two and both halves are
 recounted. Slices run on a thread pool, one BLAS thread each.
 """
 
@@ -36,6 +38,9 @@ from ._options import UNSET, resolve_jobs
 # a folded shift keeps every eigenvalue at least this many slice half-widths away
 SAFE_DISTANCE = 1.0 / 200
 SHIFT_ATTEMPTS = 12
+# a converged slice with at most this many pairs above the residual bound refines them
+# (inverse iteration at their own shifts) instead of building more Krylov vectors
+REFINE_MAX_PAIRS = 32
 # partial reorthogonalization: a new block is corrected against the basis only when some
 # coefficient of it exceeds √ε of its norm (semi-orthogonality keeps the Ritz values and
 # vectors accurate to rounding, Simon 1984), and then the next block too; measured on FAUST
@@ -109,6 +114,7 @@ class _Problem:
         self.pencil = ShiftedPencil(self.work_stiffness, work_mass)
         self.factorizations = 0
         self.splits = 0
+        self.refined = 0
         self.kept = {}  # shift -> factorization kept from an inertia count for a later solve
         self.map = map  # how independent factorizations run; slice_spectrum may use a pool
 
@@ -391,9 +397,49 @@ class _Problem:
             return 1
         vecs = ritz @ z[:, inside]
         vals = lam[inside]
-        if not self.accepted(vals, vecs).all():
-            return 1
+        good = self.accepted(vals, vecs)
+        if not good.all():
+            refined = self._refine(vals, vecs, good, lower, upper, count)
+            if refined is None:
+                return 1
+            vals, vecs = refined
         return vals, vecs
+
+    def _refine(self, vals, vecs, good, lower, upper, count):
+        """A slice whose Ritz values all converged and whose count is right, but with a few pairs
+        just above the residual bound: one inverse-iteration step for each of them, then a
+        Rayleigh–Ritz with ``L`` of the slice's vectors; ``(vals, vecs)`` if every pair then
+        passes, else None.
+
+        Folding leaves the pairs of a slice edge at a rounding floor of about
+        ``ε (w/δ)² / (relative gap)`` (δ the distance of σ to its nearest eigenvalue): with δ just
+        above the safe distance it can exceed tol, and more Lanczos steps do not help. A shift
+        within ``1e-9 λ`` of the pair damps its error along every other eigenvector by ~1e-9.
+        """
+        bad = np.flatnonzero(~good)
+        if len(bad) > REFINE_MAX_PAIRS:
+            return None
+        vecs = vecs.copy()
+        for j in bad:
+            lam = vals[j]
+            factor = self.factor(lam + 1e-9 * max(abs(lam), upper - lower))
+            vecs[:, j] = factor.solve(self.apply_mass(vecs[:, j]))
+        for _ in range(2):  # Cholesky QR twice: the refined columns are far from unit length
+            gram = vecs.T @ self.apply_mass(vecs)
+            try:
+                chol = np.linalg.cholesky(0.5 * (gram + gram.T))
+            except np.linalg.LinAlgError:  # two refined vectors found the same eigenvector
+                return None
+            vecs = sl.solve_triangular(chol, vecs.T, lower=True).T
+        projected = vecs.T @ (self.work_stiffness @ vecs)
+        lam, z = np.linalg.eigh(0.5 * (projected + projected.T))
+        if ((lam >= lower) & (lam < upper)).sum() != count:
+            return None
+        vecs = vecs @ z
+        if not self.accepted(lam, vecs).all():
+            return None
+        self.refined += len(bad)
+        return lam, vecs
 
 
 def _plan(problem, k, estimate, n_slices):
@@ -513,6 +559,7 @@ def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, n_job
                                                for r in results.values())),
         "factorizations": problem.factorizations,
         "splits": problem.splits,
+        "refined": problem.refined,
         "seconds": time.perf_counter() - started,
     }
     return evals[:k], evecs, info

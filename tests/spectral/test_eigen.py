@@ -112,6 +112,28 @@ def test_a_wrong_total_count_raises(bumpy, monkeypatch):
         _slicing.slice_spectrum(laplacian(v, f), _mass(v, f), 60, slices=2, n_jobs=1)
 
 
+def test_pairs_at_the_rounding_floor_are_refined_not_split(bumpy, bumpy_dense, rng,
+                                                           monkeypatch):
+    # a converged slice whose count is right but with a few pairs above tol (the folded edge's
+    # rounding floor) gets one inverse-iteration step per such pair, then Rayleigh-Ritz
+    v, f = bumpy
+    L, M = laplacian(v, f), _mass(v, f)
+    ref_vals, ref_vecs = bumpy_dense
+    problem = _slicing._Problem(L, M, tol=1e-10, block=8, seed=0)
+    lower, upper = 0.5 * (ref_vals[39] + ref_vals[40]), 0.5 * (ref_vals[59] + ref_vals[60])
+    y = ref_vecs[:, 40:60] * np.sqrt(M.diagonal())[:, None]  # work space: orthonormal
+    y[:, [2, 9, 15]] += 1e-6 * rng.standard_normal((len(v), 3))
+    vals = np.einsum("ij,ij->j", y, problem.work_stiffness @ y) / np.einsum("ij,ij->j", y, y)
+    good = problem.accepted(vals, y)
+    assert good.sum() == 17  # the three perturbed pairs fail the residual test
+    out_vals, out_vecs = problem._refine(vals, y, good, lower, upper, 20)
+    assert problem.refined == 3 and problem.accepted(out_vals, out_vecs).all()
+    assert np.abs(out_vals - ref_vals[40:60]).max() <= 1e-10 * ref_vals[59]
+    assert np.abs(out_vecs.T @ out_vecs - np.eye(20)).max() < 1e-12
+    monkeypatch.setattr(_slicing, "REFINE_MAX_PAIRS", 2)  # too many failing pairs: not refined
+    assert problem._refine(vals, y, good, lower, upper, 20) is None
+
+
 def _certify(L, M, evals, evecs):
     """Independent checks of a spectrum: M-orthonormality, an eigenvalue within the residual
     bound ‖M^-½ r‖ of each λ, and inertia counts between the distinct computed eigenvalues."""
