@@ -358,7 +358,8 @@ def sparse_spectrum(stiffness, mass, k, *, method="auto", tol=1e-10, n_jobs=None
     evecs : (n, k) float64 array
     info : dict
         ``method`` (``'dense'``, ``'slicing'`` or ``'shift_invert'``), ``seconds``; for slicing,
-        ``slices``, ``krylov`` (vectors built), ``factorizations``, ``splits``; for slicing and
+        ``slices``, ``krylov`` (vectors built), ``factorizations``, ``splits``, ``refined``
+        (pairs refined by inverse iteration at their own shift); for slicing and
         shift-invert, ``bounds`` and ``counts`` (the inertia certificate); after a fallback,
         ``fallback_from`` says why slicing gave up.
 
