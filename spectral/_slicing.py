@@ -12,7 +12,9 @@ moved, since folding squares the dynamic range: to the first trial shift (±5 %,
 clear of the eigenvalues near σ that those steps estimate. Converged Ritz vectors get one unfolded step and a
 Rayleigh–Ritz with ``L``. A slice is accepted only when the number of pairs found in it equals its
 inertia count and every pair passes the residual test: that proves that no eigenvalue was missed
-or repeated. A slice that fails within its Krylov budget is split in two and both halves are
+or repeated. A converged slice with a few pairs just above the residual bound (the folded edge's
+rounding floor) refines them by one inverse-iteration step at their own shifts and a new
+Rayleigh–Ritz. A slice that fails within its Krylov budget is split in two and both halves are
 recounted. Slices run on a thread pool, one BLAS thread each.
 """
 
@@ -28,6 +30,7 @@ from threadpoolctl import threadpool_limits
 from meshgeo import Progress
 from meshgeo.tolerances import BACKWARD_ERROR_FLOOR, EIGENVALUE_CLUSTER_RTOL, ORTHONORMALITY_ATOL
 
+from . import _ldl_kernels as _k
 from ._ldl import ShiftedPencil
 from ._options import UNSET, resolve_jobs
 
@@ -35,6 +38,9 @@ from ._options import UNSET, resolve_jobs
 # a folded shift keeps every eigenvalue at least this many slice half-widths away
 SAFE_DISTANCE = 1.0 / 200
 SHIFT_ATTEMPTS = 12
+# a converged slice with at most this many pairs above the residual bound refines them
+# (inverse iteration at their own shifts) instead of building more Krylov vectors
+REFINE_MAX_PAIRS = 32
 # partial reorthogonalization: a new block is corrected against the basis only when some
 # coefficient of it exceeds √ε of its norm (semi-orthogonality keeps the Ritz values and
 # vectors accurate to rounding, Simon 1984), and then the next block too; measured on FAUST
@@ -108,6 +114,7 @@ class _Problem:
         self.pencil = ShiftedPencil(self.work_stiffness, work_mass)
         self.factorizations = 0
         self.splits = 0
+        self.refined = 0
         self.kept = {}  # shift -> factorization kept from an inertia count for a later solve
         self.map = map  # how independent factorizations run; slice_spectrum may use a pool
 
@@ -148,6 +155,17 @@ class _Problem:
     def residuals(self, evals, evecs):
         """Relative residuals ``‖Lφ − λMφ‖ / ‖Lφ‖`` and normwise backward errors of work-space
         pairs, measured on the original pencil."""
+        if self.mass_diagonal is not None:  # one fused pass over the rows (no (n, k) temporaries)
+            stiffness = self.stiffness
+            res, stiff, norm = _k.pair_residuals(
+                stiffness.indptr, stiffness.indices, stiffness.data, self.unscale,
+                self.mass_diagonal, np.ascontiguousarray(evecs, dtype=np.float64),
+                np.ascontiguousarray(evals, dtype=np.float64))
+            res, stiff, norm = np.sqrt(res), np.sqrt(stiff), np.sqrt(norm)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                relative = res / stiff
+            backward = res / ((self.stiffness_norm + np.abs(evals) * self.mass_norm) * norm)
+            return relative, backward
         evecs = self.to_original(evecs)
         stiff = self.stiffness @ evecs
         if self.mass_diagonal is not None:
@@ -181,22 +199,33 @@ class _Problem:
         norm), then Cholesky QR twice; directions lost to rank deficiency (an invariant subspace
         was found) are replaced by fresh random ones, with ``coef`` rows 0.
         """
+        mw = self.apply_mass(w)
+        gram = w.T @ mw
         if basis is not None:
             # "twice is enough" (Kahan–Parlett): a second pass only when the first removed most
             # of some column, i.e. when cancellation may have left it non-orthogonal
-            before = np.sqrt(np.einsum("ij,ij->j", w, self.apply_mass(w)))
-            h = mass_basis.T @ w
+            before = np.sqrt(gram.diagonal())
+            # thin products as (b, n)·(n, m): measured 1.2–1.5× the speed of (m, n)·(n, b) here
+            h = (w.T @ mass_basis).T
             if state is None or state["force"] or (np.abs(h) > PARTIAL_ORTHO * before).any():
-                w -= basis @ h
-                after = np.sqrt(np.einsum("ij,ij->j", w, self.apply_mass(w)))
-                if (after < 0.7 * before).any():
-                    w -= basis @ (mass_basis.T @ w)
+                wt = w.T
+                wt -= h.T @ basis.T
+                removed = np.einsum("ij,ij->j", h, h)
+                if (removed <= 0.01 * before**2).all():
+                    # w' = w − Q h has w'ᵀMw' = wᵀMw − hᵀh (QᵀMQ = I, h = QᵀMw), to ε‖w‖² as
+                    # the product itself; no cancellation: a column keeps ≥ 99 % of its norm²
+                    gram = gram - h.T @ h
+                else:
+                    mw = self.apply_mass(w)
+                    gram = w.T @ mw
+                    if (np.sqrt(np.maximum(gram.diagonal(), 0.0)) < 0.7 * before).any():
+                        wt -= (w.T @ mass_basis) @ basis.T
+                        gram = w.T @ self.apply_mass(w)
                 if state is not None:  # the next block is corrected too (partial reorth.)
                     state["force"] = not state["force"]
                     state["done"] += 1
             elif state is not None:
                 state["skipped"] += 1
-        gram = w.T @ self.apply_mass(w)
         gram = 0.5 * (gram + gram.T)
         chol = _cholesky_or_none(gram)
         if chol is not None:  # full rank (the usual case): gram = Rᵀ R, one Cholesky QR done
@@ -368,9 +397,49 @@ class _Problem:
             return 1
         vecs = ritz @ z[:, inside]
         vals = lam[inside]
-        if not self.accepted(vals, vecs).all():
-            return 1
+        good = self.accepted(vals, vecs)
+        if not good.all():
+            refined = self._refine(vals, vecs, good, lower, upper, count)
+            if refined is None:
+                return 1
+            vals, vecs = refined
         return vals, vecs
+
+    def _refine(self, vals, vecs, good, lower, upper, count):
+        """A slice whose Ritz values all converged and whose count is right, but with a few pairs
+        just above the residual bound: one inverse-iteration step for each of them, then a
+        Rayleigh–Ritz with ``L`` of the slice's vectors; ``(vals, vecs)`` if every pair then
+        passes, else None.
+
+        Folding leaves the pairs of a slice edge at a rounding floor of about
+        ``ε (w/δ)² / (relative gap)`` (δ the distance of σ to its nearest eigenvalue): with δ just
+        above the safe distance it can exceed tol, and more Lanczos steps do not help. A shift
+        within ``1e-9 λ`` of the pair damps its error along every other eigenvector by ~1e-9.
+        """
+        bad = np.flatnonzero(~good)
+        if len(bad) > REFINE_MAX_PAIRS:
+            return None
+        vecs = vecs.copy()
+        for j in bad:
+            lam = vals[j]
+            factor = self.factor(lam + 1e-9 * max(abs(lam), upper - lower))
+            vecs[:, j] = factor.solve(self.apply_mass(vecs[:, j]))
+        for _ in range(2):  # Cholesky QR twice: the refined columns are far from unit length
+            gram = vecs.T @ self.apply_mass(vecs)
+            try:
+                chol = np.linalg.cholesky(0.5 * (gram + gram.T))
+            except np.linalg.LinAlgError:  # two refined vectors found the same eigenvector
+                return None
+            vecs = sl.solve_triangular(chol, vecs.T, lower=True).T
+        projected = vecs.T @ (self.work_stiffness @ vecs)
+        lam, z = np.linalg.eigh(0.5 * (projected + projected.T))
+        if ((lam >= lower) & (lam < upper)).sum() != count:
+            return None
+        vecs = vecs @ z
+        if not self.accepted(lam, vecs).all():
+            return None
+        self.refined += len(bad)
+        return lam, vecs
 
 
 def _plan(problem, k, estimate, n_slices):
@@ -490,6 +559,7 @@ def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, n_job
                                                for r in results.values())),
         "factorizations": problem.factorizations,
         "splits": problem.splits,
+        "refined": problem.refined,
         "seconds": time.perf_counter() - started,
     }
     return evals[:k], evecs, info
