@@ -44,7 +44,7 @@ maze, depending on the width; none was kept.
 import numpy as np
 from numba import njit
 
-from ._heap import least_of_four, least_of_rest
+from ._heap import _U, least_of_four, least_of_rest
 from ._prefetch import prefetch as _prefetch
 
 INF = np.inf
@@ -80,27 +80,27 @@ def _heap_push(keys, nodes, D, size, node, key):
 
     The caller guarantees ``size < keys.size`` and that ``node`` is not accepted.
     """
-    state = D[node, STATE]
+    state = D[_U(node), STATE]
     if state == FAR:
         slot = size
         size += 1
     else:
         slot = np.int64(-state) - 1
-        if keys[slot] <= key:
+        if keys[_U(slot)] <= key:
             return size
     while slot > 0:
         parent = (slot - 1) >> 3
-        parent_key = keys[parent]
+        parent_key = keys[_U(parent)]
         if parent_key <= key:
             break
-        keys[slot] = parent_key
-        moved = nodes[parent]
-        nodes[slot] = moved
-        D[moved, STATE] = -(slot + 1.0)
+        keys[_U(slot)] = parent_key
+        moved = nodes[_U(parent)]
+        nodes[_U(slot)] = moved
+        D[_U(moved), STATE] = -(slot + 1.0)
         slot = parent
-    keys[slot] = key
-    nodes[slot] = node
-    D[node, STATE] = -(slot + 1.0)
+    keys[_U(slot)] = key
+    nodes[_U(slot)] = node
+    D[_U(node), STATE] = -(slot + 1.0)
     return size
 
 
@@ -110,8 +110,8 @@ def _heap_pop_root(keys, nodes, D, size):
     size -= 1
     if size == 0:
         return size
-    last_key = keys[size]
-    last_node = nodes[size]
+    last_key = keys[_U(size)]
+    last_node = nodes[_U(size)]
     slot = 0
     while True:
         child = 8 * slot + 1
@@ -126,14 +126,14 @@ def _heap_pop_root(keys, nodes, D, size):
             best, best_key = least_of_rest(keys, child, size)
         if best_key >= last_key:
             break
-        keys[slot] = best_key
-        moved = nodes[best]
-        nodes[slot] = moved
-        D[moved, STATE] = -(slot + 1.0)
+        keys[_U(slot)] = best_key
+        moved = nodes[_U(best)]
+        nodes[_U(slot)] = moved
+        D[_U(moved), STATE] = -(slot + 1.0)
         slot = best
-    keys[slot] = last_key
-    nodes[slot] = last_node
-    D[last_node, STATE] = -(slot + 1.0)
+    keys[_U(slot)] = last_key
+    nodes[_U(slot)] = last_node
+    D[_U(last_node), STATE] = -(slot + 1.0)
     return size
 
 
@@ -141,7 +141,7 @@ def _heap_pop_root(keys, nodes, D, size):
 @njit(cache=True, nogil=True, inline="always")
 def _time(D, x):
     """Accepted time of ``x``, ``inf`` when not accepted."""
-    state = D[x, STATE]
+    state = D[_U(x), STATE]
     return state if state >= 0.0 else INF
 
 
@@ -155,7 +155,7 @@ def _update_first_order(D, x, width, inv_h0_sq, inv_h1_sq, h0, h1, half_inv_a):
     """
     t0 = min(_time(D, x - width), _time(D, x + width))
     t1 = min(_time(D, x - 1), _time(D, x + 1))
-    f = D[x, COST]
+    f = D[_U(x), COST]
     if t0 < INF and t1 < INF:
         b = -2.0 * inv_h0_sq * t0 - 2.0 * inv_h1_sq * t1
         c = inv_h0_sq * t0 * t0 + inv_h1_sq * t1 * t1 - f * f
@@ -433,7 +433,7 @@ def march(D, width, order, h0, h1, axis_consts, sources, ball_of, ball_rows, bal
         x = nodes[0]
         key = keys[0]
         size = _heap_pop_root(keys, nodes, D, size)
-        D[x, STATE] = key
+        D[_U(x), STATE] = key
         if size > 0:
             # the next cell's rows one and two away (read by the updates of its neighbours, at
             # both orders) are likely out of L1: ask for them now, while this cell's neighbours
@@ -444,7 +444,7 @@ def march(D, width, order, h0, h1, axis_consts, sources, ball_of, ball_rows, bal
             _prefetch(flat, 2 * (upcoming - width))
             _prefetch(flat, 2 * (upcoming + width))
         accepted += 1
-        if n_stop > 0 and stop_flag[x]:
+        if n_stop > 0 and stop_flag[_U(x)]:
             n_stop -= 1
             if n_stop == 0:
                 break
@@ -452,10 +452,10 @@ def march(D, width, order, h0, h1, axis_consts, sources, ball_of, ball_rows, bal
             keys, nodes = _grow(keys, nodes)
         for offset, h, cross in neighbour_steps:
             y = x + offset
-            state = D[y, STATE]
+            state = D[_U(y), STATE]
             if state >= 0.0:  # accepted, a wall or the border (their state is inf)
                 continue
-            f = D[y, COST]
+            f = D[_U(y), COST]
             if state == FAR and f > 0.0:
                 # first visit: x is the only accepted neighbour of y, so the update is the
                 # one-axis value along x's axis (what the full update computes, for less work)
@@ -477,7 +477,7 @@ def march(D, width, order, h0, h1, axis_consts, sources, ball_of, ball_rows, bal
                     if both_accepted:
                         value = _tied_update(D, y, f, width, consts, value)
                 else:
-                    b = ball_of[y] if ball_of.size > 1 else 0
+                    b = ball_of[_U(y)] if ball_of.size > 1 else 0
                     value = _update_factored(D, y, -f, width, h0, h1, ball_rows[b], ball_cols[b],
                                              ball_c0[b], consts, both_accepted)
             size = _heap_push(keys, nodes, D, size, y, value)

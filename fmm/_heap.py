@@ -5,17 +5,23 @@ it), but both pick the least child of a node the same way: a branch-free tournam
 block of children, a plain scan over the last, partial block.
 """
 
+import numpy as np
 from numba import njit
+
+#: Array indices are cast to this unsigned type: numba then omits the negative-index wraparound
+#: (a compare and an add on every load, on the sift-down's critical path). Only for indices
+#: known to be >= 0.
+_U = np.uint64
 
 
 @njit(cache=True, nogil=True, inline="always")
 def least_of_four(keys, first):
     """``(index, key)`` of the least of ``keys[first : first + 4]``, by a tournament of selects
     (whether one key beats another is unpredictable, a branch on it would often be wrong)."""
-    k0 = keys[first]
-    k1 = keys[first + 1]
-    k2 = keys[first + 2]
-    k3 = keys[first + 3]
+    k0 = keys[_U(first)]
+    k1 = keys[_U(first + 1)]
+    k2 = keys[_U(first + 2)]
+    k3 = keys[_U(first + 3)]
     low = first + 1 if k1 < k0 else first
     low_key = min(k0, k1)
     high = first + 3 if k3 < k2 else first + 2
@@ -27,9 +33,10 @@ def least_of_four(keys, first):
 def least_of_rest(keys, first, size):
     """``(index, key)`` of the least of ``keys[first:size]`` (a partial block, ``first < size``)."""
     best = first
-    best_key = keys[first]
+    best_key = keys[_U(first)]
     for other in range(first + 1, size):
-        if keys[other] < best_key:
-            best_key = keys[other]
+        key = keys[_U(other)]
+        if key < best_key:
+            best_key = key
             best = other
     return best, best_key
