@@ -137,25 +137,88 @@ def _heap_pop_root(keys, nodes, D, size):
     return size
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _push(keys, nodes, R, size, node, key):
+    """Insert ``node`` with ``key`` or lower its key; a key not lower is ignored. Returns size.
+
+    The caller guarantees ``size < keys.size`` and that ``node`` is not accepted.
+    """
+    state = R[_U(2 * node)]
+    if state == FAR:
+        slot = size
+        size += 1
+    else:
+        slot = np.int64(-state) - 1
+        if keys[_U(slot)] <= key:
+            return size
+    while slot > 0:
+        parent = (slot - 1) >> 3
+        parent_key = keys[_U(parent)]
+        if parent_key <= key:
+            break
+        keys[_U(slot)] = parent_key
+        moved = nodes[_U(parent)]
+        nodes[_U(slot)] = moved
+        R[_U(2 * moved)] = -(slot + 1.0)
+        slot = parent
+    keys[_U(slot)] = key
+    nodes[_U(slot)] = node
+    R[_U(2 * node)] = -(slot + 1.0)
+    return size
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _pop_root(keys, nodes, R, size):
+    """Remove the root (the caller has read it and sets its state) from a heap of ``size`` > 0."""
+    size -= 1
+    if size == 0:
+        return size
+    last_key = keys[_U(size)]
+    last_node = nodes[_U(size)]
+    slot = 0
+    while True:
+        child = 8 * slot + 1
+        if child >= size:
+            break
+        if child + 7 < size:
+            # the least of eight children: two tournaments of four, then the final
+            low, low_key = least_of_four(keys, child)
+            high, high_key = least_of_four(keys, child + 4)
+            best, best_key = (high, high_key) if high_key < low_key else (low, low_key)
+        else:
+            best, best_key = least_of_rest(keys, child, size)
+        if best_key >= last_key:
+            break
+        keys[_U(slot)] = best_key
+        moved = nodes[_U(best)]
+        nodes[_U(slot)] = moved
+        R[_U(2 * moved)] = -(slot + 1.0)
+        slot = best
+    keys[_U(slot)] = last_key
+    nodes[_U(slot)] = last_node
+    R[_U(2 * last_node)] = -(slot + 1.0)
+    return size
+
+
 # ---------------------------------------------------------------------------------- local updates
 @njit(cache=True, nogil=True, inline="always")
-def _time(D, x):
+def _time(R, x):
     """Accepted time of ``x``, ``inf`` when not accepted."""
-    state = D[_U(x), STATE]
+    state = R[_U(2 * x)]
     return state if state >= 0.0 else INF
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _update_first_order(D, x, width, inv_h0_sq, inv_h1_sq, h0, h1, half_inv_a):
+def _update_first_order(R, x, width, inv_h0_sq, inv_h1_sq, h0, h1, half_inv_a):
     """First-order upwind value at ``x`` from its accepted neighbours.
 
     eikonalfm's update (``Marcher::solve_quadratic``, order 1): the quadratic over both axes, and
     on a negative discriminant the one-axis value of the smaller neighbour. The one-axis value is
     written ``t + f h`` rather than through the quadratic formula (equal up to its cancellation).
     """
-    t0 = min(_time(D, x - width), _time(D, x + width))
-    t1 = min(_time(D, x - 1), _time(D, x + 1))
-    f = D[_U(x), COST]
+    t0 = min(_time(R, x - width), _time(R, x + width))
+    t1 = min(_time(R, x - 1), _time(R, x + 1))
+    f = R[_U(2 * x + 1)]
     if t0 < INF and t1 < INF:
         b = -2.0 * inv_h0_sq * t0 - 2.0 * inv_h1_sq * t1
         c = inv_h0_sq * t0 * t0 + inv_h1_sq * t1 * t1 - f * f
@@ -192,7 +255,7 @@ def _solve_two_axes(alpha0, beta0, alpha1, beta1, inv_a, f_sq):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _upwind_axis(D, x, offset, flip=False):
+def _upwind_axis(R, x, offset, flip=False):
     """Upwind data along one axis: (t1, beta, second, step).
 
     ``t1`` is the smaller accepted neighbour (``inf`` if none; then the rest is meaningless), at
@@ -200,22 +263,22 @@ def _upwind_axis(D, x, offset, flip=False):
     ``(3 t - 4 t1 + t2) / 2h = 3/2 (t - beta) / h`` applies with ``beta = (4 t1 - t2) / 3``; else
     the first-order one ``(t - t1) / h``, ``beta = t1``. ``flip`` takes the other side (for ties).
     """
-    back = _time(D, x - offset)
-    front = _time(D, x + offset)
+    back = _time(R, x - offset)
+    front = _time(R, x + offset)
     use_back = (back <= front) != flip
     t1 = back if use_back else front
     step = -offset if use_back else offset
-    t2 = _time(D, x + 2 * step)  # only the upwind side's second neighbour is read
+    t2 = _time(R, x + 2 * step)  # only the upwind side's second neighbour is read
     second = t2 < t1  # strict, as eikonalfm: t1 = t2 (e.g. both sources) is no slope to extend
     beta = (4.0 * t1 - t2) * ONE_THIRD if second else t1
     return t1, beta, second, step
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _second_order_value(D, x, f, width, consts, flip0, flip1):
+def _second_order_value(R, x, f, width, consts, flip0, flip1):
     """:func:`_update_second_order` with the upwind sides chosen by ``flip0``, ``flip1``."""
-    t0, beta0, second0, _ = _upwind_axis(D, x, width, flip0)
-    t1, beta1, second1, _ = _upwind_axis(D, x, 1, flip1)
+    t0, beta0, second0, _ = _upwind_axis(R, x, width, flip0)
+    t1, beta1, second1, _ = _upwind_axis(R, x, 1, flip1)
     # chosen by selects, not loaded at computed indices (order 2 at 1000²: 100 -> 90 ms a march)
     alpha0 = consts[2] if second0 else consts[0]
     alpha1 = consts[6] if second1 else consts[4]
@@ -239,16 +302,16 @@ def _second_order_value(D, x, f, width, consts, flip0, flip1):
 
 
 @njit(cache=True, nogil=True)
-def _tie(D, x, offset):
+def _tie(R, x, offset):
     """Whether the two neighbours of ``x`` along an axis are both accepted and equal to
     :data:`TIE` relative: then both are upwind."""
-    back = _time(D, x - offset)
-    front = _time(D, x + offset)
+    back = _time(R, x - offset)
+    front = _time(R, x + offset)
     return back < INF and front < INF and abs(back - front) <= TIE * min(back, front)
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _update_second_order(D, x, f, width, h0, h1, consts):
+def _update_second_order(R, x, f, width, h0, h1, consts):
     """Second-order upwind value at ``x`` (cost ``f``), falling back to first order, never NaN.
 
     Tries both axes at their best available order, then both axes at first order, then the
@@ -257,11 +320,11 @@ def _update_second_order(D, x, f, width, h0, h1, consts):
     march passes the value through :func:`_tied_update` where both neighbours along an axis are
     accepted.
     """
-    return _second_order_value(D, x, f, width, consts, False, False)
+    return _second_order_value(R, x, f, width, consts, False, False)
 
 
 @njit(cache=True, nogil=True)
-def _tied_update(D, x, f, width, consts, value):
+def _tied_update(R, x, f, width, consts, value):
     """``value`` (:func:`_update_second_order`'s) lowered to the smallest over the other side
     choices of the tied axes, if any.
 
@@ -272,22 +335,22 @@ def _tied_update(D, x, f, width, consts, value):
     neighbours along an axis are accepted (rare), so the common update stays lean (the check
     inside it cost 15% of the march).
     """
-    tie0 = _tie(D, x, width)
-    tie1 = _tie(D, x, 1)
+    tie0 = _tie(R, x, width)
+    tie1 = _tie(R, x, 1)
     if tie0 or tie1:
-        value = min(value, _second_order_flips(D, x, f, width, consts, tie0, tie1))
+        value = min(value, _second_order_flips(R, x, f, width, consts, tie0, tie1))
     return value
 
 
 @njit(cache=True, nogil=True)
-def _second_order_flips(D, x, f, width, consts, tie0, tie1):
+def _second_order_flips(R, x, f, width, consts, tie0, tie1):
     """The smallest second-order value over the other side choices of the tied axes (rare)."""
     value = INF
     for combo in range(1, 4):  # one call site: one inlined copy of the update to compile
         flip0 = (combo & 1) == 1
         flip1 = (combo & 2) == 2
         if (tie0 or not flip0) and (tie1 or not flip1):
-            value = min(value, _second_order_value(D, x, f, width, consts, flip0, flip1))
+            value = min(value, _second_order_value(R, x, f, width, consts, flip0, flip1))
     return value
 
 
@@ -312,7 +375,7 @@ def _reference_at(rows, cols, c0, h0, h1):
 
 
 @njit(cache=True, nogil=True)
-def _factored_axis(D, x, offset, rows, cols, along_rows, c0, h0, h1, flip):
+def _factored_axis(R, x, offset, rows, cols, along_rows, c0, h0, h1, flip):
     """Upwind data along one axis for ``u = T - T0``: (t1, beta_u, k, sign).
 
     ``x`` lies ``rows``, ``cols`` cells from the source; the axis is the rows' (``offset`` the
@@ -320,7 +383,7 @@ def _factored_axis(D, x, offset, rows, cols, along_rows, c0, h0, h1, flip):
     on ``T`` as in :func:`_upwind_axis`; ``sign`` is +1 for a backward neighbour (derivative
     ``+k (u - beta) / h``) and -1 for a forward one.
     """
-    t1, _, second, step = _upwind_axis(D, x, offset, flip)
+    t1, _, second, step = _upwind_axis(R, x, offset, flip)
     if t1 == INF:
         return t1, 0.0, 1.0, 1.0
     sign = 1.0 if step < 0 else -1.0
@@ -328,14 +391,14 @@ def _factored_axis(D, x, offset, rows, cols, along_rows, c0, h0, h1, flip):
     col_step = 0.0 if along_rows else -sign
     u1 = t1 - _reference_at(rows + row_step, cols + col_step, c0, h0, h1)
     if second:
-        u2 = _time(D, x + 2 * step) - _reference_at(rows + 2.0 * row_step, cols + 2.0 * col_step,
+        u2 = _time(R, x + 2 * step) - _reference_at(rows + 2.0 * row_step, cols + 2.0 * col_step,
                                                      c0, h0, h1)
         return t1, (4.0 * u1 - u2) * ONE_THIRD, 1.5, sign
     return t1, u1, 1.0, sign
 
 
 @njit(cache=True, nogil=True)
-def _factored_value(D, x, f, width, h0, h1, src_row, src_col, c0, flip0, flip1):
+def _factored_value(R, x, f, width, h0, h1, src_row, src_col, c0, flip0, flip1):
     """The factored value with the upwind sides chosen by ``flip0``, ``flip1``; ``inf`` where
     not causal (see :func:`_update_factored`)."""
     row = x // width
@@ -345,8 +408,8 @@ def _factored_value(D, x, f, width, h0, h1, src_row, src_col, c0, flip0, flip1):
     r = t0_ref / c0
     p0 = c0 * rows * h0 / r
     p1 = c0 * cols * h1 / r
-    t0, beta0, k0, s0 = _factored_axis(D, x, width, rows, cols, True, c0, h0, h1, flip0)
-    t1, beta1, k1, s1 = _factored_axis(D, x, 1, rows, cols, False, c0, h0, h1, flip1)
+    t0, beta0, k0, s0 = _factored_axis(R, x, width, rows, cols, True, c0, h0, h1, flip0)
+    t1, beta1, k1, s1 = _factored_axis(R, x, 1, rows, cols, False, c0, h0, h1, flip1)
     ok0 = t0 < INF
     ok1 = t1 < INF
     f_sq = f * f
@@ -367,7 +430,7 @@ def _factored_value(D, x, f, width, h0, h1, src_row, src_col, c0, flip0, flip1):
 
 
 @njit(cache=True, nogil=True)
-def _update_factored(D, x, f, width, h0, h1, src_row, src_col, c0, consts, both_accepted):
+def _update_factored(R, x, f, width, h0, h1, src_row, src_col, c0, consts, both_accepted):
     """Second-order update of the additively factored unknown ``u = T - c0 |x - source|``.
 
     ``|grad T0 + grad u| = f`` with ``grad T0 = p`` exact: along an axis with upwind data the
@@ -381,17 +444,17 @@ def _update_factored(D, x, f, width, h0, h1, src_row, src_col, c0, consts, both_
     exactly. Where ``both_accepted`` (both neighbours along an axis are accepted, see the march),
     ties between them take the smaller value over both choices, as in :func:`_tied_update`.
     """
-    tie0 = both_accepted and _tie(D, x, width)
-    tie1 = both_accepted and _tie(D, x, 1)
+    tie0 = both_accepted and _tie(R, x, width)
+    tie1 = both_accepted and _tie(R, x, 1)
     value = INF
     for combo in range(4):  # one call site: one inlined copy of the factored update to compile
         flip0 = (combo & 1) == 1
         flip1 = (combo & 2) == 2
         if (tie0 or not flip0) and (tie1 or not flip1):
-            value = min(value, _factored_value(D, x, f, width, h0, h1, src_row, src_col, c0, flip0, flip1))
+            value = min(value, _factored_value(R, x, f, width, h0, h1, src_row, src_col, c0, flip0, flip1))
     if value < INF:
         return value
-    return _update_second_order(D, x, f, width, h0, h1, consts)
+    return _update_second_order(R, x, f, width, h0, h1, consts)
 
 
 # ------------------------------------------------------------------------------------------ march
@@ -406,10 +469,11 @@ def march(D, width, order, h0, h1, axis_consts, sources, ball_of, ball_rows, bal
     factored disc: ``ball_of[x]`` is then its point source (order 2 only; with a single point source
     ``ball_of`` may have size 1, meaning source 0 everywhere). With ``n_stop > 0`` the march ends
     once ``n_stop`` cells with ``stop_flag`` set are accepted.
+
+    The work is done by :func:`_march_front`, which returns when the heap may overflow; the heap
+    then grows here. (Growing inside its loop would reassign the heap arrays there, and numba
+    would count their references on every pop: six calls a pop.)
     """
-    inv_h0_sq = 1.0 / (h0 * h0)
-    inv_h1_sq = 1.0 / (h1 * h1)
-    half_inv_a = 0.5 / (inv_h0_sq + inv_h1_sq)
     capacity = 1024
     while capacity < 2 * sources.size:
         capacity *= 2
@@ -418,70 +482,90 @@ def march(D, width, order, h0, h1, axis_consts, sources, ball_of, ball_rows, bal
     for i in range(capacity):
         keys[i] = INF
         nodes[i] = -1
+    R = D.reshape(-1)  # the records as one flat array: state of x at 2 x, cost at 2 x + 1
     size = 0
     for s in sources:
-        size = _heap_push(keys, nodes, D, size, s, 0.0)
-    accepted = 0
+        size = _push(keys, nodes, R, size, s, 0.0)
     # the constants as scalars in a tuple: loop invariants the compiler keeps in registers (loads
     # from an array could alias D)
     consts = (axis_consts[0, 0], axis_consts[0, 1], axis_consts[0, 2], axis_consts[0, 3],
               axis_consts[1, 0], axis_consts[1, 1], axis_consts[1, 2], axis_consts[1, 3],
               axis_consts[2, 0], axis_consts[2, 1], axis_consts[2, 2], axis_consts[2, 3])
+    accepted = 0
+    while True:
+        # int64 casts: a literal 0 would compile a second specialisation of the loop
+        size, accepted, n_stop, done = _march_front(R, keys, nodes, np.int64(size),
+                                                    np.int64(accepted), width, order,
+                                                    h0, h1, consts, ball_of, ball_rows, ball_cols,
+                                                    ball_c0, stop_flag, n_stop)
+        if done:
+            return accepted
+        keys, nodes = _grow(keys, nodes)
+
+
+@njit(cache=True, nogil=True)
+def _march_front(R, keys, nodes, size, accepted, width, order, h0, h1, consts, ball_of, ball_rows,
+                 ball_cols, ball_c0, stop_flag, n_stop):
+    """The loop of :func:`march` on the heap ``keys``, ``nodes`` of ``size`` entries: accepts
+    cells until the heap is empty or the stop cells are accepted (then ``done``), or until the
+    heap might overflow. Returns ``(size, accepted, n_stop, done)``."""
+    inv_h0_sq = 1.0 / (h0 * h0)
+    inv_h1_sq = 1.0 / (h1 * h1)
+    half_inv_a = 0.5 / (inv_h0_sq + inv_h1_sq)
     neighbour_steps = ((-width, h0, 1), (width, h0, 1), (-1, h1, width), (1, h1, width))
-    flat = D.reshape(-1)  # the records as one array, for the prefetch
     while size > 0:
+        if size + 3 > keys.size:  # after the pop, up to four pushes
+            return size, accepted, n_stop, False
         x = nodes[0]
         key = keys[0]
-        size = _heap_pop_root(keys, nodes, D, size)
-        D[_U(x), STATE] = key
+        size = _pop_root(keys, nodes, R, size)
+        R[_U(2 * x)] = key
         if size > 0:
             # the next cell's rows one and two away (read by the updates of its neighbours, at
             # both orders) are likely out of L1: ask for them now, while this cell's neighbours
             # are updated
             upcoming = nodes[0]
-            _prefetch(flat, 2 * (upcoming - 2 * width))
-            _prefetch(flat, 2 * (upcoming + 2 * width))
-            _prefetch(flat, 2 * (upcoming - width))
-            _prefetch(flat, 2 * (upcoming + width))
+            _prefetch(R, 2 * (upcoming - 2 * width))
+            _prefetch(R, 2 * (upcoming + 2 * width))
+            _prefetch(R, 2 * (upcoming - width))
+            _prefetch(R, 2 * (upcoming + width))
         accepted += 1
         if n_stop > 0 and stop_flag[_U(x)]:
             n_stop -= 1
             if n_stop == 0:
-                break
-        if size + 4 > keys.size:
-            keys, nodes = _grow(keys, nodes)
+                return size, accepted, n_stop, True
         for offset, h, cross in neighbour_steps:
             y = x + offset
-            state = D[_U(y), STATE]
+            state = R[_U(2 * y)]
             if state >= 0.0:  # accepted, a wall or the border (their state is inf)
                 continue
-            f = D[_U(y), COST]
+            f = R[_U(2 * y + 1)]
             if state == FAR and f > 0.0:
                 # first visit: x is the only accepted neighbour of y, so the update is the
                 # one-axis value along x's axis (what the full update computes, for less work)
                 value = key + f * h
                 if order == 2:
-                    behind = _time(D, x - offset)
+                    behind = _time(R, x - offset)
                     if behind < key:
                         value = (4.0 * key - behind) * ONE_THIRD + f * h * TWO_THIRDS
             elif order == 1:
-                value = _update_first_order(D, y, width, inv_h0_sq, inv_h1_sq, h0, h1, half_inv_a)
+                value = _update_first_order(R, y, width, inv_h0_sq, inv_h1_sq, h0, h1, half_inv_a)
             else:
                 # both neighbours along an axis accepted: only then can they tie (rare)
                 # (a finite time: walls and the border, at state inf, never tie)
-                both_accepted = _time(D, y + offset) < INF  # along x's axis (y - offset is x)
+                both_accepted = _time(R, y + offset) < INF  # along x's axis (y - offset is x)
                 if not both_accepted:
-                    both_accepted = _time(D, y + cross) < INF and _time(D, y - cross) < INF
+                    both_accepted = _time(R, y + cross) < INF and _time(R, y - cross) < INF
                 if f > 0.0:
-                    value = _update_second_order(D, y, f, width, h0, h1, consts)
+                    value = _update_second_order(R, y, f, width, h0, h1, consts)
                     if both_accepted:
-                        value = _tied_update(D, y, f, width, consts, value)
+                        value = _tied_update(R, y, f, width, consts, value)
                 else:
                     b = ball_of[_U(y)] if ball_of.size > 1 else 0
-                    value = _update_factored(D, y, -f, width, h0, h1, ball_rows[b], ball_cols[b],
+                    value = _update_factored(R, y, -f, width, h0, h1, ball_rows[b], ball_cols[b],
                                              ball_c0[b], consts, both_accepted)
-            size = _heap_push(keys, nodes, D, size, y, value)
-    return accepted
+            size = _push(keys, nodes, R, size, y, value)
+    return size, accepted, n_stop, True
 
 
 # ------------------------------------------------------------------------------------ conversion

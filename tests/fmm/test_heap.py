@@ -2,7 +2,9 @@
 
 The heap keeps the slot of a queued cell in its record's state (``D[x, STATE] = -(slot + 1)``),
 so the driver below owns a record array like the march's: ``FAR`` for a cell never queued, the
-accepted key once popped.
+accepted key once popped. Both variants are driven: on 2-D records (``_heap_push``,
+``_heap_pop_root``, the volume march's) and on flat records (``_push``, ``_pop_root``, the grid
+march's: state of ``x`` at ``2 x``).
 """
 
 import heapq
@@ -13,16 +15,38 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numba import njit
 
-from fmm._grid_kernels import COST, FAR, STATE, _grow, _heap_pop_root, _heap_push
+from fmm._grid_kernels import COST, FAR, STATE, _grow, _heap_pop_root, _heap_push, _pop_root, _push
 
 PUSH, POP = 0, 1
 
 
 @njit
-def _drive(ops, nodes_of_ops, keys_of_ops, n_nodes, capacity):
+def _as_2d(D):
+    return D
+
+
+@njit
+def _as_flat(D):
+    return D.reshape(-1)
+
+
+def _driver(push, pop_root, records):
+    """A driver of the heap functions ``push``, ``pop_root`` given the records ``records(D)``."""
+
+    @njit
+    def drive(ops, nodes_of_ops, keys_of_ops, n_nodes, capacity):
+        return _drive_body(push, pop_root, records, ops, nodes_of_ops, keys_of_ops, n_nodes,
+                           capacity)
+
+    return drive
+
+
+@njit
+def _drive_body(push, pop_root, records, ops, nodes_of_ops, keys_of_ops, n_nodes, capacity):
     """Run the operations on a fresh heap: a push of a node already popped is skipped (the march
     never pushes accepted cells); returns the popped (node, key) pairs and the final size."""
     D = np.empty((n_nodes, 2))
+    R = records(D)
     D[:, STATE] = FAR
     D[:, COST] = 1.0
     keys = np.full(capacity, np.inf)
@@ -38,11 +62,11 @@ def _drive(ops, nodes_of_ops, keys_of_ops, n_nodes, capacity):
                 continue
             if size + 1 > keys.size:
                 keys, nodes = _grow(keys, nodes)
-            size = _heap_push(keys, nodes, D, size, node, keys_of_ops[k])
+            size = push(keys, nodes, R, size, node, keys_of_ops[k])
         elif size > 0:
             node = nodes[0]
             key = keys[0]
-            size = _heap_pop_root(keys, nodes, D, size)
+            size = pop_root(keys, nodes, R, size)
             D[node, STATE] = key
             popped_nodes[n_popped] = node
             popped_keys[n_popped] = key
@@ -79,14 +103,23 @@ def _reference(ops, nodes_of_ops, keys_of_ops, popped_nodes):
     return popped, queued
 
 
+DRIVERS = (_driver(_heap_push, _heap_pop_root, _as_2d), _driver(_push, _pop_root, _as_flat))
+
+
 def _check(ops, nodes_of_ops, keys_of_ops, n_nodes, capacity=4):
+    """Both heap variants against heapq; they pop the same nodes."""
     ops = np.asarray(ops, dtype=np.int64)
     nodes_of_ops = np.asarray(nodes_of_ops, dtype=np.int64)
     keys_of_ops = np.asarray(keys_of_ops, dtype=np.float64)
-    got_nodes, got_keys, size = _drive(ops, nodes_of_ops, keys_of_ops, n_nodes, capacity)
+    results = [drive(ops, nodes_of_ops, keys_of_ops, n_nodes, capacity) for drive in DRIVERS]
+    got_nodes, got_keys, size = results[0]
     want_keys, queued = _reference(ops, nodes_of_ops, keys_of_ops, got_nodes)
     np.testing.assert_array_equal(got_keys, want_keys)  # the same keys in the same order
     assert size == len(queued)
+    flat_nodes, flat_keys, flat_size = results[1]
+    np.testing.assert_array_equal(flat_nodes, got_nodes)
+    np.testing.assert_array_equal(flat_keys, got_keys)
+    assert flat_size == size
     return got_nodes, got_keys
 
 
