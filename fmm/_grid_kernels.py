@@ -168,12 +168,18 @@ def _push(keys, nodes, R, size, node, key):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _pop_root(keys, nodes, R, size):
-    """Remove the root (the caller has read it and sets its state) from a heap of ``size`` > 0."""
+def _pop_root(bits, nodes, R, size):
+    """Remove the root (the caller has read it and sets its state) from a heap of ``size`` > 0.
+
+    ``bits`` is the heap's keys viewed as int64 (``keys.view(np.int64)``): keys are times >= 0,
+    whose IEEE-754 bit patterns order as int64 exactly as the values do, so the sift-down compares
+    and selects integers (one-cycle operations on its critical path, where a float compare feeding
+    a select takes three or four; the same pops in the same order).
+    """
     size -= 1
     if size == 0:
         return size
-    last_key = keys[_U(size)]
+    last_key = bits[_U(size)]
     last_node = nodes[_U(size)]
     slot = 0
     while True:
@@ -182,19 +188,19 @@ def _pop_root(keys, nodes, R, size):
             break
         if child + 7 < size:
             # the least of eight children: two tournaments of four, then the final
-            low, low_key = least_of_four(keys, child)
-            high, high_key = least_of_four(keys, child + 4)
+            low, low_key = least_of_four(bits, child)
+            high, high_key = least_of_four(bits, child + 4)
             best, best_key = (high, high_key) if high_key < low_key else (low, low_key)
         else:
-            best, best_key = least_of_rest(keys, child, size)
+            best, best_key = least_of_rest(bits, child, size)
         if best_key >= last_key:
             break
-        keys[_U(slot)] = best_key
+        bits[_U(slot)] = best_key
         moved = nodes[_U(best)]
         nodes[_U(slot)] = moved
         R[_U(2 * moved)] = -(slot + 1.0)
         slot = best
-    keys[_U(slot)] = last_key
+    bits[_U(slot)] = last_key
     nodes[_U(slot)] = last_node
     R[_U(2 * last_node)] = -(slot + 1.0)
     return size
@@ -513,12 +519,13 @@ def _march_front(R, keys, nodes, size, accepted, width, order, h0, h1, consts, b
     inv_h1_sq = 1.0 / (h1 * h1)
     half_inv_a = 0.5 / (inv_h0_sq + inv_h1_sq)
     neighbour_steps = ((-width, h0, 1), (width, h0, 1), (-1, h1, width), (1, h1, width))
+    bits = keys.view(np.int64)  # for the sift-down (see _pop_root); once: a view a pop would cost
     while size > 0:
         if size + 3 > keys.size:  # after the pop, up to four pushes
             return size, accepted, n_stop, False
         x = nodes[0]
         key = keys[0]
-        size = _pop_root(keys, nodes, R, size)
+        size = _pop_root(bits, nodes, R, size)
         R[_U(2 * x)] = key
         if size > 0:
             # the next cell's rows one and two away (read by the updates of its neighbours, at

@@ -4,7 +4,7 @@ The heap keeps the slot of a queued cell in its record's state (``D[x, STATE] = 
 so the driver below owns a record array like the march's: ``FAR`` for a cell never queued, the
 accepted key once popped. Both variants are driven: on 2-D records (``_heap_push``,
 ``_heap_pop_root``, the volume march's) and on flat records (``_push``, ``_pop_root``, the grid
-march's: state of ``x`` at ``2 x``).
+march's: state of ``x`` at ``2 x``, the sift-down on the keys' int64 bit patterns).
 """
 
 import heapq
@@ -30,19 +30,26 @@ def _as_flat(D):
     return D.reshape(-1)
 
 
-def _driver(push, pop_root, records):
-    """A driver of the heap functions ``push``, ``pop_root`` given the records ``records(D)``."""
+@njit
+def _as_bits(keys):
+    return keys.view(np.int64)
+
+
+def _driver(push, pop_root, records, pop_keys):
+    """A driver of the heap functions ``push``, ``pop_root`` given the records ``records(D)``;
+    ``pop_root`` takes the keys as ``pop_keys(keys)``."""
 
     @njit
     def drive(ops, nodes_of_ops, keys_of_ops, n_nodes, capacity):
-        return _drive_body(push, pop_root, records, ops, nodes_of_ops, keys_of_ops, n_nodes,
-                           capacity)
+        return _drive_body(push, pop_root, records, pop_keys, ops, nodes_of_ops, keys_of_ops,
+                           n_nodes, capacity)
 
     return drive
 
 
 @njit
-def _drive_body(push, pop_root, records, ops, nodes_of_ops, keys_of_ops, n_nodes, capacity):
+def _drive_body(push, pop_root, records, pop_keys, ops, nodes_of_ops, keys_of_ops, n_nodes,
+                capacity):
     """Run the operations on a fresh heap: a push of a node already popped is skipped (the march
     never pushes accepted cells); returns the popped (node, key) pairs and the final size."""
     D = np.empty((n_nodes, 2))
@@ -66,7 +73,7 @@ def _drive_body(push, pop_root, records, ops, nodes_of_ops, keys_of_ops, n_nodes
         elif size > 0:
             node = nodes[0]
             key = keys[0]
-            size = pop_root(keys, nodes, R, size)
+            size = pop_root(pop_keys(keys), nodes, R, size)
             D[node, STATE] = key
             popped_nodes[n_popped] = node
             popped_keys[n_popped] = key
@@ -103,7 +110,8 @@ def _reference(ops, nodes_of_ops, keys_of_ops, popped_nodes):
     return popped, queued
 
 
-DRIVERS = (_driver(_heap_push, _heap_pop_root, _as_2d), _driver(_push, _pop_root, _as_flat))
+DRIVERS = (_driver(_heap_push, _heap_pop_root, _as_2d, _as_2d),
+           _driver(_push, _pop_root, _as_flat, _as_bits))
 
 
 def _check(ops, nodes_of_ops, keys_of_ops, n_nodes, capacity=4):
