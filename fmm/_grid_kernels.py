@@ -57,6 +57,12 @@ ONE_THIRD = 1.0 / 3.0
 TWO_THIRDS = 2.0 / 3.0
 #: relative difference below which the two neighbours along an axis tie (both are upwind)
 TIE = 1e-9
+#: arguments of the rare kernels as typed values, not literals: a literal ``1`` or ``True`` would
+#: compile one more specialisation of the callee
+ONE = np.int64(1)
+ZERO = np.int64(0)
+TRUE = np.bool_(True)
+FALSE = np.bool_(False)
 
 
 # ----------------------------------------------------------------------------------------- heap
@@ -346,17 +352,19 @@ def _tied_update(R, x, f, width, consts, value):
     inside it cost 15% of the march).
     """
     tie0 = _tie(R, x, width)
-    tie1 = _tie(R, x, 1)
+    tie1 = _tie(R, x, ONE)
     if tie0 or tie1:
-        value = min(value, _second_order_flips(R, x, f, width, consts, tie0, tie1))
+        value = min(value, _second_order_flips(R, x, f, width, consts, tie0, tie1, ONE))
     return value
 
 
 @njit(cache=True, nogil=True)
-def _second_order_flips(R, x, f, width, consts, tie0, tie1):
-    """The smallest second-order value over the other side choices of the tied axes (rare)."""
+def _second_order_flips(R, x, f, width, consts, tie0, tie1, first):
+    """The smallest second-order value over the side choices ``first``..3 allowed by the ties
+    (``first = 1``: the other choices of the tied axes, rare; ``first = 0`` without ties: the plain
+    update, as :func:`_update_second_order`, compiled once here for the rare callers)."""
     value = INF
-    for combo in range(1, 4):  # one call site: one inlined copy of the update to compile
+    for combo in range(first, 4):  # one call site: one inlined copy of the update to compile
         flip0 = (combo & 1) == 1
         flip1 = (combo & 2) == 2
         if (tie0 or not flip0) and (tie1 or not flip1):
@@ -418,8 +426,8 @@ def _factored_value(R, x, f, width, h0, h1, src_row, src_col, c0, flip0, flip1):
     r = t0_ref / c0
     p0 = c0 * rows * h0 / r
     p1 = c0 * cols * h1 / r
-    t0, beta0, k0, s0 = _factored_axis(R, x, width, rows, cols, True, c0, h0, h1, flip0)
-    t1, beta1, k1, s1 = _factored_axis(R, x, 1, rows, cols, False, c0, h0, h1, flip1)
+    t0, beta0, k0, s0 = _factored_axis(R, x, width, rows, cols, TRUE, c0, h0, h1, flip0)
+    t1, beta1, k1, s1 = _factored_axis(R, x, ONE, rows, cols, FALSE, c0, h0, h1, flip1)
     ok0 = t0 < INF
     ok1 = t1 < INF
     f_sq = f * f
@@ -455,7 +463,7 @@ def _update_factored(R, x, f, width, h0, h1, src_row, src_col, c0, consts, both_
     ties between them take the smaller value over both choices, as in :func:`_tied_update`.
     """
     tie0 = both_accepted and _tie(R, x, width)
-    tie1 = both_accepted and _tie(R, x, 1)
+    tie1 = both_accepted and _tie(R, x, ONE)
     value = INF
     for combo in range(4):  # one call site: one inlined copy of the factored update to compile
         flip0 = (combo & 1) == 1
@@ -464,7 +472,7 @@ def _update_factored(R, x, f, width, h0, h1, src_row, src_col, c0, consts, both_
             value = min(value, _factored_value(R, x, f, width, h0, h1, src_row, src_col, c0, flip0, flip1))
     if value < INF:
         return value
-    return _update_second_order(R, x, f, width, h0, h1, consts)
+    return _second_order_flips(R, x, f, width, consts, FALSE, FALSE, ZERO)  # the plain update
 
 
 # ------------------------------------------------------------------------------------------ march
