@@ -645,26 +645,27 @@ def fill_records(D, cost):
     has no branch on the values (walls at random made the branchy one 3x slower on the maze)."""
     n_rows, n_cols = cost.shape
     width = n_cols + 2 * PAD
+    R = D.reshape(-1)  # flat records, unsigned indices (as in the march): 0.85x the time
     n_nan = 0
     low = INF
     high = -INF
     for x in range(PAD * width + PAD):  # the top border rows and the first left border
-        D[x, STATE] = INF
-        D[x, COST] = INF
+        R[_U(2 * x)] = INF
+        R[_U(2 * x + 1)] = INF
     for r in range(n_rows):
         base = (r + PAD) * width + PAD
         for c in range(n_cols):
-            value = cost[r, c]
-            D[base + c, STATE] = FAR if value < INF else INF  # a select, not a branch
-            D[base + c, COST] = value
+            value = cost[_U(r), _U(c)]
+            R[_U(2 * (base + c))] = FAR if value < INF else INF  # a select, not a branch
+            R[_U(2 * (base + c) + 1)] = value
             n_nan += value != value
             low = min(low, value)
             high = max(high, value if value < INF else -INF)
         # this row's right border and the next row's left border (or the bottom border rows)
         end = base + n_cols + 2 * PAD if r < n_rows - 1 else D.shape[0]
         for x in range(base + n_cols, end):
-            D[x, STATE] = INF
-            D[x, COST] = INF
+            R[_U(2 * x)] = INF
+            R[_U(2 * x + 1)] = INF
     return n_nan, low, high
 
 
@@ -673,11 +674,12 @@ def read_times(D, out):
     """Copy the accepted times of the interior of ``D`` into ``out``; ``inf`` where not accepted."""
     n_rows, n_cols = out.shape
     width = n_cols + 2 * PAD
+    R = D.reshape(-1)
     for r in range(n_rows):
         base = (r + PAD) * width + PAD
         for c in range(n_cols):
-            state = D[base + c, STATE]
-            out[r, c] = state if state >= 0.0 else INF
+            state = R[_U(2 * (base + c))]
+            out[_U(r), _U(c)] = state if state >= 0.0 else INF
 
 
 # ------------------------------------------------------------------------------ point-source balls
