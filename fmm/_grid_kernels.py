@@ -503,134 +503,115 @@ def _update_factored(R, x, f, width, h0, h1, src_row, src_col, c0, consts, both_
 
 
 # ------------------------------------------------------------------------------------------ march
-def _front(order):
-    """The loop of the march at ``order`` (1 or 2) as its own kernel: ``order`` is a constant of
-    the closure, so numba prunes the other order's branches before typing them (a run compiles
-    only the order it uses, and the loop keeps fewer values live)."""
+@njit(cache=True, nogil=True)
+def march(D, width, order, h0, h1, axis_consts, sources, ball_of, ball_rows, ball_cols, ball_c0,
+          stop_flag, n_stop):
+    """Fast marching on the padded, raveled grid ``D``; accepted times go to ``D[:, STATE]``.
 
-    @njit(cache=True, nogil=True)
-    def march_front(R, keys, nodes, size, accepted, width, h0, h1, consts, ball_of, ball_rows,
-                    ball_cols, ball_c0, stop_flag, n_stop):
-        """The loop of :func:`march` on the heap ``keys``, ``nodes`` of ``size`` entries: accepts
-        cells until the heap is empty or the stop cells are accepted (then ``done``), or until the
-        heap might overflow. Returns ``(size, accepted, n_stop, done)``."""
-        inv_h0_sq = 1.0 / (h0 * h0)
-        inv_h1_sq = 1.0 / (h1 * h1)
-        half_inv_a = 0.5 / (inv_h0_sq + inv_h1_sq)
-        neighbour_steps = ((-width, h0, 1), (width, h0, 1), (-1, h1, width), (1, h1, width))
-        bits = keys.view(np.int64)  # for the sift-down (see _pop_root); once: a view a pop would cost
-        while size > 0:
-            if size + 3 > keys.size:  # after the pop, up to four pushes
-                return size, accepted, n_stop, False
-            x = nodes[0]
-            key = keys[0]
-            size = _pop_root(bits, nodes, R, size)
-            R[_U(2 * x)] = key
-            if size > 0:
-                # the next cell's rows one and two away (read by the updates of its neighbours, at
-                # both orders) are likely out of L1: ask for them now, while this cell's neighbours
-                # are updated
-                upcoming = nodes[0]
-                _prefetch(R, 2 * (upcoming - 2 * width))
-                _prefetch(R, 2 * (upcoming + 2 * width))
-                _prefetch(R, 2 * (upcoming - width))
-                _prefetch(R, 2 * (upcoming + width))
-            accepted += 1
-            if n_stop > 0 and stop_flag[_U(x)]:
-                n_stop -= 1
-                if n_stop == 0:
-                    return size, accepted, n_stop, True
-            for offset, h, cross in neighbour_steps:
-                y = x + offset
-                state = R[_U(2 * y)]
-                if state >= 0.0:  # accepted, a wall or the border (their state is inf)
-                    continue
-                f = R[_U(2 * y + 1)]
-                if state == FAR and f > 0.0:
-                    # first visit: x is the only accepted neighbour of y, so the update is the
-                    # one-axis value along x's axis (what the full update computes, for less work)
-                    value = key + f * h
-                    if order == 2:
-                        behind = _time(R, x - offset)
-                        if behind < key:
-                            value = (4.0 * key - behind) * ONE_THIRD + f * h * TWO_THIRDS
-                elif order == 1:
-                    value = _update_first_order(R, y, width, inv_h0_sq, inv_h1_sq, h0, h1, half_inv_a)
+    ``D[:, STATE]`` starts at ``FAR``, but ``inf`` on walls and on the border, where ``D[:, COST]``
+    is ``inf`` (see :func:`fill_records`).
+    Returns the number of accepted cells. ``sources`` are padded indices. A NEGATIVE cost ``-f`` marks a cell of a
+    factored disc: ``ball_of[x]`` is then its point source (order 2 only; with a single point source
+    ``ball_of`` may have size 1, meaning source 0 everywhere). With ``n_stop > 0`` the march ends
+    once ``n_stop`` cells with ``stop_flag`` set are accepted.
+
+    The work is done by :func:`_march_front`, which returns when the heap may overflow; the heap
+    then grows here. (Growing inside its loop would reassign the heap arrays there, and numba
+    would count their references on every pop: six calls a pop.)
+    """
+    capacity = 1024
+    while capacity < 2 * sources.size:
+        capacity *= 2
+    keys = np.empty(capacity)
+    nodes = np.empty(capacity, dtype=np.int64)
+    for i in range(capacity):
+        keys[i] = INF
+        nodes[i] = -1
+    R = D.reshape(-1)  # the records as one flat array: state of x at 2 x, cost at 2 x + 1
+    size = 0
+    for s in sources:
+        size = _push(keys, nodes, R, size, s, 0.0)
+    # the constants as scalars in a tuple: loop invariants the compiler keeps in registers (loads
+    # from an array could alias D)
+    consts = (axis_consts[0, 0], axis_consts[0, 1], axis_consts[0, 2], axis_consts[0, 3],
+              axis_consts[1, 0], axis_consts[1, 1], axis_consts[1, 2], axis_consts[1, 3],
+              axis_consts[2, 0], axis_consts[2, 1], axis_consts[2, 2], axis_consts[2, 3])
+    accepted = 0
+    while True:
+        # int64 casts: a literal 0 would compile a second specialisation of the loop
+        size, accepted, n_stop, done = _march_front(R, keys, nodes, np.int64(size),
+                                                    np.int64(accepted), width, order,
+                                                    h0, h1, consts, ball_of, ball_rows, ball_cols,
+                                                    ball_c0, stop_flag, n_stop)
+        if done:
+            return accepted
+        keys, nodes = _grow(keys, nodes)
+
+
+@njit(cache=True, nogil=True)
+def _march_front(R, keys, nodes, size, accepted, width, order, h0, h1, consts, ball_of, ball_rows,
+                 ball_cols, ball_c0, stop_flag, n_stop):
+    """The loop of :func:`march` on the heap ``keys``, ``nodes`` of ``size`` entries: accepts
+    cells until the heap is empty or the stop cells are accepted (then ``done``), or until the
+    heap might overflow. Returns ``(size, accepted, n_stop, done)``."""
+    inv_h0_sq = 1.0 / (h0 * h0)
+    inv_h1_sq = 1.0 / (h1 * h1)
+    half_inv_a = 0.5 / (inv_h0_sq + inv_h1_sq)
+    neighbour_steps = ((-width, h0, 1), (width, h0, 1), (-1, h1, width), (1, h1, width))
+    bits = keys.view(np.int64)  # for the sift-down (see _pop_root); once: a view a pop would cost
+    while size > 0:
+        if size + 3 > keys.size:  # after the pop, up to four pushes
+            return size, accepted, n_stop, False
+        x = nodes[0]
+        key = keys[0]
+        size = _pop_root(bits, nodes, R, size)
+        R[_U(2 * x)] = key
+        if size > 0:
+            # the next cell's rows one and two away (read by the updates of its neighbours, at
+            # both orders) are likely out of L1: ask for them now, while this cell's neighbours
+            # are updated
+            upcoming = nodes[0]
+            _prefetch(R, 2 * (upcoming - 2 * width))
+            _prefetch(R, 2 * (upcoming + 2 * width))
+            _prefetch(R, 2 * (upcoming - width))
+            _prefetch(R, 2 * (upcoming + width))
+        accepted += 1
+        if n_stop > 0 and stop_flag[_U(x)]:
+            n_stop -= 1
+            if n_stop == 0:
+                return size, accepted, n_stop, True
+        for offset, h, cross in neighbour_steps:
+            y = x + offset
+            state = R[_U(2 * y)]
+            if state >= 0.0:  # accepted, a wall or the border (their state is inf)
+                continue
+            f = R[_U(2 * y + 1)]
+            if state == FAR and f > 0.0:
+                # first visit: x is the only accepted neighbour of y, so the update is the
+                # one-axis value along x's axis (what the full update computes, for less work)
+                value = key + f * h
+                if order == 2:
+                    behind = _time(R, x - offset)
+                    if behind < key:
+                        value = (4.0 * key - behind) * ONE_THIRD + f * h * TWO_THIRDS
+            elif order == 1:
+                value = _update_first_order(R, y, width, inv_h0_sq, inv_h1_sq, h0, h1, half_inv_a)
+            else:
+                # both neighbours along an axis accepted: only then can they tie (rare)
+                # (a finite time: walls and the border, at state inf, never tie)
+                both_accepted = _time(R, y + offset) < INF  # along x's axis (y - offset is x)
+                if not both_accepted:
+                    both_accepted = _time(R, y + cross) < INF and _time(R, y - cross) < INF
+                if f > 0.0:
+                    value = _update_second_order(R, y, f, width, h0, h1, consts)
+                    if both_accepted:
+                        value = _tied_update(R, y, f, width, consts, value)
                 else:
-                    # both neighbours along an axis accepted: only then can they tie (rare)
-                    # (a finite time: walls and the border, at state inf, never tie)
-                    both_accepted = _time(R, y + offset) < INF  # along x's axis (y - offset is x)
-                    if not both_accepted:
-                        both_accepted = _time(R, y + cross) < INF and _time(R, y - cross) < INF
-                    if f > 0.0:
-                        value = _update_second_order(R, y, f, width, h0, h1, consts)
-                        if both_accepted:
-                            value = _tied_update(R, y, f, width, consts, value)
-                    else:
-                        b = ball_of[_U(y)] if ball_of.size > 1 else 0
-                        value = _update_factored(R, y, -f, width, h0, h1, ball_rows[b], ball_cols[b],
-                                                 ball_c0[b], consts, both_accepted)
-                size = _push(keys, nodes, R, size, y, value)
-        return size, accepted, n_stop, True
-
-    return march_front
-
-
-def _marcher(order):
-    """The march at ``order`` (1 or 2), built on :func:`_front` ``(order)``."""
-    march_front = _front(order)
-
-    @njit(cache=True, nogil=True)
-    def march(D, width, h0, h1, axis_consts, sources, ball_of, ball_rows, ball_cols, ball_c0,
-              stop_flag, n_stop):
-        """Fast marching on the padded, raveled grid ``D``; accepted times go to ``D[:, STATE]``.
-
-        ``D[:, STATE]`` starts at ``FAR``, but ``inf`` on walls and on the border, where ``D[:, COST]``
-        is ``inf`` (see :func:`fill_records`).
-        Returns the number of accepted cells. ``sources`` are padded indices. A NEGATIVE cost
-        ``-f`` marks a cell of a factored disc: ``ball_of[x]`` is then its point source (order 2
-        only; with a single point source ``ball_of`` may have size 1, meaning source 0
-        everywhere). With ``n_stop > 0`` the march ends once ``n_stop`` cells with ``stop_flag``
-        set are accepted.
-
-        The work is done by the kernel of :func:`_front`, which returns when the heap may
-        overflow; the heap then grows here. (Growing inside its loop would reassign the heap
-        arrays there, and numba would count their references on every pop: six calls a pop.)
-        """
-        capacity = 1024
-        while capacity < 2 * sources.size:
-            capacity *= 2
-        keys = np.empty(capacity)
-        nodes = np.empty(capacity, dtype=np.int64)
-        for i in range(capacity):
-            keys[i] = INF
-            nodes[i] = -1
-        R = D.reshape(-1)  # the records as one flat array: state of x at 2 x, cost at 2 x + 1
-        size = 0
-        for s in sources:
-            size = _push(keys, nodes, R, size, s, 0.0)
-        # the constants as scalars in a tuple: loop invariants the compiler keeps in registers
-        # (loads from an array could alias D)
-        consts = (axis_consts[0, 0], axis_consts[0, 1], axis_consts[0, 2], axis_consts[0, 3],
-                  axis_consts[1, 0], axis_consts[1, 1], axis_consts[1, 2], axis_consts[1, 3],
-                  axis_consts[2, 0], axis_consts[2, 1], axis_consts[2, 2], axis_consts[2, 3])
-        accepted = 0
-        while True:
-            # int64 casts: a literal 0 would compile a second specialisation of the loop
-            size, accepted, n_stop, done = march_front(R, keys, nodes, np.int64(size),
-                                                       np.int64(accepted), width, h0, h1, consts,
-                                                       ball_of, ball_rows, ball_cols, ball_c0,
-                                                       stop_flag, n_stop)
-            if done:
-                return accepted
-            keys, nodes = _grow(keys, nodes)
-
-    return march
-
-
-#: the march kernels by order: ``MARCH[order](D, width, h0, h1, axis_consts, sources, ball_of,
-#: ball_rows, ball_cols, ball_c0, stop_flag, n_stop)`` (see :func:`_marcher`)
-MARCH = {1: _marcher(1), 2: _marcher(2)}
+                    b = ball_of[_U(y)] if ball_of.size > 1 else 0
+                    value = _update_factored(R, y, -f, width, h0, h1, ball_rows[b], ball_cols[b],
+                                             ball_c0[b], consts, both_accepted)
+            size = _push(keys, nodes, R, size, y, value)
+    return size, accepted, n_stop, True
 
 
 # ------------------------------------------------------------------------------------ conversion

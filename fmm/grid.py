@@ -302,9 +302,9 @@ def travel_time(cost, sources, *, spacing=1.0, order=2, stop_at=None):
     ball_cols = (points % width).astype(np.float64)
     ball_c0 = np.abs(D[points, _grid_kernels.COST])
     axis_consts = _grid_kernels.axis_constants(spacing[0], spacing[1])
-    _grid_kernels.MARCH[order](D, width, spacing[0], spacing[1], axis_consts,
-                               _padded_index(source_cells, width), ball_of, ball_rows, ball_cols,
-                               ball_c0, stop_flag, n_stop)
+    _grid_kernels.march(D, width, order, spacing[0], spacing[1], axis_consts,
+                        _padded_index(source_cells, width), ball_of, ball_rows, ball_cols, ball_c0,
+                        stop_flag, n_stop)
     T = np.empty(shape)  # read_times writes inf on cells never accepted (walls, unreachable, stopped)
     _grid_kernels.read_times(D, T)
     return _rescaled_times(T, exponent)
