@@ -40,8 +40,10 @@ separate functions, each with one call site of the update it varies (the factore
 fallback goes through :func:`_second_order_flips` with ``first = 0`` rather than an inlined copy),
 typed arguments rather than literals (``ONE``, ``TRUE``: a literal compiles one more
 specialisation), and the kernels use loops rather than ``np.full`` or slice copies (each of which
-compiles numba's generic array code). The march is built once per order (:data:`MARCH`), so a run
-compiles only the order it uses: order 2 compiles in 9.5 s CPU (load 4.5; 14.1 s before session 6).
+compiles numba's generic array code): the march compiles in about 10 s CPU on the busy machine
+(14 s before session 6). Building the loop once per order (the order a closure constant, as the
+volume march) saved under 1 s for a run at order 2 only and cost 1-3 s for a run at both orders
+(fresh cache, noisy machine); not kept.
 
 Heap. An indexed 8-ary min-heap with decrease-key, specialised for this kernel: keys
 beside nodes in two small arrays that stay in cache (the front is short), the slot of a queued
