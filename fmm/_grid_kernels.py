@@ -4,24 +4,46 @@ Array conventions. The grid is padded with a ``PAD = 2``-cell border whose cost 
 and raveled, so a cell's neighbours are at ``x - width``, ``x + width``, ``x - 1``, ``x + 1`` and the
 inner loop needs no bounds checks. Each cell is one 16-byte record ``D[x] = (state, cost)``, so
 that checking a neighbour touches one cache line instead of several (measured: 1.9x faster than
-separate arrays on a 1000² grid, and the gap grows with the grid). ``state`` is the accepted
+separate arrays on a 1000² grid, and the gap grows with the grid); the march reads the records as
+one flat array ``R = D.reshape(-1)`` (state of ``x`` at ``2 x``, cost at ``2 x + 1``: an address
+is a shift, not a multiply by the row stride). ``state`` is the accepted
 time ``T >= 0``; for a cell not yet accepted it is negative: ``FAR = -inf``, or ``-(slot + 1)``
 while the cell is queued at heap slot ``slot``. Walls and the border have state ``inf`` (as if
 accepted at time ``inf``): the march skips a neighbour with ``state >= 0`` in one test, and an
 update reads ``T`` of a neighbour as ``state`` if ``state >= 0`` else ``inf``, so an accepted
 upwind cell is one with a finite time. At order 2
-the upwind side's second neighbour ``x -+ 2 * offset`` is read too (the two-cell border keeps
-it inside the array). The rows one and two away from the next cell to accept (read by the updates
+the second neighbours ``x -+ 2 * offset`` are read too (the two-cell border keeps them inside the
+array). The rows one and two away from the next cell to accept (read by the updates
 of its neighbours at both orders) are prefetched while the current one is processed (1000²,
 order 2: rows two away 122 -> 107 ms a march, best of 11; rows one away too, median CPU time of 11
 alternating: order 1 0.92x, order 2 0.92x, 2000² order 2 0.93x, maze order 2 unchanged).
 
+Code generation (session 6; march CPU time, A/B in one process, bitwise identical results).
+Array indices are cast to unsigned (``_U``) where they are known to be >= 0, so numba omits its
+negative-index wraparound (a compare and an add on every load, also on the heap's critical path):
+1000² order 1 0.72x, order 2 0.83x, maze 0.84x. The loop runs in a kernel of its own
+(:func:`_front`) that returns when the heap may overflow, the heap growing outside it: a
+reassignment of the heap arrays inside the loop made numba count their references on every pop
+(six calls a pop): 0.86x / 0.94x / 0.92x. Flat records: 0.96x / 0.96x / 0.95x. At order 2 both
+second neighbours along an axis are loaded and the upwind one selected, instead of one load whose
+address waits for the comparison: order 2 0.94x, maze 0.95x. Altogether against the session's
+start (min of 11, load 4.4): 1000² order 1 92 -> 64 ms, order 2 112 -> 77 ms, maze 68 -> 47 ms,
+2000² order 1 416 -> 292 ms, order 2 517 -> 339 ms. Tried, not kept: the four neighbours by an
+arithmetic offset in ``range(4)`` (1.05x) or by a bit mask of the queued ones (1.0x), separate
+insert and decrease paths of the push (1.0x), branch-free ``both_accepted`` (1.0x), a select for
+the first visit's second-order value (1.0x), a prefetch of the next cell's own record (1.0x),
+int32 heap nodes (0.97-1.0x; would cap grids at 2**31 cells).
+
 Compile cost (a fresh numba cache pays it once): numba-level ``inline="always"`` only on the heap,
 ``_time`` and the common first- and second-order updates; the tied and factored variants are
-separate functions, each with one call site of the update it varies, and the kernels use loops
-rather than ``np.full`` or slice copies (each of which compiles numba's generic array code). The
-march compiles in about 0.7 of the time of the fully inlined version (14 against 20 s CPU on a busy
-machine), at the same speed.
+separate functions, each with one call site of the update it varies (the factored update's plain
+fallback goes through :func:`_second_order_flips` with ``first = 0`` rather than an inlined copy),
+typed arguments rather than literals (``ONE``, ``TRUE``: a literal compiles one more
+specialisation), and the kernels use loops rather than ``np.full`` or slice copies (each of which
+compiles numba's generic array code): the march compiles in about 10 s CPU on the busy machine
+(14 s before session 6). Building the loop once per order (the order a closure constant, as the
+volume march) saved under 1 s for a run at order 2 only and cost 1-3 s for a run at both orders
+(fresh cache, noisy machine); not kept.
 
 Heap. An indexed 8-ary min-heap with decrease-key, specialised for this kernel: keys
 beside nodes in two small arrays that stay in cache (the front is short), the slot of a queued
@@ -30,21 +52,27 @@ node, whose least is found by a branch-free tournament: the sift-down that domin
 is a third as deep as a binary heap's, and each level reads eight adjacent keys (64 bytes) without
 unpredictable branches (1000², best of 11 marches: binary with a position array -> 4-ary was
 1.6x; 4-ary branchy -> 4-ary tournament, order 1, 95 -> 87 ms; -> 8-ary tournament 84 -> 81 ms,
-order 2 106 -> 102 ms). Where the time goes (1000², order 2): a pop sifts down 3.7 levels of a
+order 2 106 -> 102 ms). The sift-down compares the keys' int64 bit patterns (times >= 0 order as
+their bits; integer compares and selects on its critical path): march 0.97x (1000²), 0.92x (maze).
+Where the time goes (1000², order 2): a pop sifts down 3.7 levels of a
 heap of ~1750 cells on average, a push almost never moves (0.01 moves a push), every cell is
-inserted once and lowered once; the queue is about half of the march, the updates the other half.
+inserted once and lowered once; the queue is about half of the march, the updates the other half
+(the march's push/pop sequence replayed alone on compact node ids: 42 of 83 ms, maze 24 of 51 ms).
 Measured against this heap on the march's own push/pop sequence replayed alone (1000², median
 CPU of 11, machine loaded): the heap slot in a separate int32 array instead of the record 1.29x,
 child blocks aligned to cache lines 1.1x, 16 children 1.06-1.3x, the least child of each block
 kept up to date (a shorter sift-down chain, more work) 1.7x, a bucket queue in exact order
 (buckets of a fixed width, each emptied into a small heap) 0.92-1.1x on 1000² and 1.3-1.4x on the
-maze, depending on the width; none was kept.
+maze, depending on the width; session 6: a bottom-up pop (the hole down to a leaf, the last key
+sifted up) 1.0-1.1x in the march, ``inf`` kept in the vacated slots so that every block of
+children is read whole 2.4x (replay), the ``inf`` store alone 1.26x; none was kept. The 2-D
+record variants :func:`_heap_push`, :func:`_heap_pop_root` serve the volume march.
 """
 
 import numpy as np
 from numba import njit
 
-from ._heap import least_of_four, least_of_rest
+from ._heap import _U, least_of_four, least_of_rest
 from ._prefetch import prefetch as _prefetch
 
 INF = np.inf
@@ -57,6 +85,12 @@ ONE_THIRD = 1.0 / 3.0
 TWO_THIRDS = 2.0 / 3.0
 #: relative difference below which the two neighbours along an axis tie (both are upwind)
 TIE = 1e-9
+#: arguments of the rare kernels as typed values, not literals: a literal ``1`` or ``True`` would
+#: compile one more specialisation of the callee
+ONE = np.int64(1)
+ZERO = np.int64(0)
+TRUE = np.bool_(True)
+FALSE = np.bool_(False)
 
 
 # ----------------------------------------------------------------------------------------- heap
@@ -80,27 +114,27 @@ def _heap_push(keys, nodes, D, size, node, key):
 
     The caller guarantees ``size < keys.size`` and that ``node`` is not accepted.
     """
-    state = D[node, STATE]
+    state = D[_U(node), STATE]
     if state == FAR:
         slot = size
         size += 1
     else:
         slot = np.int64(-state) - 1
-        if keys[slot] <= key:
+        if keys[_U(slot)] <= key:
             return size
     while slot > 0:
         parent = (slot - 1) >> 3
-        parent_key = keys[parent]
+        parent_key = keys[_U(parent)]
         if parent_key <= key:
             break
-        keys[slot] = parent_key
-        moved = nodes[parent]
-        nodes[slot] = moved
-        D[moved, STATE] = -(slot + 1.0)
+        keys[_U(slot)] = parent_key
+        moved = nodes[_U(parent)]
+        nodes[_U(slot)] = moved
+        D[_U(moved), STATE] = -(slot + 1.0)
         slot = parent
-    keys[slot] = key
-    nodes[slot] = node
-    D[node, STATE] = -(slot + 1.0)
+    keys[_U(slot)] = key
+    nodes[_U(slot)] = node
+    D[_U(node), STATE] = -(slot + 1.0)
     return size
 
 
@@ -110,8 +144,8 @@ def _heap_pop_root(keys, nodes, D, size):
     size -= 1
     if size == 0:
         return size
-    last_key = keys[size]
-    last_node = nodes[size]
+    last_key = keys[_U(size)]
+    last_node = nodes[_U(size)]
     slot = 0
     while True:
         child = 8 * slot + 1
@@ -126,36 +160,106 @@ def _heap_pop_root(keys, nodes, D, size):
             best, best_key = least_of_rest(keys, child, size)
         if best_key >= last_key:
             break
-        keys[slot] = best_key
-        moved = nodes[best]
-        nodes[slot] = moved
-        D[moved, STATE] = -(slot + 1.0)
+        keys[_U(slot)] = best_key
+        moved = nodes[_U(best)]
+        nodes[_U(slot)] = moved
+        D[_U(moved), STATE] = -(slot + 1.0)
         slot = best
-    keys[slot] = last_key
-    nodes[slot] = last_node
-    D[last_node, STATE] = -(slot + 1.0)
+    keys[_U(slot)] = last_key
+    nodes[_U(slot)] = last_node
+    D[_U(last_node), STATE] = -(slot + 1.0)
+    return size
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _push(keys, nodes, R, size, node, key):
+    """Insert ``node`` with ``key`` or lower its key; a key not lower is ignored. Returns size.
+
+    :func:`_heap_push` on the flat records ``R`` (state of ``x`` at ``R[2 x]``), the grid march's.
+    The caller guarantees ``size < keys.size`` and that ``node`` is not accepted.
+    """
+    state = R[_U(2 * node)]
+    if state == FAR:
+        slot = size
+        size += 1
+    else:
+        slot = np.int64(-state) - 1
+        if keys[_U(slot)] <= key:
+            return size
+    while slot > 0:
+        parent = (slot - 1) >> 3
+        parent_key = keys[_U(parent)]
+        if parent_key <= key:
+            break
+        keys[_U(slot)] = parent_key
+        moved = nodes[_U(parent)]
+        nodes[_U(slot)] = moved
+        R[_U(2 * moved)] = -(slot + 1.0)
+        slot = parent
+    keys[_U(slot)] = key
+    nodes[_U(slot)] = node
+    R[_U(2 * node)] = -(slot + 1.0)
+    return size
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _pop_root(bits, nodes, R, size):
+    """Remove the root (the caller has read it and sets its state) from a heap of ``size`` > 0.
+
+    ``bits`` is the heap's keys viewed as int64 (``keys.view(np.int64)``): keys are times >= 0,
+    whose IEEE-754 bit patterns order as int64 exactly as the values do, so the sift-down compares
+    and selects integers (one-cycle operations on its critical path, where a float compare feeding
+    a select takes three or four; the same pops in the same order).
+    """
+    size -= 1
+    if size == 0:
+        return size
+    last_key = bits[_U(size)]
+    last_node = nodes[_U(size)]
+    slot = 0
+    while True:
+        child = 8 * slot + 1
+        if child >= size:
+            break
+        if child + 7 < size:
+            # the least of eight children: two tournaments of four, then the final
+            low, low_key = least_of_four(bits, child)
+            high, high_key = least_of_four(bits, child + 4)
+            best, best_key = (high, high_key) if high_key < low_key else (low, low_key)
+        else:
+            best, best_key = least_of_rest(bits, child, size)
+        if best_key >= last_key:
+            break
+        bits[_U(slot)] = best_key
+        moved = nodes[_U(best)]
+        nodes[_U(slot)] = moved
+        R[_U(2 * moved)] = -(slot + 1.0)
+        slot = best
+    bits[_U(slot)] = last_key
+    nodes[_U(slot)] = last_node
+    R[_U(2 * last_node)] = -(slot + 1.0)
     return size
 
 
 # ---------------------------------------------------------------------------------- local updates
 @njit(cache=True, nogil=True, inline="always")
-def _time(D, x):
+def _time(R, x):
     """Accepted time of ``x``, ``inf`` when not accepted."""
-    state = D[x, STATE]
+    state = R[_U(2 * x)]
     return state if state >= 0.0 else INF
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _update_first_order(D, x, width, inv_h0_sq, inv_h1_sq, h0, h1, half_inv_a):
+def _update_first_order(R, x, width, inv_h0_sq, inv_h1_sq, h0, h1, half_inv_a):
     """First-order upwind value at ``x`` from its accepted neighbours.
 
     eikonalfm's update (``Marcher::solve_quadratic``, order 1): the quadratic over both axes, and
     on a negative discriminant the one-axis value of the smaller neighbour. The one-axis value is
     written ``t + f h`` rather than through the quadratic formula (equal up to its cancellation).
     """
-    t0 = min(_time(D, x - width), _time(D, x + width))
-    t1 = min(_time(D, x - 1), _time(D, x + 1))
-    f = D[x, COST]
+    t0 = min(_time(R, x - width), _time(R, x + width))
+    t1 = min(_time(R, x - 1), _time(R, x + 1))
+    f = R[_U(2 * x + 1)]
     if t0 < INF and t1 < INF:
         b = -2.0 * inv_h0_sq * t0 - 2.0 * inv_h1_sq * t1
         c = inv_h0_sq * t0 * t0 + inv_h1_sq * t1 * t1 - f * f
@@ -192,7 +296,7 @@ def _solve_two_axes(alpha0, beta0, alpha1, beta1, inv_a, f_sq):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _upwind_axis(D, x, offset, flip=False):
+def _upwind_axis(R, x, offset, flip=False):
     """Upwind data along one axis: (t1, beta, second, step).
 
     ``t1`` is the smaller accepted neighbour (``inf`` if none; then the rest is meaningless), at
@@ -200,22 +304,26 @@ def _upwind_axis(D, x, offset, flip=False):
     ``(3 t - 4 t1 + t2) / 2h = 3/2 (t - beta) / h`` applies with ``beta = (4 t1 - t2) / 3``; else
     the first-order one ``(t - t1) / h``, ``beta = t1``. ``flip`` takes the other side (for ties).
     """
-    back = _time(D, x - offset)
-    front = _time(D, x + offset)
+    back = _time(R, x - offset)
+    front = _time(R, x + offset)
+    # both second neighbours, selected like the first: two independent loads instead of one whose
+    # address waits for the comparison (1000² order 2: 0.94x the march's time)
+    back2 = _time(R, x - 2 * offset)
+    front2 = _time(R, x + 2 * offset)
     use_back = (back <= front) != flip
     t1 = back if use_back else front
     step = -offset if use_back else offset
-    t2 = _time(D, x + 2 * step)  # only the upwind side's second neighbour is read
+    t2 = back2 if use_back else front2  # the upwind side's second neighbour
     second = t2 < t1  # strict, as eikonalfm: t1 = t2 (e.g. both sources) is no slope to extend
     beta = (4.0 * t1 - t2) * ONE_THIRD if second else t1
     return t1, beta, second, step
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _second_order_value(D, x, f, width, consts, flip0, flip1):
+def _second_order_value(R, x, f, width, consts, flip0, flip1):
     """:func:`_update_second_order` with the upwind sides chosen by ``flip0``, ``flip1``."""
-    t0, beta0, second0, _ = _upwind_axis(D, x, width, flip0)
-    t1, beta1, second1, _ = _upwind_axis(D, x, 1, flip1)
+    t0, beta0, second0, _ = _upwind_axis(R, x, width, flip0)
+    t1, beta1, second1, _ = _upwind_axis(R, x, 1, flip1)
     # chosen by selects, not loaded at computed indices (order 2 at 1000²: 100 -> 90 ms a march)
     alpha0 = consts[2] if second0 else consts[0]
     alpha1 = consts[6] if second1 else consts[4]
@@ -239,16 +347,16 @@ def _second_order_value(D, x, f, width, consts, flip0, flip1):
 
 
 @njit(cache=True, nogil=True)
-def _tie(D, x, offset):
+def _tie(R, x, offset):
     """Whether the two neighbours of ``x`` along an axis are both accepted and equal to
     :data:`TIE` relative: then both are upwind."""
-    back = _time(D, x - offset)
-    front = _time(D, x + offset)
+    back = _time(R, x - offset)
+    front = _time(R, x + offset)
     return back < INF and front < INF and abs(back - front) <= TIE * min(back, front)
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _update_second_order(D, x, f, width, h0, h1, consts):
+def _update_second_order(R, x, f, width, h0, h1, consts):
     """Second-order upwind value at ``x`` (cost ``f``), falling back to first order, never NaN.
 
     Tries both axes at their best available order, then both axes at first order, then the
@@ -257,11 +365,11 @@ def _update_second_order(D, x, f, width, h0, h1, consts):
     march passes the value through :func:`_tied_update` where both neighbours along an axis are
     accepted.
     """
-    return _second_order_value(D, x, f, width, consts, False, False)
+    return _second_order_value(R, x, f, width, consts, False, False)
 
 
 @njit(cache=True, nogil=True)
-def _tied_update(D, x, f, width, consts, value):
+def _tied_update(R, x, f, width, consts, value):
     """``value`` (:func:`_update_second_order`'s) lowered to the smallest over the other side
     choices of the tied axes, if any.
 
@@ -272,22 +380,24 @@ def _tied_update(D, x, f, width, consts, value):
     neighbours along an axis are accepted (rare), so the common update stays lean (the check
     inside it cost 15% of the march).
     """
-    tie0 = _tie(D, x, width)
-    tie1 = _tie(D, x, 1)
+    tie0 = _tie(R, x, width)
+    tie1 = _tie(R, x, ONE)
     if tie0 or tie1:
-        value = min(value, _second_order_flips(D, x, f, width, consts, tie0, tie1))
+        value = min(value, _second_order_flips(R, x, f, width, consts, tie0, tie1, ONE))
     return value
 
 
 @njit(cache=True, nogil=True)
-def _second_order_flips(D, x, f, width, consts, tie0, tie1):
-    """The smallest second-order value over the other side choices of the tied axes (rare)."""
+def _second_order_flips(R, x, f, width, consts, tie0, tie1, first):
+    """The smallest second-order value over the side choices ``first``..3 allowed by the ties
+    (``first = 1``: the other choices of the tied axes, rare; ``first = 0`` without ties: the plain
+    update, as :func:`_update_second_order`, compiled once here for the rare callers)."""
     value = INF
-    for combo in range(1, 4):  # one call site: one inlined copy of the update to compile
+    for combo in range(first, 4):  # one call site: one inlined copy of the update to compile
         flip0 = (combo & 1) == 1
         flip1 = (combo & 2) == 2
         if (tie0 or not flip0) and (tie1 or not flip1):
-            value = min(value, _second_order_value(D, x, f, width, consts, flip0, flip1))
+            value = min(value, _second_order_value(R, x, f, width, consts, flip0, flip1))
     return value
 
 
@@ -312,7 +422,7 @@ def _reference_at(rows, cols, c0, h0, h1):
 
 
 @njit(cache=True, nogil=True)
-def _factored_axis(D, x, offset, rows, cols, along_rows, c0, h0, h1, flip):
+def _factored_axis(R, x, offset, rows, cols, along_rows, c0, h0, h1, flip):
     """Upwind data along one axis for ``u = T - T0``: (t1, beta_u, k, sign).
 
     ``x`` lies ``rows``, ``cols`` cells from the source; the axis is the rows' (``offset`` the
@@ -320,7 +430,7 @@ def _factored_axis(D, x, offset, rows, cols, along_rows, c0, h0, h1, flip):
     on ``T`` as in :func:`_upwind_axis`; ``sign`` is +1 for a backward neighbour (derivative
     ``+k (u - beta) / h``) and -1 for a forward one.
     """
-    t1, _, second, step = _upwind_axis(D, x, offset, flip)
+    t1, _, second, step = _upwind_axis(R, x, offset, flip)
     if t1 == INF:
         return t1, 0.0, 1.0, 1.0
     sign = 1.0 if step < 0 else -1.0
@@ -328,14 +438,14 @@ def _factored_axis(D, x, offset, rows, cols, along_rows, c0, h0, h1, flip):
     col_step = 0.0 if along_rows else -sign
     u1 = t1 - _reference_at(rows + row_step, cols + col_step, c0, h0, h1)
     if second:
-        u2 = _time(D, x + 2 * step) - _reference_at(rows + 2.0 * row_step, cols + 2.0 * col_step,
+        u2 = _time(R, x + 2 * step) - _reference_at(rows + 2.0 * row_step, cols + 2.0 * col_step,
                                                      c0, h0, h1)
         return t1, (4.0 * u1 - u2) * ONE_THIRD, 1.5, sign
     return t1, u1, 1.0, sign
 
 
 @njit(cache=True, nogil=True)
-def _factored_value(D, x, f, width, h0, h1, src_row, src_col, c0, flip0, flip1):
+def _factored_value(R, x, f, width, h0, h1, src_row, src_col, c0, flip0, flip1):
     """The factored value with the upwind sides chosen by ``flip0``, ``flip1``; ``inf`` where
     not causal (see :func:`_update_factored`)."""
     row = x // width
@@ -345,8 +455,8 @@ def _factored_value(D, x, f, width, h0, h1, src_row, src_col, c0, flip0, flip1):
     r = t0_ref / c0
     p0 = c0 * rows * h0 / r
     p1 = c0 * cols * h1 / r
-    t0, beta0, k0, s0 = _factored_axis(D, x, width, rows, cols, True, c0, h0, h1, flip0)
-    t1, beta1, k1, s1 = _factored_axis(D, x, 1, rows, cols, False, c0, h0, h1, flip1)
+    t0, beta0, k0, s0 = _factored_axis(R, x, width, rows, cols, TRUE, c0, h0, h1, flip0)
+    t1, beta1, k1, s1 = _factored_axis(R, x, ONE, rows, cols, FALSE, c0, h0, h1, flip1)
     ok0 = t0 < INF
     ok1 = t1 < INF
     f_sq = f * f
@@ -367,7 +477,7 @@ def _factored_value(D, x, f, width, h0, h1, src_row, src_col, c0, flip0, flip1):
 
 
 @njit(cache=True, nogil=True)
-def _update_factored(D, x, f, width, h0, h1, src_row, src_col, c0, consts, both_accepted):
+def _update_factored(R, x, f, width, h0, h1, src_row, src_col, c0, consts, both_accepted):
     """Second-order update of the additively factored unknown ``u = T - c0 |x - source|``.
 
     ``|grad T0 + grad u| = f`` with ``grad T0 = p`` exact: along an axis with upwind data the
@@ -381,17 +491,17 @@ def _update_factored(D, x, f, width, h0, h1, src_row, src_col, c0, consts, both_
     exactly. Where ``both_accepted`` (both neighbours along an axis are accepted, see the march),
     ties between them take the smaller value over both choices, as in :func:`_tied_update`.
     """
-    tie0 = both_accepted and _tie(D, x, width)
-    tie1 = both_accepted and _tie(D, x, 1)
+    tie0 = both_accepted and _tie(R, x, width)
+    tie1 = both_accepted and _tie(R, x, ONE)
     value = INF
     for combo in range(4):  # one call site: one inlined copy of the factored update to compile
         flip0 = (combo & 1) == 1
         flip1 = (combo & 2) == 2
         if (tie0 or not flip0) and (tie1 or not flip1):
-            value = min(value, _factored_value(D, x, f, width, h0, h1, src_row, src_col, c0, flip0, flip1))
+            value = min(value, _factored_value(R, x, f, width, h0, h1, src_row, src_col, c0, flip0, flip1))
     if value < INF:
         return value
-    return _update_second_order(D, x, f, width, h0, h1, consts)
+    return _second_order_flips(R, x, f, width, consts, FALSE, FALSE, ZERO)  # the plain update
 
 
 # ------------------------------------------------------------------------------------------ march
@@ -406,10 +516,11 @@ def march(D, width, order, h0, h1, axis_consts, sources, ball_of, ball_rows, bal
     factored disc: ``ball_of[x]`` is then its point source (order 2 only; with a single point source
     ``ball_of`` may have size 1, meaning source 0 everywhere). With ``n_stop > 0`` the march ends
     once ``n_stop`` cells with ``stop_flag`` set are accepted.
+
+    The work is done by :func:`_march_front`, which returns when the heap may overflow; the heap
+    then grows here. (Growing inside its loop would reassign the heap arrays there, and numba
+    would count their references on every pop: six calls a pop.)
     """
-    inv_h0_sq = 1.0 / (h0 * h0)
-    inv_h1_sq = 1.0 / (h1 * h1)
-    half_inv_a = 0.5 / (inv_h0_sq + inv_h1_sq)
     capacity = 1024
     while capacity < 2 * sources.size:
         capacity *= 2
@@ -418,70 +529,91 @@ def march(D, width, order, h0, h1, axis_consts, sources, ball_of, ball_rows, bal
     for i in range(capacity):
         keys[i] = INF
         nodes[i] = -1
+    R = D.reshape(-1)  # the records as one flat array: state of x at 2 x, cost at 2 x + 1
     size = 0
     for s in sources:
-        size = _heap_push(keys, nodes, D, size, s, 0.0)
-    accepted = 0
+        size = _push(keys, nodes, R, size, s, 0.0)
     # the constants as scalars in a tuple: loop invariants the compiler keeps in registers (loads
     # from an array could alias D)
     consts = (axis_consts[0, 0], axis_consts[0, 1], axis_consts[0, 2], axis_consts[0, 3],
               axis_consts[1, 0], axis_consts[1, 1], axis_consts[1, 2], axis_consts[1, 3],
               axis_consts[2, 0], axis_consts[2, 1], axis_consts[2, 2], axis_consts[2, 3])
+    accepted = 0
+    while True:
+        # int64 casts: a literal 0 would compile a second specialisation of the loop
+        size, accepted, n_stop, done = _march_front(R, keys, nodes, np.int64(size),
+                                                    np.int64(accepted), width, order,
+                                                    h0, h1, consts, ball_of, ball_rows, ball_cols,
+                                                    ball_c0, stop_flag, n_stop)
+        if done:
+            return accepted
+        keys, nodes = _grow(keys, nodes)
+
+
+@njit(cache=True, nogil=True)
+def _march_front(R, keys, nodes, size, accepted, width, order, h0, h1, consts, ball_of, ball_rows,
+                 ball_cols, ball_c0, stop_flag, n_stop):
+    """The loop of :func:`march` on the heap ``keys``, ``nodes`` of ``size`` entries: accepts
+    cells until the heap is empty or the stop cells are accepted (then ``done``), or until the
+    heap might overflow. Returns ``(size, accepted, n_stop, done)``."""
+    inv_h0_sq = 1.0 / (h0 * h0)
+    inv_h1_sq = 1.0 / (h1 * h1)
+    half_inv_a = 0.5 / (inv_h0_sq + inv_h1_sq)
     neighbour_steps = ((-width, h0, 1), (width, h0, 1), (-1, h1, width), (1, h1, width))
-    flat = D.reshape(-1)  # the records as one array, for the prefetch
+    bits = keys.view(np.int64)  # for the sift-down (see _pop_root); once: a view a pop would cost
     while size > 0:
+        if size + 3 > keys.size:  # after the pop, up to four pushes
+            return size, accepted, n_stop, False
         x = nodes[0]
         key = keys[0]
-        size = _heap_pop_root(keys, nodes, D, size)
-        D[x, STATE] = key
+        size = _pop_root(bits, nodes, R, size)
+        R[_U(2 * x)] = key
         if size > 0:
             # the next cell's rows one and two away (read by the updates of its neighbours, at
             # both orders) are likely out of L1: ask for them now, while this cell's neighbours
             # are updated
             upcoming = nodes[0]
-            _prefetch(flat, 2 * (upcoming - 2 * width))
-            _prefetch(flat, 2 * (upcoming + 2 * width))
-            _prefetch(flat, 2 * (upcoming - width))
-            _prefetch(flat, 2 * (upcoming + width))
+            _prefetch(R, 2 * (upcoming - 2 * width))
+            _prefetch(R, 2 * (upcoming + 2 * width))
+            _prefetch(R, 2 * (upcoming - width))
+            _prefetch(R, 2 * (upcoming + width))
         accepted += 1
-        if n_stop > 0 and stop_flag[x]:
+        if n_stop > 0 and stop_flag[_U(x)]:
             n_stop -= 1
             if n_stop == 0:
-                break
-        if size + 4 > keys.size:
-            keys, nodes = _grow(keys, nodes)
+                return size, accepted, n_stop, True
         for offset, h, cross in neighbour_steps:
             y = x + offset
-            state = D[y, STATE]
+            state = R[_U(2 * y)]
             if state >= 0.0:  # accepted, a wall or the border (their state is inf)
                 continue
-            f = D[y, COST]
+            f = R[_U(2 * y + 1)]
             if state == FAR and f > 0.0:
                 # first visit: x is the only accepted neighbour of y, so the update is the
                 # one-axis value along x's axis (what the full update computes, for less work)
                 value = key + f * h
                 if order == 2:
-                    behind = _time(D, x - offset)
+                    behind = _time(R, x - offset)
                     if behind < key:
                         value = (4.0 * key - behind) * ONE_THIRD + f * h * TWO_THIRDS
             elif order == 1:
-                value = _update_first_order(D, y, width, inv_h0_sq, inv_h1_sq, h0, h1, half_inv_a)
+                value = _update_first_order(R, y, width, inv_h0_sq, inv_h1_sq, h0, h1, half_inv_a)
             else:
                 # both neighbours along an axis accepted: only then can they tie (rare)
                 # (a finite time: walls and the border, at state inf, never tie)
-                both_accepted = _time(D, y + offset) < INF  # along x's axis (y - offset is x)
+                both_accepted = _time(R, y + offset) < INF  # along x's axis (y - offset is x)
                 if not both_accepted:
-                    both_accepted = _time(D, y + cross) < INF and _time(D, y - cross) < INF
+                    both_accepted = _time(R, y + cross) < INF and _time(R, y - cross) < INF
                 if f > 0.0:
-                    value = _update_second_order(D, y, f, width, h0, h1, consts)
+                    value = _update_second_order(R, y, f, width, h0, h1, consts)
                     if both_accepted:
-                        value = _tied_update(D, y, f, width, consts, value)
+                        value = _tied_update(R, y, f, width, consts, value)
                 else:
-                    b = ball_of[y] if ball_of.size > 1 else 0
-                    value = _update_factored(D, y, -f, width, h0, h1, ball_rows[b], ball_cols[b],
+                    b = ball_of[_U(y)] if ball_of.size > 1 else 0
+                    value = _update_factored(R, y, -f, width, h0, h1, ball_rows[b], ball_cols[b],
                                              ball_c0[b], consts, both_accepted)
-            size = _heap_push(keys, nodes, D, size, y, value)
-    return accepted
+            size = _push(keys, nodes, R, size, y, value)
+    return size, accepted, n_stop, True
 
 
 # ------------------------------------------------------------------------------------ conversion
@@ -496,26 +628,27 @@ def fill_records(D, cost):
     has no branch on the values (walls at random made the branchy one 3x slower on the maze)."""
     n_rows, n_cols = cost.shape
     width = n_cols + 2 * PAD
+    R = D.reshape(-1)  # flat records, unsigned indices (as in the march): 0.85x the time
     n_nan = 0
     low = INF
     high = -INF
     for x in range(PAD * width + PAD):  # the top border rows and the first left border
-        D[x, STATE] = INF
-        D[x, COST] = INF
+        R[_U(2 * x)] = INF
+        R[_U(2 * x + 1)] = INF
     for r in range(n_rows):
         base = (r + PAD) * width + PAD
         for c in range(n_cols):
-            value = cost[r, c]
-            D[base + c, STATE] = FAR if value < INF else INF  # a select, not a branch
-            D[base + c, COST] = value
+            value = cost[_U(r), _U(c)]
+            R[_U(2 * (base + c))] = FAR if value < INF else INF  # a select, not a branch
+            R[_U(2 * (base + c) + 1)] = value
             n_nan += value != value
             low = min(low, value)
             high = max(high, value if value < INF else -INF)
         # this row's right border and the next row's left border (or the bottom border rows)
         end = base + n_cols + 2 * PAD if r < n_rows - 1 else D.shape[0]
         for x in range(base + n_cols, end):
-            D[x, STATE] = INF
-            D[x, COST] = INF
+            R[_U(2 * x)] = INF
+            R[_U(2 * x + 1)] = INF
     return n_nan, low, high
 
 
@@ -524,11 +657,12 @@ def read_times(D, out):
     """Copy the accepted times of the interior of ``D`` into ``out``; ``inf`` where not accepted."""
     n_rows, n_cols = out.shape
     width = n_cols + 2 * PAD
+    R = D.reshape(-1)
     for r in range(n_rows):
         base = (r + PAD) * width + PAD
         for c in range(n_cols):
-            state = D[base + c, STATE]
-            out[r, c] = state if state >= 0.0 else INF
+            state = R[_U(2 * (base + c))]
+            out[_U(r), _U(c)] = state if state >= 0.0 else INF
 
 
 # ------------------------------------------------------------------------------ point-source balls
