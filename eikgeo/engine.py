@@ -145,7 +145,8 @@ def map_meshes(function, items, *, params=None, n_jobs=None, scheduler=None, pro
     ----------
     function : callable
         ``function(path, **params) -> dict of str to array_like``; importable by the workers (a
-        module-level function of an installed package: workers unpickle it by name).
+        module-level function of an installed package: workers unpickle it by name). ``path`` is
+        the item made absolute here (a reused worker process may have started in another folder).
     items : sequence of str or os.PathLike
         Mesh files (distinct). With a scheduler, the paths must be readable by every worker.
     params : dict, optional
@@ -263,7 +264,7 @@ def _cache_path(cache_dir, label, key):
 def _run(function, todo, params, backend, workers, scheduler, receive):
     if backend == "sequential":
         for path in todo:
-            receive(path, *_task(function, path, params))
+            receive(*_tagged(*_job(function, path, params)))
         return
     if backend == "dask":
         try:
@@ -305,7 +306,7 @@ def _rounds(function, todo, params, make, receive):
         config, parallel = make()
         try:
             with config:
-                jobs = (delayed(_tagged)(function, path, params) for path in remaining)
+                jobs = (delayed(_tagged)(*_job(function, path, params)) for path in remaining)
                 for path, status, value in parallel(jobs):
                     done.add(path)
                     receive(path, status, value)
@@ -319,14 +320,21 @@ def _rounds(function, todo, params, make, receive):
         config, parallel = make()
         try:
             with config:
-                for _, status, value in parallel([delayed(_tagged)(function, path, params)]):
+                for _, status, value in parallel([delayed(_tagged)(*_job(function, path, params))]):
                     receive(path, status, value)
         except crashes as exc:
             receive(path, "error", f"the worker process died ({_one_line(exc)[:200]})")
 
 
-def _tagged(function, path, params):
-    return (path, *_task(function, path, params))
+def _job(function, path, params):
+    """The arguments of :func:`_tagged` for one item, its path made absolute in this process: a
+    reused worker process may have started in another folder."""
+    return function, path, os.path.abspath(path), params
+
+
+def _tagged(function, path, located, params):
+    """:func:`_task` on ``located``, tagged with the item ``path`` as given."""
+    return (path, *_task(function, located, params))
 
 
 # --------------------------------------------------------------------------- background compilation

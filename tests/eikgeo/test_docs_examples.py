@@ -30,8 +30,8 @@ def test_every_page_with_examples_is_run():
     assert all((DOCS / name).is_file() for name in NOT_RUN)
 
 
-@pytest.mark.parametrize("name", [pytest.param(name, marks=pytest.mark.slow) if name in SLOW else name
-                                  for name in PAGES])
+@pytest.mark.parametrize("name", [pytest.param(name, marks=pytest.mark.slow) if name in SLOW
+                                  else name for name in PAGES])
 def test_page_examples_run_as_written(name, tmp_path, monkeypatch):
     blocks = _python_blocks(name)
     assert blocks, f"docs/{name} has no python block"

@@ -109,6 +109,25 @@ def test_scheduler_from_environment(monkeypatch):
         engine.resolve_scheduler(8786)
 
 
+def test_relative_paths_after_a_change_of_folder(collection, tmp_path, monkeypatch,
+                                                 workers_import_tests):
+    """Loky reuses its worker processes, which keep the folder they started in: relative items
+    given after a chdir must still name the files of the caller's folder."""
+    files, log = collection
+    params = {"log_dir": str(log)}
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    # the workers start here (or earlier elsewhere): not in the files' folder
+    assert engine.map_meshes(summary, files, params=params, n_jobs=2, progress=False).ok
+    monkeypatch.chdir(files[0].parent)
+    relative = [f.name for f in files]
+    for n_jobs in (2, 1):
+        mapped = engine.map_meshes(summary, relative, params=params, n_jobs=n_jobs, progress=False)
+        assert mapped.ok, mapped.failures
+        assert list(mapped.results) == relative  # results keyed by the items as given
+
+
 def test_unreachable_scheduler_is_one_clear_error(collection, monkeypatch):
     require_oracle("distributed")
     import socket
