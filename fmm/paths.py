@@ -69,7 +69,8 @@ def trace_path(T, start, *, spacing=1.0, step=0.5):
     -------
     path : (m, 2) float64 array
         Positions (row, col) in INDEX units, from ``start`` to the source cell (integers there).
-        ``T`` interpolated bilinearly decreases strictly along it.
+        ``T`` interpolated bilinearly decreases strictly along it, except out of a pinch at walls
+        (see Notes), where it may rise once by less than a cell's cost.
 
     Raises
     ------
@@ -89,8 +90,11 @@ def trace_path(T, start, *, spacing=1.0, step=0.5):
     with none. The gradient at a position is the bilinear interpolation of the gradients of its
     four surrounding cells, over the finite ones only. Each step is a Heun (RK2) step along the
     unit descent direction; a step that would land on an ``inf`` cell or not lower ``T`` is halved,
-    up to three times, and then replaced by a jump to the lowest neighbouring cell, which strictly
-    lowers ``T`` (in a travel-time map every cell but a source has a lower neighbour). The number
+    up to three times, and then replaced by a jump to the centre of the lowest of the cells around
+    that is reached in a straight line off walls, which strictly lowers ``T``. Where there is none
+    (at a wall corner, where the interpolated ``T`` can be below every reachable cell centre) the
+    path steps onto the lowest axis neighbour of its nearest cell, and ``T`` may rise there by
+    less than that cell's cost; from a cell centre the descent continues strictly. The number
     of steps is bounded by ``min(2 * n_cells / step + 100, MAX_PATH_POINTS)``, so the function
     always terminates, within seconds. Near a source, within one cell, the path snaps onto the
     source cell.

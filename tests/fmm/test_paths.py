@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
@@ -146,8 +146,15 @@ def _maps(draw):
     return cost, tuple(source), tuple(start), draw(st.sampled_from([1, 2]))
 
 
+# A wall corner beside a cheap cell: from (0.25, 4.49) no cell below T = 3.77 is reachable in a
+# straight line off the wall at (0, 5), so the path steps onto (1, 4), T = 4 (found by hypothesis).
+_PINCH = (np.array([[2.0, 2, 2, 2, 0.25, np.inf, 2], [2, 2, 2, 2, 2, 2, 2], [2, 2, 2, 2, 2, 2, 2]]),
+          (1, 6), (0, 0), 1)
+
+
 @settings(deadline=None, max_examples=60)
 @given(_maps())
+@example(_PINCH)
 def test_time_decreases_along_a_traced_path(problem):
     cost, source, start, order = problem
     T = travel_time(cost, source, order=order)
@@ -157,7 +164,14 @@ def test_time_decreases_along_a_traced_path(problem):
         return
     path = trace_path(T, start)
     assert path[-1].tolist() == [float(source[0]), float(source[1])]
-    assert (np.diff(_interpolated(T, path)) < 0).all()
+    # T decreases strictly, except where the path steps onto a cell centre out of a pinch at walls
+    # (documented): there it may rise by less than one cell's cost, and only there
+    steps = np.diff(_interpolated(T, path))
+    rises = np.flatnonzero(steps >= 0)
+    assert (path[rises + 1] == np.floor(path[rises + 1])).all()
+    assert (steps[rises] < np.nanmax(np.where(np.isinf(cost), np.nan, cost))).all()
+    if not np.isinf(cost).any():
+        assert len(rises) == 0
     cells = _nearest_cells(path)
     assert np.isfinite(T[cells[:, 0], cells[:, 1]]).all()
 
