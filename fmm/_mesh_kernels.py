@@ -46,6 +46,7 @@ def _prefetch_block(ptr, groups, entries, p):
 # vertices. Tested against heapq in tests/fmm/test_mesh_heap.py. Slots are unsigned (uint64):
 # numba then emits no negative-index wraparound on the heap's loads and stores (the least-child
 # tournament is a copy of the one in fmm/_heap.py, in unsigned arithmetic; 2-6% of a march).
+# The pop's sift-down works on the keys' int64 bit patterns (see ``_pop``; pushes store floats).
 
 
 _ONE = np.uint64(1)
@@ -104,16 +105,21 @@ def _least_of_rest(keys, first, size):
 
 
 @njit(cache=True, nogil=True)
-def _pop(keys, nodes, pos, size):
-    """Remove the least item (``size > 0``): returns ``(node, key, size)``."""
-    node = nodes[0]
-    key = keys[0]
-    pos[np.uint64(node)] = -1
+def _pop(bits, nodes, pos, size):
+    """Remove the root (the caller has read its node and key) from a heap of ``size > 0`` items;
+    returns the new size.
+
+    ``bits`` is the heap's keys viewed as int64 (``keys.view(np.int64)``): keys are distances
+    >= 0, whose IEEE-754 bit patterns order as int64 exactly as the values do, so the sift-down
+    compares and selects integers (one-cycle operations on its critical path; the same pops in
+    the same order).
+    """
+    pos[np.uint64(nodes[0])] = -1
     size -= 1
     if size == 0:
-        return node, key, size
+        return size
     end = np.uint64(size)
-    last_key = keys[end]
+    last_key = bits[end]
     last_node = np.uint64(nodes[end])
     slot = np.uint64(0)
     while True:
@@ -121,20 +127,20 @@ def _pop(keys, nodes, pos, size):
         if child >= end:
             break
         if child + _THREE < end:
-            best, best_key = _least_of_four(keys, child)
+            best, best_key = _least_of_four(bits, child)
         else:
-            best, best_key = _least_of_rest(keys, child, end)
+            best, best_key = _least_of_rest(bits, child, end)
         if best_key >= last_key:
             break
-        keys[slot] = best_key
+        bits[slot] = best_key
         moved = np.uint64(nodes[best])
         nodes[slot] = moved
         pos[moved] = slot
         slot = best
-    keys[slot] = last_key
+    bits[slot] = last_key
     nodes[slot] = last_node
     pos[last_node] = slot
-    return node, key, size
+    return size
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -223,9 +229,11 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
             goals_left += 1
     n_accepted = 0
     stopped = False
+    bits = keys.view(np.int64)  # for the pop's sift-down (see _pop)
     while size > 0:
-        popped, t_p, size = _pop(keys, nodes, pos, size)
-        p = np.uint64(popped)  # unsigned: no wraparound on the indexing by p below
+        p = np.uint64(nodes[0])  # unsigned: no wraparound on the indexing by p below
+        t_p = keys[0]
+        size = _pop(bits, nodes, pos, size)
         if t_p > max_distance:
             stopped = True
             break

@@ -10,6 +10,12 @@ from hypothesis import strategies as st
 from fmm._mesh_kernels import _pop, _push
 
 
+def _pop_root(keys, nodes, pos, size):
+    """The march's pop: read the root, then sift down on the keys' int64 bit patterns."""
+    node, key = int(nodes[0]), float(keys[0])
+    return node, key, _pop(keys.view(np.int64), nodes, pos, size)
+
+
 class Reference:
     """heapq with lazy deletion: the obviously correct model of an indexed min-heap."""
 
@@ -42,7 +48,7 @@ def _run(operations, n_nodes):
             size = _push(keys, nodes, pos, size, node, key)
             reference.push(node, key)
         elif size:
-            node, key, size = _pop(keys, nodes, pos, size)
+            node, key, size = _pop_root(keys, nodes, pos, size)
             want_node, want_key = reference.pop()
             assert key == want_key
             if node != want_node:  # a tie: the other node of that key must still be queued
@@ -90,7 +96,7 @@ def test_draining_gives_sorted_keys():
     assert size == n
     popped = []
     while size:
-        node, key, size = _pop(keys, nodes, pos, size)
+        node, key, size = _pop_root(keys, nodes, pos, size)
         assert key == values[node]
         popped.append(key)
     np.testing.assert_array_equal(popped, np.sort(values))
