@@ -33,6 +33,8 @@ _CACHE_PREFIX = "geodesic_matrix-"
 # read-only flag would give numba another type, another compilation).
 _NO_INDEX = np.empty(0, np.int64)
 _NO_VALUE = np.empty(0)
+# The scalar types of a source index that `distance` takes without the general checks.
+_SCALAR_INDEX = (int, np.int64, np.int32, np.intp)
 
 
 @functools.cache
@@ -176,7 +178,7 @@ class MeshMarcher:
     def _slowness(self, cost):
         """The slowness in the table's vertex labels, and whether there is one."""
         if cost is None:
-            return np.empty(0), False
+            return _NO_VALUE, False  # never written: the kernels read it only when weighted
         return as_vertex_field(cost, self.n_vertices, "cost", positive=True)[self._order], True
 
     def _heap(self):
@@ -225,8 +227,9 @@ class MeshMarcher:
         """
         n = self.n_vertices
         rank = self._rank
-        # The common call, one plain index, skips the general checks (tens of microseconds).
-        if type(sources) is int and 0 <= sources < n:
+        # The common call, one plain index (a Python or numpy integer), skips the general checks
+        # (6 us, 0.5% of a march on FAUST).
+        if type(sources) in _SCALAR_INDEX and 0 <= sources < n:
             sources = rank[sources:sources + 1]
         else:
             sources = rank[self._sources(sources)]

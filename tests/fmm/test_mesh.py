@@ -84,17 +84,16 @@ def test_marcher_is_reusable_and_matches_the_one_off_call():
 
 
 def test_one_plain_index_takes_the_same_march_as_every_other_form():
-    # distance() skips the general index checks for a plain in-range int: same result, and a
-    # bad int still gets the checked error.
+    # distance() skips the general index checks for a plain in-range int (Python or numpy): same
+    # result, and a bad int still gets the checked error.
     v, f = icosphere(2)
     marcher = MeshMarcher(v, f)
     d = marcher.distance(7)
-    for same in (np.int64(7), [7], np.array([7, 7])):
+    for same in (np.int64(7), np.int32(7), np.uint64(7), [7], np.array([7, 7])):
         np.testing.assert_array_equal(marcher.distance(same), d)
-    with pytest.raises(ValueError, match="sources"):
-        marcher.distance(len(v))
-    with pytest.raises(ValueError, match="sources"):
-        marcher.distance(-1)
+    for bad in (len(v), -1, np.int64(len(v)), np.int64(-1), np.int32(-1)):
+        with pytest.raises(ValueError, match="sources"):
+            marcher.distance(bad)
     with pytest.raises(TypeError, match="sources"):
         marcher.distance(True)
 
