@@ -10,6 +10,7 @@ and shortest paths down a distance field (:meth:`~MeshMarcher.trace_path`).
 """
 
 import functools
+import mmap
 import numbers
 import threading
 import warnings
@@ -45,6 +46,41 @@ def _kernel_identity():
     names = ("mesh.py", "_mesh_table.py", "_mesh_kernels.py", "_heap.py", "_prefetch.py")
     return content_key(*(np.frombuffer((here / name).read_bytes(), np.uint8) for name in names),
                        ZERO_AREA_RTOL)
+
+
+_HUGE_PAGE = 1 << 21
+# Tables from this size on are copied onto huge pages (see _on_huge_pages).
+_HUGE_PAGE_MIN_BYTES = 1 << 20
+
+
+def _on_huge_pages(arrays):
+    """Copies of 1-D ``arrays`` in one anonymous mapping backed by transparent huge pages (2 MiB),
+    or ``arrays`` themselves where the system has no ``MADV_HUGEPAGE`` or they are small.
+
+    The march reads its update table at scattered vertices' blocks: on 4 KiB pages a 3 MB table
+    spans some 800 pages, more than the first-level TLB holds, and the misses sit on the march's
+    dependency chains (FAUST, kernel CPU 0.94-0.965x with the table on huge pages, the same
+    values). The mapping is rounded up to whole huge pages: at most 2 MiB more memory.
+    """
+    advice = getattr(mmap, "MADV_HUGEPAGE", None)
+    sizes = [-(-a.nbytes // 64) * 64 for a in arrays]  # each array on its own cache lines
+    if advice is None or sum(sizes) < _HUGE_PAGE_MIN_BYTES:
+        return arrays
+    total = -(-sum(sizes) // _HUGE_PAGE) * _HUGE_PAGE
+    try:
+        # private, not shared: shared anonymous memory is shmem, which has its own huge page policy
+        buffer = mmap.mmap(-1, total + _HUGE_PAGE, flags=mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS)
+        start = -np.frombuffer(buffer, np.uint8, 1).ctypes.data % _HUGE_PAGE
+        buffer.madvise(advice, start, total)
+    except (OSError, ValueError, AttributeError):
+        return arrays
+    copies = []
+    for a, size in zip(arrays, sizes):
+        copy = np.frombuffer(buffer, a.dtype, a.shape[0], start)  # keeps the mapping alive
+        copy[:] = a
+        copies.append(copy)
+        start += size
+    return tuple(copies)
 
 
 def _max_distance(value):
@@ -165,9 +201,11 @@ class MeshMarcher:
         self.stencil = stencil
         self._vertices, self._faces, self._unit_vertices, self._used = v, f, unit_v, used
         self._scale = scale
-        self._table, self.n_split, self._order, self._rank = _mesh_table.build_update_table(
+        table, self.n_split, self._order, self._rank = _mesh_table.build_update_table(
             unit_v, f, STENCILS[stencil], ZERO_AREA_RTOL
         )
+        self._table = table
+        self._marches = 0  # counted until the table moves onto huge pages (see _marching_table)
         self._heaps = threading.local()  # heap storage reused by each thread's marches
         self._face_csr = None  # faces around each vertex, built by the first trace_path
 
@@ -180,6 +218,17 @@ class MeshMarcher:
         if cost is None:
             return _NO_VALUE, False  # never written: the kernels read it only when weighted
         return as_vertex_field(cost, self.n_vertices, "cost", positive=True)[self._order], True
+
+    def _marching_table(self, marches=1):
+        """The update table for ``marches`` more marches: from the second march on a copy on huge
+        pages (see :func:`_on_huge_pages`; the copy costs a few milliseconds, which a one-off
+        march is spared)."""
+        if self._marches is not None:
+            self._marches += marches
+            if self._marches >= 2:
+                self._table = _on_huge_pages(self._table)
+                self._marches = None
+        return self._table
 
     def _heap(self):
         heap = getattr(self._heaps, "arrays", None)
@@ -240,8 +289,8 @@ class MeshMarcher:
         dist = np.empty(n)
         out = np.empty(n)
         keys, nodes = self._heap()
-        _mesh_kernels.march(self._table, cost, weighted, sources, max_distance, stop_at, _NO_VALUE,
-                            dist, keys, nodes, rank, self._scale, out)
+        _mesh_kernels.march(self._marching_table(), cost, weighted, sources, max_distance, stop_at,
+                            _NO_VALUE, dist, keys, nodes, rank, self._scale, out)
         return out
 
     def distances(self, sources=None, *, cost=None, symmetric=True, n_jobs=None, progress=False,
@@ -396,7 +445,7 @@ class MeshMarcher:
                     mark_done):
         """Fill ``matrix[i]`` with the march from ``rows[i]`` for each ``i`` in ``todo``, its
         columns the vertices ``keep`` (all: None), on ``workers`` threads."""
-        table, rank, scale = self._table, self._rank, self._scale
+        table, rank, scale = self._marching_table(len(todo)), self._rank, self._scale
         direct = keep is None and isinstance(matrix, np.ndarray) and not isinstance(matrix, np.memmap) \
             and len(todo) == len(rows)
 
@@ -497,9 +546,10 @@ class MeshMarcher:
         # One kernel call for all points, or about a hundred blocks when someone is watching.
         block = max(1, n // 100) if reporting else n
         with Progress(n, progress=progress, callback=callback, desc="farthest points") as bar:
+            table = self._marching_table(n)
             for begin in range(0, n, block):
                 end = min(begin + block, n)
-                _mesh_kernels.farthest_points(self._table, self._rank, slowness, weighted, eligible,
+                _mesh_kernels.farthest_points(table, self._rank, slowness, weighted, eligible,
                                               points, radius, limit, chosen, begin, end, keys, nodes)
                 bar.advance(end - begin)
         radius *= self._scale

@@ -1,5 +1,6 @@
 """fmm.mesh: hand-derived cases, analytic oracles, options, messy meshes and every error path."""
 
+import mmap
 import warnings
 
 import numpy as np
@@ -454,3 +455,29 @@ def test_update_triangles_that_overflow_their_arrays_are_rebuilt_larger():
     assert (n_tri, n_big) == (len(tq), n_split)
     for got, want in zip((tq, tu, tw, pos), big):
         np.testing.assert_array_equal(got, want[:n_tri])
+
+
+def test_table_moved_onto_huge_pages_gives_the_same_marches():
+    # From the second march on the update table is a copy in a huge-page mapping (where the
+    # system has one): the same values, so the same distances, with either table.
+    from fmm import mesh as mesh_module
+
+    record = np.dtype([("a", "<i4"), ("b", "<f4")])
+    arrays = (np.arange(300_000, dtype=np.int32), np.ones(70_000, record), np.arange(5.0))
+    copies = mesh_module._on_huge_pages(arrays)
+    for array, copy in zip(arrays, copies):
+        assert copy.dtype == array.dtype and copy.ctypes.data % 64 == 0
+        np.testing.assert_array_equal(copy, array)
+    small = (np.arange(10),)
+    assert mesh_module._on_huge_pages(small) is small
+
+    v, f = icosphere(4)
+    marcher = MeshMarcher(v, f)
+    first = marcher.distance(3)
+    table = marcher._table
+    for source in (3, 100):
+        np.testing.assert_array_equal(marcher.distance(source), geodesic_distance(v, f, source))
+    np.testing.assert_array_equal(marcher.distance(3), first)
+    assert (marcher._table[0] is not table[0]) == hasattr(mmap, "MADV_HUGEPAGE")
+    for before, after in zip(table, marcher._table):
+        np.testing.assert_array_equal(before, after)
