@@ -205,7 +205,8 @@ class MeshMarcher:
             unit_v, f, STENCILS[stencil], ZERO_AREA_RTOL
         )
         self._table = table
-        self._marches = 0  # counted until the table moves onto huge pages (see _marching_table)
+        self._marches, self._table_moved = 0, False  # the table moves onto huge pages (see
+        # _marching_table) from the second march on
         self._heaps = threading.local()  # heap storage reused by each thread's marches
         self._face_csr = None  # faces around each vertex, built by the first trace_path
 
@@ -223,11 +224,10 @@ class MeshMarcher:
         """The update table for ``marches`` more marches: from the second march on a copy on huge
         pages (see :func:`_on_huge_pages`; the copy costs a few milliseconds, which a one-off
         march is spared)."""
-        if self._marches is not None:
-            self._marches += marches
-            if self._marches >= 2:
-                self._table = _on_huge_pages(self._table)
-                self._marches = None
+        self._marches += marches  # concurrent calls may miscount or copy twice: both harmless
+        if self._marches >= 2 and not self._table_moved:
+            self._table_moved = True
+            self._table = _on_huge_pages(self._table)
         return self._table
 
     def _heap(self):
