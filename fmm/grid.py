@@ -140,6 +140,8 @@ def as_cells(cells, shape, name):
         bad = tuple(int(v) for v in array[np.argmax(outside)])
         raise ValueError(f"`{name}` must lie inside the grid of shape {tuple(shape)}; "
                          f"found cell {bad} ({int(outside.sum())} outside)")
+    if array.shape[0] == 1:  # one cell (the common single source): np.unique's ~0.1 ms spared
+        return array
     return np.unique(array, axis=0)
 
 
@@ -284,8 +286,8 @@ def travel_time(cost, sources, *, spacing=1.0, order=2, stop_at=None):
     *spacing, exponent = _normalised_scale(D, low, high, spacing, cost.size)
     ball_of = np.full(1, -1, dtype=np.int64)
     points = np.zeros(0, dtype=np.int64)
+    padded_sources = _padded_index(source_cells, width)
     if order == 2:
-        padded_sources = _padded_index(source_cells, width)
         points = padded_sources if len(source_cells) == 1 else _padded_index(
             _point_sources(source_cells, shape), width)
         is_source = np.zeros(1, dtype=np.bool_)
@@ -303,7 +305,7 @@ def travel_time(cost, sources, *, spacing=1.0, order=2, stop_at=None):
     ball_c0 = np.abs(D[points, _grid_kernels.COST])
     axis_consts = _grid_kernels.axis_constants(spacing[0], spacing[1])
     _grid_kernels.march(D, width, order, spacing[0], spacing[1], axis_consts,
-                        _padded_index(source_cells, width), ball_of, ball_rows, ball_cols, ball_c0,
+                        padded_sources, ball_of, ball_rows, ball_cols, ball_c0,
                         stop_flag, n_stop)
     T = np.empty(shape)  # read_times writes inf on cells never accepted (walls, unreachable, stopped)
     _grid_kernels.read_times(D, T)
