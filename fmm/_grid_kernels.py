@@ -54,6 +54,10 @@ unpredictable branches (1000², best of 11 marches: binary with a position array
 1.6x; 4-ary branchy -> 4-ary tournament, order 1, 95 -> 87 ms; -> 8-ary tournament 84 -> 81 ms,
 order 2 106 -> 102 ms). The sift-down compares the keys' int64 bit patterns (times >= 0 order as
 their bits; integer compares and selects on its critical path): march 0.97x (1000²), 0.92x (maze).
+The flat variants write a queued cell's state ``-(slot + 1)`` as ``float(~slot)`` and read the
+slot back as ``~int64(state)`` (the same values, exactly: an integer op and one conversion instead
+of a conversion, an add and a sign flip with two constant loads, on every sift level): whole
+maze order-2 call 0.97-0.98x (min of 25-41, alternating, load 2.3-2.9), 1000² order 2 0.96-0.98x.
 Where the time goes (1000², order 2): a pop sifts down 3.7 levels of a
 heap of ~1750 cells on average, a push almost never moves (0.01 moves a push), every cell is
 inserted once and lowered once; the queue is about half of the march, the updates the other half
@@ -183,7 +187,7 @@ def _push(keys, nodes, R, size, node, key):
         slot = size
         size += 1
     else:
-        slot = np.int64(-state) - 1
+        slot = ~np.int64(state)  # state = ~slot as a float (exact)
         if keys[_U(slot)] <= key:
             return size
     while slot > 0:
@@ -194,11 +198,11 @@ def _push(keys, nodes, R, size, node, key):
         keys[_U(slot)] = parent_key
         moved = nodes[_U(parent)]
         nodes[_U(slot)] = moved
-        R[_U(2 * moved)] = -(slot + 1.0)
+        R[_U(2 * moved)] = np.float64(~slot)
         slot = parent
     keys[_U(slot)] = key
     nodes[_U(slot)] = node
-    R[_U(2 * node)] = -(slot + 1.0)
+    R[_U(2 * node)] = np.float64(~slot)
     return size
 
 
@@ -233,11 +237,11 @@ def _pop_root(bits, nodes, R, size):
         bits[_U(slot)] = best_key
         moved = nodes[_U(best)]
         nodes[_U(slot)] = moved
-        R[_U(2 * moved)] = -(slot + 1.0)
+        R[_U(2 * moved)] = np.float64(~slot)
         slot = best
     bits[_U(slot)] = last_key
     nodes[_U(slot)] = last_node
-    R[_U(2 * last_node)] = -(slot + 1.0)
+    R[_U(2 * last_node)] = np.float64(~slot)
     return size
 
 
