@@ -1,6 +1,5 @@
 """fmm.mesh: hand-derived cases, analytic oracles, options, messy meshes and every error path."""
 
-import mmap
 import warnings
 
 import numpy as np
@@ -457,7 +456,7 @@ def test_update_triangles_that_overflow_their_arrays_are_rebuilt_larger():
         np.testing.assert_array_equal(got, want[:n_tri])
 
 
-def test_table_moved_onto_huge_pages_gives_the_same_marches():
+def test_table_moved_onto_huge_pages_gives_the_same_marches(monkeypatch):
     # From the second march on the update table is a copy in a huge-page mapping (where the
     # system has one): the same values, so the same distances, with either table.
     from fmm import mesh as mesh_module
@@ -471,13 +470,19 @@ def test_table_moved_onto_huge_pages_gives_the_same_marches():
     small = (np.arange(10),)
     assert mesh_module._on_huge_pages(small) is small
 
+    moved = []
+    real = mesh_module._on_huge_pages
+
+    def spy(tables):
+        moved.append(real(tables))
+        return moved[-1]
+
+    monkeypatch.setattr(mesh_module, "_on_huge_pages", spy)
     v, f = icosphere(4)
     marcher = MeshMarcher(v, f)
     first = marcher.distance(3)
-    table = marcher._table
+    assert not moved  # a one-off march keeps the table it was built with
     for source in (3, 100):
         np.testing.assert_array_equal(marcher.distance(source), geodesic_distance(v, f, source))
     np.testing.assert_array_equal(marcher.distance(3), first)
-    assert (marcher._table[0] is not table[0]) == hasattr(mmap, "MADV_HUGEPAGE")
-    for before, after in zip(table, marcher._table):
-        np.testing.assert_array_equal(before, after)
+    assert len(moved) == 1  # moved once, at the second march
