@@ -31,7 +31,10 @@ def _seconds(value):
 
 
 def _ratio(value):
-    return "–" if value is None else f"{value:.2f}"
+    """Two decimals, three below 0.1 (a target such as 0.08 must not be met by rounding)."""
+    if value is None:
+        return "–"
+    return f"{value:.3f}" if value < 0.1 else f"{value:.2f}"
 
 
 def _load(suite, bench_dir):
