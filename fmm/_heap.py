@@ -1,8 +1,9 @@
-"""Least-child selection shared by the heaps of the grid and mesh marches (private numba helpers).
+"""Least-child selection shared by the heaps of the grid and volume marches (private numba helpers).
 
 Each march keeps its own heap (keys beside nodes, the slot of a queued item where its kernel keeps
 it), but both pick the least child of a node the same way: a branch-free tournament over a full
-block of children, a plain scan over the last, partial block.
+block of children, a plain scan over the last, partial block. The mesh march has its own copy of
+the tournament in unsigned slot arithmetic (fmm/_mesh_kernels.py).
 """
 
 import numpy as np
