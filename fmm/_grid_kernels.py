@@ -69,8 +69,8 @@ kept up to date (a shorter sift-down chain, more work) 1.7x, a bucket queue in e
 (buckets of a fixed width, each emptied into a small heap) 0.92-1.1x on 1000² and 1.3-1.4x on the
 maze, depending on the width; session 6: a bottom-up pop (the hole down to a leaf, the last key
 sifted up) 1.0-1.1x in the march, ``inf`` kept in the vacated slots so that every block of
-children is read whole 2.4x (replay), the ``inf`` store alone 1.26x; none was kept. The 2-D
-record variants :func:`_heap_push`, :func:`_heap_pop_root` serve the volume march.
+children is read whole 2.4x (replay), the ``inf`` store alone 1.26x; none was kept. The volume
+march uses the same heap on its own flat records.
 """
 
 import numpy as np
@@ -113,73 +113,10 @@ def _grow(keys, nodes):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _heap_push(keys, nodes, D, size, node, key):
-    """Insert ``node`` with ``key`` or lower its key; a key not lower is ignored. Returns size.
-
-    The caller guarantees ``size < keys.size`` and that ``node`` is not accepted.
-    """
-    state = D[_U(node), STATE]
-    if state == FAR:
-        slot = size
-        size += 1
-    else:
-        slot = np.int64(-state) - 1
-        if keys[_U(slot)] <= key:
-            return size
-    while slot > 0:
-        parent = (slot - 1) >> 3
-        parent_key = keys[_U(parent)]
-        if parent_key <= key:
-            break
-        keys[_U(slot)] = parent_key
-        moved = nodes[_U(parent)]
-        nodes[_U(slot)] = moved
-        D[_U(moved), STATE] = -(slot + 1.0)
-        slot = parent
-    keys[_U(slot)] = key
-    nodes[_U(slot)] = node
-    D[_U(node), STATE] = -(slot + 1.0)
-    return size
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _heap_pop_root(keys, nodes, D, size):
-    """Remove the root (the caller has read it and sets its state) from a heap of ``size`` > 0."""
-    size -= 1
-    if size == 0:
-        return size
-    last_key = keys[_U(size)]
-    last_node = nodes[_U(size)]
-    slot = 0
-    while True:
-        child = 8 * slot + 1
-        if child >= size:
-            break
-        if child + 7 < size:
-            # the least of eight children: two tournaments of four, then the final
-            low, low_key = least_of_four(keys, child)
-            high, high_key = least_of_four(keys, child + 4)
-            best, best_key = (high, high_key) if high_key < low_key else (low, low_key)
-        else:
-            best, best_key = least_of_rest(keys, child, size)
-        if best_key >= last_key:
-            break
-        keys[_U(slot)] = best_key
-        moved = nodes[_U(best)]
-        nodes[_U(slot)] = moved
-        D[_U(moved), STATE] = -(slot + 1.0)
-        slot = best
-    keys[_U(slot)] = last_key
-    nodes[_U(slot)] = last_node
-    D[_U(last_node), STATE] = -(slot + 1.0)
-    return size
-
-
-@njit(cache=True, nogil=True, inline="always")
 def _push(keys, nodes, R, size, node, key):
     """Insert ``node`` with ``key`` or lower its key; a key not lower is ignored. Returns size.
 
-    :func:`_heap_push` on the flat records ``R`` (state of ``x`` at ``R[2 x]``), the grid march's.
+    On the flat records ``R`` (state of ``x`` at ``R[2 x]``) of the grid and volume marches.
     The caller guarantees ``size < keys.size`` and that ``node`` is not accepted.
     """
     state = R[_U(2 * node)]

@@ -24,7 +24,7 @@ from numba import njit
 
 # the record layout, the sentinels and the heap are the grid march's, one dimension up
 from ._grid_kernels import (COST, FAR, INF, ONE_THIRD, PAD, STATE, TIE, TWO_THIRDS, _grow,
-                            _heap_pop_root, _heap_push)
+                            _pop_root, _push)
 from ._prefetch import prefetch as _prefetch
 
 
@@ -408,7 +408,7 @@ def _marcher(order):
         for k in range(capacity):
             keys[k] = INF
             nodes[k] = -1
-        # the sources, all at key 0: each goes to the next free slot, as _heap_push would put it
+        # the sources, all at key 0: each goes to the next free slot, as _push would put it
         # (equal keys never move up), without a second inlined copy of the push to compile
         size = sources.size
         for k in range(size):
@@ -418,11 +418,12 @@ def _marcher(order):
         accepted = 0
         steps = ((-s0, h0, s1, 1), (s0, h0, s1, 1), (-s1, h1, s0, 1), (s1, h1, s0, 1),
                  (-1, h2, s0, s1), (1, h2, s0, s1))
-        flat = D.reshape(-1)  # the records as one array, for the prefetch
+        flat = D.reshape(-1)  # the records as one array (state of x at 2 x): heap, prefetch
+        bits = keys.view(np.int64)  # the pop compares the keys' bit patterns (times >= 0)
         while size > 0:
             x = nodes[0]
             key = keys[0]
-            size = _heap_pop_root(keys, nodes, D, size)
+            size = _pop_root(bits, nodes, flat, size)
             D[x, STATE] = key
             if size > 0:
                 # the next cell's neighbours one plane away (and two, at order 2) are likely out of
@@ -440,6 +441,7 @@ def _marcher(order):
                     break
             if size + 6 > keys.size:
                 keys, nodes = _grow(keys, nodes)
+                bits = keys.view(np.int64)
             for offset, h, cross_a, cross_b in steps:
                 y = x + offset
                 f = D[y, COST]
@@ -473,7 +475,7 @@ def _marcher(order):
                                                      ball_i[b] if ball else 0.0, ball_j[b] if ball else 0.0,
                                                      ball_k[b] if ball else 0.0, ball_c0[b] if ball else 0.0,
                                                      both)
-                size = _heap_push(keys, nodes, D, size, y, value)
+                size = _push(keys, nodes, flat, size, y, value)
         return accepted
 
     return march

@@ -2,9 +2,8 @@
 
 The heap keeps the slot of a queued cell in its record's state (``D[x, STATE] = -(slot + 1)``),
 so the driver below owns a record array like the march's: ``FAR`` for a cell never queued, the
-accepted key once popped. Both variants are driven: on 2-D records (``_heap_push``,
-``_heap_pop_root``, the volume march's) and on flat records (``_push``, ``_pop_root``, the grid
-march's: state of ``x`` at ``2 x``, the sift-down on the keys' int64 bit patterns).
+accepted key once popped, on flat records as the grid and volume marches pass them (``_push``,
+``_pop_root``: state of ``x`` at ``2 x``, the sift-down on the keys' int64 bit patterns).
 """
 
 import heapq
@@ -15,14 +14,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numba import njit
 
-from fmm._grid_kernels import COST, FAR, STATE, _grow, _heap_pop_root, _heap_push, _pop_root, _push
+from fmm._grid_kernels import COST, FAR, STATE, _grow, _pop_root, _push
 
 PUSH, POP = 0, 1
-
-
-@njit
-def _as_2d(D):
-    return D
 
 
 @njit
@@ -110,24 +104,18 @@ def _reference(ops, nodes_of_ops, keys_of_ops, popped_nodes):
     return popped, queued
 
 
-DRIVERS = (_driver(_heap_push, _heap_pop_root, _as_2d, _as_2d),
-           _driver(_push, _pop_root, _as_flat, _as_bits))
+DRIVE = _driver(_push, _pop_root, _as_flat, _as_bits)
 
 
 def _check(ops, nodes_of_ops, keys_of_ops, n_nodes, capacity=4):
-    """Both heap variants against heapq; they pop the same nodes."""
+    """The heap against heapq: the same keys in the same order, the same queue left."""
     ops = np.asarray(ops, dtype=np.int64)
     nodes_of_ops = np.asarray(nodes_of_ops, dtype=np.int64)
     keys_of_ops = np.asarray(keys_of_ops, dtype=np.float64)
-    results = [drive(ops, nodes_of_ops, keys_of_ops, n_nodes, capacity) for drive in DRIVERS]
-    got_nodes, got_keys, size = results[0]
+    got_nodes, got_keys, size = DRIVE(ops, nodes_of_ops, keys_of_ops, n_nodes, capacity)
     want_keys, queued = _reference(ops, nodes_of_ops, keys_of_ops, got_nodes)
     np.testing.assert_array_equal(got_keys, want_keys)  # the same keys in the same order
     assert size == len(queued)
-    flat_nodes, flat_keys, flat_size = results[1]
-    np.testing.assert_array_equal(flat_nodes, got_nodes)
-    np.testing.assert_array_equal(flat_keys, got_keys)
-    assert flat_size == size
     return got_nodes, got_keys
 
 
