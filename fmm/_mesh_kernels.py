@@ -164,18 +164,21 @@ def _two_point(t_p, t_o, entry):
     return through if causal else np.inf
 
 
-@njit(cache=True, nogil=True)
 def heap_capacity(table):
-    """Heap items a march can need: each vertex at most once."""
+    """Heap items a march can need: each vertex at most once (plain Python: the callers allocate
+    the heap)."""
     return table[0].shape[0] - 1
 
 
 @njit(cache=True, nogil=True)
-def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, keys, nodes, rank, scale, out):
+def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, keys, bits, nodes, rank, scale,
+          out):
     """Fast marching from ``sources`` (distance 0); fills ``dist`` ((n,), any values on entry) in place.
 
     ``keys``, ``nodes`` are the heap's storage, ``heap_capacity(table)`` items (reused across
-    calls by the callers: a fresh block that size costs page faults at every march).
+    calls by the callers: a fresh block that size costs page faults at every march), and ``bits``
+    is ``keys.view(np.int64)`` (for the pop's sift-down, see :func:`_pop`; made by the caller:
+    numba's view compiles code of its own).
 
     ``cost`` is the per-vertex slowness, read only when ``weighted``. The march stops past
     ``max_distance`` or once every vertex of ``stop_at`` (may be empty) is accepted. With
@@ -208,12 +211,16 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
         dist[i] = np.inf
     # state[i]: -1 until accepted, then the label of its source (0 with one source); one more
     # vertex, never accepted: the other base of the padding entries
-    state = np.full(n + 1, -1, np.int32)
+    state = np.empty(n + 1, np.int32)
+    for i in range(n + 1):  # loops, not np.full / np.zeros: numba's fill code compiles per dtype
+        state[i] = -1
     use_limit = limit.shape[0] > 0
     several = sources.shape[0] > 1
     label = np.empty(n + 1 if several else 0, np.int32)  # set at each push
     size = np.int64(0)
-    pos = np.full(n, -1, np.int32)
+    pos = np.empty(n, np.int32)
+    for i in range(n):
+        pos[i] = -1
     for i in range(sources.shape[0]):
         s = sources[i]
         if dist[s] > 0.0:
@@ -221,7 +228,9 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
             if several:
                 label[s] = i
             size = _push(keys, nodes, pos, size, np.uint64(s), 0.0)  # uint64, as below: one compiled _push
-    goal = np.zeros(n if stop_at.shape[0] > 0 else 0, np.bool_)
+    goal = np.empty(n if stop_at.shape[0] > 0 else 0, np.bool_)
+    for i in range(goal.shape[0]):
+        goal[i] = False
     goals_left = 0
     for s in stop_at:
         if not goal[s]:
@@ -229,7 +238,6 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
             goals_left += 1
     n_accepted = 0
     stopped = False
-    bits = keys.view(np.int64)  # for the pop's sift-down (see _pop)
     while size > 0:
         p = np.uint64(nodes[0])  # unsigned: no wraparound on the indexing by p below
         t_p = keys[0]
@@ -319,17 +327,16 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
 
 
 @njit(cache=True, nogil=True)
-def march_rows(table, rank, cost, weighted, sources, out, scale, stop):
+def march_rows(table, rank, cost, weighted, sources, out, scale, stop, keys, bits, nodes):
     """One full march per source: ``out[r, i]`` = ``scale`` times the distance from ``sources[r]``
     to vertex ``i``. Returns the number of rows filled: it stops early once ``stop[0]`` is set
     (by another thread: an interrupt), checked before each march.
 
-    ``sources`` and ``out`` are in the mesh's labels, ``cost`` in the table's (see ``rank``).
+    ``sources`` and ``out`` are in the mesh's labels, ``cost`` in the table's (see ``rank``);
+    ``keys``, ``bits``, ``nodes``: heap storage as for :func:`march`.
     """
     n = out.shape[1]
     dist = np.empty(n)
-    keys = np.empty(heap_capacity(table))
-    nodes = np.empty(keys.shape[0], np.int64)
     one = np.empty(1, np.int64)
     none = np.empty(0, np.int64)
     no_limit = np.empty(0)
@@ -337,7 +344,7 @@ def march_rows(table, rank, cost, weighted, sources, out, scale, stop):
         if stop[0]:
             return r
         one[0] = rank[sources[r]]
-        march(table, cost, weighted, one, np.inf, none, no_limit, dist, keys, nodes, rank, 1.0, no_limit)
+        march(table, cost, weighted, one, np.inf, none, no_limit, dist, keys, bits, nodes, rank, 1.0, no_limit)
         for i in range(n):
             out[r, i] = dist[rank[i]] * scale
     return sources.shape[0]
@@ -345,7 +352,7 @@ def march_rows(table, rank, cost, weighted, sources, out, scale, stop):
 
 @njit(cache=True, nogil=True)
 def farthest_points(table, rank, cost, weighted, eligible, points, radius, limit, chosen, begin, end,
-                    keys, nodes):
+                    keys, bits, nodes):
     """Farthest point sampling, one early-stopping march a point, for points ``begin .. end - 1``.
 
     ``points[begin]`` is set on entry; the call marches from each point in turn, lowering the
@@ -354,7 +361,7 @@ def farthest_points(table, rank, cost, weighted, eligible, points, radius, limit
     when chosen (the caller sets ``radius[0] = inf``; inf too for the first point of each further
     connected component). ``eligible`` ((n,) bool, the vertices that may be chosen) and the points
     are in the mesh's labels, ``cost`` in the table's (see ``rank``); ties go to the smallest
-    vertex index. ``keys``, ``nodes``: heap storage as for :func:`march`.
+    vertex index. ``keys``, ``bits``, ``nodes``: heap storage as for :func:`march`.
     """
     n = eligible.shape[0]
     n_points = points.shape[0]
@@ -366,7 +373,7 @@ def farthest_points(table, rank, cost, weighted, eligible, points, radius, limit
         p = points[j]
         chosen[p] = True
         one[0] = rank[p]
-        march(table, cost, weighted, one, np.inf, none, limit, dist, keys, nodes, rank, 1.0, none_f)
+        march(table, cost, weighted, one, np.inf, none, limit, dist, keys, bits, nodes, rank, 1.0, none_f)
         if j + 1 == n_points:
             break
         best = -1.0

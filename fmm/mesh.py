@@ -234,7 +234,8 @@ class MeshMarcher:
         heap = getattr(self._heaps, "arrays", None)
         if heap is None:
             capacity = _mesh_kernels.heap_capacity(self._table)
-            heap = self._heaps.arrays = (np.empty(capacity), np.empty(capacity, np.int64))
+            keys = np.empty(capacity)
+            heap = self._heaps.arrays = (keys, keys.view(np.int64), np.empty(capacity, np.int64))
         return heap
 
     # ----------------------------------------------------------------------------- marching
@@ -288,9 +289,8 @@ class MeshMarcher:
         stop_at = _NO_INDEX if stop_at is None else rank[self._sources(stop_at, "stop_at")]
         dist = np.empty(n)
         out = np.empty(n)
-        keys, nodes = self._heap()
         _mesh_kernels.march(self._marching_table(), cost, weighted, sources, max_distance, stop_at,
-                            _NO_VALUE, dist, keys, nodes, rank, self._scale, out)
+                            _NO_VALUE, dist, *self._heap(), rank, self._scale, out)
         return out
 
     def distances(self, sources=None, *, cost=None, symmetric=True, n_jobs=None, progress=False,
@@ -451,11 +451,13 @@ class MeshMarcher:
 
         def march_block(a, b, stop):
             if direct:  # straight into the result
-                _mesh_kernels.march_rows(table, rank, slowness, weighted, rows[a:b], matrix[a:b], scale, stop)
+                _mesh_kernels.march_rows(table, rank, slowness, weighted, rows[a:b], matrix[a:b], scale, stop,
+                                         *self._heap())
                 return
             index = todo[a:b]
             buffer = np.empty((b - a, self.n_vertices))
-            done = _mesh_kernels.march_rows(table, rank, slowness, weighted, rows[index], buffer, scale, stop)
+            done = _mesh_kernels.march_rows(table, rank, slowness, weighted, rows[index], buffer, scale, stop,
+                                            *self._heap())
             if done == b - a:  # an interrupted block is not written
                 matrix[index] = buffer if keep is None else buffer[:, keep]
 
@@ -541,7 +543,7 @@ class MeshMarcher:
         radius[0] = np.inf
         limit = np.full(self.n_vertices, np.inf)
         chosen = np.zeros(self.n_vertices, np.bool_)
-        keys, nodes = self._heap()
+        heap = self._heap()
         reporting = progress or callback is not None
         # One kernel call for all points, or about a hundred blocks when someone is watching.
         block = max(1, n // 100) if reporting else n
@@ -550,7 +552,7 @@ class MeshMarcher:
             for begin in range(0, n, block):
                 end = min(begin + block, n)
                 _mesh_kernels.farthest_points(table, self._rank, slowness, weighted, eligible,
-                                              points, radius, limit, chosen, begin, end, keys, nodes)
+                                              points, radius, limit, chosen, begin, end, *heap)
                 bar.advance(end - begin)
         radius *= self._scale
         if return_radius:
