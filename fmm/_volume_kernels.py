@@ -10,13 +10,14 @@ of a factored ball (order 2). The heap is the 8-ary indexed heap of :mod:`fmm._g
 (keys beside nodes, the slot of a queued cell in its state). ``inf`` is a sentinel throughout, so no fastmath.
 
 Compile cost (paid once per fresh numba cache). numba's ``inline="always"`` re-reads, deep-copies
-and re-types the callee at every call site, so it is kept to the common path (the heap, ``_time``,
-the first-visit value, :func:`_update_first_order`, :func:`_plain_update`). The rare order-2
-updates (ties, factored balls) are separate kernels, each compiled once for one signature, whose
-per-axis work runs in a loop over the axes (one inlined copy of the axis helper each). The march
-is built once per order (:data:`MARCH`), so a run compiles only the order it uses. An order-2
-march compiles in under half the CPU time of the fully inlined single kernel, with the same
-results bit for bit.
+and re-types the callee at every call site, so it is kept to the common path (the heap, the
+first-visit value, :func:`_update_first_order`, :func:`_plain_update`); the tiny :func:`_time`,
+called at 18 sites, is compiled once and left to LLVM's inliner (the same march speed, about 1 s
+less to compile). The rare order-2 updates (ties, factored balls) are separate kernels, each
+compiled once for one signature, whose per-axis work runs in a loop over the axes (one inlined
+copy of the axis helper each). The march is built once per order (:data:`MARCH`), so a run
+compiles only the order it uses. An order-2 march compiles in under half the CPU time of the fully
+inlined single kernel, with the same results bit for bit.
 """
 
 import numpy as np
@@ -29,9 +30,10 @@ from ._prefetch import prefetch as _prefetch
 
 
 # ---------------------------------------------------------------------------------- accepted time
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _time(D, x):
-    """Accepted time of ``x``, ``inf`` when not accepted."""
+    """Accepted time of ``x``, ``inf`` when not accepted. Not numba-inlined: numba would re-read,
+    copy and re-type it at each of its call sites; compiled once, LLVM inlines it everywhere."""
     state = D[x, STATE]
     return state if state >= 0.0 else INF
 
