@@ -43,7 +43,7 @@ def _kernel_identity():
     """Content key of the code that computes a distance matrix: a cache key part that changes
     whenever that code does (no hand-bumped version)."""
     here = Path(__file__).resolve().parent
-    names = ("mesh.py", "_mesh_table.py", "_mesh_kernels.py", "_heap.py", "_prefetch.py")
+    names = ("mesh.py", "_mesh_table.py", "_mesh_kernels.py", "_prefetch.py")
     return content_key(*(np.frombuffer((here / name).read_bytes(), np.uint8) for name in names),
                        ZERO_AREA_RTOL)
 
