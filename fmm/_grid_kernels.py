@@ -83,6 +83,8 @@ INF = np.inf
 #: columns of the per-cell record ``D``: state (accepted time, or FAR, or -(heap slot + 1)), cost
 STATE, COST = 0, 1
 FAR = -np.inf
+#: the bit patterns of the finite times >= 0, as unsigned integers, are those below inf's
+FINITE_BITS = np.uint64(0x7FF0000000000000)
 #: width of the wall border around the grid
 PAD = 2
 ONE_THIRD = 1.0 / 3.0
@@ -188,6 +190,13 @@ def _time(R, x):
     """Accepted time of ``x``, ``inf`` when not accepted."""
     state = R[_U(2 * x)]
     return state if state >= 0.0 else INF
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _finite(bits_of_records, x):
+    """Whether ``x`` is accepted (a finite time), on the records' int64 bit patterns: one unsigned
+    compare (the float test ``0 <= state < inf`` compiles to a dozen integer instructions)."""
+    return np.uint64(bits_of_records[_U(2 * x)]) < FINITE_BITS
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -502,6 +511,7 @@ def _march_front(R, keys, nodes, size, accepted, width, order, h0, h1, consts, b
     half_inv_a = 0.5 / (inv_h0_sq + inv_h1_sq)
     neighbour_steps = ((-width, h0, 1), (width, h0, 1), (-1, h1, width), (1, h1, width))
     bits = keys.view(np.int64)  # for the sift-down (see _pop_root); once: a view a pop would cost
+    bits_of_records = R.view(np.int64)
     while size > 0:
         if size + 3 > keys.size:  # after the pop, up to four pushes
             return size, accepted, n_stop, False
@@ -510,14 +520,23 @@ def _march_front(R, keys, nodes, size, accepted, width, order, h0, h1, consts, b
         size = _pop_root(bits, nodes, R, size)
         R[_U(2 * x)] = key
         if size > 0:
-            # the next cell's rows one and two away (read by the updates of its neighbours, at
-            # both orders) are likely out of L1: ask for them now, while this cell's neighbours
-            # are updated
+            # the records the updates of the next cell's neighbours read (rows one and two away,
+            # columns -1 and +1 of them, and columns three away in its row) are likely out of
+            # L1: ask for them now, while this cell's neighbours are updated. A line holds four
+            # records, so the lines at columns -1 and +1 cover the three cells between (maze
+            # order 2 0.94-0.95x the call's CPU time against rows one and two away at the
+            # column only; 1000² 0.96-1.0x)
             upcoming = nodes[0]
-            _prefetch(R, 2 * (upcoming - 2 * width))
-            _prefetch(R, 2 * (upcoming + 2 * width))
-            _prefetch(R, 2 * (upcoming - width))
-            _prefetch(R, 2 * (upcoming + width))
+            _prefetch(R, 2 * (upcoming - 2 * width - 1))
+            _prefetch(R, 2 * (upcoming - 2 * width + 1))
+            _prefetch(R, 2 * (upcoming + 2 * width - 1))
+            _prefetch(R, 2 * (upcoming + 2 * width + 1))
+            _prefetch(R, 2 * (upcoming - 3))
+            _prefetch(R, 2 * (upcoming + 3))
+            _prefetch(R, 2 * (upcoming - width - 1))
+            _prefetch(R, 2 * (upcoming - width + 1))
+            _prefetch(R, 2 * (upcoming + width - 1))
+            _prefetch(R, 2 * (upcoming + width + 1))
         accepted += 1
         if n_stop > 0 and stop_flag[_U(x)]:
             n_stop -= 1
@@ -542,9 +561,10 @@ def _march_front(R, keys, nodes, size, accepted, width, order, h0, h1, consts, b
             else:
                 # both neighbours along an axis accepted: only then can they tie (rare)
                 # (a finite time: walls and the border, at state inf, never tie)
-                both_accepted = _time(R, y + offset) < INF  # along x's axis (y - offset is x)
+                both_accepted = _finite(bits_of_records, y + offset)  # along x's axis (y - offset is x)
                 if not both_accepted:
-                    both_accepted = _time(R, y + cross) < INF and _time(R, y - cross) < INF
+                    both_accepted = (_finite(bits_of_records, y + cross)
+                                     and _finite(bits_of_records, y - cross))
                 if f > 0.0:
                     value = _update_second_order(R, y, f, width, h0, h1, consts)
                     if both_accepted:
