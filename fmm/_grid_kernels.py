@@ -542,6 +542,19 @@ def _march_front(R, keys, nodes, size, accepted, width, order, h0, h1, consts, b
             n_stop -= 1
             if n_stop == 0:
                 return size, accepted, n_stop, True
+        if order == 1:  # a loop per order: no order test per neighbour, fewer live values
+            for offset, h, cross in neighbour_steps:
+                y = x + offset
+                state = R[_U(2 * y)]
+                if state >= 0.0:  # accepted, a wall or the border (their state is inf)
+                    continue
+                if state == FAR:  # first visit: the one-axis value along x's axis
+                    value = key + R[_U(2 * y + 1)] * h
+                else:
+                    value = _update_first_order(R, y, width, inv_h0_sq, inv_h1_sq, h0, h1,
+                                                half_inv_a)
+                size = _push(keys, nodes, R, size, y, value)
+            continue
         for offset, h, cross in neighbour_steps:
             y = x + offset
             state = R[_U(2 * y)]
@@ -552,12 +565,9 @@ def _march_front(R, keys, nodes, size, accepted, width, order, h0, h1, consts, b
                 # first visit: x is the only accepted neighbour of y, so the update is the
                 # one-axis value along x's axis (what the full update computes, for less work)
                 value = key + f * h
-                if order == 2:
-                    behind = _time(R, x - offset)
-                    if behind < key:
-                        value = (4.0 * key - behind) * ONE_THIRD + f * h * TWO_THIRDS
-            elif order == 1:
-                value = _update_first_order(R, y, width, inv_h0_sq, inv_h1_sq, h0, h1, half_inv_a)
+                behind = _time(R, x - offset)
+                if behind < key:
+                    value = (4.0 * key - behind) * ONE_THIRD + f * h * TWO_THIRDS
             else:
                 # both neighbours along an axis accepted: only then can they tie (rare)
                 # (a finite time: walls and the border, at state inf, never tie)
