@@ -13,10 +13,15 @@ accepted at time ``inf``): the march skips a neighbour with ``state >= 0`` in on
 update reads ``T`` of a neighbour as ``state`` if ``state >= 0`` else ``inf``, so an accepted
 upwind cell is one with a finite time. At order 2
 the second neighbours ``x -+ 2 * offset`` are read too (the two-cell border keeps them inside the
-array). The rows one and two away from the next cell to accept (read by the updates
-of its neighbours at both orders) are prefetched while the current one is processed (1000²,
-order 2: rows two away 122 -> 107 ms a march, best of 11; rows one away too, median CPU time of 11
-alternating: order 1 0.92x, order 2 0.92x, 2000² order 2 0.93x, maze order 2 unchanged).
+array). The cache lines the updates of the next cell's neighbours read are prefetched while the
+current cell is processed: rows one and two away at columns -1 and +1 (a line holds four records,
+so the two lines cover the three cells between) and columns -3 and +3 of its own row (1000², order
+2: rows two away 122 -> 107 ms a march, best of 11; rows one away too: order 1 0.92x, order 2
+0.92x, maze unchanged; session 7, the columns -1/+1 and -3/+3: whole call maze order 2 0.94-0.95x,
+1000² 0.96-1.0x, and with the gate below 0.89-0.92x). The march's test whether both neighbours
+along an axis are accepted (the gate of the rare tie check) reads the records' bits: one unsigned
+compare ``bits < bits(inf)`` per neighbour, where the float test ``0 <= state < inf`` compiled to
+a dozen integer instructions behind the load.
 
 Code generation (session 6; march CPU time, A/B in one process, bitwise identical results).
 Array indices are cast to unsigned (``_U``) where they are known to be >= 0, so numba omits its
