@@ -514,7 +514,6 @@ def _march_front(R, keys, nodes, size, accepted, width, order, h0, h1, consts, b
     inv_h0_sq = 1.0 / (h0 * h0)
     inv_h1_sq = 1.0 / (h1 * h1)
     half_inv_a = 0.5 / (inv_h0_sq + inv_h1_sq)
-    neighbour_steps = ((-width, h0, 1), (width, h0, 1), (-1, h1, width), (1, h1, width))
     bits = keys.view(np.int64)  # for the sift-down (see _pop_root); once: a view a pop would cost
     bits_of_records = R.view(np.int64)
     while size > 0:
@@ -522,6 +521,10 @@ def _march_front(R, keys, nodes, size, accepted, width, order, h0, h1, consts, b
             return size, accepted, n_stop, False
         x = nodes[0]
         key = keys[0]
+        # the neighbours' states, loaded before the pop: only whether each is accepted, far or
+        # queued is read from them (the pop and the pushes change queued slots, not that)
+        steps = ((-width, h0, 1, R[_U(2 * (x - width))]), (width, h0, 1, R[_U(2 * (x + width))]),
+                 (-1, h1, width, R[_U(2 * (x - 1))]), (1, h1, width, R[_U(2 * (x + 1))]))
         size = _pop_root(bits, nodes, R, size)
         R[_U(2 * x)] = key
         if size > 0:
@@ -548,9 +551,8 @@ def _march_front(R, keys, nodes, size, accepted, width, order, h0, h1, consts, b
             if n_stop == 0:
                 return size, accepted, n_stop, True
         if order == 1:  # a loop per order: no order test per neighbour, fewer live values
-            for offset, h, cross in neighbour_steps:
+            for offset, h, cross, state in steps:
                 y = x + offset
-                state = R[_U(2 * y)]
                 if state >= 0.0:  # accepted, a wall or the border (their state is inf)
                     continue
                 if state == FAR:  # first visit: the one-axis value along x's axis
@@ -560,9 +562,8 @@ def _march_front(R, keys, nodes, size, accepted, width, order, h0, h1, consts, b
                                                 half_inv_a)
                 size = _push(keys, nodes, R, size, y, value)
             continue
-        for offset, h, cross in neighbour_steps:
+        for offset, h, cross, state in steps:
             y = x + offset
-            state = R[_U(2 * y)]
             if state >= 0.0:  # accepted, a wall or the border (their state is inf)
                 continue
             f = R[_U(2 * y + 1)]
