@@ -13,10 +13,15 @@ accepted at time ``inf``): the march skips a neighbour with ``state >= 0`` in on
 update reads ``T`` of a neighbour as ``state`` if ``state >= 0`` else ``inf``, so an accepted
 upwind cell is one with a finite time. At order 2
 the second neighbours ``x -+ 2 * offset`` are read too (the two-cell border keeps them inside the
-array). The rows one and two away from the next cell to accept (read by the updates
-of its neighbours at both orders) are prefetched while the current one is processed (1000²,
-order 2: rows two away 122 -> 107 ms a march, best of 11; rows one away too, median CPU time of 11
-alternating: order 1 0.92x, order 2 0.92x, 2000² order 2 0.93x, maze order 2 unchanged).
+array). The cache lines the updates of the next cell's neighbours read are prefetched while the
+current cell is processed: rows one and two away at columns -1 and +1 (a line holds four records,
+so the two lines cover the three cells between) and columns -3 and +3 of its own row (1000², order
+2: rows two away 122 -> 107 ms a march, best of 11; rows one away too: order 1 0.92x, order 2
+0.92x, maze unchanged; session 7, the columns -1/+1 and -3/+3: whole call maze order 2 0.94-0.95x,
+1000² 0.96-1.0x, and with the gate below 0.89-0.92x). The march's test whether both neighbours
+along an axis are accepted (the gate of the rare tie check) reads the records' bits: one unsigned
+compare ``bits < bits(inf)`` per neighbour, where the float test ``0 <= state < inf`` compiled to
+a dozen integer instructions behind the load.
 
 Code generation (session 6; march CPU time, A/B in one process, bitwise identical results).
 Array indices are cast to unsigned (``_U``) where they are known to be >= 0, so numba omits its
@@ -83,6 +88,8 @@ INF = np.inf
 #: columns of the per-cell record ``D``: state (accepted time, or FAR, or -(heap slot + 1)), cost
 STATE, COST = 0, 1
 FAR = -np.inf
+#: the bit patterns of the finite times >= 0, as unsigned integers, are those below inf's
+FINITE_BITS = np.uint64(0x7FF0000000000000)
 #: width of the wall border around the grid
 PAD = 2
 ONE_THIRD = 1.0 / 3.0
@@ -188,6 +195,13 @@ def _time(R, x):
     """Accepted time of ``x``, ``inf`` when not accepted."""
     state = R[_U(2 * x)]
     return state if state >= 0.0 else INF
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _finite(bits_of_records, x):
+    """Whether ``x`` is accepted (a finite time), on the records' int64 bit patterns: one unsigned
+    compare (the float test ``0 <= state < inf`` compiles to a dozen integer instructions)."""
+    return np.uint64(bits_of_records[_U(2 * x)]) < FINITE_BITS
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -500,32 +514,56 @@ def _march_front(R, keys, nodes, size, accepted, width, order, h0, h1, consts, b
     inv_h0_sq = 1.0 / (h0 * h0)
     inv_h1_sq = 1.0 / (h1 * h1)
     half_inv_a = 0.5 / (inv_h0_sq + inv_h1_sq)
-    neighbour_steps = ((-width, h0, 1), (width, h0, 1), (-1, h1, width), (1, h1, width))
     bits = keys.view(np.int64)  # for the sift-down (see _pop_root); once: a view a pop would cost
+    bits_of_records = R.view(np.int64)
     while size > 0:
         if size + 3 > keys.size:  # after the pop, up to four pushes
             return size, accepted, n_stop, False
         x = nodes[0]
         key = keys[0]
+        # the neighbours' states, loaded before the pop: only whether each is accepted, far or
+        # queued is read from them (the pop and the pushes change queued slots, not that)
+        steps = ((-width, h0, 1, R[_U(2 * (x - width))]), (width, h0, 1, R[_U(2 * (x + width))]),
+                 (-1, h1, width, R[_U(2 * (x - 1))]), (1, h1, width, R[_U(2 * (x + 1))]))
         size = _pop_root(bits, nodes, R, size)
         R[_U(2 * x)] = key
         if size > 0:
-            # the next cell's rows one and two away (read by the updates of its neighbours, at
-            # both orders) are likely out of L1: ask for them now, while this cell's neighbours
-            # are updated
+            # the records the updates of the next cell's neighbours read (rows one and two away,
+            # columns -1 and +1 of them, and columns three away in its row) are likely out of
+            # L1: ask for them now, while this cell's neighbours are updated. A line holds four
+            # records, so the lines at columns -1 and +1 cover the three cells between (maze
+            # order 2 0.94-0.95x the call's CPU time against rows one and two away at the
+            # column only; 1000² 0.96-1.0x)
             upcoming = nodes[0]
-            _prefetch(R, 2 * (upcoming - 2 * width))
-            _prefetch(R, 2 * (upcoming + 2 * width))
-            _prefetch(R, 2 * (upcoming - width))
-            _prefetch(R, 2 * (upcoming + width))
+            _prefetch(R, 2 * (upcoming - 2 * width - 1))
+            _prefetch(R, 2 * (upcoming - 2 * width + 1))
+            _prefetch(R, 2 * (upcoming + 2 * width - 1))
+            _prefetch(R, 2 * (upcoming + 2 * width + 1))
+            _prefetch(R, 2 * (upcoming - 3))
+            _prefetch(R, 2 * (upcoming + 3))
+            _prefetch(R, 2 * (upcoming - width - 1))
+            _prefetch(R, 2 * (upcoming - width + 1))
+            _prefetch(R, 2 * (upcoming + width - 1))
+            _prefetch(R, 2 * (upcoming + width + 1))
         accepted += 1
         if n_stop > 0 and stop_flag[_U(x)]:
             n_stop -= 1
             if n_stop == 0:
                 return size, accepted, n_stop, True
-        for offset, h, cross in neighbour_steps:
+        if order == 1:  # a loop per order: no order test per neighbour, fewer live values
+            for offset, h, cross, state in steps:
+                y = x + offset
+                if state >= 0.0:  # accepted, a wall or the border (their state is inf)
+                    continue
+                if state == FAR:  # first visit: the one-axis value along x's axis
+                    value = key + R[_U(2 * y + 1)] * h
+                else:
+                    value = _update_first_order(R, y, width, inv_h0_sq, inv_h1_sq, h0, h1,
+                                                half_inv_a)
+                size = _push(keys, nodes, R, size, y, value)
+            continue
+        for offset, h, cross, state in steps:
             y = x + offset
-            state = R[_U(2 * y)]
             if state >= 0.0:  # accepted, a wall or the border (their state is inf)
                 continue
             f = R[_U(2 * y + 1)]
@@ -533,18 +571,16 @@ def _march_front(R, keys, nodes, size, accepted, width, order, h0, h1, consts, b
                 # first visit: x is the only accepted neighbour of y, so the update is the
                 # one-axis value along x's axis (what the full update computes, for less work)
                 value = key + f * h
-                if order == 2:
-                    behind = _time(R, x - offset)
-                    if behind < key:
-                        value = (4.0 * key - behind) * ONE_THIRD + f * h * TWO_THIRDS
-            elif order == 1:
-                value = _update_first_order(R, y, width, inv_h0_sq, inv_h1_sq, h0, h1, half_inv_a)
+                behind = _time(R, x - offset)
+                if behind < key:
+                    value = (4.0 * key - behind) * ONE_THIRD + f * h * TWO_THIRDS
             else:
                 # both neighbours along an axis accepted: only then can they tie (rare)
                 # (a finite time: walls and the border, at state inf, never tie)
-                both_accepted = _time(R, y + offset) < INF  # along x's axis (y - offset is x)
+                both_accepted = _finite(bits_of_records, y + offset)  # along x's axis (y - offset is x)
                 if not both_accepted:
-                    both_accepted = _time(R, y + cross) < INF and _time(R, y - cross) < INF
+                    both_accepted = (_finite(bits_of_records, y + cross)
+                                     and _finite(bits_of_records, y - cross))
                 if f > 0.0:
                     value = _update_second_order(R, y, f, width, h0, h1, consts)
                     if both_accepted:
