@@ -6,7 +6,10 @@ column counts) depends on the pattern only and is reused for every shift.
 """
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 
 @njit(cache=True, nogil=True)
@@ -81,8 +84,114 @@ def ldl_numeric(n, col_ptr, row_idx, values, parent, l_ptr, l_idx, l_val, d):
     return negative, 0
 
 
-#: Right-hand sides are solved in groups of this many columns (the kernel below is unrolled for it).
+#: Right-hand sides are solved in groups of this many columns (padded to a multiple of it).
 LANES = 8
+#: Wider groups where the block allows: each entry of the factor is then loaded once per 16
+#: columns (measured 0.047 -> 0.039 ms per column on FAUST's factor).
+WIDE_LANES = 16
+
+_I32 = ir.IntType(32)
+
+
+def _splat(builder, value, vector):
+    """``value`` broadcast to every lane of an LLVM ``vector`` type."""
+    one = builder.insert_element(ir.Constant(vector, ir.Undefined), value, ir.Constant(_I32, 0))
+    mask = ir.Constant(ir.VectorType(_I32, vector.count), [0] * vector.count)
+    return builder.shuffle_vector(one, ir.Constant(vector, ir.Undefined), mask)
+
+
+def _row_pointer(builder, data, row, vector):
+    """Pointer to row ``row`` of a flat float64 buffer of rows of ``vector.count``, as a vector."""
+    offset = builder.mul(row, ir.Constant(row.type, vector.count))
+    return builder.bitcast(builder.gep(data, [offset]), vector.as_pointer())
+
+
+def _load_index(builder, array, p):
+    value = builder.load(builder.gep(array.data, [p]))
+    return builder.sext(value, ir.IntType(64)) if value.type.width < 64 else value
+
+
+def _row_kernels(lanes):
+    """The two inner loops of the triangular solves on rows of ``lanes`` float64 values, as numba
+    intrinsics written in LLVM vector IR.
+
+    Numba leaves LLVM's SLP vectorizer off, so the unrolled scalar form of these loops ran one
+    lane at a time; as vectors (no fast-math flags: a multiply and a subtraction or addition per
+    lane, never fused) every lane gets exactly the operations, in the same order, of the scalar
+    loop, so the results are the same bits, 2.2-2.4x faster.
+    """
+    vector = ir.VectorType(ir.DoubleType(), lanes)
+
+    @intrinsic
+    def scatter_rows(typingctx, x, l_idx, l_val, start, stop, j):
+        """``x[l_idx[p]] -= l_val[p] * x[j]`` for ``p`` in ``[start, stop)`` (rows of ``x``,
+        a flat buffer; every ``l_idx[p] != j``)."""
+        sig = types.void(x, l_idx, l_val, types.int64, types.int64, types.int64)
+
+        def codegen(context, builder, signature, args):
+            x_arg, idx_arg, val_arg, start, stop, j = args
+            xs = context.make_array(signature.args[0])(context, builder, x_arg)
+            idx = context.make_array(signature.args[1])(context, builder, idx_arg)
+            val = context.make_array(signature.args[2])(context, builder, val_arg)
+            source = builder.load(_row_pointer(builder, xs.data, j, vector), align=8)
+            with cgutils.for_range(builder, stop, start=start) as loop:
+                p = loop.index
+                target = _row_pointer(builder, xs.data, _load_index(builder, idx, p), vector)
+                lv = _splat(builder, builder.load(builder.gep(val.data, [p])), vector)
+                update = builder.fsub(builder.load(target, align=8), builder.fmul(lv, source))
+                builder.store(update, target, align=8)
+            return context.get_dummy_value()
+
+        return sig, codegen
+
+    @intrinsic
+    def gather_rows(typingctx, x, l_idx, l_val, start, stop, j, inv):
+        """``x[j] = x[j] * inv − Σ_p l_val[p] * x[l_idx[p]]``, the sum taken from 0 in the
+        order of ``p``."""
+        sig = types.void(x, l_idx, l_val, types.int64, types.int64, types.int64, types.float64)
+
+        def codegen(context, builder, signature, args):
+            x_arg, idx_arg, val_arg, start, stop, j, inv = args
+            xs = context.make_array(signature.args[0])(context, builder, x_arg)
+            idx = context.make_array(signature.args[1])(context, builder, idx_arg)
+            val = context.make_array(signature.args[2])(context, builder, val_arg)
+            acc = cgutils.alloca_once_value(builder, ir.Constant(vector, [0.0] * lanes))
+            with cgutils.for_range(builder, stop, start=start) as loop:
+                p = loop.index
+                row = builder.load(
+                    _row_pointer(builder, xs.data, _load_index(builder, idx, p), vector), align=8)
+                lv = _splat(builder, builder.load(builder.gep(val.data, [p])), vector)
+                builder.store(builder.fadd(builder.load(acc), builder.fmul(lv, row)), acc)
+            target = _row_pointer(builder, xs.data, j, vector)
+            scaled = builder.fmul(builder.load(target, align=8), _splat(builder, inv, vector))
+            builder.store(builder.fsub(scaled, builder.load(acc)), target, align=8)
+            return context.get_dummy_value()
+
+        return sig, codegen
+
+    return scatter_rows, gather_rows
+
+
+_scatter8, _gather8 = _row_kernels(LANES)
+_scatter16, _gather16 = _row_kernels(WIDE_LANES)
+
+
+@njit(cache=True, nogil=True)
+def _sweeps8(n, l_ptr, l_idx, l_val, d, x):
+    """``x ← D⁻¹ L⁻¹ x`` then ``x ← L⁻ᵀ x`` on a flat buffer of n rows of 8."""
+    for j in range(n):  # L y = x: row j scattered below
+        _scatter8(x, l_idx, l_val, l_ptr[j], l_ptr[j + 1], j)
+    for j in range(n - 1, -1, -1):  # Lᵀ z = D⁻¹ y: rows below gathered into row j
+        _gather8(x, l_idx, l_val, l_ptr[j], l_ptr[j + 1], j, 1.0 / d[j])
+
+
+@njit(cache=True, nogil=True)
+def _sweeps16(n, l_ptr, l_idx, l_val, d, x):
+    """:func:`_sweeps8` on rows of 16."""
+    for j in range(n):
+        _scatter16(x, l_idx, l_val, l_ptr[j], l_ptr[j + 1], j)
+    for j in range(n - 1, -1, -1):
+        _gather16(x, l_idx, l_val, l_ptr[j], l_ptr[j + 1], j, 1.0 / d[j])
 
 
 @njit(cache=True, nogil=True)
@@ -90,58 +199,32 @@ def ldl_solve(n, perm, l_ptr, l_idx, l_val, d, rhs, out):
     """``out = A⁻¹ rhs`` for (n, b) C-contiguous blocks with ``b`` a multiple of 8,
     ``A[perm][:, perm] = L D Lᵀ``.
 
-    Eight columns at a time, unrolled: each entry of L is loaded once per group and applied to a
-    whole row of eight (the forward sweep scatters row j, the backward one gathers into row j).
+    Sixteen columns at a time (then eight), each entry of L loaded once per group and applied to
+    a whole row of the group as one vector operation: the forward sweep scatters row j, the
+    backward one gathers into row j (``(x_j / d_j) − Σ l_ij x_i``, the sum in the order of the
+    factor's entries). Every column gets the same operations in the same order whatever the
+    group width, so its solution does not depend on ``b`` or on its place in the block.
     """
-    x = np.empty((n, 8))
-    for g in range(0, rhs.shape[1], 8):
+    b = rhs.shape[1]
+    x16 = np.empty(n * WIDE_LANES)
+    x8 = np.empty(n * LANES)
+    g = 0
+    while g < b:
+        lanes = WIDE_LANES if b - g >= WIDE_LANES else LANES
+        x = x16 if lanes == WIDE_LANES else x8
         for i in range(n):
             src = perm[i]
-            for c in range(8):
-                x[i, c] = rhs[src, g + c]
-        for j in range(n):  # L y = x
-            r0, r1, r2, r3 = x[j, 0], x[j, 1], x[j, 2], x[j, 3]
-            r4, r5, r6, r7 = x[j, 4], x[j, 5], x[j, 6], x[j, 7]
-            for p in range(l_ptr[j], l_ptr[j + 1]):
-                i = l_idx[p]
-                lv = l_val[p]
-                x[i, 0] -= lv * r0
-                x[i, 1] -= lv * r1
-                x[i, 2] -= lv * r2
-                x[i, 3] -= lv * r3
-                x[i, 4] -= lv * r4
-                x[i, 5] -= lv * r5
-                x[i, 6] -= lv * r6
-                x[i, 7] -= lv * r7
-        for j in range(n):
-            inv = 1.0 / d[j]
-            for c in range(8):
-                x[j, c] *= inv
-        for j in range(n - 1, -1, -1):  # Lᵀ z = y
-            a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = 0.0
-            for p in range(l_ptr[j], l_ptr[j + 1]):
-                i = l_idx[p]
-                lv = l_val[p]
-                a0 += lv * x[i, 0]
-                a1 += lv * x[i, 1]
-                a2 += lv * x[i, 2]
-                a3 += lv * x[i, 3]
-                a4 += lv * x[i, 4]
-                a5 += lv * x[i, 5]
-                a6 += lv * x[i, 6]
-                a7 += lv * x[i, 7]
-            x[j, 0] -= a0
-            x[j, 1] -= a1
-            x[j, 2] -= a2
-            x[j, 3] -= a3
-            x[j, 4] -= a4
-            x[j, 5] -= a5
-            x[j, 6] -= a6
-            x[j, 7] -= a7
+            for c in range(lanes):
+                x[lanes * i + c] = rhs[src, g + c]
+        if lanes == WIDE_LANES:
+            _sweeps16(n, l_ptr, l_idx, l_val, d, x)
+        else:
+            _sweeps8(n, l_ptr, l_idx, l_val, d, x)
         for i in range(n):
             dst = perm[i]
-            for c in range(8):
-                out[dst, g + c] = x[i, c]
+            for c in range(lanes):
+                out[dst, g + c] = x[lanes * i + c]
+        g += lanes
 
 
 @njit(cache=True, nogil=True)

@@ -84,6 +84,22 @@ def test_inertia_counts_match_dense(bumpy, rng):
         assert np.linalg.norm((L - shift * M) @ solution - rhs) < 1e-8 * np.linalg.norm(rhs)
 
 
+def test_block_solves_do_not_depend_on_the_block_width(bumpy, rng):
+    # groups of 16 and 8 columns (vector kernels): a column's solution is the same bits alone,
+    # padded to 8, or at any place of a wider block, and solves the system
+    v, f = bumpy
+    L, M = laplacian(v, f), _mass(v, f)
+    factor = ShiftedPencil(L, M).factor(7.5)
+    rhs = rng.standard_normal((len(v), 40))
+    block = factor.solve(rhs)
+    assert np.linalg.norm((L - 7.5 * M) @ block - rhs) < 1e-9 * np.linalg.norm(rhs)
+    for width in (1, 8, 24):
+        for start in (0, 40 - width):
+            assert np.array_equal(factor.solve(rhs[:, start:start + width]),
+                                  block[:, start:start + width])
+    assert np.array_equal(factor.solve(rhs[:, 3]), block[:, 3])
+
+
 def _tamper(monkeypatch, index):
     plan = _slicing._plan
 
