@@ -1,21 +1,23 @@
 """Spectrum slicing for the low end of ``L φ = λ M φ`` (private; used by :mod:`spectral.eigen`).
 
 The interval ``[b_0, b_S)`` holding the first ``k`` eigenvalues (``ν(b_0) = 0 < k ≤ ν(b_S)``,
-bracketed from Weyl's law) is cut into slices of about 60 eigenvalues. The Sylvester inertia of
-``L − βM`` at each boundary β, read off the pivots of its sparse LDLᵀ, counts exactly the
-eigenvalues below β. Each slice ``[a, b)`` is solved by block Lanczos with full
-M-orthogonalization on the folded shift-invert operator ``T² = ((L − σM)⁻¹ M)²``, σ near the
-midpoint: the slice's eigenvalues, on both sides of σ, are then the largest ones,
-``1/(λ − σ)² ≥ 1/w²`` (w the half-width). The bottom slice (``a < 0``) is one-sided: σ = a and
-``T`` itself. A shift found (after three block steps) to lie within ``w/200`` of an eigenvalue is
-moved, since folding squares the dynamic range: to the first trial shift (±5 %, ±10 %, … of w)
-clear of the eigenvalues near σ that those steps estimate. Converged Ritz vectors get one unfolded step and a
-Rayleigh–Ritz with ``L``. A slice is accepted only when the number of pairs found in it equals its
-inertia count and every pair passes the residual test: that proves that no eigenvalue was missed
-or repeated. A converged slice with a few pairs just above the residual bound (the folded edge's
-rounding floor) refines them by one inverse-iteration step at their own shifts and a new
-Rayleigh–Ritz. A slice that fails within its Krylov budget is split in two and both halves are
-recounted. Slices run on a thread pool, one BLAS thread each.
+bracketed from Weyl's law) is cut into slices of about 60 eigenvalues (80 from k = 600). The
+Sylvester inertia of ``L − βM`` at each boundary β, read off the pivots of its sparse LDLᵀ, counts
+exactly the eigenvalues below β. Each slice ``[a, b)`` is solved by block Lanczos with full
+M-orthogonalization on the two-shift operator ``T₁T₂``, ``T_i = (L − σ_iM)⁻¹ M``, with
+``σ_{1,2} = c ∓ d/√2`` around a centre c near the midpoint (d its distance to the nearer edge):
+``μ = 1/((λ − σ₁)(λ − σ₂))``, and every eigenvalue of the slice, on either side of the shifts or
+between them, has ``|μ|`` at least its value at the edges, above every eigenvalue outside. The
+bottom slice (``a < 0``) is one-sided: σ = a and ``T`` itself. Shifts found (after three block
+steps) to make ``|μ|`` exceed 40000 times the slice's least value (an eigenvalue within ~1e-5 d
+of a shift) are moved: to the first trial centre (±5 %, ±10 %, … of the half-width) clear of the
+eigenvalues near the shifts that those steps estimate. Converged Ritz vectors get one step of
+``T₁`` and a Rayleigh–Ritz with ``L``. A slice is accepted only when the number of pairs found
+in it equals its inertia count and every pair passes the residual test: that proves that no
+eigenvalue was missed or repeated. A converged slice with a few pairs just above the residual
+bound (the rounding floor of the slice's edge) refines them by one inverse-iteration step at
+their own shifts and a new Rayleigh–Ritz. A slice that fails within its Krylov budget is split
+in two and both halves are recounted. Slices run on a thread pool, one BLAS thread each.
 """
 
 import time
@@ -35,8 +37,6 @@ from ._ldl import ShiftedPencil
 from ._options import UNSET, resolve_jobs
 
 
-# a folded shift keeps every eigenvalue at least this many slice half-widths away
-SAFE_DISTANCE = 1.0 / 200
 SHIFT_ATTEMPTS = 12
 # a converged slice with at most this many pairs above the residual bound refines them
 # (inverse iteration at their own shifts) instead of building more Krylov vectors
@@ -48,6 +48,35 @@ REFINE_MAX_PAIRS = 32
 # 2.5e-14 of full reorthogonalization
 PARTIAL_ORTHO = float(np.sqrt(np.finfo(np.float64).eps))
 TOO_CLOSE = "too close"
+# two-sided slices: shifts σ_c ± SHIFT_SPREAD · d (d the distance of σ_c to the nearer edge) and
+# the operator (L − σ₁M)⁻¹M (L − σ₂M)⁻¹M, μ = 1/((λ − σ₁)(λ − σ₂)); 0 would be the folded
+# ((L − σ_cM)⁻¹M)². With 1/√2, |μ| is the same at the nearer edge and midway between the shifts
+# (the least over the slice), and falls off outside twice as steeply as folded (relative gap
+# 4ε against 2ε at ε beyond the edge); an eigenvalue at δ from a shift raises |μ| only as 1/δ,
+# not 1/δ²: on FAUST k = 1000, 3208 Krylov vectors instead of 3440 and no shift moved (10 of
+# 16 slices moved theirs folded)
+SHIFT_SPREAD = float(np.sqrt(0.5))
+# the first convergence check after this many Krylov vectors per pair of a two-sided slice
+FIRST_CHECK = 2.6
+# the largest |μ| allowed over the slice's threshold (an eigenvalue nearer a shift drowns the
+# slice's edge in rounding: the shifts are moved); folded, a distance of 1/200 half-width
+DYNAMIC_RANGE = 200.0**2
+
+
+def _filter(shifts, lam):
+    """``|Π_i 1/(λ − σ_i)|`` at the points ``lam`` (inf at a shift)."""
+    out = np.ones_like(np.asarray(lam, dtype=np.float64))
+    for shift in shifts:
+        out = out * np.abs(np.asarray(lam) - shift)
+    with np.errstate(divide="ignore"):
+        return 1.0 / out
+
+
+def _threshold(shifts, lower, upper):
+    """The least ``|Π 1/(λ − σ_i)|`` over ``λ ∈ [lower, upper]``: at an edge or, for two shifts,
+    midway between them."""
+    points = [lower, upper] + ([0.5 * (shifts[0] + shifts[1])] if len(shifts) == 2 else [])
+    return float(_filter(shifts, np.array(points)).min())
 
 
 class SlicingError(RuntimeError):
@@ -267,26 +296,37 @@ class _Problem:
         near = np.zeros(0)  # eigenvalues seen too close to a shift tried before
         for attempt in range(SHIFT_ATTEMPTS):
             if one_sided:
-                shift = lower
+                shifts = (lower,)
             else:  # the middle, then ±5 %, ±10 %, … of the half-width
-                shift = lower + half * (1.0 + (-1) ** attempt * 0.05 * ((attempt + 1) // 2))
-                # skip, without factoring, a shift that would be too close to an eigenvalue
-                # estimated by an earlier attempt (twice the safe distance: estimates are rough)
-                reach = max(shift - lower, upper - shift)
-                if len(near) and np.abs(near - shift).min() < 2 * SAFE_DISTANCE * reach:
+                center = lower + half * (1.0 + (-1) ** attempt * 0.05 * ((attempt + 1) // 2))
+                apart = SHIFT_SPREAD * min(center - lower, upper - center)
+                shifts = (center - apart, center + apart)
+                # skip, without factoring, shifts that would be too close to an eigenvalue
+                # estimated by an earlier attempt (a quarter of the dynamic range allowed:
+                # estimates are rough)
+                if len(near) and (_filter(shifts, near).max() / _threshold(shifts, lower, upper)
+                                  > 0.25 * DYNAMIC_RANGE):
                     continue
-            factor = self.factor_kept(shift) if one_sided else self.factor(shift)
-            out = self._lanczos(factor, lower, upper, count, index, one_sided)
+            if one_sided:
+                factors = (self.factor_kept(lower),)
+            elif shifts[0] == shifts[1]:
+                factors = (self.factor(shifts[0]),) * 2
+            else:
+                factors = (self.factor(shifts[0]), self.factor(shifts[1]))
+            out = self._lanczos(factors, lower, upper, count, index)
             if isinstance(out, tuple) and out[0] is TOO_CLOSE:
                 near = np.concatenate([near, out[1]])
                 continue
             return out
         return None
 
-    def _lanczos(self, factor, lower, upper, count, index, one_sided):
-        """Block Lanczos of one slice at one shift: pairs, None, or ``(TOO_CLOSE, estimates)``
-        (move the shift away from the eigenvalues estimated near it)."""
-        shift = factor.shift
+    def _lanczos(self, factors, lower, upper, count, index):
+        """Block Lanczos of one slice on ``Π_i (L − σ_i M)⁻¹ M`` (the factors at σ_i): pairs,
+        None, or ``(TOO_CLOSE, estimates)`` (move the shifts away from the eigenvalues estimated
+        near them)."""
+        one_sided = len(factors) == 1
+        shifts = tuple(factor.shift for factor in factors)
+        threshold = _threshold(shifts, lower, upper)
         rng = np.random.default_rng([self.seed, index])
         b = min(self.block, self.n)
         max_dim = min(self.n, int(3 * count + 12 * b + 100))
@@ -299,17 +339,18 @@ class _Problem:
         basis[:, :b] = q
         if not self.identity_mass:
             mass_basis[:, :b] = mq
-        # Measured on FAUST slices of 25–150 pairs: all pairs converge at 3.2–3.6 Krylov vectors
-        # per pair folded, 5–6.5 one-sided; the first look (an O(dim³) projected eigensolve)
-        # comes a little before that, later ones are paced by the pairs still missing
-        next_check = max(int((4.5 if one_sided else 3.0) * count), 3 * b)
+        # Measured on FAUST slices of 25–150 pairs: all pairs converge at 2.6–4 Krylov vectors
+        # per pair with two shifts (3.2–3.6 folded), 5–6.5 one-sided; the first look (an
+        # O(dim³) projected eigensolve) comes about then, later ones are paced by the pairs
+        # still missing
+        next_check = max(int((4.5 if one_sided else FIRST_CHECK) * count), 3 * b)
         dim = b
         while True:
-            # folded operator T² = ((L − σM)⁻¹ M)²: the slice's eigenvalues, on both sides of σ,
-            # become its largest, 1/(λ − σ)² ≥ 1/w², and even filters come for free
-            w = factor.solve(mq)
+            # the two-shift operator T₁T₂: the slice's eigenvalues become its largest in
+            # magnitude, |μ| ≥ threshold
+            w = factors[0].solve(mq)
             if not one_sided:
-                w = factor.solve(self.apply_mass(w))
+                w = factors[1].solve(self.apply_mass(w))
             if dim > b:
                 w -= basis[:, dim - 2 * b : dim - b] @ betas[-1].T
             alpha = mq.T @ w
@@ -320,27 +361,26 @@ class _Problem:
                                                state=ortho if PARTIAL_ORTHO else None)
             betas.append(beta)
             if len(alphas) == 3 and not one_sided:
-                # Folding squares 1/(λ − σ): an eigenvalue within δ of σ would make the slice's
-                # edge eigenvalues (w/δ)² times smaller than the largest and drown them in
-                # rounding. That eigenvalue dominates the Krylov space at once, so three block
-                # steps show it; move the shift then.
+                # An eigenvalue very near a shift would make the slice's edge eigenvalues
+                # DYNAMIC_RANGE times smaller than the largest |μ| and drown them in rounding.
+                # That eigenvalue dominates the Krylov space at once, so three block steps show
+                # it; move the shifts then.
                 mu, s = np.linalg.eigh(self._projection(alphas, betas))
-                if mu[-1] * max(shift - lower, upper - shift) ** 2 > SAFE_DISTANCE**-2:
-                    # the eigenvalues nearest σ dominate the Krylov space: the Rayleigh quotients
-                    # of the top Ritz vectors estimate them (and their side of σ), so that the
-                    # next shift can avoid them
-                    y = basis[:, :dim] @ s[:, -b:]
+                if np.abs(mu).max() > DYNAMIC_RANGE * threshold:
+                    # the eigenvalues nearest a shift dominate the Krylov space: the Rayleigh
+                    # quotients of the top Ritz vectors estimate them, so that the next shifts
+                    # can avoid them
+                    top = np.argsort(np.abs(mu))[-b:]
+                    y = basis[:, :dim] @ s[:, top]
                     quotients = (np.einsum("ij,ij->j", y, self.work_stiffness @ y)
                                  / np.einsum("ij,ij->j", y, self.apply_mass(y)))
                     return TOO_CLOSE, quotients
             if dim >= next_check or dim + b > max_dim:
-                result = self._extract(
-                    alphas, betas, basis[:, :dim], factor, lower, upper, count,
-                    1 if one_sided else 2,
-                )
+                result = self._extract(alphas, betas, basis[:, :dim], factors[0], threshold,
+                                       lower, upper, count)
                 if not isinstance(result, int):
                     evals, evecs = result
-                    return evals, evecs, {"krylov": dim, "shift": shift,
+                    return evals, evecs, {"krylov": dim, "shifts": shifts,
                                           "reorthogonalized": ortho["done"],
                                           "reorthogonalization_skipped": ortho["skipped"]}
                 if dim + b > max_dim:
@@ -364,27 +404,25 @@ class _Problem:
                 tri[j * b : (j + 1) * b, (j + 1) * b : (j + 2) * b] = betas[j].T
         return tri
 
-    def _extract(self, alphas, betas, basis, factor, lower, upper, count, power):
-        """Converged ``(evals, evecs)`` of the slice, or the number of pairs still missing."""
-        shift = factor.shift
+    def _extract(self, alphas, betas, basis, factor, threshold, lower, upper, count):
+        """Converged ``(evals, evecs)`` of the slice, or the number of pairs still missing;
+        every λ of ``[lower, upper]`` has ``|μ| = |Π 1/(λ − σ_i)| ≥ threshold``."""
         b = alphas[0].shape[0]
         tri = self._projection(alphas, betas)
-        # every λ of [lower, upper] has μ = 1/(λ − σ)^p above this (p = 2 folded, 1 one-sided)
-        threshold = 1.0 / max(shift - lower, upper - shift) ** power
         # dense divide and conquer on the (m b)² projection: measured 2.5–3× faster than the
         # banded selective solver (dsbevx) at the sizes met here (m b = 170–400, b = 8)
         mu, s = np.linalg.eigh(tri)
-        top = mu >= 0.8 * threshold
+        top = np.abs(mu) >= 0.8 * threshold
         mu, s = mu[top], s[:, top]
         ritz_residual = np.linalg.norm(betas[-1] @ s[-b:], axis=0)
-        wanted = mu >= threshold
+        wanted = np.abs(mu) >= threshold
         converged = ritz_residual <= self.tol * np.abs(mu)
         missing = count - int((wanted & converged).sum())
         if missing > 0 or not converged[wanted].all():
             return max(missing, 1)
-        # One unfolded step T y damps what rounding left along far eigenvectors (the folded
-        # iteration stalls at ‖Lφ − λMφ‖/‖Lφ‖ ~ 1e-10 without it); then Rayleigh–Ritz with L
-        # separates λ on either side of σ that share a μ (and any cluster the folding mixes).
+        # One more step T₁ y damps what rounding left along far eigenvectors (the iteration
+        # stalls at ‖Lφ − λMφ‖/‖Lφ‖ ~ 1e-10 without it); then Rayleigh–Ritz with L separates λ
+        # that share a μ (either side of the shifts) and any cluster the product mixes.
         take = converged
         ritz = factor.solve(self.apply_mass(basis @ s[:, take]))
         gram = ritz.T @ self.apply_mass(ritz)
@@ -411,9 +449,9 @@ class _Problem:
         Rayleigh–Ritz with ``L`` of the slice's vectors; ``(vals, vecs)`` if every pair then
         passes, else None.
 
-        Folding leaves the pairs of a slice edge at a rounding floor of about
-        ``ε (w/δ)² / (relative gap)`` (δ the distance of σ to its nearest eigenvalue): with δ just
-        above the safe distance it can exceed tol, and more Lanczos steps do not help. A shift
+        The pairs of a slice edge sit at a rounding floor of about ``ε R / (relative gap)``
+        (R the ratio of the largest ``|μ|`` to the edge's): with R near ``DYNAMIC_RANGE`` it can
+        exceed tol, and more Lanczos steps do not help. A shift
         within ``1e-9 λ`` of the pair damps its error along every other eigenvector by ~1e-9.
         """
         bad = np.flatnonzero(~good)
@@ -507,11 +545,13 @@ def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, n_job
     problem = _Problem(stiffness, mass, tol=tol, block=block, seed=seed)
     estimate = 4.0 * np.pi * k / float(problem.mass.sum())  # Weyl's law: a closed surface
     if slices is None:
-        # ~60 pairs a slice, an even number of slices (whole rounds of two threads); the plan
-        # does not depend on n_jobs, so neither do the results (to the last bit)
+        # ~60 pairs a slice, an even number of slices (whole rounds of two threads); from
+        # k = 600, ~80 (a two-shift slice costs ~150 Krylov vectors plus ~1.7 a pair: FAUST
+        # k = 1000 in 12 slices builds 2848, in 16 3192); the plan does not depend on n_jobs, so
+        # neither do the results (to the last bit)
         slices = max(1, int(round(k / 60)))
         if slices > 1:
-            slices = max(2, 2 * int(round(k / 120)))
+            slices = max(2, 2 * int(round(k / (160 if k >= 600 else 120))))
     results = {}
     evecs = np.empty((problem.n, k))  # each slice writes its columns as it finishes
     parallel = n_jobs > 1 and slices > 1

@@ -130,7 +130,7 @@ def test_a_wrong_total_count_raises(bumpy, monkeypatch):
 
 def test_pairs_at_the_rounding_floor_are_refined_not_split(bumpy, bumpy_dense, rng,
                                                            monkeypatch):
-    # a converged slice whose count is right but with a few pairs above tol (the folded edge's
+    # a converged slice whose count is right but with a few pairs above tol (the slice edge's
     # rounding floor) gets one inverse-iteration step per such pair, then Rayleigh-Ritz
     v, f = bumpy
     L, M = laplacian(v, f), _mass(v, f)
@@ -148,6 +148,49 @@ def test_pairs_at_the_rounding_floor_are_refined_not_split(bumpy, bumpy_dense, r
     assert np.abs(out_vecs.T @ out_vecs - np.eye(20)).max() < 1e-12
     monkeypatch.setattr(_slicing, "REFINE_MAX_PAIRS", 2)  # too many failing pairs: not refined
     assert problem._refine(vals, y, good, lower, upper, 20) is None
+
+
+def test_two_shift_threshold_separates_the_slice(bumpy_dense):
+    # |1/((λ − σ₁)(λ − σ₂))| is at least the threshold on the whole slice and below it beyond the
+    # edge farther from the centre, for centred and off-centre shifts
+    vals = bumpy_dense[0][1:]
+    lower, upper = 0.5 * (vals[40] + vals[41]), 0.5 * (vals[99] + vals[100])
+    half = 0.5 * (upper - lower)
+    for offset in (0.0, 0.15, -0.3):
+        center = lower + half * (1 + offset)
+        apart = _slicing.SHIFT_SPREAD * min(center - lower, upper - center)
+        shifts = (center - apart, center + apart)
+        threshold = _slicing._threshold(shifts, lower, upper)
+        inside = (vals >= lower) & (vals < upper)
+        mu = _slicing._filter(shifts, vals)
+        assert (mu[inside] >= threshold).all()
+        far = ~inside if offset == 0 else (vals < lower if offset > 0 else vals >= upper)
+        assert (mu[far] < threshold).all()
+
+
+def test_shifts_next_to_an_eigenvalue_are_moved(bumpy, bumpy_dense, monkeypatch):
+    # a slice whose first shift falls on an eigenvalue (within 1e-11 relative): the three block
+    # steps see it, the shifts move, and the slice is still solved to its count
+    v, f = bumpy
+    L, M = laplacian(v, f), _mass(v, f)
+    ref_vals = bumpy_dense[0]
+    problem = _slicing._Problem(L, M, tol=1e-10, block=8, seed=0)
+    half = 0.5 * (ref_vals[110] - ref_vals[90])
+    center = ref_vals[100] + _slicing.SHIFT_SPREAD * half * (1 + 1e-11)
+    (lower, nu_low), (upper, nu_up) = (problem.count_below(center - half),
+                                       problem.count_below(center + half))
+    moved = []
+    lanczos = _slicing._Problem._lanczos
+
+    def spy(self, factors, *args):
+        out = lanczos(self, factors, *args)
+        moved.append(isinstance(out, tuple) and out[0] is _slicing.TOO_CLOSE)
+        return out
+
+    monkeypatch.setattr(_slicing._Problem, "_lanczos", spy)
+    evals, _, _ = problem.solve_slice(lower, upper, nu_up - nu_low, 0)
+    assert moved[0] and not moved[-1]
+    assert np.abs(evals - ref_vals[nu_low:nu_up]).max() <= 1e-9 * ref_vals[nu_up]
 
 
 def _certify(L, M, evals, evecs):
