@@ -7,17 +7,19 @@ exactly the eigenvalues below β. Each slice ``[a, b)`` is solved by block Lancz
 M-orthogonalization on the two-shift operator ``T₁T₂``, ``T_i = (L − σ_iM)⁻¹ M``, with
 ``σ_{1,2} = c ∓ d/√2`` around a centre c near the midpoint (d its distance to the nearer edge):
 ``μ = 1/((λ − σ₁)(λ − σ₂))``, and every eigenvalue of the slice, on either side of the shifts or
-between them, has ``|μ|`` at least its value at the edges, above every eigenvalue outside. The
-bottom slice (``a < 0``) is one-sided: σ = a and ``T`` itself. Shifts found (after three block
-steps) to make ``|μ|`` exceed 40000 times the slice's least value (an eigenvalue within ~1e-5 d
-of a shift) are moved: to the first trial centre (±5 %, ±10 %, … of the half-width) clear of the
-eigenvalues near the shifts that those steps estimate. Converged Ritz vectors get one step of
-``T₁`` and a Rayleigh–Ritz with ``L``. A slice is accepted only when the number of pairs found
-in it equals its inertia count and every pair passes the residual test: that proves that no
-eigenvalue was missed or repeated. A converged slice with a few pairs just above the residual
-bound (the rounding floor of the slice's edge) refines them by one inverse-iteration step at
-their own shifts and a new Rayleigh–Ritz. A slice that fails within its Krylov budget is split
-in two and both halves are recounted. Slices run on a thread pool, one BLAS thread each.
+between them, has ``|μ|`` at least its least value at the edges (the threshold; with c off the
+midpoint, eigenvalues just beyond the nearer edge may pass it too, and the Rayleigh–Ritz
+values outside the slice are dropped). The bottom slice (``a < 0``) is one-sided: σ = a and
+``T`` itself. Shifts found (after three block steps) to make ``|μ|`` exceed 40000 times the
+slice's least value (an eigenvalue within ~1e-5 d of a shift) are moved: to the first trial
+centre (±5 %, ±10 %, … of the half-width) clear of the eigenvalues near the shifts that those
+steps estimate. Converged Ritz vectors get one more step of the operator and a Rayleigh–Ritz
+with ``L``. A slice is accepted only when the number of
+pairs found in it equals its inertia count and every pair passes the residual test: that proves
+that no eigenvalue was missed or repeated. A converged slice with a few pairs just above the
+residual bound (the rounding floor of the slice's edge) refines them by one inverse-iteration
+step at their own shifts and a new Rayleigh–Ritz. A slice that fails within its Krylov budget is
+split in two and both halves are recounted. Slices run on a thread pool, one BLAS thread each.
 """
 
 import time
@@ -376,7 +378,7 @@ class _Problem:
                                  / np.einsum("ij,ij->j", y, self.apply_mass(y)))
                     return TOO_CLOSE, quotients
             if dim >= next_check or dim + b > max_dim:
-                result = self._extract(alphas, betas, basis[:, :dim], factors[0], threshold,
+                result = self._extract(alphas, betas, basis[:, :dim], factors, threshold,
                                        lower, upper, count)
                 if not isinstance(result, int):
                     evals, evecs = result
@@ -404,7 +406,7 @@ class _Problem:
                 tri[j * b : (j + 1) * b, (j + 1) * b : (j + 2) * b] = betas[j].T
         return tri
 
-    def _extract(self, alphas, betas, basis, factor, threshold, lower, upper, count):
+    def _extract(self, alphas, betas, basis, factors, threshold, lower, upper, count):
         """Converged ``(evals, evecs)`` of the slice, or the number of pairs still missing;
         every λ of ``[lower, upper]`` has ``|μ| = |Π 1/(λ − σ_i)| ≥ threshold``."""
         b = alphas[0].shape[0]
@@ -420,11 +422,17 @@ class _Problem:
         missing = count - int((wanted & converged).sum())
         if missing > 0 or not converged[wanted].all():
             return max(missing, 1)
-        # One more step T₁ y damps what rounding left along far eigenvectors (the iteration
-        # stalls at ‖Lφ − λMφ‖/‖Lφ‖ ~ 1e-10 without it); then Rayleigh–Ritz with L separates λ
-        # that share a μ (either side of the shifts) and any cluster the product mixes.
+        # One more step of the operator damps what rounding left along far eigenvectors (the
+        # iteration stalls at ‖Lφ − λMφ‖/‖Lφ‖ ~ 1e-10 without it); then Rayleigh–Ritz with L
+        # separates λ that share a μ (either side of the shifts) and any cluster it mixes.
         take = converged
-        ritz = factor.solve(self.apply_mass(basis @ s[:, take]))
+        ritz = factors[0].solve(self.apply_mass(basis @ s[:, take]))
+        if len(factors) == 2 and factors[1] is not factors[0]:
+            # the whole product T₁T₂, not T₁ alone: T₁ would amplify what is left along the
+            # eigenvectors just below the slice (nearer σ₁) in the pairs of its upper part; FAUST
+            # poses 0, 1, 25, 50, 77: ‖ΦᵀMΦ − I‖ 3.0, 1.4, 1.7, 4.0, 1.8e-10 → 0.49, 0.22,
+            # 0.47, 1.1, 4.5e-10, and pose 77 refines 24 pairs instead of splitting a slice
+            ritz = factors[1].solve(self.apply_mass(ritz))
         gram = ritz.T @ self.apply_mass(ritz)
         chol = np.linalg.cholesky(0.5 * (gram + gram.T))
         ritz = sl.solve_triangular(chol, ritz.T, lower=True).T
