@@ -5,7 +5,7 @@
 1. Building ``L`` and ``M``: ``spectral.laplacian`` / ``barycenter_vertex_mass_matrix`` against
    ``igl.cotmatrix`` / ``igl.massmatrix(..., BARYCENTRIC)``, timed alternately, medians.
 2. ``laplacian_spectrum`` k = 200 against ``scipy.sparse.linalg.eigsh(L, k, M, sigma=-0.01)``.
-3. k = 1000: our time, the largest relative residual ``‖Lφ − λMφ‖ / ‖Lφ‖`` over the pairs with
+3. k = 1000: our time, timed alternately with ``eigsh`` k = 200 (its reference), the largest relative residual ``‖Lφ − λMφ‖ / ‖Lφ‖`` over the pairs with
    ``λ > 0`` (for ``λ_0 = 0`` the ratio is 0/0; its backward error is reported instead), the
    M-orthonormality error and, unless ``--quick``, the largest relative difference to dense
    ``scipy.linalg.eigh`` (``subset_by_index=[0, 999]``) and scipy's ``eigsh`` time.
@@ -128,13 +128,19 @@ def run(quick=False):
     results["k200_quality"] = _quality(v, f, evals, evecs)
 
     # 3. k = 1000 -----------------------------------------------------------------------------
+    # timed alternately with its reference, eigsh k = 200, whose time moves with the machine's
+    # state (1.0-1.9 s on the same mesh within one run)
     k = 1000
-    times = []
-    for _ in range(1 if quick else 3):
-        start = time.perf_counter()
-        evals, evecs, info = laplacian_spectrum(v, f, k, return_info=True)
-        times.append(time.perf_counter() - start)
-    results["k1000_seconds"] = float(np.median(times))
+    spec1000 = _median_alternating(
+        {
+            "ours": lambda: laplacian_spectrum(v, f, k),
+            "eigsh_k200": lambda: sla.eigsh(L, 200, M, sigma=-0.01),
+        },
+        1 if quick else 5,
+    )
+    results["k1000_seconds"] = spec1000["ours"]
+    results["k1000_eigsh_k200_seconds"] = spec1000["eigsh_k200"]
+    evals, evecs, info = laplacian_spectrum(v, f, k, return_info=True)
     results["k1000_solver"] = {key: info[key] for key in ("slices", "krylov", "factorizations",
                                                           "splits")}
     results["k1000_quality"] = _quality(v, f, evals, evecs)

@@ -122,6 +122,11 @@ def stream_line(payload):
             + (f" at load average {load[0]:.1f}" if load else "") + ".")
 
 
+def _k1000_reference(results):
+    """eigsh k = 200 as timed alternately with k = 1000 (older files: the k = 200 step's time)."""
+    return results.get("k1000_eigsh_k200_seconds", results["k200_seconds"]["eigsh"])
+
+
 def spectral_table(payload):
     results = payload["results"]
     ops = results["operators_seconds"]
@@ -138,8 +143,9 @@ def spectral_table(payload):
     lines.append(f"| `laplacian_spectrum` k = 1000 vs `eigsh` k = 1000 | {_seconds(results['k1000_seconds'])} "
                  f"| {_seconds(eigsh_1000)} | "
                  f"{_ratio(None if eigsh_1000 is None else results['k1000_seconds'] / eigsh_1000)} |")
+    eigsh_200 = _k1000_reference(results)
     lines.append(f"| `laplacian_spectrum` k = 1000 vs `eigsh` k = 200 | {_seconds(results['k1000_seconds'])} "
-                 f"| {_seconds(k200['eigsh'])} | {_ratio(results['k1000_seconds'] / k200['eigsh'])} |")
+                 f"| {_seconds(eigsh_200)} | {_ratio(results['k1000_seconds'] / eigsh_200)} |")
     cold = results.get("classify_cold")
     if cold:
         lines.append(f"| classify part cold, {cold['meshes']} FAUST meshes, k = 1000, vs 100 × `eigsh` "
@@ -190,7 +196,8 @@ def _ratio_summary(suite, payload):
         eigsh = results["k200_seconds"]["eigsh"]
         cold = results.get("classify_cold")
         return ([f"k = 200 {_ratio(results['k200_seconds']['ours'] / eigsh)}",
-                 f"k = 1000 {_ratio(results['k1000_seconds'] / eigsh)} of eigsh k = 200"]
+                 f"k = 1000 {_ratio(results['k1000_seconds'] / _k1000_reference(results))} "
+                 "of eigsh k = 200"]
                 + ([f"classify cold {_ratio(cold['ratio'])} of 100 × eigsh k = 200"] if cold else []))
     return []
 
