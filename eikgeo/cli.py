@@ -25,7 +25,7 @@ import platformdirs
 
 from eikgeo import __version__
 from eikgeo._io import InputError
-from eikgeo.engine import KernelWarmer, idle_cores, warm_up_order
+from eikgeo.kernel_warm_up import KernelWarmer, idle_cores, warm_up_order
 from eikgeo.options import positive_int
 from eikgeo.parts import BY_NAME, PARTS, load_module, part_options
 from eikgeo.report import load_part, missing_inputs, run_part, write_report

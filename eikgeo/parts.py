@@ -19,7 +19,7 @@ class Part:
     module: str
     help: str
     items: tuple  # the assignment's item numbers this part answers, e.g. ("1.1",)
-    #: the numba kernel groups it runs, in the order it first needs them (`eikgeo.engine.WARM_UPS`)
+    #: the numba kernel groups it runs, in the order it first needs them (`eikgeo.kernel_warm_up.WARM_UPS`)
     kernels: tuple = ()
 
 

@@ -13,7 +13,7 @@ compilation to a log: the dispatcher, the argument types, the wall and CPU secon
 kernel calling another compiles the callee inside its own compilation), the part whose code
 triggered it (the outermost ``eikgeo`` part module on the stack, by `eikgeo.parts.PARTS`) and
 the call site (the innermost frame of this repository outside numba); compilations of the
-background warm-up (`eikgeo.engine.KernelWarmer`) are filed under the part ``warm-up``.
+background warm-up (`eikgeo.kernel_warm_up.KernelWarmer`) are filed under the part ``warm-up``.
 
 The event fires only on a cache miss: a kernel loaded from the on-disk cache costs no event.
 
@@ -81,11 +81,11 @@ def _frames():
 
 
 def _in_warm_up():
-    """Whether this compilation runs under `eikgeo.engine.warm_up` (the background process of
-    `eikgeo.engine.KernelWarmer`)."""
+    """Whether this compilation runs under `eikgeo.kernel_warm_up.warm_up` (the background process of
+    `eikgeo.kernel_warm_up.KernelWarmer`)."""
     frame = sys._getframe(1)
     while frame is not None:
-        if frame.f_globals.get("__name__") == "eikgeo.engine" and frame.f_code.co_name == "warm_up":
+        if frame.f_globals.get("__name__") == "eikgeo.kernel_warm_up" and frame.f_code.co_name == "warm_up":
             return True
         frame = frame.f_back
     return False
@@ -137,7 +137,7 @@ def install(log_path):
             if part is None:  # compiled in a worker thread: the part is on another thread's stack
                 part = next((parts[m] for m in _other_threads_modules() if m in parts), None)
             if part is None and _in_warm_up():
-                part = "warm-up"  # the background process of eikgeo.engine.KernelWarmer
+                part = "warm-up"  # the background process of eikgeo.kernel_warm_up.KernelWarmer
             if part is None and any("importlib._bootstrap" in f or f.startswith("<frozen importlib")
                                     for _, _, _, f in frames):
                 part = "import"

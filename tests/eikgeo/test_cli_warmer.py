@@ -9,8 +9,9 @@ from pathlib import Path
 import pytest
 
 import meshgeo.work
-from eikgeo import cli, engine, parts
-from eikgeo.engine import WARM_UPS, KernelWarmer, warm_up_order
+from eikgeo import cli, parts
+from eikgeo import kernel_warm_up
+from eikgeo.kernel_warm_up import WARM_UPS, KernelWarmer, warm_up_order
 from tests.eikgeo.test_cli import RUN, _all_parts, fake_part  # noqa: F401 (a fixture)
 
 
@@ -51,7 +52,7 @@ def test_the_warm_up_process_ends_with_the_block(error):
                 time.sleep(0.3)  # past the first lines of its program
                 assert _sigint_ignored(process.pid)
                 assert (os.getpriority(os.PRIO_PROCESS, process.pid)
-                        == min(os.getpriority(os.PRIO_PROCESS, 0) + engine.WARM_UP_NICE, 19))
+                        == min(os.getpriority(os.PRIO_PROCESS, 0) + kernel_warm_up.WARM_UP_NICE, 19))
             if error:
                 raise error
     assert process.poll() is not None and warmer.process is None
@@ -107,15 +108,15 @@ def test_a_cold_run_warms_the_later_parts_kernels_while_its_parts_run(tmp_path, 
 
 def test_warm_up_stops_once_its_parent_has_ended(monkeypatch):
     called = []
-    monkeypatch.setitem(engine.WARM_UPS, "grid", lambda: called.append("grid"))
-    engine.warm_up(("grid",), parent=-1)  # not our parent: nothing runs
-    engine.warm_up(("grid",), parent=engine.os.getppid())
+    monkeypatch.setitem(kernel_warm_up.WARM_UPS, "grid", lambda: called.append("grid"))
+    kernel_warm_up.warm_up(("grid",), parent=-1)  # not our parent: nothing runs
+    kernel_warm_up.warm_up(("grid",), parent=kernel_warm_up.os.getppid())
     assert called == ["grid"]
 
 
 def test_idle_cores_subtracts_the_load(monkeypatch):
-    monkeypatch.setattr(engine, "available_cores", lambda: 2)
-    monkeypatch.setattr(engine.os, "getloadavg", lambda: (0.5, 0.0, 0.0))
-    assert engine.idle_cores() == 1.5
-    monkeypatch.setattr(engine.os, "getloadavg", lambda: (3.5, 0.0, 0.0))
-    assert engine.idle_cores() == 0.0
+    monkeypatch.setattr(kernel_warm_up, "available_cores", lambda: 2)
+    monkeypatch.setattr(kernel_warm_up.os, "getloadavg", lambda: (0.5, 0.0, 0.0))
+    assert kernel_warm_up.idle_cores() == 1.5
+    monkeypatch.setattr(kernel_warm_up.os, "getloadavg", lambda: (3.5, 0.0, 0.0))
+    assert kernel_warm_up.idle_cores() == 0.0
