@@ -206,8 +206,8 @@ def ldl_solve(n, perm, l_ptr, l_idx, l_val, d, rhs, out):
     group width, so its solution does not depend on ``b`` or on its place in the block.
     """
     b = rhs.shape[1]
-    x16 = np.empty(n * WIDE_LANES)
-    x8 = np.empty(n * LANES)
+    x16 = np.empty(n * WIDE_LANES if b >= WIDE_LANES else 0)
+    x8 = np.empty(n * LANES if b % WIDE_LANES else 0)  # for a last group of eight
     g = 0
     while g < b:
         lanes = WIDE_LANES if b - g >= WIDE_LANES else LANES
