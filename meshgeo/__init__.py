@@ -35,7 +35,7 @@ from .measures import (
     face_normals,
     vertex_normals,
 )
-from .shapes import capsule, grid_mesh, icosphere, torus
+from .shapes import capsule, grid_mesh, icosphere, subdivide, torus
 from .topology import (
     boundary_edges,
     connected_components,
@@ -107,6 +107,7 @@ __all__ = [
     "save_arrays",
     "spherical_mds",
     "tolerances",
+    "subdivide",
     "torus",
     "unreferenced_vertices",
     "vertex_adjacency",

@@ -10,11 +10,14 @@ from collections.abc import Sequence
 from typing import cast
 
 import numpy as np
+import numpy.typing as npt
 
+from ._checks import as_mesh
 from ._typing import FloatArray, IntArray
 from .topology import edges
 
 _MAX_ICOSPHERE_LEVEL = 9  # 2.6 M vertices; beyond that memory, not geometry, is the limit
+_MAX_SUBDIVISIONS = 6  # 4096 faces per face: a FAUST mesh becomes 56 M faces
 
 
 def _positive_real(value, name):
@@ -77,6 +80,43 @@ def _subdivide(v, f):
     )
     new_v = np.concatenate([v, 0.5 * (v[unique[:, 0]] + v[unique[:, 1]])])
     return new_v, new_f
+
+
+def subdivide(vertices: npt.ArrayLike, faces: npt.ArrayLike, times: int = 1
+              ) -> tuple[FloatArray, IntArray]:
+    """Split every face into four at its edge midpoints, ``times`` times over.
+
+    The surface is unchanged (each new vertex lies on an old edge), so distances and spectra of a
+    subdivided mesh converge to those of the original surface; it makes meshes of a chosen size
+    from a real shape (FAUST's 6890 vertices become 27 554, 110 210, 440 834).
+
+    Parameters
+    ----------
+    vertices : (n, 3) array_like of float
+    faces : (m, 3) array_like of int
+    times : int, optional
+        Number of 1-to-4 splits, 0 to 6 (``4**6 m`` faces at most).
+
+    Returns
+    -------
+    v : (n + n_edges + ..., 3) float64 array
+        The old vertices first, in their order, then one vertex per edge midpoint.
+    f : (4**times * m, 3) int64 array
+        Faces with the orientation of the face they split.
+
+    Examples
+    --------
+    >>> v, f = subdivide(*icosphere(0), times=2)
+    >>> v.shape, f.shape
+    ((162, 3), (320, 3))
+    """
+    v, f = as_mesh(vertices, faces)
+    times = _integer_at_least(times, "times", 0)
+    if times > _MAX_SUBDIVISIONS:
+        raise ValueError(f"`times` must be <= {_MAX_SUBDIVISIONS}; got {times}")
+    for _ in range(times):
+        v, f = _subdivide(v, f)
+    return np.ascontiguousarray(v), np.ascontiguousarray(f)
 
 
 def icosphere(level: int, radius: float = 1.0) -> tuple[FloatArray, IntArray]:

@@ -3,8 +3,16 @@
 import numpy as np
 import pytest
 
-from meshgeo import angle_defects, edge_face_counts, face_areas, face_normals
-from meshgeo.shapes import capsule, grid_mesh, icosphere, torus
+from meshgeo import (
+    angle_defects,
+    edge_face_counts,
+    edges,
+    face_areas,
+    face_normals,
+    is_manifold,
+    is_watertight,
+)
+from meshgeo.shapes import capsule, grid_mesh, icosphere, subdivide, torus
 
 
 def euler_characteristic(v, f):
@@ -207,3 +215,21 @@ def test_torus_counts_orientation_and_gauss_bonnet():
 def test_torus_errors(args, error, match):
     with pytest.raises(error, match=match):
         torus(*args)
+
+
+def test_subdivide_keeps_the_surface_and_counts():
+    v, f = torus(3.0, 1.0, 12, 8)
+    sv, sf = subdivide(v, f, times=2)
+    n_edges = len(edges(f))
+    assert len(sf) == 16 * len(f)
+    assert len(sv) == len(v) + n_edges + len(edges(subdivide(v, f)[1]))
+    np.testing.assert_array_equal(sv[: len(v)], v)  # old vertices first, unmoved
+    np.testing.assert_allclose(face_areas(sv, sf).sum(), face_areas(v, f).sum(), rtol=1e-13)
+    assert is_watertight(sf) and is_manifold(sf)
+    assert subdivide(v, f, times=0)[1].shape == f.shape
+
+
+@pytest.mark.parametrize("times, error", [(-1, ValueError), (7, ValueError), (1.5, TypeError)])
+def test_subdivide_refuses_bad_times(times, error):
+    with pytest.raises(error, match="`times`"):
+        subdivide(*icosphere(0), times=times)

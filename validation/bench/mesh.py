@@ -19,7 +19,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
 from fmm import MeshMarcher, farthest_point_sampling, geodesic_distance, geodesic_matrix
-from meshgeo import edges, is_manifold, read_mesh
+from meshgeo import edges, is_manifold, read_mesh, subdivide
 
 DATA = Path(os.environ.get("EIKGEO_DATA", Path(__file__).resolve().parents[3] / "shared" / "data"))
 
@@ -230,19 +230,6 @@ def _print(results):
           f"of both threads / n heat solves' CPU = {heat['all_pairs_cpu_ratio']:.3f})")
 
 
-def midpoint_subdivision(v, f):
-    """Every face split into four at its edge midpoints: ``n + n_edges`` vertices, ``4 m`` faces."""
-    e = edges(f)  # (n_edges, 2), sorted pairs, sorted rows
-    pairs = np.sort(f[:, [[0, 1], [1, 2], [2, 0]]], axis=2).reshape(-1, 2)
-    mid = (len(v) + np.searchsorted(e[:, 0] * len(v) + e[:, 1],
-                                    pairs[:, 0] * len(v) + pairs[:, 1])).reshape(-1, 3)
-    a, b, c = f.T
-    m01, m12, m20 = mid.T
-    faces = np.concatenate([np.c_[a, m01, m20], np.c_[b, m12, m01], np.c_[c, m20, m12],
-                            np.c_[m01, m12, m20]])
-    return np.concatenate([v, 0.5 * (v[e[:, 0]] + v[e[:, 1]])]), faces
-
-
 def _anonymous_rss():
     """Resident anonymous memory of this process in bytes (``RssAnon``: excludes file pages, such
     as those of a memory-mapped output file)."""
@@ -262,7 +249,7 @@ def stream_all_pairs(path="/tmp/eikgeo-stream-all-pairs.npy", n_jobs=2, keep=Fal
 
     from fmm import geodesic_matrix
 
-    v, f = midpoint_subdivision(*read_mesh(DATA / "faust" / "tr_reg_000.off"))
+    v, f = subdivide(*read_mesh(DATA / "faust" / "tr_reg_000.off"))
     from meshgeo import icosphere
 
     geodesic_matrix(*icosphere(1), out=Path(path).with_name("warm-up.npy"), dtype=np.float32)  # JIT
