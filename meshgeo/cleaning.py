@@ -184,15 +184,18 @@ class CleanReport:
 
     def summary(self) -> str:
         """One line naming the non-zero changes, e.g. ``'removed 5 duplicated faces, ...'``."""
-        words = {
-            "duplicated_faces": "removed {} duplicated face(s)",
-            "degenerate_faces": "removed {} degenerate face(s)",
-            "zero_area_faces": "removed {} zero-area face(s)",
-            "fin_faces": "removed {} face(s) at non-manifold edges",
-            "split_vertices": "split pinched vertices into {} extra cop(ies)",
-            "unreferenced_vertices": "removed {} unreferenced vertex(es)",
+        words = {  # (one, several)
+            "duplicated_faces": ("removed {} duplicated face", "removed {} duplicated faces"),
+            "degenerate_faces": ("removed {} degenerate face", "removed {} degenerate faces"),
+            "zero_area_faces": ("removed {} zero-area face", "removed {} zero-area faces"),
+            "fin_faces": ("removed {} face at non-manifold edges",
+                          "removed {} faces at non-manifold edges"),
+            "split_vertices": ("split pinched vertices into {} extra copy",
+                               "split pinched vertices into {} extra copies"),
+            "unreferenced_vertices": ("removed {} unreferenced vertex",
+                                      "removed {} unreferenced vertices"),
         }
-        parts = [words[name].format(n) for name, n in self.counts().items() if n]
+        parts = [words[name][n != 1].format(n) for name, n in self.counts().items() if n]
         return "; ".join(parts) if parts else "nothing to clean"
 
 

@@ -987,6 +987,9 @@ def _drawn_figures(part_dir, collection, bundles, info, embeddings, distances, n
     for name in names:
         out.append(_mds_figure(part_dir, name, embeddings, labelings, bundles, numbers))
 
+    # the HKS figure (a full page) first: the two small figures after it share a page
+    out.append(_hks_figure(part_dir, collection, bundles, info, numbers))
+
     keys = [key for key in distances
             if key[1] in (None, info["ks"][-1]) and key[0] != "GPS sign-aligned"]
     fig, axes = plt.subplots(1, len(keys), figsize=(FULL_WIDTH_IN, 2.0), squeeze=False,
@@ -995,7 +998,7 @@ def _drawn_figures(part_dir, collection, bundles, info, embeddings, distances, n
         im = ax.imshow(distances[key], cmap="viridis")
         ax.xaxis.set_major_locator(MaxNLocator(nbins=3, integer=True))
         ax.yaxis.set_major_locator(MaxNLocator(nbins=3, integer=True))
-        ax.set_title(key[0] if key[1] is None else f"{key[0]} k={key[1]}")
+        ax.set_title(key[0] if key[1] is None else f"{key[0]}\nk={key[1]}")  # two lines: no overlap
         ax.set_xlabel("shape index")
         if ax is axes[0, 0]:
             ax.set_ylabel("shape index")
@@ -1003,8 +1006,6 @@ def _drawn_figures(part_dir, collection, bundles, info, embeddings, distances, n
         bar.ax.yaxis.set_major_locator(MaxNLocator(nbins=4))
     out.append((save_figure(fig, part_dir / "distance_matrices.png", bbox_inches=None).name,
                 texts.CAPTION_MATRICES))
-
-    out.append(_hks_figure(part_dir, collection, bundles, info, numbers))
 
     # half width; the legend above the bars, never over them
     fig, ax = plt.subplots(figsize=(HALF_WIDTH_IN, 0.17 * len(accuracy) + 1.1),

@@ -727,7 +727,8 @@ def case_numbers(case, g, result, mask, gain, cover, iou_sweep, check, spread, w
         return x
     parts = cover["missed_parts"]
     missed = (text.MISSED_PARTS.format(parts="; ".join(
-        text.MISSED_PART.format(pct=100 * p["fraction"], count=p["count"], where=p["where"])
+        text.MISSED_PART.format(pct=100 * p["fraction"], count=p["count"], where=p["where"],
+                                pieces="piece" if p["count"] == 1 else "pieces")
         for p in parts)) if parts else text.MISSED_NONE)
     verdict = iou_verdict(cover["iou"])
     low, high = spread
@@ -1042,7 +1043,7 @@ def draw_strip(part_dir, case, result):
     return {"file": f"{PART}/{png}", "item": "1.3",
             "caption": f"{name} ({case.kind}): every iteration t = 0…{n - 1}, the four geodesics "
                        "(colours) and the four points (white) of each, from the box corners "
-                       f"(t = 0) to the final contour ({result['stop_reason']}); E_t is the "
+                       f"(t = 0) to the final contour ({result['stop_reason']}); Eₜ is the "
                        "energy. The panels show the box and the geodesics with a margin."}
 
 
@@ -1101,7 +1102,11 @@ def draw_contour(part_dir, case, g, result, mask, corners):
                    "box; middle, the final contour (four geodesics)")
         if truth is not None:
             ax2 = axes[0][2]
-            ax2.imshow(_coverage_rgb(mask, truth), interpolation="nearest")
+            # drawn in the pixels of the other panels when the reference is at the input's size
+            # (the retina runs rescaled): one scale across the row
+            rows, cols = grey.shape
+            ax2.imshow(_coverage_rgb(mask, truth), interpolation="nearest",
+                       extent=(-0.5, cols - 0.5, rows - 0.5, -0.5))
             iou = float((mask & truth).sum() / (mask | truth).sum())
             pixel_axes(ax2, f"against the reference: IoU {iou:.3f}")
             handles += [plt.Rectangle((0, 0), 1, 1, color=c) for c in
@@ -1129,12 +1134,12 @@ def draw_energy(part_dir, case, result):
                 label=r"$\sum_i \int g\,ds$ along the traced geodesics")
         ax.set_xlabel("iteration t")
         ax.xaxis.get_major_locator().set_params(integer=True)
-        ax.set_ylabel("energy E_t")
+        ax.set_ylabel(r"energy $E_t$")
         ax.set_title(f"{name}: energy per iteration")
         ax.grid(alpha=0.3)
         legend_below(fig, ncols=1)
         png = f"{name}_energy.png"
         save_figure(fig, Path(part_dir) / png)
     return {"file": f"{PART}/{png}", "item": "1.3",
-            "caption": f"{name}: energy E_t = Σ D_(p_i)(p_(i+1)) per iteration, and the path "
+            "caption": f"{name}: energy Eₜ = Σᵢ Dₚᵢ(pᵢ₊₁) per iteration, and the path "
                        "integral of g along the traced geodesics."}

@@ -627,14 +627,14 @@ def _correspondence_figure(part_dir, meshes, pairs, classes, c):
                              squeeze=False, layout="constrained")
     for ax, (cls, a, b) in zip(axes.ravel(), panels):
         im = ax.imshow(cosines[a, b, cls], cmap="RdBu_r", vmin=-1, vmax=1)
-        ax.set_title(f"{CLASS_LABEL[cls]}\n{meshes[a].name} / {meshes[b].name}")
+        ax.set_title(f"{CLASS_LABEL[cls]}\n{meshes[a].name} vs\n{meshes[b].name}")  # no overlap
         ax.set_xlabel(f"j ({meshes[b].name})")
         ax.set_ylabel(f"i ({meshes[a].name})")
         ax.set_xticks(range(0, N_COMPARED, 3))
         ax.set_yticks(range(0, N_COMPARED, 3))
     for ax in axes.ravel()[len(panels):]:
         ax.set_visible(False)
-    fig.colorbar(im, ax=axes, shrink=0.8, label="cos(φ_i, φ_j), mean M")
+    fig.colorbar(im, ax=axes, shrink=0.8, label=r"$\cos(\varphi_i, \varphi_j)$, mean M")
     return (save_figure(fig, part_dir / "eigenfunction_correspondence.png",
                         bbox_inches=None).name,
             texts.CAPTION_CORRESPONDENCE.format(k=N_COMPARED))
@@ -738,7 +738,7 @@ def _band_figures(part_dir, b, classes, c, numbers):
     ax.set_xticks(kk, labels=[str(k) for k in kk])
     ax.xaxis.set_minor_locator(NullLocator())
     ax.set_xlabel("number of eigenfunctions k")
-    ax.set_ylabel("‖f − f̂‖_M / ‖f‖_M")
+    ax.set_ylabel(r"$\Vert f - \hat{f}\Vert_M \,/\, \Vert f\Vert_M$")
     ax.grid(True, which="both", alpha=0.3)
     fig.legend(loc="outside lower center", ncols=2, frameon=False)
     stem = "band_limited_error" if len(c["bands"]) == 1 else f"band_limited_error_{m.name}"

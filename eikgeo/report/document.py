@@ -340,6 +340,19 @@ def format_quantity(value, digits=3):
     return str(value)
 
 
+#: a number in scientific e-notation standing alone in prose: 1.5e-16, 4.543e+04 (not inside a word)
+_E_NOTATION = re.compile(r"(?<![\w.])(-?\d+(?:\.\d+)?)[eE]([+-]?\d+)(?!\w|\.\d)")
+
+
+def prose(text):
+    """``text`` as printed: numbers written in e-notation by a part's template (``1.5e-16``) as a
+    reader writes them (``1.5 × 10⁻¹⁶``), as :func:`format_quantity` does in tables."""
+    def power(match):
+        exponent = str(int(match.group(2))).translate(_SUPERSCRIPT)
+        return f"{match.group(1)} × 10{exponent}"
+    return _E_NOTATION.sub(power, text)
+
+
 def with_unit(text, unit):
     if not unit:
         return text
@@ -361,6 +374,10 @@ _UNIT_SUFFIXES = (("_seconds", "s"), ("_s", "s"), ("_ms", "ms"), ("_px", "px"), 
                   ("_deg", "°"), ("_percent", "%"), ("_pct", "%"))
 
 
+#: a key that names a file: two or more words joined by "_" and ending in a number
+_FILE_NAME = re.compile(r"[A-Za-z]+(?:_[A-Za-z]+)+_?\d+")
+
+
 def label_from_key(path):
     """(words, unit) for a number that has no row: ``("fmm_path_length_s",)`` → ("FMM path
     length", "s")."""
@@ -376,11 +393,15 @@ def label_from_key(path):
     def words(key):
         if key.isdigit():
             return f"#{int(key) + 1}"
+        if _FILE_NAME.fullmatch(key):  # a mesh or file name (tr_reg_000, sphero_cyl1) as written
+            return key
         tokens = [t for t in re.split(r"[_\s]+", key) if t]
         return " ".join(_WORDS.get(t.lower(), t) for t in tokens)
 
     text = ": ".join(words(p) for p in parts)
-    return (text[:1].upper() + text[1:]) if text else "value", unit
+    if text and not _FILE_NAME.match(parts[0]):  # a name keeps its case
+        text = text[:1].upper() + text[1:]
+    return text or "value", unit
 
 
 #: lists longer than this are left to results.json in fallback tables
@@ -463,6 +484,9 @@ def cached_parts(results, meta):
 def _title_meta(results, meta):
     meta = dict(meta or {})
     rows = []
+    ids = meta.get("ids") or []
+    if ids:  # the submission's authors first, as on a cover page
+        rows.append(("Student IDs" if len(ids) > 1 else "Student ID", ", ".join(map(str, ids))))
     for key, label in (("command", "Command"), ("generated", "Date"), ("date", "Date"),
                        ("wall time", "Wall time")):
         if key in meta and not any(r[0] == label for r in rows):
@@ -485,7 +509,7 @@ def _title_meta(results, meta):
     status = ", ".join(f"{name} {entry.get('status', 'ok')}" for name, entry in results.items())
     rows.append(("Parts", status or "none"))
     skip = {"command", "generated", "date", "wall time", "data", "versions", "cached_parts",
-            "from cache"}
+            "from cache", "ids"}
     for key, value in meta.items():
         if key not in skip:
             rows.append((str(key)[:1].upper() + str(key)[1:], str(value)))
@@ -541,7 +565,7 @@ def _figure(fig, counter, out_dir):
     width, height = size or (0, 0)
     record = print_size.read_record(path) if size else None
     placed, drawn, texts = placement(width, height, record)
-    return Figure(counter[html_only], str(fig["file"]), str(fig.get("caption", "")), width,
+    return Figure(counter[html_only], str(fig["file"]), prose(str(fig.get("caption", ""))), width,
                   height, readable=size is not None, placed_width_in=placed, drawn_width_in=drawn,
                   texts=texts, html_only=html_only)
 
@@ -657,7 +681,7 @@ def _part_blocks(name, entry, items, sections, counter, out_dir):
     for qa in entry.get("answers", []):
         section = target(qa.get("item"))
         grouped.setdefault(id(section), (section, []))[1].append(
-            Answer(str(qa.get("question", "")), str(qa.get("answer", ""))))
+            Answer(str(qa.get("question", "")), prose(str(qa.get("answer", "")))))
     for section, answers in grouped.values():
         section.blocks.append(Answers(answers))
 
@@ -744,7 +768,8 @@ def _extra_blocks(name, entry, section, counter, out_dir):
         if table:
             section.blocks.append(table)
     if entry.get("answers"):
-        section.blocks.append(Answers([Answer(str(a.get("question", "")), str(a.get("answer", "")))
+        section.blocks.append(Answers([Answer(str(a.get("question", "")),
+                                              prose(str(a.get("answer", ""))))
                                        for a in entry["answers"]]))
 
 

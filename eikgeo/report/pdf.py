@@ -148,6 +148,10 @@ def _section(section, out_dir):
         # top of that page are stacked below it, never above
         out.append("#place.flush()\n#pagebreak(weak: true)\n"
                    f"#place(top, float: true, clearance: 0.9em, {heading})\n")
+    elif section.level == 2:
+        # an item's figures are set before the next item's heading: a figure that floated past
+        # it would sit among another question's answers
+        out.append(f"#place.flush()\n#{heading}\n")
     else:
         out.append(f"#{heading}\n")
     blocks = section.blocks

@@ -9,7 +9,6 @@ import tempfile
 import time
 from pathlib import Path
 
-from eikgeo import __version__
 from eikgeo.registry import BY_NAME
 from eikgeo.report.build import run_part, write_report
 from eikgeo.report.submission import write_submission
@@ -140,8 +139,10 @@ def run_parts(args, argv, names, given, out_dir, created, cache_dir, progress, e
         eta.record(os.environ[RECORD_ENV], command=" ".join(["eikgeo", *argv]),
                    load_average=list(os.getloadavg()))
     meta = {"command": " ".join(["eikgeo", *argv]), "wall time": f"{total:.1f} s",
-            "generated": time.strftime("%Y-%m-%d %H:%M:%S"), "version": __version__,
+            "generated": time.strftime("%Y-%m-%d %H:%M:%S"),
             "cache": str(cache_dir) if cache_dir is not None else "none"}
+    if getattr(args, "ids", None):
+        meta["ids"] = list(args.ids)
     write_report(out_dir, results, merge=True, meta=meta)
     for name, entry in results.items():
         seconds = entry.get("seconds")

@@ -18,11 +18,11 @@ import meshgeo
 import spectral
 from eikgeo.parts import classify, fps, maze, mds, pool, scale_invariance, tubes
 from eikgeo.parts import spectral as spectral_part
-from eikgeo.parts.shared.datasets import shape_collection, sphero_pair
+from eikgeo.parts.shared.datasets import man_pair, shape_collection, sphero_pair
 from eikgeo.parts.shared.procedural import pool_indices
 from validation.volumes import tube_network
 
-NUMBER = r"([-+]?\d+(?:\.\d+)?)"
+NUMBER = r"([-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?)"
 
 
 def _answer(result, start):
@@ -763,3 +763,129 @@ def test_2_3_isometry_claims_from_the_saved_spectra(spectral_run):
         assert _number_after(text, "the smallest |cos| is") == pytest.approx(least, abs=0.002)
     if least > 0.99:   # "corresponding eigenfunctions nearly coincide" up to sign
         assert "nearly coincide" in text or "agree vertex by vertex" in text
+
+
+# --------------------------------------------------------------------------- 2.6 HKS ranges
+@pytest.fixture(scope="module")
+def classify_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("classify")
+    result = classify.run(out, quick=True, progress=False, cache_dir=out / "cache", n_jobs=1)
+    return result, shape_collection(None, quick=True)
+
+
+def _dense_spectrum(v, f, k):
+    """The first ``k`` eigenpairs of libigl's cotangent stiffness and barycentric mass, dense:
+    an independent route to the HKS."""
+    import igl
+
+    stiffness = -igl.cotmatrix(v, f).toarray()
+    mass = igl.massmatrix(v, f, igl.MASSMATRIX_TYPE_BARYCENTRIC).toarray()
+    return scipy.linalg.eigh(stiffness, mass, subset_by_index=[0, k - 1])
+
+
+def _ranges(text):
+    """``{name: (start, stop, subject share)}`` of the answer's "NAME a–b: subject S%" list."""
+    found = re.findall(r"(\w+) " + NUMBER + "–" + NUMBER + r": subject (\d+)%", text)
+    return {name: (float(a), float(b), int(s) / 100) for name, a, b, s in found}
+
+
+def test_2_6_hks_ranges_and_the_chosen_one_from_a_dense_solver(classify_run):
+    result, collection = classify_run
+    x = result["numbers"]
+    text = _answer(result, "HKS: which start and stop")
+    ranges = _ranges(text)
+    assert set(ranges) == set(x["hks_ranges"]) and len(ranges) >= 3
+    k_max = int(re.search(r"subject accuracy at k = (\d+)", text).group(1))
+    spectra = [_dense_spectrum(*collection.load(i), k_max) for i in range(len(collection))]
+    # the full range is Sun et al.'s [4 ln10 / λ_(k−1), 4 ln10 / λ1] of the first mesh
+    lam = spectra[0][0]
+    full = ranges["full"]
+    assert full[0] == pytest.approx(4 * np.log(10) / lam[k_max - 1], rel=2e-3)
+    assert full[1] == pytest.approx(4 * np.log(10) / lam[1], rel=2e-3)
+    subjects = np.asarray(collection.subjects)
+    recomputed = {}
+    for name, (start, stop, _) in ranges.items():
+        times = np.geomspace(start, stop, 10)
+        hks = np.array([((phi ** 2) @ np.exp(-np.outer(evals, times))).ravel()
+                        for evals, phi in spectra])
+        d = np.linalg.norm(hks[:, None, :] - hks[None, :, :], axis=2)
+        np.fill_diagonal(d, np.inf)
+        recomputed[name] = float(np.mean(subjects[d.argmin(axis=1)] == subjects))
+    for name, (_, _, share) in ranges.items():
+        # the printed start and stop carry 3 digits: one shape's verdict may move with them
+        assert abs(share - recomputed[name]) <= 1 / len(subjects) + 1e-12, (name, recomputed)
+    chosen = re.search(r"Chosen: (\w+) \(", text).group(1)
+    assert chosen == x["hks_chosen"]
+    best = max(recomputed.values())
+    assert recomputed[chosen] >= best - 1 / len(subjects) - 1e-12, recomputed
+    if ", the highest subject accuracy" in text:  # the criterion claimed
+        assert ranges[chosen][2] == max(share for _, _, share in ranges.values())
+
+
+# --------------------------------------------------------------------------- Validation section
+@pytest.fixture(scope="module")
+def validation_run(tmp_path_factory):
+    from eikgeo.parts import validation
+
+    out = tmp_path_factory.mktemp("validation")
+    result = validation.run(out, quick=True, progress=False, cache_dir=out / "cache")
+    return result, {m.name: m for m in man_pair(None, quick=True)}
+
+
+def test_validation_mesh_claim_recomputed_with_tvb_gdist(validation_run):
+    import gdist
+
+    import fmm
+
+    result, meshes = validation_run
+    text = _answer(result, "How close are the mesh geodesics")
+    claimed = _number_after(text, "The largest mean relative error against tvb-gdist is") / 100
+    name = re.search(r"% \(on (\w+)\)", text).group(1)
+    errors = {}
+    for mesh_name, entry in result["numbers"]["mesh_geodesics"].items():
+        m = meshes[mesh_name]
+        v, f = np.ascontiguousarray(m.v, float), np.ascontiguousarray(m.f, np.int32)
+        per_source = []
+        for s in entry["sources"]:
+            exact = gdist.compute_gdist(v, f, source_indices=np.array([s], np.int32))
+            ours = fmm.geodesic_distance(m.v, m.f, s)
+            away = exact > 0
+            per_source.append(np.mean(np.abs(ours[away] - exact[away]) / exact[away]))
+        errors[mesh_name] = float(np.mean(per_source))
+    assert name == max(errors, key=errors.get)
+    assert claimed == pytest.approx(errors[name], abs=5e-5)  # printed as a percentage, 2 decimals
+
+
+def test_validation_operator_claims_recomputed_with_libigl(validation_run):
+    import igl
+
+    result, meshes = validation_run
+    text = _answer(result, "Do L and M equal libigl's?")
+    claimed_l = _number_after(text, "relative difference over the meshes is")
+    claimed_m = _number_after(text, "for L (against −igl.cotmatrix) and")
+    worst_l = worst_m = 0.0
+    for m in meshes.values():
+        ours_l = spectral.laplacian(m.v, m.f)
+        ours_m = spectral.barycenter_vertex_mass_matrix(m.v, m.f)
+        ref_l = -igl.cotmatrix(m.v, m.f)
+        ref_m = igl.massmatrix(m.v, m.f, igl.MASSMATRIX_TYPE_BARYCENTRIC)
+        worst_l = max(worst_l, abs(ours_l - ref_l).max() / abs(ref_l).max())
+        worst_m = max(worst_m, abs(ours_m - ref_m).max() / abs(ref_m).max())
+    # the claims print two significant digits
+    assert claimed_l == pytest.approx(worst_l, rel=0.06)
+    assert claimed_m == pytest.approx(worst_m, rel=0.06)
+
+
+def test_validation_observed_order_from_the_errors_of_the_run(validation_run):
+    result, _ = validation_run
+    text = _answer(result, "What order does the second-order scheme reach?")
+    runs = result["numbers"]["grid_order2"]["runs"]
+    ours = np.log(runs[-2]["ours_max_error"] / runs[-1]["ours_max_error"]) / np.log(
+        runs[-2]["h"] / runs[-1]["h"])
+    theirs = np.log(runs[-2]["eikonalfm_max_error"] / runs[-1]["eikonalfm_max_error"]) / np.log(
+        runs[-2]["h"] / runs[-1]["h"])
+    assert _number_after(text, "(observed order") == pytest.approx(ours, abs=0.006)
+    assert _number_after(text, "order-2 scheme goes from") == pytest.approx(
+        runs[0]["eikonalfm_max_error"], rel=6e-3)
+    assert float(re.findall(r"observed order " + NUMBER, text)[1]) == pytest.approx(theirs,
+                                                                                  abs=0.006)

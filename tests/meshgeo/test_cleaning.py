@@ -164,7 +164,9 @@ def test_nothing_left_raises():
 
 def test_report_summary():
     assert CleanReport().summary() == "nothing to clean" and not CleanReport().changed
-    assert CleanReport(fin_faces=2).summary() == "removed 2 face(s) at non-manifold edges"
+    assert CleanReport(fin_faces=2).summary() == "removed 2 faces at non-manifold edges"
+    assert CleanReport(fin_faces=1, unreferenced_vertices=1).summary() == (
+        "removed 1 face at non-manifold edges; removed 1 unreferenced vertex")
 
 
 def test_man1_cleaned():

@@ -62,7 +62,7 @@ A_HKS = (
     "of heat put at x; heat spreads a distance ~√t, so for small t it only feels a neighbourhood "
     "of x (HKS ≈ 1/(4πt) + K(x)/(12π) + …, the Gaussian curvature) — a local descriptor — while "
     "for large t it has explored the whole shape and is dominated by the first eigenfunctions "
-    "(global), tending to 1/area for t → ∞. Below 4 ln10/λ_(k−1) the truncated sum misses the "
+    "(global), tending to 1/area for t → ∞. Below 4 ln10/λₖ₋₁ the truncated sum misses the "
     "eigenvalues it would need; far beyond 4 ln10/λ₁ every vertex has the same value.")
 RANGE_ONE = ("{name} {start:.3g}–{stop:.3g}: subject {subject:.0%}, pose {pose}, "
              "separation {sep:.2f}")
@@ -96,7 +96,7 @@ CAPTION_MATRICES = ("L2 distance matrices (shapes ordered by subject, then pose)
                     "diagonal mean a descriptor groups the poses of a subject.")
 CAPTION_HKS = (
     "Heat kernel signature (k = {kmax}) on an isometric pair ({a} and {b} side by side), one row "
-    "per tried range (local, middle, global, and the full range 4 ln10/λ_(k−1) … 4 "
+    "per tried range (local, middle, global, and the full range 4 ln10/λₖ₋₁ … 4 "
     "ln10/λ₁{given}), at the first, middle and last of its {times} times (the {shown} column "
     "pairs); colour log10 of HKS over its area-weighted mean, one scale per pair (the bar below "
     "it). The chosen range (*): {chosen}.")

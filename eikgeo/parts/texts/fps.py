@@ -7,8 +7,9 @@ summaries and the words that depend on the run are computed into ``numbers["word
 
 Q_COVERING = "How well does farthest point sampling cover the shapes as n grows?"
 A_COVERING = (
-    "{per_mesh}. The covering radius (the largest geodesic distance from any vertex to its nearest "
-    "sample, i.e. the distance of the next point FPS would pick) {trend} as n grows; an even "
+    "The covering radius (the largest geodesic distance from any vertex to its nearest sample, "
+    "i.e. the distance of the next point FPS would pick; the table above gives it for every mesh "
+    "and n) {trend} as n grows; an even "
     "spread over an area A would give about √(2A/(3√3·n)) (hexagonal discs, the thinnest "
     "covering), and the measured radii are {ratio_min:.2f}–{ratio_max:.2f} times that. Greedy FPS "
     "is a 2-approximation of the optimal covering (the k-centre problem): its samples are at least "

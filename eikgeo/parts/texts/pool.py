@@ -9,7 +9,7 @@ into the numbers.
 Q_OPL = "What is the optical path length between the two points, and is it symmetric?"
 A_OPL = (
     "FMM with slowness n gives OPL {opl_s2t:.2f} from the source (water) point to the target (air) "
-    "point and {opl_t2s:.2f} the other way ({sym_pct:.3f}% apart). Integrating n along the traced "
+    "point and {opl_t2s:.2f} the other way ({sym_pct:.2g}% apart). Integrating n along the traced "
     "paths gives {cost_t2s:.2f} and {cost_s2t:.2f}; the straight segment would cost "
     "{straight:.2f}, so the bent ray's optical path differs from the straight one's by "
     "{saving_pct:+.1f}%. The ray is {length:.1f} px long, of which {pockets:.1f} px run below the "
@@ -22,7 +22,7 @@ A_SNELL = (
     "uniform water (rows {water_r0:.0f}–{water_r1:.0f}) on either side of the transition layer "
     "(rows {layer_top}–{layer_bottom}, 98% of the index change): θ = {theta_air:.2f}° to the "
     "normal in air and {theta_water:.2f}° in water, so n₁ sin θ₁ = {s_air:.4f} against n₂ sin θ₂ = "
-    "{s_water:.4f} ({snell_pct:.2f}% apart). The ray {bend} the normal on entering the slower "
+    "{s_water:.4f} ({snell_pct:.2g}% apart). The ray {bend} the normal on entering the slower "
     "(denser) medium, and Snell's law predicts θ₂ = {predicted:.2f}° in water from the measured "
     "θ₁. In a layered medium n·sin θ is constant along the ray, the continuous form of the same "
     "law; the figure shows it along the traced path through the layer.")

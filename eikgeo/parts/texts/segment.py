@@ -25,7 +25,7 @@ STATE_OK = "It neither collapsed nor leaked."
 STATE_FLAGGED = "Flagged: {warning}"
 MISSED_NONE = "No part of the object larger than 1% of it lies outside the contour."
 MISSED_PARTS = "Cut off: {parts}."
-MISSED_PART = "{pct:.1f}% of the object in {count:d} piece(s) at the {where}"
+MISSED_PART = "{pct:.1f}% of the object in {count:d} {pieces} at the {where}"
 COVERAGE_NO_TRUTH = (
     "No reference mask for this image (give one with --truth): the final contour encloses "
     "{area_pct:.1f}% of its box; how much of the object it covers is not measured. {state}")
