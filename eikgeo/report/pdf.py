@@ -72,7 +72,7 @@ def _beside(fig):
 def _float(body):
     """A float at the top or bottom of the page (the next one if it does not fit), so text fills
     the room a figure leaves instead of a gap."""
-    return f"#place(auto, float: true, clearance: 1.2em, align(center, {body}))\n"
+    return f"#place(top, float: true, clearance: 1.2em, align(center, {body}))\n"
 
 
 def _figures(figs, out_dir):
