@@ -798,9 +798,7 @@ def summary_numbers(numbers, names):
         for n in truth) or "no image of this run has one"
     s["sweep_summary"] = "; ".join(
         text.SWEEP_IMAGE.format(name=n, low=numbers[n]["iou_sweep_min"],
-                                high=numbers[n]["iou_sweep_max"], items=", ".join(
-                                    text.SWEEP_ITEM.format(setting=k, iou=v)
-                                    for k, v in numbers[n]["iou_sweep"].items()))
+                                high=numbers[n]["iou_sweep_max"])
         for n in truth if numbers[n]["iou_sweep"]) or text.SWEEP_NONE
     tuned = [n for n in names if numbers[n].get("sigma_from_sweep")]
     s["sigma_tuned"] = (text.SIGMA_TUNED.format(names=", ".join(tuned)) if tuned
@@ -854,6 +852,11 @@ def segment_rows(numbers, names):
             rows += [row("1.3", f"{n}: IoU with the reference", [n, "iou"], digits=3),
                      row("1.3", f"{n}: part of the object outside the contour",
                          [n, "missed_fraction"], digits=3)]
+    for n in names:  # the settings tried, after the results: the spread the tuning answer cites
+        chosen = numbers[n].get("setting")
+        rows += [row("1.3", f"{n}: IoU at {setting}" + (" (chosen)" if setting == chosen else ""),
+                     [n, "iou_sweep", setting], digits=3)
+                 for setting in numbers[n].get("iou_sweep") or {}]
     return rows
 
 

@@ -89,15 +89,15 @@ A_TUNING = (
     "0.83 on the strongest edge, while λ = 100 puts g ≈ 0.05 there. σ is set by hand per image, "
     "for the reason given with each image (larger where texture or clutter would otherwise make "
     "edges everywhere); it comes from no rule blind to the references. {tuned} So the choice is "
-    "shown against the spread over the settings tried, each varied alone: {sweep}. {verdict} "
+    "shown against the spread over the settings tried, each varied alone (every IoU in the "
+    "table above): {sweep}. {verdict} "
     "{fragility}")
 SIGMA_TUNED = ("Tuned on the reference mask itself: {names} (σ picked as the best of its sweep), "
                "so that image's IoU is an optimistic measure.")
 SIGMA_NOT_TUNED = "No image's σ was picked from its sweep in this run."
-SWEEP_IMAGE = "{name} IoU {low:.3f}–{high:.3f} ({items})"
+SWEEP_IMAGE = "{name} IoU {low:.3f}–{high:.3f}"
 FRAGILE_ITEM = "{name}: {low:d} of {total:d} settings give IoU below 0.5"
 FRAGILITY = "How robust the choice is: {items}."
-SWEEP_ITEM = "{setting} → {iou:.3f}"
 SWEEP_BEST = "The chosen setting is the best of its sweep on every such image."
 SWEEP_NOT_BEST = "The chosen setting is not the best of its sweep on: {names}."
 SWEEP_NONE = "no image with a reference was run"
