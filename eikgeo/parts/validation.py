@@ -153,23 +153,33 @@ def mesh_geodesics(meshes, n_sources):
         try:
             marcher = fmm.MeshMarcher(v, f)
             marcher.distance(int(sources[0]))  # compile and warm outside the clock
-            ours_t, ref_t, rel = [], [], []
+            marcher.distance(int(sources[0]), method="exact")
+            ours_t, ref_t, exact_t, rel, exact_rel, fmm_vs_exact = [], [], [], [], [], []
             for s in sources:
                 d, t = _best_time(lambda: marcher.distance(int(s)), 1)
+                exact, t_exact = _best_time(lambda: marcher.distance(int(s), method="exact"), 1)
                 ref, t_ref = _best_time(lambda: gdist_distance(v, f, [int(s)]), 1)
                 ours_t.append(t)
                 ref_t.append(t_ref)
+                exact_t.append(t_exact)
                 ok = np.isfinite(ref) & (ref > 0) & np.isfinite(d)
                 rel.append(np.abs(d[ok] - ref[ok]) / ref[ok])
+                exact_rel.append(np.abs(exact[ok] - ref[ok]) / ref[ok])
+                fmm_vs_exact.append(np.abs(d[ok] - exact[ok]) / exact[ok])
         except ValueError as exc:  # e.g. a mesh tvb-gdist cannot take in this process
             out[name] = {"vertices": int(len(v)), "skipped": str(exc)}
             continue
-        rel = np.concatenate(rel)
+        rel, exact_rel, fmm_vs_exact = (np.concatenate(r) for r in (rel, exact_rel, fmm_vs_exact))
         out[name] = {"vertices": int(len(v)), "faces": int(len(f)), "data": description,
                      "sources": [int(s) for s in sources],
                      "mean_rel_error": float(rel.mean()), "max_rel_error": float(rel.max()),
                      "ours_s_per_source": float(np.mean(ours_t)),
-                     "gdist_s_per_source": float(np.mean(ref_t))}
+                     "gdist_s_per_source": float(np.mean(ref_t)),
+                     # our exact window propagation: against tvb-gdist, and as the reference
+                     # the fast marcher's error is measured against
+                     "exact_max_rel_diff": float(exact_rel.max()),
+                     "exact_s_per_source": float(np.mean(exact_t)),
+                     "fmm_vs_exact_mean_rel_error": float(fmm_vs_exact.mean())}
         out[name]["speedup"] = out[name]["gdist_s_per_source"] / out[name]["ours_s_per_source"]
     return out
 
@@ -249,6 +259,13 @@ def _rows(numbers):
                      digits=2),
                  row(GM, f"{name}: time per source, tvb-gdist", base + ["gdist_s_per_source"],
                      unit="s", digits=2)]
+        if "exact_max_rel_diff" in m:
+            rows += [row(GM, f"{name}: exact (ours) against tvb-gdist, largest relative "
+                         "difference", base + ["exact_max_rel_diff"], digits=2),
+                     row(GM, f"{name}: time per source, exact (ours)",
+                         base + ["exact_s_per_source"], unit="s", digits=2),
+                     row(GM, f"{name}: fast marching against exact (ours), mean relative error",
+                         base + ["fmm_vs_exact_mean_rel_error"], digits=2)]
     s = numbers.get("spectrum")
     if s:
         rows += [row(GS, f"{s['mesh']} ({s['vertices']} vertices), k = {s['k']}: largest relative "
@@ -301,6 +318,22 @@ def _answers(numbers, missing):
         out.append(answer("", T.Q_MESH, T.A_MESH, numbers, e=base + ["mean_rel_error"],
                           name="mesh_geodesics_worst", t=base + ["ours_s_per_source"],
                           r=base + ["gdist_s_per_source"]))
+        with_exact = [k for k in meshes if "exact_max_rel_diff" in numbers["mesh_geodesics"][k]]
+        if with_exact:
+            geo = numbers["mesh_geodesics"]
+            numbers["exact_worst"] = max(with_exact, key=lambda k: geo[k]["exact_max_rel_diff"])
+            numbers["exact_largest"] = max(with_exact, key=lambda k: geo[k]["vertices"])
+            worst, largest = numbers["exact_worst"], numbers["exact_largest"]
+            out.append(answer(
+                "", T.Q_EXACT, T.A_EXACT, numbers,
+                d=["mesh_geodesics", worst, "exact_max_rel_diff"], worst="exact_worst",
+                big="exact_largest", n=["mesh_geodesics", largest, "vertices"],
+                t=["mesh_geodesics", largest, "exact_s_per_source"],
+                r=["mesh_geodesics", largest, "gdist_s_per_source"],
+                fmm_worst="mesh_geodesics_worst",
+                e=["mesh_geodesics", numbers["mesh_geodesics_worst"],
+                   "fmm_vs_exact_mean_rel_error"],
+                g=["mesh_geodesics", numbers["mesh_geodesics_worst"], "mean_rel_error"]))
     if "spectrum" in numbers:
         s = ["spectrum"]
         out.append(answer("", T.Q_SPECTRUM, T.A_SPECTRUM, numbers, mesh=s + ["mesh"],

@@ -889,3 +889,34 @@ def test_validation_observed_order_from_the_errors_of_the_run(validation_run):
         runs[0]["eikonalfm_max_error"], rel=6e-3)
     assert float(re.findall(r"observed order " + NUMBER, text)[1]) == pytest.approx(theirs,
                                                                                   abs=0.006)
+
+
+def test_validation_exact_claims_recomputed_with_tvb_gdist(validation_run):
+    import gdist
+
+    import fmm
+
+    result, meshes = validation_run
+    text = _answer(result, "Does our exact solver equal tvb-gdist?")
+    claimed = _number_after(text, "differs from tvb-gdist by at most")
+    worst = re.search(r"largest on (\w+)\)", text).group(1)
+    fmm_worst = re.search(r"mean relative error on (\w+) is", text).group(1)
+    diffs, fmm_errors = {}, {}
+    for name, entry in result["numbers"]["mesh_geodesics"].items():
+        m = meshes[name]
+        marcher = fmm.MeshMarcher(m.v, m.f)
+        v, f = np.ascontiguousarray(m.v, float), np.ascontiguousarray(m.f, np.int32)
+        d, e = [], []
+        for s in entry["sources"]:
+            ref = gdist.compute_gdist(v, f, source_indices=np.array([s], np.int32))
+            exact = marcher.distance(s, method="exact")
+            away = ref > 0
+            d.append(np.max(np.abs(exact[away] - ref[away]) / ref[away]))
+            e.append(np.mean(np.abs(marcher.distance(s)[away] - exact[away]) / exact[away]))
+        diffs[name], fmm_errors[name] = max(d), float(np.mean(e))
+    assert worst == max(diffs, key=diffs.get)
+    # two significant digits, and rounding-level values may differ in their last bits
+    assert claimed == pytest.approx(diffs[worst], rel=0.06, abs=1e-15)
+    assert claimed < 1e-9  # the claim of equality itself
+    assert _number_after(text, f"mean relative error on {fmm_worst} is") / 100 == pytest.approx(
+        fmm_errors[fmm_worst], abs=5e-5)

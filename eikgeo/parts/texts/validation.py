@@ -8,7 +8,8 @@ HINT = "pip install -e ."
 
 G_ORDER1 = "Grid, order 1: fmm.travel_time against eikonalfm"
 G_ORDER2 = "Grid, order 2: point source in a uniform medium, against the exact distance"
-G_MESH = "Mesh geodesics: fmm.MeshMarcher against tvb-gdist (exact polyhedral)"
+G_MESH = ("Mesh geodesics: fmm.MeshMarcher (fast marching, and exact window propagation) against "
+          "tvb-gdist (exact polyhedral)")
 G_SPECTRUM = "Spectrum: spectral.laplacian_spectrum against scipy eigsh(L, k, M, sigma=-0.01)"
 G_OPERATORS = "Operators: spectral against libigl (cotmatrix, massmatrix barycentric)"
 
@@ -29,6 +30,13 @@ A_ORDER2_REF = (" eikonalfm's order-2 scheme goes from {r0:.2e} to {r1:.2e} (obs
 Q_MESH = "How close are the mesh geodesics to the exact ones?"
 A_MESH = ("The largest mean relative error against tvb-gdist is {e:.2%} (on {name}), at {t:.4f} s "
           "per source for ours and {r:.3f} s for tvb-gdist there.")
+
+Q_EXACT = "Does our exact solver equal tvb-gdist?"
+A_EXACT = ("Our window propagation (MeshMarcher.distance(..., method=\"exact\")) differs from "
+           "tvb-gdist by at most {d:.1e} relative over every mesh and source (largest on {worst}); "
+           "on {big} ({n} vertices) it took {t:.3f} s per source, tvb-gdist {r:.3f} s. Measured "
+           "against our exact distances, the fast marcher's mean relative error on {fmm_worst} is "
+           "{e:.2%} (against tvb-gdist: {g:.2%}).")
 
 Q_SPECTRUM = "Does the spectrum agree with eigsh?"
 A_SPECTRUM = ("On {mesh} ({n} vertices) at k = {k} the eigenvalues λ₁ … λₖ₋₁ differ by at most "
