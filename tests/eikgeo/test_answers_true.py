@@ -773,7 +773,7 @@ def classify_run(tmp_path_factory):
     return result, shape_collection(None, quick=True)
 
 
-def _dense_spectrum(v, f, k):
+def _libigl_spectrum(v, f, k):
     """The first ``k`` eigenpairs of libigl's cotangent stiffness and barycentric mass, dense:
     an independent route to the HKS."""
     import igl
@@ -796,7 +796,7 @@ def test_2_6_hks_ranges_and_the_chosen_one_from_a_dense_solver(classify_run):
     ranges = _ranges(text)
     assert set(ranges) == set(x["hks_ranges"]) and len(ranges) >= 3
     k_max = int(re.search(r"subject accuracy at k = (\d+)", text).group(1))
-    spectra = [_dense_spectrum(*collection.load(i), k_max) for i in range(len(collection))]
+    spectra = [_libigl_spectrum(*collection.load(i), k_max) for i in range(len(collection))]
     # the full range is Sun et al.'s [4 ln10 / λ_(k−1), 4 ln10 / λ1] of the first mesh
     lam = spectra[0][0]
     full = ranges["full"]
