@@ -11,21 +11,22 @@ import numpy.typing as npt
 import scipy.sparse as sp
 
 from meshgeo import MeshWarning, as_mesh
+from meshgeo.intrinsic import DELAUNAY_ATOL, MAX_FLIPS_PER_EDGE, tufted_delaunay
 
 from . import _robust_kernels as _k
 from .operators import _scaled_areas, _unit_scaled
 
-#: An edge is flipped when its cotan weight ``w = w_h + w_t`` (each ``cot / 2``) is below
-#: ``-DELAUNAY_ATOL``: robust-laplacian's (geometry-central's) rule, so that near-cocircular
-#: quads keep the same diagonal and the lumped mass, which depends on it, is the same. The
-#: weights left in ``[-DELAUNAY_ATOL, 0)`` are then set to 0 (robust-laplacian keeps them,
-#: positive off-diagonals up to 5e-7), which keeps the maximum principle on every input.
-DELAUNAY_ATOL = 1e-6
+__all__ = ["DELAUNAY_ATOL", "MAX_FLIPS_PER_EDGE", "UNREFERENCED_MASS_FACTOR", "robust_laplacian"]
+
+# DELAUNAY_ATOL (from meshgeo.intrinsic): an edge is flipped when its cotan weight
+# ``w = w_h + w_t`` (each ``cot / 2``) is below ``-DELAUNAY_ATOL``: robust-laplacian's rule, so that
+# near-cocircular quads keep the same diagonal and the lumped mass, which depends on it, is the
+# same. The weights left in ``[-DELAUNAY_ATOL, 0)`` are then set to 0 (robust-laplacian keeps
+# them, positive off-diagonals up to 5e-7), which keeps the maximum principle on every input.
+
 #: An unreferenced vertex gets ``L_ii = 1`` and ``M_ii`` this factor times the smallest mass
 #: (robust-laplacian's rule), so that ``M`` stays positive definite.
 UNREFERENCED_MASS_FACTOR = 1e-3
-#: The flip queue stops with an error after this many flips per edge of the cover.
-MAX_FLIPS_PER_EDGE = 1000
 
 
 def robust_laplacian(vertices: npt.ArrayLike, faces: npt.ArrayLike, *,
@@ -114,7 +115,6 @@ def robust_laplacian(vertices: npt.ArrayLike, faces: npt.ArrayLike, *,
     """
     v, f = as_mesh(vertices, faces)
     factor = _check_factor(mollify_factor)
-    n = len(v)
     repeated = (f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 2] == f[:, 0])
     if repeated.any():
         if repeated.all():
@@ -129,6 +129,13 @@ def robust_laplacian(vertices: npt.ArrayLike, faces: npt.ArrayLike, *,
             stacklevel=2,
         )
         f = np.ascontiguousarray(f[~repeated])
+    return _tufted_matrices(v, f, factor, 1.0, stacklevel=3)
+
+
+def _tufted_matrices(v, f, factor, divisor, *, stacklevel):
+    """``(L, M)`` of the tufted cover of ``(v, f)`` (checked, faces of distinct vertices), both
+    divided by ``divisor`` before the unreferenced vertices get their rows."""
+    n = len(v)
     used = np.zeros(n, dtype=bool)
     used[f.ravel()] = True
     all_used = bool(used.all())
@@ -137,36 +144,27 @@ def robust_laplacian(vertices: npt.ArrayLike, faces: npt.ArrayLike, *,
         f = np.ascontiguousarray(new_index[f])
         v = np.ascontiguousarray(v[used])
     unit, exponent = _unit_scaled(v)
-    vert, twin, edge, edge_he, length, _eps, _delta = _k.tufted_cover(unit, f, factor)
-    if factor > 0.0 and not _delta > 0.0:
-        raise ValueError(
-            "`vertices`: every edge of the mesh has zero length (all its vertices coincide); "
-            "it has no metric to build a Laplacian from"
-        )
-    _check_triangles(length, edge, factor)
-    n_flips, n_refused = _k.flip_to_delaunay(vert, twin, edge, edge_he, length, DELAUNAY_ATOL,
-                                             MAX_FLIPS_PER_EDGE * len(length))
-    if n_flips < 0:
-        raise RuntimeError(
-            f"intrinsic Delaunay flips did not finish within {MAX_FLIPS_PER_EDGE} flips per edge "
-            f"of the cover ({len(length)} edges); please report this mesh"
-        )
-    if n_refused:
+    t = tufted_delaunay(unit, f, mollify_factor=factor, delaunay_atol=DELAUNAY_ATOL,
+                        max_flips_per_edge=MAX_FLIPS_PER_EDGE)
+    if t.n_refused:
         warnings.warn(
-            f"{n_refused} non-Delaunay edges of the tufted cover could not be flipped; their "
+            f"{t.n_refused} non-Delaunay edges of the tufted cover could not be flipped; their "
             "weights are set to 0",
             MeshWarning,
-            stacklevel=2,
+            stacklevel=stacklevel,
         )
     n_used = len(v)
-    indptr, indices, data, mass, _n_clamped = _k.cover_matrices(vert, twin, edge, edge_he, length,
-                                                                n_used)
+    indptr, indices, data, mass, _n_clamped = _k.cover_matrices(t.vert, t.twin, t.edge,
+                                                                t.edge_he, t.length, n_used)
     if not (np.isfinite(data).all() and np.isfinite(mass).all() and (mass > 0).all()):
         raise ValueError(
             f"`mollify_factor={factor:g}` is too small for float64 on this mesh: a degenerate "
             "face is still degenerate after rounding (use the default, 1e-5)"
         )
     mass = _scaled_areas(mass, exponent, "robust", "vertices")
+    if divisor != 1.0:
+        data /= divisor
+        mass /= divisor
     L = sp.csr_matrix((data, indices, indptr), shape=(n_used, n_used))
     if not all_used:  # unreferenced vertices: L_ii = 1, M_ii = 1e-3 of the smallest mass
         old = np.flatnonzero(used)
@@ -194,21 +192,3 @@ def _check_factor(mollify_factor):
             f"default 1e-5); got {factor}"
         )
     return factor
-
-
-def _check_triangles(length, edge, factor):
-    """ValueError unless every (mollified) input face has a positive Heron area."""
-    a, b, c = length[edge[: len(edge) // 2]].reshape(-1, 3).T  # the front faces, unflipped
-    s = (a + b + c) / 2.0
-    bad = int((~(s * (s - a) * (s - b) * (s - c) > 0)).sum())
-    if not bad:
-        return
-    if factor == 0.0:
-        raise ValueError(
-            f"{bad} faces are degenerate (zero area: a side as long as the other two together) "
-            "and `mollify_factor=0` leaves them so; use mollify_factor > 0 (default 1e-5)"
-        )
-    raise ValueError(
-        f"`mollify_factor={factor:g}` is too small for float64 on this mesh: {bad} degenerate "
-        "faces are still degenerate after rounding (use the default, 1e-5)"
-    )

@@ -1,0 +1,308 @@
+"""Intrinsic triangulations: the tufted cover of any triangle mesh flipped to intrinsic Delaunay,
+and the local tangent-plane triangulations that make a point cloud a (non-manifold) mesh.
+
+The machinery under :func:`spectral.robust_laplacian`, :func:`spectral.point_cloud_laplacian` and
+:class:`fmm.PointCloudMarcher` (Sharp & Crane, "A Laplacian for Nonmanifold Triangle Meshes",
+SGP 2020); measurements in ``docs/library/robust.md``.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from . import _intrinsic_kernels as _k
+from ._checks import as_faces, as_vertices
+from ._typing import FloatArray, IntArray
+
+#: An edge is flipped when its cotan weight ``w = w_h + w_t`` (each ``cot / 2``) is below
+#: ``-DELAUNAY_ATOL``: robust-laplacian's (geometry-central's) rule, so that near-cocircular quads
+#: keep the same diagonal as there.
+DELAUNAY_ATOL = 1e-6
+#: The flip queue stops with an error after this many flips per edge of the cover.
+MAX_FLIPS_PER_EDGE = 1000
+#: Default number of neighbours of each point of a cloud (robust-laplacian's).
+N_NEIGHBORS = 30
+#: A cloud is refused as collinear when its second principal extent is below this fraction of
+#: its first (its points then lie on a line to rounding: no tangent plane anywhere).
+COLLINEAR_RTOL = 1e-12
+
+
+@dataclass(frozen=True)
+class IntrinsicTriangulation:
+    """A closed intrinsic triangulation as halfedges: face ``F`` owns slots ``3F .. 3F + 2``.
+
+    Attributes
+    ----------
+    vert : (3 F,) int64 array
+        Tail vertex of each halfedge; ``vert.reshape(-1, 3)`` are the faces.
+    twin : (3 F,) int64 array
+        The halfedge glued to each one (an involution; a halfedge may be glued to one of its own
+        face's).
+    edge : (3 F,) int64 array
+        Edge of each halfedge.
+    edge_he : (E,) int64 array
+        One halfedge of each edge.
+    length : (E,) float64 array
+        Intrinsic length of each edge (mollified).
+    n_vertices : int
+        Vertices ``0 .. n_vertices - 1``.
+    mollification : float
+        The length ``ε`` added to every input edge.
+    n_flips, n_refused : int
+        Edges flipped; non-Delaunay edges that could not be flipped.
+    """
+
+    vert: IntArray
+    twin: IntArray
+    edge: IntArray
+    edge_he: IntArray
+    length: FloatArray
+    n_vertices: int
+    mollification: float
+    n_flips: int
+    n_refused: int
+
+    @property
+    def faces(self) -> IntArray:
+        """(F, 3) int64 array: the corners of each face."""
+        return self.vert.reshape(-1, 3)
+
+    @property
+    def face_lengths(self) -> FloatArray:
+        """(F, 3) float64 array: ``[F, i]`` the length of the side from corner ``i`` to ``i + 1``."""
+        return self.length[self.edge].reshape(-1, 3)
+
+
+def tufted_delaunay(vertices: npt.ArrayLike, faces: npt.ArrayLike, *,
+                    mollify_factor: float = 1e-5, delaunay_atol: float = DELAUNAY_ATOL,
+                    max_flips_per_edge: int = MAX_FLIPS_PER_EDGE) -> IntrinsicTriangulation:
+    """The tufted cover of a triangle mesh, mollified and flipped to intrinsic Delaunay.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64 array
+        Finite; every vertex in some face.
+    faces : (m, 3) int array
+        Triangles of three distinct vertices each; non-manifold edges and vertices, boundaries,
+        duplicated and zero-area faces are all accepted.
+    mollify_factor : float, optional
+        ``δ = mollify_factor × mean edge length``; every length gains the smallest ``ε ≥ 0`` that
+        makes each triangle inequality hold by ``δ``. ``0`` turns it off.
+    delaunay_atol : float, optional
+        Edges are flipped while their cotan weight is below ``-delaunay_atol``.
+    max_flips_per_edge : int, optional
+        The guard of the flip queue.
+
+    Returns
+    -------
+    IntrinsicTriangulation
+        ``2 m`` faces (each face and its reverse, glued around every edge in the angular order
+        of the faces there), then flipped.
+
+    Raises
+    ------
+    ValueError
+        For malformed input, a face repeating a vertex, a vertex in no face, a mesh whose edges
+        all have zero length, or faces degenerate after mollification.
+    RuntimeError
+        If the flips do not finish within ``max_flips_per_edge`` per edge.
+
+    Notes
+    -----
+    Everything after the edge lengths is intrinsic, so a rigid motion changes nothing. Cost
+    ``O(m log m)`` plus the flips.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> v = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]])
+    >>> t = tufted_delaunay(v, np.array([[0, 1, 2], [0, 1, 3], [1, 0, 2]]))
+    >>> t.faces.shape, len(t.length)  # two sheets of three faces, 3 × 3 edges
+    ((6, 3), 9)
+    """
+    v = as_vertices(vertices)
+    f = as_faces(faces, len(v))
+    repeated = (f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 2] == f[:, 0])
+    if repeated.any():
+        raise ValueError(
+            f"`faces`: {int(repeated.sum())} faces repeat a vertex (rows like [i, i, j]); drop "
+            "them first"
+        )
+    used = np.zeros(len(v), dtype=bool)
+    used[f.ravel()] = True
+    if not used.all():
+        raise ValueError(
+            f"`vertices`: {int((~used).sum())} vertices are in no face; compact them first"
+        )
+    vert, twin, edge, edge_he, length, eps, delta = _k.tufted_cover(v, f, float(mollify_factor))
+    if mollify_factor > 0.0 and not delta > 0.0:
+        raise ValueError(
+            "`vertices`: every edge of the mesh has zero length (all its vertices coincide); "
+            "it has no metric to build a Laplacian from"
+        )
+    _check_triangles(length, edge, mollify_factor)
+    n_flips, n_refused = _k.flip_to_delaunay(vert, twin, edge, edge_he, length,
+                                             float(delaunay_atol),
+                                             max_flips_per_edge * len(length))
+    if n_flips < 0:
+        raise RuntimeError(
+            f"intrinsic Delaunay flips did not finish within {max_flips_per_edge} flips per edge "
+            f"of the cover ({len(length)} edges); please report this mesh"
+        )
+    return IntrinsicTriangulation(vert, twin, edge, edge_he, length, len(v), float(eps),
+                                  int(n_flips), int(n_refused))
+
+
+def _check_triangles(length, edge, factor):
+    """ValueError unless every (mollified) input face has a positive Heron area."""
+    a, b, c = length[edge[: len(edge) // 2]].reshape(-1, 3).T  # the front faces, unflipped
+    s = (a + b + c) / 2.0
+    bad = int((~(s * (s - a) * (s - b) * (s - c) > 0)).sum())
+    if not bad:
+        return
+    if factor == 0.0:
+        raise ValueError(
+            f"{bad} faces are degenerate (zero area: a side as long as the other two together) "
+            "and `mollify_factor=0` leaves them so; use mollify_factor > 0 (default 1e-5)"
+        )
+    raise ValueError(
+        f"`mollify_factor={factor:g}` is too small for float64 on this mesh: {bad} degenerate "
+        "faces are still degenerate after rounding (use the default, 1e-5)"
+    )
+
+
+def as_point_cloud(points: npt.ArrayLike, n_neighbors: int = N_NEIGHBORS,
+                   name: str = "points") -> tuple[FloatArray, int]:
+    """Check a point cloud and its neighbourhood size; return ``(points, n_neighbors)``.
+
+    Parameters
+    ----------
+    points : (n, 3) array_like of float
+        Finite, pairwise distinct, not all on one line.
+    n_neighbors : int
+        At least 2 and below ``n``.
+    name : str
+        The argument's name in the error messages.
+
+    Returns
+    -------
+    points : (n, 3) float64 array, C-contiguous
+    n_neighbors : int
+
+    Raises
+    ------
+    ValueError
+        For a wrong shape, NaN or inf, a single point, fewer than ``n_neighbors + 1`` points,
+        ``n_neighbors < 2`` or points all on a line (duplicates are found by
+        :func:`point_cloud_neighbors`).
+    TypeError
+        For a non-real ``points`` or a non-integer ``n_neighbors``.
+    """
+    p = as_vertices(points, name)
+    if isinstance(n_neighbors, (bool, np.bool_)) or not isinstance(n_neighbors,
+                                                                  (int, np.integer)):
+        raise TypeError(f"`n_neighbors` must be an integer; got {type(n_neighbors).__name__}")
+    k = int(n_neighbors)
+    if k < 2:
+        raise ValueError(f"`n_neighbors` must be at least 2 (a triangle); got {k}")
+    n = len(p)
+    if n == 1:
+        raise ValueError(f"`{name}` holds a single point; a surface needs at least 3")
+    if n < k + 1:
+        raise ValueError(
+            f"`{name}` has {n} points, fewer than `n_neighbors` + 1 = {k + 1} (each point needs "
+            f"{k} others); pass n_neighbors <= {n - 1}"
+        )
+    centred = p - p.mean(axis=0)
+    extent = np.linalg.svd(centred, compute_uv=False)
+    if not extent[1] > COLLINEAR_RTOL * extent[0]:
+        raise ValueError(
+            f"`{name}`: all {n} points lie on one line (principal extents {extent[0]:.3g}, "
+            f"{extent[1]:.3g}, {extent[2]:.3g}); a point cloud must span a surface"
+        )
+    return p, k
+
+
+def point_cloud_neighbors(points: npt.ArrayLike, n_neighbors: int = N_NEIGHBORS, *,
+                          n_jobs: int = 1) -> IntArray:
+    """The ``n_neighbors`` nearest other points of every point (scipy's ``cKDTree``).
+
+    Parameters
+    ----------
+    points : (n, 3) float64 array
+        Checked as :func:`as_point_cloud` checks it; duplicates are refused here.
+    n_neighbors : int
+    n_jobs : int
+        Threads of the query (``workers`` of ``cKDTree.query``).
+
+    Returns
+    -------
+    neighbors : (n, n_neighbors) int64 array
+        By increasing distance; row ``i`` never holds ``i``.
+
+    Raises
+    ------
+    ValueError
+        As :func:`as_point_cloud`, and for duplicated points (naming a pair).
+    """
+    p, k = as_point_cloud(points, n_neighbors)
+    return _neighbors(p, k, n_jobs)
+
+
+def _neighbors(p, k, n_jobs):
+    from scipy.spatial import cKDTree
+
+    dist, idx = cKDTree(p).query(p, k + 1, workers=n_jobs)
+    zero = dist[:, 1] == 0.0
+    if zero.any():
+        i = int(np.flatnonzero(zero)[0])
+        j = int(idx[i, 1] if idx[i, 1] != i else idx[i, 0])
+        raise ValueError(
+            f"`points` holds {int(zero.sum())} points equal to another (points {min(i, j)} and "
+            f"{max(i, j)} are both {p[i].tolist()}); remove the duplicates first "
+            "(np.unique(points, axis=0))"
+        )
+    return _k.drop_self(np.ascontiguousarray(idx, dtype=np.int64))
+
+
+def point_cloud_faces(points: npt.ArrayLike, n_neighbors: int = N_NEIGHBORS, *,
+                      n_jobs: int = 1) -> IntArray:
+    """Triangles of a point cloud: the union of its points' local tangent Delaunay fans.
+
+    For each point: its ``n_neighbors`` nearest others, their normal (the least principal
+    direction of their scatter), their projections on that tangent plane, and the triangles of
+    the planar Delaunay triangulation there that touch the point (robust-laplacian's
+    ``point_cloud_laplacian`` construction, in its order). A triangle of a well-sampled surface
+    comes out about three times (once from each corner), so the faces cover it about three times.
+
+    Parameters
+    ----------
+    points : (n, 3) float64 array
+        Finite, distinct, not all on a line, ``n > n_neighbors``.
+    n_neighbors : int
+        Neighbourhood size (default 30).
+    n_jobs : int
+        Threads of the neighbour query.
+
+    Returns
+    -------
+    faces : (m, 3) int64 array
+        Rows ``(i, a, b)`` for each point ``i`` in turn, counter-clockwise about its normal.
+
+    Raises
+    ------
+    ValueError
+        As :func:`point_cloud_neighbors`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x, y = np.meshgrid(np.arange(5.0), np.arange(5.0))
+    >>> grid = np.column_stack([x.ravel(), y.ravel() + 0.1 * x.ravel() ** 2, 0 * x.ravel()])
+    >>> point_cloud_faces(grid, 8).shape[1]
+    3
+    """
+    p, k = as_point_cloud(points, n_neighbors)
+    neigh = _neighbors(p, k, n_jobs)
+    return _k.point_cloud_faces(p, neigh, _k.point_cloud_normals(p, neigh))
