@@ -40,6 +40,35 @@ def _half_cotan(h, edge, length):
     return (-lij * lij + ljk * ljk + lki * lki) / (4.0 * area) / 2.0
 
 
+@njit(cache=True, nogil=True, error_model="numpy")
+def _pair_order(lo, hi, n):
+    """The stable order of the pairs ``(lo[i], hi[i])`` (``0 <= lo, hi < n``) sorted
+    lexicographically: what a stable argsort of ``lo * n + hi`` gives, by a counting pass on
+    ``lo`` and an insertion sort of each of its (short) groups on ``hi``."""
+    m = lo.shape[0]
+    start = np.zeros(n + 1, dtype=np.int64)
+    for i in range(m):
+        start[lo[i] + 1] += 1
+    for b in range(n):
+        start[b + 1] += start[b]
+    fill = start[:n].copy()
+    order = np.empty(m, dtype=np.int64)
+    for i in range(m):
+        order[fill[lo[i]]] = i
+        fill[lo[i]] += 1
+    for b in range(n):
+        s = start[b]
+        for i in range(s + 1, start[b + 1]):
+            x = order[i]
+            key = hi[x]
+            j = i
+            while j > s and hi[order[j - 1]] > key:
+                order[j] = order[j - 1]
+                j -= 1
+            order[j] = x
+    return order
+
+
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _before(a, b, key):
     """The sort's comparison: ``a`` goes before ``b`` (decreasing key; NaN compares false)."""
@@ -196,11 +225,15 @@ def tufted_cover(v, f, mollify_factor):
     m = f.shape[0]
     n_front = 3 * m
     keys = np.empty(n_front, dtype=np.int64)
+    lo = np.empty(n_front, dtype=np.int64)
+    hi = np.empty(n_front, dtype=np.int64)
     for h in range(n_front):
         a = f[h // 3, h % 3]
         b = f[h // 3, (h % 3 + 1) % 3]
-        keys[h] = min(a, b) * n + max(a, b)
-    order = np.argsort(keys, kind="mergesort")
+        lo[h] = min(a, b)
+        hi[h] = max(a, b)
+        keys[h] = lo[h] * n + hi[h]
+    order = _pair_order(lo, hi, n)  # = np.argsort(keys, kind="mergesort"), faster
 
     # unique input edges: their lengths, and the first position of each group in `order`
     starts = np.empty(n_front + 1, dtype=np.int64)

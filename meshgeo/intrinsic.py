@@ -70,7 +70,8 @@ class IntrinsicTriangulation:
 
     @property
     def face_lengths(self) -> FloatArray:
-        """(F, 3) float64 array: ``[F, i]`` the length of the side from corner ``i`` to ``i + 1``."""
+        """(F, 3) float64 array: ``[F, i]`` the length of the side from corner ``i`` to
+        ``i + 1``."""
         return self.length[self.edge].reshape(-1, 3)
 
 

@@ -30,6 +30,7 @@ from .operators import (
     voronoi_vertex_mass_matrix,
     weighted_adjacency,
 )
+from .point_cloud import point_cloud_laplacian, point_cloud_spectrum
 from .robust import robust_laplacian
 
 __all__ = [
@@ -44,6 +45,8 @@ __all__ = [
     "laplacian_spectrum",
     "mean_curvature",
     "orient_eigenvectors",
+    "point_cloud_laplacian",
+    "point_cloud_spectrum",
     "robust_laplacian",
     "scale_invariant_mass_matrix",
     "shape_dna",

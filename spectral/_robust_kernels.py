@@ -38,6 +38,35 @@ def _half_cotan(h, edge, length):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
+def _pair_order(lo, hi, n):
+    """The stable order of the pairs ``(lo[i], hi[i])`` (``0 <= lo, hi < n``) sorted
+    lexicographically: what a stable argsort of ``lo * n + hi`` gives, by a counting pass on
+    ``lo`` and an insertion sort of each of its (short) groups on ``hi``."""
+    m = lo.shape[0]
+    start = np.zeros(n + 1, dtype=np.int64)
+    for i in range(m):
+        start[lo[i] + 1] += 1
+    for b in range(n):
+        start[b + 1] += start[b]
+    fill = start[:n].copy()
+    order = np.empty(m, dtype=np.int64)
+    for i in range(m):
+        order[fill[lo[i]]] = i
+        fill[lo[i]] += 1
+    for b in range(n):
+        s = start[b]
+        for i in range(s + 1, start[b + 1]):
+            x = order[i]
+            key = hi[x]
+            j = i
+            while j > s and hi[order[j - 1]] > key:
+                order[j] = order[j - 1]
+                j -= 1
+            order[j] = x
+    return order
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
 def cover_matrices(vert, twin, edge, edge_he, length, n):
     """CSR arrays of the halved cotan Laplacian of the cover, and its halved barycentric areas.
 
@@ -65,7 +94,12 @@ def cover_matrices(vert, twin, edge, edge_he, length, n):
         keys[k] = min(i, j) * n + max(i, j)
         weight[k] = 0.5 * w
         k += 1
-    order = np.argsort(keys[:k], kind="mergesort")
+    lo = np.empty(k, dtype=np.int64)
+    hi = np.empty(k, dtype=np.int64)
+    for s in range(k):
+        lo[s] = keys[s] // n
+        hi[s] = keys[s] % n
+    order = _pair_order(lo, hi, n)  # = np.argsort(keys[:k], kind="mergesort"), faster
     pair_i = np.empty(k, dtype=np.int64)
     pair_j = np.empty(k, dtype=np.int64)
     pair_x = np.zeros(k, dtype=np.float64)

@@ -37,7 +37,7 @@ import scipy.linalg as sl
 import scipy.sparse as sp
 from threadpoolctl import threadpool_limits
 
-from meshgeo import MeshWarning, Progress, as_cache_dir, as_mesh, is_real_dtype
+from meshgeo import MeshWarning, Progress, as_cache_dir, as_mesh, code_key, is_real_dtype
 from meshgeo.tolerances import (
     MASS_SYMMETRY_RTOL,
     NULL_EIGENVALUE_RTOL,
@@ -451,8 +451,10 @@ def laplacian_spectrum(v: npt.ArrayLike, f: npt.ArrayLike, k: int, cls: str = "h
         Every vertex must be in some face.
     k : int
         Number of eigenpairs, ``1 <= k < n``.
-    cls : {'half_cotangent', 'uniform'}
-        The Laplacian (:func:`spectral.laplacian`).
+    cls : {'half_cotangent', 'uniform', 'robust'}
+        The Laplacian (:func:`spectral.laplacian`), or ``'robust'``:
+        :func:`spectral.robust_laplacian` with its own mass (``mass='barycentric'`` or a matrix),
+        for any triangle mesh (isolated vertices allowed: eigenvalue ``1 / M_ii``, far up).
     mass : {'barycentric', 'voronoi', 'scale_invariant'} or (n, n) sparse matrix
         ``M``: barycentric or mixed Voronoi vertex areas, the regularized angle defects of
         :func:`spectral.scale_invariant_mass_matrix`, or any symmetric positive definite matrix.
@@ -520,6 +522,10 @@ def laplacian_spectrum(v: npt.ArrayLike, f: npt.ArrayLike, k: int, cls: str = "h
     >>> np.round(evals, 1)  # the unit sphere's l(l+1): 0, then 2 three times, then 6 five times
     array([0., 2., 2., 2., 6., 6., 6., 6., 6.])
     """
+    if isinstance(cls, str) and cls == "robust":  # any triangle mesh: see _robust_spectrum
+        return _robust_spectrum(v, f, k, mass=mass, method=method, tol=tol,
+                                n_jobs=resolve_jobs(n_jobs, workers), progress=progress,
+                                callback=callback, cache_dir=cache_dir, return_info=return_info)
     v, f = as_mesh(v, f)
     n = len(v)
     k = _check_k(k, n)
@@ -549,3 +555,56 @@ def laplacian_spectrum(v: npt.ArrayLike, f: npt.ArrayLike, k: int, cls: str = "h
         _cache.save_spectrum(cache_dir, key, evals, evecs)
     info["cached"] = False
     return (evals, evecs, info) if return_info else (evals, evecs)
+
+
+# --- the robust Laplacian (spectral.robust, spectral.point_cloud) -----------------------------
+
+def _spectrum_of(L, M, k, key_parts, *, method, tol, n_jobs, progress, callback, cache_dir,
+                 return_info):
+    """The rounded, oriented spectrum of ``(L, M)`` as :func:`spectral.laplacian_spectrum`
+    returns it, cached under ``key_parts`` (a tuple for :func:`spectral.cache.spectrum_key`)."""
+    k = _check_k(k, L.shape[0])
+    _check_options(method, tol)
+    n_jobs = resolve_jobs(n_jobs)
+    key = None
+    if cache_dir is not None:
+        v, f, cls, token = key_parts
+        key = _cache.spectrum_key(v, f, cls, token, k, tol, method)
+        hit = _cache.load_spectrum(cache_dir, key)
+        if hit is not None:
+            evals, evecs = hit
+            return (evals, evecs, {"cached": True}) if return_info else (evals, evecs)
+    evals, evecs, info = sparse_spectrum(L, M, k, method=method, tol=tol, n_jobs=n_jobs,
+                                         progress=progress, callback=callback)
+    evals, evecs = _finish(evals, evecs, L, M, n_jobs)
+    if key is not None:
+        _cache.save_spectrum(cache_dir, key, evals, evecs)
+    info["cached"] = False
+    return (evals, evecs, info) if return_info else (evals, evecs)
+
+
+def _robust_token(*parts):
+    return "robust:" + code_key("spectral.robust", "spectral.point_cloud", "meshgeo.intrinsic",
+                                extra=parts)
+
+
+def _robust_spectrum(vertices, faces, k, *, mass, method, tol, n_jobs, progress, callback,
+                     cache_dir, return_info):
+    """:func:`laplacian_spectrum` with ``cls='robust'`` (see there)."""
+    from .robust import robust_laplacian
+
+    v, f = as_mesh(vertices, faces)
+    L, M = robust_laplacian(v, f)
+    if isinstance(mass, str):
+        if mass != "barycentric":
+            raise ValueError(
+                f"`mass` must be 'barycentric' (the robust Laplacian's own lumped mass) or a "
+                f"sparse matrix with cls='robust'; got {mass!r}"
+            )
+        token = _robust_token("barycentric")
+    else:
+        M = _check_mass_matrix(mass, len(v))
+        token = _robust_token(_cache.matrix_token(M))
+    return _spectrum_of(L, M, k, (v, f, "robust", token), method=method, tol=tol,
+                        n_jobs=n_jobs, progress=progress, callback=callback,
+                        cache_dir=as_cache_dir(cache_dir), return_info=return_info)

@@ -4,12 +4,19 @@ robust-laplacian's ``point_cloud_laplacian`` (Sharp & Crane, SGP 2020, section 5
 anew; measurements in ``docs/library/robust.md``.
 """
 
+import os
+from collections.abc import Callable
+from typing import Any
+
 import numpy as np
 import numpy.typing as npt
 import scipy.sparse as sp
 
+from meshgeo import as_cache_dir
 from meshgeo.intrinsic import N_NEIGHBORS, as_point_cloud, point_cloud_faces
 
+from ._typing import FloatArray
+from .eigen import _robust_token, _spectrum_of
 from .operators import _unit_scaled
 from .robust import _check_factor, _tufted_matrices
 
@@ -80,9 +87,9 @@ def point_cloud_laplacian(points: npt.ArrayLike, *, n_neighbors: int = N_NEIGHBO
     >>> rng = np.random.default_rng(0)
     >>> p = rng.standard_normal((400, 3))
     >>> p /= np.linalg.norm(p, axis=1)[:, None]  # 400 points on the unit sphere
-    >>> L, M = point_cloud_laplacian(p, n_neighbors=12)
-    >>> bool(abs(L @ np.ones(400)).max() < 1e-10), round(float(M.diagonal().sum()), 1)
-    (True, 12.4)
+    >>> L, M = point_cloud_laplacian(p)
+    >>> bool(abs(L @ np.ones(400)).max() < 1e-10), round(float(M.diagonal().sum()), 1)  # 4π
+    (True, 12.6)
     """
     p, k = as_point_cloud(points, n_neighbors)
     factor = _check_factor(mollify_factor)
@@ -94,3 +101,66 @@ def point_cloud_laplacian(points: npt.ArrayLike, *, n_neighbors: int = N_NEIGHBO
             f"{k}); the cloud does not sample a surface"
         )
     return _tufted_matrices(p, faces, factor, COVER_MULTIPLICITY, stacklevel=3)
+
+
+def point_cloud_spectrum(points: npt.ArrayLike, k: int, *, n_neighbors: int = N_NEIGHBORS,
+                         mollify_factor: float = 1e-5, method: str = "auto", tol: float = 1e-10,
+                         n_jobs: int | None = None, progress: bool = False,
+                         callback: Callable[[int, int], object] | None = None,
+                         cache_dir: str | os.PathLike[str] | None = None,
+                         return_info: bool = False
+                         ) -> (tuple[FloatArray, FloatArray]
+                               | tuple[FloatArray, FloatArray, dict[str, Any]]):
+    """First ``k`` eigenpairs of ``L φ = λ M φ`` for the robust Laplacian of a point cloud.
+
+    :func:`point_cloud_laplacian` solved as :func:`spectral.laplacian_spectrum` solves a mesh's
+    (same solver, sign rule, rounding and cache), so that :func:`spectral.shape_dna` (with
+    ``area = M.sum()``, see ``return_info``), :func:`spectral.heat_kernel_signature` and
+    :func:`spectral.global_point_signature` apply to a scan as to a mesh.
+
+    Parameters
+    ----------
+    points : (n, 3) float64 array
+        Finite, distinct, not all on a line, ``n > n_neighbors``.
+    k : int
+        Number of eigenpairs, ``1 <= k < n``.
+    n_neighbors, mollify_factor
+        See :func:`point_cloud_laplacian`.
+    method, tol, n_jobs, progress, callback, cache_dir
+        See :func:`spectral.laplacian_spectrum`; the cache key hashes the points, both options
+        and this code.
+    return_info : bool
+        Also return the solver's statistics, with ``area`` (``M.sum()``, for ShapeDNA).
+
+    Returns
+    -------
+    evals : (k,) float64 array
+        Ascending, ``≥ 0``; 0 first on a cloud that samples one connected surface.
+    evecs : (n, k) float64 array
+        ``M``-orthonormal, oriented and rounded as :func:`spectral.laplacian_spectrum`'s.
+
+    Raises
+    ------
+    ValueError
+        As :func:`point_cloud_laplacian`, and for ``k`` outside ``1..n-1``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> rng = np.random.default_rng(0)
+    >>> p = rng.standard_normal((2000, 3))
+    >>> p /= np.linalg.norm(p, axis=1)[:, None]  # the unit sphere: 0, then 2 three times
+    >>> evals, evecs = point_cloud_spectrum(p, 4)
+    >>> np.round(evals, 1)  # random sampling: 5 % low
+    array([0. , 1.9, 1.9, 1.9])
+    """
+    L, M = point_cloud_laplacian(points, n_neighbors=n_neighbors, mollify_factor=mollify_factor)
+    p = np.asarray(points, dtype=np.float64)
+    token = _robust_token("point_cloud", int(n_neighbors), float(mollify_factor))
+    out = _spectrum_of(L, M, k, (p, np.zeros((0, 3), np.int64), "point_cloud", token),
+                       method=method, tol=tol, n_jobs=n_jobs, progress=progress,
+                       callback=callback, cache_dir=as_cache_dir(cache_dir),
+                       return_info=return_info)
+    if return_info:
+        out[2]["area"] = float(M.sum())
+    return out

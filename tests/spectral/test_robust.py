@@ -306,7 +306,7 @@ def test_many_coincident_faces_on_one_edge_equal_robust_laplacian(seed):
                      max_size=80),
        distinct=st.booleans())
 def test_std_sort_orders_by_decreasing_key(keys, distinct):
-    import spectral._robust_kernels as kernels
+    import meshgeo._intrinsic_kernels as kernels
 
     key = np.array(keys, dtype=float)
     if distinct:
@@ -516,7 +516,7 @@ def test_extreme_scales(exponent):
 
 
 def test_flip_guard_and_refused_flips_are_reported(monkeypatch):
-    import spectral._robust_kernels as kernels
+    import meshgeo._intrinsic_kernels as kernels
     import spectral.robust as robust
 
     v = np.array([[-1.0, 0, 0], [0, -0.2, 0], [1, 0, 0], [0, 0.2, 0]])  # the kite: one flip
