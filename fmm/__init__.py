@@ -18,6 +18,7 @@ if TYPE_CHECKING:  # the names' types for type checkers; at run time they load o
         trace_mesh_path,
     )
     from .paths import path_cost, path_length, trace_path
+    from .point_cloud import PointCloudMarcher
 
 #: public name -> submodule that defines it
 _EXPORTS = {
@@ -31,12 +32,13 @@ _EXPORTS = {
     "geodesic_distance": "mesh",
     "geodesic_matrix": "mesh",
     "trace_mesh_path": "mesh",
+    "PointCloudMarcher": "point_cloud",
     "verify_matrix": "_matrix_journal",
 }
 
 __all__ = ["ExactGeodesics", "MeshMarcher", "farthest_point_sampling", "geodesic_distance",
-           "geodesic_matrix", "path_cost", "path_length", "trace_mesh_path", "trace_path",
-           "travel_time", "verify_matrix"]
+           "geodesic_matrix", "path_cost", "path_length", "PointCloudMarcher", "trace_mesh_path",
+           "trace_path", "travel_time", "verify_matrix"]
 
 
 def __getattr__(name: str) -> object:

@@ -3,7 +3,7 @@
 The ground floor of eikonal-geometry: it imports no other package of the project.
 """
 
-from . import tolerances
+from . import intrinsic, tolerances
 from ._checks import (
     MeshWarning,
     as_faces,
@@ -24,6 +24,7 @@ from .array_store import (
     save_arrays,
 )
 from .cleaning import CleanReport, MeshDefects, clean_mesh, find_defects, zero_area_faces
+from .intrinsic import IntrinsicTriangulation, point_cloud_faces, tufted_delaunay
 from .io import MeshFileError, read_mesh, write_mesh
 from .mds import classical_mds, embedding_error, great_circle_distances, spherical_mds
 from .measures import (
@@ -88,6 +89,8 @@ __all__ = [
     "great_circle_distances",
     "grid_mesh",
     "halfedges",
+    "intrinsic",
+    "IntrinsicTriangulation",
     "icosphere",
     "is_manifold",
     "is_real_dtype",
@@ -99,6 +102,7 @@ __all__ = [
     "MeshWarning",
     "misoriented_edges",
     "new_digest",
+    "point_cloud_faces",
     "non_manifold_edges",
     "non_manifold_vertices",
     "Progress",
@@ -109,6 +113,7 @@ __all__ = [
     "tolerances",
     "subdivide",
     "torus",
+    "tufted_delaunay",
     "unreferenced_vertices",
     "vertex_adjacency",
     "vertex_normals",
