@@ -83,3 +83,14 @@ def test_duplicates_are_named():
     p[7] = p[2]
     with pytest.raises(ValueError, match=r"points 2 and 7 are both"):
         point_cloud_neighbors(p, 3)
+
+
+def test_morton_ordered_queries_give_the_same_neighbours(monkeypatch):
+    import meshgeo.intrinsic as intrinsic
+
+    p = np.random.default_rng(1).standard_normal((3000, 3))
+    plain = point_cloud_neighbors(p, 12)
+    monkeypatch.setattr(intrinsic, "MORTON_QUERY_MIN", 0)
+    np.testing.assert_array_equal(point_cloud_neighbors(p, 12), plain)
+    order = intrinsic._morton_order(p)
+    assert sorted(order) == list(range(3000))

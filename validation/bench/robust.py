@@ -1,6 +1,13 @@
-"""Benchmark of :func:`spectral.robust_laplacian` against ``robust_laplacian.mesh_laplacian``.
+"""Benchmarks of the robust Laplacian and the point-cloud geodesics against their references.
 
 ``python -m validation.bench robust [--json FILE] [--quick]``
+
+Three rows: :func:`spectral.robust_laplacian` against ``robust_laplacian.mesh_laplacian`` (the
+keys at the top level, as before), :func:`spectral.point_cloud_laplacian` against
+``robust_laplacian.point_cloud_laplacian`` on 100 000 points sampled on FAUST
+(``"point_cloud_laplacian"``), and :class:`fmm.PointCloudMarcher` against potpourri3d's
+``PointCloudHeatSolver`` on FAUST's vertices as a cloud, error against tvb-gdist's exact mesh
+geodesic and time a source (``"point_cloud_geodesics"``).
 
 On FAUST ``tr_reg_000`` (6890 vertices, 13776 faces): both are warmed up (numba compiles ours),
 then called alternately ``repeats`` times in this process; the result has each one's median
@@ -16,8 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
+from fmm import PointCloudMarcher
 from meshgeo import read_mesh
-from spectral import robust_laplacian
+from spectral import point_cloud_laplacian, robust_laplacian
 
 DATA = Path(os.environ.get("EIKGEO_DATA", Path(__file__).resolve().parents[3] / "shared" / "data"))
 
@@ -61,4 +69,119 @@ def run(quick=False):
           f"median per-round ratio {results['median_round_ratio']:.3f}")
     print(f"  |dL|/|L| {results['L_relative_difference']:.1e}, "
           f"|dM|/|M| {results['M_relative_difference']:.1e}")
+    results["point_cloud_laplacian"] = _point_cloud_laplacian(v, f, rl, quick)
+    results["point_cloud_geodesics"] = _point_cloud_geodesics(v, f, quick)
     return results
+
+
+def faust_sample(v, f, n, seed=0):
+    """``n`` points uniformly (by area) on the mesh ``(v, f)``, seeded."""
+    rng = np.random.default_rng(seed)
+    area = np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]), axis=1)
+    pick = rng.choice(len(f), n, p=area / area.sum())
+    r1, r2 = rng.random((2, n))
+    s = np.sqrt(r1)
+    return ((1 - s)[:, None] * v[f[pick, 0]] + (s * (1 - r2))[:, None] * v[f[pick, 1]]
+            + (s * r2)[:, None] * v[f[pick, 2]])
+
+
+def _alternate(ours, theirs, repeats):
+    a, b = [], []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        ours()
+        a.append(time.perf_counter() - start)
+        start = time.perf_counter()
+        theirs()
+        b.append(time.perf_counter() - start)
+    return np.array(a), np.array(b)
+
+
+def _point_cloud_laplacian(v, f, rl, quick):
+    n = 20_000 if quick else 100_000
+    p = faust_sample(v, f, n)
+    repeats = 3 if quick else 7
+    point_cloud_laplacian(p[:2000])  # compile
+    load_before = os.getloadavg()[0]
+    ours_L, ours_M = point_cloud_laplacian(p)
+    ref_L, ref_M = rl.point_cloud_laplacian(p)
+    ours, ref = _alternate(lambda: point_cloud_laplacian(p), lambda: rl.point_cloud_laplacian(p),
+                           repeats)
+    load_after = os.getloadavg()[0]
+    row = {
+        "cloud": f"{n} points sampled on faust/tr_reg_000 (seed 0)",
+        "n_points": n,
+        "repeats": repeats,
+        "ours_median_seconds": float(np.median(ours)),
+        "robust_laplacian_median_seconds": float(np.median(ref)),
+        "ratio_of_medians": float(np.median(ours) / np.median(ref)),
+        "median_round_ratio": float(np.median(ours / ref)),
+        "load": [round(load_before, 2), round(load_after, 2)],
+        "L_relative_difference": float(abs(ours_L - ref_L).max() / abs(ref_L).max()),
+        "M_relative_difference": float(abs(ours_M - ref_M).max() / abs(ref_M).max()),
+    }
+    print(f"point_cloud_laplacian, {n} points, {repeats} alternating rounds, "
+          f"load {load_before:.1f} -> {load_after:.1f}")
+    print(f"  ours {row['ours_median_seconds']:.2f} s, robust-laplacian "
+          f"{row['robust_laplacian_median_seconds']:.2f} s, ratio of medians "
+          f"{row['ratio_of_medians']:.3f}, median per-round ratio {row['median_round_ratio']:.3f}")
+    return row
+
+
+#: Sources of the accuracy comparison on FAUST's cloud (spread over the body).
+GEODESIC_SOURCES = (0, 1000, 2500, 4000, 5500, 6800)
+
+
+def _point_cloud_geodesics(v, f, quick):
+    import potpourri3d as pp3d
+
+    from validation.gdist_oracle import gdist_distance
+
+    load_before = os.getloadavg()[0]
+    start = time.perf_counter()
+    marcher = PointCloudMarcher(v)
+    ours_setup = time.perf_counter() - start
+    start = time.perf_counter()
+    heat = pp3d.PointCloudHeatSolver(v)
+    heat.compute_distance(0)  # potpourri3d factors on the first solve
+    heat_setup = time.perf_counter() - start
+    marcher.distance(0)
+    ours_err, heat_err = [], []
+    for s in GEODESIC_SOURCES:
+        exact = gdist_distance(v, f, [s])
+        keep = np.arange(len(v)) != s
+        for d, out in ((marcher.distance(s), ours_err), (heat.compute_distance(s), heat_err)):
+            out.append(float(np.mean(np.abs(d[keep] - exact[keep]) / exact[keep])))
+    sources = np.random.default_rng(1).choice(len(v), 10 if quick else 40, replace=False)
+    ours_t, heat_t = [], []
+    for s in sources:
+        a, b = _alternate(lambda: marcher.distance(int(s)), lambda: heat.compute_distance(int(s)),
+                          1)
+        ours_t.append(a[0])
+        heat_t.append(b[0])
+    ours_t, heat_t = np.array(ours_t), np.array(heat_t)
+    load_after = os.getloadavg()[0]
+    row = {
+        "cloud": "faust/tr_reg_000 vertices as a point cloud",
+        "reference": "tvb-gdist exact geodesic on the mesh",
+        "sources": list(GEODESIC_SOURCES),
+        "ours_mean_relative_error": float(np.mean(ours_err)),
+        "potpourri3d_mean_relative_error": float(np.mean(heat_err)),
+        "error_ratio": float(np.mean(ours_err) / np.mean(heat_err)),
+        "ours_errors": ours_err,
+        "potpourri3d_errors": heat_err,
+        "timed_sources": len(sources),
+        "ours_median_seconds_a_source": float(np.median(ours_t)),
+        "potpourri3d_median_seconds_a_source": float(np.median(heat_t)),
+        "time_ratio_of_medians": float(np.median(ours_t) / np.median(heat_t)),
+        "ours_setup_seconds": ours_setup,
+        "potpourri3d_setup_seconds": heat_setup,
+        "load": [round(load_before, 2), round(os.getloadavg()[0], 2)],
+    }
+    print(f"point-cloud geodesics, FAUST's vertices, load {load_before:.1f} -> {load_after:.1f}")
+    print(f"  mean relative error: ours {row['ours_mean_relative_error']:.4f}, potpourri3d "
+          f"{row['potpourri3d_mean_relative_error']:.4f} (ratio {row['error_ratio']:.2f})")
+    print(f"  a source: ours {1e3 * row['ours_median_seconds_a_source']:.2f} ms, potpourri3d "
+          f"{1e3 * row['potpourri3d_median_seconds_a_source']:.2f} ms "
+          f"(ratio {row['time_ratio_of_medians']:.2f})")
+    return row
