@@ -164,6 +164,28 @@ def test_clouds_equal_robust_laplacian(name, k):
 EIGEN_LEAST_U = np.array([-0.0045129078959666464, 0.006205922355880255, 0.99997055966165083])
 
 
+def test_points_in_no_triangle_get_robust_laplacians_rows():
+    # a line of points far from a noisy patch: with 5 neighbours each sees only the line, whose
+    # fans are empty (collinear), so they are in no triangle: L_ii = 1, M_ii = 1e-3 of the
+    # smallest other mass (of M / 3), as robust-laplacian gives them
+    rng = np.random.default_rng(3)
+    line = np.column_stack([np.zeros(12), np.zeros(12), 100 + np.arange(12.0)])
+    p = np.vstack([rng.random((80, 3)) * [8, 8, 0.01], line])
+    L, M = point_cloud_laplacian(p, n_neighbors=5)
+    L2, M2 = _oracle(p, n_neighbors=5)
+    assert _rel(L, L2) < MATRIX_RTOL and _rel(M, M2) < MATRIX_RTOL
+    np.testing.assert_array_equal(L.diagonal()[80:], 1.0)
+    assert (L[80:].nnz == 12) and (M.diagonal()[80:] < 1e-2 * M.diagonal()[:80].min()).all()
+
+
+def test_a_cloud_without_triangles_is_refused():
+    # two parallel lines: not collinear as a whole, but every 2-neighbourhood is on one line
+    p = np.vstack([np.column_stack([np.arange(10.0), np.zeros(10), np.zeros(10)]),
+                   np.column_stack([np.arange(10.0), 100 + np.zeros(10), np.zeros(10)])])
+    with pytest.raises(ValueError, match="no neighbourhood of the 20 points gives a triangle"):
+        point_cloud_laplacian(p, n_neighbors=2)
+
+
 def test_exact_grid_ties_move_the_spectrum_by_about_one_percent():
     # an exact 20 x 20 grid: equidistant neighbours, which cKDTree and nanoflann (robust-
     # laplacian's k-d tree) order differently, and cocircular quads everywhere: the fans differ
