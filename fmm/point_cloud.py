@@ -10,8 +10,10 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+import scipy.sparse as sp
+import scipy.sparse.csgraph as csgraph
 
-from meshgeo import MeshWarning
+from meshgeo import MeshWarning, point_cloud_normals
 from meshgeo.intrinsic import N_NEIGHBORS, as_point_cloud, point_cloud_faces
 
 from .mesh import MeshMarcher
@@ -22,11 +24,29 @@ from .mesh import MeshMarcher
 STENCIL = "compact"
 
 
-def cloud_triangles(points: npt.ArrayLike, n_neighbors: int = N_NEIGHBORS) -> npt.NDArray[np.int64]:
-    """The distinct triangles of the union of a cloud's local tangent Delaunay fans.
+#: A triangle of the fans is taken for a bridge between two sheets of the surface (two parts
+#: that come within a sample spacing) when one of its sides makes an angle above
+#: ``arcsin(BRIDGE_SLOPE)`` (64°) with the tangent plane at one of its ends. Measured on FAUST's
+#: cloud (``docs/library/robust.md``): 5.7 % -> 4.2 % mean error, no point cut off.
+BRIDGE_SLOPE = 0.9
+#: Neighbourhood size of the marcher's fans: smaller neighbourhoods bridge less (FAUST's cloud,
+#: bridges cut: 4.3 % mean error at 30, 4.0 % at 20; below 16 some points are cut off).
+MARCH_NEIGHBORS = 20
+#: Neighbours of the normals that judge the slopes (a small neighbourhood fits the sheet the point
+#: is on, not the one across the gap).
+BRIDGE_NORMAL_NEIGHBORS = 6
+
+
+def cloud_triangles(points: npt.ArrayLike, n_neighbors: int = N_NEIGHBORS, *,
+                    max_slope: float | None = BRIDGE_SLOPE) -> npt.NDArray[np.int64]:
+    """The distinct triangles of the union of a cloud's local tangent Delaunay fans, bridges cut.
 
     :func:`meshgeo.intrinsic.point_cloud_faces` holds most triangles about three times (once
     from each corner, in either orientation); each is kept once here, as its sorted corners.
+    With ``max_slope``, a triangle with a side steeper than ``max_slope`` (the sine of its angle
+    to the tangent plane, :func:`meshgeo.point_cloud_normals` with 6 neighbours) at either end is
+    dropped, unless that would split a connected part of the union (then the dropped triangles of
+    the split-off points come back, or, if that is not enough, all of them).
 
     Parameters
     ----------
@@ -34,6 +54,8 @@ def cloud_triangles(points: npt.ArrayLike, n_neighbors: int = N_NEIGHBORS) -> np
         Finite, distinct, not all on a line, ``n > n_neighbors``.
     n_neighbors : int
         Neighbourhood size.
+    max_slope : float or None
+        In ``(0, 1]``; ``None`` keeps every triangle.
 
     Returns
     -------
@@ -49,8 +71,49 @@ def cloud_triangles(points: npt.ArrayLike, n_neighbors: int = N_NEIGHBORS) -> np
     >>> faces.shape[1], bool((np.diff(faces, axis=1) > 0).all())  # of the boundary fans
     (3, True)
     """
-    faces = point_cloud_faces(points, n_neighbors)
-    return np.unique(np.sort(faces, axis=1), axis=0)
+    if max_slope is not None and not (isinstance(max_slope, (int, float, np.floating))
+                                      and 0.0 < float(max_slope) <= 1.0):
+        raise ValueError(f"`max_slope` must be a number in (0, 1] or None; got {max_slope!r}")
+    p, k = as_point_cloud(points, n_neighbors)
+    faces = np.unique(np.sort(point_cloud_faces(p, k), axis=1), axis=0)
+    if max_slope is None or len(p) <= BRIDGE_NORMAL_NEIGHBORS:
+        return faces
+    normals = point_cloud_normals(p, BRIDGE_NORMAL_NEIGHBORS)
+    slope = np.zeros(len(faces))
+    for a, b in ((0, 1), (1, 2), (2, 0)):
+        side = p[faces[:, b]] - p[faces[:, a]]
+        side /= np.linalg.norm(side, axis=1)[:, None]
+        for end in (a, b):
+            slope = np.maximum(slope, np.abs(np.einsum("ij,ij->i", normals[faces[:, end]], side)))
+    bridge = slope > max_slope
+    if not bridge.any():
+        return faces
+    before = _components(faces, len(p))
+    after = _components(faces[~bridge], len(p))
+    split = _split_off(before, after)
+    if split.any():  # give the split-off points their triangles back, once
+        bridge &= ~split[faces].any(axis=1)
+        if _split_off(before, _components(faces[~bridge], len(p))).any():
+            return faces
+    return faces[~bridge]
+
+
+def _components(faces, n):
+    """Component label of every point in the graph of the faces' sides (a point in no face is
+    its own component)."""
+    edges = np.vstack([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    graph = sp.csr_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
+    return csgraph.connected_components(graph, directed=False)[1]
+
+
+def _split_off(before, after):
+    """Points whose component after is not the largest piece of their component before."""
+    pairs = before.astype(np.int64) * (after.max() + 1) + after
+    counts = np.bincount(pairs)
+    size = counts[pairs]
+    biggest = np.zeros(before.max() + 1, dtype=np.int64)
+    np.maximum.at(biggest, before, size)
+    return size < biggest[before]
 
 
 class PointCloudMarcher:
@@ -60,28 +123,33 @@ class PointCloudMarcher:
     point's ``n_neighbors`` nearest others projected on its tangent plane, the Delaunay triangles
     there that touch it), the union of those triangles is taken once each, and
     :class:`fmm.MeshMarcher` marches on that non-manifold mesh (point-source updates, edge
-    updates where a triangle gives none).
+    updates where a triangle gives none), after the triangles that bridge two sheets of the
+    surface are cut (steep sides against small-neighbourhood normals, see :func:`cloud_triangles`).
 
     Parameters
     ----------
     points : (n, 3) float64 array
         Finite, distinct, not all on a line, ``n > n_neighbors``.
     n_neighbors : int, optional
-        Neighbourhood size of the local triangulations (default 30).
+        Neighbourhood size of the local triangulations (default ``MARCH_NEIGHBORS = 20``; the
+        Laplacian's 30 bridges more).
+    max_slope : float or None, optional
+        Cut the fan triangles that look like bridges between two sheets (:func:`cloud_triangles`,
+        default ``BRIDGE_SLOPE = 0.9``); ``None`` keeps them all.
 
     Raises
     ------
     ValueError, TypeError
         As :func:`spectral.point_cloud_laplacian` (NaN, duplicates, too few points, a single
-        point, points on a line, a bad ``n_neighbors``).
+        point, points on a line, a bad ``n_neighbors``), and for ``max_slope`` outside (0, 1].
 
     Notes
     -----
     Accuracy: first order in the sample spacing where the cloud samples one sheet; where two
     parts of the surface come closer than about the spacing (a hand on a thigh), the fans bridge
-    them and distances take the shortcut (any method on the cloud alone does; potpourri3d's heat
-    method too). FAUST's 6890 vertices as a cloud: ``docs/library/robust.md``. A point in no
-    triangle is unreachable (``inf``) unless it is a source.
+    them and distances take the shortcut (potpourri3d's heat method too); the slope cut removes
+    part of those bridges. FAUST's 6890 vertices as a cloud: ``docs/library/robust.md``. A point
+    in no triangle is unreachable (``inf``) unless it is a source.
 
     Examples
     --------
@@ -95,9 +163,10 @@ class PointCloudMarcher:
     True
     """
 
-    def __init__(self, points: npt.ArrayLike, *, n_neighbors: int = N_NEIGHBORS) -> None:
+    def __init__(self, points: npt.ArrayLike, *, n_neighbors: int = MARCH_NEIGHBORS,
+                 max_slope: float | None = BRIDGE_SLOPE) -> None:
         p, k = as_point_cloud(points, n_neighbors)
-        faces = cloud_triangles(p, k)
+        faces = cloud_triangles(p, k, max_slope=max_slope)
         with warnings.catch_warnings():  # degenerate fans propagate along their edges only
             warnings.simplefilter("ignore", MeshWarning)
             self._marcher = MeshMarcher(p, faces, stencil=STENCIL)

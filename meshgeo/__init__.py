@@ -24,7 +24,12 @@ from .array_store import (
     save_arrays,
 )
 from .cleaning import CleanReport, MeshDefects, clean_mesh, find_defects, zero_area_faces
-from .intrinsic import IntrinsicTriangulation, point_cloud_faces, tufted_delaunay
+from .intrinsic import (
+    IntrinsicTriangulation,
+    point_cloud_faces,
+    point_cloud_normals,
+    tufted_delaunay,
+)
 from .io import MeshFileError, read_mesh, write_mesh
 from .mds import classical_mds, embedding_error, great_circle_distances, spherical_mds
 from .measures import (
@@ -103,6 +108,7 @@ __all__ = [
     "misoriented_edges",
     "new_digest",
     "point_cloud_faces",
+    "point_cloud_normals",
     "non_manifold_edges",
     "non_manifold_vertices",
     "Progress",

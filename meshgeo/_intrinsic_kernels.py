@@ -697,12 +697,17 @@ def _least_left_singular_vector(a, out):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _normal(points, neigh, i, normal, work):
+def _normal(points, neigh, i, normal, work, centred):
     """``normal`` ``(3,)`` (in place): the unit least principal direction of the neighbours of
-    ``i`` about their centroid (their sum over ``k + 1``, robust-laplacian's), with Eigen's sign;
-    ``work`` a ``(k, 3)`` buffer."""
+    ``i`` about a centre, with Eigen's sign; ``work`` a ``(k, 3)`` buffer. The centre is the sum
+    of the neighbours over ``k + 1`` (robust-laplacian's: the point itself left out of the sum,
+    which pulls the centre towards the origin by ``1 / (k + 1)`` of its distance), or with
+    ``centred`` the true centroid of the point and its neighbours."""
     k = neigh.shape[1]
     c = np.zeros(3)
+    if centred:
+        for d in range(3):
+            c[d] = points[i, d]
     for j in range(k):
         for d in range(3):
             c[d] += points[neigh[i, j], d]
@@ -720,13 +725,13 @@ def _normal(points, neigh, i, normal, work):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def point_cloud_normals(points, neigh):
+def point_cloud_normals(points, neigh, centred):
     """``(n, 3)`` unit normals of every point (:func:`_normal`)."""
     n = points.shape[0]
     normals = np.empty((n, 3))
     work = np.empty((neigh.shape[1], 3))
     for i in range(n):
-        _normal(points, neigh, i, normals[i], work)
+        _normal(points, neigh, i, normals[i], work, centred)
     return normals
 
 

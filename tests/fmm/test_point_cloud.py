@@ -60,6 +60,46 @@ def test_distances_farthest_points_and_rigid_motion():
     assert np.abs(shifted - marcher.distance(0)).mean() < 5e-3  # measured 1.7e-3
 
 
+def _folded_sheet(h=0.1, r=0.15, length=2.0, width=1.0, seed=0):
+    """A strip folded back on itself around a half cylinder of radius ``r``: two flat sheets
+    ``2 r`` apart (3 sample spacings ``h`` at the default), jittered grid samples. Returns the
+    points and their arc-length coordinates ``(s, w)`` on the unfolded strip."""
+    rng = np.random.default_rng(seed)
+    arc = np.pi * r
+    s, w = np.meshgrid(np.arange(0, 2 * length + arc, h), np.arange(0, width, h))
+    s = np.clip(s.ravel() + rng.uniform(-0.2, 0.2, s.size) * h, 0, 2 * length + arc)
+    w = w.ravel() + rng.uniform(-0.2, 0.2, s.size) * h
+    on_arc = (s >= length) & (s < length + arc)
+    x = np.where(s < length, length - s, s - length - arc)
+    x = np.where(on_arc, -r * np.sin((s - length) / r), x)
+    z = np.where(s < length, r, np.where(on_arc, r * np.cos((s - length) / r), -r))
+    return np.column_stack([x, w, z]), s, w
+
+
+def test_bridges_between_close_sheets_are_cut():
+    # the geodesic from the top sheet to the bottom one goes around the fold; the fans of the
+    # 20 nearest neighbours reach across the gap: uncut, the march takes those bridges (a third
+    # of the way); cut, most of the way (measured medians 0.35 and 0.76 of the unfolded length)
+    p, s, w = _folded_sheet()
+    top = int(np.argmin(np.abs(s - 1.0) + np.abs(w - 0.5)))
+    bottom = np.flatnonzero(s > 2.0 + np.pi * 0.15 + 0.5)
+    along = np.hypot(s[bottom] - s[top], w[bottom] - w[top])
+    uncut = PointCloudMarcher(p, max_slope=None).distance(top)[bottom] / along
+    cut = PointCloudMarcher(p).distance(top)[bottom] / along
+    assert np.median(uncut) < 0.5 < 0.7 < np.median(cut)
+    assert np.isfinite(cut).all() and (cut < 1.0 + 0.05).all()
+
+
+def test_cut_never_splits_the_cloud():
+    # two sheets far from any fold (two parallel squares): bridging triangles are all that joins
+    # them; cutting would split the cloud, so they are kept and every point stays reachable
+    rng = np.random.default_rng(2)
+    a = rng.random((300, 3)) * [1.0, 1.0, 0.0]
+    p = np.vstack([a, a[:, [0, 1, 2]] + [0.013, 0.017, 0.15]])
+    d = PointCloudMarcher(p).distance(0)
+    assert np.isfinite(d).all()
+
+
 def test_cloud_triangles_are_distinct_sorted_rows():
     faces = cloud_triangles(_sphere(300, 3))
     assert (np.diff(faces, axis=1) > 0).all()
@@ -73,10 +113,10 @@ def faust():
 
 @pytest.mark.slow
 def test_faust_cloud_against_exact_mesh_geodesics_and_potpourri3d(faust):
-    # mean relative error against tvb-gdist on the mesh (6 sources): measured 5.7 % for the
-    # march, 6.0 % for potpourri3d's PointCloudHeatSolver; both are dominated by the places where
-    # the pose brings two parts within a sample spacing (the fans bridge them). Source 0 has no
-    # such shortcut: 0.47 % against 2.4 %
+    # mean relative error against tvb-gdist on the mesh (6 sources): measured 4.0 % for the
+    # march (5.7 % without the bridge cut), 6.0 % for potpourri3d's PointCloudHeatSolver; both
+    # are dominated by the places where the pose brings two parts within a sample spacing (the
+    # fans bridge them). Source 0 has no such shortcut: 0.44 % against 2.4 %
     from validation.gdist_oracle import gdist_distance
 
     pp3d = require_oracle("potpourri3d")
@@ -89,7 +129,7 @@ def test_faust_cloud_against_exact_mesh_geodesics_and_potpourri3d(faust):
         exact = gdist_distance(v, f, [s])
         ours.append(_mean_relative_error(marcher.distance(s), exact, s))
         theirs.append(_mean_relative_error(heat.compute_distance(s), exact, s))
-    assert np.mean(ours) < np.mean(theirs)
+    assert np.mean(ours) < 0.75 * np.mean(theirs)
     assert ours[0] < 0.5 * theirs[0]
 
 
@@ -97,10 +137,12 @@ def test_faust_cloud_against_exact_mesh_geodesics_and_potpourri3d(faust):
     (np.full((50, 3), np.nan), {}, ValueError, "`points` must be finite"),
     (np.vstack([_sphere(60), _sphere(60)[:1]]), {}, ValueError,
      "`points` holds 2 points equal to another"),
-    (_sphere(20), {}, ValueError, "fewer than `n_neighbors` \\+ 1 = 31"),
+    (_sphere(20), {}, ValueError, "fewer than `n_neighbors` \\+ 1 = 21"),
     (np.zeros((1, 3)), {}, ValueError, "`points` holds a single point"),
     (np.outer(np.arange(40.0), [1.0, 0.0, 0.0]), {}, ValueError, "lie on one line"),
     (_sphere(40), {"n_neighbors": True}, TypeError, "`n_neighbors` must be an integer"),
+    (_sphere(40), {"max_slope": 0.0}, ValueError, "`max_slope` must be a number in \\(0, 1\\]"),
+    (_sphere(40), {"max_slope": "0.5"}, ValueError, "`max_slope` must be a number"),
 ])
 def test_bad_input_is_refused_naming_the_argument(points, kwargs, error, match):
     with pytest.raises(error, match=match):

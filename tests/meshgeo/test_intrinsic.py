@@ -94,3 +94,16 @@ def test_morton_ordered_queries_give_the_same_neighbours(monkeypatch):
     np.testing.assert_array_equal(point_cloud_neighbors(p, 12), plain)
     order = intrinsic._morton_order(p)
     assert sorted(order) == list(range(3000))
+
+
+def test_centred_normals_of_a_sphere_are_radial():
+    # the true centroid: radial to 1e-2 on a 2000-point sphere (robust-laplacian's off-centre fit,
+    # which point_cloud_faces keeps, is not what this function returns)
+    from meshgeo import point_cloud_normals
+
+    p = np.random.default_rng(0).standard_normal((2000, 3))
+    p /= np.linalg.norm(p, axis=1)[:, None]
+    p += [5.0, 0.0, 0.0]  # far from the origin, where the off-centre fit is worst
+    n = point_cloud_normals(p)
+    radial = p - [5.0, 0.0, 0.0]
+    assert np.median(1 - np.abs((n * radial).sum(axis=1))) < 1e-3
