@@ -19,6 +19,9 @@ VERTEX_SLACK = 1e-12
 #: Windows narrower than this (relative to their edge) carry one ray, through a vertex: dropped
 #: (the vertex is a pseudo-source if geodesics may pass through it).
 MIN_WIDTH = 1e-13
+#: Slack (radians) on each side of a saddle's shadow: directions this close to straight through
+#: the vertex are lit from it too (a tie with the path beside it).
+ANGLE_SLACK = 1e-9
 
 
 @njit(cache=True, nogil=True)
@@ -116,9 +119,80 @@ def _push(heap_keys, heap_items, size, key, item):
     return heap_keys, heap_items
 
 
+
+@njit(cache=True, nogil=True)
+def build_fans(faces, neighbour, vf_start, vf_face, vf_corner, angle, emit_all, fan_face,
+               fan_corner, fan_flip, fan_theta, fan_start, corner_entry, total):
+    """Order the faces around each vertex not in ``emit_all`` (closed manifold fans) by angle.
+
+    Writes, in the CSR slots of ``vf_*``: the faces in fan order (``fan_face``, ``fan_corner``),
+    ``fan_flip`` (the fan turns from ``f[corner + 2]`` to ``f[corner + 1]``, not the reverse),
+    ``fan_theta`` (the fan angle where the face starts), ``fan_start`` (the vertex at that
+    angle); ``corner_entry[f, i]`` is the slot of corner ``i`` of ``f`` and ``total[v]`` the angle
+    sum. A fan that does not close is marked in ``emit_all`` (left unordered)."""
+    n = vf_start.shape[0] - 1
+    for v in range(n):
+        lo = vf_start[v]
+        hi = vf_start[v + 1]
+        for e in range(lo, hi):
+            fan_face[e] = vf_face[e]
+            fan_corner[e] = vf_corner[e]
+            fan_flip[e] = False
+            fan_theta[e] = 0.0
+            fan_start[e] = faces[vf_face[e], (vf_corner[e] + 1) % 3]
+            corner_entry[vf_face[e], vf_corner[e]] = e
+        if emit_all[v] or hi == lo:
+            continue
+        f0 = vf_face[lo]
+        f = f0
+        i = vf_corner[lo]
+        flip = False
+        theta = 0.0
+        e = lo
+        ok = True
+        while True:
+            if e == hi:
+                ok = False
+                break
+            fan_face[e] = f
+            fan_corner[e] = i
+            fan_flip[e] = flip
+            fan_theta[e] = theta
+            fan_start[e] = faces[f, (i + 2) % 3] if flip else faces[f, (i + 1) % 3]
+            theta += angle[f, i]
+            e += 1
+            # cross the edge from v to the fan's far vertex of f
+            j = i if flip else (i + 2) % 3
+            far = faces[f, (i + 1) % 3] if flip else faces[f, (i + 2) % 3]
+            g = neighbour[f, j]
+            if g < 0:
+                ok = False
+                break
+            if g == f0:
+                break
+            c = 0
+            while faces[g, c] != v:
+                c += 1
+            i = c
+            flip = faces[g, (c + 2) % 3] == far
+            f = g
+        if not ok or e != hi:
+            emit_all[v] = True
+            for e in range(lo, hi):
+                fan_face[e] = vf_face[e]
+                fan_corner[e] = vf_corner[e]
+                fan_flip[e] = False
+                fan_theta[e] = 0.0
+                fan_start[e] = faces[vf_face[e], (vf_corner[e] + 1) % 3]
+            continue
+        for e in range(lo, hi):
+            corner_entry[fan_face[e], fan_corner[e]] = e
+        total[v] = theta
+
 @njit(cache=True, nogil=True)
 def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pseudo,
                    vf_start, vf_face, vf_corner, vv_start, vv_vertex, vv_length,
+                   angle, emit_all, fan_flip, fan_theta, corner_entry, total, vv_back_angle,
                    sources, max_distance, stop_at, dist, stats):
     """Exact distances from ``sources`` into ``dist`` (filled with ``inf`` by the caller; not
     reached stays ``inf``). ``neighbour[f, j]`` is the face across local edge ``j`` (``-1``: none
@@ -127,6 +201,9 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
     vertex (CSR, with the vertex's corner), ``vv_*``: edges around each vertex. ``stats`` gets
     windows created, windows propagated, pseudo-source events and the pool's peak size."""
     n = dist.shape[0]
+    # the direction (fan angle) from which each vertex's current distance arrives; -1: none
+    # (a source: it emits over its whole fan)
+    in_angle = np.full(n, -1.0)
     capacity = 1024
     wf = np.empty(capacity, np.int64)  # face entered
     wk = np.empty(capacity, np.int64)  # local edge of that face
@@ -199,26 +276,82 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                 candidate = key + vv_length[e]
                 if candidate < dist[u]:
                     dist[u] = candidate
+                    in_angle[u] = vv_back_angle[e]
                     if pseudo[u]:
                         heap_keys, heap_items = _push(heap_keys, heap_items, size, candidate,
                                                       -(u + 1))
                         size += 1
+            # a shortest path through v leaves it at least pi from where it came on both sides:
+            # only the shadow [alpha + pi, alpha + total - pi] (slack ANGLE_SLACK) is lit
+            cone = not emit_all[v] and in_angle[v] >= 0.0
+            shadow_lo = 0.0
+            width = 0.0
+            turn = total[v]
+            if cone:
+                shadow_lo = in_angle[v] + np.pi - ANGLE_SLACK
+                width = turn - 2.0 * np.pi + 2.0 * ANGLE_SLACK
             for e in range(vf_start[v], vf_start[v + 1]):
                 f = vf_face[e]
-                j = (vf_corner[e] + 1) % 3  # the edge opposite v
+                i = vf_corner[e]
+                j = (i + 1) % 3  # the edge opposite v
                 g = neighbour[f, j]
                 if g < 0:
                     continue
                 kg = neighbour_edge[f, j]
+                lg = length[g, kg]
                 ax = apex_x[f, j]
                 if faces[g, kg] != faces[f, j]:
-                    ax = length[f, j] - ax
+                    ax = lg - ax
+                ay = apex_y[f, j]
+                x0 = 0.0
+                x1 = lg
+                if cone:
+                    gamma = angle[f, i]
+                    t = (shadow_lo - fan_theta[e]) % turn
+                    p0 = max(0.0, t)
+                    p1 = min(gamma, t + width)
+                    q1 = min(gamma, t - turn + width)
+                    if q1 >= 0.0:
+                        if p0 > p1:
+                            p0 = 0.0
+                            p1 = q1
+                        else:
+                            p0 = 0.0
+                    if p0 > p1:
+                        continue
+                    # directions p0, p1 from the ray v -> fan start vertex, traced to the edge
+                    start = faces[f, (i + 2) % 3] if fan_flip[e] else faces[f, j]
+                    xs = 0.0 if faces[g, kg] == start else lg
+                    xo = lg - xs
+                    d0x = xs - ax
+                    d1x = xo - ax
+                    sign = 1.0 if d0x * ay - ay * d1x > 0.0 else -1.0
+                    for end in range(2):
+                        phi = p0 if end == 0 else p1
+                        if phi <= 0.0:
+                            x = xs
+                        elif phi >= gamma:
+                            x = xo
+                        else:
+                            cp = np.cos(phi)
+                            sp = sign * np.sin(phi)
+                            dx = d0x * cp - ay * sp
+                            dy = ay * cp + d0x * sp
+                            x = ax + dx * ay / dy
+                        if end == 0:
+                            x0 = x
+                        else:
+                            x1 = x
+                    if x0 > x1:
+                        x0, x1 = x1, x0
+                    x0 = min(max(x0, 0.0), lg)
+                    x1 = min(max(x1, 0.0), lg)
                 cf[n_children] = g
                 ck[n_children] = kg
-                cb0[n_children] = 0.0
-                cb1[n_children] = length[g, kg]
+                cb0[n_children] = x0
+                cb1[n_children] = x1
                 csx[n_children] = ax
-                csy[n_children] = -apex_y[f, j]
+                csy[n_children] = -ay
                 cthird[n_children] = -1
                 n_children += 1
         else:
@@ -252,6 +385,16 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                 candidate = sigma + np.hypot(cx - sx, cy - sy)
                 if candidate < dist[c]:
                     dist[c] = candidate
+                    if pseudo[c] and not emit_all[c]:
+                        # the fan angle of the direction c -> S: from the ray c -> a when the
+                        # fan turns from a to b at c, else from the ray c -> b
+                        ic = (k + 2) % 3
+                        e = corner_entry[f, ic]
+                        psi = np.arctan2(abs(cx * (sy - cy) - cy * (sx - cx)),
+                                         -cx * (sx - cx) - cy * (sy - cy))
+                        if fan_flip[e]:
+                            psi = angle[f, ic] - psi
+                        in_angle[c] = fan_theta[e] + psi
                     if pseudo[c]:
                         heap_keys, heap_items = _push(heap_keys, heap_items, size, candidate,
                                                       -(c + 1))

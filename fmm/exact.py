@@ -166,15 +166,52 @@ class ExactGeodesics:
         vv_start = np.zeros(n + 1, np.int64)
         np.cumsum(np.bincount(tails, minlength=n), out=vv_start[1:])
 
+        # the fans of closed manifold vertices in angular order: a saddle reached from one
+        # direction lights only its shadow; the others emit over their whole fan
+        emit_all = np.zeros(n, np.bool_)
+        emit_all[start[boundary]] = True
+        emit_all[end[boundary]] = True
+        emit_all[f[degenerate].ravel()] = True
+        if m:
+            emit_all[non_manifold_vertices(f)] = True
+        slots = len(corner_vertex)
+        fan_face = np.empty(slots, np.int64)
+        fan_corner = np.empty(slots, np.int64)
+        fan_flip = np.zeros(slots, np.bool_)
+        fan_theta = np.zeros(slots)
+        fan_start = np.empty(slots, np.int64)
+        corner_entry = np.zeros((m, 3), np.int64)
+        total = np.zeros(n)
+        _exact_kernels.build_fans(
+            np.ascontiguousarray(f), neighbour, vf_start,
+            np.ascontiguousarray(corner_face[by_vertex]),
+            np.ascontiguousarray(corner_index[by_vertex]), np.ascontiguousarray(angle),
+            emit_all, fan_face, fan_corner, fan_flip, fan_theta, fan_start, corner_entry, total)
+        # for the edge v -> u of each vertex v: the fan angle at u of the direction u -> v
+        owner = np.repeat(np.arange(n), np.diff(vf_start))
+        fan_keys = owner * np.int64(n) + fan_start
+        fan_order = np.argsort(fan_keys, kind="stable")
+        vv_tail = tails[by_tail]
+        vv_head = heads[by_tail]
+        back_keys = vv_head * np.int64(n) + vv_tail
+        at = np.searchsorted(fan_keys[fan_order], back_keys)
+        at = np.minimum(at, max(slots - 1, 0))
+        found = (fan_keys[fan_order][at] == back_keys) if slots else np.zeros(0, np.bool_)
+        vv_back_angle = np.where(found, fan_theta[fan_order][at] if slots else 0.0, 0.0)
+        bad = ~found & ~emit_all[vv_head]
+        emit_all[vv_head[bad]] = True
+        self.n_emit_all = int((emit_all & pseudo & used).sum())
+
         self._arrays = (
             np.ascontiguousarray(f), np.ascontiguousarray(length),
             np.ascontiguousarray(apex_x), np.ascontiguousarray(apex_y),
             np.ascontiguousarray(neighbour), np.ascontiguousarray(neighbour_edge),
             np.ascontiguousarray(pseudo),
-            vf_start, np.ascontiguousarray(corner_face[by_vertex]),
-            np.ascontiguousarray(corner_index[by_vertex]),
+            vf_start, fan_face, fan_corner,
             vv_start, np.ascontiguousarray(heads[by_tail]),
             np.ascontiguousarray(np.r_[edge_len, edge_len][by_tail]),
+            np.ascontiguousarray(angle), emit_all, fan_flip, fan_theta, corner_entry, total,
+            np.ascontiguousarray(vv_back_angle, np.float64),
         )
         self.last_stats: dict[str, int] = {}
 
