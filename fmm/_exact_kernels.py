@@ -39,6 +39,13 @@ def _grow_int(a, size):
 
 
 @njit(cache=True, nogil=True)
+def _grow_bool(a, size):
+    b = np.empty(size, np.bool_)
+    b[:a.shape[0]] = a
+    return b
+
+
+@njit(cache=True, nogil=True)
 def _sift_up(keys, items, i):
     key = keys[i]
     item = items[i]
@@ -105,6 +112,104 @@ def _beaten(d_t, tx, ty, sx, sy, sigma, x0, x1):
         if x0 < xs < x1:
             return d_t + np.hypot(xs - tx, my) <= sigma + np.hypot(xs - sx, sy)
     return True
+
+
+@njit(cache=True, nogil=True)
+def _gap(s1x, s1y, sig1, s2x, s2y, sig2, x):
+    """``d1(x) - d2(x)`` at ``(x, 0)``: window 1's distance less window 2's."""
+    return sig1 + np.hypot(x - s1x, s1y) - sig2 - np.hypot(x - s2x, s2y)
+
+
+@njit(cache=True, nogil=True)
+def _crossing(s1x, s1y, sig1, s2x, s2y, sig2, lo, hi, g_lo):
+    """The zero of ``_gap`` in ``[lo, hi]``, where it is monotone and changes sign (``g_lo`` at
+    ``lo``): the root of the quadratic the squared equation gives, polished by Newton steps on
+    the gap itself, bisection when that fails."""
+    delta = sig2 - sig1
+    al = 2.0 * (s2x - s1x)
+    be = s1x * s1x - s2x * s2x + s1y * s1y - s2y * s2y
+    ga = be - delta * delta
+    qa = al * al - 4.0 * delta * delta
+    qb = 2.0 * al * ga + 8.0 * delta * delta * s2x
+    qc = ga * ga - 4.0 * delta * delta * (s2x * s2x + s2y * s2y)
+    width = hi - lo
+    x = np.nan
+    if abs(qa) > 1e-300:
+        disc = qb * qb - 4.0 * qa * qc
+        if disc >= 0.0:
+            sq = np.sqrt(disc)
+            q = -0.5 * (qb + sq) if qb >= 0.0 else -0.5 * (qb - sq)
+            r1 = q / qa
+            r2 = qc / q if q != 0.0 else r1
+            slack = 1e-9 * width
+            if lo - slack <= r1 <= hi + slack:
+                x = r1
+            if lo - slack <= r2 <= hi + slack and (
+                    x != x or abs(_gap(s1x, s1y, sig1, s2x, s2y, sig2, r2))
+                    < abs(_gap(s1x, s1y, sig1, s2x, s2y, sig2, x))):
+                x = r2
+    elif qb != 0.0:
+        x = -qc / qb
+    if x == x:
+        x = min(max(x, lo), hi)
+        for _ in range(2):
+            g = _gap(s1x, s1y, sig1, s2x, s2y, sig2, x)
+            d1 = np.hypot(x - s1x, s1y)
+            d2 = np.hypot(x - s2x, s2y)
+            slope = (x - s1x) / d1 - (x - s2x) / d2
+            if slope == 0.0:
+                break
+            x = min(max(x - g / slope, lo), hi)
+        if abs(_gap(s1x, s1y, sig1, s2x, s2y, sig2, x)) <= 1e-14 * (sig1 + sig2 + 1.0):
+            return x
+    # bisection on the sign change
+    a = lo
+    b = hi
+    positive = g_lo >= 0.0
+    for _ in range(60):
+        mid = 0.5 * (a + b)
+        if (_gap(s1x, s1y, sig1, s2x, s2y, sig2, mid) >= 0.0) == positive:
+            a = mid
+        else:
+            b = mid
+        if b - a <= 1e-15 * width:
+            break
+    return a if positive else b
+
+
+@njit(cache=True, nogil=True)
+def _beaten_ends(s1x, s1y, sig1, s2x, s2y, sig2, o0, o1):
+    """Where window 2 beats window 1 (``d2 <= d1``) at the ends of ``[o0, o1]``: returns
+    ``(left, right)`` with ``[o0, left]`` and ``[right, o1]`` the beaten parts touching the ends
+    (``left = -inf`` / ``right = inf`` when the end itself is not beaten; ``left = o1`` when the
+    whole interval is). The gap has one critical point on the axis (where the line through the
+    two sources meets it), so it is monotone on the two pieces it makes."""
+    g0 = _gap(s1x, s1y, sig1, s2x, s2y, sig2, o0)
+    g1 = _gap(s1x, s1y, sig1, s2x, s2y, sig2, o1)
+    xs = o1
+    gs = g1
+    if s1y != s2y:
+        t = s1x + (s2x - s1x) * (-s1y) / (s2y - s1y)
+        if o0 < t < o1:
+            xs = t
+            gs = _gap(s1x, s1y, sig1, s2x, s2y, sig2, xs)
+    left = -INF
+    right = INF
+    if g0 >= 0.0:
+        if gs < 0.0:
+            left = _crossing(s1x, s1y, sig1, s2x, s2y, sig2, o0, xs, g0)
+        elif g1 >= 0.0:
+            return o1, o0  # beaten everywhere
+        else:
+            left = _crossing(s1x, s1y, sig1, s2x, s2y, sig2, xs, o1, gs)
+    if g1 >= 0.0:
+        if gs < 0.0:
+            right = _crossing(s1x, s1y, sig1, s2x, s2y, sig2, xs, o1, gs)
+        elif g0 >= 0.0:
+            return o1, o0
+        else:
+            right = _crossing(s1x, s1y, sig1, s2x, s2y, sig2, o0, xs, g0)
+    return left, right
 
 
 @njit(cache=True, nogil=True)
@@ -193,7 +298,7 @@ def build_fans(faces, neighbour, vf_start, vf_face, vf_corner, angle, emit_all, 
 def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pseudo,
                    vf_start, vf_face, vf_corner, vv_start, vv_vertex, vv_length,
                    angle, emit_all, fan_flip, fan_theta, corner_entry, total, vv_back_angle,
-                   sources, max_distance, stop_at, dist, stats):
+                   edge_id, n_edges, sources, max_distance, stop_at, dist, stats):
     """Exact distances from ``sources`` into ``dist`` (filled with ``inf`` by the caller; not
     reached stays ``inf``). ``neighbour[f, j]`` is the face across local edge ``j`` (``-1``: none
     or degenerate), ``neighbour_edge[f, j]`` its local index there; ``pseudo[v]``: geodesics may
@@ -212,8 +317,10 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
     wsx = np.empty(capacity)
     wsy = np.empty(capacity)
     wsig = np.empty(capacity)
-    free = np.empty(capacity, np.int64)  # free slots of the pool
-    n_free = 0
+    wnext = np.empty(capacity, np.int64)  # the next window on the same edge, same way
+    wdone = np.empty(capacity, np.bool_)  # propagated, or beaten everywhere
+    wflip = np.empty(capacity, np.bool_)  # its edge runs from the higher vertex index
+    edge_head = np.full(n_edges, -1, np.int64)  # the windows on each edge, both ways
     used = 0
     heap_keys = np.empty(capacity)
     heap_items = np.empty(capacity, np.int64)  # window slot, or -(v + 1) for a vertex event
@@ -357,15 +464,21 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
         else:
             # ---------------------------------------------------------------- propagate a window
             slot = item
-            f = wf[slot]
-            k = wk[slot]
+            if wdone[slot]:
+                continue
             b0 = wb0[slot]
             b1 = wb1[slot]
             sx = wsx[slot]
             sy = wsy[slot]
             sigma = wsig[slot]
-            free[n_free] = slot
-            n_free += 1
+            trimmed_key = sigma + _segment_distance(sx, sy, b0, b1)
+            if trimmed_key > key:  # trimmed by a later window since it was queued
+                heap_keys, heap_items = _push(heap_keys, heap_items, size, trimmed_key, slot)
+                size += 1
+                continue
+            wdone[slot] = True
+            f = wf[slot]
+            k = wk[slot]
             a = faces[f, k]
             b = faces[f, (k + 1) % 3]
             c = faces[f, (k + 2) % 3]
@@ -376,6 +489,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             if (_beaten(dist[a], 0.0, 0.0, sx, sy, sigma, b0, b1)
                     or _beaten(dist[b], ln, 0.0, sx, sy, sigma, b0, b1)
                     or _beaten(dist[c], cx, cy, sx, sy, sigma, b0, b1)):
+                stats[4] += 1
                 continue
             propagated += 1
             # where the ray from S through the opposite vertex crosses the window's edge
@@ -493,15 +607,70 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                     or _beaten(dist[faces[g, (kg + 1) % 3]], lg, 0.0, nsx, nsy, sigma, x0, x1)
                     or _beaten(dist[faces[g, (kg + 2) % 3]], apex_x[g, kg], apex_y[g, kg], nsx,
                                nsy, sigma, x0, x1)):
+                stats[5] += 1
                 continue
             third = cthird[i]
             if third >= 0 and _beaten(dist[third], ctx[i], cty[i], nsx, nsy, sigma, x0, x1):
+                stats[5] += 1
                 continue
+            # beaten, on a part at one of its ends or everywhere, by a window already on the
+            # edge (entering the same face): trim or drop it
+            edge = edge_id[g, kg]
+            flipped = faces[g, kg] > faces[g, (kg + 1) % 3]
+            w = edge_head[edge]
+            while w >= 0:
+                # the window w in this frame (the edge may run the other way in its face)
+                y0 = wb0[w]
+                y1 = wb1[w]
+                ysx = wsx[w]
+                if wflip[w] != flipped:
+                    y0, y1 = lg - y1, lg - y0
+                    ysx = lg - ysx
+                o0 = max(x0, y0)
+                o1 = min(x1, y1)
+                if o1 > o0 and (o0 <= x0 or o1 >= x1):
+                    left, right = _beaten_ends(nsx, nsy, sigma, ysx, wsy[w], wsig[w], o0, o1)
+                    if o0 <= x0 and left > -INF:
+                        x0 = left
+                    if o1 >= x1 and right < INF:
+                        x1 = right
+                    if x1 - x0 <= MIN_WIDTH * lg:
+                        break
+                w = wnext[w]
+            if x1 - x0 <= MIN_WIDTH * lg:
+                stats[6] += 1
+                continue
+            # and trims the queued windows there it beats at one of their ends or everywhere
+            w = edge_head[edge]
+            while w >= 0:
+                if not wdone[w]:
+                    y0 = wb0[w]
+                    y1 = wb1[w]
+                    ysx = wsx[w]
+                    other = wflip[w] != flipped
+                    if other:
+                        y0, y1 = lg - y1, lg - y0
+                        ysx = lg - ysx
+                    o0 = max(x0, y0)
+                    o1 = min(x1, y1)
+                    if o1 > o0 and (o0 <= y0 or o1 >= y1):
+                        left, right = _beaten_ends(ysx, wsy[w], wsig[w], nsx, nsy, sigma,
+                                                   o0, o1)
+                        if o0 <= y0 and left > -INF:
+                            y0 = left
+                        if o1 >= y1 and right < INF:
+                            y1 = right
+                        if other:
+                            y0, y1 = lg - y1, lg - y0
+                        wb0[w] = y0
+                        wb1[w] = y1
+                        if y1 - y0 <= MIN_WIDTH * lg:
+                            wdone[w] = True
+                            wb0[w] = INF
+                            wb1[w] = -INF
+                w = wnext[w]
             wkey = sigma + _segment_distance(nsx, nsy, x0, x1)
-            if n_free > 0:
-                n_free -= 1
-                slot = free[n_free]
-            else:
+            if True:
                 if used == wf.shape[0]:
                     wf = _grow_int(wf, 2 * used)
                     wk = _grow_int(wk, 2 * used)
@@ -510,7 +679,9 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                     wsx = _grow_float(wsx, 2 * used)
                     wsy = _grow_float(wsy, 2 * used)
                     wsig = _grow_float(wsig, 2 * used)
-                    free = _grow_int(free, 2 * used)
+                    wnext = _grow_int(wnext, 2 * used)
+                    wdone = _grow_bool(wdone, 2 * used)
+                    wflip = _grow_bool(wflip, 2 * used)
                 slot = used
                 used += 1
             wf[slot] = g
@@ -520,6 +691,10 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             wsx[slot] = nsx
             wsy[slot] = nsy
             wsig[slot] = sigma
+            wdone[slot] = False
+            wflip[slot] = flipped
+            wnext[slot] = edge_head[edge]
+            edge_head[edge] = slot
             created += 1
             heap_keys, heap_items = _push(heap_keys, heap_items, size, wkey, slot)
             size += 1

@@ -120,6 +120,10 @@ class ExactGeodesics:
                 f"`faces` has {len(bad)} non-manifold edges (shared by three or more faces, "
                 f"duplicated faces included), e.g. {shown}; exact geodesics need a manifold "
                 "mesh: clean it first with meshgeo.clean_mesh(v, f, make_manifold=True)")
+        # the undirected edge of each half-edge (-1: a repeated index)
+        flat_id = np.full(3 * m, -1, np.int64)
+        flat_id[order] = np.searchsorted(unique_keys, sorted_keys)
+        edge_id = flat_id.reshape(m, 3)
         flat_neighbour = np.full(3 * m, -1, np.int64)
         flat_edge = np.full(3 * m, -1, np.int64)
         pairs = first[counts == 2]
@@ -212,6 +216,7 @@ class ExactGeodesics:
             np.ascontiguousarray(np.r_[edge_len, edge_len][by_tail]),
             np.ascontiguousarray(angle), emit_all, fan_flip, fan_theta, corner_entry, total,
             np.ascontiguousarray(vv_back_angle, np.float64),
+            edge_id, len(unique_keys),
         )
         self.last_stats: dict[str, int] = {}
 
@@ -248,9 +253,12 @@ class ExactGeodesics:
 
     def _run(self, rows, limit, targets):
         dist = np.full(self.n_vertices, np.inf)
-        stats = np.zeros(4, np.int64)
+        stats = np.zeros(8, np.int64)
         _exact_kernels.exact_distance(*self._arrays, rows, limit, targets, dist, stats)
         self.last_stats = {"windows_created": int(stats[0]), "windows_propagated": int(stats[1]),
-                           "pseudo_source_events": int(stats[2]), "window_pool": int(stats[3])}
+                           "pseudo_source_events": int(stats[2]), "window_pool": int(stats[3]),
+                           "beaten_when_popped": int(stats[4]),
+                           "children_beaten_by_a_vertex": int(stats[5]),
+                           "children_beaten_on_the_edge": int(stats[6])}
         dist *= self._scale
         return dist
