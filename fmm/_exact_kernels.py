@@ -22,6 +22,7 @@ MIN_WIDTH = 1e-13
 #: Slack (radians) on each side of a saddle's shadow: directions this close to straight through
 #: the vertex are lit from it too (a tie with the path beside it).
 ANGLE_SLACK = 1e-9
+VERTEX_FILTERS = False
 
 
 @njit(cache=True, nogil=True)
@@ -80,13 +81,19 @@ def _sift_down(keys, items, size):
     items[i] = item
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _norm(x, y):
+    """``hypot`` without its overflow guard (the mesh is scaled to extent 1): twice as fast."""
+    return np.sqrt(x * x + y * y)
+
+
 @njit(cache=True, nogil=True)
 def _segment_distance(sx, sy, x0, x1):
     """Distance from ``(sx, sy)`` to the segment ``[x0, x1]`` of the x-axis."""
     if sx < x0:
-        return np.hypot(x0 - sx, sy)
+        return _norm(x0 - sx, sy)
     if sx > x1:
-        return np.hypot(sx - x1, sy)
+        return _norm(sx - x1, sy)
     return abs(sy)
 
 
@@ -103,21 +110,21 @@ def _beaten(d_t, tx, ty, sx, sy, sigma, x0, x1):
     if d_t == INF:
         return False
     my = -abs(ty)
-    if d_t + np.hypot(x0 - tx, my) > sigma + np.hypot(x0 - sx, sy):
+    if d_t + _norm(x0 - tx, my) > sigma + _norm(x0 - sx, sy):
         return False
-    if d_t + np.hypot(x1 - tx, my) > sigma + np.hypot(x1 - sx, sy):
+    if d_t + _norm(x1 - tx, my) > sigma + _norm(x1 - sx, sy):
         return False
     if my != sy:
         xs = sx + (tx - sx) * (-sy) / (my - sy)
         if x0 < xs < x1:
-            return d_t + np.hypot(xs - tx, my) <= sigma + np.hypot(xs - sx, sy)
+            return d_t + _norm(xs - tx, my) <= sigma + _norm(xs - sx, sy)
     return True
 
 
 @njit(cache=True, nogil=True)
 def _gap(s1x, s1y, sig1, s2x, s2y, sig2, x):
     """``d1(x) - d2(x)`` at ``(x, 0)``: window 1's distance less window 2's."""
-    return sig1 + np.hypot(x - s1x, s1y) - sig2 - np.hypot(x - s2x, s2y)
+    return sig1 + _norm(x - s1x, s1y) - sig2 - _norm(x - s2x, s2y)
 
 
 @njit(cache=True, nogil=True)
@@ -154,8 +161,8 @@ def _crossing(s1x, s1y, sig1, s2x, s2y, sig2, lo, hi, g_lo):
         x = min(max(x, lo), hi)
         for _ in range(2):
             g = _gap(s1x, s1y, sig1, s2x, s2y, sig2, x)
-            d1 = np.hypot(x - s1x, s1y)
-            d2 = np.hypot(x - s2x, s2y)
+            d1 = _norm(x - s1x, s1y)
+            d2 = _norm(x - s2x, s2y)
             slope = (x - s1x) / d1 - (x - s2x) / d2
             if slope == 0.0:
                 break
@@ -486,7 +493,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             cx = apex_x[f, k]
             cy = apex_y[f, k]
             # beaten since it was created, by a vertex of the face it enters
-            if (_beaten(dist[a], 0.0, 0.0, sx, sy, sigma, b0, b1)
+            if VERTEX_FILTERS and (_beaten(dist[a], 0.0, 0.0, sx, sy, sigma, b0, b1)
                     or _beaten(dist[b], ln, 0.0, sx, sy, sigma, b0, b1)
                     or _beaten(dist[c], cx, cy, sx, sy, sigma, b0, b1)):
                 stats[4] += 1
@@ -496,7 +503,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             xc = sx + (cx - sx) * (-sy) / (cy - sy)
             slack = VERTEX_SLACK * ln
             if b0 - slack <= xc <= b1 + slack:
-                candidate = sigma + np.hypot(cx - sx, cy - sy)
+                candidate = sigma + _norm(cx - sx, cy - sy)
                 if candidate < dist[c]:
                     dist[c] = candidate
                     if pseudo[c] and not emit_all[c]:
@@ -547,7 +554,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                     py = 0.0
                     qx = cx
                     qy = cy
-                el = np.hypot(qx - px, qy - py)
+                el = _norm(qx - px, qy - py)
                 ux = (qx - px) / el
                 uy = (qy - py) / el
                 nx = -uy
@@ -603,14 +610,14 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             nsx = csx[i]
             nsy = csy[i]
             # beaten by a vertex of the face it enters or of the face it leaves
-            if (_beaten(dist[faces[g, kg]], 0.0, 0.0, nsx, nsy, sigma, x0, x1)
+            if VERTEX_FILTERS and (_beaten(dist[faces[g, kg]], 0.0, 0.0, nsx, nsy, sigma, x0, x1)
                     or _beaten(dist[faces[g, (kg + 1) % 3]], lg, 0.0, nsx, nsy, sigma, x0, x1)
                     or _beaten(dist[faces[g, (kg + 2) % 3]], apex_x[g, kg], apex_y[g, kg], nsx,
                                nsy, sigma, x0, x1)):
                 stats[5] += 1
                 continue
             third = cthird[i]
-            if third >= 0 and _beaten(dist[third], ctx[i], cty[i], nsx, nsy, sigma, x0, x1):
+            if VERTEX_FILTERS and third >= 0 and _beaten(dist[third], ctx[i], cty[i], nsx, nsy, sigma, x0, x1):
                 stats[5] += 1
                 continue
             # beaten, on a part at one of its ends or everywhere, by a window already on the
