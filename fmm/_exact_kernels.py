@@ -22,7 +22,16 @@ MIN_WIDTH = 1e-13
 #: Slack (radians) on each side of a saddle's shadow: directions this close to straight through
 #: the vertex are lit from it too (a tie with the path beside it).
 ANGLE_SLACK = 1e-9
+#: Two windows whose distances differ by at most this (the mesh scaled to extent 1) are tied.
+TIE = 1e-15
 VERTEX_FILTERS = False
+# the window pool's columns: interval, pseudo-source, its distance, the next window on the same
+# edge (-1: none), the state, 3 * face entered + local edge
+B0, B1, SX, SY, SIG, NEXT, STATE, FACE_EDGE = 0, 1, 2, 3, 4, 5, 6, 7
+POOL_COLUMNS = 8
+# states: queued or done (propagated, or beaten everywhere), the edge running from its higher
+# vertex index in the window's face or not
+QUEUED, FLIPPED, DONE, DONE_FLIPPED = 0.0, 1.0, 2.0, 3.0
 
 
 @njit(cache=True, nogil=True)
@@ -128,10 +137,14 @@ def _gap(s1x, s1y, sig1, s2x, s2y, sig2, x):
 
 
 @njit(cache=True, nogil=True)
-def _crossing(s1x, s1y, sig1, s2x, s2y, sig2, lo, hi, g_lo):
+def _crossing(s1x, s1y, sig1, s2x, s2y, sig2, lo, hi, g_lo, g_hi):
     """The zero of ``_gap`` in ``[lo, hi]``, where it is monotone and changes sign (``g_lo`` at
-    ``lo``): the root of the quadratic the squared equation gives, polished by Newton steps on
-    the gap itself, bisection when that fails."""
+    ``lo``, ``g_hi`` at ``hi``): the root of the quadratic the squared equation gives, polished
+    by Newton steps on the gap itself, bisection when that fails. When both ends are within
+    ``TIE`` of zero (two windows equal to rounding on a sliver, as beside a saddle's shadow) any
+    point will do: the middle."""
+    if abs(g_lo) <= TIE and abs(g_hi) <= TIE:
+        return 0.5 * (lo + hi)
     delta = sig2 - sig1
     al = 2.0 * (s2x - s1x)
     be = s1x * s1x - s2x * s2x + s1y * s1y - s2y * s2y
@@ -141,9 +154,13 @@ def _crossing(s1x, s1y, sig1, s2x, s2y, sig2, lo, hi, g_lo):
     qc = ga * ga - 4.0 * delta * delta * (s2x * s2x + s2y * s2y)
     width = hi - lo
     x = np.nan
-    if abs(qa) > 1e-300:
-        disc = qb * qb - 4.0 * qa * qc
-        if disc >= 0.0:
+    if delta == 0.0:  # equal distances at the sources: the perpendicular bisector
+        if al != 0.0:
+            x = -be / al
+    elif abs(qa) > 1e-300:
+        # a double root (a tangency) can come out slightly negative by rounding
+        disc = max(qb * qb - 4.0 * qa * qc, 0.0)
+        if True:
             sq = np.sqrt(disc)
             q = -0.5 * (qb + sq) if qb >= 0.0 else -0.5 * (qb - sq)
             r1 = q / qa
@@ -204,18 +221,18 @@ def _beaten_ends(s1x, s1y, sig1, s2x, s2y, sig2, o0, o1):
     right = INF
     if g0 >= 0.0:
         if gs < 0.0:
-            left = _crossing(s1x, s1y, sig1, s2x, s2y, sig2, o0, xs, g0)
+            left = _crossing(s1x, s1y, sig1, s2x, s2y, sig2, o0, xs, g0, gs)
         elif g1 >= 0.0:
             return o1, o0  # beaten everywhere
         else:
-            left = _crossing(s1x, s1y, sig1, s2x, s2y, sig2, xs, o1, gs)
+            left = _crossing(s1x, s1y, sig1, s2x, s2y, sig2, xs, o1, gs, g1)
     if g1 >= 0.0:
         if gs < 0.0:
-            right = _crossing(s1x, s1y, sig1, s2x, s2y, sig2, xs, o1, gs)
+            right = _crossing(s1x, s1y, sig1, s2x, s2y, sig2, xs, o1, gs, g1)
         elif g0 >= 0.0:
             return o1, o0
         else:
-            right = _crossing(s1x, s1y, sig1, s2x, s2y, sig2, o0, xs, g0)
+            right = _crossing(s1x, s1y, sig1, s2x, s2y, sig2, o0, xs, g0, gs)
     return left, right
 
 
@@ -317,16 +334,8 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
     # (a source: it emits over its whole fan)
     in_angle = np.full(n, -1.0)
     capacity = 1024
-    wf = np.empty(capacity, np.int64)  # face entered
-    wk = np.empty(capacity, np.int64)  # local edge of that face
-    wb0 = np.empty(capacity)
-    wb1 = np.empty(capacity)
-    wsx = np.empty(capacity)
-    wsy = np.empty(capacity)
-    wsig = np.empty(capacity)
-    wnext = np.empty(capacity, np.int64)  # the next window on the same edge, same way
-    wdone = np.empty(capacity, np.bool_)  # propagated, or beaten everywhere
-    wflip = np.empty(capacity, np.bool_)  # its edge runs from the higher vertex index
+    # the window pool, one 64-byte row a window (columns B0 .. FACE_EDGE)
+    pool = np.empty((capacity, POOL_COLUMNS))
     edge_head = np.full(n_edges, -1, np.int64)  # the windows on each edge, both ways
     used = 0
     heap_keys = np.empty(capacity)
@@ -471,21 +480,22 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
         else:
             # ---------------------------------------------------------------- propagate a window
             slot = item
-            if wdone[slot]:
+            if pool[slot, STATE] == DONE or pool[slot, STATE] == DONE_FLIPPED:
                 continue
-            b0 = wb0[slot]
-            b1 = wb1[slot]
-            sx = wsx[slot]
-            sy = wsy[slot]
-            sigma = wsig[slot]
+            b0 = pool[slot, B0]
+            b1 = pool[slot, B1]
+            sx = pool[slot, SX]
+            sy = pool[slot, SY]
+            sigma = pool[slot, SIG]
             trimmed_key = sigma + _segment_distance(sx, sy, b0, b1)
             if trimmed_key > key:  # trimmed by a later window since it was queued
                 heap_keys, heap_items = _push(heap_keys, heap_items, size, trimmed_key, slot)
                 size += 1
                 continue
-            wdone[slot] = True
-            f = wf[slot]
-            k = wk[slot]
+            pool[slot, STATE] += DONE
+            fk = int(pool[slot, FACE_EDGE])
+            f = fk // 3
+            k = fk - 3 * f
             a = faces[f, k]
             b = faces[f, (k + 1) % 3]
             c = faces[f, (k + 2) % 3]
@@ -627,80 +637,74 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             w = edge_head[edge]
             while w >= 0:
                 # the window w in this frame (the edge may run the other way in its face)
-                y0 = wb0[w]
-                y1 = wb1[w]
-                ysx = wsx[w]
-                if wflip[w] != flipped:
+                y0 = pool[w, B0]
+                y1 = pool[w, B1]
+                ysx = pool[w, SX]
+                state = pool[w, STATE]
+                if (state == FLIPPED or state == DONE_FLIPPED) != flipped:
                     y0, y1 = lg - y1, lg - y0
                     ysx = lg - ysx
                 o0 = max(x0, y0)
                 o1 = min(x1, y1)
                 if o1 > o0 and (o0 <= x0 or o1 >= x1):
-                    left, right = _beaten_ends(nsx, nsy, sigma, ysx, wsy[w], wsig[w], o0, o1)
+                    left, right = _beaten_ends(nsx, nsy, sigma, ysx, pool[w, SY], pool[w, SIG],
+                                               o0, o1)
                     if o0 <= x0 and left > -INF:
                         x0 = left
                     if o1 >= x1 and right < INF:
                         x1 = right
                     if x1 - x0 <= MIN_WIDTH * lg:
                         break
-                w = wnext[w]
+                w = int(pool[w, NEXT])
             if x1 - x0 <= MIN_WIDTH * lg:
                 stats[6] += 1
                 continue
             # and trims the queued windows there it beats at one of their ends or everywhere
             w = edge_head[edge]
             while w >= 0:
-                if not wdone[w]:
-                    y0 = wb0[w]
-                    y1 = wb1[w]
-                    ysx = wsx[w]
-                    other = wflip[w] != flipped
+                state = pool[w, STATE]
+                if state == QUEUED or state == FLIPPED:
+                    y0 = pool[w, B0]
+                    y1 = pool[w, B1]
+                    ysx = pool[w, SX]
+                    other = (state == FLIPPED) != flipped
                     if other:
                         y0, y1 = lg - y1, lg - y0
                         ysx = lg - ysx
                     o0 = max(x0, y0)
                     o1 = min(x1, y1)
                     if o1 > o0 and (o0 <= y0 or o1 >= y1):
-                        left, right = _beaten_ends(ysx, wsy[w], wsig[w], nsx, nsy, sigma,
-                                                   o0, o1)
+                        left, right = _beaten_ends(ysx, pool[w, SY], pool[w, SIG], nsx, nsy,
+                                                   sigma, o0, o1)
                         if o0 <= y0 and left > -INF:
                             y0 = left
                         if o1 >= y1 and right < INF:
                             y1 = right
                         if other:
                             y0, y1 = lg - y1, lg - y0
-                        wb0[w] = y0
-                        wb1[w] = y1
+                        pool[w, B0] = y0
+                        pool[w, B1] = y1
                         if y1 - y0 <= MIN_WIDTH * lg:
-                            wdone[w] = True
-                            wb0[w] = INF
-                            wb1[w] = -INF
-                w = wnext[w]
+                            pool[w, STATE] += DONE
+                            pool[w, B0] = INF
+                            pool[w, B1] = -INF
+                w = int(pool[w, NEXT])
             wkey = sigma + _segment_distance(nsx, nsy, x0, x1)
             if True:
-                if used == wf.shape[0]:
-                    wf = _grow_int(wf, 2 * used)
-                    wk = _grow_int(wk, 2 * used)
-                    wb0 = _grow_float(wb0, 2 * used)
-                    wb1 = _grow_float(wb1, 2 * used)
-                    wsx = _grow_float(wsx, 2 * used)
-                    wsy = _grow_float(wsy, 2 * used)
-                    wsig = _grow_float(wsig, 2 * used)
-                    wnext = _grow_int(wnext, 2 * used)
-                    wdone = _grow_bool(wdone, 2 * used)
-                    wflip = _grow_bool(wflip, 2 * used)
+                if used == pool.shape[0]:
+                    bigger = np.empty((2 * used, POOL_COLUMNS))
+                    bigger[:used] = pool
+                    pool = bigger
                 slot = used
                 used += 1
-            wf[slot] = g
-            wk[slot] = kg
-            wb0[slot] = x0
-            wb1[slot] = x1
-            wsx[slot] = nsx
-            wsy[slot] = nsy
-            wsig[slot] = sigma
-            wdone[slot] = False
-            wflip[slot] = flipped
-            wnext[slot] = edge_head[edge]
+            pool[slot, B0] = x0
+            pool[slot, B1] = x1
+            pool[slot, SX] = nsx
+            pool[slot, SY] = nsy
+            pool[slot, SIG] = sigma
+            pool[slot, NEXT] = edge_head[edge]
+            pool[slot, STATE] = FLIPPED if flipped else QUEUED
+            pool[slot, FACE_EDGE] = 3 * g + kg
             edge_head[edge] = slot
             created += 1
             heap_keys, heap_items = _push(heap_keys, heap_items, size, wkey, slot)
