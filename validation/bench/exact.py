@@ -34,18 +34,20 @@ def run(mesh_path, n_sources=8):
     first = time.perf_counter() - start
     vg, fg = np.ascontiguousarray(v, np.float64), np.ascontiguousarray(f, np.int32)
     sources = np.linspace(0, len(v) - 1, n_sources).astype(int)
-    ours, theirs, windows, errors = [], [], [], []
+    ours, theirs, ours_cpu, theirs_cpu, windows, errors = [], [], [], [], [], []
     load_before = os.getloadavg()
     for i, s in enumerate(sources):
         for turn in ((0, 1) if i % 2 == 0 else (1, 0)):
-            start = time.perf_counter()
+            start, start_cpu = time.perf_counter(), time.thread_time()
             if turn == 0:
                 d = solver.distance(int(s))
                 ours.append(time.perf_counter() - start)
+                ours_cpu.append(time.thread_time() - start_cpu)
                 windows.append(solver.last_stats["windows_created"] / len(f))
             else:
                 g = gdist.compute_gdist(vg, fg, source_indices=np.array([s], np.int32))
                 theirs.append(time.perf_counter() - start)
+                theirs_cpu.append(time.thread_time() - start_cpu)
         errors.append(float(np.abs(d - g).max() / g.max()))
     result = {
         "mesh": str(mesh_path), "n_vertices": len(v), "n_faces": len(f),
@@ -53,6 +55,10 @@ def run(mesh_path, n_sources=8):
         "ours_ms_median": 1e3 * float(np.median(ours)),
         "gdist_ms_median": 1e3 * float(np.median(theirs)),
         "ratio_ours_over_gdist": float(np.median(ours) / np.median(theirs)),
+        # thread CPU time: less sensitive to a loaded machine than the wall clock
+        "ours_cpu_ms_median": 1e3 * float(np.median(ours_cpu)),
+        "gdist_cpu_ms_median": 1e3 * float(np.median(theirs_cpu)),
+        "cpu_ratio_ours_over_gdist": float(np.median(ours_cpu) / np.median(theirs_cpu)),
         "first_call_ms_with_setup": 1e3 * first,
         "windows_per_face_median": float(np.median(windows)),
         "max_relative_difference": max(errors),
