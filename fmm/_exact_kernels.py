@@ -29,9 +29,8 @@ VERTEX_FILTERS = False
 # edge (-1: none), the state, 3 * face entered + local edge
 B0, B1, SX, SY, SIG, NEXT, STATE, FACE_EDGE = 0, 1, 2, 3, 4, 5, 6, 7
 POOL_COLUMNS = 8
-# states: queued or done (propagated, or beaten everywhere), the edge running from its higher
-# vertex index in the window's face or not
-QUEUED, FLIPPED, DONE, DONE_FLIPPED = 0.0, 1.0, 2.0, 3.0
+# states: the edge running from its lower or higher vertex index in the window's face
+QUEUED, FLIPPED = 0.0, 1.0
 
 
 @njit(cache=True, nogil=True)
@@ -480,19 +479,11 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
         else:
             # ---------------------------------------------------------------- propagate a window
             slot = item
-            if pool[slot, STATE] == DONE or pool[slot, STATE] == DONE_FLIPPED:
-                continue
             b0 = pool[slot, B0]
             b1 = pool[slot, B1]
             sx = pool[slot, SX]
             sy = pool[slot, SY]
             sigma = pool[slot, SIG]
-            trimmed_key = sigma + _segment_distance(sx, sy, b0, b1)
-            if trimmed_key > key:  # trimmed by a later window since it was queued
-                heap_keys, heap_items = _push(heap_keys, heap_items, size, trimmed_key, slot)
-                size += 1
-                continue
-            pool[slot, STATE] += DONE
             fk = int(pool[slot, FACE_EDGE])
             f = fk // 3
             k = fk - 3 * f
@@ -640,8 +631,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                 y0 = pool[w, B0]
                 y1 = pool[w, B1]
                 ysx = pool[w, SX]
-                state = pool[w, STATE]
-                if (state == FLIPPED or state == DONE_FLIPPED) != flipped:
+                if (pool[w, STATE] == FLIPPED) != flipped:
                     y0, y1 = lg - y1, lg - y0
                     ysx = lg - ysx
                 o0 = max(x0, y0)
@@ -659,36 +649,6 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             if x1 - x0 <= MIN_WIDTH * lg:
                 stats[6] += 1
                 continue
-            # and trims the queued windows there it beats at one of their ends or everywhere
-            w = edge_head[edge]
-            while w >= 0:
-                state = pool[w, STATE]
-                if state == QUEUED or state == FLIPPED:
-                    y0 = pool[w, B0]
-                    y1 = pool[w, B1]
-                    ysx = pool[w, SX]
-                    other = (state == FLIPPED) != flipped
-                    if other:
-                        y0, y1 = lg - y1, lg - y0
-                        ysx = lg - ysx
-                    o0 = max(x0, y0)
-                    o1 = min(x1, y1)
-                    if o1 > o0 and (o0 <= y0 or o1 >= y1):
-                        left, right = _beaten_ends(ysx, pool[w, SY], pool[w, SIG], nsx, nsy,
-                                                   sigma, o0, o1)
-                        if o0 <= y0 and left > -INF:
-                            y0 = left
-                        if o1 >= y1 and right < INF:
-                            y1 = right
-                        if other:
-                            y0, y1 = lg - y1, lg - y0
-                        pool[w, B0] = y0
-                        pool[w, B1] = y1
-                        if y1 - y0 <= MIN_WIDTH * lg:
-                            pool[w, STATE] += DONE
-                            pool[w, B0] = INF
-                            pool[w, B1] = -INF
-                w = int(pool[w, NEXT])
             wkey = sigma + _segment_distance(nsx, nsy, x0, x1)
             if True:
                 if used == pool.shape[0]:
