@@ -56,10 +56,11 @@ def _grow_bool(a, size):
 
 @njit(cache=True, nogil=True)
 def _sift_up(keys, items, i):
+    """Restore the 4-ary heap order above ``i`` (children of ``p``: ``4p + 1 .. 4p + 4``)."""
     key = keys[i]
     item = items[i]
     while i > 0:
-        parent = (i - 1) >> 1
+        parent = (i - 1) >> 2
         if keys[parent] <= key:
             break
         keys[i] = keys[parent]
@@ -71,18 +72,25 @@ def _sift_up(keys, items, i):
 
 @njit(cache=True, nogil=True)
 def _sift_down(keys, items, size):
+    """Restore the 4-ary heap order below the root (shallower than a binary heap: fewer moves,
+    the four children in one cache line)."""
     key = keys[0]
     item = items[0]
     i = 0
     while True:
-        child = 2 * i + 1
-        if child >= size:
+        first = 4 * i + 1
+        if first >= size:
             break
-        if child + 1 < size and keys[child + 1] < keys[child]:
-            child += 1
-        if keys[child] >= key:
+        child = first
+        best = keys[first]
+        last = min(first + 4, size)
+        for c in range(first + 1, last):
+            if keys[c] < best:
+                best = keys[c]
+                child = c
+        if best >= key:
             break
-        keys[i] = keys[child]
+        keys[i] = best
         items[i] = items[child]
         i = child
     keys[i] = key
