@@ -22,6 +22,10 @@ MIN_WIDTH = 1e-13
 #: Slack (radians) on each side of a saddle's shadow: directions this close to straight through
 #: the vertex are lit from it too (a tie with the path beside it).
 ANGLE_SLACK = 1e-9
+#: A vertex whose angle sum exceeds 2 pi by at most this is flat (a point of a plane, a point on
+#: a straight crease): the windows on either side of a ray through it meet on that ray, so it
+#: emits none (its edges are still relaxed); rounding makes such sums 2 pi +- 1e-15.
+FLAT_ANGLE = 1e-12
 #: Two windows whose distances differ by at most this (the mesh scaled to extent 1) are tied.
 TIE = 1e-15
 VERTEX_FILTERS = False
@@ -31,6 +35,9 @@ B0, B1, SX, SY, SIG, NEXT, STATE, FACE_EDGE = 0, 1, 2, 3, 4, 5, 6, 7
 POOL_COLUMNS = 8
 # states: the edge running from its lower or higher vertex index in the window's face
 QUEUED, FLIPPED = 0.0, 1.0
+#: Heap items from this up are sources inside faces (``POINT_BASE + p``); windows are pool slots
+#: below it, vertex events ``-(v + 1)``.
+POINT_BASE = 1 << 50
 
 
 @njit(cache=True, nogil=True)
@@ -329,7 +336,8 @@ def build_fans(faces, neighbour, vf_start, vf_face, vf_corner, angle, emit_all, 
 def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pseudo,
                    vf_start, vf_face, vf_corner, vv_start, vv_vertex, vv_length,
                    angle, emit_all, fan_flip, fan_theta, corner_entry, total, vv_back_angle,
-                   edge_id, n_edges, sources, max_distance, stop_at, dist, stats):
+                   edge_id, n_edges, sources, point_face, point_bary, max_distance, stop_at,
+                   dist, stats):
     """Exact distances from ``sources`` into ``dist`` (filled with ``inf`` by the caller; not
     reached stays ``inf``). ``neighbour[f, j]`` is the face across local edge ``j`` (``-1``: none
     or degenerate), ``neighbour_edge[f, j]`` its local index there; ``pseudo[v]``: geodesics may
@@ -356,9 +364,12 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
         dist[s] = 0.0
         heap_keys, heap_items = _push(heap_keys, heap_items, size, 0.0, -(s + 1))
         size += 1
+    for p in range(point_face.shape[0]):  # a point inside a face: its own event
+        heap_keys, heap_items = _push(heap_keys, heap_items, size, 0.0, POINT_BASE + p)
+        size += 1
 
     # The windows one step creates: a window's two children, or a vertex's fan.
-    fan = 2
+    fan = 3
     for v in range(n):
         fan = max(fan, vf_start[v + 1] - vf_start[v])
     cf = np.empty(fan, np.int64)
@@ -394,7 +405,52 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                 stopped = True
                 break
         n_children = 0
-        if item < 0:
+        if item >= POINT_BASE:
+            # ------------------------- a source inside face f: its vertices, windows on its edges
+            p = item - POINT_BASE
+            f = point_face[p]
+            sigma = 0.0
+            for j in range(3):
+                # the point in the frame of local edge j (f[j] at the origin, f[j + 1] on the
+                # x-axis, the third vertex above it)
+                l0 = point_bary[p, j]
+                l1 = point_bary[p, (j + 1) % 3]
+                l2 = point_bary[p, (j + 2) % 3]
+                ln = length[f, j]
+                cx = apex_x[f, j]
+                cy = apex_y[f, j]
+                px = l1 * ln + l2 * cx
+                py = l2 * cy
+                # the third vertex f[j + 2], reached in a straight line inside f
+                c = faces[f, (j + 2) % 3]
+                candidate = _norm(cx - px, cy - py)
+                if candidate < dist[c]:
+                    dist[c] = candidate
+                    if pseudo[c] and not emit_all[c]:
+                        ic = (j + 2) % 3
+                        e = corner_entry[f, ic]
+                        psi = np.arctan2(abs(cx * (py - cy) - cy * (px - cx)),
+                                         -cx * (px - cx) - cy * (py - cy))
+                        if fan_flip[e]:
+                            psi = angle[f, ic] - psi
+                        in_angle[c] = fan_theta[e] + psi
+                    if pseudo[c]:
+                        heap_keys, heap_items = _push(heap_keys, heap_items, size, candidate,
+                                                      -(c + 1))
+                        size += 1
+                g = neighbour[f, j]
+                if g < 0:
+                    continue
+                kg = neighbour_edge[f, j]
+                cf[n_children] = g
+                ck[n_children] = kg
+                cb0[n_children] = 0.0
+                cb1[n_children] = length[g, kg]
+                csx[n_children] = px if faces[g, kg] == faces[f, j] else length[g, kg] - px
+                csy[n_children] = -py
+                cthird[n_children] = -1
+                n_children += 1
+        elif item < 0:
             # -------------------------------------------- a vertex emits windows (pseudo-source)
             v = -item - 1
             if key > dist[v]:
@@ -418,6 +474,8 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             width = 0.0
             turn = total[v]
             if cone:
+                if turn - 2.0 * np.pi <= FLAT_ANGLE:
+                    continue  # flat (an edge's midpoint): geodesics pass straight by it
                 shadow_lo = in_angle[v] + np.pi - ANGLE_SLACK
                 width = turn - 2.0 * np.pi + 2.0 * ANGLE_SLACK
             for e in range(vf_start[v], vf_start[v + 1]):

@@ -17,7 +17,11 @@ from . import _exact_kernels
 #: A vertex whose face angles sum to at least ``2 pi - SADDLE_ATOL`` is treated as a saddle: a
 #: pseudo-source (one more pseudo-source never changes a distance, one fewer can).
 SADDLE_ATOL = 1e-9
+#: A point source whose largest barycentric coordinate is at least ``1 - VERTEX_BARY_ATOL`` is
+#: taken as that vertex.
+VERTEX_BARY_ATOL = 1e-12
 _NO_INDEX = np.empty(0, np.int64)
+_NO_BARY = np.empty((0, 3))
 
 
 def _checked_max_distance(value):
@@ -96,6 +100,7 @@ class ExactGeodesics:
         repeated = (f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 2] == f[:, 0])
         degenerate = repeated | (double_area <= ZERO_AREA_RTOL * longest**2)
         self.n_degenerate = int(degenerate.sum())
+        self._degenerate = degenerate
         safe = np.where(degenerate[:, None], 1.0, length)
         # the third vertex in each edge's frame: x by a dot product, y = 2 area / length
         to_apex = u[np.roll(f, -2, axis=1)] - u[start]
@@ -220,14 +225,24 @@ class ExactGeodesics:
         )
         self.last_stats: dict[str, int] = {}
 
-    def distance(self, sources: npt.ArrayLike, *, max_distance: float = np.inf,
+    def distance(self, sources: npt.ArrayLike | None = None, *,
+                 face: npt.ArrayLike | None = None, bary: npt.ArrayLike | None = None,
+                 max_distance: float = np.inf,
                  stop_at: npt.ArrayLike | None = None) -> npt.NDArray[np.float64]:
-        """Exact geodesic distance from the nearest source vertex to every vertex.
+        """Exact geodesic distance from the nearest source to every vertex.
 
         Parameters
         ----------
-        sources : int or (k,) int array
+        sources : int or (k,) int array, optional
             Source vertices, distance 0.
+        face : int or (p,) int array, optional
+            Sources at points inside faces (with ``bary``; with or without ``sources``): the
+            faces holding them. :class:`fmm.MeshMarcher`'s fast marching takes vertex sources
+            only; these are for the exact solver.
+        bary : (3,) or (p, 3) float array, optional
+            Barycentric coordinates of each point in its face, in the order of the face's
+            vertices: non-negative, summing to 1 (to 1e-9; renormalised). A point on an edge is
+            allowed; one within ``1e-12`` (barycentric) of a vertex is that vertex.
         max_distance : float, optional
             Stop once every distance up to this value is final.
         stop_at : int or (s,) int array, optional
@@ -242,23 +257,80 @@ class ExactGeodesics:
         Raises
         ------
         TypeError, ValueError
-            Sources or ``stop_at`` not integer indices in ``0 .. n-1``; ``max_distance``
-            negative or NaN.
+            Sources or ``stop_at`` not integer indices in ``0 .. n-1``; no source at all;
+            ``face`` without ``bary`` or the reverse, ``face`` not face indices, a zero-area
+            face, ``bary`` of the wrong shape, negative, not finite or not summing to 1;
+            ``max_distance`` negative or NaN.
+
+        Examples
+        --------
+        >>> import meshgeo
+        >>> v, f = meshgeo.grid_mesh(5)
+        >>> d = ExactGeodesics(v, f).distance(face=0, bary=[1 / 3, 1 / 3, 1 / 3])
+        >>> bool(np.allclose(d, np.linalg.norm(v - v[f[0]].mean(axis=0), axis=1)))
+        True
         """
-        rows = as_vertex_indices(sources, self.n_vertices, "sources")
+        rows = (_NO_INDEX if sources is None
+                else as_vertex_indices(sources, self.n_vertices, "sources"))
+        point_face, point_bary = self._points(face, bary)
+        # a point at a vertex (to 1e-12 of the face) is that vertex: the windows of a point
+        # emit over its own face's edges only, which a vertex's fan does not fit into
+        at_vertex = point_bary.max(axis=1) >= 1.0 - VERTEX_BARY_ATOL
+        if at_vertex.any():
+            corner = point_bary[at_vertex].argmax(axis=1)
+            rows = np.r_[rows, self._arrays[0][point_face[at_vertex], corner]]
+            point_face, point_bary = point_face[~at_vertex], point_bary[~at_vertex]
+        if len(rows) == 0 and len(point_face) == 0:
+            raise ValueError("give at least one source: `sources` (vertices) or `face` with "
+                             "`bary` (points inside faces)")
         limit = _checked_max_distance(max_distance) / self._scale
         targets = (_NO_INDEX if stop_at is None
                    else as_vertex_indices(stop_at, self.n_vertices, "stop_at"))
-        return self._run(rows, limit, targets)
+        return self._run(rows, limit, targets, point_face, point_bary)
 
-    def _run(self, rows, limit, targets):
+    def _points(self, face, bary):
+        """Checked ``(face, bary)`` of sources inside faces: ``(p,)`` int64, ``(p, 3)`` float."""
+        if face is None and bary is None:
+            return _NO_INDEX, _NO_BARY
+        if face is None or bary is None:
+            raise ValueError("`face` and `bary` go together (a point inside a face: its face "
+                             f"and barycentric coordinates); got only `{'face' if bary is None else 'bary'}`")
+        faces = np.atleast_1d(np.asarray(face))
+        if faces.dtype == bool or not np.issubdtype(faces.dtype, np.integer):
+            raise TypeError(f"`face` must be integer face indices; got dtype {faces.dtype}")
+        if faces.ndim != 1 or faces.size == 0:
+            raise ValueError(f"`face` must be a face index or a 1-D array of them; got shape "
+                             f"{faces.shape}")
+        if faces.min() < 0 or faces.max() >= self.n_faces:
+            raise ValueError(f"`face` must be in 0..{self.n_faces - 1}; found indices in "
+                             f"[{faces.min()}, {faces.max()}]")
+        weights = np.asarray(bary, dtype=np.float64)
+        if weights.ndim == 1:
+            weights = weights[None]
+        if weights.shape != (len(faces), 3):
+            raise ValueError(f"`bary` must have shape ({len(faces)}, 3) (or (3,) for one point); "
+                             f"got {np.shape(bary)}")
+        if not np.isfinite(weights).all() or (weights < 0).any():
+            raise ValueError("`bary` must be finite and non-negative")
+        total = weights.sum(axis=1)
+        if (np.abs(total - 1.0) > 1e-9).any():
+            raise ValueError(f"`bary` rows must sum to 1; found sums in [{total.min()}, "
+                             f"{total.max()}]")
+        zero = self._degenerate[faces]
+        if zero.any():
+            raise ValueError(f"`face` {int(faces[zero][0])} has zero area: a point source needs "
+                             "a face of positive area")
+        return (np.ascontiguousarray(faces, np.int64),
+                np.ascontiguousarray(weights / total[:, None]))
+
+    def _run(self, rows, limit, targets, point_face=_NO_INDEX, point_bary=None):
         dist = np.full(self.n_vertices, np.inf)
         stats = np.zeros(8, np.int64)
-        _exact_kernels.exact_distance(*self._arrays, rows, limit, targets, dist, stats)
+        _exact_kernels.exact_distance(*self._arrays, rows,
+                                      point_face, _NO_BARY if point_bary is None else point_bary,
+                                      limit, targets, dist, stats)
         self.last_stats = {"windows_created": int(stats[0]), "windows_propagated": int(stats[1]),
                            "pseudo_source_events": int(stats[2]), "window_pool": int(stats[3]),
-                           "beaten_when_popped": int(stats[4]),
-                           "children_beaten_by_a_vertex": int(stats[5]),
-                           "children_beaten_on_the_edge": int(stats[6])}
+                           "children_trimmed_away": int(stats[6])}
         dist *= self._scale
         return dist

@@ -260,3 +260,70 @@ def test_metric_properties_on_random_meshes(seed, amplitude):
     assert (D[:, None, :] <= D[:, :, None] + D[None, :, :] + tol).all()
     chord = np.linalg.norm(v[:, None] - v[None], axis=-1)
     assert (D >= chord - tol).all()  # never shorter than the straight line
+
+
+# ------------------------------------------------------------- sources inside faces
+def split_face(v, f, face, bary):
+    """The mesh with the point ``bary`` of ``face`` made a vertex (index ``len(v)``) by splitting
+    the face in three: the same surface, so the distances at the old vertices are unchanged."""
+    a, b, c = f[face]
+    n = len(v)
+    faces = np.concatenate([np.delete(f, face, axis=0), [[a, b, n], [b, c, n], [c, a, n]]])
+    return np.vstack([v, np.asarray(bary) @ v[f[face]]]), faces
+
+
+@pytest.mark.parametrize("name", ["icosphere3", "jittered", "torus", "boundary"])
+def test_point_in_a_face_equals_tvb_gdist_from_the_split_vertex(name):
+    v, f = MESHES[name]()
+    solver = fmm.ExactGeodesics(v, f)
+    rng = np.random.default_rng(11)
+    for face in rng.choice(len(f), 3, replace=False):
+        bary = rng.dirichlet([1.0, 1.0, 1.0])
+        v2, f2 = split_face(v, f, int(face), bary)
+        expected = gdist_distance(v2, f2, len(v))[:len(v)]
+        assert_close(solver.distance(face=int(face), bary=bary), expected)
+
+
+def test_point_in_a_face_on_faust():
+    v, f = meshgeo.read_mesh(data_file("faust", "tr_reg_000.off"))
+    solver = fmm.ExactGeodesics(v, f)
+    bary = np.array([0.2, 0.5, 0.3])
+    v2, f2 = split_face(v, f, 5000, bary)
+    assert_close(solver.distance(face=5000, bary=bary), gdist_distance(v2, f2, len(v))[:len(v)])
+
+
+def test_point_sources_on_a_flat_sheet_are_euclidean_and_combine():
+    v, f = meshgeo.grid_mesh(9, 7, size=(2.0, 1.5), jitter=0.2, seed=3)
+    solver = fmm.ExactGeodesics(v, f)
+    faces = np.array([3, 40, 77])
+    bary = np.array([[0.2, 0.3, 0.5], [1.0, 0.0, 0.0], [0.0, 0.5, 0.5]])  # inside, vertex, edge
+    points = np.einsum("pk,pkd->pd", bary, v[f[faces]])
+    for p in range(3):
+        d = solver.distance(face=faces[p], bary=bary[p])
+        assert_close(d, np.linalg.norm(v - points[p], axis=1))
+    both = solver.distance(7, face=faces, bary=bary)
+    near = np.min(np.linalg.norm(v[:, None] - np.vstack([points, v[7]])[None], axis=2), axis=1)
+    assert_close(both, near)
+
+
+def test_point_sources_are_checked():
+    v, f = meshgeo.icosphere(1)
+    solver = fmm.ExactGeodesics(v, f)
+    with pytest.raises(ValueError, match="`face` and `bary` go together"):
+        solver.distance(face=0)
+    with pytest.raises(ValueError, match="at least one source"):
+        solver.distance()
+    with pytest.raises(ValueError, match="`face` must be in"):
+        solver.distance(face=len(f), bary=[1, 0, 0])
+    with pytest.raises(TypeError, match="`face` must be integer"):
+        solver.distance(face=0.5, bary=[1, 0, 0])
+    with pytest.raises(ValueError, match=r"`bary` must have shape \(2, 3\)"):
+        solver.distance(face=[0, 1], bary=[1, 0, 0])
+    with pytest.raises(ValueError, match="non-negative"):
+        solver.distance(face=0, bary=[1.5, -0.5, 0])
+    with pytest.raises(ValueError, match="sum to 1"):
+        solver.distance(face=0, bary=[0.5, 0.2, 0.2])
+    vz = np.array([[0.0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0.5, 0, 0]])
+    fz = np.array([[0, 4, 3], [4, 1, 2], [4, 2, 3], [0, 4, 1]])
+    with pytest.raises(ValueError, match="`face` 3 has zero area"):
+        fmm.ExactGeodesics(vz, fz).distance(face=3, bary=[1 / 3, 1 / 3, 1 / 3])

@@ -22,12 +22,17 @@ import meshgeo
 DEFAULT_MESH = Path(__file__).resolve().parents[3] / "shared" / "data" / "faust" / "tr_reg_000.off"
 
 
-def run(mesh_path, n_sources=8):
+def run(mesh_path, n_sources=8, rung=None):
     import gdist
 
     v0, f0 = meshgeo.icosphere(2)
     fmm.ExactGeodesics(v0, f0).distance(0)  # compile
-    v, f = meshgeo.read_mesh(mesh_path)
+    if rung is not None:
+        from validation.ladder import rung as ladder_rung
+        v, f = ladder_rung(rung)
+        mesh_path = rung
+    else:
+        v, f = meshgeo.read_mesh(mesh_path)
     start = time.perf_counter()
     solver = fmm.ExactGeodesics(v, f)  # what MeshMarcher(v, f).distance(method="exact") uses
     solver.distance(0)
@@ -71,10 +76,11 @@ def run(mesh_path, n_sources=8):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--mesh", default=str(DEFAULT_MESH))
+    parser.add_argument("--rung", default=None, help="a mesh of validation.ladder instead")
     parser.add_argument("--sources", type=int, default=8)
     parser.add_argument("--json", default=None)
     args = parser.parse_args(argv)
-    result = run(args.mesh, args.sources)
+    result = run(args.mesh, args.sources, args.rung)
     text = json.dumps(result, indent=2)
     if args.json:
         Path(args.json).write_text(text + "\n")
