@@ -337,13 +337,18 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                    vf_start, vf_face, vf_corner, vv_start, vv_vertex, vv_length,
                    angle, emit_all, fan_flip, fan_theta, corner_entry, total, vv_back_angle,
                    edge_id, n_edges, sources, point_face, point_bary, max_distance, stop_at,
-                   dist, stats):
+                   dist, lit, stats):
     """Exact distances from ``sources`` into ``dist`` (filled with ``inf`` by the caller; not
     reached stays ``inf``). ``neighbour[f, j]`` is the face across local edge ``j`` (``-1``: none
     or degenerate), ``neighbour_edge[f, j]`` its local index there; ``pseudo[v]``: geodesics may
     pass through ``v`` (saddle, boundary, next to a degenerate face). ``vf_*``: faces around each
     vertex (CSR, with the vertex's corner), ``vv_*``: edges around each vertex. ``stats`` gets
-    windows created, windows propagated, pseudo-source events and the pool's peak size."""
+    windows created, windows propagated, pseudo-source events and the pool's peak size.
+    ``lit[v]`` gets how ``dist[v]`` was reached: the window (pool slot) whose ray passes through
+    it, ``-(u + 1)`` along the edge from ``u`` (``u == v``: a source), ``POINT_BASE + p`` straight
+    from point source ``p``. Returns the pool (``(w, POOL_COLUMNS)``) and each window's origin
+    (the window it is a child of, or its pseudo-source's event ``-(v + 1)`` / ``POINT_BASE + p``),
+    for tracing paths."""
     n = dist.shape[0]
     # the direction (fan angle) from which each vertex's current distance arrives; -1: none
     # (a source: it emits over its whole fan)
@@ -354,6 +359,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
     edge_head = np.full(n_edges, -1, np.int64)  # the windows on each edge, both ways
     used = 0
     heap_keys = np.empty(capacity)
+    parent = np.empty(capacity, np.int64)  # the window a window came from, or its event
     heap_items = np.empty(capacity, np.int64)  # window slot, or -(v + 1) for a vertex event
     size = 0
     created = 0
@@ -362,6 +368,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
 
     for s in sources:
         dist[s] = 0.0
+        lit[s] = -(s + 1)
         heap_keys, heap_items = _push(heap_keys, heap_items, size, 0.0, -(s + 1))
         size += 1
     for p in range(point_face.shape[0]):  # a point inside a face: its own event
@@ -410,6 +417,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             p = item - POINT_BASE
             f = point_face[p]
             sigma = 0.0
+            origin = item
             for j in range(3):
                 # the point in the frame of local edge j (f[j] at the origin, f[j + 1] on the
                 # x-axis, the third vertex above it)
@@ -426,6 +434,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                 candidate = _norm(cx - px, cy - py)
                 if candidate < dist[c]:
                     dist[c] = candidate
+                    lit[c] = item
                     if pseudo[c] and not emit_all[c]:
                         ic = (j + 2) % 3
                         e = corner_entry[f, ic]
@@ -457,11 +466,13 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                 continue  # stale: v was reached by a shorter path since
             events += 1
             sigma = key
+            origin = item
             for e in range(vv_start[v], vv_start[v + 1]):
                 u = vv_vertex[e]
                 candidate = key + vv_length[e]
                 if candidate < dist[u]:
                     dist[u] = candidate
+                    lit[u] = item
                     in_angle[u] = vv_back_angle[e]
                     if pseudo[u]:
                         heap_keys, heap_items = _push(heap_keys, heap_items, size, candidate,
@@ -545,6 +556,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
         else:
             # ---------------------------------------------------------------- propagate a window
             slot = item
+            origin = item
             b0 = pool[slot, B0]
             b1 = pool[slot, B1]
             sx = pool[slot, SX]
@@ -573,6 +585,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                 candidate = sigma + _norm(cx - sx, cy - sy)
                 if candidate < dist[c]:
                     dist[c] = candidate
+                    lit[c] = slot
                     if pseudo[c] and not emit_all[c]:
                         # the fan angle of the direction c -> S: from the ray c -> a when the
                         # fan turns from a to b at c, else from the ray c -> b
@@ -721,6 +734,9 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                     bigger = np.empty((2 * used, POOL_COLUMNS))
                     bigger[:used] = pool
                     pool = bigger
+                    parents = np.empty(2 * used, np.int64)
+                    parents[:used] = parent
+                    parent = parents
                 slot = used
                 used += 1
             pool[slot, B0] = x0
@@ -731,6 +747,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             pool[slot, NEXT] = edge_head[edge]
             pool[slot, STATE] = FLIPPED if flipped else QUEUED
             pool[slot, FACE_EDGE] = 3 * g + kg
+            parent[slot] = origin
             edge_head[edge] = slot
             created += 1
             heap_keys, heap_items = _push(heap_keys, heap_items, size, wkey, slot)
@@ -744,3 +761,118 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
     stats[1] = propagated
     stats[2] = events
     stats[3] = used
+    return pool[:used], parent[:used]
+
+
+@njit(cache=True, nogil=True)
+def _frame_position(faces, length, apex_x, apex_y, f, k, vertex):
+    """The position of ``vertex`` (of face ``f``) in the frame of local edge ``k`` of ``f``."""
+    if faces[f, k] == vertex:
+        return 0.0, 0.0
+    if faces[f, (k + 1) % 3] == vertex:
+        return length[f, k], 0.0
+    return apex_x[f, k], apex_y[f, k]
+
+
+@njit(cache=True, nogil=True)
+def _append(path, count, x, y, z):
+    if count > 0 and path[count - 1, 0] == x and path[count - 1, 1] == y and path[count - 1, 2] == z:
+        return path, count
+    if count == path.shape[0]:
+        bigger = np.empty((2 * count, 3))
+        bigger[:count] = path
+        path = bigger
+    path[count, 0] = x
+    path[count, 1] = y
+    path[count, 2] = z
+    return path, count + 1
+
+
+@njit(cache=True, nogil=True)
+def trace_windows(faces, length, apex_x, apex_y, vertices, lit, pool, parent, point_face,
+                  point_bary, target):
+    """The shortest path from vertex ``target`` back to its source, from what
+    :func:`exact_distance` left (``lit``, the pool and the windows' origins): ``(p, 3)``."""
+    path = np.empty((64, 3))
+    count = 0
+    cur = target
+    path, count = _append(path, count, vertices[cur, 0], vertices[cur, 1], vertices[cur, 2])
+    steps = 0
+    limit = 4 * (pool.shape[0] + vertices.shape[0]) + 16
+    while steps < limit:
+        steps += 1
+        code = lit[cur]
+        if code < 0:
+            u = -code - 1
+            if u == cur:
+                break  # a source
+            path, count = _append(path, count, vertices[u, 0], vertices[u, 1], vertices[u, 2])
+            cur = u
+            continue
+        if code >= POINT_BASE:
+            p = code - POINT_BASE
+            f = point_face[p]
+            x = 0.0
+            y = 0.0
+            z = 0.0
+            for i in range(3):
+                x += point_bary[p, i] * vertices[faces[f, i], 0]
+                y += point_bary[p, i] * vertices[faces[f, i], 1]
+                z += point_bary[p, i] * vertices[faces[f, i], 2]
+            path, count = _append(path, count, x, y, z)
+            break
+        # lit by a window's ray: follow it back across the edges to the pseudo-source
+        w = code
+        fk = int(pool[w, FACE_EDGE])
+        f = fk // 3
+        k = fk - 3 * f
+        qx, qy = _frame_position(faces, length, apex_x, apex_y, f, k, cur)
+        while steps < limit:
+            steps += 1
+            sx = pool[w, SX]
+            sy = pool[w, SY]
+            ln = length[f, k]
+            x = qx if qy == sy else qx + (sx - qx) * qy / (qy - sy)
+            x = min(max(x, 0.0), ln)
+            t = x / ln
+            a = faces[f, k]
+            b = faces[f, (k + 1) % 3]
+            path, count = _append(
+                path, count, vertices[a, 0] + t * (vertices[b, 0] - vertices[a, 0]),
+                vertices[a, 1] + t * (vertices[b, 1] - vertices[a, 1]),
+                vertices[a, 2] + t * (vertices[b, 2] - vertices[a, 2]))
+            origin = parent[w]
+            if origin >= 0 and origin < POINT_BASE:
+                fk = int(pool[origin, FACE_EDGE])
+                fp = fk // 3
+                kp = fk - 3 * fp
+                ax, ay = _frame_position(faces, length, apex_x, apex_y, fp, kp, a)
+                bx, by = _frame_position(faces, length, apex_x, apex_y, fp, kp, b)
+                qx = ax + t * (bx - ax)
+                qy = ay + t * (by - ay)
+                w = origin
+                f = fp
+                k = kp
+                continue
+            if origin >= POINT_BASE:
+                cur = -1
+                lit_point = origin
+            else:
+                cur = -origin - 1
+                lit_point = -1
+                path, count = _append(path, count, vertices[cur, 0], vertices[cur, 1],
+                                      vertices[cur, 2])
+            break
+        if cur < 0:
+            p = lit_point - POINT_BASE
+            f = point_face[p]
+            x = 0.0
+            y = 0.0
+            z = 0.0
+            for i in range(3):
+                x += point_bary[p, i] * vertices[faces[f, i], 0]
+                y += point_bary[p, i] * vertices[faces[f, i], 1]
+                z += point_bary[p, i] * vertices[faces[f, i], 2]
+            path, count = _append(path, count, x, y, z)
+            break
+    return path[:count].copy()

@@ -87,6 +87,7 @@ class ExactGeodesics:
                              "overflows); rescale the mesh")
         self._scale = extent if extent > 0.0 else 1.0
         u = v / self._scale
+        self._unit_vertices = np.ascontiguousarray(u)
         self.n_vertices, self.n_faces = n, m
 
         # half-edges: local edge j of face f runs from f[j] to f[j + 1]
@@ -288,6 +289,67 @@ class ExactGeodesics:
                    else as_vertex_indices(stop_at, self.n_vertices, "stop_at"))
         return self._run(rows, limit, targets, point_face, point_bary)
 
+    def trace_path(self, start: int, sources: npt.ArrayLike | None = None, *,
+                   face: npt.ArrayLike | None = None,
+                   bary: npt.ArrayLike | None = None) -> npt.NDArray[np.float64]:
+        """The exact shortest path from vertex ``start`` to the nearest source, as a polyline.
+
+        Parameters
+        ----------
+        start : int
+            The vertex the path starts from.
+        sources, face, bary
+            The sources, as in :meth:`distance`.
+
+        Returns
+        -------
+        path : (p, 3) float64 array
+            ``path[0] = vertices[start]``, then the points where the path crosses edges and the
+            vertices (saddles, boundary vertices) it bends around, in order; the last point is
+            the nearest source (a vertex or a point inside a face). Its length
+            (:func:`fmm.path_length`) equals the exact distance to rounding.
+
+        Raises
+        ------
+        TypeError, ValueError
+            As :meth:`distance`; ``start`` not a vertex index, or not reachable from the
+            sources.
+
+        Notes
+        -----
+        Solved with ``stop_at=start``, keeping the windows: the path is read back from them, not
+        by descending the field. From ``start``, the window whose ray lit it gives the straight
+        line to its pseudo-source in the unfolding of the faces it crossed; each window's parent
+        gives the previous edge crossing, down to the pseudo-source, a vertex whose own
+        distance came the same way (or along an edge), down to a source.
+
+        Examples
+        --------
+        >>> import meshgeo
+        >>> v, f = meshgeo.grid_mesh(5)
+        >>> path = ExactGeodesics(v, f).trace_path(24, 0)
+        >>> bool(np.allclose(path[:, 0], path[:, 1]))  # the diagonal, a straight line
+        True
+        """
+        target = int(as_vertex_indices(start, self.n_vertices, "start")[0])
+        if np.ndim(start) != 0:
+            raise ValueError(f"`start` must be one vertex index; got shape {np.shape(start)}")
+        rows = (_NO_INDEX if sources is None
+                else as_vertex_indices(sources, self.n_vertices, "sources"))
+        point_face, point_bary = self._points(face, bary)
+        if len(rows) == 0 and len(point_face) == 0:
+            raise ValueError("give at least one source: `sources` (vertices) or `face` with "
+                             "`bary` (points inside faces)")
+        dist = self._run(rows, np.inf, np.array([target]), point_face, point_bary, keep=True)
+        if not np.isfinite(dist[target]):
+            raise ValueError(f"`start` {target} is not reachable from the sources")
+        lit, pool, parent, point_face, point_bary = self._windows
+        self._windows = None
+        path = _exact_kernels.trace_windows(self._arrays[0], self._arrays[1], self._arrays[2],
+                                            self._arrays[3], self._unit_vertices, lit, pool,
+                                            parent, point_face, point_bary, target)
+        return path * self._scale
+
     def _points(self, face, bary):
         """Checked ``(face, bary)`` of sources inside faces: ``(p,)`` int64, ``(p, 3)`` float."""
         if face is None and bary is None:
@@ -323,12 +385,16 @@ class ExactGeodesics:
         return (np.ascontiguousarray(faces, np.int64),
                 np.ascontiguousarray(weights / total[:, None]))
 
-    def _run(self, rows, limit, targets, point_face=_NO_INDEX, point_bary=None):
+    def _run(self, rows, limit, targets, point_face=_NO_INDEX, point_bary=None, keep=False):
         dist = np.full(self.n_vertices, np.inf)
+        lit = np.full(self.n_vertices, -1, np.int64)
         stats = np.zeros(8, np.int64)
-        _exact_kernels.exact_distance(*self._arrays, rows,
-                                      point_face, _NO_BARY if point_bary is None else point_bary,
-                                      limit, targets, dist, stats)
+        pool, parent = _exact_kernels.exact_distance(
+            *self._arrays, rows, point_face, _NO_BARY if point_bary is None else point_bary,
+            limit, targets, dist, lit, stats)
+        if keep:
+            self._windows = (lit, pool, parent, point_face,
+                             _NO_BARY if point_bary is None else point_bary)
         self.last_stats = {"windows_created": int(stats[0]), "windows_propagated": int(stats[1]),
                            "pseudo_source_events": int(stats[2]), "window_pool": int(stats[3]),
                            "children_trimmed_away": int(stats[6])}

@@ -327,3 +327,68 @@ def test_point_sources_are_checked():
     fz = np.array([[0, 4, 3], [4, 1, 2], [4, 2, 3], [0, 4, 1]])
     with pytest.raises(ValueError, match="`face` 3 has zero area"):
         fmm.ExactGeodesics(vz, fz).distance(face=3, bary=[1 / 3, 1 / 3, 1 / 3])
+
+
+# --------------------------------------------------------------------- shortest paths
+def polyline_length(path):
+    return float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
+
+
+def test_paths_on_a_flat_sheet_are_straight_segments():
+    v, f = meshgeo.grid_mesh(9, 7, size=(2.0, 1.5), jitter=0.2, seed=3)
+    solver = fmm.ExactGeodesics(v, f)
+    for start, source in ((62, 0), (5, 58), (40, 40)):
+        path = solver.trace_path(start, source)
+        np.testing.assert_array_equal(path[0], v[start])
+        np.testing.assert_allclose(path[-1], v[source], rtol=0, atol=1e-15)
+        chord = v[source] - v[start]
+        offsets = np.cross(path - v[start], chord)  # every point on the segment start-source
+        assert np.abs(offsets).max() <= 1e-12
+        assert polyline_length(path) == pytest.approx(np.linalg.norm(chord), rel=1e-12)
+        if start != source:
+            assert len(path) > 3  # the edge crossings, not just the two ends
+
+
+def test_paths_on_the_cube_unfold_straight():
+    v, f = cube_surface(4)
+    solver = fmm.ExactGeodesics(v, f)
+    source = int(np.flatnonzero(np.all(v == 0.0, axis=1))[0])
+    d = solver.distance(source)
+    far = int(np.flatnonzero(np.all(v == 1.0, axis=1))[0])
+    for start in (far, 17, 60):
+        path = solver.trace_path(start, source)
+        assert polyline_length(path) == pytest.approx(d[start], rel=1e-12)
+        # on the surface of the cube: each point has a coordinate 0 or 1
+        on_face = np.isclose(path, 0.0, atol=1e-14) | np.isclose(path, 1.0, atol=1e-14)
+        assert on_face.any(axis=1).all()
+    path = solver.trace_path(far, source)  # to the far corner: sqrt(5), across one edge
+    assert polyline_length(path) == pytest.approx(np.sqrt(5.0), rel=1e-14)
+
+
+def test_path_lengths_equal_the_distances_on_faust():
+    v, f = meshgeo.read_mesh(data_file("faust", "tr_reg_000.off"))
+    solver = fmm.ExactGeodesics(v, f)
+    d = solver.distance(0)
+    for start in (100, 3000, 5555, 6889):
+        path = solver.trace_path(start, 0)
+        assert polyline_length(path) == pytest.approx(d[start], rel=1e-9)
+    bary = np.array([0.2, 0.3, 0.5])
+    d = solver.distance(face=10, bary=bary)
+    path = solver.trace_path(4000, face=10, bary=bary)
+    np.testing.assert_allclose(path[-1], bary @ v[f[10]], rtol=0, atol=1e-15)
+    assert polyline_length(path) == pytest.approx(d[4000], rel=1e-9)
+
+
+def test_trace_path_is_checked():
+    v1, f1 = meshgeo.icosphere(1)
+    v = np.concatenate([v1, v1 + 5.0])
+    f = np.concatenate([f1, f1 + len(v1)])
+    solver = fmm.ExactGeodesics(v, f)
+    with pytest.raises(ValueError, match="`start` 15 is not reachable"):
+        solver.trace_path(15, len(v1) + 1)
+    with pytest.raises(ValueError, match="`start` must be in"):
+        solver.trace_path(len(v), 0)
+    with pytest.raises(ValueError, match="`start` must be one vertex"):
+        solver.trace_path([1, 2], 0)
+    with pytest.raises(ValueError, match="at least one source"):
+        solver.trace_path(1)
