@@ -28,7 +28,6 @@ ANGLE_SLACK = 1e-9
 FLAT_ANGLE = 1e-12
 #: Two windows whose distances differ by at most this (the mesh scaled to extent 1) are tied.
 TIE = 1e-15
-VERTEX_FILTERS = False
 # the window pool's columns: interval, pseudo-source, its distance, the next window on the same
 # edge (-1: none), the state, 3 * face entered + local edge
 B0, B1, SX, SY, SIG, NEXT, STATE, FACE_EDGE = 0, 1, 2, 3, 4, 5, 6, 7
@@ -50,13 +49,6 @@ def _grow_float(a, size):
 @njit(cache=True, nogil=True)
 def _grow_int(a, size):
     b = np.empty(size, np.int64)
-    b[:a.shape[0]] = a
-    return b
-
-
-@njit(cache=True, nogil=True)
-def _grow_bool(a, size):
-    b = np.empty(size, np.bool_)
     b[:a.shape[0]] = a
     return b
 
@@ -118,30 +110,6 @@ def _segment_distance(sx, sy, x0, x1):
     if sx > x1:
         return _norm(sx - x1, sy)
     return abs(sy)
-
-
-@njit(cache=True, nogil=True)
-def _beaten(d_t, tx, ty, sx, sy, sigma, x0, x1):
-    """Whether the path through a vertex at ``(tx, ty)`` reached at ``d_t`` beats the window's
-    source ``(sx, sy)``, ``sigma`` at every point of ``[x0, x1]`` of the x-axis (a tie counts).
-
-    On the axis ``|T p| = |T' p|``, ``T'`` the mirror image of ``T`` below it, and
-    ``|T' p| - |S p|`` has one critical point, where the line ``S T'`` meets the axis (there the
-    two unit vectors are equal): its largest value on the interval is at ``x0``, ``x1`` or that
-    point, so three evaluations decide the question exactly. For ``T`` on the axis the point is
-    ``T`` itself (the kink of ``|T p|``)."""
-    if d_t == INF:
-        return False
-    my = -abs(ty)
-    if d_t + _norm(x0 - tx, my) > sigma + _norm(x0 - sx, sy):
-        return False
-    if d_t + _norm(x1 - tx, my) > sigma + _norm(x1 - sx, sy):
-        return False
-    if my != sy:
-        xs = sx + (tx - sx) * (-sy) / (my - sy)
-        if x0 < xs < x1:
-            return d_t + _norm(xs - tx, my) <= sigma + _norm(xs - sx, sy)
-    return True
 
 
 @njit(cache=True, nogil=True)
@@ -343,7 +311,8 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
     or degenerate), ``neighbour_edge[f, j]`` its local index there; ``pseudo[v]``: geodesics may
     pass through ``v`` (saddle, boundary, next to a degenerate face). ``vf_*``: faces around each
     vertex (CSR, with the vertex's corner), ``vv_*``: edges around each vertex. ``stats`` gets
-    windows created, windows propagated, pseudo-source events and the pool's peak size.
+    windows created, windows propagated, pseudo-source events, the pool's size and the children
+    trimmed away on their edge.
     ``lit[v]`` gets how ``dist[v]`` was reached: the window (pool slot) whose ray passes through
     it, ``-(u + 1)`` along the edge from ``u`` (``u == v``: a source), ``POINT_BASE + p`` straight
     from point source ``p``. Returns the pool (``(w, POOL_COLUMNS)``) and each window's origin
@@ -385,9 +354,6 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
     cb1 = np.empty(fan)
     csx = np.empty(fan)
     csy = np.empty(fan)
-    cthird = np.empty(fan, np.int64)  # the parent face's vertex off the child's edge (-1: none)
-    ctx = np.empty(fan)
-    cty = np.empty(fan)  # its position in the child's frame
 
     key = 0.0
     stopped = False
@@ -421,7 +387,6 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             for j in range(3):
                 # the point in the frame of local edge j (f[j] at the origin, f[j + 1] on the
                 # x-axis, the third vertex above it)
-                l0 = point_bary[p, j]
                 l1 = point_bary[p, (j + 1) % 3]
                 l2 = point_bary[p, (j + 2) % 3]
                 ln = length[f, j]
@@ -457,7 +422,6 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                 cb1[n_children] = length[g, kg]
                 csx[n_children] = px if faces[g, kg] == faces[f, j] else length[g, kg] - px
                 csy[n_children] = -py
-                cthird[n_children] = -1
                 n_children += 1
         elif item < 0:
             # -------------------------------------------- a vertex emits windows (pseudo-source)
@@ -551,7 +515,6 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                 cb1[n_children] = x1
                 csx[n_children] = ax
                 csy[n_children] = -ay
-                cthird[n_children] = -1
                 n_children += 1
         else:
             # ---------------------------------------------------------------- propagate a window
@@ -565,18 +528,10 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             fk = int(pool[slot, FACE_EDGE])
             f = fk // 3
             k = fk - 3 * f
-            a = faces[f, k]
-            b = faces[f, (k + 1) % 3]
             c = faces[f, (k + 2) % 3]
             ln = length[f, k]
             cx = apex_x[f, k]
             cy = apex_y[f, k]
-            # beaten since it was created, by a vertex of the face it enters
-            if VERTEX_FILTERS and (_beaten(dist[a], 0.0, 0.0, sx, sy, sigma, b0, b1)
-                    or _beaten(dist[b], ln, 0.0, sx, sy, sigma, b0, b1)
-                    or _beaten(dist[c], cx, cy, sx, sy, sigma, b0, b1)):
-                stats[4] += 1
-                continue
             propagated += 1
             # where the ray from S through the opposite vertex crosses the window's edge
             xc = sx + (cx - sx) * (-sy) / (cy - sy)
@@ -608,13 +563,11 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                     hi = min(b1, xc)
                     j = (k + 2) % 3
                     tx = ln  # b, the vertex off edge a-c
-                    other = b
                 else:
                     lo = max(b0, xc)
                     hi = b1
                     j = (k + 1) % 3
                     tx = 0.0  # a, the vertex off edge c-b
-                    other = a
                 if hi - lo <= MIN_WIDTH * ln:
                     continue
                 g = neighbour[f, j]
@@ -675,9 +628,6 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                 cb1[n_children] = x1
                 csx[n_children] = nsx
                 csy[n_children] = nsy
-                cthird[n_children] = other
-                ctx[n_children] = (tx - px) * ux + (0.0 - py) * uy
-                cty[n_children] = (tx - px) * nx + (0.0 - py) * ny
                 n_children += 1
 
         # ---------------------------------------------------- filter the new windows, queue them
@@ -689,19 +639,8 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             x1 = cb1[i]
             nsx = csx[i]
             nsy = csy[i]
-            # beaten by a vertex of the face it enters or of the face it leaves
-            if VERTEX_FILTERS and (_beaten(dist[faces[g, kg]], 0.0, 0.0, nsx, nsy, sigma, x0, x1)
-                    or _beaten(dist[faces[g, (kg + 1) % 3]], lg, 0.0, nsx, nsy, sigma, x0, x1)
-                    or _beaten(dist[faces[g, (kg + 2) % 3]], apex_x[g, kg], apex_y[g, kg], nsx,
-                               nsy, sigma, x0, x1)):
-                stats[5] += 1
-                continue
-            third = cthird[i]
-            if VERTEX_FILTERS and third >= 0 and _beaten(dist[third], ctx[i], cty[i], nsx, nsy, sigma, x0, x1):
-                stats[5] += 1
-                continue
             # beaten, on a part at one of its ends or everywhere, by a window already on the
-            # edge (entering the same face): trim or drop it
+            # edge (either way: MMP's overlap resolution, one-sided): trim or drop it
             edge = edge_id[g, kg]
             flipped = faces[g, kg] > faces[g, (kg + 1) % 3]
             w = edge_head[edge]
@@ -726,7 +665,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                         break
                 w = int(pool[w, NEXT])
             if x1 - x0 <= MIN_WIDTH * lg:
-                stats[6] += 1
+                stats[4] += 1
                 continue
             wkey = sigma + _segment_distance(nsx, nsy, x0, x1)
             if True:
@@ -776,7 +715,8 @@ def _frame_position(faces, length, apex_x, apex_y, f, k, vertex):
 
 @njit(cache=True, nogil=True)
 def _append(path, count, x, y, z):
-    if count > 0 and path[count - 1, 0] == x and path[count - 1, 1] == y and path[count - 1, 2] == z:
+    last = count - 1
+    if count > 0 and path[last, 0] == x and path[last, 1] == y and path[last, 2] == z:
         return path, count
     if count == path.shape[0]:
         bigger = np.empty((2 * count, 3))

@@ -355,8 +355,9 @@ class ExactGeodesics:
         if face is None and bary is None:
             return _NO_INDEX, _NO_BARY
         if face is None or bary is None:
+            given = "face" if bary is None else "bary"
             raise ValueError("`face` and `bary` go together (a point inside a face: its face "
-                             f"and barycentric coordinates); got only `{'face' if bary is None else 'bary'}`")
+                             f"and barycentric coordinates); got only `{given}`")
         faces = np.atleast_1d(np.asarray(face))
         if faces.dtype == bool or not np.issubdtype(faces.dtype, np.integer):
             raise TypeError(f"`face` must be integer face indices; got dtype {faces.dtype}")
@@ -388,7 +389,7 @@ class ExactGeodesics:
     def _run(self, rows, limit, targets, point_face=_NO_INDEX, point_bary=None, keep=False):
         dist = np.full(self.n_vertices, np.inf)
         lit = np.full(self.n_vertices, -1, np.int64)
-        stats = np.zeros(8, np.int64)
+        stats = np.zeros(5, np.int64)
         pool, parent = _exact_kernels.exact_distance(
             *self._arrays, rows, point_face, _NO_BARY if point_bary is None else point_bary,
             limit, targets, dist, lit, stats)
@@ -397,6 +398,6 @@ class ExactGeodesics:
                              _NO_BARY if point_bary is None else point_bary)
         self.last_stats = {"windows_created": int(stats[0]), "windows_propagated": int(stats[1]),
                            "pseudo_source_events": int(stats[2]), "window_pool": int(stats[3]),
-                           "children_trimmed_away": int(stats[6])}
+                           "children_trimmed_away": int(stats[4])}
         dist *= self._scale
         return dist
