@@ -827,7 +827,8 @@ def geodesic_matrix(vertices: npt.ArrayLike, faces: npt.ArrayLike,
                     callback: Callable[[int, int], object] | None = None,
                     cache_dir: str | os.PathLike | None = None,
                     out: str | os.PathLike | None = None, dtype: npt.DTypeLike = np.float64,
-                    mask: npt.ArrayLike | None = None) -> npt.NDArray[np.floating]:
+                    mask: npt.ArrayLike | None = None,
+                    method: str = "fmm") -> npt.NDArray[np.floating]:
     """Geodesic distances from each source to every vertex, one fast march a source.
 
     One-off form of ``MeshMarcher(vertices, faces, stencil=stencil).distances(sources, ...)``.
@@ -840,8 +841,8 @@ def geodesic_matrix(vertices: npt.ArrayLike, faces: npt.ArrayLike,
         Source vertices (rows of the result); default all ``n`` vertices.
     stencil
         See :class:`MeshMarcher`.
-    cost, symmetric, n_jobs, progress, callback, cache_dir, out, dtype, mask
-        See :meth:`MeshMarcher.distances`.
+    cost, symmetric, n_jobs, progress, callback, cache_dir, out, dtype, mask, method
+        See :meth:`MeshMarcher.distances` (``method="exact"``: exact rows).
 
     Returns
     -------
@@ -859,7 +860,7 @@ def geodesic_matrix(vertices: npt.ArrayLike, faces: npt.ArrayLike,
     """
     return MeshMarcher(vertices, faces, stencil=stencil).distances(
         sources, cost=cost, symmetric=symmetric, n_jobs=n_jobs, progress=progress,
-        callback=callback, cache_dir=cache_dir, out=out, dtype=dtype, mask=mask,
+        callback=callback, cache_dir=cache_dir, out=out, dtype=dtype, mask=mask, method=method,
     )
 
 

@@ -392,3 +392,18 @@ def test_trace_path_is_checked():
         solver.trace_path([1, 2], 0)
     with pytest.raises(ValueError, match="at least one source"):
         solver.trace_path(1)
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), jitter=st.floats(0.0, 0.24), nx=st.integers(3, 9),
+       ny=st.integers(3, 9))
+def test_equal_to_the_straight_line_on_random_flat_sheets(seed, jitter, nx, ny):
+    v, f = meshgeo.grid_mesh(nx, ny, size=(1.7, 1.1), jitter=jitter, seed=seed % 1000)
+    rng = np.random.default_rng(seed)
+    solver = fmm.ExactGeodesics(v, f)
+    source = int(rng.integers(len(v)))
+    assert_close(solver.distance(source), np.linalg.norm(v - v[source], axis=1))
+    face = int(rng.integers(len(f)))
+    bary = rng.dirichlet([1.0, 1.0, 1.0])
+    assert_close(solver.distance(face=face, bary=bary),
+                 np.linalg.norm(v - bary @ v[f[face]], axis=1))

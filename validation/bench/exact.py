@@ -1,10 +1,13 @@
-"""Exact geodesics against tvb-gdist: time a source, alternately, in one process.
+"""Exact geodesics against tvb-gdist and libigl's exact geodesics: time a source, alternately.
 
-``python -m validation.bench.exact [--mesh PATH] [--sources K] [--json OUT]`` warms the JIT on a
-small mesh, then for each of ``K`` sources (spread by index) times ``ExactGeodesics.distance(s)``
-(what ``MeshMarcher.distance(s, method="exact")`` calls) and ``gdist.compute_gdist`` one after
-the other (the order alternating), checks that they agree, and prints the medians, their ratio,
-the windows created per face and the load average before and after.
+``python -m validation.bench exact [--quick] [--json OUT]`` (the suite) or
+``python -m validation.bench.exact [--mesh PATH | --rung NAME] [--sources K] [--igl-sources J]
+[--json OUT]`` warms the JIT on a small mesh, then for each of ``K`` sources (spread by index)
+times ``ExactGeodesics.distance(s)`` (what ``MeshMarcher.distance(s, method="exact")`` calls)
+and ``gdist.compute_gdist`` one after the other (the order alternating), and libigl's
+``exact_geodesic`` (several times slower) on the first ``J`` of them; checks that they agree;
+reports the medians of the wall clock and of the thread CPU time (less sensitive to other work
+on the cores), their ratios, the windows created per face and the load average before and after.
 """
 
 import argparse
@@ -22,69 +25,98 @@ import meshgeo
 DEFAULT_MESH = Path(__file__).resolve().parents[3] / "shared" / "data" / "faust" / "tr_reg_000.off"
 
 
-def run(mesh_path, n_sources=8, rung=None):
-    import gdist
+def _timed(call):
+    start, start_cpu = time.perf_counter(), time.thread_time()
+    result = call()
+    return result, time.perf_counter() - start, time.thread_time() - start_cpu
 
+
+def run(quick=False, mesh_path=None, n_sources=None, rung=None, igl_sources=None):
+    """The suite: ``{"ours"|"tvb-gdist"|"libigl exact": medians, ..., ratios, windows}``."""
+    import gdist
+    import igl
+
+    n_sources = (3 if quick else 8) if n_sources is None else n_sources
+    igl_sources = (1 if quick else 3) if igl_sources is None else igl_sources
     v0, f0 = meshgeo.icosphere(2)
     fmm.ExactGeodesics(v0, f0).distance(0)  # compile
     if rung is not None:
         from validation.ladder import rung as ladder_rung
         v, f = ladder_rung(rung)
-        mesh_path = rung
+        name = rung
     else:
-        v, f = meshgeo.read_mesh(mesh_path)
+        name = str(mesh_path or os.environ.get("EIKGEO_BENCH_MESH", DEFAULT_MESH))
+        if mesh_path is None and not Path(name).exists():
+            name = str(Path(os.environ.get("EIKGEO_DATA", "")) / "faust" / "tr_reg_000.off")
+        v, f = meshgeo.read_mesh(name)
     start = time.perf_counter()
     solver = fmm.ExactGeodesics(v, f)  # what MeshMarcher(v, f).distance(method="exact") uses
-    solver.distance(0)
-    first = time.perf_counter() - start
+    setup = time.perf_counter() - start
     vg, fg = np.ascontiguousarray(v, np.float64), np.ascontiguousarray(f, np.int32)
+    vi, fi = np.ascontiguousarray(v, np.float64), np.ascontiguousarray(f, np.int64)
+    everything, empty = np.arange(len(v), dtype=np.int64), np.empty(0, np.int64)
     sources = np.linspace(0, len(v) - 1, n_sources).astype(int)
-    ours, theirs, ours_cpu, theirs_cpu, windows, errors = [], [], [], [], [], []
+    wall = {"ours": [], "tvb-gdist": [], "libigl exact": []}
+    cpu = {key: [] for key in wall}
+    windows, errors = [], {"tvb-gdist": [], "libigl exact": []}
     load_before = os.getloadavg()
     for i, s in enumerate(sources):
-        for turn in ((0, 1) if i % 2 == 0 else (1, 0)):
-            start, start_cpu = time.perf_counter(), time.thread_time()
-            if turn == 0:
-                d = solver.distance(int(s))
-                ours.append(time.perf_counter() - start)
-                ours_cpu.append(time.thread_time() - start_cpu)
+        calls = {
+            "ours": lambda: solver.distance(int(s)),
+            "tvb-gdist": lambda: gdist.compute_gdist(vg, fg,
+                                                     source_indices=np.array([s], np.int32)),
+            "libigl exact": lambda: igl.exact_geodesic(vi, fi, np.array([s]), empty, everything,
+                                                       empty),
+        }
+        names = ["ours", "tvb-gdist"] + (["libigl exact"] if i < igl_sources else [])
+        order = names if i % 2 == 0 else names[::-1]
+        answers = {}
+        for key in order:
+            answers[key], seconds, seconds_cpu = _timed(calls[key])
+            wall[key].append(seconds)
+            cpu[key].append(seconds_cpu)
+            if key == "ours":
                 windows.append(solver.last_stats["windows_created"] / len(f))
-            else:
-                g = gdist.compute_gdist(vg, fg, source_indices=np.array([s], np.int32))
-                theirs.append(time.perf_counter() - start)
-                theirs_cpu.append(time.thread_time() - start_cpu)
-        errors.append(float(np.abs(d - g).max() / g.max()))
+        d = answers["ours"]
+        for key in errors:
+            if key in answers:
+                ref = np.asarray(answers[key], np.float64)
+                errors[key].append(float(np.abs(d - ref).max() / ref.max()))
     result = {
-        "mesh": str(mesh_path), "n_vertices": len(v), "n_faces": len(f),
-        "sources": sources.tolist(),
-        "ours_ms_median": 1e3 * float(np.median(ours)),
-        "gdist_ms_median": 1e3 * float(np.median(theirs)),
-        "ratio_ours_over_gdist": float(np.median(ours) / np.median(theirs)),
-        # thread CPU time: less sensitive to a loaded machine than the wall clock
-        "ours_cpu_ms_median": 1e3 * float(np.median(ours_cpu)),
-        "gdist_cpu_ms_median": 1e3 * float(np.median(theirs_cpu)),
-        "cpu_ratio_ours_over_gdist": float(np.median(ours_cpu) / np.median(theirs_cpu)),
-        "first_call_ms_with_setup": 1e3 * first,
+        "mesh": name, "n_vertices": len(v), "n_faces": len(f), "sources": sources.tolist(),
+        "setup_ms": 1e3 * setup, "pseudo_sources": solver.n_pseudo,
         "windows_per_face_median": float(np.median(windows)),
-        "max_relative_difference": max(errors),
         "load_average_before": load_before, "load_average_after": os.getloadavg(),
-        "pseudo_sources": solver.n_pseudo,
     }
+    for key in wall:
+        if wall[key]:
+            result[f"{key} ms median"] = 1e3 * float(np.median(wall[key]))
+            result[f"{key} cpu ms median"] = 1e3 * float(np.median(cpu[key]))
+    for key in ("tvb-gdist", "libigl exact"):
+        if wall[key]:
+            # same-run ratios: ours over the reference (on the sources both ran)
+            both = len(wall[key])
+            result[f"ours / {key}"] = float(np.median(wall["ours"][:both])
+                                            / np.median(wall[key]))
+            result[f"ours / {key} (cpu)"] = float(np.median(cpu["ours"][:both])
+                                                  / np.median(cpu[key]))
+            result[f"max relative difference to {key}"] = max(errors[key])
+    sys.stdout.write(json.dumps(result, indent=2) + "\n")
     return result
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--mesh", default=str(DEFAULT_MESH))
+    parser.add_argument("--mesh", default=None)
     parser.add_argument("--rung", default=None, help="a mesh of validation.ladder instead")
     parser.add_argument("--sources", type=int, default=8)
+    parser.add_argument("--igl-sources", type=int, default=3)
     parser.add_argument("--json", default=None)
     args = parser.parse_args(argv)
-    result = run(args.mesh, args.sources, args.rung)
-    text = json.dumps(result, indent=2)
+    result = run(mesh_path=args.mesh, n_sources=args.sources, rung=args.rung,
+                 igl_sources=args.igl_sources)
     if args.json:
-        Path(args.json).write_text(text + "\n")
-    sys.stdout.write(text + "\n")
+        Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
 
 
 if __name__ == "__main__":
