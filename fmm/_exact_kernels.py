@@ -1,6 +1,6 @@
 """Exact polyhedral geodesics by window propagation (private numba kernels of ``fmm.exact``).
 
-The algorithm (improved Chen-Han, Xin and Wang 2009, written from the papers) and its
+The algorithm (window propagation after MMP and Chen-Han, written from the papers) and its
 measurements are in ``docs/library/exact.md``. Array conventions: local edge ``j`` of face ``f``
 runs from ``faces[f, j]`` to ``faces[f, (j + 1) % 3]``; its *frame* puts the first vertex at the
 origin, the second at ``(length[f, j], 0)`` and the third at ``(apex_x[f, j], apex_y[f, j])``,

@@ -1,9 +1,10 @@
-"""Exact polyhedral geodesic distances by window propagation (improved Chen-Han).
+"""Exact polyhedral geodesic distances and shortest paths by window propagation (MMP / Chen-Han).
 
 :class:`ExactGeodesics` does the per-mesh precomputation once (face frames, adjacency across
-edges, the vertices geodesics may pass through) and computes the exact distance on the
-piecewise-flat surface from vertex sources. :meth:`fmm.MeshMarcher.distance` with
-``method="exact"`` uses one owned by the marcher.
+edges, the vertices geodesics may pass through, their fans in angular order) and computes the
+exact distance on the piecewise-flat surface from vertex sources and points inside faces, and
+the exact shortest path from a vertex (:meth:`ExactGeodesics.trace_path`).
+:meth:`fmm.MeshMarcher.distance` with ``method="exact"`` uses one owned by the marcher.
 """
 
 import numpy as np
@@ -54,14 +55,15 @@ class ExactGeodesics:
     Notes
     -----
     Window propagation in the family of Mitchell, Mount and Papadimitriou (1987) and Chen and Han
-    (1990), organised as the improved Chen-Han algorithm of Xin and Wang (2009): each *window* is
-    an interval of an edge lit by one (pseudo-)source through a sequence of unfolded faces; windows
-    are taken from a priority queue by their least distance and propagated across the next face,
-    splitting at its opposite vertex; a window is dropped as soon as the current distance of a
-    vertex of its face beats it everywhere. Saddle vertices (angle sum ``>= 2 pi``), boundary
-    vertices, pinch vertices and vertices of degenerate faces become pseudo-sources. The
-    distances equal tvb-gdist's to rounding (see ``docs/library/exact.md`` for the measured
-    agreement and speed). Worst case ``O(n^2 log n)``; on FAUST a few windows a face.
+    (1990): each *window* is an interval of an edge lit by one (pseudo-)source through a sequence
+    of unfolded faces; windows are taken from a priority queue by their least distance and
+    propagated across the next face, splitting at its opposite vertex. Every window stays on its
+    edge: a new one is trimmed at its ends where one already there (either way) is at most as far
+    (MMP's overlap resolution, one-sided). Saddle vertices (angle sum ``> 2 pi``), boundary
+    vertices, pinch vertices and vertices of degenerate faces are pseudo-sources; a saddle lights
+    only its shadow (the directions at least ``pi`` from the incoming geodesic on both sides).
+    The distances equal tvb-gdist's to rounding (see ``docs/library/exact.md`` for the measured
+    agreement and speed). Worst case ``O(n^2 log n)``; on FAUST about ten windows a face.
 
     The mesh is divided by its largest extent for the computation and the distances multiplied
     back.
@@ -340,11 +342,10 @@ class ExactGeodesics:
         if len(rows) == 0 and len(point_face) == 0:
             raise ValueError("give at least one source: `sources` (vertices) or `face` with "
                              "`bary` (points inside faces)")
-        dist = self._run(rows, np.inf, np.array([target]), point_face, point_bary, keep=True)
+        dist, (lit, pool, parent) = self._solve(rows, np.inf, np.array([target]), point_face,
+                                                point_bary)
         if not np.isfinite(dist[target]):
             raise ValueError(f"`start` {target} is not reachable from the sources")
-        lit, pool, parent, point_face, point_bary = self._windows
-        self._windows = None
         path = _exact_kernels.trace_windows(self._arrays[0], self._arrays[1], self._arrays[2],
                                             self._arrays[3], self._unit_vertices, lit, pool,
                                             parent, point_face, point_bary, target)
@@ -386,18 +387,19 @@ class ExactGeodesics:
         return (np.ascontiguousarray(faces, np.int64),
                 np.ascontiguousarray(weights / total[:, None]))
 
-    def _run(self, rows, limit, targets, point_face=_NO_INDEX, point_bary=None, keep=False):
+    def _run(self, rows, limit, targets, point_face=_NO_INDEX, point_bary=_NO_BARY):
+        """The distances (in the mesh's units) from the checked sources."""
+        return self._solve(rows, limit, targets, point_face, point_bary)[0]
+
+    def _solve(self, rows, limit, targets, point_face, point_bary):
+        """The distances and what tracing needs: ``(dist, (lit, pool, parent))``."""
         dist = np.full(self.n_vertices, np.inf)
         lit = np.full(self.n_vertices, -1, np.int64)
         stats = np.zeros(5, np.int64)
         pool, parent = _exact_kernels.exact_distance(
-            *self._arrays, rows, point_face, _NO_BARY if point_bary is None else point_bary,
-            limit, targets, dist, lit, stats)
-        if keep:
-            self._windows = (lit, pool, parent, point_face,
-                             _NO_BARY if point_bary is None else point_bary)
+            *self._arrays, rows, point_face, point_bary, limit, targets, dist, lit, stats)
         self.last_stats = {"windows_created": int(stats[0]), "windows_propagated": int(stats[1]),
                            "pseudo_source_events": int(stats[2]), "window_pool": int(stats[3]),
                            "children_trimmed_away": int(stats[4])}
         dist *= self._scale
-        return dist
+        return dist, (lit, pool, parent)
