@@ -84,6 +84,14 @@ def cube_surface(n):
     return v, inverse.ravel()[f]
 
 
+def test_rays_through_the_vertices_of_a_regular_grid():
+    # no jitter: the diagonals from the corner pass exactly through vertices (flat, no windows)
+    v, f = meshgeo.grid_mesh(9)
+    solver = fmm.ExactGeodesics(v, f)
+    for source in (0, 40):
+        assert_close(solver.distance(source), np.linalg.norm(v - v[source], axis=1))
+
+
 def test_cube_surface_from_a_corner_by_unfolding():
     v, f = cube_surface(4)
     source = int(np.flatnonzero(np.all(v == 0.0, axis=1))[0])
@@ -143,6 +151,12 @@ def open_hemisphere():
     return v, f[keep]
 
 
+def subdivided_jittered():
+    # meshgeo.subdivide's edge midpoints are flat (angle sum 2 pi to rounding): they emit no
+    # windows, the windows beside a ray through one meet on it
+    return meshgeo.subdivide(*jittered_icosphere())
+
+
 MESHES = {
     "icosphere1": lambda: meshgeo.icosphere(1),
     "icosphere2": lambda: meshgeo.icosphere(2),
@@ -151,6 +165,7 @@ MESHES = {
     "boundary": open_hemisphere,  # a boundary loop (its unused vertices stay inf)
     "torus": lambda: meshgeo.torus(1.0, 0.35, 24, 12),  # non-convex: saddles inside the hole
     "capsule": lambda: meshgeo.capsule(0.5, 1.0, n_around=12),
+    "subdivided": subdivided_jittered,
 }
 
 
