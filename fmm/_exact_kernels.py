@@ -34,6 +34,11 @@ B0, B1, SX, SY, SIG, NEXT, STATE, FACE_EDGE = 0, 1, 2, 3, 4, 5, 6, 7
 POOL_COLUMNS = 8
 # states: the edge running from its lower or higher vertex index in the window's face
 QUEUED, FLIPPED = 0.0, 1.0
+#: Added to the state once a window is propagated.
+DONE = 2.0
+#: Two windows through the same face whose sources and distances agree to this (the mesh scaled
+#: to extent 1) are one source: beside or over each other on an edge they are merged.
+MERGE_ATOL = 1e-12
 #: Heap items from this up are sources inside faces (``POINT_BASE + p``); windows are pool slots
 #: below it, vertex events ``-(v + 1)``.
 POINT_BASE = 1 << 50
@@ -305,7 +310,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                    vf_start, vf_face, vf_corner, vv_start, vv_vertex, vv_length,
                    angle, emit_all, fan_flip, fan_theta, corner_entry, total, vv_back_angle,
                    edge_id, n_edges, sources, point_face, point_bary, max_distance, stop_at,
-                   dist, lit, stats):
+                   merge, dist, lit, stats):
     """Exact distances from ``sources`` into ``dist`` (filled with ``inf`` by the caller; not
     reached stays ``inf``). ``neighbour[f, j]`` is the face across local edge ``j`` (``-1``: none
     or degenerate), ``neighbour_edge[f, j]`` its local index there; ``pseudo[v]``: geodesics may
@@ -519,6 +524,9 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
         else:
             # ---------------------------------------------------------------- propagate a window
             slot = item
+            if pool[slot, STATE] >= DONE:
+                continue  # merged and queued again at a smaller key: popped already
+            pool[slot, STATE] += DONE
             origin = item
             b0 = pool[slot, B0]
             b1 = pool[slot, B1]
@@ -644,12 +652,30 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             edge = edge_id[g, kg]
             flipped = faces[g, kg] > faces[g, (kg + 1) % 3]
             w = edge_head[edge]
+            merged = False
             while w >= 0:
+                state = pool[w, STATE]
+                if (merge and state < DONE and pool[w, FACE_EDGE] == 3 * g + kg
+                        and abs(pool[w, SX] - nsx) <= MERGE_ATOL
+                        and abs(pool[w, SY] - nsy) <= MERGE_ATOL
+                        and abs(pool[w, SIG] - sigma) <= MERGE_ATOL
+                        and pool[w, B0] <= x1 + MERGE_ATOL and x0 <= pool[w, B1] + MERGE_ATOL):
+                    # the same source through the same face (beside a flat vertex's ray), beside
+                    # or over a queued window: widen that one
+                    old_key = sigma + _segment_distance(nsx, nsy, pool[w, B0], pool[w, B1])
+                    pool[w, B0] = min(pool[w, B0], x0)
+                    pool[w, B1] = max(pool[w, B1], x1)
+                    wkey = sigma + _segment_distance(nsx, nsy, pool[w, B0], pool[w, B1])
+                    if wkey < old_key:
+                        heap_keys, heap_items = _push(heap_keys, heap_items, size, wkey, w)
+                        size += 1
+                    merged = True
+                    break
                 # the window w in this frame (the edge may run the other way in its face)
                 y0 = pool[w, B0]
                 y1 = pool[w, B1]
                 ysx = pool[w, SX]
-                if (pool[w, STATE] == FLIPPED) != flipped:
+                if (state == FLIPPED or state == FLIPPED + DONE) != flipped:
                     y0, y1 = lg - y1, lg - y0
                     ysx = lg - ysx
                 o0 = max(x0, y0)
@@ -664,6 +690,9 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                     if x1 - x0 <= MIN_WIDTH * lg:
                         break
                 w = int(pool[w, NEXT])
+            if merged:
+                stats[5] += 1
+                continue
             if x1 - x0 <= MIN_WIDTH * lg:
                 stats[4] += 1
                 continue

@@ -342,8 +342,9 @@ class ExactGeodesics:
         if len(rows) == 0 and len(point_face) == 0:
             raise ValueError("give at least one source: `sources` (vertices) or `face` with "
                              "`bary` (points inside faces)")
+        # no merging: a merged window's parents are those of one of its parts only
         dist, (lit, pool, parent) = self._solve(rows, np.inf, np.array([target]), point_face,
-                                                point_bary)
+                                                point_bary, False)
         if not np.isfinite(dist[target]):
             raise ValueError(f"`start` {target} is not reachable from the sources")
         path = _exact_kernels.trace_windows(self._arrays[0], self._arrays[1], self._arrays[2],
@@ -389,17 +390,19 @@ class ExactGeodesics:
 
     def _run(self, rows, limit, targets, point_face=_NO_INDEX, point_bary=_NO_BARY):
         """The distances (in the mesh's units) from the checked sources."""
-        return self._solve(rows, limit, targets, point_face, point_bary)[0]
+        return self._solve(rows, limit, targets, point_face, point_bary, True)[0]
 
-    def _solve(self, rows, limit, targets, point_face, point_bary):
+    def _solve(self, rows, limit, targets, point_face, point_bary, merge):
         """The distances and what tracing needs: ``(dist, (lit, pool, parent))``."""
         dist = np.full(self.n_vertices, np.inf)
         lit = np.full(self.n_vertices, -1, np.int64)
-        stats = np.zeros(5, np.int64)
+        stats = np.zeros(6, np.int64)
         pool, parent = _exact_kernels.exact_distance(
-            *self._arrays, rows, point_face, point_bary, limit, targets, dist, lit, stats)
+            *self._arrays, rows, point_face, point_bary, limit, targets, merge, dist, lit,
+            stats)
         self.last_stats = {"windows_created": int(stats[0]), "windows_propagated": int(stats[1]),
                            "pseudo_source_events": int(stats[2]), "window_pool": int(stats[3]),
-                           "children_trimmed_away": int(stats[4])}
+                           "children_trimmed_away": int(stats[4]),
+                           "children_merged": int(stats[5])}
         dist *= self._scale
         return dist, (lit, pool, parent)
