@@ -422,3 +422,13 @@ def test_equal_to_the_straight_line_on_random_flat_sheets(seed, jitter, nx, ny):
     bary = rng.dirichlet([1.0, 1.0, 1.0])
     assert_close(solver.distance(face=face, bary=bary),
                  np.linalg.norm(v - bary @ v[f[face]], axis=1))
+
+
+def test_paths_on_a_subdivided_mesh_with_flat_vertices():
+    # the solve behind trace_path does not merge windows (a merged window's parents are one
+    # part's): the lengths still equal the (merged) distances
+    v, f = subdivided_jittered()
+    solver = fmm.ExactGeodesics(v, f)
+    d = solver.distance(3)
+    for start in (100, 500, len(v) - 1):
+        assert polyline_length(solver.trace_path(start, 3)) == pytest.approx(d[start], rel=1e-9)
