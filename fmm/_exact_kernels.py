@@ -163,16 +163,17 @@ def _crossing(s1x, s1y, sig1, s2x, s2y, sig2, lo, hi, g_lo, g_hi):
         x = -qc / qb
     if x == x:
         x = min(max(x, lo), hi)
-        for _ in range(2):
-            g = _gap(s1x, s1y, sig1, s2x, s2y, sig2, x)
+        tol = 1e-14 * (sig1 + sig2 + 1.0)
+        for _ in range(3):
             d1 = _norm(x - s1x, s1y)
             d2 = _norm(x - s2x, s2y)
+            g = sig1 + d1 - sig2 - d2
+            if abs(g) <= tol:
+                return x
             slope = (x - s1x) / d1 - (x - s2x) / d2
             if slope == 0.0:
                 break
             x = min(max(x - g / slope, lo), hi)
-        if abs(_gap(s1x, s1y, sig1, s2x, s2y, sig2, x)) <= 1e-14 * (sig1 + sig2 + 1.0):
-            return x
     # bisection on the sign change
     a = lo
     b = hi
