@@ -1,6 +1,6 @@
 """Exact polyhedral geodesics by window propagation (private numba kernels of ``fmm.exact``).
 
-The algorithm (improved Chen-Han, Xin and Wang 2009, written from the papers) and its
+The algorithm (window propagation after MMP and Chen-Han, written from the papers) and its
 measurements are in ``docs/library/exact.md``. Array conventions: local edge ``j`` of face ``f``
 runs from ``faces[f, j]`` to ``faces[f, (j + 1) % 3]``; its *frame* puts the first vertex at the
 origin, the second at ``(length[f, j], 0)`` and the third at ``(apex_x[f, j], apex_y[f, j])``,
@@ -19,6 +19,29 @@ VERTEX_SLACK = 1e-12
 #: Windows narrower than this (relative to their edge) carry one ray, through a vertex: dropped
 #: (the vertex is a pseudo-source if geodesics may pass through it).
 MIN_WIDTH = 1e-13
+#: Slack (radians) on each side of a saddle's shadow: directions this close to straight through
+#: the vertex are lit from it too (a tie with the path beside it).
+ANGLE_SLACK = 1e-9
+#: A vertex whose angle sum exceeds 2 pi by at most this is flat (a point of a plane, a point on
+#: a straight crease): the windows on either side of a ray through it meet on that ray, so it
+#: emits none (its edges are still relaxed); rounding makes such sums 2 pi +- 1e-15.
+FLAT_ANGLE = 1e-12
+#: Two windows whose distances differ by at most this (the mesh scaled to extent 1) are tied.
+TIE = 1e-15
+# the window pool's columns: interval, pseudo-source, its distance, the next window on the same
+# edge (-1: none), the state, 3 * face entered + local edge
+B0, B1, SX, SY, SIG, NEXT, STATE, FACE_EDGE = 0, 1, 2, 3, 4, 5, 6, 7
+POOL_COLUMNS = 8
+# states: the edge running from its lower or higher vertex index in the window's face
+QUEUED, FLIPPED = 0.0, 1.0
+#: Added to the state once a window is propagated.
+DONE = 2.0
+#: Two windows through the same face whose sources and distances agree to this (the mesh scaled
+#: to extent 1) are one source: beside or over each other on an edge they are merged.
+MERGE_ATOL = 1e-12
+#: Heap items from this up are sources inside faces (``POINT_BASE + p``); windows are pool slots
+#: below it, vertex events ``-(v + 1)``.
+POINT_BASE = 1 << 50
 
 
 @njit(cache=True, nogil=True)
@@ -37,10 +60,11 @@ def _grow_int(a, size):
 
 @njit(cache=True, nogil=True)
 def _sift_up(keys, items, i):
+    """Restore the 4-ary heap order above ``i`` (children of ``p``: ``4p + 1 .. 4p + 4``)."""
     key = keys[i]
     item = items[i]
     while i > 0:
-        parent = (i - 1) >> 1
+        parent = (i - 1) >> 2
         if keys[parent] <= key:
             break
         keys[i] = keys[parent]
@@ -52,56 +76,152 @@ def _sift_up(keys, items, i):
 
 @njit(cache=True, nogil=True)
 def _sift_down(keys, items, size):
+    """Restore the 4-ary heap order below the root (shallower than a binary heap: fewer moves,
+    the four children in one cache line)."""
     key = keys[0]
     item = items[0]
     i = 0
     while True:
-        child = 2 * i + 1
-        if child >= size:
+        first = 4 * i + 1
+        if first >= size:
             break
-        if child + 1 < size and keys[child + 1] < keys[child]:
-            child += 1
-        if keys[child] >= key:
+        child = first
+        best = keys[first]
+        last = min(first + 4, size)
+        for c in range(first + 1, last):
+            if keys[c] < best:
+                best = keys[c]
+                child = c
+        if best >= key:
             break
-        keys[i] = keys[child]
+        keys[i] = best
         items[i] = items[child]
         i = child
     keys[i] = key
     items[i] = item
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _norm(x, y):
+    """``hypot`` without its overflow guard (the mesh is scaled to extent 1): twice as fast."""
+    return np.sqrt(x * x + y * y)
+
+
 @njit(cache=True, nogil=True)
 def _segment_distance(sx, sy, x0, x1):
     """Distance from ``(sx, sy)`` to the segment ``[x0, x1]`` of the x-axis."""
     if sx < x0:
-        return np.hypot(x0 - sx, sy)
+        return _norm(x0 - sx, sy)
     if sx > x1:
-        return np.hypot(sx - x1, sy)
+        return _norm(sx - x1, sy)
     return abs(sy)
 
 
 @njit(cache=True, nogil=True)
-def _beaten(d_t, tx, ty, sx, sy, sigma, x0, x1):
-    """Whether the path through a vertex at ``(tx, ty)`` reached at ``d_t`` beats the window's
-    source ``(sx, sy)``, ``sigma`` at every point of ``[x0, x1]`` of the x-axis (a tie counts).
+def _gap(s1x, s1y, sig1, s2x, s2y, sig2, x):
+    """``d1(x) - d2(x)`` at ``(x, 0)``: window 1's distance less window 2's."""
+    return sig1 + _norm(x - s1x, s1y) - sig2 - _norm(x - s2x, s2y)
 
-    On the axis ``|T p| = |T' p|``, ``T'`` the mirror image of ``T`` below it, and
-    ``|T' p| - |S p|`` has one critical point, where the line ``S T'`` meets the axis (there the
-    two unit vectors are equal): its largest value on the interval is at ``x0``, ``x1`` or that
-    point, so three evaluations decide the question exactly. For ``T`` on the axis the point is
-    ``T`` itself (the kink of ``|T p|``)."""
-    if d_t == INF:
-        return False
-    my = -abs(ty)
-    if d_t + np.hypot(x0 - tx, my) > sigma + np.hypot(x0 - sx, sy):
-        return False
-    if d_t + np.hypot(x1 - tx, my) > sigma + np.hypot(x1 - sx, sy):
-        return False
-    if my != sy:
-        xs = sx + (tx - sx) * (-sy) / (my - sy)
-        if x0 < xs < x1:
-            return d_t + np.hypot(xs - tx, my) <= sigma + np.hypot(xs - sx, sy)
-    return True
+
+@njit(cache=True, nogil=True)
+def _crossing(s1x, s1y, sig1, s2x, s2y, sig2, lo, hi, g_lo, g_hi):
+    """The zero of ``_gap`` in ``[lo, hi]``, where it is monotone and changes sign (``g_lo`` at
+    ``lo``, ``g_hi`` at ``hi``): the root of the quadratic the squared equation gives, polished
+    by Newton steps on the gap itself, bisection when that fails. When both ends are within
+    ``TIE`` of zero (two windows equal to rounding on a sliver, as beside a saddle's shadow) any
+    point will do: the middle."""
+    if abs(g_lo) <= TIE and abs(g_hi) <= TIE:
+        return 0.5 * (lo + hi)
+    delta = sig2 - sig1
+    al = 2.0 * (s2x - s1x)
+    be = s1x * s1x - s2x * s2x + s1y * s1y - s2y * s2y
+    ga = be - delta * delta
+    qa = al * al - 4.0 * delta * delta
+    qb = 2.0 * al * ga + 8.0 * delta * delta * s2x
+    qc = ga * ga - 4.0 * delta * delta * (s2x * s2x + s2y * s2y)
+    width = hi - lo
+    x = np.nan
+    if delta == 0.0:  # equal distances at the sources: the perpendicular bisector
+        if al != 0.0:
+            x = -be / al
+    elif abs(qa) > 1e-300:
+        # a double root (a tangency) can come out slightly negative by rounding
+        disc = max(qb * qb - 4.0 * qa * qc, 0.0)
+        if True:
+            sq = np.sqrt(disc)
+            q = -0.5 * (qb + sq) if qb >= 0.0 else -0.5 * (qb - sq)
+            r1 = q / qa
+            r2 = qc / q if q != 0.0 else r1
+            slack = 1e-9 * width
+            if lo - slack <= r1 <= hi + slack:
+                x = r1
+            if lo - slack <= r2 <= hi + slack and (
+                    x != x or abs(_gap(s1x, s1y, sig1, s2x, s2y, sig2, r2))
+                    < abs(_gap(s1x, s1y, sig1, s2x, s2y, sig2, x))):
+                x = r2
+    elif qb != 0.0:
+        x = -qc / qb
+    if x == x:
+        x = min(max(x, lo), hi)
+        tol = 1e-14 * (sig1 + sig2 + 1.0)
+        for _ in range(3):
+            d1 = _norm(x - s1x, s1y)
+            d2 = _norm(x - s2x, s2y)
+            g = sig1 + d1 - sig2 - d2
+            if abs(g) <= tol:
+                return x
+            slope = (x - s1x) / d1 - (x - s2x) / d2
+            if slope == 0.0:
+                break
+            x = min(max(x - g / slope, lo), hi)
+    # bisection on the sign change
+    a = lo
+    b = hi
+    positive = g_lo >= 0.0
+    for _ in range(60):
+        mid = 0.5 * (a + b)
+        if (_gap(s1x, s1y, sig1, s2x, s2y, sig2, mid) >= 0.0) == positive:
+            a = mid
+        else:
+            b = mid
+        if b - a <= 1e-15 * width:
+            break
+    return a if positive else b
+
+
+@njit(cache=True, nogil=True)
+def _beaten_ends(s1x, s1y, sig1, s2x, s2y, sig2, o0, o1):
+    """Where window 2 beats window 1 (``d2 <= d1``) at the ends of ``[o0, o1]``: returns
+    ``(left, right)`` with ``[o0, left]`` and ``[right, o1]`` the beaten parts touching the ends
+    (``left = -inf`` / ``right = inf`` when the end itself is not beaten; ``left = o1`` when the
+    whole interval is). The gap has one critical point on the axis (where the line through the
+    two sources meets it), so it is monotone on the two pieces it makes."""
+    g0 = _gap(s1x, s1y, sig1, s2x, s2y, sig2, o0)
+    g1 = _gap(s1x, s1y, sig1, s2x, s2y, sig2, o1)
+    xs = o1
+    gs = g1
+    if s1y != s2y:
+        t = s1x + (s2x - s1x) * (-s1y) / (s2y - s1y)
+        if o0 < t < o1:
+            xs = t
+            gs = _gap(s1x, s1y, sig1, s2x, s2y, sig2, xs)
+    left = -INF
+    right = INF
+    if g0 >= 0.0:
+        if gs < 0.0:
+            left = _crossing(s1x, s1y, sig1, s2x, s2y, sig2, o0, xs, g0, gs)
+        elif g1 >= 0.0:
+            return o1, o0  # beaten everywhere
+        else:
+            left = _crossing(s1x, s1y, sig1, s2x, s2y, sig2, xs, o1, gs, g1)
+    if g1 >= 0.0:
+        if gs < 0.0:
+            right = _crossing(s1x, s1y, sig1, s2x, s2y, sig2, xs, o1, gs, g1)
+        elif g0 >= 0.0:
+            return o1, o0
+        else:
+            right = _crossing(s1x, s1y, sig1, s2x, s2y, sig2, o0, xs, g0, gs)
+    return left, right
 
 
 @njit(cache=True, nogil=True)
@@ -116,29 +236,105 @@ def _push(heap_keys, heap_items, size, key, item):
     return heap_keys, heap_items
 
 
+
+@njit(cache=True, nogil=True)
+def build_fans(faces, neighbour, vf_start, vf_face, vf_corner, angle, emit_all, fan_face,
+               fan_corner, fan_flip, fan_theta, fan_start, corner_entry, total):
+    """Order the faces around each vertex not in ``emit_all`` (closed manifold fans) by angle.
+
+    Writes, in the CSR slots of ``vf_*``: the faces in fan order (``fan_face``, ``fan_corner``),
+    ``fan_flip`` (the fan turns from ``f[corner + 2]`` to ``f[corner + 1]``, not the reverse),
+    ``fan_theta`` (the fan angle where the face starts), ``fan_start`` (the vertex at that
+    angle); ``corner_entry[f, i]`` is the slot of corner ``i`` of ``f`` and ``total[v]`` the angle
+    sum. A fan that does not close is marked in ``emit_all`` (left unordered)."""
+    n = vf_start.shape[0] - 1
+    for v in range(n):
+        lo = vf_start[v]
+        hi = vf_start[v + 1]
+        for e in range(lo, hi):
+            fan_face[e] = vf_face[e]
+            fan_corner[e] = vf_corner[e]
+            fan_flip[e] = False
+            fan_theta[e] = 0.0
+            fan_start[e] = faces[vf_face[e], (vf_corner[e] + 1) % 3]
+            corner_entry[vf_face[e], vf_corner[e]] = e
+        if emit_all[v] or hi == lo:
+            continue
+        f0 = vf_face[lo]
+        f = f0
+        i = vf_corner[lo]
+        flip = False
+        theta = 0.0
+        e = lo
+        ok = True
+        while True:
+            if e == hi:
+                ok = False
+                break
+            fan_face[e] = f
+            fan_corner[e] = i
+            fan_flip[e] = flip
+            fan_theta[e] = theta
+            fan_start[e] = faces[f, (i + 2) % 3] if flip else faces[f, (i + 1) % 3]
+            theta += angle[f, i]
+            e += 1
+            # cross the edge from v to the fan's far vertex of f
+            j = i if flip else (i + 2) % 3
+            far = faces[f, (i + 1) % 3] if flip else faces[f, (i + 2) % 3]
+            g = neighbour[f, j]
+            if g < 0:
+                ok = False
+                break
+            if g == f0:
+                break
+            c = 0
+            while faces[g, c] != v:
+                c += 1
+            i = c
+            flip = faces[g, (c + 2) % 3] == far
+            f = g
+        if not ok or e != hi:
+            emit_all[v] = True
+            for e in range(lo, hi):
+                fan_face[e] = vf_face[e]
+                fan_corner[e] = vf_corner[e]
+                fan_flip[e] = False
+                fan_theta[e] = 0.0
+                fan_start[e] = faces[vf_face[e], (vf_corner[e] + 1) % 3]
+            continue
+        for e in range(lo, hi):
+            corner_entry[fan_face[e], fan_corner[e]] = e
+        total[v] = theta
+
 @njit(cache=True, nogil=True)
 def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pseudo,
                    vf_start, vf_face, vf_corner, vv_start, vv_vertex, vv_length,
-                   sources, max_distance, stop_at, dist, stats):
+                   angle, emit_all, fan_flip, fan_theta, corner_entry, total, vv_back_angle,
+                   edge_id, n_edges, sources, point_face, point_bary, max_distance, stop_at,
+                   merge, dist, lit, stats):
     """Exact distances from ``sources`` into ``dist`` (filled with ``inf`` by the caller; not
     reached stays ``inf``). ``neighbour[f, j]`` is the face across local edge ``j`` (``-1``: none
     or degenerate), ``neighbour_edge[f, j]`` its local index there; ``pseudo[v]``: geodesics may
     pass through ``v`` (saddle, boundary, next to a degenerate face). ``vf_*``: faces around each
     vertex (CSR, with the vertex's corner), ``vv_*``: edges around each vertex. ``stats`` gets
-    windows created, windows propagated, pseudo-source events and the pool's peak size."""
+    windows created, windows propagated, pseudo-source events, the pool's size and the children
+    trimmed away on their edge.
+    ``lit[v]`` gets how ``dist[v]`` was reached: the window (pool slot) whose ray passes through
+    it, ``-(u + 1)`` along the edge from ``u`` (``u == v``: a source), ``POINT_BASE + p`` straight
+    from point source ``p``. Returns the pool (``(w, POOL_COLUMNS)``) and each window's origin
+    (the window it is a child of, or its pseudo-source's event ``-(v + 1)`` / ``POINT_BASE + p``),
+    for tracing paths."""
     n = dist.shape[0]
+    # the direction (fan angle) from which each vertex's current distance arrives; -1: none
+    # (a source: it emits over its whole fan)
+    in_angle = np.full(n, -1.0)
     capacity = 1024
-    wf = np.empty(capacity, np.int64)  # face entered
-    wk = np.empty(capacity, np.int64)  # local edge of that face
-    wb0 = np.empty(capacity)
-    wb1 = np.empty(capacity)
-    wsx = np.empty(capacity)
-    wsy = np.empty(capacity)
-    wsig = np.empty(capacity)
-    free = np.empty(capacity, np.int64)  # free slots of the pool
-    n_free = 0
+    # the window pool, one 64-byte row a window (columns B0 .. FACE_EDGE)
+    pool = np.empty((capacity, POOL_COLUMNS))
+    edge_head = np.full(n_edges, -1, np.int64)  # the windows on each edge, both ways
     used = 0
     heap_keys = np.empty(capacity)
+    parent = np.empty(capacity, np.int64)  # the window a window came from, or its event
     heap_items = np.empty(capacity, np.int64)  # window slot, or -(v + 1) for a vertex event
     size = 0
     created = 0
@@ -147,11 +343,15 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
 
     for s in sources:
         dist[s] = 0.0
+        lit[s] = -(s + 1)
         heap_keys, heap_items = _push(heap_keys, heap_items, size, 0.0, -(s + 1))
+        size += 1
+    for p in range(point_face.shape[0]):  # a point inside a face: its own event
+        heap_keys, heap_items = _push(heap_keys, heap_items, size, 0.0, POINT_BASE + p)
         size += 1
 
     # The windows one step creates: a window's two children, or a vertex's fan.
-    fan = 2
+    fan = 3
     for v in range(n):
         fan = max(fan, vf_start[v + 1] - vf_start[v])
     cf = np.empty(fan, np.int64)
@@ -160,9 +360,6 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
     cb1 = np.empty(fan)
     csx = np.empty(fan)
     csy = np.empty(fan)
-    cthird = np.empty(fan, np.int64)  # the parent face's vertex off the child's edge (-1: none)
-    ctx = np.empty(fan)
-    cty = np.empty(fan)  # its position in the child's frame
 
     key = 0.0
     stopped = False
@@ -187,71 +384,182 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                 stopped = True
                 break
         n_children = 0
-        if item < 0:
+        if item >= POINT_BASE:
+            # ------------------------- a source inside face f: its vertices, windows on its edges
+            p = item - POINT_BASE
+            f = point_face[p]
+            sigma = 0.0
+            origin = item
+            for j in range(3):
+                # the point in the frame of local edge j (f[j] at the origin, f[j + 1] on the
+                # x-axis, the third vertex above it)
+                l1 = point_bary[p, (j + 1) % 3]
+                l2 = point_bary[p, (j + 2) % 3]
+                ln = length[f, j]
+                cx = apex_x[f, j]
+                cy = apex_y[f, j]
+                px = l1 * ln + l2 * cx
+                py = l2 * cy
+                # the third vertex f[j + 2], reached in a straight line inside f
+                c = faces[f, (j + 2) % 3]
+                candidate = _norm(cx - px, cy - py)
+                if candidate < dist[c]:
+                    dist[c] = candidate
+                    lit[c] = item
+                    if pseudo[c] and not emit_all[c]:
+                        ic = (j + 2) % 3
+                        e = corner_entry[f, ic]
+                        psi = np.arctan2(abs(cx * (py - cy) - cy * (px - cx)),
+                                         -cx * (px - cx) - cy * (py - cy))
+                        if fan_flip[e]:
+                            psi = angle[f, ic] - psi
+                        in_angle[c] = fan_theta[e] + psi
+                    if pseudo[c]:
+                        heap_keys, heap_items = _push(heap_keys, heap_items, size, candidate,
+                                                      -(c + 1))
+                        size += 1
+                g = neighbour[f, j]
+                if g < 0:
+                    continue
+                kg = neighbour_edge[f, j]
+                cf[n_children] = g
+                ck[n_children] = kg
+                cb0[n_children] = 0.0
+                cb1[n_children] = length[g, kg]
+                csx[n_children] = px if faces[g, kg] == faces[f, j] else length[g, kg] - px
+                csy[n_children] = -py
+                n_children += 1
+        elif item < 0:
             # -------------------------------------------- a vertex emits windows (pseudo-source)
             v = -item - 1
             if key > dist[v]:
                 continue  # stale: v was reached by a shorter path since
             events += 1
             sigma = key
+            origin = item
             for e in range(vv_start[v], vv_start[v + 1]):
                 u = vv_vertex[e]
                 candidate = key + vv_length[e]
                 if candidate < dist[u]:
                     dist[u] = candidate
+                    lit[u] = item
+                    in_angle[u] = vv_back_angle[e]
                     if pseudo[u]:
                         heap_keys, heap_items = _push(heap_keys, heap_items, size, candidate,
                                                       -(u + 1))
                         size += 1
+            # a shortest path through v leaves it at least pi from where it came on both sides:
+            # only the shadow [alpha + pi, alpha + total - pi] (slack ANGLE_SLACK) is lit
+            cone = not emit_all[v] and in_angle[v] >= 0.0
+            shadow_lo = 0.0
+            width = 0.0
+            turn = total[v]
+            if cone:
+                if turn - 2.0 * np.pi <= FLAT_ANGLE:
+                    continue  # flat (an edge's midpoint): geodesics pass straight by it
+                shadow_lo = in_angle[v] + np.pi - ANGLE_SLACK
+                width = turn - 2.0 * np.pi + 2.0 * ANGLE_SLACK
             for e in range(vf_start[v], vf_start[v + 1]):
                 f = vf_face[e]
-                j = (vf_corner[e] + 1) % 3  # the edge opposite v
+                i = vf_corner[e]
+                j = (i + 1) % 3  # the edge opposite v
                 g = neighbour[f, j]
                 if g < 0:
                     continue
                 kg = neighbour_edge[f, j]
+                lg = length[g, kg]
                 ax = apex_x[f, j]
                 if faces[g, kg] != faces[f, j]:
-                    ax = length[f, j] - ax
+                    ax = lg - ax
+                ay = apex_y[f, j]
+                x0 = 0.0
+                x1 = lg
+                if cone:
+                    gamma = angle[f, i]
+                    t = (shadow_lo - fan_theta[e]) % turn
+                    p0 = max(0.0, t)
+                    p1 = min(gamma, t + width)
+                    q1 = min(gamma, t - turn + width)
+                    if q1 >= 0.0:
+                        if p0 > p1:
+                            p0 = 0.0
+                            p1 = q1
+                        else:
+                            p0 = 0.0
+                    if p0 > p1:
+                        continue
+                    # directions p0, p1 from the ray v -> fan start vertex, traced to the edge
+                    start = faces[f, (i + 2) % 3] if fan_flip[e] else faces[f, j]
+                    xs = 0.0 if faces[g, kg] == start else lg
+                    xo = lg - xs
+                    d0x = xs - ax
+                    d1x = xo - ax
+                    sign = 1.0 if d0x * ay - ay * d1x > 0.0 else -1.0
+                    for end in range(2):
+                        phi = p0 if end == 0 else p1
+                        if phi <= 0.0:
+                            x = xs
+                        elif phi >= gamma:
+                            x = xo
+                        else:
+                            cp = np.cos(phi)
+                            sp = sign * np.sin(phi)
+                            dx = d0x * cp - ay * sp
+                            dy = ay * cp + d0x * sp
+                            x = ax + dx * ay / dy
+                        if end == 0:
+                            x0 = x
+                        else:
+                            x1 = x
+                    if x0 > x1:
+                        x0, x1 = x1, x0
+                    x0 = min(max(x0, 0.0), lg)
+                    x1 = min(max(x1, 0.0), lg)
                 cf[n_children] = g
                 ck[n_children] = kg
-                cb0[n_children] = 0.0
-                cb1[n_children] = length[g, kg]
+                cb0[n_children] = x0
+                cb1[n_children] = x1
                 csx[n_children] = ax
-                csy[n_children] = -apex_y[f, j]
-                cthird[n_children] = -1
+                csy[n_children] = -ay
                 n_children += 1
         else:
             # ---------------------------------------------------------------- propagate a window
             slot = item
-            f = wf[slot]
-            k = wk[slot]
-            b0 = wb0[slot]
-            b1 = wb1[slot]
-            sx = wsx[slot]
-            sy = wsy[slot]
-            sigma = wsig[slot]
-            free[n_free] = slot
-            n_free += 1
-            a = faces[f, k]
-            b = faces[f, (k + 1) % 3]
+            if pool[slot, STATE] >= DONE:
+                continue  # merged and queued again at a smaller key: popped already
+            pool[slot, STATE] += DONE
+            origin = item
+            b0 = pool[slot, B0]
+            b1 = pool[slot, B1]
+            sx = pool[slot, SX]
+            sy = pool[slot, SY]
+            sigma = pool[slot, SIG]
+            fk = int(pool[slot, FACE_EDGE])
+            f = fk // 3
+            k = fk - 3 * f
             c = faces[f, (k + 2) % 3]
             ln = length[f, k]
             cx = apex_x[f, k]
             cy = apex_y[f, k]
-            # beaten since it was created, by a vertex of the face it enters
-            if (_beaten(dist[a], 0.0, 0.0, sx, sy, sigma, b0, b1)
-                    or _beaten(dist[b], ln, 0.0, sx, sy, sigma, b0, b1)
-                    or _beaten(dist[c], cx, cy, sx, sy, sigma, b0, b1)):
-                continue
             propagated += 1
             # where the ray from S through the opposite vertex crosses the window's edge
             xc = sx + (cx - sx) * (-sy) / (cy - sy)
             slack = VERTEX_SLACK * ln
             if b0 - slack <= xc <= b1 + slack:
-                candidate = sigma + np.hypot(cx - sx, cy - sy)
+                candidate = sigma + _norm(cx - sx, cy - sy)
                 if candidate < dist[c]:
                     dist[c] = candidate
+                    lit[c] = slot
+                    if pseudo[c] and not emit_all[c]:
+                        # the fan angle of the direction c -> S: from the ray c -> a when the
+                        # fan turns from a to b at c, else from the ray c -> b
+                        ic = (k + 2) % 3
+                        e = corner_entry[f, ic]
+                        psi = np.arctan2(abs(cx * (sy - cy) - cy * (sx - cx)),
+                                         -cx * (sx - cx) - cy * (sy - cy))
+                        if fan_flip[e]:
+                            psi = angle[f, ic] - psi
+                        in_angle[c] = fan_theta[e] + psi
                     if pseudo[c]:
                         heap_keys, heap_items = _push(heap_keys, heap_items, size, candidate,
                                                       -(c + 1))
@@ -264,13 +572,11 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                     hi = min(b1, xc)
                     j = (k + 2) % 3
                     tx = ln  # b, the vertex off edge a-c
-                    other = b
                 else:
                     lo = max(b0, xc)
                     hi = b1
                     j = (k + 1) % 3
                     tx = 0.0  # a, the vertex off edge c-b
-                    other = a
                 if hi - lo <= MIN_WIDTH * ln:
                     continue
                 g = neighbour[f, j]
@@ -290,7 +596,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                     py = 0.0
                     qx = cx
                     qy = cy
-                el = np.hypot(qx - px, qy - py)
+                el = _norm(qx - px, qy - py)
                 ux = (qx - px) / el
                 uy = (qy - py) / el
                 nx = -uy
@@ -331,9 +637,6 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                 cb1[n_children] = x1
                 csx[n_children] = nsx
                 csy[n_children] = nsy
-                cthird[n_children] = other
-                ctx[n_children] = (tx - px) * ux + (0.0 - py) * uy
-                cty[n_children] = (tx - px) * nx + (0.0 - py) * ny
                 n_children += 1
 
         # ---------------------------------------------------- filter the new windows, queue them
@@ -345,38 +648,76 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             x1 = cb1[i]
             nsx = csx[i]
             nsy = csy[i]
-            # beaten by a vertex of the face it enters or of the face it leaves
-            if (_beaten(dist[faces[g, kg]], 0.0, 0.0, nsx, nsy, sigma, x0, x1)
-                    or _beaten(dist[faces[g, (kg + 1) % 3]], lg, 0.0, nsx, nsy, sigma, x0, x1)
-                    or _beaten(dist[faces[g, (kg + 2) % 3]], apex_x[g, kg], apex_y[g, kg], nsx,
-                               nsy, sigma, x0, x1)):
+            # beaten, on a part at one of its ends or everywhere, by a window already on the
+            # edge (either way: MMP's overlap resolution, one-sided): trim or drop it
+            edge = edge_id[g, kg]
+            flipped = faces[g, kg] > faces[g, (kg + 1) % 3]
+            w = edge_head[edge]
+            merged = False
+            while w >= 0:
+                state = pool[w, STATE]
+                if (merge and state < DONE and pool[w, FACE_EDGE] == 3 * g + kg
+                        and abs(pool[w, SX] - nsx) <= MERGE_ATOL
+                        and abs(pool[w, SY] - nsy) <= MERGE_ATOL
+                        and abs(pool[w, SIG] - sigma) <= MERGE_ATOL
+                        and pool[w, B0] <= x1 + MERGE_ATOL and x0 <= pool[w, B1] + MERGE_ATOL):
+                    # the same source through the same face (beside a flat vertex's ray), beside
+                    # or over a queued window: widen that one
+                    old_key = sigma + _segment_distance(nsx, nsy, pool[w, B0], pool[w, B1])
+                    pool[w, B0] = min(pool[w, B0], x0)
+                    pool[w, B1] = max(pool[w, B1], x1)
+                    wkey = sigma + _segment_distance(nsx, nsy, pool[w, B0], pool[w, B1])
+                    if wkey < old_key:
+                        heap_keys, heap_items = _push(heap_keys, heap_items, size, wkey, w)
+                        size += 1
+                    merged = True
+                    break
+                # the window w in this frame (the edge may run the other way in its face)
+                y0 = pool[w, B0]
+                y1 = pool[w, B1]
+                ysx = pool[w, SX]
+                if (state == FLIPPED or state == FLIPPED + DONE) != flipped:
+                    y0, y1 = lg - y1, lg - y0
+                    ysx = lg - ysx
+                o0 = max(x0, y0)
+                o1 = min(x1, y1)
+                if o1 > o0 and (o0 <= x0 or o1 >= x1):
+                    left, right = _beaten_ends(nsx, nsy, sigma, ysx, pool[w, SY], pool[w, SIG],
+                                               o0, o1)
+                    if o0 <= x0 and left > -INF:
+                        x0 = left
+                    if o1 >= x1 and right < INF:
+                        x1 = right
+                    if x1 - x0 <= MIN_WIDTH * lg:
+                        break
+                w = int(pool[w, NEXT])
+            if merged:
+                stats[5] += 1
                 continue
-            third = cthird[i]
-            if third >= 0 and _beaten(dist[third], ctx[i], cty[i], nsx, nsy, sigma, x0, x1):
+            if x1 - x0 <= MIN_WIDTH * lg:
+                stats[4] += 1
                 continue
             wkey = sigma + _segment_distance(nsx, nsy, x0, x1)
-            if n_free > 0:
-                n_free -= 1
-                slot = free[n_free]
-            else:
-                if used == wf.shape[0]:
-                    wf = _grow_int(wf, 2 * used)
-                    wk = _grow_int(wk, 2 * used)
-                    wb0 = _grow_float(wb0, 2 * used)
-                    wb1 = _grow_float(wb1, 2 * used)
-                    wsx = _grow_float(wsx, 2 * used)
-                    wsy = _grow_float(wsy, 2 * used)
-                    wsig = _grow_float(wsig, 2 * used)
-                    free = _grow_int(free, 2 * used)
+            if True:
+                if used == pool.shape[0]:
+                    bigger = np.empty((2 * used, POOL_COLUMNS))
+                    bigger[:used] = pool
+                    pool = bigger
+                    parents = np.empty(2 * used, np.int64)
+                    parents[:used] = parent
+                    parent = parents
                 slot = used
                 used += 1
-            wf[slot] = g
-            wk[slot] = kg
-            wb0[slot] = x0
-            wb1[slot] = x1
-            wsx[slot] = nsx
-            wsy[slot] = nsy
-            wsig[slot] = sigma
+            pool[slot, B0] = x0
+            pool[slot, B1] = x1
+            pool[slot, SX] = nsx
+            pool[slot, SY] = nsy
+            pool[slot, SIG] = sigma
+            pool[slot, NEXT] = edge_head[edge]
+            pool[slot, STATE] = FLIPPED if flipped else QUEUED
+            pool[slot, FACE_EDGE] = 3 * g + kg
+            parent[slot] = origin
+            edge_head[edge] = slot
             created += 1
             heap_keys, heap_items = _push(heap_keys, heap_items, size, wkey, slot)
             size += 1
@@ -389,3 +730,119 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
     stats[1] = propagated
     stats[2] = events
     stats[3] = used
+    return pool[:used], parent[:used]
+
+
+@njit(cache=True, nogil=True)
+def _frame_position(faces, length, apex_x, apex_y, f, k, vertex):
+    """The position of ``vertex`` (of face ``f``) in the frame of local edge ``k`` of ``f``."""
+    if faces[f, k] == vertex:
+        return 0.0, 0.0
+    if faces[f, (k + 1) % 3] == vertex:
+        return length[f, k], 0.0
+    return apex_x[f, k], apex_y[f, k]
+
+
+@njit(cache=True, nogil=True)
+def _append(path, count, x, y, z):
+    last = count - 1
+    if count > 0 and path[last, 0] == x and path[last, 1] == y and path[last, 2] == z:
+        return path, count
+    if count == path.shape[0]:
+        bigger = np.empty((2 * count, 3))
+        bigger[:count] = path
+        path = bigger
+    path[count, 0] = x
+    path[count, 1] = y
+    path[count, 2] = z
+    return path, count + 1
+
+
+@njit(cache=True, nogil=True)
+def trace_windows(faces, length, apex_x, apex_y, vertices, lit, pool, parent, point_face,
+                  point_bary, target):
+    """The shortest path from vertex ``target`` back to its source, from what
+    :func:`exact_distance` left (``lit``, the pool and the windows' origins): ``(p, 3)``."""
+    path = np.empty((64, 3))
+    count = 0
+    cur = target
+    path, count = _append(path, count, vertices[cur, 0], vertices[cur, 1], vertices[cur, 2])
+    steps = 0
+    limit = 4 * (pool.shape[0] + vertices.shape[0]) + 16
+    while steps < limit:
+        steps += 1
+        code = lit[cur]
+        if code < 0:
+            u = -code - 1
+            if u == cur:
+                break  # a source
+            path, count = _append(path, count, vertices[u, 0], vertices[u, 1], vertices[u, 2])
+            cur = u
+            continue
+        if code >= POINT_BASE:
+            p = code - POINT_BASE
+            f = point_face[p]
+            x = 0.0
+            y = 0.0
+            z = 0.0
+            for i in range(3):
+                x += point_bary[p, i] * vertices[faces[f, i], 0]
+                y += point_bary[p, i] * vertices[faces[f, i], 1]
+                z += point_bary[p, i] * vertices[faces[f, i], 2]
+            path, count = _append(path, count, x, y, z)
+            break
+        # lit by a window's ray: follow it back across the edges to the pseudo-source
+        w = code
+        fk = int(pool[w, FACE_EDGE])
+        f = fk // 3
+        k = fk - 3 * f
+        qx, qy = _frame_position(faces, length, apex_x, apex_y, f, k, cur)
+        while steps < limit:
+            steps += 1
+            sx = pool[w, SX]
+            sy = pool[w, SY]
+            ln = length[f, k]
+            x = qx if qy == sy else qx + (sx - qx) * qy / (qy - sy)
+            x = min(max(x, 0.0), ln)
+            t = x / ln
+            a = faces[f, k]
+            b = faces[f, (k + 1) % 3]
+            path, count = _append(
+                path, count, vertices[a, 0] + t * (vertices[b, 0] - vertices[a, 0]),
+                vertices[a, 1] + t * (vertices[b, 1] - vertices[a, 1]),
+                vertices[a, 2] + t * (vertices[b, 2] - vertices[a, 2]))
+            origin = parent[w]
+            if origin >= 0 and origin < POINT_BASE:
+                fk = int(pool[origin, FACE_EDGE])
+                fp = fk // 3
+                kp = fk - 3 * fp
+                ax, ay = _frame_position(faces, length, apex_x, apex_y, fp, kp, a)
+                bx, by = _frame_position(faces, length, apex_x, apex_y, fp, kp, b)
+                qx = ax + t * (bx - ax)
+                qy = ay + t * (by - ay)
+                w = origin
+                f = fp
+                k = kp
+                continue
+            if origin >= POINT_BASE:
+                cur = -1
+                lit_point = origin
+            else:
+                cur = -origin - 1
+                lit_point = -1
+                path, count = _append(path, count, vertices[cur, 0], vertices[cur, 1],
+                                      vertices[cur, 2])
+            break
+        if cur < 0:
+            p = lit_point - POINT_BASE
+            f = point_face[p]
+            x = 0.0
+            y = 0.0
+            z = 0.0
+            for i in range(3):
+                x += point_bary[p, i] * vertices[faces[f, i], 0]
+                y += point_bary[p, i] * vertices[faces[f, i], 1]
+                z += point_bary[p, i] * vertices[faces[f, i], 2]
+            path, count = _append(path, count, x, y, z)
+            break
+    return path[:count].copy()

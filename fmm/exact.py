@@ -1,9 +1,10 @@
-"""Exact polyhedral geodesic distances by window propagation (improved Chen-Han).
+"""Exact polyhedral geodesic distances and shortest paths by window propagation (MMP / Chen-Han).
 
 :class:`ExactGeodesics` does the per-mesh precomputation once (face frames, adjacency across
-edges, the vertices geodesics may pass through) and computes the exact distance on the
-piecewise-flat surface from vertex sources. :meth:`fmm.MeshMarcher.distance` with
-``method="exact"`` uses one owned by the marcher.
+edges, the vertices geodesics may pass through, their fans in angular order) and computes the
+exact distance on the piecewise-flat surface from vertex sources and points inside faces, and
+the exact shortest path from a vertex (:meth:`ExactGeodesics.trace_path`).
+:meth:`fmm.MeshMarcher.distance` with ``method="exact"`` uses one owned by the marcher.
 """
 
 import numpy as np
@@ -17,7 +18,11 @@ from . import _exact_kernels
 #: A vertex whose face angles sum to at least ``2 pi - SADDLE_ATOL`` is treated as a saddle: a
 #: pseudo-source (one more pseudo-source never changes a distance, one fewer can).
 SADDLE_ATOL = 1e-9
+#: A point source whose largest barycentric coordinate is at least ``1 - VERTEX_BARY_ATOL`` is
+#: taken as that vertex.
+VERTEX_BARY_ATOL = 1e-12
 _NO_INDEX = np.empty(0, np.int64)
+_NO_BARY = np.empty((0, 3))
 
 
 def _checked_max_distance(value):
@@ -50,14 +55,15 @@ class ExactGeodesics:
     Notes
     -----
     Window propagation in the family of Mitchell, Mount and Papadimitriou (1987) and Chen and Han
-    (1990), organised as the improved Chen-Han algorithm of Xin and Wang (2009): each *window* is
-    an interval of an edge lit by one (pseudo-)source through a sequence of unfolded faces; windows
-    are taken from a priority queue by their least distance and propagated across the next face,
-    splitting at its opposite vertex; a window is dropped as soon as the current distance of a
-    vertex of its face beats it everywhere. Saddle vertices (angle sum ``>= 2 pi``), boundary
-    vertices, pinch vertices and vertices of degenerate faces become pseudo-sources. The
-    distances equal tvb-gdist's to rounding (see ``docs/library/exact.md`` for the measured
-    agreement and speed). Worst case ``O(n^2 log n)``; on FAUST a few windows a face.
+    (1990): each *window* is an interval of an edge lit by one (pseudo-)source through a sequence
+    of unfolded faces; windows are taken from a priority queue by their least distance and
+    propagated across the next face, splitting at its opposite vertex. Every window stays on its
+    edge: a new one is trimmed at its ends where one already there (either way) is at most as far
+    (MMP's overlap resolution, one-sided). Saddle vertices (angle sum ``> 2 pi``), boundary
+    vertices, pinch vertices and vertices of degenerate faces are pseudo-sources; a saddle lights
+    only its shadow (the directions at least ``pi`` from the incoming geodesic on both sides).
+    The distances equal tvb-gdist's to rounding (see ``docs/library/exact.md`` for the measured
+    agreement and speed). Worst case ``O(n^2 log n)``; on FAUST about ten windows a face.
 
     The mesh is divided by its largest extent for the computation and the distances multiplied
     back.
@@ -83,6 +89,7 @@ class ExactGeodesics:
                              "overflows); rescale the mesh")
         self._scale = extent if extent > 0.0 else 1.0
         u = v / self._scale
+        self._unit_vertices = np.ascontiguousarray(u)
         self.n_vertices, self.n_faces = n, m
 
         # half-edges: local edge j of face f runs from f[j] to f[j + 1]
@@ -96,6 +103,7 @@ class ExactGeodesics:
         repeated = (f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 2] == f[:, 0])
         degenerate = repeated | (double_area <= ZERO_AREA_RTOL * longest**2)
         self.n_degenerate = int(degenerate.sum())
+        self._degenerate = degenerate
         safe = np.where(degenerate[:, None], 1.0, length)
         # the third vertex in each edge's frame: x by a dot product, y = 2 area / length
         to_apex = u[np.roll(f, -2, axis=1)] - u[start]
@@ -120,6 +128,10 @@ class ExactGeodesics:
                 f"`faces` has {len(bad)} non-manifold edges (shared by three or more faces, "
                 f"duplicated faces included), e.g. {shown}; exact geodesics need a manifold "
                 "mesh: clean it first with meshgeo.clean_mesh(v, f, make_manifold=True)")
+        # the undirected edge of each half-edge (-1: a repeated index)
+        flat_id = np.full(3 * m, -1, np.int64)
+        flat_id[order] = np.searchsorted(unique_keys, sorted_keys)
+        edge_id = flat_id.reshape(m, 3)
         flat_neighbour = np.full(3 * m, -1, np.int64)
         flat_edge = np.full(3 * m, -1, np.int64)
         pairs = first[counts == 2]
@@ -166,26 +178,74 @@ class ExactGeodesics:
         vv_start = np.zeros(n + 1, np.int64)
         np.cumsum(np.bincount(tails, minlength=n), out=vv_start[1:])
 
+        # the fans of closed manifold vertices in angular order: a saddle reached from one
+        # direction lights only its shadow; the others emit over their whole fan
+        emit_all = np.zeros(n, np.bool_)
+        emit_all[start[boundary]] = True
+        emit_all[end[boundary]] = True
+        emit_all[f[degenerate].ravel()] = True
+        if m:
+            emit_all[non_manifold_vertices(f)] = True
+        slots = len(corner_vertex)
+        fan_face = np.empty(slots, np.int64)
+        fan_corner = np.empty(slots, np.int64)
+        fan_flip = np.zeros(slots, np.bool_)
+        fan_theta = np.zeros(slots)
+        fan_start = np.empty(slots, np.int64)
+        corner_entry = np.zeros((m, 3), np.int64)
+        total = np.zeros(n)
+        _exact_kernels.build_fans(
+            np.ascontiguousarray(f), neighbour, vf_start,
+            np.ascontiguousarray(corner_face[by_vertex]),
+            np.ascontiguousarray(corner_index[by_vertex]), np.ascontiguousarray(angle),
+            emit_all, fan_face, fan_corner, fan_flip, fan_theta, fan_start, corner_entry, total)
+        # for the edge v -> u of each vertex v: the fan angle at u of the direction u -> v
+        owner = np.repeat(np.arange(n), np.diff(vf_start))
+        fan_keys = owner * np.int64(n) + fan_start
+        fan_order = np.argsort(fan_keys, kind="stable")
+        vv_tail = tails[by_tail]
+        vv_head = heads[by_tail]
+        back_keys = vv_head * np.int64(n) + vv_tail
+        at = np.searchsorted(fan_keys[fan_order], back_keys)
+        at = np.minimum(at, max(slots - 1, 0))
+        found = (fan_keys[fan_order][at] == back_keys) if slots else np.zeros(0, np.bool_)
+        vv_back_angle = np.where(found, fan_theta[fan_order][at] if slots else 0.0, 0.0)
+        bad = ~found & ~emit_all[vv_head]
+        emit_all[vv_head[bad]] = True
+        self.n_emit_all = int((emit_all & pseudo & used).sum())
+
         self._arrays = (
             np.ascontiguousarray(f), np.ascontiguousarray(length),
             np.ascontiguousarray(apex_x), np.ascontiguousarray(apex_y),
             np.ascontiguousarray(neighbour), np.ascontiguousarray(neighbour_edge),
             np.ascontiguousarray(pseudo),
-            vf_start, np.ascontiguousarray(corner_face[by_vertex]),
-            np.ascontiguousarray(corner_index[by_vertex]),
+            vf_start, fan_face, fan_corner,
             vv_start, np.ascontiguousarray(heads[by_tail]),
             np.ascontiguousarray(np.r_[edge_len, edge_len][by_tail]),
+            np.ascontiguousarray(angle), emit_all, fan_flip, fan_theta, corner_entry, total,
+            np.ascontiguousarray(vv_back_angle, np.float64),
+            edge_id, len(unique_keys),
         )
         self.last_stats: dict[str, int] = {}
 
-    def distance(self, sources: npt.ArrayLike, *, max_distance: float = np.inf,
+    def distance(self, sources: npt.ArrayLike | None = None, *,
+                 face: npt.ArrayLike | None = None, bary: npt.ArrayLike | None = None,
+                 max_distance: float = np.inf,
                  stop_at: npt.ArrayLike | None = None) -> npt.NDArray[np.float64]:
-        """Exact geodesic distance from the nearest source vertex to every vertex.
+        """Exact geodesic distance from the nearest source to every vertex.
 
         Parameters
         ----------
-        sources : int or (k,) int array
+        sources : int or (k,) int array, optional
             Source vertices, distance 0.
+        face : int or (p,) int array, optional
+            Sources at points inside faces (with ``bary``; with or without ``sources``): the
+            faces holding them. :class:`fmm.MeshMarcher`'s fast marching takes vertex sources
+            only; these are for the exact solver.
+        bary : (3,) or (p, 3) float array, optional
+            Barycentric coordinates of each point in its face, in the order of the face's
+            vertices: non-negative, summing to 1 (to 1e-9; renormalised). A point on an edge is
+            allowed; one within ``1e-12`` (barycentric) of a vertex is that vertex.
         max_distance : float, optional
             Stop once every distance up to this value is final.
         stop_at : int or (s,) int array, optional
@@ -200,20 +260,149 @@ class ExactGeodesics:
         Raises
         ------
         TypeError, ValueError
-            Sources or ``stop_at`` not integer indices in ``0 .. n-1``; ``max_distance``
-            negative or NaN.
+            Sources or ``stop_at`` not integer indices in ``0 .. n-1``; no source at all;
+            ``face`` without ``bary`` or the reverse, ``face`` not face indices, a zero-area
+            face, ``bary`` of the wrong shape, negative, not finite or not summing to 1;
+            ``max_distance`` negative or NaN.
+
+        Examples
+        --------
+        >>> import meshgeo
+        >>> v, f = meshgeo.grid_mesh(5)
+        >>> d = ExactGeodesics(v, f).distance(face=0, bary=[1 / 3, 1 / 3, 1 / 3])
+        >>> bool(np.allclose(d, np.linalg.norm(v - v[f[0]].mean(axis=0), axis=1)))
+        True
         """
-        rows = as_vertex_indices(sources, self.n_vertices, "sources")
+        rows = (_NO_INDEX if sources is None
+                else as_vertex_indices(sources, self.n_vertices, "sources"))
+        point_face, point_bary = self._points(face, bary)
+        # a point at a vertex (to 1e-12 of the face) is that vertex: the windows of a point
+        # emit over its own face's edges only, which a vertex's fan does not fit into
+        at_vertex = point_bary.max(axis=1) >= 1.0 - VERTEX_BARY_ATOL
+        if at_vertex.any():
+            corner = point_bary[at_vertex].argmax(axis=1)
+            rows = np.r_[rows, self._arrays[0][point_face[at_vertex], corner]]
+            point_face, point_bary = point_face[~at_vertex], point_bary[~at_vertex]
+        if len(rows) == 0 and len(point_face) == 0:
+            raise ValueError("give at least one source: `sources` (vertices) or `face` with "
+                             "`bary` (points inside faces)")
         limit = _checked_max_distance(max_distance) / self._scale
         targets = (_NO_INDEX if stop_at is None
                    else as_vertex_indices(stop_at, self.n_vertices, "stop_at"))
-        return self._run(rows, limit, targets)
+        return self._run(rows, limit, targets, point_face, point_bary)
 
-    def _run(self, rows, limit, targets):
+    def trace_path(self, start: int, sources: npt.ArrayLike | None = None, *,
+                   face: npt.ArrayLike | None = None,
+                   bary: npt.ArrayLike | None = None) -> npt.NDArray[np.float64]:
+        """The exact shortest path from vertex ``start`` to the nearest source, as a polyline.
+
+        Parameters
+        ----------
+        start : int
+            The vertex the path starts from.
+        sources, face, bary
+            The sources, as in :meth:`distance`.
+
+        Returns
+        -------
+        path : (p, 3) float64 array
+            ``path[0] = vertices[start]``, then the points where the path crosses edges and the
+            vertices (saddles, boundary vertices) it bends around, in order; the last point is
+            the nearest source (a vertex or a point inside a face). Its length
+            (:func:`fmm.path_length`) equals the exact distance to rounding.
+
+        Raises
+        ------
+        TypeError, ValueError
+            As :meth:`distance`; ``start`` not a vertex index, or not reachable from the
+            sources.
+
+        Notes
+        -----
+        Solved with ``stop_at=start``, keeping the windows: the path is read back from them, not
+        by descending the field. From ``start``, the window whose ray lit it gives the straight
+        line to its pseudo-source in the unfolding of the faces it crossed; each window's parent
+        gives the previous edge crossing, down to the pseudo-source, a vertex whose own
+        distance came the same way (or along an edge), down to a source.
+
+        Examples
+        --------
+        >>> import meshgeo
+        >>> v, f = meshgeo.grid_mesh(5)
+        >>> path = ExactGeodesics(v, f).trace_path(24, 0)
+        >>> bool(np.allclose(path[:, 0], path[:, 1]))  # the diagonal, a straight line
+        True
+        """
+        target = int(as_vertex_indices(start, self.n_vertices, "start")[0])
+        if np.ndim(start) != 0:
+            raise ValueError(f"`start` must be one vertex index; got shape {np.shape(start)}")
+        rows = (_NO_INDEX if sources is None
+                else as_vertex_indices(sources, self.n_vertices, "sources"))
+        point_face, point_bary = self._points(face, bary)
+        if len(rows) == 0 and len(point_face) == 0:
+            raise ValueError("give at least one source: `sources` (vertices) or `face` with "
+                             "`bary` (points inside faces)")
+        # no merging: a merged window's parents are those of one of its parts only
+        dist, (lit, pool, parent) = self._solve(rows, np.inf, np.array([target]), point_face,
+                                                point_bary, False)
+        if not np.isfinite(dist[target]):
+            raise ValueError(f"`start` {target} is not reachable from the sources")
+        path = _exact_kernels.trace_windows(self._arrays[0], self._arrays[1], self._arrays[2],
+                                            self._arrays[3], self._unit_vertices, lit, pool,
+                                            parent, point_face, point_bary, target)
+        return path * self._scale
+
+    def _points(self, face, bary):
+        """Checked ``(face, bary)`` of sources inside faces: ``(p,)`` int64, ``(p, 3)`` float."""
+        if face is None and bary is None:
+            return _NO_INDEX, _NO_BARY
+        if face is None or bary is None:
+            given = "face" if bary is None else "bary"
+            raise ValueError("`face` and `bary` go together (a point inside a face: its face "
+                             f"and barycentric coordinates); got only `{given}`")
+        faces = np.atleast_1d(np.asarray(face))
+        if faces.dtype == bool or not np.issubdtype(faces.dtype, np.integer):
+            raise TypeError(f"`face` must be integer face indices; got dtype {faces.dtype}")
+        if faces.ndim != 1 or faces.size == 0:
+            raise ValueError(f"`face` must be a face index or a 1-D array of them; got shape "
+                             f"{faces.shape}")
+        if faces.min() < 0 or faces.max() >= self.n_faces:
+            raise ValueError(f"`face` must be in 0..{self.n_faces - 1}; found indices in "
+                             f"[{faces.min()}, {faces.max()}]")
+        weights = np.asarray(bary, dtype=np.float64)
+        if weights.ndim == 1:
+            weights = weights[None]
+        if weights.shape != (len(faces), 3):
+            raise ValueError(f"`bary` must have shape ({len(faces)}, 3) (or (3,) for one point); "
+                             f"got {np.shape(bary)}")
+        if not np.isfinite(weights).all() or (weights < 0).any():
+            raise ValueError("`bary` must be finite and non-negative")
+        total = weights.sum(axis=1)
+        if (np.abs(total - 1.0) > 1e-9).any():
+            raise ValueError(f"`bary` rows must sum to 1; found sums in [{total.min()}, "
+                             f"{total.max()}]")
+        zero = self._degenerate[faces]
+        if zero.any():
+            raise ValueError(f"`face` {int(faces[zero][0])} has zero area: a point source needs "
+                             "a face of positive area")
+        return (np.ascontiguousarray(faces, np.int64),
+                np.ascontiguousarray(weights / total[:, None]))
+
+    def _run(self, rows, limit, targets, point_face=_NO_INDEX, point_bary=_NO_BARY):
+        """The distances (in the mesh's units) from the checked sources."""
+        return self._solve(rows, limit, targets, point_face, point_bary, True)[0]
+
+    def _solve(self, rows, limit, targets, point_face, point_bary, merge):
+        """The distances and what tracing needs: ``(dist, (lit, pool, parent))``."""
         dist = np.full(self.n_vertices, np.inf)
-        stats = np.zeros(4, np.int64)
-        _exact_kernels.exact_distance(*self._arrays, rows, limit, targets, dist, stats)
+        lit = np.full(self.n_vertices, -1, np.int64)
+        stats = np.zeros(6, np.int64)
+        pool, parent = _exact_kernels.exact_distance(
+            *self._arrays, rows, point_face, point_bary, limit, targets, merge, dist, lit,
+            stats)
         self.last_stats = {"windows_created": int(stats[0]), "windows_propagated": int(stats[1]),
-                           "pseudo_source_events": int(stats[2]), "window_pool": int(stats[3])}
+                           "pseudo_source_events": int(stats[2]), "window_pool": int(stats[3]),
+                           "children_trimmed_away": int(stats[4]),
+                           "children_merged": int(stats[5])}
         dist *= self._scale
-        return dist
+        return dist, (lit, pool, parent)

@@ -84,6 +84,14 @@ def cube_surface(n):
     return v, inverse.ravel()[f]
 
 
+def test_rays_through_the_vertices_of_a_regular_grid():
+    # no jitter: the diagonals from the corner pass exactly through vertices (flat, no windows)
+    v, f = meshgeo.grid_mesh(9)
+    solver = fmm.ExactGeodesics(v, f)
+    for source in (0, 40):
+        assert_close(solver.distance(source), np.linalg.norm(v - v[source], axis=1))
+
+
 def test_cube_surface_from_a_corner_by_unfolding():
     v, f = cube_surface(4)
     source = int(np.flatnonzero(np.all(v == 0.0, axis=1))[0])
@@ -143,6 +151,12 @@ def open_hemisphere():
     return v, f[keep]
 
 
+def subdivided_jittered():
+    # meshgeo.subdivide's edge midpoints are flat (angle sum 2 pi to rounding): they emit no
+    # windows, the windows beside a ray through one meet on it
+    return meshgeo.subdivide(*jittered_icosphere())
+
+
 MESHES = {
     "icosphere1": lambda: meshgeo.icosphere(1),
     "icosphere2": lambda: meshgeo.icosphere(2),
@@ -151,6 +165,7 @@ MESHES = {
     "boundary": open_hemisphere,  # a boundary loop (its unused vertices stay inf)
     "torus": lambda: meshgeo.torus(1.0, 0.35, 24, 12),  # non-convex: saddles inside the hole
     "capsule": lambda: meshgeo.capsule(0.5, 1.0, n_around=12),
+    "subdivided": subdivided_jittered,
 }
 
 
@@ -260,3 +275,160 @@ def test_metric_properties_on_random_meshes(seed, amplitude):
     assert (D[:, None, :] <= D[:, :, None] + D[None, :, :] + tol).all()
     chord = np.linalg.norm(v[:, None] - v[None], axis=-1)
     assert (D >= chord - tol).all()  # never shorter than the straight line
+
+
+# ------------------------------------------------------------- sources inside faces
+def split_face(v, f, face, bary):
+    """The mesh with the point ``bary`` of ``face`` made a vertex (index ``len(v)``) by splitting
+    the face in three: the same surface, so the distances at the old vertices are unchanged."""
+    a, b, c = f[face]
+    n = len(v)
+    faces = np.concatenate([np.delete(f, face, axis=0), [[a, b, n], [b, c, n], [c, a, n]]])
+    return np.vstack([v, np.asarray(bary) @ v[f[face]]]), faces
+
+
+@pytest.mark.parametrize("name", ["icosphere3", "jittered", "torus", "boundary"])
+def test_point_in_a_face_equals_tvb_gdist_from_the_split_vertex(name):
+    v, f = MESHES[name]()
+    solver = fmm.ExactGeodesics(v, f)
+    rng = np.random.default_rng(11)
+    for face in rng.choice(len(f), 3, replace=False):
+        bary = rng.dirichlet([1.0, 1.0, 1.0])
+        v2, f2 = split_face(v, f, int(face), bary)
+        expected = gdist_distance(v2, f2, len(v))[:len(v)]
+        assert_close(solver.distance(face=int(face), bary=bary), expected)
+
+
+def test_point_in_a_face_on_faust():
+    v, f = meshgeo.read_mesh(data_file("faust", "tr_reg_000.off"))
+    solver = fmm.ExactGeodesics(v, f)
+    bary = np.array([0.2, 0.5, 0.3])
+    v2, f2 = split_face(v, f, 5000, bary)
+    assert_close(solver.distance(face=5000, bary=bary), gdist_distance(v2, f2, len(v))[:len(v)])
+
+
+def test_point_sources_on_a_flat_sheet_are_euclidean_and_combine():
+    v, f = meshgeo.grid_mesh(9, 7, size=(2.0, 1.5), jitter=0.2, seed=3)
+    solver = fmm.ExactGeodesics(v, f)
+    faces = np.array([3, 40, 77])
+    bary = np.array([[0.2, 0.3, 0.5], [1.0, 0.0, 0.0], [0.0, 0.5, 0.5]])  # inside, vertex, edge
+    points = np.einsum("pk,pkd->pd", bary, v[f[faces]])
+    for p in range(3):
+        d = solver.distance(face=faces[p], bary=bary[p])
+        assert_close(d, np.linalg.norm(v - points[p], axis=1))
+    both = solver.distance(7, face=faces, bary=bary)
+    near = np.min(np.linalg.norm(v[:, None] - np.vstack([points, v[7]])[None], axis=2), axis=1)
+    assert_close(both, near)
+
+
+def test_point_sources_are_checked():
+    v, f = meshgeo.icosphere(1)
+    solver = fmm.ExactGeodesics(v, f)
+    with pytest.raises(ValueError, match="`face` and `bary` go together"):
+        solver.distance(face=0)
+    with pytest.raises(ValueError, match="at least one source"):
+        solver.distance()
+    with pytest.raises(ValueError, match="`face` must be in"):
+        solver.distance(face=len(f), bary=[1, 0, 0])
+    with pytest.raises(TypeError, match="`face` must be integer"):
+        solver.distance(face=0.5, bary=[1, 0, 0])
+    with pytest.raises(ValueError, match=r"`bary` must have shape \(2, 3\)"):
+        solver.distance(face=[0, 1], bary=[1, 0, 0])
+    with pytest.raises(ValueError, match="non-negative"):
+        solver.distance(face=0, bary=[1.5, -0.5, 0])
+    with pytest.raises(ValueError, match="sum to 1"):
+        solver.distance(face=0, bary=[0.5, 0.2, 0.2])
+    vz = np.array([[0.0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0.5, 0, 0]])
+    fz = np.array([[0, 4, 3], [4, 1, 2], [4, 2, 3], [0, 4, 1]])
+    with pytest.raises(ValueError, match="`face` 3 has zero area"):
+        fmm.ExactGeodesics(vz, fz).distance(face=3, bary=[1 / 3, 1 / 3, 1 / 3])
+
+
+# --------------------------------------------------------------------- shortest paths
+def polyline_length(path):
+    return float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
+
+
+def test_paths_on_a_flat_sheet_are_straight_segments():
+    v, f = meshgeo.grid_mesh(9, 7, size=(2.0, 1.5), jitter=0.2, seed=3)
+    solver = fmm.ExactGeodesics(v, f)
+    for start, source in ((62, 0), (5, 58), (40, 40)):
+        path = solver.trace_path(start, source)
+        np.testing.assert_array_equal(path[0], v[start])
+        np.testing.assert_allclose(path[-1], v[source], rtol=0, atol=1e-15)
+        chord = v[source] - v[start]
+        offsets = np.cross(path - v[start], chord)  # every point on the segment start-source
+        assert np.abs(offsets).max() <= 1e-12
+        assert polyline_length(path) == pytest.approx(np.linalg.norm(chord), rel=1e-12)
+        if start != source:
+            assert len(path) > 3  # the edge crossings, not just the two ends
+
+
+def test_paths_on_the_cube_unfold_straight():
+    v, f = cube_surface(4)
+    solver = fmm.ExactGeodesics(v, f)
+    source = int(np.flatnonzero(np.all(v == 0.0, axis=1))[0])
+    d = solver.distance(source)
+    far = int(np.flatnonzero(np.all(v == 1.0, axis=1))[0])
+    for start in (far, 17, 60):
+        path = solver.trace_path(start, source)
+        assert polyline_length(path) == pytest.approx(d[start], rel=1e-12)
+        # on the surface of the cube: each point has a coordinate 0 or 1
+        on_face = np.isclose(path, 0.0, atol=1e-14) | np.isclose(path, 1.0, atol=1e-14)
+        assert on_face.any(axis=1).all()
+    path = solver.trace_path(far, source)  # to the far corner: sqrt(5), across one edge
+    assert polyline_length(path) == pytest.approx(np.sqrt(5.0), rel=1e-14)
+
+
+def test_path_lengths_equal_the_distances_on_faust():
+    v, f = meshgeo.read_mesh(data_file("faust", "tr_reg_000.off"))
+    solver = fmm.ExactGeodesics(v, f)
+    d = solver.distance(0)
+    for start in (100, 3000, 5555, 6889):
+        path = solver.trace_path(start, 0)
+        assert polyline_length(path) == pytest.approx(d[start], rel=1e-9)
+    bary = np.array([0.2, 0.3, 0.5])
+    d = solver.distance(face=10, bary=bary)
+    path = solver.trace_path(4000, face=10, bary=bary)
+    np.testing.assert_allclose(path[-1], bary @ v[f[10]], rtol=0, atol=1e-15)
+    assert polyline_length(path) == pytest.approx(d[4000], rel=1e-9)
+
+
+def test_trace_path_is_checked():
+    v1, f1 = meshgeo.icosphere(1)
+    v = np.concatenate([v1, v1 + 5.0])
+    f = np.concatenate([f1, f1 + len(v1)])
+    solver = fmm.ExactGeodesics(v, f)
+    with pytest.raises(ValueError, match="`start` 15 is not reachable"):
+        solver.trace_path(15, len(v1) + 1)
+    with pytest.raises(ValueError, match="`start` must be in"):
+        solver.trace_path(len(v), 0)
+    with pytest.raises(ValueError, match="`start` must be one vertex"):
+        solver.trace_path([1, 2], 0)
+    with pytest.raises(ValueError, match="at least one source"):
+        solver.trace_path(1)
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), jitter=st.floats(0.0, 0.24), nx=st.integers(3, 9),
+       ny=st.integers(3, 9))
+def test_equal_to_the_straight_line_on_random_flat_sheets(seed, jitter, nx, ny):
+    v, f = meshgeo.grid_mesh(nx, ny, size=(1.7, 1.1), jitter=jitter, seed=seed % 1000)
+    rng = np.random.default_rng(seed)
+    solver = fmm.ExactGeodesics(v, f)
+    source = int(rng.integers(len(v)))
+    assert_close(solver.distance(source), np.linalg.norm(v - v[source], axis=1))
+    face = int(rng.integers(len(f)))
+    bary = rng.dirichlet([1.0, 1.0, 1.0])
+    assert_close(solver.distance(face=face, bary=bary),
+                 np.linalg.norm(v - bary @ v[f[face]], axis=1))
+
+
+def test_paths_on_a_subdivided_mesh_with_flat_vertices():
+    # the solve behind trace_path does not merge windows (a merged window's parents are one
+    # part's): the lengths still equal the (merged) distances
+    v, f = subdivided_jittered()
+    solver = fmm.ExactGeodesics(v, f)
+    d = solver.distance(3)
+    for start in (100, 500, len(v) - 1):
+        assert polyline_length(solver.trace_path(start, 3)) == pytest.approx(d[start], rel=1e-9)
