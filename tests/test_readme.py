@@ -38,8 +38,11 @@ def test_readme_bench_block_is_generated_from_the_json():
 
 
 def test_readme_first_screen_has_the_two_commands_and_is_short():
-    assert len(README.splitlines()) < 250
     first = README[:README.index("## What the report answers")]
+    # the first screen (what it is, the two commands, their times) fits a terminal or two; the
+    # whole README stays a page a user scrolls, the benchmark tables included
+    assert len(first.splitlines()) < 60
+    assert len(README.splitlines()) < 320
     assert "python3 -m venv .venv" in first
     assert "eikgeo report --out" in first and "bash .ci/run" in first
 

@@ -1,7 +1,7 @@
 """Markdown tables of the benchmarks' JSON output, for the README.
 
 ``python -m validation.bench.tables [--write]`` reads
-``docs/bench/{grid,mesh,spectral,volume}.json``
+``docs/bench/{grid,mesh,spectral,volume,exact,robust}.json``
 (written by ``python -m validation.bench SUITE --json docs/bench/SUITE.json``), and the ratios of a
 second run from ``docs/bench/SUITE-run2.json`` where present, and prints the
 tables, or with ``--write`` replaces the README's block between ``<!-- bench:begin -->`` and
@@ -192,6 +192,61 @@ def volume_table(payload):
     return "\n".join(lines)
 
 
+def _exact_row(name, r):
+    return (f"| {name} ({r['n_vertices']} vertices) | {r['windows_per_face_median']:.1f} | "
+            f"{_seconds(r['ours ms median'] / 1e3)} | {_seconds(r['tvb-gdist ms median'] / 1e3)} | "
+            f"{_ratio(r['ours / tvb-gdist'])} | {_ratio(r['ours / tvb-gdist (cpu)'])} | "
+            f"{r['max relative difference to tvb-gdist']:.1e} |")
+
+
+def exact_table(payload, bench_dir=BENCH_DIR):
+    """Exact geodesics per source: ours (window propagation) against tvb-gdist and libigl's exact
+    geodesics; the 110k-vertex rung from ``docs/bench/exact-110k.json`` where present."""
+    r = payload["results"]
+    lines = [_header(payload, "python -m validation.bench exact"), "",
+             "| mesh | windows per face (median) | ours per source | tvb-gdist | ours / tvb-gdist "
+             "| same, CPU time | largest relative difference |", "|---|---|---|---|---|---|---|",
+             _exact_row(Path(r["mesh"]).stem, r)]
+    rung = _load("exact-110k", bench_dir)
+    if rung is not None:
+        lines.append(_exact_row("FAUST tr_reg_000 split twice", rung))
+    if "libigl exact ms median" in r:
+        lines += ["", f"libigl's exact geodesics on {Path(r['mesh']).stem}: "
+                      f"{_seconds(r['libigl exact ms median'] / 1e3)} per source (ours / libigl "
+                      f"{_ratio(r['ours / libigl exact'])}, CPU "
+                      f"{_ratio(r['ours / libigl exact (cpu)'])}), largest relative difference "
+                      f"{r['max relative difference to libigl exact']:.1e}."]
+    return "\n".join(lines)
+
+
+def robust_table(payload):
+    """The robust Laplacian and point clouds against robust-laplacian and potpourri3d."""
+    r = payload["results"]
+    cloud, geo = r.get("point_cloud_laplacian"), r.get("point_cloud_geodesics")
+    lines = [_header(payload, "python -m validation.bench robust"), "",
+             "| what | ours | reference | ours / reference | agreement |",
+             "|---|---|---|---|---|",
+             f"| `robust_laplacian` on {r['mesh']} ({r['n_vertices']} vertices) | "
+             f"{_seconds(r['ours_median_seconds'])} | "
+             f"{_seconds(r['robust_laplacian_median_seconds'])} (robust-laplacian) | "
+             f"{_ratio(r['ratio_of_medians'])} | L {r['L_relative_difference']:.0e}, "
+             f"M {r['M_relative_difference']:.0e} |"]
+    if cloud:
+        lines.append(f"| `point_cloud_laplacian`, {cloud['n_points']} points | "
+                     f"{_seconds(cloud['ours_median_seconds'])} | "
+                     f"{_seconds(cloud['robust_laplacian_median_seconds'])} (robust-laplacian) | "
+                     f"{_ratio(cloud['ratio_of_medians'])} | L {cloud['L_relative_difference']:.0e}"
+                     f", M {cloud['M_relative_difference']:.0e} |")
+    if geo:
+        lines.append(f"| `PointCloudMarcher` per source, {geo['cloud']} | "
+                     f"{_seconds(geo['ours_median_seconds_a_source'])} | "
+                     f"{_seconds(geo['potpourri3d_median_seconds_a_source'])} (potpourri3d heat) | "
+                     f"{_ratio(geo['time_ratio_of_medians'])} | mean relative error against "
+                     f"tvb-gdist on the mesh: {100 * geo['ours_mean_relative_error']:.1f}% vs "
+                     f"{100 * geo['potpourri3d_mean_relative_error']:.1f}% |")
+    return "\n".join(lines)
+
+
 def _ratio_summary(suite, payload):
     """The ratios of one run, as short ``label ratio`` phrases (for the second run's line)."""
     results = payload["results"]
@@ -227,7 +282,9 @@ def second_run(suite, payload):
 
 
 TABLES = {"grid": ("Grid fast marching", grid_table), "mesh": ("Mesh geodesics", mesh_table),
-          "spectral": ("Spectra", spectral_table), "volume": ("Volumes (3-D grids)", volume_table)}
+          "spectral": ("Spectra", spectral_table), "volume": ("Volumes (3-D grids)", volume_table),
+          "exact": ("Exact geodesics", exact_table),
+          "robust": ("Robust Laplacian and point clouds", robust_table)}
 
 
 def tables(bench_dir=BENCH_DIR):
@@ -236,7 +293,8 @@ def tables(bench_dir=BENCH_DIR):
     for suite, (title, render) in TABLES.items():
         payload = _load(suite, bench_dir)
         if payload is not None:
-            block = f"### {title}\n\n{render(payload)}"
+            body = render(payload, bench_dir) if suite == "exact" else render(payload)
+            block = f"### {title}\n\n{body}"
             again = _load(f"{suite}-run2", bench_dir)
             if again is not None:
                 block += "\n\n" + second_run(suite, again)
