@@ -7,32 +7,19 @@ from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 
 import numpy as np
 
-from meshgeo import Progress
+from meshgeo import Progress, work
 
 #: Chunks queued per worker thread: enough to keep every thread busy, few enough that an
 #: interrupt leaves little queued work behind.
 _IN_FLIGHT_PER_WORKER = 2
 
 
-def available_memory():
-    """Bytes of memory available to a new allocation (``MemAvailable`` of ``/proc/meminfo``), or
-    ``None`` where the platform does not tell."""
-    try:
-        with open("/proc/meminfo") as fh:
-            for line in fh:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except (OSError, ValueError, IndexError):
-        pass
-    return None
-
-
 def check_memory(shape, dtype=np.float64):
     """Raise ``ValueError`` when an array of ``shape`` and ``dtype`` cannot fit in the available
-    memory (:func:`available_memory`; nothing is checked when that is unknown)."""
+    memory (:func:`meshgeo.available_memory`; nothing is checked when that is unknown)."""
     dtype = np.dtype(dtype)
     needed = int(np.prod(shape, dtype=object)) * dtype.itemsize
-    available = available_memory()
+    available = work.available_memory()
     if available is not None and needed > available:
         rows = max(1, available // max(1, shape[1] * dtype.itemsize))
         raise ValueError(

@@ -52,7 +52,16 @@ from .topology import (
     unreferenced_vertices,
     vertex_adjacency,
 )
-from .work import Progress, as_cache_dir, available_cores, limited_threads, resolve_n_jobs
+from .work import (
+    Progress,
+    as_cache_dir,
+    available_cores,
+    available_memory,
+    check_memory,
+    format_bytes,
+    limited_threads,
+    resolve_n_jobs,
+)
 
 __all__ = [
     "angle_defects",
@@ -64,10 +73,12 @@ __all__ = [
     "as_vertices",
     "atomic_write",
     "available_cores",
+    "available_memory",
     "barycentric_vertex_areas",
     "boundary_edges",
     "bytes_digest",
     "capsule",
+    "check_memory",
     "classical_mds",
     "clean_mesh",
     "CleanReport",
@@ -85,6 +96,7 @@ __all__ = [
     "face_normals",
     "file_digest",
     "find_defects",
+    "format_bytes",
     "great_circle_distances",
     "grid_mesh",
     "halfedges",

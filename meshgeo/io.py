@@ -50,6 +50,7 @@ import numpy.typing as npt
 from meshio.obj._obj import read_buffer as _obj_read_buffer
 from meshio.ply._ply import read_buffer as _ply_read_buffer
 
+from . import work
 from ._checks import MeshWarning, as_mesh
 from ._typing import FloatArray, IntArray, PathLike
 from .array_store import atomic_write
@@ -82,22 +83,6 @@ def _mesh_path(path: PathLike) -> tuple[Path, str]:
             f"{path}: unsupported extension {path.suffix!r}; expected one of .ply, .off, .obj"
         )
     return path, fmt
-
-
-def _available_memory():
-    """Bytes of memory available now (Linux: MemAvailable; elsewhere free pages; None if
-    unknown)."""
-    try:
-        with open("/proc/meminfo", "rb") as meminfo:
-            for line in meminfo:
-                if line.startswith(b"MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except (OSError, ValueError, IndexError):
-        pass
-    try:
-        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (AttributeError, OSError, ValueError):
-        return None
 
 
 def _check_count(path, what, count):
@@ -521,7 +506,7 @@ def read_mesh(path: PathLike, *, return_vertex_data: bool = False
         raise FileNotFoundError(f"mesh file not found: {path}")
     if not path.is_file():
         raise MeshFileError(f"{path}: not a regular file")
-    size, available = path.stat().st_size, _available_memory()
+    size, available = path.stat().st_size, work.available_memory()
     if available is not None and size > available:
         raise MeshFileError(
             f"{path}: the file has {size} bytes, more than the {available} bytes of memory "

@@ -5,7 +5,10 @@ three options and resolves them here:
 
 - ``n_jobs``: ``None`` or ``-1`` = every core, else a positive integer;
 - ``progress=True`` shows a tqdm bar, ``callback(done, total)`` receives the same counts;
-- ``cache_dir``: a directory (created on first write) of checksummed array stores.
+- ``cache_dir``: a directory (created on first write) of checksummed array stores;
+
+and says, before a large allocation, whether it fits (:func:`available_memory`,
+:func:`check_memory`: one reading of the free memory for the whole project).
 """
 
 import numbers
@@ -25,6 +28,69 @@ def available_cores() -> int:
         return len(os.sched_getaffinity(0)) or 1
     except AttributeError:  # not on Linux
         return os.cpu_count() or 1
+
+
+def available_memory() -> int | None:
+    """Bytes of memory a new allocation can get now, or ``None`` where the platform does not say.
+
+    Linux: ``MemAvailable`` of ``/proc/meminfo`` (free memory plus the page cache the kernel can
+    drop); elsewhere the free physical pages (``sysconf``).
+
+    Returns
+    -------
+    available : int or None
+    """
+    try:
+        with open("/proc/meminfo", "rb") as meminfo:
+            for line in meminfo:
+                if line.startswith(b"MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, OSError, ValueError):
+        return None
+
+
+def format_bytes(n_bytes: int) -> str:
+    """``n_bytes`` in the largest binary unit that keeps a number >= 1: ``'3.1 GiB'``."""
+    value = float(n_bytes)
+    for unit in ("B", "KiB", "MiB", "GiB"):
+        if abs(value) < 1024.0:
+            return f"{value:.3g} {unit}" if unit != "B" else f"{int(value)} B"
+        value /= 1024.0
+    return f"{value:.3g} TiB"
+
+
+def check_memory(needed: int, what: str, *, error: type[Exception] = MemoryError) -> None:
+    """Refuse, before allocating, work whose memory estimate exceeds the available memory.
+
+    Parameters
+    ----------
+    needed : int
+        Estimated peak bytes the work will allocate.
+    what : str
+        The work, named for the message: ``"fps on bunny.ply (655362 vertices)"``.
+    error : exception class, optional
+        Raised when it does not fit (default ``MemoryError``); the command line passes its own
+        input error, so the message ends the run with exit status 2.
+
+    Raises
+    ------
+    error
+        One line: ``"<what> needs about 2.1 GiB of memory but 1.3 GiB are available; ..."``.
+        Nothing is checked where :func:`available_memory` is ``None``.
+
+    Examples
+    --------
+    >>> check_memory(1, "a tiny job")  # fits: nothing happens
+    """
+    available = available_memory()
+    if available is not None and int(needed) > available:
+        raise error(f"{what} needs about {format_bytes(int(needed))} of memory but only "
+                    f"{format_bytes(available)} are available; free memory or use a smaller "
+                    "mesh")
 
 
 def resolve_n_jobs(n_jobs: int | None, name: str = "n_jobs", *, tasks: int | None = None) -> int:

@@ -433,22 +433,10 @@ def worker_bytes(n_vertices, k_max):
     return WORKER_BASE_BYTES + 8 * int(n_vertices) * int(k_max) * 3
 
 
-def available_bytes():
-    """The memory the system can still give (Linux: ``MemAvailable``); None where unknown."""
-    try:
-        with open("/proc/meminfo", encoding="ascii") as fh:
-            for line in fh:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except OSError:
-        pass
-    return None
-
-
 def memory_workers(n_vertices, k_max):
     """How many workers fit in the available memory, keeping a quarter of it free (at least 1;
     a large number where the memory is unknown)."""
-    free = available_bytes()
+    free = meshgeo.work.available_memory()
     if free is None:
         return 1 << 16
     return max(1, int(0.75 * free) // worker_bytes(n_vertices, k_max))

@@ -13,6 +13,7 @@ import pytest
 
 import fmm
 import fmm.mesh
+import meshgeo
 from fmm import MeshMarcher, geodesic_matrix
 from meshgeo import MeshWarning, grid_mesh, icosphere
 from tests.conftest import REPO_ROOT, default_sigint
@@ -232,7 +233,7 @@ def test_callback_counts_rows_and_its_exception_stops_the_work(sphere):
 def test_a_matrix_too_large_for_memory_is_refused(sphere, monkeypatch, tmp_path):
     v, f = sphere
     full = geodesic_matrix(v, f)
-    monkeypatch.setattr(fmm.mesh._mesh_matrix, "available_memory", lambda: 100_000)
+    monkeypatch.setattr(meshgeo.work, "available_memory", lambda: 100_000)
     needed = 8 * len(v) * len(v)
     with pytest.raises(ValueError, match=rf"162 x 162 float64 distance matrix needs {needed} "
                                           r"bytes .* only 100000 bytes .* fewer `sources` \(about "
@@ -246,7 +247,7 @@ def test_a_matrix_too_large_for_memory_is_refused(sphere, monkeypatch, tmp_path)
 
 
 def test_available_memory_reads_meminfo():
-    available = fmm.mesh._mesh_matrix.available_memory()
+    available = meshgeo.available_memory()
     if not os.path.exists("/proc/meminfo"):
         assert available is None
     else:

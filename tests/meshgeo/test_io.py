@@ -358,7 +358,7 @@ def test_last_line_without_newline_but_complete_comment_is_accepted(tmp_path):
 
 def test_file_larger_than_available_memory_is_refused_before_reading(tmp_path, monkeypatch):
     path = write(tmp_path, "s.off", "OFF\n4 2 0\n" + SQUARE_POINTS + "3 0 1 2\n3 1 3 2\n")
-    monkeypatch.setattr(meshgeo.io, "_available_memory", lambda: 10)
+    monkeypatch.setattr(meshgeo.work, "available_memory", lambda: 10)
 
     def no_read(self):
         raise AssertionError("the file was read")
