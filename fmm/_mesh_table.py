@@ -34,12 +34,21 @@ ENTRY = np.dtype([("other", np.int32), ("base", np.float32), ("qx", np.float32),
 BUILD_GROUP = np.dtype([("target", np.int32), ("length", np.float32), ("first", np.int32)])
 
 
+@njit(cache=True, nogil=True)
 def face_edge_lengths(v, faces):
-    """(m, 3) length of the edge opposite each corner (numpy: the same float operations as a
-    loop, ``sqrt(dx*dx + dy*dy + dz*dz)``, and no kernel to compile)."""
-    d = v[faces[:, [1, 2, 0]]] - v[faces[:, [2, 0, 1]]]  # (m, 3 corners, 3 coordinates)
-    dx, dy, dz = d[:, :, 0], d[:, :, 1], d[:, :, 2]
-    return np.ascontiguousarray(np.sqrt(dx * dx + dy * dy + dz * dz))
+    """(m, 3) length of the edge opposite each corner, ``sqrt(dx*dx + dy*dy + dz*dz)`` (one pass:
+    numpy's gathers made two (m, 3, 3) temporaries, 1.7 s and 94 MB at 1.31 million faces)."""
+    m = faces.shape[0]
+    out = np.empty((m, 3))
+    for k in range(m):
+        for c in range(3):
+            a = faces[k, (c + 1) % 3]
+            b = faces[k, (c + 2) % 3]
+            dx = v[a, 0] - v[b, 0]
+            dy = v[a, 1] - v[b, 1]
+            dz = v[a, 2] - v[b, 2]
+            out[k, c] = np.sqrt(dx * dx + dy * dy + dz * dz)
+    return out
 
 
 @njit(cache=True, nogil=True)
@@ -78,11 +87,14 @@ def face_neighbours(faces, ptr, face_of):
     Faces with a repeated vertex index neither have nor are neighbours.
     """
     m = faces.shape[0]
+    repeated = np.empty(m, np.bool_)  # once a face, not at each of its ~18 visits below
+    for k in range(m):
+        repeated[k] = has_repeated_index(faces, k)
     neighbour = np.empty((m, 3), np.int64)
     for k in range(m):
         for c in range(3):
             neighbour[k, c] = -1
-        if has_repeated_index(faces, k):
+        if repeated[k]:
             continue
         for c in range(3):
             a = faces[k, (c + 1) % 3]
@@ -91,7 +103,7 @@ def face_neighbours(faces, ptr, face_of):
             count = 0
             for j in range(ptr[a], ptr[a + 1]):
                 other = face_of[j]
-                if other == k or has_repeated_index(faces, other):
+                if other == k or repeated[other]:
                     continue
                 if faces[other, 0] == b or faces[other, 1] == b or faces[other, 2] == b:
                     count += 1
@@ -385,21 +397,56 @@ def build_update_table(v, faces, wide_below, rtol):
     # table builder once more when compiled (seconds on a cold cache), for a relabelling numpy
     # does in microseconds.
     order, rank = locality_order(faces, v.shape[0])
-    table, n_split = _build_update_table(np.ascontiguousarray(v[order]),
-                                         np.ascontiguousarray(rank[faces]),
-                                         float(wide_below), float(rtol))
+    table, n_split = _build_update_table(v[order], rank[faces], float(wide_below), float(rtol))
     return table, n_split, order, rank
 
 
 def _build_update_table(v, faces, wide_below, rtol):
     # Each step a kernel called from Python (not one kernel calling them): cheaper to compile.
+    # Each step's inputs are dropped as soon as the next no longer needs them: the peak is the
+    # corner triangles (528 bytes a vertex of the wide stencil) beside the grouped table.
     n = v.shape[0]
     lengths = face_edge_lengths(v, faces)
+    del v
     ptr, face_of = vertex_face_csr(faces, n)
     neighbour = face_neighbours(faces, ptr, face_of)
     tq, tu, tw, pos, n_split = _corner_triangles(faces, lengths, neighbour, ptr, face_of,
                                                  wide_below)
-    return _two_entry_groups(*_group_table(n, tq, tu, tw, pos, rtol)), n_split
+    del faces, lengths, neighbour, ptr, face_of
+    grouped = _group_table(n, tq, tu, tw, pos, rtol)
+    del tq, tu, tw, pos
+    return _two_entry_table(*grouped), n_split
+
+
+def _two_entry_table(group_ptr, groups, entries):
+    """:func:`_two_entry_groups`, or where every group already has two entries (closed meshes
+    whose corners all split, such as icospheres) the same table without copying the entries."""
+    if len(entries) == 2 * (len(groups) - 1) and np.all(np.diff(groups["first"]) == 2):
+        out_groups = np.empty(len(groups) - 1, GROUP)
+        out_groups["target"] = groups["target"][:-1]
+        out_groups["length"] = groups["length"][:-1]
+        return group_ptr, out_groups, entries
+    return _two_entry_groups(group_ptr, groups, entries)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _layout(pos, t, distinct, rtol):
+    """Triangle ``t`` of :func:`_corner_triangles` with its target q at the origin:
+    ``(proper, |uq|, |wq|, base, qx, qy)``, q = (qx, qy) in the frame of the base u-w; proper =
+    distinct bases and not zero-area (``base``, ``qx``, ``qy`` are 0 otherwise). Computed where
+    used, in both passes of :func:`_group_table`, instead of six (n_tri,) arrays (576 bytes a
+    vertex of the wide stencil)."""
+    ux, uy, wx, wy = pos[t, 0], pos[t, 1], pos[t, 2], pos[t, 3]
+    length_u = np.sqrt(ux * ux + uy * uy)
+    length_w = np.sqrt(wx * wx + wy * wy)
+    ex = wx - ux
+    ey = wy - uy
+    base = np.sqrt(ex * ex + ey * ey)
+    twice_area = abs(ex * uy - ey * ux)
+    longest = max(base, length_u, length_w)
+    if distinct and twice_area > rtol * longest * longest:
+        return True, length_u, length_w, base, (-ux * ex - uy * ey) / base, -twice_area / base
+    return False, length_u, length_w, 0.0, 0.0, 0.0
 
 
 @njit(cache=True, nogil=True)
@@ -408,31 +455,6 @@ def _group_table(n, tq, tu, tw, pos, rtol):
     :func:`_corner_triangles`) on ``n`` vertices, groups in :data:`BUILD_GROUP` records (the input
     of :func:`_two_entry_groups`)."""
     n_tri = tq.shape[0]
-
-    # The triangles laid out with the target q at the origin: base lengths, edge lengths |uq|,
-    # |wq|, and q = (qx, qy) in the frame of each base; proper = not a zero-area triangle.
-    length_u = np.empty(n_tri)
-    length_w = np.empty(n_tri)
-    base_length = np.empty(n_tri)  # read only where proper
-    base_qx = np.empty(n_tri)
-    base_qy = np.empty(n_tri)
-    proper = np.empty(n_tri, np.bool_)
-    for t in range(n_tri):
-        proper[t] = False
-        ux, uy, wx, wy = pos[t, 0], pos[t, 1], pos[t, 2], pos[t, 3]
-        length_u[t] = np.sqrt(ux * ux + uy * uy)
-        length_w[t] = np.sqrt(wx * wx + wy * wy)
-        ex = wx - ux
-        ey = wy - uy
-        base = np.sqrt(ex * ex + ey * ey)
-        twice_area = abs(ex * uy - ey * ux)
-        longest = max(base, length_u[t], length_w[t])
-        if tu[t] != tw[t] and twice_area > rtol * longest * longest:
-            proper[t] = True
-            base_length[t] = base
-            base_qx[t] = (-ux * ex - uy * ey) / base
-            base_qy[t] = -twice_area / base
-
     # Each triangle (q; u, w) gives an entry under each base (one for a bare edge, u == w),
     # scattered into per-base blocks in one sequential pass over the triangles. The triangles
     # come corner after corner, target after target, so a base's entries with the same target
@@ -450,6 +472,7 @@ def _group_table(n, tq, tu, tw, pos, rtol):
     for i in range(n):
         last[i] = -1
     for t in range(n_tri):
+        proper = _layout(pos, t, tu[t] != tw[t], rtol)[0]
         for side in range(2):
             if side == 1 and tw[t] == tu[t]:
                 break
@@ -457,7 +480,7 @@ def _group_table(n, tq, tu, tw, pos, rtol):
             if last[p] != tq[t]:
                 last[p] = tq[t]
                 group_ptr[p + 1] += 1
-            if proper[t]:
+            if proper:
                 tri_start[p + 1] += 1
     for i in range(n):
         group_ptr[i + 1] += group_ptr[i]
@@ -476,11 +499,12 @@ def _group_table(n, tq, tu, tw, pos, rtol):
         tri_fill[i] = tri_start[i]
         last[i] = -1
     for t in range(n_tri):
+        proper, length_u, length_w, base, qx, qy = _layout(pos, t, tu[t] != tw[t], rtol)
         for side in range(2):
             if side == 1 and tw[t] == tu[t]:
                 break
             p = tu[t] if side == 0 else tw[t]
-            edge = length_u[t] if side == 0 else length_w[t]
+            edge = length_u if side == 0 else length_w
             if last[p] != tq[t]:
                 last[p] = tq[t]
                 g = group_fill[p]
@@ -492,14 +516,13 @@ def _group_table(n, tq, tu, tw, pos, rtol):
             else:
                 g = current[p]
                 groups[g].length = min(groups[g].length, edge)  # equal up to rounding
-            if proper[t]:
+            if proper:
                 j = tri_fill[p]
                 tri_fill[p] += 1
-                base = base_length[t]
                 entries[j].other = tw[t] if side == 0 else tu[t]
                 entries[j].base = base
-                entries[j].qx = base_qx[t] if side == 0 else base - base_qx[t]
-                entries[j].qy = base_qy[t]
+                entries[j].qx = qx if side == 0 else base - qx
+                entries[j].qy = qy
     return group_ptr, groups, entries
 
 
@@ -542,18 +565,22 @@ def _two_entry_groups(group_ptr, groups, entries):
     return ptr, out_groups, out_entries
 
 
+@njit(cache=True, nogil=True)
 def count_degenerate_faces(v, faces, rtol):
-    """Faces with a repeated index or zero area (``2 * area <= rtol * longest_edge**2``).
-
-    numpy, with the float operations of a per-face loop in the same order (no kernel to compile).
-    """
-    i, j, k = faces[:, 0], faces[:, 1], faces[:, 2]
-    repeated = (i == j) | (j == k) | (i == k)
-    ax, ay, az = v[j, 0] - v[i, 0], v[j, 1] - v[i, 1], v[j, 2] - v[i, 2]
-    bx, by, bz = v[k, 0] - v[i, 0], v[k, 1] - v[i, 1], v[k, 2] - v[i, 2]
-    cx, cy, cz = v[k, 0] - v[j, 0], v[k, 1] - v[j, 1], v[k, 2] - v[j, 2]
-    nx, ny, nz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
-    longest = np.maximum(np.maximum(ax * ax + ay * ay + az * az, bx * bx + by * by + bz * bz),
-                         cx * cx + cy * cy + cz * cz)
-    zero = np.sqrt(nx * nx + ny * ny + nz * nz) <= rtol * longest
-    return int(np.count_nonzero(repeated | zero))
+    """Faces with a repeated index or zero area (``2 * area <= rtol * longest_edge**2``), in one
+    pass (numpy's version made some twenty (m,) temporaries: 0.85 s at 1.31 million faces)."""
+    count = 0
+    for k in range(faces.shape[0]):
+        i, j, h = faces[k, 0], faces[k, 1], faces[k, 2]
+        if i == j or j == h or i == h:
+            count += 1
+            continue
+        ax, ay, az = v[j, 0] - v[i, 0], v[j, 1] - v[i, 1], v[j, 2] - v[i, 2]
+        bx, by, bz = v[h, 0] - v[i, 0], v[h, 1] - v[i, 1], v[h, 2] - v[i, 2]
+        cx, cy, cz = v[h, 0] - v[j, 0], v[h, 1] - v[j, 1], v[h, 2] - v[j, 2]
+        nx, ny, nz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+        longest = max(max(ax * ax + ay * ay + az * az, bx * bx + by * by + bz * bz),
+                      cx * cx + cy * cy + cz * cz)
+        if np.sqrt(nx * nx + ny * ny + nz * nz) <= rtol * longest:
+            count += 1
+    return count

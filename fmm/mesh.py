@@ -218,7 +218,7 @@ class MeshMarcher:
         self.n_vertices = len(v)
         self.n_faces = len(f)
         self.stencil = stencil
-        self._vertices, self._faces, self._unit_vertices, self._used = v, f, unit_v, used
+        self._vertices, self._faces, self._used = v, f, used
         self._scale = scale
         table, self.n_split, self._order, self._rank = _mesh_table.build_update_table(
             unit_v, f, STENCILS[stencil], ZERO_AREA_RTOL
@@ -228,6 +228,7 @@ class MeshMarcher:
         # _marching_table) from the second march on
         self._heaps = threading.local()  # heap storage reused by each thread's marches
         self._face_csr = None  # faces around each vertex, built by the first trace_path
+        self._unit_vertices = None  # vertices / scale, kept from the first trace_path on
         self._exact: ExactGeodesics | None = None  # built by the first method="exact" call
 
     # ----------------------------------------------------------------------------- checks
@@ -728,15 +729,17 @@ class MeshMarcher:
         if not np.isfinite(dist[start]):
             raise ValueError(f"`start` = {start} is unreachable: distance[{start}] is "
                              f"{dist[start]}")
-        if self._face_csr is None:
+        if self._face_csr is None:  # the vertices first: another thread tests the faces
+            self._unit_vertices = self._vertices / self._scale
             self._face_csr = _mesh_table.vertex_face_csr(self._faces, n)
+        unit_v = cast(npt.NDArray[np.float64], self._unit_vertices)
         ptr, face_of = self._face_csr
         max_steps = _max_steps(n, self.n_faces)
         unit_dist = dist / self._scale  # a copy: raised at stuck vertices below
         first_stuck = None
         for _ in range(_MAX_EDGE_STEPS + 1):
             path, status = _mesh_path_kernels.trace_path(
-                self._unit_vertices, self._faces, unit_dist, int(start), ptr, face_of, max_steps,
+                unit_v, self._faces, unit_dist, int(start), ptr, face_of, max_steps,
                 ZERO_AREA_RTOL, self._vertices,
             )
             if status != _mesh_path_kernels.LOCAL_MINIMUM:
@@ -747,8 +750,7 @@ class MeshMarcher:
             # value comes from a virtual source across the opposite edge, which the linear
             # interpolant does not see). Leave it along the edge of the shortest edge path.
             neighbours = np.unique(self._faces[face_of[ptr[end]:ptr[end + 1]]])
-            lengths = np.linalg.norm(self._unit_vertices[neighbours] - self._unit_vertices[end],
-                                     axis=1)
+            lengths = np.linalg.norm(unit_v[neighbours] - unit_v[end], axis=1)
             usable = (lengths > 0) & np.isfinite(unit_dist[neighbours])
             if not usable.any():
                 break

@@ -69,6 +69,14 @@ FAUST_SHOWN = 3
 CURVATURE_CLIP_PERCENTILE = 95.0
 #: The slowness map's colour saturates at this percentile (a few finger tips would pale the rest).
 SLOWNESS_COLOUR_PERCENTILE = 90.0
+#: Meshes with more faces are drawn through a vertex-clustered copy of about this many faces: a
+#: panel is about 360 pixels wide, and matplotlib draws (and depth-sorts) every face it is given
+#: (1.31 million faces took 23 s a panel; the samples are drawn at their own vertices).
+DISPLAY_FACES = 25_000
+#: Memory of the part on one mesh above what its mesh already holds, measured (docs/memory.md):
+#: bytes a vertex, and a fixed part (matplotlib's figures, the report).
+MEMORY_PER_VERTEX = 1_400
+MEMORY_BASE = 200 << 20
 
 OPTIONS = (
     Option("mesh", "a mesh file (.ply/.off/.obj) to sample; repeatable; cleaned before use",
@@ -118,25 +126,74 @@ def top_vertex(v, up):
     return int(np.argmax(v[:, {"y": 1, "z": 2}[up]]))
 
 
-def compute_samplings(v, f, n_max, first):
-    """Uniform and weighted FPS runs of ``n_max`` points (and one more, for the radius)."""
+def compute_samplings(v, f, n_max, first, *, progress=False):
+    """Uniform and weighted FPS runs of ``n_max`` points (and one more, for the radius), on one
+    marcher (its precomputation is most of a run on a big mesh: built once for both)."""
     cost = curvature_cost(v, f)
     t0 = time.perf_counter()
-    p_u, r_u = sample(v, f, n_max, first=first)
+    marcher = fmm.MeshMarcher(v, f)
+    p_u, r_u = marcher.farthest_points(n_max + 1, first=first, return_radius=True,
+                                       progress=progress)
     t1 = time.perf_counter()
-    p_w, r_w = sample(v, f, n_max, first=first, cost=cost)
+    p_w, r_w = marcher.farthest_points(n_max + 1, first=first, cost=cost, return_radius=True,
+                                       progress=progress)
     t2 = time.perf_counter()
+    # the uniform run's seconds include the precomputation
     return {"uniform": p_u, "uniform_radius": r_u, "weighted": p_w, "weighted_radius": r_w,
             "cost": cost, "seconds": np.array([t1 - t0, t2 - t1])}
 
 
-def cached_samplings(mesh, n_max, first, cache_dir):
+def cached_samplings(mesh, n_max, first, cache_dir, *, progress=False):
     """:func:`compute_samplings`, cached on the mesh's content and the parameters."""
     key = cache_key(mesh=_mesh_cache.mesh_digest(mesh.v, mesh.f), n=n_max, first=first,
                     clip=CURVATURE_CLIP_PERCENTILE)
     directory = None if cache_dir is None else Path(cache_dir) / "fps"
     return cached_arrays(directory, "fps", key,
-                         lambda: compute_samplings(mesh.v, mesh.f, n_max, first))
+                         lambda: compute_samplings(mesh.v, mesh.f, n_max, first,
+                                                   progress=progress))
+
+
+def memory_needed(n_vertices):
+    """Estimated peak bytes of the part on a mesh of ``n_vertices`` (see docs/memory.md)."""
+    return MEMORY_BASE + MEMORY_PER_VERTEX * int(n_vertices)
+
+
+def check_memory(meshes):
+    """Refuse (`InputError`, one line) a mesh whose estimated need exceeds the free memory."""
+    for m in meshes:
+        meshgeo.check_memory(memory_needed(len(m.v)),
+                             f"fps on {m.name} ({len(m.v)} vertices, {len(m.f)} faces)",
+                             error=InputError)
+
+
+def display_mesh(v, f, values=None, max_faces=DISPLAY_FACES):
+    """A mesh that looks like ``(v, f)`` in a figure, with at most about ``max_faces`` faces.
+
+    Meshes with at most ``max_faces`` faces are returned unchanged. Larger ones are simplified by
+    vertex clustering (Rossignac and Borrel): the vertices are snapped to a grid of cubes of side
+    ``h = sqrt(2 A / max_faces)`` (``A`` the area), each cube's vertices merged at their mean,
+    and faces that collapse dropped, so about ``A / h**2`` clusters and twice as many faces
+    remain. ``values`` (per vertex) are averaged over each cluster.
+
+    Returns ``(v, f, values)`` of the display mesh (``values`` None when not given).
+    """
+    if len(f) <= max_faces:
+        return v, f, values
+    area = float(meshgeo.face_areas(v, f).sum())
+    h = np.sqrt(2.0 * area / max_faces) if area > 0 else float(np.ptp(v, axis=0).max()) / 100
+    cells = np.floor((v - v.min(axis=0)) / h).astype(np.int64)
+    size = cells.max(axis=0) + 1
+    key = (cells[:, 0] * size[1] + cells[:, 1]) * size[2] + cells[:, 2]
+    _, label = np.unique(key, return_inverse=True)
+    label = label.ravel()
+    count = np.bincount(label)
+    centre = np.stack([np.bincount(label, weights=v[:, k]) for k in range(3)], axis=1)
+    centre /= count[:, None]
+    g = label[f]
+    kept = (g[:, 0] != g[:, 1]) & (g[:, 1] != g[:, 2]) & (g[:, 0] != g[:, 2])
+    if values is not None:
+        values = np.bincount(label, weights=np.asarray(values, float)) / count
+    return centre, g[kept], values
 
 
 def curved_quarter(v, f, cost):
@@ -258,6 +315,7 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, mes
     meshes = select_meshes(mesh, faust, quick=quick)
     counts = check_parameters(meshes, list(n or (QUICK_SAMPLE_COUNTS if quick else SAMPLE_COUNTS)),
                               first, n is not None)
+    check_memory(meshes)
     n_max = counts[-1]
     part_dir.mkdir(parents=True, exist_ok=True)
     numbers = {"sample_counts": counts, "meshes": [m.name for m in meshes],
@@ -267,7 +325,8 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, mes
         for m in meshes:
             start = top_vertex(m.v, m.up) if first is None else int(first)
             clock = time.perf_counter()
-            s = cached_samplings(m, n_max, start, cache_dir)
+            s = cached_samplings(m, n_max, start, cache_dir,
+                                 progress=progress and len(m.v) > 100_000)
             numbers["timings_s"][m.name] = round(time.perf_counter() - clock, 3)
             numbers[m.name] = mesh_numbers(m, s, counts, start)
             outputs.append(write_indices(part_dir, m.name, s["uniform"][:n_max]))
@@ -353,9 +412,10 @@ def _uniform_figure(part_dir, shown, counts):
     column_titles(axes[0], [f"n = {n}" for n in counts])
     for r, (m, s) in enumerate(shown):
         normals = meshgeo.vertex_normals(m.v, m.f)
+        v, f, _ = display_mesh(m.v, m.f)
         for c, n in enumerate(counts):
             picked = s["uniform"][:n]
-            plot_mesh(axes[r, c], m.v, m.f, up=m.up)
+            plot_mesh(axes[r, c], v, f, up=m.up)
             plot_points(axes[r, c], m.v[picked], up=m.up, size=_point_size(n),
                         normals=normals[picked])
         row_label(fig, axes[r], m.name)
@@ -376,10 +436,11 @@ def _weighted_figure(part_dir, shown, counts):
     for r, (m, s) in enumerate(shown):
         normals = meshgeo.vertex_normals(m.v, m.f)
         cost = s["cost"]
+        v, f, shown_cost = display_mesh(m.v, m.f, cost)
         for j, n in enumerate(n_show):
             for k, kind in enumerate(("uniform", "weighted")):
                 ax = axes[r, 2 * j + k]
-                plot_mesh(ax, m.v, m.f, up=m.up)
+                plot_mesh(ax, v, f, up=m.up)
                 picked = s[kind][:n]
                 plot_points(ax, m.v[picked], up=m.up, size=_point_size(n),
                             color="#d62728" if kind == "uniform" else "#1f77b4",
@@ -387,7 +448,7 @@ def _weighted_figure(part_dir, shown, counts):
         # a light-to-dark sequential map starting at 1 (no curvature): the shading of the mesh
         # darkens every colour, so a map whose low end is black left the panel almost black
         top = max(float(np.percentile(cost, SLOWNESS_COLOUR_PERCENTILE)), 1.0 + 1e-9)
-        mappable = plot_mesh(axes[r, -1], m.v, m.f, cost, cmap="YlOrRd",
+        mappable = plot_mesh(axes[r, -1], v, f, shown_cost, cmap="YlOrRd",
                              norm=value_norm(cost, vmin=1.0, vmax=top), up=m.up)
         colorbar(fig, mappable, axes[r, -1], label="1 + |H| / mean|H|", shrink=0.7)
         row_label(fig, axes[r], m.name)
