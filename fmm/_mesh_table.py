@@ -346,41 +346,39 @@ def _put(tq, tu, tw, pos, t, q, u, w, ux, uy, wx, wy):
     pos[t, 3] = wy
 
 
-@njit(cache=True, nogil=True)
-def locality_order(faces, n_vertices):
-    """Breadth-first order of the vertices through their faces, component after component:
-    ``(order, rank)`` with ``order[internal] = vertex`` and ``rank[vertex] = internal``.
+#: Bits of each coordinate in :func:`locality_order`'s Morton code (3 x 21 = 63 bits).
+MORTON_BITS = 21
 
-    Marching in these labels, the front's neighbours sit close together in the update table;
-    a march has fewer cache misses than in the file's order.
+
+def _spread_bits(x):
+    """The low 21 bits of ``x`` (uint64) spread to every third bit (bit i to bit 3 i)."""
+    x = x & np.uint64(0x1FFFFF)
+    for shift, mask in ((32, 0x1F00000000FFFF), (16, 0x1F0000FF0000FF),
+                        (8, 0x100F00F00F00F00F), (4, 0x10C30C30C30C30C3),
+                        (2, 0x1249249249249249)):
+        x = (x | (x << np.uint64(shift))) & np.uint64(mask)
+    return x
+
+
+def locality_order(v):
+    """Vertices along a Morton (Z-order) curve through their bounding cube: ``(order, rank)``
+    with ``order[internal] = vertex`` and ``rank[vertex] = internal`` (numpy; no kernel).
+
+    The curve keeps every patch of the surface in a few runs of labels at every scale, so the
+    front of a march reads its neighbours' table blocks from a few pages. Measured against the
+    breadth-first order it replaced (docs/library/mesh.md): 0.66-0.73x the time a vertex at 655k
+    vertices, equal on FAUST. Ties (equal codes) keep the vertices' order.
     """
-    ptr, face_of = vertex_face_csr(faces, n_vertices)
-    order = np.empty(n_vertices, np.int64)
-    seen = np.empty(n_vertices, np.bool_)
-    for i in range(n_vertices):
-        seen[i] = False
-    head = 0
-    tail = 0
-    for start in range(n_vertices):
-        if seen[start]:
-            continue
-        seen[start] = True
-        order[tail] = start
-        tail += 1
-        while head < tail:
-            p = order[head]
-            head += 1
-            for j in range(ptr[p], ptr[p + 1]):
-                k = face_of[j]
-                for c in range(3):
-                    q = faces[k, c]
-                    if not seen[q]:
-                        seen[q] = True
-                        order[tail] = q
-                        tail += 1
-    rank = np.empty(n_vertices, np.int64)
-    for i in range(n_vertices):
-        rank[order[i]] = i
+    lo = v.min(axis=0)
+    span = float(np.max(v.max(axis=0) - lo))
+    top = (1 << MORTON_BITS) - 1
+    cells = np.floor((v - lo) * (top / span if span > 0 else 0.0))
+    q = np.clip(cells, 0, top).astype(np.uint64)
+    code = (_spread_bits(q[:, 0]) | (_spread_bits(q[:, 1]) << np.uint64(1))
+            | (_spread_bits(q[:, 2]) << np.uint64(2)))
+    order = np.argsort(code, kind="stable").astype(np.int64)
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order), dtype=np.int64)
     return order, rank
 
 
@@ -388,15 +386,15 @@ def build_update_table(v, faces, wide_below, rtol):
     """Per-mesh precomputation: ``(table, n_split, order, rank)``.
 
     The update table (see the module doc) is built on the vertices relabelled by
-    :func:`locality_order`; marches run in those labels (``rank`` maps a vertex to its label,
-    ``order`` back). ``wide_below`` selects the stencil (see ``_corner_triangles``); triangles with
-    ``2 * area <= rtol * longest**2`` give no entry. ``n_split`` counts the corners replaced by two
-    virtual triangles.
+    :func:`locality_order` (a Morton curve); marches run in those labels (``rank`` maps a vertex
+    to its label, ``order`` back). ``wide_below`` selects the stencil (see
+    ``_corner_triangles``); triangles with ``2 * area <= rtol * longest**2`` give no entry.
+    ``n_split`` counts the corners replaced by two virtual triangles.
     """
     # Plain Python around two kernels: a numba caller would link and re-optimise the whole
     # table builder once more when compiled (seconds on a cold cache), for a relabelling numpy
     # does in microseconds.
-    order, rank = locality_order(faces, v.shape[0])
+    order, rank = locality_order(v)
     table, n_split = _build_update_table(v[order], rank[faces], float(wide_below), float(rtol))
     return table, n_split, order, rank
 

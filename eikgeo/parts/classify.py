@@ -433,6 +433,17 @@ def worker_bytes(n_vertices, k_max):
     return WORKER_BASE_BYTES + 8 * int(n_vertices) * int(k_max) * 3
 
 
+def check_memory(collection, k_max):
+    """Refuse (`InputError`, one line) a collection of which one worker (one mesh, ``k_max``
+    eigenpairs; :func:`worker_bytes`) does not fit in the available memory; the workers are then
+    as many as fit (:func:`memory_workers`)."""
+    n_vertices = len(collection.load(0)[0])
+    k = min(int(k_max), n_vertices - 1)
+    meshgeo.check_memory(worker_bytes(n_vertices, k),
+                         f"classify on {collection.names[0]} ({n_vertices} vertices, {k} "
+                         "eigenpairs a worker)", error=InputError)
+
+
 def memory_workers(n_vertices, k_max):
     """How many workers fit in the available memory, keeping a quarter of it free (at least 1;
     a large number where the memory is unknown)."""
@@ -714,6 +725,7 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, fau
     collection, has_pose, subject_names, pose_names = select_collection(meshes, labels, faust,
                                                                         quick=quick)
     ks = list(k or (QUICK_KS if quick else KS))
+    check_memory(collection, max(ks))
     part_dir = Path(out_dir) / PART
     part_dir.mkdir(parents=True, exist_ok=True)
     # the GPS files (27.5 MB per FAUST mesh) live only as long as the run: what is kept are the

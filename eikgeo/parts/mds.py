@@ -65,6 +65,19 @@ DEGENERATE_FACES_WARNING = r"\d+ of \d+ faces are degenerate"
 #: The spherical probe with a free radius is expected to flatten (that is its finding).
 FLATTENING_WARNING = r"spherical_mds: the fitted radius"
 
+#: Memory of the part on one mesh (measured, docs/memory.md): the float64 all-pairs geodesic
+#: matrix and MDS's work on it (bytes a pair of vertices), a per-vertex part and a fixed base.
+MEMORY_PER_PAIR = 24
+MEMORY_PER_VERTEX = 2_000
+MEMORY_BASE = 200 << 20
+
+
+def memory_needed(n_vertices):
+    """Estimated peak bytes of the part on a mesh of ``n_vertices`` (see docs/memory.md)."""
+    n = int(n_vertices)
+    return MEMORY_BASE + MEMORY_PER_VERTEX * n + MEMORY_PER_PAIR * n * n
+
+
 OPTIONS = (
     ASSETS,
     Option("mesh", "a mesh file (.ply/.off/.obj) to embed, cleaned first; give it once or twice "
@@ -267,6 +280,9 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, ass
     ``n_jobs`` threads march the geodesic matrices (None: all cores).
     """
     meshes = select_meshes(mesh, assets, quick=quick)
+    for m in meshes:
+        meshgeo.check_memory(memory_needed(len(m.v)), f"mds on {m.name} ({len(m.v)} vertices)",
+                             error=InputError)
     part_dir = part_folder(out_dir, PART, create=False)
     part_dir.mkdir(parents=True, exist_ok=True)
     numbers = {"meshes": [m.name for m in meshes]}

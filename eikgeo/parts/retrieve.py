@@ -421,6 +421,7 @@ def run(out_dir, *, cache_dir=None, progress=True, n_jobs=None, gallery, queries
     table = None if labels is None else read_labels(labels)
     gallery_files = mesh_files(gallery, "gallery")
     query_files = gallery_files if queries is None else mesh_files(queries, "queries")
+    check_memory([*gallery_files, *query_files], k, n_jobs)
     summaries, failures, counts = summarise(
         [*gallery_files, *query_files], k=k, mass=mass, cache_dir=cache_dir, n_jobs=n_jobs,
         scheduler=scheduler, progress=progress)
@@ -439,6 +440,37 @@ def run(out_dir, *, cache_dir=None, progress=True, n_jobs=None, gallery, queries
     return {"json": str(path), "metrics": result["metrics"], "failures": [str(f) for f in failures],
             "gallery": len(gallery_ok), "queries": len(query_ok), **counts,
             "seconds": round(time.perf_counter() - clock, 3)}
+
+
+#: Memory of one worker (measured, docs/memory.md): bytes a vertex and eigenpair, a per-vertex
+#: part and a fixed base (the interpreter, numpy, scipy, numba).
+MEMORY_PER_VERTEX_EIGENPAIR = 24
+MEMORY_PER_VERTEX = 2_000
+MEMORY_BASE = 150 << 20
+
+
+def memory_needed(n_vertices, k, workers=1):
+    """Estimated peak bytes of ``workers`` workers each on a mesh of ``n_vertices``."""
+    n = int(n_vertices)
+    return int(workers) * (MEMORY_BASE + n * (MEMORY_PER_VERTEX
+                                              + MEMORY_PER_VERTEX_EIGENPAIR * int(k)))
+
+
+def check_memory(files, k, n_jobs=None):
+    """Refuse (`ValueError`, one line) when the workers on the largest file (by bytes; read here
+    for its vertex count) do not fit in the available memory."""
+    unique = list(dict.fromkeys(Path(p) for p in files))
+    largest = max(unique, key=lambda p: p.stat().st_size)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", meshgeo.MeshWarning)
+            n_vertices = len(meshgeo.read_mesh(largest)[0])
+    except (OSError, ValueError):
+        return  # the worker on it names the problem
+    workers = meshgeo.resolve_n_jobs(n_jobs, tasks=len(unique))
+    meshgeo.check_memory(memory_needed(n_vertices, k, workers),
+                         f"retrieve on {largest.name} ({n_vertices} vertices, {k} eigenpairs, "
+                         f"{workers} workers)", error=ValueError)
 
 
 def summarise(files, *, k, mass="barycentric", cache_dir=None, n_jobs=None, scheduler=None,

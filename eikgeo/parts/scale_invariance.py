@@ -38,7 +38,7 @@ from eikgeo.parts.shared.mesh_plotting import (
 from eikgeo.parts.texts import scale_invariance as texts
 from eikgeo.report.answers import answer, row
 from eikgeo.runtime import mesh_cache as _mesh_cache
-from eikgeo.runtime.io import part_result, save_figure
+from eikgeo.runtime.io import InputError, part_result, save_figure
 from eikgeo.runtime.options import ASSETS, Option, existing_file
 from eikgeo.runtime.print_size import HALF_WIDTH_IN, print_style
 
@@ -54,6 +54,17 @@ N_COMPUTED = 8
 FLOOR_WARNING = r"\d+ of \d+ vertices have \|angle defect\| below"
 #: The fraction of the mean |defect| below which spectral raises a vertex's mass (its default).
 FLOOR_FRACTION = inspect.signature(spectral.scale_invariant_mass_matrix).parameters["floor"].default
+
+#: Memory of the part on its two meshes (measured, docs/memory.md): bytes a vertex (of the larger
+#: mesh) and a fixed base.
+MEMORY_PER_VERTEX = 3_000
+MEMORY_BASE = 250 << 20
+
+
+def memory_needed(n_vertices):
+    """Estimated peak bytes of the part when its larger mesh has ``n_vertices``."""
+    return MEMORY_BASE + MEMORY_PER_VERTEX * int(n_vertices)
+
 
 OPTIONS = (
     ASSETS,
@@ -193,6 +204,10 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, ass
     ``n_jobs`` threads for the eigensolver (None: all cores).
     """
     meshes = select_meshes(mesh, assets, quick=quick)
+    big = max(meshes, key=lambda m: len(m.v))
+    meshgeo.check_memory(memory_needed(len(big.v)),
+                         f"scale-invariance on {big.name} ({len(big.v)} vertices)",
+                         error=InputError)
     part_dir = Path(out_dir) / PART
     part_dir.mkdir(parents=True, exist_ok=True)
     with meshgeo.Progress(len(meshes), progress=progress, desc="scale-invariance") as bar:

@@ -81,6 +81,20 @@ def name_pair(text):
     return tuple(items)
 
 
+#: Memory of the part on one mesh (measured, docs/memory.md): bytes a vertex and eigenpair (the
+#: eigenvectors, the solver's basis, the band-limited reconstructions), a per-vertex part and a
+#: fixed base.
+MEMORY_PER_VERTEX_EIGENPAIR = 40
+MEMORY_PER_VERTEX = 3_000
+MEMORY_BASE = 250 << 20
+
+
+def memory_needed(n_vertices, k):
+    """Estimated peak bytes of the part on a mesh of ``n_vertices`` with ``k`` eigenpairs."""
+    n = int(n_vertices)
+    return MEMORY_BASE + n * (MEMORY_PER_VERTEX + MEMORY_PER_VERTEX_EIGENPAIR * int(k))
+
+
 OPTIONS = (
     Option("mesh", "a mesh file (.ply/.off/.obj), cleaned first; repeatable", existing_file,
            repeat=True, metavar="PATH"),
@@ -433,6 +447,11 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, mes
         raise InputError(f"--k {max(band_ks)} needs more than {max(band_ks)} vertices; the "
                          f"smallest mesh has {smallest}")
     band_ks = [kk for kk in band_ks if kk < smallest] or [smallest - 1]
+    for i, m in enumerate(meshes):
+        k_used = max(band_ks) if i in band_idx else N_COMPARED
+        meshgeo.check_memory(memory_needed(len(m.v), k_used),
+                             f"spectral on {m.name} ({len(m.v)} vertices, {k_used} eigenpairs)",
+                             error=InputError)
     part_dir = part_folder(out_dir, PART, create=False)
     part_dir.mkdir(parents=True, exist_ok=True)
     total = len({i for p in pairs for i in p}) + len(band_idx)
