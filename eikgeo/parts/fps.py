@@ -76,7 +76,7 @@ DISPLAY_FACES = 25_000
 #: Memory of the part on one mesh above what its mesh already holds, measured (docs/memory.md):
 #: bytes a vertex, and a fixed part (matplotlib's figures, the report).
 MEMORY_PER_VERTEX = 1_400
-MEMORY_BASE = 200 << 20
+MEMORY_BASE = 250 << 20
 
 OPTIONS = (
     Option("mesh", "a mesh file (.ply/.off/.obj) to sample; repeatable; cleaned before use",

@@ -67,9 +67,9 @@ FLATTENING_WARNING = r"spherical_mds: the fitted radius"
 
 #: Memory of the part on one mesh (measured, docs/memory.md): the float64 all-pairs geodesic
 #: matrix and MDS's work on it (bytes a pair of vertices), a per-vertex part and a fixed base.
-MEMORY_PER_PAIR = 24
+MEMORY_PER_PAIR = 90
 MEMORY_PER_VERTEX = 2_000
-MEMORY_BASE = 200 << 20
+MEMORY_BASE = 250 << 20
 
 
 def memory_needed(n_vertices):

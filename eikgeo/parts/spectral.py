@@ -84,9 +84,9 @@ def name_pair(text):
 #: Memory of the part on one mesh (measured, docs/memory.md): bytes a vertex and eigenpair (the
 #: eigenvectors, the solver's basis, the band-limited reconstructions), a per-vertex part and a
 #: fixed base.
-MEMORY_PER_VERTEX_EIGENPAIR = 40
-MEMORY_PER_VERTEX = 3_000
-MEMORY_BASE = 250 << 20
+MEMORY_PER_VERTEX_EIGENPAIR = 100
+MEMORY_PER_VERTEX = 15_000
+MEMORY_BASE = 320 << 20
 
 
 def memory_needed(n_vertices, k):
