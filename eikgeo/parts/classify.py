@@ -433,13 +433,20 @@ def worker_bytes(n_vertices, k_max):
     return WORKER_BASE_BYTES + 8 * int(n_vertices) * int(k_max) * 3
 
 
+#: The part's peak beyond one worker's spectrum (measured on a ladder, docs/memory.md): bytes a
+#: vertex and a fixed base (the main process's distance matrices, plots and the solver's work).
+MEMORY_PER_VERTEX = 30_000
+MEMORY_BASE = 365 << 20
+
+
 def check_memory(collection, k_max):
     """Refuse (`InputError`, one line) a collection of which one worker (one mesh, ``k_max``
-    eigenpairs; :func:`worker_bytes`) does not fit in the available memory; the workers are then
-    as many as fit (:func:`memory_workers`)."""
+    eigenpairs) does not fit in the available memory; the workers are then as many as fit
+    (:func:`memory_workers`)."""
     n_vertices = len(collection.load(0)[0])
     k = min(int(k_max), n_vertices - 1)
-    meshgeo.check_memory(worker_bytes(n_vertices, k),
+    need = MEMORY_BASE + MEMORY_PER_VERTEX * n_vertices + worker_bytes(n_vertices, k)
+    meshgeo.check_memory(need - WORKER_BASE_BYTES,
                          f"classify on {collection.names[0]} ({n_vertices} vertices, {k} "
                          "eigenpairs a worker)", error=InputError)
 

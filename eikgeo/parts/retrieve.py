@@ -445,8 +445,8 @@ def run(out_dir, *, cache_dir=None, progress=True, n_jobs=None, gallery, queries
 #: Memory of one worker (measured, docs/memory.md): bytes a vertex and eigenpair, a per-vertex
 #: part and a fixed base (the interpreter, numpy, scipy, numba).
 MEMORY_PER_VERTEX_EIGENPAIR = 24
-MEMORY_PER_VERTEX = 2_000
-MEMORY_BASE = 150 << 20
+MEMORY_PER_VERTEX = 5_000
+MEMORY_BASE = 190 << 20
 
 
 def memory_needed(n_vertices, k, workers=1):

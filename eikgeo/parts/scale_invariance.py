@@ -57,8 +57,8 @@ FLOOR_FRACTION = inspect.signature(spectral.scale_invariant_mass_matrix).paramet
 
 #: Memory of the part on its two meshes (measured, docs/memory.md): bytes a vertex (of the larger
 #: mesh) and a fixed base.
-MEMORY_PER_VERTEX = 3_000
-MEMORY_BASE = 250 << 20
+MEMORY_PER_VERTEX = 30_000
+MEMORY_BASE = 300 << 20
 
 
 def memory_needed(n_vertices):
