@@ -184,6 +184,9 @@ class MeshMarcher:
     source; across a bisector the edge updates take over (real paths, at most one edge longer).
 
     Cost: O(n log n) a march, the precomputation O(m). One marcher may serve several threads.
+    Memory: the marcher holds about 520 bytes a vertex with ``"wide"`` (the update table 484, the
+    relabelling and one thread's heap) and 280 with ``"compact"``; its construction peaks at about
+    1.1 kB a vertex (``docs/library/mesh.md``, Big meshes).
 
     Non-manifold edges, boundaries and degenerate faces stop the unfolding there (the corner keeps
     its own triangle); vertices in no face get ``inf`` unless they are sources themselves.
