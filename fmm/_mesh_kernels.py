@@ -177,14 +177,16 @@ def heap_capacity(table):
 
 @njit(cache=True, nogil=True)
 def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, keys, bits, nodes,
-          rank, scale, out):
+          pos, state, rank, scale, out):
     """Fast marching from ``sources`` (distance 0); fills ``dist`` ((n,), any values on entry) in
     place.
 
     ``keys``, ``nodes`` are the heap's storage, ``heap_capacity(table)`` items (reused across
     calls by the callers: a fresh block that size costs page faults at every march), and ``bits``
     is ``keys.view(np.int64)`` (for the pop's sift-down, see :func:`_pop`; made by the caller:
-    numba's view compiles code of its own).
+    numba's view compiles code of its own). ``pos`` ((n,) int32) and ``state`` ((n + 1,) int32)
+    are work arrays, any values on entry, reused by the callers for the same reason (at 655k
+    vertices a march's fresh arrays cost some 2,600 page faults).
 
     ``cost`` is the per-vertex slowness, read only when ``weighted``. The march stops past
     ``max_distance`` or once every vertex of ``stop_at`` (may be empty) is accepted. With
@@ -217,14 +219,12 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
         dist[i] = np.inf
     # state[i]: -1 until accepted, then the label of its source (0 with one source); one more
     # vertex, never accepted: the other base of the padding entries
-    state = np.empty(n + 1, np.int32)
     for i in range(n + 1):  # loops, not np.full / np.zeros: numba's fill code compiles per dtype
         state[i] = -1
     use_limit = limit.shape[0] > 0
     several = sources.shape[0] > 1
     label = np.empty(n + 1 if several else 0, np.int32)  # set at each push
     size = np.int64(0)
-    pos = np.empty(n, np.int32)
     for i in range(n):
         pos[i] = -1
     for i in range(sources.shape[0]):
@@ -335,13 +335,15 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
 
 
 @njit(cache=True, nogil=True)
-def march_rows(table, rank, cost, weighted, sources, out, scale, stop, keys, bits, nodes):
+def march_rows(table, rank, cost, weighted, sources, out, scale, stop, keys, bits, nodes, pos,
+               state):
     """One full march per source: ``out[r, i]`` = ``scale`` times the distance from ``sources[r]``
     to vertex ``i``. Returns the number of rows filled: it stops early once ``stop[0]`` is set
     (by another thread: an interrupt), checked before each march.
 
     ``sources`` and ``out`` are in the mesh's labels, ``cost`` in the table's (see ``rank``);
-    ``keys``, ``bits``, ``nodes``: heap storage as for :func:`march`.
+    ``keys``, ``bits``, ``nodes``, ``pos``, ``state``: heap and work storage as for
+    :func:`march`.
     """
     n = out.shape[1]
     dist = np.empty(n)
@@ -352,8 +354,8 @@ def march_rows(table, rank, cost, weighted, sources, out, scale, stop, keys, bit
         if stop[0]:
             return r
         one[0] = rank[sources[r]]
-        march(table, cost, weighted, one, np.inf, none, no_limit, dist, keys, bits, nodes, rank,
-              1.0, no_limit)
+        march(table, cost, weighted, one, np.inf, none, no_limit, dist, keys, bits, nodes, pos,
+              state, rank, 1.0, no_limit)
         for i in range(n):
             out[r, i] = dist[rank[i]] * scale
     return sources.shape[0]
@@ -361,7 +363,7 @@ def march_rows(table, rank, cost, weighted, sources, out, scale, stop, keys, bit
 
 @njit(cache=True, nogil=True)
 def farthest_points(table, rank, cost, weighted, eligible, points, radius, limit, chosen, begin,
-                    end, keys, bits, nodes):
+                    end, keys, bits, nodes, pos, state):
     """Farthest point sampling, one early-stopping march a point, for points ``begin .. end - 1``.
 
     ``points[begin]`` is set on entry; the call marches from each point in turn, lowering the
@@ -370,7 +372,8 @@ def farthest_points(table, rank, cost, weighted, eligible, points, radius, limit
     when chosen (the caller sets ``radius[0] = inf``; inf too for the first point of each further
     connected component). ``eligible`` ((n,) bool, the vertices that may be chosen) and the points
     are in the mesh's labels, ``cost`` in the table's (see ``rank``); ties go to the smallest
-    vertex index. ``keys``, ``bits``, ``nodes``: heap storage as for :func:`march`.
+    vertex index. ``keys``, ``bits``, ``nodes``, ``pos``, ``state``: heap and work storage as for
+    :func:`march`.
     """
     n = eligible.shape[0]
     n_points = points.shape[0]
@@ -382,8 +385,8 @@ def farthest_points(table, rank, cost, weighted, eligible, points, radius, limit
         p = points[j]
         chosen[p] = True
         one[0] = rank[p]
-        march(table, cost, weighted, one, np.inf, none, limit, dist, keys, bits, nodes, rank, 1.0,
-              none_f)
+        march(table, cost, weighted, one, np.inf, none, limit, dist, keys, bits, nodes, pos, state,
+              rank, 1.0, none_f)
         if j + 1 == n_points:
             break
         best = -1.0

@@ -255,13 +255,26 @@ class MeshMarcher:
         return self._table
 
     def _heap(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64],
-                             npt.NDArray[np.int64]]:
+                             npt.NDArray[np.int64], npt.NDArray[np.int32],
+                             npt.NDArray[np.int32]]:
+        """This thread's heap storage and the march's work arrays (``keys``, ``bits``, ``nodes``,
+        ``pos``, ``state``; see ``_mesh_kernels.march``), kept between marches: fresh arrays of
+        the mesh's size cost page faults at every march (4 % of a march at 655k vertices)."""
         heap = getattr(self._heaps, "arrays", None)
         if heap is None:
             capacity = _mesh_kernels.heap_capacity(self._table)
             keys = np.empty(capacity)
-            heap = self._heaps.arrays = (keys, keys.view(np.int64), np.empty(capacity, np.int64))
+            heap = self._heaps.arrays = (keys, keys.view(np.int64), np.empty(capacity, np.int64),
+                                         np.empty(capacity, np.int32),
+                                         np.empty(capacity + 1, np.int32))
         return heap
+
+    def _distance_buffer(self) -> npt.NDArray[np.float64]:
+        """This thread's (n,) buffer of a march's distances in the table's labels."""
+        dist = getattr(self._heaps, "dist", None)
+        if dist is None:
+            dist = self._heaps.dist = np.empty(self.n_vertices)
+        return dist
 
     # ----------------------------------------------------------------------------- marching
     def distance(self, sources: npt.ArrayLike, *, cost: npt.ArrayLike | None = None,
@@ -323,10 +336,10 @@ class MeshMarcher:
         if max_distance is not np.inf:
             max_distance = _max_distance(max_distance) / self._scale
         stop_at = _NO_INDEX if stop_at is None else rank[self._sources(stop_at, "stop_at")]
-        dist = np.empty(n)
         out = np.empty(n)
         _mesh_kernels.march(self._marching_table(), cost, weighted, rows, max_distance, stop_at,
-                            _NO_VALUE, dist, *self._heap(), rank, self._scale, out)
+                            _NO_VALUE, self._distance_buffer(), *self._heap(), rank, self._scale,
+                            out)
         return out
 
     def distances(self, sources: npt.ArrayLike | None = None, *, cost: npt.ArrayLike | None = None,

@@ -201,8 +201,11 @@ def test_n_jobs_reaches_the_process_pool(tmp_path, no_figures):
 def test_workers_are_capped_by_the_available_memory(tmp_path, monkeypatch, no_figures):
     names = {f"tr_reg_{i:03d}.ply": (i // 10, i % 10) for i in (0, 1, 10)}
     folder = _family(tmp_path / "m", names, level=1)
-    monkeypatch.setattr(meshgeo.work, "available_memory",
-                        lambda: classification.worker_bytes(162, 8))  # room for less than one
+    # room for the part and one worker (what its memory check asks), not for two workers
+    need = (classification.MEMORY_BASE + classification.MEMORY_PER_VERTEX * 162
+            + classification.worker_bytes(162, 8) - classification.WORKER_BASE_BYTES)
+    assert 0.75 * need < 2 * classification.worker_bytes(162, 8)
+    monkeypatch.setattr(meshgeo.work, "available_memory", lambda: need)
     result = classification.run(tmp_path / "out", meshes=folder, k=[4, 8], n_jobs=2,
                                 progress=False)
     assert result["numbers"]["workers"] == 1 and result["numbers"]["solver_threads"] == 2
