@@ -184,9 +184,9 @@ class MeshMarcher:
     source; across a bisector the edge updates take over (real paths, at most one edge longer).
 
     Cost: O(n log n) a march, the precomputation O(m). One marcher may serve several threads.
-    Memory: the marcher holds about 520 bytes a vertex with ``"wide"`` (the update table 484, the
-    relabelling and one thread's heap) and 280 with ``"compact"``; its construction peaks at about
-    1.1 kB a vertex (``docs/library/mesh.md``, Big meshes).
+    Memory: the marcher holds about 530 bytes a vertex with ``"wide"`` (the update table 484, the
+    relabelling, one thread's heap and work arrays; :attr:`nbytes`) and 290 with ``"compact"``;
+    its construction peaks at about 1.1 kB a vertex (``docs/library/mesh.md``, Big meshes).
 
     Non-manifold edges, boundaries and degenerate faces stop the unfolding there (the corner keeps
     its own triangle); vertices in no face get ``inf`` unless they are sources themselves.
@@ -233,6 +233,17 @@ class MeshMarcher:
         self._face_csr = None  # faces around each vertex, built by the first trace_path
         self._unit_vertices = None  # vertices / scale, kept from the first trace_path on
         self._exact: ExactGeodesics | None = None  # built by the first method="exact" call
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes of the arrays the marcher holds: the update table, the relabelling, the used-vertex
+        flags and the calling thread's heap and work arrays (allocated here if this thread has not
+        marched yet; each marching thread has its own). The mesh's arrays are the caller's when
+        they were float64 and int64 already, and are not counted."""
+        heap = self._heap()
+        return int(sum(a.nbytes for a in self._table) + self._order.nbytes + self._rank.nbytes
+                   + self._used.nbytes + sum(a.nbytes for i, a in enumerate(heap) if i != 1)
+                   + self._distance_buffer().nbytes)  # heap[1] is a view of heap[0]
 
     # ----------------------------------------------------------------------------- checks
     def _sources(self, sources, name="sources"):

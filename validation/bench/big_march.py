@@ -89,12 +89,8 @@ def _measure(name, n_sources):
         "sources": n_sources,
         "marcher_resident_bytes_per_vertex": resident / n,
         "build_peak_bytes_per_vertex": (peak[0] - before) / n,
-        "table_bytes_per_vertex": sum(a.nbytes for a in marcher._table) / n,
-        # the arrays the marcher holds: the table, the relabelling, the used-vertex flags and one
-        # thread's heap (the mesh's own arrays are the caller's, not copied when float64/int64)
-        "held_bytes_per_vertex": (sum(a.nbytes for a in marcher._table) + marcher._order.nbytes
-                                  + marcher._rank.nbytes + marcher._used.nbytes
-                                  + sum(a.nbytes for a in marcher._heap()[::2])) / n,
+        # the arrays the marcher holds (MeshMarcher.nbytes)
+        "held_bytes_per_vertex": marcher.nbytes / n,
         "load": os.getloadavg()[0],
     }
 
@@ -141,8 +137,7 @@ def run(quick=False):
               f"({row['build_cpu_s_per_million_faces']:.2f} s per million faces)  march "
               f"{row['march_cpu_ns_per_vertex']:.0f} ns CPU a vertex  marcher "
               f"{row['marcher_resident_bytes_per_vertex']:.0f} B a vertex resident (held "
-              f"{row['held_bytes_per_vertex']:.0f}, table {row['table_bytes_per_vertex']:.0f}), "
-              "build peak "
+              f"{row['held_bytes_per_vertex']:.0f}), build peak "
               f"{row['build_peak_bytes_per_vertex']:.0f} B a vertex  load {row['load']:.1f}",
               flush=True)
     reference = rows[0]["march_cpu_ns_per_vertex"]
