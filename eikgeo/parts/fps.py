@@ -71,8 +71,9 @@ CURVATURE_CLIP_PERCENTILE = 95.0
 SLOWNESS_COLOUR_PERCENTILE = 90.0
 #: Meshes with more faces are drawn through a vertex-clustered copy of about this many faces: a
 #: panel is about 360 pixels wide, and matplotlib draws (and depth-sorts) every face it is given
-#: (1.31 million faces took 23 s a panel; the samples are drawn at their own vertices).
-DISPLAY_FACES = 25_000
+#: (1.31 million faces took 23 s a panel; the samples are drawn at their own vertices). The
+#: clustering leaves up to about 1.5 times this many faces.
+DISPLAY_FACES = 15_000
 #: Memory of the part on one mesh above what its mesh already holds, measured (docs/memory.md):
 #: bytes a vertex, and a fixed part (matplotlib's figures, the report).
 MEMORY_PER_VERTEX = 1_400
@@ -396,8 +397,14 @@ def rows(x):
 
 # --------------------------------------------------------------------------- figures
 def _figures(part_dir, shown, counts):
+    # per mesh once, for both figures: the vertex normals (which samples face the camera) and the
+    # display mesh with the slowness averaged on it (1 s and 0.8 s each at 655k vertices)
+    drawn = []
+    for m, s in shown:
+        v, f, cost = display_mesh(m.v, m.f, s["cost"])
+        drawn.append((m, s, meshgeo.vertex_normals(m.v, m.f), v, f, cost))
     with print_style():
-        return [_uniform_figure(part_dir, shown, counts), _weighted_figure(part_dir, shown, counts)]
+        return [_uniform_figure(part_dir, drawn, counts), _weighted_figure(part_dir, drawn, counts)]
 
 
 def _point_size(n):
@@ -410,16 +417,14 @@ def _uniform_figure(part_dir, shown, counts):
     fig, axes = mesh_figure(len(shown), len(counts), aspect=1.35,
                             margins=Margins(left=0.22, top=0.2, row_gap=0.05))
     column_titles(axes[0], [f"n = {n}" for n in counts])
-    for r, (m, s) in enumerate(shown):
-        normals = meshgeo.vertex_normals(m.v, m.f)
-        v, f, _ = display_mesh(m.v, m.f)
+    for r, (m, s, normals, v, f, _) in enumerate(shown):
         for c, n in enumerate(counts):
             picked = s["uniform"][:n]
             plot_mesh(axes[r, c], v, f, up=m.up)
             plot_points(axes[r, c], m.v[picked], up=m.up, size=_point_size(n),
                         normals=normals[picked])
         row_label(fig, axes[r], m.name)
-    firsts = ", ".join(str(int(s["uniform"][0])) for _, s in shown)
+    firsts = ", ".join(str(int(drawn[1]["uniform"][0])) for drawn in shown)
     return (save_figure(fig, part_dir / "fps_uniform.png", bbox_inches=None).name,
             texts.CAPTION_UNIFORM.format(first=firsts))
 
@@ -433,10 +438,8 @@ def _weighted_figure(part_dir, shown, counts):
                             margins=Margins(left=0.22, right=0.72, top=0.34, row_gap=0.05))
     column_titles(axes[0], [f"{kind}\nn = {n}" for n in n_show for kind in ("uniform", "weighted")]
                   + ["slowness"])
-    for r, (m, s) in enumerate(shown):
-        normals = meshgeo.vertex_normals(m.v, m.f)
+    for r, (m, s, normals, v, f, shown_cost) in enumerate(shown):
         cost = s["cost"]
-        v, f, shown_cost = display_mesh(m.v, m.f, cost)
         for j, n in enumerate(n_show):
             for k, kind in enumerate(("uniform", "weighted")):
                 ax = axes[r, 2 * j + k]
