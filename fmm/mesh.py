@@ -240,10 +240,10 @@ class MeshMarcher:
         flags and the calling thread's heap and work arrays (allocated here if this thread has not
         marched yet; each marching thread has its own). The mesh's arrays are the caller's when
         they were float64 and int64 already, and are not counted."""
-        heap = self._heap()
-        return int(sum(a.nbytes for a in self._table) + self._order.nbytes + self._rank.nbytes
-                   + self._used.nbytes + sum(a.nbytes for i, a in enumerate(heap) if i != 1)
-                   + self._distance_buffer().nbytes)  # heap[1] is a view of heap[0]
+        keys, _, nodes, pos, state = self._heap()  # the second is a view of the keys
+        arrays: list[np.ndarray] = [*self._table, self._order, self._rank, self._used, keys, nodes,
+                                    pos, state, self._distance_buffer()]
+        return int(sum(a.nbytes for a in arrays))
 
     # ----------------------------------------------------------------------------- checks
     def _sources(self, sources, name="sources"):
