@@ -184,6 +184,9 @@ class MeshMarcher:
     source; across a bisector the edge updates take over (real paths, at most one edge longer).
 
     Cost: O(n log n) a march, the precomputation O(m). One marcher may serve several threads.
+    Memory: the marcher holds about 530 bytes a vertex with ``"wide"`` (the update table 484, the
+    relabelling, one thread's heap and work arrays; :attr:`nbytes`) and 290 with ``"compact"``;
+    its construction peaks at about 1.1 kB a vertex (``docs/library/mesh.md``, Big meshes).
 
     Non-manifold edges, boundaries and degenerate faces stop the unfolding there (the corner keeps
     its own triangle); vertices in no face get ``inf`` unless they are sources themselves.
@@ -218,7 +221,7 @@ class MeshMarcher:
         self.n_vertices = len(v)
         self.n_faces = len(f)
         self.stencil = stencil
-        self._vertices, self._faces, self._unit_vertices, self._used = v, f, unit_v, used
+        self._vertices, self._faces, self._used = v, f, used
         self._scale = scale
         table, self.n_split, self._order, self._rank = _mesh_table.build_update_table(
             unit_v, f, STENCILS[stencil], ZERO_AREA_RTOL
@@ -228,7 +231,19 @@ class MeshMarcher:
         # _marching_table) from the second march on
         self._heaps = threading.local()  # heap storage reused by each thread's marches
         self._face_csr = None  # faces around each vertex, built by the first trace_path
+        self._unit_vertices = None  # vertices / scale, kept from the first trace_path on
         self._exact: ExactGeodesics | None = None  # built by the first method="exact" call
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes of the arrays the marcher holds: the update table, the relabelling, the used-vertex
+        flags and the calling thread's heap and work arrays (allocated here if this thread has not
+        marched yet; each marching thread has its own). The mesh's arrays are the caller's when
+        they were float64 and int64 already, and are not counted."""
+        keys, _, nodes, pos, state = self._heap()  # the second is a view of the keys
+        arrays: list[np.ndarray] = [*self._table, self._order, self._rank, self._used, keys, nodes,
+                                    pos, state, self._distance_buffer()]
+        return int(sum(a.nbytes for a in arrays))
 
     # ----------------------------------------------------------------------------- checks
     def _sources(self, sources, name="sources"):
@@ -251,13 +266,26 @@ class MeshMarcher:
         return self._table
 
     def _heap(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64],
-                             npt.NDArray[np.int64]]:
+                             npt.NDArray[np.int64], npt.NDArray[np.int32],
+                             npt.NDArray[np.int32]]:
+        """This thread's heap storage and the march's work arrays (``keys``, ``bits``, ``nodes``,
+        ``pos``, ``state``; see ``_mesh_kernels.march``), kept between marches: fresh arrays of
+        the mesh's size cost page faults at every march (4 % of a march at 655k vertices)."""
         heap = getattr(self._heaps, "arrays", None)
         if heap is None:
             capacity = _mesh_kernels.heap_capacity(self._table)
             keys = np.empty(capacity)
-            heap = self._heaps.arrays = (keys, keys.view(np.int64), np.empty(capacity, np.int64))
+            heap = self._heaps.arrays = (keys, keys.view(np.int64), np.empty(capacity, np.int64),
+                                         np.empty(capacity, np.int32),
+                                         np.empty(capacity + 1, np.int32))
         return heap
+
+    def _distance_buffer(self) -> npt.NDArray[np.float64]:
+        """This thread's (n,) buffer of a march's distances in the table's labels."""
+        dist = getattr(self._heaps, "dist", None)
+        if dist is None:
+            dist = self._heaps.dist = np.empty(self.n_vertices)
+        return dist
 
     # ----------------------------------------------------------------------------- marching
     def distance(self, sources: npt.ArrayLike, *, cost: npt.ArrayLike | None = None,
@@ -319,10 +347,10 @@ class MeshMarcher:
         if max_distance is not np.inf:
             max_distance = _max_distance(max_distance) / self._scale
         stop_at = _NO_INDEX if stop_at is None else rank[self._sources(stop_at, "stop_at")]
-        dist = np.empty(n)
         out = np.empty(n)
         _mesh_kernels.march(self._marching_table(), cost, weighted, rows, max_distance, stop_at,
-                            _NO_VALUE, dist, *self._heap(), rank, self._scale, out)
+                            _NO_VALUE, self._distance_buffer(), *self._heap(), rank, self._scale,
+                            out)
         return out
 
     def distances(self, sources: npt.ArrayLike | None = None, *, cost: npt.ArrayLike | None = None,
@@ -728,15 +756,17 @@ class MeshMarcher:
         if not np.isfinite(dist[start]):
             raise ValueError(f"`start` = {start} is unreachable: distance[{start}] is "
                              f"{dist[start]}")
-        if self._face_csr is None:
+        if self._face_csr is None:  # the vertices first: another thread tests the faces
+            self._unit_vertices = self._vertices / self._scale
             self._face_csr = _mesh_table.vertex_face_csr(self._faces, n)
+        unit_v = cast(npt.NDArray[np.float64], self._unit_vertices)
         ptr, face_of = self._face_csr
         max_steps = _max_steps(n, self.n_faces)
         unit_dist = dist / self._scale  # a copy: raised at stuck vertices below
         first_stuck = None
         for _ in range(_MAX_EDGE_STEPS + 1):
             path, status = _mesh_path_kernels.trace_path(
-                self._unit_vertices, self._faces, unit_dist, int(start), ptr, face_of, max_steps,
+                unit_v, self._faces, unit_dist, int(start), ptr, face_of, max_steps,
                 ZERO_AREA_RTOL, self._vertices,
             )
             if status != _mesh_path_kernels.LOCAL_MINIMUM:
@@ -747,8 +777,7 @@ class MeshMarcher:
             # value comes from a virtual source across the opposite edge, which the linear
             # interpolant does not see). Leave it along the edge of the shortest edge path.
             neighbours = np.unique(self._faces[face_of[ptr[end]:ptr[end + 1]]])
-            lengths = np.linalg.norm(self._unit_vertices[neighbours] - self._unit_vertices[end],
-                                     axis=1)
+            lengths = np.linalg.norm(unit_v[neighbours] - unit_v[end], axis=1)
             usable = (lengths > 0) & np.isfinite(unit_dist[neighbours])
             if not usable.any():
                 break

@@ -433,22 +433,28 @@ def worker_bytes(n_vertices, k_max):
     return WORKER_BASE_BYTES + 8 * int(n_vertices) * int(k_max) * 3
 
 
-def available_bytes():
-    """The memory the system can still give (Linux: ``MemAvailable``); None where unknown."""
-    try:
-        with open("/proc/meminfo", encoding="ascii") as fh:
-            for line in fh:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except OSError:
-        pass
-    return None
+#: The part's peak beyond one worker's spectrum (measured on a ladder, docs/memory.md): bytes a
+#: vertex and a fixed base (the main process's distance matrices, plots and the solver's work).
+MEMORY_PER_VERTEX = 30_000
+MEMORY_BASE = 365 << 20
+
+
+def check_memory(collection, k_max):
+    """Refuse (`InputError`, one line) a collection of which one worker (one mesh, ``k_max``
+    eigenpairs) does not fit in the available memory; the workers are then as many as fit
+    (:func:`memory_workers`)."""
+    n_vertices = len(collection.load(0)[0])
+    k = min(int(k_max), n_vertices - 1)
+    need = MEMORY_BASE + MEMORY_PER_VERTEX * n_vertices + worker_bytes(n_vertices, k)
+    meshgeo.check_memory(need - WORKER_BASE_BYTES,
+                         f"classify on {collection.names[0]} ({n_vertices} vertices, {k} "
+                         "eigenpairs a worker)", error=InputError)
 
 
 def memory_workers(n_vertices, k_max):
     """How many workers fit in the available memory, keeping a quarter of it free (at least 1;
     a large number where the memory is unknown)."""
-    free = available_bytes()
+    free = meshgeo.work.available_memory()
     if free is None:
         return 1 << 16
     return max(1, int(0.75 * free) // worker_bytes(n_vertices, k_max))
@@ -726,6 +732,7 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, fau
     collection, has_pose, subject_names, pose_names = select_collection(meshes, labels, faust,
                                                                         quick=quick)
     ks = list(k or (QUICK_KS if quick else KS))
+    check_memory(collection, max(ks))
     part_dir = Path(out_dir) / PART
     part_dir.mkdir(parents=True, exist_ok=True)
     # the GPS files (27.5 MB per FAUST mesh) live only as long as the run: what is kept are the
