@@ -690,7 +690,8 @@ class MeshMarcher:
         return points
 
     # ----------------------------------------------------------------------------- paths
-    def trace_path(self, distance: npt.ArrayLike, start: int) -> npt.NDArray[np.float64]:
+    def trace_path(self, distance: npt.ArrayLike, start: int, *,
+                   method: str = "fmm") -> npt.NDArray[np.float64]:
         """Polyline on the surface from vertex ``start`` down ``-grad distance`` to a source.
 
         Parameters
@@ -700,6 +701,11 @@ class MeshMarcher:
             vertices (faces touching them are not used), NaN is refused.
         start : int
             Vertex to start from; ``distance[start]`` must be finite.
+        method : {"fmm", "exact"}, optional
+            ``"fmm"`` (default): descend ``distance``. ``"exact"``: the exact shortest path to
+            the nearest of the field's sources (the vertices where ``distance <= 0``), read from
+            the windows of the exact solver (:meth:`fmm.ExactGeodesics.trace_path`), not by
+            descending the field; its length equals the exact distance to rounding.
 
         Returns
         -------
@@ -756,6 +762,12 @@ class MeshMarcher:
         if not np.isfinite(dist[start]):
             raise ValueError(f"`start` = {start} is unreachable: distance[{start}] is "
                              f"{dist[start]}")
+        if method != "fmm":
+            sources = np.flatnonzero(dist <= 0)
+            if len(sources) == 0:
+                raise ValueError("`distance` has no source (no vertex with distance <= 0) for "
+                                 "method=\"exact\"")
+            return self._exact_solver(method, None).trace_path(int(start), sources)
         if self._face_csr is None:  # the vertices first: another thread tests the faces
             self._unit_vertices = self._vertices / self._scale
             self._face_csr = _mesh_table.vertex_face_csr(self._faces, n)

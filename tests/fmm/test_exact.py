@@ -432,3 +432,22 @@ def test_paths_on_a_subdivided_mesh_with_flat_vertices():
     d = solver.distance(3)
     for start in (100, 500, len(v) - 1):
         assert polyline_length(solver.trace_path(start, 3)) == pytest.approx(d[start], rel=1e-9)
+
+
+def test_marcher_trace_path_exact_reads_the_windows():
+    v, f = meshgeo.icosphere(3)
+    marcher = fmm.MeshMarcher(v, f)
+    field = marcher.distance(0)
+    exact = marcher.distance(0, method="exact")
+    path = marcher.trace_path(field, 500, method="exact")
+    assert np.array_equal(path[0], v[500]) and np.allclose(path[-1], v[0])
+    length = np.linalg.norm(np.diff(path, axis=0), axis=1).sum()
+    assert length == pytest.approx(exact[500], rel=1e-9)
+    # the fast-marching descent is not the exact path: its length is the field's, not exact
+    descent = marcher.trace_path(field, 500)
+    assert np.linalg.norm(np.diff(descent, axis=0), axis=1).sum() != pytest.approx(length,
+                                                                                  rel=1e-9)
+    with pytest.raises(ValueError, match="no source"):
+        marcher.trace_path(field + 1.0, 500, method="exact")
+    with pytest.raises(ValueError, match="`method`"):
+        marcher.trace_path(field, 500, method="heat")
