@@ -399,7 +399,8 @@ import fmm, meshgeo
 v, f = meshgeo.grid_mesh(30)
 
 def slow(done, total):
-    print("started", flush=True)
+    if done > 0:  # a block is journaled (before the callback): there is something to resume
+        print("started", flush=True)
     time.sleep(0.3)  # keeps the run going long enough to be interrupted
 
 try:
