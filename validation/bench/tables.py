@@ -247,6 +247,29 @@ def robust_table(payload):
     return "\n".join(lines)
 
 
+def big_march_table(payload):
+    """Fast marching on the big-mesh ladder (``python -m validation.bench big_march``)."""
+    r = payload["results"]
+    lines = [_header(payload, "python -m validation.bench big_march"), "",
+             "Each rung in a child process; CPU times (the machine's load slows the wall clock).",
+             "", "| mesh | vertices | construction, CPU s per million faces | march, CPU ns a "
+             "vertex | / FAUST's | marcher holds, bytes a vertex |", "|---|---|---|---|---|---|"]
+    for rung in r["rungs"]:
+        lines.append(f"| {rung['rung']} | {rung['vertices']} | "
+                     f"{rung['build_cpu_s_per_million_faces']:.2f} | "
+                     f"{rung['march_cpu_ns_per_vertex']:.0f} | "
+                     f"{_ratio(rung['march_cpu_per_vertex_over_faust'])} | "
+                     f"{rung['held_bytes_per_vertex']:.0f} |")
+    one = r.get("faust_one_off_vs_gdist")
+    if one:
+        lines += ["", "One-off `fmm.geodesic_distance` on FAUST (construction included): "
+                      f"{_seconds(one['one_off_geodesic_distance_s'])} against tvb-gdist's "
+                      f"{_seconds(one['tvb_gdist_s'])} (ratio "
+                      f"{_ratio(one['ratio_ours_over_gdist'])}, CPU "
+                      f"{_ratio(one['cpu_ratio_ours_over_gdist'])})."]
+    return "\n".join(lines)
+
+
 def _ratio_summary(suite, payload):
     """The ratios of one run, as short ``label ratio`` phrases (for the second run's line)."""
     results = payload["results"]
@@ -270,6 +293,9 @@ def _ratio_summary(suite, payload):
                  "of eigsh k = 200"]
                 + ([f"classify cold {_ratio(cold['ratio'])} of 100 × eigsh k = 200"] if cold
                    else []))
+    if suite == "big-march":
+        return [f"{rung['rung']} march {_ratio(rung['march_cpu_per_vertex_over_faust'])} of "
+                "FAUST's CPU time a vertex" for rung in results["rungs"][1:]]
     return []
 
 
@@ -284,6 +310,7 @@ def second_run(suite, payload):
 TABLES = {"grid": ("Grid fast marching", grid_table), "mesh": ("Mesh geodesics", mesh_table),
           "spectral": ("Spectra", spectral_table), "volume": ("Volumes (3-D grids)", volume_table),
           "exact": ("Exact geodesics", exact_table),
+          "big-march": ("Big meshes: fast marching", big_march_table),
           "robust": ("Robust Laplacian and point clouds", robust_table)}
 
 
