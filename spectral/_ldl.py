@@ -11,6 +11,7 @@ import scipy.sparse.linalg as sla
 from meshgeo import content_key
 
 from . import _ldl_kernels as _k
+from ._ordering import nested_dissection_ordering
 
 
 def minimum_degree_ordering(pattern):
@@ -34,32 +35,83 @@ def minimum_degree_ordering(pattern):
 
 _STRUCTURES: dict = {}  # pattern digest -> symbolic analysis; FAUST's 100 poses share one pattern
 _STRUCTURES_KEPT = 8
+#: From this many unknowns the pencil is ordered by nested dissection (:mod:`spectral._ordering`)
+#: and factored by the multifrontal kernel; below, SuperLU's minimum degree and the up-looking
+#: kernel, whose results the meshes of the assignment (FAUST: 6890 vertices) keep to the bit.
+SUPERNODAL_FROM = 20_000
+
+
+class _Structure:
+    """The symbolic analysis of one pattern: ordering, permuted pattern, elimination tree, and
+    for the supernodal path the supernodes and their row structures."""
+
+    def __init__(self, union):
+        n = union.shape[0]
+        self.n = n
+        self.supernodal = n >= SUPERNODAL_FROM
+        # carry each entry's index through the permutation to gather values without sparse ops
+        index = sp.csr_matrix((np.arange(1, union.nnz + 1, dtype=np.float64), union.indices,
+                               union.indptr), shape=(n, n))
+        if self.supernodal:
+            perm = nested_dissection_ordering(union)
+            upper = _permuted_triangle(index, perm, upper=True)
+            parent, _ = _k.ldl_symbolic(n, upper.indptr.astype(np.int64),
+                                        upper.indices.astype(np.int64))
+            # a postorder of the elimination tree (same fill): supernodes are then contiguous
+            # and the update matrices a stack
+            perm = perm[_k.etree_postorder(n, parent)]
+        else:
+            # a positive definite stand-in with the same pattern fixes the ordering
+            spd = sp.csr_matrix((abs(union.data), union.indices, union.indptr), shape=(n, n))
+            spd = spd + sp.identity(n, format="csr") * (abs(spd).sum(axis=1).max() + 1.0)
+            perm = minimum_degree_ordering(spd)
+        self.perm = perm
+        upper = _permuted_triangle(index, perm, upper=True)
+        self.col_ptr = upper.indptr.astype(np.int64)
+        self.row_idx = upper.indices.astype(np.int64)
+        self.parent, self.l_ptr = _k.ldl_symbolic(n, self.col_ptr, self.row_idx)
+        if self.supernodal:
+            lower = _permuted_triangle(index, perm, upper=False)
+            self.col_ptr = lower.indptr.astype(np.int64)
+            self.row_idx = lower.indices.astype(np.int64)
+            self.source = lower.data.astype(np.int64) - 1
+            (self.sup_ptr, self.below_ptr, self.below, self.children, self.l_ptr,
+             self.stack_size, self.front_size) = _k.supernodal_symbolic(
+                n, self.parent, self.l_ptr, self.col_ptr, self.row_idx, 0)
+        else:
+            self.source = upper.data.astype(np.int64) - 1
+
+    def numeric(self, values, l_idx, l_val, d):
+        """Factor the permuted values (in the order of ``source``) into ``l_idx``, ``l_val``,
+        ``d``; ``(negative, zero)`` pivots."""
+        if self.supernodal:
+            return _k.multifrontal_ldl(self.n, self.sup_ptr, self.below_ptr, self.below,
+                                       self.children, self.col_ptr, self.row_idx, values,
+                                       self.l_ptr, l_idx, l_val, d, self.stack_size,
+                                       self.front_size)
+        return _k.ldl_numeric(self.n, self.col_ptr, self.row_idx, values, self.parent,
+                              self.l_ptr, l_idx, l_val, d)
+
+
+def _permuted_triangle(index, perm, *, upper):
+    """The upper (or lower) triangle of ``index[perm][:, perm]`` in CSC form, rows sorted."""
+    permuted = index[perm][:, perm]
+    triangle = (sp.triu(permuted) if upper else sp.tril(permuted)).tocsc()
+    triangle.sort_indices()
+    return triangle
 
 
 def _symbolic(union):
-    """Ordering, permuted upper-triangle pattern, source map and elimination tree of a pattern."""
+    """The :class:`_Structure` of a pattern, cached by its digest."""
     key = content_key(union.shape[0], union.indptr.astype(np.int64),
                       union.indices.astype(np.int64))
     if key in _STRUCTURES:
         return _STRUCTURES[key]
-    n = union.shape[0]
-    # a positive definite stand-in with the same pattern fixes the ordering
-    spd = sp.csr_matrix((abs(union.data), union.indices, union.indptr), shape=(n, n))
-    spd = spd + sp.identity(n, format="csr") * (abs(spd).sum(axis=1).max() + 1.0)
-    perm = minimum_degree_ordering(spd)
-    # carry each entry's index through the permutation to gather values later without sparse ops
-    index = sp.csr_matrix((np.arange(1, union.nnz + 1, dtype=np.float64), union.indices,
-                           union.indptr), shape=(n, n))
-    permuted = sp.triu(index[perm][:, perm]).tocsc()
-    permuted.sort_indices()
-    source = permuted.data.astype(np.int64) - 1
-    col_ptr = permuted.indptr.astype(np.int64)
-    row_idx = permuted.indices.astype(np.int64)
-    parent, l_ptr = _k.ldl_symbolic(n, col_ptr, row_idx)
+    structure = _Structure(union)
     if len(_STRUCTURES) >= _STRUCTURES_KEPT:
         _STRUCTURES.pop(next(iter(_STRUCTURES)))
-    _STRUCTURES[key] = (perm, col_ptr, row_idx, source, parent, l_ptr)
-    return _STRUCTURES[key]
+    _STRUCTURES[key] = structure
+    return structure
 
 
 class ShiftedPencil:
@@ -77,10 +129,10 @@ class ShiftedPencil:
         union = (sp.csr_matrix(stiffness, dtype=np.complex128) + 1j * sp.csr_matrix(mass)).tocsr()
         union.sum_duplicates()
         union.sort_indices()
-        structure = _symbolic(union)
-        self.perm, self.col_ptr, self.row_idx, source, self.parent, self.l_ptr = structure
-        self.stiffness_values = np.ascontiguousarray(union.data.real[source])
-        self.mass_values = np.ascontiguousarray(union.data.imag[source])
+        self.structure = structure = _symbolic(union)
+        self.perm, self.l_ptr = structure.perm, structure.l_ptr
+        self.stiffness_values = np.ascontiguousarray(union.data.real[structure.source])
+        self.mass_values = np.ascontiguousarray(union.data.imag[structure.source])
         self.factor_nnz = int(self.l_ptr[-1])
 
     def factor(self, shift):
@@ -90,9 +142,7 @@ class ShiftedPencil:
         l_idx = np.empty(self.factor_nnz, dtype=np.int32 if self.n < 2**31 else np.int64)
         l_val = np.empty(self.factor_nnz)
         d = np.zeros(self.n)
-        negative, zero = _k.ldl_numeric(
-            self.n, self.col_ptr, self.row_idx, values, self.parent, self.l_ptr, l_idx, l_val, d
-        )
+        negative, zero = self.structure.numeric(values, l_idx, l_val, d)
         return ShiftedFactor(self, shift, l_idx, l_val, d, negative, zero)
 
 

@@ -255,3 +255,257 @@ def pair_residuals(indptr, indices, data, scale, mass, y, evals):
             phi = si * yc
             norm[c] += phi * phi
     return res, stiff, norm
+
+
+# ---------------------------------------------------------------- supernodal (multifrontal) LDLᵀ
+
+
+@njit(cache=True, nogil=True)
+def etree_postorder(n, parent):
+    """A postorder ``post`` (n,) of the forest ``parent`` (children in increasing order)."""
+    head = np.full(n, -1, dtype=np.int64)
+    nxt = np.full(n, -1, dtype=np.int64)
+    for j in range(n - 1, -1, -1):  # children lists, each in increasing order
+        p = parent[j]
+        if p >= 0:
+            nxt[j] = head[p]
+            head[p] = j
+    post = np.empty(n, dtype=np.int64)
+    stack = np.empty(n, dtype=np.int64)
+    k = 0
+    for root in range(n):
+        if parent[root] != -1:
+            continue
+        top = 0
+        stack[0] = root
+        while top >= 0:
+            j = stack[top]
+            child = head[j]
+            if child == -1:
+                top -= 1
+                post[k] = j
+                k += 1
+            else:
+                head[j] = nxt[child]
+                top += 1
+                stack[top] = child
+    return post
+
+
+@njit(cache=True, nogil=True)
+def supernodal_symbolic(n, parent, l_ptr, lower_ptr, lower_idx, relax):
+    """Supernodes of a postordered factor: ``(sup_ptr, below_ptr, below, children, l_ptr,
+    stack_size, front_size)``.
+
+    Fundamental supernodes (column j + 1 joins j when j's parent is j + 1, j + 1 has no other
+    child and their structures nest), then a child merged into its parent when it is its last
+    column's only child ... (``relax``: the most columns of a merged supernode with explicit
+    zeros; 0 keeps the fundamental ones). ``below`` lists, sorted, the rows of each supernode
+    under its own columns; ``l_ptr`` (n + 1,) the column pointers of the factor they imply;
+    ``stack_size`` the peak length of the update-matrix stack and ``front_size`` the largest
+    front, both in float64 entries.
+    """
+    counts = np.diff(l_ptr)
+    n_children = np.zeros(n, dtype=np.int64)
+    for j in range(n):
+        if parent[j] >= 0:
+            n_children[parent[j]] += 1
+    starts = [0]
+    for j in range(1, n):
+        fundamental = (parent[j - 1] == j and counts[j - 1] == counts[j] + 1
+                       and n_children[j] == 1)
+        if not fundamental:
+            starts.append(j)
+    starts.append(n)
+    n_super = len(starts) - 1
+    sup_ptr = np.empty(n_super + 1, dtype=np.int64)
+    for s in range(n_super + 1):
+        sup_ptr[s] = starts[s]
+    column_super = np.empty(n, dtype=np.int64)
+    for s in range(n_super):
+        for j in range(sup_ptr[s], sup_ptr[s + 1]):
+            column_super[j] = s
+    # rows below each supernode: its own entries below it and its children's rows below it
+    below_ptr = np.zeros(n_super + 1, dtype=np.int64)
+    for s in range(n_super):
+        last = sup_ptr[s + 1] - 1
+        below_ptr[s + 1] = below_ptr[s] + counts[last]
+    below = np.empty(below_ptr[n_super], dtype=np.int64)
+    mark = np.full(n, -1, dtype=np.int64)
+    children = np.zeros(n_super, dtype=np.int64)
+    fill = np.zeros(n_super, dtype=np.int64)
+    head = np.full(n_super, -1, dtype=np.int64)  # children lists of the supernodal tree
+    nxt = np.full(n_super, -1, dtype=np.int64)
+    for s in range(n_super):
+        p_last = parent[sup_ptr[s + 1] - 1]
+        if p_last >= 0:
+            q = column_super[p_last]
+            children[q] += 1
+            nxt[s] = head[q]
+            head[q] = s
+    for s in range(n_super):  # a child precedes its parent: its rows are complete
+        first = sup_ptr[s]
+        last = sup_ptr[s + 1] - 1
+        base = below_ptr[s]
+        for j in range(first, last + 1):
+            for p in range(lower_ptr[j], lower_ptr[j + 1]):
+                i = lower_idx[p]
+                if i > last and mark[i] != s:
+                    mark[i] = s
+                    below[base + fill[s]] = i
+                    fill[s] += 1
+        child = head[s]
+        while child >= 0:
+            for t in range(below_ptr[child], below_ptr[child] + fill[child]):
+                i = below[t]
+                if i > last and mark[i] != s:
+                    mark[i] = s
+                    below[base + fill[s]] = i
+                    fill[s] += 1
+            child = nxt[child]
+    for s in range(n_super):
+        segment = below[below_ptr[s] : below_ptr[s] + fill[s]]
+        segment.sort()
+    new_l_ptr = np.zeros(n + 1, dtype=np.int64)
+    front_size = 0
+    for s in range(n_super):
+        nc = sup_ptr[s + 1] - sup_ptr[s]
+        nb = fill[s]
+        m = nc + nb
+        front_size = max(front_size, m * m)
+        for c in range(nc):
+            j = sup_ptr[s] + c
+            new_l_ptr[j + 1] = m - c - 1
+    for j in range(n):
+        new_l_ptr[j + 1] += new_l_ptr[j]
+    # the update stack in postorder: each supernode pops its children and pushes its own
+    used = 0
+    depth = 0
+    sizes = np.empty(n_super, dtype=np.int64)
+    stack_size = 0
+    for s in range(n_super):
+        for _ in range(children[s]):
+            depth -= 1
+            used -= sizes[depth]
+        nb = fill[s]
+        sizes[depth] = nb * nb
+        depth += 1
+        used += nb * nb
+        stack_size = max(stack_size, used)
+    return sup_ptr, below_ptr, below, children, new_l_ptr, stack_size, front_size
+
+
+#: Columns of a front factored together before one trailing update by a matrix product.
+PANEL = 32
+#: Columns of the trailing matrix updated by one product.
+STRIP = 256
+
+
+@njit(cache=True, nogil=True)
+def multifrontal_ldl(n, sup_ptr, below_ptr, below, children, lower_ptr, lower_idx, values,
+                     l_ptr, l_idx, l_val, d, stack_size, front_size):
+    """Numeric LDLᵀ (no pivoting) by the multifrontal method; fills ``l_idx``, ``l_val`` (strict
+    lower L, CSC by ``l_ptr``) and ``d`` in place; returns ``(negative, zero)`` as
+    :func:`ldl_numeric`. The matrix is its lower triangle in CSC (``lower_ptr``, ``lower_idx``,
+    ``values``); fronts are column-major, updated by panels of :data:`PANEL` columns, the trailing
+    part by matrix products (BLAS) strip by strip."""
+    n_super = len(sup_ptr) - 1
+    relpos = np.empty(n, dtype=np.int64)
+    front = np.empty(front_size)
+    stack = np.empty(stack_size)
+    stack_id = np.empty(n_super, dtype=np.int64)
+    stack_at = np.empty(n_super, dtype=np.int64)
+    depth = 0
+    used = 0
+    negative = 0
+    for s in range(n_super):
+        first = sup_ptr[s]
+        nc = sup_ptr[s + 1] - first
+        b0 = below_ptr[s]
+        nb = below_ptr[s + 1] - b0
+        m = nc + nb
+        for j in range(m):
+            for i in range(j, m):
+                front[i + j * m] = 0.0
+        for t in range(nc):
+            relpos[first + t] = t
+        for t in range(nb):
+            relpos[below[b0 + t]] = nc + t
+        for c in range(nc):
+            j = first + c
+            for p in range(lower_ptr[j], lower_ptr[j + 1]):
+                front[relpos[lower_idx[p]] + c * m] += values[p]
+        for _ in range(children[s]):
+            depth -= 1
+            child = stack_id[depth]
+            at = stack_at[depth]
+            cb0 = below_ptr[child]
+            cnb = below_ptr[child + 1] - cb0
+            for bb in range(cnb):
+                col = relpos[below[cb0 + bb]] * m
+                src = at + bb * cnb
+                for a in range(bb, cnb):
+                    front[relpos[below[cb0 + a]] + col] += stack[src + a]
+            used = at
+        # partial factorization of the first nc columns, panel by panel
+        for c0 in range(0, nc, PANEL):
+            c1 = min(c0 + PANEL, nc)
+            for c in range(c0, c1):
+                dc = front[c + c * m]
+                if dc < 0.0:
+                    negative += 1
+                elif dc == 0.0:
+                    return negative, 1
+                inv = 1.0 / dc
+                cm = c * m
+                for j in range(c + 1, c1):
+                    scale = front[j + cm] * inv
+                    jm = j * m
+                    for i in range(j, m):
+                        front[i + jm] -= front[i + cm] * scale
+            r = m - c1
+            if r > 0 and c1 > c0:
+                width = c1 - c0
+                panel = np.empty((r, width))  # W = L D below the panel, row by row
+                scaled = np.empty((r, width))  # L
+                for c in range(c0, c1):
+                    inv = 1.0 / front[c + c * m]
+                    for i in range(r):
+                        w = front[c1 + i + c * m]
+                        panel[i, c - c0] = w
+                        scaled[i, c - c0] = w * inv
+                for j0 in range(0, r, STRIP):
+                    j1 = min(j0 + STRIP, r)
+                    # update[jj, i] = Σ_c L[j0 + jj, c] W[j0 + i, c]: columns j0..j1 of the
+                    # trailing matrix from their diagonal down
+                    update = np.dot(scaled[j0:j1], panel[j0:].T)
+                    for jj in range(j1 - j0):
+                        col = (c1 + j0 + jj) * m + c1 + j0
+                        for i in range(jj, r - j0):
+                            front[col + i] -= update[jj, i]
+        # the factor's columns and pivots
+        for c in range(nc):
+            j = first + c
+            dc = front[c + c * m]
+            d[j] = dc
+            inv = 1.0 / dc
+            p = l_ptr[j]
+            for i in range(c + 1, nc):
+                l_idx[p] = first + i
+                l_val[p] = front[i + c * m] * inv
+                p += 1
+            for t in range(nb):
+                l_idx[p] = below[b0 + t]
+                l_val[p] = front[nc + t + c * m] * inv
+                p += 1
+        if nb > 0:  # push the update matrix (lower triangle, column-major)
+            stack_id[depth] = s
+            stack_at[depth] = used
+            depth += 1
+            for bb in range(nb):
+                src = nc + bb + (nc + bb) * m
+                dst = used + bb * nb
+                for a in range(bb, nb):
+                    stack[dst + a] = front[src + a - bb]
+            used += nb * nb
+    return negative, 0

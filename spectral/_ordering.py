@@ -1,0 +1,23 @@
+"""Fill-reducing ordering of a sparse symmetric pattern by nested dissection (private).
+
+Measurements (fill and factorization flops against SuperLU's orderings): ``docs/library/spectral.md``.
+"""
+
+import numpy as np
+import scipy.sparse as sp
+
+from . import _ordering_kernels as _k
+
+#: Parts of at most this many vertices are not dissected further (measured on the sphere and
+#: FAUST ladders: 16 gives 4 % less fill than 64 and 20 % less than 256 at the same flops).
+LEAF_SIZE = 16
+
+
+def nested_dissection_ordering(pattern):
+    """``perm`` (n,) int64 of a structurally symmetric sparse ``pattern`` (values ignored, the
+    diagonal too), the factored matrix being ``A[perm][:, perm]``: each part is cut by a
+    breadth-first level of its graph, separators numbered last."""
+    graph = sp.csr_matrix(pattern)
+    n = graph.shape[0]
+    return _k.nested_dissection(n, graph.indptr.astype(np.int64), graph.indices.astype(np.int64),
+                                LEAF_SIZE)
