@@ -4,6 +4,8 @@ One :class:`ShiftedPencil` per pencil: it fixes the fill-reducing ordering and t
 factorization once, then :meth:`ShiftedPencil.factor` costs one numeric pass per shift.
 """
 
+import time
+
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as sla
@@ -39,6 +41,8 @@ _STRUCTURES_KEPT = 8
 #: and factored by the multifrontal kernel; below, SuperLU's minimum degree and the up-looking
 #: kernel, whose results the meshes of the assignment (FAUST: 6890 vertices) keep to the bit.
 SUPERNODAL_FROM = 20_000
+#: Relaxed supernodes (merged with a few explicit zeros, :func:`_ldl_kernels._relaxed`).
+RELAX = True
 
 
 class _Structure:
@@ -46,6 +50,7 @@ class _Structure:
     for the supernodal path the supernodes and their row structures."""
 
     def __init__(self, union):
+        started = time.perf_counter()
         n = union.shape[0]
         self.n = n
         self.supernodal = n >= SUPERNODAL_FROM
@@ -70,6 +75,8 @@ class _Structure:
         self.col_ptr = upper.indptr.astype(np.int64)
         self.row_idx = upper.indices.astype(np.int64)
         self.parent, self.l_ptr = _k.ldl_symbolic(n, self.col_ptr, self.row_idx)
+        self.exact_nnz = int(self.l_ptr[-1])  # nnz of the strict lower factor, no explicit zero
+        self.ordering = "nested_dissection" if self.supernodal else "MMD_AT_PLUS_A"
         if self.supernodal:
             lower = _permuted_triangle(index, perm, upper=False)
             self.col_ptr = lower.indptr.astype(np.int64)
@@ -77,9 +84,10 @@ class _Structure:
             self.source = lower.data.astype(np.int64) - 1
             (self.sup_ptr, self.below_ptr, self.below, self.children, self.l_ptr,
              self.stack_size, self.front_size) = _k.supernodal_symbolic(
-                n, self.parent, self.l_ptr, self.col_ptr, self.row_idx, 0)
+                n, self.parent, self.l_ptr, self.col_ptr, self.row_idx, RELAX)
         else:
             self.source = upper.data.astype(np.int64) - 1
+        self.seconds = time.perf_counter() - started
 
     def numeric(self, values, l_idx, l_val, d):
         """Factor the permuted values (in the order of ``source``) into ``l_idx``, ``l_val``,
@@ -134,6 +142,7 @@ class ShiftedPencil:
         self.stiffness_values = np.ascontiguousarray(union.data.real[structure.source])
         self.mass_values = np.ascontiguousarray(union.data.imag[structure.source])
         self.factor_nnz = int(self.l_ptr[-1])
+        self.factor_seconds = 0.0  # summed over the factorizations
 
     def factor(self, shift):
         """Numeric LDLᵀ of ``L − shift M``; a :class:`ShiftedFactor`."""
@@ -142,7 +151,9 @@ class ShiftedPencil:
         l_idx = np.empty(self.factor_nnz, dtype=np.int32 if self.n < 2**31 else np.int64)
         l_val = np.empty(self.factor_nnz)
         d = np.zeros(self.n)
+        started = time.perf_counter()
         negative, zero = self.structure.numeric(values, l_idx, l_val, d)
+        self.factor_seconds += time.perf_counter() - started
         return ShiftedFactor(self, shift, l_idx, l_val, d, negative, zero)
 
 

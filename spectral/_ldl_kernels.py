@@ -317,6 +317,8 @@ def supernodal_symbolic(n, parent, l_ptr, lower_ptr, lower_idx, relax):
         if not fundamental:
             starts.append(j)
     starts.append(n)
+    if relax:
+        starts = _relaxed(starts, parent, counts)
     n_super = len(starts) - 1
     sup_ptr = np.empty(n_super + 1, dtype=np.int64)
     for s in range(n_super + 1):
@@ -393,6 +395,69 @@ def supernodal_symbolic(n, parent, l_ptr, lower_ptr, lower_idx, relax):
         used += nb * nb
         stack_size = max(stack_size, used)
     return sup_ptr, below_ptr, below, children, new_l_ptr, stack_size, front_size
+
+
+#: Relaxed supernodes (CHOLMOD's defaults): a child is merged into its parent when the merged
+#: supernode has at most ``RELAX_COLUMNS[i]`` columns and explicit zeros at most
+#: ``RELAX_ZEROS[i]`` of its entries, for some i (always at most 4 columns).
+RELAX_COLUMNS = (4, 16, 48)
+RELAX_ZEROS = (1.0, 0.8, 0.1, 0.05)
+
+
+@njit(cache=True, nogil=True)
+def _relaxed(starts, parent, counts):
+    """Merge fundamental supernodes (first columns ``starts``, then n) into relaxed ones: each
+    supernode absorbs the one just before it while that is its child and the rule of
+    :data:`RELAX_COLUMNS` allows; returns the new first columns, then n."""
+    k = len(starts) - 1
+    first = [starts[0]]
+    nb = [0]
+    zeros = [0.0]
+    stored = [0.0]
+    first.clear()
+    nb.clear()
+    zeros.clear()
+    stored.clear()
+    for s in range(k):
+        f = starts[s]
+        last = starts[s + 1] - 1
+        nc = last - f + 1
+        below = counts[last]
+        z = 0.0
+        total = nc * (nc + 1) / 2 + nc * below
+        while len(first) > 0:
+            t = len(first) - 1
+            t_last = f - 1
+            if parent[t_last] < f or parent[t_last] > last:
+                break
+            t_nc = f - first[t]
+            t_m = t_nc + nb[t]
+            m_new = t_nc + nc + below
+            cols = t_nc + nc
+            new_zeros = zeros[t] + z + t_nc * (m_new - t_m)
+            new_total = cols * (cols + 1) / 2 + cols * below
+            ratio = new_zeros / new_total
+            ok = cols <= RELAX_COLUMNS[0]
+            for i in range(3):
+                if cols <= RELAX_COLUMNS[i] and ratio <= RELAX_ZEROS[i]:
+                    ok = True
+            if ratio <= RELAX_ZEROS[3]:
+                ok = True
+            if not ok:
+                break
+            f = first.pop()
+            nb.pop()
+            zeros.pop()
+            stored.pop()
+            nc = cols
+            z = new_zeros
+            total = new_total
+        first.append(f)
+        nb.append(below)
+        zeros.append(z)
+        stored.append(total)
+    first.append(starts[k])
+    return first
 
 
 #: Columns of a front factored together before one trailing update by a matrix product.

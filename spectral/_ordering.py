@@ -1,6 +1,6 @@
 """Fill-reducing ordering of a sparse symmetric pattern by nested dissection (private).
 
-Measurements (fill and factorization flops against SuperLU's orderings): ``docs/library/spectral.md``.
+Measurements (fill and flops against SuperLU's orderings): ``docs/library/spectral.md``.
 """
 
 import numpy as np
@@ -13,11 +13,11 @@ from . import _ordering_kernels as _k
 LEAF_SIZE = 16
 
 
-def nested_dissection_ordering(pattern):
+def nested_dissection_ordering(pattern, leaf=LEAF_SIZE):
     """``perm`` (n,) int64 of a structurally symmetric sparse ``pattern`` (values ignored, the
-    diagonal too), the factored matrix being ``A[perm][:, perm]``: each part is cut by a
-    breadth-first level of its graph, separators numbered last."""
+    diagonal too), the factored matrix being ``A[perm][:, perm]``: each part of more than ``leaf``
+    vertices is cut by a breadth-first level of its graph, separators numbered last."""
     graph = sp.csr_matrix(pattern)
     n = graph.shape[0]
     return _k.nested_dissection(n, graph.indptr.astype(np.int64), graph.indices.astype(np.int64),
-                                LEAF_SIZE)
+                                int(leaf))

@@ -511,8 +511,12 @@ def _plan(problem, k, estimate, n_slices):
     else:
         raise NotConvergedError(f"could not bracket the first {k} eigenvalues")
     target = 1.015 * k + 4
+    # a big pencil keeps a count up to ~15 % above k rather than pay another factorization (its
+    # extra pairs cost a few Krylov vectors each; a sphere's clusters of 2l + 1 made k = 200 take
+    # six more counts that could not get closer)
+    slack = 0.15 * k + 30 if problem.pencil.structure.supernodal else 0.04 * k + 8
     for _ in range(6):
-        if count <= 1.04 * k + 8:
+        if count <= k + slack:
             break
         trial = low + (upper - low) * (target - low_count) / (count - low_count)
         trial, trial_count = problem.count_below(trial)
@@ -556,7 +560,11 @@ def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, n_job
     n_jobs = resolve_jobs(n_jobs, workers)
     started = time.perf_counter()
     problem = _Problem(stiffness, mass, tol=tol, block=block, seed=seed)
-    estimate = 4.0 * np.pi * k / float(problem.mass.sum())  # Weyl's law: a closed surface
+    # Weyl's law on a closed surface, N(λ) ≈ area λ / 4π: λ_k ≈ 4π k / area; a big pencil, whose
+    # factorizations cost most, aims the first count at the plan's target count instead, so
+    # that it usually brackets λ_k at once (k = 10 on a sphere: 2 factorizations instead of 3)
+    aim = 1.015 * k + 4 if problem.pencil.structure.supernodal else k
+    estimate = 4.0 * np.pi * aim / float(problem.mass.sum())
     if slices is None:
         # ~60 pairs a slice, an even number of slices (whole rounds of two threads); from
         # k = 600, ~80 (a two-shift slice costs ~150 Krylov vectors plus ~1.7 a pair: FAUST
@@ -613,6 +621,11 @@ def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, n_job
         "factorizations": problem.factorizations,
         "splits": problem.splits,
         "refined": problem.refined,
+        "ordering": problem.pencil.structure.ordering,
+        "factor_nnz": problem.pencil.factor_nnz,
+        "factor_nnz_exact": problem.pencil.structure.exact_nnz,
+        "analysis_seconds": problem.pencil.structure.seconds,
+        "factorization_seconds": problem.pencil.factor_seconds,
         "seconds": time.perf_counter() - started,
     }
     return evals[:k], evecs, info

@@ -5,4 +5,4 @@ references alternately in one process, prints a table of medians and ratios, and
 numbers, which ``--json FILE`` writes out.
 """
 
-SUITES = ("grid", "mesh", "robust", "spectral", "volume")
+SUITES = ("big", "grid", "mesh", "robust", "spectral", "volume")

@@ -1,0 +1,176 @@
+"""Big meshes (issue #26): nested dissection, the multifrontal LDLᵀ, the 41k rung of the ladder.
+
+The larger rungs are measured by ``python -m validation.bench big`` only, never here.
+"""
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+import scipy.sparse.linalg as sla
+
+from meshgeo import icosphere
+from meshgeo.tolerances import ORTHONORMALITY_ATOL
+from spectral import (
+    _ldl,
+    _ldl_kernels,
+    _ordering,
+    barycenter_vertex_mass_matrix,
+    laplacian,
+    laplacian_spectrum,
+    sparse_spectrum,
+)
+from tests.spectral.meshes import bumpy_sphere
+
+
+@pytest.fixture(scope="module")
+def sphere41k():
+    v, f = icosphere(6)  # the ladder's first rung: 40 962 vertices
+    return v, f, laplacian(v, f), barycenter_vertex_mass_matrix(v, f)
+
+
+@pytest.fixture
+def supernodal_everywhere(monkeypatch):
+    """The nested-dissection ordering and the multifrontal kernel at every size (fresh cache of
+    symbolic analyses, which is keyed by the pattern only)."""
+    monkeypatch.setattr(_ldl, "SUPERNODAL_FROM", 0)
+    monkeypatch.setattr(_ldl, "_STRUCTURES", {})
+
+
+def _dense_pencil_eigenvalues(L, M):
+    scale = sp.diags(1.0 / np.sqrt(M.diagonal()))
+    return np.linalg.eigvalsh((scale @ L @ scale).toarray())
+
+
+def test_nested_dissection_is_a_permutation_numbering_separators_last():
+    # a path of 7 vertices: a BFS from an end has the middle vertex as its median level
+    path = sp.diags([np.ones(6), np.ones(6)], [-1, 1], shape=(7, 7)).tocsr()
+    perm = _ordering.nested_dissection_ordering(path, leaf=1)
+    assert sorted(perm.tolist()) == list(range(7))
+    assert perm[-1] == 3  # the separator of the whole path is last
+    assert set(perm[:3]) | set(perm[3:6]) == {0, 1, 2, 4, 5, 6}
+    assert {perm[2], perm[5]} == {1, 5}  # then those of its halves
+    # two disconnected triangles and an isolated vertex: every vertex once
+    blocks = sp.block_diag([np.ones((3, 3)), np.ones((3, 3)), np.ones((1, 1))]).tocsr()
+    assert sorted(_ordering.nested_dissection_ordering(blocks, leaf=1).tolist()) == list(range(7))
+
+
+def test_nested_dissection_fills_less_than_superlu_minimum_degree(sphere41k):
+    v, f, L, M = sphere41k
+    pattern = (L + M).tocsr()
+    structure = _ldl._Structure(pattern)
+    assert structure.supernodal and structure.ordering == "nested_dissection"
+    assert np.array_equal(np.sort(structure.perm), np.arange(len(v)))
+    mmd = _ldl.minimum_degree_ordering((L + 10.0 * M + sp.identity(len(v))).tocsr())
+    upper = sp.triu(pattern[mmd][:, mmd]).tocsc()
+    upper.sort_indices()
+    _, mmd_ptr = _ldl_kernels.ldl_symbolic(len(v), upper.indptr.astype(np.int64),
+                                           upper.indices.astype(np.int64))
+    # measured: 1.88M against 2.53M (docs/library/spectral.md)
+    assert structure.exact_nnz < 0.8 * mmd_ptr[-1]
+    # relaxed supernodes store a few explicit zeros, never fewer entries than the exact factor
+    assert structure.exact_nnz <= structure.l_ptr[-1] < 1.3 * structure.exact_nnz
+
+
+def test_multifrontal_factor_reproduces_the_matrix(supernodal_everywhere, rng):
+    v, f = icosphere(3)
+    v = bumpy_sphere(v)
+    L, M = laplacian(v, f), barycenter_vertex_mass_matrix(v, f)
+    pencil = _ldl.ShiftedPencil(L, M)
+    assert pencil.structure.supernodal
+    shift = 20.0
+    factor = pencil.factor(shift)
+    n = len(v)
+    lower = sp.csc_matrix((factor.l_val, factor.l_idx, pencil.l_ptr), shape=(n, n)).toarray()
+    unit = lower + np.eye(n)
+    product = unit @ np.diag(factor.d) @ unit.T
+    perm = pencil.perm
+    target = (L - shift * M).toarray()[np.ix_(perm, perm)]
+    assert np.abs(product - target).max() < 1e-12 * np.abs(target).max()
+    # the entries a relaxed supernode stores beyond the exact pattern are exact zeros
+    upper = sp.triu(sp.csr_matrix(target)).tocsc()
+    upper.sort_indices()
+    parent, exact_ptr = _ldl_kernels.ldl_symbolic(n, upper.indptr.astype(np.int64),
+                                                  upper.indices.astype(np.int64))
+    idx = np.empty(exact_ptr[-1], dtype=np.int64)
+    val = np.empty(exact_ptr[-1])
+    d = np.zeros(n)
+    _ldl_kernels.ldl_numeric(n, upper.indptr.astype(np.int64), upper.indices.astype(np.int64),
+                             upper.data, parent, exact_ptr, idx, val, d)
+    in_pattern = sp.csc_matrix((np.ones(len(idx)), idx, exact_ptr), shape=(n, n)).toarray() > 0
+    assert (lower[~in_pattern] == 0.0).all()
+    assert np.allclose(lower[in_pattern], sp.csc_matrix((val, idx, exact_ptr), shape=(n, n))
+                       .toarray()[in_pattern], rtol=1e-9, atol=1e-12)
+    assert pencil.l_ptr[-1] > pencil.structure.exact_nnz  # some explicit zeros were stored
+    # inertia = eigenvalues below the shift
+    assert factor.negative == np.searchsorted(_dense_pencil_eigenvalues(L, M), shift)
+    rhs = rng.standard_normal((n, 5))
+    solution = factor.solve(rhs)
+    assert np.linalg.norm((L - shift * M) @ solution - rhs) < 1e-9 * np.linalg.norm(rhs)
+
+
+def test_multifrontal_and_up_looking_kernels_agree_on_the_41k_sphere(sphere41k, rng):
+    v, f, L, M = sphere41k
+    pencil = _ldl.ShiftedPencil(L, M)
+    assert pencil.structure.supernodal
+    factor = pencil.factor(7.0)  # between l(l+1) = 6 and 12: 1 + 3 + 5 eigenvalues below
+    assert not factor.singular and factor.negative == 9
+    # the up-looking kernel on the same ordering: the same pivots to rounding
+    structure = pencil.structure
+    index = sp.csr_matrix(((L - 7.0 * M).tocsr()))
+    upper = sp.triu(index[structure.perm][:, structure.perm]).tocsc()
+    upper.sort_indices()
+    parent, l_ptr = _ldl_kernels.ldl_symbolic(len(v), upper.indptr.astype(np.int64),
+                                              upper.indices.astype(np.int64))
+    l_idx = np.empty(l_ptr[-1], dtype=np.int64)
+    l_val = np.empty(l_ptr[-1])
+    d = np.zeros(len(v))
+    negative, zero = _ldl_kernels.ldl_numeric(
+        len(v), upper.indptr.astype(np.int64), upper.indices.astype(np.int64), upper.data,
+        parent, l_ptr, l_idx, l_val, d)
+    assert (negative, zero) == (9, 0)
+    assert np.abs(d - factor.d).max() < 1e-9 * np.abs(d).max()
+    rhs = rng.standard_normal((len(v), 8))
+    solution = factor.solve(rhs)
+    assert np.allclose(solution, sla.spsolve((L - 7.0 * M).tocsc(), rhs), rtol=1e-8, atol=1e-10)
+
+
+def test_supernodal_slicing_equals_the_minimum_degree_path(monkeypatch):
+    v, f = icosphere(3)
+    v = bumpy_sphere(v)
+    L, M = laplacian(v, f), barycenter_vertex_mass_matrix(v, f)
+    reference, _, info = sparse_spectrum(L, M, 60, method="slicing")
+    assert info["ordering"] == "MMD_AT_PLUS_A"
+    monkeypatch.setattr(_ldl, "SUPERNODAL_FROM", 0)
+    monkeypatch.setattr(_ldl, "_STRUCTURES", {})
+    evals, evecs, info = sparse_spectrum(L, M, 60, method="slicing")
+    assert info["ordering"] == "nested_dissection"
+    assert np.allclose(evals[1:], reference[1:], rtol=1e-10, atol=0)
+    assert np.abs(evecs.T @ (M @ evecs) - np.eye(60)).max() < ORTHONORMALITY_ATOL
+
+
+def test_sphere_41k_spectrum_is_certified_with_the_analytic_multiplicities(sphere41k):
+    v, f, L, M = sphere41k
+    evals, evecs, info = sparse_spectrum(L, M, 16, method="slicing", n_jobs=2)
+    assert info["ordering"] == "nested_dissection" and info["method"] == "slicing"
+    assert info["factor_nnz"] >= info["factor_nnz_exact"] > 0
+    # the unit sphere's l(l + 1) with multiplicity 2l + 1: clusters of 1, 3, 5, 7 (within 1 %;
+    # the icosahedral symmetry of the mesh keeps l = 1, 2 exact and splits l = 3 into 3 + 4)
+    gaps = np.flatnonzero(np.diff(evals) > 1e-2 * evals[-1]) + 1
+    assert np.diff(np.r_[0, gaps, len(evals)]).tolist() == [1, 3, 5, 7]
+    fine = np.flatnonzero(np.diff(evals) > 1e-9 * evals[-1]) + 1
+    assert np.diff(np.r_[0, fine, len(evals)]).tolist() in ([1, 3, 5, 3, 4], [1, 3, 5, 4, 3])
+    exact = np.repeat([0.0, 2.0, 6.0, 12.0], [1, 3, 5, 7])
+    assert np.allclose(evals, exact, rtol=1e-3, atol=1e-9)
+    # certified: residuals, M-orthonormality, and the inertia count above the last pair
+    residual = np.linalg.norm(L @ evecs - (M @ evecs) * evals, axis=0)
+    assert (residual[1:] / np.linalg.norm(L @ evecs[:, 1:], axis=0)).max() <= 1e-10
+    assert np.abs(evecs.T @ (M @ evecs) - np.eye(16)).max() < ORTHONORMALITY_ATOL
+    assert info["counts"][-1] >= 16 and info["bounds"][-1] > evals[-1]
+
+
+def test_laplacian_spectrum_on_the_41k_sphere_rounds_and_orients(sphere41k):
+    v, f, L, M = sphere41k
+    evals, evecs = laplacian_spectrum(v, f, 10)
+    assert evals[0] == 0.0
+    assert np.allclose(evals[1:4], 2.0, rtol=1e-6) and np.allclose(evals[4:9], 6.0, rtol=1e-3)
+    assert np.abs(evecs.T @ (M @ evecs) - np.eye(10)).max() < ORTHONORMALITY_ATOL
