@@ -16,8 +16,12 @@ LEAF_SIZE = 16
 def nested_dissection_ordering(pattern, leaf=LEAF_SIZE):
     """``perm`` (n,) int64 of a structurally symmetric sparse ``pattern`` (values ignored, the
     diagonal too), the factored matrix being ``A[perm][:, perm]``: each part of more than ``leaf``
-    vertices is cut by a breadth-first level of its graph, separators numbered last."""
+    vertices is cut by a breadth-first level of its graph, separators numbered last; vertices of
+    more than ``max(16, 10 √n)`` neighbours are numbered after everything else."""
     graph = sp.csr_matrix(pattern)
     n = graph.shape[0]
+    # AMD's rule for dense rows: a vertex with more than 10 √n neighbours (a fan's pole) would
+    # make every level of a breadth-first search huge; it is numbered last instead
+    dense = max(16, int(10 * np.sqrt(n)))
     return _k.nested_dissection(n, graph.indptr.astype(np.int64), graph.indices.astype(np.int64),
-                                int(leaf))
+                                int(leaf), dense)

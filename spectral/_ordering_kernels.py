@@ -38,8 +38,11 @@ def _reset(queue, count, level):
 
 
 @njit(cache=True, nogil=True)
-def nested_dissection(n, indptr, indices, leaf):
+def nested_dissection(n, indptr, indices, leaf, dense_degree):
     """Nested dissection by level structures: ``perm`` (n,) int64, ``perm[new] = old``.
+
+    Vertices of more than ``dense_degree`` neighbours (hubs, as AMD's dense rows) are left out
+    of the graph and numbered last.
 
     Each connected part larger than ``leaf`` is cut at the middle level of a breadth-first level
     structure rooted at a pseudo-peripheral vertex (George and Liu's automatic nested
@@ -47,8 +50,19 @@ def nested_dissection(n, indptr, indices, leaf):
     the separator, which is numbered after both halves. Parts of at most ``leaf`` vertices keep
     their breadth-first order.
     """
-    verts = np.arange(n)
+    verts = np.empty(n, dtype=np.int64)
     label = np.zeros(n, dtype=np.int64)
+    n_sparse = 0
+    for v in range(n):
+        if indptr[v + 1] - indptr[v] <= dense_degree:
+            verts[n_sparse] = v
+            n_sparse += 1
+    hub = n_sparse
+    for v in range(n):
+        if indptr[v + 1] - indptr[v] > dense_degree:
+            verts[hub] = v
+            label[v] = -1
+            hub += 1
     level = np.full(n, -1, dtype=np.int64)
     queue = np.empty(n, dtype=np.int64)
     scratch = np.empty(n, dtype=np.int64)
@@ -56,9 +70,9 @@ def nested_dissection(n, indptr, indices, leaf):
     stack_a = np.empty(n + 1, dtype=np.int64)
     stack_b = np.empty(n + 1, dtype=np.int64)
     top = 0
-    if n > 0:
+    if n_sparse > 0:
         stack_a[0] = 0
-        stack_b[0] = n
+        stack_b[0] = n_sparse
         top = 1
     while top > 0:
         top -= 1

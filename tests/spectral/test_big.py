@@ -8,7 +8,7 @@ import pytest
 import scipy.sparse as sp
 import scipy.sparse.linalg as sla
 
-from meshgeo import icosphere
+from meshgeo import capsule, icosphere
 from meshgeo.tolerances import ORTHONORMALITY_ATOL
 from spectral import (
     _ldl,
@@ -52,6 +52,19 @@ def test_nested_dissection_is_a_permutation_numbering_separators_last():
     # two disconnected triangles and an isolated vertex: every vertex once
     blocks = sp.block_diag([np.ones((3, 3)), np.ones((3, 3)), np.ones((1, 1))]).tocsr()
     assert sorted(_ordering.nested_dissection_ordering(blocks, leaf=1).tolist()) == list(range(7))
+
+
+def test_hubs_are_numbered_last(supernodal_everywhere):
+    # a capsule closed by two 1000-triangle fans: a breadth-first level through a pole holds a
+    # whole ring, so the poles (more than 10 √n neighbours) are left out and numbered last;
+    # measured: 56 576 entries in the factor, 3 553 142 with the poles dissected
+    v, f = capsule(1.0, 2.0, n_around=1000, n_along=2, n_cap=2)
+    L = laplacian(v, f)
+    poles = np.flatnonzero(np.diff(L.tocsr().indptr) > 1000)
+    assert len(poles) == 2
+    structure = _ldl._Structure(L.tocsr())
+    assert sorted(structure.perm[-2:].tolist()) == sorted(poles.tolist())
+    assert structure.exact_nnz < 20 * len(v)
 
 
 def test_nested_dissection_fills_less_than_superlu_minimum_degree(sphere41k):
