@@ -97,9 +97,10 @@ def _worker(method, name, k, extra):
         # the kernels from numba's cache, on another pattern (24 000 vertices: the supernodal
         # path) so that the timed call pays its own ordering
         laplacian_spectrum(*torus(1.0, 0.3, 240, 100), 10)
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         evals, evecs, info = laplacian_spectrum(v, f, k, n_jobs=2, return_info=True)
         out["seconds"] = time.perf_counter() - start
+        out["cpu_seconds"] = time.process_time() - cpu  # both threads; less load-dependent
         out.update(_quality(L, M, evals, evecs))
         for key in ("factorizations", "ordering", "factor_nnz", "factor_nnz_exact",
                     "analysis_seconds", "factorization_seconds"):
