@@ -12,7 +12,8 @@ compiled kernels come from its on-disk cache), in the order ours, eigsh, lobpcg,
   cluster);
 - ``scipy.sparse.linalg.eigsh(L, k, M, sigma=-0.01, OPinv=...)`` with ``splu(L + 0.01 M)`` as the
   operator, with the ``permc_spec`` that factors fastest on the 41k sphere (three timed there);
-  its eigenvalues against ours (the second method of the completeness check);
+  its eigenvalues against ours (the second method of the completeness check, with lobpcg's
+  where eigsh is stopped);
 - ``scipy.sparse.linalg.lobpcg(L, X, B=M, M=P, largest=False, tol=1e-8, maxiter=200)``, ``X`` of
   k + max(4, k/10) random columns, ``P`` pyamg's smoothed aggregation of ``L + 0.01 M``; its
   residual is reported (it does not reach 1e-10).
@@ -202,10 +203,12 @@ def run(quick=False):
     chosen = os.environ.get("EIKGEO_BENCH_BIG", "eigsh,lobpcg")
     references = tuple(r for r in chosen.split(",") if r)
     results = {"rungs": {}, "skip_seconds": SKIP_SECONDS, "sigma": SIGMA}
-    permc = _run_worker("permc", "sphere-41k")
-    best = min(PERMC_SPECS, key=lambda s: permc[s]["seconds"]) if "error" not in permc else (
-        "COLAMD")
-    results["permc_spec_41k"] = permc
+    best = "COLAMD"
+    if "eigsh" in references:
+        permc = _run_worker("permc", "sphere-41k")
+        if "error" not in permc:
+            best = min(PERMC_SPECS, key=lambda s: permc[s]["seconds"])
+        results["permc_spec_41k"] = permc
     results["permc_spec"] = best
     for name in rungs:
         entry = results["rungs"][name] = {}
@@ -239,10 +242,11 @@ def run(quick=False):
                     row[f"ratio_to_{ref}"] = min(ours) / row[ref]["seconds"]
                 elif ours and "seconds_at_least" in row.get(ref, {}):
                     row[f"ratio_to_{ref}_at_most"] = min(ours) / row[ref]["seconds_at_least"]
-            if "evals" in row.get("eigsh", {}) and "evals" in row.get("ours", {}):
-                a, b = np.array(row["ours"]["evals"]), np.array(row["eigsh"]["evals"])
-                row["ours_vs_eigsh_max_relative"] = float(
-                    np.max(np.abs(a - b)[1:] / np.abs(b)[1:]))
+            for ref in ("eigsh", "lobpcg"):  # the second method of the completeness check
+                if "evals" in row.get(ref, {}) and "evals" in row.get("ours", {}):
+                    a, b = np.array(row["ours"]["evals"]), np.array(row[ref]["evals"])
+                    row[f"ours_vs_{ref}_max_relative"] = float(
+                        np.max(np.abs(a - b)[1:] / np.abs(b)[1:]))
             for method in ("ours", "ours_again", "eigsh", "lobpcg"):
                 row.get(method, {}).pop("evals", None) if k == 200 else None
     fits = {}
