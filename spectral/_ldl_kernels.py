@@ -298,12 +298,11 @@ def supernodal_symbolic(n, parent, l_ptr, lower_ptr, lower_idx, relax):
     stack_size, front_size)``.
 
     Fundamental supernodes (column j + 1 joins j when j's parent is j + 1, j + 1 has no other
-    child and their structures nest), then a child merged into its parent when it is its last
-    column's only child ... (``relax``: the most columns of a merged supernode with explicit
-    zeros; 0 keeps the fundamental ones). ``below`` lists, sorted, the rows of each supernode
-    under its own columns; ``l_ptr`` (n + 1,) the column pointers of the factor they imply;
-    ``stack_size`` the peak length of the update-matrix stack and ``front_size`` the largest
-    front, both in float64 entries.
+    child and their structures nest), relaxed by :func:`_relaxed` when ``relax`` is true.
+    ``below`` lists, sorted, the rows of each supernode under its own columns; ``children``
+    counts each supernode's children; ``l_ptr`` (n + 1,) are the column pointers of the factor
+    they imply (explicit zeros included); ``stack_size`` is the peak length of the update-matrix
+    stack and ``front_size`` the largest front, both in float64 entries.
     """
     counts = np.diff(l_ptr)
     n_children = np.zeros(n, dtype=np.int64)
