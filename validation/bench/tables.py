@@ -270,6 +270,48 @@ def big_march_table(payload):
     return "\n".join(lines)
 
 
+def _reference_ratio(case, reference):
+    """``"0.0074"``, ``"≤ 0.0060"`` (the reference stopped) or ``"–"`` for one rung and k."""
+    if f"ratio_to_{reference}" in case:
+        return _ratio(case[f"ratio_to_{reference}"])
+    if f"ratio_to_{reference}_at_most" in case:
+        return f"≤ {_ratio(case[f'ratio_to_{reference}_at_most'])}"
+    return "–"
+
+
+def big_table(payload, bench_dir=BENCH_DIR):
+    """Spectra on the big-mesh ladder (``python -m validation.bench big``): k = 10 from the quiet
+    second run ``big-run2.json`` where present, the references and k = 200 from the first."""
+    r = payload["results"]
+    quiet = _load("big-run2", bench_dir)
+    k10 = quiet["results"]["rungs"] if quiet else r["rungs"]
+    lines = [_header(payload, "python -m validation.bench big"), "",
+             "`laplacian_spectrum(k)`; the k = 10 times of our solver are from the quiet second run"
+             + (f" ({_load_average(quiet)})" if quiet else "") + "; the references (scipy's "
+             "`eigsh` shift-invert with `splu`, its fastest `permc_spec`; `lobpcg` with pyamg's "
+             "smoothed aggregation) were timed in the first run, so their ratios are from that "
+             "run's own times.", "",
+             "| mesh | k = 10 | peak memory | nnz(L) | / eigsh | / lobpcg | k = 200 | / eigsh |",
+             "|---|---|---|---|---|---|---|---|"]
+    for name, rung in r["rungs"].items():
+        first = rung.get("k=10", {})
+        mine = k10.get(name, {}).get("k=10", first)
+        ours = mine.get("ours", {})
+        k200 = rung.get("k=200", {})
+        lines.append(f"| {name} | {_seconds(mine.get('ours_best_seconds'))} | "
+                     f"{ours.get('peak_rss_bytes', 0) / 2**30:.2f} GiB | "
+                     f"{ours.get('factor_nnz_exact', 0) / 1e6:.2f} M | "
+                     f"{_reference_ratio(first, 'eigsh')} | {_reference_ratio(first, 'lobpcg')} | "
+                     f"{_seconds(k200.get('ours_best_seconds'))} | "
+                     f"{_reference_ratio(k200, 'eigsh')} |")
+    fits = (quiet or payload)["results"].get("fitted_exponents", {})
+    if fits:
+        lines += ["", "Time against vertices, fitted exponent (n log n is about 1.08 here): "
+                      + "; ".join(f"{name} {fit['exponent']:.2f}" for name, fit in fits.items())
+                      + "."]
+    return "\n".join(lines)
+
+
 def _ratio_summary(suite, payload):
     """The ratios of one run, as short ``label ratio`` phrases (for the second run's line)."""
     results = payload["results"]
@@ -311,6 +353,7 @@ TABLES = {"grid": ("Grid fast marching", grid_table), "mesh": ("Mesh geodesics",
           "spectral": ("Spectra", spectral_table), "volume": ("Volumes (3-D grids)", volume_table),
           "exact": ("Exact geodesics", exact_table),
           "big-march": ("Big meshes: fast marching", big_march_table),
+          "big": ("Big meshes: spectra", big_table),
           "robust": ("Robust Laplacian and point clouds", robust_table)}
 
 
@@ -320,9 +363,10 @@ def tables(bench_dir=BENCH_DIR):
     for suite, (title, render) in TABLES.items():
         payload = _load(suite, bench_dir)
         if payload is not None:
-            body = render(payload, bench_dir) if suite == "exact" else render(payload)
+            body = (render(payload, bench_dir) if suite in ("exact", "big")
+                    else render(payload))
             block = f"### {title}\n\n{body}"
-            again = _load(f"{suite}-run2", bench_dir)
+            again = _load(f"{suite}-run2", bench_dir) if suite != "big" else None  # in the table
             if again is not None:
                 block += "\n\n" + second_run(suite, again)
             stream = _load("mesh-stream", bench_dir) if suite == "mesh" else None
