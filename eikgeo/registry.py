@@ -83,43 +83,56 @@ def _seconds(quick, builtin, real):
     return dict(zip(DATA_KINDS, (quick, builtin, real)))
 
 
+def _compile(package, small, real):
+    """``(package, {kind: seconds})``: ``small`` for the quick and built-in data (short parts,
+    where the background warm-up overlaps little), ``real`` for the real data."""
+    return package, dict(zip(DATA_KINDS, (small, small, real)))
+
+
 # Typical seconds, quick: a warm --quick report on this machine (busy, about 5 times slower: maze
 # 9.8 s, pool 6.2, segment 39.6, mds 42.1, fps 15.6, spectral 38.6 with its kernels compiling,
 # classify 37.8, scale-invariance 15.4) divided by 5; built-in: the README's report timings
-# (180 s with classify 112 s) spread like the quick run; real: a warm real-data report at load 3
-# (maze 19.1 s, pool 2.4, segment 27.7, mds 18.2, fps 9.7, spectral 21.0, classify 352,
-# scale-invariance 2.9, validation 8.9, tubes 2.8; /work/r-base.log, #22) divided by 1.8.
-# Compile seconds: a cold --quick report (scripts/compile_times.py); validation's and tubes': two
-# cold real-data reports (numba's cache empty; validation 24.3 and 27.2 s, tubes 11.0 and 17.1 s
-# against 8.9 and 2.8 s warm, tests/data/eta) divided by about 1.8 like the typical seconds.
+# (180 s with classify 112 s) spread like the quick run; real: the parts of a real-data report on
+# this 2-core machine with nothing else running (load 0.8-1.4), an empty result cache and compiled
+# kernels (session 9, tests/data/eta/real-warm-s9.json: maze 20.8 s, pool 4.4, segment 23.1,
+# mds 8.2, fps 6.3, spectral 20.1, classify 120.8, scale-invariance 2.2, validation 5.9,
+# tubes 1.8), as measured.
+# Compile seconds: what a part took more, on average, in two such reports with numba's cache empty
+# (real-cold-s9-a.json, -b.json): maze 11.2 s (while it compiles, the background warm-up compiles
+# the later parts' kernels on the other core, so most later parts start warm), spectral 2.4,
+# classify 4.5 (its worker processes load the spectral kernels), validation 13.4 (the exact
+# geodesics' kernels); the others less than their run-to-run spread (about ±2 s). For the quick
+# and built-in data (short parts, little overlap with the warm-up): a cold --quick report
+# (scripts/compile_times.py), validation's from two cold reports of session 8. Tubes compiles
+# nothing of its own by the time it runs (the warm-up has compiled the volume kernels: 0.25 s).
 PARTS = (
     Part("maze", "maze distances by FMM, gradient-descent paths, Dijkstra on pixel graphs",
-         ("1.1",), kernels=("grid", "paths"), typical_seconds=_seconds(2, 6, 10.5),
-         compile_seconds=("fmm", 46)),
+         ("1.1",), kernels=("grid", "paths"), typical_seconds=_seconds(2, 6, 20.8),
+         compile_seconds=_compile("fmm", 46, 11.2)),
     Part("pool", "optical path length in the pool, Snell's law, Dijkstra on the index image",
-         ("1.2",), kernels=("grid", "paths"), typical_seconds=_seconds(1.2, 3, 1.3)),
+         ("1.2",), kernels=("grid", "paths"), typical_seconds=_seconds(1.2, 3, 4.4)),
     Part("segment", "four-pronged geodesic active contour segmentation", ("1.3",),
-         kernels=("grid", "paths"), typical_seconds=_seconds(8, 20, 15.5)),
+         kernels=("grid", "paths"), typical_seconds=_seconds(8, 20, 23.1)),
     Part("mds", "canonical forms: classical and spherical MDS of geodesic distances", ("1.4",),
-         kernels=("mesh",), typical_seconds=_seconds(8.5, 12, 10), compile_seconds=("fmm", 23)),
+         kernels=("mesh",), typical_seconds=_seconds(8.5, 12, 8.2),
+         compile_seconds=_compile("fmm", 23, 0)),
     Part("fps", "farthest point sampling on meshes", ("1.5",), kernels=("mesh",),
-         typical_seconds=_seconds(3, 8, 5.4), compile_seconds=("fmm", 5)),
+         typical_seconds=_seconds(3, 8, 6.3), compile_seconds=_compile("fmm", 5, 0)),
     Part("spectral", "Laplacians, spectra, eigenfunctions, mean curvature, band-limited "
          "approximations", ("2.1", "2.2", "2.3", "2.4", "2.5"), kernels=("spectral",),
-         typical_seconds=_seconds(6, 12, 11.7), compile_seconds=("spectral", 4)),
+         typical_seconds=_seconds(6, 12, 20.1), compile_seconds=_compile("spectral", 4, 2.4)),
     Part("classify", "ShapeDNA / GPS / HKS / curvature descriptors and nearest-neighbour "
-         "accuracy", ("2.6",), kernels=("spectral",), typical_seconds=_seconds(7.5, 112, 196),
-         items_share=0.88),
+         "accuracy", ("2.6",), kernels=("spectral",), typical_seconds=_seconds(7.5, 112, 120.8),
+         items_share=0.88, compile_seconds=_compile("spectral", 0, 4.5)),
     Part("scale-invariance", "regular vs scale-invariant Laplacian on the sphero-cylinders",
-         ("2.7",), kernels=("spectral",), typical_seconds=_seconds(3, 5, 1.6)),
+         ("2.7",), kernels=("spectral",), typical_seconds=_seconds(3, 5, 2.2)),
     # not an item of the assignment: the report's Validation section, after the items
     Part("validation", "our solvers against eikonalfm, tvb-gdist, eigsh and libigl, measured in "
-         "this run", kernels=("grid", "mesh", "spectral"), typical_seconds=_seconds(5, 5, 4.9),
-         compile_seconds=("fmm", 9)),
+         "this run", kernels=("grid", "mesh", "spectral"), typical_seconds=_seconds(5, 5, 5.9),
+         compile_seconds=_compile("fmm", 9, 13.4)),
     # not an item either: an optional section after the Validation (volumes, issue #15)
     Part("tubes", "a minimal path through a generated 3-D tube network, against its centre line",
-         kernels=("volume", "paths"), typical_seconds=_seconds(1.5, 1.5, 1.6),
-         compile_seconds=("fmm", 6)),
+         kernels=("volume", "paths"), typical_seconds=_seconds(1.5, 1.5, 1.8)),
     # a tool of its own, not in the report
     Part("retrieve", "shape retrieval: rank a gallery of meshes for each query",
          kernels=("spectral",), in_report=False),

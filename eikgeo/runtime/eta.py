@@ -54,6 +54,8 @@ def expected_seconds(name, kind, *, cold=False):
     seconds = part.typical_seconds.get(kind, UNKNOWN_PART_SECONDS)
     if part.compile_seconds is not None:
         package, compile_seconds = part.compile_seconds
+        if isinstance(compile_seconds, dict):  # by kind of data
+            compile_seconds = compile_seconds.get(kind, 0)
         if cold is True or (cold and package in cold):
             seconds += compile_seconds
     return seconds
@@ -84,20 +86,37 @@ class Eta:
     its last :data:`RECENT_ITEMS` items (the load changes during a run), plus the rest of the
     part at its mean rate; blended with its expected seconds until :data:`TRUST_RATE_AT` of its
     items are done.
+    Before each part the run rescans numba's cache (:meth:`warmed`): a part whose kernels the
+    background warm-up compiled meanwhile is no longer expected to compile them.
     ``tests/eikgeo/test_eta.py`` checks it on the part and mesh times recorded in cold runs.
     """
 
     def __init__(self, parts, kinds, *, cold=False):
         self.kinds = {part: kinds.get(part, "builtin") for part in parts}
-        self.cold = True if cold is True else sorted(cold or ())
+        self.cold: bool | list = True if cold is True else sorted(cold or ())
+        self.started_cold = self.cold  # what the record keeps: the cold packages at the start
         self.expected = {part: expected_seconds(part, self.kinds[part], cold=cold)
                          for part in parts}
         self.measured = {}
         self.running = None
         self._steps = []
         #: Every event with the estimate it gave: ``[part, done, total, seconds, left]`` per
-        #: progress step (``done = total = None`` when the part finished), for :meth:`record`.
+        #: progress step (``done = total = None`` when the part finished), and
+        #: ``[part, "cold", packages, None, None]`` before a part (:meth:`warmed`), for
+        #: :meth:`record`.
         self.events = []
+
+    def warmed(self, part, cold):
+        """Before ``part`` starts, the packages still ``cold`` (`eikgeo.runtime.warm_up.
+        cold_kernels`): the background warm-up may have compiled a later part's kernels, so the
+        parts not started lose the compile seconds of packages no longer cold."""
+        cold = sorted(cold)
+        if self.cold is True or set(cold) != set(self.cold):
+            self.cold = cold
+            for name in self.expected:
+                if name not in self.measured and name != (self.running or (None,))[0]:
+                    self.expected[name] = expected_seconds(name, self.kinds[name], cold=set(cold))
+        self.events.append([part, "cold", cold, None, None])
 
     def finished(self, part, seconds):
         self.measured[part] = float(seconds)
@@ -117,7 +136,7 @@ class Eta:
         """Write the parts, the expected seconds and :attr:`events` to ``path`` (JSON) with
         ``about`` (the load average, the command): the recorded runs `tests/eikgeo/test_eta.py`
         checks the estimator on (``EIKGEO_ETA_RECORD=FILE eikgeo report …``)."""
-        data = {"parts": list(self.expected), "kinds": self.kinds, "cold": self.cold,
+        data = {"parts": list(self.expected), "kinds": self.kinds, "cold": self.started_cold,
                 "expected": self.expected, "events": self.events, **about}
         Path(path).write_text(json.dumps(data, indent=1), encoding="utf-8")
 

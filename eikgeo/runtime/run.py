@@ -16,6 +16,7 @@ from eikgeo.runtime import engine
 from eikgeo.runtime.cache import cache_location
 from eikgeo.runtime.eta import RECORD_ENV, format_duration, overall_notices
 from eikgeo.runtime.io import InputError
+from eikgeo.runtime.warm_up import cold_kernels
 from meshgeo import available_cores
 
 
@@ -104,6 +105,8 @@ def run_parts(args, argv, names, given, out_dir, created, cache_dir, progress, e
     results, failed = {}, []
     clock = time.perf_counter()
     for k, name in enumerate(names, 1):
+        if eta.cold and k > 1:  # the background warm-up may have compiled this part's kernels
+            eta.warmed(name, cold_kernels())
         if len(names) > 1 and progress:
             left = eta.remaining()
             tail = "" if left is None else f", about {format_duration(left)} left"

@@ -164,6 +164,15 @@ class KernelWarmer:
 # --------------------------------------------------------------------------- numba's cache
 #: Packages whose kernels numba compiles on first use (``cache=True``).
 KERNEL_PACKAGES = ("fmm", "spectral")
+#: The kernel modules of each package that the report's parts compile (numba's cache after a cold
+#: real-data report holds exactly these): a package is cold while one of them is. The others
+#: (mesh path tracing, the robust Laplacian, big-mesh orderings, point clouds) serve other
+#: commands; counting them kept a package "cold" after every report.
+REPORT_KERNEL_MODULES = {
+    "fmm": ("_exact_kernels", "_grid_kernels", "_heap", "_mesh_kernels", "_mesh_table",
+            "_path_kernels", "_volume_kernels"),
+    "spectral": ("_ldl_kernels", "_operator_kernels"),
+}
 
 _DECORATOR = re.compile(r"@[\w.]*jit\(([^)]*)\)")
 
@@ -176,7 +185,8 @@ def _has_cached_kernel(text):
 
 
 def cold_kernels(packages=KERNEL_PACKAGES):
-    """The packages of ``packages`` whose numba kernels are not all in numba's on-disk cache.
+    """The packages of ``packages`` whose report kernels (:data:`REPORT_KERNEL_MODULES`) are
+    not all in numba's on-disk cache.
 
     A module with ``cache=True`` kernels is compiled once its index files
     (``<module>.<function>-<line>.pyXY.nbi``) exist in ``__pycache__`` beside it, or under
@@ -190,6 +200,8 @@ def cold_kernels(packages=KERNEL_PACKAGES):
             continue
         for folder in spec.submodule_search_locations:
             for source in Path(folder).glob("*.py"):
+                if source.stem not in REPORT_KERNEL_MODULES.get(package, (source.stem,)):
+                    continue
                 if not _has_cached_kernel(source.read_text(encoding="utf-8", errors="replace")):
                     continue
                 where = Path(override) if override else source.parent / "__pycache__"

@@ -3,11 +3,13 @@
 
 import concurrent.futures
 import importlib
+import importlib.util
 import os
 import subprocess
 import sys
 import threading
 import uuid
+from pathlib import Path
 
 import pytest
 
@@ -359,6 +361,16 @@ def test_the_cache_reaches_run_and_stays_out_of_out(tmp_path, fake_part, monkeyp
 
 
 # --------------------------------------------------------------------------- notices and ETA
+def test_report_kernel_modules_exist_and_hold_cached_kernels():
+    # a renamed or removed module must not leave the cold check looking at nothing
+    for package, modules in warm_up.REPORT_KERNEL_MODULES.items():
+        folder = Path(importlib.util.find_spec(package).origin).parent
+        for module in modules:
+            source = folder / f"{module}.py"
+            assert source.is_file(), source
+            assert "cache=True" in source.read_text(encoding="utf-8"), source
+
+
 def test_kernels_compiled_reads_numba_index_files(tmp_path, monkeypatch):
     monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
     package = f"kern_{uuid.uuid4().hex}"
@@ -431,7 +443,7 @@ def test_eta_adds_compile_time_only_for_cold_packages():
     spectral_cold = eta_model.Eta(names, dict.fromkeys(names, "quick"), cold={"spectral"})
     assert spectral_cold.expected == {"maze": quick["maze"], "mds": quick["mds"],
                                       "spectral": quick["spectral"]
-                                      + registry.BY_NAME["spectral"].compile_seconds[1]}
+                                      + registry.BY_NAME["spectral"].compile_seconds[1]["quick"]}
 
 
 def test_eta_scales_with_the_machine():

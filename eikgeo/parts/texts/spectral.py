@@ -47,7 +47,7 @@ A_CURVATURE = (
     "M⁻¹LV is the discrete Laplace–Beltrami operator applied to the coordinate functions, and on a "
     "surface Δx = −2H n with H = (κ₁ + κ₂)/2 the mean of the principal curvatures (with "
     "L = D − W, M⁻¹LV ≈ 2H n, so the assignment's 𝓗 is 2H, the sum of the principal curvatures; "
-    "the figures and numbers below show H = ½|M⁻¹LV|): the Laplacian of the embedding is normal "
+    "this item's figure and numbers show H = ½|M⁻¹LV|): the Laplacian of the embedding is normal "
     "to the surface and proportional to the mean curvature. The cotangent formula is exactly the "
     "gradient of the surface area with respect to the vertex positions, divided by the vertex "
     "area, i.e. the mean curvature flow direction: moving vertices against it shrinks the area "
