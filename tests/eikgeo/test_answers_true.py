@@ -11,6 +11,7 @@ import re
 import numpy as np
 import pytest
 import scipy.linalg
+import scipy.sparse.linalg
 from scipy.ndimage import map_coordinates
 from scipy.spatial import cKDTree
 
@@ -547,9 +548,9 @@ def test_1_5_covering_radii_fall_recomputed_by_exact_geodesics(fps_run):
         samples = np.loadtxt(folder / f"{mesh.name}_fps.txt", dtype=int)
         assert len(samples) == counts[-1] and len(set(samples)) == len(samples)
         radii = [_exact_covering_radius(mesh.v, mesh.f, samples[:n]) for n in counts]
-        part = text[text.index(f"{mesh.name}: covering radius"):]
+        printed = result["numbers"][mesh.name]["covering_radius"]  # the table's rows
         for n, r in zip(counts, radii):
-            assert _number_after(part, f"n={n}:") == pytest.approx(r, rel=0.01)
+            assert printed[str(n)] == pytest.approx(r, rel=0.01)
         falls &= all(a > b for a, b in zip(radii, radii[1:]))
         area = 0.5 * np.linalg.norm(np.cross(mesh.v[mesh.f[:, 1]] - mesh.v[mesh.f[:, 0]],
                                              mesh.v[mesh.f[:, 2]] - mesh.v[mesh.f[:, 0]]),
@@ -715,6 +716,10 @@ def spectral_run(tmp_path_factory):
                                mesh=files, pair=[("s0_p0", "s0_p1")])
     spectra = {name: dict(np.load(out / "spectral" / f"{name}_spectrum.npz"))
                for name in ("s0_p0", "s0_p1")}
+    for name, s in spectra.items():  # the saved geodesic distance, the band-limited function
+        fields = meshgeo.read_mesh(out / "spectral" / f"{name}_fields.ply",
+                                   return_vertex_data=True)[2]
+        s["geodesic_distance"] = fields["geodesic_distance"]
     meshes = {p.stem: meshgeo.read_mesh(p) for p in files}
     return result, spectra, meshes
 
@@ -763,6 +768,47 @@ def test_2_3_isometry_claims_from_the_saved_spectra(spectral_run):
         assert _number_after(text, "the smallest |cos| is") == pytest.approx(least, abs=0.002)
     if least > 0.99:   # "corresponding eigenfunctions nearly coincide" up to sign
         assert "nearly coincide" in text or "agree vertex by vertex" in text
+
+
+def test_2_4_mean_curvature_claims_recomputed_with_libigl(spectral_run):
+    import igl
+
+    result, spectra, meshes = spectral_run
+    text = _answer(result, "How is the mean curvature connected to M⁻¹LV?")
+    name = re.search(r"On (\w+) the median \|H\|", text).group(1)
+    v, f = meshes[name]
+    # the part's M is Meyer's mixed Voronoi areas (spectral.mean_curvature's default)
+    hn = scipy.sparse.linalg.spsolve(
+        igl.massmatrix(v, f, igl.MASSMATRIX_TYPE_VORONOI).tocsc(), -igl.cotmatrix(v, f) @ v)
+    normals = igl.per_vertex_normals(v, f, igl.PER_VERTEX_NORMALS_WEIGHTING_TYPE_AREA)
+    h = 0.5 * np.linalg.norm(hn, axis=1) * np.sign(np.einsum("ij,ij->i", hn, normals))
+    assert _number_after(text, "the median |H| is") == pytest.approx(np.median(abs(h)), rel=2e-3)
+    low, high = (float(x) for x in re.search(r"2–98% range " + NUMBER + " … " + NUMBER,
+                                             text).groups())
+    assert low == pytest.approx(np.percentile(h, 2), rel=0.03, abs=0.05)
+    assert high == pytest.approx(np.percentile(h, 98), rel=0.03)
+    convex = float(re.search(r"(\d+)% of the vertices convex", text).group(1))
+    assert convex == pytest.approx(100 * np.mean(h > 0), abs=1.0)  # normals differ at H ≈ 0
+
+
+def test_2_5_band_limited_errors_recomputed_from_the_saved_eigenvectors(spectral_run):
+    import igl
+
+    result, spectra, meshes = spectral_run
+    text = _answer(result, "What do the band-limited approximations show?")
+    name = re.search(r"On (\w+), relative M-norm errors", text).group(1)
+    v, f = meshes[name]
+    mass = igl.massmatrix(v, f, igl.MASSMATRIX_TYPE_BARYCENTRIC).diagonal()
+    distance = spectra[name]["geodesic_distance"]
+    for suffix, label in (("", "cotangent"), ("_uniform", "uniform")):
+        phi = spectra[name][f"evecs{suffix}"]
+        part = text[text.index(f"distance, {label}:"):]
+        for k, printed in re.findall(r"k=(\d+): " + NUMBER, part.split(";")[0]):
+            k = int(k)
+            coefficients = phi[:, :k].T @ (mass * distance)
+            error = distance - phi[:, :k] @ coefficients
+            relative = np.sqrt(error @ (mass * error) / (distance @ (mass * distance)))
+            assert float(printed) == pytest.approx(relative, rel=6e-3, abs=6e-4), (label, k)
 
 
 # --------------------------------------------------------------------------- 2.6 HKS ranges
@@ -814,6 +860,18 @@ def test_2_6_hks_ranges_and_the_chosen_one_from_a_dense_solver(classify_run):
     for name, (_, _, share) in ranges.items():
         # the printed start and stop carry 3 digits: one shape's verdict may move with them
         assert abs(share - recomputed[name]) <= 1 / len(subjects) + 1e-12, (name, recomputed)
+    # ShapeDNA's subject accuracy of the table, from the same dense spectra (area-scaled
+    # eigenvalues λ1 … λk−1, L2 distances, leave-one-out 1-NN)
+    table = _answer(result, "Leave-one-out nearest-neighbour accuracy")
+    areas = [meshgeo.face_areas(*collection.load(i)).sum() for i in range(len(collection))]
+    dna_claims = re.findall(r"ShapeDNA k=(\d+): subject (\d+)%", table)
+    assert len(dna_claims) >= 2
+    for k, printed in dna_claims:
+        dna = np.array([a * evals[1:int(k)] for a, (evals, _) in zip(areas, spectra)])
+        d = np.linalg.norm(dna[:, None, :] - dna[None, :, :], axis=2)
+        np.fill_diagonal(d, np.inf)
+        share = float(np.mean(subjects[d.argmin(axis=1)] == subjects))
+        assert int(printed) / 100 == pytest.approx(share, abs=1 / len(subjects) + 0.005), k
     chosen = re.search(r"Chosen: (\w+) \(", text).group(1)
     assert chosen == x["hks_chosen"]
     best = max(recomputed.values())
