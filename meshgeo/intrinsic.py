@@ -195,7 +195,7 @@ def as_point_cloud(points: npt.ArrayLike, n_neighbors: int = N_NEIGHBORS,
     ------
     ValueError
         For a wrong shape, NaN or inf, a single point, fewer than ``n_neighbors + 1`` points,
-        ``n_neighbors < 2`` or points all on a line (duplicates are found by
+        ``n_neighbors < 3`` or points all on a line (duplicates are found by
         :func:`point_cloud_neighbors`).
     TypeError
         For a non-real ``points`` or a non-integer ``n_neighbors``.
@@ -205,8 +205,8 @@ def as_point_cloud(points: npt.ArrayLike, n_neighbors: int = N_NEIGHBORS,
                                                                   (int, np.integer)):
         raise TypeError(f"`n_neighbors` must be an integer; got {type(n_neighbors).__name__}")
     k = int(n_neighbors)
-    if k < 2:
-        raise ValueError(f"`n_neighbors` must be at least 2 (a triangle); got {k}")
+    if k < 3:  # a normal needs three neighbours (the kernel's QR of the k × 3 scatter)
+        raise ValueError(f"`n_neighbors` must be at least 3 (a normal and a triangle); got {k}")
     n = len(p)
     if n == 1:
         raise ValueError(f"`{name}` holds a single point; a surface needs at least 3")

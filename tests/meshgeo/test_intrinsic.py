@@ -68,7 +68,7 @@ def test_neighbors_are_by_distance_and_exclude_the_point():
 @pytest.mark.parametrize(("points", "k", "error", "match"), [
     (np.zeros((1, 3)), 30, ValueError, "single point"),
     (np.random.default_rng(0).random((10, 3)), 10, ValueError, "fewer than `n_neighbors`"),
-    (np.random.default_rng(0).random((10, 3)), 1, ValueError, "at least 2"),
+    (np.random.default_rng(0).random((10, 3)), 2, ValueError, "at least 3"),
     (np.random.default_rng(0).random((10, 3)), 2.5, TypeError, "must be an integer"),
     (np.outer(np.arange(10.0), [1, 1, 1]), 3, ValueError, "lie on one line"),
     (np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [np.inf, 0, 0]]), 2, ValueError, "finite"),

@@ -179,11 +179,11 @@ def test_points_in_no_triangle_get_robust_laplacians_rows():
 
 
 def test_a_cloud_without_triangles_is_refused():
-    # two parallel lines: not collinear as a whole, but every 2-neighbourhood is on one line
+    # two parallel lines: not collinear as a whole, but every 3-neighbourhood is on one line
     p = np.vstack([np.column_stack([np.arange(10.0), np.zeros(10), np.zeros(10)]),
                    np.column_stack([np.arange(10.0), 100 + np.zeros(10), np.zeros(10)])])
     with pytest.raises(ValueError, match="no neighbourhood of the 20 points gives a triangle"):
-        point_cloud_laplacian(p, n_neighbors=2)
+        point_cloud_laplacian(p, n_neighbors=3)
 
 
 def test_exact_grid_ties_move_the_spectrum_by_about_one_percent():
@@ -315,7 +315,7 @@ def test_robust_spectrum_refuses_other_masses():
     (np.zeros((1, 3)), {}, ValueError, "`points` holds a single point"),
     (np.outer(np.arange(40.0), [1.0, 2.0, 3.0]), {}, ValueError,
      "`points`: all 40 points lie on one line"),
-    (_sphere(40), {"n_neighbors": 1}, ValueError, "`n_neighbors` must be at least 2"),
+    (_sphere(40), {"n_neighbors": 2}, ValueError, "`n_neighbors` must be at least 3"),
     (_sphere(40), {"n_neighbors": 5.0}, TypeError, "`n_neighbors` must be an integer"),
     (_sphere(40), {"n_neighbors": 8, "mollify_factor": -1.0}, ValueError,
      "`mollify_factor` must be finite and >= 0"),
