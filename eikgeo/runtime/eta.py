@@ -106,6 +106,11 @@ class Eta:
         #: :meth:`record`.
         self.events = []
 
+    @property
+    def running_part(self):
+        """The name of the part reporting progress, or None."""
+        return None if self.running is None else self.running[0]
+
     def warmed(self, part, cold):
         """Before ``part`` starts, the packages still ``cold`` (`eikgeo.runtime.warm_up.
         cold_kernels`): the background warm-up may have compiled a later part's kernels, so the
@@ -114,19 +119,19 @@ class Eta:
         if self.cold is True or set(cold) != set(self.cold):
             self.cold = cold
             for name in self.expected:
-                if name not in self.measured and name != (self.running or (None,))[0]:
+                if name not in self.measured and name != self.running_part:
                     self.expected[name] = expected_seconds(name, self.kinds[name], cold=set(cold))
         self.events.append([part, "cold", cold, None, None])
 
     def finished(self, part, seconds):
         self.measured[part] = float(seconds)
         self.events.append([part, None, None, float(seconds), self.remaining()])
-        if self.running is not None and self.running[0] == part:
+        if self.running_part == part:
             self.running = None
 
     def progress(self, part, done, total, seconds):
         """Part ``part`` (running) has finished ``done`` of its ``total`` items in ``seconds``."""
-        if self.running is None or self.running[0] != part or done < self.running[1]:
+        if self.running_part != part or done < self.running[1]:
             self._steps = []
         self._steps.append((int(done), float(seconds)))
         self.running = (part, int(done), int(total), float(seconds))
@@ -153,7 +158,7 @@ class Eta:
         if not self.measured and self.running is None:
             return None
         ratio = self.ratio()
-        running = None if self.running is None else self.running[0]
+        running = self.running_part
         left = ratio * sum(s for p, s in self.expected.items()
                            if p not in self.measured and p != running)
         if running is not None:

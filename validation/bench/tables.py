@@ -12,6 +12,8 @@ it is copied by hand.
 import argparse
 import json
 import sys
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -62,7 +64,7 @@ def _header(payload, command):
             "ours / reference.")
 
 
-def grid_table(payload):
+def grid_table(payload, bench_dir=BENCH_DIR):
     lines = [_header(payload, "python -m validation.bench grid"), "",
              "| case | order | ours | eikonalfm | scikit-fmm | ours / eikonalfm | ours / "
              "scikit-fmm | mean error, ours / eikonalfm (cells) |",
@@ -83,7 +85,9 @@ def grid_table(payload):
     return "\n".join(lines)
 
 
-def mesh_table(payload):
+def mesh_table(payload, bench_dir=BENCH_DIR):
+    """Mesh geodesics against tvb-gdist and libigl; the streamed all-pairs line from
+    ``docs/bench/mesh-stream.json`` where present."""
     results = payload["results"]
     lines = [_header(payload, "python -m validation.bench mesh"), "",
              f"{results['mesh']} ({results['vertices']} vertices); error = mean relative error "
@@ -113,6 +117,9 @@ def mesh_table(payload):
                   "one-off `geodesic_distance` (precomputation included): "
                   f"{_seconds(results['one_off_geodesic_distance_s'])}; farthest point sampling of "
                   f"1000 points: {_seconds(results['fps_1000_s'])}."]
+    stream = _load("mesh-stream", bench_dir)
+    if stream is not None:
+        lines += ["", stream_line(stream)]
     return "\n".join(lines)
 
 
@@ -134,7 +141,7 @@ def _k1000_reference(results):
     return results.get("k1000_eigsh_k200_seconds", results["k200_seconds"]["eigsh"])
 
 
-def spectral_table(payload):
+def spectral_table(payload, bench_dir=BENCH_DIR):
     results = payload["results"]
     ops = results["operators_seconds"]
     k200 = results["k200_seconds"]
@@ -169,7 +176,7 @@ def spectral_table(payload):
     return "\n".join(lines)
 
 
-def volume_table(payload):
+def volume_table(payload, bench_dir=BENCH_DIR):
     lines = [_header(payload, "python -m validation.bench volume"), "",
              "| case | order | ours | eikonalfm | scikit-fmm | ours / eikonalfm | ours / "
              "scikit-fmm | mean error, ours / eikonalfm (cells) |",
@@ -219,7 +226,7 @@ def exact_table(payload, bench_dir=BENCH_DIR):
     return "\n".join(lines)
 
 
-def robust_table(payload):
+def robust_table(payload, bench_dir=BENCH_DIR):
     """The robust Laplacian and point clouds against robust-laplacian and potpourri3d."""
     r = payload["results"]
     cloud, geo = r.get("point_cloud_laplacian"), r.get("point_cloud_geodesics")
@@ -247,7 +254,7 @@ def robust_table(payload):
     return "\n".join(lines)
 
 
-def big_march_table(payload):
+def big_march_table(payload, bench_dir=BENCH_DIR):
     """Fast marching on the big-mesh ladder (``python -m validation.bench big_march``)."""
     r = payload["results"]
     lines = [_header(payload, "python -m validation.bench big_march"), "",
@@ -349,30 +356,39 @@ def second_run(suite, payload):
             + "; ".join(_ratio_summary(suite, payload)) + ".")
 
 
-TABLES = {"grid": ("Grid fast marching", grid_table), "mesh": ("Mesh geodesics", mesh_table),
-          "spectral": ("Spectra", spectral_table), "volume": ("Volumes (3-D grids)", volume_table),
-          "exact": ("Exact geodesics", exact_table),
-          "big-march": ("Big meshes: fast marching", big_march_table),
-          "big": ("Big meshes: spectra", big_table),
-          "robust": ("Robust Laplacian and point clouds", robust_table)}
+@dataclass(frozen=True)
+class Table:
+    """One suite's README block: its title, its renderer ``render(payload, bench_dir)``, and
+    whether the renderer shows the second run itself (else ``SUITE-run2.json``'s ratios follow
+    the table as one line)."""
+
+    title: str
+    render: Callable[[dict, Path], str]
+    shows_second_run: bool = False
+
+
+TABLES = {"grid": Table("Grid fast marching", grid_table),
+          "mesh": Table("Mesh geodesics", mesh_table),
+          "spectral": Table("Spectra", spectral_table),
+          "volume": Table("Volumes (3-D grids)", volume_table),
+          "exact": Table("Exact geodesics", exact_table),
+          "big-march": Table("Big meshes: fast marching", big_march_table),
+          "big": Table("Big meshes: spectra", big_table, shows_second_run=True),
+          "robust": Table("Robust Laplacian and point clouds", robust_table)}
 
 
 def tables(bench_dir=BENCH_DIR):
     """The README's measured-figures block, from the JSON files present in ``bench_dir``."""
     blocks = []
-    for suite, (title, render) in TABLES.items():
+    for suite, table in TABLES.items():
         payload = _load(suite, bench_dir)
-        if payload is not None:
-            body = (render(payload, bench_dir) if suite in ("exact", "big")
-                    else render(payload))
-            block = f"### {title}\n\n{body}"
-            again = _load(f"{suite}-run2", bench_dir) if suite != "big" else None  # in the table
-            if again is not None:
-                block += "\n\n" + second_run(suite, again)
-            stream = _load("mesh-stream", bench_dir) if suite == "mesh" else None
-            if stream is not None:
-                block += "\n\n" + stream_line(stream)
-            blocks.append(block)
+        if payload is None:
+            continue
+        block = f"### {table.title}\n\n{table.render(payload, Path(bench_dir))}"
+        again = None if table.shows_second_run else _load(f"{suite}-run2", bench_dir)
+        if again is not None:
+            block += "\n\n" + second_run(suite, again)
+        blocks.append(block)
     if not blocks:
         return "No benchmark has been recorded yet (`docs/bench/` is empty)."
     return "\n\n".join(blocks)
