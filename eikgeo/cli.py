@@ -170,8 +170,16 @@ def _command_of(argv):
 
 
 def main(argv=None):
-    """Run the ``eikgeo`` command; return its exit status (0 ok, 1 a part failed, 2 bad input)."""
-    argv = sys.argv[1:] if argv is None else list(argv)
+    """Run the ``eikgeo`` command; return its exit status (0 ok, 1 a part failed, 2 bad input,
+    130 interrupted)."""
+    try:
+        return _main(sys.argv[1:] if argv is None else list(argv))
+    except KeyboardInterrupt:  # before the first part or after the last (run_parts says its own)
+        print("eikgeo: interrupted", file=sys.stderr)
+        return 130
+
+
+def _main(argv):
     command = _command_of(argv)
     parser = build_parser(() if command is None else (command,))
     if not argv:

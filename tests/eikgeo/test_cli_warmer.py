@@ -123,3 +123,16 @@ def test_idle_cores_subtracts_the_load(monkeypatch):
     assert kernel_warm_up.idle_cores() == 1.5
     monkeypatch.setattr(kernel_warm_up.os, "getloadavg", lambda: (3.5, 0.0, 0.0))
     assert kernel_warm_up.idle_cores() == 0.0
+
+
+def test_interrupt_before_the_first_part_exits_130(tmp_path, monkeypatch, capsys):
+    """Ctrl-C while the numba cache is scanned (before any part) is exit 130 and one line, not a
+    traceback with exit -2."""
+    from eikgeo import cli
+
+    def interrupted():
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "cold_kernels", interrupted)
+    assert cli.main(["maze", "--quick", "--out", str(tmp_path / "out"), "--no-cache"]) == 130
+    assert capsys.readouterr().err.strip().endswith("eikgeo: interrupted")
