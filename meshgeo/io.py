@@ -234,14 +234,20 @@ def _parse_off_faces(path, lines):
 
 
 # --------------------------------------------------------------------------- PLY / OBJ
-def _ply_buffer(path, data):
-    """Check the PLY header (meshio hangs without ``end_header``) and patch ``vertex_index``."""
+def _check_ply_header(path, data):
+    """Refuse a file that is not PLY or whose header has no end (meshio hangs without
+    ``end_header``)."""
     if not data.startswith(b"ply"):
         raise MeshFileError(f"{path}: not a PLY file (it does not start with 'ply')")
-    end = data.find(b"end_header", 0, _PLY_HEADER_LIMIT)
-    if end < 0:
+    if data.find(b"end_header", 0, _PLY_HEADER_LIMIT) < 0:
         raise MeshFileError(f"{path}: the PLY header has no 'end_header' line (truncated or "
                             "not PLY)")
+
+
+def _ply_buffer(data):
+    """The file for meshio, with ``vertex_index`` patched to ``vertex_indices`` (a checked
+    header)."""
+    end = data.find(b"end_header", 0, _PLY_HEADER_LIMIT)
     header = data[:end]
     lines = header.split(b"\n")
     patched = [
@@ -389,15 +395,109 @@ def _obj_without_attributes(text):
     )
 
 
+#: The binary PLY types meshio 5.3's binary reader knows, as it reads them ("uchar" as signed, as
+#: meshio does); a file with any other type goes to meshio, which then names the problem.
+_PLY_BINARY_TYPES = {
+    "uchar": "i1", "uint": "u4", "uint8": "u1", "uint16": "u2", "uint32": "u4", "uint64": "u8",
+    "int": "i4", "int8": "i1", "int32": "i4", "int64": "i8", "float": "f4", "float32": "f4",
+    "double": "f8",
+}
+_PLY_FORMAT_LINES = {"format binary_little_endian 1.0": "<", "format binary_big_endian 1.0": ">"}
+_PLY_FACE_LISTS = ("vertex_indices", "vertex_index")
+
+
+def _ply_fast_layout(data, end):
+    """``(byte order, vertex properties [(name, type)], count type, index type, n_v, n_f)`` of a
+    binary PLY header of the one plain layout, or None (any other layout goes to meshio).
+
+    The plain layout: the exact format line meshio accepts, ``element vertex`` with scalar
+    properties including x, y, z, then ``element face`` with the single list ``vertex_indices``
+    (or ``vertex_index``), every line in meshio's spelling (single spaces), nothing else but
+    comments and ``obj_info``.
+    """
+    try:
+        lines = [line.strip() for line in data[:end].decode("ascii").split("\n")]
+    except UnicodeDecodeError:
+        return None
+    lines = [line for line in lines if line and not line.startswith(("comment", "obj_info"))]
+    if len(lines) < 6 or lines[0] != "ply" or lines[1] not in _PLY_FORMAT_LINES:
+        return None
+    if any(line != " ".join(line.split()) for line in lines):
+        return None
+    words = [line.split() for line in lines[2:]]
+    if words[0][:2] != ["element", "vertex"] or len(words[0]) != 3:
+        return None
+    vertex = []
+    k = 1
+    while k < len(words) and words[k][0] == "property":
+        if len(words[k]) != 3 or words[k][1] not in _PLY_BINARY_TYPES:
+            return None
+        vertex.append((words[k][2], words[k][1]))
+        k += 1
+    names = [name for name, _ in vertex]
+    if len(set(names)) != len(names) or not {"x", "y", "z"} <= set(names):
+        return None
+    rest = words[k:]
+    if (len(rest) != 2 or rest[0][:2] != ["element", "face"] or len(rest[0]) != 3
+            or len(rest[1]) != 5 or rest[1][:2] != ["property", "list"]
+            or rest[1][4] not in _PLY_FACE_LISTS):
+        return None
+    count_type, index_type = rest[1][2], rest[1][3]
+    if (count_type not in _PLY_BINARY_TYPES or index_type not in _PLY_BINARY_TYPES
+            or _PLY_BINARY_TYPES[count_type][0] == "f" or _PLY_BINARY_TYPES[index_type][0] == "f"):
+        return None
+    n_vertices, n_faces = int(words[0][2]), int(rest[0][2])
+    if n_vertices == 0 or n_faces == 0:
+        return None
+    return (_PLY_FORMAT_LINES[lines[1]], vertex, count_type, index_type, n_vertices, n_faces)
+
+
+def _read_ply_fast(data, offset):
+    """``(points, faces, vertex_data)`` of a binary PLY of the plain layout whose faces are all
+    triangles, read with ``np.frombuffer`` on structured dtypes; None otherwise.
+
+    None (then meshio reads the file and names its problems) unless the header is of the plain
+    layout (:func:`_ply_fast_layout`), the body holds exactly the announced vertices and
+    triangles, byte for byte, and every face's count is 3. What it returns is what meshio's
+    binary reader returns for such a file (the same dtypes, read with the same byte order).
+    """
+    end = data.find(b"end_header", 0, _PLY_HEADER_LIMIT)
+    layout = _ply_fast_layout(data, end)
+    if layout is None:
+        return None
+    order, vertex, count_type, index_type, n_vertices, n_faces = layout
+    vertex_dtype = np.dtype([(name, order + _PLY_BINARY_TYPES[t]) for name, t in vertex])
+    face_dtype = np.dtype([("count", order + _PLY_BINARY_TYPES[count_type]),
+                           ("data", order + _PLY_BINARY_TYPES[index_type], (3,))])
+    n_vertex_bytes = n_vertices * vertex_dtype.itemsize
+    if len(data) - offset != n_vertex_bytes + n_faces * face_dtype.itemsize:
+        return None
+    records = np.frombuffer(data, dtype=face_dtype, count=n_faces, offset=offset + n_vertex_bytes)
+    if not np.all(records["count"] == 3):
+        return None
+    table = np.frombuffer(data, dtype=vertex_dtype, count=n_vertices, offset=offset)
+    points = np.empty((n_vertices, 3), dtype=np.result_type(*(table[c].dtype for c in "xyz")))
+    for column, name in enumerate("xyz"):
+        points[:, column] = table[name]
+    faces = records["data"]
+    vertex_data = {name: np.asarray(table[name], dtype=np.float64)
+                   for name, _ in vertex if name not in ("x", "y", "z")}
+    return points, faces, vertex_data
+
+
 def _read_with_meshio(path, fmt, data):
     try:
         if fmt == "ply":
-            buffer = _ply_buffer(path, data)
+            _check_ply_header(path, data)
             ply_format, elements, offset = _ply_layout(path, data)
             _check_ply_size(path, ply_format, elements, len(data) - offset)
             if ply_format == "ascii":
                 _check_ply_records(path, elements, data[offset:])
-            mesh = _ply_read_buffer(buffer)
+            else:
+                fast = _read_ply_fast(data, offset)
+                if fast is not None:
+                    return fast
+            mesh = _ply_read_buffer(_ply_buffer(data))
         else:
             _check_last_obj_record(path, data)
             mesh = _obj_read_buffer(_io.StringIO(_obj_without_attributes(data.decode("utf-8"))))
