@@ -6,6 +6,7 @@ duplicated, degenerate and zero-area faces and unreferenced vertices, and with
 :func:`meshgeo.is_manifold` holds afterwards. Both say what they found or removed.
 """
 
+import hashlib
 import warnings
 from dataclasses import dataclass, field
 
@@ -19,6 +20,7 @@ from ._typing import FloatArray, IntArray
 from .tolerances import ZERO_AREA_RTOL  # noqa: F401  (also meshgeo.cleaning.ZERO_AREA_RTOL)
 from .topology import (
     _corner_fans,
+    _edge_defects,
     _unique_rows,
     degenerate_faces,
     duplicated_faces,
@@ -105,6 +107,29 @@ class MeshDefects:
         return ", ".join(parts) if parts else "no defects"
 
 
+#: ``(digest of the mesh, MeshDefects)`` of the last :func:`find_defects` call, so that
+#: :func:`clean_mesh` right after :func:`meshgeo.read_mesh` (which finds the defects to warn) does
+#: not find them again. Keyed by the bytes of the mesh, so a changed array is never mistaken.
+_last_defects: "tuple[bytes, MeshDefects] | None" = None
+
+
+def _mesh_digest(v, f):
+    digest = hashlib.blake2b(digest_size=20)
+    for array in (v, f):
+        digest.update(f"{array.dtype.str}{array.shape}".encode())
+        digest.update(memoryview(np.ascontiguousarray(array)).cast("B"))
+    return digest.digest()
+
+
+def _known_defects(v, f):
+    """The defects of the checked mesh ``(v, f)`` if :func:`find_defects` found them last, else
+    None."""
+    last = _last_defects
+    if last is not None and last[0] == _mesh_digest(v, f):
+        return last[1]
+    return None
+
+
 def find_defects(vertices: npt.ArrayLike, faces: npt.ArrayLike) -> MeshDefects:
     """List the defects of a triangle mesh without changing it.
 
@@ -124,14 +149,13 @@ def find_defects(vertices: npt.ArrayLike, faces: npt.ArrayLike) -> MeshDefects:
     duplicated = duplicated_faces(f)
     degenerate = degenerate_faces(f)
     proper = np.delete(f, np.union1d(duplicated, degenerate), axis=0)
-    if len(proper):
-        nm_edges = non_manifold_edges(proper)
-        nm_vertices = non_manifold_vertices(proper)
-        misoriented = misoriented_edges(proper)
+    if len(proper):  # the rules of non_manifold_edges, _vertices and misoriented_edges, one sort
+        nm_edges, misoriented, fans = _edge_defects(proper)
+        nm_vertices = np.flatnonzero(fans > 1)
     else:
         nm_edges, nm_vertices = np.zeros((0, 2), dtype=np.int64), np.zeros(0, dtype=np.int64)
         misoriented = nm_edges
-    return MeshDefects(
+    defects = MeshDefects(
         duplicated_faces=duplicated,
         degenerate_faces=degenerate,
         zero_area_faces=zero_area_faces(v, f),
@@ -140,6 +164,10 @@ def find_defects(vertices: npt.ArrayLike, faces: npt.ArrayLike) -> MeshDefects:
         misoriented_edges=misoriented,
         unreferenced_vertices=unreferenced_vertices(f, len(v)),
     )
+    global _last_defects
+    _last_defects = (_mesh_digest(v, f), MeshDefects(
+        **{name: getattr(defects, name).copy() for name in MeshDefects.__dataclass_fields__}))
+    return defects
 
 
 @dataclass(frozen=True)
@@ -330,21 +358,35 @@ def clean_mesh(vertices: npt.ArrayLike, faces: npt.ArrayLike, *, make_manifold: 
        a point), the largest fan keeps the vertex and each other fan gets its own copy.
 
     Finally unreferenced vertices are dropped. The cost is a few sorts of the ``3 m`` half-edges.
+    Right after :func:`find_defects` on the same mesh (as :func:`meshgeo.read_mesh` runs it), its
+    findings are reused (recognised by a digest of the arrays' bytes): on a mesh it found clean,
+    cleaning costs the digest (0.14 s at 1.31 million faces instead of 3.3 s).
     """
     v, f = as_mesh(vertices, faces)
+    # What find_defects already found on this very mesh (read_mesh finds it to warn) is not found
+    # again: its degenerate faces, its duplicates (the same rule: the first face of a vertex set
+    # is kept, degenerate faces aside), and whether any edge or vertex is non-manifold.
+    known = _known_defects(v, f)
     keep = np.ones(len(f), dtype=bool)
-    degenerate = degenerate_faces(f)
+    if known is None:
+        degenerate = degenerate_faces(f)
+    else:
+        degenerate = known.degenerate_faces
     keep[degenerate] = False
     candidates = np.flatnonzero(keep)
-    duplicated = candidates[duplicated_faces(f[candidates])] if len(candidates) else candidates
+    if known is not None:
+        duplicated = np.setdiff1d(known.duplicated_faces, degenerate)
+    else:
+        duplicated = candidates[duplicated_faces(f[candidates])] if len(candidates) else candidates
     keep[duplicated] = False
     zero = np.zeros(0, dtype=np.int64)
     if drop_zero_area:
-        zero = zero_area_faces(v, f)
+        zero = known.zero_area_faces if known is not None else zero_area_faces(v, f)
         zero = zero[keep[zero]]
         keep[zero] = False
     fins = np.zeros(0, dtype=np.int64)
-    if make_manifold and keep.any():
+    # removing faces never adds a face to an edge: no non-manifold edge found, no fin to cut
+    if make_manifold and keep.any() and (known is None or len(known.non_manifold_edges)):
         candidates = np.flatnonzero(keep)
         fins = candidates[_fin_faces(v, f[candidates])]
         keep[fins] = False
@@ -356,7 +398,10 @@ def clean_mesh(vertices: npt.ArrayLike, faces: npt.ArrayLike, *, make_manifold: 
         )
     g = f[kept]
     n_extra = 0
-    if make_manifold:
+    # the kept faces are those find_defects judged, and it found no pinched vertex: none to split
+    judged = (known is not None and not len(fins) and not len(zero)
+              and not len(known.non_manifold_vertices))
+    if make_manifold and not judged:
         g, n_extra = _split_pinched_vertices(g)
     n_ids = max(len(v), int(g.max()) + 1)
     used = np.zeros(n_ids, dtype=bool)

@@ -59,6 +59,27 @@ def _edge_table(faces):
     return unique, inverse, counts
 
 
+def _edge_defects(faces, fans=True):
+    """``(non-manifold edges, misoriented edges, fans per vertex or None)`` of ``faces`` (without
+    duplicated or degenerate faces), from one sort of the half-edges: what
+    :func:`non_manifold_edges`, :func:`misoriented_edges` and :func:`non_manifold_vertices` find.
+    """
+    f = np.asarray(faces, dtype=np.int64)
+    directed = halfedges(f).reshape(-1, 2)
+    unique, inverse, counts = _unique_rows(np.sort(directed, axis=1), return_inverse=True,
+                                           return_counts=True)
+    forward = (directed[:, 0] < directed[:, 1]).astype(np.int64)
+    n_forward = np.bincount(inverse, weights=forward, minlength=len(unique))
+    nm_edges = unique[counts > 2]
+    misoriented = unique[(counts == 2) & (n_forward != 1)]
+    if not fans:
+        return nm_edges, misoriented, None
+    n = int(f.max()) + 1
+    labels = _corner_fans(f, np.argsort(inverse, kind="stable"))
+    pairs = _unique_rows(np.stack([f.ravel(), labels.ravel()], axis=1))
+    return nm_edges, misoriented, np.bincount(pairs[:, 0], minlength=n)
+
+
 def edges(faces: npt.ArrayLike) -> IntArray:
     """Unique undirected edges, ``(e, 2)`` int64 with ``edges[:, 0] < edges[:, 1]``, sorted by
     rows."""
@@ -142,11 +163,13 @@ def non_manifold_edges(faces: npt.ArrayLike) -> IntArray:
     return e[counts > 2]
 
 
-def _corner_fans(faces):
+def _corner_fans(faces, edge_order=None):
     """Label every corner by the fan it belongs to, ``(m, 3)`` int64.
 
     Two corners of the same vertex are in the same fan when their faces share an edge through that
     vertex (any edge, manifold or not), transitively. Degenerate faces form fans of their own.
+    ``edge_order``: the half-edges (``3 k + c``, the edge opposite corner ``c`` of face ``k``) in
+    the stable order of their undirected edge, when known (faces without degenerate ones only).
     """
     f = np.asarray(faces)
     m = len(f)
@@ -158,7 +181,10 @@ def _corner_fans(faces):
     high_corner = np.where(a < b, end, start)
     edge_key = np.minimum(a, b) * (int(f.max()) + 1) + np.maximum(a, b)
     proper = a != b
-    order = np.argsort(edge_key[proper], kind="stable")
+    if edge_order is None:
+        order = np.argsort(edge_key[proper], kind="stable")
+    else:  # every face proper: the same stable order of the keys
+        order = edge_order
     key, kk = edge_key[proper][order], k[proper][order]
     low, high = low_corner[proper][order], high_corner[proper][order]
     same = np.flatnonzero(key[1:] == key[:-1])  # consecutive half-edges on one edge: link them

@@ -273,3 +273,74 @@ def test_make_manifold_on_random_triangle_soups(n, m, seed):
     np.testing.assert_array_equal(vertex_map[f2], faces[report.kept_faces])
     np.testing.assert_array_equal(v2, v[vertex_map])
     assert len(f2) + report.duplicated_faces + report.degenerate_faces + report.fin_faces == m
+
+
+def _cleaned_both_ways(v, f, **kwargs):
+    """clean_mesh cold, and right after find_defects on the same mesh (which it then reuses)."""
+    import meshgeo.cleaning as cleaning
+
+    cleaning._last_defects = None
+    try:
+        cold = clean_quietly(v, f, **kwargs)
+    except ValueError as exc:
+        cold = str(exc)
+    find_defects(v, f)
+    assert cleaning._known_defects(*cleaning.as_mesh(v, f)) is not None
+    try:
+        warm = clean_quietly(v, f, **kwargs)
+    except ValueError as exc:
+        warm = str(exc)
+    return cold, warm
+
+
+def _assert_same_cleaning(cold, warm):
+    assert type(cold) is type(warm)
+    if isinstance(cold, str):
+        assert cold == warm
+        return
+    for a, b in zip(cold[:3], warm[:3]):
+        np.testing.assert_array_equal(a, b)
+    assert cold[3].counts() == warm[3].counts()
+    np.testing.assert_array_equal(cold[3].kept_faces, warm[3].kept_faces)
+
+
+@settings(deadline=None, max_examples=80)
+@given(st.integers(3, 9), st.integers(1, 24), st.integers(0, 2**31 - 1), st.booleans(),
+       st.booleans())
+def test_clean_after_find_defects_equals_clean_alone(n, m, seed, make_manifold, drop_zero_area):
+    # clean_mesh reuses the defects find_defects (read_mesh) found on the same mesh
+    rng = np.random.default_rng(seed)
+    faces = rng.integers(0, n, size=(m, 3))
+    v = rng.standard_normal((n, 3))
+    v[rng.integers(0, n)] = v[0]  # a zero-area face now and then
+    cold, warm = _cleaned_both_ways(v, faces, make_manifold=make_manifold,
+                                    drop_zero_area=drop_zero_area)
+    _assert_same_cleaning(cold, warm)
+
+
+@pytest.mark.parametrize("name", ["man1.ply", "man2.ply"])
+def test_clean_of_a_read_mesh_reuses_its_defects_and_equals_clean_alone(name):
+    v, f = read_mesh_quietly(name)
+    for make_manifold in (False, True):
+        _assert_same_cleaning(*_cleaned_both_ways(v, f, make_manifold=make_manifold))
+
+
+def test_defects_of_a_changed_mesh_are_not_reused():
+    import meshgeo.cleaning as cleaning
+
+    v, f = icosphere(1)
+    find_defects(v, f)
+    f2 = f.copy()
+    f2[3] = f2[4]
+    assert cleaning._known_defects(v, f2) is None
+    assert clean_quietly(v, f2)[3].duplicated_faces == 1
+
+
+def test_clean_after_find_defects_splits_pinches_left_by_removed_fins():
+    # no pinched vertex before the fins go, one after: the reused defects must not skip the split
+    faces = np.array([[3, 3, 0], [2, 2, 2], [2, 0, 3], [3, 2, 4], [1, 2, 0], [0, 4, 3],
+                      [0, 3, 1]])
+    v = np.random.default_rng(305).standard_normal((5, 3))
+    cold, warm = _cleaned_both_ways(v, faces, make_manifold=True)
+    assert cold[3].fin_faces and cold[3].split_vertices
+    _assert_same_cleaning(cold, warm)
