@@ -75,7 +75,7 @@ def _edge_defects(faces, fans=True):
     if not fans:
         return nm_edges, misoriented, None
     n = int(f.max()) + 1
-    labels = _corner_fans(f, np.argsort(inverse, kind="stable"))
+    labels = _corner_fans(f, inverse)
     pairs = _unique_rows(np.stack([f.ravel(), labels.ravel()], axis=1))
     return nm_edges, misoriented, np.bincount(pairs[:, 0], minlength=n)
 
@@ -163,34 +163,35 @@ def non_manifold_edges(faces: npt.ArrayLike) -> IntArray:
     return e[counts > 2]
 
 
-def _corner_fans(faces, edge_order=None):
+def _corner_fans(faces, edge_ids=None):
     """Label every corner by the fan it belongs to, ``(m, 3)`` int64.
 
     Two corners of the same vertex are in the same fan when their faces share an edge through that
     vertex (any edge, manifold or not), transitively. Degenerate faces form fans of their own.
-    ``edge_order``: the half-edges (``3 k + c``, the edge opposite corner ``c`` of face ``k``) in
-    the stable order of their undirected edge, when known (faces without degenerate ones only).
+    ``edge_ids``: the undirected edge of every half-edge ``3 k + c`` (the edge opposite corner
+    ``c`` of face ``k``), when known (faces without degenerate ones only).
     """
     f = np.asarray(faces)
     m = len(f)
-    k = np.repeat(np.arange(m), 3)
-    c = np.tile(np.arange(3), m)
-    start, end = (c + 1) % 3, (c + 2) % 3
-    a, b = f[k, start], f[k, end]
-    low_corner = np.where(a < b, start, end)
-    high_corner = np.where(a < b, end, start)
-    edge_key = np.minimum(a, b) * (int(f.max()) + 1) + np.maximum(a, b)
-    proper = a != b
-    if edge_order is None:
-        order = np.argsort(edge_key[proper], kind="stable")
-    else:  # every face proper: the same stable order of the keys
-        order = edge_order
-    key, kk = edge_key[proper][order], k[proper][order]
-    low, high = low_corner[proper][order], high_corner[proper][order]
+    if edge_ids is None:
+        a, b = f[:, [1, 2, 0]].ravel(), f[:, [2, 0, 1]].ravel()
+        edge_key = np.minimum(a, b) * (int(f.max()) + 1) + np.maximum(a, b)
+        proper = np.flatnonzero(a != b)
+        order = proper[np.argsort(edge_key[proper], kind="stable")]
+        key = edge_key[order]
+    else:  # every face proper: the stable order of the edge ids is that of the keys
+        order = np.argsort(edge_ids, kind="stable")
+        key = edge_ids[order]
+    kk, cc = np.divmod(order, 3)
+    start, end = (cc + 1) % 3, (cc + 2) % 3
+    flat = f.ravel()
+    forward = flat[3 * kk + start] < flat[3 * kk + end]
+    low = np.where(forward, start, end) + 3 * kk  # corners as 3 k + c
+    high = np.where(forward, end, start) + 3 * kk
     same = np.flatnonzero(key[1:] == key[:-1])  # consecutive half-edges on one edge: link them
-    rows = np.r_[3 * kk[same] + low[same], 3 * kk[same] + high[same]]
-    cols = np.r_[3 * kk[same + 1] + low[same + 1], 3 * kk[same + 1] + high[same + 1]]
-    graph = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(3 * m, 3 * m))
+    rows = np.r_[low[same], high[same]]
+    cols = np.r_[low[same + 1], high[same + 1]]
+    graph = sp.csr_matrix((np.ones(len(rows), dtype=np.int32), (rows, cols)), shape=(3 * m, 3 * m))
     _, labels = _csgraph_components(graph, directed=False)
     return labels.reshape(m, 3)
 
