@@ -81,6 +81,28 @@ def vertex_face_csr(faces, n_vertices):
 
 
 @njit(cache=True, nogil=True)
+def faces_by_first_vertex(faces, n_vertices):
+    """``(perm, inverse)``: the faces in the order of their smallest vertex label (a stable
+    counting sort), ``faces[perm]``; face ``k`` is at ``inverse[k]`` there."""
+    m = faces.shape[0]
+    start = np.empty(n_vertices + 1, np.int64)
+    for i in range(n_vertices + 1):
+        start[i] = 0
+    for k in range(m):
+        start[min(faces[k, 0], faces[k, 1], faces[k, 2]) + 1] += 1
+    for i in range(n_vertices):
+        start[i + 1] += start[i]
+    perm = np.empty(m, np.int64)
+    inverse = np.empty(m, np.int64)
+    for k in range(m):
+        i = min(faces[k, 0], faces[k, 1], faces[k, 2])
+        perm[start[i]] = k
+        inverse[k] = start[i]
+        start[i] += 1
+    return perm, inverse
+
+
+@njit(cache=True, nogil=True)
 def face_neighbours(faces, ptr, face_of):
     """(m, 3) the face across the edge opposite each corner; -1 on boundary or non-manifold edges.
 
@@ -228,23 +250,30 @@ def _across_vertex(faces, lengths, neighbour, k, c, ax, ay, bx, by):
     return -1, np.nan, np.nan
 
 
-def _corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below, capacity=None):
+def _corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below, capacity=None,
+                      degenerate=None):
     """The update triangles of :func:`_fill_corner_triangles`, ``(tq, tu, tw, pos, n_split)``,
     in arrays doubled here from ``capacity`` (default ``6 m + 64``) until they fit (plain Python:
-    no growth code in the kernel to compile); only long strips of virtual edges need more."""
+    no growth code in the kernel to compile); only long strips of virtual edges need more.
+    ``degenerate``: the faces with a repeated index in the order their bare edges are written
+    (default: ascending)."""
     capacity = 6 * faces.shape[0] + 64 if capacity is None else capacity
+    if degenerate is None:
+        degenerate = np.flatnonzero((faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2])
+                                    | (faces[:, 0] == faces[:, 2]))
     while True:
         tq, tu, tw = (np.empty(capacity, np.int32) for _ in range(3))
         pos = np.empty((capacity, 4))
         n_tri, n_split = _fill_corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below,
-                                                tq, tu, tw, pos)
+                                                tq, tu, tw, pos, degenerate)
         if n_tri >= 0:
             return tq[:n_tri], tu[:n_tri], tw[:n_tri], pos[:n_tri], n_split
         capacity *= 2
 
 
 @njit(cache=True, nogil=True)
-def _fill_corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below, tq, tu, tw, pos):
+def _fill_corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below, tq, tu, tw, pos,
+                           degenerate):
     """Update triangles (q; u, w) of every corner, q at the origin, u at (ux, uy), w at (wx, wy).
 
     A corner (q; a, b) gives its own face, except that
@@ -257,22 +286,21 @@ def _fill_corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below, 
       wedge is split the same way (a wider stencil; ``wide_below = 0`` gives the Kimmel-Sethian
       table, ``> 1`` splits every such corner).
 
-    A face with a repeated index gives bare edges between its distinct vertices. The corners
+    A face with a repeated index (``degenerate``, in that order) gives bare edges between its
+    distinct vertices, first. The corners
     are visited vertex after vertex (``ptr``, ``face_of``: the faces around each vertex), so that
     the triangles of neighbouring vertices come out together. They are written to ``tq``, ``tu``,
     ``tw`` and ``pos`` ((capacity,) int32 and (capacity, 4)); returns ``(n_tri, n_split)``, or
     ``(-1, 0)`` when the arrays are too small.
     """
-    m = faces.shape[0]
     n = ptr.shape[0] - 1
     capacity = tq.shape[0]
     seen_vertex = np.empty(MAX_UNFOLD_STEPS, np.int64)
     seen_pos = np.empty((MAX_UNFOLD_STEPS, 2))
     n_tri = np.int64(0)  # not a literal: one signature for _put
     n_split = 0
-    for k in range(m):
-        if not has_repeated_index(faces, k):
-            continue
+    for kk in range(degenerate.shape[0]):
+        k = degenerate[kk]
         for c in range(3):
             for s in range(1, 3):
                 q = faces[k, c]
@@ -404,13 +432,24 @@ def _build_update_table(v, faces, wide_below, rtol):
     # Each step's inputs are dropped as soon as the next no longer needs them: the peak is the
     # corner triangles (528 bytes a vertex of the wide stencil) beside the grouped table.
     n = v.shape[0]
+    # The faces are put in the order of their first vertex on the curve, so that the faces
+    # around a vertex sit together in memory (the file's order scatters them: at 441k vertices
+    # the neighbour search took 4x as long); each vertex's list still names its faces in the
+    # file's order, so the triangles come out as before and the table is bitwise the same.
+    ptr, face_of = vertex_face_csr(faces, n)
+    perm, inverse = faces_by_first_vertex(faces, n)
+    faces = faces[perm]
+    face_of = inverse[face_of]
+    degenerate = inverse[np.flatnonzero((faces[inverse, 0] == faces[inverse, 1])
+                                        | (faces[inverse, 1] == faces[inverse, 2])
+                                        | (faces[inverse, 0] == faces[inverse, 2]))]
+    del perm, inverse
     lengths = face_edge_lengths(v, faces)
     del v
-    ptr, face_of = vertex_face_csr(faces, n)
     neighbour = face_neighbours(faces, ptr, face_of)
     tq, tu, tw, pos, n_split = _corner_triangles(faces, lengths, neighbour, ptr, face_of,
-                                                 wide_below)
-    del faces, lengths, neighbour, ptr, face_of
+                                                 wide_below, degenerate=degenerate)
+    del faces, lengths, neighbour, ptr, face_of, degenerate
     grouped = _group_table(n, tq, tu, tw, pos, rtol)
     del tq, tu, tw, pos
     return _two_entry_table(*grouped), n_split

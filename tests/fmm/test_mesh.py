@@ -458,13 +458,15 @@ def test_update_triangles_that_overflow_their_arrays_are_rebuilt_larger():
     lengths = _mesh_table.face_edge_lengths(v, f)
     ptr, face_of = _mesh_table.vertex_face_csr(f, len(v))
     neighbour = _mesh_table.face_neighbours(f, ptr, face_of)
-    small = [np.empty(10, np.int32) for _ in range(3)] + [np.empty((10, 4))]
+    none = np.zeros(0, np.int64)  # no face with a repeated index
+    small = [np.empty(10, np.int32) for _ in range(3)] + [np.empty((10, 4)), none]
     assert _mesh_table._fill_corner_triangles(f, lengths, neighbour, ptr, face_of, 2.0,
                                               *small) == (-1, 0)
     tq, tu, tw, pos, n_split = _mesh_table._corner_triangles(f, lengths, neighbour, ptr, face_of,
                                                              2.0, capacity=10)  # doubled 7 times
     assert n_split > 0 and len(tq) == len(tu) == len(tw) == len(pos) > 3 * len(f)
-    big = [np.empty(100 * len(f), np.int32) for _ in range(3)] + [np.empty((100 * len(f), 4))]
+    big = [np.empty(100 * len(f), np.int32) for _ in range(3)] + [np.empty((100 * len(f), 4)),
+                                                                    none]
     n_tri, n_big = _mesh_table._fill_corner_triangles(f, lengths, neighbour, ptr, face_of, 2.0,
                                                       *big)
     assert (n_tri, n_big) == (len(tq), n_split)
