@@ -410,24 +410,37 @@ def locality_order(v):
     return order, rank
 
 
-def build_update_table(v, faces, wide_below, rtol):
+#: Steps of :func:`build_update_table`, each reported to its ``step`` callable.
+BUILD_STEPS = 5
+
+
+def build_update_table(v, faces, wide_below, rtol, step=None):
     """Per-mesh precomputation: ``(table, n_split, order, rank)``.
 
     The update table (see the module doc) is built on the vertices relabelled by
     :func:`locality_order` (a Morton curve); marches run in those labels (``rank`` maps a vertex
     to its label, ``order`` back). ``wide_below`` selects the stencil (see
     ``_corner_triangles``); triangles with ``2 * area <= rtol * longest**2`` give no entry.
-    ``n_split`` counts the corners replaced by two virtual triangles.
+    ``n_split`` counts the corners replaced by two virtual triangles. ``step()`` is called after
+    each of the :data:`BUILD_STEPS` steps (a progress bar's advance; Ctrl-C stops the build
+    between two steps, each a kernel of under a second at 1.3 million faces).
     """
+    step = _no_step if step is None else step
     # Plain Python around two kernels: a numba caller would link and re-optimise the whole
     # table builder once more when compiled (seconds on a cold cache), for a relabelling numpy
     # does in microseconds.
     order, rank = locality_order(v)
-    table, n_split = _build_update_table(v[order], rank[faces], float(wide_below), float(rtol))
+    step()
+    table, n_split = _build_update_table(v[order], rank[faces], float(wide_below), float(rtol),
+                                         step)
     return table, n_split, order, rank
 
 
-def _build_update_table(v, faces, wide_below, rtol):
+def _no_step():
+    pass
+
+
+def _build_update_table(v, faces, wide_below, rtol, step=_no_step):
     # Each step a kernel called from Python (not one kernel calling them): cheaper to compile.
     # Each step's inputs are dropped as soon as the next no longer needs them: the peak is the
     # corner triangles (528 bytes a vertex of the wide stencil) beside the grouped table.
@@ -447,12 +460,17 @@ def _build_update_table(v, faces, wide_below, rtol):
     lengths = face_edge_lengths(v, faces)
     del v
     neighbour = face_neighbours(faces, ptr, face_of)
+    step()
     tq, tu, tw, pos, n_split = _corner_triangles(faces, lengths, neighbour, ptr, face_of,
                                                  wide_below, degenerate=degenerate)
     del faces, lengths, neighbour, ptr, face_of, degenerate
+    step()
     grouped = _group_table(n, tq, tu, tw, pos, rtol)
     del tq, tu, tw, pos
-    return _two_entry_table(*grouped), n_split
+    step()
+    table = _two_entry_table(*grouped)
+    step()
+    return table, n_split
 
 
 def _two_entry_table(group_ptr, groups, entries):

@@ -142,6 +142,12 @@ class MeshMarcher:
         corner. ``"wide"`` (default): an acute corner is split too, through the vertex across its
         opposite edge when that vertex lies inside the corner's wedge; about 1.5 times the work
         of a march for half the error (see Notes).
+    progress : bool, optional
+        Show a progress bar over the construction's steps (about 3 s of CPU at 1.3 million faces).
+    callback : callable, optional
+        ``callback(done, total)`` after each step of the construction (``total`` steps, each under
+        a second of CPU at 1.3 million faces); an exception it raises stops the construction, as
+        Ctrl-C does between two steps.
 
     Raises
     ------
@@ -202,10 +208,17 @@ class MeshMarcher:
     """
 
     def __init__(self, vertices: npt.ArrayLike, faces: npt.ArrayLike, *,
-                 stencil: str = "wide") -> None:
+                 stencil: str = "wide", progress: bool = False,
+                 callback: Callable[[int, int], object] | None = None) -> None:
         v, f = as_mesh(vertices, faces)
         if not isinstance(stencil, str) or stencil not in STENCILS:
             raise ValueError(f"`stencil` must be one of {tuple(STENCILS)}; got {stencil!r}")
+        with Progress(_mesh_table.BUILD_STEPS + 1, progress=bool(progress), callback=callback,
+                      desc="marcher") as bar:
+            self._build(v, f, stencil, lambda: bar.advance(1))
+
+    def _build(self, v: npt.NDArray[np.float64], f: npt.NDArray[np.int64], stencil: str,
+               step: Callable[[], object]) -> None:
         used = np.zeros(len(v), np.bool_)
         used[f.ravel()] = True
         scale = _length_scale(v, used)
@@ -223,8 +236,9 @@ class MeshMarcher:
         self.stencil = stencil
         self._vertices, self._faces, self._used = v, f, used
         self._scale = scale
+        step()
         table, self.n_split, self._order, self._rank = _mesh_table.build_update_table(
-            unit_v, f, STENCILS[stencil], ZERO_AREA_RTOL
+            unit_v, f, STENCILS[stencil], ZERO_AREA_RTOL, step
         )
         self._table = table
         self._marches, self._table_moved = 0, False  # the table moves onto huge pages (see

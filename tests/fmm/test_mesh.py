@@ -504,3 +504,45 @@ def test_table_moved_onto_huge_pages_gives_the_same_marches(monkeypatch):
         np.testing.assert_array_equal(marcher.distance(source), geodesic_distance(v, f, source))
     np.testing.assert_array_equal(marcher.distance(3), first)
     assert len(moved) == 1  # moved once, at the second march
+
+
+# --------------------------------------------------------------------------- construction progress
+def test_construction_reports_each_step_and_stops_when_the_callback_raises():
+    from fmm import _mesh_table
+
+    v, f = icosphere(3)
+    seen = []
+    marcher = MeshMarcher(v, f, callback=lambda done, total: seen.append((done, total)))
+    total = _mesh_table.BUILD_STEPS + 1
+    assert seen == [(k, total) for k in range(1, total + 1)]
+    np.testing.assert_array_equal(marcher.distance(0), MeshMarcher(v, f).distance(0))
+
+    class Stop(Exception):
+        pass
+
+    def stop(done, total):
+        if done == 2:
+            raise Stop
+
+    with pytest.raises(Stop):
+        MeshMarcher(v, f, callback=stop)
+
+
+def test_construction_progress_bar_and_ctrl_c(capsys):
+    import os
+    import signal
+
+    v, f = icosphere(3)
+    MeshMarcher(v, f, progress=True)
+    assert "marcher" in capsys.readouterr().err
+
+    def interrupt(done, total):  # Ctrl-C arriving during the construction
+        if done == 1:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            MeshMarcher(v, f, callback=interrupt)
+    finally:
+        signal.signal(signal.SIGINT, previous)
