@@ -132,7 +132,7 @@ def compute_samplings(v, f, n_max, first, *, progress=False):
     marcher (its precomputation is most of a run on a big mesh: built once for both)."""
     cost = curvature_cost(v, f)
     t0 = time.perf_counter()
-    marcher = fmm.MeshMarcher(v, f)
+    marcher = fmm.MeshMarcher(v, f, progress=progress)
     p_u, r_u = marcher.farthest_points(n_max + 1, first=first, return_radius=True,
                                        progress=progress)
     t1 = time.perf_counter()
