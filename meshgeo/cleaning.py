@@ -6,7 +6,6 @@ duplicated, degenerate and zero-area faces and unreferenced vertices, and with
 :func:`meshgeo.is_manifold` holds afterwards. Both say what they found or removed.
 """
 
-import hashlib
 import warnings
 from dataclasses import dataclass, field
 
@@ -16,6 +15,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components as _csgraph_components
 
 from ._checks import MeshWarning, as_mesh, unit_scaled
+from .array_store import content_key
 from ._typing import FloatArray, IntArray
 from .tolerances import ZERO_AREA_RTOL  # noqa: F401  (also meshgeo.cleaning.ZERO_AREA_RTOL)
 from .topology import (
@@ -24,9 +24,6 @@ from .topology import (
     _unique_rows,
     degenerate_faces,
     duplicated_faces,
-    misoriented_edges,
-    non_manifold_edges,
-    non_manifold_vertices,
     unreferenced_vertices,
 )
 
@@ -110,15 +107,11 @@ class MeshDefects:
 #: ``(digest of the mesh, MeshDefects)`` of the last :func:`find_defects` call, so that
 #: :func:`clean_mesh` right after :func:`meshgeo.read_mesh` (which finds the defects to warn) does
 #: not find them again. Keyed by the bytes of the mesh, so a changed array is never mistaken.
-_last_defects: "tuple[bytes, MeshDefects] | None" = None
+_last_defects: "tuple[str, MeshDefects] | None" = None
 
 
 def _mesh_digest(v, f):
-    digest = hashlib.blake2b(digest_size=20)
-    for array in (v, f):
-        digest.update(f"{array.dtype.str}{array.shape}".encode())
-        digest.update(memoryview(np.ascontiguousarray(array)).cast("B"))
-    return digest.digest()
+    return content_key(v, f)
 
 
 def _known_defects(v, f):
@@ -360,7 +353,7 @@ def clean_mesh(vertices: npt.ArrayLike, faces: npt.ArrayLike, *, make_manifold: 
     Finally unreferenced vertices are dropped. The cost is a few sorts of the ``3 m`` half-edges.
     Right after :func:`find_defects` on the same mesh (as :func:`meshgeo.read_mesh` runs it), its
     findings are reused (recognised by a digest of the arrays' bytes): on a mesh it found clean,
-    cleaning costs the digest (0.14 s at 1.31 million faces instead of 3.3 s).
+    cleaning then costs little more than the digest (``docs/library/mesh.md``).
     """
     v, f = as_mesh(vertices, faces)
     # What find_defects already found on this very mesh (read_mesh finds it to warn) is not found
