@@ -15,8 +15,8 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components as _csgraph_components
 
 from ._checks import MeshWarning, as_mesh, unit_scaled
-from .array_store import content_key
 from ._typing import FloatArray, IntArray
+from .array_store import content_key
 from .tolerances import ZERO_AREA_RTOL  # noqa: F401  (also meshgeo.cleaning.ZERO_AREA_RTOL)
 from .topology import (
     _corner_fans,
