@@ -344,3 +344,22 @@ def test_clean_after_find_defects_splits_pinches_left_by_removed_fins():
     cold, warm = _cleaned_both_ways(v, faces, make_manifold=True)
     assert cold[3].fin_faces and cold[3].split_vertices
     _assert_same_cleaning(cold, warm)
+
+
+def test_clean_right_after_read_mesh_does_not_search_again(tmp_path, monkeypatch):
+    import meshgeo.cleaning as cleaning
+    from meshgeo import write_mesh
+
+    v, f = icosphere(3)
+    path = write_mesh(tmp_path / "s.ply", v, f)
+    v, f = read_mesh(path)
+
+    def searched(*args, **kwargs):
+        raise AssertionError("searched again")
+
+    for name in ("_fin_faces", "_split_pinched_vertices", "degenerate_faces", "duplicated_faces"):
+        monkeypatch.setattr(cleaning, name, searched)
+    v2, f2, vertex_map, report = clean_quietly(v, f, make_manifold=True)
+    assert not report.changed and np.array_equal(f2, f) and np.array_equal(v2, v)
+    with pytest.raises(AssertionError, match="searched again"):
+        clean_quietly(v, f[::-1], make_manifold=True)  # another mesh: searched
