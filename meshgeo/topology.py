@@ -74,10 +74,15 @@ def _edge_defects(faces, fans=True):
     misoriented = unique[(counts == 2) & (n_forward != 1)]
     if not fans:
         return nm_edges, misoriented, None
-    n = int(f.max()) + 1
-    labels = _corner_fans(f, inverse)
-    pairs = _unique_rows(np.stack([f.ravel(), labels.ravel()], axis=1))
-    return nm_edges, misoriented, np.bincount(pairs[:, 0], minlength=n)
+    return nm_edges, misoriented, _fan_counts(f, _corner_fans(f, inverse), int(f.max()) + 1)
+
+
+def _fan_counts(faces, labels, n):
+    """Fans at each vertex ``0 .. n - 1`` from the corners' fan labels: a fan holds the corners of
+    one vertex only (its links join corners of one vertex), so each label names one vertex."""
+    vertex_of = np.empty(int(labels.max()) + 1, dtype=np.int64)
+    vertex_of[labels.ravel()] = np.asarray(faces).ravel()
+    return np.bincount(vertex_of, minlength=n)
 
 
 def edges(faces: npt.ArrayLike) -> IntArray:
@@ -204,9 +209,7 @@ def _fans_per_vertex(faces):
     proper = np.delete(f, degenerate_faces(f), axis=0)
     counts = np.zeros(n, dtype=np.int64)
     if len(proper):
-        labels = _corner_fans(proper)
-        pairs = _unique_rows(np.stack([proper.ravel(), labels.ravel()], axis=1))
-        counts += np.bincount(pairs[:, 0], minlength=n)
+        counts += _fan_counts(proper, _corner_fans(proper), n)
     return counts
 
 
