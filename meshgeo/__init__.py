@@ -24,6 +24,7 @@ from .array_store import (
     save_arrays,
 )
 from .cleaning import CleanReport, MeshDefects, clean_mesh, find_defects, zero_area_faces
+from .cloud_io import PointCloudFileError, read_point_cloud
 from .intrinsic import (
     IntrinsicTriangulation,
     point_cloud_faces,
@@ -121,6 +122,8 @@ __all__ = [
     "new_digest",
     "point_cloud_faces",
     "point_cloud_normals",
+    "PointCloudFileError",
+    "read_point_cloud",
     "non_manifold_edges",
     "non_manifold_vertices",
     "Progress",

@@ -25,10 +25,14 @@ import numpy as np  # noqa: E402
 from matplotlib import cm, colors  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
+import fmm  # noqa: E402
 import meshgeo  # noqa: E402
+import spectral  # noqa: E402
 from eikgeo.parts.shared.datasets import load_mesh_file  # noqa: E402
 from eikgeo.runtime.io import InputError  # noqa: E402
 from eikgeo.runtime.print_size import FULL_WIDTH_IN  # noqa: E402
+from meshgeo.cloud_io import ply_face_count  # noqa: E402
+from meshgeo.intrinsic import N_NEIGHBORS  # noqa: E402
 
 #: World axis -> plotted (X, Y, Z) with Z vertical; the default view looks along +Y.
 _UP = {
@@ -297,6 +301,10 @@ class UserMesh:
         The axis pointing up in the mesh (``'y'`` or ``'z'``), for drawing.
     cleaning : dict
         ``{change: count}`` of :meth:`meshgeo.CleanReport.counts` (all zero for built-ins).
+    kind : str
+        ``'mesh'``, or ``'cloud'`` for a point cloud (``f`` empty, shape ``(0, 3)``).
+    non_manifold : int
+        Non-manifold edges kept as they are (served by the robust Laplacian and the marcher).
     """
 
     name: str
@@ -305,6 +313,24 @@ class UserMesh:
     source: str
     up: str = "z"
     cleaning: dict = field(default_factory=dict)
+    kind: str = "mesh"
+    non_manifold: int = 0
+
+    @property
+    def is_cloud(self):
+        """Whether this is a point cloud (``f`` is then empty)."""
+        return self.kind == "cloud"
+
+    @property
+    def laplacian(self):
+        """The Laplacian its spectra use: a key of :data:`LAPLACIANS`."""
+        return "point_cloud" if self.is_cloud else ("robust" if self.non_manifold else
+                                                   "cotangent")
+
+    @property
+    def geodesics(self):
+        """How its geodesic distances are computed: a key of :data:`GEODESICS`."""
+        return "cloud" if self.is_cloud else "mesh"
 
 
 def guess_up(v):
@@ -326,30 +352,191 @@ def require_inputs(paths, what):
         raise InputError(f"{what} not found: {listed} {verb} not exist (or are not regular files)")
 
 
-def read_user_mesh(path, what="--mesh", *, up=None):
-    """Read a ``.ply``/``.off``/``.obj`` file with :func:`meshgeo.read_mesh` and clean it.
+#: The Laplacians the parts name in their outputs (``UserMesh.laplacian``).
+LAPLACIANS = {
+    "cotangent": "cotangent Laplacian (half-cotangent weights)",
+    "robust": "robust Laplacian (intrinsic Delaunay on the tufted cover)",
+    "point_cloud": "point-cloud Laplacian (robust, on the local tangent triangulations)",
+}
+#: How the parts compute geodesic distance (``UserMesh.geodesics``).
+GEODESICS = {
+    "mesh": "fast marching on the mesh",
+    "cloud": "fast marching on the point cloud's local triangulations",
+}
+#: The suffixes always read as point clouds (a ``.ply`` is one when it has no faces).
+CLOUD_ONLY_SUFFIXES = (".xyz", ".pts", ".npy")
 
-    Cleaning is :func:`meshgeo.clean_mesh` with ``make_manifold=True``: duplicated and degenerate
-    faces removed, non-manifold edges cut to two faces, pinched vertices split, unreferenced
-    vertices dropped; the counts land in ``UserMesh.cleaning`` and ``source``.
+
+def is_point_cloud_file(path):
+    """Whether ``path`` holds a point cloud: ``.xyz``/``.pts``/``.npy``, or a PLY without faces."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix in CLOUD_ONLY_SUFFIXES:
+        return True
+    if suffix != ".ply" or not path.is_file():
+        return False
+    try:
+        return ply_face_count(path) == 0
+    except (meshgeo.PointCloudFileError, OSError, ValueError):
+        return False  # not a PLY header: the mesh reader names the problem
+
+
+def read_user_cloud(path, what="--mesh", *, up=None, n_neighbors=N_NEIGHBORS):
+    """A point cloud from a file as a ``UserMesh`` of kind ``'cloud'`` (``f`` empty).
 
     Raises
     ------
     InputError
-        The file is missing, unreadable, or left with no faces after cleaning.
+        The file is missing or not a usable cloud (:func:`meshgeo.read_point_cloud`'s message:
+        the file, what was expected and what was found).
     """
     path = Path(path)
+    try:
+        p = meshgeo.read_point_cloud(path, n_neighbors=n_neighbors)
+    except meshgeo.PointCloudFileError as exc:
+        raise InputError(f"{what} unusable: {exc}") from None
+    return UserMesh(path.stem, p, np.zeros((0, 3), dtype=np.int64),
+                    f"{path} (point cloud of {len(p)} points)", up or guess_up(p), {},
+                    kind="cloud")
+
+
+def read_user_mesh(path, what="--mesh", *, up=None, non_manifold=None, clouds=False,
+                   n_neighbors=N_NEIGHBORS):
+    """Read a ``.ply``/``.off``/``.obj`` file with :func:`meshgeo.read_mesh` and clean it, or a
+    point cloud (``clouds=True``) with :func:`read_user_cloud`.
+
+    Cleaning is :func:`meshgeo.clean_mesh`: duplicated and degenerate faces removed,
+    unreferenced vertices dropped; the counts land in ``UserMesh.cleaning`` and ``source``.
+    Non-manifold edges and pinched vertices are cut (``make_manifold=True``) unless
+    ``non_manifold`` says how the caller serves them as they are (e.g. ``"spectra from the
+    robust Laplacian"``): then they are kept, counted in ``UserMesh.non_manifold``, and one
+    :class:`meshgeo.MeshWarning` says what was done.
+
+    Raises
+    ------
+    InputError
+        The file is missing, unreadable, or left with no faces after cleaning; a point cloud
+        where ``clouds`` is False (the message says why the command needs a mesh).
+    """
+    path = Path(path)
+    if is_point_cloud_file(path):
+        if clouds is True:
+            return read_user_cloud(path, what, up=up, n_neighbors=n_neighbors)
+        reason = clouds if isinstance(clouds, str) and clouds else "it needs a triangle mesh"
+        raise InputError(f"{what} {path}: a point cloud, which this command cannot take: "
+                         f"{reason}")
     v, f, notes = load_mesh_file(path, what)
+    keep = non_manifold is not None
     with warnings.catch_warnings():  # the defects are counted by the report below
         warnings.simplefilter("ignore", meshgeo.MeshWarning)
-        v2, f2, _, report = meshgeo.clean_mesh(v, f, make_manifold=True, return_report=True)
+        v2, f2, _, report = meshgeo.clean_mesh(v, f, make_manifold=not keep, return_report=True)
     if len(f2) == 0:
         raise InputError(f"{what} unusable: {path} has no faces left after cleaning "
                          f"({report.summary()})")
+    kept = int(len(meshgeo.non_manifold_edges(f2))) if keep else 0
     source = f"{path} ({len(v)} vertices, {len(f)} faces)"
     source += (f"; cleaned: {report.summary()} → {len(v2)} vertices, {len(f2)} faces"
                if report.changed else "; clean as stored")
-    return UserMesh(path.stem, v2, f2, source, up or guess_up(v2), report.counts())
+    if kept:
+        source += f"; {kept} non-manifold edges kept"
+        warnings.warn(f"{what} {path.name}: {kept} non-manifold edge{'s' if kept > 1 else ''} "
+                      f"kept: {non_manifold}", meshgeo.MeshWarning, stacklevel=2)
+    return UserMesh(path.stem, v2, f2, source, up or guess_up(v2), report.counts(),
+                    non_manifold=kept)
+
+
+def user_laplacian(m):
+    """``(L, M)`` of ``m`` with the Laplacian it names (``m.laplacian``): the cotangent one with
+    the barycentric mass, :func:`spectral.robust_laplacian`, or
+    :func:`spectral.point_cloud_laplacian`. ``M`` is returned as its diagonal ``(n,)``."""
+    if m.is_cloud:
+        L, M = spectral.point_cloud_laplacian(m.v)
+    elif m.non_manifold:
+        L, M = spectral.robust_laplacian(m.v, m.f)
+    else:
+        L = spectral.laplacian(m.v, m.f, "half_cotangent")
+        M = spectral.barycenter_vertex_mass_matrix(m.v, m.f)
+    return L.tocsr(), np.asarray(M.diagonal(), dtype=np.float64)
+
+
+def user_spectrum(m, k, cache_dir=None, *, n_jobs=None):
+    """The first ``k`` eigenpairs of ``m`` with the Laplacian it names; ``(evals, evecs)``.
+
+    Cached under ``cache_dir/spectra`` as :func:`eikgeo.runtime.mesh_cache.spectrum`.
+    """
+    directory = None if cache_dir is None else Path(cache_dir) / "spectra"
+    if m.is_cloud:
+        return spectral.point_cloud_spectrum(m.v, int(k), cache_dir=directory, n_jobs=n_jobs)
+    cls = "robust" if m.non_manifold else "half_cotangent"
+    return spectral.laplacian_spectrum(m.v, m.f, int(k), cls, cache_dir=directory,
+                                       n_jobs=n_jobs)
+
+
+def user_area(m):
+    """Surface area: the faces' (a mesh) or the point-cloud Laplacian's total mass (a cloud)."""
+    if m.is_cloud:
+        return float(user_laplacian(m)[1].sum())
+    return float(meshgeo.face_areas(m.v, m.f).sum())
+
+
+def user_marcher(m):
+    """A geodesic marcher of ``m`` (``distance``, ``distances``, ``farthest_points``):
+    :class:`fmm.PointCloudMarcher` for a cloud, :class:`fmm.MeshMarcher` (any triangle soup)
+    for a mesh."""
+    if m.is_cloud:
+        return fmm.PointCloudMarcher(m.v)
+    return fmm.MeshMarcher(m.v, m.f)
+
+
+def unsigned_mean_curvature(m):
+    """``|H| = ½ |M⁻¹ L V|`` per vertex with ``m``'s own Laplacian (orientation-free, so it
+    serves non-manifold meshes and clouds, whose faces have no consistent orientation)."""
+    L, mass = user_laplacian(m)
+    hn = (L @ m.v) / np.maximum(mass, 1e-300)[:, None]
+    return 0.5 * np.linalg.norm(hn, axis=1)
+
+
+def describe(m):
+    """One line naming the Laplacian and the geodesic method used on ``m``."""
+    return f"{m.name}: {LAPLACIANS[m.laplacian]}; geodesics by {GEODESICS[m.geodesics]}"
+
+
+def plot_cloud(ax, points, values=None, *, cmap="viridis", norm=None, color="#7f7f7f", up="y",
+               view=None, title=None, size=None, axis_off=True):
+    """Draw a point cloud ``(n, 3)`` as points, coloured by per-point ``values`` (or ``color``).
+
+    Returns the ``ScalarMappable`` for a colour bar (``None`` without ``values``).
+    """
+    p = to_plot(points, up)
+    elev, azim = view if view is not None else _VIEWS[up]
+    size = size if size is not None else max(0.3, 60.0 / np.sqrt(len(p)))
+    if values is not None:
+        values = np.asarray(values, float)
+        norm = norm if norm is not None else value_norm(values)
+        c = plt.get_cmap(cmap)(norm(values))
+    else:
+        c = color
+    ax.scatter(p[:, 0], p[:, 1], p[:, 2], s=size, c=c, edgecolors="none", depthshade=True,
+               clip_on=False)
+    equal_aspect(ax, p)
+    ax.view_init(elev=elev, azim=azim)
+    fit_to_panel(ax, p)
+    if axis_off:
+        ax.set_axis_off()
+    if title:
+        panel_title(ax, title, fontsize=plt.rcParams["font.size"])
+    if values is None:
+        return None
+    return cm.ScalarMappable(norm=norm, cmap=cmap)
+
+
+def plot_user(ax, m, values=None, **kwargs):
+    """:func:`plot_cloud` for a point cloud, :func:`plot_mesh` for a mesh (``UserMesh`` ``m``)."""
+    kwargs.setdefault("up", m.up)
+    if m.is_cloud:
+        kwargs.pop("shade", None)
+        return plot_cloud(ax, m.v, values, **kwargs)
+    return plot_mesh(ax, m.v, m.f, values, **kwargs)
 
 
 def output_file(out_dir, stem, suffix):
