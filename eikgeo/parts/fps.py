@@ -16,6 +16,7 @@ shape family). See ``docs/fps.md``.
 """
 
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -25,18 +26,23 @@ import meshgeo
 import spectral
 from eikgeo.parts.shared.datasets import FAUST_COUNT, faust_file, load_mesh_file, shape_collection
 from eikgeo.parts.shared.mesh_plotting import (
+    GEODESICS,
+    LAPLACIANS,
     Margins,
     UserMesh,
     colorbar,
     column_titles,
     mesh_figure,
     output_file,
+    plot_cloud,
     plot_mesh,
     plot_points,
     read_user_mesh,
     require_inputs,
     row_label,
     unique_names,
+    unsigned_mean_curvature,
+    user_laplacian,
     value_norm,
 )
 from eikgeo.parts.texts import fps as texts
@@ -80,7 +86,8 @@ MEMORY_PER_VERTEX = 1_400
 MEMORY_BASE = 250 << 20
 
 OPTIONS = (
-    Option("mesh", "a mesh file (.ply/.off/.obj) to sample; repeatable; cleaned before use",
+    Option("mesh", "a mesh (.ply/.off/.obj; cleaned, non-manifold edges kept) or a point cloud "
+           "(.xyz/.pts/.npy or a .ply of vertices only) to sample; repeatable",
            existing_file, repeat=True, metavar="PATH"),
     FAUST,
     Option("n", "sample counts, ascending (default 10,50,200,1000; each below the vertex count)",
@@ -127,17 +134,53 @@ def top_vertex(v, up):
     return int(np.argmax(v[:, {"y": 1, "z": 2}[up]]))
 
 
-def compute_samplings(v, f, n_max, first, *, progress=False):
+#: How a non-manifold mesh is served, said in the warning.
+NON_MANIFOLD_SERVED = ("sampled as it is (fmm.MeshMarcher marches any triangle soup); curvature "
+                       "weights from the robust Laplacian (tufted intrinsic Delaunay cover)")
+
+
+def user_cost(m):
+    """:func:`curvature_cost` of a manifold mesh; on a point cloud or a non-manifold mesh the
+    same slowness from ``|H| = ½ |M⁻¹ L V|`` with its own (robust) Laplacian."""
+    if not (m.is_cloud or m.non_manifold):
+        return curvature_cost(m.v, m.f)
+    magnitude = unsigned_mean_curvature(m)
+    magnitude = np.minimum(magnitude, np.percentile(magnitude, CURVATURE_CLIP_PERCENTILE))
+    scale = float(np.linalg.norm(np.ptp(m.v, axis=0)))
+    mean = float(magnitude.mean())
+    if not mean > 1e-9 / max(scale, 1e-300):
+        return np.ones(len(m.v))
+    return 1.0 + magnitude / mean
+
+
+def user_marchers(m):
+    """``(uniform, weighted)`` marchers of ``m``: one :class:`fmm.MeshMarcher` for a mesh; for
+    a cloud :class:`fmm.PointCloudMarcher` and, for the weighted run (its ``farthest_points``
+    takes no cost), a MeshMarcher on the PointCloudMarcher's own triangles (compact stencil, as
+    it marches them)."""
+    if not m.is_cloud:
+        marcher = fmm.MeshMarcher(m.v, m.f)
+        return marcher, marcher
+    cloud = fmm.PointCloudMarcher(m.v)
+    with warnings.catch_warnings():  # degenerate fan triangles: PointCloudMarcher ignores them
+        warnings.simplefilter("ignore", meshgeo.MeshWarning)
+        return cloud, fmm.MeshMarcher(m.v, cloud.faces, stencil="compact")
+
+
+def compute_samplings(m, n_max, first, *, progress=False):
     """Uniform and weighted FPS runs of ``n_max`` points (and one more, for the radius), on one
     marcher (its precomputation is most of a run on a big mesh: built once for both)."""
-    cost = curvature_cost(v, f)
+    cost = user_cost(m)
     t0 = time.perf_counter()
-    marcher = fmm.MeshMarcher(v, f)
-    p_u, r_u = marcher.farthest_points(n_max + 1, first=first, return_radius=True,
-                                       progress=progress)
+    marcher, weighted = user_marchers(m)
+    if m.is_cloud:
+        p_u, r_u = marcher.farthest_points(n_max + 1, first=first, return_radius=True)
+    else:
+        p_u, r_u = marcher.farthest_points(n_max + 1, first=first, return_radius=True,
+                                           progress=progress)
     t1 = time.perf_counter()
-    p_w, r_w = marcher.farthest_points(n_max + 1, first=first, cost=cost, return_radius=True,
-                                       progress=progress)
+    p_w, r_w = weighted.farthest_points(n_max + 1, first=first, cost=cost, return_radius=True,
+                                        progress=progress)
     t2 = time.perf_counter()
     # the uniform run's seconds include the precomputation
     return {"uniform": p_u, "uniform_radius": r_u, "weighted": p_w, "weighted_radius": r_w,
@@ -147,11 +190,12 @@ def compute_samplings(v, f, n_max, first, *, progress=False):
 def cached_samplings(mesh, n_max, first, cache_dir, *, progress=False):
     """:func:`compute_samplings`, cached on the mesh's content and the parameters."""
     key = cache_key(mesh=_mesh_cache.mesh_digest(mesh.v, mesh.f), n=n_max, first=first,
-                    clip=CURVATURE_CLIP_PERCENTILE)
+                    clip=CURVATURE_CLIP_PERCENTILE,
+                    **({"kind": mesh.kind, "non_manifold": mesh.non_manifold}
+                       if mesh.is_cloud or mesh.non_manifold else {}))
     directory = None if cache_dir is None else Path(cache_dir) / "fps"
     return cached_arrays(directory, "fps", key,
-                         lambda: compute_samplings(mesh.v, mesh.f, n_max, first,
-                                                   progress=progress))
+                         lambda: compute_samplings(mesh, n_max, first, progress=progress))
 
 
 def memory_needed(n_vertices):
@@ -197,11 +241,12 @@ def display_mesh(v, f, values=None, max_faces=DISPLAY_FACES):
     return centre, g[kept], values
 
 
-def curved_quarter(v, f, cost):
-    """Vertices of the most curved (highest-cost) quarter of the area, as a boolean mask."""
-    mass = meshgeo.barycentric_vertex_areas(v, f)
+def curved_quarter(v, f, cost, *, mass=None):
+    """Vertices of the most curved (highest-cost) quarter of the area, as a boolean mask
+    (``mass``: the area of each vertex, default the mesh's barycentric areas)."""
+    mass = meshgeo.barycentric_vertex_areas(v, f) if mass is None else mass
     order = np.argsort(-cost)
-    curved = np.zeros(len(v), dtype=bool)
+    curved = np.zeros(len(cost), dtype=bool)
     curved[order[: np.searchsorted(np.cumsum(mass[order]), 0.25 * mass.sum()) + 1]] = True
     return curved
 
@@ -209,9 +254,16 @@ def curved_quarter(v, f, cost):
 def mesh_numbers(mesh, s, counts, first):
     """The numbers of one mesh's samplings: covering radii per n, where weighted samples go."""
     v, f = mesh.v, mesh.f
-    area = float(meshgeo.face_areas(v, f).sum())
+    if mesh.is_cloud or mesh.non_manifold:
+        mass = user_laplacian(mesh)[1]
+        area = float(mass.sum())
+    else:
+        mass = meshgeo.barycentric_vertex_areas(v, f)
+        area = float(meshgeo.face_areas(v, f).sum())
     x = {"vertices": int(len(v)), "faces": int(len(f)), "area": area, "first_point": int(first),
-         "cleaning": dict(mesh.cleaning),
+         "cleaning": dict(mesh.cleaning), "kind": mesh.kind,
+         "non_manifold_edges_kept": int(mesh.non_manifold),
+         "laplacian": LAPLACIANS[mesh.laplacian], "geodesics": GEODESICS[mesh.geodesics],
          "fps_seconds_uniform": float(s["seconds"][0]),
          "fps_seconds_weighted": float(s["seconds"][1]),
          "covering_radius": {}, "covering_over_hexagonal": {}, "weighted_covering_radius": {}}
@@ -221,7 +273,7 @@ def mesh_numbers(mesh, s, counts, first):
         x["covering_over_hexagonal"][str(n)] = r / hexagonal_covering_radius(area, n)
         x["weighted_covering_radius"][str(n)] = float(s["weighted_radius"][n])
     cost = s["cost"]
-    curved = curved_quarter(v, f, cost)
+    curved = curved_quarter(v, f, cost, mass=mass)
     n_ref = counts[-1]
     x["curved_quarter_share_uniform"] = float(curved[s["uniform"][:n_ref]].mean())
     x["curved_quarter_share_weighted"] = float(curved[s["weighted"][:n_ref]].mean())
@@ -259,7 +311,8 @@ def select_meshes(mesh=None, faust=None, *, quick=False):
             raise InputError("--faust: no FAUST registration tr_reg_000 … "
                              f"tr_reg_{FAUST_COUNT - 1:03d} (.off or .ply) found in {faust}")
         faust_paths = [faust_file(faust, i) for i in faust_choice(present)]
-    meshes = [read_user_mesh(p, "--mesh") for p in paths]
+    meshes = [read_user_mesh(p, "--mesh", non_manifold=NON_MANIFOLD_SERVED, clouds=True)
+              for p in paths]
     for p in faust_paths:
         v, f, _ = load_mesh_file(p, "FAUST mesh")  # registrations are clean: no cleaning
         meshes.append(UserMesh(p.stem, v, f, f"{p} ({len(v)} vertices)", "y",
@@ -401,6 +454,9 @@ def _figures(part_dir, shown, counts):
     # display mesh with the slowness averaged on it (1 s and 0.8 s each at 655k vertices)
     drawn = []
     for m, s in shown:
+        if m.is_cloud:  # drawn as points: no normals to hide the far side by
+            drawn.append((m, s, None, m.v, m.f, s["cost"]))
+            continue
         v, f, cost = display_mesh(m.v, m.f, s["cost"])
         drawn.append((m, s, meshgeo.vertex_normals(m.v, m.f), v, f, cost))
     with print_style():
@@ -420,10 +476,10 @@ def _uniform_figure(part_dir, shown, counts):
     for r, (m, s, normals, v, f, _) in enumerate(shown):
         for c, n in enumerate(counts):
             picked = s["uniform"][:n]
-            plot_mesh(axes[r, c], v, f, up=m.up)
+            _background(axes[r, c], m, v, f)
             plot_points(axes[r, c], m.v[picked], up=m.up, size=_point_size(n),
-                        normals=normals[picked])
-        row_label(fig, axes[r], m.name)
+                        normals=None if normals is None else normals[picked])
+        row_label(fig, axes[r], _row_name(m))
     firsts = ", ".join(str(int(drawn[1]["uniform"][0])) for drawn in shown)
     return (save_figure(fig, part_dir / "fps_uniform.png", bbox_inches=None).name,
             texts.CAPTION_UNIFORM.format(first=firsts))
@@ -443,18 +499,40 @@ def _weighted_figure(part_dir, shown, counts):
         for j, n in enumerate(n_show):
             for k, kind in enumerate(("uniform", "weighted")):
                 ax = axes[r, 2 * j + k]
-                plot_mesh(ax, v, f, up=m.up)
+                _background(ax, m, v, f)
                 picked = s[kind][:n]
                 plot_points(ax, m.v[picked], up=m.up, size=_point_size(n),
                             color="#d62728" if kind == "uniform" else "#1f77b4",
-                            normals=normals[picked])
+                            normals=None if normals is None else normals[picked])
         # a light-to-dark sequential map starting at 1 (no curvature): the shading of the mesh
         # darkens every colour, so a map whose low end is black left the panel almost black
         top = max(float(np.percentile(cost, SLOWNESS_COLOUR_PERCENTILE)), 1.0 + 1e-9)
-        mappable = plot_mesh(axes[r, -1], v, f, shown_cost, cmap="YlOrRd",
-                             norm=value_norm(cost, vmin=1.0, vmax=top), up=m.up)
+        mappable = _field(axes[r, -1], m, v, f, shown_cost, cmap="YlOrRd",
+                          norm=value_norm(cost, vmin=1.0, vmax=top))
         colorbar(fig, mappable, axes[r, -1], label="1 + |H| / mean|H|", shrink=0.7)
-        row_label(fig, axes[r], m.name)
+        row_label(fig, axes[r], _row_name(m))
     return (save_figure(fig, part_dir / "fps_weighted.png", bbox_inches=None).name,
             texts.CAPTION_WEIGHTED.format(clip=CURVATURE_CLIP_PERCENTILE,
                                           colour=SLOWNESS_COLOUR_PERCENTILE))
+
+
+def _row_name(m):
+    """A row's label: the mesh's name, and for a cloud or a non-manifold mesh what served it."""
+    if m.is_cloud:
+        return f"{m.name} (point cloud)"
+    return f"{m.name} (non-manifold)" if m.non_manifold else m.name
+
+
+def _background(ax, m, v, f):
+    """The surface under the samples: the mesh, or a point cloud's points in light grey."""
+    if m.is_cloud:
+        plot_cloud(ax, v, up=m.up, color="#c8c8c8")
+    else:
+        plot_mesh(ax, v, f, up=m.up)
+
+
+def _field(ax, m, v, f, values, **style):
+    """A per-vertex field on the mesh, or on a point cloud's points."""
+    if m.is_cloud:
+        return plot_cloud(ax, v, values, up=m.up, **style)
+    return plot_mesh(ax, v, f, values, up=m.up, **style)
