@@ -24,14 +24,17 @@ import numpy as np
 from matplotlib.lines import Line2D
 from scipy.spatial.distance import cdist
 
+import fmm
 import meshgeo
 from eikgeo.parts.shared.datasets import man_pair
 from eikgeo.parts.shared.mesh_plotting import (
+    GEODESICS,
     Margins,
     colorbar,
     column_titles,
     mesh_figure,
     output_file,
+    plot_cloud,
     plot_mesh,
     plot_points,
     read_user_mesh,
@@ -84,6 +87,11 @@ OPTIONS = (
            "(default: man1.ply and man2.ply from --assets, or built-in stand-ins)",
            existing_file, repeat=True, metavar="PATH"),
 )
+
+
+#: How a non-manifold mesh is served, said in the warning.
+NON_MANIFOLD_SERVED = "geodesics by fast marching on the mesh as it is (fmm.MeshMarcher marches "\
+    "any triangle soup)"
 
 
 def largest_component(v, f):
@@ -168,6 +176,32 @@ def embedded_geodesics(X, f, cache_dir, n_jobs):
         return _mesh_cache.geodesic_matrix(X, f, cache_dir, n_jobs=n_jobs)
 
 
+def cloud_geodesics(mesh, cache_dir, n_jobs):
+    """``(faces, D)`` of a point cloud: the triangles :class:`fmm.PointCloudMarcher` marches
+    (the embedded forms are re-marched on them) and its all-pairs distances, cached.
+
+    Raises
+    ------
+    InputError
+        The cloud's local triangulations fall apart (some distances infinite): the embedding
+        needs one connected surface.
+    """
+    def compute():
+        marcher = fmm.PointCloudMarcher(mesh.v)
+        return {"faces": marcher.faces, "D": marcher.distances(n_jobs=n_jobs)}
+
+    key = cache_key(points=meshgeo.content_key(np.ascontiguousarray(mesh.v)), kind="cloud")
+    directory = None if cache_dir is None else Path(cache_dir) / "mds"
+    a = cached_arrays(directory, "mds-cloud-geodesics", key, compute)
+    D = a["D"]
+    if not np.isfinite(D).all():
+        unreached = int((~np.isfinite(D[0])).sum())
+        raise InputError(f"--mesh {mesh.name}: the point cloud's local triangulations fall apart "
+                         f"({unreached} of {len(D)} points unreachable from point 0); MDS needs "
+                         "the distances between all points: sample the surface more densely")
+    return a["faces"], D
+
+
 def degenerate_face_count(X, f):
     """Faces of ``(X, f)`` with a repeated index or (numerically) zero area."""
     return int(len(meshgeo.degenerate_faces(f)) + len(meshgeo.zero_area_faces(X, f)))
@@ -184,7 +218,8 @@ def select_meshes(mesh=None, assets=None, *, quick=False):
         if len(paths) > 2:
             raise InputError(f"--mesh: give one mesh or a pair; got {len(paths)}")
         require_inputs(paths, "--mesh")
-        meshes = [read_user_mesh(p, "--mesh") for p in paths]
+        meshes = [read_user_mesh(p, "--mesh", non_manifold=NON_MANIFOLD_SERVED, clouds=True)
+                  for p in paths]
     elif assets is not None:
         paths = [Path(assets) / f"man{i}.ply" for i in (1, 2)]
         require_inputs(paths, "assignment mesh")
@@ -198,10 +233,14 @@ def select_meshes(mesh=None, assets=None, *, quick=False):
 # --------------------------------------------------------------------------- compute
 def compute_mesh(mesh, cache_dir, n_jobs, probe):
     """Geodesic matrix, both embeddings and the recomputed distances of one mesh (a dict)."""
-    v, f, kept = largest_component(mesh.v, mesh.f)
     timings = {}
     clock = time.perf_counter()
-    D = _mesh_cache.geodesic_matrix(v, f, cache_dir, n_jobs=n_jobs)
+    if mesh.is_cloud:
+        v, kept = mesh.v, np.arange(len(mesh.v))
+        f, D = cloud_geodesics(mesh, cache_dir, n_jobs)
+    else:
+        v, f, kept = largest_component(mesh.v, mesh.f)
+        D = _mesh_cache.geodesic_matrix(v, f, cache_dir, n_jobs=n_jobs)
     timings["geodesic_matrix_s"] = time.perf_counter() - clock
     clock = time.perf_counter()
     embeddings = cached_embed(D, cache_dir, mesh.name, probe=probe)
@@ -223,6 +262,8 @@ def mesh_numbers(c):
     mesh, v, D = c["mesh"], c["v"], c["D"]
     norm_D = float(np.linalg.norm(D))
     x = {"name": mesh.name, "vertices": int(len(v)), "faces": int(len(c["f"])),
+         "kind": mesh.kind, "non_manifold_edges_kept": int(mesh.non_manifold),
+         "geodesics": GEODESICS[mesh.geodesics],
          "dropped_to_largest_component": int(len(mesh.v) - len(c["kept"])),
          "cleaning": dict(getattr(mesh, "cleaning", {}) or {}),
          "norm_D": norm_D, "max_geodesic": float(D.max())}
@@ -266,10 +307,22 @@ def write_canonical_forms(part_dir, c):
     written = []
     for method in METHODS:
         path = output_file(part_dir, mesh.name, f"_mds_{method}.ply")
-        meshgeo.write_mesh(path, c["embeddings"][method][0], c["f"],
-                           {"geodesic_from_top": c["D"][top]})
+        if mesh.is_cloud:  # a cloud's form is a cloud: its points, with the field
+            write_cloud(path, c["embeddings"][method][0], {"geodesic_from_top": c["D"][top]})
+        else:
+            meshgeo.write_mesh(path, c["embeddings"][method][0], c["f"],
+                               {"geodesic_from_top": c["D"][top]})
         written.append(path.name)
     return written
+
+
+def write_cloud(path, points, fields):
+    """A binary PLY of ``points`` (n, 3) with per-point ``fields``, vertices only (a cloud)."""
+    import meshio
+
+    meshgeo.atomic_write(path, lambda tmp: meshio.write_points_cells(
+        str(tmp), np.asarray(points, np.float64), [], point_data=dict(fields), binary=True,
+        file_format="ply"))
 
 
 # --------------------------------------------------------------------------- the part
@@ -415,9 +468,13 @@ def _forms_figure(part_dir, computed):
             panels.append((X - X.mean(axis=0)) @ R + v.mean(axis=0))
         for col, points in enumerate(panels):
             ax = axes[r, col]
-            mappable = plot_mesh(ax, points, f, values, cmap="viridis", norm=norm, up=mesh.up)
+            if mesh.is_cloud:
+                mappable = plot_cloud(ax, points, values, cmap="viridis", norm=norm, up=mesh.up)
+            else:
+                mappable = plot_mesh(ax, points, f, values, cmap="viridis", norm=norm,
+                                     up=mesh.up)
             plot_points(ax, points[[landmark]], up=mesh.up, size=25)
-        row_label(fig, axes[r], mesh.name)
+        row_label(fig, axes[r], f"{mesh.name} (point cloud)" if mesh.is_cloud else mesh.name)
         colorbar(fig, mappable, axes[r], label="geodesic distance\nfrom the red vertex",
                  shrink=0.75)
     return (save_figure(fig, part_dir / "canonical_forms.png", bbox_inches=None).name,
