@@ -33,6 +33,8 @@ import meshgeo
 import spectral
 from eikgeo.parts.shared.datasets import faust_file, load_mesh_file, shape_collection
 from eikgeo.parts.shared.mesh_plotting import (
+    GEODESICS,
+    LAPLACIANS,
     Margins,
     UserMesh,
     aligned_for_display,
@@ -42,10 +44,14 @@ from eikgeo.parts.shared.mesh_plotting import (
     output_file,
     plot_mesh,
     plot_points,
+    plot_user,
     read_user_mesh,
     require_inputs,
     row_label,
     unique_names,
+    user_laplacian,
+    user_marcher,
+    user_spectrum,
     value_norm,
 )
 from eikgeo.parts.texts import spectral as texts
@@ -96,8 +102,9 @@ def memory_needed(n_vertices, k):
 
 
 OPTIONS = (
-    Option("mesh", "a mesh file (.ply/.off/.obj), cleaned first; repeatable", existing_file,
-           repeat=True, metavar="PATH"),
+    Option("mesh", "a mesh (.ply/.off/.obj; cleaned, non-manifold edges kept: robust Laplacian) "
+           "or a point cloud (.xyz/.pts/.npy, .ply of vertices only); repeatable",
+           existing_file, repeat=True, metavar="PATH"),
     Option("pair", "two --mesh names (file stems) with one vertex count to compare as an "
            "isometric pair; repeatable", name_pair, repeat=True, metavar="A,B"),
     FAUST,
@@ -186,9 +193,17 @@ def select_meshes(mesh=None, pair=None, faust=None, *, quick=False):
     if mesh:
         paths = [Path(p) for p in mesh]
         require_inputs(paths, "--mesh")
-        meshes = [read_user_mesh(p, "--mesh") for p in paths]
+        meshes = [read_user_mesh(p, "--mesh", non_manifold=NON_MANIFOLD_SERVED, clouds=True)
+                  for p in paths]
         for path, m in zip(paths, meshes):
-            require_connected(m, path)
+            if not m.is_cloud:
+                require_connected(m, path)
+        surfaces = [m.name for m in meshes if m.is_cloud or m.non_manifold]
+        if surfaces and pair:
+            raise InputError(f"--pair compares the eigenfunctions of corresponding manifold "
+                             f"meshes with the cotangent and uniform Laplacians; "
+                             f"{', '.join(surfaces)} is a point cloud or non-manifold mesh "
+                             "(its spectrum is the robust Laplacian's): give --pair without it")
         unique_names(meshes)
         index = {m.name: i for i, m in enumerate(meshes)}
         pairs = []
@@ -442,6 +457,13 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, mes
     classes = CLASSES if cls == "both" else (cls,)
     band_ks = list(k or (QUICK_BAND_KS if quick else BAND_KS))
     meshes, pairs, curvature_idx, band_idx = select_meshes(mesh, pair, faust, quick=quick)
+    if any(m.is_cloud or m.non_manifold for m in meshes):
+        if cls != "both":
+            raise InputError(f"--cls {cls} chooses a Laplacian of a manifold mesh; point clouds "
+                             "and non-manifold meshes use their robust Laplacian (leave --cls "
+                             "out)")
+        return run_surfaces(out_dir, meshes, band_ks, explicit_k=k is not None,
+                            cache_dir=cache_dir, progress=progress, n_jobs=n_jobs)
     smallest = min(len(meshes[i].v) for i in band_idx)
     if k is not None and max(band_ks) >= smallest:
         raise InputError(f"--k {max(band_ks)} needs more than {max(band_ks)} vertices; the "
@@ -471,6 +493,122 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, mes
     numbers["timings_s"] = c["timings"]
     return part_result(PART, TITLE, figures, numbers, answers(numbers), source,
                        item=figure_item, rows=rows(numbers))
+
+
+# ------------------------------------------------------- point clouds and non-manifold meshes
+#: How a non-manifold mesh is served, said in the warning.
+NON_MANIFOLD_SERVED = ("spectra from the robust Laplacian (tufted intrinsic Delaunay cover); "
+                       "geodesics by fast marching on the mesh as it is")
+SURFACES_TITLE = ("Spectral geometry of point clouds and non-manifold meshes: the robust "
+                  "Laplacian")
+
+
+def surface_numbers(m, evals, evecs, mass, functions, band_ks):
+    """The numbers of one cloud or mesh of the robust flow: its Laplacian, first eigenvalues,
+    band-limited errors of a delta and a geodesic distance."""
+    x = {"kind": m.kind, "vertices": int(len(m.v)), "faces": int(len(m.f)),
+         "non_manifold_edges_kept": int(m.non_manifold),
+         "laplacian": LAPLACIANS[m.laplacian], "geodesics": GEODESICS[m.geodesics],
+         "area": float(mass.sum()), "eigenvalues": [float(e) for e in evals[:N_COMPARED]],
+         "lambda0": float(evals[0]), "relative_error": {}}
+    for fname, values in functions.items():
+        x["relative_error"][fname] = {
+            f"k{k}": m_norm(values - spectral.band_limited(values, evecs, mass, k), mass)
+            / m_norm(values, mass) for k in band_ks}
+    return x
+
+
+def run_surfaces(out_dir, meshes, band_ks, *, explicit_k, cache_dir, progress, n_jobs):
+    """The part on ``--mesh`` inputs among which a point cloud or a non-manifold mesh: each
+    input's own Laplacian (cotangent, robust or point-cloud, named in the outputs), its first
+    eigenpairs, the band-limited approximations of a delta and of the geodesic distance from one
+    point, written as ``<name>_spectrum.npz`` and ``<name>_spectrum.csv`` and drawn (clouds as
+    points)."""
+    smallest = min(len(m.v) for m in meshes)
+    if explicit_k and max(band_ks) >= smallest:
+        raise InputError(f"--k {max(band_ks)} needs more than {max(band_ks)} points; the "
+                         f"smallest input has {smallest}")
+    band_ks = [kk for kk in band_ks if kk < smallest] or [smallest - 1]
+    k_max = max(max(band_ks), min(N_COMPARED, smallest - 1))
+    for m in meshes:
+        meshgeo.check_memory(memory_needed(len(m.v), k_max),
+                             f"spectral on {m.name} ({len(m.v)} points, {k_max} eigenpairs)",
+                             error=InputError)
+    part_dir = part_folder(out_dir, PART, create=False)
+    part_dir.mkdir(parents=True, exist_ok=True)
+    numbers = {"meshes": [m.name for m in meshes], "band_ks": band_ks, "timings_s": {}}
+    shown, outputs = [], []
+    with meshgeo.Progress(len(meshes), progress=progress, desc="spectral") as bar:
+        for m in meshes:
+            clock = time.perf_counter()
+            evals, evecs = user_spectrum(m, k_max, cache_dir, n_jobs=n_jobs)
+            mass = user_laplacian(m)[1]
+            source = source_vertex(m.v, m.up)
+            delta = np.zeros(len(m.v))
+            delta[source] = 1.0
+            distance = user_marcher(m).distance(source)
+            functions = {"delta": delta, "distance": distance}
+            numbers[m.name] = surface_numbers(m, evals, evecs, mass, functions, band_ks)
+            numbers[m.name]["source_vertex"] = int(source)
+            numbers["timings_s"][m.name] = round(time.perf_counter() - clock, 3)
+            outputs += write_surface_spectrum(part_dir, m, evals, evecs)
+            shown.append((m, evecs, distance))
+            bar.advance()
+    numbers["outputs"] = outputs
+    numbers["laplacians"] = {m.name: LAPLACIANS[m.laplacian] for m in meshes}
+    source = "; ".join(m.source for m in meshes)
+    with print_style():
+        figures = [_surfaces_figure(part_dir, shown)]
+    return part_result(PART, SURFACES_TITLE, figures, numbers, [], source, item="2.3")
+
+
+def write_surface_spectrum(part_dir, m, evals, evecs):
+    """``<name>_spectrum.npz`` (``evals``, ``evecs``, ``laplacian``) and ``<name>_spectrum.csv``
+    (``index,eigenvalue,laplacian``)."""
+    label = LAPLACIANS[m.laplacian]
+    npz = output_file(part_dir, m.name, "_spectrum.npz")
+
+    def save(tmp):
+        with open(tmp, "wb") as fh:
+            np.savez(fh, evals=evals, evecs=evecs, laplacian=np.array(label))
+
+    meshgeo.atomic_write(npz, save)
+    csv = output_file(part_dir, m.name, "_spectrum.csv")
+    lines = ["index,eigenvalue,laplacian\n"] + [f"{i},{e:.12g},{label}\n"
+                                                 for i, e in enumerate(evals)]
+    meshgeo.atomic_write(csv, lambda tmp: Path(tmp).write_text("".join(lines)))
+    return [npz.name, csv.name]
+
+
+def _surfaces_figure(part_dir, shown):
+    """Rows: the inputs; columns: φ1 … φ4 and the geodesic distance from the source; the row
+    label names the Laplacian."""
+    n_phi = min(N_SHOWN - 1, min(e.shape[1] for _, e, _ in shown) - 1)
+    fig, axes = mesh_figure(len(shown), n_phi + 1, aspect=1.0,
+                            margins=Margins(left=0.34, top=0.2, row_gap=0.05))
+    column_titles(axes[0], [f"φ{i}" for i in range(1, n_phi + 1)] + ["geodesic distance"])
+    for r, (m, evecs, distance) in enumerate(shown):
+        for j in range(n_phi):
+            phi = evecs[:, j + 1]
+            unit = value_norm(phi, symmetric=True)
+            plot_user(axes[r, j], m, phi, cmap="RdBu_r", norm=unit)
+        finite = np.where(np.isfinite(distance), distance, np.nan)
+        plot_user(axes[r, -1], m, finite, cmap="viridis")
+        kind = "point cloud" if m.is_cloud else ("non-manifold" if m.non_manifold else "mesh")
+        row_label(fig, axes[r], f"{m.name} ({kind})\n{LAPLACIAN_SHORT[m.laplacian]}",
+                  fontsize=plt.rcParams["font.size"])
+    name = "eigenfunctions_robust.png"
+    caption = ("First eigenfunctions (red positive, blue negative) and the geodesic distance "
+               "from one point, for each input with its own Laplacian: " + "; ".join(
+                   f"{m.name}: {LAPLACIANS[m.laplacian]}, geodesics by "
+                   f"{GEODESICS[m.geodesics]}" for m, _, _ in shown)
+               + ". Point clouds are drawn as their points.")
+    return save_figure(fig, part_dir / name, bbox_inches=None).name, caption
+
+
+#: The Laplacian in a row label (two short lines).
+LAPLACIAN_SHORT = {"cotangent": "cotangent Laplacian", "robust": "robust Laplacian",
+                   "point_cloud": "point-cloud Laplacian"}
 
 
 def figure_item(file):
