@@ -44,14 +44,16 @@ import numpy as np
 
 import meshgeo
 import spectral
+from eikgeo.parts.shared.datasets import LAPLACIANS, is_point_cloud_file
 from eikgeo.runtime import engine
 from eikgeo.runtime.io import write_json
 from eikgeo.runtime.options import Option, choice, existing_dir, existing_file, positive_int
 from meshgeo import code_key
+from meshgeo.intrinsic import N_NEIGHBORS
 
 PART = "retrieve"
 TITLE = "Shape retrieval across triangulations"
-MESH_EXTENSIONS = (".ply", ".off", ".obj")
+MESH_EXTENSIONS = (".ply", ".off", ".obj", ".xyz", ".pts", ".npy")
 DESCRIPTORS = ("shapedna-taper", "shapedna", "shapedna-ratio", "shapedna-weyl", "shapedna-log",
                "shapedna-logw", "heat-trace", "hks")
 #: The choice of the study in docs/retrieval.md.
@@ -129,21 +131,48 @@ def mesh_summary(path, *, k, mass="barycentric"):
         ``evals (k,)``, ``area ()`` (surface area), ``vertices ()``, ``hks (8, 10)`` =
         ``log`` of the area-weighted quantiles of ``A · HKS(x, A τ_j)`` over the surface.
     """
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", meshgeo.MeshWarning)
-        v, f = meshgeo.read_mesh(path)
-        v, f, _ = meshgeo.clean_mesh(v, f)
-    if k >= len(v):
-        raise ValueError(f"k = {k} eigenpairs need more than {k} vertices; the mesh has {len(v)}")
-    evals, evecs = spectral.laplacian_spectrum(v, f, int(k), "half_cotangent", mass=mass,
-                                               n_jobs=1)  # one thread: a worker of map_meshes
-    weights = (spectral.voronoi_vertex_mass_matrix(v, f) if mass == "voronoi"
-               else spectral.barycenter_vertex_mass_matrix(v, f)).diagonal()
-    area = float(meshgeo.face_areas(v, f).sum())
+    if is_point_cloud_file(path):  # its robust Laplacian and that Laplacian's lumped mass
+        v = meshgeo.read_point_cloud(path, n_neighbors=N_NEIGHBORS)
+        if k >= len(v):
+            raise ValueError(f"k = {k} eigenpairs need more than {k} points; the cloud has "
+                             f"{len(v)}")
+        evals, evecs = spectral.point_cloud_spectrum(v, int(k), n_jobs=1)
+        weights = spectral.point_cloud_laplacian(v)[1].diagonal()
+        area, laplacian = float(weights.sum()), LAPLACIAN_CODES.index("point_cloud")
+    else:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", meshgeo.MeshWarning)
+            v, f = meshgeo.read_mesh(path)
+            v, f, _ = meshgeo.clean_mesh(v, f)
+        if k >= len(v):
+            raise ValueError(f"k = {k} eigenpairs need more than {k} vertices; the mesh has "
+                             f"{len(v)}")
+        if len(meshgeo.non_manifold_edges(f)):  # kept: the robust Laplacian serves them
+            evals, evecs = spectral.laplacian_spectrum(v, f, int(k), "robust", n_jobs=1)
+            weights = spectral.robust_laplacian(v, f)[1].diagonal()
+            laplacian = LAPLACIAN_CODES.index("robust")
+        else:
+            evals, evecs = spectral.laplacian_spectrum(v, f, int(k), "half_cotangent", mass=mass,
+                                                       n_jobs=1)  # one thread: a worker
+            weights = (spectral.voronoi_vertex_mass_matrix(v, f) if mass == "voronoi"
+                       else spectral.barycenter_vertex_mass_matrix(v, f)).diagonal()
+            laplacian = LAPLACIAN_CODES.index("cotangent")
+        area = float(meshgeo.face_areas(v, f).sum())
     hks = spectral.heat_kernel_signature(evals, evecs, area * scale_free_times(k, HKS_TIMES))
     quantiles = weighted_quantiles(area * hks, weights, HKS_QUANTILES)  # (q, t)
     return {"evals": evals, "area": np.array(area), "vertices": np.array(len(v)),
-            "hks": np.log(np.maximum(quantiles.T, np.finfo(float).tiny))}
+            "hks": np.log(np.maximum(quantiles.T, np.finfo(float).tiny)),
+            "laplacian": np.array(laplacian)}
+
+
+#: The Laplacians of :func:`mesh_summary`, by their code in its ``laplacian`` entry.
+LAPLACIAN_CODES = ("cotangent", "robust", "point_cloud")
+
+
+def laplacian_of(summary):
+    """The name of the Laplacian a :func:`mesh_summary` used (:data:`LAPLACIANS`)."""
+    code = int(summary["laplacian"]) if "laplacian" in summary else 0
+    return LAPLACIANS[LAPLACIAN_CODES[code]]
 
 
 def summary_identity():
@@ -158,7 +187,9 @@ def summary_identity():
     return meshgeo.content_key("eikgeo.parts.retrieve.mesh_summary", HKS_QUANTILES, HKS_TIMES,
                                code_key(__name__, follow_imports=False),
                                spectral_cache.algorithm_key(),
-                               code_key("spectral.descriptors", "meshgeo.io", "meshgeo.cleaning"))
+                               code_key("spectral.descriptors", "meshgeo.io", "meshgeo.cleaning",
+                                        "meshgeo.cloud_io", "spectral.point_cloud",
+                                        "spectral.robust"))
 
 
 def descriptor(summary, name, k=None):
@@ -340,7 +371,8 @@ def label_of(path, labels):
 
 
 def mesh_files(folder, what):
-    """The mesh files (.ply/.off/.obj) directly in ``folder``, sorted by name."""
+    """The mesh and point-cloud files (:data:`MESH_EXTENSIONS`) directly in ``folder``, sorted by
+    name."""
     folder = Path(folder)
     if not folder.is_dir():
         raise ValueError(f"{what} folder {folder} is not a directory")
@@ -354,7 +386,9 @@ def mesh_files(folder, what):
 
 # --------------------------------------------------------------------------- the command
 OPTIONS = (
-    Option("gallery", "folder of the meshes to retrieve from (.ply/.off/.obj)", existing_dir,
+    Option("gallery", "folder of the meshes (.ply/.off/.obj; non-manifold ones by the robust "
+           "Laplacian) and point clouds (.xyz/.pts/.npy, .ply of vertices only) to retrieve "
+           "from", existing_dir,
            metavar="DIR"),
     Option("queries", "folder of query meshes; without it, leave-one-out on the gallery (each "
            "mesh against all the others)", existing_dir, metavar="DIR"),
@@ -433,11 +467,14 @@ def run(out_dir, *, cache_dir=None, progress=True, n_jobs=None, gallery, queries
     payload = {"descriptor": descriptor, "k": k, "mass": mass,
                "gallery": str(gallery), "queries": None if queries is None else str(queries),
                "leave_one_out": queries is None, **result,
-               "failures": [{"file": f.name, "reason": f.reason} for f in failures]}
+               "failures": [{"file": f.name, "reason": f.reason} for f in failures],
+               "laplacians": {Path(p).name: laplacian_of(summaries[str(p)])
+                              for p in dict.fromkeys([*gallery_ok, *query_ok])}}
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     path = write_json(out / "retrieval.json", payload)
     return {"json": str(path), "metrics": result["metrics"], "failures": [str(f) for f in failures],
+            "laplacians": sorted(set(payload["laplacians"].values())),
             "gallery": len(gallery_ok), "queries": len(query_ok), **counts,
             "seconds": round(time.perf_counter() - clock, 3)}
 
@@ -464,7 +501,8 @@ def check_memory(files, k, n_jobs=None):
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", meshgeo.MeshWarning)
-            n_vertices = len(meshgeo.read_mesh(largest)[0])
+            n_vertices = len(meshgeo.read_point_cloud(largest) if is_point_cloud_file(largest)
+                             else meshgeo.read_mesh(largest)[0])
     except (OSError, ValueError):
         return  # the worker on it names the problem
     workers = meshgeo.resolve_n_jobs(n_jobs, tasks=len(unique))

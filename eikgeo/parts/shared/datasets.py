@@ -21,6 +21,7 @@ import meshgeo
 from eikgeo.parts.shared.shape_family import shape_family
 from eikgeo.runtime.io import InputError, cache_key
 from meshgeo import file_digest
+from meshgeo.cloud_io import ply_face_count
 
 #: FAUST training registrations: ``tr_reg_000`` … ``tr_reg_099``; subject ``i // 10``, pose ``i %
 #: 10``.
@@ -81,6 +82,35 @@ class MeshCollection:
 
 
 # --------------------------------------------------------------------------- reading files
+#: The Laplacians the parts name in their outputs (``UserMesh.laplacian``).
+LAPLACIANS = {
+    "cotangent": "cotangent Laplacian (half-cotangent weights)",
+    "robust": "robust Laplacian (intrinsic Delaunay on the tufted cover)",
+    "point_cloud": "point-cloud Laplacian (robust, on the local tangent triangulations)",
+}
+#: How the parts compute geodesic distance (``UserMesh.geodesics``).
+GEODESICS = {
+    "mesh": "fast marching on the mesh",
+    "cloud": "fast marching on the point cloud's local triangulations",
+}
+#: The suffixes always read as point clouds (a ``.ply`` is one when it has no faces).
+CLOUD_ONLY_SUFFIXES = (".xyz", ".pts", ".npy")
+
+
+def is_point_cloud_file(path):
+    """Whether ``path`` holds a point cloud: ``.xyz``/``.pts``/``.npy``, or a PLY without faces."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix in CLOUD_ONLY_SUFFIXES:
+        return True
+    if suffix != ".ply" or not path.is_file():
+        return False
+    try:
+        return ply_face_count(path) == 0
+    except (meshgeo.PointCloudFileError, OSError, ValueError):
+        return False  # not a PLY header: the mesh reader names the problem
+
+
 def load_mesh_file(path, what="mesh"):
     """``(v, f)`` from a .ply/.off/.obj file, or `InputError` naming the file and the reason.
 

@@ -28,10 +28,14 @@ from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 import fmm  # noqa: E402
 import meshgeo  # noqa: E402
 import spectral  # noqa: E402
-from eikgeo.parts.shared.datasets import load_mesh_file  # noqa: E402
+from eikgeo.parts.shared.datasets import (  # noqa: E402  (GEODESICS, LAPLACIANS: re-exported)
+    GEODESICS,
+    LAPLACIANS,
+    is_point_cloud_file,
+    load_mesh_file,
+)
 from eikgeo.runtime.io import InputError  # noqa: E402
 from eikgeo.runtime.print_size import FULL_WIDTH_IN  # noqa: E402
-from meshgeo.cloud_io import ply_face_count  # noqa: E402
 from meshgeo.intrinsic import N_NEIGHBORS  # noqa: E402
 
 #: World axis -> plotted (X, Y, Z) with Z vertical; the default view looks along +Y.
@@ -350,35 +354,6 @@ def require_inputs(paths, what):
         listed = ", ".join(str(p) for p in missing)
         verb = "does" if len(missing) == 1 else "do"
         raise InputError(f"{what} not found: {listed} {verb} not exist (or are not regular files)")
-
-
-#: The Laplacians the parts name in their outputs (``UserMesh.laplacian``).
-LAPLACIANS = {
-    "cotangent": "cotangent Laplacian (half-cotangent weights)",
-    "robust": "robust Laplacian (intrinsic Delaunay on the tufted cover)",
-    "point_cloud": "point-cloud Laplacian (robust, on the local tangent triangulations)",
-}
-#: How the parts compute geodesic distance (``UserMesh.geodesics``).
-GEODESICS = {
-    "mesh": "fast marching on the mesh",
-    "cloud": "fast marching on the point cloud's local triangulations",
-}
-#: The suffixes always read as point clouds (a ``.ply`` is one when it has no faces).
-CLOUD_ONLY_SUFFIXES = (".xyz", ".pts", ".npy")
-
-
-def is_point_cloud_file(path):
-    """Whether ``path`` holds a point cloud: ``.xyz``/``.pts``/``.npy``, or a PLY without faces."""
-    path = Path(path)
-    suffix = path.suffix.lower()
-    if suffix in CLOUD_ONLY_SUFFIXES:
-        return True
-    if suffix != ".ply" or not path.is_file():
-        return False
-    try:
-        return ply_face_count(path) == 0
-    except (meshgeo.PointCloudFileError, OSError, ValueError):
-        return False  # not a PLY header: the mesh reader names the problem
 
 
 def read_user_cloud(path, what="--mesh", *, up=None, n_neighbors=N_NEIGHBORS):
