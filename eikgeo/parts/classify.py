@@ -68,12 +68,17 @@ from eikgeo.parts.shared.datasets import (
     shape_collection,
 )
 from eikgeo.parts.shared.mesh_plotting import (
+    LAPLACIANS,
     Margins,
     colorbar,
     mesh_figure,
+    plot_cloud,
     plot_mesh,
     read_user_mesh,
     row_label,
+    unsigned_mean_curvature,
+    user_laplacian,
+    user_spectrum,
     value_norm,
 )
 from eikgeo.parts.shared.shape_family import geodesic_distortion
@@ -101,7 +106,9 @@ LN10x4 = 4.0 * np.log(10.0)
 GRID_POINTS = 28
 HKS_RANGES = {"local": slice(0, 10), "middle": slice(9, 19), "global": slice(18, 28),
               "full": slice(0, 28, 3)}
-MESH_SUFFIXES = (".ply", ".off", ".obj")
+MESH_SUFFIXES = (".ply", ".off", ".obj", ".xyz", ".pts", ".npy")
+#: How a non-manifold mesh of --meshes is served, said in the warning.
+NON_MANIFOLD_SERVED = "descriptors from the robust Laplacian (tufted intrinsic Delaunay cover)"
 FAUST_NAME = re.compile(r"tr_reg_(\d{3})$")
 
 OPTIONS = (
@@ -190,7 +197,10 @@ def folder_collection(folder, labels=None):
         np.zeros(len(paths), dtype=np.int64), [])
 
     def loader(j):
-        m = read_user_mesh(paths[j], "--meshes")
+        with warnings.catch_warnings():  # said once, by the worker's read (mesh_task)
+            warnings.simplefilter("ignore", meshgeo.MeshWarning)
+            m = read_user_mesh(paths[j], "--meshes", non_manifold=NON_MANIFOLD_SERVED,
+                               clouds=True)
         return m.v, m.f
 
     collection = MeshCollection(
@@ -256,19 +266,25 @@ def hks_blocks(evals, evecs, ks, times):
     return np.array(out, dtype=np.float32)
 
 
-def mesh_bundle(v, f, *, k_max, ks, times, given, gps_path, n_jobs=1):
+def mesh_bundle(v, f, *, k_max, ks, times, given, gps_path, n_jobs=1, surface=None):
     """Spectrum up to ``k_max`` and every descriptor derived from it, for one mesh.
 
     ``times`` are the HKS times, or ``None`` for the reference mesh, whose own eigenvalues set them
     (:func:`time_grid`; returned as ``"times"``). The GPS at every vertex, transposed (float32,
     ``(k_max − 1, n)``: one row per eigenfunction), goes to ``gps_path`` (``.npy``); the bundle
-    keeps its content key.
+    keeps its content key. ``surface``: the ``UserMesh`` read, when it is a point cloud or a
+    non-manifold mesh (its own Laplacian then, and the unsigned mean curvature).
     """
     clock, cpu = time.perf_counter(), time.process_time()
-    evals, evecs = _mesh_cache.spectrum(v, f, k_max, "half_cotangent", None, n_jobs=n_jobs)
+    robust = surface is not None and (surface.is_cloud or surface.non_manifold)
+    if robust:
+        evals, evecs = user_spectrum(surface, k_max, None, n_jobs=n_jobs)
+    else:
+        evals, evecs = _mesh_cache.spectrum(v, f, k_max, "half_cotangent", None, n_jobs=n_jobs)
     spectrum_seconds = time.perf_counter() - clock
     spectrum_cpu = time.process_time() - cpu
-    mass = spectral.barycenter_vertex_mass_matrix(v, f).diagonal()
+    mass = (user_laplacian(surface)[1] if robust
+            else spectral.barycenter_vertex_mass_matrix(v, f).diagonal())
     if times is None:
         times = time_grid(evals, k_max, given)
     # stored transposed, (k_max − 1, n): column_products reads blocks of eigenfunctions whole
@@ -279,7 +295,10 @@ def mesh_bundle(v, f, *, k_max, ks, times, given, gps_path, n_jobs=1):
             "hks": hks_blocks(evals, evecs, ks, times),
             "gps_key": np.array(meshgeo.content_key(gps)), "gps_shape": np.array(gps.shape),
             "phi": evecs[:, :N_TRACKED].astype(np.float32), "mass": mass.astype(np.float32),
-            "mean_curvature": spectral.mean_curvature(v, f).astype(np.float32),
+            "mean_curvature": (unsigned_mean_curvature(surface) if robust
+                               else spectral.mean_curvature(v, f)).astype(np.float32),
+            "laplacian": np.array(LAPLACIAN_CODES.index(surface.laplacian if robust
+                                                        else "cotangent")),
             "seconds": np.array([spectrum_seconds, time.perf_counter() - clock, spectrum_cpu])}
 
 
@@ -290,14 +309,28 @@ def mesh_task(path, *, loader, k_max, ks, times, given, gps_dir, threads=1):
     FAUST, or the built-in family written to disk). ``times`` is a tuple of floats, or None for
     the reference mesh. The GPS goes to ``gps_dir/`` :func:`gps_file_name`.
     """
+    m = None
     if loader == "user":
-        m = read_user_mesh(path, "--meshes")
+        m = read_user_mesh(path, "--meshes", non_manifold=NON_MANIFOLD_SERVED, clouds=True)
         v, f = m.v, m.f
     else:
         v, f, _ = load_mesh_file(path, "mesh")
     return mesh_bundle(v, f, k_max=k_max, ks=ks, times=None if times is None else np.array(times),
                        given=given, gps_path=Path(gps_dir) / gps_file_name(path, k_max),
-                       n_jobs=threads)
+                       n_jobs=threads, surface=m)
+
+
+#: The Laplacians of a bundle, by their code in its ``laplacian`` entry.
+LAPLACIAN_CODES = ("cotangent", "robust", "point_cloud")
+
+
+def bundle_laplacians(names, bundles):
+    """The Laplacian of every bundle: the report's one line when all are cotangent, else
+    ``{mesh: name}`` (:data:`LAPLACIANS`)."""
+    codes = [int(b["laplacian"]) if "laplacian" in b else 0 for b in bundles]
+    if not any(codes):
+        return "half_cotangent, barycentric mass"
+    return {name: LAPLACIANS[LAPLACIAN_CODES[c]] for name, c in zip(names, codes)}
 
 
 def gps_file_name(path, k_max):
@@ -798,7 +831,7 @@ def summarise(collection, bundles, info, distances, hks_scores, chosen, has_pose
         "subject_names": subject_names, "pose_names": pose_names,
         "classes": int(max(len(np.unique(subjects)), len(np.unique(poses)) if has_pose else 1)),
         "vertices": int(len(bundles[0]["mass"])), "ks": info["ks"],
-        "laplacian": "half_cotangent, barycentric mass",
+        "laplacian": bundle_laplacians(collection.names, bundles),
         "gps_vertices": int(len(bundles[0]["mass"])),
         "hks_ranges": hks_scores, "hks_chosen": chosen,
         "hks_chosen_times": [float(t) for t in info["times"][info["ranges"][chosen]]],
@@ -1077,8 +1110,12 @@ def _hks_figure(part_dir, collection, bundles, info, numbers):
             cells = axes[r, 2 * c:2 * c + 2]
             for q, ax in enumerate(cells):
                 v, f = meshes[q]
-                mappable = plot_mesh(ax, v, f, values[q], cmap="inferno", norm=norm,
-                                     up=collection.up)
+                if len(f) == 0:  # a point cloud: drawn as its points
+                    mappable = plot_cloud(ax, v, values[q], cmap="inferno", norm=norm,
+                                          up=collection.up)
+                else:
+                    mappable = plot_mesh(ax, v, f, values[q], cmap="inferno", norm=norm,
+                                         up=collection.up)
             box = cells[0].get_position().union([a.get_position() for a in cells])
             fig.text((box.x0 + box.x1) / 2, box.y1 + 0.02 / fig.get_size_inches()[1],
                      f"t = {info['times'][column]:.3g}", ha="center", va="bottom")
