@@ -20,15 +20,17 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
+import scipy.sparse as sp
 
 import meshgeo
 import spectral
 from eikgeo.parts.shared.datasets import sphero_pair
 from eikgeo.parts.shared.mesh_plotting import (
+    LAPLACIANS,
     Margins,
     colorbar,
     mesh_figure,
-    plot_mesh,
+    plot_user,
     read_user_mesh,
     require_inputs,
     row_label,
@@ -41,6 +43,7 @@ from eikgeo.runtime import mesh_cache as _mesh_cache
 from eikgeo.runtime.io import InputError, part_result, save_figure
 from eikgeo.runtime.options import ASSETS, Option, existing_file
 from eikgeo.runtime.print_size import HALF_WIDTH_IN, print_style
+from meshgeo.intrinsic import N_NEIGHBORS
 
 PART = "scale-invariance"
 ITEM = "2.7"
@@ -68,7 +71,8 @@ def memory_needed(n_vertices):
 
 OPTIONS = (
     ASSETS,
-    Option("mesh", "a mesh file to compare; give it exactly twice (default: sphero_cyl1.ply and "
+    Option("mesh", "a mesh or point cloud (.xyz/.pts/.npy, .ply of vertices only) to compare; "
+           "give it exactly twice (default: sphero_cyl1.ply and "
            "sphero_cyl2.ply from --assets, or built-in capsules)", existing_file, repeat=True,
            metavar="PATH"),
 )
@@ -90,9 +94,51 @@ def mass_diagonal(v, f, metric):
     return m, int(raised.sum())
 
 
-def defect_summary(v, f):
-    """``{"least_abs_defect", "defect_floor"}``: the smallest ``|angle defect|`` and the floor."""
-    defect = np.abs(meshgeo.angle_defects(v, f))
+def cloud_defects(points, n_neighbors=N_NEIGHBORS):
+    """Angle defect ``2π − Σθ`` of every point of a cloud in its own local Delaunay fan.
+
+    :func:`meshgeo.point_cloud_faces` gives each point the triangles of its tangent-plane
+    Delaunay triangulation that touch it (rows ``(i, a, b)``); the angles at ``i`` of those
+    triangles, measured in space, sum to ``2π − K_i A_i`` as on a mesh's vertex star. A sphere
+    sampled by 800 points: the defects sum to 4π to 1e-7, an ellipsoid's to 0.5 %.
+    """
+    faces = meshgeo.point_cloud_faces(points, n_neighbors)
+    u = points[faces[:, 1]] - points[faces[:, 0]]
+    w = points[faces[:, 2]] - points[faces[:, 0]]
+    angle = np.arctan2(np.linalg.norm(np.cross(u, w), axis=1), np.einsum("ij,ij->i", u, w))
+    return 2.0 * np.pi - np.bincount(faces[:, 0], weights=angle, minlength=len(points))
+
+
+def mesh_defects(mesh):
+    """Angle defects of a mesh's vertices, or of a cloud's points (:func:`cloud_defects`)."""
+    return cloud_defects(mesh.v) if mesh.is_cloud else meshgeo.angle_defects(mesh.v, mesh.f)
+
+
+def cloud_spectra(mesh, n_jobs=None):
+    """``{metric: ((evals, evecs), (mass, floored))}`` of a point cloud: its point-cloud
+    Laplacian with its own lumped mass (regular) or with ``max(|δ|, floor · mean|δ|)`` of
+    :func:`cloud_defects` (scale-invariant, the rule of
+    :func:`spectral.scale_invariant_mass_matrix`)."""
+    L, M = spectral.point_cloud_laplacian(mesh.v)
+    magnitude = np.abs(cloud_defects(mesh.v))
+    floor = FLOOR_FRACTION * float(magnitude.mean())
+    if not floor > 0:
+        raise InputError(f"--mesh {mesh.name}: every angle defect of the point cloud is 0 (a flat "
+                         "sample): the scale-invariant metric |K| g vanishes")
+    si = np.maximum(magnitude, floor)
+    out = {}
+    for metric, mass in (("regular", M), ("scale_invariant", sp.diags(si).tocsr())):
+        evals, evecs, _ = spectral.sparse_spectrum(L, mass, N_COMPUTED, n_jobs=n_jobs)
+        out[metric] = ((evals, evecs), (np.asarray(mass.diagonal(), dtype=np.float64),
+                                        int((magnitude < floor).sum()) if metric != "regular"
+                                        else 0))
+    return out
+
+
+def defect_summary(v, f, defect=None):
+    """``{"least_abs_defect", "defect_floor"}``: the smallest ``|angle defect|`` and the floor
+    (``defect``: given, for a point cloud)."""
+    defect = np.abs(meshgeo.angle_defects(v, f) if defect is None else defect)
     return {"least_abs_defect": float(defect.min()),
             "defect_floor": float(FLOOR_FRACTION * defect.mean())}
 
@@ -121,6 +167,11 @@ def _half_mass(v, m):
 
 
 # --------------------------------------------------------------------------- inputs
+#: Why non-manifold edges are cut here (said in the warning).
+NON_MANIFOLD_CUT = ("cut to two faces each: the scale-invariant metric's angle defects need a "
+                    "manifold vertex star (a fin's vertices would count its extra angles)")
+
+
 def select_meshes(mesh=None, assets=None, *, quick=False):
     """Two meshes: ``--mesh`` files (exactly two), the assets' spherocylinders, or built-ins."""
     if mesh:
@@ -128,7 +179,8 @@ def select_meshes(mesh=None, assets=None, *, quick=False):
         if len(paths) != 2:
             raise ValueError(f"--mesh: give exactly two meshes to compare; got {len(paths)}")
         require_inputs(paths, "--mesh")
-        meshes = [read_user_mesh(p, "--mesh") for p in paths]
+        meshes = [read_user_mesh(p, "--mesh", clouds=True, cut_because=NON_MANIFOLD_CUT)
+                  for p in paths]
     else:
         if assets is not None:
             require_inputs([Path(assets) / f"sphero_cyl{i}.ply" for i in (1, 2)], "assignment mesh")
@@ -142,6 +194,13 @@ def compute_spectra(meshes, cache_dir, n_jobs, bar):
     """``{(name, metric): (evals, evecs)}`` and ``{(name, metric): (mass, floored)}``."""
     spectra, masses, timings = {}, {}, {}
     for mesh in meshes:
+        if mesh.is_cloud:
+            clock = time.perf_counter()
+            for metric, (spectrum, mass) in cloud_spectra(mesh, n_jobs).items():
+                spectra[mesh.name, metric], masses[mesh.name, metric] = spectrum, mass
+            timings[f"{mesh.name}_both"] = round(time.perf_counter() - clock, 3)
+            bar.advance()
+            continue
         for metric in METRICS:
             clock = time.perf_counter()
             spectra[mesh.name, metric] = _mesh_cache.spectrum(
@@ -156,13 +215,19 @@ def compute_spectra(meshes, cache_dir, n_jobs, bar):
 def compare(meshes, spectra, masses, capsules):
     """The numbers: eigenvalues, masses and (on a shared triangulation) eigenfunction overlaps."""
     names = [m.name for m in meshes]
-    same_triangulation = len(meshes[0].v) == len(meshes[1].v) and np.array_equal(meshes[0].f,
-                                                                                 meshes[1].f)
+    same_triangulation = (len(meshes[0].v) == len(meshes[1].v)
+                          and meshes[0].is_cloud == meshes[1].is_cloud
+                          and np.array_equal(meshes[0].f, meshes[1].f))
     numbers = {"meshes": names, "same_triangulation": bool(same_triangulation),
                "spherocylinders": bool(capsules)}
     for mesh in meshes:
-        x = {"vertices": int(len(mesh.v)), "area": float(meshgeo.face_areas(mesh.v, mesh.f).sum()),
+        area = (float(masses[mesh.name, "regular"][0].sum()) if mesh.is_cloud
+                else float(meshgeo.face_areas(mesh.v, mesh.f).sum()))
+        x = {"vertices": int(len(mesh.v)), "area": area,
              "cleaning": dict(getattr(mesh, "cleaning", {}) or {})}
+        if mesh.is_cloud:
+            x.update(kind="cloud", laplacian=LAPLACIANS["point_cloud"],
+                     scale_invariant_mass="|angle defect| of each point's local Delaunay fan")
         for metric in METRICS:
             evals, evecs = spectra[mesh.name, metric]
             m, floored = masses[mesh.name, metric]
@@ -175,7 +240,8 @@ def compare(meshes, spectra, masses, capsules):
                 x[f"{metric}_upper_half_mass"] = _half_mass(mesh.v, m)
             if metric == "scale_invariant":
                 x["floored_vertices"] = floored
-                x.update(defect_summary(mesh.v, mesh.f))
+                x.update(defect_summary(mesh.v, mesh.f,
+                                        mesh_defects(mesh) if mesh.is_cloud else None))
         numbers[mesh.name] = x
     a, b = names
     for metric in METRICS:
@@ -328,9 +394,10 @@ def _eigenfunction_figure(part_dir, meshes, spectra):
             if len(ref) == len(phi) and r % 2 == 1 and phi @ ref[:, i] < 0:
                 phi = -phi  # sign chosen to match the first mesh (shared triangulation)
             phi = phi / np.abs(phi).max()
-            mappable = plot_mesh(axes[r, i], mesh.v, mesh.f, phi, cmap="RdBu_r", norm=norm,
-                                 up=mesh.up, view=_view(mesh), title=f"φ{i}: λ = {evals[i]:.3g}")
-        row_label(fig, axes[r], f"{mesh.name}\n{LABEL[metric]}")
+            mappable = plot_user(axes[r, i], mesh, phi, cmap="RdBu_r", norm=norm,
+                                 view=_view(mesh), title=f"φ{i}: λ = {evals[i]:.3g}")
+        row_label(fig, axes[r], f"{mesh.name}\n{LABEL[metric]}"
+                  + ("\npoint-cloud Laplacian" if mesh.is_cloud else ""))
     colorbar(fig, mappable, axes, label="φ / max|φ|", shrink=0.5)
     return (save_figure(fig, part_dir / "eigenfunctions.png", bbox_inches=None).name,
             texts.CAPTION_EIGENFUNCTIONS.format(
@@ -345,8 +412,8 @@ def _mass_figure(part_dir, meshes, masses):
     for j, mesh in enumerate(meshes):
         for k, metric in enumerate(METRICS):
             m = masses[mesh.name, metric][0]
-            mappable = plot_mesh(axes[0, 2 * j + k], mesh.v, mesh.f, m / m.max(), cmap="viridis",
-                                 norm=value_norm([0.0, 1.0]), up=mesh.up, view=_view(mesh),
+            mappable = plot_user(axes[0, 2 * j + k], mesh, m / m.max(), cmap="viridis",
+                                 norm=value_norm([0.0, 1.0]), view=_view(mesh),
                                  title=f"{mesh.name}\n{LABEL[metric]} mass")
     colorbar(fig, mappable, axes, label="vertex mass / max", shrink=0.8)
     return save_figure(fig, part_dir / "mass.png", bbox_inches=None).name, texts.CAPTION_MASS

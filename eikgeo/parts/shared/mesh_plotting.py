@@ -376,7 +376,7 @@ def read_user_cloud(path, what="--mesh", *, up=None, n_neighbors=N_NEIGHBORS):
 
 
 def read_user_mesh(path, what="--mesh", *, up=None, non_manifold=None, clouds=False,
-                   n_neighbors=N_NEIGHBORS):
+                   n_neighbors=N_NEIGHBORS, cut_because=None):
     """Read a ``.ply``/``.off``/``.obj`` file with :func:`meshgeo.read_mesh` and clean it, or a
     point cloud (``clouds=True``) with :func:`read_user_cloud`.
 
@@ -385,7 +385,8 @@ def read_user_mesh(path, what="--mesh", *, up=None, non_manifold=None, clouds=Fa
     Non-manifold edges and pinched vertices are cut (``make_manifold=True``) unless
     ``non_manifold`` says how the caller serves them as they are (e.g. ``"spectra from the
     robust Laplacian"``): then they are kept, counted in ``UserMesh.non_manifold``, and one
-    :class:`meshgeo.MeshWarning` says what was done.
+    :class:`meshgeo.MeshWarning` says what was done. ``cut_because`` (when they are cut) says
+    why the command cannot serve them, in one warning.
 
     Raises
     ------
@@ -409,6 +410,11 @@ def read_user_mesh(path, what="--mesh", *, up=None, non_manifold=None, clouds=Fa
         raise InputError(f"{what} unusable: {path} has no faces left after cleaning "
                          f"({report.summary()})")
     kept = int(len(meshgeo.non_manifold_edges(f2))) if keep else 0
+    if not keep and cut_because:
+        cut = int(len(meshgeo.non_manifold_edges(meshgeo.clean_mesh(v, f)[1])))
+        if cut:
+            warnings.warn(f"{what} {path.name}: {cut} non-manifold edge{'s' if cut > 1 else ''} "
+                          f"{cut_because}", meshgeo.MeshWarning, stacklevel=2)
     source = f"{path} ({len(v)} vertices, {len(f)} faces)"
     source += (f"; cleaned: {report.summary()} → {len(v2)} vertices, {len(f2)} faces"
                if report.changed else "; clean as stored")
