@@ -15,6 +15,7 @@ user cache folder (``platformdirs.user_cache_dir("eikgeo")``); ``--no-cache`` us
 """
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
@@ -189,7 +190,10 @@ def main(argv=None):
     if len(getattr(args, "ids", None) or ()) > 2:
         parser.error("--id: give one student id, or two for a pair")
     if args.command == "retrieve":
-        return retrieve(args)
+        status = retrieve(args)
+        if status != 2:  # retrieval.json written by this run
+            print_retrieval_methods(Path(args.out) / "retrieval.json")
+        return status
     if args.command == "cache":
         return cache_command(cache_location(args.cache_dir), clear=args.clear,
                              named=args.cache_dir is not None)
@@ -245,7 +249,37 @@ def main(argv=None):
     warm = cold and resolve_n_jobs(args.jobs) > 1 and idle_cores() >= 1
     warmer = KernelWarmer(warm_up_order([BY_NAME[n] for n in names]) if warm else ())
     with warmer:
-        return run_parts(args, argv, names, given, out_dir, created, cache_dir, progress, eta)
+        status = run_parts(args, argv, names, given, out_dir, created, cache_dir, progress, eta)
+    print_methods(out_dir, [n for n in names if {"mesh", "meshes"} & set(given[n])])
+    return status
+
+
+def print_retrieval_methods(path):
+    """The Laplacian of each file of ``eikgeo retrieve`` (from ``retrieval.json``)."""
+    try:
+        laplacians = json.loads(Path(path).read_text()).get("laplacians", {})
+    except (OSError, ValueError):
+        return
+    for file, label in laplacians.items():
+        print(f"retrieve: {file}: {label}")
+
+
+def print_methods(out_dir, names):
+    """After a run on the user's meshes or clouds: the Laplacian and geodesic method each input
+    was served by, one line each, from ``results.json``."""
+    from eikgeo.parts.shared.datasets import method_lines
+
+    path = Path(out_dir) / "results.json"
+    if not names or not path.is_file():
+        return
+    try:
+        results = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return
+    for name in names:
+        numbers = (results.get(name) or {}).get("numbers") or {}
+        for line in method_lines(numbers):
+            print(f"{name}: {line}")
 
 
 if __name__ == "__main__":

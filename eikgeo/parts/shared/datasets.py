@@ -82,6 +82,22 @@ class MeshCollection:
 
 
 # --------------------------------------------------------------------------- reading files
+def method_lines(numbers):
+    """``"mesh: Laplacian; geodesics by method"`` for every input a part's ``numbers`` name one
+    for (per-mesh entries with ``laplacian``/``geodesics``, or a ``laplacian`` mapping), for the
+    command's printed summary."""
+    lines = []
+    top = numbers.get("laplacian") if isinstance(numbers, dict) else None
+    if isinstance(top, dict):
+        lines += [f"{name}: {label}" for name, label in top.items()]
+    for name, x in (numbers.items() if isinstance(numbers, dict) else ()):
+        if isinstance(x, dict) and ("laplacian" in x or "geodesics" in x):
+            said = [x["laplacian"]] if "laplacian" in x else []
+            said += [f"geodesics by {x['geodesics']}"] if "geodesics" in x else []
+            lines.append(f"{x.get('name', name)}: {'; '.join(said)}")
+    return lines
+
+
 #: The Laplacians the parts name in their outputs (``UserMesh.laplacian``).
 LAPLACIANS = {
     "cotangent": "cotangent Laplacian (half-cotangent weights)",
