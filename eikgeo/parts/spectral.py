@@ -200,10 +200,14 @@ def select_meshes(mesh=None, pair=None, faust=None, *, quick=False):
                 require_connected(m, path)
         surfaces = [m.name for m in meshes if m.is_cloud or m.non_manifold]
         if surfaces and pair:
-            raise InputError(f"--pair compares the eigenfunctions of corresponding manifold "
-                             f"meshes with the cotangent and uniform Laplacians; "
-                             f"{', '.join(surfaces)} is a point cloud or non-manifold mesh "
-                             "(its spectrum is the robust Laplacian's): give --pair without it")
+            raise InputError("--pair compares the eigenfunctions of corresponding manifold "
+                             "meshes with the cotangent and uniform Laplacians; "
+                             + (f"{surfaces[0]} is a point cloud or non-manifold mesh (its "
+                                "spectrum is the robust Laplacian's): give --pair without it"
+                                if len(surfaces) == 1 else
+                                f"{', '.join(surfaces)} are point clouds or non-manifold meshes "
+                                "(their spectra are the robust Laplacian's): give --pair without "
+                                "them"))
         unique_names(meshes)
         index = {m.name: i for i, m in enumerate(meshes)}
         pairs = []

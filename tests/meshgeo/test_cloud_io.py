@@ -1,4 +1,4 @@
-"""meshgeo.read_point_cloud: each format as CloudCompare / Open3D users write it, and every refusal."""
+"""meshgeo.read_point_cloud: each format as CloudCompare and Open3D users write it; refusals."""
 
 import meshio
 import numpy as np
