@@ -339,6 +339,12 @@ class NamedMesh:
     f: np.ndarray
     source: str
     up: str = "z"
+    #: As ``UserMesh``'s: an assignment mesh is a cleaned manifold mesh.
+    kind = "mesh"
+    non_manifold = 0
+    is_cloud = False
+    laplacian = "cotangent"
+    geodesics = "mesh"
 
 
 def assignment_mesh(assets, name, *, clean=True):
