@@ -59,6 +59,13 @@ def _make_user_files(folder):
     cost = np.ones((60, 64, 64))
     cost[30, :, :40] = np.inf                          # a wall with a gap the path must go round
     np.save(folder / "scan_cost.npy", cost)
+    i = np.arange(400) + 0.5                           # a scan: 400 points on a sphere
+    polar, azimuth = np.arccos(1 - 2 * i / 400), np.pi * (1 + 5 ** 0.5) * i
+    scan = np.c_[np.cos(azimuth) * np.sin(polar), np.sin(azimuth) * np.sin(polar), np.cos(polar)]
+    np.savetxt(folder / "scan.xyz", np.c_[scan, scan], header="X Y Z Nx Ny Nz", comments="//")
+    v, f = meshgeo.icosphere(2)                         # a fin: a third face on one edge
+    meshgeo.write_mesh(folder / "fin.ply", np.vstack([v, 0.7 * (v[f[0, 0]] + v[f[0, 1]])]),
+                       np.vstack([f, [f[0, 0], f[0, 1], len(v)]]))
 
 
 @pytest.mark.slow
@@ -85,7 +92,7 @@ def test_readme_user_data_examples_run_as_written(tmp_path):
                 exec(compile(body, "README.md", "exec"), namespace)
             finally:
                 os.chdir(cwd)
-    assert commands == 3
+    assert commands == 5
     # the outputs the README's comments promise
     mask = np.asarray(Image.open(tmp_path / "seg" / "segment" / "photo_mask.png"))
     assert mask.shape == (240, 260) and set(np.unique(mask)) <= {0, 255}
@@ -96,6 +103,11 @@ def test_readme_user_data_examples_run_as_written(tmp_path):
     assert spectrum["evals"].shape == (100,)
     assert (tmp_path / "spec" / "spectral" / "bunny_fields.ply").is_file()
     assert namespace["samples"].shape == (500,) and namespace["hks"].shape[1] == 10
+    rows = (tmp_path / "scan" / "spectral" / "scan_spectrum.csv").read_text().splitlines()
+    assert len(rows) == 21 and rows[1].endswith("point-cloud Laplacian (robust, on the local "
+                                                "tangent triangulations)")
+    assert len(np.loadtxt(tmp_path / "fin" / "fps" / "fin_fps.txt")) == 50
+    assert namespace["evals"].shape == (20,) and namespace["d"].shape == (400,)
     assert namespace["T"].shape == (500, 800)
     line = namespace["centre_line"]
     assert namespace["T3"].shape == (60, 64, 64) and line.shape[1] == 3
