@@ -113,8 +113,9 @@ FAUST_NAME = re.compile(r"tr_reg_(\d{3})$")
 
 OPTIONS = (
     FAUST,
-    Option("meshes", "a folder of meshes to classify (.ply/.off/.obj, one vertex count, vertex i "
-           "corresponding); labels from --labels, or from tr_reg_XYZ names", existing_dir,
+    Option("meshes", "a folder of meshes or point clouds to classify (.ply/.off/.obj, "
+           ".xyz/.pts/.npy; one vertex count, vertex i corresponding); labels from --labels, or "
+           "from tr_reg_XYZ names", existing_dir,
            metavar="DIR"),
     Option("labels", "CSV with columns file,label[,pose] for --meshes (file names relative to it)",
            existing_file, metavar="CSV"),

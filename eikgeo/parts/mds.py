@@ -83,7 +83,8 @@ def memory_needed(n_vertices):
 
 OPTIONS = (
     ASSETS,
-    Option("mesh", "a mesh file (.ply/.off/.obj) to embed, cleaned first; give it once or twice "
+    Option("mesh", "a mesh (.ply/.off/.obj; cleaned, non-manifold edges kept) or a point cloud "
+           "(.xyz/.pts/.npy, .ply of vertices only) to embed; give it once or twice "
            "(default: man1.ply and man2.ply from --assets, or built-in stand-ins)",
            existing_file, repeat=True, metavar="PATH"),
 )
