@@ -95,6 +95,12 @@ def read_point_cloud(path: PathLike, *, n_neighbors: int | None = None) -> Float
         elif suffix == ".ply":
             points, lines = _read_ply(path), None
         else:
+            fast = _read_text_fast(path)
+            if fast is not None:
+                try:
+                    return check_point_cloud(fast, path, n_neighbors=n_neighbors)
+                except PointCloudFileError:
+                    pass  # read again line by line, to name the lines in the message
             points, lines = _read_text(path)
     except OSError as exc:
         raise PointCloudFileError(f"{path}: unreadable ({exc.strerror or exc})") from None
@@ -161,13 +167,13 @@ def check_point_cloud(points: np.ndarray, path: PathLike, *, n_neighbors: int | 
         raise PointCloudFileError(
             f"{path}: expected more than {n_neighbors} points (each point's neighbourhood holds "
             f"{n_neighbors} others); found {n}")
-    _, first, inverse, counts = np.unique(points, axis=0, return_index=True,
-                                          return_inverse=True, return_counts=True)
-    if (counts > 1).any():
-        g = int(np.flatnonzero(counts > 1)[0])
-        pair = np.flatnonzero(inverse.ravel() == g)[:2]
+    order = np.lexsort(points.T[::-1])  # equal points become neighbours (np.unique: 2.6x)
+    same = (points[order[1:]] == points[order[:-1]]).all(axis=1)
+    if same.any():
+        k = int(np.flatnonzero(same)[0])
+        pair = np.sort(order[[k, k + 1]])
         raise PointCloudFileError(
-            f"{path}: expected distinct points; found {int((counts - 1).sum())} duplicates "
+            f"{path}: expected distinct points; found {int(same.sum())} duplicates "
             f"({where(pair)} are both {points[pair[0]].tolist()}); remove them "
             "(np.unique(points, axis=0))")
     extent = np.linalg.svd(points - points.mean(axis=0), compute_uv=False)
@@ -197,6 +203,43 @@ def _read_npy(path):
         raise PointCloudFileError(f"{path}: expected an array of shape (n, 3); found shape "
                                   f"{array.shape}")
     return array
+
+
+#: Lines read ahead to find where a text cloud's numbers start (its header and count lines).
+_HEAD_LINES = 20
+
+
+def _read_text_fast(path):
+    """numpy's text reader on a whitespace-separated file whose header is only at its top, or
+    None (commas or semicolons, ragged or unusual lines: :func:`_read_text` reads those; 200 000
+    lines: 0.8 s instead of 7 s)."""
+    with open(path, "rb") as fh:
+        head = [fh.readline() for _ in range(_HEAD_LINES)]
+    skip = 0
+    for raw in head:
+        line = raw.decode("utf-8", "replace").strip()
+        if not line or line.startswith(("#", "//")):
+            skip += 1
+            continue
+        fields = line.split()
+        try:
+            [float(x) for x in fields[:3]]
+        except ValueError:
+            skip += 1  # a header of column names
+            continue
+        if len(fields) == 1:
+            skip += 1  # the .pts count line
+            continue
+        if len(fields) < 3 or "," in line or ";" in line:
+            return None
+        break
+    else:
+        return None
+    try:
+        return np.loadtxt(path, dtype=np.float64, comments=("#", "//"), skiprows=skip,
+                          usecols=(0, 1, 2), ndmin=2)
+    except ValueError:
+        return None
 
 
 def _read_text(path):

@@ -208,3 +208,11 @@ def test_argument_types(tmp_path):
         meshgeo.read_point_cloud(3)
     with pytest.raises(TypeError, match="`n_neighbors` must be an integer or None; got float"):
         meshgeo.read_point_cloud(tmp_path / "a.xyz", n_neighbors=3.0)
+
+
+def test_ragged_columns_and_comments_between_points(tmp_path, points):
+    rows = [" ".join(f"{x:.17g}" for x in r) + (" 1 2 3" if i % 2 else "")
+            for i, r in enumerate(points)]
+    rows.insert(10, "# a comment in the middle")
+    got = meshgeo.read_point_cloud(_text(tmp_path / "a.xyz", "\n".join(rows) + "\n"))
+    assert np.array_equal(got, points)
