@@ -396,8 +396,8 @@ def _eigenfunction_figure(part_dir, meshes, spectra):
             phi = phi / np.abs(phi).max()
             mappable = plot_user(axes[r, i], mesh, phi, cmap="RdBu_r", norm=norm,
                                  view=_view(mesh), title=f"φ{i}: λ = {evals[i]:.3g}")
-        row_label(fig, axes[r], f"{mesh.name}\n{LABEL[metric]}"
-                  + ("\npoint-cloud Laplacian" if mesh.is_cloud else ""))
+        row_label(fig, axes[r], (f"{mesh.name} (cloud)" if mesh.is_cloud else mesh.name)
+                  + f"\n{LABEL[metric]}")
     colorbar(fig, mappable, axes, label="φ / max|φ|", shrink=0.5)
     return (save_figure(fig, part_dir / "eigenfunctions.png", bbox_inches=None).name,
             texts.CAPTION_EIGENFUNCTIONS.format(
