@@ -173,6 +173,20 @@ def test_spectral_on_a_cloud_and_a_fin(data, tmp_path):
     assert CLOUD in r["figures"][0]["caption"] and (tmp_path / r["figures"][0]["file"]).is_file()
 
 
+def test_mds_refuses_a_cloud_in_two_pieces(tmp_path):
+    p = fibonacci_sphere(200)
+    np.save(tmp_path / "two.npy", np.vstack([p, p + [5.0, 0.0, 0.0]]))
+    with pytest.raises(InputError, match=r"two: the point cloud's local triangulations fall apart "
+                                         r"\(200 of 400 points unreachable from point 0\)"):
+        mds.run(tmp_path, mesh=[tmp_path / "two.npy"], progress=False, quick=True)
+
+
+def test_spectral_k_beyond_the_points(data, tmp_path):
+    with pytest.raises(InputError, match=f"--k 700 needs more than 700 points; the smallest input "
+                                         f"has {N_POINTS}"):
+        spectral_part.run(tmp_path, mesh=[data["cloud"]], k=[10, 700], progress=False)
+
+
 def test_spectral_refuses_pair_and_cls_on_a_cloud(data, tmp_path):
     with pytest.raises(InputError, match="--pair compares .* sphere_npy, sphere_pts are point "
                                          "clouds or non-manifold meshes"):
@@ -244,3 +258,10 @@ def test_the_command_prints_the_laplacian(data, tmp_path, capsys):
     assert status == 0
     out = capsys.readouterr().out
     assert f"fps: sphere_pts: {CLOUD}; geodesics by fast marching on the point cloud" in out
+
+
+def test_scale_invariance_refuses_a_cloud_without_curvature(data, monkeypatch):
+    monkeypatch.setattr(scale_invariance, "cloud_defects", lambda p: np.zeros(len(p)))
+    m = read_user_mesh(data["cloud"], clouds=True)
+    with pytest.raises(InputError, match="every angle defect of the point cloud is 0"):
+        scale_invariance.cloud_spectra(m)

@@ -216,3 +216,34 @@ def test_ragged_columns_and_comments_between_points(tmp_path, points):
     rows.insert(10, "# a comment in the middle")
     got = meshgeo.read_point_cloud(_text(tmp_path / "a.xyz", "\n".join(rows) + "\n"))
     assert np.array_equal(got, points)
+
+
+@pytest.mark.parametrize("header, found", [
+    ("format binary_middle_endian 1.0\nelement vertex 1\nproperty float x\n",
+     "expected a PLY format ascii or binary; found 'binary_middle_endian'"),
+    ("format ascii 1.0\nelement color 1\nproperty float r\nelement vertex 1\nproperty float x\n",
+     r"expected a PLY whose first element is 'vertex'; found \['color', 'vertex'\]"),
+    ("format ascii 1.0\nelement vertex 1\nproperty list uchar float x\n",
+     "expected scalar vertex properties; found a list"),
+    ("format binary_little_endian 1.0\nelement vertex 1\nproperty quad x\nproperty float y\n"
+     "property float z\n", "unknown PLY property type 'quad'"),
+])
+def test_ply_headers_that_are_not_a_cloud(tmp_path, header, found):
+    path = tmp_path / "a.ply"
+    path.write_bytes(f"ply\n{header}end_header\n".encode() + b"\0" * 64)
+    with pytest.raises(meshgeo.PointCloudFileError, match=found):
+        meshgeo.read_point_cloud(path)
+
+
+def test_ascii_ply_vertex_line_not_numbers(tmp_path):
+    path = tmp_path / "a.ply"
+    path.write_text("ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+                    "property float z\nend_header\n0 0 0\n1 one 1\n")
+    with pytest.raises(meshgeo.PointCloudFileError, match="expected numbers in the vertex lines"):
+        meshgeo.read_point_cloud(path)
+
+
+def test_unreadable_path(tmp_path):
+    (tmp_path / "d.xyz").mkdir()
+    with pytest.raises(meshgeo.PointCloudFileError, match="no such file"):
+        meshgeo.read_point_cloud(tmp_path / "d.xyz")
