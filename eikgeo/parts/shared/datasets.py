@@ -21,6 +21,7 @@ import meshgeo
 from eikgeo.parts.shared.shape_family import shape_family
 from eikgeo.runtime.io import InputError, cache_key
 from meshgeo import file_digest
+from meshgeo.cloud_io import ply_face_count
 
 #: FAUST training registrations: ``tr_reg_000`` … ``tr_reg_099``; subject ``i // 10``, pose ``i %
 #: 10``.
@@ -81,6 +82,51 @@ class MeshCollection:
 
 
 # --------------------------------------------------------------------------- reading files
+def method_lines(numbers):
+    """``"mesh: Laplacian; geodesics by method"`` for every input a part's ``numbers`` name one
+    for (per-mesh entries with ``laplacian``/``geodesics``, or a ``laplacian`` mapping), for the
+    command's printed summary."""
+    lines = []
+    top = numbers.get("laplacian") if isinstance(numbers, dict) else None
+    if isinstance(top, dict):
+        lines += [f"{name}: {label}" for name, label in top.items()]
+    for name, x in (numbers.items() if isinstance(numbers, dict) else ()):
+        if isinstance(x, dict) and ("laplacian" in x or "geodesics" in x):
+            said = [x["laplacian"]] if "laplacian" in x else []
+            said += [f"geodesics by {x['geodesics']}"] if "geodesics" in x else []
+            lines.append(f"{x.get('name', name)}: {'; '.join(said)}")
+    return lines
+
+
+#: The Laplacians the parts name in their outputs (``UserMesh.laplacian``).
+LAPLACIANS = {
+    "cotangent": "cotangent Laplacian (half-cotangent weights)",
+    "robust": "robust Laplacian (intrinsic Delaunay on the tufted cover)",
+    "point_cloud": "point-cloud Laplacian (robust, on the local tangent triangulations)",
+}
+#: How the parts compute geodesic distance (``UserMesh.geodesics``).
+GEODESICS = {
+    "mesh": "fast marching on the mesh",
+    "cloud": "fast marching on the point cloud's local triangulations",
+}
+#: The suffixes always read as point clouds (a ``.ply`` is one when it has no faces).
+CLOUD_ONLY_SUFFIXES = (".xyz", ".pts", ".npy")
+
+
+def is_point_cloud_file(path):
+    """Whether ``path`` holds a point cloud: ``.xyz``/``.pts``/``.npy``, or a PLY without faces."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix in CLOUD_ONLY_SUFFIXES:
+        return True
+    if suffix != ".ply" or not path.is_file():
+        return False
+    try:
+        return ply_face_count(path) == 0
+    except (meshgeo.PointCloudFileError, OSError, ValueError):
+        return False  # not a PLY header: the mesh reader names the problem
+
+
 def load_mesh_file(path, what="mesh"):
     """``(v, f)`` from a .ply/.off/.obj file, or `InputError` naming the file and the reason.
 
@@ -293,6 +339,12 @@ class NamedMesh:
     f: np.ndarray
     source: str
     up: str = "z"
+    #: As ``UserMesh``'s: an assignment mesh is a cleaned manifold mesh.
+    kind = "mesh"
+    non_manifold = 0
+    is_cloud = False
+    laplacian = "cotangent"
+    geodesics = "mesh"
 
 
 def assignment_mesh(assets, name, *, clean=True):
