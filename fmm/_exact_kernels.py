@@ -28,10 +28,13 @@ ANGLE_SLACK = 1e-9
 FLAT_ANGLE = 1e-12
 #: Two windows whose distances differ by at most this (the mesh scaled to extent 1) are tied.
 TIE = 1e-15
-# the window pool's columns: interval, pseudo-source, its distance, the next window on the same
-# edge (-1: none), the state, 3 * face entered + local edge
+# the window pool's columns: interval, pseudo-source, its distance, (in a block's first row) the
+# edge's previous block (-1: none), the state, 3 * face entered + local edge
 B0, B1, SX, SY, SIG, NEXT, STATE, FACE_EDGE = 0, 1, 2, 3, 4, 5, 6, 7
 POOL_COLUMNS = 8
+#: The windows of an edge take the pool's rows in blocks of this many, side by side: the list of
+#: an edge is read in a few sweeps of adjacent cache lines instead of a chain of scattered ones.
+EDGE_BLOCK = 4
 # states: the edge running from its lower or higher vertex index in the window's face
 QUEUED, FLIPPED = 0.0, 1.0
 #: Added to the state once a window is propagated.
@@ -42,63 +45,6 @@ MERGE_ATOL = 1e-12
 #: Heap items from this up are sources inside faces (``POINT_BASE + p``); windows are pool slots
 #: below it, vertex events ``-(v + 1)``.
 POINT_BASE = 1 << 50
-
-
-@njit(cache=True, nogil=True)
-def _grow_float(a, size):
-    b = np.empty(size)
-    b[:a.shape[0]] = a
-    return b
-
-
-@njit(cache=True, nogil=True)
-def _grow_int(a, size):
-    b = np.empty(size, np.int64)
-    b[:a.shape[0]] = a
-    return b
-
-
-@njit(cache=True, nogil=True)
-def _sift_up(keys, items, i):
-    """Restore the 4-ary heap order above ``i`` (children of ``p``: ``4p + 1 .. 4p + 4``)."""
-    key = keys[i]
-    item = items[i]
-    while i > 0:
-        parent = (i - 1) >> 2
-        if keys[parent] <= key:
-            break
-        keys[i] = keys[parent]
-        items[i] = items[parent]
-        i = parent
-    keys[i] = key
-    items[i] = item
-
-
-@njit(cache=True, nogil=True)
-def _sift_down(keys, items, size):
-    """Restore the 4-ary heap order below the root (shallower than a binary heap: fewer moves,
-    the four children in one cache line)."""
-    key = keys[0]
-    item = items[0]
-    i = 0
-    while True:
-        first = 4 * i + 1
-        if first >= size:
-            break
-        child = first
-        best = keys[first]
-        last = min(first + 4, size)
-        for c in range(first + 1, last):
-            if keys[c] < best:
-                best = keys[c]
-                child = c
-        if best >= key:
-            break
-        keys[i] = best
-        items[i] = items[child]
-        i = child
-    keys[i] = key
-    items[i] = item
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -225,19 +171,6 @@ def _beaten_ends(s1x, s1y, sig1, s2x, s2y, sig2, o0, o1):
 
 
 @njit(cache=True, nogil=True)
-def _push(heap_keys, heap_items, size, key, item):
-    """Push ``(key, item)``; returns the heap's arrays (grown when full)."""
-    if size == heap_keys.shape[0]:
-        heap_keys = _grow_float(heap_keys, 2 * size)
-        heap_items = _grow_int(heap_items, 2 * size)
-    heap_keys[size] = key
-    heap_items[size] = item
-    _sift_up(heap_keys, heap_items, size)
-    return heap_keys, heap_items
-
-
-
-@njit(cache=True, nogil=True)
 def build_fans(faces, neighbour, vf_start, vf_face, vf_corner, angle, emit_all, fan_face,
                fan_corner, fan_flip, fan_theta, fan_start, corner_entry, total):
     """Order the faces around each vertex not in ``emit_all`` (closed manifold fans) by angle.
@@ -311,7 +244,8 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                    vf_start, vf_face, vf_corner, vv_start, vv_vertex, vv_length,
                    angle, emit_all, fan_flip, fan_theta, corner_entry, total, vv_back_angle,
                    edge_id, n_edges, sources, point_face, point_bary, max_distance, stop_at,
-                   merge, dist, lit, stats):
+                   merge, dist, lit, stats, work_pool, work_parent, work_keys, work_items,
+                   work_head, work_fill, work_angle):
     """Exact distances from ``sources`` into ``dist`` (filled with ``inf`` by the caller; not
     reached stays ``inf``). ``neighbour[f, j]`` is the face across local edge ``j`` (``-1``: none
     or degenerate), ``neighbour_edge[f, j]`` its local index there; ``pseudo[v]``: geodesics may
@@ -321,63 +255,128 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
     trimmed away on their edge.
     ``lit[v]`` gets how ``dist[v]`` was reached: the window (pool slot) whose ray passes through
     it, ``-(u + 1)`` along the edge from ``u`` (``u == v``: a source), ``POINT_BASE + p`` straight
-    from point source ``p``. Returns the pool (``(w, POOL_COLUMNS)``) and each window's origin
-    (the window it is a child of, or its pseudo-source's event ``-(v + 1)`` / ``POINT_BASE + p``),
-    for tracing paths."""
+    from point source ``p``. ``work_*`` are the caller's buffers, kept from solve to solve (no
+    allocation, no page faults a solve): the window pool
+    (``(c, POOL_COLUMNS)``), each window's origin (``(c,)``: the window it is a child of, or
+    its pseudo-source's event ``-(v + 1)`` / ``POINT_BASE + p``), the queue's keys and items,
+    each edge's newest block and the windows in it (``(n_edges,)`` each) and the vertices'
+    incoming angles (``(n,)``); the pool's rows are a multiple of ``EDGE_BLOCK``.
+    ``stats[3]`` rows of the pool are this solve's windows, for tracing paths. When the pool
+    or the queue fills, the solve stops with ``stats[6]`` 1 (the pool) or 2 (the queue): the
+    caller doubles that buffer and runs it again (no array is reassigned in the loop, which
+    keeps numba's reference counting out of it)."""
     n = dist.shape[0]
     # the direction (fan angle) from which each vertex's current distance arrives; -1: none
     # (a source: it emits over its whole fan)
-    in_angle = np.full(n, -1.0)
-    capacity = 1024
-    # the window pool, one 64-byte row a window (columns B0 .. FACE_EDGE)
-    pool = np.empty((capacity, POOL_COLUMNS))
-    edge_head = np.full(n_edges, -1, np.int64)  # the windows on each edge, both ways
+    in_angle = work_angle
+    in_angle[:] = -1.0
+    # the window pool, one 64-byte row a window (columns B0 .. FACE_EDGE), the window a window
+    # came from (or its event), the queue: the caller's, kept from solve to solve
+    pool = work_pool
+    parent = work_parent
+    heap_keys = work_keys
+    heap_items = work_items  # window slot, or -(v + 1) for a vertex event
+    # the windows on each edge (both ways) in blocks of EDGE_BLOCK rows of the pool: the edge's
+    # newest block, the windows in it; each block's first row's NEXT is the edge's previous
+    # block (-1: none)
+    edge_head = work_head
+    edge_head[:] = -1
+    edge_fill = work_fill
     used = 0
-    heap_keys = np.empty(capacity)
-    parent = np.empty(capacity, np.int64)  # the window a window came from, or its event
-    heap_items = np.empty(capacity, np.int64)  # window slot, or -(v + 1) for a vertex event
     size = 0
     created = 0
     propagated = 0
     events = 0
 
-    for s in sources:
-        dist[s] = 0.0
-        lit[s] = -(s + 1)
-        heap_keys, heap_items = _push(heap_keys, heap_items, size, 0.0, -(s + 1))
-        size += 1
-    for p in range(point_face.shape[0]):  # a point inside a face: its own event
-        heap_keys, heap_items = _push(heap_keys, heap_items, size, 0.0, POINT_BASE + p)
-        size += 1
-
     # The windows one step creates: a window's two children, or a vertex's fan.
     fan = 3
+    degree = 3
     for v in range(n):
         fan = max(fan, vf_start[v + 1] - vf_start[v])
+        degree = max(degree, vv_start[v + 1] - vv_start[v])
     cf = np.empty(fan, np.int64)
     ck = np.empty(fan, np.int64)
     cb0 = np.empty(fan)
     cb1 = np.empty(fan)
     csx = np.empty(fan)
     csy = np.empty(fan)
+    # what one step queues (its vertices, its windows), put on the heap at the top of the loop:
+    # one copy of the heap's code in the loop and no helper taking the heap's arrays (a helper,
+    # even inlined, costs numba's reference counting on every call: a third of the time)
+    room = fan + degree + sources.shape[0] + point_face.shape[0] + 8
+    pend_key = np.empty(room)
+    pend_item = np.empty(room, np.int64)
+    n_pend = 0
+    for si in range(sources.shape[0]):
+        s = sources[si]
+        dist[s] = 0.0
+        lit[s] = -(s + 1)
+        pend_key[n_pend] = 0.0
+        pend_item[n_pend] = -(s + 1)
+        n_pend += 1
+    for p in range(point_face.shape[0]):  # a point inside a face: its own event
+        pend_key[n_pend] = 0.0
+        pend_item[n_pend] = POINT_BASE + p
+        n_pend += 1
 
     key = 0.0
     stopped = False
-    while size > 0:
+    full = False  # the pool is full
+    heap_full = False
+    while True:
+        # the last step's queue entries onto the 4-ary heap (children of h: 4h + 1 .. 4h + 4)
+        for q in range(n_pend):
+            if size == heap_keys.shape[0]:
+                heap_full = True
+                break
+            h = size
+            kq = pend_key[q]
+            while h > 0:
+                up = (h - 1) >> 2
+                if heap_keys[up] <= kq:
+                    break
+                heap_keys[h] = heap_keys[up]
+                heap_items[h] = heap_items[up]
+                h = up
+            heap_keys[h] = kq
+            heap_items[h] = pend_item[q]
+            size += 1
+        n_pend = 0
+        if full or heap_full or size == 0:
+            break
+        # pop the least key: the last entry sifted down from the root (four children a level,
+        # in one cache line: fewer moves than a binary heap)
         key = heap_keys[0]
         item = heap_items[0]
         size -= 1
         if size > 0:
-            heap_keys[0] = heap_keys[size]
-            heap_items[0] = heap_items[size]
-            _sift_down(heap_keys, heap_items, size)
+            kq = heap_keys[size]
+            iq = heap_items[size]
+            h = 0
+            while True:
+                first = 4 * h + 1
+                if first >= size:
+                    break
+                child = first
+                best = heap_keys[first]
+                for cc in range(first + 1, min(first + 4, size)):
+                    if heap_keys[cc] < best:
+                        best = heap_keys[cc]
+                        child = cc
+                if best >= kq:
+                    break
+                heap_keys[h] = best
+                heap_items[h] = heap_items[child]
+                h = child
+            heap_keys[h] = kq
+            heap_items[h] = iq
         if key > max_distance:
             stopped = True
             break
         if stop_at.shape[0] > 0:
             done = True
-            for t in stop_at:
-                if dist[t] > key:
+            for ti in range(stop_at.shape[0]):
+                if dist[stop_at[ti]] > key:
                     done = False
                     break
             if done:
@@ -415,9 +414,9 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                             psi = angle[f, ic] - psi
                         in_angle[c] = fan_theta[e] + psi
                     if pseudo[c]:
-                        heap_keys, heap_items = _push(heap_keys, heap_items, size, candidate,
-                                                      -(c + 1))
-                        size += 1
+                        pend_key[n_pend] = candidate
+                        pend_item[n_pend] = -(c + 1)
+                        n_pend += 1
                 g = neighbour[f, j]
                 if g < 0:
                     continue
@@ -445,9 +444,9 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                     lit[u] = item
                     in_angle[u] = vv_back_angle[e]
                     if pseudo[u]:
-                        heap_keys, heap_items = _push(heap_keys, heap_items, size, candidate,
-                                                      -(u + 1))
-                        size += 1
+                        pend_key[n_pend] = candidate
+                        pend_item[n_pend] = -(u + 1)
+                        n_pend += 1
             # a shortest path through v leaves it at least pi from where it came on both sides:
             # only the shadow [alpha + pi, alpha + total - pi] (slack ANGLE_SLACK) is lit
             cone = not emit_all[v] and in_angle[v] >= 0.0
@@ -561,9 +560,9 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                             psi = angle[f, ic] - psi
                         in_angle[c] = fan_theta[e] + psi
                     if pseudo[c]:
-                        heap_keys, heap_items = _push(heap_keys, heap_items, size, candidate,
-                                                      -(c + 1))
-                        size += 1
+                        pend_key[n_pend] = candidate
+                        pend_item[n_pend] = -(c + 1)
+                        n_pend += 1
             # [b0, min(b1, xc)] lights edge a-c (local edge k+2 of f), [max(b0, xc), b1] edge
             # c-b (local edge k+1); in f's frame a is (0, 0), b (ln, 0), c (cx, cy)
             for side in range(2):
@@ -652,45 +651,54 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             # edge (either way: MMP's overlap resolution, one-sided): trim or drop it
             edge = edge_id[g, kg]
             flipped = faces[g, kg] > faces[g, (kg + 1) % 3]
-            w = edge_head[edge]
+            blk = edge_head[edge]
+            top = edge_fill[edge] if blk >= 0 else 0
             merged = False
-            while w >= 0:
-                state = pool[w, STATE]
-                if (merge and state < DONE and pool[w, FACE_EDGE] == 3 * g + kg
-                        and abs(pool[w, SX] - nsx) <= MERGE_ATOL
-                        and abs(pool[w, SY] - nsy) <= MERGE_ATOL
-                        and abs(pool[w, SIG] - sigma) <= MERGE_ATOL
-                        and pool[w, B0] <= x1 + MERGE_ATOL and x0 <= pool[w, B1] + MERGE_ATOL):
-                    # the same source through the same face (beside a flat vertex's ray), beside
-                    # or over a queued window: widen that one
-                    old_key = sigma + _segment_distance(nsx, nsy, pool[w, B0], pool[w, B1])
-                    pool[w, B0] = min(pool[w, B0], x0)
-                    pool[w, B1] = max(pool[w, B1], x1)
-                    wkey = sigma + _segment_distance(nsx, nsy, pool[w, B0], pool[w, B1])
-                    if wkey < old_key:
-                        heap_keys, heap_items = _push(heap_keys, heap_items, size, wkey, w)
-                        size += 1
-                    merged = True
-                    break
-                # the window w in this frame (the edge may run the other way in its face)
-                y0 = pool[w, B0]
-                y1 = pool[w, B1]
-                ysx = pool[w, SX]
-                if (state == FLIPPED or state == FLIPPED + DONE) != flipped:
-                    y0, y1 = lg - y1, lg - y0
-                    ysx = lg - ysx
-                o0 = max(x0, y0)
-                o1 = min(x1, y1)
-                if o1 > o0 and (o0 <= x0 or o1 >= x1):
-                    left, right = _beaten_ends(nsx, nsy, sigma, ysx, pool[w, SY], pool[w, SIG],
-                                               o0, o1)
-                    if o0 <= x0 and left > -INF:
-                        x0 = left
-                    if o1 >= x1 and right < INF:
-                        x1 = right
-                    if x1 - x0 <= MIN_WIDTH * lg:
+            beaten = False
+            while blk >= 0 and not (merged or beaten):
+                base = blk * EDGE_BLOCK
+                for r in range(top - 1, -1, -1):  # newest first
+                    w = base + r
+                    state = pool[w, STATE]
+                    if (merge and state < DONE and pool[w, FACE_EDGE] == 3 * g + kg
+                            and abs(pool[w, SX] - nsx) <= MERGE_ATOL
+                            and abs(pool[w, SY] - nsy) <= MERGE_ATOL
+                            and abs(pool[w, SIG] - sigma) <= MERGE_ATOL
+                            and pool[w, B0] <= x1 + MERGE_ATOL
+                            and x0 <= pool[w, B1] + MERGE_ATOL):
+                        # the same source through the same face (beside a flat vertex's ray),
+                        # beside or over a queued window: widen that one
+                        old_key = sigma + _segment_distance(nsx, nsy, pool[w, B0], pool[w, B1])
+                        pool[w, B0] = min(pool[w, B0], x0)
+                        pool[w, B1] = max(pool[w, B1], x1)
+                        wkey = sigma + _segment_distance(nsx, nsy, pool[w, B0], pool[w, B1])
+                        if wkey < old_key:
+                            pend_key[n_pend] = wkey
+                            pend_item[n_pend] = w
+                            n_pend += 1
+                        merged = True
                         break
-                w = int(pool[w, NEXT])
+                    # the window w in this frame (the edge may run the other way in its face)
+                    y0 = pool[w, B0]
+                    y1 = pool[w, B1]
+                    ysx = pool[w, SX]
+                    if (state == FLIPPED or state == FLIPPED + DONE) != flipped:
+                        y0, y1 = lg - y1, lg - y0
+                        ysx = lg - ysx
+                    o0 = max(x0, y0)
+                    o1 = min(x1, y1)
+                    if o1 > o0 and (o0 <= x0 or o1 >= x1):
+                        left, right = _beaten_ends(nsx, nsy, sigma, ysx, pool[w, SY],
+                                                   pool[w, SIG], o0, o1)
+                        if o0 <= x0 and left > -INF:
+                            x0 = left
+                        if o1 >= x1 and right < INF:
+                            x1 = right
+                        if x1 - x0 <= MIN_WIDTH * lg:
+                            beaten = True
+                            break
+                blk = int(pool[base, NEXT])  # the edge's previous block
+                top = EDGE_BLOCK
             if merged:
                 stats[5] += 1
                 continue
@@ -698,30 +706,38 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                 stats[4] += 1
                 continue
             wkey = sigma + _segment_distance(nsx, nsy, x0, x1)
-            if True:
-                if used == pool.shape[0]:
-                    bigger = np.empty((2 * used, POOL_COLUMNS))
-                    bigger[:used] = pool
-                    pool = bigger
-                    parents = np.empty(2 * used, np.int64)
-                    parents[:used] = parent
-                    parent = parents
+            # the slot: next in the edge's newest block, or the first of a new block (the
+            # windows of an edge sit side by side in the pool, read in one sweep)
+            blk = edge_head[edge]
+            if blk >= 0 and edge_fill[edge] < EDGE_BLOCK:
+                slot = blk * EDGE_BLOCK + edge_fill[edge]
+                edge_fill[edge] += 1
+            else:
+                if used + EDGE_BLOCK > pool.shape[0]:
+                    full = True  # run again with a bigger pool
+                    break
                 slot = used
-                used += 1
+                used += EDGE_BLOCK
+                pool[slot, NEXT] = blk
+                edge_head[edge] = slot // EDGE_BLOCK
+                edge_fill[edge] = 1
             pool[slot, B0] = x0
             pool[slot, B1] = x1
             pool[slot, SX] = nsx
             pool[slot, SY] = nsy
             pool[slot, SIG] = sigma
-            pool[slot, NEXT] = edge_head[edge]
             pool[slot, STATE] = FLIPPED if flipped else QUEUED
             pool[slot, FACE_EDGE] = 3 * g + kg
             parent[slot] = origin
-            edge_head[edge] = slot
             created += 1
-            heap_keys, heap_items = _push(heap_keys, heap_items, size, wkey, slot)
-            size += 1
+            pend_key[n_pend] = wkey
+            pend_item[n_pend] = slot
+            n_pend += 1
 
+    if full or heap_full:
+        # out of room: the caller runs the solve again with the buffer that filled doubled
+        stats[6] = 1 if full else 2
+        return
     # what is not final when the march stopped early is not reached
     for i in range(n):
         if dist[i] > max_distance or (stopped and dist[i] > key):
@@ -730,7 +746,6 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
     stats[1] = propagated
     stats[2] = events
     stats[3] = used
-    return pool[:used], parent[:used]
 
 
 @njit(cache=True, nogil=True)

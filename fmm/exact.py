@@ -7,6 +7,8 @@ the exact shortest path from a vertex (:meth:`ExactGeodesics.trace_path`).
 :meth:`fmm.MeshMarcher.distance` with ``method="exact"`` uses one owned by the marcher.
 """
 
+import threading
+
 import numpy as np
 import numpy.typing as npt
 
@@ -32,6 +34,15 @@ def _checked_max_distance(value):
     if np.isnan(value) or value < 0:
         raise ValueError(f"`max_distance` must be >= 0 (inf for no limit); got {value}")
     return value
+
+
+def _aligned_pool(capacity):
+    """An empty window pool of ``capacity`` rows, each on a 64-byte boundary (one cache line a
+    window)."""
+    columns = _exact_kernels.POOL_COLUMNS
+    raw = np.empty(capacity * columns + 8)
+    skip = (-raw.ctypes.data % 64) // 8
+    return raw[skip:skip + capacity * columns].reshape(capacity, columns)
 
 
 class ExactGeodesics:
@@ -227,6 +238,7 @@ class ExactGeodesics:
             edge_id, len(unique_keys),
         )
         self.last_stats: dict[str, int] = {}
+        self._local = threading.local()
 
     def distance(self, sources: npt.ArrayLike | None = None, *,
                  face: npt.ArrayLike | None = None, bary: npt.ArrayLike | None = None,
@@ -392,14 +404,55 @@ class ExactGeodesics:
         """The distances (in the mesh's units) from the checked sources."""
         return self._solve(rows, limit, targets, point_face, point_bary, True)[0]
 
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        del state["_local"]  # the threads' buffers: made again where it is unpickled
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._local = threading.local()
+
+    def _workspace(self):
+        """This thread's buffers of the kernel (pool, origins, queue, edge heads, angles), made at
+        its first solve and reused: a solve allocates nothing (rows of a matrix run on threads,
+        one workspace each)."""
+        work = getattr(self._local, "work", None)
+        if work is None:
+            # ten windows a face on FAUST, in blocks; doubled when a solve fills it
+            block = _exact_kernels.EDGE_BLOCK
+            capacity = block * (min(4 * self.n_faces, self.n_faces + 100_000) + 256)
+            n_edges = self._arrays[-1]
+            work = [_aligned_pool(capacity), np.empty(capacity, np.int64), np.empty(4096),
+                    np.empty(4096, np.int64), np.empty(n_edges, np.int64),
+                    np.empty(n_edges, np.int64), np.empty(self.n_vertices)]
+            self._local.work = work
+        return work
+
     def _solve(self, rows, limit, targets, point_face, point_bary, merge):
         """The distances and what tracing needs: ``(dist, (lit, pool, parent))``."""
         dist = np.full(self.n_vertices, np.inf)
         lit = np.full(self.n_vertices, -1, np.int64)
-        stats = np.zeros(6, np.int64)
-        pool, parent = _exact_kernels.exact_distance(
-            *self._arrays, rows, point_face, point_bary, limit, targets, merge, dist, lit,
-            stats)
+        stats = np.zeros(7, np.int64)
+        work = self._workspace()
+        while True:
+            _exact_kernels.exact_distance(*self._arrays, rows, point_face, point_bary, limit,
+                                          targets, merge, dist, lit, stats, *work)
+            if stats[6] == 0:
+                break
+            # the pool (1) or the queue (2) filled: double it, solve again (rare: the buffers
+            # are kept for the thread's next solves)
+            if stats[6] == 1:
+                work[0] = _aligned_pool(2 * len(work[0]))
+                work[1] = np.empty(2 * len(work[1]), np.int64)
+            else:
+                work[2] = np.empty(2 * len(work[2]))
+                work[3] = np.empty(2 * len(work[3]), np.int64)
+            dist.fill(np.inf)
+            lit.fill(-1)
+            stats.fill(0)
+        used = int(stats[3])
+        pool, parent = work[0][:used], work[1][:used]
         self.last_stats = {"windows_created": int(stats[0]), "windows_propagated": int(stats[1]),
                            "pseudo_source_events": int(stats[2]), "window_pool": int(stats[3]),
                            "children_trimmed_away": int(stats[4]),
