@@ -451,3 +451,44 @@ def test_marcher_trace_path_exact_reads_the_windows():
         marcher.trace_path(field + 1.0, 500, method="exact")
     with pytest.raises(ValueError, match="`method`"):
         marcher.trace_path(field, 500, method="heat")
+
+
+def test_full_buffers_are_doubled_and_the_solve_run_again():
+    # a thread's pool and queue start small here: each fills, is doubled, the solve runs again;
+    # the distances are those of a solver with room from the start, and the buffers are kept
+    v, f = meshgeo.icosphere(3)
+    solver = fmm.ExactGeodesics(v, f)
+    reference = fmm.ExactGeodesics(v, f).distance(5)
+    work = solver._workspace()
+    work[0], work[1] = work[0][:4], work[1][:4]  # one block of the pool
+    work[2], work[3] = work[2][:1], work[3][:1]  # one queue entry
+    d = solver.distance(5)
+    np.testing.assert_array_equal(d, reference)
+    kept = solver._workspace()
+    assert len(kept[0]) >= solver.last_stats["window_pool"] > 4
+    assert len(kept[2]) > 1
+    # a second solve in the same thread reuses them
+    np.testing.assert_array_equal(solver.distance(5), reference)
+    assert solver._workspace()[0] is kept[0]
+
+
+def test_threads_get_their_own_buffers():
+    from concurrent.futures import ThreadPoolExecutor
+
+    v, f = meshgeo.icosphere(3)
+    solver = fmm.ExactGeodesics(v, f)
+    rows = np.arange(0, len(v), 37)
+    with ThreadPoolExecutor(2) as pool:
+        together = list(pool.map(solver.distance, rows))
+    for r, d in zip(rows, together):
+        np.testing.assert_array_equal(d, fmm.ExactGeodesics(v, f).distance(r))
+
+
+def test_solver_pickles_without_its_buffers():
+    import pickle
+
+    v, f = meshgeo.icosphere(2)
+    solver = fmm.ExactGeodesics(v, f)
+    d = solver.distance(3)
+    copy = pickle.loads(pickle.dumps(solver))
+    np.testing.assert_array_equal(copy.distance(3), d)

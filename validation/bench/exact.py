@@ -8,6 +8,8 @@ and ``gdist.compute_gdist`` one after the other (the order alternating), and lib
 ``exact_geodesic`` (several times slower) on the first ``J`` of them; checks that they agree;
 reports the medians of the wall clock and of the thread CPU time (less sensitive to other work
 on the cores), their ratios, the windows created per face and the load average before and after.
+``python -m validation.bench.exact --ladder [--gdist-up-to S] [--json OUT]``: the same per rung of
+FAUST split 0..3 times (how the cost grows with the mesh).
 """
 
 import argparse
@@ -105,6 +107,68 @@ def run(quick=False, mesh_path=None, n_sources=None, rung=None, igl_sources=None
     return result
 
 
+#: The subdivision ladder of ``--ladder``: FAUST split 0..3 times (``meshgeo.subdivide``; 2 and 3
+#: are validation.ladder's faust-110k and faust-441k), with the sources each rung times.
+LADDER = ((0, 3), (1, 3), (2, 2), (3, 1))
+
+
+def ladder(steps=LADDER, gdist_up_to=2):
+    """How the cost grows with the mesh: per rung of FAUST split ``times`` (``steps``: ``(times,
+    sources)``), vertices, faces, windows created per face, ours and tvb-gdist per source (wall and
+    thread CPU time, alternating, medians; tvb-gdist only up to ``gdist_up_to`` splits) and
+    their ratio. Returns ``{"rungs": [...], load averages}``."""
+    import gdist
+
+    v0, f0 = meshgeo.icosphere(2)
+    fmm.ExactGeodesics(v0, f0).distance(0)  # compile
+    name = Path(os.environ.get("EIKGEO_DATA", "")) / "faust" / "tr_reg_000.off"
+    base = meshgeo.read_mesh(DEFAULT_MESH if DEFAULT_MESH.exists() else name)
+    rungs, load_before = [], os.getloadavg()
+    for times, n_sources in steps:
+        v, f = meshgeo.subdivide(*base, times=times) if times else base
+        start = time.perf_counter()
+        solver = fmm.ExactGeodesics(v, f)
+        setup = time.perf_counter() - start
+        vg, fg = np.ascontiguousarray(v, np.float64), np.ascontiguousarray(f, np.int32)
+        sources = np.linspace(0, len(v) - 1, n_sources).astype(int)
+        wall, cpu = {"ours": [], "tvb-gdist": []}, {"ours": [], "tvb-gdist": []}
+        windows, errors = [], []
+        for i, s in enumerate(sources):
+            names = ["ours"] + (["tvb-gdist"] if times <= gdist_up_to else [])
+            answers = {}
+            for key in names if i % 2 == 0 else names[::-1]:
+                source = np.array([s], np.int32)
+                call = ((lambda: solver.distance(int(s))) if key == "ours" else
+                        (lambda: gdist.compute_gdist(vg, fg, source_indices=source)))
+                answers[key], seconds, seconds_cpu = _timed(call)
+                wall[key].append(seconds)
+                cpu[key].append(seconds_cpu)
+                if key == "ours":
+                    windows.append(solver.last_stats["windows_created"] / len(f))
+            if "tvb-gdist" in answers:
+                ref = np.asarray(answers["tvb-gdist"], np.float64)
+                errors.append(float(np.abs(answers["ours"] - ref).max() / ref.max()))
+        row = {"splits": times, "n_vertices": len(v), "n_faces": len(f),
+               "sources": sources.tolist(), "setup_s": setup,
+               "windows_per_face_median": float(np.median(windows)),
+               "ours s median": float(np.median(wall["ours"])),
+               "ours cpu s median": float(np.median(cpu["ours"])),
+               "load_average": os.getloadavg()}
+        if wall["tvb-gdist"]:
+            row.update({"tvb-gdist s median": float(np.median(wall["tvb-gdist"])),
+                        "tvb-gdist cpu s median": float(np.median(cpu["tvb-gdist"])),
+                        "ours / tvb-gdist": float(np.median(wall["ours"])
+                                                  / np.median(wall["tvb-gdist"])),
+                        "ours / tvb-gdist (cpu)": float(np.median(cpu["ours"])
+                                                        / np.median(cpu["tvb-gdist"])),
+                        "max relative difference to tvb-gdist": max(errors)})
+        rungs.append(row)
+        sys.stdout.write(json.dumps(row) + "\n")
+        sys.stdout.flush()
+    return {"rungs": rungs, "load_average_before": load_before,
+            "load_average_after": os.getloadavg()}
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--mesh", default=None)
@@ -112,7 +176,16 @@ def main(argv=None):
     parser.add_argument("--sources", type=int, default=8)
     parser.add_argument("--igl-sources", type=int, default=3)
     parser.add_argument("--json", default=None)
+    parser.add_argument("--ladder", action="store_true",
+                        help="FAUST split 0..3 times: windows per face and time per source against "
+                             "tvb-gdist per rung (tvb-gdist up to --gdist-up-to splits)")
+    parser.add_argument("--gdist-up-to", type=int, default=2)
     args = parser.parse_args(argv)
+    if args.ladder:
+        result = ladder(gdist_up_to=args.gdist_up_to)
+        if args.json:
+            Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
+        return
     result = run(mesh_path=args.mesh, n_sources=args.sources, rung=args.rung,
                  igl_sources=args.igl_sources)
     if args.json:

@@ -208,7 +208,8 @@ def _exact_row(name, r):
 
 def exact_table(payload, bench_dir=BENCH_DIR):
     """Exact geodesics per source: ours (window propagation) against tvb-gdist and libigl's exact
-    geodesics; the 110k-vertex rung from ``docs/bench/exact-110k.json`` where present."""
+    geodesics; the 110k-vertex rung from ``docs/bench/exact-110k.json`` and the subdivision ladder
+    from ``docs/bench/exact-ladder.json`` where present."""
     r = payload["results"]
     lines = [_header(payload, "python -m validation.bench exact"), "",
              "| mesh | windows per face (median) | ours per source | tvb-gdist | ours / tvb-gdist "
@@ -217,6 +218,23 @@ def exact_table(payload, bench_dir=BENCH_DIR):
     rung = _load("exact-110k", bench_dir)
     if rung is not None:
         lines.append(_exact_row("FAUST tr_reg_000 split twice", rung))
+    steps = _load("exact-ladder", bench_dir)
+    if steps is not None:
+        lines += ["", "How the cost grows (`python -m validation.bench.exact --ladder`: FAUST "
+                      "tr_reg_000 split 0-3 times by `meshgeo.subdivide`; its new vertices are "
+                      "flat, where windows merge; load average "
+                      f"{steps['load_average_before'][0]:.1f} → "
+                      f"{steps['load_average_after'][0]:.1f}):", "",
+                  "| splits | vertices | windows per face | ours per source (CPU) | tvb-gdist "
+                  "(CPU) | ours / tvb-gdist (wall, CPU) |", "|---|---|---|---|---|---|"]
+        for row in steps["rungs"]:
+            gd = row.get("tvb-gdist s median")
+            lines.append(
+                f"| {row['splits']} | {row['n_vertices']} | {row['windows_per_face_median']:.1f} | "
+                f"{_seconds(row['ours s median'])} ({_seconds(row['ours cpu s median'])}) | "
+                + (f"{_seconds(gd)} ({_seconds(row['tvb-gdist cpu s median'])}) | "
+                   f"{_ratio(row['ours / tvb-gdist'])}, {_ratio(row['ours / tvb-gdist (cpu)'])} |"
+                   if gd is not None else "not run | – |"))
     if "libigl exact ms median" in r:
         lines += ["", f"libigl's exact geodesics on {Path(r['mesh']).stem}: "
                       f"{_seconds(r['libigl exact ms median'] / 1e3)} per source (ours / libigl "
