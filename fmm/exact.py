@@ -419,10 +419,11 @@ class ExactGeodesics:
         one workspace each)."""
         work = getattr(self._local, "work", None)
         if work is None:
-            # ten windows a face on FAUST, in blocks; doubled when a solve fills it
-            block = _exact_kernels.EDGE_BLOCK
-            capacity = block * (min(4 * self.n_faces, self.n_faces + 100_000) + 256)
+            # measured rows of the pool an edge (a block of EDGE_BLOCK rows at least, for each
+            # edge a window reached): FAUST 8.9, split once 5.9, twice 4.6
             n_edges = self._arrays[-1]
+            block = _exact_kernels.EDGE_BLOCK
+            capacity = block * (n_edges + 256) + 6 * min(n_edges, 100_000)
             work = [_aligned_pool(capacity), np.empty(capacity, np.int64), np.empty(4096),
                     np.empty(4096, np.int64), np.empty(n_edges, np.int64),
                     np.empty(n_edges, np.int64), np.empty(self.n_vertices)]

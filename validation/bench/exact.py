@@ -54,6 +54,7 @@ def run(quick=False, mesh_path=None, n_sources=None, rung=None, igl_sources=None
     start = time.perf_counter()
     solver = fmm.ExactGeodesics(v, f)  # what MeshMarcher(v, f).distance(method="exact") uses
     setup = time.perf_counter() - start
+    solver.distance(0)  # a thread's first solve also makes its buffers: not timed (see ladder)
     vg, fg = np.ascontiguousarray(v, np.float64), np.ascontiguousarray(f, np.int32)
     vi, fi = np.ascontiguousarray(v, np.float64), np.ascontiguousarray(f, np.int64)
     everything, empty = np.arange(len(v), dtype=np.int64), np.empty(0, np.int64)
@@ -129,6 +130,9 @@ def ladder(steps=LADDER, gdist_up_to=2):
         start = time.perf_counter()
         solver = fmm.ExactGeodesics(v, f)
         setup = time.perf_counter() - start
+        # a thread's first solve also makes its buffers (fresh pages; on FAUST 69 ms against 42):
+        # timed apart, the rest is the per-source cost of a matrix's rows
+        first = _timed(lambda: solver.distance(len(v) // 3))[1]
         vg, fg = np.ascontiguousarray(v, np.float64), np.ascontiguousarray(f, np.int32)
         sources = np.linspace(0, len(v) - 1, n_sources).astype(int)
         wall, cpu = {"ours": [], "tvb-gdist": []}, {"ours": [], "tvb-gdist": []}
@@ -149,7 +153,7 @@ def ladder(steps=LADDER, gdist_up_to=2):
                 ref = np.asarray(answers["tvb-gdist"], np.float64)
                 errors.append(float(np.abs(answers["ours"] - ref).max() / ref.max()))
         row = {"splits": times, "n_vertices": len(v), "n_faces": len(f),
-               "sources": sources.tolist(), "setup_s": setup,
+               "sources": sources.tolist(), "setup_s": setup, "first_solve_s": first,
                "windows_per_face_median": float(np.median(windows)),
                "ours s median": float(np.median(wall["ours"])),
                "ours cpu s median": float(np.median(cpu["ours"])),
