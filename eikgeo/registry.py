@@ -130,6 +130,12 @@ PARTS = (
     Part("validation", "our solvers against eikonalfm, tvb-gdist, eigsh and libigl, measured in "
          "this run", kernels=("grid", "mesh", "spectral"), typical_seconds=_seconds(5, 5, 5.9),
          compile_seconds=_compile("fmm", 9, 13.4)),
+    # not an item either: the section after the Validation on point clouds and non-manifold
+    # meshes (issue #25)
+    Part("surfaces", "the robust Laplacian and point-cloud geodesics on a pose taken as a point "
+         "cloud and with non-manifold fins, against robust-laplacian, potpourri3d and tvb-gdist",
+         kernels=("mesh", "spectral"), typical_seconds=_seconds(2, 4, 8),
+         compile_seconds=_compile("spectral", 30, 30)),
     # not an item either: an optional section after the Validation (volumes, issue #15)
     Part("tubes", "a minimal path through a generated 3-D tube network, against its centre line",
          kernels=("volume", "paths"), typical_seconds=_seconds(1.5, 1.5, 1.8)),

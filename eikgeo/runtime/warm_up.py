@@ -45,6 +45,7 @@ def _warm_mesh():
 
 
 def _warm_spectral():
+    import meshgeo
     import spectral
     from meshgeo.shapes import icosphere
 
@@ -52,6 +53,11 @@ def _warm_spectral():
     spectral.laplacian_spectrum(v, f, 6, method="slicing", n_jobs=1)  # the slicing's LDLᵀ kernels
     spectral.mean_curvature(v, f)
     spectral.mean_curvature(v, f, mass="barycentric")
+    # the robust Laplacian of a point cloud and of a mesh (the surfaces part): the fans, the
+    # tufted cover and its flips; fmm.PointCloudMarcher's fans are the same kernels
+    spectral.laplacian_spectrum(v, f, 4, "robust", n_jobs=1)
+    spectral.point_cloud_spectrum(v, 4, n_neighbors=8, n_jobs=1)
+    meshgeo.point_cloud_normals(v, 6)
 
 
 def _warm_volume():
@@ -166,12 +172,13 @@ class KernelWarmer:
 KERNEL_PACKAGES = ("fmm", "spectral")
 #: The kernel modules of each package that the report's parts compile (numba's cache after a cold
 #: real-data report holds exactly these): a package is cold while one of them is. The others
-#: (mesh path tracing, the robust Laplacian, big-mesh orderings, point clouds) serve other
-#: commands; counting them kept a package "cold" after every report.
+#: (mesh path tracing, big-mesh orderings) serve other commands; counting them kept a package
+#: "cold" after every report. The robust Laplacian's kernels are the report's since the surfaces
+#: section (meshgeo's fans and cover are not counted: meshgeo is no kernel package here).
 REPORT_KERNEL_MODULES = {
     "fmm": ("_exact_kernels", "_grid_kernels", "_heap", "_mesh_kernels", "_mesh_table",
             "_path_kernels", "_volume_kernels"),
-    "spectral": ("_ldl_kernels", "_operator_kernels"),
+    "spectral": ("_ldl_kernels", "_operator_kernels", "_robust_kernels"),
 }
 
 _DECORATOR = re.compile(r"@[\w.]*jit\(([^)]*)\)")
