@@ -112,7 +112,7 @@ def surface(faust=None, *, quick=False):
     # around, thinner than a neighbourhood of 30 points, and exact ties in the neighbour search
     # of the template's regular rings make robust-laplacian's cloud differ by 1e-2
     family = shape_family(1, 1, resolution="normal")
-    return ("shape-family body", family.vertices[0], np.asarray(family.faces),
+    return ("the shape-family body", family.vertices[0], np.asarray(family.faces),
             "the built-in shape family's first body")
 
 
@@ -192,25 +192,32 @@ def eigsh_spectrum(L, M, k):
 
 def bridge_count(v, f, fan_faces, ratio=BRIDGE_RATIO):
     """``(bridges, fan edges)``: how many distinct edges of the triangles ``fan_faces`` join
-    points whose shortest path along the mesh's edges is more than ``ratio`` times the edge."""
+    points whose shortest path along the mesh's edges is more than ``ratio`` times the edge.
+
+    Dijkstra on the mesh's edge graph from each edge's first end, stopped at ``ratio`` times the
+    longest edge there (rows grouped by that limit, 512 at a time: a path beyond it is a bridge,
+    one within it is measured exactly).
+    """
     fan = meshgeo.edges(np.asarray(fan_faces))
     length = np.linalg.norm(v[fan[:, 1]] - v[fan[:, 0]], axis=1)
     mesh_edges = meshgeo.edges(f)
     weights = np.linalg.norm(v[mesh_edges[:, 1]] - v[mesh_edges[:, 0]], axis=1)
     n = len(v)
     graph = sp.csr_matrix((weights, (mesh_edges[:, 0], mesh_edges[:, 1])), shape=(n, n))
-    limit = ratio * float(length.max())
+    reach = np.zeros(n)
+    np.maximum.at(reach, fan[:, 0], ratio * length)
+    rows = np.flatnonzero(reach > 0)
+    rows = rows[np.argsort(reach[rows], kind="stable")]
+    position = np.full(n, -1)
     bridges = 0
-    order = np.argsort(fan[:, 0], kind="stable")
-    fan, length = fan[order], length[order]
-    for start in range(0, n, 1024):  # 1024 rows of the limited distance matrix at a time
-        rows = np.arange(start, min(n, start + 1024))
-        here = (fan[:, 0] >= rows[0]) & (fan[:, 0] <= rows[-1])
-        if not here.any():
-            continue
-        d = csgraph.dijkstra(graph, directed=False, indices=rows, limit=limit)
-        along = d[fan[here, 0] - start, fan[here, 1]]
+    for start in range(0, len(rows), 512):
+        chunk = rows[start:start + 512]
+        position[chunk] = np.arange(len(chunk))
+        d = csgraph.dijkstra(graph, directed=False, indices=chunk, limit=float(reach[chunk].max()))
+        here = position[fan[:, 0]] >= 0
+        along = d[position[fan[here, 0]], fan[here, 1]]
         bridges += int((along > ratio * length[here]).sum())
+        position[chunk] = -1
     return bridges, int(len(fan))
 
 
@@ -317,8 +324,10 @@ def measure_cloud(name, v, f, sizes, have):
     return numbers, arrays
 
 
-def measure_fins(v, f, sizes, have):
-    """The mesh with fins against the clean mesh and robust-laplacian: ``(numbers, arrays)``."""
+def measure_fins(v, f, sizes, have, sources, reference):
+    """The mesh with fins against the clean mesh and robust-laplacian: ``(numbers, arrays)``;
+    geodesics from ``sources``, whose exact distances on the clean mesh are ``reference`` (None
+    without tvb-gdist)."""
     k = sizes["k"]
     vf, ff, pick = with_fins(v, f, sizes["fins"])
     numbers = {"fins": int(len(pick)), "fin_height": FIN_HEIGHT,
@@ -354,19 +363,12 @@ def measure_fins(v, f, sizes, have):
         warnings.simplefilter("ignore", meshgeo.MeshWarning)
         fin_marcher = fmm.MeshMarcher(vf, ff)
     clean_marcher = fmm.MeshMarcher(v, f)
-    rng = np.random.default_rng(0)
-    sources = np.sort(rng.choice(len(v), size=sizes["sources"], replace=False))
-    fin_d, clean_d, reference = [], [], []
-    for s in sources:
-        fin_d.append(fin_marcher.distance(int(s))[:len(v)])
-        clean_d.append(clean_marcher.distance(int(s)))
-        if have["gdist"]:
-            from validation.gdist_oracle import gdist_distance
-            reference.append(gdist_distance(v, f, [int(s)]))
+    fin_d = [fin_marcher.distance(int(s))[:len(v)] for s in sources]
+    clean_d = [clean_marcher.distance(int(s)) for s in sources]
     arrays["fin_distance"] = np.array(fin_d)
     numbers["fins_vs_clean_march_max"] = float(max(np.nanmax(relative_errors(a, b))
                                                    for a, b in zip(fin_d, clean_d)))
-    if have["gdist"]:
+    if reference is not None:
         numbers["fins_march_error"] = float(np.mean([np.nanmean(relative_errors(a, r))
                                                      for a, r in zip(fin_d, reference)]))
         numbers["clean_march_error"] = float(np.mean([np.nanmean(relative_errors(a, r))
@@ -460,7 +462,10 @@ def surface_answers(x, have):
     # the geodesics of the cloud
     fields = dict(ns=c + ["n_sources"], e=c + ["cloud_error"], t=c + ["cloud_ms"],
                   nb=c + ["marcher_neighbors"], b=c + ["bridges_marcher"],
-                  fe=c + ["fan_edges_marcher"], ref=c + ["reference"])
+                  fe=c + ["fan_edges_marcher"], ref=c + ["reference"],
+                  mnote=c + ["marcher_bridge_note"])
+    x["cloud"]["marcher_bridge_note"] = (text.MARCHER_BRIDGES if x["cloud"]["bridges_marcher"]
+                                         else "")
     if have["gdist"]:
         template = text.A_GEODESIC
         fields.update(m=c + ["mesh_error"], tg=c + ["gdist_ms"])
@@ -615,7 +620,9 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, fau
     with Progress(3, progress=progress, desc=PART) as bar:
         x["cloud"], arrays = measure_cloud(name, v, f, sizes, have)
         bar.advance()
-        x["fins"], fin_arrays = measure_fins(v, f, sizes, have)
+        x["fins"], fin_arrays = measure_fins(
+            v, f, sizes, have, arrays["sources"],
+            arrays["reference_distance"] if have["gdist"] else None)
         arrays.update(fin_arrays)
         bar.advance()
         _save_arrays(part_dir / FILE, arrays)

@@ -27,16 +27,17 @@ A_GEODESIC = (
     "triangulations, {nb} neighbours, bridging triangles cut) has a mean relative error of "
     "{e:.2%} on the cloud against tvb-gdist's exact distances on the mesh, where our MeshMarcher "
     "on the mesh itself has {m:.2%}; a march takes {t:.1f} ms a source (tvb-gdist: {tg:.0f} ms "
-    "on the mesh). {b} of the marcher's {fe} triangle edges still bridge a gap (as above): a "
-    "distance whose path crosses one comes out too short.")
+    "on the mesh). {b} of the marcher's {fe} triangle edges still bridge a gap (as above){mnote}.")
 A_GEODESIC_NO_GDIST = (
     "{gdist_not_run} From {src}, fmm.PointCloudMarcher (fast marching on "
     "the local triangulations, {nb} neighbours, bridging triangles cut) differs from {ref} on the "
     "mesh by {e:.2%} (mean relative); a march takes {t:.1f} ms a source. {b} of the marcher's "
-    "{fe} triangle edges still bridge a gap (as above).")
+    "{fe} triangle edges still bridge a gap (as above){mnote}.")
 A_GEODESIC_HEAT = (
     " On the same points potpourri3d's PointCloudHeatSolver has {h:.2%} (ours / its = {r:.2f}: "
     "ours is {word}) and takes {th:.1f} ms a source (precomputations not counted in either).")
+#: the end of the marcher's bridge sentence when some remain (nothing is added without)
+MARCHER_BRIDGES = ": a distance whose path crosses one comes out too short"
 LOWER, NOT_LOWER = "lower", "not lower"
 
 Q_FINS = "Does the robust Laplacian serve a non-manifold mesh?"
@@ -68,7 +69,7 @@ WHAT_GDIST = ("the comparison with tvb-gdist's exact distances (the differences 
               "our MeshMarcher on the mesh)")
 
 CAPTION = (
-    "{name}'s {n} vertices as a point cloud (no faces). Top: the first four non-constant "
+    "The {n} vertices of {name} as a point cloud (no faces). Top: the first four non-constant "
     "eigenfunctions of its robust Laplacian ({nb} neighbours; red positive, blue negative). "
     "Bottom: the geodesic distance from point {src} by fmm.PointCloudMarcher on the cloud, beside "
     "{ref}'s on the mesh, and the relative error against it of ours and of potpourri3d's heat "
