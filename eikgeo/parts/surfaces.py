@@ -405,7 +405,7 @@ def surface_rows(x):
         (G_GEO, "time per source, tvb-gdist (exact, on the mesh)", c + ["gdist_ms"], "ms", 2),
         (G_GEO, "fan edges bridging a gap (marcher's fans, cut)", c + ["bridges_marcher"], "",
          4),
-        (G_FINS, "non-manifold edges", n + ["non_manifold_edges"], "", 4),
+        (G_FINS, "Non-manifold edges", n + ["non_manifold_edges"], "", 4),
         (G_FINS, "positive off-diagonals, cotangent Laplacian, clean mesh",
          n + ["cotan_positive_clean"], "", 5),
         (G_FINS, "positive off-diagonals, cotangent Laplacian, with fins",
@@ -529,6 +529,7 @@ def _scatter(ax, points, values, norm, cmap, size):
     ax.view_init(elev=8.0, azim=-90.0)
     fit_to_panel(ax, p)
     ax.set_axis_off()
+    ax.computed_zorder = False  # what is drawn later (the source) stays on top
 
 
 def _draw_figure(part_dir, x, arrays):
@@ -541,7 +542,7 @@ def _draw_figure(part_dir, x, arrays):
     for j in range(N_SHOWN):
         phi = evecs[:, j + 1]
         _scatter(axes[0, j], points, phi, value_norm(phi, symmetric=True), "coolwarm", size)
-        panel_title(axes[0, j], f"φ{j + 1}  (λ{j + 1} = {arrays['cloud_evals'][j + 1]:.3g})")
+        panel_title(axes[0, j], f"φ{j + 1}  (λ{j + 1} = {arrays['cloud_evals'][j + 1]:.2f})")
     reference = arrays["reference_distance"][0]
     d_cloud = arrays["cloud_distance"][0]
     distance_norm = value_norm(reference, vmin=0.0)
