@@ -49,7 +49,7 @@ A_FINS = (
     "non-Delaunay edges) and more with the fins ({pf}); "
     "the robust Laplacian has {pr} (largest off-diagonal {rl_max:.2g}). Its first {k} eigenvalues "
     "with the fins are within {d:.1e} (relative) of the clean mesh's robust spectrum (the fins add "
-    "{area:.2f} % of area) and {dc:.1e} of its cotangent spectrum. MeshMarcher on the mesh with "
+    "{area:.2f}% of area) and {dc:.1e} of its cotangent spectrum. MeshMarcher on the mesh with "
     "fins gives distances at the original vertices that differ from those on the clean mesh by "
     "{dm:.1e} at most (relative).")
 A_FINS_RL = (
