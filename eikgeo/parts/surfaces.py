@@ -17,9 +17,9 @@ the same with ``--quick``, which computes less) is taken twice:
   distances on it against tvb-gdist on the clean mesh (tvb-gdist does not take non-manifold
   meshes).
 
-robust-laplacian and potpourri3d are test extras and tvb-gdist an oracle extra: each is used only
-when it can be imported (imported inside the function that calls it), and the answers say which
-comparison was not run when one is missing. Nothing here is cached: every number is measured in
+robust-laplacian and potpourri3d are test extras, reached through `validation.robust_oracle`
+(each imported only inside the adapter that calls it); tvb-gdist is a dependency. When one cannot
+be imported, the answers say which comparison was not run. Nothing here is cached: every number is measured in
 this run (a few seconds).
 
 Steps: :func:`surface` (the pose), :func:`measure_cloud`, :func:`measure_fins` (pure),
@@ -62,6 +62,13 @@ from eikgeo.runtime.io import InputError, part_result, save_figure
 from eikgeo.runtime.options import FAUST
 from eikgeo.runtime.print_size import print_style
 from meshgeo import Progress
+from validation import robust_oracle
+from validation.gdist_oracle import gdist_distance
+from validation.robust_oracle import (
+    reference_cloud_heat_solver,
+    reference_cloud_laplacian,
+    reference_mesh_laplacian,
+)
 
 PART = "surfaces"
 TITLE = "Any surface: a point cloud and a non-manifold mesh"
@@ -93,8 +100,9 @@ FILE = "surfaces.npz"
 
 
 def available():
-    """{import name: importable?} for the reference packages."""
-    return {name: importlib.util.find_spec(name) is not None for name in REFERENCES}
+    """{import name: importable?} for the reference packages (tvb-gdist is a dependency, but a
+    broken install is said, not hidden)."""
+    return {**robust_oracle.available(), "gdist": importlib.util.find_spec("gdist") is not None}
 
 
 # --------------------------------------------------------------------------- the inputs
@@ -251,12 +259,9 @@ def measure_cloud(name, v, f, sizes, have):
                    vs_mesh_max_sign="above" if evals[worst + 1] > cotan[worst + 1] else "below",
                    cloud_lambda1=float(evals[1]), mesh_lambda1=float(cotan[1]))
     if have["robust_laplacian"]:
-        import robust_laplacian  # a test extra: imported only where it is used
-
-        robust_laplacian.point_cloud_laplacian(_warm_cloud(), n_neighbors=8)
+        reference_cloud_laplacian(_warm_cloud(), n_neighbors=8)
         (L_ref, M_ref), numbers["rl_laplacian_s"] = _best_time(
-            lambda: robust_laplacian.point_cloud_laplacian(v, n_neighbors=CLOUD_NEIGHBORS),
-            repeats)
+            lambda: reference_cloud_laplacian(v, n_neighbors=CLOUD_NEIGHBORS), repeats)
         reference = eigsh_spectrum(L_ref, M_ref, k)
         arrays["rl_cloud_evals"] = reference
         numbers["vs_rl_max"] = float(eigenvalue_differences(evals, reference).max())
@@ -275,14 +280,11 @@ def measure_cloud(name, v, f, sizes, have):
     mesh_marcher = fmm.MeshMarcher(v, f)
     heat = None
     if have["potpourri3d"]:
-        import potpourri3d  # a test extra: imported only where it is used
-
-        heat = potpourri3d.PointCloudHeatSolver(v)
+        heat = reference_cloud_heat_solver(v)
         heat.compute_distance(int(sources[0]))  # warm outside the clock
     marcher.distance(int(sources[0]))
     mesh_marcher.distance(int(sources[0]))
     if have["gdist"]:
-        from validation.gdist_oracle import gdist_distance
         numbers["reference"] = "tvb-gdist"
     else:
         numbers["reference"] = "fmm.MeshMarcher"
@@ -352,9 +354,7 @@ def measure_fins(v, f, sizes, have, sources, reference):
     numbers["fins_vs_clean_cotan_max"] = float(
         eigenvalue_differences(fin_evals, clean_cotan).max())
     if have["robust_laplacian"]:
-        import robust_laplacian  # a test extra: imported only where it is used
-
-        L_ref, M_ref = robust_laplacian.mesh_laplacian(vf, ff)
+        L_ref, M_ref = reference_mesh_laplacian(vf, ff)
         numbers["rl_L_diff"] = float(abs(L - L_ref).max() / abs(L_ref).max())
         numbers["rl_M_diff"] = float(abs(M - M_ref).max() / abs(M_ref).max())
         numbers["rl_eigen_max"] = float(
