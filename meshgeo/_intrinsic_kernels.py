@@ -1,4 +1,5 @@
-"""Private numba kernels of :mod:`meshgeo.intrinsic`: tufted cover, intrinsic Delaunay flips, and
+"""Private numba kernels of :mod:`meshgeo.intrinsic`: tufted cover, intrinsic Delaunay flips, the
+cotan Laplacian and lumped mass of the cover (:func:`spectral.robust_laplacian`'s matrices), and
 the local tangent-plane Delaunay triangulations of a point cloud.
 
 No checks here (``error_model="numpy"``: a division by zero gives inf or NaN, which the wrapper
@@ -475,6 +476,93 @@ def flip_to_delaunay(vert, twin, edge, edge_he, length, atol, max_flips):
                 size += 1
                 in_queue[ne] = True
     return n_flips, n_refused
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def cover_matrices(vert, twin, edge, edge_he, length, n):
+    """CSR arrays of the halved cotan Laplacian of the cover, and its halved barycentric areas.
+
+    Each edge between distinct vertices adds ``w / 2`` (``w`` clamped at 0) to its vertex pair
+    (loops cancel and are left out); a pair's sum is stored once for both directions, so ``L`` is
+    exactly symmetric. Rows hold their columns in increasing order, the diagonal included.
+    Returns ``(indptr, indices, data, mass, n_clamped)``, ``n_clamped`` the weights raised to 0.
+    """
+    n_edges = length.shape[0]
+    keys = np.empty(n_edges, dtype=np.int64)
+    weight = np.empty(n_edges, dtype=np.float64)
+    k = 0
+    n_clamped = 0
+    for e in range(n_edges):
+        h = edge_he[e]
+        t = twin[h]
+        i = vert[h]
+        j = vert[t]
+        if i == j:
+            continue
+        w = _half_cotan(h, edge, length) + _half_cotan(t, edge, length)
+        if w < 0.0:
+            w = 0.0
+            n_clamped += 1
+        keys[k] = min(i, j) * n + max(i, j)
+        weight[k] = 0.5 * w
+        k += 1
+    lo = np.empty(k, dtype=np.int64)
+    hi = np.empty(k, dtype=np.int64)
+    for s in range(k):
+        lo[s] = keys[s] // n
+        hi[s] = keys[s] % n
+    order = _pair_order(lo, hi, n)  # = np.argsort(keys[:k], kind="mergesort"), faster
+    pair_i = np.empty(k, dtype=np.int64)
+    pair_j = np.empty(k, dtype=np.int64)
+    pair_x = np.zeros(k, dtype=np.float64)
+    n_pairs = 0
+    for s in range(k):
+        key = keys[order[s]]
+        if n_pairs == 0 or key != pair_i[n_pairs - 1] * n + pair_j[n_pairs - 1]:
+            pair_i[n_pairs] = key // n
+            pair_j[n_pairs] = key % n
+            n_pairs += 1
+        pair_x[n_pairs - 1] += weight[order[s]]
+    lower = np.zeros(n, dtype=np.int64)  # entries left of the diagonal, per row
+    upper = np.zeros(n, dtype=np.int64)
+    diag = np.zeros(n, dtype=np.float64)
+    for p in range(n_pairs):
+        upper[pair_i[p]] += 1
+        lower[pair_j[p]] += 1
+        diag[pair_i[p]] += pair_x[p]
+        diag[pair_j[p]] += pair_x[p]
+    indptr = np.empty(n + 1, dtype=np.int64)
+    indptr[0] = 0
+    for r in range(n):
+        indptr[r + 1] = indptr[r] + lower[r] + 1 + upper[r]
+    indices = np.empty(indptr[n], dtype=np.int64)
+    data = np.empty(indptr[n], dtype=np.float64)
+    fill_lower = indptr[:n].copy()
+    fill_upper = np.empty(n, dtype=np.int64)
+    for r in range(n):
+        d = indptr[r] + lower[r]
+        indices[d] = r
+        data[d] = diag[r]
+        fill_upper[r] = d + 1
+    for p in range(n_pairs):  # sorted by (i, j): columns arrive in increasing order in each row
+        i = pair_i[p]
+        j = pair_j[p]
+        indices[fill_upper[i]] = j
+        data[fill_upper[i]] = -pair_x[p]
+        fill_upper[i] += 1
+        indices[fill_lower[j]] = i
+        data[fill_lower[j]] = -pair_x[p]
+        fill_lower[j] += 1
+    mass = np.zeros(n, dtype=np.float64)
+    n_faces = vert.shape[0] // 3
+    for face in range(n_faces):
+        h = 3 * face
+        a = _heron(length[edge[h]], length[edge[h + 1]], length[edge[h + 2]]) / 3.0
+        for i in range(3):
+            mass[vert[h + i]] += a
+    for i in range(n):
+        mass[i] *= 0.5
+    return indptr, indices, data, mass, n_clamped
 
 
 # --- point clouds: local tangent-plane Delaunay triangulations --------------------------------

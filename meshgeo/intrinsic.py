@@ -173,6 +173,81 @@ def _check_triangles(length, edge, factor):
     )
 
 
+def cover_matrices(t: IntrinsicTriangulation) -> tuple[IntArray, IntArray, FloatArray,
+                                                      FloatArray, int]:
+    """The CSR arrays of the halved cotan Laplacian of an intrinsic triangulation, and its halved
+    barycentric lumped mass (:func:`spectral.robust_laplacian` before scaling and unreferenced
+    vertices).
+
+    Each edge between distinct vertices adds ``w / 2`` to its vertex pair, ``w`` the sum of its
+    two half cotangents (Heron's areas), clamped at 0 (loops cancel and are left out); a pair's
+    sum is stored once for both directions, so ``L`` is exactly symmetric. Each face gives a third
+    of its Heron area to each corner; both are halved (the tufted cover holds every face twice).
+
+    Parameters
+    ----------
+    t : IntrinsicTriangulation
+        As :func:`tufted_delaunay` returns it.
+
+    Returns
+    -------
+    indptr : (n + 1,) int64 array
+    indices : (nnz,) int64 array
+        Columns of each row in increasing order, the diagonal always stored.
+    data : (nnz,) float64 array
+        ``L = D − W``: off-diagonals ``≤ 0``, rows summing to 0.
+    mass : (n,) float64 array
+    n_clamped : int
+        Edges whose negative weight was raised to 0.
+
+    Raises
+    ------
+    TypeError
+        If ``t`` is not an :class:`IntrinsicTriangulation`.
+    ValueError
+        If its arrays do not describe a triangulation (shapes, dtypes, indices out of range).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> v = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]])
+    >>> indptr, indices, data, mass, _ = cover_matrices(tufted_delaunay(v, np.array([[0, 1, 2]])))
+    >>> bool(np.isclose(mass.sum(), 0.5)), indptr.tolist()
+    (True, [0, 3, 6, 9])
+    """
+    _check_triangulation(t)
+    indptr, indices, data, mass, n_clamped = _k.cover_matrices(t.vert, t.twin, t.edge,
+                                                                t.edge_he, t.length, t.n_vertices)
+    return indptr, indices, data, mass, int(n_clamped)
+
+
+def _check_triangulation(t):
+    if not isinstance(t, IntrinsicTriangulation):
+        raise TypeError(f"`t` must be an IntrinsicTriangulation; got {type(t).__name__}")
+    h = len(t.vert)
+    for name in ("vert", "twin", "edge", "edge_he"):
+        a = getattr(t, name)
+        if not (isinstance(a, np.ndarray) and a.dtype == np.int64 and a.ndim == 1
+                and a.flags.c_contiguous):
+            raise ValueError(f"`t.{name}` must be a C-contiguous 1-D int64 array")
+    if not (isinstance(t.length, np.ndarray) and t.length.dtype == np.float64
+            and t.length.ndim == 1 and t.length.flags.c_contiguous):
+        raise ValueError("`t.length` must be a C-contiguous 1-D float64 array")
+    n_edges = len(t.length)
+    if h % 3 or len(t.twin) != h or len(t.edge) != h or len(t.edge_he) != n_edges:
+        raise ValueError(
+            f"`t`: {h} halfedges (a multiple of 3 expected), {len(t.twin)} twins, {len(t.edge)} "
+            f"edge labels, {len(t.edge_he)} edge halfedges for {n_edges} lengths"
+        )
+    if h and not (0 <= t.vert.min() and t.vert.max() < t.n_vertices):
+        raise ValueError(f"`t.vert` holds vertices outside 0 .. {t.n_vertices - 1}")
+    if h and not (0 <= t.twin.min() and t.twin.max() < h and 0 <= t.edge.min()
+                  and t.edge.max() < n_edges):
+        raise ValueError("`t.twin` or `t.edge` holds indices out of range")
+    if n_edges and not (0 <= t.edge_he.min() and t.edge_he.max() < h):
+        raise ValueError("`t.edge_he` holds halfedges out of range")
+
+
 def as_point_cloud(points: npt.ArrayLike, n_neighbors: int = N_NEIGHBORS,
                    name: str = "points") -> tuple[FloatArray, int]:
     """Check a point cloud and its neighbourhood size; return ``(points, n_neighbors)``.

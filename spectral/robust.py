@@ -11,9 +11,8 @@ import numpy.typing as npt
 import scipy.sparse as sp
 
 from meshgeo import MeshWarning, as_mesh
-from meshgeo.intrinsic import DELAUNAY_ATOL, MAX_FLIPS_PER_EDGE, tufted_delaunay
+from meshgeo.intrinsic import DELAUNAY_ATOL, MAX_FLIPS_PER_EDGE, cover_matrices, tufted_delaunay
 
-from . import _robust_kernels as _k
 from .operators import _scaled_areas, _unit_scaled
 
 __all__ = ["DELAUNAY_ATOL", "MAX_FLIPS_PER_EDGE", "UNREFERENCED_MASS_FACTOR", "robust_laplacian"]
@@ -154,8 +153,7 @@ def _tufted_matrices(v, f, factor, divisor, *, stacklevel):
             stacklevel=stacklevel,
         )
     n_used = len(v)
-    indptr, indices, data, mass, _n_clamped = _k.cover_matrices(t.vert, t.twin, t.edge,
-                                                                t.edge_he, t.length, n_used)
+    indptr, indices, data, mass, _n_clamped = cover_matrices(t)
     if not (np.isfinite(data).all() and np.isfinite(mass).all() and (mass > 0).all()):
         raise ValueError(
             f"`mollify_factor={factor:g}` is too small for float64 on this mesh: a degenerate "

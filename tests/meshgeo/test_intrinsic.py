@@ -5,7 +5,7 @@ import pytest
 
 import meshgeo._intrinsic_kernels as kernels
 from meshgeo import icosphere, point_cloud_faces, tufted_delaunay
-from meshgeo.intrinsic import as_point_cloud, point_cloud_neighbors
+from meshgeo.intrinsic import as_point_cloud, cover_matrices, point_cloud_neighbors
 
 
 def test_cover_of_a_closed_mesh_has_two_sheets_and_keeps_the_area():
@@ -107,3 +107,31 @@ def test_centred_normals_of_a_sphere_are_radial():
     n = point_cloud_normals(p)
     radial = p - [5.0, 0.0, 0.0]
     assert np.median(1 - np.abs((n * radial).sum(axis=1))) < 1e-3
+
+
+def test_cover_matrices_of_an_icosphere_are_its_cotan_laplacian():
+    import scipy.sparse as sp
+
+    v, f = icosphere(2)
+    indptr, indices, data, mass, clamped = cover_matrices(tufted_delaunay(v, f))
+    L = sp.csr_matrix((data, indices, indptr), shape=(len(v), len(v)))
+    assert clamped == 0
+    assert abs(L - L.T).max() == 0.0
+    assert abs(L @ np.ones(len(v))).max() < 1e-12
+    e = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
+    assert abs(mass.sum() - 0.5 * np.linalg.norm(e, axis=1).sum()) < 1e-12
+
+
+def test_cover_matrices_checks_its_triangulation():
+    import dataclasses
+
+    v, f = icosphere(1)
+    t = tufted_delaunay(v, f)
+    with pytest.raises(TypeError, match="IntrinsicTriangulation"):
+        cover_matrices((t.vert, t.twin))
+    with pytest.raises(ValueError, match="t.length"):
+        cover_matrices(dataclasses.replace(t, length=t.length.astype(np.float32)))
+    with pytest.raises(ValueError, match="halfedges"):
+        cover_matrices(dataclasses.replace(t, twin=t.twin[:-3].copy()))
+    with pytest.raises(ValueError, match="t.vert"):
+        cover_matrices(dataclasses.replace(t, n_vertices=3))

@@ -20,6 +20,7 @@ from spectral import (
 )
 from tests.conftest import data_file, require_oracle
 from tests.spectral.meshes import random_rotation
+from validation.sampling import sample_surface
 
 #: Matrices against robust-laplacian's. The construction (neighbours, normals with Eigen's signs,
 #: the angular walk and its thresholds, the tufted cover) is reproduced step for step, so the only
@@ -45,13 +46,7 @@ def _sphere(n, seed=0):
 def _faust_cloud(n, seed=0):
     """``n`` points sampled uniformly (by area) on FAUST tr_reg_000."""
     v, f = read_mesh(data_file("faust", "tr_reg_000.off"))
-    rng = np.random.default_rng(seed)
-    area = np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]), axis=1)
-    pick = rng.choice(len(f), n, p=area / area.sum())
-    r1, r2 = rng.random((2, n))
-    s = np.sqrt(r1)
-    return ((1 - s)[:, None] * v[f[pick, 0]] + (s * (1 - r2))[:, None] * v[f[pick, 1]]
-            + (s * r2)[:, None] * v[f[pick, 2]])
+    return sample_surface(v, f, n, seed=seed)
 
 
 def _assert_sound(L, M):

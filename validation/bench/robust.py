@@ -26,6 +26,7 @@ import numpy as np
 from fmm import PointCloudMarcher
 from meshgeo import read_mesh
 from spectral import point_cloud_laplacian, robust_laplacian
+from validation.sampling import sample_surface
 
 DATA = Path(os.environ.get("EIKGEO_DATA", Path(__file__).resolve().parents[3] / "shared" / "data"))
 
@@ -74,17 +75,6 @@ def run(quick=False):
     return results
 
 
-def faust_sample(v, f, n, seed=0):
-    """``n`` points uniformly (by area) on the mesh ``(v, f)``, seeded."""
-    rng = np.random.default_rng(seed)
-    area = np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]), axis=1)
-    pick = rng.choice(len(f), n, p=area / area.sum())
-    r1, r2 = rng.random((2, n))
-    s = np.sqrt(r1)
-    return ((1 - s)[:, None] * v[f[pick, 0]] + (s * (1 - r2))[:, None] * v[f[pick, 1]]
-            + (s * r2)[:, None] * v[f[pick, 2]])
-
-
 def _alternate(ours, theirs, repeats):
     a, b = [], []
     for _ in range(repeats):
@@ -99,7 +89,7 @@ def _alternate(ours, theirs, repeats):
 
 def _point_cloud_laplacian(v, f, rl, quick):
     n = 20_000 if quick else 100_000
-    p = faust_sample(v, f, n)
+    p = sample_surface(v, f, n)
     repeats = 3 if quick else 7
     point_cloud_laplacian(p[:2000])  # compile
     load_before = os.getloadavg()[0]
