@@ -14,7 +14,7 @@ import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
 from meshgeo import MeshWarning, point_cloud_normals
-from meshgeo.intrinsic import N_NEIGHBORS, as_point_cloud, point_cloud_faces
+from meshgeo.intrinsic import N_NEIGHBORS, as_point_cloud, point_cloud_faces, point_cloud_neighbors
 
 from .mesh import MeshMarcher
 
@@ -35,10 +35,19 @@ MARCH_NEIGHBORS = 20
 #: Neighbours of the normals that judge the slopes (a small neighbourhood fits the sheet the point
 #: is on, not the one across the gap).
 BRIDGE_NORMAL_NEIGHBORS = 6
+#: Oriented normals (:func:`oriented_normals`): neighbours of each normal, of the spanning graph,
+#: and the weight of an edge's slope in its cost. Chosen on five FAUST poses (000, 011, 025, 047,
+#: 083; ``docs/library/robust.md``): mean error 4.7 % -> 3.6 % over the five with the opposite-
+#: normal cut; 6 normal neighbours or no slope weight flip more of the body (08-10 % of the points
+#: against the mesh's orientation instead of 5-8 %).
+ORIENT_NORMAL_NEIGHBORS = 8
+ORIENT_GRAPH_NEIGHBORS = 10
+ORIENT_SLOPE_WEIGHT = 5.0
 
 
 def cloud_triangles(points: npt.ArrayLike, n_neighbors: int = N_NEIGHBORS, *,
-                    max_slope: float | None = BRIDGE_SLOPE) -> npt.NDArray[np.int64]:
+                    max_slope: float | None = BRIDGE_SLOPE,
+                    cut_opposite: bool = False) -> npt.NDArray[np.int64]:
     """The distinct triangles of the union of a cloud's local tangent Delaunay fans, bridges cut.
 
     :func:`meshgeo.intrinsic.point_cloud_faces` holds most triangles about three times (once
@@ -46,7 +55,10 @@ def cloud_triangles(points: npt.ArrayLike, n_neighbors: int = N_NEIGHBORS, *,
     With ``max_slope``, a triangle with a side steeper than ``max_slope`` (the sine of its angle
     to the tangent plane, :func:`meshgeo.point_cloud_normals` with 6 neighbours) at either end is
     dropped, unless that would split a connected part of the union (then the dropped triangles of
-    the split-off points come back, or, if that is not enough, all of them).
+    the split-off points come back, or, if that is not enough, all of them). With
+    ``cut_opposite``, the normals are then oriented consistently (:func:`oriented_normals`) and a
+    triangle two of whose corners have opposite normals (two sheets facing each other) is dropped
+    too, with the same safety net.
 
     Parameters
     ----------
@@ -56,6 +68,8 @@ def cloud_triangles(points: npt.ArrayLike, n_neighbors: int = N_NEIGHBORS, *,
         Neighbourhood size.
     max_slope : float or None
         In ``(0, 1]``; ``None`` keeps every triangle.
+    cut_opposite : bool
+        Also cut the triangles between oppositely oriented normals.
 
     Returns
     -------
@@ -85,17 +99,91 @@ def cloud_triangles(points: npt.ArrayLike, n_neighbors: int = N_NEIGHBORS, *,
         side /= np.linalg.norm(side, axis=1)[:, None]
         for end in (a, b):
             slope = np.maximum(slope, np.abs(np.einsum("ij,ij->i", normals[faces[:, end]], side)))
-    bridge = slope > max_slope
-    if not bridge.any():
+    faces = _cut(faces, slope > max_slope, len(p))
+    if cut_opposite:
+        n = oriented_normals(p)
+        opposite = np.zeros(len(faces), dtype=bool)
+        for a, b in ((0, 1), (1, 2), (2, 0)):
+            opposite |= np.einsum("ij,ij->i", n[faces[:, a]], n[faces[:, b]]) < 0.0
+        faces = _cut(faces, opposite, len(p))
+    return faces
+
+
+def _cut(faces, drop, n):
+    """``faces`` without the rows ``drop``, unless that splits a connected part of the union: then
+    the split-off points' dropped triangles come back, or, if that is not enough, all of them."""
+    if not drop.any():
         return faces
-    before = _components(faces, len(p))
-    after = _components(faces[~bridge], len(p))
+    before = _components(faces, n)
+    after = _components(faces[~drop], n)
     split = _split_off(before, after)
     if split.any():  # give the split-off points their triangles back, once
-        bridge &= ~split[faces].any(axis=1)
-        if _split_off(before, _components(faces[~bridge], len(p))).any():
+        drop = drop & ~split[faces].any(axis=1)
+        if _split_off(before, _components(faces[~drop], n)).any():
             return faces
-    return faces[~bridge]
+    return faces[~drop]
+
+
+def oriented_normals(points: npt.ArrayLike, *, n_neighbors: int = ORIENT_NORMAL_NEIGHBORS,
+                     graph_neighbors: int = ORIENT_GRAPH_NEIGHBORS,
+                     slope_weight: float = ORIENT_SLOPE_WEIGHT) -> npt.NDArray[np.float64]:
+    """Unit normals of a cloud with consistent signs (Hoppe et al. 1992's propagation).
+
+    The normals of :func:`meshgeo.point_cloud_normals` (``n_neighbors``) are flipped along a
+    minimum spanning tree of the ``graph_neighbors``-nearest-neighbour graph, each point taking
+    its parent's side (``n_child · n_parent ≥ 0``), from point 0 (whose sign is kept). An edge
+    costs ``1 − |n_i · n_j| + slope_weight × slope`` (the slope: the larger sine of the edge's
+    angle to the two tangent planes), so the tree follows flat, short steps along a sheet and
+    avoids steep steps across a gap between two sheets, where the two normals, unsigned, agree.
+
+    Parameters
+    ----------
+    points : (n, 3) float64 array
+        Finite, distinct, not all on a line, ``n > graph_neighbors``.
+    n_neighbors, graph_neighbors : int, optional
+        Neighbourhoods of the normals and of the tree.
+    slope_weight : float, optional
+        Weight of the slope in an edge's cost.
+
+    Returns
+    -------
+    normals : (n, 3) float64 array
+        Unit; one sign for each connected part of the graph (point 0's part follows point 0).
+
+    Notes
+    -----
+    A tree edge that crosses between two sheets (or a sharp crease) flips the whole subtree
+    behind it: FAUST's vertices come out 90–95 % consistent with the mesh's outward normals.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> p = np.random.default_rng(1).standard_normal((500, 3))
+    >>> p /= np.linalg.norm(p, axis=1)[:, None]  # the unit sphere: normals ±p
+    >>> s = np.einsum("ij,ij->i", oriented_normals(p), p)
+    >>> bool((s > 0.9).all() or (s < -0.9).all())
+    True
+    """
+    p, k = as_point_cloud(points, graph_neighbors)
+    n = point_cloud_normals(p, n_neighbors)
+    neigh = point_cloud_neighbors(p, k)
+    i = np.repeat(np.arange(len(p)), k)
+    j = neigh.ravel()
+    d = p[j] - p[i]
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    slope = np.maximum(np.abs(np.einsum("ij,ij->i", n[i], d)),
+                       np.abs(np.einsum("ij,ij->i", n[j], d)))
+    cost = 1.0 - np.abs(np.einsum("ij,ij->i", n[i], n[j])) + slope_weight * slope + 1e-9
+    graph = sp.csr_matrix((cost, (i, j)), shape=(len(p), len(p)))
+    tree = csgraph.minimum_spanning_tree(graph.maximum(graph.T))
+    tree = tree + tree.T
+    labels = csgraph.connected_components(tree, directed=False)[1]
+    for root in np.unique(labels, return_index=True)[1]:
+        order, parent = csgraph.breadth_first_order(tree, int(root), directed=False)
+        for v in order[1:]:
+            if n[v] @ n[parent[v]] < 0.0:
+                n[v] = -n[v]
+    return n
 
 
 def _components(faces, n):
@@ -124,7 +212,8 @@ class PointCloudMarcher:
     there that touch it), the union of those triangles is taken once each, and
     :class:`fmm.MeshMarcher` marches on that non-manifold mesh (point-source updates, edge
     updates where a triangle gives none), after the triangles that bridge two sheets of the
-    surface are cut (steep sides against small-neighbourhood normals, see :func:`cloud_triangles`).
+    surface are cut (steep sides against small-neighbourhood normals, and corners of opposite
+    oriented normals, see :func:`cloud_triangles`).
 
     Parameters
     ----------
@@ -136,6 +225,10 @@ class PointCloudMarcher:
     max_slope : float or None, optional
         Cut the fan triangles that look like bridges between two sheets (:func:`cloud_triangles`,
         default ``BRIDGE_SLOPE = 0.9``); ``None`` keeps them all.
+    cut_opposite : bool, optional
+        Also cut the fan triangles between points whose consistently oriented normals
+        (:func:`oriented_normals`) are opposite: two sheets facing each other across a gap
+        (default ``True``). Needs ``max_slope``; ignored without it.
 
     Raises
     ------
@@ -164,9 +257,11 @@ class PointCloudMarcher:
     """
 
     def __init__(self, points: npt.ArrayLike, *, n_neighbors: int = MARCH_NEIGHBORS,
-                 max_slope: float | None = BRIDGE_SLOPE) -> None:
+                 max_slope: float | None = BRIDGE_SLOPE, cut_opposite: bool = True) -> None:
         p, k = as_point_cloud(points, n_neighbors)
-        faces = cloud_triangles(p, k, max_slope=max_slope)
+        if not isinstance(cut_opposite, (bool, np.bool_)):
+            raise TypeError(f"`cut_opposite` must be a bool; got {type(cut_opposite).__name__}")
+        faces = cloud_triangles(p, k, max_slope=max_slope, cut_opposite=bool(cut_opposite))
         with warnings.catch_warnings():  # degenerate fans propagate along their edges only
             warnings.simplefilter("ignore", MeshWarning)
             self._marcher = MeshMarcher(p, faces, stencil=STENCIL)

@@ -113,24 +113,78 @@ def faust():
 
 @pytest.mark.slow
 def test_faust_cloud_against_exact_mesh_geodesics_and_potpourri3d(faust):
-    # mean relative error against tvb-gdist on the mesh (6 sources): measured 4.0 % for the
-    # march (5.7 % without the bridge cut), 6.0 % for potpourri3d's PointCloudHeatSolver; both
-    # are dominated by the places where the pose brings two parts within a sample spacing (the
-    # fans bridge them). Source 0 has no such shortcut: 0.44 % against 2.4 %
+    # mean relative error against tvb-gdist on the mesh (6 sources): measured 2.5 % for the march
+    # (4.0 % with the slope cut only, 5.0 % with nothing cut), 6.0 % for potpourri3d's
+    # PointCloudHeatSolver; what remains is where the pose brings two parts within a sample
+    # spacing (the fans bridge them). The issue's target: at most half of potpourri3d's
     from validation.gdist_oracle import gdist_distance
 
     pp3d = require_oracle("potpourri3d")
     require_oracle("gdist")
     v, f = faust
     marcher = PointCloudMarcher(v)
+    slope_only = PointCloudMarcher(v, cut_opposite=False)
     heat = pp3d.PointCloudHeatSolver(v)
-    ours, theirs = [], []
+    ours, before, theirs = [], [], []
     for s in (0, 1000, 2500, 4000, 5500, 6800):
         exact = gdist_distance(v, f, [s])
         ours.append(_mean_relative_error(marcher.distance(s), exact, s))
+        before.append(_mean_relative_error(slope_only.distance(s), exact, s))
         theirs.append(_mean_relative_error(heat.compute_distance(s), exact, s))
-    assert np.mean(ours) < 0.75 * np.mean(theirs)
+    assert np.mean(ours) <= 0.5 * np.mean(theirs)
+    assert np.mean(ours) < 0.8 * np.mean(before)
     assert ours[0] < 0.5 * theirs[0]
+
+
+def _facing_sheets(gap, n=30, seed=0):
+    """Two jittered square sheets ``gap`` apart (spacing 1), joined along one side by a half
+    cylinder: a folded strip. Returns the points and the exact distance from point 0 (on the
+    bottom sheet, at the far end from the fold) to every point."""
+    rng = np.random.default_rng(seed)
+    x, y = np.meshgrid(np.arange(n, dtype=float), np.arange(n, dtype=float))
+    x = x.ravel() + 0.2 * rng.random(n * n)
+    y = y.ravel() + 0.2 * rng.random(n * n)
+    r = gap / 2
+    m = max(int(np.pi * r), 1)
+    t, yy = np.meshgrid(np.linspace(0, np.pi, m + 2)[1:-1], np.arange(n, dtype=float))
+    bottom = np.column_stack([x, y, np.zeros(n * n)])
+    top = np.column_stack([x, y, np.full(n * n, gap)])
+    fold = np.column_stack([n - 1 + 0.5 + r * np.sin(t.ravel()), yy.ravel(),
+                            r - r * np.cos(t.ravel())])
+    p = np.vstack([bottom, top, fold])
+    # exact: bottom distance straight; top via the fold (unfold: the top sheet continues past it)
+    end = n - 1 + 0.5
+    unfolded_x = np.concatenate([x, 2 * end + np.pi * r - x, end + r * t.ravel()])
+    unfolded_y = np.concatenate([y, y, yy.ravel()])
+    exact = np.hypot(unfolded_x - x[0], unfolded_y - y[0])
+    return p, exact
+
+
+def test_facing_sheets_are_not_bridged():
+    # two sheets 2 spacings apart: with the slope cut alone the top sheet's distances are 50 %
+    # short (bridges); with the opposite-normal cut 14 % (measured; at 3 spacings 0.9 % and 0.4 %)
+    p, exact = _facing_sheets(2.0)
+    top = slice(900, 1800)
+    ours = PointCloudMarcher(p).distance(0)
+    slope_only = PointCloudMarcher(p, cut_opposite=False).distance(0)
+    err = np.abs(ours[top] - exact[top]) / exact[top]
+    err_before = np.abs(slope_only[top] - exact[top]) / exact[top]
+    assert np.isfinite(ours).all()
+    assert np.mean(err) < 0.2
+    assert np.mean(err) < 0.4 * np.mean(err_before)
+
+
+def test_oriented_normals_of_a_sphere_and_a_folded_strip():
+    from fmm.point_cloud import oriented_normals
+
+    p = _sphere(1500, 2)
+    s = np.einsum("ij,ij->i", oriented_normals(p), p)
+    assert (s > 0.9).all() or (s < -0.9).all()
+    q, _ = _facing_sheets(3.0)
+    n = oriented_normals(q)
+    # the outward normals of the two sheets of a fold point away from each other
+    assert np.sign(n[:900, 2]).std() == 0 and np.sign(n[900:1800, 2]).std() == 0
+    assert np.sign(n[0, 2]) == -np.sign(n[900, 2])
 
 
 @pytest.mark.parametrize(("points", "kwargs", "error", "match"), [
@@ -143,6 +197,7 @@ def test_faust_cloud_against_exact_mesh_geodesics_and_potpourri3d(faust):
     (_sphere(40), {"n_neighbors": True}, TypeError, "`n_neighbors` must be an integer"),
     (_sphere(40), {"max_slope": 0.0}, ValueError, "`max_slope` must be a number in \\(0, 1\\]"),
     (_sphere(40), {"max_slope": "0.5"}, ValueError, "`max_slope` must be a number"),
+    (_sphere(40), {"cut_opposite": 1}, TypeError, "`cut_opposite` must be a bool"),
 ])
 def test_bad_input_is_refused_naming_the_argument(points, kwargs, error, match):
     with pytest.raises(error, match=match):

@@ -120,6 +120,14 @@ def _point_cloud_laplacian(v, f, rl, quick):
 
 #: Sources of the accuracy comparison on FAUST's cloud (spread over the body).
 GEODESIC_SOURCES = (0, 1000, 2500, 4000, 5500, 6800)
+#: Other FAUST poses whose errors the geodesic row reports too.
+OTHER_POSES = ("011", "025", "047", "083")
+
+
+def _relative_error(d, exact, source):
+    """Mean relative error over every vertex but the source."""
+    keep = np.arange(len(exact)) != source
+    return float(np.mean(np.abs(d[keep] - exact[keep]) / exact[keep]))
 
 
 def _point_cloud_geodesics(v, f, quick):
@@ -139,9 +147,8 @@ def _point_cloud_geodesics(v, f, quick):
     ours_err, heat_err = [], []
     for s in GEODESIC_SOURCES:
         exact = gdist_distance(v, f, [s])
-        keep = np.arange(len(v)) != s
         for d, out in ((marcher.distance(s), ours_err), (heat.compute_distance(s), heat_err)):
-            out.append(float(np.mean(np.abs(d[keep] - exact[keep]) / exact[keep])))
+            out.append(_relative_error(d, exact, s))
     sources = np.random.default_rng(1).choice(len(v), 10 if quick else 40, replace=False)
     ours_t, heat_t = [], []
     for s in sources:
@@ -150,6 +157,15 @@ def _point_cloud_geodesics(v, f, quick):
         ours_t.append(a[0])
         heat_t.append(b[0])
     ours_t, heat_t = np.array(ours_t), np.array(heat_t)
+    poses = {}
+    for pose in OTHER_POSES:  # the error on other poses, so that nothing is tuned to one
+        pv, pf = read_mesh(DATA / "faust" / f"tr_reg_{pose}.off")
+        pm, ph = PointCloudMarcher(pv), pp3d.PointCloudHeatSolver(pv)
+        errs = np.array([[_relative_error(d, exact, s) for d in (pm.distance(s),
+                                                                  ph.compute_distance(s))]
+                         for s in GEODESIC_SOURCES
+                         for exact in [gdist_distance(pv, pf, [s])]])
+        poses[pose] = {"ours": float(errs[:, 0].mean()), "potpourri3d": float(errs[:, 1].mean())}
     load_after = os.getloadavg()[0]
     row = {
         "cloud": "faust/tr_reg_000 vertices as a point cloud",
@@ -166,6 +182,7 @@ def _point_cloud_geodesics(v, f, quick):
         "time_ratio_of_medians": float(np.median(ours_t) / np.median(heat_t)),
         "ours_setup_seconds": ours_setup,
         "potpourri3d_setup_seconds": heat_setup,
+        "other_poses": poses,
         "load": [round(load_before, 2), round(os.getloadavg()[0], 2)],
     }
     print(f"point-cloud geodesics, FAUST's vertices, load {load_before:.1f} -> {load_after:.1f}")
@@ -174,4 +191,7 @@ def _point_cloud_geodesics(v, f, quick):
     print(f"  a source: ours {1e3 * row['ours_median_seconds_a_source']:.2f} ms, potpourri3d "
           f"{1e3 * row['potpourri3d_median_seconds_a_source']:.2f} ms "
           f"(ratio {row['time_ratio_of_medians']:.2f})")
+    for pose, e in poses.items():
+        print(f"  tr_reg_{pose}: ours {e['ours']:.4f}, potpourri3d {e['potpourri3d']:.4f} "
+              f"(ratio {e['ours'] / e['potpourri3d']:.2f})")
     return row
