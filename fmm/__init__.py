@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:  # the names' types for type checkers; at run time they load on first access
     from .exact import ExactGeodesics
     from .grid import travel_time
+    from .intrinsic import IntrinsicMarcher
     from .mesh import (
         MeshMarcher,
         farthest_point_sampling,
@@ -24,6 +25,7 @@ if TYPE_CHECKING:  # the names' types for type checkers; at run time they load o
 _EXPORTS = {
     "travel_time": "grid",
     "ExactGeodesics": "exact",
+    "IntrinsicMarcher": "intrinsic",
     "path_cost": "paths",
     "path_length": "paths",
     "trace_path": "paths",
@@ -36,7 +38,7 @@ _EXPORTS = {
     "verify_matrix": "_matrix_journal",
 }
 
-__all__ = ["ExactGeodesics", "MeshMarcher", "farthest_point_sampling", "geodesic_distance",
+__all__ = ["ExactGeodesics", "IntrinsicMarcher", "MeshMarcher", "farthest_point_sampling", "geodesic_distance",
            "geodesic_matrix", "path_cost", "path_length", "PointCloudMarcher", "trace_mesh_path",
            "trace_path", "travel_time", "verify_matrix"]
 

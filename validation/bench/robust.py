@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fmm import PointCloudMarcher
+from fmm import IntrinsicMarcher, MeshMarcher, PointCloudMarcher
 from meshgeo import read_mesh
 from spectral import point_cloud_laplacian, robust_laplacian
 from validation.sampling import sample_surface
@@ -72,6 +72,7 @@ def run(quick=False):
           f"|dM|/|M| {results['M_relative_difference']:.1e}")
     results["point_cloud_laplacian"] = _point_cloud_laplacian(v, f, rl, quick)
     results["point_cloud_geodesics"] = _point_cloud_geodesics(v, f, quick)
+    results["intrinsic_mesh_geodesics"] = _intrinsic_mesh_geodesics(v, f, quick)
     return results
 
 
@@ -195,3 +196,78 @@ def _point_cloud_geodesics(v, f, quick):
         print(f"  tr_reg_{pose}: ours {e['ours']:.4f}, potpourri3d {e['potpourri3d']:.4f} "
               f"(ratio {e['ours'] / e['potpourri3d']:.2f})")
     return row
+
+
+def squeezed(v, f, n_slivers, squeeze, seed=0):
+    """``v`` with ``n_slivers`` random faces made slivers: a corner moved to
+    ``mid + squeeze (p - mid)``, ``mid`` the midpoint of the opposite side (aspect ~1/squeeze;
+    neighbouring faces fold)."""
+    rng = np.random.default_rng(seed)
+    v = v.copy()
+    for k in rng.choice(len(f), n_slivers, replace=False):
+        p, q, r = f[k]
+        mid = 0.5 * (v[q] + v[r])
+        v[p] = mid + squeeze * (v[p] - mid)
+    return v
+
+
+def with_fins(v, f, n_fins, seed=0):
+    """``(v, f)`` with ``n_fins`` fins: a new vertex near the middle of a random edge and the
+    triangle on that edge and it (the edge becomes non-manifold). The input vertices come first."""
+    rng = np.random.default_rng(seed)
+    e = f[rng.choice(len(f), n_fins, replace=False)][:, :2]
+    side = np.cross(v[e[:, 1]] - v[e[:, 0]], [0.0, 0.0, 1.0])
+    tip = (0.5 * (v[e[:, 0]] + v[e[:, 1]]) + 0.01 * side / np.linalg.norm(side, axis=1)[:, None]
+           + [0.0, 0.0, 0.01])
+    return (np.vstack([v, tip]),
+            np.vstack([f, np.column_stack([e, len(v) + np.arange(n_fins)])]))
+
+
+def _intrinsic_mesh_geodesics(v, f, quick):
+    """:class:`fmm.IntrinsicMarcher` and :class:`fmm.MeshMarcher` against tvb-gdist (mean relative
+    error over the vertices where tvb-gdist returns a finite distance, 6 sources), and their time
+    a source, alternated."""
+    import warnings
+
+    from meshgeo import MeshWarning
+    from validation.gdist_oracle import gdist_distance
+
+    sources = GEODESIC_SOURCES[:2] if quick else GEODESIC_SOURCES
+    cases = [("faust/tr_reg_000", v, f, v, f)]
+    for s in (1e-3, 1e-6):
+        vs = squeezed(v, f, 200, s)
+        cases.append((f"tr_reg_000, 200 slivers of squeeze {s:g}", vs, f, vs, f))
+    fv, ff = with_fins(v, f, 300)
+    cases.append(("tr_reg_000 + 300 fins (error on the manifold part)", fv, ff, v, f))
+    rows = []
+    load_before = os.getloadavg()[0]
+    for name, mv, mf, rv, rf in cases:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", MeshWarning)
+            raw, intrinsic = MeshMarcher(mv, mf), IntrinsicMarcher(mv, mf)
+        raw.distance(0)
+        intrinsic.distance(0)
+        err_raw, err_int, t_raw, t_int, n_inf = [], [], [], [], 0
+        for s in sources:
+            exact = gdist_distance(rv, rf, [s])
+            keep = np.isfinite(exact) & (np.arange(len(exact)) != s)
+            n_inf += int((~np.isfinite(exact)).sum())
+            (a,), (b,) = _alternate(lambda s=s: raw.distance(s), lambda s=s: intrinsic.distance(s),
+                                    1)
+            t_raw.append(a)
+            t_int.append(b)
+            for m, out in ((raw, err_raw), (intrinsic, err_int)):
+                d = m.distance(s)[: len(exact)]
+                out.append(float(np.mean(np.abs(d[keep] - exact[keep]) / exact[keep])))
+        row = {"mesh": name, "n_vertices": int(len(mv)), "n_faces": int(len(mf)),
+               "mesh_marcher_error": float(np.mean(err_raw)),
+               "intrinsic_error": float(np.mean(err_int)),
+               "mesh_marcher_median_seconds": float(np.median(t_raw)),
+               "intrinsic_median_seconds": float(np.median(t_int)),
+               "intrinsic_flips": int(intrinsic.n_flips),
+               "gdist_unreached": n_inf}
+        rows.append(row)
+        print(f"  {name}: MeshMarcher {100 * row['mesh_marcher_error']:.3f} %, intrinsic "
+              f"{100 * row['intrinsic_error']:.3f} % (tvb-gdist inf at {n_inf})")
+    return {"reference": "tvb-gdist exact geodesic", "sources": list(sources), "rows": rows,
+            "load": [round(load_before, 2), round(os.getloadavg()[0], 2)]}

@@ -251,6 +251,22 @@ def robust_table(payload, bench_dir=BENCH_DIR):
                      f"{_ratio(geo['time_ratio_of_medians'])} | mean relative error against "
                      f"tvb-gdist on the mesh: {100 * geo['ours_mean_relative_error']:.1f}% vs "
                      f"{100 * geo['potpourri3d_mean_relative_error']:.1f}% |")
+    if geo and geo.get("other_poses"):
+        lines += ["", "Point-cloud geodesics on other FAUST poses (mean relative error against "
+                      "tvb-gdist, same sources): " + ", ".join(
+                          f"tr_reg_{pose} {100 * e['ours']:.1f}% vs {100 * e['potpourri3d']:.1f}% "
+                          f"({_ratio(e['ours'] / e['potpourri3d'])})"
+                          for pose, e in geo["other_poses"].items()) + "."]
+    mesh = r.get("intrinsic_mesh_geodesics")
+    if mesh:
+        lines += ["", "| mesh geodesics against tvb-gdist | `MeshMarcher` (raw mesh) | "
+                      "`IntrinsicMarcher` (intrinsic Delaunay cover) | time a source, raw / "
+                      "intrinsic |", "|---|---|---|---|"]
+        for row in mesh["rows"]:
+            lines.append(f"| {row['mesh']} | {100 * row['mesh_marcher_error']:.2f}% | "
+                         f"{100 * row['intrinsic_error']:.2f}% | "
+                         f"{_seconds(row['mesh_marcher_median_seconds'])} / "
+                         f"{_seconds(row['intrinsic_median_seconds'])} |")
     return "\n".join(lines)
 
 

@@ -1,0 +1,119 @@
+"""Private numba kernel of :class:`fmm.IntrinsicMarcher`: fast marching on edge lengths alone.
+
+``faces`` (F, 3) int64 corners, ``flen`` (F, 3) float64 with ``flen[f, i]`` the length of the side
+from corner ``i`` to corner ``i + 1``; ``vf_ptr``/``vf_idx`` the faces of each vertex (CSR). No
+checks (``error_model="numpy"``); ``inf`` is the "not reached" sentinel, so no fastmath.
+"""
+
+import heapq
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _side(flen, f, i, j):
+    """Length of the side between corners ``i`` and ``j`` of face ``f``."""
+    if (i + 1) % 3 == j:
+        return flen[f, i]
+    return flen[f, j]
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _two_point(tu, tw, l_uw, l_uc, l_wc):
+    """Distance at corner ``c`` from a virtual point source seen at distances ``tu``, ``tw`` from
+    the side ``uw`` (planar layout of the triangle; ``inf`` unless the straight ray from the source
+    to ``c`` crosses ``uw``)."""
+    cx = (l_uw * l_uw + l_uc * l_uc - l_wc * l_wc) / (2.0 * l_uw)
+    cy2 = l_uc * l_uc - cx * cx
+    if not cy2 > 0.0:
+        return np.inf
+    cy = np.sqrt(cy2)
+    sx = (l_uw * l_uw + tu * tu - tw * tw) / (2.0 * l_uw)
+    sy2 = tu * tu - sx * sx
+    if not sy2 >= 0.0:
+        return np.inf
+    sy = -np.sqrt(sy2)
+    x = sx + (cx - sx) * (-sy) / (cy - sy)
+    if x < 0.0 or x > l_uw:
+        return np.inf
+    return np.sqrt((cx - sx) * (cx - sx) + (cy - sy) * (cy - sy))
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def march(faces, flen, vf_ptr, vf_idx, sources, max_distance):
+    """Distances from the nearest of ``sources`` (int64 array) to every vertex: Dijkstra order on
+    trial values, each accepted vertex updating the corners of its faces by the one-point
+    (``T_u + l``) and the two-point (virtual source) updates; ``inf`` past ``max_distance``."""
+    n = vf_ptr.shape[0] - 1
+    t = np.full(n, np.inf)
+    done = np.zeros(n, dtype=np.bool_)
+    heap = [(0.0, np.int64(0))]
+    heap.pop()
+    for s in sources:
+        t[s] = 0.0
+        heap.append((0.0, np.int64(s)))
+    heapq.heapify(heap)
+    while len(heap) > 0:
+        tv, u = heapq.heappop(heap)
+        if done[u] or tv > t[u]:
+            continue
+        if tv > max_distance:
+            break
+        done[u] = True
+        for q in range(vf_ptr[u], vf_ptr[u + 1]):
+            f = vf_idx[q]
+            iu = 0
+            while faces[f, iu] != u:
+                iu += 1
+            for k in (1, 2):
+                ic = (iu + k) % 3
+                iw = (iu + 3 - k) % 3
+                c = faces[f, ic]
+                if done[c]:
+                    continue
+                w = faces[f, iw]
+                l_uc = _side(flen, f, iu, ic)
+                best = tv + l_uc
+                if done[w] and w != u and w != c:
+                    l_uw = _side(flen, f, iu, iw)
+                    l_wc = _side(flen, f, iw, ic)
+                    cand = _two_point(tv, t[w], l_uw, l_uc, l_wc)
+                    if cand < best:
+                        best = cand
+                if best < t[c]:
+                    t[c] = best
+                    heapq.heappush(heap, (best, np.int64(c)))
+    for i in range(n):
+        if t[i] > max_distance:
+            t[i] = np.inf
+    return t
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def relax(faces, flen, t, n_sweeps):
+    """Lower ``t`` (in place) by two-point updates over every face and corner, ``n_sweeps``
+    Gauss-Seidel passes: the fixed point of the update where the Dijkstra order was not causal
+    (obtuse corners). Returns the number of values lowered in the last pass."""
+    changed = 0
+    for _ in range(n_sweeps):
+        changed = 0
+        for f in range(faces.shape[0]):
+            for ic in range(3):
+                iu = (ic + 1) % 3
+                iw = (ic + 2) % 3
+                c = faces[f, ic]
+                u = faces[f, iu]
+                w = faces[f, iw]
+                tu = t[u]
+                tw = t[w]
+                if not (tu < np.inf and tw < np.inf) or u == w:
+                    continue
+                cand = _two_point(tu, tw, _side(flen, f, iu, iw), _side(flen, f, iu, ic),
+                                  _side(flen, f, iw, ic))
+                if cand < t[c] * (1.0 - 1e-12):
+                    t[c] = cand
+                    changed += 1
+        if changed == 0:
+            break
+    return changed
