@@ -38,9 +38,9 @@ _EXPORTS = {
     "verify_matrix": "_matrix_journal",
 }
 
-__all__ = ["ExactGeodesics", "IntrinsicMarcher", "MeshMarcher", "farthest_point_sampling", "geodesic_distance",
-           "geodesic_matrix", "path_cost", "path_length", "PointCloudMarcher", "trace_mesh_path",
-           "trace_path", "travel_time", "verify_matrix"]
+__all__ = ["ExactGeodesics", "IntrinsicMarcher", "MeshMarcher", "farthest_point_sampling",
+           "geodesic_distance", "geodesic_matrix", "path_cost", "path_length", "PointCloudMarcher",
+           "trace_mesh_path", "trace_path", "travel_time", "verify_matrix"]
 
 
 def __getattr__(name: str) -> object:

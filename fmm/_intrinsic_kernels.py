@@ -89,31 +89,3 @@ def march(faces, flen, vf_ptr, vf_idx, sources, max_distance):
             t[i] = np.inf
     return t
 
-
-@njit(cache=True, nogil=True, error_model="numpy")
-def relax(faces, flen, t, n_sweeps):
-    """Lower ``t`` (in place) by two-point updates over every face and corner, ``n_sweeps``
-    Gauss-Seidel passes: the fixed point of the update where the Dijkstra order was not causal
-    (obtuse corners). Returns the number of values lowered in the last pass."""
-    changed = 0
-    for _ in range(n_sweeps):
-        changed = 0
-        for f in range(faces.shape[0]):
-            for ic in range(3):
-                iu = (ic + 1) % 3
-                iw = (ic + 2) % 3
-                c = faces[f, ic]
-                u = faces[f, iu]
-                w = faces[f, iw]
-                tu = t[u]
-                tw = t[w]
-                if not (tu < np.inf and tw < np.inf) or u == w:
-                    continue
-                cand = _two_point(tu, tw, _side(flen, f, iu, iw), _side(flen, f, iu, ic),
-                                  _side(flen, f, iw, ic))
-                if cand < t[c] * (1.0 - 1e-12):
-                    t[c] = cand
-                    changed += 1
-        if changed == 0:
-            break
-    return changed

@@ -13,6 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from meshgeo import MeshWarning, as_mesh, tufted_delaunay
+from meshgeo.tolerances import MOLLIFY_FACTOR
 
 from . import _intrinsic_kernels as _k
 
@@ -62,7 +63,7 @@ class IntrinsicMarcher:
     """
 
     def __init__(self, vertices: npt.ArrayLike, faces: npt.ArrayLike, *,
-                 mollify_factor: float = 1e-5) -> None:
+                 mollify_factor: float = MOLLIFY_FACTOR) -> None:
         v, f = as_mesh(vertices, faces)
         if isinstance(mollify_factor, (bool, np.bool_)) or not isinstance(
                 mollify_factor, (int, float, np.integer, np.floating)):

@@ -15,6 +15,8 @@ faces stay triples of slots.
 import numpy as np
 from numba import njit
 
+from .tolerances import FAN_COLLINEAR_ATOL, FAN_OUTSIDE_RTOL, FAN_PERTURB_RTOL
+
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _next(h):
@@ -570,15 +572,10 @@ def cover_matrices(vert, twin, edge, edge_he, length, n):
 # operations, so that its rounding decisions (which triangles pass the empty-circle test) are
 # reproduced: ``neigh[i]`` the ``k`` nearest other points of ``i`` by increasing distance.
 
-#: Neighbours closer to the centre than this fraction of the farthest one's projected distance
-#: are pushed out to 10 to 20 times it, along their direction (or one from their index).
-PERTURB_RTOL = 1e-7
-#: Two neighbours whose directions from the centre have a cross product below this are treated as
-#: collinear with it (no triangle).
-COLLINEAR_ATOL = 1e-5
-#: A circumcircle is empty when no neighbour is nearer its centre than ``r - OUTSIDE_RTOL * s``
-#: (``s`` the farthest projected distance): barely empty circles are accepted.
-OUTSIDE_RTOL = 1e-4
+# the walk's thresholds: meshgeo/tolerances.py (FAN_*)
+PERTURB_RTOL = FAN_PERTURB_RTOL
+COLLINEAR_ATOL = FAN_COLLINEAR_ATOL
+OUTSIDE_RTOL = FAN_OUTSIDE_RTOL
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

@@ -14,18 +14,17 @@ import numpy.typing as npt
 from . import _intrinsic_kernels as _k
 from ._checks import as_faces, as_vertices
 from ._typing import FloatArray, IntArray
+from .tolerances import (
+    CLOUD_COLLINEAR_RTOL,
+    DELAUNAY_ATOL,
+    MAX_FLIPS_PER_EDGE,
+    MOLLIFY_FACTOR,
+)
 
-#: An edge is flipped when its cotan weight ``w = w_h + w_t`` (each ``cot / 2``) is below
-#: ``-DELAUNAY_ATOL``: robust-laplacian's (geometry-central's) rule, so that near-cocircular quads
-#: keep the same diagonal as there.
-DELAUNAY_ATOL = 1e-6
-#: The flip queue stops with an error after this many flips per edge of the cover.
-MAX_FLIPS_PER_EDGE = 1000
 #: Default number of neighbours of each point of a cloud (robust-laplacian's).
 N_NEIGHBORS = 30
-#: A cloud is refused as collinear when its second principal extent is below this fraction of
-#: its first (its points then lie on a line to rounding: no tangent plane anywhere).
-COLLINEAR_RTOL = 1e-12
+#: The cover's and the cloud's thresholds live in :mod:`meshgeo.tolerances` (names kept here).
+COLLINEAR_RTOL = CLOUD_COLLINEAR_RTOL
 
 
 @dataclass(frozen=True)
@@ -76,7 +75,7 @@ class IntrinsicTriangulation:
 
 
 def tufted_delaunay(vertices: npt.ArrayLike, faces: npt.ArrayLike, *,
-                    mollify_factor: float = 1e-5, delaunay_atol: float = DELAUNAY_ATOL,
+                    mollify_factor: float = MOLLIFY_FACTOR, delaunay_atol: float = DELAUNAY_ATOL,
                     max_flips_per_edge: int = MAX_FLIPS_PER_EDGE) -> IntrinsicTriangulation:
     """The tufted cover of a triangle mesh, mollified and flipped to intrinsic Delaunay.
 

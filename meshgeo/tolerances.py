@@ -58,3 +58,49 @@ MASS_SYMMETRY_RTOL = 1e-12
 #: A mesh is flat (no scale-invariant metric ``|K| g``) when its mean |angle defect| is at most
 #: this many radians; angle sums carry ~1e-16 rad of rounding per vertex.
 FLAT_DEFECT_ATOL = 1e-10
+
+
+# ------------------------------------------------------- robust Laplacian and point-cloud fans
+# Tolerances of :mod:`meshgeo.intrinsic` (the tufted cover, its flips, the point-cloud fans), used
+# by :func:`spectral.robust_laplacian`, :func:`spectral.point_cloud_laplacian` and ``fmm``'s
+# point-cloud and intrinsic marchers. Most are robust-laplacian's (geometry-central's) values, kept
+# so that its rounding decisions, hence its matrices, are reproduced (docs/library/robust.md).
+
+#: Intrinsic mollification: ``δ = MOLLIFY_FACTOR × mean edge length`` is the least margin of every
+#: triangle inequality after mollifying (robust-laplacian's default): far above rounding (1e-16 of
+#: a length), far below any feature a mesh stores on purpose, so a clean mesh is untouched (ε = 0)
+#: and a zero-area face gets cotangents of about 1e5, not inf.
+MOLLIFY_FACTOR = 1e-5
+
+#: An edge of the cover is flipped when its cotan weight ``w = w_h + w_t`` (each ``cot / 2``) is
+#: below ``-DELAUNAY_ATOL``: geometry-central's ``flipToDelaunay`` rule. Flipping down to rounding
+#: instead takes the other diagonal of near-cocircular quads and moves the lumped mass by up to 33 %
+#: against robust-laplacian's (jittered grids, docs/library/robust.md); weights left in
+#: ``[-DELAUNAY_ATOL, 0)`` are set to 0, which keeps the maximum principle.
+DELAUNAY_ATOL = 1e-6
+
+#: The flip queue stops with an error after this many flips per cover edge: a guard against an
+#: endless loop (flips of a Delaunay edge cycling by rounding). FAUST needs 0.07 a edge, the
+#: obtuse 1000-triangle fan 2.6; never reached.
+MAX_FLIPS_PER_EDGE = 1000
+
+#: An unreferenced vertex gets ``L_ii = 1`` and ``M_ii = UNREFERENCED_MASS_FACTOR ×`` the smallest
+#: other mass (robust-laplacian's rule): ``M`` stays positive definite and the vertex's eigenvalue
+#: ``1 / M_ii`` lies far above the low spectrum.
+UNREFERENCED_MASS_FACTOR = 1e-3
+
+#: A cloud is refused as collinear when its second principal extent is below this fraction of its
+#: first: its points lie on a line to rounding (about 1e-16 relative), with no tangent plane.
+CLOUD_COLLINEAR_RTOL = 1e-12
+
+#: The fans' walk (robust-laplacian's ``point_cloud_utilities.cpp`` thresholds, kept so that its
+#: empty-circle decisions are reproduced): neighbours closer to the centre than
+#: ``FAN_PERTURB_RTOL ×`` the farthest one's projected distance are pushed out to 10-20 times it
+#: (a neighbour on the centre has no angle); a neighbour pair whose unit directions have a cross
+#: product below ``FAN_COLLINEAR_ATOL`` is collinear with the centre (no triangle), and an angular
+#: gap of at least ``π − FAN_COLLINEAR_ATOL`` marks a boundary; a circumcircle is empty when no
+#: other neighbour is nearer its centre than ``r − FAN_OUTSIDE_RTOL × s`` (``s`` the
+#: neighbourhood's size), so cocircular neighbours (grids) do not veto each other's triangles.
+FAN_PERTURB_RTOL = 1e-7
+FAN_COLLINEAR_ATOL = 1e-5
+FAN_OUTSIDE_RTOL = 1e-4

@@ -14,6 +14,7 @@ import scipy.sparse as sp
 
 from meshgeo import as_cache_dir
 from meshgeo.intrinsic import N_NEIGHBORS, as_point_cloud, point_cloud_faces
+from meshgeo.tolerances import MOLLIFY_FACTOR
 
 from ._typing import FloatArray
 from .eigen import _robust_token, _spectrum_of
@@ -26,7 +27,7 @@ COVER_MULTIPLICITY = 3.0
 
 
 def point_cloud_laplacian(points: npt.ArrayLike, *, n_neighbors: int = N_NEIGHBORS,
-                          mollify_factor: float = 1e-5, n_jobs: int = 1
+                          mollify_factor: float = MOLLIFY_FACTOR, n_jobs: int = 1
                           ) -> tuple[sp.csr_matrix, sp.csr_matrix]:
     """Robust Laplacian and lumped mass of a point cloud.
 
@@ -104,7 +105,8 @@ def point_cloud_laplacian(points: npt.ArrayLike, *, n_neighbors: int = N_NEIGHBO
 
 
 def point_cloud_spectrum(points: npt.ArrayLike, k: int, *, n_neighbors: int = N_NEIGHBORS,
-                         mollify_factor: float = 1e-5, method: str = "auto", tol: float = 1e-10,
+                         mollify_factor: float = MOLLIFY_FACTOR, method: str = "auto",
+                         tol: float = 1e-10,
                          n_jobs: int | None = None, progress: bool = False,
                          callback: Callable[[int, int], object] | None = None,
                          cache_dir: str | os.PathLike[str] | None = None,

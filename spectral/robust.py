@@ -11,25 +11,23 @@ import numpy.typing as npt
 import scipy.sparse as sp
 
 from meshgeo import MeshWarning, as_mesh
-from meshgeo.intrinsic import DELAUNAY_ATOL, MAX_FLIPS_PER_EDGE, cover_matrices, tufted_delaunay
+from meshgeo.intrinsic import cover_matrices, tufted_delaunay
+from meshgeo.tolerances import (
+    DELAUNAY_ATOL,
+    MAX_FLIPS_PER_EDGE,
+    MOLLIFY_FACTOR,
+    UNREFERENCED_MASS_FACTOR,
+)
 
 from .operators import _scaled_areas, _unit_scaled
 
 __all__ = ["DELAUNAY_ATOL", "MAX_FLIPS_PER_EDGE", "UNREFERENCED_MASS_FACTOR", "robust_laplacian"]
 
-# DELAUNAY_ATOL (from meshgeo.intrinsic): an edge is flipped when its cotan weight
-# ``w = w_h + w_t`` (each ``cot / 2``) is below ``-DELAUNAY_ATOL``: robust-laplacian's rule, so that
-# near-cocircular quads keep the same diagonal and the lumped mass, which depends on it, is the
-# same. The weights left in ``[-DELAUNAY_ATOL, 0)`` are then set to 0 (robust-laplacian keeps
-# them, positive off-diagonals up to 5e-7), which keeps the maximum principle on every input.
-
-#: An unreferenced vertex gets ``L_ii = 1`` and ``M_ii`` this factor times the smallest mass
-#: (robust-laplacian's rule), so that ``M`` stays positive definite.
-UNREFERENCED_MASS_FACTOR = 1e-3
+# DELAUNAY_ATOL, MAX_FLIPS_PER_EDGE, UNREFERENCED_MASS_FACTOR: meshgeo/tolerances.py (why each).
 
 
 def robust_laplacian(vertices: npt.ArrayLike, faces: npt.ArrayLike, *,
-                     mollify_factor: float = 1e-5) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+                     mollify_factor: float = MOLLIFY_FACTOR) -> tuple[sp.csr_matrix, sp.csr_matrix]:
     """Intrinsic Delaunay cotan Laplacian and lumped mass of the tufted cover of any mesh.
 
     ``L = ½ L_cover``, ``M = ½ M_cover``: the cover holds every face twice (two sheets glued
