@@ -87,6 +87,7 @@ class IntrinsicMarcher:
                             mollify_factor=float(mollify_factor))
         self._faces = np.ascontiguousarray(old[t.faces])
         self._flen = np.ascontiguousarray(t.face_lengths)
+        self._twin = t.twin
         corner = self._faces.ravel()
         order = np.argsort(corner, kind="stable")
         self._vf_idx = np.ascontiguousarray(order // 3)
@@ -119,7 +120,7 @@ class IntrinsicMarcher:
         -------
         distance : (n,) float64 array
         """
-        return _k.march(self._faces, self._flen, self._vf_ptr, self._vf_idx,
+        return _k.march(self._faces, self._flen, self._twin, self._vf_ptr, self._vf_idx,
                         self._sources(sources), float(max_distance))
 
     def distances(self, sources: npt.ArrayLike | None = None) -> npt.NDArray[np.float64]:

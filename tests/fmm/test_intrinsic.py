@@ -27,7 +27,8 @@ def test_flat_grid_with_a_sliver_is_euclidean_to_first_order():
     d = IntrinsicMarcher(v, f).distance(435)
     exact = np.linalg.norm(v - v[435], axis=1)
     assert (d >= exact * (1 - 1e-9)).all()  # never shorter than the chord on a flat mesh
-    assert np.mean(np.abs(d - exact)[exact > 0] / exact[exact > 0]) < 0.01
+    # measured 1.2e-5 (without the unfolded updates about 2.6e-4)
+    assert np.mean(np.abs(d - exact)[exact > 0] / exact[exact > 0]) < 1e-4
 
 
 def test_unreferenced_vertex_and_sources():
@@ -62,9 +63,10 @@ def test_bad_sources_are_refused():
 
 @pytest.mark.slow
 def test_faust_slivers_and_fins_against_tvb_gdist():
-    # mean relative error against tvb-gdist (sources 0, 2500): measured on tr_reg_000 0.50 %
-    # (MeshMarcher 0.24 %), with 200 slivers of aspect 1e6 0.52 % (0.26 %), with 300 fins on the
-    # manifold part 0.50 % (0.24 %): within a factor 2.5 of today's marcher everywhere
+    # mean relative error against tvb-gdist (6 sources, the bench): tr_reg_000 0.285 %
+    # (MeshMarcher 0.238 %), with 200 slivers of squeeze 1e-6 0.310 % (0.273 %), with 300 fins on
+    # the manifold part 0.285 % (0.241 %): within 1.2 times today's marcher (without the unfolded
+    # updates 0.50 %, twice it)
     from validation.gdist_oracle import gdist_distance
 
     require_oracle("gdist")
@@ -79,5 +81,5 @@ def test_faust_slivers_and_fins_against_tvb_gdist():
             keep = np.isfinite(exact) & (np.arange(len(exact)) != s)
             e_ours = np.mean(np.abs(ours.distance(s)[: len(exact)] - exact)[keep] / exact[keep])
             e_raw = np.mean(np.abs(raw.distance(s)[: len(exact)] - exact)[keep] / exact[keep])
-            assert e_ours < 0.008
-            assert e_ours < 2.5 * e_raw
+            assert e_ours < 0.005
+            assert e_ours < 1.4 * e_raw
