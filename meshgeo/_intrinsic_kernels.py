@@ -1000,35 +1000,3 @@ def point_cloud_faces(points, neigh, normals):
             row += 1
     return faces
 
-
-@njit(cache=True, nogil=True, error_model="numpy")
-def filtered_cloud_faces(points, neigh, count, normals):
-    """:func:`point_cloud_faces` on neighbourhoods of varying size: point ``i``'s fan is the
-    local Delaunay triangulation of its first ``count[i]`` neighbours ``neigh[i, :count[i]]``
-    projected on the plane of ``normals[i]`` (no fan where ``count[i] < 2``)."""
-    n, k = neigh.shape
-    tri = np.empty((n, k, 2), dtype=np.int64)
-    m_of = np.zeros(n, dtype=np.int64)
-    coords = np.empty((k, 2))
-    angle = np.empty(k)
-    order = np.empty(k, dtype=np.int64)
-    out = np.empty((k, 2), dtype=np.int64)
-    for i in range(n):
-        c = count[i]
-        if c < 2:
-            continue
-        _tangent_coords(points, neigh, i, normals[i], coords[:c])
-        m = _local_delaunay(coords[:c], out, angle, order)
-        for t in range(m):
-            tri[i, t, 0] = out[t, 0]
-            tri[i, t, 1] = out[t, 1]
-        m_of[i] = m
-    faces = np.empty((m_of.sum(), 3), dtype=np.int64)
-    row = 0
-    for i in range(n):
-        for t in range(m_of[i]):
-            faces[row, 0] = i
-            faces[row, 1] = neigh[i, tri[i, t, 0]]
-            faces[row, 2] = neigh[i, tri[i, t, 1]]
-            row += 1
-    return faces
