@@ -23,9 +23,10 @@ from pathlib import Path
 
 import numpy as np
 
-from fmm import PointCloudMarcher
+from fmm import IntrinsicMarcher, MeshMarcher, PointCloudMarcher
 from meshgeo import read_mesh
 from spectral import point_cloud_laplacian, robust_laplacian
+from validation.sampling import sample_surface
 
 DATA = Path(os.environ.get("EIKGEO_DATA", Path(__file__).resolve().parents[3] / "shared" / "data"))
 
@@ -71,18 +72,8 @@ def run(quick=False):
           f"|dM|/|M| {results['M_relative_difference']:.1e}")
     results["point_cloud_laplacian"] = _point_cloud_laplacian(v, f, rl, quick)
     results["point_cloud_geodesics"] = _point_cloud_geodesics(v, f, quick)
+    results["intrinsic_mesh_geodesics"] = _intrinsic_mesh_geodesics(v, f, quick)
     return results
-
-
-def faust_sample(v, f, n, seed=0):
-    """``n`` points uniformly (by area) on the mesh ``(v, f)``, seeded."""
-    rng = np.random.default_rng(seed)
-    area = np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]), axis=1)
-    pick = rng.choice(len(f), n, p=area / area.sum())
-    r1, r2 = rng.random((2, n))
-    s = np.sqrt(r1)
-    return ((1 - s)[:, None] * v[f[pick, 0]] + (s * (1 - r2))[:, None] * v[f[pick, 1]]
-            + (s * r2)[:, None] * v[f[pick, 2]])
 
 
 def _alternate(ours, theirs, repeats):
@@ -99,7 +90,7 @@ def _alternate(ours, theirs, repeats):
 
 def _point_cloud_laplacian(v, f, rl, quick):
     n = 20_000 if quick else 100_000
-    p = faust_sample(v, f, n)
+    p = sample_surface(v, f, n)
     repeats = 3 if quick else 7
     point_cloud_laplacian(p[:2000])  # compile
     load_before = os.getloadavg()[0]
@@ -130,6 +121,14 @@ def _point_cloud_laplacian(v, f, rl, quick):
 
 #: Sources of the accuracy comparison on FAUST's cloud (spread over the body).
 GEODESIC_SOURCES = (0, 1000, 2500, 4000, 5500, 6800)
+#: Other FAUST poses whose errors the geodesic row reports too.
+OTHER_POSES = ("011", "025", "047", "083")
+
+
+def _relative_error(d, exact, source):
+    """Mean relative error over every vertex but the source."""
+    keep = np.arange(len(exact)) != source
+    return float(np.mean(np.abs(d[keep] - exact[keep]) / exact[keep]))
 
 
 def _point_cloud_geodesics(v, f, quick):
@@ -149,9 +148,8 @@ def _point_cloud_geodesics(v, f, quick):
     ours_err, heat_err = [], []
     for s in GEODESIC_SOURCES:
         exact = gdist_distance(v, f, [s])
-        keep = np.arange(len(v)) != s
         for d, out in ((marcher.distance(s), ours_err), (heat.compute_distance(s), heat_err)):
-            out.append(float(np.mean(np.abs(d[keep] - exact[keep]) / exact[keep])))
+            out.append(_relative_error(d, exact, s))
     sources = np.random.default_rng(1).choice(len(v), 10 if quick else 40, replace=False)
     ours_t, heat_t = [], []
     for s in sources:
@@ -160,6 +158,15 @@ def _point_cloud_geodesics(v, f, quick):
         ours_t.append(a[0])
         heat_t.append(b[0])
     ours_t, heat_t = np.array(ours_t), np.array(heat_t)
+    poses = {}
+    for pose in OTHER_POSES:  # the error on other poses, so that nothing is tuned to one
+        pv, pf = read_mesh(DATA / "faust" / f"tr_reg_{pose}.off")
+        pm, ph = PointCloudMarcher(pv), pp3d.PointCloudHeatSolver(pv)
+        errs = np.array([[_relative_error(d, exact, s) for d in (pm.distance(s),
+                                                                  ph.compute_distance(s))]
+                         for s in GEODESIC_SOURCES
+                         for exact in [gdist_distance(pv, pf, [s])]])
+        poses[pose] = {"ours": float(errs[:, 0].mean()), "potpourri3d": float(errs[:, 1].mean())}
     load_after = os.getloadavg()[0]
     row = {
         "cloud": "faust/tr_reg_000 vertices as a point cloud",
@@ -176,6 +183,7 @@ def _point_cloud_geodesics(v, f, quick):
         "time_ratio_of_medians": float(np.median(ours_t) / np.median(heat_t)),
         "ours_setup_seconds": ours_setup,
         "potpourri3d_setup_seconds": heat_setup,
+        "other_poses": poses,
         "load": [round(load_before, 2), round(os.getloadavg()[0], 2)],
     }
     print(f"point-cloud geodesics, FAUST's vertices, load {load_before:.1f} -> {load_after:.1f}")
@@ -184,4 +192,82 @@ def _point_cloud_geodesics(v, f, quick):
     print(f"  a source: ours {1e3 * row['ours_median_seconds_a_source']:.2f} ms, potpourri3d "
           f"{1e3 * row['potpourri3d_median_seconds_a_source']:.2f} ms "
           f"(ratio {row['time_ratio_of_medians']:.2f})")
+    for pose, e in poses.items():
+        print(f"  tr_reg_{pose}: ours {e['ours']:.4f}, potpourri3d {e['potpourri3d']:.4f} "
+              f"(ratio {e['ours'] / e['potpourri3d']:.2f})")
     return row
+
+
+def squeezed(v, f, n_slivers, squeeze, seed=0):
+    """``v`` with ``n_slivers`` random faces made slivers: a corner moved to
+    ``mid + squeeze (p - mid)``, ``mid`` the midpoint of the opposite side (aspect ~1/squeeze;
+    neighbouring faces fold)."""
+    rng = np.random.default_rng(seed)
+    v = v.copy()
+    for k in rng.choice(len(f), n_slivers, replace=False):
+        p, q, r = f[k]
+        mid = 0.5 * (v[q] + v[r])
+        v[p] = mid + squeeze * (v[p] - mid)
+    return v
+
+
+def with_fins(v, f, n_fins, seed=0):
+    """``(v, f)`` with ``n_fins`` fins: a new vertex near the middle of a random edge and the
+    triangle on that edge and it (the edge becomes non-manifold). The input vertices come first."""
+    rng = np.random.default_rng(seed)
+    e = f[rng.choice(len(f), n_fins, replace=False)][:, :2]
+    side = np.cross(v[e[:, 1]] - v[e[:, 0]], [0.0, 0.0, 1.0])
+    tip = (0.5 * (v[e[:, 0]] + v[e[:, 1]]) + 0.01 * side / np.linalg.norm(side, axis=1)[:, None]
+           + [0.0, 0.0, 0.01])
+    return (np.vstack([v, tip]),
+            np.vstack([f, np.column_stack([e, len(v) + np.arange(n_fins)])]))
+
+
+def _intrinsic_mesh_geodesics(v, f, quick):
+    """:class:`fmm.IntrinsicMarcher` and :class:`fmm.MeshMarcher` against tvb-gdist (mean relative
+    error over the vertices where tvb-gdist returns a finite distance, 6 sources), and their time
+    a source, alternated."""
+    import warnings
+
+    from meshgeo import MeshWarning
+    from validation.gdist_oracle import gdist_distance
+
+    sources = GEODESIC_SOURCES[:2] if quick else GEODESIC_SOURCES
+    cases = [("faust/tr_reg_000", v, f, v, f)]
+    for s in (1e-3, 1e-6):
+        vs = squeezed(v, f, 200, s)
+        cases.append((f"tr_reg_000, 200 slivers of squeeze {s:g}", vs, f, vs, f))
+    fv, ff = with_fins(v, f, 300)
+    cases.append(("tr_reg_000 + 300 fins (error on the manifold part)", fv, ff, v, f))
+    rows = []
+    load_before = os.getloadavg()[0]
+    for name, mv, mf, rv, rf in cases:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", MeshWarning)
+            raw, intrinsic = MeshMarcher(mv, mf), IntrinsicMarcher(mv, mf)
+        raw.distance(0)
+        intrinsic.distance(0)
+        err_raw, err_int, t_raw, t_int, n_inf = [], [], [], [], 0
+        for s in sources:
+            exact = gdist_distance(rv, rf, [s])
+            keep = np.isfinite(exact) & (np.arange(len(exact)) != s)
+            n_inf += int((~np.isfinite(exact)).sum())
+            (a,), (b,) = _alternate(lambda s=s: raw.distance(s), lambda s=s: intrinsic.distance(s),
+                                    1)
+            t_raw.append(a)
+            t_int.append(b)
+            for m, out in ((raw, err_raw), (intrinsic, err_int)):
+                d = m.distance(s)[: len(exact)]
+                out.append(float(np.mean(np.abs(d[keep] - exact[keep]) / exact[keep])))
+        row = {"mesh": name, "n_vertices": int(len(mv)), "n_faces": int(len(mf)),
+               "mesh_marcher_error": float(np.mean(err_raw)),
+               "intrinsic_error": float(np.mean(err_int)),
+               "mesh_marcher_median_seconds": float(np.median(t_raw)),
+               "intrinsic_median_seconds": float(np.median(t_int)),
+               "intrinsic_flips": int(intrinsic.n_flips),
+               "gdist_unreached": n_inf}
+        rows.append(row)
+        print(f"  {name}: MeshMarcher {100 * row['mesh_marcher_error']:.3f} %, intrinsic "
+              f"{100 * row['intrinsic_error']:.3f} % (tvb-gdist inf at {n_inf})")
+    return {"reference": "tvb-gdist exact geodesic", "sources": list(sources), "rows": rows,
+            "load": [round(load_before, 2), round(os.getloadavg()[0], 2)]}
