@@ -169,16 +169,18 @@ class KernelWarmer:
 
 # --------------------------------------------------------------------------- numba's cache
 #: Packages whose kernels numba compiles on first use (``cache=True``).
-KERNEL_PACKAGES = ("fmm", "spectral")
+KERNEL_PACKAGES = ("fmm", "spectral", "meshgeo")
 #: The kernel modules of each package that the report's parts compile (numba's cache after a cold
 #: real-data report holds exactly these): a package is cold while one of them is. The others
 #: (mesh path tracing, big-mesh orderings) serve other commands; counting them kept a package
-#: "cold" after every report. The robust Laplacian's kernels are the report's since the surfaces
-#: section (meshgeo's fans and cover are not counted: meshgeo is no kernel package here).
+#: "cold" after every report. meshgeo's intrinsic kernels (the fans, flips and the robust
+#: Laplacian's cover) are the report's since the surfaces section; the spectral warm-up compiles
+#: them.
 REPORT_KERNEL_MODULES = {
     "fmm": ("_exact_kernels", "_grid_kernels", "_heap", "_mesh_kernels", "_mesh_table",
             "_path_kernels", "_volume_kernels"),
-    "spectral": ("_ldl_kernels", "_operator_kernels", "_robust_kernels"),
+    "spectral": ("_ldl_kernels", "_operator_kernels"),
+    "meshgeo": ("_intrinsic_kernels",),
 }
 
 _DECORATOR = re.compile(r"@[\w.]*jit\(([^)]*)\)")
