@@ -19,8 +19,8 @@ the same with ``--quick``, which computes less) is taken twice:
 
 robust-laplacian and potpourri3d are test extras, reached through `validation.robust_oracle`
 (each imported only inside the adapter that calls it); tvb-gdist is a dependency. When one cannot
-be imported, the answers say which comparison was not run. Nothing here is cached: every number is measured in
-this run (a few seconds).
+be imported, the answers say which comparison was not run. Nothing here is cached: every number
+is measured in this run (a few seconds).
 
 Steps: :func:`surface` (the pose), :func:`measure_cloud`, :func:`measure_fins` (pure),
 :func:`surface_answers` (prose from the numbers), :func:`draw_figure`; :func:`run` saves the
@@ -237,6 +237,15 @@ def _warm_cloud():
     return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
 
 
+def with_percent(numbers, keys):
+    """``numbers`` with ``<key>_pct`` = 100 × ``numbers[key]`` beside each of ``keys`` present
+    (the tables print errors in percent, as the answers do)."""
+    for key in keys:
+        if key in numbers:
+            numbers[f"{key}_pct"] = 100 * numbers[key]
+    return numbers
+
+
 def measure_cloud(name, v, f, sizes, have):
     """The cloud's spectrum and geodesics against the references: ``(numbers, arrays)``."""
     k, repeats = sizes["k"], sizes["repeats"]
@@ -323,7 +332,8 @@ def measure_cloud(name, v, f, sizes, have):
         numbers["heat_error"] = float(np.mean(errors["heat"]))
         numbers["heat_ms"] = 1e3 * float(np.median(times["heat"]))
         numbers["error_ratio"] = numbers["cloud_error"] / numbers["heat_error"]
-    return numbers, arrays
+    return with_percent(numbers, ("cloud_error", "mesh_error", "heat_error", "vs_mesh_median",
+                                  "vs_mesh_max")), arrays
 
 
 def measure_fins(v, f, sizes, have, sources, reference):
@@ -373,7 +383,7 @@ def measure_fins(v, f, sizes, have, sources, reference):
                                                      for a, r in zip(fin_d, reference)]))
         numbers["clean_march_error"] = float(np.mean([np.nanmean(relative_errors(a, r))
                                                       for a, r in zip(clean_d, reference)]))
-    return numbers, arrays
+    return with_percent(numbers, ("fins_march_error",)), arrays
 
 
 # --------------------------------------------------------------------------- rows and answers
@@ -389,17 +399,18 @@ def surface_rows(x):
         (G_CLOUD, "λ₁ … λₖ₋₁ against robust-laplacian (eigsh): largest relative difference",
          c + ["vs_rl_max"], "", 2),
         (G_CLOUD, "against the mesh's cotangent spectrum: median relative difference",
-         c + ["vs_mesh_median"], "", 2),
+         c + ["vs_mesh_median_pct"], "%", 2),
         (G_CLOUD, "against the mesh's cotangent spectrum: largest relative difference",
-         c + ["vs_mesh_max"], "", 2),
+         c + ["vs_mesh_max_pct"], "%", 3),
         (G_CLOUD, "Laplacian of the cloud, ours", c + ["laplacian_s"], "s", 2),
         (G_CLOUD, "Laplacian of the cloud, robust-laplacian", c + ["rl_laplacian_s"], "s", 2),
         (G_CLOUD, "fan edges bridging a gap (Laplacian's fans, 30 neighbours)",
          c + ["bridges_laplacian"], "", 4),
-        (G_GEO, "mean relative error, PointCloudMarcher on the cloud", c + ["cloud_error"], "", 2),
-        (G_GEO, "mean relative error, potpourri3d heat method on the cloud", c + ["heat_error"],
-         "", 2),
-        (G_GEO, "mean relative error, MeshMarcher on the mesh", c + ["mesh_error"], "", 2),
+        (G_GEO, "mean relative error, PointCloudMarcher on the cloud", c + ["cloud_error_pct"],
+         "%", 3),
+        (G_GEO, "mean relative error, potpourri3d heat method on the cloud", c + ["heat_error_pct"],
+         "%", 3),
+        (G_GEO, "mean relative error, MeshMarcher on the mesh", c + ["mesh_error_pct"], "%", 2),
         (G_GEO, "time per source, PointCloudMarcher", c + ["cloud_ms"], "ms", 2),
         (G_GEO, "time per source, potpourri3d heat method", c + ["heat_ms"], "ms", 2),
         (G_GEO, "time per source, tvb-gdist (exact, on the mesh)", c + ["gdist_ms"], "ms", 2),
@@ -418,7 +429,7 @@ def surface_rows(x):
         (G_FINS, "λ₁ … λₖ₋₁ against the clean mesh's robust spectrum: largest",
          n + ["fins_vs_clean_robust_max"], "", 2),
         (G_FINS, "mean relative error of MeshMarcher with fins, against tvb-gdist (clean)",
-         n + ["fins_march_error"], "", 2),
+         n + ["fins_march_error_pct"], "%", 2),
     ]
     out = []
     for group, label, path, unit, digits in specs:
