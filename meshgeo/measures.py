@@ -41,8 +41,19 @@ def edge_lengths(vertices: npt.ArrayLike, faces: npt.ArrayLike) -> FloatArray:
 
 def _face_cross(v, f):
     """Cross products of the edges of every face of the UNIT-SCALED vertices (see module notes)."""
-    p = v[f]
-    return np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    # By components into one output, the same products and differences as np.cross (bitwise
+    # equal): np.cross's (m, 3) temporaries took 0.35-0.55 s CPU at 1.31 million faces, this
+    # 0.26-0.31 s.
+    a = v[f[:, 0]]
+    b = v[f[:, 1]]
+    c = v[f[:, 2]]
+    b -= a
+    c -= a
+    out = np.empty_like(a)
+    for i, j, k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
+        np.multiply(b[:, j], c[:, k], out=out[:, i])
+        out[:, i] -= b[:, k] * c[:, j]
+    return out
 
 
 def face_areas(vertices: npt.ArrayLike, faces: npt.ArrayLike) -> FloatArray:
@@ -73,9 +84,14 @@ def vertex_normals(vertices: npt.ArrayLike, faces: npt.ArrayLike) -> FloatArray:
     v, f = as_mesh(vertices, faces)
     v, _ = unit_scaled(v)
     cross = _face_cross(v, f)  # 2 * area * unit normal
-    summed = np.zeros_like(v)
-    for corner in range(3):
-        np.add.at(summed, f[:, corner], cross)
+    # bincount over the corners in np.add.at's order (corner 0 of every face, then corner 1,
+    # then 2) adds each vertex's terms in the same order: bitwise equal to the former
+    # np.add.at per corner, 0.07 s instead of 0.55-0.66 s CPU at 1.31 million faces.
+    corners = f.T.ravel()
+    summed = np.empty_like(v)
+    for axis in range(3):
+        summed[:, axis] = np.bincount(corners, weights=np.tile(cross[:, axis], 3),
+                                      minlength=len(v))
     norm = np.linalg.norm(summed, axis=1, keepdims=True)
     return np.divide(summed, norm, out=np.zeros_like(summed), where=norm > 0)
 

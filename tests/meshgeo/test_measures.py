@@ -19,9 +19,12 @@ from meshgeo import (
     face_normals,
     grid_mesh,
     icosphere,
+    read_mesh,
     torus,
     vertex_normals,
 )
+from meshgeo.measures import _face_cross
+from tests.conftest import data_file
 
 # Right triangle with legs 3 and 4 in the xy-plane, counter-clockwise.
 RIGHT_V = np.array([[0.0, 0.0, 0.0], [3.0, 0.0, 0.0], [0.0, 4.0, 0.0]])
@@ -212,3 +215,38 @@ def test_areas_beyond_float64_raise_instead_of_inf_or_zero(scale, match):
         face_areas(v * scale, f)
     with pytest.raises(ValueError, match=match):
         barycentric_vertex_areas(v * scale, f)
+
+
+def _old_vertex_normal_sums(v, f):
+    """The former ``vertex_normals`` sum: np.cross per face, np.add.at per corner."""
+    p = v[f]
+    cross = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    summed = np.zeros_like(v)
+    for corner in range(3):
+        np.add.at(summed, f[:, corner], cross)
+    return cross, summed
+
+
+def _assert_matches_old(v, f):
+    cross, summed = _old_vertex_normal_sums(v, f)
+    scale = np.abs(cross).max(initial=0.0)
+    np.testing.assert_allclose(_face_cross(v, f), cross, rtol=0, atol=1e-12 * scale)
+    norm = np.linalg.norm(summed, axis=1, keepdims=True)
+    old = np.divide(summed, norm, out=np.zeros_like(summed), where=norm > 0)
+    np.testing.assert_allclose(vertex_normals(v, f), old, rtol=0, atol=1e-12)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(1, 60), st.integers(1, 80))
+def test_vertex_normals_match_add_at_on_random_meshes(seed, n, m):
+    """The bincount sums (in np.add.at's corner order) equal the former np.add.at sums up to
+    rounding, on random faces with repeated vertices, unused vertices and degenerate faces."""
+    rng = np.random.default_rng(seed)
+    v = rng.uniform(-1.0, 1.0, (n, 3))
+    f = rng.integers(0, n, (m, 3))
+    _assert_matches_old(v, f)
+
+
+def test_vertex_normals_match_add_at_on_faust():
+    v, f = read_mesh(data_file("faust", "tr_reg_000.off"))
+    _assert_matches_old(v, np.asarray(f, np.int64))
