@@ -415,7 +415,7 @@ BUILD_STEPS = 5
 
 
 def build_update_table(v, faces, wide_below, rtol, step=None):
-    """Per-mesh precomputation: ``(table, n_split, order, rank)``.
+    """Per-mesh precomputation: ``(table, n_split, order, rank)`` (``order``, ``rank`` int32).
 
     The update table (see the module doc) is built on the vertices relabelled by
     :func:`locality_order` (a Morton curve); marches run in those labels (``rank`` maps a vertex
@@ -433,7 +433,9 @@ def build_update_table(v, faces, wide_below, rtol, step=None):
     step()
     table, n_split = _build_update_table(v[order], rank[faces], float(wide_below), float(rtol),
                                          step)
-    return table, n_split, order, rank
+    # kept as int32 (labels fit: the table's targets are int32): 8 bytes a vertex less held by a
+    # marcher than int64, the same marches (the kernels read them as indices only)
+    return table, n_split, order.astype(np.int32), rank.astype(np.int32)
 
 
 def _no_step():

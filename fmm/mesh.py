@@ -190,8 +190,8 @@ class MeshMarcher:
     source; across a bisector the edge updates take over (real paths, at most one edge longer).
 
     Cost: O(n log n) a march, the precomputation O(m). One marcher may serve several threads.
-    Memory: the marcher holds about 530 bytes a vertex with ``"wide"`` (the update table 484, the
-    relabelling, one thread's heap and work arrays; :attr:`nbytes`) and 290 with ``"compact"``;
+    Memory: the marcher holds about 525 bytes a vertex with ``"wide"`` (the update table 484, the
+    relabelling, one thread's heap and work arrays; :attr:`nbytes`) and 285 with ``"compact"``;
     its construction peaks at about 1.1 kB a vertex (``docs/library/mesh.md``, Big meshes).
 
     Non-manifold edges, boundaries and degenerate faces stop the unfolding there (the corner keeps

@@ -38,7 +38,9 @@ def test_the_internal_order_is_a_morton_curve_of_the_positions(sphere):
 
 def test_a_marcher_holds_the_bytes_the_docs_state(sphere):
     v, f = sphere
-    wide = MeshMarcher(v, f).nbytes / len(v)
+    marcher = MeshMarcher(v, f)
+    wide = marcher.nbytes / len(v)
     compact = MeshMarcher(v, f, stencil="compact").nbytes / len(v)
-    assert 500 < wide < 560  # docs/library/mesh.md: 533 B a vertex
-    assert 260 < compact < 320  # 293 B
+    assert 515 < wide < 530  # docs/library/mesh.md: 525 B a vertex (533 B with int64 order/rank)
+    assert 275 < compact < 290  # 285 B
+    assert marcher._order.dtype == marcher._rank.dtype == np.int32
