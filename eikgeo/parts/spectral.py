@@ -31,6 +31,7 @@ from matplotlib.ticker import NullLocator
 import fmm
 import meshgeo
 import spectral
+from eikgeo.parts.fps import display_mesh
 from eikgeo.parts.shared.datasets import faust_file, load_mesh_file, shape_collection
 from eikgeo.parts.shared.mesh_plotting import (
     Margins,
@@ -607,6 +608,13 @@ def _figures(part_dir, meshes, pairs, curvature_idx, classes, c, numbers):
         return out
 
 
+def _plot(ax, v, f, values, **style):
+    """:func:`plot_mesh` of the display copy of a mesh of more than ``fps.DISPLAY_FACES`` faces
+    (:func:`eikgeo.parts.fps.display_mesh`; smaller meshes are drawn as they are): matplotlib
+    draws and depth-sorts every face (1.31 million faces: 14 s CPU and 0.7 GB a panel)."""
+    return plot_mesh(ax, *display_mesh(v, f, values), **style)
+
+
 def _eigenfunction_figure(part_dir, meshes, pairs, cls, c):
     """φ0..φ4 (columns) on each mesh of the pairs (rows), full width."""
     unit = value_norm([-1.0, 1.0], symmetric=True)
@@ -626,7 +634,7 @@ def _eigenfunction_figure(part_dir, meshes, pairs, cls, c):
             title = f"φ{j}: λ = {evals[j]:.3g}"
             if i == partner[1]:
                 title += f"\ncos = {cosines[partner[0], partner[1], cls][j, j]:+.2f}"
-            mappable = plot_mesh(axes[r, j], shown, m.f, phi, cmap="RdBu_r", norm=unit,
+            mappable = _plot(axes[r, j], shown, m.f, phi, cmap="RdBu_r", norm=unit,
                                  up=m.up, title=title)
         row_label(fig, axes[r], m.name)
     colorbar(fig, mappable, axes, label="φ / max|φ| (signs as computed)", shrink=0.4)
@@ -679,7 +687,7 @@ def _curvature_figure(part_dir, meshes, curvature_idx, c):
             # symmetric about 0; linear up to the median |H|, logarithmic beyond: thin parts
             # (fingers) have H tens of times the trunk's, and a linear scale shows only them
             norm = colors.SymLogNorm(linthresh=linear, linscale=1.0, vmin=-clip, vmax=clip, base=10)
-            mappable = plot_mesh(axes[r, col], m.v, m.f, h, cmap="RdBu_r", norm=norm, up=m.up)
+            mappable = _plot(axes[r, col], m.v, m.f, h, cmap="RdBu_r", norm=norm, up=m.up)
             bar = colorbar(fig, mappable, axes[r, col], label="signed H", shrink=0.6)
             # the symmetric-log bar's own ticks crowd about 0: ±median, ±percentile and 0
             bar.set_ticks([-clip, -linear, 0.0, linear, clip],
@@ -721,8 +729,8 @@ def _band_figures(part_dir, b, classes, c, numbers):
                     away &= functions["distance"] > 3 * np.median(meshgeo.edge_lengths(v, f))
                 clip = np.percentile(np.abs(values[away]), 75.0 if fname == "distance" else 100.0)
                 shown = np.clip(values / max(clip, 1e-300), -1, 1)
-            mappable = plot_mesh(axes[r, col], v, f, shown, cmap="RdBu_r" if signed else "viridis",
-                                 norm=norm, up=m.up)
+            mappable = _plot(axes[r, col], v, f, shown, cmap="RdBu_r" if signed else "viridis",
+                             norm=norm, up=m.up)
             if fname == "delta" and col == len(panels) - 1:
                 # nonzero only on the source's one-ring: draw those vertices large, in their colour
                 support = np.flatnonzero(values)
