@@ -29,6 +29,7 @@ Use: ``evals, evecs, info = slice_spectrum(L, M, k, tol=1e-10, n_jobs=2)`` for s
 ARPACK route. Measurements and the history of these choices: ``docs/library/spectral.md``.
 """
 
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor, as_completed
 
@@ -68,6 +69,10 @@ FIRST_CHECK = 2.6
 #: The largest ``|μ|`` allowed over the slice's threshold (an eigenvalue nearer a shift drowns
 #: the slice's edge in rounding: the shifts are moved); folded, a distance of 1/200 half-width.
 DYNAMIC_RANGE = 200.0**2
+
+
+class _Stopped(Exception):
+    """A slice abandoned because the spectrum was interrupted (:attr:`_Problem.stop`)."""
 
 
 def _filter(shifts, lam):
@@ -153,6 +158,10 @@ class _Problem:
         self.refined = 0
         self.kept = {}  # shift -> factorization kept from an inertia count for a later solve
         self.map = map  # how independent factorizations run; slice_spectrum may use a pool
+        # set by slice_spectrum when the caller is interrupted (Ctrl-C) or a slice failed: the
+        # slices still running on the pool's threads stop at their next factorization or block
+        # step instead of running to the end (the pool's exit waits for them)
+        self.stop = threading.Event()
 
     def to_original(self, vectors):
         """Work-space vectors ``y`` as eigenvectors ``φ`` of the original pencil."""
@@ -163,6 +172,8 @@ class _Problem:
         """A non-singular factorization at ``shift`` (nudged off an exact pivot breakdown)."""
         scale = max(abs(shift), 1e-6 * self.scale)
         for attempt in range(8):
+            if self.stop.is_set():
+                raise _Stopped
             factor = self.pencil.factor(shift)
             self.factorizations += 1
             if not factor.singular:
@@ -353,6 +364,8 @@ class _Problem:
         next_check = max(int((4.5 if one_sided else FIRST_CHECK) * count), 3 * b)
         dim = b
         while True:
+            if self.stop.is_set():
+                raise _Stopped
             # the two-shift operator T₁T₂: the slice's eigenvalues become its largest in
             # magnitude, |μ| ≥ threshold
             w = factors[0].solve(mq)
@@ -573,38 +586,19 @@ def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, n_job
         slices = max(1, int(round(k / 60)))
         if slices > 1:
             slices = max(2, 2 * int(round(k / (160 if k >= 600 else 120))))
-    results = {}
     evecs = np.empty((problem.n, k))  # each slice writes its columns as it finishes
     parallel = n_jobs > 1 and slices > 1
     # thin (n, b) products are memory bound: one BLAS thread per worker is fastest
     with threadpool_limits(limits=1), ThreadPoolExecutor(n_jobs if parallel else 1) as pool:
         if parallel:
             problem.map = pool.map
-        bounds, counts = _plan(problem, k, estimate, slices)
-        tasks = [
-            (bounds[j], bounds[j + 1], counts[j + 1] - counts[j], j, counts[j])
-            for j in range(len(bounds) - 1)
-        ]
-        with Progress(len(tasks), progress=progress, callback=callback,
-                      desc="spectrum slices") as bar:
-            if not parallel:
-                for task in tasks:
-                    results[task[3]] = _solve_into(problem, evecs, *task)
-                    bar.advance()
-            else:
-                # the largest slices first (the bottom one, one-sided, converges slower), so
-                # that the last to finish are small ones and no thread idles long at the end
-                ordered = sorted(tasks, key=lambda t: -t[2] * (1.5 if t[0] < 0 else 1.0))
-                futures = {pool.submit(_solve_into, problem, evecs, *task): task[3]
-                           for task in ordered}
-                try:
-                    for future in as_completed(futures):
-                        results[futures[future]] = future.result()
-                        bar.advance()  # here, in the calling thread: callbacks need no lock
-                except BaseException:  # a failed slice, an interrupt or a callback's exception
-                    for future in futures:
-                        future.cancel()
-                    raise
+        try:
+            bounds, counts, results = _solve_all(problem, pool, parallel, evecs, k, estimate,
+                                                 slices, progress, callback)
+        except BaseException:  # an interrupt (Ctrl-C), a failed slice or a callback's exception
+            problem.stop.set()  # the slices still running stop at their next step
+            raise
+    tasks = range(len(bounds) - 1)
     evals = np.concatenate([results[j][0] for j in range(len(tasks))])
     if len(evals) != counts[-1]:
         raise NotConvergedError(
@@ -629,6 +623,37 @@ def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, n_job
         "seconds": time.perf_counter() - started,
     }
     return evals[:k], evecs, info
+
+
+def _solve_all(problem, pool, parallel, evecs, k, estimate, slices, progress, callback):
+    """The plan and every slice (into ``evecs``): ``(bounds, counts, results)``."""
+    bounds, counts = _plan(problem, k, estimate, slices)
+    results = {}
+    tasks = [
+        (bounds[j], bounds[j + 1], counts[j + 1] - counts[j], j, counts[j])
+        for j in range(len(bounds) - 1)
+    ]
+    with Progress(len(tasks), progress=progress, callback=callback,
+                  desc="spectrum slices") as bar:
+        if not parallel:
+            for task in tasks:
+                results[task[3]] = _solve_into(problem, evecs, *task)
+                bar.advance()
+        else:
+            # the largest slices first (the bottom one, one-sided, converges slower), so
+            # that the last to finish are small ones and no thread idles long at the end
+            ordered = sorted(tasks, key=lambda t: -t[2] * (1.5 if t[0] < 0 else 1.0))
+            futures = {pool.submit(_solve_into, problem, evecs, *task): task[3]
+                       for task in ordered}
+            try:
+                for future in as_completed(futures):
+                    results[futures[future]] = future.result()
+                    bar.advance()  # here, in the calling thread: callbacks need no lock
+            except BaseException:  # a failed slice, an interrupt or a callback's exception
+                for future in futures:
+                    future.cancel()
+                raise
+    return bounds, counts, results
 
 
 def _solve_into(problem, out, lower, upper, count, index, start):

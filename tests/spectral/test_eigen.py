@@ -694,3 +694,41 @@ def test_cache_key_follows_the_solver_source(bumpy, tmp_path, monkeypatch):
     key = cache.algorithm_key()
     assert len(key) == 64 and key == code_key(*cache.SOLVER_MODULES)
     assert not hasattr(cache, "FORMAT_VERSION")
+
+
+def test_an_interrupt_stops_the_slices_still_running(bumpy, monkeypatch):
+    """Ctrl-C (here a callback's KeyboardInterrupt after the first slice) stops the slices on
+    the other threads at their next factorization or block step; the solve returns once they
+    have stopped, none of them runs to its end."""
+    v, f = bumpy
+    events = []
+    first = threading.Lock()
+    solve_into = _slicing._solve_into
+
+    def spy(problem, *args):
+        if not first.acquire(blocking=False):  # every slice but the first waits for the stop
+            assert problem.stop.wait(timeout=60)
+        try:
+            out = solve_into(problem, *args)
+        except _slicing._Stopped:
+            events.append("stopped")
+            raise
+        events.append("finished")
+        return out
+
+    def stop(done, total):
+        events.append("interrupt")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(_slicing, "_solve_into", spy)
+    with pytest.raises(KeyboardInterrupt):
+        laplacian_spectrum(v, f, 200, method="slicing", n_jobs=2, callback=stop)
+    assert events[:2] == ["finished", "interrupt"]
+    # the other thread's slice (and the next one the first thread may have picked up) stopped;
+    # those not started were cancelled
+    assert events[2:] and set(events[2:]) == {"stopped"}
+    L, M = laplacian(v, f), barycenter_vertex_mass_matrix(v, f)
+    problem = _slicing._Problem(L, M, tol=1e-10, block=8, seed=0)
+    problem.stop.set()
+    with pytest.raises(_slicing._Stopped):  # at a factorization
+        problem.count_below(1.0)
