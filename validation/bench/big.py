@@ -25,8 +25,10 @@ supernodal one, from the solver's ``info``) and SuperLU's ``MMD_AT_PLUS_A`` and 
 orderings applied symmetrically (``splu`` in ``SymmetricMode`` of a positive definite matrix of
 the same pattern; on the 41k sphere only: MMD takes minutes from 164k). Fitted exponents: the
 slope of log time against log n over each family, and between consecutive rungs.
-``EIKGEO_BENCH_BIG`` (comma-separated ``eigsh``, ``lobpcg``) restricts the references run and
-``EIKGEO_BENCH_BIG_K`` the values of k.
+``EIKGEO_BENCH_BIG`` (comma-separated ``eigsh``, ``lobpcg``) restricts the references run,
+``EIKGEO_BENCH_BIG_K`` the values of k and ``EIKGEO_BENCH_BIG_RUNGS`` the rungs; ``--merge FILE``
+writes the rows run into the JSON ``FILE`` (each row replaced whole, each with its own load) and
+refits the exponents over all its rows.
 """
 
 import json
@@ -38,7 +40,9 @@ import time
 
 import numpy as np
 
-RUNGS = ("sphere-41k", "sphere-164k", "sphere-655k", "faust-110k", "faust-441k")
+ALL_RUNGS = ("sphere-41k", "sphere-164k", "sphere-655k", "faust-110k", "faust-441k")
+RUNGS = tuple(r for r in os.environ.get("EIKGEO_BENCH_BIG_RUNGS", ",".join(ALL_RUNGS)).split(",")
+              if r)
 KS = tuple(int(k) for k in os.environ.get("EIKGEO_BENCH_BIG_K", "10,200").split(","))
 SKIP_SECONDS = 600.0
 SIGMA = -0.01
@@ -50,8 +54,9 @@ K200_MAX_VERTICES = 200_000
 #: its time): the whole bench then takes about half an hour on this 2-core machine
 REFERENCE_RUNS = {
     ("sphere-41k", "eigsh", 10): SKIP_SECONDS, ("sphere-41k", "lobpcg", 10): SKIP_SECONDS,
-    ("sphere-41k", "eigsh", 200): 300.0,
+    ("sphere-41k", "eigsh", 200): 300.0, ("sphere-41k", "lobpcg", 200): 300.0,
     ("sphere-164k", "eigsh", 10): SKIP_SECONDS, ("sphere-164k", "lobpcg", 10): 300.0,
+    ("sphere-164k", "eigsh", 200): SKIP_SECONDS, ("sphere-164k", "lobpcg", 200): 300.0,
 }
 
 
@@ -198,13 +203,14 @@ def _fit(ns, seconds):
     return {"exponent": slope, "consecutive": steps}
 
 
-def run(quick=False):
+def run(quick=False, permc_spec=None):
+    """The suite; ``permc_spec`` given (a merge into an earlier run): eigsh uses it, untimed."""
     rungs = RUNGS[:1] if quick else RUNGS
     chosen = os.environ.get("EIKGEO_BENCH_BIG", "eigsh,lobpcg")
     references = tuple(r for r in chosen.split(",") if r)
     results = {"rungs": {}, "skip_seconds": SKIP_SECONDS, "sigma": SIGMA}
-    best = "COLAMD"
-    if "eigsh" in references:
+    best = permc_spec or "COLAMD"
+    if "eigsh" in references and permc_spec is None:
         permc = _run_worker("permc", "sphere-41k")
         if "error" not in permc:
             best = min(PERMC_SPECS, key=lambda s: permc[s]["seconds"])
@@ -249,17 +255,43 @@ def run(quick=False):
                         np.max(np.abs(a - b)[1:] / np.abs(b)[1:]))
             for method in ("ours", "ours_again", "eigsh", "lobpcg"):
                 row.get(method, {}).pop("evals", None) if k == 200 else None
+    results["fitted_exponents"] = _fits(results)
+    return results
+
+
+def _fits(results):
+    """Fitted exponents of ours over each family and k, from the rows in ``results``."""
     fits = {}
+    rows = results["rungs"]
     for family in ("sphere", "faust"):
-        for k in KS:
-            names = [r for r in rungs if r.startswith(family)
-                     and "ours_best_seconds" in results["rungs"][r][f"k={k}"]]
+        for k in (10, 200):
+            names = [r for r in ALL_RUNGS if r.startswith(family) and r in rows
+                     and "ours_best_seconds" in rows[r].get(f"k={k}", {})]
             if len(names) >= 2:
                 fits[f"{family} k={k}"] = _fit(
-                    [results["rungs"][r][f"k={k}"]["ours"]["n_vertices"] for r in names],
-                    [results["rungs"][r][f"k={k}"]["ours_best_seconds"] for r in names])
-    results["fitted_exponents"] = fits
-    return results
+                    [rows[r][f"k={k}"]["ours"]["n_vertices"] for r in names],
+                    [rows[r][f"k={k}"]["ours_best_seconds"] for r in names])
+    return fits
+
+
+def merge(path, new):
+    """``new``'s rows written into the bench JSON at ``path`` (as ``python -m validation.bench
+    big --json`` wrote it; rows replaced whole, the merge recorded under ``merged``), exponents
+    refitted; returns the merged payload."""
+    with open(path) as fh:
+        payload = json.load(fh)
+    results = payload["results"]
+    for name, entry in new["rungs"].items():
+        for key, row in entry.items():
+            results["rungs"].setdefault(name, {})[key] = row
+    for key in ("permc_spec_41k", "permc_spec"):
+        if key in new and "permc_spec_41k" in new:
+            results[key] = new[key]
+    results["fitted_exponents"] = _fits(results)
+    payload.setdefault("merged", []).append(
+        {"when": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+         "rows": sorted(f"{r} {k}" for r, e in new["rungs"].items() for k in e)})
+    return payload
 
 
 if __name__ == "__main__":
@@ -267,5 +299,13 @@ if __name__ == "__main__":
         method, name, k = sys.argv[2], sys.argv[3], int(sys.argv[4])
         extra = sys.argv[5] if len(sys.argv) > 5 else ""
         print(json.dumps(_worker(method, name, k, extra)))
+    elif "--merge" in sys.argv:
+        target = sys.argv[sys.argv.index("--merge") + 1]
+        with open(target) as fh:
+            earlier = json.load(fh)["results"].get("permc_spec")
+        merged = merge(target, run(permc_spec=earlier))
+        with open(target, "w") as fh:
+            json.dump(merged, fh, indent=2)
+            fh.write("\n")
     else:
         print(json.dumps(run(quick="--quick" in sys.argv), indent=2))
