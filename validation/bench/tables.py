@@ -298,8 +298,9 @@ def big_table(payload, bench_dir=BENCH_DIR):
              "`eigsh` shift-invert with `splu`, its fastest `permc_spec`; `lobpcg` with pyamg's "
              "smoothed aggregation) were timed in the first run, so their ratios are from that "
              "run's own times.", "",
-             "| mesh | k = 10 | peak memory | nnz(L) | / eigsh | / lobpcg | k = 200 | / eigsh |",
-             "|---|---|---|---|---|---|---|---|"]
+             "| mesh | k = 10 | peak memory | nnz(L) | / eigsh | / lobpcg | k = 200 | / eigsh "
+             "| / lobpcg |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for name, rung in r["rungs"].items():
         first = rung.get("k=10", {})
         mine = k10.get(name, {}).get("k=10", first)
@@ -310,7 +311,7 @@ def big_table(payload, bench_dir=BENCH_DIR):
                      f"{ours.get('factor_nnz_exact', 0) / 1e6:.2f} M | "
                      f"{_reference_ratio(first, 'eigsh')} | {_reference_ratio(first, 'lobpcg')} | "
                      f"{_seconds(k200.get('ours_best_seconds'))} | "
-                     f"{_reference_ratio(k200, 'eigsh')} |")
+                     f"{_reference_ratio(k200, 'eigsh')} | {_reference_ratio(k200, 'lobpcg')} |")
     fits = (quiet or payload)["results"].get("fitted_exponents", {})
     if fits:
         lines += ["", "Time against vertices, fitted exponent (n log n is about 1.08 here): "
