@@ -575,11 +575,8 @@ def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, n_job
     problem = _Problem(stiffness, mass, tol=tol, block=block, seed=seed)
     # Weyl's law on a closed surface, N(λ) ≈ area λ / 4π: λ_k ≈ 4π k / area; a big pencil, whose
     # factorizations cost most, aims the first count at the plan's target count instead, so
-    # that it usually brackets λ_k at once (k = 10 on a sphere: 2 factorizations instead of 3),
-    # and a little above it: an undershoot costs a factorization (3 s at 655k vertices), an
-    # extra pair ~4.5 Krylov vectors (0.4 s); k = 50 on a sphere aimed at 1.015 k + 4 = 54.75
-    # counted 49 (the 15-fold cluster λ = 56 just above) and needed a third factorization
-    aim = 1.1 * k + 8 if problem.pencil.structure.supernodal else k
+    # that it usually brackets λ_k at once (k = 10 on a sphere: 2 factorizations instead of 3)
+    aim = 1.015 * k + 4 if problem.pencil.structure.supernodal else k
     estimate = 4.0 * np.pi * aim / float(problem.mass.sum())
     if slices is None:
         # ~60 pairs a slice, an even number of slices (whole rounds of two threads); from
