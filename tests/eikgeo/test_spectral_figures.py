@@ -201,3 +201,21 @@ def test_display_alignment_undoes_a_rotation(rng):
     v = v * [1.0, 2.0, 3.0]
     R = Rotation.from_euler("xyz", [20, -50, 130], degrees=True).as_matrix()
     assert np.allclose(aligned_for_display(v @ R.T + 5.0, v), v, atol=1e-12)
+
+
+def test_meshes_over_15000_faces_are_drawn_from_a_clustered_copy(monkeypatch):
+    """The 655k-vertex icosphere's 18 panels of 1.31 M faces took minutes and passed 6 GB."""
+    from eikgeo.parts import spectral as part
+    from eikgeo.parts.fps import DISPLAY_FACES
+    from meshgeo import icosphere
+
+    drawn = []
+    monkeypatch.setattr(part, "plot_mesh", lambda ax, v, f, values=None, **style: drawn.append(
+        (len(v), len(f), None if values is None else len(values))))
+    big_v, big_f = icosphere(6)  # 81 920 faces
+    part._plot(None, big_v, big_f, big_v[:, 0], cmap="viridis")
+    small_v, small_f = icosphere(4)  # 5 120 faces: drawn as it is (FAUST has 13 776)
+    part._plot(None, small_v, small_f, small_v[:, 0], cmap="viridis")
+    (nv, nf, nvalues), small = drawn
+    assert nf <= 1.5 * DISPLAY_FACES and nvalues == nv < len(big_v)
+    assert small == (len(small_v), len(small_f), len(small_v))
