@@ -20,6 +20,10 @@ from . import _exact_kernels
 #: A vertex whose face angles sum to at least ``2 pi - SADDLE_ATOL`` is treated as a saddle: a
 #: pseudo-source (one more pseudo-source never changes a distance, one fewer can).
 SADDLE_ATOL = 1e-9
+#: Windows are merged only on meshes with a vertex this close to flat (angle sum within it of
+#: 2 pi) or a vertex whose fan does not close: elsewhere two unfoldings of one source differ by
+#: more than the merge tolerance.
+MERGE_FLAT = 1e-8
 #: A point source whose largest barycentric coordinate is at least ``1 - VERTEX_BARY_ATOL`` is
 #: taken as that vertex.
 VERTEX_BARY_ATOL = 1e-12
@@ -224,6 +228,12 @@ class ExactGeodesics:
         bad = ~found & ~emit_all[vv_head]
         emit_all[vv_head[bad]] = True
         self.n_emit_all = int((emit_all & pseudo & used).sum())
+        # windows merge (same source, same face) only beyond a ray through a flat vertex, or
+        # around a vertex whose fan does not close; on a mesh with neither (FAUST: the least
+        # |2 pi - angle sum| is 2.4e-6) the merge test of every edge-list entry is skipped
+        # (4% of the time; the distances are the same, merging being exact either way)
+        self._merge = bool(np.any(np.abs(angle_sum[used] - 2.0 * np.pi) <= MERGE_FLAT)
+                           or np.any(emit_all[used]))
 
         self._arrays = (
             np.ascontiguousarray(f), np.ascontiguousarray(length),
@@ -402,7 +412,7 @@ class ExactGeodesics:
 
     def _run(self, rows, limit, targets, point_face=_NO_INDEX, point_bary=_NO_BARY):
         """The distances (in the mesh's units) from the checked sources."""
-        return self._solve(rows, limit, targets, point_face, point_bary, True)[0]
+        return self._solve(rows, limit, targets, point_face, point_bary, self._merge)[0]
 
     def __getstate__(self):
         state = self.__dict__.copy()
