@@ -492,3 +492,21 @@ def test_solver_pickles_without_its_buffers():
     d = solver.distance(3)
     copy = pickle.loads(pickle.dumps(solver))
     np.testing.assert_array_equal(copy.distance(3), d)
+
+
+def test_windows_merge_only_where_a_vertex_is_flat():
+    # merging is skipped on meshes without a near-flat vertex or an open fan (the walk's merge
+    # test costs 4% on FAUST): there the distances are those of the merging solve bit for bit;
+    # with flat vertices (edge midpoints) windows are merged
+    v, f = jittered_icosphere()
+    solver = fmm.ExactGeodesics(v, f)
+    assert not solver._merge
+    d = solver.distance(5)
+    assert solver.last_stats["children_merged"] == 0
+    merged, _ = solver._solve(np.array([5]), np.inf, np.empty(0, np.int64),
+                              np.empty(0, np.int64), np.empty((0, 3)), True)
+    assert np.array_equal(d, merged)
+    sub = fmm.ExactGeodesics(*subdivided_jittered())
+    assert sub._merge
+    sub.distance(3)
+    assert sub.last_stats["children_merged"] > 0
