@@ -258,7 +258,8 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
     from point source ``p``. ``work_*`` are the caller's buffers, kept from solve to solve (no
     allocation, no page faults a solve): the window pool
     (``(c, POOL_COLUMNS)``), each window's origin (``(c,)``: the window it is a child of, or
-    its pseudo-source's event ``-(v + 1)`` / ``POINT_BASE + p``), the queue's keys and items,
+    its pseudo-source's event ``-(v + 1)`` / ``POINT_BASE + p``), the queue's keys and items
+    (the heap holds up to four fewer entries: the keys past its end are inf),
     each edge's newest block and the windows in it (``(n_edges,)`` each) and the vertices'
     incoming angles (``(n,)``); the pool's rows are a multiple of ``EDGE_BLOCK``.
     ``stats[3]`` rows of the pool are this solve's windows, for tracing paths. When the pool
@@ -282,6 +283,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
     edge_head = work_head
     edge_head[:] = -1
     edge_fill = work_fill
+    heap_keys[:] = INF  # past the heap's end: inf (four children read at every level)
     used = 0
     size = 0
     created = 0
@@ -326,7 +328,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
     while True:
         # the last step's queue entries onto the 4-ary heap (children of h: 4h + 1 .. 4h + 4)
         for q in range(n_pend):
-            if size == heap_keys.shape[0]:
+            if size >= heap_keys.shape[0] - 4:  # the last four: inf, past the end
                 heap_full = True
                 break
             h = size
@@ -352,17 +354,25 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
         if size > 0:
             kq = heap_keys[size]
             iq = heap_items[size]
+            heap_keys[size] = INF
             h = 0
             while True:
                 first = 4 * h + 1
                 if first >= size:
                     break
-                child = first
-                best = heap_keys[first]
-                for cc in range(first + 1, min(first + 4, size)):
-                    if heap_keys[cc] < best:
-                        best = heap_keys[cc]
-                        child = cc
+                # the least of the four children without branches (the slots past the end
+                # hold inf); the first of equal keys, as a loop with '<' takes
+                k0 = heap_keys[first]
+                k1 = heap_keys[first + 1]
+                k2 = heap_keys[first + 2]
+                k3 = heap_keys[first + 3]
+                m01 = min(k0, k1)
+                m23 = min(k2, k3)
+                i01 = first + np.int64(k1 < k0)
+                i23 = first + 2 + np.int64(k3 < k2)
+                right = np.int64(m23 < m01)
+                child = i01 + right * (i23 - i01)
+                best = min(m01, m23)
                 if best >= kq:
                     break
                 heap_keys[h] = best
