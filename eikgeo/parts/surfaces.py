@@ -28,8 +28,6 @@ arrays the claims are checked on (``surfaces/surfaces.npz``).
 """
 
 import importlib.util
-import math
-import time
 import warnings
 from pathlib import Path
 
@@ -56,6 +54,7 @@ from eikgeo.parts.shared.mesh_plotting import (
     value_norm,
 )
 from eikgeo.parts.shared.shape_family import shape_family
+from eikgeo.parts.shared.timing import best_time
 from eikgeo.parts.texts import surfaces as text
 from eikgeo.report.answers import answer, row
 from eikgeo.runtime.io import InputError, part_result, save_figure
@@ -156,16 +155,6 @@ def with_fins(v, f, n_fins, *, height=FIN_HEIGHT, seed=0):
 
 
 # --------------------------------------------------------------------------- measures
-def _best_time(fn, repeats):
-    """(result, fastest wall time in seconds) of ``repeats`` calls."""
-    best, out = math.inf, None
-    for _ in range(max(1, repeats)):
-        clock = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - clock)
-    return out, best
-
-
 def relative_errors(ours, reference):
     """``|ours − reference| / reference`` where the reference is positive (sources excluded),
     and NaN elsewhere."""
@@ -254,7 +243,7 @@ def measure_cloud(name, v, f, sizes, have):
     arrays = {"points": v, "faces": f}
     # the spectrum of the cloud (the kernels loaded from numba's cache outside the clock)
     spectral.point_cloud_laplacian(_warm_cloud(), n_neighbors=8)
-    (L, M), numbers["laplacian_s"] = _best_time(
+    (L, M), numbers["laplacian_s"] = best_time(
         lambda: spectral.point_cloud_laplacian(v, n_neighbors=CLOUD_NEIGHBORS), repeats)
     evals, evecs = spectral.point_cloud_spectrum(v, k, n_neighbors=CLOUD_NEIGHBORS)
     cotan, _ = spectral.laplacian_spectrum(v, f, k)
@@ -269,7 +258,7 @@ def measure_cloud(name, v, f, sizes, have):
                    cloud_lambda1=float(evals[1]), mesh_lambda1=float(cotan[1]))
     if have["robust_laplacian"]:
         reference_cloud_laplacian(_warm_cloud(), n_neighbors=8)
-        (L_ref, M_ref), numbers["rl_laplacian_s"] = _best_time(
+        (L_ref, M_ref), numbers["rl_laplacian_s"] = best_time(
             lambda: reference_cloud_laplacian(v, n_neighbors=CLOUD_NEIGHBORS), repeats)
         reference = eigsh_spectrum(L_ref, M_ref, k)
         arrays["rl_cloud_evals"] = reference
@@ -300,11 +289,11 @@ def measure_cloud(name, v, f, sizes, have):
     cloud_d, heat_d, reference_d, times = [], [], [], {"cloud": [], "heat": [], "reference": []}
     errors = {"cloud": [], "heat": [], "mesh": []}
     for s in sources:
-        d, t = _best_time(lambda: marcher.distance(int(s)), 1)
+        d, t = best_time(lambda: marcher.distance(int(s)), 1)
         times["cloud"].append(t)
         mesh_d = mesh_marcher.distance(int(s))
         if have["gdist"]:
-            ref, t_ref = _best_time(lambda: gdist_distance(v, f, [int(s)]), 1)
+            ref, t_ref = best_time(lambda: gdist_distance(v, f, [int(s)]), 1)
             times["reference"].append(t_ref)
         else:
             ref = mesh_d
@@ -313,7 +302,7 @@ def measure_cloud(name, v, f, sizes, have):
         errors["cloud"].append(np.nanmean(relative_errors(d, ref)))
         errors["mesh"].append(np.nanmean(relative_errors(mesh_d, ref)))
         if heat is not None:
-            h, t_h = _best_time(lambda: heat.compute_distance(int(s)), 1)
+            h, t_h = best_time(lambda: heat.compute_distance(int(s)), 1)
             times["heat"].append(t_h)
             heat_d.append(h)
             errors["heat"].append(np.nanmean(relative_errors(h, ref)))

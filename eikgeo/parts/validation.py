@@ -26,7 +26,6 @@ so ``pip install -e .`` installs them; one that is missing nonetheless is named 
 
 import importlib.util
 import math
-import time
 
 import numpy as np
 import scipy.sparse.linalg as sla
@@ -36,6 +35,7 @@ import meshgeo
 import spectral
 from eikgeo.parts import maze, pool
 from eikgeo.parts.shared.datasets import faust_file, load_mesh_file, man_pair
+from eikgeo.parts.shared.timing import best_time
 from eikgeo.parts.texts import validation as T
 from eikgeo.report.answers import answer, row
 from eikgeo.runtime.options import ASSETS, FAUST
@@ -56,16 +56,6 @@ G1, G2, GM, GS, GO = T.G_ORDER1, T.G_ORDER2, T.G_MESH, T.G_SPECTRUM, T.G_OPERATO
 def available():
     """{import name: installed?} for the reference packages."""
     return {name: importlib.util.find_spec(name) is not None for name in REFERENCES}
-
-
-def _best_time(fn, repeats):
-    """(result, fastest wall time in seconds) of ``repeats`` calls."""
-    best, out = math.inf, None
-    for _ in range(max(1, repeats)):
-        clock = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - clock)
-    return out, best
 
 
 def _max_rel_diff(ours, ref):
@@ -90,8 +80,8 @@ def grid_order1(assets, quick, repeats):
     n, water, _, spacing, _, pool_data = pool.load_input(assets, quick=quick)
     cases = (("maze", cost, source, 1.0, maze_data), ("pool", n, water, spacing, pool_data))
     for name, c, src, h, data in cases:
-        ours, t_ours = _best_time(lambda: fmm.travel_time(c, src, spacing=h, order=1), repeats)
-        ref, t_ref = _best_time(lambda: eikonalfm_travel_time(c, src, spacing=h, order=1), repeats)
+        ours, t_ours = best_time(lambda: fmm.travel_time(c, src, spacing=h, order=1), repeats)
+        ref, t_ref = best_time(lambda: eikonalfm_travel_time(c, src, spacing=h, order=1), repeats)
         diff, mismatch = _max_rel_diff(ours, ref)
         out[name] = {"shape": list(c.shape), "data": data, "max_rel_diff": diff,
                      "reach_mismatch_cells": mismatch, "ours_s": t_ours, "eikonalfm_s": t_ref,
@@ -111,11 +101,11 @@ def grid_order2(quick, repeats, with_eikonalfm):
         rr, cc = np.mgrid[0:n, 0:n]
         exact = h * np.hypot(rr - src[0], cc - src[1])
         cost = np.ones((n, n))
-        ours, t_ours = _best_time(lambda: fmm.travel_time(cost, src, spacing=h, order=2), repeats)
+        ours, t_ours = best_time(lambda: fmm.travel_time(cost, src, spacing=h, order=2), repeats)
         entry = {"n": n, "h": h, "ours_max_error": float(np.abs(ours - exact).max()),
                  "ours_s": t_ours}
         if with_eikonalfm:
-            ref, t_ref = _best_time(lambda: eikonalfm_travel_time(cost, src, spacing=h, order=2),
+            ref, t_ref = best_time(lambda: eikonalfm_travel_time(cost, src, spacing=h, order=2),
                                     repeats)
             entry.update(eikonalfm_max_error=float(np.abs(ref - exact).max()), eikonalfm_s=t_ref)
         runs.append(entry)
@@ -156,9 +146,9 @@ def mesh_geodesics(meshes, n_sources):
             marcher.distance(int(sources[0]), method="exact")
             ours_t, ref_t, exact_t, rel, exact_rel, fmm_vs_exact = [], [], [], [], [], []
             for s in sources:
-                d, t = _best_time(lambda: marcher.distance(int(s)), 1)
-                exact, t_exact = _best_time(lambda: marcher.distance(int(s), method="exact"), 1)
-                ref, t_ref = _best_time(lambda: gdist_distance(v, f, [int(s)]), 1)
+                d, t = best_time(lambda: marcher.distance(int(s)), 1)
+                exact, t_exact = best_time(lambda: marcher.distance(int(s), method="exact"), 1)
+                ref, t_ref = best_time(lambda: gdist_distance(v, f, [int(s)]), 1)
                 ours_t.append(t)
                 ref_t.append(t_ref)
                 exact_t.append(t_exact)
@@ -190,8 +180,8 @@ def spectrum(name, v, f, k, n_jobs):
     M = spectral.barycenter_vertex_mass_matrix(v, f).tocsc()
     # compile outside the clock
     spectral.laplacian_spectrum(*meshgeo.icosphere(1), 4, n_jobs=n_jobs)
-    (ours, _), t_ours = _best_time(lambda: spectral.laplacian_spectrum(v, f, k, n_jobs=n_jobs), 1)
-    (ref, _), t_ref = _best_time(lambda: sla.eigsh(L, k, M, sigma=-0.01), 1)
+    (ours, _), t_ours = best_time(lambda: spectral.laplacian_spectrum(v, f, k, n_jobs=n_jobs), 1)
+    (ref, _), t_ref = best_time(lambda: sla.eigsh(L, k, M, sigma=-0.01), 1)
     ref = np.sort(ref)
     ours = np.sort(np.asarray(ours))
     rel = np.abs(ours[1:] - ref[1:]) / np.abs(ref[1:])

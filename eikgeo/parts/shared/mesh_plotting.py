@@ -230,6 +230,13 @@ def plot_mesh(ax, v, f, values=None, *, cmap="viridis", norm=None, color="#c8c8c
     collection.set_clip_on(False)  # it may reach beyond the axis' square (see fit_to_panel)
     ax.computed_zorder = False  # the mesh stays behind points drawn later (see plot_points)
     collection.set_zorder(1)
+    return finish_panel(ax, p, elev, azim, axis_off=axis_off, title=title,
+                        mappable=None if values is None else (norm, cmap))
+
+
+def finish_panel(ax, p, elev, azim, *, axis_off, title, mappable):
+    """Equal aspect, the view, the panel's fit and title of a 3-D panel showing points ``p``;
+    the colour bar's ``ScalarMappable`` for ``mappable = (norm, cmap)``, or None."""
     equal_aspect(ax, p)
     ax.view_init(elev=elev, azim=azim)
     fit_to_panel(ax, p)
@@ -237,8 +244,9 @@ def plot_mesh(ax, v, f, values=None, *, cmap="viridis", norm=None, color="#c8c8c
         ax.set_axis_off()
     if title:
         panel_title(ax, title, fontsize=plt.rcParams["font.size"])
-    if values is None:
+    if mappable is None:
         return None
+    norm, cmap = mappable
     return cm.ScalarMappable(norm=norm, cmap=cmap)
 
 
@@ -499,16 +507,8 @@ def plot_cloud(ax, points, values=None, *, cmap="viridis", norm=None, color="#7f
         c = color
     ax.scatter(p[:, 0], p[:, 1], p[:, 2], s=size, c=c, edgecolors="none", depthshade=True,
                clip_on=False)
-    equal_aspect(ax, p)
-    ax.view_init(elev=elev, azim=azim)
-    fit_to_panel(ax, p)
-    if axis_off:
-        ax.set_axis_off()
-    if title:
-        panel_title(ax, title, fontsize=plt.rcParams["font.size"])
-    if values is None:
-        return None
-    return cm.ScalarMappable(norm=norm, cmap=cmap)
+    return finish_panel(ax, p, elev, azim, axis_off=axis_off, title=title,
+                        mappable=None if values is None else (norm, cmap))
 
 
 def plot_user(ax, m, values=None, **kwargs):
