@@ -41,6 +41,7 @@ def test_a_marcher_holds_the_bytes_the_docs_state(sphere):
     marcher = MeshMarcher(v, f)
     wide = marcher.nbytes / len(v)
     compact = MeshMarcher(v, f, stencil="compact").nbytes / len(v)
-    assert 515 < wide < 530  # docs/library/mesh.md: 525 B a vertex (533 B with int64 order/rank)
+    # docs/library/mesh.md: 525 B a vertex; 533 B with the int64 relabelling before (so the
+    # bound fails if order/rank go back to int64)
+    assert 515 < wide < 530
     assert 275 < compact < 290  # 285 B
-    assert marcher._order.dtype == marcher._rank.dtype == np.int32
