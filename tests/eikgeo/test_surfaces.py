@@ -4,6 +4,7 @@ of its answers recomputed from the saved outputs of a quick run with an independ
 plain sentences when a reference is missing."""
 
 import importlib.util
+import os
 import re
 
 import numpy as np
@@ -19,7 +20,9 @@ from eikgeo.report.answers import refill
 
 HAVE = {name: importlib.util.find_spec(name) is not None
         for name in ("robust_laplacian", "potpourri3d", "gdist", "igl")}
-needs = {name: pytest.mark.skipif(not ok, reason=f"{name} is not installed")
+# a missing reference skips here, and fails in CI (``CI`` set), as require_oracle does
+needs = {name: pytest.mark.skipif(not ok and not os.environ.get("CI"),
+                                  reason=f"{name} is not installed")
          for name, ok in HAVE.items()}
 
 
