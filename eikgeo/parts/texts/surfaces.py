@@ -34,8 +34,9 @@ A_GEODESIC_NO_GDIST = (
     "mesh by {e:.2%} (mean relative); a march takes {t:.1f} ms a source. {b} of the marcher's "
     "{fe} triangle edges still bridge a gap (as above){mnote}.")
 A_GEODESIC_HEAT = (
-    " On the same points potpourri3d's PointCloudHeatSolver has {h:.2%} (ours / its = {r:.2f}: "
-    "ours is {word}) and takes {th:.1f} ms a source (precomputations not counted in either).")
+    " On the same points potpourri3d's PointCloudHeatSolver has {h:.2%}; ours is {word} "
+    "(ratio of the errors, ours over potpourri3d's: {r:.2f}). The heat method takes {th:.1f} ms "
+    "a source (precomputations not counted in either).")
 #: the end of the marcher's bridge sentence when some remain (nothing is added without)
 MARCHER_BRIDGES = ": a distance whose path crosses one comes out too short"
 LOWER, NOT_LOWER = "lower", "not lower"
