@@ -189,7 +189,8 @@ def test_cloud_geodesics_against_tvb_gdist_and_potpourri3d(quick):
         ratio = np.mean(errors) / np.mean(heat_errors)
         word = "lower" if ratio < 1 else "not lower"
         assert f"PointCloudHeatSolver has {np.mean(heat_errors):.2%}" in answer
-        assert f"ours is {word} (ratio of the errors, ours over potpourri3d's: {ratio:.2f})" in answer
+        assert (f"ours is {word} (ratio of the errors, ours over potpourri3d's: {ratio:.2f})"
+                in answer)
     assert x["cloud_unreached"] == 0
 
 
