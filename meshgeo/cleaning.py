@@ -16,7 +16,6 @@ from scipy.sparse.csgraph import connected_components as _csgraph_components
 
 from ._checks import MeshWarning, as_mesh, unit_scaled
 from ._typing import FloatArray, IntArray
-from .array_store import content_key
 from .tolerances import ZERO_AREA_RTOL  # noqa: F401  (also meshgeo.cleaning.ZERO_AREA_RTOL)
 from .topology import (
     _corner_fans,
@@ -104,23 +103,25 @@ class MeshDefects:
         return ", ".join(parts) if parts else "no defects"
 
 
-#: ``(digest of the mesh, MeshDefects)`` of the last :func:`find_defects` call, so that
-#: :func:`clean_mesh` right after :func:`meshgeo.read_mesh` (which finds the defects to warn) does
-#: not find them again. Keyed by the bytes of the mesh, so a changed array is never mistaken.
-_last_defects: "tuple[str, MeshDefects] | None" = None
-
-
-def _mesh_digest(v, f):
-    return content_key(v, f)
-
-
-def _known_defects(v, f):
-    """The defects of the checked mesh ``(v, f)`` if :func:`find_defects` found them last, else
-    None."""
-    last = _last_defects
-    if last is not None and last[0] == _mesh_digest(v, f):
-        return last[1]
-    return None
+def _checked_defects(defects, v, f):
+    """``defects`` (a :func:`find_defects` result the caller passed) if it can be of ``(v, f)``:
+    every index in range and the degenerate faces those of ``f`` (cheap to recompute); else
+    ValueError naming the argument."""
+    if not isinstance(defects, MeshDefects):
+        raise TypeError(f"`defects`: expected a MeshDefects from meshgeo.find_defects, found "
+                        f"{type(defects).__name__}")
+    n, m = len(v), len(f)
+    for name, size in (("duplicated_faces", m), ("degenerate_faces", m), ("zero_area_faces", m),
+                       ("non_manifold_edges", n), ("non_manifold_vertices", n),
+                       ("misoriented_edges", n), ("unreferenced_vertices", n)):
+        index = np.asarray(getattr(defects, name))
+        if index.size and (index.min() < 0 or index.max() >= size):
+            raise ValueError(f"`defects`: {name} holds indices outside 0..{size - 1}: not the "
+                             f"defects of this mesh ({n} vertices, {m} faces)")
+    if not np.array_equal(defects.degenerate_faces, degenerate_faces(f)):
+        raise ValueError("`defects`: its degenerate faces are not this mesh's: not the defects "
+                         "of these arrays (call meshgeo.find_defects(vertices, faces))")
+    return defects
 
 
 def find_defects(vertices: npt.ArrayLike, faces: npt.ArrayLike) -> MeshDefects:
@@ -157,9 +158,6 @@ def find_defects(vertices: npt.ArrayLike, faces: npt.ArrayLike) -> MeshDefects:
         misoriented_edges=misoriented,
         unreferenced_vertices=unreferenced_vertices(f, len(v)),
     )
-    global _last_defects
-    _last_defects = (_mesh_digest(v, f), MeshDefects(
-        **{name: getattr(defects, name).copy() for name in MeshDefects.__dataclass_fields__}))
     return defects
 
 
@@ -294,7 +292,8 @@ def _split_pinched_vertices(f):
 
 
 def clean_mesh(vertices: npt.ArrayLike, faces: npt.ArrayLike, *, make_manifold: bool = False,
-               drop_zero_area: bool = False, return_report: bool = False
+               drop_zero_area: bool = False, return_report: bool = False,
+               defects: MeshDefects | None = None
                ) -> (tuple[FloatArray, IntArray, IntArray]
                      | tuple[FloatArray, IntArray, IntArray, CleanReport]):
     """Remove duplicated and degenerate faces and unreferenced vertices; optionally make manifold.
@@ -312,6 +311,13 @@ def clean_mesh(vertices: npt.ArrayLike, faces: npt.ArrayLike, *, make_manifold: 
         faces still connect their neighbours, and removing them can open cracks.
     return_report : bool, optional
         Also return a :class:`CleanReport`.
+    defects : MeshDefects, optional
+        What :func:`find_defects` found on these very arrays (``meshgeo.read_mesh(path,
+        return_defects=True)`` returns it), so that it is not searched for again: on a mesh it
+        found clean, cleaning then costs little more than a pass over the faces
+        (``docs/library/mesh.md``). Checked before it is trusted as far as is cheap (indices in
+        range, the same degenerate faces); the defects of other arrays are refused there or give
+        a wrong cleaning.
 
     Returns
     -------
@@ -329,7 +335,10 @@ def clean_mesh(vertices: npt.ArrayLike, faces: npt.ArrayLike, *, make_manifold: 
     Raises
     ------
     ValueError
-        Invalid mesh (see :func:`meshgeo.as_mesh`), or nothing left after cleaning.
+        Invalid mesh (see :func:`meshgeo.as_mesh`), nothing left after cleaning, or ``defects``
+        that cannot be this mesh's.
+    TypeError
+        ``defects`` is not a :class:`MeshDefects`.
 
     Warns
     -----
@@ -351,15 +360,12 @@ def clean_mesh(vertices: npt.ArrayLike, faces: npt.ArrayLike, *, make_manifold: 
        a point), the largest fan keeps the vertex and each other fan gets its own copy.
 
     Finally unreferenced vertices are dropped. The cost is a few sorts of the ``3 m`` half-edges.
-    Right after :func:`find_defects` on the same mesh (as :func:`meshgeo.read_mesh` runs it), its
-    findings are reused (recognised by a digest of the arrays' bytes): on a mesh it found clean,
-    cleaning then costs little more than the digest (``docs/library/mesh.md``).
     """
     v, f = as_mesh(vertices, faces)
-    # What find_defects already found on this very mesh (read_mesh finds it to warn) is not found
-    # again: its degenerate faces, its duplicates (the same rule: the first face of a vertex set
-    # is kept, degenerate faces aside), and whether any edge or vertex is non-manifold.
-    known = _known_defects(v, f)
+    # What find_defects found on this very mesh (the caller's `defects`) is not found again: its
+    # degenerate faces, its duplicates (the same rule: the first face of a vertex set is kept,
+    # degenerate faces aside), and whether any edge or vertex is non-manifold.
+    known = None if defects is None else _checked_defects(defects, v, f)
     keep = np.ones(len(f), dtype=bool)
     if known is None:
         degenerate = degenerate_faces(f)

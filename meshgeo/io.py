@@ -54,7 +54,7 @@ from . import work
 from ._checks import MeshWarning, as_mesh
 from ._typing import FloatArray, IntArray, PathLike
 from .array_store import atomic_write
-from .cleaning import find_defects
+from .cleaning import MeshDefects, find_defects
 
 _FORMATS = {".ply": "ply", ".off": "off", ".obj": "obj"}
 _OFF_KEYWORDS = {"OFF", "COFF", "NOFF", "CNOFF", "NCOFF", "STOFF", "STCOFF", "STNOFF"}
@@ -564,9 +564,11 @@ def _validated(path, points, faces, fmt=None):
     return v, f
 
 
-def read_mesh(path: PathLike, *, return_vertex_data: bool = False
+def read_mesh(path: PathLike, *, return_vertex_data: bool = False, return_defects: bool = False
               ) -> (tuple[FloatArray, IntArray]
-                    | tuple[FloatArray, IntArray, dict[str, FloatArray]]):
+                    | tuple[FloatArray, IntArray, dict[str, FloatArray]]
+                    | tuple[FloatArray, IntArray, MeshDefects]
+                    | tuple[FloatArray, IntArray, dict[str, FloatArray], MeshDefects]):
     """Read a triangle mesh from a .ply (ASCII or binary), .off or .obj file.
 
     Parameters
@@ -575,6 +577,9 @@ def read_mesh(path: PathLike, *, return_vertex_data: bool = False
         The format is chosen by the extension (case-insensitive).
     return_vertex_data : bool, optional
         Also return the scalar per-vertex properties stored in the file (PLY only).
+    return_defects : bool, optional
+        Also return what :func:`meshgeo.find_defects` found (the warning's counts), to pass on to
+        :func:`meshgeo.clean_mesh` (``defects=``) so that the search is not repeated.
 
     Returns
     -------
@@ -583,6 +588,8 @@ def read_mesh(path: PathLike, *, return_vertex_data: bool = False
         Faces as stored, 0-based; nothing removed or reordered.
     vertex_data : dict of str to (n,) float64 array
         Only with ``return_vertex_data``.
+    defects : MeshDefects
+        Only with ``return_defects`` (last).
 
     Raises
     ------
@@ -631,9 +638,12 @@ def read_mesh(path: PathLike, *, return_vertex_data: bool = False
             MeshWarning,
             stacklevel=2,
         )
+    out: tuple = (v, f)
     if return_vertex_data:
-        return v, f, vertex_data
-    return v, f
+        out += (vertex_data,)
+    if return_defects:
+        out += (defects,)
+    return out
 
 
 # --------------------------------------------------------------------------- writing

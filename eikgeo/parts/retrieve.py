@@ -142,8 +142,8 @@ def mesh_summary(path, *, k, mass="barycentric"):
     else:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", meshgeo.MeshWarning)
-            v, f = meshgeo.read_mesh(path)
-            v, f, _ = meshgeo.clean_mesh(v, f)
+            v, f, defects = meshgeo.read_mesh(path, return_defects=True)
+            v, f, _ = meshgeo.clean_mesh(v, f, defects=defects)
         if k >= len(v):
             raise ValueError(f"k = {k} eigenpairs need more than {k} vertices; the mesh has "
                              f"{len(v)}")

@@ -276,18 +276,14 @@ def test_make_manifold_on_random_triangle_soups(n, m, seed):
 
 
 def _cleaned_both_ways(v, f, **kwargs):
-    """clean_mesh cold, and right after find_defects on the same mesh (which it then reuses)."""
-    import meshgeo.cleaning as cleaning
-
-    cleaning._last_defects = None
+    """clean_mesh alone, and given find_defects' findings on the same mesh (``defects=``)."""
     try:
         cold = clean_quietly(v, f, **kwargs)
     except ValueError as exc:
         cold = str(exc)
-    find_defects(v, f)
-    assert cleaning._known_defects(*cleaning.as_mesh(v, f)) is not None
+    defects = find_defects(v, f)
     try:
-        warm = clean_quietly(v, f, **kwargs)
+        warm = clean_quietly(v, f, defects=defects, **kwargs)
     except ValueError as exc:
         warm = str(exc)
     return cold, warm
@@ -325,15 +321,18 @@ def test_clean_of_a_read_mesh_reuses_its_defects_and_equals_clean_alone(name):
         _assert_same_cleaning(*_cleaned_both_ways(v, f, make_manifold=make_manifold))
 
 
-def test_defects_of_a_changed_mesh_are_not_reused():
-    import meshgeo.cleaning as cleaning
-
+def test_defects_of_another_mesh_are_refused():
     v, f = icosphere(1)
-    find_defects(v, f)
+    defects = find_defects(v, f)
     f2 = f.copy()
-    f2[3] = f2[4]
-    assert cleaning._known_defects(v, f2) is None
-    assert clean_quietly(v, f2)[3].duplicated_faces == 1
+    f2[3, 1] = f2[3, 0]  # a degenerate face find_defects did not see
+    with pytest.raises(ValueError, match="`defects`: its degenerate faces"):
+        clean_quietly(v, f2, defects=defects)
+    with pytest.raises(ValueError, match="`defects`: duplicated_faces holds indices outside"):
+        clean_quietly(v[:12], f[:5] % 12, defects=find_defects(v, np.r_[f, f[:1]]))
+    with pytest.raises(TypeError, match="`defects`: expected a MeshDefects"):
+        clean_quietly(v, f, defects={"degenerate_faces": []})
+    assert clean_quietly(v, f2)[3].degenerate_faces == 1
 
 
 def test_clean_after_find_defects_splits_pinches_left_by_removed_fins():
@@ -352,14 +351,15 @@ def test_clean_right_after_read_mesh_does_not_search_again(tmp_path, monkeypatch
 
     v, f = icosphere(3)
     path = write_mesh(tmp_path / "s.ply", v, f)
-    v, f = read_mesh(path)
+    v, f, defects = read_mesh(path, return_defects=True)
 
     def searched(*args, **kwargs):
         raise AssertionError("searched again")
 
-    for name in ("_fin_faces", "_split_pinched_vertices", "degenerate_faces", "duplicated_faces"):
+    # degenerate_faces (one pass over the faces) is how `defects` is checked: it runs
+    for name in ("_fin_faces", "_split_pinched_vertices", "duplicated_faces"):
         monkeypatch.setattr(cleaning, name, searched)
-    v2, f2, vertex_map, report = clean_quietly(v, f, make_manifold=True)
+    v2, f2, vertex_map, report = clean_quietly(v, f, make_manifold=True, defects=defects)
     assert not report.changed and np.array_equal(f2, f) and np.array_equal(v2, v)
     with pytest.raises(AssertionError, match="searched again"):
-        clean_quietly(v, f[::-1], make_manifold=True)  # another mesh: searched
+        clean_quietly(v, f, make_manifold=True)  # no defects given: searched

@@ -6,6 +6,7 @@ import warnings
 import numpy as np
 import pytest
 
+import meshgeo
 import meshgeo.io
 from meshgeo import MeshFileError, MeshWarning, icosphere, read_mesh, write_mesh
 from tests.conftest import data_file
@@ -95,6 +96,18 @@ def test_vertex_data_round_trip_in_ply_and_warning_elsewhere(tmp_path):
     with pytest.warns(MeshWarning,
                       match=r"\.off cannot store vertex data; not written: \['distance'\]"):
         write_mesh(tmp_path / "m.off", v, f, vertex_data={"distance": field})
+
+
+def test_read_mesh_returns_the_defects_it_warned_of_last(tmp_path):
+    v, f = icosphere(1)
+    f = np.r_[f, f[:2]]  # two duplicated faces
+    path = write_mesh(tmp_path / "d.ply", v, f, vertex_data={"height": v[:, 2]})
+    with pytest.warns(MeshWarning, match="2 duplicated faces"):
+        v2, f2, data, defects = read_mesh(path, return_vertex_data=True, return_defects=True)
+    np.testing.assert_array_equal(f2, f)
+    np.testing.assert_array_equal(data["height"], v[:, 2])
+    assert defects.counts() == meshgeo.find_defects(v, f).counts()
+    np.testing.assert_array_equal(defects.duplicated_faces, [len(f) - 2, len(f) - 1])
 
 
 def test_write_is_atomic_when_the_writer_fails(tmp_path, monkeypatch):

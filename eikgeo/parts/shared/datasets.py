@@ -127,10 +127,11 @@ def is_point_cloud_file(path):
         return False  # not a PLY header: the mesh reader names the problem
 
 
-def load_mesh_file(path, what="mesh"):
+def load_mesh_file(path, what="mesh", *, return_defects=False):
     """``(v, f)`` from a .ply/.off/.obj file, or `InputError` naming the file and the reason.
 
-    Defect warnings of :func:`meshgeo.read_mesh` are returned, not shown: ``(v, f, warnings)``.
+    Defect warnings of :func:`meshgeo.read_mesh` are returned, not shown: ``(v, f, warnings)``;
+    with ``return_defects`` also its :class:`meshgeo.MeshDefects` (for ``clean_mesh(defects=)``).
     """
     path = Path(path)
     if not path.exists():
@@ -140,11 +141,11 @@ def load_mesh_file(path, what="mesh"):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", meshgeo.MeshWarning)
         try:
-            v, f = meshgeo.read_mesh(path)
+            v, f, defects = meshgeo.read_mesh(path, return_defects=True)
         except (meshgeo.MeshFileError, ValueError, OSError) as exc:
             raise InputError(f"{what} unreadable: {exc}") from None
     notes = [str(w.message) for w in caught if issubclass(w.category, meshgeo.MeshWarning)]
-    return v, f, notes
+    return (v, f, notes, defects) if return_defects else (v, f, notes)
 
 
 def faust_file(faust_dir, index):
@@ -355,12 +356,13 @@ def assignment_mesh(assets, name, *, clean=True):
     found and removed.
     """
     path = Path(assets) / name
-    v, f, notes = load_mesh_file(path, f"assignment mesh {name}")
+    v, f, notes, defects = load_mesh_file(path, f"assignment mesh {name}", return_defects=True)
     source = f"{path} ({len(v)} vertices, {len(f)} faces)"
     if clean:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", meshgeo.MeshWarning)
-            v, f, _, report = meshgeo.clean_mesh(v, f, make_manifold=True, return_report=True)
+            v, f, _, report = meshgeo.clean_mesh(v, f, make_manifold=True, return_report=True,
+                                                 defects=defects)
         if report.changed:
             source += f"; cleaned: {report.summary()} → {len(v)} vertices, {len(f)} faces"
         else:

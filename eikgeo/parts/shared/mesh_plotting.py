@@ -409,17 +409,18 @@ def read_user_mesh(path, what="--mesh", *, up=None, non_manifold=None, clouds=Fa
         reason = clouds if isinstance(clouds, str) and clouds else "it needs a triangle mesh"
         raise InputError(f"{what} {path}: a point cloud, which this command cannot take: "
                          f"{reason}")
-    v, f, notes = load_mesh_file(path, what)
+    v, f, notes, defects = load_mesh_file(path, what, return_defects=True)
     keep = non_manifold is not None
     with warnings.catch_warnings():  # the defects are counted by the report below
         warnings.simplefilter("ignore", meshgeo.MeshWarning)
-        v2, f2, _, report = meshgeo.clean_mesh(v, f, make_manifold=not keep, return_report=True)
+        v2, f2, _, report = meshgeo.clean_mesh(v, f, make_manifold=not keep, return_report=True,
+                                               defects=defects)
     if len(f2) == 0:
         raise InputError(f"{what} unusable: {path} has no faces left after cleaning "
                          f"({report.summary()})")
     kept = int(len(meshgeo.non_manifold_edges(f2))) if keep else 0
     if not keep and cut_because:
-        cut = int(len(meshgeo.non_manifold_edges(meshgeo.clean_mesh(v, f)[1])))
+        cut = int(len(defects.non_manifold_edges))  # judged without duplicated/degenerate faces
         if cut:
             warnings.warn(f"{what} {path.name}: {cut} non-manifold edge{'s' if cut > 1 else ''} "
                           f"{cut_because}", meshgeo.MeshWarning, stacklevel=2)
