@@ -43,6 +43,7 @@ from eikgeo.parts.shared.mesh_plotting import (
     unique_names,
     unsigned_mean_curvature,
     user_laplacian,
+    user_marcher,
     value_norm,
 )
 from eikgeo.parts.texts import fps as texts
@@ -158,13 +159,12 @@ def user_marchers(m, *, progress=False):
     a cloud :class:`fmm.PointCloudMarcher` and, for the weighted run (its ``farthest_points``
     takes no cost), a MeshMarcher on the PointCloudMarcher's own triangles (compact stencil, as
     it marches them); ``progress`` shows a mesh marcher's construction."""
+    marcher = user_marcher(m, progress=progress)
     if not m.is_cloud:
-        marcher = fmm.MeshMarcher(m.v, m.f, progress=progress)
         return marcher, marcher
-    cloud = fmm.PointCloudMarcher(m.v)
     with warnings.catch_warnings():  # degenerate fan triangles: PointCloudMarcher ignores them
         warnings.simplefilter("ignore", meshgeo.MeshWarning)
-        return cloud, fmm.MeshMarcher(m.v, cloud.faces, stencil="compact")
+        return marcher, fmm.MeshMarcher(m.v, marcher.faces, stencil="compact")
 
 
 def compute_samplings(m, n_max, first, *, progress=False):

@@ -469,13 +469,13 @@ def user_area(m):
     return float(meshgeo.face_areas(m.v, m.f).sum())
 
 
-def user_marcher(m):
+def user_marcher(m, *, progress=False):
     """A geodesic marcher of ``m`` (``distance``, ``distances``, ``farthest_points``):
     :class:`fmm.PointCloudMarcher` for a cloud, :class:`fmm.MeshMarcher` (any triangle soup)
-    for a mesh."""
+    for a mesh, whose construction ``progress`` shows."""
     if m.is_cloud:
         return fmm.PointCloudMarcher(m.v)
-    return fmm.MeshMarcher(m.v, m.f)
+    return fmm.MeshMarcher(m.v, m.f, progress=progress)
 
 
 def unsigned_mean_curvature(m):
