@@ -332,7 +332,7 @@ def format_quantity(value, digits=3):
         if 1e-3 <= abs(value) < 1e5:
             return f"{value:.{digits}g}"
         mantissa, exponent = f"{value:.{digits - 1}e}".split("e")
-        return f"{mantissa} × 10{str(int(exponent)).translate(_SUPERSCRIPT)}"
+        return f"{_minus(mantissa)} × 10{str(int(exponent)).translate(_SUPERSCRIPT)}"
     if isinstance(value, list):
         return ", ".join(format_quantity(v, digits) for v in value)
     if value is None:
@@ -349,8 +349,13 @@ def prose(text):
     reader writes them (``1.5 × 10⁻¹⁶``), as :func:`format_quantity` does in tables."""
     def power(match):
         exponent = str(int(match.group(2))).translate(_SUPERSCRIPT)
-        return f"{match.group(1)} × 10{exponent}"
+        return f"{_minus(match.group(1))} × 10{exponent}"
     return _E_NOTATION.sub(power, text)
+
+
+def _minus(mantissa):
+    """A mantissa's sign as the minus sign (−) that its superscript exponent carries."""
+    return "−" + mantissa[1:] if mantissa.startswith("-") else mantissa
 
 
 def with_unit(text, unit):

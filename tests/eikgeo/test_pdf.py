@@ -143,6 +143,11 @@ def test_format_quantity():
     assert f(0.000012345, 2) == "1.2 × 10⁻⁵" and f(2.5e9, 3) == "2.50 × 10⁹"
     assert f(True) == "yes" and f([1, 2.25], 2) == "1, 2.2" and f(0.0) == "0" and f(None) == "—"
     assert f(99999.4, 3) == "99999" and f(12.3456, 3) == "12.3" and f(1.5e5, 2) == "1.5 × 10⁵"
+    assert f(-2.345e-5, 2) == "−2.3 × 10⁻⁵"
+
+
+def test_prose_writes_e_notation_with_minus_signs():
+    assert document.prose("residual -2.3e-05, gap 4.5e+04") == "residual −2.3 × 10⁻⁵, gap 4.5 × 10⁴"
 
 
 def test_label_from_key_reads_as_words():
