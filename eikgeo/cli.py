@@ -17,6 +17,7 @@ user cache folder (``platformdirs.user_cache_dir("eikgeo")``); ``--no-cache`` us
 import argparse
 import json
 import sys
+import warnings
 from pathlib import Path
 
 from eikgeo import __version__
@@ -173,11 +174,25 @@ def _command_of(argv):
 def main(argv=None):
     """Run the ``eikgeo`` command; return its exit status (0 ok, 1 a part failed, 2 bad input,
     130 interrupted)."""
+    shown = warnings.showwarning
+    warnings.showwarning = _show_warning
     try:
         return _main(sys.argv[1:] if argv is None else list(argv))
     except KeyboardInterrupt:  # before the first part or after the last (run_parts says its own)
         print("eikgeo: interrupted", file=sys.stderr)
         return 130
+    finally:
+        warnings.showwarning = shown
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    """A warning as the command's other messages read (``eikgeo: MeshWarning: ...``), without
+    Python's file, line number and source line, which name our code, not the user's input."""
+    kind = "warning" if category is UserWarning else category.__name__
+    try:
+        print(f"eikgeo: {kind}: {message}", file=sys.stderr if file is None else file)
+    except OSError:  # a closed stream: as warnings' own writer, say nothing
+        pass
 
 
 def _main(argv):

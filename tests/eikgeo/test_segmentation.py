@@ -429,8 +429,9 @@ def test_collapse_and_leak_are_warned_on_the_command_line(tmp_path):
                            "--sigma", "1.5", "--no-cache", "--no-progress"],
                           capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
-    assert re.search(r"ContourWarning: segment: the final contour of dot encloses only \d+\.\d% "
-                     r"of its box", done.stderr), done.stderr
+    assert re.search(r"eikgeo: ContourWarning: segment: the final contour of dot encloses only "
+                     r"\d+\.\d% of its box", done.stderr), done.stderr
+    assert ".py:" not in done.stderr and "warnings.warn" not in done.stderr  # no source lines
 
 
 def test_strip_shows_every_iteration_at_print_size(tmp_path, monkeypatch):
