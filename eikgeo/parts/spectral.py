@@ -27,6 +27,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib import colors
 from matplotlib.ticker import NullLocator
+from scipy.sparse.csgraph import connected_components
 
 import fmm
 import meshgeo
@@ -165,21 +166,31 @@ def source_vertex(v, up):
 
 # --------------------------------------------------------------------------- inputs
 def require_connected(m, path):
-    """Refuse (`InputError`) a mesh of several connected components, naming them.
+    """Refuse (`InputError`) a mesh or point cloud in several connected pieces, naming them.
 
-    Its Laplacian has one zero eigenvalue per component (the indicator of each), so "the first
+    Its Laplacian has one zero eigenvalue per piece (the indicator of each), so "the first
     eigenfunction", band limits and the geodesic distance from one source (infinite on the other
-    components) are not defined for the whole mesh.
+    pieces) are not defined for the whole input. A cloud's pieces are those of its Laplacian's
+    graph (its local triangulations).
     """
-    count, labels = meshgeo.connected_components(m.f, len(m.v))
+    if m.is_cloud:
+        count, labels = connected_components(user_laplacian(m)[0], directed=False)
+        what, unit = "a point cloud whose local triangulations fall into", "points from point"
+        advice = "give each piece as a file of its own, or sample the gaps more densely"
+    else:
+        count, labels = meshgeo.connected_components(m.f, len(m.v))
+        what, unit = "", "vertices from vertex"
+        advice = "give each component as a file of its own"
     if count > 1:
         sizes = np.bincount(labels[labels >= 0], minlength=count)
         firsts = [int(np.flatnonzero(labels == c)[0]) for c in range(count)]
-        listed = ", ".join(f"{int(n)} vertices from vertex {i}" for n, i in
+        listed = ", ".join(f"{int(n)} {unit} {i}" for n, i in
                            zip(sizes[:5], firsts[:5])) + (" ..." if count > 5 else "")
-        raise InputError(f"--mesh {path}: {count} connected components ({listed}); its Laplacian "
-                         f"has {count} zero eigenvalues, one per component, and no single "
-                         "spectrum: give each component as a file of its own")
+        pieces = "pieces" if m.is_cloud else "connected components"
+        raise InputError(f"--mesh {path}: {what + ' ' if what else ''}{count} {pieces} "
+                         f"({listed}); its Laplacian has {count} zero eigenvalues, one per "
+                         f"{'piece' if m.is_cloud else 'component'}, and no single spectrum: "
+                         + advice)
 
 
 def select_meshes(mesh=None, pair=None, faust=None, *, quick=False):
@@ -197,8 +208,7 @@ def select_meshes(mesh=None, pair=None, faust=None, *, quick=False):
         meshes = [read_user_mesh(p, "--mesh", non_manifold=NON_MANIFOLD_SERVED, clouds=True)
                   for p in paths]
         for path, m in zip(paths, meshes):
-            if not m.is_cloud:
-                require_connected(m, path)
+            require_connected(m, path)
         surfaces = [m.name for m in meshes if m.is_cloud or m.non_manifold]
         if surfaces and pair:
             raise InputError("--pair compares the eigenfunctions of corresponding manifold "

@@ -181,6 +181,20 @@ def test_mds_refuses_a_cloud_in_two_pieces(tmp_path):
         mds.run(tmp_path, mesh=[tmp_path / "two.npy"], progress=False, quick=True)
 
 
+def test_spectral_refuses_a_cloud_in_two_pieces_and_fps_seeds_both(tmp_path):
+    p = fibonacci_sphere(200)
+    np.save(tmp_path / "two.npy", np.vstack([p, p + [5.0, 0.0, 0.0]]))
+    with pytest.raises(InputError, match=r"two\.npy: a point cloud whose local triangulations "
+                                         r"fall into 2 pieces \(200 points from point 0, 200 "
+                                         r"points from point 200\); its Laplacian has 2 zero"):
+        spectral_part.run(tmp_path / "s", mesh=[tmp_path / "two.npy"], progress=False)
+    # farthest points seed the unreached piece next (at infinite distance), then cover both
+    result = fps.run(tmp_path / "f", mesh=[tmp_path / "two.npy"], n=[10], progress=False)
+    samples = np.loadtxt(tmp_path / "f" / "fps" / "two_fps.txt", dtype=int)
+    assert {0, 1} == set((samples[:10] >= 200).astype(int))
+    assert np.isfinite(result["numbers"]["two"]["covering_radius"]["10"])
+
+
 def test_spectral_k_beyond_the_points(data, tmp_path):
     with pytest.raises(InputError, match=f"--k 700 needs more than 700 points; the smallest input "
                                          f"has {N_POINTS}"):
