@@ -1,11 +1,14 @@
 """Geodesic distance on any triangle mesh through its intrinsic Delaunay triangulation.
 
 The tufted cover of the mesh (:func:`meshgeo.tufted_delaunay`: non-manifold edges and vertices,
-slivers, duplicated faces), flipped to intrinsic Delaunay, marched on its edge lengths; results at
-the input vertices. Measurements against tvb-gdist and :class:`fmm.MeshMarcher` are in
+slivers, duplicated faces), flipped to intrinsic Delaunay, marched by :class:`fmm.MeshMarcher`'s
+kernel over the update table built from the cover's edge lengths and gluing; results at the input
+vertices. Measurements against tvb-gdist and :class:`fmm.MeshMarcher` are in
 ``docs/library/robust.md``.
 """
 
+import numbers
+import threading
 import warnings
 from typing import Any
 
@@ -13,9 +16,14 @@ import numpy as np
 import numpy.typing as npt
 
 from meshgeo import MeshWarning, as_mesh, tufted_delaunay
-from meshgeo.tolerances import MOLLIFY_FACTOR
+from meshgeo.tolerances import MOLLIFY_FACTOR, ZERO_AREA_RTOL
 
-from . import _intrinsic_kernels as _k
+from . import _intrinsic_table, _mesh_kernels
+
+#: Stencil name -> split the acute corners whose cosine is below this (as MeshMarcher's).
+STENCILS = {"compact": 0.0, "wide": 2.0}
+_NO_INDEX = np.empty(0, np.int64)
+_NO_VALUE = np.empty(0)
 
 
 class IntrinsicMarcher:
@@ -31,27 +39,35 @@ class IntrinsicMarcher:
     mollify_factor : float, optional
         Intrinsic mollification (:func:`spectral.robust_laplacian`'s, default ``1e-5`` of the
         mean edge length): makes zero-area faces proper triangles.
+    stencil : {"wide", "compact"}, optional
+        :class:`fmm.MeshMarcher`'s stencils, on the cover (default ``"wide"``).
 
     Attributes
     ----------
     n_vertices : int
     n_flips : int
         Edges of the cover flipped to make it Delaunay.
+    n_split : int
+        Corners of the cover updated through a virtual split (both sheets counted).
 
     Raises
     ------
     ValueError, TypeError
-        For malformed input (as :func:`meshgeo.as_mesh`), a negative ``mollify_factor``, or a mesh
-        all of whose faces repeat a vertex.
+        For malformed input (as :func:`meshgeo.as_mesh`), a negative ``mollify_factor``, an
+        unknown ``stencil``, vertices whose extent overflows float64, or a mesh all of whose
+        faces repeat a vertex.
 
     Notes
     -----
-    Each vertex, accepted in increasing order of distance (Dijkstra order), updates the corners of
-    its faces in the cover from itself (``T + l``) and, with an accepted neighbour of the same
-    face, from the virtual point source the two see (the triangle laid out in the plane from its
-    three lengths). The intrinsic Delaunay triangulation has no angle sum above π opposite any
-    edge, so slivers of the input become well-shaped triangles across it. Both sheets of the cover
-    hold the same distances; a vertex in no face is unreachable (``inf``) unless a source.
+    The cover is :class:`fmm.MeshMarcher`'s mesh here: its update table (the corner triangles,
+    the Kimmel-Sethian splits of obtuse corners by unfolding, virtual edges, the wide stencil) is
+    built from the cover's intrinsic edge lengths, and the unfolding crosses an edge into the
+    face glued there in the cover, so non-manifold edges and the two sheets need no special case.
+    A sliver of the input becomes well-shaped triangles across it (the intrinsic Delaunay
+    triangulation has no angle sum above π opposite any edge). Both sheets of a manifold part
+    give the same update triangles, kept once: on a mesh whose cover needs no flip (an
+    icosphere) the distances are :class:`fmm.MeshMarcher`'s, bitwise. A vertex in no face is
+    unreachable (``inf``) unless a source.
 
     Examples
     --------
@@ -63,7 +79,7 @@ class IntrinsicMarcher:
     """
 
     def __init__(self, vertices: npt.ArrayLike, faces: npt.ArrayLike, *,
-                 mollify_factor: float = MOLLIFY_FACTOR) -> None:
+                 mollify_factor: float = MOLLIFY_FACTOR, stencil: str = "wide") -> None:
         v, f = as_mesh(vertices, faces)
         if isinstance(mollify_factor, (bool, np.bool_)) or not isinstance(
                 mollify_factor, (int, float, np.integer, np.floating)):
@@ -71,6 +87,8 @@ class IntrinsicMarcher:
                             f"{type(mollify_factor).__name__}")
         if not (np.isfinite(mollify_factor) and mollify_factor >= 0):
             raise ValueError(f"`mollify_factor` must be finite and >= 0; got {mollify_factor}")
+        if not isinstance(stencil, str) or stencil not in STENCILS:
+            raise ValueError(f"`stencil` must be one of {tuple(STENCILS)}; got {stencil!r}")
         repeated = (f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 2] == f[:, 0])
         if repeated.all():
             raise ValueError(f"`faces`: all {len(f)} faces repeat a vertex (rows like [i, i, j])")
@@ -81,20 +99,37 @@ class IntrinsicMarcher:
         n = len(v)
         used = np.zeros(n, dtype=bool)
         used[f.ravel()] = True
+        with np.errstate(over="ignore"):
+            extent = float(np.max(np.ptp(v[used], axis=0)))
+        if not np.isfinite(extent):
+            raise ValueError("`vertices` span more than the float64 range (their extent "
+                             "overflows); rescale the mesh")
+        scale = extent if extent > 0.0 else 1.0
         old = np.flatnonzero(used)
         new_index = np.cumsum(used) - 1
-        t = tufted_delaunay(v[used], np.ascontiguousarray(new_index[f]),
+        # the cover of the mesh divided by its extent (the table stores float32 lengths)
+        t = tufted_delaunay(v[used] / scale, np.ascontiguousarray(new_index[f]),
                             mollify_factor=float(mollify_factor))
-        self._faces = np.ascontiguousarray(old[t.faces])
-        self._flen = np.ascontiguousarray(t.face_lengths)
-        self._twin = t.twin
-        corner = self._faces.ravel()
-        order = np.argsort(corner, kind="stable")
-        self._vf_idx = np.ascontiguousarray(order // 3)
-        self._vf_ptr = np.zeros(n + 1, dtype=np.int64)
-        np.cumsum(np.bincount(corner, minlength=n), out=self._vf_ptr[1:])
+        lengths, neighbour = _intrinsic_table.cover_arrays(t.faces, t.face_lengths, t.twin)
+        self._table, self.n_split, self._order, self._rank = _intrinsic_table.build_cover_table(
+            v / scale, old[t.faces], lengths, neighbour, STENCILS[stencil], ZERO_AREA_RTOL)
+        self._scale = scale
+        self._used = used
+        self._heaps = threading.local()  # each thread's heap and work arrays, kept
         self.n_vertices = n
         self.n_flips = t.n_flips
+        self.stencil = stencil
+
+    def _heap(self):
+        """This thread's heap storage and work arrays (``keys, bits, nodes, pos, state``)."""
+        heap = getattr(self._heaps, "arrays", None)
+        if heap is None:
+            capacity = _mesh_kernels.heap_capacity(self._table)
+            keys = np.empty(capacity)
+            heap = self._heaps.arrays = (keys, keys.view(np.int64), np.empty(capacity, np.int64),
+                                         np.empty(capacity, np.int32),
+                                         np.empty(capacity + 1, np.int32))
+        return heap
 
     def _sources(self, sources):
         s = np.atleast_1d(np.asarray(sources))
@@ -119,9 +154,25 @@ class IntrinsicMarcher:
         Returns
         -------
         distance : (n,) float64 array
+
+        Raises
+        ------
+        ValueError, TypeError
+            Sources not vertex indices; ``max_distance`` negative, NaN or not a number.
         """
-        return _k.march(self._faces, self._flen, self._twin, self._vf_ptr, self._vf_idx,
-                        self._sources(sources), float(max_distance))
+        if isinstance(max_distance, bool) or not isinstance(max_distance, numbers.Real):
+            raise TypeError(f"`max_distance` must be a real number; got "
+                            f"{type(max_distance).__name__}")
+        if np.isnan(max_distance) or max_distance < 0:
+            raise ValueError(f"`max_distance` must be >= 0 (inf for no limit); got "
+                             f"{max_distance}")
+        rows = self._rank[self._sources(sources)].astype(np.int64)
+        out = np.empty(self.n_vertices)
+        dist = np.empty(self.n_vertices)
+        _mesh_kernels.march(self._table, _NO_VALUE, False, rows, float(max_distance) / self._scale,
+                            _NO_INDEX, _NO_VALUE, dist, *self._heap(), self._rank, self._scale,
+                            out)
+        return out
 
     def distances(self, sources: npt.ArrayLike | None = None) -> npt.NDArray[np.float64]:
         """One march a source.
@@ -136,17 +187,22 @@ class IntrinsicMarcher:
         distances : (k, n) float64 array
         """
         s = np.arange(self.n_vertices) if sources is None else self._sources(sources)
-        return np.stack([self.distance(int(i)) for i in s]) if len(s) else np.empty(
-            (0, self.n_vertices))
+        out = np.empty((len(s), self.n_vertices))
+        _mesh_kernels.march_rows(self._table, self._rank, _NO_VALUE, False,
+                                 np.ascontiguousarray(s, dtype=np.int64), out, self._scale,
+                                 np.zeros(1, np.bool_), *self._heap())
+        return out
 
     def farthest_points(self, n: int, *, first: int = 0, return_radius: bool = False) -> Any:
-        """Greedy farthest point sampling.
+        """Greedy farthest point sampling (:meth:`fmm.MeshMarcher.farthest_points`'s early-stopping
+        marches, on the cover).
 
         Parameters
         ----------
         n : int
-            Number of points, ``1 .. n_vertices``.
+            Number of points, ``1 ..`` the number of vertices in some face.
         first : int, optional
+            A vertex in some face.
         return_radius : bool, optional
             Also return the covering radius before each pick.
 
@@ -154,18 +210,29 @@ class IntrinsicMarcher:
         -------
         points : (n,) int64 array
         radius : (n,) float64 array
-            Only with ``return_radius``.
+            Only with ``return_radius``; ``radius[0] = inf``.
+
+        Raises
+        ------
+        ValueError, TypeError
+            ``n`` or ``first`` not an integer in range, ``first`` in no face.
         """
-        if not 1 <= int(n) <= self.n_vertices:
-            raise ValueError(f"`n` must lie in 1 .. {self.n_vertices}; got {n}")
-        picks = [int(self._sources(first)[0])]
-        d = self.distance(picks[0])
-        radius = [np.inf]
-        for _ in range(int(n) - 1):
-            reach = np.where(np.isfinite(d), d, -1.0)
-            nxt = int(np.argmax(reach))
-            radius.append(float(d[nxt]))
-            picks.append(nxt)
-            d = np.minimum(d, self.distance(nxt))
-        out = np.array(picks, dtype=np.int64)
-        return (out, np.array(radius)) if return_radius else out
+        n_eligible = int(self._used.sum())
+        if isinstance(n, bool) or not isinstance(n, numbers.Integral):
+            raise TypeError(f"`n` must be an integer; got {type(n).__name__}")
+        if not 1 <= int(n) <= n_eligible:
+            raise ValueError(f"`n` must lie in 1 .. {n_eligible} (the vertices in some face); "
+                             f"got {n}")
+        start = int(self._sources(first)[0])
+        if not self._used[start]:
+            raise ValueError(f"`first` = {start} is a vertex in no face; pick a mesh vertex")
+        points = np.empty(int(n), np.int64)
+        radius = np.empty(int(n))
+        points[0] = start
+        radius[0] = np.inf
+        _mesh_kernels.farthest_points(self._table, self._rank, _NO_VALUE, False, self._used,
+                                      points, radius, np.full(self.n_vertices, np.inf),
+                                      np.zeros(self.n_vertices, np.bool_), 0, int(n),
+                                      *self._heap())
+        radius *= self._scale
+        return (points, radius) if return_radius else points

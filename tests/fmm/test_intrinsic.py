@@ -16,7 +16,8 @@ def test_fin_is_reached_by_unfolding_across_its_edge():
     v = np.array([[0.0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0.5, 0.5, 1]])
     f = np.array([[0, 1, 2], [0, 2, 3], [0, 2, 4]])
     d = IntrinsicMarcher(v, f).distance(1)
-    assert np.allclose(d, [1, 0, 1, np.sqrt(2), 1 / np.sqrt(2) + 1], rtol=1e-12)
+    # the table stores float32 lengths and layouts (MeshMarcher's): 6e-8 relative each
+    assert np.allclose(d, [1, 0, 1, np.sqrt(2), 1 / np.sqrt(2) + 1], rtol=1e-6, atol=0)
 
 
 def test_flat_grid_with_a_sliver_is_euclidean_to_first_order():
