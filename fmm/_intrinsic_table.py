@@ -2,11 +2,15 @@
 
 :func:`meshgeo.tufted_delaunay` gives the intrinsic Delaunay triangulation of a mesh's tufted cover
 as faces, per-side lengths and a gluing (``twin``). MeshMarcher's table needs only per-face edge
-lengths and the face across each edge (``fmm._mesh_table``: the corner triangles, the virtual
+lengths and the faces across the edges (``fmm._mesh_table``: the corner triangles, the virtual
 splits of obtuse corners by unfolding, the wide stencil), so the same table and the same march
-kernel run on the cover: the neighbours come from the gluing, never from vertex indices (two
-sheets and every glued face of a non-manifold edge share their vertex labels), and the vertices
-are put in locality order by their input positions.
+kernel run on the cover. The corner triangles are found here by a halfedge version of
+``_mesh_table._fill_corner_triangles``: the unfolding crosses an edge into the face glued there
+and finds its corners by the gluing, never by vertex labels, because in the cover labels do not
+name corners (the two sheets and every face of a non-manifold edge share them, and the flips make
+faces with a repeated label: a loop edge around an obtuse corner at a boundary, 170 of the 28152
+faces on FAUST with 300 fins). The grouping into the table is ``_mesh_table``'s; the vertices are
+put in locality order by their input positions.
 
 Both sheets of a manifold part of the cover give the same corner triangles; each distinct one is
 kept once (:func:`_distinct_triangles`), so the table of a closed manifold mesh whose cover needs
@@ -14,29 +18,174 @@ no flip is MeshMarcher's own.
 """
 
 import numpy as np
+from numba import njit
 
 from . import _mesh_table as _mt
+from ._mesh_table import MAX_UNFOLD_STEPS, _put, _unfold_vertex
 
 
-def cover_arrays(faces, side_lengths, twin):
-    """``(lengths, neighbour)`` in :mod:`fmm._mesh_table`'s conventions for a cover.
+def cover_lengths(side_lengths):
+    """``lengths[k, c]``, the side of face ``k`` opposite corner ``c`` (``_mesh_table``'s
+    convention), from ``side_lengths[k, i]``, the side from corner ``i`` to ``i + 1``
+    (:attr:`meshgeo.IntrinsicTriangulation.face_lengths`)."""
+    return np.ascontiguousarray(side_lengths[:, [1, 2, 0]])
 
-    ``faces`` (F, 3), ``side_lengths[k, i]`` the side from corner ``i`` to ``i + 1``
-    (:attr:`meshgeo.IntrinsicTriangulation.face_lengths`), ``twin`` (3 F,) the glued halfedge
-    (halfedge ``3 k + i`` runs from corner ``i`` to ``i + 1``). Returns ``lengths[k, c]``, the
-    side opposite corner ``c``, and ``neighbour[k, c]``, the face glued across that side, or -1
-    where the glued face is ``k`` itself or either face repeats a vertex label (the unfolding of
-    ``_mesh_table`` finds a face's corners by their labels, which must then be distinct).
-    """
-    m = faces.shape[0]
-    side = (np.arange(3) + 1) % 3  # the side opposite corner c runs from corner c + 1
-    lengths = np.ascontiguousarray(side_lengths[:, side])
-    neighbour = twin.reshape(m, 3)[:, side] // 3
-    repeated = (faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2]) | (
-        faces[:, 0] == faces[:, 2])
-    bad = (neighbour == np.arange(m)[:, None]) | repeated[:, None] | repeated[neighbour]
-    neighbour[bad] = -1
-    return lengths, np.ascontiguousarray(neighbour, dtype=np.int64)
+
+@njit(cache=True, nogil=True)
+def _split_vertex(faces, lengths, twin, k, c, ax, ay, bx, by, seen_vertex, seen_pos):
+    """``_mesh_table._split_vertex`` on halfedges: unfold across the side opposite the obtuse
+    corner ``c`` of face ``k`` (at the origin, its other corners at A, B), each step into the
+    face glued across the side crossed (halfedge ``3 f + i`` runs from corner ``i`` to
+    ``i + 1``; a glued pair runs in opposite directions), until a vertex falls in the acute cone.
+    Same returns: ``(vertex, dx, dy, n_seen, steps)``."""
+    q = faces[k, c]
+    ux, uy, wx, wy = ax, ay, bx, by
+    px, py = 0.0, 0.0
+    lx, ly, hx, hy = ax, ay, bx, by
+    h = 3 * k + (c + 1) % 3  # from u (at A) to w (at B)
+    n_seen = 0
+    for step in range(1, MAX_UNFOLD_STEPS + 1):
+        g = twin[h]  # w -> u in the next face
+        nxt = g // 3
+        cw = g % 3
+        cu = (cw + 1) % 3
+        cx = (cw + 2) % 3
+        x = faces[nxt, cx]
+        if x == q:
+            break
+        xx, xy = _unfold_vertex(ux, uy, wx, wy, lengths[nxt, cw], lengths[nxt, cu], px, py)
+        if not (xx == xx):
+            break
+        dot_a = xx * ax + xy * ay
+        dot_b = xx * bx + xy * by
+        if dot_a >= 0.0 and dot_b >= 0.0:
+            return x, xx, xy, n_seen, step
+        if lx * xy - ly * xx >= 0.0 and xx * hy - xy * hx >= 0.0:
+            seen_vertex[n_seen] = x
+            seen_pos[n_seen, 0] = xx
+            seen_pos[n_seen, 1] = xy
+            n_seen += 1
+        if dot_b < 0.0:
+            # X on A's side: cross the side x -> w (opposite u)
+            px, py = ux, uy
+            ux, uy = xx, xy
+            h = 3 * nxt + cx
+            if lx * xy - ly * xx > 0.0:
+                lx, ly = xx, xy
+        else:
+            # X on B's side: cross the side u -> x (opposite w)
+            px, py = wx, wy
+            wx, wy = xx, xy
+            h = 3 * nxt + cu
+            if xx * hy - xy * hx > 0.0:
+                hx, hy = xx, xy
+    return -1, np.nan, np.nan, n_seen, MAX_UNFOLD_STEPS
+
+
+@njit(cache=True, nogil=True)
+def _across_vertex(faces, lengths, twin, k, c, ax, ay, bx, by):
+    """``_mesh_table._across_vertex`` on halfedges: the vertex of the face glued across the side
+    opposite corner ``c`` and its unfolded position, if strictly inside the corner's wedge."""
+    g = twin[3 * k + (c + 1) % 3]
+    nxt = g // 3
+    cw = g % 3
+    cu = (cw + 1) % 3
+    x = faces[nxt, (cw + 2) % 3]
+    if x == faces[k, c]:
+        return -1, np.nan, np.nan
+    xx, xy = _unfold_vertex(ax, ay, bx, by, lengths[nxt, cw], lengths[nxt, cu], 0.0, 0.0)
+    if not (xx == xx):
+        return -1, np.nan, np.nan
+    if ax * xy - ay * xx > 0.0 and xx * by - xy * bx > 0.0:
+        return x, xx, xy
+    return -1, np.nan, np.nan
+
+
+@njit(cache=True, nogil=True)
+def _fill_corner_triangles(faces, lengths, twin, corners, wide_below, tq, tu, tw, pos):
+    """``_mesh_table._fill_corner_triangles`` on a cover, corner after corner in the order of
+    ``corners`` (indices ``3 k + c``, grouped by vertex): the same triangles (own face, the
+    split of an obtuse corner or of a wide acute one, virtual edges to the unfolded vertices
+    seen), with the unfolding on halfedges. A corner whose other two corners carry its own label
+    or one label gives bare edges (triangles ``(q; x, x)``) to the distinct others instead of a
+    face; a split vertex with the label of a side's end gives a virtual edge beside the corner's
+    own face. Returns ``(n_tri, n_split)``, or ``(-1, 0)`` when the arrays are too small."""
+    capacity = tq.shape[0]
+    seen_vertex = np.empty(MAX_UNFOLD_STEPS, np.int64)
+    seen_pos = np.empty((MAX_UNFOLD_STEPS, 2))
+    n_tri = np.int64(0)
+    n_split = 0
+    for jj in range(corners.shape[0]):
+        k = corners[jj] // 3
+        c = corners[jj] % 3
+        if n_tri + MAX_UNFOLD_STEPS + 3 > capacity:
+            return -1, 0
+        q = faces[k, c]
+        a = faces[k, (c + 1) % 3]
+        b = faces[k, (c + 2) % 3]
+        la = lengths[k, (c + 2) % 3]
+        lb = lengths[k, (c + 1) % 3]
+        lab = lengths[k, c]
+        if a == q or b == q:  # a side from q to itself: bare edges to the others
+            if a != q:
+                _put(tq, tu, tw, pos, n_tri, q, a, a, la, 0.0, la, 0.0)
+                n_tri += 1
+            if b != q:
+                _put(tq, tu, tw, pos, n_tri, q, b, b, lb, 0.0, lb, 0.0)
+                n_tri += 1
+            continue
+        ax, ay = la, 0.0
+        bx, by = lb, 0.0
+        split = -1
+        steps = 1
+        dx, dy = 0.0, 0.0
+        if la > 0.0 and lb > 0.0:
+            cos_q = ((la - lab) * (la + lab) + lb * lb) / (2.0 * la * lb)
+            cos_q = min(1.0, max(-1.0, cos_q))
+            bx = lb * cos_q
+            by = lb * np.sqrt(max(0.0, 1.0 - cos_q * cos_q))
+            if by > 0.0 and cos_q < 0.0:
+                split, dx, dy, n_seen, steps = _split_vertex(faces, lengths, twin, k, c, ax, ay,
+                                                             bx, by, seen_vertex, seen_pos)
+                for i in range(n_seen):
+                    x = seen_vertex[i]
+                    _put(tq, tu, tw, pos, n_tri, q, x, x, seen_pos[i, 0], seen_pos[i, 1],
+                         seen_pos[i, 0], seen_pos[i, 1])
+                    n_tri += 1
+            elif by > 0.0 and cos_q < wide_below:
+                split, dx, dy = _across_vertex(faces, lengths, twin, k, c, ax, ay, bx, by)
+        if split >= 0 and (steps > 1 or split == a or split == b):
+            # as in _mesh_table: a split vertex several faces away gives a virtual edge only; so
+            # does one with the label of a, b (its two triangles would have one base twice)
+            _put(tq, tu, tw, pos, n_tri, q, split, split, dx, dy, dx, dy)
+            n_tri += 1
+            split = -1
+        if split >= 0:
+            n_split += 1
+            _put(tq, tu, tw, pos, n_tri, q, a, split, ax, ay, dx, dy)
+            _put(tq, tu, tw, pos, n_tri + 1, q, split, b, dx, dy, bx, by)
+            n_tri += 2
+        elif a == b:  # both ends of the opposite side at one vertex (a loop): two bare edges
+            _put(tq, tu, tw, pos, n_tri, q, a, a, ax, ay, ax, ay)
+            _put(tq, tu, tw, pos, n_tri + 1, q, b, b, bx, by, bx, by)
+            n_tri += 2
+        else:
+            _put(tq, tu, tw, pos, n_tri, q, a, b, ax, ay, bx, by)
+            n_tri += 1
+    return n_tri, n_split
+
+
+def _corner_triangles(faces, lengths, twin, corners, wide_below):
+    """:func:`_fill_corner_triangles` in arrays doubled until they fit (``6 F + 64`` first)."""
+    capacity = 6 * faces.shape[0] + 64
+    while True:
+        tq, tu, tw = (np.empty(capacity, np.int32) for _ in range(3))
+        pos = np.empty((capacity, 4))
+        n_tri, n_split = _fill_corner_triangles(faces, lengths, twin, corners, wide_below,
+                                                tq, tu, tw, pos)
+        if n_tri >= 0:
+            return tq[:n_tri], tu[:n_tri], tw[:n_tri], pos[:n_tri], n_split
+        capacity *= 2
 
 
 def _distinct_triangles(tq, tu, tw, pos):
@@ -60,30 +209,33 @@ def _distinct_triangles(tq, tu, tw, pos):
     return tq[keep], tu[keep], tw[keep], pos[keep]
 
 
-def build_cover_table(v, faces, lengths, neighbour, wide_below, rtol):
-    """``(table, n_split, order, rank)`` as :func:`fmm._mesh_table.build_update_table`, on the
-    faces, lengths and neighbours of a cover (see :func:`cover_arrays`); ``v`` (n, 3) only orders
-    the vertices (:func:`fmm._mesh_table.locality_order`).
-
-    The steps of ``_mesh_table._build_update_table`` after its lengths and neighbours, with the
-    neighbours carried through the reordering of the faces and the sheets' repeated triangles
-    dropped before grouping.
-    """
+def build_cover_table(v, faces, lengths, twin, wide_below, rtol, edges=None, edge_lengths=None):
+    """``(table, n_split, order, rank)`` as :func:`fmm._mesh_table.build_update_table`, on a
+    cover: ``faces`` (F, 3) vertex labels of ``v``, ``lengths`` (F, 3) (:func:`cover_lengths`),
+    ``twin`` (3 F,) its gluing; ``v`` (n, 3) only orders the vertices
+    (:func:`fmm._mesh_table.locality_order`). ``edges`` ((k, 2) labels) with ``edge_lengths``
+    ((k,)), optional: paths on the surface added as edges both ways (the input mesh's edges,
+    some flipped away in the cover)."""
     n = v.shape[0]
     order, rank = _mt.locality_order(v)
-    faces = rank[faces]
-    ptr, face_of = _mt.vertex_face_csr(faces, n)
-    perm, inverse = _mt.faces_by_first_vertex(faces, n)
-    repeated = np.flatnonzero((faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2])
-                              | (faces[:, 0] == faces[:, 2]))
-    faces = np.ascontiguousarray(faces[perm])
-    lengths = np.ascontiguousarray(lengths[perm])
-    neighbour = neighbour[perm]
-    neighbour = np.ascontiguousarray(np.where(neighbour >= 0, inverse[neighbour], -1))
-    face_of = inverse[face_of]
-    tq, tu, tw, pos, n_split = _mt._corner_triangles(faces, lengths, neighbour, ptr, face_of,
-                                                     float(wide_below),
-                                                     degenerate=inverse[repeated])
+    faces = np.ascontiguousarray(rank[faces])
+    corners = np.argsort(faces.ravel(), kind="stable")  # corner after corner, vertex after vertex
+    tq, tu, tw, pos, n_split = _corner_triangles(faces, np.ascontiguousarray(lengths),
+                                                 np.ascontiguousarray(twin, dtype=np.int64),
+                                                 corners, float(wide_below))
+    if edges is not None and len(edges):
+        e = rank[np.asarray(edges)]
+        q = np.concatenate([e[:, 0], e[:, 1]]).astype(np.int32)
+        x = np.concatenate([e[:, 1], e[:, 0]]).astype(np.int32)
+        r = np.concatenate([edge_lengths, edge_lengths])
+        zero = np.zeros_like(r)
+        # after each target's own triangles (stable), so that _group_table merges a bare edge
+        # into the group its base already has for that target
+        at = np.argsort(np.concatenate([tq, q]), kind="stable")
+        tq = np.concatenate([tq, q])[at]
+        tu = np.concatenate([tu, x])[at]
+        tw = np.concatenate([tw, x])[at]
+        pos = np.concatenate([pos, np.column_stack([r, zero, r, zero])])[at]
     tq, tu, tw, pos = _distinct_triangles(tq, tu, tw, pos)
     table = _mt._two_entry_table(*_mt._group_table(n, tq, tu, tw, pos, float(rtol)))
     return table, n_split, order.astype(np.int32), rank.astype(np.int32)

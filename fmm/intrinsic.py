@@ -79,7 +79,8 @@ class IntrinsicMarcher:
     """
 
     def __init__(self, vertices: npt.ArrayLike, faces: npt.ArrayLike, *,
-                 mollify_factor: float = MOLLIFY_FACTOR, stencil: str = "wide") -> None:
+                 mollify_factor: float = MOLLIFY_FACTOR, stencil: str = "wide",
+                 input_edges: bool = True) -> None:
         v, f = as_mesh(vertices, faces)
         if isinstance(mollify_factor, (bool, np.bool_)) or not isinstance(
                 mollify_factor, (int, float, np.integer, np.floating)):
@@ -110,9 +111,15 @@ class IntrinsicMarcher:
         # the cover of the mesh divided by its extent (the table stores float32 lengths)
         t = tufted_delaunay(v[used] / scale, np.ascontiguousarray(new_index[f]),
                             mollify_factor=float(mollify_factor))
-        lengths, neighbour = _intrinsic_table.cover_arrays(t.faces, t.face_lengths, t.twin)
+        edges = edge_lengths = None
+        if input_edges:
+            edges = np.unique(np.sort(np.vstack([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]),
+                                      axis=1), axis=0)
+            d = (v[edges[:, 0]] - v[edges[:, 1]]) / scale
+            edge_lengths = np.sqrt((d * d).sum(axis=1)) + t.mollification
         self._table, self.n_split, self._order, self._rank = _intrinsic_table.build_cover_table(
-            v / scale, old[t.faces], lengths, neighbour, STENCILS[stencil], ZERO_AREA_RTOL)
+            v / scale, old[t.faces], _intrinsic_table.cover_lengths(t.face_lengths), t.twin,
+            STENCILS[stencil], ZERO_AREA_RTOL, edges, edge_lengths)
         self._scale = scale
         self._used = used
         self._heaps = threading.local()  # each thread's heap and work arrays, kept
