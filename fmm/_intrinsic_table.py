@@ -19,6 +19,8 @@ no flip is MeshMarcher's own.
 
 import numpy as np
 from numba import njit
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from . import _mesh_table as _mt
 from ._mesh_table import MAX_UNFOLD_STEPS, _put, _unfold_vertex
@@ -239,3 +241,74 @@ def build_cover_table(v, faces, lengths, twin, wide_below, rtol, edges=None, edg
     tq, tu, tw, pos = _distinct_triangles(tq, tu, tw, pos)
     table = _mt._two_entry_table(*_mt._group_table(n, tq, tu, tw, pos, float(rtol)))
     return table, n_split, order.astype(np.int32), rank.astype(np.int32)
+
+
+def cut_non_manifold(v, f):
+    """``(v_cut, f_cut, original)``: the mesh cut along its non-manifold edges for geodesics.
+
+    At an edge of ``k >= 3`` faces, the faces are paired greedily by the angle between them
+    through the edge, the flattest pair first (a surface continuing straight across), and stay
+    glued in pairs there; every face left unpaired (a fin, an odd sheet) is cut off along it.
+    Then each vertex gets one copy per fan of corners still joined across the glued edges (a
+    non-manifold vertex, two cones touching, gets several). ``f_cut`` names the copies,
+    ``v_cut = v[original]``; the first copy of vertex ``i`` keeps label ``i``, the others come
+    after ``len(v)``. The tufted cover of the cut mesh glues a fin to the two faces beside it in
+    angular order, so its flips joined the fin's triangles to the surface's (the fin's tip and
+    the surface vertices across the edge), making paths across the edge go round the fin: on a
+    bumpy sphere with 102 fins, 7 % more error than without flips. Cut, the surface is flipped on
+    its own and a fin is reached from the ends of its edge, as in :class:`fmm.MeshMarcher`.
+    """
+    m = len(f)
+    n = len(v)
+    side_a = f.ravel()
+    side_b = f[:, [1, 2, 0]].ravel()
+    lo = np.minimum(side_a, side_b)
+    hi = np.maximum(side_a, side_b)
+    order = np.lexsort((hi, lo))
+    key_lo, key_hi = lo[order], hi[order]
+    new_edge = np.r_[True, (key_lo[1:] != key_lo[:-1]) | (key_hi[1:] != key_hi[:-1])]
+    starts = np.flatnonzero(new_edge)
+    counts = np.diff(np.r_[starts, len(order)])
+    partner = np.full(3 * m, -1, dtype=np.int64)  # side glued to side
+    two = starts[counts == 2]
+    partner[order[two]] = order[two + 1]
+    partner[order[two + 1]] = order[two]
+    for s, c in zip(starts[counts > 2], counts[counts > 2]):
+        sides = order[s:s + c]
+        a, b = v[lo[sides[0]]], v[hi[sides[0]]]
+        axis = (b - a) / max(np.linalg.norm(b - a), 1e-300)
+        third = v[f[sides // 3, (sides % 3 + 2) % 3]] - a
+        out = third - np.outer(third @ axis, axis)
+        out /= np.maximum(np.linalg.norm(out, axis=1), 1e-300)[:, None]
+        cos = out @ out.T  # -1: flat continuation
+        np.fill_diagonal(cos, np.inf)
+        free = np.ones(c, dtype=bool)
+        for flat in np.argsort(cos, axis=None):
+            i, j = divmod(int(flat), c)
+            if free[i] and free[j] and i != j and np.isfinite(cos[i, j]):
+                partner[sides[i]] = sides[j]
+                partner[sides[j]] = sides[i]
+                free[i] = free[j] = False
+    # corners 3 k + i joined across the glued sides: side h runs from corner h to h + 1 of its
+    # face, its partner g between the same two vertices, either way round
+    h = np.flatnonzero(partner > np.arange(3 * m))
+    g = partner[h]
+    h_next = 3 * (h // 3) + (h % 3 + 1) % 3
+    g_next = 3 * (g // 3) + (g % 3 + 1) % 3
+    same = side_a[h] == side_a[g]
+    rows = np.r_[h, h_next]
+    cols = np.r_[np.where(same, g, g_next), np.where(same, g_next, g)]
+    graph = coo_matrix((np.ones(len(rows), np.int8), (rows, cols)), shape=(3 * m, 3 * m))
+    _, roots = connected_components(graph, directed=False)
+    vertex = f.ravel()
+    # one label per (vertex, root): the first root of each vertex keeps the vertex's label
+    unique_roots, first_corner, inverse = np.unique(roots, return_index=True, return_inverse=True)
+    root_vertex = vertex[first_corner]
+    by_vertex = np.lexsort((first_corner, root_vertex))
+    is_first = np.r_[True, root_vertex[by_vertex][1:] != root_vertex[by_vertex][:-1]]
+    label = np.empty(len(unique_roots), dtype=np.int64)
+    label[by_vertex[is_first]] = root_vertex[by_vertex[is_first]]
+    extra = by_vertex[~is_first]
+    label[extra] = n + np.arange(len(extra))
+    original = np.r_[np.arange(n), root_vertex[extra]]
+    return v[original], label[inverse].reshape(m, 3), original

@@ -80,7 +80,7 @@ class IntrinsicMarcher:
 
     def __init__(self, vertices: npt.ArrayLike, faces: npt.ArrayLike, *,
                  mollify_factor: float = MOLLIFY_FACTOR, stencil: str = "wide",
-                 input_edges: bool = True) -> None:
+                 input_edges: bool = True, cut_non_manifold: bool = True) -> None:
         v, f = as_mesh(vertices, faces)
         if isinstance(mollify_factor, (bool, np.bool_)) or not isinstance(
                 mollify_factor, (int, float, np.integer, np.floating)):
@@ -98,10 +98,15 @@ class IntrinsicMarcher:
                           "dropped", MeshWarning, stacklevel=2)
             f = f[~repeated]
         n = len(v)
-        used = np.zeros(n, dtype=bool)
+        if cut_non_manifold:
+            v_cut, f, original = _intrinsic_table.cut_non_manifold(v, f)
+        else:
+            v_cut, original = v, np.arange(n)
+        n_cut = len(v_cut)
+        used = np.zeros(n_cut, dtype=bool)
         used[f.ravel()] = True
         with np.errstate(over="ignore"):
-            extent = float(np.max(np.ptp(v[used], axis=0)))
+            extent = float(np.max(np.ptp(v_cut[used], axis=0)))
         if not np.isfinite(extent):
             raise ValueError("`vertices` span more than the float64 range (their extent "
                              "overflows); rescale the mesh")
@@ -109,17 +114,23 @@ class IntrinsicMarcher:
         old = np.flatnonzero(used)
         new_index = np.cumsum(used) - 1
         # the cover of the mesh divided by its extent (the table stores float32 lengths)
-        t = tufted_delaunay(v[used] / scale, np.ascontiguousarray(new_index[f]),
+        t = tufted_delaunay(v_cut[used] / scale, np.ascontiguousarray(new_index[f]),
                             mollify_factor=float(mollify_factor))
-        edges = edge_lengths = None
+        # bare edges: the copies of a vertex to it (length 0) and, with input_edges, the input's
+        # edges (paths on the surface, some flipped away in the cover)
+        copies = np.arange(n, n_cut)
+        edges = np.column_stack([copies, original[copies]])
+        edge_lengths = np.zeros(len(copies))
         if input_edges:
-            edges = np.unique(np.sort(np.vstack([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]),
+            sides = np.unique(np.sort(np.vstack([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]),
                                       axis=1), axis=0)
-            d = (v[edges[:, 0]] - v[edges[:, 1]]) / scale
-            edge_lengths = np.sqrt((d * d).sum(axis=1)) + t.mollification
+            d = (v_cut[sides[:, 0]] - v_cut[sides[:, 1]]) / scale
+            edges = np.vstack([edges, sides])
+            edge_lengths = np.r_[edge_lengths, np.sqrt((d * d).sum(axis=1)) + t.mollification]
         self._table, self.n_split, self._order, self._rank = _intrinsic_table.build_cover_table(
-            v / scale, old[t.faces], _intrinsic_table.cover_lengths(t.face_lengths), t.twin,
+            v_cut / scale, old[t.faces], _intrinsic_table.cover_lengths(t.face_lengths), t.twin,
             STENCILS[stencil], ZERO_AREA_RTOL, edges, edge_lengths)
+        self.n_copies = n_cut - n
         self._scale = scale
         self._used = used
         self._heaps = threading.local()  # each thread's heap and work arrays, kept
@@ -174,12 +185,12 @@ class IntrinsicMarcher:
             raise ValueError(f"`max_distance` must be >= 0 (inf for no limit); got "
                              f"{max_distance}")
         rows = self._rank[self._sources(sources)].astype(np.int64)
-        out = np.empty(self.n_vertices)
-        dist = np.empty(self.n_vertices)
+        out = np.empty(len(self._rank))
+        dist = np.empty(len(self._rank))
         _mesh_kernels.march(self._table, _NO_VALUE, False, rows, float(max_distance) / self._scale,
                             _NO_INDEX, _NO_VALUE, dist, *self._heap(), self._rank, self._scale,
                             out)
-        return out
+        return out[:self.n_vertices]
 
     def distances(self, sources: npt.ArrayLike | None = None) -> npt.NDArray[np.float64]:
         """One march a source.
@@ -194,11 +205,11 @@ class IntrinsicMarcher:
         distances : (k, n) float64 array
         """
         s = np.arange(self.n_vertices) if sources is None else self._sources(sources)
-        out = np.empty((len(s), self.n_vertices))
+        out = np.empty((len(s), len(self._rank)))
         _mesh_kernels.march_rows(self._table, self._rank, _NO_VALUE, False,
                                  np.ascontiguousarray(s, dtype=np.int64), out, self._scale,
                                  np.zeros(1, np.bool_), *self._heap())
-        return out
+        return np.ascontiguousarray(out[:, :self.n_vertices])
 
     def farthest_points(self, n: int, *, first: int = 0, return_radius: bool = False) -> Any:
         """Greedy farthest point sampling (:meth:`fmm.MeshMarcher.farthest_points`'s early-stopping
@@ -224,7 +235,7 @@ class IntrinsicMarcher:
         ValueError, TypeError
             ``n`` or ``first`` not an integer in range, ``first`` in no face.
         """
-        n_eligible = int(self._used.sum())
+        n_eligible = int(self._used[:self.n_vertices].sum())
         if isinstance(n, bool) or not isinstance(n, numbers.Integral):
             raise TypeError(f"`n` must be an integer; got {type(n).__name__}")
         if not 1 <= int(n) <= n_eligible:
@@ -237,9 +248,11 @@ class IntrinsicMarcher:
         radius = np.empty(int(n))
         points[0] = start
         radius[0] = np.inf
-        _mesh_kernels.farthest_points(self._table, self._rank, _NO_VALUE, False, self._used,
-                                      points, radius, np.full(self.n_vertices, np.inf),
-                                      np.zeros(self.n_vertices, np.bool_), 0, int(n),
-                                      *self._heap())
+        eligible = self._used.copy()
+        eligible[self.n_vertices:] = False  # the copies of cut vertices
+        n_table = len(self._rank)
+        _mesh_kernels.farthest_points(self._table, self._rank, _NO_VALUE, False, eligible,
+                                      points, radius, np.full(n_table, np.inf),
+                                      np.zeros(n_table, np.bool_), 0, int(n), *self._heap())
         radius *= self._scale
         return (points, radius) if return_radius else points
