@@ -41,6 +41,12 @@ class IntrinsicMarcher:
         mean edge length): makes zero-area faces proper triangles.
     stencil : {"wide", "compact"}, optional
         :class:`fmm.MeshMarcher`'s stencils, on the cover (default ``"wide"``).
+    input_edges : bool, optional
+        Also update along the input's edges (default): each is a path on the surface, and the
+        flips take some out of the triangulation. Off only to measure the difference.
+    cut_non_manifold : bool, optional
+        Cut the mesh along its non-manifold edges first (default; see Notes). Off only to
+        measure the difference.
 
     Attributes
     ----------
@@ -49,6 +55,10 @@ class IntrinsicMarcher:
         Edges of the cover flipped to make it Delaunay.
     n_split : int
         Corners of the cover updated through a virtual split (both sheets counted).
+    n_copies : int
+        Vertex copies made by cutting along the non-manifold edges (see Notes).
+    mollification : float
+        The length ``ε`` added to every edge (0 unless some face is nearly degenerate).
 
     Raises
     ------
@@ -64,7 +74,16 @@ class IntrinsicMarcher:
     built from the cover's intrinsic edge lengths, and the unfolding crosses an edge into the
     face glued there in the cover, so non-manifold edges and the two sheets need no special case.
     A sliver of the input becomes well-shaped triangles across it (the intrinsic Delaunay
-    triangulation has no angle sum above π opposite any edge). Both sheets of a manifold part
+    triangulation has no angle sum above π opposite any edge). Before the cover, the mesh is cut
+    along its non-manifold edges: at each, the faces are paired flattest first (the surface
+    continuing across) and stay glued in pairs, the others (fins) are cut off, each vertex
+    getting a copy per fan of faces left joined, the copies joined by edges of length 0; a cut-off
+    face is then reached from the ends of its edge, as in :class:`fmm.MeshMarcher` (the tufted
+    cover glues a fin between the faces beside it, and its flips made paths across the edge go
+    round the fin). Distances are at least the length of a surface path only up to the
+    discretisation: on random soups, whose vertices have angle sums far above 2π, some come out
+    below the straight 3-D distance (``docs/library/robust.md``); on meshes of surfaces they
+    do not. Both sheets of a manifold part
     give the same update triangles, kept once: on a mesh whose cover needs no flip (an
     icosphere) the distances are :class:`fmm.MeshMarcher`'s, bitwise. A vertex in no face is
     unreachable (``inf``) unless a source.
@@ -131,6 +150,7 @@ class IntrinsicMarcher:
             v_cut / scale, old[t.faces], _intrinsic_table.cover_lengths(t.face_lengths), t.twin,
             STENCILS[stencil], ZERO_AREA_RTOL, edges, edge_lengths)
         self.n_copies = n_cut - n
+        self.mollification = float(t.mollification) * scale
         self._scale = scale
         self._used = used
         self._heaps = threading.local()  # each thread's heap and work arrays, kept

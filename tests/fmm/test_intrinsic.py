@@ -5,9 +5,12 @@ import warnings
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.sparse.csgraph import dijkstra
 
 from fmm import IntrinsicMarcher, MeshMarcher
-from meshgeo import MeshWarning, grid_mesh, read_mesh
+from meshgeo import MeshWarning, grid_mesh, icosphere, read_mesh
 from tests.conftest import data_file, require_oracle
 from validation.bench.robust import squeezed, with_fins
 
@@ -18,6 +21,100 @@ def test_fin_is_reached_by_unfolding_across_its_edge():
     d = IntrinsicMarcher(v, f).distance(1)
     # the table stores float32 lengths and layouts (MeshMarcher's): 6e-8 relative each
     assert np.allclose(d, [1, 0, 1, np.sqrt(2), 1 / np.sqrt(2) + 1], rtol=1e-6, atol=0)
+
+
+def test_without_flips_it_is_the_mesh_marcher_bitwise():
+    v, f = icosphere(3)
+    ours, raw = IntrinsicMarcher(v, f), MeshMarcher(v, f)
+    assert ours.n_flips == 0 and ours.n_copies == 0 and ours.mollification == 0
+    for s in (0, 100, 641):
+        assert np.array_equal(ours.distance(s), raw.distance(s))
+    assert np.array_equal(ours.distances([3, 7]), raw.distances([3, 7], symmetric=False))
+    a, ra = ours.farthest_points(20, return_radius=True)
+    b, rb = raw.farthest_points(20, return_radius=True)
+    assert np.array_equal(a, b) and np.array_equal(ra, rb)
+    for stencil in ("compact", "wide"):
+        assert np.array_equal(IntrinsicMarcher(v, f, stencil=stencil).distance(5),
+                              MeshMarcher(v, f, stencil=stencil).distance(5))
+
+
+def test_obtuse_boundary_triangle_keeps_its_long_side():
+    # the doubled triangle's long side is flipped into a loop around the obtuse corner: faces
+    # with a repeated vertex, crossed by the unfolding on halfedges (by labels it was 1.786)
+    v = np.array([[0.0, 0, 0], [1.3, 0, 0], [0.2, 0.4, 0]])
+    ours = IntrinsicMarcher(v, [[0, 1, 2]])
+    assert ours.n_flips > 0
+    exact = np.linalg.norm(v[:, None] - v[None], axis=2)
+    assert np.allclose(ours.distances(), exact, rtol=1e-6, atol=0)
+
+
+def test_fins_are_cut_off_and_leave_the_surface_alone():
+    # a flat grid and fins on 12 of its edges: cut off, the grid's distances are those without
+    # fins, and a fin's tip is reached across its edge
+    v, f = grid_mesh(15, jitter=0.2, seed=2)
+    inner = np.flatnonzero((np.abs(v[f][..., :2] - 0.5) < 0.45).all(axis=(1, 2)))  # no boundary
+    e = f[np.random.default_rng(0).choice(inner, 12, replace=False)][:, :2]
+    height = 0.01  # obtuse fins (about 150 degrees at the tip): the cover flips their edges
+    tips = 0.5 * (v[e[:, 0]] + v[e[:, 1]]) + [0.0, 0.0, height]
+    fv = np.vstack([v, tips])
+    ff = np.vstack([f, np.column_stack([e, len(v) + np.arange(12)])])
+    plain = IntrinsicMarcher(v, f)
+    ours = IntrinsicMarcher(fv, ff)
+    assert ours.n_copies == 24  # both ends of each fin's edge
+    for s in (0, 112):
+        d = ours.distance(s)
+        assert np.allclose(d[: len(v)], plain.distance(s), rtol=1e-12, atol=0)
+        # a fin's tip through the fin from its edge: between the straight distance in the plane
+        # to the tip unfolded away from the source, and the edge updates
+        tip = d[len(v):]
+        edge_update = np.minimum(d[e[:, 0]] + np.linalg.norm(tips - v[e[:, 0]], axis=1),
+                                 d[e[:, 1]] + np.linalg.norm(tips - v[e[:, 1]], axis=1))
+        assert np.all(tip <= edge_update * (1 + 1e-6))  # float32 table
+        mid = tips - [0.0, 0.0, height]
+        normal = np.cross(v[e[:, 1]] - v[e[:, 0]], [0.0, 0.0, 1.0])
+        normal /= np.linalg.norm(normal, axis=1)[:, None]
+        normal *= np.sign(((mid - v[s]) * normal).sum(axis=1))[:, None]
+        assert np.all(tip >= np.linalg.norm(mid + height * normal - v[s], axis=1) * (1 - 1e-6))
+    # (uncut, the cover flips the fins' edges, and the grid's distances move by 8.5e-9 only: a flat
+    # grid is marched exactly either way; the bumpy sphere below tells the two apart)
+    assert IntrinsicMarcher(fv, ff, cut_non_manifold=False).n_flips > plain.n_flips
+
+
+def _bumpy_icosphere():
+    v, f = icosphere(4)
+    v = np.asarray(v, float)
+    return v * (1 + 0.08 * np.sin(3 * v[:, :1]) * np.cos(2 * v[:, 1:2])), np.asarray(f)
+
+
+def _gdist_error(marcher, v, f, sources):
+    from validation.gdist_oracle import gdist_distance
+
+    errors = []
+    for s in sources:
+        exact = gdist_distance(v, f, [s])
+        keep = np.isfinite(exact) & (np.arange(len(exact)) != s)
+        d = marcher.distance(s)[: len(exact)]
+        errors.append(np.mean(np.abs(d - exact)[keep] / exact[keep]))
+    return float(np.mean(errors))
+
+
+def test_slivers_and_fins_at_least_as_accurate_as_mesh_marcher():
+    # a bumpy icosphere(4) (2562 vertices) with 73 slivers of aspect 1e6 (neighbours fold) and,
+    # apart, 102 fins; mean relative error against tvb-gdist over 3 sources, measured: slivers
+    # 0.542e-3 against MeshMarcher's 0.612e-3 (0.89), fins 0.480e-3 against 0.491e-3 (0.98;
+    # without the cut along non-manifold edges 0.500e-3, 1.02, so this fails without it)
+    require_oracle("gdist")
+    v, f = _bumpy_icosphere()
+    sources = (0, 854, 1708)
+    slivers = squeezed(v, f, len(f) // 70, 1e-6)
+    fv, ff = with_fins(v, f, len(f) // 50)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MeshWarning)
+        cases = ((slivers, f, slivers, f, 0.95), (fv, ff, v, f, 1.0))
+        for mv, mf, rv, rf, bound in cases:
+            ours = _gdist_error(IntrinsicMarcher(mv, mf), rv, rf, sources)
+            raw = _gdist_error(MeshMarcher(mv, mf), rv, rf, sources)
+            assert ours < bound * raw
 
 
 def test_flat_grid_with_a_sliver_is_euclidean_to_first_order():
@@ -64,10 +161,10 @@ def test_bad_sources_are_refused():
 
 @pytest.mark.slow
 def test_faust_slivers_and_fins_against_tvb_gdist():
-    # mean relative error against tvb-gdist (6 sources, the bench): tr_reg_000 0.285 %
-    # (MeshMarcher 0.238 %), with 200 slivers of squeeze 1e-6 0.310 % (0.273 %), with 300 fins on
-    # the manifold part 0.285 % (0.241 %): within 1.2 times today's marcher (without the unfolded
-    # updates 0.50 %, twice it)
+    # mean relative error against tvb-gdist (6 sources, the bench): tr_reg_000 0.234 %
+    # (MeshMarcher 0.238 %), with 200 slivers of squeeze 1e-6 0.250 % (0.273 %), with 300 fins on
+    # the manifold part 0.234 % (0.241 %); the earlier Dijkstra-order kernel was 1.13-1.2 times
+    # MeshMarcher's error
     from validation.gdist_oracle import gdist_distance
 
     require_oracle("gdist")
@@ -83,4 +180,66 @@ def test_faust_slivers_and_fins_against_tvb_gdist():
             e_ours = np.mean(np.abs(ours.distance(s)[: len(exact)] - exact)[keep] / exact[keep])
             e_raw = np.mean(np.abs(raw.distance(s)[: len(exact)] - exact)[keep] / exact[keep])
             assert e_ours < 0.005
-            assert e_ours < 1.4 * e_raw
+            assert e_ours <= e_raw
+
+
+@pytest.mark.parametrize(("kwargs", "error", "match"), [
+    ({"stencil": "round"}, ValueError, "`stencil` must be one of"),
+    ({"max_distance": -1.0}, ValueError, "`max_distance` must be >= 0"),
+    ({"max_distance": "far"}, TypeError, "`max_distance` must be a real number"),
+])
+def test_bad_options_are_refused(kwargs, error, match):
+    v, f = np.eye(3), [[0, 1, 2]]
+    with pytest.raises(error, match=match):
+        if "stencil" in kwargs:
+            IntrinsicMarcher(v, f, **kwargs)
+        else:
+            IntrinsicMarcher(v, f).distance(0, **kwargs)
+
+
+def test_farthest_points_refuses_bad_counts_and_unused_firsts():
+    v = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [5, 5, 5]])
+    m = IntrinsicMarcher(v, [[0, 1, 2]])
+    with pytest.raises(ValueError, match=r"`n` must lie in 1 .. 3"):
+        m.farthest_points(4)
+    with pytest.raises(TypeError, match="`n` must be an integer"):
+        m.farthest_points(2.0)
+    with pytest.raises(ValueError, match="`first` = 3 is a vertex in no face"):
+        m.farthest_points(2, first=3)
+
+
+def test_max_distance_stops_the_march():
+    v, f = grid_mesh(11)
+    d = IntrinsicMarcher(v, f).distance(0, max_distance=0.5)
+    full = IntrinsicMarcher(v, f).distance(0)
+    assert np.array_equal(np.isinf(d), full > 0.5 + 1e-9) or np.all(np.isinf(d) == (full > 0.5))
+    assert np.array_equal(d[np.isfinite(d)], full[np.isfinite(d)])
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(3, 9), m=st.integers(1, 25),
+       flat=st.booleans(), scale=st.sampled_from([1e-30, 1.0, 1e30]))
+def test_random_soups(seed, n, m, flat, scale):
+    # any soup: a source at 0, reached exactly where the input's edges reach, never longer than
+    # the shortest path along the input's edges (each a path on the surface; plus the
+    # mollification of each), and scaled with the mesh. Not asserted: the straight 3-D distance
+    # as a lower bound, which fast marching on the intrinsic triangles of such soups (vertex angle
+    # sums far above 2 pi) undercuts (docs/library/robust.md)
+    rng = np.random.default_rng(seed)
+    v = rng.standard_normal((n, 3))
+    f = np.array([rng.choice(n, 3, replace=False) for _ in range(m)])
+    if flat:  # nearly planar: slivers and zero-area faces, mollified
+        v[:, 2] *= 1e-7
+    marcher = IntrinsicMarcher(v, f)
+    d = marcher.distances()
+    assert np.all(np.diag(d) == 0) and not np.isnan(d).any() and (d >= 0).all()
+    chord = np.linalg.norm(v[:, None] - v[None], axis=2)
+    w = np.zeros((n, n))
+    for a, b in np.vstack([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]):
+        w[a, b] = w[b, a] = chord[a, b] + marcher.mollification
+    graph = dijkstra(w)
+    assert np.array_equal(np.isfinite(d), np.isfinite(graph))
+    reach = np.isfinite(graph)
+    assert (d[reach] <= graph[reach] * (1 + 1e-6)).all()
+    scaled = IntrinsicMarcher(v * scale, f).distances()
+    assert np.allclose(scaled, d * scale, rtol=1e-6, atol=0)
