@@ -190,24 +190,44 @@ def _corner_triangles(faces, lengths, twin, corners, wide_below):
         capacity *= 2
 
 
+@njit(cache=True, nogil=True)
+def _distinct_mask(tq, tu, tw, pos):
+    """``keep[t]``: triangle ``t`` is the first of its kind within its run of equal targets (the
+    same unordered bases and the same three side lengths in float32, the table's precision).
+    The triangles of a target come in one run (a corner's, vertex after vertex), some 20-40
+    long, so the pairwise test is a few hundred comparisons a vertex (numpy's unique of
+    structured keys took 0.27 s on FAUST, 80 % of the construction)."""
+    n_tri = tq.shape[0]
+    keep = np.empty(n_tri, np.bool_)
+    key = np.empty((n_tri, 5), np.float64)  # a, b, |qa|, |qb|, |ab| (float32 values)
+    for t in range(n_tri):
+        ux, uy, wx, wy = pos[t, 0], pos[t, 1], pos[t, 2], pos[t, 3]
+        lu = np.float64(np.float32(np.sqrt(ux * ux + uy * uy)))
+        lw = np.float64(np.float32(np.sqrt(wx * wx + wy * wy)))
+        base = np.float64(np.float32(np.sqrt((wx - ux) * (wx - ux) + (wy - uy) * (wy - uy))))
+        if tu[t] <= tw[t]:
+            key[t, 0], key[t, 1], key[t, 2], key[t, 3] = tu[t], tw[t], lu, lw
+        else:
+            key[t, 0], key[t, 1], key[t, 2], key[t, 3] = tw[t], tu[t], lw, lu
+        key[t, 4] = base
+    start = 0
+    for t in range(n_tri):
+        if t > 0 and tq[t] != tq[t - 1]:
+            start = t
+        keep[t] = True
+        for r in range(start, t):
+            if keep[r] and (key[r, 0] == key[t, 0] and key[r, 1] == key[t, 1]
+                            and key[r, 2] == key[t, 2] and key[r, 3] == key[t, 3]
+                            and key[r, 4] == key[t, 4]):
+                keep[t] = False
+                break
+    return keep
+
+
 def _distinct_triangles(tq, tu, tw, pos):
-    """The corner triangles with the repeats of a triangle (same target, same unordered bases,
-    the same three side lengths in float32, the precision of the table) dropped, in their order.
-    """
-    lu = np.hypot(pos[:, 0], pos[:, 1])
-    lw = np.hypot(pos[:, 2], pos[:, 3])
-    base = np.hypot(pos[:, 2] - pos[:, 0], pos[:, 3] - pos[:, 1])
-    swap = tu > tw
-    key = np.empty(len(tq), dtype=[("q", np.int32), ("a", np.int32), ("b", np.int32),
-                                   ("la", np.float32), ("lb", np.float32), ("base", np.float32)])
-    key["q"] = tq
-    key["a"] = np.where(swap, tw, tu)
-    key["b"] = np.where(swap, tu, tw)
-    key["la"] = np.where(swap, lw, lu)
-    key["lb"] = np.where(swap, lu, lw)
-    key["base"] = base
-    _, first = np.unique(key, return_index=True)
-    keep = np.sort(first)
+    """The corner triangles without the repeats of one (:func:`_distinct_mask`; both sheets of a
+    manifold part give each twice), in their order."""
+    keep = _distinct_mask(tq, tu, tw, pos)
     return tq[keep], tu[keep], tw[keep], pos[keep]
 
 

@@ -141,8 +141,9 @@ class IntrinsicMarcher:
         edges = np.column_stack([copies, original[copies]])
         edge_lengths = np.zeros(len(copies))
         if input_edges:
-            sides = np.unique(np.sort(np.vstack([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]),
-                                      axis=1), axis=0)
+            a, b = f.ravel(), f[:, [1, 2, 0]].ravel()
+            key = np.unique(np.minimum(a, b) * n_cut + np.maximum(a, b))  # int64 keys: fast
+            sides = np.column_stack([key // n_cut, key % n_cut])
             d = (v_cut[sides[:, 0]] - v_cut[sides[:, 1]]) / scale
             edges = np.vstack([edges, sides])
             edge_lengths = np.r_[edge_lengths, np.sqrt((d * d).sum(axis=1)) + t.mollification]

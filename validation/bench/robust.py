@@ -223,51 +223,105 @@ def with_fins(v, f, n_fins, seed=0):
             np.vstack([f, np.column_stack([e, len(v) + np.arange(n_fins)])]))
 
 
+def curved_grid(squeeze, n=71, seed=3):
+    """A 5041-vertex curved jittered grid (a scan-like surface) with one sliver of ``squeeze``
+    (``tests/spectral/meshes.py``'s ``sliver_surface``)."""
+    from meshgeo import grid_mesh
+
+    v, f = grid_mesh(n, n, jitter=0.2, seed=seed)
+    x, y = v[:, 0], v[:, 1]
+    v = np.column_stack([x, y, 0.15 * np.sin(3 * x) * np.cos(2 * y) + 0.1 * x * y])
+    p, q, r = f[len(f) // 2 + 7]
+    mid = 0.5 * (v[q] + v[r])
+    v[p] = mid + squeeze * (v[p] - mid)
+    return v, f
+
+
+def bumpy_icosphere(level=4):
+    """An icosphere pushed radially by a smooth bump (no flip in its cover)."""
+    from meshgeo import icosphere
+
+    v, f = icosphere(level)
+    v = np.asarray(v, float)
+    return v * (1 + 0.08 * np.sin(3 * v[:, :1]) * np.cos(2 * v[:, 1:2])), np.asarray(f)
+
+
 def _intrinsic_mesh_geodesics(v, f, quick):
     """:class:`fmm.IntrinsicMarcher` and :class:`fmm.MeshMarcher` against tvb-gdist (mean relative
-    error over the vertices where tvb-gdist returns a finite distance, 6 sources), and their time
-    a source, alternated."""
+    error over the vertices where tvb-gdist returns a finite distance, 6 sources, those of them
+    that are vertices), their time a source (``repeats`` alternated rounds a source, median) and
+    their construction time."""
     import warnings
 
     from meshgeo import MeshWarning
     from validation.gdist_oracle import gdist_distance
 
     sources = GEODESIC_SOURCES[:2] if quick else GEODESIC_SOURCES
+    repeats = 1 if quick else 5
     cases = [("faust/tr_reg_000", v, f, v, f)]
     for s in (1e-3, 1e-6):
         vs = squeezed(v, f, 200, s)
         cases.append((f"tr_reg_000, 200 slivers of squeeze {s:g}", vs, f, vs, f))
     fv, ff = with_fins(v, f, 300)
     cases.append(("tr_reg_000 + 300 fins (error on the manifold part)", fv, ff, v, f))
+    for s in (1e-3, 1e-6):
+        gv, gf = curved_grid(s)
+        cases.append((f"curved 71 x 71 jittered grid, one sliver of squeeze {s:g}", gv, gf, gv, gf))
+    bv, bf = bumpy_icosphere()
+    cases.append(("bumpy icosphere(4)", bv, bf, bv, bf))
+    bfv, bff = with_fins(bv, bf, len(bf) // 50)
+    cases.append((f"bumpy icosphere(4) + {len(bf) // 50} fins (error on the manifold part)",
+                  bfv, bff, bv, bf))
+    bsv = squeezed(bv, bf, len(bf) // 70, 1e-6)
+    cases.append((f"bumpy icosphere(4), {len(bf) // 70} slivers of squeeze 1e-06", bsv, bf, bsv,
+                  bf))
     rows = []
     load_before = os.getloadavg()[0]
     for name, mv, mf, rv, rf in cases:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", MeshWarning)
-            raw, intrinsic = MeshMarcher(mv, mf), IntrinsicMarcher(mv, mf)
+            start = time.perf_counter()
+            raw = MeshMarcher(mv, mf)
+            raw_setup = time.perf_counter() - start
+            start = time.perf_counter()
+            intrinsic = IntrinsicMarcher(mv, mf)
+            intrinsic_setup = time.perf_counter() - start
         raw.distance(0)
         intrinsic.distance(0)
         err_raw, err_int, t_raw, t_int, n_inf = [], [], [], [], 0
-        for s in sources:
+        used = [s for s in sources if s < len(rv)]
+        for s in used:
             exact = gdist_distance(rv, rf, [s])
             keep = np.isfinite(exact) & (np.arange(len(exact)) != s)
             n_inf += int((~np.isfinite(exact)).sum())
-            (a,), (b,) = _alternate(lambda s=s: raw.distance(s), lambda s=s: intrinsic.distance(s),
-                                    1)
-            t_raw.append(a)
-            t_int.append(b)
+            a, b = _alternate(lambda s=s: raw.distance(s), lambda s=s: intrinsic.distance(s),
+                              repeats)
+            t_raw.extend(a)
+            t_int.extend(b)
             for m, out in ((raw, err_raw), (intrinsic, err_int)):
                 d = m.distance(s)[: len(exact)]
                 out.append(float(np.mean(np.abs(d[keep] - exact[keep]) / exact[keep])))
         row = {"mesh": name, "n_vertices": int(len(mv)), "n_faces": int(len(mf)),
+               "sources": used,
                "mesh_marcher_error": float(np.mean(err_raw)),
                "intrinsic_error": float(np.mean(err_int)),
+               "error_ratio": float(np.mean(err_int) / np.mean(err_raw)),
+               "mesh_marcher_errors": err_raw,
+               "intrinsic_errors": err_int,
                "mesh_marcher_median_seconds": float(np.median(t_raw)),
                "intrinsic_median_seconds": float(np.median(t_int)),
+               "time_ratio_of_medians": float(np.median(t_int) / np.median(t_raw)),
+               "mesh_marcher_setup_seconds": raw_setup,
+               "intrinsic_setup_seconds": intrinsic_setup,
                "intrinsic_flips": int(intrinsic.n_flips),
+               "intrinsic_vertex_copies": int(intrinsic.n_copies),
                "gdist_unreached": n_inf}
         rows.append(row)
-        print(f"  {name}: MeshMarcher {100 * row['mesh_marcher_error']:.3f} %, intrinsic "
-              f"{100 * row['intrinsic_error']:.3f} % (tvb-gdist inf at {n_inf})")
-    return {"reference": "tvb-gdist exact geodesic", "sources": list(sources), "rows": rows,
+        print(f"  {name}: MeshMarcher {100 * row['mesh_marcher_error']:.4f} %, intrinsic "
+              f"{100 * row['intrinsic_error']:.4f} % (ratio {row['error_ratio']:.3f}; tvb-gdist "
+              f"inf at {n_inf}); a source {1e3 * row['mesh_marcher_median_seconds']:.2f} / "
+              f"{1e3 * row['intrinsic_median_seconds']:.2f} ms; setup {raw_setup:.3f} / "
+              f"{intrinsic_setup:.3f} s")
+    return {"reference": "tvb-gdist exact geodesic", "sources": list(sources),
+            "repeats": repeats, "rows": rows,
             "load": [round(load_before, 2), round(os.getloadavg()[0], 2)]}
