@@ -19,11 +19,13 @@ from meshgeo import MeshWarning, as_mesh, tufted_delaunay
 from meshgeo.tolerances import MOLLIFY_FACTOR, ZERO_AREA_RTOL
 
 from . import _intrinsic_table, _mesh_kernels
+from .mesh import _on_huge_pages  # the same table as MeshMarcher's: the same pages
 
 #: Stencil name -> split the acute corners whose cosine is below this (as MeshMarcher's).
 STENCILS = {"compact": 0.0, "wide": 2.0}
 _NO_INDEX = np.empty(0, np.int64)
 _NO_VALUE = np.empty(0)
+_SCALAR_INDEX = (int, np.int64, np.int32, np.intp)
 
 
 class IntrinsicMarcher:
@@ -155,9 +157,18 @@ class IntrinsicMarcher:
         self._scale = scale
         self._used = used
         self._heaps = threading.local()  # each thread's heap and work arrays, kept
+        self._marches, self._table_moved = 0, False
         self.n_vertices = n
         self.n_flips = t.n_flips
         self.stencil = stencil
+
+    def _marching_table(self, marches=1):
+        """The table, on huge pages from the second march on (as :class:`fmm.MeshMarcher`'s)."""
+        self._marches += marches
+        if self._marches >= 2 and not self._table_moved:
+            self._table_moved = True
+            self._table = _on_huge_pages(self._table)
+        return self._table
 
     def _heap(self):
         """This thread's heap storage and work arrays (``keys, bits, nodes, pos, state``)."""
@@ -205,12 +216,18 @@ class IntrinsicMarcher:
         if np.isnan(max_distance) or max_distance < 0:
             raise ValueError(f"`max_distance` must be >= 0 (inf for no limit); got "
                              f"{max_distance}")
-        rows = self._rank[self._sources(sources)].astype(np.int64)
+        index = sources
+        if type(index) in _SCALAR_INDEX and 0 <= index < self.n_vertices:
+            rows = self._rank[index:index + 1].astype(np.int64)  # the common call: no checks
+        else:
+            rows = self._rank[self._sources(sources)].astype(np.int64)
         out = np.empty(len(self._rank))
-        dist = np.empty(len(self._rank))
-        _mesh_kernels.march(self._table, _NO_VALUE, False, rows, float(max_distance) / self._scale,
-                            _NO_INDEX, _NO_VALUE, dist, *self._heap(), self._rank, self._scale,
-                            out)
+        dist = getattr(self._heaps, "dist", None)
+        if dist is None:
+            dist = self._heaps.dist = np.empty(len(self._rank))
+        _mesh_kernels.march(self._marching_table(), _NO_VALUE, False, rows,
+                            float(max_distance) / self._scale, _NO_INDEX, _NO_VALUE, dist,
+                            *self._heap(), self._rank, self._scale, out)
         return out[:self.n_vertices]
 
     def distances(self, sources: npt.ArrayLike | None = None) -> npt.NDArray[np.float64]:
@@ -227,7 +244,7 @@ class IntrinsicMarcher:
         """
         s = np.arange(self.n_vertices) if sources is None else self._sources(sources)
         out = np.empty((len(s), len(self._rank)))
-        _mesh_kernels.march_rows(self._table, self._rank, _NO_VALUE, False,
+        _mesh_kernels.march_rows(self._marching_table(len(s)), self._rank, _NO_VALUE, False,
                                  np.ascontiguousarray(s, dtype=np.int64), out, self._scale,
                                  np.zeros(1, np.bool_), *self._heap())
         return np.ascontiguousarray(out[:, :self.n_vertices])
@@ -272,8 +289,8 @@ class IntrinsicMarcher:
         eligible = self._used.copy()
         eligible[self.n_vertices:] = False  # the copies of cut vertices
         n_table = len(self._rank)
-        _mesh_kernels.farthest_points(self._table, self._rank, _NO_VALUE, False, eligible,
-                                      points, radius, np.full(n_table, np.inf),
+        _mesh_kernels.farthest_points(self._marching_table(int(n)), self._rank, _NO_VALUE, False,
+                                      eligible, points, radius, np.full(n_table, np.inf),
                                       np.zeros(n_table, np.bool_), 0, int(n), *self._heap())
         radius *= self._scale
         return (points, radius) if return_radius else points

@@ -250,14 +250,14 @@ def _intrinsic_mesh_geodesics(v, f, quick):
     """:class:`fmm.IntrinsicMarcher` and :class:`fmm.MeshMarcher` against tvb-gdist (mean relative
     error over the vertices where tvb-gdist returns a finite distance, 6 sources, those of them
     that are vertices), their time a source (``repeats`` alternated rounds a source, median) and
-    their construction time."""
+    their construction time (first call: the kernels are compiled or loaded before)."""
     import warnings
 
     from meshgeo import MeshWarning
     from validation.gdist_oracle import gdist_distance
 
     sources = GEODESIC_SOURCES[:2] if quick else GEODESIC_SOURCES
-    repeats = 1 if quick else 5
+    repeats = 1 if quick else 10
     cases = [("faust/tr_reg_000", v, f, v, f)]
     for s in (1e-3, 1e-6):
         vs = squeezed(v, f, 200, s)
@@ -294,8 +294,14 @@ def _intrinsic_mesh_geodesics(v, f, quick):
             exact = gdist_distance(rv, rf, [s])
             keep = np.isfinite(exact) & (np.arange(len(exact)) != s)
             n_inf += int((~np.isfinite(exact)).sum())
-            a, b = _alternate(lambda s=s: raw.distance(s), lambda s=s: intrinsic.distance(s),
-                              repeats)
+            # which one runs first alternates from source to source (the second in a round
+            # finds the caches as the first left them)
+            if len(t_raw) // repeats % 2 == 0:
+                a, b = _alternate(lambda s=s: raw.distance(s),
+                                  lambda s=s: intrinsic.distance(s), repeats)
+            else:
+                b, a = _alternate(lambda s=s: intrinsic.distance(s),
+                                  lambda s=s: raw.distance(s), repeats)
             t_raw.extend(a)
             t_int.extend(b)
             for m, out in ((raw, err_raw), (intrinsic, err_int)):
@@ -311,6 +317,7 @@ def _intrinsic_mesh_geodesics(v, f, quick):
                "mesh_marcher_median_seconds": float(np.median(t_raw)),
                "intrinsic_median_seconds": float(np.median(t_int)),
                "time_ratio_of_medians": float(np.median(t_int) / np.median(t_raw)),
+               "median_round_ratio": float(np.median(np.array(t_int) / np.array(t_raw))),
                "mesh_marcher_setup_seconds": raw_setup,
                "intrinsic_setup_seconds": intrinsic_setup,
                "intrinsic_flips": int(intrinsic.n_flips),
@@ -320,7 +327,8 @@ def _intrinsic_mesh_geodesics(v, f, quick):
         print(f"  {name}: MeshMarcher {100 * row['mesh_marcher_error']:.4f} %, intrinsic "
               f"{100 * row['intrinsic_error']:.4f} % (ratio {row['error_ratio']:.3f}; tvb-gdist "
               f"inf at {n_inf}); a source {1e3 * row['mesh_marcher_median_seconds']:.2f} / "
-              f"{1e3 * row['intrinsic_median_seconds']:.2f} ms; setup {raw_setup:.3f} / "
+              f"{1e3 * row['intrinsic_median_seconds']:.2f} ms (median round ratio "
+              f"{row['median_round_ratio']:.2f}); setup {raw_setup:.3f} / "
               f"{intrinsic_setup:.3f} s")
     return {"reference": "tvb-gdist exact geodesic", "sources": list(sources),
             "repeats": repeats, "rows": rows,
