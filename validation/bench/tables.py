@@ -277,12 +277,13 @@ def robust_table(payload, bench_dir=BENCH_DIR):
                           for pose, e in geo["other_poses"].items()) + "."]
     mesh = r.get("intrinsic_mesh_geodesics")
     if mesh:
-        lines += ["", "| mesh geodesics against tvb-gdist | `MeshMarcher` (raw mesh) | "
-                      "`IntrinsicMarcher` (intrinsic Delaunay cover) | time a source, raw / "
-                      "intrinsic |", "|---|---|---|---|"]
+        lines += ["", "| mesh geodesics against tvb-gdist (mean relative error) | `MeshMarcher` "
+                      "(raw mesh) | `IntrinsicMarcher` (intrinsic Delaunay cover) | intrinsic / "
+                      "raw | time a source, raw / intrinsic |", "|---|---|---|---|---|"]
         for row in mesh["rows"]:
-            lines.append(f"| {row['mesh']} | {100 * row['mesh_marcher_error']:.2f}% | "
-                         f"{100 * row['intrinsic_error']:.2f}% | "
+            lines.append(f"| {row['mesh']} | {100 * row['mesh_marcher_error']:.3g}% | "
+                         f"{100 * row['intrinsic_error']:.3g}% | "
+                         f"{_ratio(row['intrinsic_error'] / row['mesh_marcher_error'])} | "
                          f"{_seconds(row['mesh_marcher_median_seconds'])} / "
                          f"{_seconds(row['intrinsic_median_seconds'])} |")
     return "\n".join(lines)
