@@ -231,13 +231,36 @@ def _distinct_triangles(tq, tu, tw, pos):
     return tq[keep], tu[keep], tw[keep], pos[keep]
 
 
-def build_cover_table(v, faces, lengths, twin, wide_below, rtol, edges=None, edge_lengths=None):
+def face_triangles(faces, lengths):
+    """The update triangles ``(tq, tu, tw, pos)`` of every corner of ``faces`` in their own
+    plane: corner ``c`` of face ``k`` at the origin, its next corner at ``(|qa|, 0)``, the other
+    above (``lengths[k, c]`` the side opposite corner ``c``); a face with a zero or negative
+    area (by its lengths) gives none."""
+    m = faces.shape[0]
+    tq, tu, tw = (np.empty(3 * m, np.int32) for _ in range(3))
+    pos = np.zeros((3 * m, 4))
+    for c in range(3):
+        rows = slice(c * m, (c + 1) * m)
+        la, lb, lab = lengths[:, (c + 2) % 3], lengths[:, (c + 1) % 3], lengths[:, c]
+        tq[rows], tu[rows], tw[rows] = faces[:, c], faces[:, (c + 1) % 3], faces[:, (c + 2) % 3]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            cos_q = np.clip(((la - lab) * (la + lab) + lb * lb) / (2.0 * la * lb), -1.0, 1.0)
+        pos[rows, 0] = la
+        pos[rows, 2] = lb * cos_q
+        pos[rows, 3] = lb * np.sqrt(np.maximum(0.0, 1.0 - cos_q * cos_q))
+    good = np.isfinite(pos).all(axis=1) & (pos[:, 3] > 0.0)
+    return tq[good], tu[good], tw[good], pos[good]
+
+
+def build_cover_table(v, faces, lengths, twin, wide_below, rtol, edges=None, edge_lengths=None,
+                      extra=None):
     """``(table, n_split, order, rank)`` as :func:`fmm._mesh_table.build_update_table`, on a
     cover: ``faces`` (F, 3) vertex labels of ``v``, ``lengths`` (F, 3) (:func:`cover_lengths`),
     ``twin`` (3 F,) its gluing; ``v`` (n, 3) only orders the vertices
     (:func:`fmm._mesh_table.locality_order`). ``edges`` ((k, 2) labels) with ``edge_lengths``
     ((k,)), optional: paths on the surface added as edges both ways (the input mesh's edges,
-    some flipped away in the cover)."""
+    some flipped away in the cover). ``extra``, optional: more update triangles
+    ``(tq, tu, tw, pos)`` in ``v``'s labels (:func:`face_triangles` of the input's faces)."""
     n = v.shape[0]
     order, rank = _mt.locality_order(v)
     faces = np.ascontiguousarray(rank[faces])
@@ -245,26 +268,29 @@ def build_cover_table(v, faces, lengths, twin, wide_below, rtol, edges=None, edg
     tq, tu, tw, pos, n_split = _corner_triangles(faces, np.ascontiguousarray(lengths),
                                                  np.ascontiguousarray(twin, dtype=np.int64),
                                                  corners, float(wide_below))
+    more = [] if extra is None else [(rank[extra[0]], rank[extra[1]], rank[extra[2]], extra[3])]
     if edges is not None and len(edges):
         e = rank[np.asarray(edges)]
-        q = np.concatenate([e[:, 0], e[:, 1]]).astype(np.int32)
-        x = np.concatenate([e[:, 1], e[:, 0]]).astype(np.int32)
         r = np.concatenate([edge_lengths, edge_lengths])
         zero = np.zeros_like(r)
-        # after each target's own triangles (stable), so that _group_table merges a bare edge
-        # into the group its base already has for that target
-        at = np.argsort(np.concatenate([tq, q]), kind="stable")
-        tq = np.concatenate([tq, q])[at]
-        tu = np.concatenate([tu, x])[at]
-        tw = np.concatenate([tw, x])[at]
-        pos = np.concatenate([pos, np.column_stack([r, zero, r, zero])])[at]
+        more.append((np.concatenate([e[:, 0], e[:, 1]]), np.concatenate([e[:, 1], e[:, 0]]),
+                     np.concatenate([e[:, 1], e[:, 0]]), np.column_stack([r, zero, r, zero])))
+    if more:
+        # after each target's own triangles (stable), so that _group_table merges them into the
+        # groups their bases already have for that target
+        tq = np.concatenate([tq] + [m[0] for m in more]).astype(np.int32)
+        at = np.argsort(tq, kind="stable")
+        tq = tq[at]
+        tu = np.concatenate([tu] + [m[1] for m in more]).astype(np.int32)[at]
+        tw = np.concatenate([tw] + [m[2] for m in more]).astype(np.int32)[at]
+        pos = np.concatenate([pos] + [m[3] for m in more])[at]
     tq, tu, tw, pos = _distinct_triangles(tq, tu, tw, pos)
     table = _mt._two_entry_table(*_mt._group_table(n, tq, tu, tw, pos, float(rtol)))
     return table, n_split, order.astype(np.int32), rank.astype(np.int32)
 
 
 def cut_non_manifold(v, f):
-    """``(v_cut, f_cut, original)``: the mesh cut along its non-manifold edges for geodesics.
+    """``(v_cut, f_cut, original, loose)``: the mesh cut along its non-manifold edges for geodesics.
 
     At an edge of ``k >= 3`` faces, the faces are paired greedily by the angle between them
     through the edge, the flattest pair first (a surface continuing straight across), and stay
@@ -277,6 +303,9 @@ def cut_non_manifold(v, f):
     the surface vertices across the edge), making paths across the edge go round the fin: on a
     bumpy sphere with 102 fins, 7 % more error than without flips. Cut, the surface is flipped on
     its own and a fin is reached from the ends of its edge, as in :class:`fmm.MeshMarcher`.
+    ``loose`` ((m,) bool): the faces cut off somewhere, or at an edge of several pairs, which a
+    path may still enter across that edge from a face it is not glued to (the caller adds their
+    own update triangles).
     """
     m = len(f)
     n = len(v)
@@ -303,12 +332,16 @@ def cut_non_manifold(v, f):
         cos = out @ out.T  # -1: flat continuation
         np.fill_diagonal(cos, np.inf)
         free = np.ones(c, dtype=bool)
+        n_free = c
         for flat in np.argsort(cos, axis=None):
             i, j = divmod(int(flat), c)
             if free[i] and free[j] and i != j and np.isfinite(cos[i, j]):
                 partner[sides[i]] = sides[j]
                 partner[sides[j]] = sides[i]
                 free[i] = free[j] = False
+                n_free -= 2
+                if n_free < 2:
+                    break
     # corners 3 k + i joined across the glued sides: side h runs from corner h to h + 1 of its
     # face, its partner g between the same two vertices, either way round
     h = np.flatnonzero(partner > np.arange(3 * m))
@@ -331,4 +364,9 @@ def cut_non_manifold(v, f):
     extra = by_vertex[~is_first]
     label[extra] = n + np.arange(len(extra))
     original = np.r_[np.arange(n), root_vertex[extra]]
-    return v[original], label[inverse].reshape(m, 3), original
+    # faces that a path may leave across an edge of k >= 3 faces for a face it is not glued to
+    # there: the unpaired ones, and every face of an edge with several pairs
+    loose = np.zeros(3 * m, dtype=bool)
+    many = np.repeat(counts > 2, counts)
+    loose[order[many]] = (partner[order[many]] < 0) | np.repeat(counts > 3, counts)[many]
+    return v[original], label[inverse].reshape(m, 3), original, loose.reshape(m, 3).any(axis=1)

@@ -49,6 +49,9 @@ class IntrinsicMarcher:
     cut_non_manifold : bool, optional
         Cut the mesh along its non-manifold edges first (default; see Notes). Off only to
         measure the difference.
+    loose_faces : bool, optional
+        With the cut, also update the faces cut off at a non-manifold edge (or at one of
+        several pairs) through their own plane from the edge's ends (default; see Notes).
 
     Attributes
     ----------
@@ -82,7 +85,8 @@ class IntrinsicMarcher:
     getting a copy per fan of faces left joined, the copies joined by edges of length 0; a cut-off
     face is then reached from the ends of its edge, as in :class:`fmm.MeshMarcher` (the tufted
     cover glues a fin between the faces beside it, and its flips made paths across the edge go
-    round the fin). Distances are at least the length of a surface path only up to the
+    round the fin): such faces keep their own update triangle in their input plane beside the
+    cover's. Distances are at least the length of a surface path only up to the
     discretisation: on random soups, whose vertices have angle sums far above 2π, some come out
     below the straight 3-D distance (``docs/library/robust.md``); on meshes of surfaces they
     do not. Both sheets of a manifold part
@@ -101,7 +105,8 @@ class IntrinsicMarcher:
 
     def __init__(self, vertices: npt.ArrayLike, faces: npt.ArrayLike, *,
                  mollify_factor: float = MOLLIFY_FACTOR, stencil: str = "wide",
-                 input_edges: bool = True, cut_non_manifold: bool = True) -> None:
+                 input_edges: bool = True, cut_non_manifold: bool = True,
+                 loose_faces: bool = True) -> None:
         v, f = as_mesh(vertices, faces)
         if isinstance(mollify_factor, (bool, np.bool_)) or not isinstance(
                 mollify_factor, (int, float, np.integer, np.floating)):
@@ -120,9 +125,9 @@ class IntrinsicMarcher:
             f = f[~repeated]
         n = len(v)
         if cut_non_manifold:
-            v_cut, f, original = _intrinsic_table.cut_non_manifold(v, f)
+            v_cut, f, original, loose = _intrinsic_table.cut_non_manifold(v, f)
         else:
-            v_cut, original = v, np.arange(n)
+            v_cut, original, loose = v, np.arange(n), np.zeros(len(f), dtype=bool)
         n_cut = len(v_cut)
         used = np.zeros(n_cut, dtype=bool)
         used[f.ravel()] = True
@@ -149,9 +154,20 @@ class IntrinsicMarcher:
             d = (v_cut[sides[:, 0]] - v_cut[sides[:, 1]]) / scale
             edges = np.vstack([edges, sides])
             edge_lengths = np.r_[edge_lengths, np.sqrt((d * d).sum(axis=1)) + t.mollification]
+        extra = None
+        if loose_faces and loose.any():
+            # the soup lets a path cross a non-manifold edge between any two of its faces, the
+            # cut mesh only within a pair: the faces cut off there also get their own update
+            # triangle from the edge's ends (MeshMarcher's face update; the obtuse fan of 1000
+            # faces on an edge had distances 4.5 times too long from a tip)
+            fl = np.empty((len(f), 3))
+            for c in range(3):
+                d = (v_cut[f[:, (c + 1) % 3]] - v_cut[f[:, (c + 2) % 3]]) / scale
+                fl[:, c] = np.sqrt((d * d).sum(axis=1)) + t.mollification
+            extra = _intrinsic_table.face_triangles(f[loose], fl[loose])
         self._table, self.n_split, self._order, self._rank = _intrinsic_table.build_cover_table(
             v_cut / scale, old[t.faces], _intrinsic_table.cover_lengths(t.face_lengths), t.twin,
-            STENCILS[stencil], ZERO_AREA_RTOL, edges, edge_lengths)
+            STENCILS[stencil], ZERO_AREA_RTOL, edges, edge_lengths, extra)
         self.n_copies = n_cut - n
         self.mollification = float(t.mollification) * scale
         self._scale = scale

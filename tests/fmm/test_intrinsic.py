@@ -80,6 +80,26 @@ def test_fins_are_cut_off_and_leave_the_surface_alone():
     assert IntrinsicMarcher(fv, ff, cut_non_manifold=False).n_flips > plain.n_flips
 
 
+def test_a_fan_of_faces_on_one_edge_is_crossed_from_any_face_to_any_other():
+    # 200 obtuse triangles on the edge (0,0,0)-(0,0,1), tips near its middle: from one tip to
+    # another the soup's geodesic crosses the edge, |tip_a tip_b| with both faces unfolded into
+    # one plane. The cut glues the faces in pairs, so these faces also keep their own update
+    # triangle (without it: 12 times the distance, through the edge's ends); measured 3.2e-6
+    # mean, 5.7e-6 largest (float32 table), as MeshMarcher
+    rng = np.random.default_rng(0)
+    k = 200
+    z = 0.5 + 0.05 * rng.standard_normal(k)
+    r = 0.02 + 0.03 * rng.random(k)
+    phi = rng.uniform(0, 2 * np.pi, k)
+    v = np.vstack([[0.0, 0, 0], [0, 0, 1], np.column_stack([r * np.cos(phi), r * np.sin(phi), z])])
+    f = np.column_stack([np.zeros(k, int), np.ones(k, int), 2 + np.arange(k)])
+    ours = IntrinsicMarcher(v, f)
+    assert ours.n_flips > 0 and ours.n_copies > 0
+    d = ours.distance(2)[3:]
+    exact = np.sqrt((z[1:] - z[0]) ** 2 + (r[1:] + r[0]) ** 2)
+    assert np.max(np.abs(d - exact) / exact) < 2e-5
+
+
 def _bumpy_icosphere():
     v, f = icosphere(4)
     v = np.asarray(v, float)
