@@ -289,6 +289,25 @@ def build_cover_table(v, faces, lengths, twin, wide_below, rtol, edges=None, edg
     return table, n_split, order.astype(np.int32), rank.astype(np.int32)
 
 
+@njit(cache=True, nogil=True)
+def _greedy_pairs(order, c):
+    """``mate[i]``: the face paired with face ``i`` of an edge's ``c`` faces (-1: none), taking
+    the pairs ``(i, j) = divmod(order[t], c)`` in the order given (flattest first) while both are
+    free; the diagonal (``i == j``, sorted last as inf) is never taken."""
+    mate = np.full(c, -1, np.int64)
+    n_free = c
+    for t in range(order.shape[0]):
+        if n_free < 2:
+            break
+        i = order[t] // c
+        j = order[t] % c
+        if i != j and mate[i] < 0 and mate[j] < 0:
+            mate[i] = j
+            mate[j] = i
+            n_free -= 2
+    return mate
+
+
 def cut_non_manifold(v, f):
     """``(v_cut, f_cut, original, loose)``: the mesh cut along its non-manifold edges for geodesics.
 
@@ -331,17 +350,9 @@ def cut_non_manifold(v, f):
         out /= np.maximum(np.linalg.norm(out, axis=1), 1e-300)[:, None]
         cos = out @ out.T  # -1: flat continuation
         np.fill_diagonal(cos, np.inf)
-        free = np.ones(c, dtype=bool)
-        n_free = c
-        for flat in np.argsort(cos, axis=None):
-            i, j = divmod(int(flat), c)
-            if free[i] and free[j] and i != j and np.isfinite(cos[i, j]):
-                partner[sides[i]] = sides[j]
-                partner[sides[j]] = sides[i]
-                free[i] = free[j] = False
-                n_free -= 2
-                if n_free < 2:
-                    break
+        mate = _greedy_pairs(np.argsort(cos, axis=None), c)
+        paired = mate >= 0
+        partner[sides[paired]] = sides[mate[paired]]
     # corners 3 k + i joined across the glued sides: side h runs from corner h to h + 1 of its
     # face, its partner g between the same two vertices, either way round
     h = np.flatnonzero(partner > np.arange(3 * m))
