@@ -77,7 +77,7 @@ class IntrinsicMarcher:
     The cover is :class:`fmm.MeshMarcher`'s mesh here: its update table (the corner triangles,
     the Kimmel-Sethian splits of obtuse corners by unfolding, virtual edges, the wide stencil) is
     built from the cover's intrinsic edge lengths, and the unfolding crosses an edge into the
-    face glued there in the cover, so non-manifold edges and the two sheets need no special case.
+    face glued there in the cover (halfedges: the two sheets share vertex labels).
     A sliver of the input becomes well-shaped triangles across it (the intrinsic Delaunay
     triangulation has no angle sum above π opposite any edge). Before the cover, the mesh is cut
     along its non-manifold edges: at each, the faces are paired flattest first (the surface
@@ -86,13 +86,12 @@ class IntrinsicMarcher:
     face is then reached from the ends of its edge, as in :class:`fmm.MeshMarcher` (the tufted
     cover glues a fin between the faces beside it, and its flips made paths across the edge go
     round the fin): such faces keep their own update triangle in their input plane beside the
-    cover's. Distances are at least the length of a surface path only up to the
-    discretisation: on random soups, whose vertices have angle sums far above 2π, some come out
-    below the straight 3-D distance (``docs/library/robust.md``); on meshes of surfaces they
-    do not. Both sheets of a manifold part
-    give the same update triangles, kept once: on a mesh whose cover needs no flip (an
-    icosphere) the distances are :class:`fmm.MeshMarcher`'s, bitwise. A vertex in no face is
-    unreachable (``inf``) unless a source.
+    cover's. Unlike :class:`fmm.MeshMarcher`'s, the distances are not bounded below by the
+    straight 3-D distance: on random soups, whose vertices have angle sums far above 2π, some
+    are below it (``docs/library/robust.md``); on FAUST with slivers and fins none is. Both
+    sheets of a manifold part give the same update triangles, kept once: on a mesh whose cover
+    needs no flip (an icosphere) the distances are :class:`fmm.MeshMarcher`'s, bitwise. A vertex
+    in no face is unreachable (``inf``) unless a source.
 
     Examples
     --------
