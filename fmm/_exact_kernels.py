@@ -245,14 +245,14 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                    angle, emit_all, fan_flip, fan_theta, corner_entry, total, vv_back_angle,
                    edge_id, n_edges, sources, point_face, point_bary, max_distance, stop_at,
                    merge, dist, lit, stats, work_pool, work_parent, work_keys, work_items,
-                   work_head, work_fill, work_angle):
+                   work_head, work_fill, work_angle, work_next, work_list_head, work_list_key):
     """Exact distances from ``sources`` into ``dist`` (filled with ``inf`` by the caller; not
     reached stays ``inf``). ``neighbour[f, j]`` is the face across local edge ``j`` (``-1``: none
     or degenerate), ``neighbour_edge[f, j]`` its local index there; ``pseudo[v]``: geodesics may
     pass through ``v`` (saddle, boundary, next to a degenerate face). ``vf_*``: faces around each
     vertex (CSR, with the vertex's corner), ``vv_*``: edges around each vertex. ``stats`` gets
-    windows created, windows propagated, pseudo-source events, the pool's size and the children
-    trimmed away on their edge.
+    windows created, windows propagated, pseudo-source events, the pool's size, the children
+    trimmed away on their edge, those merged, (6: see below) and the queue's pops.
     ``lit[v]`` gets how ``dist[v]`` was reached: the window (pool slot) whose ray passes through
     it, ``-(u + 1)`` along the edge from ``u`` (``u == v``: a source), ``POINT_BASE + p`` straight
     from point source ``p``. ``work_*`` are the caller's buffers, kept from solve to solve (no
@@ -261,7 +261,9 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
     its pseudo-source's event ``-(v + 1)`` / ``POINT_BASE + p``), the queue's keys and items
     (the heap holds up to four fewer entries: the keys past its end are inf),
     each edge's newest block and the windows in it (``(n_edges,)`` each) and the vertices'
-    incoming angles (``(n,)``); the pool's rows are a multiple of ``EDGE_BLOCK``.
+    incoming angles (``(n,)``), the queued windows' links (``(c,)``, at least the pool's rows),
+    the head and the key of each vertex's list of queued windows (``(n,)`` each); the pool's rows
+    are a multiple of ``EDGE_BLOCK``.
     ``stats[3]`` rows of the pool are this solve's windows, for tracing paths. When the pool
     or the queue fills, the solve stops with ``stats[6]`` 1 (the pool) or 2 (the queue): the
     caller doubles that buffer and runs it again (no array is reassigned in the loop, which
@@ -276,7 +278,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
     pool = work_pool
     parent = work_parent
     heap_keys = work_keys
-    heap_items = work_items  # window slot, or -(v + 1) for a vertex event
+    heap_items = work_items  # a vertex's window list v, -(v + 1) its event, POINT_BASE + p
     # the windows on each edge (both ways) in blocks of EDGE_BLOCK rows of the pool: the edge's
     # newest block, the windows in it; each block's first row's NEXT is the edge's previous
     # block (-1: none)
@@ -321,6 +323,18 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
         pend_item[n_pend] = POINT_BASE + p
         n_pend += 1
 
+    # the queued windows in lists by the vertex they face (the apex of the face they enter;
+    # VTP's vertex-oriented grouping): linked through wnext, the list's head and the key of its
+    # one live heap entry, the least of its windows' keys (a popped list entry whose key is not
+    # that is stale). A popped list's windows are all propagated, one after the other (batch)
+    list_head = work_list_head
+    list_head[:] = -1
+    list_key = work_list_key
+    list_key[:] = INF
+    wnext = work_next
+    batch = -1
+    pops = 0
+
     key = 0.0
     stopped = False
     full = False  # the pool is full
@@ -344,54 +358,73 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             heap_items[h] = pend_item[q]
             size += 1
         n_pend = 0
-        if full or heap_full or size == 0:
+        if full or heap_full:
             break
-        # pop the least key: the last entry sifted down from the root (four children a level,
-        # in one cache line: fewer moves than a binary heap)
-        key = heap_keys[0]
-        item = heap_items[0]
-        size -= 1
-        if size > 0:
-            kq = heap_keys[size]
-            iq = heap_items[size]
-            heap_keys[size] = INF
-            h = 0
-            while True:
-                first = 4 * h + 1
-                if first >= size:
-                    break
-                # the least of the four children without branches (the slots past the end
-                # hold inf); the first of equal keys, as a loop with '<' takes
-                k0 = heap_keys[first]
-                k1 = heap_keys[first + 1]
-                k2 = heap_keys[first + 2]
-                k3 = heap_keys[first + 3]
-                m01 = min(k0, k1)
-                m23 = min(k2, k3)
-                i01 = first + np.int64(k1 < k0)
-                i23 = first + 2 + np.int64(k3 < k2)
-                right = np.int64(m23 < m01)
-                child = i01 + right * (i23 - i01)
-                best = min(m01, m23)
-                if best >= kq:
-                    break
-                heap_keys[h] = best
-                heap_items[h] = heap_items[child]
-                h = child
-            heap_keys[h] = kq
-            heap_items[h] = iq
-        if key > max_distance:
-            stopped = True
-            break
-        if stop_at.shape[0] > 0:
-            done = True
-            for ti in range(stop_at.shape[0]):
-                if dist[stop_at[ti]] > key:
-                    done = False
-                    break
-            if done:
+        if batch >= 0:
+            # the next window of the vertex's list being propagated (keys at least `key`)
+            item = batch
+            batch = wnext[item]
+        else:
+            if size == 0:
+                break
+            pops += 1
+            # pop the least key: the last entry sifted down from the root (four children a
+            # level, in one cache line: fewer moves than a binary heap)
+            key = heap_keys[0]
+            item = heap_items[0]
+            size -= 1
+            if size > 0:
+                kq = heap_keys[size]
+                iq = heap_items[size]
+                heap_keys[size] = INF
+                h = 0
+                while True:
+                    first = 4 * h + 1
+                    if first >= size:
+                        break
+                    # the least of the four children without branches (the slots past the end
+                    # hold inf); the first of equal keys, as a loop with '<' takes
+                    k0 = heap_keys[first]
+                    k1 = heap_keys[first + 1]
+                    k2 = heap_keys[first + 2]
+                    k3 = heap_keys[first + 3]
+                    m01 = min(k0, k1)
+                    m23 = min(k2, k3)
+                    i01 = first + np.int64(k1 < k0)
+                    i23 = first + 2 + np.int64(k3 < k2)
+                    right = np.int64(m23 < m01)
+                    child = i01 + right * (i23 - i01)
+                    best = min(m01, m23)
+                    if best >= kq:
+                        break
+                    heap_keys[h] = best
+                    heap_items[h] = heap_items[child]
+                    h = child
+                heap_keys[h] = kq
+                heap_items[h] = iq
+            if key > max_distance:
                 stopped = True
                 break
+            if stop_at.shape[0] > 0:
+                done = True
+                for ti in range(stop_at.shape[0]):
+                    if dist[stop_at[ti]] > key:
+                        done = False
+                        break
+                if done:
+                    stopped = True
+                    break
+            if item >= 0 and item < POINT_BASE:
+                # the list of the windows facing vertex `item`, at its least key: take them all
+                apex = item
+                if key != list_key[apex]:
+                    continue  # stale: the list was taken, or queued again at a smaller key
+                list_key[apex] = INF
+                item = list_head[apex]
+                list_head[apex] = -1
+                if item < 0:
+                    continue
+                batch = wnext[item]
         n_children = 0
         if item >= POINT_BASE:
             # ------------------------- a source inside face f: its vertices, windows on its edges
@@ -682,9 +715,11 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                         pool[w, B0] = min(pool[w, B0], x0)
                         pool[w, B1] = max(pool[w, B1], x1)
                         wkey = sigma + _segment_distance(nsx, nsy, pool[w, B0], pool[w, B1])
-                        if wkey < old_key:
+                        apex = faces[g, (kg + 2) % 3]  # w is in its list: requeue that
+                        if wkey < old_key and wkey < list_key[apex]:
+                            list_key[apex] = wkey
                             pend_key[n_pend] = wkey
-                            pend_item[n_pend] = w
+                            pend_item[n_pend] = apex
                             n_pend += 1
                         merged = True
                         break
@@ -740,9 +775,14 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             pool[slot, FACE_EDGE] = 3 * g + kg
             parent[slot] = origin
             created += 1
-            pend_key[n_pend] = wkey
-            pend_item[n_pend] = slot
-            n_pend += 1
+            apex = faces[g, (kg + 2) % 3]  # into the list of the vertex it faces
+            wnext[slot] = list_head[apex]
+            list_head[apex] = slot
+            if wkey < list_key[apex]:
+                list_key[apex] = wkey
+                pend_key[n_pend] = wkey
+                pend_item[n_pend] = apex
+                n_pend += 1
 
     if full or heap_full:
         # out of room: the caller runs the solve again with the buffer that filled doubled
@@ -756,6 +796,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
     stats[1] = propagated
     stats[2] = events
     stats[3] = used
+    stats[7] = pops
 
 
 @njit(cache=True, nogil=True)

@@ -436,7 +436,9 @@ class ExactGeodesics:
             capacity = block * (n_edges + 256) + 6 * min(n_edges, 100_000)
             work = [_aligned_pool(capacity), np.empty(capacity, np.int64), np.empty(4096),
                     np.empty(4096, np.int64), np.empty(n_edges, np.int64),
-                    np.empty(n_edges, np.int64), np.empty(self.n_vertices)]
+                    np.empty(n_edges, np.int64), np.empty(self.n_vertices),
+                    np.empty(capacity, np.int64), np.empty(self.n_vertices, np.int64),
+                    np.empty(self.n_vertices)]
             self._local.work = work
         return work
 
@@ -444,7 +446,7 @@ class ExactGeodesics:
         """The distances and what tracing needs: ``(dist, (lit, pool, parent))``."""
         dist = np.full(self.n_vertices, np.inf)
         lit = np.full(self.n_vertices, -1, np.int64)
-        stats = np.zeros(7, np.int64)
+        stats = np.zeros(8, np.int64)
         work = self._workspace()
         while True:
             _exact_kernels.exact_distance(*self._arrays, rows, point_face, point_bary, limit,
@@ -456,6 +458,7 @@ class ExactGeodesics:
             if stats[6] == 1:
                 work[0] = _aligned_pool(2 * len(work[0]))
                 work[1] = np.empty(2 * len(work[1]), np.int64)
+                work[7] = np.empty(len(work[0]), np.int64)
             else:
                 work[2] = np.empty(2 * len(work[2]))
                 work[3] = np.empty(2 * len(work[3]), np.int64)
@@ -467,6 +470,7 @@ class ExactGeodesics:
         self.last_stats = {"windows_created": int(stats[0]), "windows_propagated": int(stats[1]),
                            "pseudo_source_events": int(stats[2]), "window_pool": int(stats[3]),
                            "children_trimmed_away": int(stats[4]),
-                           "children_merged": int(stats[5])}
+                           "children_merged": int(stats[5]),
+                           "queue_pops": int(stats[7])}
         dist *= self._scale
         return dist, (lit, pool, parent)
