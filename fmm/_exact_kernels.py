@@ -245,7 +245,8 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                    angle, emit_all, fan_flip, fan_theta, corner_entry, total, vv_back_angle,
                    edge_id, n_edges, sources, point_face, point_bary, max_distance, stop_at,
                    merge, dist, lit, stats, work_pool, work_parent, work_keys, work_items,
-                   work_head, work_fill, work_angle, work_next, work_list_head, work_list_key):
+                   work_head, work_fill, work_angle, work_next, work_list_head, work_list_key,
+                   work_heap_pos):
     """Exact distances from ``sources`` into ``dist`` (filled with ``inf`` by the caller; not
     reached stays ``inf``). ``neighbour[f, j]`` is the face across local edge ``j`` (``-1``: none
     or degenerate), ``neighbour_edge[f, j]`` its local index there; ``pseudo[v]``: geodesics may
@@ -262,8 +263,8 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
     (the heap holds up to four fewer entries: the keys past its end are inf),
     each edge's newest block and the windows in it (``(n_edges,)`` each) and the vertices'
     incoming angles (``(n,)``), the queued windows' links (``(c,)``, at least the pool's rows),
-    the head and the key of each vertex's list of queued windows (``(n,)`` each); the pool's rows
-    are a multiple of ``EDGE_BLOCK``.
+    the head and the key of each vertex's list of queued windows and the list's place in the heap
+    (``(n,)`` each); the pool's rows are a multiple of ``EDGE_BLOCK``.
     ``stats[3]`` rows of the pool are this solve's windows, for tracing paths. When the pool
     or the queue fills, the solve stops with ``stats[6]`` 1 (the pool) or 2 (the queue): the
     caller doubles that buffer and runs it again (no array is reassigned in the loop, which
@@ -325,13 +326,18 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
 
     # the queued windows in lists by the vertex they face (the apex of the face they enter;
     # VTP's vertex-oriented grouping): linked through wnext, the list's head and the key of its
-    # one live heap entry, the least of its windows' keys (a popped list entry whose key is not
-    # that is stale). A popped list's windows are all propagated, one after the other (batch)
+    # one heap entry, the least of its windows' keys. A popped list's windows are all
+    # propagated, newest first, one after the other (a batch); lists are popped in key order, so
+    # every window with a key below a vertex event's is propagated before it (still final)
     list_head = work_list_head
     list_head[:] = -1
     list_key = work_list_key
     list_key[:] = INF
     wnext = work_next
+    # where each vertex's list entry is in the heap (-1: not queued): a list whose key drops is
+    # sifted up in place (a second entry, stale, was half the pops)
+    heap_pos = work_heap_pos
+    heap_pos[:] = -1
     batch = -1
     pops = 0
 
@@ -342,21 +348,30 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
     while True:
         # the last step's queue entries onto the 4-ary heap (children of h: 4h + 1 .. 4h + 4)
         for q in range(n_pend):
-            if size >= heap_keys.shape[0] - 4:  # the last four: inf, past the end
-                heap_full = True
-                break
-            h = size
+            iq = pend_item[q]
             kq = pend_key[q]
+            if iq >= 0 and iq < POINT_BASE and heap_pos[iq] >= 0:
+                h = heap_pos[iq]  # a list already queued: its key decreased, sift it up
+            else:
+                if size >= heap_keys.shape[0] - 4:  # the last four: inf, past the end
+                    heap_full = True
+                    break
+                h = size
+                size += 1
             while h > 0:
                 up = (h - 1) >> 2
                 if heap_keys[up] <= kq:
                     break
                 heap_keys[h] = heap_keys[up]
-                heap_items[h] = heap_items[up]
+                moved = heap_items[up]
+                heap_items[h] = moved
+                if moved >= 0 and moved < POINT_BASE:
+                    heap_pos[moved] = h
                 h = up
             heap_keys[h] = kq
-            heap_items[h] = pend_item[q]
-            size += 1
+            heap_items[h] = iq
+            if iq >= 0 and iq < POINT_BASE:
+                heap_pos[iq] = h
         n_pend = 0
         if full or heap_full:
             break
@@ -372,6 +387,8 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             # level, in one cache line: fewer moves than a binary heap)
             key = heap_keys[0]
             item = heap_items[0]
+            if item >= 0 and item < POINT_BASE:
+                heap_pos[item] = -1
             size -= 1
             if size > 0:
                 kq = heap_keys[size]
@@ -398,10 +415,15 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                     if best >= kq:
                         break
                     heap_keys[h] = best
-                    heap_items[h] = heap_items[child]
+                    moved = heap_items[child]
+                    heap_items[h] = moved
+                    if moved >= 0 and moved < POINT_BASE:
+                        heap_pos[moved] = h
                     h = child
                 heap_keys[h] = kq
                 heap_items[h] = iq
+                if iq >= 0 and iq < POINT_BASE:
+                    heap_pos[iq] = h
             if key > max_distance:
                 stopped = True
                 break
@@ -417,8 +439,6 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             if item >= 0 and item < POINT_BASE:
                 # the list of the windows facing vertex `item`, at its least key: take them all
                 apex = item
-                if key != list_key[apex]:
-                    continue  # stale: the list was taken, or queued again at a smaller key
                 list_key[apex] = INF
                 item = list_head[apex]
                 list_head[apex] = -1

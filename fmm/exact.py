@@ -438,7 +438,7 @@ class ExactGeodesics:
                     np.empty(4096, np.int64), np.empty(n_edges, np.int64),
                     np.empty(n_edges, np.int64), np.empty(self.n_vertices),
                     np.empty(capacity, np.int64), np.empty(self.n_vertices, np.int64),
-                    np.empty(self.n_vertices)]
+                    np.empty(self.n_vertices), np.empty(self.n_vertices, np.int64)]
             self._local.work = work
         return work
 
