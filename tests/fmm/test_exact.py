@@ -472,6 +472,19 @@ def test_full_buffers_are_doubled_and_the_solve_run_again():
     assert solver._workspace()[0] is kept[0]
 
 
+def test_windows_are_queued_in_lists_by_the_vertex_they_face():
+    # one queue entry a vertex's list of windows, popped as a batch, sifted up in place when its
+    # key drops: far fewer pops than windows (one a window, and more, before the lists)
+    v, f = meshgeo.subdivide(*meshgeo.icosphere(2))
+    v = v * (1.0 + 0.1 * np.sin(3.0 * v[:, [0]]) * np.cos(2.0 * v[:, [1]]))  # saddles too
+    solver = fmm.ExactGeodesics(v, f)
+    reference = gdist_distance(v, f, 7)
+    assert_close(solver.distance(7), reference)
+    stats = solver.last_stats
+    assert stats["pseudo_source_events"] > 0
+    assert 0 < stats["queue_pops"] < stats["windows_created"] / 2
+
+
 def test_threads_get_their_own_buffers():
     from concurrent.futures import ThreadPoolExecutor
 
