@@ -34,7 +34,10 @@ B0, B1, SX, SY, SIG, NEXT, STATE, FACE_EDGE = 0, 1, 2, 3, 4, 5, 6, 7
 POOL_COLUMNS = 8
 #: The windows of an edge take the pool's rows in blocks of this many, side by side: the list of
 #: an edge is read in a few sweeps of adjacent cache lines instead of a chain of scattered ones.
-EDGE_BLOCK = 4
+EDGE_BLOCK = 8
+#: The block on a mesh where windows merge (near-flat vertices, as a subdivided mesh's edge
+#: midpoints): few windows an edge there, and blocks of 8 are no faster, only bigger.
+EDGE_BLOCK_MERGING = 4
 # states: the edge running from its lower or higher vertex index in the window's face
 QUEUED, FLIPPED = 0.0, 1.0
 #: Added to the state once a window is propagated.
@@ -264,7 +267,8 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
     each edge's newest block and the windows in it (``(n_edges,)`` each) and the vertices'
     incoming angles (``(n,)``), the queued windows' links (``(c,)``, at least the pool's rows),
     the head and the key of each vertex's list of queued windows and the list's place in the heap
-    (``(n,)`` each); the pool's rows are a multiple of ``EDGE_BLOCK``.
+    (``(n,)`` each); the pool's rows are a multiple of the block (``EDGE_BLOCK``, or
+    ``EDGE_BLOCK_MERGING`` with ``merge``).
     ``stats[3]`` rows of the pool are this solve's windows, for tracing paths. When the pool
     or the queue fills, the solve stops with ``stats[6]`` 1 (the pool) or 2 (the queue): the
     caller doubles that buffer and runs it again (no array is reassigned in the loop, which
@@ -280,11 +284,13 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
     parent = work_parent
     heap_keys = work_keys
     heap_items = work_items  # a vertex's window list v, -(v + 1) its event, POINT_BASE + p
-    # the windows on each edge (both ways) in blocks of EDGE_BLOCK rows of the pool: the edge's
+    # the windows on each edge (both ways) in blocks of `block` rows of the pool: the edge's
     # newest block, the windows in it; each block's first row's NEXT is the edge's previous
     # block (-1: none)
     edge_head = work_head
     edge_head[:] = -1
+    block = EDGE_BLOCK_MERGING if merge else EDGE_BLOCK
+    n_blocks = 0
     edge_fill = work_fill
     heap_keys[:] = INF  # past the heap's end: inf (four children read at every level)
     used = 0
@@ -719,7 +725,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             merged = False
             beaten = False
             while blk >= 0 and not (merged or beaten):
-                base = blk * EDGE_BLOCK
+                base = blk * block
                 for r in range(top - 1, -1, -1):  # newest first
                     w = base + r
                     state = pool[w, STATE]
@@ -763,7 +769,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                             beaten = True
                             break
                 blk = int(pool[base, NEXT])  # the edge's previous block
-                top = EDGE_BLOCK
+                top = block
             if merged:
                 stats[5] += 1
                 continue
@@ -774,17 +780,18 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             # the slot: next in the edge's newest block, or the first of a new block (the
             # windows of an edge sit side by side in the pool, read in one sweep)
             blk = edge_head[edge]
-            if blk >= 0 and edge_fill[edge] < EDGE_BLOCK:
-                slot = blk * EDGE_BLOCK + edge_fill[edge]
+            if blk >= 0 and edge_fill[edge] < block:
+                slot = blk * block + edge_fill[edge]
                 edge_fill[edge] += 1
             else:
-                if used + EDGE_BLOCK > pool.shape[0]:
+                if used + block > pool.shape[0]:
                     full = True  # run again with a bigger pool
                     break
                 slot = used
-                used += EDGE_BLOCK
+                used += block
                 pool[slot, NEXT] = blk
-                edge_head[edge] = slot // EDGE_BLOCK
+                edge_head[edge] = n_blocks  # slot // block, without the division
+                n_blocks += 1
                 edge_fill[edge] = 1
             pool[slot, B0] = x0
             pool[slot, B1] = x1

@@ -429,10 +429,12 @@ class ExactGeodesics:
         one workspace each)."""
         work = getattr(self._local, "work", None)
         if work is None:
-            # measured rows of the pool an edge (a block of EDGE_BLOCK rows at least, for each
-            # edge a window reached): FAUST 8.9, split once 5.9, twice 4.6
+            # measured rows of the pool an edge (a block at least, for each edge a window
+            # reached): FAUST 8.9 (blocks of 4) and 11.3 (of 8, as there), split once 5.9,
+            # twice 4.6 (of 4, as there: windows merge)
             n_edges = self._arrays[-1]
-            block = _exact_kernels.EDGE_BLOCK
+            block = (_exact_kernels.EDGE_BLOCK_MERGING if self._merge
+                     else _exact_kernels.EDGE_BLOCK)
             capacity = block * (n_edges + 256) + 6 * min(n_edges, 100_000)
             work = [_aligned_pool(capacity), np.empty(capacity, np.int64), np.empty(4096),
                     np.empty(4096, np.int64), np.empty(n_edges, np.int64),
