@@ -594,7 +594,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             # ---------------------------------------------------------------- propagate a window
             slot = item
             if pool[slot, STATE] >= DONE:
-                continue  # merged and queued again at a smaller key: popped already
+                continue  # propagated already (a guard: a window is in one list, once)
             pool[slot, STATE] += DONE
             origin = item
             b0 = pool[slot, B0]

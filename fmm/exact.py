@@ -71,12 +71,14 @@ class ExactGeodesics:
     -----
     Window propagation in the family of Mitchell, Mount and Papadimitriou (1987) and Chen and Han
     (1990): each *window* is an interval of an edge lit by one (pseudo-)source through a sequence
-    of unfolded faces; windows are taken from a priority queue by their least distance and
-    propagated across the next face, splitting at its opposite vertex. Every window stays on its
-    edge: a new one is trimmed at its ends where one already there (either way) is at most as far
-    (MMP's overlap resolution, one-sided). Saddle vertices (angle sum ``> 2 pi``), boundary
-    vertices, pinch vertices and vertices of degenerate faces are pseudo-sources; a saddle lights
-    only its shadow (the directions at least ``pi`` from the incoming geodesic on both sides).
+    of unfolded faces; windows are queued in lists by the vertex they face (after Qin et al.'s
+    VTP, 2016), the lists taken from a priority queue by their windows' least distance and their
+    windows propagated across the next face, splitting at its opposite vertex. Every window
+    stays on its edge: a new one is trimmed at its ends where one already there (either way) is
+    at most as far (MMP's overlap resolution, one-sided). Saddle vertices (angle sum
+    ``> 2 pi``), boundary vertices, pinch vertices and vertices of degenerate faces are
+    pseudo-sources; a saddle lights only its shadow (the directions at least ``pi`` from the
+    incoming geodesic on both sides).
     The distances equal tvb-gdist's to rounding (see ``docs/library/exact.md`` for the measured
     agreement and speed). Worst case ``O(n^2 log n)``; on FAUST about ten windows a face.
 
