@@ -256,7 +256,8 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
     pass through ``v`` (saddle, boundary, next to a degenerate face). ``vf_*``: faces around each
     vertex (CSR, with the vertex's corner), ``vv_*``: edges around each vertex. ``stats`` gets
     windows created, windows propagated, pseudo-source events, the pool's size, the children
-    trimmed away on their edge, those merged, (6: see below) and the queue's pops.
+    trimmed away on their edge, those merged (``stats[0..5]``) and the queue's pops
+    (``stats[7]``; ``stats[6]``: see below).
     ``lit[v]`` gets how ``dist[v]`` was reached: the window (pool slot) whose ray passes through
     it, ``-(u + 1)`` along the edge from ``u`` (``u == v``: a source), ``POINT_BASE + p`` straight
     from point source ``p``. ``work_*`` are the caller's buffers, kept from solve to solve (no
