@@ -34,7 +34,10 @@ B0, B1, SX, SY, SIG, NEXT, STATE, FACE_EDGE = 0, 1, 2, 3, 4, 5, 6, 7
 POOL_COLUMNS = 8
 #: The windows of an edge take the pool's rows in blocks of this many, side by side: the list of
 #: an edge is read in a few sweeps of adjacent cache lines instead of a chain of scattered ones.
-EDGE_BLOCK = 4
+EDGE_BLOCK = 8
+#: The block on a mesh where windows merge (near-flat vertices, as a subdivided mesh's edge
+#: midpoints): few windows an edge there, and blocks of 8 are no faster, only bigger.
+EDGE_BLOCK_MERGING = 4
 # states: the edge running from its lower or higher vertex index in the window's face
 QUEUED, FLIPPED = 0.0, 1.0
 #: Added to the state once a window is propagated.
@@ -245,14 +248,16 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                    angle, emit_all, fan_flip, fan_theta, corner_entry, total, vv_back_angle,
                    edge_id, n_edges, sources, point_face, point_bary, max_distance, stop_at,
                    merge, dist, lit, stats, work_pool, work_parent, work_keys, work_items,
-                   work_head, work_fill, work_angle):
+                   work_head, work_fill, work_angle, work_next, work_list_head, work_list_key,
+                   work_heap_pos):
     """Exact distances from ``sources`` into ``dist`` (filled with ``inf`` by the caller; not
     reached stays ``inf``). ``neighbour[f, j]`` is the face across local edge ``j`` (``-1``: none
     or degenerate), ``neighbour_edge[f, j]`` its local index there; ``pseudo[v]``: geodesics may
     pass through ``v`` (saddle, boundary, next to a degenerate face). ``vf_*``: faces around each
     vertex (CSR, with the vertex's corner), ``vv_*``: edges around each vertex. ``stats`` gets
-    windows created, windows propagated, pseudo-source events, the pool's size and the children
-    trimmed away on their edge.
+    windows created, windows propagated, pseudo-source events, the pool's size, the children
+    trimmed away on their edge, those merged (``stats[0..5]``) and the queue's pops
+    (``stats[7]``; ``stats[6]``: see below).
     ``lit[v]`` gets how ``dist[v]`` was reached: the window (pool slot) whose ray passes through
     it, ``-(u + 1)`` along the edge from ``u`` (``u == v``: a source), ``POINT_BASE + p`` straight
     from point source ``p``. ``work_*`` are the caller's buffers, kept from solve to solve (no
@@ -261,7 +266,10 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
     its pseudo-source's event ``-(v + 1)`` / ``POINT_BASE + p``), the queue's keys and items
     (the heap holds up to four fewer entries: the keys past its end are inf),
     each edge's newest block and the windows in it (``(n_edges,)`` each) and the vertices'
-    incoming angles (``(n,)``); the pool's rows are a multiple of ``EDGE_BLOCK``.
+    incoming angles (``(n,)``), the queued windows' links (``(c,)``, at least the pool's rows),
+    the head and the key of each vertex's list of queued windows and the list's place in the heap
+    (``(n,)`` each); the pool's rows are a multiple of the block (``EDGE_BLOCK``, or
+    ``EDGE_BLOCK_MERGING`` with ``merge``).
     ``stats[3]`` rows of the pool are this solve's windows, for tracing paths. When the pool
     or the queue fills, the solve stops with ``stats[6]`` 1 (the pool) or 2 (the queue): the
     caller doubles that buffer and runs it again (no array is reassigned in the loop, which
@@ -276,12 +284,14 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
     pool = work_pool
     parent = work_parent
     heap_keys = work_keys
-    heap_items = work_items  # window slot, or -(v + 1) for a vertex event
-    # the windows on each edge (both ways) in blocks of EDGE_BLOCK rows of the pool: the edge's
+    heap_items = work_items  # a vertex's window list v, -(v + 1) its event, POINT_BASE + p
+    # the windows on each edge (both ways) in blocks of `block` rows of the pool: the edge's
     # newest block, the windows in it; each block's first row's NEXT is the edge's previous
     # block (-1: none)
     edge_head = work_head
     edge_head[:] = -1
+    block = EDGE_BLOCK_MERGING if merge else EDGE_BLOCK
+    n_blocks = 0
     edge_fill = work_fill
     heap_keys[:] = INF  # past the heap's end: inf (four children read at every level)
     used = 0
@@ -321,6 +331,23 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
         pend_item[n_pend] = POINT_BASE + p
         n_pend += 1
 
+    # the queued windows in lists by the vertex they face (the apex of the face they enter;
+    # VTP's vertex-oriented grouping): linked through wnext, the list's head and the key of its
+    # one heap entry, the least of its windows' keys. A popped list's windows are all
+    # propagated, newest first, one after the other (a batch); lists are popped in key order, so
+    # every window with a key below a vertex event's is propagated before it (still final)
+    list_head = work_list_head
+    list_head[:] = -1
+    list_key = work_list_key
+    list_key[:] = INF
+    wnext = work_next
+    # where each vertex's list entry is in the heap (-1: not queued): a list whose key drops is
+    # sifted up in place (a second entry, stale, was half the pops)
+    heap_pos = work_heap_pos
+    heap_pos[:] = -1
+    batch = -1
+    pops = 0
+
     key = 0.0
     stopped = False
     full = False  # the pool is full
@@ -328,70 +355,103 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
     while True:
         # the last step's queue entries onto the 4-ary heap (children of h: 4h + 1 .. 4h + 4)
         for q in range(n_pend):
-            if size >= heap_keys.shape[0] - 4:  # the last four: inf, past the end
-                heap_full = True
-                break
-            h = size
+            iq = pend_item[q]
             kq = pend_key[q]
+            if iq >= 0 and iq < POINT_BASE and heap_pos[iq] >= 0:
+                h = heap_pos[iq]  # a list already queued: its key decreased, sift it up
+            else:
+                if size >= heap_keys.shape[0] - 4:  # the last four: inf, past the end
+                    heap_full = True
+                    break
+                h = size
+                size += 1
             while h > 0:
                 up = (h - 1) >> 2
                 if heap_keys[up] <= kq:
                     break
                 heap_keys[h] = heap_keys[up]
-                heap_items[h] = heap_items[up]
+                moved = heap_items[up]
+                heap_items[h] = moved
+                if moved >= 0 and moved < POINT_BASE:
+                    heap_pos[moved] = h
                 h = up
             heap_keys[h] = kq
-            heap_items[h] = pend_item[q]
-            size += 1
-        n_pend = 0
-        if full or heap_full or size == 0:
-            break
-        # pop the least key: the last entry sifted down from the root (four children a level,
-        # in one cache line: fewer moves than a binary heap)
-        key = heap_keys[0]
-        item = heap_items[0]
-        size -= 1
-        if size > 0:
-            kq = heap_keys[size]
-            iq = heap_items[size]
-            heap_keys[size] = INF
-            h = 0
-            while True:
-                first = 4 * h + 1
-                if first >= size:
-                    break
-                # the least of the four children without branches (the slots past the end
-                # hold inf); the first of equal keys, as a loop with '<' takes
-                k0 = heap_keys[first]
-                k1 = heap_keys[first + 1]
-                k2 = heap_keys[first + 2]
-                k3 = heap_keys[first + 3]
-                m01 = min(k0, k1)
-                m23 = min(k2, k3)
-                i01 = first + np.int64(k1 < k0)
-                i23 = first + 2 + np.int64(k3 < k2)
-                right = np.int64(m23 < m01)
-                child = i01 + right * (i23 - i01)
-                best = min(m01, m23)
-                if best >= kq:
-                    break
-                heap_keys[h] = best
-                heap_items[h] = heap_items[child]
-                h = child
-            heap_keys[h] = kq
             heap_items[h] = iq
-        if key > max_distance:
-            stopped = True
+            if iq >= 0 and iq < POINT_BASE:
+                heap_pos[iq] = h
+        n_pend = 0
+        if full or heap_full:
             break
-        if stop_at.shape[0] > 0:
-            done = True
-            for ti in range(stop_at.shape[0]):
-                if dist[stop_at[ti]] > key:
-                    done = False
-                    break
-            if done:
+        if batch >= 0:
+            # the next window of the vertex's list being propagated (keys at least `key`)
+            item = batch
+            batch = wnext[item]
+        else:
+            if size == 0:
+                break
+            pops += 1
+            # pop the least key: the last entry sifted down from the root (four children a
+            # level, in one cache line: fewer moves than a binary heap)
+            key = heap_keys[0]
+            item = heap_items[0]
+            if item >= 0 and item < POINT_BASE:
+                heap_pos[item] = -1
+            size -= 1
+            if size > 0:
+                kq = heap_keys[size]
+                iq = heap_items[size]
+                heap_keys[size] = INF
+                h = 0
+                while True:
+                    first = 4 * h + 1
+                    if first >= size:
+                        break
+                    # the least of the four children without branches (the slots past the end
+                    # hold inf); the first of equal keys, as a loop with '<' takes
+                    k0 = heap_keys[first]
+                    k1 = heap_keys[first + 1]
+                    k2 = heap_keys[first + 2]
+                    k3 = heap_keys[first + 3]
+                    m01 = min(k0, k1)
+                    m23 = min(k2, k3)
+                    i01 = first + np.int64(k1 < k0)
+                    i23 = first + 2 + np.int64(k3 < k2)
+                    right = np.int64(m23 < m01)
+                    child = i01 + right * (i23 - i01)
+                    best = min(m01, m23)
+                    if best >= kq:
+                        break
+                    heap_keys[h] = best
+                    moved = heap_items[child]
+                    heap_items[h] = moved
+                    if moved >= 0 and moved < POINT_BASE:
+                        heap_pos[moved] = h
+                    h = child
+                heap_keys[h] = kq
+                heap_items[h] = iq
+                if iq >= 0 and iq < POINT_BASE:
+                    heap_pos[iq] = h
+            if key > max_distance:
                 stopped = True
                 break
+            if stop_at.shape[0] > 0:
+                done = True
+                for ti in range(stop_at.shape[0]):
+                    if dist[stop_at[ti]] > key:
+                        done = False
+                        break
+                if done:
+                    stopped = True
+                    break
+            if item >= 0 and item < POINT_BASE:
+                # the list of the windows facing vertex `item`, at its least key: take them all
+                apex = item
+                list_key[apex] = INF
+                item = list_head[apex]
+                list_head[apex] = -1
+                if item < 0:
+                    continue
+                batch = wnext[item]
         n_children = 0
         if item >= POINT_BASE:
             # ------------------------- a source inside face f: its vertices, windows on its edges
@@ -535,7 +595,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             # ---------------------------------------------------------------- propagate a window
             slot = item
             if pool[slot, STATE] >= DONE:
-                continue  # merged and queued again at a smaller key: popped already
+                continue  # propagated already (a guard: a window is in one list, once)
             pool[slot, STATE] += DONE
             origin = item
             b0 = pool[slot, B0]
@@ -666,7 +726,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             merged = False
             beaten = False
             while blk >= 0 and not (merged or beaten):
-                base = blk * EDGE_BLOCK
+                base = blk * block
                 for r in range(top - 1, -1, -1):  # newest first
                     w = base + r
                     state = pool[w, STATE]
@@ -682,9 +742,11 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                         pool[w, B0] = min(pool[w, B0], x0)
                         pool[w, B1] = max(pool[w, B1], x1)
                         wkey = sigma + _segment_distance(nsx, nsy, pool[w, B0], pool[w, B1])
-                        if wkey < old_key:
+                        apex = faces[g, (kg + 2) % 3]  # w is in its list: requeue that
+                        if wkey < old_key and wkey < list_key[apex]:
+                            list_key[apex] = wkey
                             pend_key[n_pend] = wkey
-                            pend_item[n_pend] = w
+                            pend_item[n_pend] = apex
                             n_pend += 1
                         merged = True
                         break
@@ -708,7 +770,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                             beaten = True
                             break
                 blk = int(pool[base, NEXT])  # the edge's previous block
-                top = EDGE_BLOCK
+                top = block
             if merged:
                 stats[5] += 1
                 continue
@@ -719,17 +781,18 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             # the slot: next in the edge's newest block, or the first of a new block (the
             # windows of an edge sit side by side in the pool, read in one sweep)
             blk = edge_head[edge]
-            if blk >= 0 and edge_fill[edge] < EDGE_BLOCK:
-                slot = blk * EDGE_BLOCK + edge_fill[edge]
+            if blk >= 0 and edge_fill[edge] < block:
+                slot = blk * block + edge_fill[edge]
                 edge_fill[edge] += 1
             else:
-                if used + EDGE_BLOCK > pool.shape[0]:
+                if used + block > pool.shape[0]:
                     full = True  # run again with a bigger pool
                     break
                 slot = used
-                used += EDGE_BLOCK
+                used += block
                 pool[slot, NEXT] = blk
-                edge_head[edge] = slot // EDGE_BLOCK
+                edge_head[edge] = n_blocks  # slot // block, without the division
+                n_blocks += 1
                 edge_fill[edge] = 1
             pool[slot, B0] = x0
             pool[slot, B1] = x1
@@ -740,9 +803,14 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             pool[slot, FACE_EDGE] = 3 * g + kg
             parent[slot] = origin
             created += 1
-            pend_key[n_pend] = wkey
-            pend_item[n_pend] = slot
-            n_pend += 1
+            apex = faces[g, (kg + 2) % 3]  # into the list of the vertex it faces
+            wnext[slot] = list_head[apex]
+            list_head[apex] = slot
+            if wkey < list_key[apex]:
+                list_key[apex] = wkey
+                pend_key[n_pend] = wkey
+                pend_item[n_pend] = apex
+                n_pend += 1
 
     if full or heap_full:
         # out of room: the caller runs the solve again with the buffer that filled doubled
@@ -756,6 +824,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
     stats[1] = propagated
     stats[2] = events
     stats[3] = used
+    stats[7] = pops
 
 
 @njit(cache=True, nogil=True)

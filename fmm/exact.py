@@ -71,12 +71,14 @@ class ExactGeodesics:
     -----
     Window propagation in the family of Mitchell, Mount and Papadimitriou (1987) and Chen and Han
     (1990): each *window* is an interval of an edge lit by one (pseudo-)source through a sequence
-    of unfolded faces; windows are taken from a priority queue by their least distance and
-    propagated across the next face, splitting at its opposite vertex. Every window stays on its
-    edge: a new one is trimmed at its ends where one already there (either way) is at most as far
-    (MMP's overlap resolution, one-sided). Saddle vertices (angle sum ``> 2 pi``), boundary
-    vertices, pinch vertices and vertices of degenerate faces are pseudo-sources; a saddle lights
-    only its shadow (the directions at least ``pi`` from the incoming geodesic on both sides).
+    of unfolded faces; windows are queued in lists by the vertex they face (after Qin et al.'s
+    VTP, 2016), the lists taken from a priority queue by their windows' least distance and their
+    windows propagated across the next face, splitting at its opposite vertex. Every window
+    stays on its edge: a new one is trimmed at its ends where one already there (either way) is
+    at most as far (MMP's overlap resolution, one-sided). Saddle vertices (angle sum
+    ``> 2 pi``), boundary vertices, pinch vertices and vertices of degenerate faces are
+    pseudo-sources; a saddle lights only its shadow (the directions at least ``pi`` from the
+    incoming geodesic on both sides).
     The distances equal tvb-gdist's to rounding (see ``docs/library/exact.md`` for the measured
     agreement and speed). Worst case ``O(n^2 log n)``; on FAUST about ten windows a face.
 
@@ -429,14 +431,18 @@ class ExactGeodesics:
         one workspace each)."""
         work = getattr(self._local, "work", None)
         if work is None:
-            # measured rows of the pool an edge (a block of EDGE_BLOCK rows at least, for each
-            # edge a window reached): FAUST 8.9, split once 5.9, twice 4.6
+            # measured rows of the pool an edge (a block at least, for each edge a window
+            # reached): FAUST 8.9 (blocks of 4) and 11.3 (of 8, as there), split once 5.9,
+            # twice 4.6 (of 4, as there: windows merge)
             n_edges = self._arrays[-1]
-            block = _exact_kernels.EDGE_BLOCK
+            block = (_exact_kernels.EDGE_BLOCK_MERGING if self._merge
+                     else _exact_kernels.EDGE_BLOCK)
             capacity = block * (n_edges + 256) + 6 * min(n_edges, 100_000)
             work = [_aligned_pool(capacity), np.empty(capacity, np.int64), np.empty(4096),
                     np.empty(4096, np.int64), np.empty(n_edges, np.int64),
-                    np.empty(n_edges, np.int64), np.empty(self.n_vertices)]
+                    np.empty(n_edges, np.int64), np.empty(self.n_vertices),
+                    np.empty(capacity, np.int64), np.empty(self.n_vertices, np.int64),
+                    np.empty(self.n_vertices), np.empty(self.n_vertices, np.int64)]
             self._local.work = work
         return work
 
@@ -444,7 +450,7 @@ class ExactGeodesics:
         """The distances and what tracing needs: ``(dist, (lit, pool, parent))``."""
         dist = np.full(self.n_vertices, np.inf)
         lit = np.full(self.n_vertices, -1, np.int64)
-        stats = np.zeros(7, np.int64)
+        stats = np.zeros(8, np.int64)
         work = self._workspace()
         while True:
             _exact_kernels.exact_distance(*self._arrays, rows, point_face, point_bary, limit,
@@ -456,6 +462,7 @@ class ExactGeodesics:
             if stats[6] == 1:
                 work[0] = _aligned_pool(2 * len(work[0]))
                 work[1] = np.empty(2 * len(work[1]), np.int64)
+                work[7] = np.empty(len(work[0]), np.int64)
             else:
                 work[2] = np.empty(2 * len(work[2]))
                 work[3] = np.empty(2 * len(work[3]), np.int64)
@@ -467,6 +474,7 @@ class ExactGeodesics:
         self.last_stats = {"windows_created": int(stats[0]), "windows_propagated": int(stats[1]),
                            "pseudo_source_events": int(stats[2]), "window_pool": int(stats[3]),
                            "children_trimmed_away": int(stats[4]),
-                           "children_merged": int(stats[5])}
+                           "children_merged": int(stats[5]),
+                           "queue_pops": int(stats[7])}
         dist *= self._scale
         return dist, (lit, pool, parent)
