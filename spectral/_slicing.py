@@ -52,6 +52,27 @@ SHIFT_ATTEMPTS = 12
 #: A converged slice with at most this many pairs above the residual bound refines them
 #: (inverse iteration at their own shifts) instead of building more Krylov vectors.
 REFINE_MAX_PAIRS = 32
+#: A refinement factors once for each group of pairs closer than this fraction of the slice's
+#: width (a cluster's members, often exactly degenerate, share one shift and one inverse
+#: iteration of their block; the icosphere's l = 7 cluster made one factorization a pair).
+REFINE_GROUP = 1e-6
+#: Refinements tried per Lanczos run of a slice: after a failed one the Lanczos steps go on (a
+#: refinement at every later check factored again for every pair: 998 factorizations for one
+#: k = 200 spectrum of the 41k icosphere).
+REFINE_ATTEMPTS = 2
+#: Factorizations one slice may pay (its shifts, moved shifts and refinements) before it is
+#: given up and split: the bound of a slice's cost.
+SLICE_FACTORIZATIONS = 10
+#: Slice boundaries of a big pencil are probed (a few shift-invert block steps on the factor of
+#: the count) and moved into a gap when at least ``EDGE_CLUSTER`` eigenvalues lie within
+#: ``EDGE_NEAR`` of the slice width of them: a cluster just beyond a slice's edge has nearly the
+#: edge's ``|μ|`` and keeps the slice from converging (the 164k icosphere's boundaries 1.9 % and
+#: 1.2 % of a width below its 21- and 27-fold clusters made two slices fail and split).
+EDGE_NEAR = 0.03
+EDGE_CLUSTER = 6
+#: How far (fraction of the slice width) a boundary may move, and the block steps of its probe.
+EDGE_WINDOW = 0.2
+EDGE_PROBE_STEPS = 6
 #: Partial reorthogonalization: a new block is corrected against the basis only when some
 #: coefficient of it exceeds √ε of its norm (semi-orthogonality keeps the Ritz values and
 #: vectors accurate to rounding, Simon 1984), and then the next block too.
@@ -73,6 +94,10 @@ DYNAMIC_RANGE = 200.0**2
 
 class _Stopped(Exception):
     """A slice abandoned because the spectrum was interrupted (:attr:`_Problem.stop`)."""
+
+
+class _OverBudget(Exception):
+    """A slice that would pay more than ``SLICE_FACTORIZATIONS`` factorizations (it is split)."""
 
 
 def _filter(shifts, lam):
@@ -154,6 +179,7 @@ class _Problem:
         self.identity_mass = self.unscale is not None
         self.pencil = ShiftedPencil(self.work_stiffness, work_mass)
         self.factorizations = 0
+        self._count_lock = threading.Lock()  # factorizations run on several threads
         self.splits = 0
         self.refined = 0
         self.kept = {}  # shift -> factorization kept from an inertia count for a later solve
@@ -168,14 +194,21 @@ class _Problem:
         return vectors if self.unscale is None else vectors * self.unscale[:, None]
 
     # ------------------------------------------------------------------ inertia
-    def factor(self, shift):
-        """A non-singular factorization at ``shift`` (nudged off an exact pivot breakdown)."""
+    def factor(self, shift, budget=None):
+        """A non-singular factorization at ``shift`` (nudged off an exact pivot breakdown);
+        ``budget`` (a one-item list, a slice's factorizations left) is decremented, and
+        :class:`_OverBudget` raised when it is spent."""
         scale = max(abs(shift), 1e-6 * self.scale)
         for attempt in range(8):
             if self.stop.is_set():
                 raise _Stopped
+            if budget is not None:
+                if budget[0] <= 0:
+                    raise _OverBudget
+                budget[0] -= 1
             factor = self.pencil.factor(shift)
-            self.factorizations += 1
+            with self._count_lock:  # `+=` from two threads could lose one
+                self.factorizations += 1
             if not factor.singular:
                 return factor
             shift = shift + scale * 1e-9 * 10.0**attempt
@@ -192,11 +225,53 @@ class _Problem:
             self.kept[factor.shift] = factor
         return factor.shift, factor.negative
 
-    def factor_kept(self, shift):
+    def nearby(self, factor, width, seed):
+        """Estimates of the eigenvalues nearest ``factor.shift``: ``EDGE_PROBE_STEPS`` block
+        steps of ``(L − σM)⁻¹M`` (shift-invert: the nearest eigenvalues dominate) and a
+        Rayleigh–Ritz with ``L``; only Ritz values whose residual bound ``‖Ly − θMy‖`` (an
+        eigenvalue lies that close) is below ``EDGE_NEAR · width`` are returned, ascending (the
+        Ritz values themselves are closer: the 164k icosphere's 21-fold cluster at 109.93 is
+        seen at 109.91–109.94 with residuals 0.5–3 from a boundary 1.3 below it). Not a
+        certificate: where the boundary goes only decides how fast the slices converge."""
+        rng = np.random.default_rng([self.seed, seed, 7])
+        b = min(self.block, self.n)
+        q, mq, _ = self._orthonormalize(rng.standard_normal((self.n, b)), None, None, rng)
+        blocks, mass_blocks = [q], [mq]
+        for _ in range(EDGE_PROBE_STEPS - 1):
+            if self.stop.is_set():
+                raise _Stopped
+            basis = np.concatenate(blocks, axis=1)
+            mass_basis = basis if self.identity_mass else np.concatenate(mass_blocks, axis=1)
+            q, mq, _ = self._orthonormalize(factor.solve(mq), basis, mass_basis, rng)
+            blocks.append(q)
+            mass_blocks.append(mq)
+        basis = np.concatenate(blocks, axis=1)
+        stiff = self.work_stiffness @ basis
+        projected = basis.T @ stiff
+        theta, z = np.linalg.eigh(0.5 * (projected + projected.T))
+        mass_basis = basis if self.identity_mass else np.concatenate(mass_blocks, axis=1)
+        residual = np.linalg.norm(stiff @ z - (mass_basis @ z) * theta, axis=0)
+        return np.sort(theta[residual <= EDGE_NEAR * width])
+
+    def place_boundary(self, bound, width, seed):
+        """``(bound, ν)`` of a slice boundary planned at ``bound``: kept where the probe
+        (:meth:`nearby`) sees fewer than ``EDGE_CLUSTER`` eigenvalues within ``EDGE_NEAR ·
+        width``, else moved to the middle of the widest gap between the estimates within
+        ``EDGE_WINDOW · width`` (the window's ends count as estimates) and counted there."""
+        factor = self.factor(bound)
+        estimates = self.nearby(factor, width, seed)
+        if (np.abs(estimates - factor.shift) < EDGE_NEAR * width).sum() < EDGE_CLUSTER:
+            return factor.shift, factor.negative
+        low, high = factor.shift - EDGE_WINDOW * width, factor.shift + EDGE_WINDOW * width
+        points = np.r_[low, estimates[(estimates > low) & (estimates < high)], high]
+        widest = int(np.argmax(np.diff(points)))
+        return self.count_below(0.5 * (points[widest] + points[widest + 1]))
+
+    def factor_kept(self, shift, budget=None):
         """The factorization at ``shift``: the one kept by :meth:`count_below` if any (then
         released), otherwise a new one."""
         factor = self.kept.pop(shift, None)
-        return factor if factor is not None else self.factor(shift)
+        return factor if factor is not None else self.factor(shift, budget)
 
     # ------------------------------------------------------------------ residuals
     def residuals(self, evals, evecs):
@@ -303,9 +378,17 @@ class _Problem:
 
     # ------------------------------------------------------------------ one slice
     def solve_slice(self, lower, upper, count, index):
-        """All ``count`` eigenpairs in ``[lower, upper)``; ``(evals, evecs, stats)``."""
+        """All ``count`` eigenpairs in ``[lower, upper)``; ``(evals, evecs, stats)``, or None
+        when the slice cannot be certified within its Krylov and factorization budgets."""
         if count == 0:
             return np.zeros(0), np.zeros((self.n, 0)), {"krylov": 0}
+        budget = [SLICE_FACTORIZATIONS]
+        try:
+            return self._solve_slice(lower, upper, count, index, budget)
+        except _OverBudget:
+            return None
+
+    def _solve_slice(self, lower, upper, count, index, budget):
         # The bottom slice (lower < 0 ≤ λ) is one-sided: σ = lower makes L − σM positive definite
         # and T alone puts the slice at the top of its spectrum; keeping |λ − σ| ~ λ there also
         # keeps ‖Lφ − λMφ‖/‖Lφ‖ small for the smallest λ, which a midpoint shift would not.
@@ -326,19 +409,19 @@ class _Problem:
                                   > 0.25 * DYNAMIC_RANGE):
                     continue
             if one_sided:
-                factors = (self.factor_kept(lower),)
+                factors = (self.factor_kept(lower, budget),)
             elif shifts[0] == shifts[1]:
-                factors = (self.factor(shifts[0]),) * 2
+                factors = (self.factor(shifts[0], budget),) * 2
             else:
-                factors = (self.factor(shifts[0]), self.factor(shifts[1]))
-            out = self._lanczos(factors, lower, upper, count, index)
+                factors = (self.factor(shifts[0], budget), self.factor(shifts[1], budget))
+            out = self._lanczos(factors, lower, upper, count, index, budget)
             if isinstance(out, tuple) and out[0] is TOO_CLOSE:
                 near = np.concatenate([near, out[1]])
                 continue
             return out
         return None
 
-    def _lanczos(self, factors, lower, upper, count, index):
+    def _lanczos(self, factors, lower, upper, count, index, budget):
         """Block Lanczos of one slice on ``Π_i (L − σ_i M)⁻¹ M`` (the factors at σ_i): pairs,
         None, or ``(TOO_CLOSE, estimates)`` (move the shifts away from the eigenvalues estimated
         near them)."""
@@ -363,6 +446,7 @@ class _Problem:
         # still missing
         next_check = max(int((4.5 if one_sided else FIRST_CHECK) * count), 3 * b)
         dim = b
+        refinements = [REFINE_ATTEMPTS]
         while True:
             if self.stop.is_set():
                 raise _Stopped
@@ -397,7 +481,7 @@ class _Problem:
                     return TOO_CLOSE, quotients
             if dim >= next_check or dim + b > max_dim:
                 result = self._extract(alphas, betas, basis[:, :dim], factors, threshold,
-                                       lower, upper, count)
+                                       lower, upper, count, budget, refinements)
                 if not isinstance(result, int):
                     evals, evecs = result
                     return evals, evecs, {"krylov": dim, "shifts": shifts,
@@ -424,9 +508,11 @@ class _Problem:
                 tri[j * b : (j + 1) * b, (j + 1) * b : (j + 2) * b] = betas[j].T
         return tri
 
-    def _extract(self, alphas, betas, basis, factors, threshold, lower, upper, count):
+    def _extract(self, alphas, betas, basis, factors, threshold, lower, upper, count, budget,
+                 refinements):
         """Converged ``(evals, evecs)`` of the slice, or the number of pairs still missing;
-        every λ of ``[lower, upper]`` has ``|μ| = |Π 1/(λ − σ_i)| ≥ threshold``."""
+        every λ of ``[lower, upper]`` has ``|μ| = |Π 1/(λ − σ_i)| ≥ threshold``. A refinement
+        (:meth:`_refine`) is tried while ``refinements[0]`` (decremented) is positive."""
         b = alphas[0].shape[0]
         tri = self._projection(alphas, betas)
         # dense divide and conquer on the (m b)² projection: measured 2.5–3× faster than the
@@ -463,13 +549,16 @@ class _Problem:
         vals = lam[inside]
         good = self.accepted(vals, vecs)
         if not good.all():
-            refined = self._refine(vals, vecs, good, lower, upper, count)
+            if refinements[0] <= 0:
+                return 1
+            refinements[0] -= 1
+            refined = self._refine(vals, vecs, good, lower, upper, count, budget)
             if refined is None:
                 return 1
             vals, vecs = refined
         return vals, vecs
 
-    def _refine(self, vals, vecs, good, lower, upper, count):
+    def _refine(self, vals, vecs, good, lower, upper, count, budget):
         """A slice whose Ritz values all converged and whose count is right, but with a few pairs
         just above the residual bound: one inverse-iteration step for each of them, then a
         Rayleigh–Ritz with ``L`` of the slice's vectors; ``(vals, vecs)`` if every pair then
@@ -484,10 +573,17 @@ class _Problem:
         if len(bad) > REFINE_MAX_PAIRS:
             return None
         vecs = vecs.copy()
-        for j in bad:
-            lam = vals[j]
-            factor = self.factor(lam + 1e-9 * max(abs(lam), upper - lower))
-            vecs[:, j] = factor.solve(self.apply_mass(vecs[:, j]))
+        # pairs closer than REFINE_GROUP of the width share a shift (at the first of them) and
+        # one solve of their block; vals are ascending
+        width = upper - lower
+        cuts = np.flatnonzero(np.diff(vals[bad]) > REFINE_GROUP * width) + 1
+        for group in np.split(bad, cuts):
+            lam = vals[group[0]]
+            factor = self.factor(lam + 1e-9 * max(abs(lam), width), budget)
+            if len(group) == 1:
+                vecs[:, group[0]] = factor.solve(self.apply_mass(vecs[:, group[0]]))
+            else:
+                vecs[:, group] = factor.solve(self.apply_mass(vecs[:, group]))
         for _ in range(2):  # Cholesky QR twice: the refined columns are far from unit length
             gram = vecs.T @ self.apply_mass(vecs)
             try:
@@ -553,7 +649,16 @@ def _plan(problem, k, estimate, n_slices):
     widths = np.r_[0.5, np.ones(n_slices - 1)] if n_slices > 1 else np.ones(1)
     edges = np.cumsum(widths) / widths.sum()
     inner = [lower + (upper - lower) * edges[j - 1] for j in range(1, n_slices)]
-    for bound, nu in problem.map(problem.count_below, inner):
+    if problem.pencil.structure.supernodal:
+        # a big pencil places its inner boundaries in gaps of the spectrum (a probe of a few
+        # solves on each count's factor; the factorizations dominate there); the small path
+        # keeps its plans, so FAUST's spectra stay the same bits
+        width = (upper - lower) / widths.sum()
+        placed = problem.map(lambda j: problem.place_boundary(inner[j], width, j),
+                             range(len(inner)))
+    else:
+        placed = problem.map(problem.count_below, inner)
+    for bound, nu in placed:
         bounds.append(bound)
         counts.append(nu)
     bounds.append(upper)
@@ -660,7 +765,7 @@ def _solve_into(problem, out, lower, upper, count, index, start):
     """Solve a slice (:func:`_solve_recursive`) and write its eigenvectors, as eigenvectors of the
     original pencil, to columns ``start …`` of ``out`` (those below ``out``'s width); returns
     ``(evals, None, stats)``."""
-    evals, vecs, stats = _solve_recursive(problem, lower, upper, count, index)
+    evals, vecs, stats = _solve_recursive(problem, lower, upper, count, index, 0, start)
     take = min(vecs.shape[1], out.shape[1] - start)
     if len(evals) == count and take > 0:  # a wrong count fails the check of slice_spectrum
         if problem.unscale is None:
@@ -670,8 +775,9 @@ def _solve_into(problem, out, lower, upper, count, index, start):
     return evals, None, stats
 
 
-def _solve_recursive(problem, lower, upper, count, index, depth=0):
-    """Solve a slice; when it cannot be certified, split it and recount both halves by inertia."""
+def _solve_recursive(problem, lower, upper, count, index, depth=0, base=0):
+    """Solve a slice (``base`` eigenvalues below ``lower``, ``count`` in it); when it cannot be
+    certified, split it at a counted middle and solve both halves."""
     out = problem.solve_slice(lower, upper, count, index)
     if out is not None:
         return out
@@ -680,11 +786,12 @@ def _solve_recursive(problem, lower, upper, count, index, depth=0):
             f"slice [{lower:g}, {upper:g}) with {count} eigenvalues did not converge"
         )
     problem.splits += 1
-    _, nu_low = problem.count_below(lower)
+    # the counts at lower and upper are known (count apart): only the middle is counted
     middle, nu_mid = problem.count_below(0.5 * (lower + upper))
-    _, nu_up = problem.count_below(upper)
-    left = _solve_recursive(problem, lower, middle, nu_mid - nu_low, 2 * index + 1000, depth + 1)
-    right = _solve_recursive(problem, middle, upper, nu_up - nu_mid, 2 * index + 1001, depth + 1)
+    below = nu_mid - base
+    left = _solve_recursive(problem, lower, middle, below, 2 * index + 1000, depth + 1, base)
+    right = _solve_recursive(problem, middle, upper, count - below, 2 * index + 1001, depth + 1,
+                             nu_mid)
     stats = {"krylov": left[2]["krylov"] + right[2]["krylov"]}
     return (np.concatenate([left[0], right[0]]), np.concatenate([left[1], right[1]], axis=1), stats)
 

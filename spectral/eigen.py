@@ -23,6 +23,7 @@ Conventions of every spectrum returned here:
   to 0.
 """
 
+import functools
 import numbers
 import os
 import time
@@ -37,7 +38,15 @@ import scipy.linalg as sl
 import scipy.sparse as sp
 from threadpoolctl import threadpool_limits
 
-from meshgeo import MeshWarning, Progress, as_cache_dir, as_mesh, code_key, is_real_dtype
+from meshgeo import (
+    MeshWarning,
+    Progress,
+    as_cache_dir,
+    as_mesh,
+    code_key,
+    content_key,
+    is_real_dtype,
+)
 from meshgeo.tolerances import (
     MASS_SYMMETRY_RTOL,
     NULL_EIGENVALUE_RTOL,
@@ -583,9 +592,15 @@ def _spectrum_of(L, M, k, key_parts, *, method, tol, n_jobs, progress, callback,
     return (evals, evecs, info) if return_info else (evals, evecs)
 
 
+@functools.cache
+def _robust_code():
+    """The code key of the robust Laplacian's modules, hashed once per process (~0.9 s: every
+    robust spectrum rehashed them)."""
+    return code_key("spectral.robust", "spectral.point_cloud", "meshgeo.intrinsic")
+
+
 def _robust_token(*parts):
-    return "robust:" + code_key("spectral.robust", "spectral.point_cloud", "meshgeo.intrinsic",
-                                extra=parts)
+    return "robust:" + content_key(_robust_code(), *parts)
 
 
 def _robust_spectrum(vertices, faces, k, *, mass, method, tol, n_jobs, progress, callback,

@@ -137,6 +137,15 @@ def signed_mean_curvature(v, f, cls):
     return spectral.mean_curvature(v, f, cls)
 
 
+def cotangent_curvature(c, meshes, i):
+    """The half-cotangent mean curvature of mesh ``i``: the one ``compute`` found (curvature
+    meshes) or a new one (computed once: 1.8 s at 655k vertices)."""
+    if i not in c["curvature"]:
+        m = meshes[i]
+        c["curvature"][i] = {"half_cotangent": signed_mean_curvature(m.v, m.f, "half_cotangent")}
+    return c["curvature"][i]["half_cotangent"]
+
+
 def correlation(a, b):
     """Pearson correlation of two fields, defined for constant ones too.
 
@@ -406,16 +415,15 @@ def summarise(meshes, pairs, curvature_idx, band_idx, classes, band_ks, c):
     numbers["curvature_percentile"] = CURVATURE_PERCENTILE
     if pairs:
         a, b = pairs[0]
-        ha = signed_mean_curvature(meshes[a].v, meshes[a].f, "half_cotangent")
-        hb = signed_mean_curvature(meshes[b].v, meshes[b].f, "half_cotangent")
-        numbers["mean_curvature_pair_correlation"] = correlation(ha, hb)
+        numbers["mean_curvature_pair_correlation"] = correlation(
+            cotangent_curvature(c, meshes, a), cotangent_curvature(c, meshes, b))
     numbers["band_limited"] = {meshes[i].name: band_numbers(b, classes)
                                for i, b in c["bands"].items()}
     return numbers
 
 
 # --------------------------------------------------------------------------- outputs
-def write_outputs(part_dir, c, classes, *, spectra=True):
+def write_outputs(part_dir, c, classes, meshes, *, spectra=True):
     """``<mesh>_fields.ply`` and (with ``spectra``) ``<mesh>_spectrum.npz`` of every band-limited
     mesh.
 
@@ -423,7 +431,7 @@ def write_outputs(part_dir, c, classes, *, spectra=True):
     a Laplacian, more than the whole report may take.
     """
     written = []
-    for b in c["bands"].values():
+    for i, b in c["bands"].items():
         m = b["mesh"]
         arrays = {}
         for j, cls in enumerate(classes):
@@ -442,7 +450,7 @@ def write_outputs(part_dir, c, classes, *, spectra=True):
             written.append(path.name)
         evecs = arrays["evecs"]
         fields = {f"phi{i}": evecs[:, i] for i in range(min(N_SHOWN, evecs.shape[1]))}
-        fields["mean_curvature"] = signed_mean_curvature(m.v, m.f, "half_cotangent")
+        fields["mean_curvature"] = cotangent_curvature(c, meshes, i)
         fields["geodesic_distance"] = b["functions"]["distance"]
         path = output_file(part_dir, m.name, "_fields.ply")
         meshgeo.write_mesh(path, m.v, m.f, fields)
@@ -486,7 +494,7 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, mes
         c = compute(meshes, pairs, curvature_idx, band_idx, classes, band_ks, cache_dir, n_jobs,
                     bar)
     numbers = summarise(meshes, pairs, curvature_idx, band_idx, classes, band_ks, c)
-    numbers["outputs"] = write_outputs(part_dir, c, classes, spectra=bool(mesh))
+    numbers["outputs"] = write_outputs(part_dir, c, classes, meshes, spectra=bool(mesh))
     numbers["words"] = words(numbers)
     source = "; ".join(m.source for m in meshes)
     clock = time.perf_counter()

@@ -14,6 +14,7 @@ from spectral import (
     _ldl,
     _ldl_kernels,
     _ordering,
+    _slicing,
     barycenter_vertex_mass_matrix,
     laplacian,
     laplacian_spectrum,
@@ -187,3 +188,68 @@ def test_laplacian_spectrum_on_the_41k_sphere_rounds_and_orients(sphere41k):
     assert evals[0] == 0.0
     assert np.allclose(evals[1:4], 2.0, rtol=1e-6) and np.allclose(evals[4:9], 6.0, rtol=1e-3)
     assert np.abs(evecs.T @ (M @ evecs) - np.eye(10)).max() < ORTHONORMALITY_ATOL
+
+
+def test_a_refinement_factors_once_for_a_cluster_of_equal_eigenvalues():
+    # the sphere's l = 2 eigenvalue has 5 exactly equal copies on an icosphere (icosahedral
+    # symmetry): refining them paid one factorization each, and again at every later check
+    # (973 factorizations for one k = 200 spectrum of the 41k sphere); now one for the group
+    v, f = icosphere(3)
+    L, M = laplacian(v, f), barycenter_vertex_mass_matrix(v, f)
+    problem = _slicing._Problem(L, M, tol=1e-10, block=8, seed=0)
+    scale = 1.0 / np.sqrt(M.diagonal())
+    theta, y = np.linalg.eigh((sp.diags(scale) @ L @ sp.diags(scale)).toarray())
+    inside = slice(4, 9)  # λ ≈ 6 (2l + 1 = 5), the slice [4, 9)
+    vals, vecs = theta[inside].copy(), y[:, inside].copy()
+    assert np.ptp(vals) < 1e-9 * vals[0]
+    vecs[:, 1:4] += 1e-6 * y[:, 20:23]  # three of them off by 1e-6 along other eigenvectors
+    good = problem.accepted(vals, vecs)
+    assert good.tolist() == [True, False, False, False, True]
+    budget = [_slicing.SLICE_FACTORIZATIONS]
+    refined = problem._refine(vals, vecs, good, 4.0, 9.0, 5, budget)
+    assert refined is not None and problem.factorizations == 1
+    assert budget == [_slicing.SLICE_FACTORIZATIONS - 1]
+    assert problem.accepted(*refined).all()
+
+
+def test_a_slice_gives_up_when_its_factorizations_are_spent(monkeypatch):
+    v, f = icosphere(3)
+    L, M = laplacian(v, f), barycenter_vertex_mass_matrix(v, f)
+    problem = _slicing._Problem(L, M, tol=1e-10, block=8, seed=0)
+    lower, below = problem.count_below(4.0)
+    upper, up = problem.count_below(30.0)
+    monkeypatch.setattr(_slicing, "SLICE_FACTORIZATIONS", 1)  # a two-sided slice needs two
+    assert problem.solve_slice(lower, upper, up - below, 1) is None
+    assert problem.factorizations == 3
+    # split: the known counts at both ends are reused, only the middle is counted
+    monkeypatch.setattr(_slicing, "SLICE_FACTORIZATIONS", 10)
+    calls = []
+    solve = problem.solve_slice
+
+    def fail_first(*args):  # the whole slice fails once, its halves are solved
+        calls.append(args)
+        return None if len(calls) == 1 else solve(*args)
+
+    monkeypatch.setattr(problem, "solve_slice", fail_first)
+    evals, _, _ = _slicing._solve_recursive(problem, lower, upper, up - below, 1, 0, below)
+    assert len(evals) == up - below and problem.splits == 1
+    assert problem.factorizations == 3 + 1 + 4  # the middle, and two shifts for each half
+
+
+def test_slice_boundaries_of_a_big_pencil_avoid_the_spheres_clusters(sphere41k):
+    # k = 200 cuts [0, 253.5) at 36.2, 108.6 and 181.1 by widths; 108.6 and 181.1 lie 1.1 and
+    # 0.19 below the clusters l = 10 (21 eigenvalues at 109.7) and l = 13 (27 at 181.2), where
+    # the slices beside them converge slowly or not at all (the 164k sphere split two): the
+    # probe moves such a boundary into the gap below the cluster
+    v, f, L, M = sphere41k
+    evals, evecs, info = sparse_spectrum(L, M, 200, method="slicing", n_jobs=2)
+    bounds = np.array(info["bounds"])
+    width = (bounds[-1] - bounds[0]) / (0.5 + (len(bounds) - 2))
+    for bound in bounds[1:-1]:
+        assert np.abs(evals - bound).min() > 0.02 * width
+    assert info["splits"] == 0 and info["factorizations"] <= 16
+    residual = np.linalg.norm(L @ evecs - (M @ evecs) * evals, axis=0)
+    assert (residual[1:] / np.linalg.norm(L @ evecs[:, 1:], axis=0)).max() <= 1e-10
+    assert np.abs(evecs.T @ (M @ evecs) - np.eye(200)).max() < ORTHONORMALITY_ATOL
+    sizes = np.diff(np.r_[0, np.flatnonzero(np.diff(evals) > 1e-2 * evals[1:]) + 1, 200])
+    assert sizes.tolist()[:-1] == [2 * deg + 1 for deg in range(len(sizes) - 1)]
