@@ -219,3 +219,19 @@ def test_meshes_over_15000_faces_are_drawn_from_a_clustered_copy(monkeypatch):
     (nv, nf, nvalues), small = drawn
     assert nf <= 1.5 * DISPLAY_FACES and nvalues == nv < len(big_v)
     assert small == (len(small_v), len(small_f), len(small_v))
+
+
+def test_each_mesh_curvature_is_computed_once(tmp_path, monkeypatch):
+    # the curvature maps, the numbers and the fields file share one curvature per Laplacian
+    # (the fields file computed the cotangent one again: 1.8 s at 655k vertices)
+    meshgeo.write_mesh(tmp_path / "ball.ply", *meshgeo.icosphere(2))
+    calls = []
+    curvature = spectral_figures.signed_mean_curvature
+    monkeypatch.setattr(spectral_figures, "signed_mean_curvature",
+                        lambda v, f, cls: calls.append(cls) or curvature(v, f, cls))
+    spectral_figures.run(tmp_path / "out", mesh=[tmp_path / "ball.ply"], k=[5, 10],
+                         progress=False, cache_dir=None)
+    assert sorted(calls) == ["half_cotangent", "uniform"]
+    back = meshio.read(tmp_path / "out" / "spectral" / "ball_fields.ply")
+    v, f = meshgeo.read_mesh(tmp_path / "ball.ply")
+    assert np.allclose(back.point_data["mean_curvature"], curvature(v, f, "half_cotangent"))
