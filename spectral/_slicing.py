@@ -19,7 +19,10 @@ pairs found in it equals its inertia count and every pair passes the residual te
 that no eigenvalue was missed or repeated. A converged slice with a few pairs just above the
 residual bound (the rounding floor of the slice's edge) refines them by one inverse-iteration
 step at their own shifts and a new Rayleigh–Ritz. A slice that fails within its Krylov budget is
-split in two and both halves are recounted. Slices run on a thread pool, one BLAS thread each.
+split in two at a counted middle (a half that fails again recounts its ends); a slice pays at
+most ``SLICE_FACTORIZATIONS`` factorizations before it is split. A big pencil moves its inner
+boundaries out of clusters seen by a short shift-invert probe of each boundary's count. Slices
+run on a thread pool, one BLAS thread each.
 
 Use: ``evals, evecs, info = slice_spectrum(L, M, k, tol=1e-10, n_jobs=2)`` for sparse symmetric
 ``L`` (positive semi-definite) and ``M`` (positive definite); it raises :class:`SlicingError`
@@ -558,7 +561,7 @@ class _Problem:
             vals, vecs = refined
         return vals, vecs
 
-    def _refine(self, vals, vecs, good, lower, upper, count, budget):
+    def _refine(self, vals, vecs, good, lower, upper, count, budget=None):
         """A slice whose Ritz values all converged and whose count is right, but with a few pairs
         just above the residual bound: one inverse-iteration step for each of them, then a
         Rayleigh–Ritz with ``L`` of the slice's vectors; ``(vals, vecs)`` if every pair then
@@ -786,7 +789,12 @@ def _solve_recursive(problem, lower, upper, count, index, depth=0, base=0):
             f"slice [{lower:g}, {upper:g}) with {count} eigenvalues did not converge"
         )
     problem.splits += 1
-    # the counts at lower and upper are known (count apart): only the middle is counted
+    if depth >= 1:
+        # a half that failed again recounts its ends: a wrong count (the tests tamper with one)
+        # is caught there; the first split trusts the plan's counts (1 factorization, not 3)
+        _, base = problem.count_below(lower)
+        _, top = problem.count_below(upper)
+        count = top - base
     middle, nu_mid = problem.count_below(0.5 * (lower + upper))
     below = nu_mid - base
     left = _solve_recursive(problem, lower, middle, below, 2 * index + 1000, depth + 1, base)
