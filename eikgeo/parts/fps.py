@@ -211,19 +211,33 @@ def check_memory(meshes):
                              error=InputError)
 
 
-def display_mesh(v, f, values=None, max_faces=DISPLAY_FACES):
-    """A mesh that looks like ``(v, f)`` in a figure, with at most about ``max_faces`` faces.
+class DisplayMesh:
+    """The display copy of a mesh (:func:`display_copy`), made once and reused for every field
+    drawn on it: ``v``, ``f`` and :meth:`values`."""
 
-    Meshes with at most ``max_faces`` faces are returned unchanged. Larger ones are simplified by
+    def __init__(self, v, f, label=None, count=None):
+        self.v, self.f, self._label, self._count = v, f, label, count
+
+    def values(self, values):
+        """Per-vertex ``values`` of the mesh carried to the copy (averaged over each cluster);
+        ``None`` stays ``None``."""
+        if values is None or self._label is None:
+            return values
+        return np.bincount(self._label, weights=np.asarray(values, float)) / self._count
+
+
+def display_copy(v, f, max_faces=DISPLAY_FACES):
+    """A :class:`DisplayMesh` that looks like ``(v, f)`` in a figure, with at most about
+    ``max_faces`` faces.
+
+    Meshes with at most ``max_faces`` faces are kept unchanged. Larger ones are simplified by
     vertex clustering (Rossignac and Borrel): the vertices are snapped to a grid of cubes of side
     ``h = sqrt(2 A / max_faces)`` (``A`` the area), each cube's vertices merged at their mean,
     and faces that collapse dropped, so about ``A / h**2`` clusters and twice as many faces
-    remain. ``values`` (per vertex) are averaged over each cluster.
-
-    Returns ``(v, f, values)`` of the display mesh (``values`` None when not given).
+    remain; per-vertex values are averaged over each cluster.
     """
     if len(f) <= max_faces:
-        return v, f, values
+        return DisplayMesh(v, f)
     area = float(meshgeo.face_areas(v, f).sum())
     h = np.sqrt(2.0 * area / max_faces) if area > 0 else float(np.ptp(v, axis=0).max()) / 100
     cells = np.floor((v - v.min(axis=0)) / h).astype(np.int64)
@@ -236,9 +250,14 @@ def display_mesh(v, f, values=None, max_faces=DISPLAY_FACES):
     centre /= count[:, None]
     g = label[f]
     kept = (g[:, 0] != g[:, 1]) & (g[:, 1] != g[:, 2]) & (g[:, 0] != g[:, 2])
-    if values is not None:
-        values = np.bincount(label, weights=np.asarray(values, float)) / count
-    return centre, g[kept], values
+    return DisplayMesh(centre, g[kept], label, count)
+
+
+def display_mesh(v, f, values=None, max_faces=DISPLAY_FACES):
+    """``(v, f, values)`` of :func:`display_copy` of ``(v, f)`` (``values`` None when not
+    given)."""
+    copy = display_copy(v, f, max_faces)
+    return copy.v, copy.f, copy.values(values)
 
 
 def curved_quarter(v, f, cost, *, mass=None):

@@ -32,7 +32,7 @@ from scipy.sparse.csgraph import connected_components
 import fmm
 import meshgeo
 import spectral
-from eikgeo.parts.fps import display_mesh
+from eikgeo.parts.fps import display_copy
 from eikgeo.parts.shared.datasets import faust_file, load_mesh_file, shape_collection
 from eikgeo.parts.shared.mesh_plotting import (
     GEODESICS,
@@ -768,11 +768,12 @@ def _figures(part_dir, meshes, pairs, curvature_idx, classes, c, numbers):
         return out
 
 
-def _plot(ax, v, f, values, **style):
-    """:func:`plot_mesh` of the display copy of a mesh of more than ``fps.DISPLAY_FACES`` faces
-    (:func:`eikgeo.parts.fps.display_mesh`; smaller meshes are drawn as they are): matplotlib
-    draws and depth-sorts every face (1.31 million faces: 14 s CPU and 0.7 GB a panel)."""
-    return plot_mesh(ax, *display_mesh(v, f, values), **style)
+def _plot(ax, copy, values, **style):
+    """:func:`plot_mesh` of ``values`` on ``copy``, the display copy of a mesh
+    (:func:`eikgeo.parts.fps.display_copy`, made once a mesh: a mesh of more than
+    ``fps.DISPLAY_FACES`` faces is simplified, smaller ones drawn as they are): matplotlib draws
+    and depth-sorts every face (1.31 million faces: 14 s CPU and 0.7 GB a panel)."""
+    return plot_mesh(ax, copy.v, copy.f, copy.values(values), **style)
 
 
 def _eigenfunction_figure(part_dir, meshes, pairs, cls, c):
@@ -789,13 +790,14 @@ def _eigenfunction_figure(part_dir, meshes, pairs, cls, c):
         # the second of a pair is turned onto the first (a pose may face elsewhere, as
         # tr_reg_058 does): one rigid rotation through the correspondence
         shown = m.v if i == partner[0] else aligned_for_display(m.v, meshes[partner[0]].v)
+        copy = display_copy(shown, m.f)
         for j in range(N_SHOWN):
             phi = evecs[:, j] / np.abs(evecs[:, j]).max()
             title = f"φ{j}: λ = {evals[j]:.3g}"
             if i == partner[1]:
                 title += f"\ncos = {cosines[partner[0], partner[1], cls][j, j]:+.2f}"
-            mappable = _plot(axes[r, j], shown, m.f, phi, cmap="RdBu_r", norm=unit,
-                                 up=m.up, title=title)
+            mappable = _plot(axes[r, j], copy, phi, cmap="RdBu_r", norm=unit, up=m.up,
+                             title=title)
         row_label(fig, axes[r], m.name)
     colorbar(fig, mappable, axes, label="φ / max|φ| (signs as computed)", shrink=0.4)
     return (save_figure(fig, part_dir / f"eigenfunctions_{cls}.png", bbox_inches=None).name,
@@ -838,6 +840,7 @@ def _curvature_figure(part_dir, meshes, curvature_idx, c):
     scales = []
     for col, i in enumerate(curvature_idx):
         m = meshes[i]
+        copy = display_copy(m.v, m.f)
         for r, cls in enumerate(shown_classes):
             h = c["curvature"][i][cls]
             clip = float(np.percentile(np.abs(h), CURVATURE_PERCENTILE))
@@ -847,7 +850,7 @@ def _curvature_figure(part_dir, meshes, curvature_idx, c):
             # symmetric about 0; linear up to the median |H|, logarithmic beyond: thin parts
             # (fingers) have H tens of times the trunk's, and a linear scale shows only them
             norm = colors.SymLogNorm(linthresh=linear, linscale=1.0, vmin=-clip, vmax=clip, base=10)
-            mappable = _plot(axes[r, col], m.v, m.f, h, cmap="RdBu_r", norm=norm, up=m.up)
+            mappable = _plot(axes[r, col], copy, h, cmap="RdBu_r", norm=norm, up=m.up)
             bar = colorbar(fig, mappable, axes[r, col], label="signed H", shrink=0.6)
             # the symmetric-log bar's own ticks crowd about 0: ±median, ±percentile and 0
             bar.set_ticks([-clip, -linear, 0.0, linear, clip],
@@ -868,6 +871,7 @@ def _band_figures(part_dir, b, classes, c, numbers):
     label = {"delta": "δ", "distance": "r"}
     m, band, functions, source = b["mesh"], b["band"], b["functions"], b["source"]
     v, f = m.v, m.f
+    copy = display_copy(v, f)
     ks = sorted(next(iter(band.values()))[0])
     rows_ = [(cls, fname) for cls in classes for fname in functions]
     fig, axes = mesh_figure(len(rows_), len(ks) + 2, aspect=1.6,
@@ -889,7 +893,7 @@ def _band_figures(part_dir, b, classes, c, numbers):
                     away &= functions["distance"] > 3 * np.median(meshgeo.edge_lengths(v, f))
                 clip = np.percentile(np.abs(values[away]), 75.0 if fname == "distance" else 100.0)
                 shown = np.clip(values / max(clip, 1e-300), -1, 1)
-            mappable = _plot(axes[r, col], v, f, shown, cmap="RdBu_r" if signed else "viridis",
+            mappable = _plot(axes[r, col], copy, shown, cmap="RdBu_r" if signed else "viridis",
                              norm=norm, up=m.up)
             if fname == "delta" and col == len(panels) - 1:
                 # nonzero only on the source's one-ring: draw those vertices large, in their colour

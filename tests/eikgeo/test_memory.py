@@ -99,3 +99,16 @@ def test_display_mesh_keeps_small_meshes_and_shrinks_big_ones():
     assert 500 < len(df) < 2_000 and df.max() < len(dv)
     assert np.allclose(values, 1.0)  # averaged per cluster
     assert np.all(np.linalg.norm(dv, axis=1) > 0.95)  # clusters of a unit sphere's vertices
+
+
+def test_one_display_copy_serves_every_field_drawn_on_a_mesh():
+    v, f = meshgeo.icosphere(4)
+    copy = fps.display_copy(v, f, max_faces=1_000)
+    for field in (v[:, 0], np.arange(len(v)) % 7):
+        dv, df, values = fps.display_mesh(v, f, field, max_faces=1_000)
+        assert np.array_equal(dv, copy.v) and np.array_equal(df, copy.f)
+        assert np.array_equal(values, copy.values(field))
+    assert copy.values(None) is None
+    small = fps.display_copy(v, f)  # 5120 faces: drawn as they are
+    height = v[:, 1]
+    assert small.v is v and small.f is f and small.values(height) is height

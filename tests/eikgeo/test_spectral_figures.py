@@ -213,12 +213,26 @@ def test_meshes_over_15000_faces_are_drawn_from_a_clustered_copy(monkeypatch):
     monkeypatch.setattr(part, "plot_mesh", lambda ax, v, f, values=None, **style: drawn.append(
         (len(v), len(f), None if values is None else len(values))))
     big_v, big_f = icosphere(6)  # 81 920 faces
-    part._plot(None, big_v, big_f, big_v[:, 0], cmap="viridis")
+    part._plot(None, part.display_copy(big_v, big_f), big_v[:, 0], cmap="viridis")
     small_v, small_f = icosphere(4)  # 5 120 faces: drawn as it is (FAUST has 13 776)
-    part._plot(None, small_v, small_f, small_v[:, 0], cmap="viridis")
+    part._plot(None, part.display_copy(small_v, small_f), small_v[:, 0], cmap="viridis")
     (nv, nf, nvalues), small = drawn
     assert nf <= 1.5 * DISPLAY_FACES and nvalues == nv < len(big_v)
     assert small == (len(small_v), len(small_f), len(small_v))
+
+
+def test_one_display_copy_a_mesh_and_figure_not_one_a_panel(tmp_path, monkeypatch):
+    # the copy of a 1.31M-face mesh costs about 1 s: made for each of 14 panels it was 15 s
+    meshgeo.write_mesh(tmp_path / "ball.ply", *meshgeo.icosphere(2))
+    copies, panels = [], []
+    display_copy, plot_mesh = spectral_figures.display_copy, spectral_figures.plot_mesh
+    monkeypatch.setattr(spectral_figures, "display_copy",
+                        lambda v, f: copies.append(len(v)) or display_copy(v, f))
+    monkeypatch.setattr(spectral_figures, "plot_mesh",
+                        lambda *a, **k: panels.append(1) or plot_mesh(*a, **k))
+    spectral_figures.run(tmp_path / "out", mesh=[tmp_path / "ball.ply"], k=[5, 10],
+                         progress=False, cache_dir=None)
+    assert len(panels) >= 10 and 1 <= len(copies) <= 3  # eigenfunctions, curvature, bands
 
 
 def test_each_mesh_curvature_is_computed_once(tmp_path, monkeypatch):
