@@ -42,9 +42,10 @@ def _prefetch_block(ptr, groups, entries, p):
 # slot, -1 when not in the heap; a push inserts or decreases the key). Four children halve the
 # tree depth of the binary heap, and the pop picks the least child by a branch-free tournament.
 # Decrease-key instead of pushing copies: a lazy heap pops every stale copy too, this one pops
-# each vertex once, and no popped vertex is ever accepted already. Capacity: the number of
-# vertices. Tested against heapq in tests/fmm/test_mesh_heap.py. Slots are unsigned (uint64):
-# numba then emits no negative-index wraparound on the heap's loads and stores.
+# each vertex once, and no popped vertex is ever accepted already. Capacity: the front (grown by
+# the march when needed, see heap_capacity). Tested against heapq in tests/fmm/test_mesh_heap.py.
+# Slots are unsigned (uint64): numba then emits no negative-index wraparound on the heap's loads
+# and stores.
 # The pop's sift-down works on the keys' int64 bit patterns (see ``_pop``; pushes store floats).
 # Why not the grid's heap (fmm/_heap.py), measured: a vertex has no record to hold its slot (so a
 # ``pos`` array), 4 children beat 8 here (8-ary 1.01-1.04x slower, docs/library/mesh.md), the
@@ -170,89 +171,54 @@ def _two_point(t_p, t_o, entry):
 
 
 def heap_capacity(table):
-    """Heap items a march can need: each vertex at most once (plain Python: the callers allocate
-    the heap)."""
-    return table[0].shape[0] - 1
+    """The heap's first capacity (plain Python: the callers allocate the heap): the front of a
+    one-source march, which is what the heap holds, not the mesh (a band a ring or two wide:
+    at most 0.5-2 % of the vertices on the ladder's meshes, docs/library/mesh.md), so 8 sqrt(n)
+    items, at least 256, at most n. A march whose front outgrows it grows it (:func:`_grown`)."""
+    n = table[0].shape[0] - 1
+    return int(min(n, max(256, 8 * int(np.sqrt(n)))))
 
 
 @njit(cache=True, nogil=True)
-def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, keys, bits, nodes,
-          pos, state, rank, scale, out):
-    """Fast marching from ``sources`` (distance 0); fills ``dist`` ((n,), any values on entry) in
-    place.
+def _grown(keys, nodes, size):
+    """The heap's storage doubled, its first ``size`` items kept (loops, not slice copies: less
+    array code to compile); returns ``(keys, bits, nodes)``, ``bits`` the keys viewed as int64."""
+    capacity = max(2 * keys.shape[0], 16)
+    new_keys = np.empty(capacity)
+    new_nodes = np.empty(capacity, nodes.dtype)
+    for i in range(size):
+        new_keys[i] = keys[i]
+        new_nodes[i] = nodes[i]
+    return new_keys, new_keys.view(np.int64), new_nodes
 
-    ``keys``, ``nodes`` are the heap's storage, ``heap_capacity(table)`` items (reused across
-    calls by the callers: a fresh block that size costs page faults at every march), and ``bits``
-    is ``keys.view(np.int64)`` (for the pop's sift-down, see :func:`_pop`; made by the caller:
-    numba's view compiles code of its own). ``pos`` ((n,) int32) and ``state`` ((n + 1,) int32)
-    are work arrays, any values on entry, reused by the callers for the same reason (at 655k
-    vertices a march's fresh arrays cost some 2,600 page faults).
 
-    ``cost`` is the per-vertex slowness, read only when ``weighted``. The march stops past
-    ``max_distance`` or once every vertex of ``stop_at`` (may be empty) is accepted. With
-    ``limit`` non-empty (farthest point sampling) an accepted vertex is expanded only when its
-    value is below ``limit`` there, which it then lowers: the others stay bases for the triangle
-    updates of their expanded neighbours, but the front stops there. Vertices not accepted end
-    as inf. Returns the number of accepted vertices. With ``out`` non-empty ((n,) float64) the
-    result is also written there in the mesh's labels, ``out[i] = scale * dist[rank[i]]`` (one
-    pass here instead of numpy's gather and product in the caller).
+#: How :func:`_front` ended: the heap empty, stopped (max_distance, stop_at), or the heap full.
+_EMPTY, _STOPPED, _NO_ROOM = 0, 1, 2
 
-    With several sources each vertex remembers the source whose front reached it, and triangle
-    updates combine only bases of the same source: a point source fitted to distances from two
-    different sources is meaningless (and undercuts the true distance near their bisector).
 
-    Indices are unsigned in the loops (numba then emits no negative-index wraparound) and the
-    weighted and unweighted updates are separate loops: the flags are tested once a vertex.
-    """
+@njit(cache=True, nogil=True)
+def _front(table, cost, weighted, max_distance, limit, label, goal, goals_left, dist, keys, bits,
+           nodes, state, size, n_accepted, most_groups, candidate, open_group, better,
+           useful_entry):
+    """The march's loop (see :func:`march`) until the heap is empty, the march stops, or the heap
+    has less room than a vertex may need; returns ``(size, n_accepted, goals_left, how)``, ``how``
+    one of ``_EMPTY``, ``_STOPPED``, ``_NO_ROOM`` (then :func:`march` grows the heap and calls
+    again: the heap's arrays are never reassigned inside this loop, which keeps it as fast as
+    with a fixed heap)."""
     ptr, groups, entries = table
-    most_groups = 0
-    for p in range(ptr.shape[0] - 1):
-        most_groups = max(most_groups, ptr[p + 1] - ptr[p])
-    candidate = np.empty(most_groups)  # inf between vertices: reset where used, below
-    for i in range(most_groups):
-        candidate[i] = np.inf
-    open_group = np.empty(most_groups, np.uint32)
-    better = np.empty(most_groups, np.uint32)
-    useful_entry = np.empty(2 * most_groups, np.uint32)
-    n = dist.shape[0]
-    for i in range(n):  # a loop: a slice assignment compiles numba's broadcasting code
-        dist[i] = np.inf
-    # state[i]: -1 until accepted, then the label of its source (0 with one source); one more
-    # vertex, never accepted: the other base of the padding entries
-    for i in range(n + 1):  # loops, not np.full / np.zeros: numba's fill code compiles per dtype
-        state[i] = -1
     use_limit = limit.shape[0] > 0
-    several = sources.shape[0] > 1
-    label = np.empty(n + 1 if several else 0, np.int32)  # set at each push
-    size = np.int64(0)
-    for i in range(n):
-        pos[i] = -1
-    for i in range(sources.shape[0]):
-        s = sources[i]
-        if dist[s] > 0.0:
-            dist[s] = 0.0
-            if several:
-                label[s] = i
-            # uint64, as below: one compiled _push
-            size = _push(keys, nodes, pos, size, np.uint64(s), 0.0)
-    goal = np.empty(n if stop_at.shape[0] > 0 else 0, np.bool_)
-    for i in range(goal.shape[0]):
-        goal[i] = False
-    goals_left = 0
-    for s in stop_at:
-        if not goal[s]:
-            goal[s] = True
-            goals_left += 1
-    n_accepted = 0
-    stopped = False
+    several = label.shape[0] > 0
+    room = keys.shape[0] - most_groups  # a vertex pushes at most one target a group
     while size > 0:
+        if size > room:
+            return size, n_accepted, goals_left, _NO_ROOM
         p = np.uint64(nodes[0])  # unsigned: no wraparound on the indexing by p below
         t_p = keys[0]
-        size = _pop(bits, nodes, pos, size)
+        size = _pop(bits, nodes, state, size)
         if t_p > max_distance:
-            stopped = True
-            break
-        mine = label[p] if several else np.int32(0)
+            return size, n_accepted, goals_left, _STOPPED
+        # accepted from source `label`: -2 - label (a base of the same source reads it as `mine`)
+        mine = np.int32(-2) - label[p] if several else np.int32(-2)
         state[p] = mine
         n_accepted += 1
         if use_limit:
@@ -262,8 +228,7 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
         if goals_left > 0 and goal[p]:
             goals_left -= 1
             if goals_left == 0:
-                stopped = True
-                break
+                return size, n_accepted, goals_left, _STOPPED
         start = np.uint64(ptr[p])
         stop = np.uint64(ptr[p + _ONE])
         # The groups with an open target, and their entries whose other base is accepted (from
@@ -273,7 +238,7 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
         n_useful = np.uint64(0)
         n_open = np.uint64(0)
         for g in range(start, stop):
-            is_open = state[np.uint64(groups[g].target)] < 0
+            is_open = state[np.uint64(groups[g].target)] >= -1
             open_group[n_open] = g
             j = np.uint64(2) * g
             ok0 = state[np.uint64(entries[j].other)] == mine
@@ -321,29 +286,111 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
             q = np.uint64(better[k])
             _prefetch_block(ptr, groups, entries, q)  # needed soon if first reached (cheap if not)
             if several:
-                label[q] = mine
-            size = _push(keys, nodes, pos, size, q, dist[q])
+                label[q] = label[p]
+            size = _push(keys, nodes, state, size, q, dist[q])
+    return size, n_accepted, goals_left, _EMPTY
+
+
+@njit(cache=True, nogil=True)
+def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, keys, bits, nodes,
+          state, rank, scale, out):
+    """Fast marching from ``sources`` (distance 0); fills ``dist`` ((n,), any values on entry) in
+    place.
+
+    ``keys``, ``nodes`` are the heap's storage, any capacity (``heap_capacity(table)`` items at
+    first; a march whose front outgrows them doubles them, see :func:`_grown`), and ``bits`` is
+    ``keys.view(np.int64)`` (for the pop's sift-down, see :func:`_pop`). ``state`` ((n + 1,)
+    int32) is a work array, any values on entry, reused by the callers (at 655k vertices a
+    march's fresh arrays cost some 2,600 page faults): a vertex's heap slot while queued (the
+    heap's ``pos``), -1 before it is reached, ``-2 - label`` once accepted, ``label`` the index
+    of the source whose front reached it (0 with one source).
+
+    ``cost`` is the per-vertex slowness, read only when ``weighted``. The march stops past
+    ``max_distance`` or once every vertex of ``stop_at`` (may be empty) is accepted. With
+    ``limit`` non-empty (farthest point sampling) an accepted vertex is expanded only when its
+    value is below ``limit`` there, which it then lowers: the others stay bases for the triangle
+    updates of their expanded neighbours, but the front stops there. Vertices not accepted end
+    as inf. Returns ``(accepted, keys, bits, nodes)``: the number of accepted vertices and the
+    heap's storage (the arrays passed, or their grown copies, for the caller to keep). With
+    ``out`` non-empty ((n,) float64) the result is also written there in the mesh's labels,
+    ``out[i] = scale * dist[rank[i]]`` (one pass here instead of numpy's gather and product in
+    the caller).
+
+    With several sources each vertex remembers the source whose front reached it, and triangle
+    updates combine only bases of the same source: a point source fitted to distances from two
+    different sources is meaningless (and undercuts the true distance near their bisector).
+
+    Indices are unsigned in the loops (numba then emits no negative-index wraparound) and the
+    weighted and unweighted updates are separate loops: the flags are tested once a vertex.
+    """
+    ptr, groups, entries = table
+    most_groups = 0
+    for p in range(ptr.shape[0] - 1):
+        most_groups = max(most_groups, ptr[p + 1] - ptr[p])
+    candidate = np.empty(most_groups)  # inf between vertices: reset where used, below
+    for i in range(most_groups):
+        candidate[i] = np.inf
+    open_group = np.empty(most_groups, np.uint32)
+    better = np.empty(most_groups, np.uint32)
+    useful_entry = np.empty(2 * most_groups, np.uint32)
+    n = dist.shape[0]
+    for i in range(n):  # a loop: a slice assignment compiles numba's broadcasting code
+        dist[i] = np.inf
+    # state[i]: the heap slot while queued (>= 0), -1 before (and while just popped), -2 - label
+    # once accepted; one more vertex, never reached: the other base of the padding entries
+    for i in range(n + 1):  # loops, not np.full / np.zeros: numba's fill code compiles per dtype
+        state[i] = -1
+    several = sources.shape[0] > 1
+    label = np.empty(n + 1 if several else 0, np.int32)  # set at each push
+    size = np.int64(0)
+    for i in range(sources.shape[0]):
+        s = sources[i]
+        if dist[s] > 0.0:
+            dist[s] = 0.0
+            if several:
+                label[s] = i
+            if size == keys.shape[0]:
+                keys, bits, nodes = _grown(keys, nodes, size)
+            # uint64, as below: one compiled _push
+            size = _push(keys, nodes, state, size, np.uint64(s), 0.0)
+    goal = np.empty(n if stop_at.shape[0] > 0 else 0, np.bool_)
+    for i in range(goal.shape[0]):
+        goal[i] = False
+    goals_left = 0
+    for s in stop_at:
+        if not goal[s]:
+            goal[s] = True
+            goals_left += 1
+    n_accepted = 0
+    while True:
+        size, n_accepted, goals_left, how = _front(
+            table, cost, weighted, max_distance, limit, label, goal, goals_left, dist, keys, bits,
+            nodes, state, size, n_accepted, most_groups, candidate, open_group, better,
+            useful_entry)
+        if how != _NO_ROOM:
+            break
+        keys, bits, nodes = _grown(keys, nodes, size)
+    stopped = how == _STOPPED
     # stopped by max_distance or stop_at: the vertices still queued (or just popped) are not reached
     if stopped:
         for i in range(n):
-            if state[i] < 0:
+            if state[i] >= -1:
                 dist[i] = np.inf
     if out.shape[0] > 0:
         for i in range(n):
             out[i] = dist[rank[i]] * scale
-    return n_accepted
+    return n_accepted, keys, bits, nodes
 
 
 @njit(cache=True, nogil=True)
-def march_rows(table, rank, cost, weighted, sources, out, scale, stop, keys, bits, nodes, pos,
-               state):
+def march_rows(table, rank, cost, weighted, sources, out, scale, stop, keys, bits, nodes, state):
     """One full march per source: ``out[r, i]`` = ``scale`` times the distance from ``sources[r]``
     to vertex ``i``. Returns the number of rows filled: it stops early once ``stop[0]`` is set
     (by another thread: an interrupt), checked before each march.
 
     ``sources`` and ``out`` are in the mesh's labels, ``cost`` in the table's (see ``rank``);
-    ``keys``, ``bits``, ``nodes``, ``pos``, ``state``: heap and work storage as for
-    :func:`march`.
+    ``keys``, ``bits``, ``nodes``, ``state``: heap and work storage as for :func:`march` (a heap
+    grown by a march is kept for the next rows of this call).
     """
     n = out.shape[1]
     dist = np.empty(n)
@@ -354,8 +401,8 @@ def march_rows(table, rank, cost, weighted, sources, out, scale, stop, keys, bit
         if stop[0]:
             return r
         one[0] = rank[sources[r]]
-        march(table, cost, weighted, one, np.inf, none, no_limit, dist, keys, bits, nodes, pos,
-              state, rank, 1.0, no_limit)
+        _, keys, bits, nodes = march(table, cost, weighted, one, np.inf, none, no_limit, dist,
+                                     keys, bits, nodes, state, rank, 1.0, no_limit)
         for i in range(n):
             out[r, i] = dist[rank[i]] * scale
     return sources.shape[0]
@@ -363,7 +410,7 @@ def march_rows(table, rank, cost, weighted, sources, out, scale, stop, keys, bit
 
 @njit(cache=True, nogil=True)
 def farthest_points(table, rank, cost, weighted, eligible, points, radius, limit, chosen, begin,
-                    end, keys, bits, nodes, pos, state):
+                    end, keys, bits, nodes, state):
     """Farthest point sampling, one early-stopping march a point, for points ``begin .. end - 1``.
 
     ``points[begin]`` is set on entry; the call marches from each point in turn, lowering the
@@ -372,7 +419,7 @@ def farthest_points(table, rank, cost, weighted, eligible, points, radius, limit
     when chosen (the caller sets ``radius[0] = inf``; inf too for the first point of each further
     connected component). ``eligible`` ((n,) bool, the vertices that may be chosen) and the points
     are in the mesh's labels, ``cost`` in the table's (see ``rank``); ties go to the smallest
-    vertex index. ``keys``, ``bits``, ``nodes``, ``pos``, ``state``: heap and work storage as for
+    vertex index. ``keys``, ``bits``, ``nodes``, ``state``: heap and work storage as for
     :func:`march`.
     """
     n = eligible.shape[0]
@@ -385,8 +432,8 @@ def farthest_points(table, rank, cost, weighted, eligible, points, radius, limit
         p = points[j]
         chosen[p] = True
         one[0] = rank[p]
-        march(table, cost, weighted, one, np.inf, none, limit, dist, keys, bits, nodes, pos, state,
-              rank, 1.0, none_f)
+        _, keys, bits, nodes = march(table, cost, weighted, one, np.inf, none, limit, dist, keys,
+                                     bits, nodes, state, rank, 1.0, none_f)
         if j + 1 == n_points:
             break
         best = -1.0

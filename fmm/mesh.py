@@ -190,8 +190,9 @@ class MeshMarcher:
     source; across a bisector the edge updates take over (real paths, at most one edge longer).
 
     Cost: O(n log n) a march, the precomputation O(m). One marcher may serve several threads.
-    Memory: the marcher holds about 525 bytes a vertex with ``"wide"`` (the update table 484, the
-    relabelling, one thread's heap and work arrays; :attr:`nbytes`) and 285 with ``"compact"``;
+    Memory: the marcher holds about 502 bytes a vertex with ``"wide"`` (the update table 484, the
+    relabelling, one thread's work arrays and its heap, which holds the front: a few kB; see
+    :attr:`nbytes`) and 262 with ``"compact"``;
     its construction peaks at about 1.1 kB a vertex (``docs/library/mesh.md``, Big meshes).
 
     Non-manifold edges, boundaries and degenerate faces stop the unfolding there (the corner keeps
@@ -237,7 +238,8 @@ class MeshMarcher:
         self._vertices, self._faces, self._used = v, f, used
         self._scale = scale
         step()
-        table, self.n_split, self._order, self._rank = _mesh_table.build_update_table(
+        # the inverse relabelling (`order`) is not kept: 4 B a vertex (see _slowness)
+        table, self.n_split, _, self._rank = _mesh_table.build_update_table(
             unit_v, f, STENCILS[stencil], ZERO_AREA_RTOL, step
         )
         self._table = table
@@ -252,11 +254,12 @@ class MeshMarcher:
     def nbytes(self) -> int:
         """Bytes of the arrays the marcher holds: the update table, the relabelling, the used-vertex
         flags and the calling thread's heap and work arrays (allocated here if this thread has not
-        marched yet; each marching thread has its own). The mesh's arrays are the caller's when
-        they were float64 and int64 already, and are not counted."""
-        keys, _, nodes, pos, state = self._heap()  # the second is a view of the keys
-        arrays: list[np.ndarray] = [*self._table, self._order, self._rank, self._used, keys, nodes,
-                                    pos, state, self._distance_buffer()]
+        marched yet; each marching thread has its own; the heap holds the front, a few thousand
+        items, as large as this thread's widest front so far). The mesh's arrays are the
+        caller's when they were float64 and int64 already, and are not counted."""
+        keys, _, nodes, state = self._heap()  # the second is a view of the keys
+        arrays: list[np.ndarray] = [*self._table, self._rank, self._used, keys, nodes, state,
+                                    self._distance_buffer()]
         return int(sum(a.nbytes for a in arrays))
 
     # ----------------------------------------------------------------------------- checks
@@ -267,7 +270,9 @@ class MeshMarcher:
         """The slowness in the table's vertex labels, and whether there is one."""
         if cost is None:
             return _NO_VALUE, False  # never written: the kernels read it only when weighted
-        return as_vertex_field(cost, self.n_vertices, "cost", positive=True)[self._order], True
+        slowness = np.empty(self.n_vertices)  # a scatter by `rank`: no inverse relabelling kept
+        slowness[self._rank] = as_vertex_field(cost, self.n_vertices, "cost", positive=True)
+        return slowness, True
 
     def _marching_table(self, marches=1):
         """The update table for ``marches`` more marches: from the second march on a copy on huge
@@ -280,19 +285,23 @@ class MeshMarcher:
         return self._table
 
     def _heap(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64],
-                             npt.NDArray[np.int64], npt.NDArray[np.int32],
-                             npt.NDArray[np.int32]]:
-        """This thread's heap storage and the march's work arrays (``keys``, ``bits``, ``nodes``,
-        ``pos``, ``state``; see ``_mesh_kernels.march``), kept between marches: fresh arrays of
-        the mesh's size cost page faults at every march (4 % of a march at 655k vertices)."""
+                             npt.NDArray[np.int64], npt.NDArray[np.int32]]:
+        """This thread's heap storage and the march's work array (``keys``, ``bits``, ``nodes``,
+        ``state``; see ``_mesh_kernels.march``), kept between marches: a fresh ``state`` of the
+        mesh's size costs page faults at every march (4 % of a march at 655k vertices). The heap
+        holds the front, not the mesh: ``heap_capacity`` items at first, the grown arrays a march
+        returns kept (:meth:`_keep_heap`)."""
         heap = getattr(self._heaps, "arrays", None)
         if heap is None:
             capacity = _mesh_kernels.heap_capacity(self._table)
             keys = np.empty(capacity)
             heap = self._heaps.arrays = (keys, keys.view(np.int64), np.empty(capacity, np.int64),
-                                         np.empty(capacity, np.int32),
-                                         np.empty(capacity + 1, np.int32))
+                                         np.empty(self.n_vertices + 1, np.int32))
         return heap
+
+    def _keep_heap(self, keys, bits, nodes):
+        """Keep the heap storage a march returned (grown if its front outgrew the old)."""
+        self._heaps.arrays = (keys, bits, nodes, self._heaps.arrays[3])
 
     def _distance_buffer(self) -> npt.NDArray[np.float64]:
         """This thread's (n,) buffer of a march's distances in the table's labels."""
@@ -362,9 +371,10 @@ class MeshMarcher:
             max_distance = _max_distance(max_distance) / self._scale
         stop_at = _NO_INDEX if stop_at is None else rank[self._sources(stop_at, "stop_at")]
         out = np.empty(n)
-        _mesh_kernels.march(self._marching_table(), cost, weighted, rows, max_distance, stop_at,
-                            _NO_VALUE, self._distance_buffer(), *self._heap(), rank, self._scale,
-                            out)
+        _, *heap = _mesh_kernels.march(self._marching_table(), cost, weighted, rows, max_distance,
+                                       stop_at, _NO_VALUE, self._distance_buffer(), *self._heap(),
+                                       rank, self._scale, out)
+        self._keep_heap(*heap)
         return out
 
     def distances(self, sources: npt.ArrayLike | None = None, *, cost: npt.ArrayLike | None = None,

@@ -4,7 +4,9 @@ is invisible, the marcher's memory is what the docs state, nothing is timed."""
 import numpy as np
 import pytest
 
-from fmm import MeshMarcher, _mesh_table
+from fmm import MeshMarcher, _mesh_kernels, _mesh_table
+from fmm.mesh import STENCILS
+from meshgeo.tolerances import ZERO_AREA_RTOL
 from validation.ladder import rung
 
 
@@ -41,7 +43,28 @@ def test_a_marcher_holds_the_bytes_the_docs_state(sphere):
     marcher = MeshMarcher(v, f)
     wide = marcher.nbytes / len(v)
     compact = MeshMarcher(v, f, stencil="compact").nbytes / len(v)
-    # docs/library/mesh.md: 525 B a vertex; 533 B with the int64 relabelling before (so the
-    # bound fails if order/rank go back to int64)
-    assert 515 < wide < 530
-    assert 275 < compact < 290  # 285 B
+    # docs/library/mesh.md: 502 B a vertex; 525 B with a heap of n items, pos beside state and
+    # the inverse relabelling kept (so the bound fails if any comes back)
+    assert 498 < wide < 505
+    assert 258 < compact < 265  # 262 B
+
+
+@pytest.mark.parametrize("sources", [[17], [17, 900, 30000, 40000]])
+def test_a_heap_smaller_than_the_front_grows_to_the_same_distances(sphere, sources):
+    v, f = sphere
+    expected = MeshMarcher(v, f).distance(sources)
+    scale = float(np.ptp(v, axis=0).max())  # as the marcher does
+    table, _, _, rank = _mesh_table.build_update_table(v / scale, f, STENCILS["wide"],
+                                                       ZERO_AREA_RTOL)
+    capacity = _mesh_kernels.heap_capacity(table)
+    assert 256 <= capacity < len(v) // 20  # the front's size at first, not the mesh's
+    n = len(v)
+    keys = np.empty(1)  # far smaller than the front: grown inside the march
+    none = np.empty(0, np.int64)
+    out = np.empty(n)
+    accepted, keys, bits, nodes = _mesh_kernels.march(
+        table, np.empty(0), False, rank[sources], np.inf, none, np.empty(0), np.empty(n), keys,
+        keys.view(np.int64), np.empty(1, np.int64), np.empty(n + 1, np.int32), rank, scale, out)
+    assert accepted == n
+    assert keys.shape[0] > 1 and bits.shape == keys.shape == nodes.shape
+    np.testing.assert_array_equal(out, expected)

@@ -2,7 +2,7 @@
 
 The names are taken from a live marcher (every attribute and method starting with one underscore),
 so a new private name is covered without editing this test; the names of earlier versions
-(``_check_cost``, ``_check_sources``) are kept on the list.
+(``_check_cost``, ``_check_sources``, ``_order``) are kept on the list.
 """
 
 import re
@@ -21,7 +21,7 @@ def _private_names():
     marcher = MeshMarcher(v, f)
     names = set(vars(marcher)) | set(vars(MeshMarcher))
     marcher.trace_path(marcher.distance(0), 5)  # lazily set attributes too
-    names |= set(vars(marcher)) | {"_check_cost", "_check_sources"}
+    names |= set(vars(marcher)) | {"_check_cost", "_check_sources", "_order"}
     return sorted(name for name in names if name.startswith("_") and not name.startswith("__"))
 
 
