@@ -190,9 +190,9 @@ class MeshMarcher:
     source; across a bisector the edge updates take over (real paths, at most one edge longer).
 
     Cost: O(n log n) a march, the precomputation O(m). One marcher may serve several threads.
-    Memory: the marcher holds about 502 bytes a vertex with ``"wide"`` (the update table 484, the
-    relabelling, one thread's work arrays and its heap, which holds the front: a few kB; see
-    :attr:`nbytes`) and 262 with ``"compact"``;
+    Memory: the marcher holds about 494 bytes a vertex with ``"wide"`` (the update table 484, the
+    relabelling, one thread's work array and its heap, which holds the front: a few kB; see
+    :attr:`nbytes`) and 254 with ``"compact"``;
     its construction peaks at about 1.1 kB a vertex (``docs/library/mesh.md``, Big meshes).
 
     Non-manifold edges, boundaries and degenerate faces stop the unfolding there (the corner keeps
@@ -258,8 +258,7 @@ class MeshMarcher:
         items, as large as this thread's widest front so far). The mesh's arrays are the
         caller's when they were float64 and int64 already, and are not counted."""
         keys, _, nodes, state = self._heap()  # the second is a view of the keys
-        arrays: list[np.ndarray] = [*self._table, self._rank, self._used, keys, nodes, state,
-                                    self._distance_buffer()]
+        arrays: list[np.ndarray] = [*self._table, self._rank, self._used, keys, nodes, state]
         return int(sum(a.nbytes for a in arrays))
 
     # ----------------------------------------------------------------------------- checks
@@ -302,13 +301,6 @@ class MeshMarcher:
     def _keep_heap(self, keys, bits, nodes):
         """Keep the heap storage a march returned (grown if its front outgrew the old)."""
         self._heaps.arrays = (keys, bits, nodes, self._heaps.arrays[3])
-
-    def _distance_buffer(self) -> npt.NDArray[np.float64]:
-        """This thread's (n,) buffer of a march's distances in the table's labels."""
-        dist = getattr(self._heaps, "dist", None)
-        if dist is None:
-            dist = self._heaps.dist = np.empty(self.n_vertices)
-        return dist
 
     # ----------------------------------------------------------------------------- marching
     def distance(self, sources: npt.ArrayLike, *, cost: npt.ArrayLike | None = None,
@@ -371,8 +363,10 @@ class MeshMarcher:
             max_distance = _max_distance(max_distance) / self._scale
         stop_at = _NO_INDEX if stop_at is None else rank[self._sources(stop_at, "stop_at")]
         out = np.empty(n)
+        # a fresh buffer of the distances in the table's labels (reused by the allocator: no page
+        # faults from the second march on, measured; 8 B a vertex less held per thread)
         _, *heap = _mesh_kernels.march(self._marching_table(), cost, weighted, rows, max_distance,
-                                       stop_at, _NO_VALUE, self._distance_buffer(), *self._heap(),
+                                       stop_at, _NO_VALUE, np.empty(n), *self._heap(),
                                        rank, self._scale, out)
         self._keep_heap(*heap)
         return out

@@ -43,10 +43,10 @@ def test_a_marcher_holds_the_bytes_the_docs_state(sphere):
     marcher = MeshMarcher(v, f)
     wide = marcher.nbytes / len(v)
     compact = MeshMarcher(v, f, stencil="compact").nbytes / len(v)
-    # docs/library/mesh.md: 502 B a vertex; 525 B with a heap of n items, pos beside state and
-    # the inverse relabelling kept (so the bound fails if any comes back)
-    assert 498 < wide < 505
-    assert 258 < compact < 265  # 262 B
+    # docs/library/mesh.md: 494 B a vertex; 525 B with a heap of n items, pos beside state, the
+    # inverse relabelling and a per-thread distance buffer kept (the bound fails if one comes back)
+    assert 490 < wide < 497
+    assert 250 < compact < 257  # 254 B
 
 
 @pytest.mark.parametrize("sources", [[17], [17, 900, 30000, 40000]])
