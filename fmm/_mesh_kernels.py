@@ -16,26 +16,27 @@ from ._prefetch import prefetch as _prefetch
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _prefetch_block(ptr, groups, entries, p):
-    """Prefetch the table records of vertex ``p``: the first 16 groups and 24 entries (2 and 6
-    cache lines; a vertex has 12 groups on average), a fixed count without a loop to mispredict.
+def _prefetch_block(ptr, pairs, records, p):
+    """Prefetch the table of vertex ``p``: the cache lines of its first 16 pairs and 15 layouts
+    (5 and 3 cache lines; a vertex has 12 on average), a fixed count without a loop to
+    mispredict.
 
     The march asks for a vertex's block of the update table when the front first reaches it,
     long before it is accepted: a table that starts cold in cache (another program ran in
     between) then streams in while other vertices are processed instead of stalling at each
-    block; the front's blocks (a few hundred) fit in L2. A prefetch past the end of an array is
-    harmless (prefetches never fault).
+    block; the front's blocks (a few hundred) fit in L2. The partners' layouts sit in the blocks
+    of p's neighbours, prefetched with them. A prefetch past the end of an array is harmless
+    (prefetches never fault).
     """
-    g = ptr[p]
-    _prefetch(groups, g)
-    _prefetch(groups, g + 8)
-    j = 2 * g
-    _prefetch(entries, j)
-    _prefetch(entries, j + 4)
-    _prefetch(entries, j + 8)
-    _prefetch(entries, j + 12)
-    _prefetch(entries, j + 16)
-    _prefetch(entries, j + 20)
+    r = ptr[p]
+    _prefetch(pairs, r)
+    _prefetch(pairs, r + 3)
+    _prefetch(pairs, r + 6)
+    _prefetch(pairs, r + 9)
+    _prefetch(pairs, r + 12)
+    _prefetch(records, r)
+    _prefetch(records, r + 5)
+    _prefetch(records, r + 10)
 
 
 # A heap specialised for this kernel: a 4-ary indexed min-heap (``pos[node]`` its
@@ -150,18 +151,15 @@ def _pop(bits, nodes, pos, size):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _two_point(t_p, t_o, entry):
-    """Point-source update of ``entry``'s target from bases at distances t_p, t_o; inf when
-    acausal: no real source (|t_p - t_o| > l), or the segment from it to the target misses the
-    base edge. ``t_o = inf`` gives inf, never NaN. Branch-free: the causality outcome is
-    unpredictable.
+def _two_point(t_p, t_o, length, qx, qy):
+    """Point-source update of the target q = (qx, qy), qy < 0, from the bases p = (0, 0) and
+    o = (length, 0) at distances t_p, t_o; inf when acausal: no real source
+    (|t_p - t_o| > l), or the segment from it to the target misses the base edge. ``t_o = inf``
+    gives inf, never NaN. Branch-free: the causality outcome is unpredictable.
     """
-    length = np.float64(entry.base)
     x = 0.5 * ((t_p - t_o) * (t_p + t_o) / length + length)
     y2 = (t_p - x) * (t_p + x)
     y = np.sqrt(max(y2, 0.0))
-    qx = np.float64(entry.qx)
-    qy = np.float64(entry.qy)
     # The segment meets the base line at x + (qx - x) y / (y - qy), y - qy > 0; it must lie in
     # [0, l]. Multiplied by (y - qy) to avoid the division.
     crossing = qx * y - x * qy
@@ -198,17 +196,16 @@ _EMPTY, _STOPPED, _NO_ROOM = 0, 1, 2
 
 @njit(cache=True, nogil=True)
 def _front(table, cost, weighted, max_distance, limit, label, goal, goals_left, dist, keys, bits,
-           nodes, state, size, n_accepted, most_groups, candidate, open_group, better,
-           useful_entry):
+           nodes, state, size, n_accepted, most, candidate, open_pair, better, useful_slot):
     """The march's loop (see :func:`march`) until the heap is empty, the march stops, or the heap
     has less room than a vertex may need; returns ``(size, n_accepted, goals_left, how)``, ``how``
     one of ``_EMPTY``, ``_STOPPED``, ``_NO_ROOM`` (then :func:`march` grows the heap and calls
     again: the heap's arrays are never reassigned inside this loop, which keeps it as fast as
     with a fixed heap)."""
-    ptr, groups, entries = table
+    ptr, pairs, records = table
     use_limit = limit.shape[0] > 0
     several = label.shape[0] > 0
-    room = keys.shape[0] - most_groups  # a vertex pushes at most one target a group
+    room = keys.shape[0] - most  # a vertex pushes at most one target a pair
     while size > 0:
         if size > room:
             return size, n_accepted, goals_left, _NO_ROOM
@@ -229,62 +226,70 @@ def _front(table, cost, weighted, max_distance, limit, label, goal, goals_left, 
             goals_left -= 1
             if goals_left == 0:
                 return size, n_accepted, goals_left, _STOPPED
+        # The pairs with an open target, and their records (2 r: record r, from p as its first
+        # base; 2 r + 1: its partner, from p as its second) whose other base is accepted from the
+        # same source; a pair's candidate sits at its offset in the vertex's block, so the list
+        # needs no pair index beside it, and the candidates are reset to inf only where used.
         start = np.uint64(ptr[p])
         stop = np.uint64(ptr[p + _ONE])
-        # The groups with an open target, and their entries whose other base is accepted (from
-        # the same source); a group's candidate sits at its offset in the vertex's block, so
-        # the list of entries needs no group index beside it, and the candidates are reset to
-        # inf only where used (three stores a group, not six).
         n_useful = np.uint64(0)
         n_open = np.uint64(0)
-        for g in range(start, stop):
-            is_open = state[np.uint64(groups[g].target)] >= -1
-            open_group[n_open] = g
-            j = np.uint64(2) * g
-            ok0 = state[np.uint64(entries[j].other)] == mine
-            ok1 = state[np.uint64(entries[j + np.uint64(1)].other)] == mine
-            useful_entry[n_useful] = j
+        for r in range(start, stop):
+            pair = pairs[r]
+            is_open = state[np.uint64(pair.target)] >= -1
+            open_pair[n_open] = r
+            ok0 = state[np.uint64(pair.first)] == mine
+            ok1 = state[np.uint64(pair.second)] == mine
+            slot = (r - start) << _ONE
+            useful_slot[n_useful] = slot
             n_useful += np.uint64(is_open & ok0)
-            useful_entry[n_useful] = j + np.uint64(1)
+            useful_slot[n_useful] = slot | _ONE
             n_useful += np.uint64(is_open & ok1)
             n_open += np.uint64(is_open)
-        if weighted:
-            for k in range(n_useful):
-                j = np.uint64(useful_entry[k])
-                entry = entries[j]
-                i = (j >> np.uint64(1)) - start
-                t_o = dist[np.uint64(entry.other)]
-                q = np.uint64(groups[j >> np.uint64(1)].target)
-                slowness = (cost[p] + cost[np.uint64(entry.other)] + cost[q]) / 3.0
-                through = slowness * _two_point(t_p / slowness, t_o / slowness, entry)
-                candidate[i] = min(candidate[i], through)
-        else:
-            for k in range(n_useful):
-                j = np.uint64(useful_entry[k])
-                entry = entries[j]
-                i = (j >> np.uint64(1)) - start
-                through = _two_point(t_p, dist[np.uint64(entry.other)], entry)
-                candidate[i] = min(candidate[i], through)
+        for k in range(n_useful):
+            code = np.uint64(useful_slot[k])
+            side = code & _ONE
+            own = start + (code >> _ONE)
+            pair = pairs[own]
+            # the layout (own or the partner's) and the other base by the side, by arithmetic,
+            # not a branch (the sides alternate unpredictably), exact both ways
+            partner = np.uint64(pair.partner)
+            j = own + (partner - own) * side
+            o = np.uint64(pair.first) + (np.uint64(pair.second) - np.uint64(pair.first)) * side
+            flip = np.float64(side)
+            record = records[j]
+            base = np.float64(record.base)
+            qx = np.float64(record.qx)
+            qx = flip * base + (1.0 - 2.0 * flip) * qx
+            qy = np.float64(record.qy)
+            if weighted:
+                q = np.uint64(pairs[start + (code >> _ONE)].target)
+                slowness = (cost[p] + cost[o] + cost[q]) / 3.0
+                through = slowness * _two_point(t_p / slowness, dist[o] / slowness, base, qx, qy)
+            else:
+                through = _two_point(t_p, dist[o], base, qx, qy)
+            i = code >> _ONE
+            candidate[i] = min(candidate[i], through)
         # Lower the targets branch-free, listing those improved, then push them: the test
-        # "improved?" is unpredictable, a branch on it is often wrong. A target in two groups
+        # "improved?" is unpredictable, a branch on it is often wrong. A target in two pairs
         # is pushed twice, the second time with its key unchanged (a no-op).
         n_better = np.uint64(0)
         for i in range(n_open):
-            g = np.uint64(open_group[i])
-            group = groups[g]
-            q = np.uint64(group.target)
-            edge = np.float64(group.length)
+            r = np.uint64(open_pair[i])
+            pair = pairs[r]
+            q = np.uint64(pair.target)
+            edge = np.float64(pair.length)
             if weighted:
                 edge *= 0.5 * (cost[p] + cost[q])
-            value = min(t_p + edge, candidate[g - start])
-            candidate[g - start] = np.inf
+            value = min(t_p + edge, candidate[r - start])
+            candidate[r - start] = np.inf
             before = dist[q]
             dist[q] = min(value, before)
             better[n_better] = q
             n_better += np.uint64(value < before)
         for k in range(n_better):
             q = np.uint64(better[k])
-            _prefetch_block(ptr, groups, entries, q)  # needed soon if first reached (cheap if not)
+            _prefetch_block(ptr, pairs, records, q)  # needed soon if first reached (cheap if not)
             if several:
                 label[q] = label[p]
             size = _push(keys, nodes, state, size, q, dist[q])
@@ -323,21 +328,21 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
     Indices are unsigned in the loops (numba then emits no negative-index wraparound) and the
     weighted and unweighted updates are separate loops: the flags are tested once a vertex.
     """
-    ptr, groups, entries = table
-    most_groups = 0
+    ptr = table[0]
+    most = 0
     for p in range(ptr.shape[0] - 1):
-        most_groups = max(most_groups, ptr[p + 1] - ptr[p])
-    candidate = np.empty(most_groups)  # inf between vertices: reset where used, below
-    for i in range(most_groups):
+        most = max(most, ptr[p + 1] - ptr[p])
+    candidate = np.empty(most)  # inf between vertices: reset where used, below
+    for i in range(most):
         candidate[i] = np.inf
-    open_group = np.empty(most_groups, np.uint32)
-    better = np.empty(most_groups, np.uint32)
-    useful_entry = np.empty(2 * most_groups, np.uint32)
+    open_pair = np.empty(most, np.uint32)
+    better = np.empty(most, np.uint32)
+    useful_slot = np.empty(2 * most, np.uint32)  # 2 * (pair - start) + side
     n = dist.shape[0]
     for i in range(n):  # a loop: a slice assignment compiles numba's broadcasting code
         dist[i] = np.inf
     # state[i]: the heap slot while queued (>= 0), -1 before (and while just popped), -2 - label
-    # once accepted; one more vertex, never reached: the other base of the padding entries
+    # once accepted; one more vertex, never reached: the other base of the edge-only pairs
     for i in range(n + 1):  # loops, not np.full / np.zeros: numba's fill code compiles per dtype
         state[i] = -1
     several = sources.shape[0] > 1
@@ -365,8 +370,8 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
     while True:
         size, n_accepted, goals_left, how = _front(
             table, cost, weighted, max_distance, limit, label, goal, goals_left, dist, keys, bits,
-            nodes, state, size, n_accepted, most_groups, candidate, open_group, better,
-            useful_entry)
+            nodes, state, size, n_accepted, most, candidate, open_pair, better,
+            useful_slot)
         if how != _NO_ROOM:
             break
         keys, bits, nodes = _grown(keys, nodes, size)

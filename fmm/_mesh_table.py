@@ -3,14 +3,16 @@
 Conventions: ``faces`` (m, 3) int64, ``lengths[k, c]`` the length of the edge opposite corner ``c``
 of face ``k``. The per-mesh precomputation turns the mesh into an *update table*, a tuple
 
-    (ptr, groups, entries)
+    (ptr, pairs, records)
 
-of records (:data:`GROUP`, :data:`ENTRY`). Accepting vertex ``p`` scans its *groups* ``g`` in
-``ptr[p] : ptr[p + 1]``: each names a ``target`` q, updated from ``p`` along the (real or
-virtual) edge of ``length`` |pq| and through two triangles, real or virtual, the entries
-``2 g`` and ``2 g + 1`` (see :func:`_two_entry_groups`). Entry ``j`` is a triangle (q; p, o)
-with the ``other`` base o (used once o is accepted), laid out in the plane with ``p = (0, 0)``,
-``o = (base, 0)`` and ``q = (qx, qy)``, ``qy < 0``.
+of records (:data:`PAIR`, :data:`RECORD`; see :func:`_pair_table`). Accepting vertex ``p`` scans
+its *pairs* ``r`` in ``ptr[p] : ptr[p + 1]``: each names a ``target`` q, updated from ``p`` along
+the (real or virtual) edge of ``length`` |pq| and through two triangles, real or virtual: (q; p,
+``first``), laid out in ``records[r]``, and (q; ``second``, p), laid out in
+``records[partner]`` in its first base's frame. A layout puts its first base at ``(0, 0)``, its
+second at ``(base, 0)`` and ``q = (qx, qy)``, ``qy < 0``; seen from the second base it is
+``(base - qx, qy)``. So each triangle is stored once for its two bases (32 bytes a pair, against
+40 for the groups of two 16-byte entries before session 11, docs/library/mesh.md).
 
 A triangle whose layout has ``2 * area <= rtol * longest**2`` (``rtol`` is
 ``meshgeo.tolerances.ZERO_AREA_RTOL``, passed in by the caller) gives no entry: its vertices are
@@ -27,10 +29,14 @@ MAX_UNFOLD_STEPS = 12
 # every update computes in float64: the table is half the size, and a march that starts with the
 # table out of cache (another program ran in between) fetches half as much from memory. The
 # rounding is 6e-8 relative per stored length, far below the discretisation error.
-GROUP = np.dtype([("target", np.int32), ("length", np.float32)])
+RECORD = np.dtype([("base", np.float32), ("qx", np.float32), ("qy", np.float32)])
+PAIR = np.dtype([("target", np.int32), ("first", np.int32), ("second", np.int32),
+                 ("length", np.float32), ("partner", np.int32)])
+# The grouped table of _group_table (not the march's since session 11): groups of entries (a
+# triangle (q; p, other) laid out with p = (0, 0), other = (base, 0)); a group also points at its
+# first entry (a sentinel group ends the array).
 ENTRY = np.dtype([("other", np.int32), ("base", np.float32), ("qx", np.float32),
                   ("qy", np.float32)])
-# While building, a group also points at its first entry (a sentinel group ends the array).
 BUILD_GROUP = np.dtype([("target", np.int32), ("length", np.float32), ("first", np.int32)])
 
 
@@ -445,7 +451,7 @@ def _no_step():
 def _build_update_table(v, faces, wide_below, rtol, step=_no_step):
     # Each step a kernel called from Python (not one kernel calling them): cheaper to compile.
     # Each step's inputs are dropped as soon as the next no longer needs them: the peak is the
-    # corner triangles (528 bytes a vertex of the wide stencil) beside the grouped table.
+    # corner triangles (528 bytes a vertex of the wide stencil) beside the pair table.
     n = v.shape[0]
     # The faces are put in the order of their first vertex on the curve, so that the faces
     # around a vertex sit together in memory (the file's order scatters them: at 441k vertices
@@ -467,23 +473,11 @@ def _build_update_table(v, faces, wide_below, rtol, step=_no_step):
                                                  wide_below, degenerate=degenerate)
     del faces, lengths, neighbour, ptr, face_of, degenerate
     step()
-    grouped = _group_table(n, tq, tu, tw, pos, rtol)
+    table = _pair_table(n, tq, tu, tw, pos, rtol)
     del tq, tu, tw, pos
     step()
-    table = _two_entry_table(*grouped)
-    step()
+    step()  # (two steps before session 11: the grouped table, then its two-entry form)
     return table, n_split
-
-
-def _two_entry_table(group_ptr, groups, entries):
-    """:func:`_two_entry_groups`, or where every group already has two entries (closed meshes
-    whose corners all split, such as icospheres) the same table without copying the entries."""
-    if len(entries) == 2 * (len(groups) - 1) and np.all(np.diff(groups["first"]) == 2):
-        out_groups = np.empty(len(groups) - 1, GROUP)
-        out_groups["target"] = groups["target"][:-1]
-        out_groups["length"] = groups["length"][:-1]
-        return group_ptr, out_groups, entries
-    return _two_entry_groups(group_ptr, groups, entries)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -583,43 +577,155 @@ def _group_table(n, tq, tu, tw, pos, rtol):
     return group_ptr, groups, entries
 
 
-@njit(cache=True, nogil=True)
-def _two_entry_groups(group_ptr, groups, entries):
-    """The table with exactly two entries a group, entries ``2 g``, ``2 g + 1`` of group ``g``.
+@njit(cache=True, nogil=True, inline="always")
+def _put_record(records, pairs, r, q, o1, o2, length, base, qx, qy, partner):
+    """Set pair ``r`` and its layout (the arguments are the fields, in the order of the dtypes)."""
+    pairs[r].target = q
+    pairs[r].first = o1
+    pairs[r].second = o2
+    pairs[r].length = length
+    pairs[r].partner = partner
+    records[r].base = base
+    records[r].qx = qx
+    records[r].qy = qy
 
-    Nearly every group has two (one triangle on each side of the edge); one with
-    ``c`` entries becomes ``max(1, ceil(c / 2))`` groups of the same target, padded with an entry
-    whose other base is the vertex ``n`` that the march never accepts. The march then needs no
-    per-group entry pointer (a smaller table) and no inner loop.
+
+@njit(cache=True, nogil=True)
+def _pair_table(n, tq, tu, tw, pos, rtol):
+    """The march's table of the triangles ``(tq; tu, tw)`` laid out in ``pos`` on ``n``
+    vertices: ``(ptr, pairs, records)`` (docs/library/mesh.md, Session 11: 32 bytes a pair
+    against 40 for a group of two entries).
+
+    Each proper triangle (q; u, w) is one :data:`RECORD` (base, qx, qy; u = (0, 0), w = (base,
+    0)) at index ``r`` of u's block ``ptr[u] : ptr[u + 1]``, beside ``pairs[r]`` = (target q,
+    first = w, second, length, partner). Its partner is a record of the same target in which u
+    is the *second* base (found by target, each used once): ``records[partner]``, seen from u as
+    (base - qx, qy), whose first base is ``second``. ``length`` is the least |uq| of the two
+    (float32). An edge-only triangle gives an
+    edge-only record (first = n, never accepted) under each distinct base; a proper triangle
+    without partner under its second base w gets an edge-only record in w's block paired with
+    it; a record without partner has second = n and the sentinel (the last record, never causal)
+    as partner.
     """
-    n = group_ptr.shape[0] - 1
+    n_tri = tq.shape[0]
+    # Counts first (own visits and references per vertex), then the visits in triangle order,
+    # then the pairing vertex by vertex, then the table in triangle order again (its blocks are
+    # written where the front of the pass is: a vertex's triangles come together). The fields a
+    # pairing sets (second, partner, a minimum of the length) do not depend on which of the two
+    # triangles of a pair comes first.
+    # (np.empty and loops throughout: np.zeros, np.full, astype and slice copies would each
+    # compile numba's generic array code for their dtype)
+    proper = np.empty(n_tri, np.bool_)
+    own_ptr = np.empty(n + 1, np.int64)  # own visits: (t, side) with p the base on that side
+    ref_ptr = np.empty(n + 1, np.int64)  # references: proper triangles with p as second base
+    for i in range(n + 1):
+        own_ptr[i] = 0
+        ref_ptr[i] = 0
+    for t in range(n_tri):
+        proper[t] = _layout(pos, t, tu[t] != tw[t], rtol)[0]
+        own_ptr[tu[t] + 1] += 1
+        if proper[t]:
+            ref_ptr[tw[t] + 1] += 1
+        elif tw[t] != tu[t]:
+            own_ptr[tw[t] + 1] += 1
+    for i in range(n):
+        own_ptr[i + 1] += own_ptr[i]
+        ref_ptr[i + 1] += ref_ptr[i]
+    own_q = np.empty(own_ptr[n], np.int32)  # the visits' targets, vertex by vertex
+    ref_q = np.empty(ref_ptr[n], np.int32)
+    own_fill = np.empty(n, np.int64)
+    ref_fill = np.empty(n, np.int64)
+    for i in range(n):
+        own_fill[i] = own_ptr[i]
+        ref_fill[i] = ref_ptr[i]
+    for t in range(n_tri):
+        own_q[own_fill[tu[t]]] = tq[t]
+        own_fill[tu[t]] += 1
+        if proper[t]:
+            ref_q[ref_fill[tw[t]]] = tq[t]
+            ref_fill[tw[t]] += 1
+        elif tw[t] != tu[t]:
+            own_q[own_fill[tw[t]]] = tq[t]
+            own_fill[tw[t]] += 1
+    # Partners by target, each reference used once: ref_record[j] is the record that reference
+    # j completes (an own record of the same target), or its own edge-only record after the own
+    # ones when there is none.
+    ref_record = np.empty(ref_ptr[n], np.int32)
+    used = np.empty(ref_ptr[n], np.bool_)
+    for j in range(ref_ptr[n]):
+        used[j] = False
     ptr = np.empty(n + 1, np.int32)
     ptr[0] = 0
     for p in range(n):
-        count = 0
-        for g in range(group_ptr[p], group_ptr[p + 1]):
-            count += max(1, (groups[g + 1].first - groups[g].first + 1) // 2)
-        ptr[p + 1] = ptr[p] + count
-    out_groups = np.empty(ptr[n], GROUP)
-    out_entries = np.empty(2 * ptr[n], ENTRY)
-    k = 0
-    for g in range(group_ptr[n]):
-        first = groups[g].first
-        count = groups[g + 1].first - first
-        for i in range(max(1, (count + 1) // 2)):
-            out_groups[k].target = groups[g].target
-            out_groups[k].length = groups[g].length
-            for side in range(2):
-                j = 2 * i + side
-                if j < count:
-                    out_entries[2 * k + side] = entries[first + j]
-                else:
-                    out_entries[2 * k + side].other = n
-                    out_entries[2 * k + side].base = 1.0
-                    out_entries[2 * k + side].qx = 0.0
-                    out_entries[2 * k + side].qy = -1.0
-            k += 1
-    return ptr, out_groups, out_entries
+        n_own = own_ptr[p + 1] - own_ptr[p]
+        for i in range(own_ptr[p], own_ptr[p + 1]):
+            for j in range(ref_ptr[p], ref_ptr[p + 1]):
+                if not used[j] and ref_q[j] == own_q[i]:
+                    used[j] = True
+                    ref_record[j] = ptr[p] + (i - own_ptr[p])
+                    break
+        extra = 0
+        for j in range(ref_ptr[p], ref_ptr[p + 1]):
+            if not used[j]:
+                ref_record[j] = ptr[p] + n_own + extra
+                extra += 1
+        ptr[p + 1] = ptr[p] + n_own + extra
+    total = ptr[n]
+    records = np.empty(total + 1, RECORD)
+    pairs = np.empty(total + 1, PAIR)
+    for r in range(total + 1):
+        pairs[r].second = n
+        pairs[r].length = np.inf
+        pairs[r].partner = total
+    # the sentinel: the partner of the records without one (`total`), never causal
+    _put_record(records, pairs, total, 0, n, n, np.inf, 1.0, 0.0, 3e38, total)
+    for i in range(n):  # the same visits in the same order as the fill above
+        own_fill[i] = own_ptr[i]
+        ref_fill[i] = ref_ptr[i]
+    for t in range(n_tri):
+        is_proper, length_u, length_w, base, qx, qy = _layout(pos, t, tu[t] != tw[t], rtol)
+        u = tu[t]
+        w = tw[t]
+        r = ptr[u] + (own_fill[u] - own_ptr[u])
+        own_fill[u] += 1
+        if is_proper:
+            _own_record(records, pairs, r, tq[t], w, length_u, base, qx, qy)
+            j = ref_fill[w]
+            ref_fill[w] += 1
+            other = ref_record[j]
+            if not used[j]:  # an edge-only record of its own under w
+                _own_record(records, pairs, other, tq[t], n, np.inf, 1.0, 0.0, -1.0)
+            _pair_with(pairs, other, u, r, length_w)
+        else:  # edge-only: its other base n is never accepted
+            _own_record(records, pairs, r, tq[t], n, length_u, 1.0, 0.0, -1.0)
+            if w != u:
+                r = ptr[w] + (own_fill[w] - own_ptr[w])
+                own_fill[w] += 1
+                _own_record(records, pairs, r, tq[t], n, length_w, 1.0, 0.0, -1.0)
+    return ptr, pairs, records
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _own_record(records, pairs, r, q, o1, length, base, qx, qy):
+    """Set the fields of pair ``r`` that its own triangle gives, and its layout (the length a
+    minimum with what a partner set)."""
+    pairs[r].target = q
+    pairs[r].first = o1
+    pairs[r].length = min(np.float64(pairs[r].length), length)
+    records[r].base = base
+    records[r].qx = qx
+    records[r].qy = qy
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _pair_with(pairs, r, o2, ref, length):
+    """Pair record ``r`` with ``ref`` (first base ``o2``), |pq| along it ``length`` (the length a
+    minimum with what its own triangle set)."""
+    pairs[r].second = o2
+    pairs[r].length = min(np.float64(pairs[r].length), length)
+    pairs[r].partner = ref
+
+
 
 
 @njit(cache=True, nogil=True)

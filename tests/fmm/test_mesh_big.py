@@ -43,10 +43,11 @@ def test_a_marcher_holds_the_bytes_the_docs_state(sphere):
     marcher = MeshMarcher(v, f)
     wide = marcher.nbytes / len(v)
     compact = MeshMarcher(v, f, stencil="compact").nbytes / len(v)
-    # docs/library/mesh.md: 494 B a vertex; 525 B with a heap of n items, pos beside state, the
-    # inverse relabelling and a per-thread distance buffer kept (the bound fails if one comes back)
-    assert 490 < wide < 497
-    assert 250 < compact < 257  # 254 B
+    # docs/library/mesh.md: 398 B a vertex (issue #26: at most 400); 494 with the groups of two
+    # entries, 525 also with a heap of n items, pos beside state, the inverse relabelling and a
+    # per-thread distance buffer (so the bound fails if any comes back)
+    assert 395 < wide <= 400
+    assert 203 < compact < 208  # 206 B
 
 
 @pytest.mark.parametrize("sources", [[17], [17, 900, 30000, 40000]])
