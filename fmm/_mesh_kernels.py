@@ -16,35 +16,37 @@ from ._prefetch import prefetch as _prefetch
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _prefetch_block(ptr, groups, entries, p):
-    """Prefetch the table records of vertex ``p``: the first 16 groups and 24 entries (2 and 6
-    cache lines; a vertex has 12 groups on average), a fixed count without a loop to mispredict.
+def _prefetch_block(ptr, pairs, records, p):
+    """Prefetch the table of vertex ``p``: the cache lines of its first 16 pairs and 15 layouts
+    (5 and 3 cache lines; a vertex has 12 on average), a fixed count without a loop to
+    mispredict.
 
     The march asks for a vertex's block of the update table when the front first reaches it,
     long before it is accepted: a table that starts cold in cache (another program ran in
     between) then streams in while other vertices are processed instead of stalling at each
-    block; the front's blocks (a few hundred) fit in L2. A prefetch past the end of an array is
-    harmless (prefetches never fault).
+    block; the front's blocks (a few hundred) fit in L2. The partners' layouts sit in the blocks
+    of p's neighbours, prefetched with them. A prefetch past the end of an array is harmless
+    (prefetches never fault).
     """
-    g = ptr[p]
-    _prefetch(groups, g)
-    _prefetch(groups, g + 8)
-    j = 2 * g
-    _prefetch(entries, j)
-    _prefetch(entries, j + 4)
-    _prefetch(entries, j + 8)
-    _prefetch(entries, j + 12)
-    _prefetch(entries, j + 16)
-    _prefetch(entries, j + 20)
+    r = ptr[p]
+    _prefetch(pairs, r)
+    _prefetch(pairs, r + 3)
+    _prefetch(pairs, r + 6)
+    _prefetch(pairs, r + 9)
+    _prefetch(pairs, r + 12)
+    _prefetch(records, r)
+    _prefetch(records, r + 5)
+    _prefetch(records, r + 10)
 
 
 # A heap specialised for this kernel: a 4-ary indexed min-heap (``pos[node]`` its
 # slot, -1 when not in the heap; a push inserts or decreases the key). Four children halve the
 # tree depth of the binary heap, and the pop picks the least child by a branch-free tournament.
 # Decrease-key instead of pushing copies: a lazy heap pops every stale copy too, this one pops
-# each vertex once, and no popped vertex is ever accepted already. Capacity: the number of
-# vertices. Tested against heapq in tests/fmm/test_mesh_heap.py. Slots are unsigned (uint64):
-# numba then emits no negative-index wraparound on the heap's loads and stores.
+# each vertex once, and no popped vertex is ever accepted already. Capacity: the front (grown by
+# the march when needed, see heap_capacity). Tested against heapq in tests/fmm/test_mesh_heap.py.
+# Slots are unsigned (uint64): numba then emits no negative-index wraparound on the heap's loads
+# and stores.
 # The pop's sift-down works on the keys' int64 bit patterns (see ``_pop``; pushes store floats).
 # Why not the grid's heap (fmm/_heap.py), measured: a vertex has no record to hold its slot (so a
 # ``pos`` array), 4 children beat 8 here (8-ary 1.01-1.04x slower, docs/library/mesh.md), the
@@ -149,18 +151,15 @@ def _pop(bits, nodes, pos, size):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _two_point(t_p, t_o, entry):
-    """Point-source update of ``entry``'s target from bases at distances t_p, t_o; inf when
-    acausal: no real source (|t_p - t_o| > l), or the segment from it to the target misses the
-    base edge. ``t_o = inf`` gives inf, never NaN. Branch-free: the causality outcome is
-    unpredictable.
+def _two_point(t_p, t_o, length, qx, qy):
+    """Point-source update of the target q = (qx, qy), qy < 0, from the bases p = (0, 0) and
+    o = (length, 0) at distances t_p, t_o; inf when acausal: no real source
+    (|t_p - t_o| > l), or the segment from it to the target misses the base edge. ``t_o = inf``
+    gives inf, never NaN. Branch-free: the causality outcome is unpredictable.
     """
-    length = np.float64(entry.base)
     x = 0.5 * ((t_p - t_o) * (t_p + t_o) / length + length)
     y2 = (t_p - x) * (t_p + x)
     y = np.sqrt(max(y2, 0.0))
-    qx = np.float64(entry.qx)
-    qy = np.float64(entry.qy)
     # The segment meets the base line at x + (qx - x) y / (y - qy), y - qy > 0; it must lie in
     # [0, l]. Multiplied by (y - qy) to avoid the division.
     crossing = qx * y - x * qy
@@ -170,89 +169,53 @@ def _two_point(t_p, t_o, entry):
 
 
 def heap_capacity(table):
-    """Heap items a march can need: each vertex at most once (plain Python: the callers allocate
-    the heap)."""
-    return table[0].shape[0] - 1
+    """The heap's first capacity (plain Python: the callers allocate the heap): the front of a
+    one-source march, which is what the heap holds, not the mesh (a band a ring or two wide:
+    at most 0.5-2 % of the vertices on the ladder's meshes, docs/library/mesh.md), so 8 sqrt(n)
+    items, at least 256, at most n. A march whose front outgrows it grows it (:func:`_grown`)."""
+    n = table[0].shape[0] - 1
+    return int(min(n, max(256, 8 * int(np.sqrt(n)))))
 
 
 @njit(cache=True, nogil=True)
-def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, keys, bits, nodes,
-          pos, state, rank, scale, out):
-    """Fast marching from ``sources`` (distance 0); fills ``dist`` ((n,), any values on entry) in
-    place.
+def _grown(keys, nodes, size):
+    """The heap's storage doubled, its first ``size`` items kept (loops, not slice copies: less
+    array code to compile); returns ``(keys, bits, nodes)``, ``bits`` the keys viewed as int64."""
+    capacity = max(2 * keys.shape[0], 16)
+    new_keys = np.empty(capacity)
+    new_nodes = np.empty(capacity, nodes.dtype)
+    for i in range(size):
+        new_keys[i] = keys[i]
+        new_nodes[i] = nodes[i]
+    return new_keys, new_keys.view(np.int64), new_nodes
 
-    ``keys``, ``nodes`` are the heap's storage, ``heap_capacity(table)`` items (reused across
-    calls by the callers: a fresh block that size costs page faults at every march), and ``bits``
-    is ``keys.view(np.int64)`` (for the pop's sift-down, see :func:`_pop`; made by the caller:
-    numba's view compiles code of its own). ``pos`` ((n,) int32) and ``state`` ((n + 1,) int32)
-    are work arrays, any values on entry, reused by the callers for the same reason (at 655k
-    vertices a march's fresh arrays cost some 2,600 page faults).
 
-    ``cost`` is the per-vertex slowness, read only when ``weighted``. The march stops past
-    ``max_distance`` or once every vertex of ``stop_at`` (may be empty) is accepted. With
-    ``limit`` non-empty (farthest point sampling) an accepted vertex is expanded only when its
-    value is below ``limit`` there, which it then lowers: the others stay bases for the triangle
-    updates of their expanded neighbours, but the front stops there. Vertices not accepted end
-    as inf. Returns the number of accepted vertices. With ``out`` non-empty ((n,) float64) the
-    result is also written there in the mesh's labels, ``out[i] = scale * dist[rank[i]]`` (one
-    pass here instead of numpy's gather and product in the caller).
+#: How :func:`_front` ended: the heap empty, stopped (max_distance, stop_at), or the heap full.
+_EMPTY, _STOPPED, _NO_ROOM = 0, 1, 2
 
-    With several sources each vertex remembers the source whose front reached it, and triangle
-    updates combine only bases of the same source: a point source fitted to distances from two
-    different sources is meaningless (and undercuts the true distance near their bisector).
 
-    Indices are unsigned in the loops (numba then emits no negative-index wraparound) and the
-    weighted and unweighted updates are separate loops: the flags are tested once a vertex.
-    """
-    ptr, groups, entries = table
-    most_groups = 0
-    for p in range(ptr.shape[0] - 1):
-        most_groups = max(most_groups, ptr[p + 1] - ptr[p])
-    candidate = np.empty(most_groups)  # inf between vertices: reset where used, below
-    for i in range(most_groups):
-        candidate[i] = np.inf
-    open_group = np.empty(most_groups, np.uint32)
-    better = np.empty(most_groups, np.uint32)
-    useful_entry = np.empty(2 * most_groups, np.uint32)
-    n = dist.shape[0]
-    for i in range(n):  # a loop: a slice assignment compiles numba's broadcasting code
-        dist[i] = np.inf
-    # state[i]: -1 until accepted, then the label of its source (0 with one source); one more
-    # vertex, never accepted: the other base of the padding entries
-    for i in range(n + 1):  # loops, not np.full / np.zeros: numba's fill code compiles per dtype
-        state[i] = -1
+@njit(cache=True, nogil=True)
+def _front(table, cost, weighted, max_distance, limit, label, goal, goals_left, dist, keys, bits,
+           nodes, state, size, n_accepted, most, candidate, open_pair, better, useful_slot):
+    """The march's loop (see :func:`march`) until the heap is empty, the march stops, or the heap
+    has less room than a vertex may need; returns ``(size, n_accepted, goals_left, how)``, ``how``
+    one of ``_EMPTY``, ``_STOPPED``, ``_NO_ROOM`` (then :func:`march` grows the heap and calls
+    again: the heap's arrays are never reassigned inside this loop, which keeps it as fast as
+    with a fixed heap)."""
+    ptr, pairs, records = table
     use_limit = limit.shape[0] > 0
-    several = sources.shape[0] > 1
-    label = np.empty(n + 1 if several else 0, np.int32)  # set at each push
-    size = np.int64(0)
-    for i in range(n):
-        pos[i] = -1
-    for i in range(sources.shape[0]):
-        s = sources[i]
-        if dist[s] > 0.0:
-            dist[s] = 0.0
-            if several:
-                label[s] = i
-            # uint64, as below: one compiled _push
-            size = _push(keys, nodes, pos, size, np.uint64(s), 0.0)
-    goal = np.empty(n if stop_at.shape[0] > 0 else 0, np.bool_)
-    for i in range(goal.shape[0]):
-        goal[i] = False
-    goals_left = 0
-    for s in stop_at:
-        if not goal[s]:
-            goal[s] = True
-            goals_left += 1
-    n_accepted = 0
-    stopped = False
+    several = label.shape[0] > 0
+    room = keys.shape[0] - most  # a vertex pushes at most one target a pair
     while size > 0:
+        if size > room:
+            return size, n_accepted, goals_left, _NO_ROOM
         p = np.uint64(nodes[0])  # unsigned: no wraparound on the indexing by p below
         t_p = keys[0]
-        size = _pop(bits, nodes, pos, size)
+        size = _pop(bits, nodes, state, size)
         if t_p > max_distance:
-            stopped = True
-            break
-        mine = label[p] if several else np.int32(0)
+            return size, n_accepted, goals_left, _STOPPED
+        # accepted from source `label`: -2 - label (a base of the same source reads it as `mine`)
+        mine = np.int32(-2) - label[p] if several else np.int32(-2)
         state[p] = mine
         n_accepted += 1
         if use_limit:
@@ -262,88 +225,177 @@ def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, ke
         if goals_left > 0 and goal[p]:
             goals_left -= 1
             if goals_left == 0:
-                stopped = True
-                break
+                return size, n_accepted, goals_left, _STOPPED
+        # The pairs with an open target, and their records (2 r: record r, from p as its first
+        # base; 2 r + 1: its partner, from p as its second) whose other base is accepted from the
+        # same source; a pair's candidate sits at its offset in the vertex's block, so the list
+        # needs no pair index beside it, and the candidates are reset to inf only where used.
         start = np.uint64(ptr[p])
         stop = np.uint64(ptr[p + _ONE])
-        # The groups with an open target, and their entries whose other base is accepted (from
-        # the same source); a group's candidate sits at its offset in the vertex's block, so
-        # the list of entries needs no group index beside it, and the candidates are reset to
-        # inf only where used (three stores a group, not six).
         n_useful = np.uint64(0)
         n_open = np.uint64(0)
-        for g in range(start, stop):
-            is_open = state[np.uint64(groups[g].target)] < 0
-            open_group[n_open] = g
-            j = np.uint64(2) * g
-            ok0 = state[np.uint64(entries[j].other)] == mine
-            ok1 = state[np.uint64(entries[j + np.uint64(1)].other)] == mine
-            useful_entry[n_useful] = j
+        for r in range(start, stop):
+            pair = pairs[r]
+            is_open = state[np.uint64(pair.target)] >= -1
+            open_pair[n_open] = r
+            ok0 = state[np.uint64(pair.first)] == mine
+            ok1 = state[np.uint64(pair.second)] == mine
+            slot = (r - start) << _ONE
+            useful_slot[n_useful] = slot
             n_useful += np.uint64(is_open & ok0)
-            useful_entry[n_useful] = j + np.uint64(1)
+            useful_slot[n_useful] = slot | _ONE
             n_useful += np.uint64(is_open & ok1)
             n_open += np.uint64(is_open)
-        if weighted:
-            for k in range(n_useful):
-                j = np.uint64(useful_entry[k])
-                entry = entries[j]
-                i = (j >> np.uint64(1)) - start
-                t_o = dist[np.uint64(entry.other)]
-                q = np.uint64(groups[j >> np.uint64(1)].target)
-                slowness = (cost[p] + cost[np.uint64(entry.other)] + cost[q]) / 3.0
-                through = slowness * _two_point(t_p / slowness, t_o / slowness, entry)
-                candidate[i] = min(candidate[i], through)
-        else:
-            for k in range(n_useful):
-                j = np.uint64(useful_entry[k])
-                entry = entries[j]
-                i = (j >> np.uint64(1)) - start
-                through = _two_point(t_p, dist[np.uint64(entry.other)], entry)
-                candidate[i] = min(candidate[i], through)
+        for k in range(n_useful):
+            code = np.uint64(useful_slot[k])
+            side = code & _ONE
+            own = start + (code >> _ONE)
+            pair = pairs[own]
+            # the layout (own or the partner's) and the other base by the side, by arithmetic,
+            # not a branch (the sides alternate unpredictably), exact both ways
+            partner = np.uint64(pair.partner)
+            j = own + (partner - own) * side
+            o = np.uint64(pair.first) + (np.uint64(pair.second) - np.uint64(pair.first)) * side
+            flip = np.float64(side)
+            record = records[j]
+            base = np.float64(record.base)
+            qx = np.float64(record.qx)
+            qx = flip * base + (1.0 - 2.0 * flip) * qx
+            qy = np.float64(record.qy)
+            if weighted:
+                q = np.uint64(pairs[start + (code >> _ONE)].target)
+                slowness = (cost[p] + cost[o] + cost[q]) / 3.0
+                through = slowness * _two_point(t_p / slowness, dist[o] / slowness, base, qx, qy)
+            else:
+                through = _two_point(t_p, dist[o], base, qx, qy)
+            i = code >> _ONE
+            candidate[i] = min(candidate[i], through)
         # Lower the targets branch-free, listing those improved, then push them: the test
-        # "improved?" is unpredictable, a branch on it is often wrong. A target in two groups
+        # "improved?" is unpredictable, a branch on it is often wrong. A target in two pairs
         # is pushed twice, the second time with its key unchanged (a no-op).
         n_better = np.uint64(0)
         for i in range(n_open):
-            g = np.uint64(open_group[i])
-            group = groups[g]
-            q = np.uint64(group.target)
-            edge = np.float64(group.length)
+            r = np.uint64(open_pair[i])
+            pair = pairs[r]
+            q = np.uint64(pair.target)
+            edge = np.float64(pair.length)
             if weighted:
                 edge *= 0.5 * (cost[p] + cost[q])
-            value = min(t_p + edge, candidate[g - start])
-            candidate[g - start] = np.inf
+            value = min(t_p + edge, candidate[r - start])
+            candidate[r - start] = np.inf
             before = dist[q]
             dist[q] = min(value, before)
             better[n_better] = q
             n_better += np.uint64(value < before)
         for k in range(n_better):
             q = np.uint64(better[k])
-            _prefetch_block(ptr, groups, entries, q)  # needed soon if first reached (cheap if not)
+            _prefetch_block(ptr, pairs, records, q)  # needed soon if first reached (cheap if not)
             if several:
-                label[q] = mine
-            size = _push(keys, nodes, pos, size, q, dist[q])
+                label[q] = label[p]
+            size = _push(keys, nodes, state, size, q, dist[q])
+    return size, n_accepted, goals_left, _EMPTY
+
+
+@njit(cache=True, nogil=True)
+def march(table, cost, weighted, sources, max_distance, stop_at, limit, dist, keys, bits, nodes,
+          state, rank, scale, out):
+    """Fast marching from ``sources`` (distance 0); fills ``dist`` ((n,), any values on entry) in
+    place.
+
+    ``keys``, ``nodes`` are the heap's storage, any capacity (``heap_capacity(table)`` items at
+    first; a march whose front outgrows them doubles them, see :func:`_grown`), and ``bits`` is
+    ``keys.view(np.int64)`` (for the pop's sift-down, see :func:`_pop`). ``state`` ((n + 1,)
+    int32) is a work array, any values on entry, reused by the callers (at 655k vertices a
+    march's fresh arrays cost some 2,600 page faults): a vertex's heap slot while queued (the
+    heap's ``pos``), -1 before it is reached, ``-2 - label`` once accepted, ``label`` the index
+    of the source whose front reached it (0 with one source).
+
+    ``cost`` is the per-vertex slowness, read only when ``weighted``. The march stops past
+    ``max_distance`` or once every vertex of ``stop_at`` (may be empty) is accepted. With
+    ``limit`` non-empty (farthest point sampling) an accepted vertex is expanded only when its
+    value is below ``limit`` there, which it then lowers: the others stay bases for the triangle
+    updates of their expanded neighbours, but the front stops there. Vertices not accepted end
+    as inf. Returns ``(accepted, keys, bits, nodes)``: the number of accepted vertices and the
+    heap's storage (the arrays passed, or their grown copies, for the caller to keep). With
+    ``out`` non-empty ((n,) float64) the result is also written there in the mesh's labels,
+    ``out[i] = scale * dist[rank[i]]`` (one pass here instead of numpy's gather and product in
+    the caller).
+
+    With several sources each vertex remembers the source whose front reached it, and triangle
+    updates combine only bases of the same source: a point source fitted to distances from two
+    different sources is meaningless (and undercuts the true distance near their bisector).
+
+    Indices are unsigned in the loops (numba then emits no negative-index wraparound) and the
+    weighted and unweighted updates are separate loops: the flags are tested once a vertex.
+    """
+    ptr = table[0]
+    most = 0
+    for p in range(ptr.shape[0] - 1):
+        most = max(most, ptr[p + 1] - ptr[p])
+    candidate = np.empty(most)  # inf between vertices: reset where used, below
+    for i in range(most):
+        candidate[i] = np.inf
+    open_pair = np.empty(most, np.uint32)
+    better = np.empty(most, np.uint32)
+    useful_slot = np.empty(2 * most, np.uint32)  # 2 * (pair - start) + side
+    n = dist.shape[0]
+    for i in range(n):  # a loop: a slice assignment compiles numba's broadcasting code
+        dist[i] = np.inf
+    # state[i]: the heap slot while queued (>= 0), -1 before (and while just popped), -2 - label
+    # once accepted; one more vertex, never reached: the other base of the edge-only pairs
+    for i in range(n + 1):  # loops, not np.full / np.zeros: numba's fill code compiles per dtype
+        state[i] = -1
+    several = sources.shape[0] > 1
+    label = np.empty(n + 1 if several else 0, np.int32)  # set at each push
+    size = np.int64(0)
+    for i in range(sources.shape[0]):
+        s = sources[i]
+        if dist[s] > 0.0:
+            dist[s] = 0.0
+            if several:
+                label[s] = i
+            if size == keys.shape[0]:
+                keys, bits, nodes = _grown(keys, nodes, size)
+            # uint64, as below: one compiled _push
+            size = _push(keys, nodes, state, size, np.uint64(s), 0.0)
+    goal = np.empty(n if stop_at.shape[0] > 0 else 0, np.bool_)
+    for i in range(goal.shape[0]):
+        goal[i] = False
+    goals_left = 0
+    for s in stop_at:
+        if not goal[s]:
+            goal[s] = True
+            goals_left += 1
+    n_accepted = 0
+    while True:
+        size, n_accepted, goals_left, how = _front(
+            table, cost, weighted, max_distance, limit, label, goal, goals_left, dist, keys, bits,
+            nodes, state, size, n_accepted, most, candidate, open_pair, better,
+            useful_slot)
+        if how != _NO_ROOM:
+            break
+        keys, bits, nodes = _grown(keys, nodes, size)
+    stopped = how == _STOPPED
     # stopped by max_distance or stop_at: the vertices still queued (or just popped) are not reached
     if stopped:
         for i in range(n):
-            if state[i] < 0:
+            if state[i] >= -1:
                 dist[i] = np.inf
     if out.shape[0] > 0:
         for i in range(n):
             out[i] = dist[rank[i]] * scale
-    return n_accepted
+    return n_accepted, keys, bits, nodes
 
 
 @njit(cache=True, nogil=True)
-def march_rows(table, rank, cost, weighted, sources, out, scale, stop, keys, bits, nodes, pos,
-               state):
+def march_rows(table, rank, cost, weighted, sources, out, scale, stop, keys, bits, nodes, state):
     """One full march per source: ``out[r, i]`` = ``scale`` times the distance from ``sources[r]``
     to vertex ``i``. Returns the number of rows filled: it stops early once ``stop[0]`` is set
     (by another thread: an interrupt), checked before each march.
 
     ``sources`` and ``out`` are in the mesh's labels, ``cost`` in the table's (see ``rank``);
-    ``keys``, ``bits``, ``nodes``, ``pos``, ``state``: heap and work storage as for
-    :func:`march`.
+    ``keys``, ``bits``, ``nodes``, ``state``: heap and work storage as for :func:`march` (a heap
+    grown by a march is kept for the next rows of this call).
     """
     n = out.shape[1]
     dist = np.empty(n)
@@ -354,8 +406,8 @@ def march_rows(table, rank, cost, weighted, sources, out, scale, stop, keys, bit
         if stop[0]:
             return r
         one[0] = rank[sources[r]]
-        march(table, cost, weighted, one, np.inf, none, no_limit, dist, keys, bits, nodes, pos,
-              state, rank, 1.0, no_limit)
+        _, keys, bits, nodes = march(table, cost, weighted, one, np.inf, none, no_limit, dist,
+                                     keys, bits, nodes, state, rank, 1.0, no_limit)
         for i in range(n):
             out[r, i] = dist[rank[i]] * scale
     return sources.shape[0]
@@ -363,7 +415,7 @@ def march_rows(table, rank, cost, weighted, sources, out, scale, stop, keys, bit
 
 @njit(cache=True, nogil=True)
 def farthest_points(table, rank, cost, weighted, eligible, points, radius, limit, chosen, begin,
-                    end, keys, bits, nodes, pos, state):
+                    end, keys, bits, nodes, state):
     """Farthest point sampling, one early-stopping march a point, for points ``begin .. end - 1``.
 
     ``points[begin]`` is set on entry; the call marches from each point in turn, lowering the
@@ -372,7 +424,7 @@ def farthest_points(table, rank, cost, weighted, eligible, points, radius, limit
     when chosen (the caller sets ``radius[0] = inf``; inf too for the first point of each further
     connected component). ``eligible`` ((n,) bool, the vertices that may be chosen) and the points
     are in the mesh's labels, ``cost`` in the table's (see ``rank``); ties go to the smallest
-    vertex index. ``keys``, ``bits``, ``nodes``, ``pos``, ``state``: heap and work storage as for
+    vertex index. ``keys``, ``bits``, ``nodes``, ``state``: heap and work storage as for
     :func:`march`.
     """
     n = eligible.shape[0]
@@ -385,8 +437,8 @@ def farthest_points(table, rank, cost, weighted, eligible, points, radius, limit
         p = points[j]
         chosen[p] = True
         one[0] = rank[p]
-        march(table, cost, weighted, one, np.inf, none, limit, dist, keys, bits, nodes, pos, state,
-              rank, 1.0, none_f)
+        _, keys, bits, nodes = march(table, cost, weighted, one, np.inf, none, limit, dist, keys,
+                                     bits, nodes, state, rank, 1.0, none_f)
         if j + 1 == n_points:
             break
         best = -1.0
