@@ -285,7 +285,7 @@ def build_cover_table(v, faces, lengths, twin, wide_below, rtol, edges=None, edg
         tw = np.concatenate([tw] + [m[2] for m in more]).astype(np.int32)[at]
         pos = np.concatenate([pos] + [m[3] for m in more])[at]
     tq, tu, tw, pos = _distinct_triangles(tq, tu, tw, pos)
-    table = _mt._two_entry_table(*_mt._group_table(n, tq, tu, tw, pos, float(rtol)))
+    table = _mt._pair_table(n, tq, tu, tw, pos, float(rtol))
     return table, n_split, order.astype(np.int32), rank.astype(np.int32)
 
 

@@ -186,14 +186,13 @@ class IntrinsicMarcher:
         return self._table
 
     def _heap(self):
-        """This thread's heap storage and work arrays (``keys, bits, nodes, pos, state``)."""
+        """This thread's heap storage and work array (``keys, bits, nodes, state``)."""
         heap = getattr(self._heaps, "arrays", None)
         if heap is None:
             capacity = _mesh_kernels.heap_capacity(self._table)
             keys = np.empty(capacity)
             heap = self._heaps.arrays = (keys, keys.view(np.int64), np.empty(capacity, np.int64),
-                                         np.empty(capacity, np.int32),
-                                         np.empty(capacity + 1, np.int32))
+                                         np.empty(len(self._rank) + 1, np.int32))
         return heap
 
     def _sources(self, sources):
@@ -237,12 +236,11 @@ class IntrinsicMarcher:
         else:
             rows = self._rank[self._sources(sources)].astype(np.int64)
         out = np.empty(len(self._rank))
-        dist = getattr(self._heaps, "dist", None)
-        if dist is None:
-            dist = self._heaps.dist = np.empty(len(self._rank))
-        _mesh_kernels.march(self._marching_table(), _NO_VALUE, False, rows,
-                            float(max_distance) / self._scale, _NO_INDEX, _NO_VALUE, dist,
-                            *self._heap(), self._rank, self._scale, out)
+        _, keys, bits, nodes = _mesh_kernels.march(
+            self._marching_table(), _NO_VALUE, False, rows, float(max_distance) / self._scale,
+            _NO_INDEX, _NO_VALUE, np.empty(len(self._rank)), *self._heap(), self._rank,
+            self._scale, out)
+        self._heaps.arrays = (keys, bits, nodes, self._heaps.arrays[3])  # grown if it had to
         return out[:self.n_vertices]
 
     def distances(self, sources: npt.ArrayLike | None = None) -> npt.NDArray[np.float64]:
