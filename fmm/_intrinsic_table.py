@@ -276,8 +276,8 @@ def build_cover_table(v, faces, lengths, twin, wide_below, rtol, edges=None, edg
         more.append((np.concatenate([e[:, 0], e[:, 1]]), np.concatenate([e[:, 1], e[:, 0]]),
                      np.concatenate([e[:, 1], e[:, 0]]), np.column_stack([r, zero, r, zero])))
     if more:
-        # after each target's own triangles (stable), so that _group_table merges them into the
-        # groups their bases already have for that target
+        # after each target's own triangles (a stable sort): those keep their order in
+        # _pair_table, the extra ones come last for their target
         tq = np.concatenate([tq] + [m[0] for m in more]).astype(np.int32)
         at = np.argsort(tq, kind="stable")
         tq = tq[at]

@@ -32,12 +32,6 @@ MAX_UNFOLD_STEPS = 12
 RECORD = np.dtype([("base", np.float32), ("qx", np.float32), ("qy", np.float32)])
 PAIR = np.dtype([("target", np.int32), ("first", np.int32), ("second", np.int32),
                  ("length", np.float32), ("partner", np.int32)])
-# The grouped table of _group_table (not the march's since session 11): groups of entries (a
-# triangle (q; p, other) laid out with p = (0, 0), other = (base, 0)); a group also points at its
-# first entry (a sentinel group ends the array).
-ENTRY = np.dtype([("other", np.int32), ("base", np.float32), ("qx", np.float32),
-                  ("qy", np.float32)])
-BUILD_GROUP = np.dtype([("target", np.int32), ("length", np.float32), ("first", np.int32)])
 
 
 @njit(cache=True, nogil=True)
@@ -485,7 +479,7 @@ def _layout(pos, t, distinct, rtol):
     """Triangle ``t`` of :func:`_corner_triangles` with its target q at the origin:
     ``(proper, |uq|, |wq|, base, qx, qy)``, q = (qx, qy) in the frame of the base u-w; proper =
     distinct bases and not zero-area (``base``, ``qx``, ``qy`` are 0 otherwise). Computed where
-    used, in both passes of :func:`_group_table`, instead of six (n_tri,) arrays (576 bytes a
+    used, in the passes of :func:`_pair_table`, instead of six (n_tri,) arrays (576 bytes a
     vertex of the wide stencil)."""
     ux, uy, wx, wy = pos[t, 0], pos[t, 1], pos[t, 2], pos[t, 3]
     length_u = np.sqrt(ux * ux + uy * uy)
@@ -498,83 +492,6 @@ def _layout(pos, t, distinct, rtol):
     if distinct and twice_area > rtol * longest * longest:
         return True, length_u, length_w, base, (-ux * ex - uy * ey) / base, -twice_area / base
     return False, length_u, length_w, 0.0, 0.0, 0.0
-
-
-@njit(cache=True, nogil=True)
-def _group_table(n, tq, tu, tw, pos, rtol):
-    """``(group_ptr, groups, entries)`` of the triangles ``(tq; tu, tw)`` laid out in ``pos`` (from
-    :func:`_corner_triangles`) on ``n`` vertices, groups in :data:`BUILD_GROUP` records (the input
-    of :func:`_two_entry_groups`)."""
-    n_tri = tq.shape[0]
-    # Each triangle (q; u, w) gives an entry under each base (one for a bare edge, u == w),
-    # scattered into per-base blocks in one sequential pass over the triangles. The triangles
-    # come corner after corner, target after target, so a base's entries with the same target
-    # arrive one after another: they are merged into one *group* on the way (the march tests
-    # the target, does the edge update and pushes once per group; a target can get two groups
-    # under one base, which is harmless). Counts first, then the fill.
-    # (np.empty and loops throughout: np.zeros, np.full, astype and slice copies would each
-    # compile numba's generic array code for their dtype)
-    group_ptr = np.empty(n + 1, np.int32)
-    tri_start = np.empty(n + 1, np.int64)
-    last = np.empty(n, np.int64)
-    for i in range(n + 1):
-        group_ptr[i] = 0
-        tri_start[i] = 0
-    for i in range(n):
-        last[i] = -1
-    for t in range(n_tri):
-        proper = _layout(pos, t, tu[t] != tw[t], rtol)[0]
-        for side in range(2):
-            if side == 1 and tw[t] == tu[t]:
-                break
-            p = tu[t] if side == 0 else tw[t]
-            if last[p] != tq[t]:
-                last[p] = tq[t]
-                group_ptr[p + 1] += 1
-            if proper:
-                tri_start[p + 1] += 1
-    for i in range(n):
-        group_ptr[i + 1] += group_ptr[i]
-        tri_start[i + 1] += tri_start[i]
-    n_groups = group_ptr[n]
-    groups = np.empty(n_groups + 1, BUILD_GROUP)
-    groups[n_groups].target = -1
-    groups[n_groups].length = np.inf
-    groups[n_groups].first = tri_start[n]
-    entries = np.empty(tri_start[n], ENTRY)
-    group_fill = np.empty(n, np.int64)
-    tri_fill = np.empty(n, np.int64)
-    current = np.empty(n, np.int64)
-    for i in range(n):
-        group_fill[i] = group_ptr[i]
-        tri_fill[i] = tri_start[i]
-        last[i] = -1
-    for t in range(n_tri):
-        proper, length_u, length_w, base, qx, qy = _layout(pos, t, tu[t] != tw[t], rtol)
-        for side in range(2):
-            if side == 1 and tw[t] == tu[t]:
-                break
-            p = tu[t] if side == 0 else tw[t]
-            edge = length_u if side == 0 else length_w
-            if last[p] != tq[t]:
-                last[p] = tq[t]
-                g = group_fill[p]
-                group_fill[p] += 1
-                current[p] = g
-                groups[g].target = tq[t]
-                groups[g].length = edge
-                groups[g].first = tri_fill[p]
-            else:
-                g = current[p]
-                groups[g].length = min(groups[g].length, edge)  # equal up to rounding
-            if proper:
-                j = tri_fill[p]
-                tri_fill[p] += 1
-                entries[j].other = tw[t] if side == 0 else tu[t]
-                entries[j].base = base
-                entries[j].qx = qx if side == 0 else base - qx
-                entries[j].qy = qy
-    return group_ptr, groups, entries
 
 
 @njit(cache=True, nogil=True, inline="always")
