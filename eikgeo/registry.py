@@ -131,15 +131,14 @@ PARTS = (
          "this run", kernels=("grid", "mesh", "spectral"), typical_seconds=_seconds(5, 5, 5.9),
          compile_seconds=_compile("fmm", 9, 13.4)),
     # not an item either: the section after the Validation on point clouds and non-manifold
-    # meshes (issue #25). Seconds measured at load 7-8 (session 10): 11.5 s in a --quick report
-    # (divided by 5 as above), 18.0 s wall for `eikgeo surfaces --faust` on FAUST tr_reg_000
-    # with 9.4 s of CPU for the whole command (so about 8 s on a quiet machine); built-in: the
-    # quick data with 20 eigenpairs, 3 sources and 60 fins, estimated. No compile seconds of its
-    # own: the spectral warm-up compiles the robust Laplacian's kernels (cover, flips, fans)
-    # during the first parts, and its marches use the mesh kernels of mds and fps.
+    # meshes (issue #25). Seconds: 11.5 s in a --quick report at load 7-8 (divided by 5 as
+    # above); real data 4.7 and 5.0 s in the cold reports of sessions 10 and 11 (load about 1);
+    # built-in: the quick data with 20 eigenpairs, 3 sources and 60 fins, estimated. No compile
+    # seconds of its own: the spectral warm-up compiles the robust Laplacian's kernels (cover,
+    # flips, fans) during the first parts, and its marches use the mesh kernels of mds and fps.
     Part("surfaces", "the robust Laplacian and point-cloud geodesics on a pose taken as a point "
          "cloud and with non-manifold fins, against robust-laplacian, potpourri3d and tvb-gdist",
-         kernels=("mesh", "spectral"), typical_seconds=_seconds(2.3, 3, 8)),
+         kernels=("mesh", "spectral"), typical_seconds=_seconds(2.3, 3, 4.8)),
     # not an item either: an optional section after the Validation (volumes, issue #15)
     Part("tubes", "a minimal path through a generated 3-D tube network, against its centre line",
          kernels=("volume", "paths"), typical_seconds=_seconds(1.5, 1.5, 1.8)),
