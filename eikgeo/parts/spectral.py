@@ -174,16 +174,16 @@ def source_vertex(v, up):
 
 
 # --------------------------------------------------------------------------- inputs
-def require_connected(m, path):
+def require_connected(m, path, laplacian=None):
     """Refuse (`InputError`) a mesh or point cloud in several connected pieces, naming them.
 
     Its Laplacian has one zero eigenvalue per piece (the indicator of each), so "the first
     eigenfunction", band limits and the geodesic distance from one source (infinite on the other
-    pieces) are not defined for the whole input. A cloud's pieces are those of its Laplacian's
-    graph (its local triangulations).
+    pieces) are not defined for the whole input. A cloud's pieces are those of the graph of its
+    ``laplacian`` (its local triangulations; the caller's, which it needs anyway).
     """
     if m.is_cloud:
-        count, labels = connected_components(user_laplacian(m)[0], directed=False)
+        count, labels = connected_components(laplacian, directed=False)
         what, unit = "a point cloud whose local triangulations fall into", "points from point"
         advice = "give each piece as a file of its own, or sample the gaps more densely"
     else:
@@ -217,7 +217,8 @@ def select_meshes(mesh=None, pair=None, faust=None, *, quick=False):
         meshes = [read_user_mesh(p, "--mesh", non_manifold=NON_MANIFOLD_SERVED, clouds=True)
                   for p in paths]
         for path, m in zip(paths, meshes):
-            require_connected(m, path)
+            if not m.is_cloud:  # a cloud's pieces: in run_surfaces, on the Laplacian it builds
+                require_connected(m, path)
         surfaces = [m.name for m in meshes if m.is_cloud or m.non_manifold]
         if surfaces and pair:
             raise InputError("--pair compares the eigenfunctions of corresponding manifold "
@@ -485,8 +486,9 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, mes
             raise InputError(f"--cls {cls} chooses a Laplacian of a manifold mesh; point clouds "
                              "and non-manifold meshes use their robust Laplacian (leave --cls "
                              "out)")
-        return run_surfaces(out_dir, meshes, band_ks, explicit_k=k is not None,
-                            cache_dir=cache_dir, progress=progress, n_jobs=n_jobs)
+        return run_surfaces(out_dir, meshes, [Path(p) for p in mesh], band_ks,
+                            explicit_k=k is not None, cache_dir=cache_dir, progress=progress,
+                            n_jobs=n_jobs)
     smallest = min(len(meshes[i].v) for i in band_idx)
     if k is not None and max(band_ks) >= smallest:
         raise InputError(f"--k {max(band_ks)} needs more than {max(band_ks)} vertices; the "
@@ -541,7 +543,7 @@ def surface_numbers(m, evals, evecs, mass, functions, band_ks):
     return x
 
 
-def run_surfaces(out_dir, meshes, band_ks, *, explicit_k, cache_dir, progress, n_jobs):
+def run_surfaces(out_dir, meshes, paths, band_ks, *, explicit_k, cache_dir, progress, n_jobs):
     """The part on ``--mesh`` inputs among which a point cloud or a non-manifold mesh: each
     input's own Laplacian (cotangent, robust or point-cloud, named in the outputs), its first
     eigenpairs, the band-limited approximations of a delta and of the geodesic distance from one
@@ -557,15 +559,18 @@ def run_surfaces(out_dir, meshes, band_ks, *, explicit_k, cache_dir, progress, n
         meshgeo.check_memory(memory_needed(len(m.v), k_max),
                              f"spectral on {m.name} ({len(m.v)} points, {k_max} eigenpairs)",
                              error=InputError)
+    laplacians = [user_laplacian(m) for m in meshes]
+    for path, m, (L, _) in zip(paths, meshes, laplacians):
+        if m.is_cloud:
+            require_connected(m, path, L)
     part_dir = part_folder(out_dir, PART, create=False)
     part_dir.mkdir(parents=True, exist_ok=True)
     numbers = {"meshes": [m.name for m in meshes], "band_ks": band_ks, "timings_s": {}}
     shown, outputs = [], []
     with meshgeo.Progress(len(meshes), progress=progress, desc="spectral") as bar:
-        for m in meshes:
+        for m, (_, mass) in zip(meshes, laplacians):
             clock = time.perf_counter()
             evals, evecs = user_spectrum(m, k_max, cache_dir, n_jobs=n_jobs)
-            mass = user_laplacian(m)[1]
             source = source_vertex(m.v, m.up)
             delta = np.zeros(len(m.v))
             delta[source] = 1.0
