@@ -70,9 +70,10 @@ def _beside(fig):
 
 
 def _float(body):
-    """A float at the top or bottom of the page (the next one if it does not fit), so text fills
-    the room a figure leaves instead of a gap."""
-    return f"#place(top, float: true, clearance: 1.2em, align(center, {body}))\n"
+    """A float at the bottom of the page (the next one if it does not fit), so text fills the room
+    a figure leaves instead of a gap. Bottom, not top: a top float set on the page of its item's
+    heading went above that heading (6 figures of a --quick run); below the text it never does."""
+    return f"#place(bottom, float: true, clearance: 1.2em, align(center, {body}))\n"
 
 
 def _figures(figs, out_dir):
@@ -144,8 +145,7 @@ def _section(section, out_dir):
     heading = f"heading(level: {section.level}, {typst_string(section.heading)})"
     if section.level == 1:
         # the figures of the section before are set before it, on its own pages; the heading is
-        # the first float at the top of its new page, so the section's own figures floated to the
-        # top of that page are stacked below it, never above
+        # a float at the top of its new page, above any text and figure of the page
         out.append("#place.flush()\n#pagebreak(weak: true)\n"
                    f"#place(top, float: true, clearance: 0.9em, {heading})\n")
     elif section.level == 2:

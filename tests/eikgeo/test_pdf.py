@@ -1,6 +1,7 @@
 """report.pdf: typeset from the same document as report.html, read back with pypdf."""
 
 import json
+import os
 import re
 from pathlib import Path
 
@@ -304,3 +305,20 @@ def test_typst_failure_keeps_html_and_json(tmp_path, monkeypatch, capsys):
 
 # The PDF of a real `eikgeo report --quick` run is checked with check_pdf (and opened in the
 # browser) by tests/eikgeo/test_report.py::test_report_quick_end_to_end, one run for both.
+
+
+def test_figures_sit_below_their_items_heading(quick_report):
+    """A figure set on the page of its item's heading is printed below the heading (top floats
+    put six figures of a --quick run above theirs)."""
+    from tests.eikgeo.figure_order import figures_above_their_heading, have_pdftotext
+
+    if not have_pdftotext():
+        if os.environ.get("CI"):
+            pytest.fail("pdftotext (poppler-utils) is needed to read the report's layout")
+        pytest.skip("pdftotext (poppler-utils) is not installed")
+    checked, above = figures_above_their_heading(quick_report.out)
+    results = json.loads((quick_report.out / "results.json").read_text(encoding="utf-8"))
+    printed = sum(not f.get("html_only") for entry in results.values()
+                  for f in entry.get("figures", []))
+    assert checked >= 0.9 * printed, f"only {checked} of {printed} figures found in the text"
+    assert not above, above
