@@ -14,6 +14,7 @@ import numpy.typing as npt
 import scipy.linalg
 import scipy.sparse.linalg
 
+from . import _mds_kernels
 from ._checks import MeshWarning
 from ._typing import FloatArray
 
@@ -39,7 +40,9 @@ def _as_distance_matrix(D: npt.ArrayLike, name: str = "D", symmetry_rtol: float 
         raise ValueError(f"`{name}` must be a square (n, n) matrix; got shape {array.shape}")
     if array.shape[0] < 2:
         raise ValueError(f"`{name}` must describe at least 2 points; got shape {array.shape}")
-    array = np.asarray(array, dtype=np.float64)
+    # a copy of our own, symmetrised in place below: never the caller's array, and no (n, n)
+    # temporaries beyond it
+    array = np.array(array, dtype=np.float64, order="C")
     if not np.isfinite(array).all():
         raise ValueError(
             f"`{name}` must be finite; found {int((~np.isfinite(array)).sum())} NaN or inf entries "
@@ -50,7 +53,7 @@ def _as_distance_matrix(D: npt.ArrayLike, name: str = "D", symmetry_rtol: float 
     scale = array.max()
     if scale == 0:
         raise ValueError(f"`{name}` is all zeros; the points coincide and have no embedding")
-    asymmetry = np.abs(array - array.T).max() / scale
+    asymmetry = _largest_asymmetry(array) / scale
     if asymmetry > symmetry_rtol:
         raise ValueError(
             f"`{name}` must be symmetric: max |D - D^T| / max D = {asymmetry:.3g} exceeds "
@@ -62,9 +65,33 @@ def _as_distance_matrix(D: npt.ArrayLike, name: str = "D", symmetry_rtol: float 
             f"`{name}` must have a zero diagonal: max |D_ii| / max D = {diagonal:.3g} exceeds "
             f"{symmetry_rtol:.3g}"
         )
-    array = 0.5 * (array + array.T)
+    _symmetrise(array)
     np.fill_diagonal(array, 0.0)
     return array
+
+
+#: rows of a block in the blocked passes over a matrix and its transpose
+_BLOCK = 256
+
+
+def _largest_asymmetry(array):
+    """``max |A - Aᵀ|``, a block of rows at a time (no ``(n, n)`` temporary)."""
+    largest = 0.0
+    for start in range(0, len(array), _BLOCK):
+        rows = slice(start, start + _BLOCK)
+        largest = max(largest, float(np.abs(array[rows] - array[:, rows].T).max()))
+    return largest
+
+
+def _symmetrise(array):
+    """``A <- (A + Aᵀ) / 2`` in place, a block of the upper triangle at a time."""
+    n = len(array)
+    for start in range(0, n, _BLOCK):
+        rows = slice(start, start + _BLOCK)
+        upper = array[rows, start:]
+        mean = 0.5 * (upper + array[start:, rows].T)
+        array[rows, start:] = mean
+        array[start:, rows] = mean.T
 
 
 def _top_eigenpairs(matrix, k):
@@ -141,9 +168,13 @@ def classical_mds(D: npt.ArrayLike, dim: int = 3, *, symmetry_rtol: float = SYMM
     D = _as_distance_matrix(D, symmetry_rtol=symmetry_rtol)
     n = len(D)
     dim = _dimension(dim, n)
-    squared = D**2
-    row_mean = squared.mean(axis=1)
-    B = -0.5 * (squared - row_mean[:, None] - row_mean[None, :] + squared.mean())
+    B = np.square(D, out=D)  # D is our own copy: B is formed in place, no (n, n) temporaries
+    row_mean = B.mean(axis=1)
+    total_mean = B.mean()
+    B -= row_mean[:, None]
+    B -= row_mean[None, :]
+    B += total_mean
+    B *= -0.5
     values, vectors = _top_eigenpairs(B, dim)
     if values.min() < -1e-9 * max(values.max(), 0.0):
         warnings.warn(
@@ -168,9 +199,10 @@ def great_circle_distances(X: npt.ArrayLike) -> FloatArray:
     X = np.asarray(X, dtype=np.float64)
     if X.ndim != 2 or X.shape[1] != 3:
         raise ValueError(f"`X` must have shape (n, 3); got shape {X.shape}")
-    radius = np.linalg.norm(X, axis=1).mean()
-    cross = np.linalg.norm(np.cross(X[:, None, :], X[None, :, :]), axis=-1)
-    return radius * np.arctan2(cross, X @ X.T)
+    radius = float(np.linalg.norm(X, axis=1).mean())
+    out = np.empty((len(X), len(X)))
+    _mds_kernels.great_circle(np.ascontiguousarray(X), radius, out)
+    return out
 
 
 def embedding_error(D: npt.ArrayLike, D_hat: npt.ArrayLike) -> float:
@@ -215,27 +247,23 @@ def _stress_and_gradient(x, D, radius):
 
     With ``radius=None`` the radius is the stress minimiser for the current angles (variable
     projection; by the envelope theorem the gradient is the partial one). Returns
-    ``(stress, gradient, radius)``.
+    ``(stress, gradient, radius)``. The pairs are visited a row at a time
+    (`meshgeo._mds_kernels`): no ``(n, n)`` temporary.
     """
     X = x.reshape(-1, 3)
     norm = np.linalg.norm(X, axis=1, keepdims=True)
-    U = X / norm
-    cosine = np.clip(U @ U.T, -1.0, 1.0)
-    theta = np.arccos(cosine)
+    U = np.ascontiguousarray(X / norm)
     if radius is None:
-        radius = float(np.sum(theta * D) / max(np.sum(theta * theta), np.finfo(float).tiny))
-    residual = radius * theta - D
-    np.fill_diagonal(residual, 0.0)
-    stress = 0.5 * np.sum(residual * residual)
-    # d theta_ij / d u_i = -(u_j - cos θ_ij u_i) / sin θ_ij (a unit tangent vector): bounded even
-    # where sin θ -> 0, since the numerator vanishes with it.
-    weight = -radius * residual / np.maximum(np.sqrt(np.clip(1.0 - cosine**2, 0.0, None)), 1e-12)
-    np.fill_diagonal(weight, 0.0)
-    # S counts each pair once; u_i appears in (i, j) and (j, i): factor 2 * 1/2
-    gradient_u = weight @ U
-    # tangent part (the rest cancels)
+        cross, square = _mds_kernels.radius_sums(U, D)
+        radius = float(cross / max(square, np.finfo(float).tiny))
+    gradient_u = np.empty_like(U)
+    stress = _mds_kernels.stress_and_gradient(U, D, float(radius), gradient_u)
+    # u_i is in the terms (i, j) and (j, i) of S = 1/2 Σ_{i≠j} r²: dS/du_i = 2 Σ_j r_ij R dθ_ij/du_i
+    # (the kernel sums Σ_j once; until session 12 the factor 2 was missing, a gradient of half
+    # the stress's, found by a finite-difference test); then the tangent part (the rest cancels)
+    gradient_u *= 2.0
     gradient_u -= np.sum(gradient_u * U, axis=1, keepdims=True) * U
-    return stress, (gradient_u / norm).ravel(), radius
+    return float(stress), (gradient_u / norm).ravel(), radius
 
 
 def spherical_mds(
@@ -297,7 +325,8 @@ def spherical_mds(
     *Iterations.* L-BFGS (scipy) on unnormalised coordinates ``x_i``, with ``u_i = x_i / |x_i|``
     and the tangent gradient ``-(u_j - cos θ_ij u_i) / sin θ_ij`` of each angle, which has unit
     norm, so coincident or antipodal pairs cause no blow-up. Each evaluation costs ``O(n²)`` time
-    and memory (a few ``n x n`` arrays); a local minimum is found, as with every stress-based MDS.
+    and ``O(n)`` memory beside ``D`` (a numba pass over the pairs, a row at a time); a local
+    minimum is found, as with every stress-based MDS.
 
     Examples
     --------
@@ -329,7 +358,9 @@ def spherical_mds(
     if isinstance(tol, bool) or not isinstance(tol, numbers.Real) or not tol >= 0:
         raise ValueError(f"`tol` must be a real number >= 0; got {tol!r}")
 
-    gram = np.cos(np.minimum(D / start_radius, np.pi))
+    gram = np.divide(D, start_radius)  # formed in place: one (n, n) array beside D
+    np.minimum(gram, np.pi, out=gram)
+    np.cos(gram, out=gram)
     values, vectors = _top_eigenpairs(gram, 3)
     U = vectors * np.sqrt(np.clip(values, 1e-12 * max(values[0], 1e-300), None))
     U /= np.linalg.norm(U, axis=1, keepdims=True)

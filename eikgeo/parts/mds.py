@@ -148,9 +148,10 @@ def embed(D, *, probe=True):
 
 
 def cached_embed(D, cache_dir, label, *, probe=True):
-    """:func:`embed`, cached on the content of ``D``."""
+    """:func:`embed`, cached on the content of ``D`` and the code of `meshgeo.mds`."""
     key = cache_key(D=meshgeo.content_key(np.ascontiguousarray(D)),
-                    free_iterations=FREE_RADIUS_ITERATIONS if probe else 0)
+                    free_iterations=FREE_RADIUS_ITERATIONS if probe else 0,
+                    code=meshgeo.code_key("meshgeo.mds"))
 
     def compute():
         e = embed(D, probe=probe)
@@ -232,8 +233,50 @@ def select_meshes(mesh=None, assets=None, *, quick=False):
 
 
 # --------------------------------------------------------------------------- compute
-def compute_mesh(mesh, cache_dir, n_jobs, probe):
-    """Geodesic matrix, both embeddings and the recomputed distances of one mesh (a dict)."""
+#: pairs of vertices a mesh's Shepard diagram shows (a random sample of the upper triangle)
+SHEPARD_PAIRS = 20000
+#: rows of D compared with a recomputed matrix at a time (no (n, n) temporaries)
+COMPARE_ROWS = 256
+
+
+def upper_pairs(flat, n):
+    """``(i, j)`` of the pairs numbered ``flat`` in the row-major upper triangle (``i < j``) of an
+    ``n x n`` matrix: ``np.triu_indices(n, 1)`` at ``flat``, without its ``n²`` indices."""
+    flat = np.asarray(flat, dtype=np.int64)
+    rows = np.arange(n, dtype=np.int64)
+    starts = rows * n - rows * (rows + 1) // 2  # pairs before row i
+    i = np.searchsorted(starts, flat, side="right") - 1
+    return i, flat - starts[i] + i + 1
+
+
+def compare(D, D_hat):
+    """``(||D - D_hat||_F, mean of D_hat / D over D > 0)``, a block of rows at a time.
+
+    Raises
+    ------
+    ValueError
+        ``D_hat`` holds NaN or inf (as `meshgeo.embedding_error` does).
+    """
+    squares, ratio_sum, count = 0.0, 0.0, 0
+    for start in range(0, len(D), COMPARE_ROWS):
+        a, b = D[start:start + COMPARE_ROWS], D_hat[start:start + COMPARE_ROWS]
+        if not np.isfinite(b).all():
+            raise ValueError("`D_hat` must be finite; found NaN or inf entries")
+        difference = a - b
+        squares += float(np.einsum("ij,ij->", difference, difference))
+        positive = a > 0
+        ratio_sum += float(np.sum(b[positive] / a[positive]))
+        count += int(positive.sum())
+    return float(np.sqrt(squares)), ratio_sum / count
+
+
+def compute_mesh(mesh, cache_dir, n_jobs, probe, pair_rng):
+    """Geodesic matrix, both embeddings and the recomputed distances of one mesh (a dict).
+
+    A recomputed matrix is reduced to its numbers (`compare`) and its values at the Shepard
+    diagram's pairs (drawn from ``pair_rng``) as soon as it is made, so one is held at a time
+    beside ``D``.
+    """
     timings = {}
     clock = time.perf_counter()
     if mesh.is_cloud:
@@ -247,15 +290,24 @@ def compute_mesh(mesh, cache_dir, n_jobs, probe):
     embeddings = cached_embed(D, cache_dir, mesh.name, probe=probe)
     timings["mds_s"] = time.perf_counter() - clock
     clock = time.perf_counter()
-    d_hat, degenerate = {}, {}
+    n_pairs = len(D) * (len(D) - 1) // 2
+    pairs = upper_pairs(pair_rng.choice(n_pairs, size=min(SHEPARD_PAIRS, n_pairs),
+                                        replace=False), len(D))
+    compared, degenerate = {}, {}
     for method, (X, _) in embeddings.items():
-        d_hat[method, "mesh_geodesic"] = embedded_geodesics(X, f, cache_dir, n_jobs)
-        d_hat[method, "embedding"] = (cdist(X, X) if method == "classical"
-                                      else meshgeo.great_circle_distances(X))
+        for kind in ("mesh_geodesic", "embedding"):
+            if kind == "mesh_geodesic":
+                D_hat = embedded_geodesics(X, f, cache_dir, n_jobs)
+            else:
+                D_hat = cdist(X, X) if method == "classical" else meshgeo.great_circle_distances(X)
+            error, mean_ratio = compare(D, D_hat)
+            compared[method, kind] = {"error": error, "mean_ratio": mean_ratio,
+                                      "at_pairs": D_hat[pairs]}
+            del D_hat
         degenerate[method] = degenerate_face_count(X, f)
     timings["embedded_geodesics_s"] = time.perf_counter() - clock
     return {"mesh": mesh, "v": v, "f": f, "kept": kept, "D": D, "embeddings": embeddings,
-            "d_hat": d_hat, "degenerate": degenerate, "timings": timings}
+            "compared": compared, "pairs": pairs, "degenerate": degenerate, "timings": timings}
 
 
 def mesh_numbers(c):
@@ -268,12 +320,10 @@ def mesh_numbers(c):
          "dropped_to_largest_component": int(len(mesh.v) - len(c["kept"])),
          "cleaning": dict(getattr(mesh, "cleaning", {}) or {}),
          "norm_D": norm_D, "max_geodesic": float(D.max())}
-    for (method, kind), Dh in c["d_hat"].items():
-        err = meshgeo.embedding_error(D, Dh)
-        x[f"error_{method}_{kind}"] = err
-        x[f"relative_error_{method}_{kind}"] = err / norm_D
-        finite = bool(np.isfinite(Dh).all())
-        x[f"mean_ratio_{method}_{kind}"] = float(np.mean(Dh[D > 0] / D[D > 0])) if finite else None
+    for (method, kind), found in c["compared"].items():
+        x[f"error_{method}_{kind}"] = found["error"]
+        x[f"relative_error_{method}_{kind}"] = found["error"] / norm_D
+        x[f"mean_ratio_{method}_{kind}"] = found["mean_ratio"]
     for method in METHODS:
         x[f"degenerate_faces_{method}"] = c["degenerate"][method]
     embeddings = c["embeddings"]
@@ -341,9 +391,10 @@ def run(out_dir, *, quick=False, cache_dir=None, progress=True, n_jobs=None, ass
     part_dir.mkdir(parents=True, exist_ok=True)
     numbers = {"meshes": [m.name for m in meshes]}
     computed, outputs = [], []
+    pair_rng = np.random.default_rng(0)  # the Shepard diagrams' pairs, mesh after mesh
     with meshgeo.Progress(len(meshes), progress=progress, desc="mds") as bar:
         for m in meshes:
-            c = compute_mesh(m, cache_dir, n_jobs, probe=not quick)
+            c = compute_mesh(m, cache_dir, n_jobs, not quick, pair_rng)
             numbers[m.name] = mesh_numbers(c)
             outputs += write_canonical_forms(part_dir, c)
             computed.append(c)
@@ -488,23 +539,20 @@ def _shepard_figure(part_dir, computed):
     n = len(computed)
     fig, axes = plt.subplots(n, 2, figsize=(FULL_WIDTH_IN, 2.3 * n + 0.45), squeeze=False,
                              sharex="row", sharey="row", layout="constrained")
-    rng = np.random.default_rng(0)
     n_pairs = 0
     own = {"classical": "Euclidean in R³", "spherical": "great-circle on S²"}
     colours = {"embedding": "#1f77b4", "mesh_geodesic": "#d62728"}
     for r, c in enumerate(computed):
-        mesh, D, d_hat = c["mesh"], c["D"], c["d_hat"]
-        iu = np.triu_indices(len(D), 1)
-        pick = rng.choice(len(iu[0]), size=min(20000, len(iu[0])), replace=False)
-        n_pairs = max(n_pairs, len(pick))
-        i, j = iu[0][pick], iu[1][pick]
+        mesh, D, compared = c["mesh"], c["D"], c["compared"]
+        i, j = c["pairs"]
+        n_pairs = max(n_pairs, len(i))
         top = D.max()
-        shown = np.concatenate([d_hat[key][i, j] for key in d_hat])
+        shown = np.concatenate([found["at_pairs"] for found in compared.values()])
         high = max(top, float(np.max(shown[np.isfinite(shown)], initial=0.0)))
         for col, method in enumerate(METHODS):
             ax = axes[r, col]
             for kind in ("embedding", "mesh_geodesic"):
-                ax.scatter(D[i, j], d_hat[method, kind][i, j], s=1, alpha=0.3,
+                ax.scatter(D[i, j], compared[method, kind]["at_pairs"], s=1, alpha=0.3,
                            color=colours[kind], rasterized=True, linewidths=0)
             ax.plot([0, top], [0, top], color="black", lw=0.8)
             ax.set_xlabel("geodesic distance D on the original")

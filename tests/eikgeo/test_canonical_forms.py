@@ -174,3 +174,20 @@ def test_n_jobs_reaches_the_geodesic_matrices(tmp_path, monkeypatch):
     monkeypatch.setattr(canonical_forms, "_figures", lambda *args, **kwargs: [])
     canonical_forms.run(tmp_path / "out", mesh=[mesh], n_jobs=2, progress=False)
     assert seen == [2, 2, 2]  # the original's matrix and both embeddings'
+
+
+def test_embedding_cache_follows_the_mds_code(tmp_path, monkeypatch, rng):
+    """A cached embedding is the current code's: a change of `meshgeo.mds` computes it again."""
+    points = rng.standard_normal((20, 3))
+    D = meshgeo.great_circle_distances(points / np.linalg.norm(points, axis=1, keepdims=True))
+    calls = []
+    real_embed = canonical_forms.embed
+    monkeypatch.setattr(canonical_forms, "embed", lambda *a, **k: calls.append(1) or real_embed(
+        *a, **k))
+    canonical_forms.cached_embed(D, tmp_path, "x", probe=False)
+    canonical_forms.cached_embed(D, tmp_path, "x", probe=False)
+    assert len(calls) == 1  # the second call read the cache
+    real_key = meshgeo.code_key
+    monkeypatch.setattr(meshgeo, "code_key", lambda *names, **kw: "edited" + real_key(*names, **kw))
+    canonical_forms.cached_embed(D, tmp_path, "x", probe=False)
+    assert len(calls) == 2

@@ -223,3 +223,54 @@ def test_spherical_mds_errors(kwargs, error, match):
 def test_spherical_mds_needs_three_points():
     with pytest.raises(ValueError, match="at least 3 points"):
         spherical_mds(np.array([[0.0, 1], [1, 0]]))
+
+
+# --------------------------------------------------------------------------- the pair kernels
+@pytest.mark.parametrize("radius", [None, 1.7], ids=["fitted", "fixed"])
+def test_stress_gradient_matches_finite_differences(rng, radius):
+    from meshgeo.mds import _stress_and_gradient
+
+    points = random_sphere_points(rng, 40, 1.0)
+    D = great_circle_distances(points) * (1 + 0.05 * rng.random((40, 40)))
+    D = (D + D.T) / 2
+    np.fill_diagonal(D, 0.0)
+    x = rng.standard_normal(120)
+    stress, gradient, _ = _stress_and_gradient(x, D, radius)
+    # the stress summed directly, as the NumPy form did
+    U = x.reshape(-1, 3) / np.linalg.norm(x.reshape(-1, 3), axis=1, keepdims=True)
+    theta = np.arccos(np.clip(U @ U.T, -1, 1))
+    R = np.sum(theta * D) / np.sum(theta * theta) if radius is None else radius
+    residual = R * theta - D
+    np.fill_diagonal(residual, 0.0)
+    assert stress == pytest.approx(0.5 * np.sum(residual**2), rel=1e-12)
+    step = 1e-6
+    numeric = np.array([(_stress_and_gradient(x + step * e, D, radius)[0]
+                         - _stress_and_gradient(x - step * e, D, radius)[0]) / (2 * step)
+                        for e in np.eye(120)])
+    # central differences: error ~ step² |S'''| + eps |S| / step, about 1e-8 of the gradient here
+    np.testing.assert_allclose(gradient, numeric, rtol=0, atol=1e-6 * np.abs(numeric).max())
+
+
+def test_spherical_mds_holds_no_square_temporaries(rng):
+    """Beside its own symmetrised copy of ``D`` and the start's Gram matrix, spherical MDS works a
+    row of pairs at a time: the NumPy form held about ten (n, n) arrays at once."""
+    import tracemalloc
+
+    D = great_circle_distances(random_sphere_points(rng, 600, 1.0))
+    spherical_mds(D, max_iter=2)  # compile the kernels outside the measurement
+    tracemalloc.start()
+    try:
+        spherical_mds(D, max_iter=5)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert peak < 3.2 * D.nbytes, f"peak {peak / D.nbytes:.1f} (n, n) arrays"
+
+
+def test_mds_leaves_the_callers_matrix_alone(rng):
+    D = great_circle_distances(random_sphere_points(rng, 30, 1.0))
+    D[0, 1] *= 1.001  # asymmetric within the tolerance: symmetrised on the copy only
+    before = D.copy()
+    classical_mds(D)
+    spherical_mds(D, max_iter=3)
+    assert np.array_equal(D, before)
