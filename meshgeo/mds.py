@@ -7,6 +7,8 @@ given distances (for example geodesic distances on a closed surface) in the leas
 
 import numbers
 import warnings
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import numpy as np
@@ -17,6 +19,7 @@ import scipy.sparse.linalg
 from . import _mds_kernels
 from ._checks import MeshWarning
 from ._typing import FloatArray
+from .work import resolve_n_jobs
 
 SYMMETRY_RTOL = 0.05
 """Default tolerance on ``max |D - D^T| / max D`` and ``max |diag D| / max D``.
@@ -190,18 +193,45 @@ def classical_mds(D: npt.ArrayLike, dim: int = 3, *, symmetry_rtol: float = SYMM
     return X
 
 
-def great_circle_distances(X: npt.ArrayLike) -> FloatArray:
+class _Rows:
+    """Runs a row kernel ``kernel(start, stop)`` over the rows ``0:n`` in ``n_jobs`` threads
+    (the kernels release the GIL), one block of rows a thread, in a pool kept for its life."""
+
+    def __init__(self, n: int, n_jobs: int | None):
+        self.workers = resolve_n_jobs(n_jobs, tasks=max(1, n // 64))
+        bounds = np.linspace(0, n, self.workers + 1).astype(np.int64)
+        self.blocks = list(zip(bounds[:-1].tolist(), bounds[1:].tolist()))
+        self.pool = ThreadPoolExecutor(self.workers) if self.workers > 1 else None
+
+    def __call__(self, kernel: Callable[[int, int], None]) -> None:
+        if self.pool is None:
+            kernel(0, self.blocks[-1][1])
+            return
+        for done in [self.pool.submit(kernel, a, b) for a, b in self.blocks]:
+            done.result()
+
+    def __enter__(self) -> "_Rows":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self.pool is not None:
+            self.pool.shutdown()
+
+
+def great_circle_distances(X: npt.ArrayLike, *, n_jobs: int | None = None) -> FloatArray:
     """Great-circle distances between points on a sphere centred at the origin, ``(n, n)``.
 
     The radius is the mean norm of the rows; ``d_ij = R * arccos(<x_i, x_j> / (|x_i| |x_j|))``,
     computed with ``atan2(|x_i × x_j|, <x_i, x_j>)`` to stay accurate for near and far pairs.
+    ``n_jobs`` threads share the rows (None: every available core).
     """
-    X = np.asarray(X, dtype=np.float64)
+    X = np.ascontiguousarray(X, dtype=np.float64)
     if X.ndim != 2 or X.shape[1] != 3:
         raise ValueError(f"`X` must have shape (n, 3); got shape {X.shape}")
     radius = float(np.linalg.norm(X, axis=1).mean())
     out = np.empty((len(X), len(X)))
-    _mds_kernels.great_circle(np.ascontiguousarray(X), radius, out)
+    with _Rows(len(X), n_jobs) as rows:
+        rows(lambda start, stop: _mds_kernels.great_circle(X, radius, start, stop, out))
     return out
 
 
@@ -242,22 +272,29 @@ def embedding_error(D: npt.ArrayLike, D_hat: npt.ArrayLike) -> float:
 _FLAT_LIMIT = 100.0  # a fitted radius beyond 100 max(D)/π means the data look flat, not spherical
 
 
-def _stress_and_gradient(x, D, radius):
+def _stress_and_gradient(x, D, radius, rows=None):
     """Stress of the points ``x / |x|`` (flattened (n, 3)) and its gradient in ``x``.
 
     With ``radius=None`` the radius is the stress minimiser for the current angles (variable
     projection; by the envelope theorem the gradient is the partial one). Returns
     ``(stress, gradient, radius)``. The pairs are visited a row at a time
-    (`meshgeo._mds_kernels`): no ``(n, n)`` temporary.
+    (`meshgeo._mds_kernels`, shared by the threads of ``rows``, a `_Rows`; one thread without):
+    no ``(n, n)`` temporary.
     """
     X = x.reshape(-1, 3)
     norm = np.linalg.norm(X, axis=1, keepdims=True)
     U = np.ascontiguousarray(X / norm)
+    n = len(U)
+    if rows is None:
+        rows = _Rows(n, 1)
     if radius is None:
-        cross, square = _mds_kernels.radius_sums(U, D)
-        radius = float(cross / max(square, np.finfo(float).tiny))
-    gradient_u = np.empty_like(U)
-    stress = _mds_kernels.stress_and_gradient(U, D, float(radius), gradient_u)
+        cross, square = np.empty(n), np.empty(n)
+        rows(lambda start, stop: _mds_kernels.radius_sums(U, D, start, stop, cross, square))
+        radius = float(cross.sum() / max(square.sum(), np.finfo(float).tiny))
+    row_stress, gradient_u = np.empty(n), np.empty_like(U)
+    rows(lambda start, stop: _mds_kernels.stress_and_gradient(U, D, float(radius), start, stop,
+                                                              row_stress, gradient_u))
+    stress = 0.5 * row_stress.sum()
     # u_i is in the terms (i, j) and (j, i) of S = 1/2 Σ_{i≠j} r²: dS/du_i = 2 Σ_j r_ij R dθ_ij/du_i
     # (the kernel sums Σ_j once; until session 12 the factor 2 was missing, a gradient of half
     # the stress's, found by a finite-difference test); then the tangent part (the rest cancels)
@@ -268,7 +305,8 @@ def _stress_and_gradient(x, D, radius):
 
 def spherical_mds(
     D: npt.ArrayLike, *, radius: float | str | None = None, max_iter: int = 1000,
-    tol: float = 1e-12, symmetry_rtol: float = SYMMETRY_RTOL, return_info: bool = False
+    tol: float = 1e-12, symmetry_rtol: float = SYMMETRY_RTOL, return_info: bool = False,
+    n_jobs: int | None = None
 ) -> FloatArray | tuple[FloatArray, dict[str, Any]]:
     """Embed a distance matrix on a sphere: great-circle distances fit ``D`` in least squares.
 
@@ -293,6 +331,9 @@ def spherical_mds(
     return_info : bool, optional
         Also return a dict: ``radius``, ``stress`` (final ``S``), ``relative_stress``
         (``sqrt(2 S) / ||D||_F``), ``n_iter``, ``converged``, ``message``.
+    n_jobs : int or None, optional
+        Threads that share the pairs of each stress evaluation (None: every available core; the
+        result does not depend on it).
 
     Returns
     -------
@@ -357,6 +398,7 @@ def spherical_mds(
         raise ValueError(f"`max_iter` must be an integer >= 0; got {max_iter!r}")
     if isinstance(tol, bool) or not isinstance(tol, numbers.Real) or not tol >= 0:
         raise ValueError(f"`tol` must be a real number >= 0; got {tol!r}")
+    resolve_n_jobs(n_jobs)  # checked before any work
 
     gram = np.divide(D, start_radius)  # formed in place: one (n, n) array beside D
     np.minimum(gram, np.pi, out=gram)
@@ -366,16 +408,17 @@ def spherical_mds(
     U /= np.linalg.norm(U, axis=1, keepdims=True)
 
     fixed = None if fit else start_radius
-    result = minimize(
-        lambda x: _stress_and_gradient(x, D, fixed)[:2],
-        U.ravel(),
-        jac=True,
-        method="L-BFGS-B",
-        options={"maxiter": int(max_iter), "ftol": float(tol), "gtol": 0.0},
-    )
-    U = result.x.reshape(n, 3)
-    U /= np.linalg.norm(U, axis=1, keepdims=True)
-    stress, _, final_radius = _stress_and_gradient(U.ravel(), D, fixed)
+    with _Rows(n, n_jobs) as rows:
+        result = minimize(
+            lambda x: _stress_and_gradient(x, D, fixed, rows)[:2],
+            U.ravel(),
+            jac=True,
+            method="L-BFGS-B",
+            options={"maxiter": int(max_iter), "ftol": float(tol), "gtol": 0.0},
+        )
+        U = result.x.reshape(n, 3)
+        U /= np.linalg.norm(U, axis=1, keepdims=True)
+        stress, _, final_radius = _stress_and_gradient(U.ravel(), D, fixed, rows)
     final_radius = float(final_radius)
     if fit and final_radius > _FLAT_LIMIT * start_radius:
         warnings.warn(

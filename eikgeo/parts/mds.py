@@ -124,7 +124,7 @@ def principal_spreads(X):
 FREE_RADIUS_ITERATIONS = 60
 
 
-def embed(D, *, probe=True):
+def embed(D, *, probe=True, n_jobs=None):
     """Classical MDS into R³ and spherical MDS onto S² of ``D``: ``{method: (points, info)}``.
 
     The sphere's radius is fixed at ``R = max(D) / π``, so the surface's diameter becomes half a
@@ -134,27 +134,28 @@ def embed(D, *, probe=True):
     ``probe``).
     """
     X, eig = meshgeo.classical_mds(D, 3, return_eigenvalues=True)
-    S, info = meshgeo.spherical_mds(D, radius=float(D.max()) / np.pi, return_info=True)
+    S, info = meshgeo.spherical_mds(D, radius=float(D.max()) / np.pi, return_info=True,
+                                    n_jobs=n_jobs)
     info = {k: info[k] for k in ("radius", "relative_stress", "n_iter", "converged")}
     if probe:
         with warnings.catch_warnings():  # the flattening warning is expected: it is the finding
             warnings.filterwarnings("ignore", message=FLATTENING_WARNING,
                                     category=meshgeo.MeshWarning)
             _, free = meshgeo.spherical_mds(D, radius="fit", max_iter=FREE_RADIUS_ITERATIONS,
-                                            return_info=True)
+                                            return_info=True, n_jobs=n_jobs)
         info.update(free_radius=free["radius"], free_relative_stress=free["relative_stress"],
                     free_converged=free["converged"], free_iterations=free["n_iter"])
     return {"classical": (X, {"eigenvalues": eig}), "spherical": (S, info)}
 
 
-def cached_embed(D, cache_dir, label, *, probe=True):
+def cached_embed(D, cache_dir, label, *, probe=True, n_jobs=None):
     """:func:`embed`, cached on the content of ``D`` and the code of `meshgeo.mds`."""
     key = cache_key(D=meshgeo.content_key(np.ascontiguousarray(D)),
                     free_iterations=FREE_RADIUS_ITERATIONS if probe else 0,
                     code=meshgeo.code_key("meshgeo.mds"))
 
     def compute():
-        e = embed(D, probe=probe)
+        e = embed(D, probe=probe, n_jobs=n_jobs)
         info = e["spherical"][1]
         return {"classical": e["classical"][0], "eigenvalues": e["classical"][1]["eigenvalues"],
                 "spherical": e["spherical"][0],
@@ -287,7 +288,7 @@ def compute_mesh(mesh, cache_dir, n_jobs, probe, pair_rng):
         D = _mesh_cache.geodesic_matrix(v, f, cache_dir, n_jobs=n_jobs)
     timings["geodesic_matrix_s"] = time.perf_counter() - clock
     clock = time.perf_counter()
-    embeddings = cached_embed(D, cache_dir, mesh.name, probe=probe)
+    embeddings = cached_embed(D, cache_dir, mesh.name, probe=probe, n_jobs=n_jobs)
     timings["mds_s"] = time.perf_counter() - clock
     clock = time.perf_counter()
     n_pairs = len(D) * (len(D) - 1) // 2
@@ -299,7 +300,8 @@ def compute_mesh(mesh, cache_dir, n_jobs, probe, pair_rng):
             if kind == "mesh_geodesic":
                 D_hat = embedded_geodesics(X, f, cache_dir, n_jobs)
             else:
-                D_hat = cdist(X, X) if method == "classical" else meshgeo.great_circle_distances(X)
+                D_hat = (cdist(X, X) if method == "classical"
+                         else meshgeo.great_circle_distances(X, n_jobs=n_jobs))
             error, mean_ratio = compare(D, D_hat)
             compared[method, kind] = {"error": error, "mean_ratio": mean_ratio,
                                       "at_pairs": D_hat[pairs]}

@@ -274,3 +274,29 @@ def test_mds_leaves_the_callers_matrix_alone(rng):
     classical_mds(D)
     spherical_mds(D, max_iter=3)
     assert np.array_equal(D, before)
+
+
+def test_spherical_mds_does_not_depend_on_the_threads(rng):
+    D = great_circle_distances(random_sphere_points(rng, 150, 1.0)) * 1.01
+    one, info_one = spherical_mds(D, radius="fit", max_iter=20, return_info=True, n_jobs=1)
+    two, info_two = spherical_mds(D, radius="fit", max_iter=20, return_info=True, n_jobs=2)
+    assert np.array_equal(one, two) and info_one == info_two
+    assert np.array_equal(great_circle_distances(one, n_jobs=1),
+                          great_circle_distances(one, n_jobs=3))
+
+
+def test_spherical_mds_from_two_threads_at_once(rng):
+    """Callers' threads may run it concurrently (numba's parallel layer would abort here)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    D = great_circle_distances(random_sphere_points(rng, 120, 1.0))
+    with ThreadPoolExecutor(2) as pool:
+        results = list(pool.map(lambda _: spherical_mds(D, max_iter=10), range(4)))
+    assert all(np.array_equal(results[0], r) for r in results)
+
+
+@pytest.mark.parametrize("n_jobs", [0, -2, 1.5, "2"])
+def test_spherical_mds_refuses_a_bad_n_jobs(n_jobs):
+    D = great_circle_distances(icosphere(1)[0])
+    with pytest.raises((ValueError, TypeError), match="n_jobs"):
+        spherical_mds(D, n_jobs=n_jobs)
