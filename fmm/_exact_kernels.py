@@ -139,14 +139,20 @@ def _crossing(s1x, s1y, sig1, s2x, s2y, sig2, lo, hi, g_lo, g_hi):
 
 
 @njit(cache=True, nogil=True)
-def _beaten_ends(s1x, s1y, sig1, s2x, s2y, sig2, o0, o1):
+def _beaten_ends(s1x, s1y, sig1, s2x, s2y, sig2, o0, o1, need_left, need_right):
     """Where window 2 beats window 1 (``d2 <= d1``) at the ends of ``[o0, o1]``: returns
     ``(left, right)`` with ``[o0, left]`` and ``[right, o1]`` the beaten parts touching the ends
     (``left = -inf`` / ``right = inf`` when the end itself is not beaten; ``left = o1`` when the
     whole interval is). The gap has one critical point on the axis (where the line through the
-    two sources meets it), so it is monotone on the two pieces it makes."""
+    two sources meets it), so it is monotone on the two pieces it makes. Only the ends asked for
+    (``need_left``, ``need_right``) are resolved (the other comes back unbeaten unless the whole
+    interval is): the caller trims the new window at its own ends only."""
     g0 = _gap(s1x, s1y, sig1, s2x, s2y, sig2, o0)
     g1 = _gap(s1x, s1y, sig1, s2x, s2y, sig2, o1)
+    left = -INF
+    right = INF
+    if (g0 < 0.0 or not need_left) and (g1 < 0.0 or not need_right):
+        return left, right  # no end asked for is beaten (a beaten middle is not split off)
     xs = o1
     gs = g1
     if s1y != s2y:
@@ -154,16 +160,15 @@ def _beaten_ends(s1x, s1y, sig1, s2x, s2y, sig2, o0, o1):
         if o0 < t < o1:
             xs = t
             gs = _gap(s1x, s1y, sig1, s2x, s2y, sig2, xs)
-    left = -INF
-    right = INF
     if g0 >= 0.0:
         if gs < 0.0:
-            left = _crossing(s1x, s1y, sig1, s2x, s2y, sig2, o0, xs, g0, gs)
+            if need_left:
+                left = _crossing(s1x, s1y, sig1, s2x, s2y, sig2, o0, xs, g0, gs)
         elif g1 >= 0.0:
             return o1, o0  # beaten everywhere
-        else:
+        elif need_left:
             left = _crossing(s1x, s1y, sig1, s2x, s2y, sig2, xs, o1, gs, g1)
-    if g1 >= 0.0:
+    if g1 >= 0.0 and need_right:
         if gs < 0.0:
             right = _crossing(s1x, s1y, sig1, s2x, s2y, sig2, xs, o1, gs, g1)
         elif g0 >= 0.0:
@@ -759,12 +764,14 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                         ysx = lg - ysx
                     o0 = max(x0, y0)
                     o1 = min(x1, y1)
-                    if o1 > o0 and (o0 <= x0 or o1 >= x1):
+                    at_left = o0 <= x0
+                    at_right = o1 >= x1
+                    if o1 > o0 and (at_left or at_right):
                         left, right = _beaten_ends(nsx, nsy, sigma, ysx, pool[w, SY],
-                                                   pool[w, SIG], o0, o1)
-                        if o0 <= x0 and left > -INF:
+                                                   pool[w, SIG], o0, o1, at_left, at_right)
+                        if at_left and left > -INF:
                             x0 = left
-                        if o1 >= x1 and right < INF:
+                        if at_right and right < INF:
                             x1 = right
                         if x1 - x0 <= MIN_WIDTH * lg:
                             beaten = True
