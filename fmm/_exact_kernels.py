@@ -29,8 +29,9 @@ FLAT_ANGLE = 1e-12
 #: Two windows whose distances differ by at most this (the mesh scaled to extent 1) are tied.
 TIE = 1e-15
 # the window pool's columns: interval, pseudo-source, its distance, (in a block's first row) the
-# edge's previous block (-1: none), the state, 3 * face entered + local edge
-B0, B1, SX, SY, SIG, NEXT, STATE, FACE_EDGE = 0, 1, 2, 3, 4, 5, 6, 7
+# edge's previous block (-1: none), the orientation, 3 * face entered + local edge (once the
+# window is propagated: -1 - that, see `done_face_edge`)
+B0, B1, SX, SY, SIG, NEXT, ORIENT, FACE_EDGE = 0, 1, 2, 3, 4, 5, 6, 7
 POOL_COLUMNS = 8
 #: The windows of an edge take the pool's rows in blocks of this many, side by side: the list of
 #: an edge is read in a few sweeps of adjacent cache lines instead of a chain of scattered ones.
@@ -38,10 +39,10 @@ EDGE_BLOCK = 8
 #: The block on a mesh where windows merge (near-flat vertices, as a subdivided mesh's edge
 #: midpoints): few windows an edge there, and blocks of 8 are no faster, only bigger.
 EDGE_BLOCK_MERGING = 4
-# states: the edge running from its lower or higher vertex index in the window's face
-QUEUED, FLIPPED = 0.0, 1.0
-#: Added to the state once a window is propagated.
-DONE = 2.0
+# orientations: the edge running from its lower (1) or higher (-1) vertex index in the window's
+# face; the product of two windows' is the sign of the map from one's x to the other's, exact
+# (``a + s * x`` with ``a`` 0 or the edge's length): no branch a window of the edge lists
+FORWARD, FLIPPED = 1.0, -1.0
 #: Two windows through the same face whose sources and distances agree to this (the mesh scaled
 #: to extent 1) are one source: beside or over each other on an edge they are merged.
 MERGE_ATOL = 1e-12
@@ -599,16 +600,16 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
         else:
             # ---------------------------------------------------------------- propagate a window
             slot = item
-            if pool[slot, STATE] >= DONE:
+            fk = int(pool[slot, FACE_EDGE])
+            if fk < 0:
                 continue  # propagated already (a guard: a window is in one list, once)
-            pool[slot, STATE] += DONE
+            pool[slot, FACE_EDGE] = -1 - fk  # propagated: out of the merge test's reach
             origin = item
             b0 = pool[slot, B0]
             b1 = pool[slot, B1]
             sx = pool[slot, SX]
             sy = pool[slot, SY]
             sigma = pool[slot, SIG]
-            fk = int(pool[slot, FACE_EDGE])
             f = fk // 3
             k = fk - 3 * f
             c = faces[f, (k + 2) % 3]
@@ -726,6 +727,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             # edge (either way: MMP's overlap resolution, one-sided): trim or drop it
             edge = edge_id[g, kg]
             flipped = faces[g, kg] > faces[g, (kg + 1) % 3]
+            orient = FLIPPED if flipped else FORWARD
             blk = edge_head[edge]
             top = edge_fill[edge] if blk >= 0 else 0
             merged = False
@@ -734,8 +736,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                 base = blk * block
                 for r in range(top - 1, -1, -1):  # newest first
                     w = base + r
-                    state = pool[w, STATE]
-                    if (merge and state < DONE and pool[w, FACE_EDGE] == 3 * g + kg
+                    if (merge and pool[w, FACE_EDGE] == 3 * g + kg  # queued (not negative)
                             and abs(pool[w, SX] - nsx) <= MERGE_ATOL
                             and abs(pool[w, SY] - nsy) <= MERGE_ATOL
                             and abs(pool[w, SIG] - sigma) <= MERGE_ATOL
@@ -756,12 +757,14 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                         merged = True
                         break
                     # the window w in this frame (the edge may run the other way in its face)
-                    y0 = pool[w, B0]
-                    y1 = pool[w, B1]
-                    ysx = pool[w, SX]
-                    if (state == FLIPPED or state == FLIPPED + DONE) != flipped:
-                        y0, y1 = lg - y1, lg - y0
-                        ysx = lg - ysx
+                    # (x -> lg - x when it does: the same bits as that subtraction)
+                    sw = pool[w, ORIENT] * orient
+                    aw = lg * (0.5 - 0.5 * sw)
+                    p0 = aw + sw * pool[w, B0]
+                    p1 = aw + sw * pool[w, B1]
+                    ysx = aw + sw * pool[w, SX]
+                    y0 = min(p0, p1)
+                    y1 = max(p0, p1)
                     o0 = max(x0, y0)
                     o1 = min(x1, y1)
                     at_left = o0 <= x0
@@ -806,7 +809,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             pool[slot, SX] = nsx
             pool[slot, SY] = nsy
             pool[slot, SIG] = sigma
-            pool[slot, STATE] = FLIPPED if flipped else QUEUED
+            pool[slot, ORIENT] = orient
             pool[slot, FACE_EDGE] = 3 * g + kg
             parent[slot] = origin
             created += 1
@@ -832,6 +835,14 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
     stats[2] = events
     stats[3] = used
     stats[7] = pops
+
+
+@njit(cache=True, nogil=True)
+def done_face_edge(code):
+    """``3 * face + edge`` from a pool row's ``FACE_EDGE`` (negative, ``-1 - that``, once the
+    window is propagated)."""
+    fk = int(code)
+    return fk if fk >= 0 else -1 - fk
 
 
 @njit(cache=True, nogil=True)
@@ -894,7 +905,7 @@ def trace_windows(faces, length, apex_x, apex_y, vertices, lit, pool, parent, po
             break
         # lit by a window's ray: follow it back across the edges to the pseudo-source
         w = code
-        fk = int(pool[w, FACE_EDGE])
+        fk = done_face_edge(pool[w, FACE_EDGE])
         f = fk // 3
         k = fk - 3 * f
         qx, qy = _frame_position(faces, length, apex_x, apex_y, f, k, cur)
@@ -914,7 +925,7 @@ def trace_windows(faces, length, apex_x, apex_y, vertices, lit, pool, parent, po
                 vertices[a, 2] + t * (vertices[b, 2] - vertices[a, 2]))
             origin = parent[w]
             if origin >= 0 and origin < POINT_BASE:
-                fk = int(pool[origin, FACE_EDGE])
+                fk = done_face_edge(pool[origin, FACE_EDGE])
                 fp = fk // 3
                 kp = fk - 3 * fp
                 ax, ay = _frame_position(faces, length, apex_x, apex_y, fp, kp, a)
