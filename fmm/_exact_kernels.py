@@ -325,6 +325,13 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
     pend_key = np.empty(room)
     pend_item = np.empty(room, np.int64)
     n_pend = 0
+    # the child frames of the last face-edge a window was propagated across (the windows of a
+    # batch share them when they enter the same face): per side, the face across (-1: none),
+    # its edge, and lg, px, py, ux, uy, nx, ny, xc_new
+    frame_fk = -1
+    frame_g = np.empty(2, np.int64)
+    frame_kg = np.empty(2, np.int64)
+    frame = np.empty((2, 8))
     for si in range(sources.shape[0]):
         s = sources[si]
         dist[s] = 0.0
@@ -639,49 +646,70 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                         pend_key[n_pend] = candidate
                         pend_item[n_pend] = -(c + 1)
                         n_pend += 1
+            if fk != frame_fk:
+                frame_fk = fk
+                for side in range(2):
+                    j = (k + 2) % 3 if side == 0 else (k + 1) % 3
+                    tx = ln if side == 0 else 0.0  # the vertex off the child's edge (b, a)
+                    g = neighbour[f, j]
+                    frame_g[side] = g
+                    if g < 0:
+                        continue
+                    kg = neighbour_edge[f, j]
+                    frame_kg[side] = kg
+                    # the child's frame: origin at g's first vertex of the edge, x along it
+                    end_x = 0.0 if side == 0 else ln  # the edge's end other than c
+                    if faces[g, kg] == c:
+                        px = cx
+                        py = cy
+                        qx = end_x
+                        qy = 0.0
+                    else:
+                        px = end_x
+                        py = 0.0
+                        qx = cx
+                        qy = cy
+                    el = _norm(qx - px, qy - py)
+                    ux = (qx - px) / el
+                    uy = (qy - py) / el
+                    nx = -uy
+                    ny = ux
+                    if (tx - px) * nx + (0.0 - py) * ny > 0.0:  # the parent face below the axis
+                        nx = -nx
+                        ny = -ny
+                    frame[side, 0] = length[g, kg]
+                    frame[side, 1] = px
+                    frame[side, 2] = py
+                    frame[side, 3] = ux
+                    frame[side, 4] = uy
+                    frame[side, 5] = nx
+                    frame[side, 6] = ny
+                    frame[side, 7] = (cx - px) * ux + (cy - py) * uy  # c on the child's edge
             # [b0, min(b1, xc)] lights edge a-c (local edge k+2 of f), [max(b0, xc), b1] edge
             # c-b (local edge k+1); in f's frame a is (0, 0), b (ln, 0), c (cx, cy)
             for side in range(2):
                 if side == 0:
                     lo = b0
                     hi = min(b1, xc)
-                    j = (k + 2) % 3
-                    tx = ln  # b, the vertex off edge a-c
                 else:
                     lo = max(b0, xc)
                     hi = b1
-                    j = (k + 1) % 3
-                    tx = 0.0  # a, the vertex off edge c-b
                 if hi - lo <= MIN_WIDTH * ln:
                     continue
-                g = neighbour[f, j]
+                g = frame_g[side]
                 if g < 0:
                     continue
-                kg = neighbour_edge[f, j]
-                lg = length[g, kg]
-                # the child's frame: origin at g's first vertex of the edge, x along the edge
-                end_x = 0.0 if side == 0 else ln  # the edge's end other than c
-                if faces[g, kg] == c:
-                    px = cx
-                    py = cy
-                    qx = end_x
-                    qy = 0.0
-                else:
-                    px = end_x
-                    py = 0.0
-                    qx = cx
-                    qy = cy
-                el = _norm(qx - px, qy - py)
-                ux = (qx - px) / el
-                uy = (qy - py) / el
-                nx = -uy
-                ny = ux
-                if (tx - px) * nx + (0.0 - py) * ny > 0.0:  # the parent face below the x-axis
-                    nx = -nx
-                    ny = -ny
+                kg = frame_kg[side]
+                lg = frame[side, 0]
+                px = frame[side, 1]
+                py = frame[side, 2]
+                ux = frame[side, 3]
+                uy = frame[side, 4]
+                nx = frame[side, 5]
+                ny = frame[side, 6]
+                xc_new = frame[side, 7]
                 nsx = (sx - px) * ux + (sy - py) * uy
                 nsy = (sx - px) * nx + (sy - py) * ny
-                xc_new = (cx - px) * ux + (cy - py) * uy  # c on the child's edge
                 # the window's ends, traced from S onto the child's edge
                 x0 = 0.0
                 x1 = 0.0
