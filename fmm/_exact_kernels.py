@@ -763,7 +763,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             while blk >= 0 and not (merged or beaten):
                 base = blk * block
                 for r in range(top - 1, -1, -1):  # newest first
-                    w = base + r
+                    w = np.uint64(base + r)  # unsigned: no negative-index wraparound code
                     if (merge and pool[w, FACE_EDGE] == 3 * g + kg  # queued (not negative)
                             and abs(pool[w, SX] - nsx) <= MERGE_ATOL
                             and abs(pool[w, SY] - nsy) <= MERGE_ATOL
