@@ -57,6 +57,18 @@ def _norm(x, y):
     return np.sqrt(x * x + y * y)
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _next3(k):
+    """``(k + 1) % 3`` for ``k`` in 0..2, without the signed modulo's code."""
+    return k + 1 - 3 * (k >> 1)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _prev3(k):
+    """``(k + 2) % 3`` for ``k`` in 0..2."""
+    return k + 2 - 3 * ((k + 1) >> 1)
+
+
 @njit(cache=True, nogil=True)
 def _segment_distance(sx, sy, x0, x1):
     """Distance from ``(sx, sy)`` to the segment ``[x0, x1]`` of the x-axis."""
@@ -617,9 +629,9 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             sx = pool[slot, SX]
             sy = pool[slot, SY]
             sigma = pool[slot, SIG]
-            f = fk // 3
+            f = np.int64(np.uint64(fk) // np.uint64(3))  # fk >= 0: no floor-division fixup
             k = fk - 3 * f
-            c = faces[f, (k + 2) % 3]
+            c = faces[f, _prev3(k)]
             ln = length[f, k]
             cx = apex_x[f, k]
             cy = apex_y[f, k]
@@ -649,7 +661,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             if fk != frame_fk:
                 frame_fk = fk
                 for side in range(2):
-                    j = (k + 2) % 3 if side == 0 else (k + 1) % 3
+                    j = _prev3(k) if side == 0 else _next3(k)
                     tx = ln if side == 0 else 0.0  # the vertex off the child's edge (b, a)
                     g = neighbour[f, j]
                     frame_g[side] = g
@@ -754,7 +766,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             # beaten, on a part at one of its ends or everywhere, by a window already on the
             # edge (either way: MMP's overlap resolution, one-sided): trim or drop it
             edge = edge_id[g, kg]
-            flipped = faces[g, kg] > faces[g, (kg + 1) % 3]
+            flipped = faces[g, kg] > faces[g, _next3(kg)]
             orient = FLIPPED if flipped else FORWARD
             blk = edge_head[edge]
             top = edge_fill[edge] if blk >= 0 else 0
@@ -841,7 +853,7 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             pool[slot, FACE_EDGE] = 3 * g + kg
             parent[slot] = origin
             created += 1
-            apex = faces[g, (kg + 2) % 3]  # into the list of the vertex it faces
+            apex = faces[g, _prev3(kg)]  # into the list of the vertex it faces
             wnext[slot] = list_head[apex]
             list_head[apex] = slot
             if wkey < list_key[apex]:
