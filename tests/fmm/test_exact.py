@@ -523,3 +523,16 @@ def test_windows_merge_only_where_a_vertex_is_flat():
     assert sub._merge
     sub.distance(3)
     assert sub.last_stats["children_merged"] > 0
+
+
+def test_kernel_index_helpers():
+    """The hot path's ``% 3`` replacements and the propagated window's face-edge code agree with
+    the plain arithmetic they stand for."""
+    from fmm import _exact_kernels as kernels
+
+    for k in range(3):
+        assert kernels._next3(k) == (k + 1) % 3
+        assert kernels._prev3(k) == (k + 2) % 3
+    for fk in (0, 1, 2, 3, 17, 3 * 100_000 + 2):
+        assert kernels.done_face_edge(float(fk)) == fk
+        assert kernels.done_face_edge(float(-1 - fk)) == fk
