@@ -29,8 +29,9 @@ FLAT_ANGLE = 1e-12
 #: Two windows whose distances differ by at most this (the mesh scaled to extent 1) are tied.
 TIE = 1e-15
 # the window pool's columns: interval, pseudo-source, its distance, (in a block's first row) the
-# edge's previous block (-1: none), the state, 3 * face entered + local edge
-B0, B1, SX, SY, SIG, NEXT, STATE, FACE_EDGE = 0, 1, 2, 3, 4, 5, 6, 7
+# edge's previous block (-1: none), the orientation, 3 * face entered + local edge (once the
+# window is propagated: -1 - that, see `done_face_edge`)
+B0, B1, SX, SY, SIG, NEXT, ORIENT, FACE_EDGE = 0, 1, 2, 3, 4, 5, 6, 7
 POOL_COLUMNS = 8
 #: The windows of an edge take the pool's rows in blocks of this many, side by side: the list of
 #: an edge is read in a few sweeps of adjacent cache lines instead of a chain of scattered ones.
@@ -38,10 +39,10 @@ EDGE_BLOCK = 8
 #: The block on a mesh where windows merge (near-flat vertices, as a subdivided mesh's edge
 #: midpoints): few windows an edge there, and blocks of 8 are no faster, only bigger.
 EDGE_BLOCK_MERGING = 4
-# states: the edge running from its lower or higher vertex index in the window's face
-QUEUED, FLIPPED = 0.0, 1.0
-#: Added to the state once a window is propagated.
-DONE = 2.0
+# orientations: the edge running from its lower (1) or higher (-1) vertex index in the window's
+# face; the product of two windows' is the sign of the map from one's x to the other's, exact
+# (``a + s * x`` with ``a`` 0 or the edge's length): no branch a window of the edge lists
+FORWARD, FLIPPED = 1.0, -1.0
 #: Two windows through the same face whose sources and distances agree to this (the mesh scaled
 #: to extent 1) are one source: beside or over each other on an edge they are merged.
 MERGE_ATOL = 1e-12
@@ -54,6 +55,18 @@ POINT_BASE = 1 << 50
 def _norm(x, y):
     """``hypot`` without its overflow guard (the mesh is scaled to extent 1): twice as fast."""
     return np.sqrt(x * x + y * y)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _next3(k):
+    """``(k + 1) % 3`` for ``k`` in 0..2, without the signed modulo's code."""
+    return k + 1 - 3 * (k >> 1)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _prev3(k):
+    """``(k + 2) % 3`` for ``k`` in 0..2."""
+    return k + 2 - 3 * ((k + 1) >> 1)
 
 
 @njit(cache=True, nogil=True)
@@ -139,14 +152,20 @@ def _crossing(s1x, s1y, sig1, s2x, s2y, sig2, lo, hi, g_lo, g_hi):
 
 
 @njit(cache=True, nogil=True)
-def _beaten_ends(s1x, s1y, sig1, s2x, s2y, sig2, o0, o1):
+def _beaten_ends(s1x, s1y, sig1, s2x, s2y, sig2, o0, o1, need_left, need_right):
     """Where window 2 beats window 1 (``d2 <= d1``) at the ends of ``[o0, o1]``: returns
     ``(left, right)`` with ``[o0, left]`` and ``[right, o1]`` the beaten parts touching the ends
     (``left = -inf`` / ``right = inf`` when the end itself is not beaten; ``left = o1`` when the
     whole interval is). The gap has one critical point on the axis (where the line through the
-    two sources meets it), so it is monotone on the two pieces it makes."""
+    two sources meets it), so it is monotone on the two pieces it makes. Only the ends asked for
+    (``need_left``, ``need_right``) are resolved (the other comes back unbeaten unless the whole
+    interval is): the caller trims the new window at its own ends only."""
     g0 = _gap(s1x, s1y, sig1, s2x, s2y, sig2, o0)
     g1 = _gap(s1x, s1y, sig1, s2x, s2y, sig2, o1)
+    left = -INF
+    right = INF
+    if (g0 < 0.0 or not need_left) and (g1 < 0.0 or not need_right):
+        return left, right  # no end asked for is beaten (a beaten middle is not split off)
     xs = o1
     gs = g1
     if s1y != s2y:
@@ -154,16 +173,15 @@ def _beaten_ends(s1x, s1y, sig1, s2x, s2y, sig2, o0, o1):
         if o0 < t < o1:
             xs = t
             gs = _gap(s1x, s1y, sig1, s2x, s2y, sig2, xs)
-    left = -INF
-    right = INF
     if g0 >= 0.0:
         if gs < 0.0:
-            left = _crossing(s1x, s1y, sig1, s2x, s2y, sig2, o0, xs, g0, gs)
+            if need_left:
+                left = _crossing(s1x, s1y, sig1, s2x, s2y, sig2, o0, xs, g0, gs)
         elif g1 >= 0.0:
             return o1, o0  # beaten everywhere
-        else:
+        elif need_left:
             left = _crossing(s1x, s1y, sig1, s2x, s2y, sig2, xs, o1, gs, g1)
-    if g1 >= 0.0:
+    if g1 >= 0.0 and need_right:
         if gs < 0.0:
             right = _crossing(s1x, s1y, sig1, s2x, s2y, sig2, xs, o1, gs, g1)
         elif g0 >= 0.0:
@@ -319,6 +337,13 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
     pend_key = np.empty(room)
     pend_item = np.empty(room, np.int64)
     n_pend = 0
+    # the child frames of the last face-edge a window was propagated across (the windows of a
+    # batch share them when they enter the same face): per side, the face across (-1: none),
+    # its edge, and lg, px, py, ux, uy, nx, ny, xc_new
+    frame_fk = -1
+    frame_g = np.empty(2, np.int64)
+    frame_kg = np.empty(2, np.int64)
+    frame = np.empty((2, 8))
     for si in range(sources.shape[0]):
         s = sources[si]
         dist[s] = 0.0
@@ -594,19 +619,19 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
         else:
             # ---------------------------------------------------------------- propagate a window
             slot = item
-            if pool[slot, STATE] >= DONE:
+            fk = int(pool[slot, FACE_EDGE])
+            if fk < 0:
                 continue  # propagated already (a guard: a window is in one list, once)
-            pool[slot, STATE] += DONE
+            pool[slot, FACE_EDGE] = -1 - fk  # propagated: out of the merge test's reach
             origin = item
             b0 = pool[slot, B0]
             b1 = pool[slot, B1]
             sx = pool[slot, SX]
             sy = pool[slot, SY]
             sigma = pool[slot, SIG]
-            fk = int(pool[slot, FACE_EDGE])
-            f = fk // 3
+            f = np.int64(np.uint64(fk) // np.uint64(3))  # fk >= 0: no floor-division fixup
             k = fk - 3 * f
-            c = faces[f, (k + 2) % 3]
+            c = faces[f, _prev3(k)]
             ln = length[f, k]
             cx = apex_x[f, k]
             cy = apex_y[f, k]
@@ -633,49 +658,70 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                         pend_key[n_pend] = candidate
                         pend_item[n_pend] = -(c + 1)
                         n_pend += 1
+            if fk != frame_fk:
+                frame_fk = fk
+                for side in range(2):
+                    j = _prev3(k) if side == 0 else _next3(k)
+                    tx = ln if side == 0 else 0.0  # the vertex off the child's edge (b, a)
+                    g = neighbour[f, j]
+                    frame_g[side] = g
+                    if g < 0:
+                        continue
+                    kg = neighbour_edge[f, j]
+                    frame_kg[side] = kg
+                    # the child's frame: origin at g's first vertex of the edge, x along it
+                    end_x = 0.0 if side == 0 else ln  # the edge's end other than c
+                    if faces[g, kg] == c:
+                        px = cx
+                        py = cy
+                        qx = end_x
+                        qy = 0.0
+                    else:
+                        px = end_x
+                        py = 0.0
+                        qx = cx
+                        qy = cy
+                    el = _norm(qx - px, qy - py)
+                    ux = (qx - px) / el
+                    uy = (qy - py) / el
+                    nx = -uy
+                    ny = ux
+                    if (tx - px) * nx + (0.0 - py) * ny > 0.0:  # the parent face below the axis
+                        nx = -nx
+                        ny = -ny
+                    frame[side, 0] = length[g, kg]
+                    frame[side, 1] = px
+                    frame[side, 2] = py
+                    frame[side, 3] = ux
+                    frame[side, 4] = uy
+                    frame[side, 5] = nx
+                    frame[side, 6] = ny
+                    frame[side, 7] = (cx - px) * ux + (cy - py) * uy  # c on the child's edge
             # [b0, min(b1, xc)] lights edge a-c (local edge k+2 of f), [max(b0, xc), b1] edge
             # c-b (local edge k+1); in f's frame a is (0, 0), b (ln, 0), c (cx, cy)
             for side in range(2):
                 if side == 0:
                     lo = b0
                     hi = min(b1, xc)
-                    j = (k + 2) % 3
-                    tx = ln  # b, the vertex off edge a-c
                 else:
                     lo = max(b0, xc)
                     hi = b1
-                    j = (k + 1) % 3
-                    tx = 0.0  # a, the vertex off edge c-b
                 if hi - lo <= MIN_WIDTH * ln:
                     continue
-                g = neighbour[f, j]
+                g = frame_g[side]
                 if g < 0:
                     continue
-                kg = neighbour_edge[f, j]
-                lg = length[g, kg]
-                # the child's frame: origin at g's first vertex of the edge, x along the edge
-                end_x = 0.0 if side == 0 else ln  # the edge's end other than c
-                if faces[g, kg] == c:
-                    px = cx
-                    py = cy
-                    qx = end_x
-                    qy = 0.0
-                else:
-                    px = end_x
-                    py = 0.0
-                    qx = cx
-                    qy = cy
-                el = _norm(qx - px, qy - py)
-                ux = (qx - px) / el
-                uy = (qy - py) / el
-                nx = -uy
-                ny = ux
-                if (tx - px) * nx + (0.0 - py) * ny > 0.0:  # the parent face below the x-axis
-                    nx = -nx
-                    ny = -ny
+                kg = frame_kg[side]
+                lg = frame[side, 0]
+                px = frame[side, 1]
+                py = frame[side, 2]
+                ux = frame[side, 3]
+                uy = frame[side, 4]
+                nx = frame[side, 5]
+                ny = frame[side, 6]
+                xc_new = frame[side, 7]
                 nsx = (sx - px) * ux + (sy - py) * uy
                 nsy = (sx - px) * nx + (sy - py) * ny
-                xc_new = (cx - px) * ux + (cy - py) * uy  # c on the child's edge
                 # the window's ends, traced from S onto the child's edge
                 x0 = 0.0
                 x1 = 0.0
@@ -720,7 +766,8 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             # beaten, on a part at one of its ends or everywhere, by a window already on the
             # edge (either way: MMP's overlap resolution, one-sided): trim or drop it
             edge = edge_id[g, kg]
-            flipped = faces[g, kg] > faces[g, (kg + 1) % 3]
+            flipped = faces[g, kg] > faces[g, _next3(kg)]
+            orient = FLIPPED if flipped else FORWARD
             blk = edge_head[edge]
             top = edge_fill[edge] if blk >= 0 else 0
             merged = False
@@ -728,9 +775,8 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             while blk >= 0 and not (merged or beaten):
                 base = blk * block
                 for r in range(top - 1, -1, -1):  # newest first
-                    w = base + r
-                    state = pool[w, STATE]
-                    if (merge and state < DONE and pool[w, FACE_EDGE] == 3 * g + kg
+                    w = np.uint64(base + r)  # unsigned: no negative-index wraparound code
+                    if (merge and pool[w, FACE_EDGE] == 3 * g + kg  # queued (not negative)
                             and abs(pool[w, SX] - nsx) <= MERGE_ATOL
                             and abs(pool[w, SY] - nsy) <= MERGE_ATOL
                             and abs(pool[w, SIG] - sigma) <= MERGE_ATOL
@@ -751,20 +797,24 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
                         merged = True
                         break
                     # the window w in this frame (the edge may run the other way in its face)
-                    y0 = pool[w, B0]
-                    y1 = pool[w, B1]
-                    ysx = pool[w, SX]
-                    if (state == FLIPPED or state == FLIPPED + DONE) != flipped:
-                        y0, y1 = lg - y1, lg - y0
-                        ysx = lg - ysx
+                    # (x -> lg - x when it does: the same bits as that subtraction)
+                    sw = pool[w, ORIENT] * orient
+                    aw = lg * (0.5 - 0.5 * sw)
+                    p0 = aw + sw * pool[w, B0]
+                    p1 = aw + sw * pool[w, B1]
+                    ysx = aw + sw * pool[w, SX]
+                    y0 = min(p0, p1)
+                    y1 = max(p0, p1)
                     o0 = max(x0, y0)
                     o1 = min(x1, y1)
-                    if o1 > o0 and (o0 <= x0 or o1 >= x1):
+                    at_left = o0 <= x0
+                    at_right = o1 >= x1
+                    if o1 > o0 and (at_left or at_right):
                         left, right = _beaten_ends(nsx, nsy, sigma, ysx, pool[w, SY],
-                                                   pool[w, SIG], o0, o1)
-                        if o0 <= x0 and left > -INF:
+                                                   pool[w, SIG], o0, o1, at_left, at_right)
+                        if at_left and left > -INF:
                             x0 = left
-                        if o1 >= x1 and right < INF:
+                        if at_right and right < INF:
                             x1 = right
                         if x1 - x0 <= MIN_WIDTH * lg:
                             beaten = True
@@ -799,11 +849,11 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
             pool[slot, SX] = nsx
             pool[slot, SY] = nsy
             pool[slot, SIG] = sigma
-            pool[slot, STATE] = FLIPPED if flipped else QUEUED
+            pool[slot, ORIENT] = orient
             pool[slot, FACE_EDGE] = 3 * g + kg
             parent[slot] = origin
             created += 1
-            apex = faces[g, (kg + 2) % 3]  # into the list of the vertex it faces
+            apex = faces[g, _prev3(kg)]  # into the list of the vertex it faces
             wnext[slot] = list_head[apex]
             list_head[apex] = slot
             if wkey < list_key[apex]:
@@ -825,6 +875,14 @@ def exact_distance(faces, length, apex_x, apex_y, neighbour, neighbour_edge, pse
     stats[2] = events
     stats[3] = used
     stats[7] = pops
+
+
+@njit(cache=True, nogil=True)
+def done_face_edge(code):
+    """``3 * face + edge`` from a pool row's ``FACE_EDGE`` (negative, ``-1 - that``, once the
+    window is propagated)."""
+    fk = int(code)
+    return fk if fk >= 0 else -1 - fk
 
 
 @njit(cache=True, nogil=True)
@@ -887,7 +945,7 @@ def trace_windows(faces, length, apex_x, apex_y, vertices, lit, pool, parent, po
             break
         # lit by a window's ray: follow it back across the edges to the pseudo-source
         w = code
-        fk = int(pool[w, FACE_EDGE])
+        fk = done_face_edge(pool[w, FACE_EDGE])
         f = fk // 3
         k = fk - 3 * f
         qx, qy = _frame_position(faces, length, apex_x, apex_y, f, k, cur)
@@ -907,7 +965,7 @@ def trace_windows(faces, length, apex_x, apex_y, vertices, lit, pool, parent, po
                 vertices[a, 2] + t * (vertices[b, 2] - vertices[a, 2]))
             origin = parent[w]
             if origin >= 0 and origin < POINT_BASE:
-                fk = int(pool[origin, FACE_EDGE])
+                fk = done_face_edge(pool[origin, FACE_EDGE])
                 fp = fk // 3
                 kp = fk - 3 * fp
                 ax, ay = _frame_position(faces, length, apex_x, apex_y, fp, kp, a)
