@@ -212,6 +212,11 @@ def _front(table, cost, weighted, max_distance, limit, label, goal, goals_left, 
         p = np.uint64(nodes[0])  # unsigned: no wraparound on the indexing by p below
         t_p = keys[0]
         size = _pop(bits, nodes, state, size)
+        # the next root's block asked for now, a vertex ahead (0.87-0.91x the march at 655k
+        # vertices, FAUST 0.98-1.02x, docs/library/mesh.md Session 12): the block prefetched at
+        # its push has fallen out of L2 when the front holds thousands of vertices
+        if size > 0:
+            _prefetch_block(ptr, pairs, records, np.uint64(nodes[0]))
         if t_p > max_distance:
             return size, n_accepted, goals_left, _STOPPED
         # accepted from source `label`: -2 - label (a base of the same source reads it as `mine`)
