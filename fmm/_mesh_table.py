@@ -82,8 +82,9 @@ def vertex_face_csr(faces, n_vertices):
 
 @njit(cache=True, nogil=True)
 def faces_by_first_vertex(faces, n_vertices):
-    """``(perm, inverse)``: the faces in the order of their smallest vertex label (a stable
-    counting sort), ``faces[perm]``; face ``k`` is at ``inverse[k]`` there."""
+    """``(sorted_faces, inverse)``: the faces in the order of their smallest vertex label (a
+    stable counting sort; ``faces[perm]`` for that order, written here: numpy's gather of the rows
+    took 0.06 s at 1.31 million faces); face ``k`` is at ``inverse[k]`` there."""
     m = faces.shape[0]
     start = np.empty(n_vertices + 1, np.int64)
     for i in range(n_vertices + 1):
@@ -92,14 +93,17 @@ def faces_by_first_vertex(faces, n_vertices):
         start[min(faces[k, 0], faces[k, 1], faces[k, 2]) + 1] += 1
     for i in range(n_vertices):
         start[i + 1] += start[i]
-    perm = np.empty(m, np.int64)
+    sorted_faces = np.empty((m, 3), np.int64)
     inverse = np.empty(m, np.int64)
     for k in range(m):
         i = min(faces[k, 0], faces[k, 1], faces[k, 2])
-        perm[start[i]] = k
-        inverse[k] = start[i]
+        j = start[i]
+        sorted_faces[j, 0] = faces[k, 0]
+        sorted_faces[j, 1] = faces[k, 1]
+        sorted_faces[j, 2] = faces[k, 2]
+        inverse[k] = j
         start[i] += 1
-    return perm, inverse
+    return sorted_faces, inverse
 
 
 @njit(cache=True, nogil=True)
@@ -253,11 +257,13 @@ def _across_vertex(faces, lengths, neighbour, k, c, ax, ay, bx, by):
 def _corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below, capacity=None,
                       degenerate=None):
     """The update triangles of :func:`_fill_corner_triangles`, ``(tq, tu, tw, pos, n_split)``,
-    in arrays doubled here from ``capacity`` (default ``6 m + 64``) until they fit (plain Python:
+    in arrays doubled here from ``capacity`` (default ``7 m + 64``) until they fit (plain Python:
     no growth code in the kernel to compile); only long strips of virtual edges need more.
     ``degenerate``: the faces with a repeated index in the order their bare edges are written
     (default: ascending)."""
-    capacity = 6 * faces.shape[0] + 64 if capacity is None else capacity
+    # 7 m: faust-441k needs 6.008 m with `wide` (6 m made it build twice); the room never
+    # written is never touched, so costs no memory
+    capacity = 7 * faces.shape[0] + 64 if capacity is None else capacity
     if degenerate is None:
         degenerate = np.flatnonzero((faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2])
                                     | (faces[:, 0] == faces[:, 2]))
@@ -452,13 +458,15 @@ def _build_update_table(v, faces, wide_below, rtol, step=_no_step):
     # the neighbour search took 4x as long); each vertex's list still names its faces in the
     # file's order, so the triangles come out as before and the table is bitwise the same.
     ptr, face_of = vertex_face_csr(faces, n)
-    perm, inverse = faces_by_first_vertex(faces, n)
-    faces = faces[perm]
+    # the faces with a repeated index in the file's order, by their new places (read on the
+    # file's faces: the same list as gathered through the permuted faces, 0.11 s less at 1.31
+    # million faces)
+    repeated = np.flatnonzero((faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2])
+                              | (faces[:, 0] == faces[:, 2]))
+    faces, inverse = faces_by_first_vertex(faces, n)
+    degenerate = inverse[repeated]
     face_of = inverse[face_of]
-    degenerate = inverse[np.flatnonzero((faces[inverse, 0] == faces[inverse, 1])
-                                        | (faces[inverse, 1] == faces[inverse, 2])
-                                        | (faces[inverse, 0] == faces[inverse, 2]))]
-    del perm, inverse
+    del inverse, repeated
     lengths = face_edge_lengths(v, faces)
     del v
     neighbour = face_neighbours(faces, ptr, face_of)
