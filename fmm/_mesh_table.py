@@ -254,9 +254,10 @@ def _across_vertex(faces, lengths, neighbour, k, c, ax, ay, bx, by):
     return -1, np.nan, np.nan
 
 
-def _corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below, capacity=None,
+def _corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below, rtol, capacity=None,
                       degenerate=None):
-    """The update triangles of :func:`_fill_corner_triangles`, ``(tq, tu, tw, pos, n_split)``,
+    """The update triangles of :func:`_fill_corner_triangles`, ``(tq, tu, tw, lay, proper,
+    n_split)`` (their layouts, see :func:`_put_layout`),
     in arrays doubled here from ``capacity`` (default ``7 m + 64``) until they fit (plain Python:
     no growth code in the kernel to compile); only long strips of virtual edges need more.
     ``degenerate``: the faces with a repeated index in the order their bare edges are written
@@ -269,17 +270,18 @@ def _corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below, capac
                                     | (faces[:, 0] == faces[:, 2]))
     while True:
         tq, tu, tw = (np.empty(capacity, np.int32) for _ in range(3))
-        pos = np.empty((capacity, 4))
+        lay = np.empty((capacity, 5), np.float32)
+        proper = np.empty(capacity, np.bool_)
         n_tri, n_split = _fill_corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below,
-                                                tq, tu, tw, pos, degenerate)
+                                                rtol, tq, tu, tw, lay, proper, degenerate)
         if n_tri >= 0:
-            return tq[:n_tri], tu[:n_tri], tw[:n_tri], pos[:n_tri], n_split
+            return tq[:n_tri], tu[:n_tri], tw[:n_tri], lay[:n_tri], proper[:n_tri], n_split
         capacity *= 2
 
 
 @njit(cache=True, nogil=True)
-def _fill_corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below, tq, tu, tw, pos,
-                           degenerate):
+def _fill_corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below, rtol, tq, tu, tw,
+                           lay, proper, degenerate):
     """Update triangles (q; u, w) of every corner, q at the origin, u at (ux, uy), w at (wx, wy).
 
     A corner (q; a, b) gives its own face, except that
@@ -296,8 +298,9 @@ def _fill_corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below, 
     distinct vertices, first. The corners
     are visited vertex after vertex (``ptr``, ``face_of``: the faces around each vertex), so that
     the triangles of neighbouring vertices come out together. They are written to ``tq``, ``tu``,
-    ``tw`` and ``pos`` ((capacity,) int32 and (capacity, 4)); returns ``(n_tri, n_split)``, or
-    ``(-1, 0)`` when the arrays are too small.
+    ``tw`` ((capacity,) int32) and their layouts to ``lay`` and ``proper`` ((capacity, 5) float32
+    and (capacity,) bool; :func:`_put_layout`); returns ``(n_tri, n_split)``, or ``(-1, 0)`` when
+    the arrays are too small.
     """
     n = ptr.shape[0] - 1
     capacity = tq.shape[0]
@@ -315,7 +318,7 @@ def _fill_corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below, 
                     if n_tri + 1 > capacity:
                         return -1, 0
                     r = lengths[k, (c + 3 - s) % 3]  # the edge opposite the third corner
-                    _put(tq, tu, tw, pos, n_tri, q, x, x, r, 0.0, r, 0.0)
+                    _put_layout(tq, tu, tw, lay, proper, rtol, n_tri, q, x, x, r, 0.0, r, 0.0)
                     n_tri += 1
     for q in range(n):
         for jj in range(ptr[q], ptr[q + 1]):
@@ -346,8 +349,8 @@ def _fill_corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below, 
                     )
                     for i in range(n_seen):
                         x = seen_vertex[i]
-                        _put(tq, tu, tw, pos, n_tri, q, x, x, seen_pos[i, 0], seen_pos[i, 1],
-                             seen_pos[i, 0], seen_pos[i, 1])
+                        _put_layout(tq, tu, tw, lay, proper, rtol, n_tri, q, x, x, seen_pos[i, 0],
+                                    seen_pos[i, 1], seen_pos[i, 0], seen_pos[i, 1])
                         n_tri += 1
                 elif by > 0.0 and cos_q < wide_below:
                     split, dx, dy = _across_vertex(faces, lengths, neighbour, k, c, ax, ay, bx, by)
@@ -355,22 +358,43 @@ def _fill_corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below, 
                 # Split vertex several faces away: the unfolded bases a-d, d-b need not be surface
                 # distances (triangles on them can undercut the straight 3-D distance, as seen on
                 # rough meshes), so only the virtual edge q-d is kept, beside the corner's own face.
-                _put(tq, tu, tw, pos, n_tri, q, split, split, dx, dy, dx, dy)
+                _put_layout(tq, tu, tw, lay, proper, rtol, n_tri, q, split, split, dx, dy, dx, dy)
                 n_tri += 1
                 split = -1
             if split >= 0:
                 n_split += 1
-                _put(tq, tu, tw, pos, n_tri, q, a, split, ax, ay, dx, dy)
-                _put(tq, tu, tw, pos, n_tri + 1, q, split, b, dx, dy, bx, by)
+                _put_layout(tq, tu, tw, lay, proper, rtol, n_tri, q, a, split, ax, ay, dx, dy)
+                _put_layout(tq, tu, tw, lay, proper, rtol, n_tri + 1, q, split, b, dx, dy, bx, by)
                 n_tri += 2
             else:
-                _put(tq, tu, tw, pos, n_tri, q, a, b, ax, ay, bx, by)
+                _put_layout(tq, tu, tw, lay, proper, rtol, n_tri, q, a, b, ax, ay, bx, by)
                 n_tri += 1
     return n_tri, n_split
 
 
 @njit(cache=True, nogil=True)
+def _put_layout(tq, tu, tw, lay, proper, rtol, t, q, u, w, ux, uy, wx, wy):
+    """Triangle ``t`` = (q; u, w), q at the origin, u at (ux, uy), w at (wx, wy), stored as its
+    layout (:func:`_layout_of`): ``lay[t]`` = (|uq|, |wq|, base, qx, qy) in float32 (the table's
+    precision: the same float32 values as rounding the layout when the table is written),
+    ``proper[t]``. 21 bytes a triangle where the positions took 32 (in float64) and the table's
+    passes computed the layout twice from them."""
+    tq[t] = q
+    tu[t] = u
+    tw[t] = w
+    is_proper, length_u, length_w, base, qx, qy = _layout_of(ux, uy, wx, wy, u != w, rtol)
+    proper[t] = is_proper
+    lay[t, 0] = length_u
+    lay[t, 1] = length_w
+    lay[t, 2] = base
+    lay[t, 3] = qx
+    lay[t, 4] = qy
+
+
+@njit(cache=True, nogil=True)
 def _put(tq, tu, tw, pos, t, q, u, w, ux, uy, wx, wy):
+    """Triangle ``t`` with its positions (``pos[t]`` = (ux, uy, wx, wy); the intrinsic cover's
+    triangles, ``fmm._intrinsic_table``, whose table :func:`_pair_table` builds from them)."""
     tq[t] = q
     tu[t] = u
     tw[t] = w
@@ -471,25 +495,24 @@ def _build_update_table(v, faces, wide_below, rtol, step=_no_step):
     del v
     neighbour = face_neighbours(faces, ptr, face_of)
     step()
-    tq, tu, tw, pos, n_split = _corner_triangles(faces, lengths, neighbour, ptr, face_of,
-                                                 wide_below, degenerate=degenerate)
+    tq, tu, tw, lay, proper, n_split = _corner_triangles(faces, lengths, neighbour, ptr, face_of,
+                                                         wide_below, rtol, degenerate=degenerate)
     del faces, lengths, neighbour, ptr, face_of, degenerate
     step()
-    table = _pair_table(n, tq, tu, tw, pos, rtol)
-    del tq, tu, tw, pos
+    table = _layout_table(n, tq, tu, tw, lay, proper)
+    del tq, tu, tw, lay, proper
     step()
     step()  # (two steps before session 11: the grouped table, then its two-entry form)
     return table, n_split
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _layout(pos, t, distinct, rtol):
+def _layout_of(ux, uy, wx, wy, distinct, rtol):
     """Triangle ``t`` of :func:`_corner_triangles` with its target q at the origin:
     ``(proper, |uq|, |wq|, base, qx, qy)``, q = (qx, qy) in the frame of the base u-w; proper =
     distinct bases and not zero-area (``base``, ``qx``, ``qy`` are 0 otherwise). Computed where
-    used, in the passes of :func:`_pair_table`, instead of six (n_tri,) arrays (576 bytes a
-    vertex of the wide stencil)."""
-    ux, uy, wx, wy = pos[t, 0], pos[t, 1], pos[t, 2], pos[t, 3]
+    used, as a triangle is stored (:func:`_put_layout`; :func:`_layouts` for positions), instead
+    of six (n_tri,) float64 arrays (576 bytes a vertex of the wide stencil)."""
     length_u = np.sqrt(ux * ux + uy * uy)
     length_w = np.sqrt(wx * wx + wy * wy)
     ex = wx - ux
@@ -516,10 +539,35 @@ def _put_record(records, pairs, r, q, o1, o2, length, base, qx, qy, partner):
 
 
 @njit(cache=True, nogil=True)
+def _layouts(tu, tw, pos, rtol):
+    """``(lay, proper)`` of :func:`_put_layout` for triangles given by their positions ``pos``
+    ((n_tri, 4): ux, uy, wx, wy)."""
+    n_tri = tu.shape[0]
+    lay = np.empty((n_tri, 5), np.float32)
+    proper = np.empty(n_tri, np.bool_)
+    for t in range(n_tri):
+        is_proper, length_u, length_w, base, qx, qy = _layout_of(pos[t, 0], pos[t, 1], pos[t, 2],
+                                                                pos[t, 3], tu[t] != tw[t], rtol)
+        proper[t] = is_proper
+        lay[t, 0] = length_u
+        lay[t, 1] = length_w
+        lay[t, 2] = base
+        lay[t, 3] = qx
+        lay[t, 4] = qy
+    return lay, proper
+
+
 def _pair_table(n, tq, tu, tw, pos, rtol):
-    """The march's table of the triangles ``(tq; tu, tw)`` laid out in ``pos`` on ``n``
-    vertices: ``(ptr, pairs, records)`` (docs/library/mesh.md, Session 11: 32 bytes a pair
-    against 40 for a group of two entries).
+    """:func:`_layout_table` of the triangles ``(tq; tu, tw)`` given by their positions ``pos``
+    ((n_tri, 4), as ``fmm._intrinsic_table`` builds them)."""
+    return _layout_table(n, tq, tu, tw, *_layouts(tu, tw, pos, rtol))
+
+
+@njit(cache=True, nogil=True)
+def _layout_table(n, tq, tu, tw, lay, proper):
+    """The march's table of the triangles ``(tq; tu, tw)`` on ``n`` vertices, with their layouts
+    ``lay``, ``proper`` (:func:`_put_layout`): ``(ptr, pairs, records)`` (docs/library/mesh.md,
+    Session 11: 32 bytes a pair against 40 for a group of two entries).
 
     Each proper triangle (q; u, w) is one :data:`RECORD` (base, qx, qy; u = (0, 0), w = (base,
     0)) at index ``r`` of u's block ``ptr[u] : ptr[u + 1]``, beside ``pairs[r]`` = (target q,
@@ -540,14 +588,12 @@ def _pair_table(n, tq, tu, tw, pos, rtol):
     # triangles of a pair comes first.
     # (np.empty and loops throughout: np.zeros, np.full, astype and slice copies would each
     # compile numba's generic array code for their dtype)
-    proper = np.empty(n_tri, np.bool_)
     own_ptr = np.empty(n + 1, np.int64)  # own visits: (t, side) with p the base on that side
     ref_ptr = np.empty(n + 1, np.int64)  # references: proper triangles with p as second base
     for i in range(n + 1):
         own_ptr[i] = 0
         ref_ptr[i] = 0
     for t in range(n_tri):
-        proper[t] = _layout(pos, t, tu[t] != tw[t], rtol)[0]
         own_ptr[tu[t] + 1] += 1
         if proper[t]:
             ref_ptr[tw[t] + 1] += 1
@@ -608,13 +654,15 @@ def _pair_table(n, tq, tu, tw, pos, rtol):
         own_fill[i] = own_ptr[i]
         ref_fill[i] = ref_ptr[i]
     for t in range(n_tri):
-        is_proper, length_u, length_w, base, qx, qy = _layout(pos, t, tu[t] != tw[t], rtol)
+        is_proper = proper[t]
+        length_u = lay[t, 0]
+        length_w = lay[t, 1]
         u = tu[t]
         w = tw[t]
         r = ptr[u] + (own_fill[u] - own_ptr[u])
         own_fill[u] += 1
         if is_proper:
-            _own_record(records, pairs, r, tq[t], w, length_u, base, qx, qy)
+            _own_record(records, pairs, r, tq[t], w, length_u, lay[t, 2], lay[t, 3], lay[t, 4])
             j = ref_fill[w]
             ref_fill[w] += 1
             other = ref_record[j]

@@ -459,19 +459,23 @@ def test_update_triangles_that_overflow_their_arrays_are_rebuilt_larger():
     ptr, face_of = _mesh_table.vertex_face_csr(f, len(v))
     neighbour = _mesh_table.face_neighbours(f, ptr, face_of)
     none = np.zeros(0, np.int64)  # no face with a repeated index
-    small = [np.empty(10, np.int32) for _ in range(3)] + [np.empty((10, 4)), none]
-    assert _mesh_table._fill_corner_triangles(f, lengths, neighbour, ptr, face_of, 2.0,
-                                              *small) == (-1, 0)
-    tq, tu, tw, pos, n_split = _mesh_table._corner_triangles(f, lengths, neighbour, ptr, face_of,
-                                                             2.0, capacity=10)  # doubled 7 times
-    assert n_split > 0 and len(tq) == len(tu) == len(tw) == len(pos) > 3 * len(f)
-    big = [np.empty(100 * len(f), np.int32) for _ in range(3)] + [np.empty((100 * len(f), 4)),
-                                                                    none]
+    rtol = 1e-12
+
+    def arrays(size):
+        return [np.empty(size, np.int32) for _ in range(3)] + [np.empty((size, 5), np.float32),
+                                                               np.empty(size, np.bool_)]
+
+    assert _mesh_table._fill_corner_triangles(f, lengths, neighbour, ptr, face_of, 2.0, rtol,
+                                              *arrays(10), none) == (-1, 0)
+    *got, n_split = _mesh_table._corner_triangles(f, lengths, neighbour, ptr, face_of, 2.0, rtol,
+                                                  capacity=10)  # doubled 7 times
+    assert n_split > 0 and len({len(a) for a in got}) == 1 and len(got[0]) > 3 * len(f)
+    big = arrays(100 * len(f))
     n_tri, n_big = _mesh_table._fill_corner_triangles(f, lengths, neighbour, ptr, face_of, 2.0,
-                                                      *big)
-    assert (n_tri, n_big) == (len(tq), n_split)
-    for got, want in zip((tq, tu, tw, pos), big):
-        np.testing.assert_array_equal(got, want[:n_tri])
+                                                      rtol, *big, none)
+    assert (n_tri, n_big) == (len(got[0]), n_split)
+    for a, want in zip(got, big):
+        np.testing.assert_array_equal(a, want[:n_tri])
 
 
 def test_table_moved_onto_huge_pages_gives_the_same_marches(monkeypatch):
