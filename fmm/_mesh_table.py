@@ -563,7 +563,6 @@ def _pair_table(n, tq, tu, tw, pos, rtol):
     return _layout_table(n, tq, tu, tw, *_layouts(tu, tw, pos, rtol))
 
 
-@njit(cache=True, nogil=True)
 def _layout_table(n, tq, tu, tw, lay, proper):
     """The march's table of the triangles ``(tq; tu, tw)`` on ``n`` vertices, with their layouts
     ``lay``, ``proper`` (:func:`_put_layout`): ``(ptr, pairs, records)`` (docs/library/mesh.md,
@@ -579,8 +578,32 @@ def _layout_table(n, tq, tu, tw, lay, proper):
     without partner under its second base w gets an edge-only record in w's block paired with
     it; a record without partner has second = n and the sentinel (the last record, never causal)
     as partner.
+
+    Three kernels, the large arrays allocated between them by numpy: numpy asks for transparent
+    huge pages on arrays of 4 MiB or more, numba's allocator does not, and first touching 4 KiB
+    pages cost 0.75 ms a MB here (a 250 MB table 0.18 s; on numpy's pages 0.03-0.1 s).
     """
-    n_tri = tq.shape[0]
+    own_ptr, ref_ptr = _visit_counts(n, tu, tw, proper)
+    own_q = np.empty(own_ptr[n], np.int32)  # the visits' targets, vertex by vertex
+    ref_q = np.empty(ref_ptr[n], np.int32)
+    ref_record = np.empty(ref_ptr[n], np.int32)
+    used = np.empty(ref_ptr[n], np.bool_)
+    ptr = _pairing(n, tq, tu, tw, proper, own_ptr, ref_ptr, own_q, ref_q, ref_record, used)
+    del own_q, ref_q
+    total = int(ptr[n])
+    records = np.empty(total + 1, RECORD)
+    pairs = np.empty(total + 1, PAIR)
+    _write_pairs(n, tq, tu, tw, lay, proper, own_ptr, ref_ptr, ptr, ref_record, used, records,
+                 pairs)
+    return ptr, pairs, records
+
+
+@njit(cache=True, nogil=True)
+def _visit_counts(n, tu, tw, proper):
+    """:func:`_layout_table`'s first pass: ``(own_ptr, ref_ptr)``, the prefix sums of each
+    vertex's own visits (the triangles with it as a base on a side, ``(t, side)``) and references
+    (the proper triangles with it as second base)."""
+    n_tri = tu.shape[0]
     # Counts first (own visits and references per vertex), then the visits in triangle order,
     # then the pairing vertex by vertex, then the table in triangle order again (its blocks are
     # written where the front of the pass is: a vertex's triangles come together). The fields a
@@ -602,8 +625,15 @@ def _layout_table(n, tq, tu, tw, lay, proper):
     for i in range(n):
         own_ptr[i + 1] += own_ptr[i]
         ref_ptr[i + 1] += ref_ptr[i]
-    own_q = np.empty(own_ptr[n], np.int32)  # the visits' targets, vertex by vertex
-    ref_q = np.empty(ref_ptr[n], np.int32)
+    return own_ptr, ref_ptr
+
+
+@njit(cache=True, nogil=True)
+def _pairing(n, tq, tu, tw, proper, own_ptr, ref_ptr, own_q, ref_q, ref_record, used):
+    """:func:`_layout_table`'s pairing: the visits' targets into ``own_q``, ``ref_q``, then
+    ``ref_record`` and ``used`` (each reference's record, and whether it completes an own one);
+    returns the table's block pointers ``ptr``."""
+    n_tri = tq.shape[0]
     own_fill = np.empty(n, np.int64)
     ref_fill = np.empty(n, np.int64)
     for i in range(n):
@@ -621,8 +651,6 @@ def _layout_table(n, tq, tu, tw, lay, proper):
     # Partners by target, each reference used once: ref_record[j] is the record that reference
     # j completes (an own record of the same target), or its own edge-only record after the own
     # ones when there is none.
-    ref_record = np.empty(ref_ptr[n], np.int32)
-    used = np.empty(ref_ptr[n], np.bool_)
     for j in range(ref_ptr[n]):
         used[j] = False
     ptr = np.empty(n + 1, np.int32)
@@ -641,9 +669,18 @@ def _layout_table(n, tq, tu, tw, lay, proper):
                 ref_record[j] = ptr[p] + n_own + extra
                 extra += 1
         ptr[p + 1] = ptr[p] + n_own + extra
+    return ptr
+
+
+@njit(cache=True, nogil=True)
+def _write_pairs(n, tq, tu, tw, lay, proper, own_ptr, ref_ptr, ptr, ref_record, used, records,
+                 pairs):
+    """:func:`_layout_table`'s last pass: the table written into ``records``, ``pairs``, in
+    triangle order."""
+    n_tri = tq.shape[0]
     total = ptr[n]
-    records = np.empty(total + 1, RECORD)
-    pairs = np.empty(total + 1, PAIR)
+    own_fill = np.empty(n, np.int64)
+    ref_fill = np.empty(n, np.int64)
     for r in range(total + 1):
         pairs[r].second = n
         pairs[r].length = np.inf
@@ -675,7 +712,6 @@ def _layout_table(n, tq, tu, tw, lay, proper):
                 r = ptr[w] + (own_fill[w] - own_ptr[w])
                 own_fill[w] += 1
                 _own_record(records, pairs, r, tq[t], n, length_w, 1.0, 0.0, -1.0)
-    return ptr, pairs, records
 
 
 @njit(cache=True, nogil=True, inline="always")
