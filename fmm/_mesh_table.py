@@ -418,6 +418,47 @@ def _spread_bits(x):
     return x
 
 
+@njit(cache=True, nogil=True)
+def vertex_bounds(v, used):
+    """``(lo, hi)``, the least and greatest coordinate an axis over the vertices with ``used``
+    (all when ``used`` is empty; ``lo > hi`` when none is); finite ``v``. One pass: numpy's
+    ``v.min(axis=0)`` and ``v.max(axis=0)`` on an (n, 3) array took 0.5 ms at FAUST's 6890
+    vertices (5 % of its construction)."""
+    lo = np.empty(3)
+    hi = np.empty(3)
+    for k in range(3):
+        lo[k] = np.inf
+        hi[k] = -np.inf
+    every = used.shape[0] == 0
+    for i in range(v.shape[0]):
+        if every or used[i]:
+            for k in range(3):
+                lo[k] = min(lo[k], v[i, k])
+                hi[k] = max(hi[k], v[i, k])
+    return lo, hi
+
+
+@njit(cache=True, nogil=True)
+def _morton_codes(v, lo, factor, top):
+    """The Morton code of each vertex: its cell ``clip(floor((v - lo) * factor), 0, top)`` an
+    axis, the bits interleaved (x in bit 3 i, y in 3 i + 1, z in 3 i + 2)."""
+    n = v.shape[0]
+    code = np.empty(n, np.uint64)
+    for i in range(n):
+        c = np.uint64(0)
+        for k in range(3):
+            cell = min(max(np.floor((v[i, k] - lo[k]) * factor), 0.0), float(top))
+            x = np.uint64(cell) & np.uint64(0x1FFFFF)
+            x = (x | (x << np.uint64(32))) & np.uint64(0x1F00000000FFFF)
+            x = (x | (x << np.uint64(16))) & np.uint64(0x1F0000FF0000FF)
+            x = (x | (x << np.uint64(8))) & np.uint64(0x100F00F00F00F00F)
+            x = (x | (x << np.uint64(4))) & np.uint64(0x10C30C30C30C30C3)
+            x = (x | (x << np.uint64(2))) & np.uint64(0x1249249249249249)
+            c |= x << np.uint64(k)
+        code[i] = c
+    return code
+
+
 def locality_order(v):
     """Vertices along a Morton (Z-order) curve through their bounding cube: ``(order, rank)``
     with ``order[internal] = vertex`` and ``rank[vertex] = internal`` (numpy; no kernel).
@@ -427,13 +468,12 @@ def locality_order(v):
     breadth-first order it replaced (docs/library/mesh.md): 0.66-0.73x the time a vertex at 655k
     vertices, equal on FAUST. Ties (equal codes) keep the vertices' order.
     """
-    lo = v.min(axis=0)
-    span = float(np.max(v.max(axis=0) - lo))
+    lo, hi = vertex_bounds(v, np.ones(0, np.bool_))
+    span = float(np.max(hi - lo))
     top = (1 << MORTON_BITS) - 1
-    cells = np.floor((v - lo) * (top / span if span > 0 else 0.0))
-    q = np.clip(cells, 0, top).astype(np.uint64)
-    code = (_spread_bits(q[:, 0]) | (_spread_bits(q[:, 1]) << np.uint64(1))
-            | (_spread_bits(q[:, 2]) << np.uint64(2)))
+    # the codes in one kernel pass (numpy's cells, clip and five spreading steps an axis took 1.2 ms
+    # of FAUST's 10 ms construction), the same float operations, so the same codes
+    code = _morton_codes(v, lo, top / span if span > 0 else 0.0, top)
     order = np.argsort(code, kind="stable").astype(np.int64)
     rank = np.empty_like(order)
     rank[order] = np.arange(len(order), dtype=np.int64)

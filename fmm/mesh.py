@@ -117,8 +117,10 @@ def _max_steps(n_vertices, n_faces):
 
 def _length_scale(v, used):
     """The largest extent of the vertices used by faces: the unit the marcher computes in."""
+    lo, hi = _mesh_table.vertex_bounds(v, used)  # one pass (numpy's ptp of v[used]: 0.8 ms
+    # at FAUST's 6890 vertices, 8 % of the construction)
     with np.errstate(over="ignore"):
-        extent = float(np.max(np.ptp(v[used], axis=0)))
+        extent = float(np.max(hi - lo))
     if not np.isfinite(extent):
         raise ValueError("`vertices` span more than the float64 range (their extent overflows); "
                          "rescale the mesh")
