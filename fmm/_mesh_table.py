@@ -408,16 +408,6 @@ def _put(tq, tu, tw, pos, t, q, u, w, ux, uy, wx, wy):
 MORTON_BITS = 21
 
 
-def _spread_bits(x):
-    """The low 21 bits of ``x`` (uint64) spread to every third bit (bit i to bit 3 i)."""
-    x = x & np.uint64(0x1FFFFF)
-    for shift, mask in ((32, 0x1F00000000FFFF), (16, 0x1F0000FF0000FF),
-                        (8, 0x100F00F00F00F00F), (4, 0x10C30C30C30C30C3),
-                        (2, 0x1249249249249249)):
-        x = (x | (x << np.uint64(shift))) & np.uint64(mask)
-    return x
-
-
 @njit(cache=True, nogil=True)
 def vertex_bounds(v, used):
     """``(lo, hi)``, the least and greatest coordinate an axis over the vertices with ``used``
