@@ -38,6 +38,47 @@ def test_the_internal_order_is_a_morton_curve_of_the_positions(sphere):
     assert np.median(step) < 0.05
 
 
+def _numpy_morton_order(v):
+    # the codes as numpy computed them before session 12 (cells, clip, five spreading steps)
+    lo = v.min(axis=0)
+    span = float(np.max(v.max(axis=0) - lo))
+    top = (1 << _mesh_table.MORTON_BITS) - 1
+    q = np.clip(np.floor((v - lo) * (top / span if span > 0 else 0.0)), 0, top).astype(np.uint64)
+
+    def spread(x):
+        x = x & np.uint64(0x1FFFFF)
+        for shift, mask in ((32, 0x1F00000000FFFF), (16, 0x1F0000FF0000FF),
+                            (8, 0x100F00F00F00F00F), (4, 0x10C30C30C30C30C3),
+                            (2, 0x1249249249249249)):
+            x = (x | (x << np.uint64(shift))) & np.uint64(mask)
+        return x
+
+    code = spread(q[:, 0]) | (spread(q[:, 1]) << np.uint64(1)) | (spread(q[:, 2]) << np.uint64(2))
+    return np.argsort(code, kind="stable")
+
+
+@pytest.mark.parametrize("case", ["sphere", "cloud", "ties", "equal", "tiny", "huge"])
+def test_the_morton_kernel_gives_numpys_order(sphere, case):
+    rng = np.random.default_rng(7)
+    v = {"sphere": sphere[0], "cloud": rng.standard_normal((3000, 3)),
+         "ties": np.round(rng.random((2000, 3)), 2), "equal": np.ones((5, 3)),
+         "tiny": rng.random((500, 3)) * 1e-300, "huge": rng.random((500, 3)) * 1e300}[case]
+    order, rank = _mesh_table.locality_order(v)
+    np.testing.assert_array_equal(order, _numpy_morton_order(v))
+    np.testing.assert_array_equal(rank[order], np.arange(len(v)))
+
+
+def test_the_bounds_kernel_is_numpys_extent():
+    rng = np.random.default_rng(8)
+    v = rng.standard_normal((1000, 3)) * [1.0, 1e-3, 1e3]
+    used = rng.random(1000) < 0.3
+    lo, hi = _mesh_table.vertex_bounds(v, used)
+    np.testing.assert_array_equal(lo, v[used].min(axis=0))
+    np.testing.assert_array_equal(hi, v[used].max(axis=0))
+    lo, hi = _mesh_table.vertex_bounds(v, np.ones(0, np.bool_))  # empty: every vertex
+    np.testing.assert_array_equal(hi - lo, np.ptp(v, axis=0))
+
+
 def test_a_marcher_holds_the_bytes_the_docs_state(sphere):
     v, f = sphere
     marcher = MeshMarcher(v, f)
