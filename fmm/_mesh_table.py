@@ -82,8 +82,9 @@ def vertex_face_csr(faces, n_vertices):
 
 @njit(cache=True, nogil=True)
 def faces_by_first_vertex(faces, n_vertices):
-    """``(perm, inverse)``: the faces in the order of their smallest vertex label (a stable
-    counting sort), ``faces[perm]``; face ``k`` is at ``inverse[k]`` there."""
+    """``(sorted_faces, inverse)``: the faces in the order of their smallest vertex label (a
+    stable counting sort; ``faces[perm]`` for that order, written here: numpy's gather of the rows
+    took 0.06 s at 1.31 million faces); face ``k`` is at ``inverse[k]`` there."""
     m = faces.shape[0]
     start = np.empty(n_vertices + 1, np.int64)
     for i in range(n_vertices + 1):
@@ -92,14 +93,17 @@ def faces_by_first_vertex(faces, n_vertices):
         start[min(faces[k, 0], faces[k, 1], faces[k, 2]) + 1] += 1
     for i in range(n_vertices):
         start[i + 1] += start[i]
-    perm = np.empty(m, np.int64)
+    sorted_faces = np.empty((m, 3), np.int64)
     inverse = np.empty(m, np.int64)
     for k in range(m):
         i = min(faces[k, 0], faces[k, 1], faces[k, 2])
-        perm[start[i]] = k
-        inverse[k] = start[i]
+        j = start[i]
+        sorted_faces[j, 0] = faces[k, 0]
+        sorted_faces[j, 1] = faces[k, 1]
+        sorted_faces[j, 2] = faces[k, 2]
+        inverse[k] = j
         start[i] += 1
-    return perm, inverse
+    return sorted_faces, inverse
 
 
 @njit(cache=True, nogil=True)
@@ -250,30 +254,34 @@ def _across_vertex(faces, lengths, neighbour, k, c, ax, ay, bx, by):
     return -1, np.nan, np.nan
 
 
-def _corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below, capacity=None,
+def _corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below, rtol, capacity=None,
                       degenerate=None):
-    """The update triangles of :func:`_fill_corner_triangles`, ``(tq, tu, tw, pos, n_split)``,
-    in arrays doubled here from ``capacity`` (default ``6 m + 64``) until they fit (plain Python:
+    """The update triangles of :func:`_fill_corner_triangles`, ``(tq, tu, tw, lay, proper,
+    n_split)`` (their layouts, see :func:`_put_layout`),
+    in arrays doubled here from ``capacity`` (default ``7 m + 64``) until they fit (plain Python:
     no growth code in the kernel to compile); only long strips of virtual edges need more.
     ``degenerate``: the faces with a repeated index in the order their bare edges are written
     (default: ascending)."""
-    capacity = 6 * faces.shape[0] + 64 if capacity is None else capacity
+    # 7 m: faust-441k needs 6.008 m with `wide` (6 m made it build twice); the room never
+    # written is never touched, so costs no memory
+    capacity = 7 * faces.shape[0] + 64 if capacity is None else capacity
     if degenerate is None:
         degenerate = np.flatnonzero((faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2])
                                     | (faces[:, 0] == faces[:, 2]))
     while True:
         tq, tu, tw = (np.empty(capacity, np.int32) for _ in range(3))
-        pos = np.empty((capacity, 4))
+        lay = np.empty((capacity, 5), np.float32)
+        proper = np.empty(capacity, np.bool_)
         n_tri, n_split = _fill_corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below,
-                                                tq, tu, tw, pos, degenerate)
+                                                rtol, tq, tu, tw, lay, proper, degenerate)
         if n_tri >= 0:
-            return tq[:n_tri], tu[:n_tri], tw[:n_tri], pos[:n_tri], n_split
+            return tq[:n_tri], tu[:n_tri], tw[:n_tri], lay[:n_tri], proper[:n_tri], n_split
         capacity *= 2
 
 
 @njit(cache=True, nogil=True)
-def _fill_corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below, tq, tu, tw, pos,
-                           degenerate):
+def _fill_corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below, rtol, tq, tu, tw,
+                           lay, proper, degenerate):
     """Update triangles (q; u, w) of every corner, q at the origin, u at (ux, uy), w at (wx, wy).
 
     A corner (q; a, b) gives its own face, except that
@@ -290,8 +298,9 @@ def _fill_corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below, 
     distinct vertices, first. The corners
     are visited vertex after vertex (``ptr``, ``face_of``: the faces around each vertex), so that
     the triangles of neighbouring vertices come out together. They are written to ``tq``, ``tu``,
-    ``tw`` and ``pos`` ((capacity,) int32 and (capacity, 4)); returns ``(n_tri, n_split)``, or
-    ``(-1, 0)`` when the arrays are too small.
+    ``tw`` ((capacity,) int32) and their layouts to ``lay`` and ``proper`` ((capacity, 5) float32
+    and (capacity,) bool; :func:`_put_layout`); returns ``(n_tri, n_split)``, or ``(-1, 0)`` when
+    the arrays are too small.
     """
     n = ptr.shape[0] - 1
     capacity = tq.shape[0]
@@ -309,7 +318,7 @@ def _fill_corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below, 
                     if n_tri + 1 > capacity:
                         return -1, 0
                     r = lengths[k, (c + 3 - s) % 3]  # the edge opposite the third corner
-                    _put(tq, tu, tw, pos, n_tri, q, x, x, r, 0.0, r, 0.0)
+                    _put_layout(tq, tu, tw, lay, proper, rtol, n_tri, q, x, x, r, 0.0, r, 0.0)
                     n_tri += 1
     for q in range(n):
         for jj in range(ptr[q], ptr[q + 1]):
@@ -340,8 +349,8 @@ def _fill_corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below, 
                     )
                     for i in range(n_seen):
                         x = seen_vertex[i]
-                        _put(tq, tu, tw, pos, n_tri, q, x, x, seen_pos[i, 0], seen_pos[i, 1],
-                             seen_pos[i, 0], seen_pos[i, 1])
+                        _put_layout(tq, tu, tw, lay, proper, rtol, n_tri, q, x, x, seen_pos[i, 0],
+                                    seen_pos[i, 1], seen_pos[i, 0], seen_pos[i, 1])
                         n_tri += 1
                 elif by > 0.0 and cos_q < wide_below:
                     split, dx, dy = _across_vertex(faces, lengths, neighbour, k, c, ax, ay, bx, by)
@@ -349,22 +358,43 @@ def _fill_corner_triangles(faces, lengths, neighbour, ptr, face_of, wide_below, 
                 # Split vertex several faces away: the unfolded bases a-d, d-b need not be surface
                 # distances (triangles on them can undercut the straight 3-D distance, as seen on
                 # rough meshes), so only the virtual edge q-d is kept, beside the corner's own face.
-                _put(tq, tu, tw, pos, n_tri, q, split, split, dx, dy, dx, dy)
+                _put_layout(tq, tu, tw, lay, proper, rtol, n_tri, q, split, split, dx, dy, dx, dy)
                 n_tri += 1
                 split = -1
             if split >= 0:
                 n_split += 1
-                _put(tq, tu, tw, pos, n_tri, q, a, split, ax, ay, dx, dy)
-                _put(tq, tu, tw, pos, n_tri + 1, q, split, b, dx, dy, bx, by)
+                _put_layout(tq, tu, tw, lay, proper, rtol, n_tri, q, a, split, ax, ay, dx, dy)
+                _put_layout(tq, tu, tw, lay, proper, rtol, n_tri + 1, q, split, b, dx, dy, bx, by)
                 n_tri += 2
             else:
-                _put(tq, tu, tw, pos, n_tri, q, a, b, ax, ay, bx, by)
+                _put_layout(tq, tu, tw, lay, proper, rtol, n_tri, q, a, b, ax, ay, bx, by)
                 n_tri += 1
     return n_tri, n_split
 
 
 @njit(cache=True, nogil=True)
+def _put_layout(tq, tu, tw, lay, proper, rtol, t, q, u, w, ux, uy, wx, wy):
+    """Triangle ``t`` = (q; u, w), q at the origin, u at (ux, uy), w at (wx, wy), stored as its
+    layout (:func:`_layout_of`): ``lay[t]`` = (|uq|, |wq|, base, qx, qy) in float32 (the table's
+    precision: the same float32 values as rounding the layout when the table is written),
+    ``proper[t]``. 21 bytes a triangle where the positions took 32 (in float64) and the table's
+    passes computed the layout twice from them."""
+    tq[t] = q
+    tu[t] = u
+    tw[t] = w
+    is_proper, length_u, length_w, base, qx, qy = _layout_of(ux, uy, wx, wy, u != w, rtol)
+    proper[t] = is_proper
+    lay[t, 0] = length_u
+    lay[t, 1] = length_w
+    lay[t, 2] = base
+    lay[t, 3] = qx
+    lay[t, 4] = qy
+
+
+@njit(cache=True, nogil=True)
 def _put(tq, tu, tw, pos, t, q, u, w, ux, uy, wx, wy):
+    """Triangle ``t`` with its positions (``pos[t]`` = (ux, uy, wx, wy); the intrinsic cover's
+    triangles, ``fmm._intrinsic_table``, whose table :func:`_pair_table` builds from them)."""
     tq[t] = q
     tu[t] = u
     tw[t] = w
@@ -378,14 +408,45 @@ def _put(tq, tu, tw, pos, t, q, u, w, ux, uy, wx, wy):
 MORTON_BITS = 21
 
 
-def _spread_bits(x):
-    """The low 21 bits of ``x`` (uint64) spread to every third bit (bit i to bit 3 i)."""
-    x = x & np.uint64(0x1FFFFF)
-    for shift, mask in ((32, 0x1F00000000FFFF), (16, 0x1F0000FF0000FF),
-                        (8, 0x100F00F00F00F00F), (4, 0x10C30C30C30C30C3),
-                        (2, 0x1249249249249249)):
-        x = (x | (x << np.uint64(shift))) & np.uint64(mask)
-    return x
+@njit(cache=True, nogil=True)
+def vertex_bounds(v, used):
+    """``(lo, hi)``, the least and greatest coordinate an axis over the vertices with ``used``
+    (all when ``used`` is empty; ``lo > hi`` when none is); finite ``v``. One pass: numpy's
+    ``v.min(axis=0)`` and ``v.max(axis=0)`` on an (n, 3) array took 0.5 ms at FAUST's 6890
+    vertices (5 % of its construction)."""
+    lo = np.empty(3)
+    hi = np.empty(3)
+    for k in range(3):
+        lo[k] = np.inf
+        hi[k] = -np.inf
+    every = used.shape[0] == 0
+    for i in range(v.shape[0]):
+        if every or used[i]:
+            for k in range(3):
+                lo[k] = min(lo[k], v[i, k])
+                hi[k] = max(hi[k], v[i, k])
+    return lo, hi
+
+
+@njit(cache=True, nogil=True)
+def _morton_codes(v, lo, factor, top):
+    """The Morton code of each vertex: its cell ``clip(floor((v - lo) * factor), 0, top)`` an
+    axis, the bits interleaved (x in bit 3 i, y in 3 i + 1, z in 3 i + 2)."""
+    n = v.shape[0]
+    code = np.empty(n, np.uint64)
+    for i in range(n):
+        c = np.uint64(0)
+        for k in range(3):
+            cell = min(max(np.floor((v[i, k] - lo[k]) * factor), 0.0), float(top))
+            x = np.uint64(cell) & np.uint64(0x1FFFFF)
+            x = (x | (x << np.uint64(32))) & np.uint64(0x1F00000000FFFF)
+            x = (x | (x << np.uint64(16))) & np.uint64(0x1F0000FF0000FF)
+            x = (x | (x << np.uint64(8))) & np.uint64(0x100F00F00F00F00F)
+            x = (x | (x << np.uint64(4))) & np.uint64(0x10C30C30C30C30C3)
+            x = (x | (x << np.uint64(2))) & np.uint64(0x1249249249249249)
+            c |= x << np.uint64(k)
+        code[i] = c
+    return code
 
 
 def locality_order(v):
@@ -397,13 +458,12 @@ def locality_order(v):
     breadth-first order it replaced (docs/library/mesh.md): 0.66-0.73x the time a vertex at 655k
     vertices, equal on FAUST. Ties (equal codes) keep the vertices' order.
     """
-    lo = v.min(axis=0)
-    span = float(np.max(v.max(axis=0) - lo))
+    lo, hi = vertex_bounds(v, np.ones(0, np.bool_))
+    span = float(np.max(hi - lo))
     top = (1 << MORTON_BITS) - 1
-    cells = np.floor((v - lo) * (top / span if span > 0 else 0.0))
-    q = np.clip(cells, 0, top).astype(np.uint64)
-    code = (_spread_bits(q[:, 0]) | (_spread_bits(q[:, 1]) << np.uint64(1))
-            | (_spread_bits(q[:, 2]) << np.uint64(2)))
+    # the codes in one kernel pass (numpy's cells, clip and five spreading steps an axis took 1.2 ms
+    # of FAUST's 10 ms construction), the same float operations, so the same codes
+    code = _morton_codes(v, lo, top / span if span > 0 else 0.0, top)
     order = np.argsort(code, kind="stable").astype(np.int64)
     rank = np.empty_like(order)
     rank[order] = np.arange(len(order), dtype=np.int64)
@@ -452,36 +512,37 @@ def _build_update_table(v, faces, wide_below, rtol, step=_no_step):
     # the neighbour search took 4x as long); each vertex's list still names its faces in the
     # file's order, so the triangles come out as before and the table is bitwise the same.
     ptr, face_of = vertex_face_csr(faces, n)
-    perm, inverse = faces_by_first_vertex(faces, n)
-    faces = faces[perm]
+    # the faces with a repeated index in the file's order, by their new places (read on the
+    # file's faces: the same list as gathered through the permuted faces, 0.11 s less at 1.31
+    # million faces)
+    repeated = np.flatnonzero((faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2])
+                              | (faces[:, 0] == faces[:, 2]))
+    faces, inverse = faces_by_first_vertex(faces, n)
+    degenerate = inverse[repeated]
     face_of = inverse[face_of]
-    degenerate = inverse[np.flatnonzero((faces[inverse, 0] == faces[inverse, 1])
-                                        | (faces[inverse, 1] == faces[inverse, 2])
-                                        | (faces[inverse, 0] == faces[inverse, 2]))]
-    del perm, inverse
+    del inverse, repeated
     lengths = face_edge_lengths(v, faces)
     del v
     neighbour = face_neighbours(faces, ptr, face_of)
     step()
-    tq, tu, tw, pos, n_split = _corner_triangles(faces, lengths, neighbour, ptr, face_of,
-                                                 wide_below, degenerate=degenerate)
+    tq, tu, tw, lay, proper, n_split = _corner_triangles(faces, lengths, neighbour, ptr, face_of,
+                                                         wide_below, rtol, degenerate=degenerate)
     del faces, lengths, neighbour, ptr, face_of, degenerate
     step()
-    table = _pair_table(n, tq, tu, tw, pos, rtol)
-    del tq, tu, tw, pos
+    table = _layout_table(n, tq, tu, tw, lay, proper)
+    del tq, tu, tw, lay, proper
     step()
     step()  # (two steps before session 11: the grouped table, then its two-entry form)
     return table, n_split
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _layout(pos, t, distinct, rtol):
+def _layout_of(ux, uy, wx, wy, distinct, rtol):
     """Triangle ``t`` of :func:`_corner_triangles` with its target q at the origin:
     ``(proper, |uq|, |wq|, base, qx, qy)``, q = (qx, qy) in the frame of the base u-w; proper =
     distinct bases and not zero-area (``base``, ``qx``, ``qy`` are 0 otherwise). Computed where
-    used, in the passes of :func:`_pair_table`, instead of six (n_tri,) arrays (576 bytes a
-    vertex of the wide stencil)."""
-    ux, uy, wx, wy = pos[t, 0], pos[t, 1], pos[t, 2], pos[t, 3]
+    used, as a triangle is stored (:func:`_put_layout`; :func:`_layouts` for positions), instead
+    of six (n_tri,) float64 arrays (576 bytes a vertex of the wide stencil)."""
     length_u = np.sqrt(ux * ux + uy * uy)
     length_w = np.sqrt(wx * wx + wy * wy)
     ex = wx - ux
@@ -508,10 +569,34 @@ def _put_record(records, pairs, r, q, o1, o2, length, base, qx, qy, partner):
 
 
 @njit(cache=True, nogil=True)
+def _layouts(tu, tw, pos, rtol):
+    """``(lay, proper)`` of :func:`_put_layout` for triangles given by their positions ``pos``
+    ((n_tri, 4): ux, uy, wx, wy)."""
+    n_tri = tu.shape[0]
+    lay = np.empty((n_tri, 5), np.float32)
+    proper = np.empty(n_tri, np.bool_)
+    for t in range(n_tri):
+        is_proper, length_u, length_w, base, qx, qy = _layout_of(pos[t, 0], pos[t, 1], pos[t, 2],
+                                                                pos[t, 3], tu[t] != tw[t], rtol)
+        proper[t] = is_proper
+        lay[t, 0] = length_u
+        lay[t, 1] = length_w
+        lay[t, 2] = base
+        lay[t, 3] = qx
+        lay[t, 4] = qy
+    return lay, proper
+
+
 def _pair_table(n, tq, tu, tw, pos, rtol):
-    """The march's table of the triangles ``(tq; tu, tw)`` laid out in ``pos`` on ``n``
-    vertices: ``(ptr, pairs, records)`` (docs/library/mesh.md, Session 11: 32 bytes a pair
-    against 40 for a group of two entries).
+    """:func:`_layout_table` of the triangles ``(tq; tu, tw)`` given by their positions ``pos``
+    ((n_tri, 4), as ``fmm._intrinsic_table`` builds them)."""
+    return _layout_table(n, tq, tu, tw, *_layouts(tu, tw, pos, rtol))
+
+
+def _layout_table(n, tq, tu, tw, lay, proper):
+    """The march's table of the triangles ``(tq; tu, tw)`` on ``n`` vertices, with their layouts
+    ``lay``, ``proper`` (:func:`_put_layout`): ``(ptr, pairs, records)`` (docs/library/mesh.md,
+    Session 11: 32 bytes a pair against 40 for a group of two entries).
 
     Each proper triangle (q; u, w) is one :data:`RECORD` (base, qx, qy; u = (0, 0), w = (base,
     0)) at index ``r`` of u's block ``ptr[u] : ptr[u + 1]``, beside ``pairs[r]`` = (target q,
@@ -523,8 +608,32 @@ def _pair_table(n, tq, tu, tw, pos, rtol):
     without partner under its second base w gets an edge-only record in w's block paired with
     it; a record without partner has second = n and the sentinel (the last record, never causal)
     as partner.
+
+    Three kernels, the large arrays allocated between them by numpy: numpy asks for transparent
+    huge pages on arrays of 4 MiB or more, numba's allocator does not, and first touching 4 KiB
+    pages cost 0.75 ms a MB here (a 250 MB table 0.18 s; on numpy's pages 0.03-0.1 s).
     """
-    n_tri = tq.shape[0]
+    own_ptr, ref_ptr = _visit_counts(n, tu, tw, proper)
+    own_q = np.empty(own_ptr[n], np.int32)  # the visits' targets, vertex by vertex
+    ref_q = np.empty(ref_ptr[n], np.int32)
+    ref_record = np.empty(ref_ptr[n], np.int32)
+    used = np.empty(ref_ptr[n], np.bool_)
+    ptr = _pairing(n, tq, tu, tw, proper, own_ptr, ref_ptr, own_q, ref_q, ref_record, used)
+    del own_q, ref_q
+    total = int(ptr[n])
+    records = np.empty(total + 1, RECORD)
+    pairs = np.empty(total + 1, PAIR)
+    _write_pairs(n, tq, tu, tw, lay, proper, own_ptr, ref_ptr, ptr, ref_record, used, records,
+                 pairs)
+    return ptr, pairs, records
+
+
+@njit(cache=True, nogil=True)
+def _visit_counts(n, tu, tw, proper):
+    """:func:`_layout_table`'s first pass: ``(own_ptr, ref_ptr)``, the prefix sums of each
+    vertex's own visits (the triangles with it as a base on a side, ``(t, side)``) and references
+    (the proper triangles with it as second base)."""
+    n_tri = tu.shape[0]
     # Counts first (own visits and references per vertex), then the visits in triangle order,
     # then the pairing vertex by vertex, then the table in triangle order again (its blocks are
     # written where the front of the pass is: a vertex's triangles come together). The fields a
@@ -532,14 +641,12 @@ def _pair_table(n, tq, tu, tw, pos, rtol):
     # triangles of a pair comes first.
     # (np.empty and loops throughout: np.zeros, np.full, astype and slice copies would each
     # compile numba's generic array code for their dtype)
-    proper = np.empty(n_tri, np.bool_)
     own_ptr = np.empty(n + 1, np.int64)  # own visits: (t, side) with p the base on that side
     ref_ptr = np.empty(n + 1, np.int64)  # references: proper triangles with p as second base
     for i in range(n + 1):
         own_ptr[i] = 0
         ref_ptr[i] = 0
     for t in range(n_tri):
-        proper[t] = _layout(pos, t, tu[t] != tw[t], rtol)[0]
         own_ptr[tu[t] + 1] += 1
         if proper[t]:
             ref_ptr[tw[t] + 1] += 1
@@ -548,8 +655,15 @@ def _pair_table(n, tq, tu, tw, pos, rtol):
     for i in range(n):
         own_ptr[i + 1] += own_ptr[i]
         ref_ptr[i + 1] += ref_ptr[i]
-    own_q = np.empty(own_ptr[n], np.int32)  # the visits' targets, vertex by vertex
-    ref_q = np.empty(ref_ptr[n], np.int32)
+    return own_ptr, ref_ptr
+
+
+@njit(cache=True, nogil=True)
+def _pairing(n, tq, tu, tw, proper, own_ptr, ref_ptr, own_q, ref_q, ref_record, used):
+    """:func:`_layout_table`'s pairing: the visits' targets into ``own_q``, ``ref_q``, then
+    ``ref_record`` and ``used`` (each reference's record, and whether it completes an own one);
+    returns the table's block pointers ``ptr``."""
+    n_tri = tq.shape[0]
     own_fill = np.empty(n, np.int64)
     ref_fill = np.empty(n, np.int64)
     for i in range(n):
@@ -567,8 +681,6 @@ def _pair_table(n, tq, tu, tw, pos, rtol):
     # Partners by target, each reference used once: ref_record[j] is the record that reference
     # j completes (an own record of the same target), or its own edge-only record after the own
     # ones when there is none.
-    ref_record = np.empty(ref_ptr[n], np.int32)
-    used = np.empty(ref_ptr[n], np.bool_)
     for j in range(ref_ptr[n]):
         used[j] = False
     ptr = np.empty(n + 1, np.int32)
@@ -587,9 +699,18 @@ def _pair_table(n, tq, tu, tw, pos, rtol):
                 ref_record[j] = ptr[p] + n_own + extra
                 extra += 1
         ptr[p + 1] = ptr[p] + n_own + extra
+    return ptr
+
+
+@njit(cache=True, nogil=True)
+def _write_pairs(n, tq, tu, tw, lay, proper, own_ptr, ref_ptr, ptr, ref_record, used, records,
+                 pairs):
+    """:func:`_layout_table`'s last pass: the table written into ``records``, ``pairs``, in
+    triangle order."""
+    n_tri = tq.shape[0]
     total = ptr[n]
-    records = np.empty(total + 1, RECORD)
-    pairs = np.empty(total + 1, PAIR)
+    own_fill = np.empty(n, np.int64)
+    ref_fill = np.empty(n, np.int64)
     for r in range(total + 1):
         pairs[r].second = n
         pairs[r].length = np.inf
@@ -600,13 +721,15 @@ def _pair_table(n, tq, tu, tw, pos, rtol):
         own_fill[i] = own_ptr[i]
         ref_fill[i] = ref_ptr[i]
     for t in range(n_tri):
-        is_proper, length_u, length_w, base, qx, qy = _layout(pos, t, tu[t] != tw[t], rtol)
+        is_proper = proper[t]
+        length_u = lay[t, 0]
+        length_w = lay[t, 1]
         u = tu[t]
         w = tw[t]
         r = ptr[u] + (own_fill[u] - own_ptr[u])
         own_fill[u] += 1
         if is_proper:
-            _own_record(records, pairs, r, tq[t], w, length_u, base, qx, qy)
+            _own_record(records, pairs, r, tq[t], w, length_u, lay[t, 2], lay[t, 3], lay[t, 4])
             j = ref_fill[w]
             ref_fill[w] += 1
             other = ref_record[j]
@@ -619,7 +742,6 @@ def _pair_table(n, tq, tu, tw, pos, rtol):
                 r = ptr[w] + (own_fill[w] - own_ptr[w])
                 own_fill[w] += 1
                 _own_record(records, pairs, r, tq[t], n, length_w, 1.0, 0.0, -1.0)
-    return ptr, pairs, records
 
 
 @njit(cache=True, nogil=True, inline="always")
