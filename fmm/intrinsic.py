@@ -8,24 +8,20 @@ vertices. Measurements against tvb-gdist and :class:`fmm.MeshMarcher` are in
 """
 
 import numbers
-import threading
 import warnings
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from meshgeo import MeshWarning, as_mesh, tufted_delaunay
+from meshgeo import MeshWarning, as_mesh, as_vertex_indices, tufted_delaunay
 from meshgeo.tolerances import MOLLIFY_FACTOR, ZERO_AREA_RTOL
 
-from . import _intrinsic_table, _mesh_kernels
-from .mesh import _on_huge_pages  # the same table as MeshMarcher's: the same pages
+from . import _intrinsic_table
+from ._march_state import MarchState, checked_max_distance
 
 #: Stencil name -> split the acute corners whose cosine is below this (as MeshMarcher's).
 STENCILS = {"compact": 0.0, "wide": 2.0}
-_NO_INDEX = np.empty(0, np.int64)
-_NO_VALUE = np.empty(0)
-_SCALAR_INDEX = (int, np.int64, np.int32, np.intp)
 
 
 class IntrinsicMarcher:
@@ -164,46 +160,20 @@ class IntrinsicMarcher:
                 d = (v_cut[f[:, (c + 1) % 3]] - v_cut[f[:, (c + 2) % 3]]) / scale
                 fl[:, c] = np.sqrt((d * d).sum(axis=1)) + t.mollification
             extra = _intrinsic_table.face_triangles(f[loose], fl[loose])
-        self._table, self.n_split, self._order, self._rank = _intrinsic_table.build_cover_table(
+        table, self.n_split, self._order, rank = _intrinsic_table.build_cover_table(
             v_cut / scale, old[t.faces], _intrinsic_table.cover_lengths(t.face_lengths), t.twin,
             STENCILS[stencil], ZERO_AREA_RTOL, edges, edge_lengths, extra)
         self.n_copies = n_cut - n
         self.mollification = float(t.mollification) * scale
-        self._scale = scale
+        # MeshMarcher's march state: the table, the relabelling and unit, each thread's heap
+        self._march = MarchState(table, rank, scale)
         self._used = used
-        self._heaps = threading.local()  # each thread's heap and work arrays, kept
-        self._marches, self._table_moved = 0, False
         self.n_vertices = n
         self.n_flips = t.n_flips
         self.stencil = stencil
 
-    def _marching_table(self, marches=1):
-        """The table, on huge pages from the second march on (as :class:`fmm.MeshMarcher`'s)."""
-        self._marches += marches
-        if self._marches >= 2 and not self._table_moved:
-            self._table_moved = True
-            self._table = _on_huge_pages(self._table)
-        return self._table
-
-    def _heap(self):
-        """This thread's heap storage and work array (``keys, bits, nodes, state``)."""
-        heap = getattr(self._heaps, "arrays", None)
-        if heap is None:
-            capacity = _mesh_kernels.heap_capacity(self._table)
-            keys = np.empty(capacity)
-            heap = self._heaps.arrays = (keys, keys.view(np.int64), np.empty(capacity, np.int64),
-                                         np.empty(len(self._rank) + 1, np.int32))
-        return heap
-
-    def _sources(self, sources):
-        s = np.atleast_1d(np.asarray(sources))
-        if s.ndim != 1 or s.size == 0 or not np.issubdtype(s.dtype, np.integer):
-            raise ValueError(f"`sources` must be a vertex index or a non-empty 1-D int array; "
-                             f"got {sources!r}")
-        if s.min() < 0 or s.max() >= self.n_vertices:
-            raise ValueError(f"`sources` must lie in 0 .. {self.n_vertices - 1}; got "
-                             f"{s.min()} .. {s.max()}")
-        return np.ascontiguousarray(s, dtype=np.int64)
+    def _sources(self, sources, name="sources"):
+        return as_vertex_indices(sources, self.n_vertices, name)
 
     def distance(self, sources: npt.ArrayLike, *, max_distance: float = np.inf
                  ) -> npt.NDArray[np.float64]:
@@ -224,23 +194,8 @@ class IntrinsicMarcher:
         ValueError, TypeError
             Sources not vertex indices; ``max_distance`` negative, NaN or not a number.
         """
-        if isinstance(max_distance, bool) or not isinstance(max_distance, numbers.Real):
-            raise TypeError(f"`max_distance` must be a real number; got "
-                            f"{type(max_distance).__name__}")
-        if np.isnan(max_distance) or max_distance < 0:
-            raise ValueError(f"`max_distance` must be >= 0 (inf for no limit); got "
-                             f"{max_distance}")
-        index = sources
-        if type(index) in _SCALAR_INDEX and 0 <= index < self.n_vertices:
-            rows = self._rank[index:index + 1].astype(np.int64)  # the common call: no checks
-        else:
-            rows = self._rank[self._sources(sources)].astype(np.int64)
-        out = np.empty(len(self._rank))
-        _, keys, bits, nodes = _mesh_kernels.march(
-            self._marching_table(), _NO_VALUE, False, rows, float(max_distance) / self._scale,
-            _NO_INDEX, _NO_VALUE, np.empty(len(self._rank)), *self._heap(), self._rank,
-            self._scale, out)
-        self._heaps.arrays = (keys, bits, nodes, self._heaps.arrays[3])  # grown if it had to
+        max_distance = checked_max_distance(max_distance)
+        out = self._march.march(self._march.source_rows(sources, self.n_vertices), max_distance)
         return out[:self.n_vertices]
 
     def distances(self, sources: npt.ArrayLike | None = None) -> npt.NDArray[np.float64]:
@@ -256,10 +211,9 @@ class IntrinsicMarcher:
         distances : (k, n) float64 array
         """
         s = np.arange(self.n_vertices) if sources is None else self._sources(sources)
-        out = np.empty((len(s), len(self._rank)))
-        _mesh_kernels.march_rows(self._marching_table(len(s)), self._rank, _NO_VALUE, False,
-                                 np.ascontiguousarray(s, dtype=np.int64), out, self._scale,
-                                 np.zeros(1, np.bool_), *self._heap())
+        out = np.empty((len(s), len(self._march.rank)))
+        self._march.march_rows(self._march.marching_table(len(s)),
+                               np.ascontiguousarray(s, dtype=np.int64), out, np.zeros(1, np.bool_))
         return np.ascontiguousarray(out[:, :self.n_vertices])
 
     def farthest_points(self, n: int, *, first: int = 0, return_radius: bool = False) -> Any:
@@ -292,7 +246,7 @@ class IntrinsicMarcher:
         if not 1 <= int(n) <= n_eligible:
             raise ValueError(f"`n` must lie in 1 .. {n_eligible} (the vertices in some face); "
                              f"got {n}")
-        start = int(self._sources(first)[0])
+        start = int(self._sources(first, "first")[0])
         if not self._used[start]:
             raise ValueError(f"`first` = {start} is a vertex in no face; pick a mesh vertex")
         points = np.empty(int(n), np.int64)
@@ -301,9 +255,9 @@ class IntrinsicMarcher:
         radius[0] = np.inf
         eligible = self._used.copy()
         eligible[self.n_vertices:] = False  # the copies of cut vertices
-        n_table = len(self._rank)
-        _mesh_kernels.farthest_points(self._marching_table(int(n)), self._rank, _NO_VALUE, False,
-                                      eligible, points, radius, np.full(n_table, np.inf),
-                                      np.zeros(n_table, np.bool_), 0, int(n), *self._heap())
-        radius *= self._scale
+        n_table = len(self._march.rank)
+        self._march.farthest_points(self._march.marching_table(int(n)), eligible, points, radius,
+                                    np.full(n_table, np.inf), np.zeros(n_table, np.bool_), 0,
+                                    int(n))
+        radius *= self._march.scale
         return (points, radius) if return_radius else points

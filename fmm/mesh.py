@@ -10,10 +10,8 @@ and shortest paths down a distance field (:meth:`~MeshMarcher.trace_path`).
 """
 
 import functools
-import mmap
 import numbers
 import os
-import threading
 import warnings
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
@@ -38,6 +36,9 @@ from meshgeo import (
 from meshgeo.tolerances import ZERO_AREA_RTOL
 
 from . import _matrix_journal, _mesh_kernels, _mesh_matrix, _mesh_path_kernels, _mesh_table
+from ._march_state import NO_INDEX as _NO_INDEX
+from ._march_state import NO_VALUE as _NO_VALUE
+from ._march_state import MarchState, checked_max_distance
 from .exact import ExactGeodesics
 
 # Stencil name -> split the acute corners whose cosine is below this (see _mesh_table).
@@ -45,15 +46,9 @@ STENCILS = {"compact": 0.0, "wide": 2.0}
 # What `distance` and `distances` compute: fast marching, or the exact polyhedral distance.
 METHODS = ("fmm", "exact")
 _CACHE_PREFIX = "geodesic_matrix-"
-# Empty placeholders for the kernels' optional arguments (nothing can be written to them; a
-# read-only flag would give numba another type, another compilation).
-_NO_INDEX = np.empty(0, np.int64)
-_NO_VALUE = np.empty(0)
 # Vertices below all their neighbours that trace_path leaves along an edge before it calls the
 # field's minimum a local one (see MeshMarcher.trace_path, Notes).
 _MAX_EDGE_STEPS = 64
-# The scalar types of a source index that `distance` takes without the general checks.
-_SCALAR_INDEX = (int, np.int64, np.int32, np.intp)
 # What farthest point sampling returns: the points, and their radii with `return_radius`.
 _Samples = npt.NDArray[np.int64] | tuple[npt.NDArray[np.int64], npt.NDArray[np.float64]]
 
@@ -64,50 +59,6 @@ def _kernel_identity():
     whenever that code does (no hand-bumped version). This module and every ``fmm`` module it
     imports, followed by :func:`meshgeo.code_key`, so a new kernel module cannot be left out."""
     return code_key(__name__, extra=(ZERO_AREA_RTOL,))
-
-
-_HUGE_PAGE = 1 << 21
-# Tables from this size on are copied onto huge pages (see _on_huge_pages).
-_HUGE_PAGE_MIN_BYTES = 1 << 20
-
-
-def _on_huge_pages(arrays):
-    """Copies of 1-D ``arrays`` in one anonymous mapping backed by transparent huge pages (2 MiB),
-    or ``arrays`` themselves where the system has no ``MADV_HUGEPAGE`` or they are small.
-
-    The march reads its update table at scattered vertices' blocks: on 4 KiB pages a 3 MB table
-    spans some 800 pages, more than the first-level TLB holds, and the misses sit on the march's
-    dependency chains (FAUST, kernel CPU 0.94-0.965x with the table on huge pages, the same
-    values). The mapping is rounded up to whole huge pages: at most 2 MiB more memory.
-    """
-    advice = getattr(mmap, "MADV_HUGEPAGE", None)
-    sizes = [-(-a.nbytes // 64) * 64 for a in arrays]  # each array on its own cache lines
-    if advice is None or sum(sizes) < _HUGE_PAGE_MIN_BYTES:
-        return arrays
-    total = -(-sum(sizes) // _HUGE_PAGE) * _HUGE_PAGE
-    try:
-        # private, not shared: shared anonymous memory is shmem, which has its own huge page policy
-        buffer = mmap.mmap(-1, total + _HUGE_PAGE, flags=mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS)
-        start = -np.frombuffer(buffer, np.uint8, 1).ctypes.data % _HUGE_PAGE
-        buffer.madvise(advice, start, total)
-    except (OSError, ValueError, AttributeError):
-        return arrays
-    copies = []
-    for a, size in zip(arrays, sizes):
-        copy = np.frombuffer(buffer, a.dtype, a.shape[0], start)  # keeps the mapping alive
-        copy[:] = a
-        copies.append(copy)
-        start += size
-    return tuple(copies)
-
-
-def _max_distance(value):
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise TypeError(f"`max_distance` must be a real number; got {type(value).__name__}")
-    value = float(value)
-    if np.isnan(value) or value < 0:
-        raise ValueError(f"`max_distance` must be >= 0 (inf for no limit); got {value}")
-    return value
 
 
 def _max_steps(n_vertices, n_faces):
@@ -242,10 +193,8 @@ class MeshMarcher:
         table, self.n_split, _, self._rank = _mesh_table.build_update_table(
             unit_v, f, STENCILS[stencil], ZERO_AREA_RTOL, step
         )
-        self._table = table
-        self._marches, self._table_moved = 0, False  # the table moves onto huge pages (see
-        # _marching_table) from the second march on
-        self._heaps = threading.local()  # heap storage reused by each thread's marches
+        # the table, the relabelling and unit, each thread's heap (shared with IntrinsicMarcher)
+        self._march = MarchState(table, self._rank, scale)
         self._face_csr = None  # faces around each vertex, built by the first trace_path
         self._unit_vertices = None  # vertices / scale, kept from the first trace_path on
         self._exact: ExactGeodesics | None = None  # built by the first method="exact" call
@@ -257,7 +206,7 @@ class MeshMarcher:
         marched yet; each marching thread has its own; the heap holds the front, a few thousand
         items, as large as this thread's widest front so far). The mesh's arrays are the
         caller's when they were float64 and int64 already, and are not counted."""
-        keys, _, nodes, state = self._heap()  # the second is a view of the keys
+        keys, _, nodes, state = self._march.heap()  # the second is a view of the keys
         arrays: list[np.ndarray] = [*self._table, self._rank, self._used, keys, nodes, state]
         return int(sum(a.nbytes for a in arrays))
 
@@ -273,34 +222,10 @@ class MeshMarcher:
         slowness[self._rank] = as_vertex_field(cost, self.n_vertices, "cost", positive=True)
         return slowness, True
 
-    def _marching_table(self, marches=1):
-        """The update table for ``marches`` more marches: from the second march on a copy on huge
-        pages (see :func:`_on_huge_pages`; the copy costs a few milliseconds, which a one-off
-        march is spared)."""
-        self._marches += marches  # concurrent calls may miscount or copy twice: both harmless
-        if self._marches >= 2 and not self._table_moved:
-            self._table_moved = True
-            self._table = _on_huge_pages(self._table)
-        return self._table
-
-    def _heap(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64],
-                             npt.NDArray[np.int64], npt.NDArray[np.int32]]:
-        """This thread's heap storage and the march's work array (``keys``, ``bits``, ``nodes``,
-        ``state``; see ``_mesh_kernels.march``), kept between marches: a fresh ``state`` of the
-        mesh's size costs page faults at every march (4 % of a march at 655k vertices). The heap
-        holds the front, not the mesh: ``heap_capacity`` items at first, the grown arrays a march
-        returns kept (:meth:`_keep_heap`)."""
-        heap = getattr(self._heaps, "arrays", None)
-        if heap is None:
-            capacity = _mesh_kernels.heap_capacity(self._table)
-            keys = np.empty(capacity)
-            heap = self._heaps.arrays = (keys, keys.view(np.int64), np.empty(capacity, np.int64),
-                                         np.empty(self.n_vertices + 1, np.int32))
-        return heap
-
-    def _keep_heap(self, keys, bits, nodes):
-        """Keep the heap storage a march returned (grown if its front outgrew the old)."""
-        self._heaps.arrays = (keys, bits, nodes, self._heaps.arrays[3])
+    @property
+    def _table(self):
+        """The update table (the march state's: on huge pages from the second march on)."""
+        return self._march.table
 
     # ----------------------------------------------------------------------------- marching
     def distance(self, sources: npt.ArrayLike, *, cost: npt.ArrayLike | None = None,
@@ -349,27 +274,13 @@ class MeshMarcher:
         if method != "fmm":
             return self._exact_solver(method, cost).distance(sources, max_distance=max_distance,
                                                              stop_at=stop_at)
-        n = self.n_vertices
-        rank = self._rank
-        # The common call, one plain index (a Python or numpy integer), skips the general checks
-        # (6 us, 0.5% of a march on FAUST).
-        index = cast(int, sources)  # for type checkers only (a no-op)
-        if type(index) in _SCALAR_INDEX and 0 <= index < n:
-            rows = rank[index:index + 1]
-        else:
-            rows = rank[self._sources(sources)]
-        cost, weighted = self._slowness(cost)
+        rows = self._march.source_rows(sources, self.n_vertices)
+        slowness, weighted = self._slowness(cost)
         if max_distance is not np.inf:
-            max_distance = _max_distance(max_distance) / self._scale
-        stop_at = _NO_INDEX if stop_at is None else rank[self._sources(stop_at, "stop_at")]
-        out = np.empty(n)
-        # a fresh buffer of the distances in the table's labels (reused by the allocator: no page
-        # faults from the second march on, measured; 8 B a vertex less held per thread)
-        _, *heap = _mesh_kernels.march(self._marching_table(), cost, weighted, rows, max_distance,
-                                       stop_at, _NO_VALUE, np.empty(n), *self._heap(),
-                                       rank, self._scale, out)
-        self._keep_heap(*heap)
-        return out
+            max_distance = checked_max_distance(max_distance)
+        stop_at = (_NO_INDEX if stop_at is None
+                   else self._rank[self._sources(stop_at, "stop_at")])
+        return self._march.march(rows, max_distance, slowness, weighted, stop_at)
 
     def distances(self, sources: npt.ArrayLike | None = None, *, cost: npt.ArrayLike | None = None,
                   symmetric: bool = True, n_jobs: int | None = None, progress: bool = False,
@@ -581,7 +492,7 @@ class MeshMarcher:
         """Fill ``matrix[i]`` with the march from ``rows[i]`` for each ``i`` in ``todo``, its
         columns the vertices ``keep`` (all: None), on ``workers`` threads, ``chunk`` rows a block
         (default: chosen by ``run_rows``)."""
-        table, rank, scale = self._marching_table(len(todo)), self._rank, self._scale
+        march, table = self._march, self._march.marching_table(len(todo))
         direct = (keep is None and isinstance(matrix, np.ndarray)
                   and not isinstance(matrix, np.memmap) and len(todo) == len(rows))
 
@@ -596,13 +507,11 @@ class MeshMarcher:
                 matrix[index] = block if keep is None else block[:, keep]
                 return
             if direct:  # straight into the result
-                _mesh_kernels.march_rows(table, rank, slowness, weighted, rows[a:b], matrix[a:b],
-                                         scale, stop, *self._heap())
+                march.march_rows(table, rows[a:b], matrix[a:b], stop, slowness, weighted)
                 return
             index = todo[a:b]
             buffer = np.empty((b - a, self.n_vertices))
-            done = _mesh_kernels.march_rows(table, rank, slowness, weighted, rows[index], buffer,
-                                            scale, stop, *self._heap())
+            done = march.march_rows(table, rows[index], buffer, stop, slowness, weighted)
             if done == b - a:  # an interrupted block is not written
                 matrix[index] = buffer if keep is None else buffer[:, keep]
 
@@ -691,16 +600,15 @@ class MeshMarcher:
         radius[0] = np.inf
         limit = np.full(self.n_vertices, np.inf)
         chosen = np.zeros(self.n_vertices, np.bool_)
-        heap = self._heap()
         reporting = progress or callback is not None
         # One kernel call for all points, or about a hundred blocks when someone is watching.
         block = max(1, n // 100) if reporting else n
         with Progress(n, progress=progress, callback=callback, desc="farthest points") as bar:
-            table = self._marching_table(n)
+            table = self._march.marching_table(n)
             for begin in range(0, n, block):
                 end = min(begin + block, n)
-                _mesh_kernels.farthest_points(table, self._rank, slowness, weighted, eligible,
-                                              points, radius, limit, chosen, begin, end, *heap)
+                self._march.farthest_points(table, eligible, points, radius, limit, chosen,
+                                            begin, end, slowness, weighted)
                 bar.advance(end - begin)
         radius *= self._scale
         if return_radius:

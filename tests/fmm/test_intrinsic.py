@@ -173,10 +173,12 @@ def test_bad_input_is_refused(kwargs, error, match):
 
 def test_bad_sources_are_refused():
     m = IntrinsicMarcher(np.eye(3), [[0, 1, 2]])
-    with pytest.raises(ValueError, match="`sources` must lie in 0 .. 2"):
+    with pytest.raises(ValueError, match=r"`sources` must be in 0..2"):
         m.distance(3)
-    with pytest.raises(ValueError, match="`sources` must be"):
+    with pytest.raises(TypeError, match="`sources` must be integer vertex indices"):
         m.distance(0.5)
+    with pytest.raises(ValueError, match="`first` must be in 0..2"):
+        m.farthest_points(1, first=3)
 
 
 @pytest.mark.slow

@@ -477,25 +477,25 @@ def test_update_triangles_that_overflow_their_arrays_are_rebuilt_larger():
 def test_table_moved_onto_huge_pages_gives_the_same_marches(monkeypatch):
     # From the second march on the update table is a copy in a huge-page mapping (where the
     # system has one): the same values, so the same distances, with either table.
-    from fmm import mesh as mesh_module
+    from fmm import _march_state as state_module
 
     record = np.dtype([("a", "<i4"), ("b", "<f4")])
     arrays = (np.arange(300_000, dtype=np.int32), np.ones(70_000, record), np.arange(5.0))
-    copies = mesh_module._on_huge_pages(arrays)
+    copies = state_module._on_huge_pages(arrays)
     for array, copy in zip(arrays, copies):
         assert copy.dtype == array.dtype and copy.ctypes.data % 64 == 0
         np.testing.assert_array_equal(copy, array)
     small = (np.arange(10),)
-    assert mesh_module._on_huge_pages(small) is small
+    assert state_module._on_huge_pages(small) is small
 
     moved = []
-    real = mesh_module._on_huge_pages
+    real = state_module._on_huge_pages
 
     def spy(tables):
         moved.append(real(tables))
         return moved[-1]
 
-    monkeypatch.setattr(mesh_module, "_on_huge_pages", spy)
+    monkeypatch.setattr(state_module, "_on_huge_pages", spy)
     v, f = icosphere(4)
     marcher = MeshMarcher(v, f)
     first = marcher.distance(3)
