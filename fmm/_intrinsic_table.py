@@ -252,15 +252,57 @@ def face_triangles(faces, lengths):
     return tq[good], tu[good], tw[good], pos[good]
 
 
+def straight_bases(v, tq, tu, tw, pos, add, rtol):
+    """The point-source triangles ``(q; u, w)`` (``u != w``) whose base is longer than the
+    straight segment between its ends (``|v[u] - v[w]| + add``, ``add`` the mollification) by
+    more than ``rtol`` of it, with that base: ``w`` turned about ``q`` (its distance to ``q``
+    kept) until ``|u - w|`` is the segment's length; where no triangle has those sides
+    (``| |qu| - |qw| |`` above it), the triangle is made the bare edges ``(q; u, u)`` and
+    ``(q; w, w)`` of its layout lengths (each a path on the surface). Returns ``(tw, pos,
+    second)``, ``second`` the ``(tq, tu, tw, pos)`` of the second bare edges.
+
+    Why: :class:`fmm.MeshMarcher`'s update is bounded below by the straight distance to the
+    source because every base is a real edge, the straight segment between its ends: the
+    candidate sources at distances ``(T_u, T_w)`` from them lie on a circle about that segment.
+    A flipped edge of the cover is a geodesic bent over a fold (a boundary edge glued front to
+    back, a sharp dihedral angle of a soup) and longer than the segment; laid out straight, it
+    opens the angle at ``q`` and places the virtual source nearer ``q`` than any real candidate:
+    the open tetrahedron of ``tests/fmm/test_intrinsic.py`` had a distance 0.973 of the input edge
+    joining source and target, random soups down to 0.62 of the chord
+    (``docs/library/robust.md``)."""
+    ux, uy, wx, wy = pos[:, 0], pos[:, 1], pos[:, 2], pos[:, 3]
+    a_len, b_len = np.hypot(ux, uy), np.hypot(wx, wy)
+    base = np.hypot(wx - ux, wy - uy)
+    straight = np.linalg.norm(v[tu] - v[tw], axis=1) + add
+    bent = (tu != tw) & (base > straight * (1.0 + rtol))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cos0 = (a_len * a_len + b_len * b_len - straight * straight) / (2.0 * a_len * b_len)
+    turn = bent & (np.abs(cos0) <= 1.0)
+    bare = bent & ~turn
+    pos = pos.copy()
+    c, side = cos0[turn], np.sign(ux * wy - uy * wx)[turn]
+    sn = np.sqrt(np.maximum(0.0, 1.0 - c * c)) * side
+    ex, ey = ux[turn] / a_len[turn], uy[turn] / a_len[turn]
+    pos[turn, 2] = b_len[turn] * (ex * c - ey * sn)
+    pos[turn, 3] = b_len[turn] * (ey * c + ex * sn)
+    second = (tq[bare], tw[bare], tw[bare],
+              np.column_stack([wx[bare], wy[bare], wx[bare], wy[bare]]))
+    pos[bare, 2:] = pos[bare, :2]
+    return np.where(bare, tu, tw), pos, second
+
+
 def build_cover_table(v, faces, lengths, twin, wide_below, rtol, edges=None, edge_lengths=None,
-                      extra=None):
+                      extra=None, straight_rtol=None, straight_add=0.0):
     """``(table, n_split, order, rank)`` as :func:`fmm._mesh_table.build_update_table`, on a
     cover: ``faces`` (F, 3) vertex labels of ``v``, ``lengths`` (F, 3) (:func:`cover_lengths`),
     ``twin`` (3 F,) its gluing; ``v`` (n, 3) only orders the vertices
     (:func:`fmm._mesh_table.locality_order`). ``edges`` ((k, 2) labels) with ``edge_lengths``
     ((k,)), optional: paths on the surface added as edges both ways (the input mesh's edges,
     some flipped away in the cover). ``extra``, optional: more update triangles
-    ``(tq, tu, tw, pos)`` in ``v``'s labels (:func:`face_triangles` of the input's faces)."""
+    ``(tq, tu, tw, pos)`` in ``v``'s labels (:func:`face_triangles` of the input's faces).
+    ``straight_rtol``, optional: the cover's triangles get straight bases
+    (:func:`straight_bases` with ``straight_add``; ``v`` then the vertex positions in the
+    lengths' unit)."""
     n = v.shape[0]
     order, rank = _mt.locality_order(v)
     faces = np.ascontiguousarray(rank[faces])
@@ -269,6 +311,9 @@ def build_cover_table(v, faces, lengths, twin, wide_below, rtol, edges=None, edg
                                                  np.ascontiguousarray(twin, dtype=np.int64),
                                                  corners, float(wide_below))
     more = [] if extra is None else [(rank[extra[0]], rank[extra[1]], rank[extra[2]], extra[3])]
+    if straight_rtol is not None:  # the cover's bases made straight (see straight_bases)
+        tw, pos, second = straight_bases(v[order], tq, tu, tw, pos, straight_add, straight_rtol)
+        more.append(second)
     if edges is not None and len(edges):
         e = rank[np.asarray(edges)]
         r = np.concatenate([edge_lengths, edge_lengths])

@@ -22,6 +22,10 @@ from ._march_state import MarchState, checked_max_distance
 
 #: Stencil name -> split the acute corners whose cosine is below this (as MeshMarcher's).
 STENCILS = {"compact": 0.0, "wide": 2.0}
+#: A cover base longer than the straight segment between its ends (plus the mollification) by
+#: more than this, relative, is made straight (``_intrinsic_table.straight_bases``): above the
+#: rounding of the lengths, below any bend that matters (docs/library/robust.md).
+STRAIGHT_BASE_RTOL = 1e-6
 
 
 class IntrinsicMarcher:
@@ -48,6 +52,9 @@ class IntrinsicMarcher:
     loose_faces : bool, optional
         With the cut, also update the faces cut off at a non-manifold edge (or at one of
         several pairs) through their own plane from the edge's ends (default; see Notes).
+    straight_bases : bool, optional
+        Make the base of each update triangle the straight segment between its ends where the
+        cover's edge there is longer (default; see Notes). Off only to measure the difference.
 
     Attributes
     ----------
@@ -82,9 +89,15 @@ class IntrinsicMarcher:
     face is then reached from the ends of its edge, as in :class:`fmm.MeshMarcher` (the tufted
     cover glues a fin between the faces beside it, and its flips made paths across the edge go
     round the fin): such faces keep their own update triangle in their input plane beside the
-    cover's. Unlike :class:`fmm.MeshMarcher`'s, the distances are not bounded below by the
-    straight 3-D distance: on random soups, whose vertices have angle sums far above 2π, some
-    are below it (``docs/library/robust.md``); on FAUST with slivers and fins none is. Both
+    cover's. A flipped edge of the cover can be a geodesic bent over a fold (a boundary edge,
+    whose two sides the cover glues, or a sharp dihedral angle), longer than the straight segment
+    between its ends; as the base of an update triangle it placed the virtual source too near
+    the target, below the straight distance (random soups: down to 0.62 of it). Such a base is
+    made the straight segment (the triangle's other two sides kept), as every base of
+    :class:`fmm.MeshMarcher` is a real edge; then no distance is below the straight 3-D distance
+    to the source beyond the float32 rounding of the table (1000 random soups in space: none
+    below ``1 - 1e-6`` of it; nearly flat soups, grazing updates: up to ``1e-5`` below, as
+    :class:`fmm.MeshMarcher`'s ``3e-6``; ``docs/library/robust.md``). Both
     sheets of a manifold part give the same update triangles, kept once: on a mesh whose cover
     needs no flip (an icosphere) the distances are :class:`fmm.MeshMarcher`'s, bitwise. A vertex
     in no face is unreachable (``inf``) unless a source.
@@ -101,7 +114,7 @@ class IntrinsicMarcher:
     def __init__(self, vertices: npt.ArrayLike, faces: npt.ArrayLike, *,
                  mollify_factor: float = MOLLIFY_FACTOR, stencil: str = "wide",
                  input_edges: bool = True, cut_non_manifold: bool = True,
-                 loose_faces: bool = True) -> None:
+                 loose_faces: bool = True, straight_bases: bool = True) -> None:
         v, f = as_mesh(vertices, faces)
         if isinstance(mollify_factor, (bool, np.bool_)) or not isinstance(
                 mollify_factor, (int, float, np.integer, np.floating)):
@@ -162,7 +175,8 @@ class IntrinsicMarcher:
             extra = _intrinsic_table.face_triangles(f[loose], fl[loose])
         table, self.n_split, self._order, rank = _intrinsic_table.build_cover_table(
             v_cut / scale, old[t.faces], _intrinsic_table.cover_lengths(t.face_lengths), t.twin,
-            STENCILS[stencil], ZERO_AREA_RTOL, edges, edge_lengths, extra)
+            STENCILS[stencil], ZERO_AREA_RTOL, edges, edge_lengths, extra,
+            STRAIGHT_BASE_RTOL if straight_bases else None, float(t.mollification))
         self.n_copies = n_cut - n
         self.mollification = float(t.mollification) * scale
         # MeshMarcher's march state: the table, the relabelling and unit, each thread's heap
