@@ -121,7 +121,7 @@ def _gdist_error(marcher, v, f, sources):
 def test_slivers_and_fins_at_least_as_accurate_as_mesh_marcher():
     # a bumpy icosphere(4) (2562 vertices) with 73 slivers of aspect 1e6 (neighbours fold) and,
     # apart, 102 fins; mean relative error against tvb-gdist over 3 sources, measured: slivers
-    # 0.542e-3 against MeshMarcher's 0.612e-3 (0.89), fins 0.480e-3 against 0.491e-3 (0.98;
+    # 0.540e-3 against MeshMarcher's 0.613e-3 (0.88), fins 0.480e-3 against 0.491e-3 (0.98;
     # without the cut along non-manifold edges 0.500e-3, 1.02, so this fails without it)
     require_oracle("gdist")
     v, f = _bumpy_icosphere()
