@@ -40,6 +40,12 @@ BRIDGE_NORMAL_NEIGHBORS = 6
 #: 083; ``docs/library/robust.md``): mean error 4.7 % -> 3.6 % over the five with the opposite-
 #: normal cut; 6 normal neighbours or no slope weight flip more of the body (08-10 % of the points
 #: against the mesh's orientation instead of 5-8 %).
+#: A fan triangle is dropped when its plane is tilted from the tangent plane at one of its
+#: corners (6-neighbour normals) by more than ``arccos(FACE_ALIGNMENT)`` (57°): the shortcuts
+#: between parts that touch are such triangles. Measured on 22 FAUST poses (every fifth, and
+#: 047, 083; ``docs/library/robust.md``): the ratio to potpourri3d's error 0.48 -> 0.39 on their
+#: mean, 10 -> 2 of them above 0.5 (0.45 -> 0.39 at 0.5, 0.40 at 0.6, 0.41 at 0.65).
+FACE_ALIGNMENT = 0.55
 ORIENT_NORMAL_NEIGHBORS = 8
 ORIENT_GRAPH_NEIGHBORS = 10
 ORIENT_SLOPE_WEIGHT = 5.0
@@ -47,7 +53,8 @@ ORIENT_SLOPE_WEIGHT = 5.0
 
 def cloud_triangles(points: npt.ArrayLike, n_neighbors: int = N_NEIGHBORS, *,
                     max_slope: float | None = BRIDGE_SLOPE,
-                    cut_opposite: bool = False) -> npt.NDArray[np.int64]:
+                    cut_opposite: bool = False,
+                    min_alignment: float | None = None) -> npt.NDArray[np.int64]:
     """The distinct triangles of the union of a cloud's local tangent Delaunay fans, bridges cut.
 
     :func:`meshgeo.intrinsic.point_cloud_faces` holds most triangles about three times (once
@@ -58,7 +65,10 @@ def cloud_triangles(points: npt.ArrayLike, n_neighbors: int = N_NEIGHBORS, *,
     the split-off points come back, or, if that is not enough, all of them). With
     ``cut_opposite``, the normals are then oriented consistently (:func:`oriented_normals`) and a
     triangle two of whose corners have opposite normals (two sheets facing each other) is dropped
-    too, with the same safety net.
+    too, with the same safety net. With ``min_alignment``, last, a triangle whose unit normal
+    ``n_t`` has ``|n_t · n_i| < min_alignment`` at one of its corners ``i`` (the 6-neighbour
+    normals) is dropped, with the same safety net: the shortcuts between parts that touch
+    (thighs, a hand on a hip) are tilted against both parts' tangent planes.
 
     Parameters
     ----------
@@ -70,6 +80,9 @@ def cloud_triangles(points: npt.ArrayLike, n_neighbors: int = N_NEIGHBORS, *,
         In ``(0, 1]``; ``None`` keeps every triangle.
     cut_opposite : bool
         Also cut the triangles between oppositely oriented normals.
+    min_alignment : float or None
+        In ``(0, 1]``: also cut the triangles tilted from a corner's tangent plane by more than
+        ``arccos(min_alignment)``; ``None``: not.
 
     Returns
     -------
@@ -88,6 +101,11 @@ def cloud_triangles(points: npt.ArrayLike, n_neighbors: int = N_NEIGHBORS, *,
     if max_slope is not None and not (isinstance(max_slope, (int, float, np.floating))
                                       and 0.0 < float(max_slope) <= 1.0):
         raise ValueError(f"`max_slope` must be a number in (0, 1] or None; got {max_slope!r}")
+    if min_alignment is not None and not (
+            isinstance(min_alignment, (int, float, np.floating))
+            and not isinstance(min_alignment, bool) and 0.0 < float(min_alignment) <= 1.0):
+        raise ValueError(f"`min_alignment` must be a number in (0, 1] or None; got "
+                         f"{min_alignment!r}")
     p, k = as_point_cloud(points, n_neighbors)
     faces = np.unique(np.sort(point_cloud_faces(p, k), axis=1), axis=0)
     if max_slope is None or len(p) <= BRIDGE_NORMAL_NEIGHBORS:
@@ -106,6 +124,13 @@ def cloud_triangles(points: npt.ArrayLike, n_neighbors: int = N_NEIGHBORS, *,
         for a, b in ((0, 1), (1, 2), (2, 0)):
             opposite |= np.einsum("ij,ij->i", n[faces[:, a]], n[faces[:, b]]) < 0.0
         faces = _cut(faces, opposite, len(p))
+    if min_alignment is not None:
+        t = np.cross(p[faces[:, 1]] - p[faces[:, 0]], p[faces[:, 2]] - p[faces[:, 0]])
+        t /= np.maximum(np.linalg.norm(t, axis=1), 1e-300)[:, None]
+        tilted = np.zeros(len(faces), dtype=bool)
+        for c in range(3):
+            tilted |= np.abs(np.einsum("ij,ij->i", t, normals[faces[:, c]])) < min_alignment
+        faces = _cut(faces, tilted, len(p))
     return faces
 
 
@@ -212,8 +237,9 @@ class PointCloudMarcher:
     there that touch it), the union of those triangles is taken once each, and
     :class:`fmm.MeshMarcher` marches on that non-manifold mesh (point-source updates, edge
     updates where a triangle gives none), after the triangles that bridge two sheets of the
-    surface are cut (steep sides against small-neighbourhood normals, and corners of opposite
-    oriented normals, see :func:`cloud_triangles`).
+    surface are cut (steep sides against small-neighbourhood normals, corners of opposite
+    oriented normals, and triangles tilted against a corner's tangent plane, see
+    :func:`cloud_triangles`).
 
     Parameters
     ----------
@@ -229,12 +255,17 @@ class PointCloudMarcher:
         Also cut the fan triangles between points whose consistently oriented normals
         (:func:`oriented_normals`) are opposite: two sheets facing each other across a gap
         (default ``True``). Needs ``max_slope``; ignored without it.
+    min_alignment : float or None, optional
+        Cut, last, the fan triangles tilted from the tangent plane at a corner by more than
+        ``arccos(min_alignment)`` (:func:`cloud_triangles`; default ``FACE_ALIGNMENT = 0.55``,
+        57°): the shortcuts between parts that touch. Needs ``max_slope``; ``None``: not.
 
     Raises
     ------
     ValueError, TypeError
         As :func:`spectral.point_cloud_laplacian` (NaN, duplicates, too few points, a single
-        point, points on a line, a bad ``n_neighbors``), and for ``max_slope`` outside (0, 1].
+        point, points on a line, a bad ``n_neighbors``), and for ``max_slope`` or
+        ``min_alignment`` outside (0, 1].
 
     Notes
     -----
@@ -257,11 +288,13 @@ class PointCloudMarcher:
     """
 
     def __init__(self, points: npt.ArrayLike, *, n_neighbors: int = MARCH_NEIGHBORS,
-                 max_slope: float | None = BRIDGE_SLOPE, cut_opposite: bool = True) -> None:
+                 max_slope: float | None = BRIDGE_SLOPE, cut_opposite: bool = True,
+                 min_alignment: float | None = FACE_ALIGNMENT) -> None:
         p, k = as_point_cloud(points, n_neighbors)
         if not isinstance(cut_opposite, (bool, np.bool_)):
             raise TypeError(f"`cut_opposite` must be a bool; got {type(cut_opposite).__name__}")
-        faces = cloud_triangles(p, k, max_slope=max_slope, cut_opposite=bool(cut_opposite))
+        faces = cloud_triangles(p, k, max_slope=max_slope, cut_opposite=bool(cut_opposite),
+                                min_alignment=min_alignment)
         with warnings.catch_warnings():  # degenerate fans propagate along their edges only
             warnings.simplefilter("ignore", MeshWarning)
             self._marcher = MeshMarcher(p, faces, stencil=STENCIL)

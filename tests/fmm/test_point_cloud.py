@@ -113,10 +113,11 @@ def faust():
 
 @pytest.mark.slow
 def test_faust_cloud_against_exact_mesh_geodesics_and_potpourri3d(faust):
-    # mean relative error against tvb-gdist on the mesh (6 sources): measured 2.5 % for the march
-    # (4.0 % with the slope cut only, 5.0 % with nothing cut), 6.0 % for potpourri3d's
-    # PointCloudHeatSolver; what remains is where the pose brings two parts within a sample
-    # spacing (the fans bridge them). The target: at most half of potpourri3d's
+    # mean relative error against tvb-gdist on the mesh (6 sources): measured 2.3 % for the march
+    # (2.5 % without the tilted cut, 4.0 % with the slope cut only, 5.0 % with nothing cut),
+    # 6.0 % for potpourri3d's PointCloudHeatSolver; what remains is where the pose brings two
+    # parts within a sample spacing (the fans bridge them). The target: at most half of
+    # potpourri3d's
     from validation.gdist_oracle import gdist_distance
 
     pp3d = require_oracle("potpourri3d")
@@ -134,6 +135,27 @@ def test_faust_cloud_against_exact_mesh_geodesics_and_potpourri3d(faust):
     assert np.mean(ours) <= 0.5 * np.mean(theirs)
     assert np.mean(ours) < 0.8 * np.mean(before)
     assert ours[0] < 0.5 * theirs[0]
+
+
+@pytest.mark.slow
+def test_faust_pose_with_touching_parts():
+    # tr_reg_025 (the arms near the body): mean relative error against tvb-gdist, 6 sources,
+    # measured 2.50 % with the cut of tilted triangles, 3.68 % without, potpourri3d 6.88 %
+    # (ratios 0.36 and 0.53; docs/library/robust.md has 22 poses)
+    from validation.gdist_oracle import gdist_distance
+
+    pp3d = require_oracle("potpourri3d")
+    require_oracle("gdist")
+    v, f = read_mesh(data_file("faust", "tr_reg_025.off"))
+    marcher, untilted = PointCloudMarcher(v), PointCloudMarcher(v, min_alignment=None)
+    heat = pp3d.PointCloudHeatSolver(v)
+    ours, before, theirs = [], [], []
+    for s in (0, 1000, 2500, 4000, 5500, 6800):
+        exact = gdist_distance(v, f, [s])
+        ours.append(_mean_relative_error(marcher.distance(s), exact, s))
+        before.append(_mean_relative_error(untilted.distance(s), exact, s))
+        theirs.append(_mean_relative_error(heat.compute_distance(s), exact, s))
+    assert np.mean(ours) <= 0.45 * np.mean(theirs) < np.mean(before) * 0.9
 
 
 def _facing_sheets(gap, n=30, seed=0):
@@ -198,6 +220,10 @@ def test_oriented_normals_of_a_sphere_and_a_folded_strip():
     (_sphere(40), {"max_slope": 0.0}, ValueError, "`max_slope` must be a number in \\(0, 1\\]"),
     (_sphere(40), {"max_slope": "0.5"}, ValueError, "`max_slope` must be a number"),
     (_sphere(40), {"cut_opposite": 1}, TypeError, "`cut_opposite` must be a bool"),
+    (_sphere(40), {"min_alignment": 0.0}, ValueError,
+     "`min_alignment` must be a number in \\(0, 1\\]"),
+    (_sphere(40), {"min_alignment": True}, ValueError, "`min_alignment` must be a number"),
+    (_sphere(40), {"min_alignment": 1.5}, ValueError, "`min_alignment` must be a number"),
 ])
 def test_bad_input_is_refused_naming_the_argument(points, kwargs, error, match):
     with pytest.raises(error, match=match):
