@@ -44,7 +44,7 @@ BRIDGE_NORMAL_NEIGHBORS = 6
 #: corners (6-neighbour normals) by more than ``arccos(FACE_ALIGNMENT)`` (57°): the shortcuts
 #: between parts that touch are such triangles. Measured on 22 FAUST poses (every fifth, and
 #: 047, 083; ``docs/library/robust.md``): the ratio to potpourri3d's error 0.48 -> 0.39 on their
-#: mean, 10 -> 2 of them above 0.5 (0.45 -> 0.39 at 0.5, 0.40 at 0.6, 0.41 at 0.65).
+#: mean, 10 -> 2 of them above 0.5 (0.41 at 0.65; on 13 of them 0.51 -> 0.44 at 0.5 and 0.6).
 FACE_ALIGNMENT = 0.55
 ORIENT_NORMAL_NEIGHBORS = 8
 ORIENT_GRAPH_NEIGHBORS = 10
