@@ -96,8 +96,8 @@ class IntrinsicMarcher:
     made the straight segment (the triangle's other two sides kept), as every base of
     :class:`fmm.MeshMarcher` is a real edge; then no distance is below the straight 3-D distance
     to the source beyond the float32 rounding of the table (1000 random soups in space: none
-    below ``1 - 1e-6`` of it; nearly flat soups, grazing updates: up to ``1e-5`` below, as
-    :class:`fmm.MeshMarcher`'s ``3e-6``; ``docs/library/robust.md``). Both
+    below ``1 - 1e-6`` of it; nearly flat soups, grazing updates: ``1.5e-5`` below at worst,
+    :class:`fmm.MeshMarcher` ``3e-6``; ``docs/library/robust.md``). Both
     sheets of a manifold part give the same update triangles, kept once: on a mesh whose cover
     needs no flip (an icosphere) the distances are :class:`fmm.MeshMarcher`'s, bitwise. A vertex
     in no face is unreachable (``inf``) unless a source.
