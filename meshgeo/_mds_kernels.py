@@ -1,6 +1,6 @@
 """Private numba kernels of :mod:`meshgeo.mds`: spherical MDS's stress and gradient, and
 great-circle distances, a row of pairs at a time, so that no ``(n, n)`` temporary is made (the
-NumPy forms held about ten of them: 90 bytes a pair of points in the ``mds`` command).
+NumPy forms held about ten of them).
 
 No checks here: ``U`` is C-contiguous ``(n, 3)`` float64 of unit rows, ``D`` C-contiguous
 ``(n, n)`` float64, symmetric with a zero diagonal (the wrapper's checks). Each kernel does the

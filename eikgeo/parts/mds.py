@@ -69,8 +69,9 @@ DEGENERATE_FACES_WARNING = r"\d+ of \d+ faces are degenerate"
 FLATTENING_WARNING = r"spherical_mds: the fitted radius"
 
 #: Memory of the part on one mesh (measured, docs/memory.md): the float64 all-pairs geodesic
-#: matrix and MDS's work on it (bytes a pair of vertices), a per-vertex part and a fixed base.
-MEMORY_PER_PAIR = 90
+#: matrix, one recomputed matrix at a time and the marcher's work (bytes a pair of vertices; 23
+#: measured at 10 242 vertices), a per-vertex part and a fixed base.
+MEMORY_PER_PAIR = 32
 MEMORY_PER_VERTEX = 2_000
 MEMORY_BASE = 250 << 20
 
