@@ -382,7 +382,13 @@ def _put_layout(tq, tu, tw, lay, proper, rtol, t, q, u, w, ux, uy, wx, wy):
     tq[t] = q
     tu[t] = u
     tw[t] = w
-    is_proper, length_u, length_w, base, qx, qy = _layout_of(ux, uy, wx, wy, u != w, rtol)
+    _store_layout(lay, proper, t, ux, uy, wx, wy, u != w, rtol)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _store_layout(lay, proper, t, ux, uy, wx, wy, two_sided, rtol):
+    """``lay[t]`` and ``proper[t]`` from :func:`_layout_of` of the triangle's positions."""
+    is_proper, length_u, length_w, base, qx, qy = _layout_of(ux, uy, wx, wy, two_sided, rtol)
     proper[t] = is_proper
     lay[t, 0] = length_u
     lay[t, 1] = length_w
@@ -576,14 +582,8 @@ def _layouts(tu, tw, pos, rtol):
     lay = np.empty((n_tri, 5), np.float32)
     proper = np.empty(n_tri, np.bool_)
     for t in range(n_tri):
-        is_proper, length_u, length_w, base, qx, qy = _layout_of(pos[t, 0], pos[t, 1], pos[t, 2],
-                                                                pos[t, 3], tu[t] != tw[t], rtol)
-        proper[t] = is_proper
-        lay[t, 0] = length_u
-        lay[t, 1] = length_w
-        lay[t, 2] = base
-        lay[t, 3] = qx
-        lay[t, 4] = qy
+        _store_layout(lay, proper, t, pos[t, 0], pos[t, 1], pos[t, 2], pos[t, 3], tu[t] != tw[t],
+                      rtol)
     return lay, proper
 
 
