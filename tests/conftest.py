@@ -87,3 +87,16 @@ def swap_part_module(monkeypatch, name, module_name):
 
     monkeypatch.setitem(registry.BY_NAME, name,
                         dataclasses.replace(registry.BY_NAME[name], module=module_name))
+
+
+def random_soup(seed, n, m, flat=False):
+    """``(v, f)``: ``n`` standard-normal points and ``m`` faces of three distinct random points
+    each (a triangle soup: non-manifold edges, repeated faces, loose vertices); ``flat`` scales
+    z by 1e-7 (slivers and zero-area faces). ``seed`` is a seed or a ``numpy`` Generator."""
+    rng = np.random.default_rng(seed)
+    v = rng.standard_normal((n, 3))
+    f = np.array([rng.choice(n, 3, replace=False) for _ in range(m)])
+    if flat:
+        v[:, 2] *= 1e-7
+    return v, f
+

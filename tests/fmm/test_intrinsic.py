@@ -11,7 +11,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from fmm import IntrinsicMarcher, MeshMarcher
 from meshgeo import MeshWarning, grid_mesh, icosphere, read_mesh
-from tests.conftest import data_file, require_oracle
+from tests.conftest import data_file, random_soup, require_oracle
 from validation.bench.robust import squeezed, with_fins
 
 
@@ -270,11 +270,7 @@ def test_random_soups_are_never_below_the_straight_distance(seed, n, m, flat):
     # intersection of the point-source update magnifies the float32 rounding of the table
     # (6e-8) up to 1e-5 (1300 flat soups: 14 below 1 - 1e-6, worst 1.5e-5 below; MeshMarcher
     # on the same soups 9 below, worst 3.2e-6 below): 1e-4 there.
-    rng = np.random.default_rng(seed)
-    v = rng.standard_normal((n, 3))
-    f = np.array([rng.choice(n, 3, replace=False) for _ in range(m)])
-    if flat:
-        v[:, 2] *= 1e-7
+    v, f = random_soup(seed, n, m, flat)
     d = IntrinsicMarcher(v, f).distances()
     chord = np.linalg.norm(v[:, None] - v[None], axis=2)
     reach = np.isfinite(d)
@@ -290,11 +286,7 @@ def test_random_soups(seed, n, m, flat):
     # mollification of each); the straight distance as a lower bound: the test below. Not
     # asserted: scale invariance, which near-ties (the pairing at a non-manifold edge, the
     # flips) break on 9 of 600 soups scaled by 1e-30 or 1e30 (docs/library/robust.md)
-    rng = np.random.default_rng(seed)
-    v = rng.standard_normal((n, 3))
-    f = np.array([rng.choice(n, 3, replace=False) for _ in range(m)])
-    if flat:  # nearly planar: slivers and zero-area faces, mollified
-        v[:, 2] *= 1e-7
+    v, f = random_soup(seed, n, m, flat)  # flat: slivers and zero-area faces, mollified
     marcher = IntrinsicMarcher(v, f)
     d = marcher.distances()
     assert np.all(np.diag(d) == 0) and not np.isnan(d).any() and (d >= 0).all()

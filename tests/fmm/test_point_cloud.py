@@ -106,6 +106,27 @@ def test_cloud_triangles_are_distinct_sorted_rows():
     assert len(np.unique(faces, axis=0)) == len(faces)
 
 
+#: sources of the FAUST cloud tests, spread over the body
+CLOUD_SOURCES = (0, 1000, 2500, 4000, 5500, 6800)
+
+
+def _cloud_errors(v, f, marcher, variant):
+    """Mean relative errors against tvb-gdist on the mesh ``(v, f)``, a source of
+    `CLOUD_SOURCES` each: ``marcher``'s, ``variant``'s and potpourri3d's PointCloudHeatSolver's."""
+    from validation.gdist_oracle import gdist_distance
+
+    pp3d = require_oracle("potpourri3d")
+    require_oracle("gdist")
+    heat = pp3d.PointCloudHeatSolver(v)
+    ours, other, theirs = [], [], []
+    for s in CLOUD_SOURCES:
+        exact = gdist_distance(v, f, [s])
+        ours.append(_mean_relative_error(marcher.distance(s), exact, s))
+        other.append(_mean_relative_error(variant.distance(s), exact, s))
+        theirs.append(_mean_relative_error(heat.compute_distance(s), exact, s))
+    return ours, other, theirs
+
+
 @pytest.fixture(scope="module")
 def faust():
     return read_mesh(data_file("faust", "tr_reg_000.off"))
@@ -118,20 +139,9 @@ def test_faust_cloud_against_exact_mesh_geodesics_and_potpourri3d(faust):
     # 6.0 % for potpourri3d's PointCloudHeatSolver; what remains is where the pose brings two
     # parts within a sample spacing (the fans bridge them). The issue's target: at most half of
     # potpourri3d's
-    from validation.gdist_oracle import gdist_distance
-
-    pp3d = require_oracle("potpourri3d")
-    require_oracle("gdist")
     v, f = faust
-    marcher = PointCloudMarcher(v)
-    slope_only = PointCloudMarcher(v, cut_opposite=False)
-    heat = pp3d.PointCloudHeatSolver(v)
-    ours, before, theirs = [], [], []
-    for s in (0, 1000, 2500, 4000, 5500, 6800):
-        exact = gdist_distance(v, f, [s])
-        ours.append(_mean_relative_error(marcher.distance(s), exact, s))
-        before.append(_mean_relative_error(slope_only.distance(s), exact, s))
-        theirs.append(_mean_relative_error(heat.compute_distance(s), exact, s))
+    ours, before, theirs = _cloud_errors(v, f, PointCloudMarcher(v),
+                                         PointCloudMarcher(v, cut_opposite=False))
     assert np.mean(ours) <= 0.5 * np.mean(theirs)
     assert np.mean(ours) < 0.8 * np.mean(before)
     assert ours[0] < 0.5 * theirs[0]
@@ -142,19 +152,9 @@ def test_faust_pose_with_touching_parts():
     # tr_reg_025 (the arms near the body): mean relative error against tvb-gdist, 6 sources,
     # measured 2.50 % with the cut of tilted triangles, 3.68 % without, potpourri3d 6.88 %
     # (ratios 0.36 and 0.53; docs/library/robust.md has 22 poses)
-    from validation.gdist_oracle import gdist_distance
-
-    pp3d = require_oracle("potpourri3d")
-    require_oracle("gdist")
     v, f = read_mesh(data_file("faust", "tr_reg_025.off"))
-    marcher, untilted = PointCloudMarcher(v), PointCloudMarcher(v, min_alignment=None)
-    heat = pp3d.PointCloudHeatSolver(v)
-    ours, before, theirs = [], [], []
-    for s in (0, 1000, 2500, 4000, 5500, 6800):
-        exact = gdist_distance(v, f, [s])
-        ours.append(_mean_relative_error(marcher.distance(s), exact, s))
-        before.append(_mean_relative_error(untilted.distance(s), exact, s))
-        theirs.append(_mean_relative_error(heat.compute_distance(s), exact, s))
+    ours, before, theirs = _cloud_errors(v, f, PointCloudMarcher(v),
+                                         PointCloudMarcher(v, min_alignment=None))
     assert np.mean(ours) <= 0.45 * np.mean(theirs) < np.mean(before) * 0.9
 
 

@@ -18,7 +18,7 @@ from spectral import (
     robust_laplacian,
     shape_dna,
 )
-from tests.conftest import data_file, require_oracle
+from tests.conftest import data_file, random_soup, require_oracle
 from tests.spectral.meshes import random_rotation
 from validation.sampling import sample_surface
 
@@ -237,11 +237,7 @@ def test_random_clouds_give_sound_matrices(seed, n, k, kind):
 @given(seed=st.integers(0, 2**31 - 1), n=st.integers(4, 14), m=st.integers(1, 40),
        flat=st.booleans())
 def test_random_soups_give_sound_matrices(seed, n, m, flat):
-    rng = np.random.default_rng(seed)
-    v = rng.standard_normal((n, 3))
-    if flat:
-        v[:, 2] *= 1e-7
-    f = np.array([rng.choice(n, 3, replace=False) for _ in range(m)])
+    v, f = random_soup(seed, n, m, flat)
     used = np.unique(f)
     L, M = robust_laplacian(v, f)
     L, M = L[used][:, used], M[used][:, used]

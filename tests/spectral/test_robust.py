@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from meshgeo import MeshWarning, icosphere, read_mesh
 from spectral import barycenter_vertex_mass_matrix, laplacian, robust_laplacian
-from tests.conftest import data_file, require_oracle
+from tests.conftest import data_file, random_soup, require_oracle
 from tests.spectral.meshes import bumpy_sphere, random_rotation, sliver_surface
 
 MATRIX_RTOL = 1e-10
@@ -64,10 +64,6 @@ def _sliver_sphere(aspect=1e6):
     return v, np.asarray(f)
 
 
-def _soup(rng, n, m):
-    v = rng.standard_normal((n, 3))
-    f = np.array([rng.choice(n, 3, replace=False) for _ in range(m)])
-    return v, f
 
 
 def _two_components():
@@ -94,7 +90,7 @@ def _adversarial():
         "zero-area (collinear) face": collinear,
         "zero-area face on coincident points": coincident,
         "two components": _two_components(),
-        "soup": _soup(rng, 10, 40),
+        "soup": random_soup(rng, 10, 40),
     }
 
 
@@ -221,7 +217,7 @@ def test_adversarial_inputs_equal_robust_laplacian(name):
 def test_random_non_manifold_soups_equal_robust_laplacian(seed):
     # 12 vertices, 30 faces: edges of up to ~6 faces, some faces duplicated (ties in the angular
     # order, decided as geometry-central decides them)
-    v, f = _soup(np.random.default_rng(seed), 12, 30)
+    v, f = random_soup(np.random.default_rng(seed), 12, 30)
     L, M = robust_laplacian(v, f)
     L2, M2 = _oracle(v, f)
     assert _rel(L, L2) < MATRIX_RTOL and _rel(M, M2) < MATRIX_RTOL
@@ -451,7 +447,7 @@ def test_relabelling_vertices_permutes_the_matrices(rng):
        flat=st.booleans())
 def test_random_soups_are_sound_and_match_the_oracle(seed, n, m, flat):
     rng = np.random.default_rng(seed)
-    v, f = _soup(rng, n, m)
+    v, f = random_soup(rng, n, m)
     if flat:  # nearly planar: slivers and near-cocircular quads
         v[:, 2] *= 1e-7
     L, M = robust_laplacian(v, f)
