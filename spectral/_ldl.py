@@ -4,6 +4,7 @@ One :class:`ShiftedPencil` per pencil: it fixes the fill-reducing ordering and t
 factorization once, then :meth:`ShiftedPencil.factor` costs one numeric pass per shift.
 """
 
+import threading
 import time
 
 import numpy as np
@@ -37,6 +38,8 @@ def minimum_degree_ordering(pattern):
 
 _STRUCTURES: dict = {}  # pattern digest -> symbolic analysis; FAUST's 100 poses share one pattern
 _STRUCTURES_KEPT = 8
+_STRUCTURES_LOCK = threading.Lock()
+_BUILDING: dict = {}  # pattern digest -> the lock held while its analysis is made
 #: From this many unknowns the pencil is ordered by nested dissection (:mod:`spectral._ordering`)
 #: and factored by the multifrontal kernel; below, SuperLU's minimum degree and the up-looking
 #: kernel, whose results the meshes of the assignment (FAUST: 6890 vertices) keep to the bit.
@@ -85,20 +88,30 @@ class _Structure:
             (self.sup_ptr, self.below_ptr, self.below, self.children, self.l_ptr,
              self.stack_size, self.front_size) = _k.supernodal_symbolic(
                 n, self.parent, self.l_ptr, self.col_ptr, self.row_idx, RELAX)
+            # the factor's row indices, shared by every factorization of this pattern
+            self.l_idx = np.empty(int(self.l_ptr[-1]), dtype=_index_dtype(n))
+            _k.supernodal_row_indices(self.sup_ptr, self.below_ptr, self.below, self.l_ptr,
+                                      self.l_idx)
         else:
             self.source = upper.data.astype(np.int64) - 1
         self.seconds = time.perf_counter() - started
 
     def numeric(self, values, l_idx, l_val, d):
         """Factor the permuted values (in the order of ``source``) into ``l_idx``, ``l_val``,
-        ``d``; ``(negative, zero)`` pivots."""
+        ``d``; ``(negative, zero)`` pivots. The supernodal path writes no ``l_idx``: its row
+        indices are the structure's (``self.l_idx``, the one to pass)."""
         if self.supernodal:
             return _k.multifrontal_ldl(self.n, self.sup_ptr, self.below_ptr, self.below,
                                        self.children, self.col_ptr, self.row_idx, values,
-                                       self.l_ptr, l_idx, l_val, d, self.stack_size,
-                                       self.front_size)
+                                       self.l_ptr, l_val, d, self.stack_size, self.front_size)
         return _k.ldl_numeric(self.n, self.col_ptr, self.row_idx, values, self.parent,
                               self.l_ptr, l_idx, l_val, d)
+
+
+def _index_dtype(n):
+    """Row indices of a factor: 4-byte ones, less memory traffic per solve (measured 1.47 ->
+    1.27 ms, cold cache)."""
+    return np.int32 if n < 2**31 else np.int64
 
 
 def _permuted_triangle(index, perm, *, upper):
@@ -110,15 +123,26 @@ def _permuted_triangle(index, perm, *, upper):
 
 
 def _symbolic(union):
-    """The :class:`_Structure` of a pattern, cached by its digest."""
+    """The :class:`_Structure` of a pattern, cached by its digest.
+
+    Thread-safe: pencils of one pattern built at once on several threads (the spectral part's
+    two Laplacians side by side) wait for one analysis and share it (its ordering, 2.3 s, and
+    its memory) instead of each making its own; different patterns are analysed in parallel.
+    """
     key = content_key(union.shape[0], union.indptr.astype(np.int64),
                       union.indices.astype(np.int64))
-    if key in _STRUCTURES:
-        return _STRUCTURES[key]
-    structure = _Structure(union)
-    if len(_STRUCTURES) >= _STRUCTURES_KEPT:
-        _STRUCTURES.pop(next(iter(_STRUCTURES)))
-    _STRUCTURES[key] = structure
+    with _STRUCTURES_LOCK:
+        building = _BUILDING.setdefault(key, threading.Lock())
+    with building:
+        with _STRUCTURES_LOCK:
+            if key in _STRUCTURES:
+                return _STRUCTURES[key]
+        structure = _Structure(union)
+        with _STRUCTURES_LOCK:
+            if len(_STRUCTURES) >= _STRUCTURES_KEPT:
+                _STRUCTURES.pop(next(iter(_STRUCTURES)))
+            _STRUCTURES[key] = structure
+            _BUILDING.pop(key, None)
     return structure
 
 
@@ -147,8 +171,9 @@ class ShiftedPencil:
     def factor(self, shift):
         """Numeric LDLᵀ of ``L − shift M``; a :class:`ShiftedFactor`."""
         values = self.stiffness_values - shift * self.mass_values
-        # 4-byte row indices: less memory traffic per solve (measured 1.47 -> 1.27 ms, cold cache)
-        l_idx = np.empty(self.factor_nnz, dtype=np.int32 if self.n < 2**31 else np.int64)
+        structure = self.structure
+        l_idx = (structure.l_idx if structure.supernodal
+                 else np.empty(self.factor_nnz, dtype=_index_dtype(self.n)))
         l_val = np.empty(self.factor_nnz)
         d = np.zeros(self.n)
         started = time.perf_counter()
@@ -174,21 +199,15 @@ class ShiftedFactor:
         self.negative = int(negative)
         self.singular = bool(zero)
 
-    def solve(self, rhs):
-        """``(L − σ M)⁻¹ rhs`` for an (n,) or (n, b) array."""
+    def solve(self, rhs, *, overwrite=False):
+        """``(L − σ M)⁻¹ rhs`` for an (n,) or (n, b) array; with ``overwrite`` a C-contiguous
+        float64 ``rhs`` is solved in place (and returned), saving an (n, b) array (0.37 GB for
+        the 70 columns of a Ritz block at 655k vertices)."""
         rhs = np.asarray(rhs, dtype=np.float64)
-        block = rhs.reshape(self.pencil.n, -1)
-        width = block.shape[1]
-        lanes = _k.LANES
-        if width % lanes:  # the kernel solves groups of eight columns: pad with zeros
-            padded = np.zeros((self.pencil.n, width + lanes - width % lanes))
-            padded[:, :width] = block
-            block = padded
-        else:
-            block = np.ascontiguousarray(block)
-        out = np.empty_like(block)
+        # any width: the kernel zero-fills the lanes of a last, partial group of eight itself
+        block = np.ascontiguousarray(rhs.reshape(self.pencil.n, -1))
+        in_place = overwrite and np.shares_memory(block, rhs)
+        out = block if in_place else np.empty_like(block)
         p = self.pencil
         _k.ldl_solve(p.n, p.perm, p.l_ptr, self.l_idx, self.l_val, self.d, block, out)
-        if out.shape[1] != width:
-            out = out[:, :width].copy()
         return out.reshape(rhs.shape)

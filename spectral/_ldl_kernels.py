@@ -196,33 +196,47 @@ def _sweeps16(n, l_ptr, l_idx, l_val, d, x):
 
 @njit(cache=True, nogil=True)
 def ldl_solve(n, perm, l_ptr, l_idx, l_val, d, rhs, out):
-    """``out = A⁻¹ rhs`` for (n, b) C-contiguous blocks with ``b`` a multiple of 8,
+    """``out = A⁻¹ rhs`` for (n, b) C-contiguous blocks (any ``b``),
     ``A[perm][:, perm] = L D Lᵀ``.
 
     Sixteen columns at a time (then eight), each entry of L loaded once per group and applied to
     a whole row of the group as one vector operation: the forward sweep scatters row j, the
     backward one gathers into row j (``(x_j / d_j) − Σ l_ij x_i``, the sum in the order of the
     factor's entries). Every column gets the same operations in the same order whatever the
-    group width, so its solution does not depend on ``b`` or on its place in the block.
+    group width, so its solution does not depend on ``b`` or on its place in the block. The
+    groups are those of ``b`` rounded up to a multiple of eight; the lanes of a last, partial
+    group start at zero and are not stored (no padded copy of ``rhs`` or ``out``: at 655k
+    vertices a Ritz block of 70 columns is 0.37 GB). ``out`` may be ``rhs`` (a group's columns
+    are all read before any is written).
     """
     b = rhs.shape[1]
-    x16 = np.empty(n * WIDE_LANES if b >= WIDE_LANES else 0)
-    x8 = np.empty(n * LANES if b % WIDE_LANES else 0)  # for a last group of eight
+    padded = (b + LANES - 1) // LANES * LANES
+    x16 = np.empty(n * WIDE_LANES if padded >= WIDE_LANES else 0)
+    x8 = np.empty(n * LANES if padded % WIDE_LANES else 0)  # for a last group of eight
     g = 0
     while g < b:
-        lanes = WIDE_LANES if b - g >= WIDE_LANES else LANES
+        lanes = WIDE_LANES if padded - g >= WIDE_LANES else LANES
+        live = min(lanes, b - g)
         x = x16 if lanes == WIDE_LANES else x8
-        for i in range(n):
-            src = perm[i]
-            for c in range(lanes):
-                x[lanes * i + c] = rhs[src, g + c]
+        if live == lanes:
+            for i in range(n):
+                src = perm[i]
+                for c in range(lanes):
+                    x[lanes * i + c] = rhs[src, g + c]
+        else:
+            for i in range(n):
+                src = perm[i]
+                for c in range(live):
+                    x[lanes * i + c] = rhs[src, g + c]
+                for c in range(live, lanes):
+                    x[lanes * i + c] = 0.0
         if lanes == WIDE_LANES:
             _sweeps16(n, l_ptr, l_idx, l_val, d, x)
         else:
             _sweeps8(n, l_ptr, l_idx, l_val, d, x)
         for i in range(n):
             dst = perm[i]
-            for c in range(lanes):
+            for c in range(live):
                 out[dst, g + c] = x[lanes * i + c]
         g += lanes
 
@@ -467,12 +481,13 @@ STRIP = 256
 
 @njit(cache=True, nogil=True)
 def multifrontal_ldl(n, sup_ptr, below_ptr, below, children, lower_ptr, lower_idx, values,
-                     l_ptr, l_idx, l_val, d, stack_size, front_size):
-    """Numeric LDLᵀ (no pivoting) by the multifrontal method; fills ``l_idx``, ``l_val`` (strict
-    lower L, CSC by ``l_ptr``) and ``d`` in place; returns ``(negative, zero)`` as
-    :func:`ldl_numeric`. The matrix is its lower triangle in CSC (``lower_ptr``, ``lower_idx``,
-    ``values``); fronts are column-major, updated by panels of :data:`PANEL` columns, the trailing
-    part by matrix products (BLAS) strip by strip."""
+                     l_ptr, l_val, d, stack_size, front_size):
+    """Numeric LDLᵀ (no pivoting) by the multifrontal method; fills ``l_val`` (strict lower L,
+    CSC by ``l_ptr``, its row indices those of :func:`supernodal_row_indices`) and ``d`` in
+    place; returns ``(negative, zero)`` as :func:`ldl_numeric`. The matrix is its lower
+    triangle in CSC (``lower_ptr``, ``lower_idx``, ``values``); fronts are column-major, updated
+    by panels of :data:`PANEL` columns, the trailing part by matrix products (BLAS) strip by
+    strip."""
     n_super = len(sup_ptr) - 1
     relpos = np.empty(n, dtype=np.int64)
     front = np.empty(front_size)
@@ -555,11 +570,9 @@ def multifrontal_ldl(n, sup_ptr, below_ptr, below, children, lower_ptr, lower_id
             inv = 1.0 / dc
             p = l_ptr[j]
             for i in range(c + 1, nc):
-                l_idx[p] = first + i
                 l_val[p] = front[i + c * m] * inv
                 p += 1
             for t in range(nb):
-                l_idx[p] = below[b0 + t]
                 l_val[p] = front[nc + t + c * m] * inv
                 p += 1
         if nb > 0:  # push the update matrix (lower triangle, column-major)
@@ -573,3 +586,24 @@ def multifrontal_ldl(n, sup_ptr, below_ptr, below, children, lower_ptr, lower_id
                     stack[dst + a] = front[src + a - bb]
             used += nb * nb
     return negative, 0
+
+
+@njit(cache=True, nogil=True)
+def supernodal_row_indices(sup_ptr, below_ptr, below, l_ptr, l_idx):
+    """Fill ``l_idx`` with the row indices of the supernodal factor (CSC by ``l_ptr``): column
+    ``c`` of a supernode holds the supernode's rows after ``c``, then its rows ``below``, in
+    the order :func:`multifrontal_ldl` stores their values. They depend on the structure only,
+    so every factorization of a pattern shares them (186 MB at 655k vertices)."""
+    for s in range(len(sup_ptr) - 1):
+        first = sup_ptr[s]
+        nc = sup_ptr[s + 1] - first
+        b0 = below_ptr[s]
+        nb = below_ptr[s + 1] - b0
+        for c in range(nc):
+            p = l_ptr[first + c]
+            for i in range(c + 1, nc):
+                l_idx[p] = first + i
+                p += 1
+            for t in range(nb):
+                l_idx[p] = below[b0 + t]
+                p += 1

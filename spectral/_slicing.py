@@ -533,16 +533,19 @@ class _Problem:
         # iteration stalls at ‖Lφ − λMφ‖/‖Lφ‖ ~ 1e-10 without it); then Rayleigh–Ritz with L
         # separates λ that share a μ (either side of the shifts) and any cluster it mixes.
         take = converged
-        ritz = factors[0].solve(self.apply_mass(basis @ s[:, take]))
+        # in place where the argument is a temporary (the solve's, the triangular solve's), so
+        # that the extraction holds at most two (n, ~count) blocks beside the basis: at 655k
+        # vertices, k = 50, the peak of a spectrum 4.13 → 3.67 → … GB (session 12)
+        ritz = factors[0].solve(self.apply_mass(basis @ s[:, take]), overwrite=True)
         if len(factors) == 2 and factors[1] is not factors[0]:
             # the whole product T₁T₂, not T₁ alone: T₁ would amplify what is left along the
             # eigenvectors just below the slice (nearer σ₁) in the pairs of its upper part; FAUST
             # poses 0, 1, 25, 50, 77: ‖ΦᵀMΦ − I‖ 3.0, 1.4, 1.7, 4.0, 1.8e-10 → 0.49, 0.22,
             # 0.47, 1.1, 4.5e-10, and pose 77 refines 24 pairs instead of splitting a slice
-            ritz = factors[1].solve(self.apply_mass(ritz))
+            ritz = factors[1].solve(self.apply_mass(ritz), overwrite=True)
         gram = ritz.T @ self.apply_mass(ritz)
         chol = np.linalg.cholesky(0.5 * (gram + gram.T))
-        ritz = sl.solve_triangular(chol, ritz.T, lower=True).T
+        ritz = sl.solve_triangular(chol, ritz.T, lower=True, overwrite_b=True).T
         projected = ritz.T @ (self.work_stiffness @ ritz)
         lam, z = np.linalg.eigh(0.5 * (projected + projected.T))
         inside = (lam >= lower) & (lam < upper)

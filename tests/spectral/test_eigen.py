@@ -87,14 +87,15 @@ def test_inertia_counts_match_dense(bumpy, rng):
 
 def test_block_solves_do_not_depend_on_the_block_width(bumpy, rng):
     # groups of 16 and 8 columns (vector kernels): a column's solution is the same bits alone,
-    # padded to 8, or at any place of a wider block, and solves the system
+    # in a last, partial group (its other lanes zero-filled by the kernel, not copied), or at
+    # any place of a wider block, and solves the system
     v, f = bumpy
     L, M = laplacian(v, f), _mass(v, f)
     factor = ShiftedPencil(L, M).factor(7.5)
     rhs = rng.standard_normal((len(v), 40))
     block = factor.solve(rhs)
     assert np.linalg.norm((L - 7.5 * M) @ block - rhs) < 1e-9 * np.linalg.norm(rhs)
-    for width in (1, 8, 24):
+    for width in (1, 5, 8, 13, 24, 37):
         for start in (0, 40 - width):
             assert np.array_equal(factor.solve(rhs[:, start:start + width]),
                                   block[:, start:start + width])
