@@ -535,7 +535,8 @@ class _Problem:
         take = converged
         # in place where the argument is a temporary (the solve's, the triangular solve's), so
         # that the extraction holds at most two (n, ~count) blocks beside the basis: at 655k
-        # vertices, k = 50, the peak of a spectrum 4.13 → 3.67 → … GB (session 12)
+        # vertices, k = 50, the peak of a spectrum 4.13 → 3.47 GB with the shared row indices
+        # of spectral._ldl (session 12)
         ritz = factors[0].solve(self.apply_mass(basis @ s[:, take]), overwrite=True)
         if len(factors) == 2 and factors[1] is not factors[0]:
             # the whole product T₁T₂, not T₁ alone: T₁ would amplify what is left along the

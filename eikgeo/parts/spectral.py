@@ -20,6 +20,8 @@ Sign convention: ``L = D − W`` is positive semi-definite, so ``M⁻¹ L f ≈ 
 """
 
 import argparse
+import ctypes
+import threading
 import time
 from pathlib import Path
 
@@ -308,16 +310,94 @@ def compute_band(m, classes, band_ks, k_max, cache_dir, n_jobs, spectra, timings
     delta[source] = 1.0
     functions = {"delta": delta, "distance": fmm.geodesic_distance(v, f, [source])}
     band = {}
+    found = class_spectra(v, f, k_max, classes, cache_dir, n_jobs)
     for cls in classes:
-        clock = time.perf_counter()
-        evals, evecs = _mesh_cache.spectrum(v, f, k_max, cls, cache_dir, n_jobs=n_jobs)
-        timings[f"{m.name}_{cls}_k{k_max}"] = round(time.perf_counter() - clock, 3)
+        (evals, evecs), seconds = found[cls]
+        timings[f"{m.name}_{cls}_k{k_max}"] = seconds
         spectra[m.name, cls, "full"] = (evals, evecs)
         L = spectral.laplacian(v, f, cls)
         for fname, values in functions.items():
             approx = {k: spectral.band_limited(values, evecs, mass, k) for k in band_ks}
             band[cls, fname] = (approx, (L @ values) / mass)
     return {"mesh": m, "mass": mass, "source": source, "functions": functions, "band": band}
+
+
+def class_spectra(v, f, k, classes, cache_dir, n_jobs):
+    """``{cls: ((evals, evecs), seconds)}``: the first ``k`` eigenpairs of each Laplacian of
+    ``classes`` (:func:`eikgeo.runtime.mesh_cache.spectrum`) and the wall seconds each took.
+
+    Two Laplacians and ``n_jobs`` ≥ 2: the two spectra are computed side by side, on threads of
+    their own with ``n_jobs // 2`` solver threads each (the solver's kernels release the GIL). A
+    spectrum of fewer than about 90 pairs is one slice, solved on one thread whatever ``n_jobs``:
+    side by side, the 655k-vertex icosphere's two k = 50 spectra take the wall time of one
+    (``docs/library/spectral.md``, session 12). As many slices run at once as one after the
+    other (``n_jobs``), so the memory held by the Krylov bases is that of ``n_jobs`` slices
+    either way. The results do not depend on ``n_jobs`` (to the last bit).
+    """
+    n_jobs = meshgeo.resolve_n_jobs(n_jobs)
+
+    def one(cls, jobs):
+        clock = time.perf_counter()
+        spectrum = _mesh_cache.spectrum(v, f, k, cls, cache_dir, n_jobs=jobs)
+        return spectrum, round(time.perf_counter() - clock, 3)
+
+    if len(classes) < 2 or n_jobs < 2:
+        return {cls: one(cls, n_jobs) for cls in classes}
+    jobs = max(1, n_jobs // len(classes))
+    # one BLAS thread throughout (the solver asks for it inside anyway): the solver's own
+    # threadpool_limits, entered and left on two threads at once, would otherwise restore each
+    # other's settings in the wrong order
+    with meshgeo.limited_threads(1):
+        found = side_by_side([lambda cls=cls: one(cls, jobs) for cls in classes])
+    return dict(zip(classes, found))
+
+
+class _Call(threading.Thread):
+    """A thread running ``call()``; keeps its result or the exception it raised."""
+
+    def __init__(self, call):
+        super().__init__(daemon=True, name="eikgeo-spectrum")
+        self.call, self.result, self.error = call, None, None
+
+    def run(self):
+        try:
+            self.result = self.call()
+        except BaseException as exc:  # handed to the waiting thread, which raises it
+            self.error = exc
+
+    def interrupt(self):
+        """Raise ``KeyboardInterrupt`` in the thread at its next Python step (a numba kernel
+        call, such as a factorization, finishes first): what Ctrl-C does to the main thread."""
+        if self.is_alive() and self.ident is not None:
+            ctypes.pythonapi.PyThreadState_SetAsyncExc(ctypes.c_ulong(self.ident),
+                                                       ctypes.py_object(KeyboardInterrupt))
+
+
+def side_by_side(calls):
+    """The results of the zero-argument ``calls``, each run on a thread of its own, in order.
+
+    Ctrl-C (a ``KeyboardInterrupt`` of the waiting thread) is passed on to the threads still
+    running, so that a spectrum stops as promptly as it does when computed in the main thread
+    (the solver checks at every factorization and block step), and raised once they have
+    stopped. The first exception of a call is raised once every call has ended.
+    """
+    threads = [_Call(call) for call in calls]
+    for thread in threads:
+        thread.start()
+    try:
+        for thread in threads:
+            while thread.is_alive():
+                thread.join(0.2)
+    except BaseException:
+        for thread in threads:
+            thread.interrupt()
+        for thread in threads:
+            thread.join()
+        raise
+    for thread in threads:
+        if thread.error is not None:
+            raise thread.error
+    return [thread.result for thread in threads]
 
 
 def band_numbers(b, classes):
@@ -350,11 +430,10 @@ def compute(meshes, pairs, curvature_idx, band_idx, classes, band_ks, cache_dir,
     for i in paired:
         m = meshes[i]
         masses[i] = spectral.barycenter_vertex_mass_matrix(m.v, m.f).diagonal()
-        for cls in classes:
-            clock = time.perf_counter()
-            spectra[m.name, cls, "pair"] = _mesh_cache.spectrum(m.v, m.f, N_COMPARED, cls,
-                                                                cache_dir, n_jobs=n_jobs)
-            timings[f"{m.name}_{cls}_k{N_COMPARED}"] = round(time.perf_counter() - clock, 3)
+        found = class_spectra(m.v, m.f, N_COMPARED, classes, cache_dir, n_jobs)
+        for cls, (spectrum, seconds) in found.items():
+            spectra[m.name, cls, "pair"] = spectrum
+            timings[f"{m.name}_{cls}_k{N_COMPARED}"] = seconds
         bar.advance()
     cosines = {}
     for a, b in pairs:

@@ -1,6 +1,9 @@
 """Part 6 (spectral figures): contract and the numbers the answers are written from."""
 
+import _thread
 import re
+import threading
+import time
 
 import meshio
 import numpy as np
@@ -249,3 +252,57 @@ def test_each_mesh_curvature_is_computed_once(tmp_path, monkeypatch):
     back = meshio.read(tmp_path / "out" / "spectral" / "ball_fields.ply")
     v, f = meshgeo.read_mesh(tmp_path / "ball.ply")
     assert np.allclose(back.point_data["mean_curvature"], curvature(v, f, "half_cotangent"))
+
+
+def test_two_laplacians_are_solved_side_by_side(monkeypatch):
+    # one slice (k < ~90) runs on one thread whatever n_jobs: the two spectra of --cls both run
+    # at once, n_jobs // 2 threads each; the barrier is broken (an error) if they run in turn
+    v, f = meshgeo.icosphere(2)
+    barrier, jobs = threading.Barrier(2, timeout=20), []
+    spectrum = spectral_figures._mesh_cache.spectrum
+
+    def meeting(v, f, k, cls, cache_dir, n_jobs):
+        jobs.append(n_jobs)
+        barrier.wait()
+        return spectrum(v, f, k, cls, cache_dir, n_jobs=n_jobs)
+
+    monkeypatch.setattr(spectral_figures._mesh_cache, "spectrum", meeting)
+    both = spectral_figures.class_spectra(v, f, 10, spectral_figures.CLASSES, None, 4)
+    assert jobs == [2, 2]
+    monkeypatch.setattr(spectral_figures._mesh_cache, "spectrum", spectrum)
+    for cls in spectral_figures.CLASSES:  # the same bits as one after the other on one thread
+        alone = spectral_figures.class_spectra(v, f, 10, (cls,), None, 1)[cls][0]
+        assert all(np.array_equal(a, b) for a, b in zip(both[cls][0], alone))
+
+
+def test_ctrl_c_stops_the_calls_running_side_by_side():
+    # Ctrl-C reaches the main thread only; side_by_side passes it on to its threads (a spectrum
+    # stops at its next factorization or block step, as it does in the main thread)
+    steps = [0, 0]
+
+    def busy(i):
+        def call():
+            for _ in range(2000):  # 20 s at most, should the interrupt not arrive
+                steps[i] += 1
+                time.sleep(0.01)
+            return i
+        return call
+
+    timer = threading.Timer(0.3, _thread.interrupt_main)
+    timer.start()
+    started = time.perf_counter()
+    with pytest.raises(KeyboardInterrupt):
+        spectral_figures.side_by_side([busy(0), busy(1)])
+    assert time.perf_counter() - started < 5.0
+    assert not [t for t in threading.enumerate() if t.name == "eikgeo-spectrum" and t.is_alive()]
+    assert 0 < steps[0] < 2000 and 0 < steps[1] < 2000
+
+
+def test_side_by_side_returns_in_order_and_raises_a_call_error():
+    assert spectral_figures.side_by_side([lambda: 1, lambda: 2]) == [1, 2]
+
+    def bad():
+        raise ValueError("no spectrum")
+
+    with pytest.raises(ValueError, match="no spectrum"):
+        spectral_figures.side_by_side([lambda: 1, bad])
