@@ -145,7 +145,7 @@ class MeshMarcher:
     Cost: O(n log n) a march, the precomputation O(m). One marcher may serve several threads.
     Memory: the marcher holds about 398 bytes a vertex with ``"wide"`` (the update table 388, the
     relabelling, one thread's work array and its heap, which holds the front: a few kB; see
-    :attr:`nbytes`) and 206 with ``"compact"``; its construction peaks at about 1.1 kB a vertex
+    :attr:`nbytes`) and 206 with ``"compact"``; its construction peaks at about 1.0 kB a vertex
     (``docs/library/mesh.md``, Big meshes and Session 11).
 
     Non-manifold edges, boundaries and degenerate faces stop the unfolding there (the corner keeps
