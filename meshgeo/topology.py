@@ -278,10 +278,21 @@ def connected_components(faces: npt.ArrayLike, n_vertices: int | None = None
     -----
     Faces sharing only a vertex are in the same component (connectivity through vertices).
     """
-    adjacency = vertex_adjacency(faces, n_vertices)
+    f = _as_faces_any(faces)
+    if len(f) == 0:
+        adjacency = vertex_adjacency(f, n_vertices)  # its message for no faces
+    else:
+        # the faces' edges as they are, repeats and all: the components need no unique edge
+        # list (vertex_adjacency's sort of the edges took 0.8 s of CPU at 1.31 million faces)
+        n = int(f.max()) + 1 if n_vertices is None else int(n_vertices)
+        if n <= f.max():
+            raise ValueError(f"`n_vertices` must exceed the largest face index {f.max()}; "
+                             f"got {n}")
+        rows, cols = f.ravel(), f[:, [1, 2, 0]].ravel()
+        adjacency = sp.csr_matrix((np.ones(len(rows), np.int8), (rows, cols)), shape=(n, n))
     n = adjacency.shape[0]
     referenced = np.zeros(n, dtype=bool)
-    referenced[np.asarray(faces).ravel()] = True
+    referenced[f.ravel()] = True
     _, raw = _csgraph_components(adjacency, directed=False)
     labels = np.full(n, -1, dtype=np.int64)
     # Renumber the components of referenced vertices by first appearance (smallest index first).

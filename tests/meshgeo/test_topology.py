@@ -173,3 +173,20 @@ def test_unique_rows_matches_numpy(rng, high):
     got = _unique_rows(rows, return_index=True, return_inverse=True, return_counts=True)
     for e, g in zip(expected, got):
         np.testing.assert_array_equal(np.reshape(e, -1), np.reshape(g, -1))
+
+
+@settings(max_examples=50, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(3, 30), m=st.integers(1, 30))
+def test_components_equal_those_of_the_adjacency(seed, n, m):
+    from scipy.sparse.csgraph import connected_components as csgraph_components
+
+    rng = np.random.default_rng(seed)
+    f = rng.integers(0, n, size=(m, 3))  # repeated indices (degenerate faces) included
+    count, labels = connected_components(f, n)
+    used = np.unique(f)
+    _, raw = csgraph_components(vertex_adjacency(f, n), directed=False)
+    assert count == len(np.unique(raw[used]))
+    assert (labels[np.setdiff1d(np.arange(n), used)] == -1).all()
+    # the same partition of the used vertices
+    pairs = np.c_[labels[used], raw[used]]
+    assert len(np.unique(pairs, axis=0)) == count
