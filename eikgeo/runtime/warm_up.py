@@ -42,6 +42,11 @@ def _warm_mesh():
     fmm.geodesic_matrix(v, f, np.arange(0, len(v), 5, dtype=np.int64), n_jobs=1)  # some sources
     fmm.farthest_point_sampling(v, f, 4, return_radius=True)  # fps
     fmm.farthest_point_sampling(v, f, 4, cost=np.ones(len(v)), return_radius=True)
+    import meshgeo  # mds's embedding kernels, after the marches the part runs first
+
+    D = meshgeo.great_circle_distances(v, n_jobs=1)
+    meshgeo.spherical_mds(D, max_iter=1, n_jobs=1)
+    meshgeo.spherical_mds(D, radius="fit", max_iter=1, n_jobs=1)
 
 
 def _warm_spectral():
@@ -180,7 +185,7 @@ REPORT_KERNEL_MODULES = {
     "fmm": ("_exact_kernels", "_grid_kernels", "_heap", "_mesh_kernels", "_mesh_table",
             "_path_kernels", "_volume_kernels"),
     "spectral": ("_ldl_kernels", "_operator_kernels"),
-    "meshgeo": ("_intrinsic_kernels",),
+    "meshgeo": ("_intrinsic_kernels", "_mds_kernels"),
 }
 
 _DECORATOR = re.compile(r"@[\w.]*jit\(([^)]*)\)")

@@ -28,6 +28,19 @@ def test_every_warm_up_runs():
         function()
 
 
+def test_the_mesh_warm_up_compiles_the_mds_kernels(tmp_path):
+    """The mds part's embedding kernels are in the mesh group's warm-up (in a cold report the
+    part compiled them itself: 3 s), so numba's cache holds them after it alone."""
+    import subprocess
+
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    subprocess.run([sys.executable, "-c", "from eikgeo.runtime.warm_up import WARM_UPS; "
+                    "WARM_UPS['mesh']()"], env=env, check=True, timeout=600)
+    for name in ("stress_and_gradient", "radius_sums", "great_circle"):
+        assert any(tmp_path.rglob(f"_mds_kernels.{name}-*.nbi")), name
+    assert any(tmp_path.rglob("_mesh_kernels.*.nbi"))
+
+
 def test_warm_up_order_skips_what_the_run_compiles_first():
     by = parts.BY_NAME
     assert warm_up_order(parts.report_parts()) == ("paths", "mesh", "spectral", "volume")
