@@ -13,8 +13,9 @@ faces on FAUST with 300 fins). The grouping into the table is ``_mesh_table``'s;
 put in locality order by their input positions.
 
 Both sheets of a manifold part of the cover give the same corner triangles; each distinct one is
-kept once (:func:`_distinct_triangles`), so the table of a closed manifold mesh whose cover needs
-no flip is MeshMarcher's own.
+kept once (:func:`_distinct_triangles`), and an input edge's bare edge is left out where the
+table has that edge already, no longer (:func:`_covered_mask`), so the table of a closed
+manifold mesh whose cover needs no flip is MeshMarcher's own, bitwise.
 """
 
 import numpy as np
@@ -224,11 +225,63 @@ def _distinct_mask(tq, tu, tw, pos):
     return keep
 
 
-def _distinct_triangles(tq, tu, tw, pos):
+def _distinct_triangles(tq, tu, tw, pos, bare=None):
     """The corner triangles without the repeats of one (:func:`_distinct_mask`; both sheets of a
-    manifold part give each twice), in their order."""
+    manifold part give each twice) and, with ``bare`` ((n_tri,) bool, the bare edges
+    ``(q; x, x)`` of the input's edges), without those bare edges the table already has
+    (:func:`_covered_mask`), in their order."""
     keep = _distinct_mask(tq, tu, tw, pos)
+    if bare is not None:
+        keep = _covered_mask(tq, tu, tw, pos, bare, keep)
     return tq[keep], tu[keep], tw[keep], pos[keep]
+
+
+@njit(cache=True, nogil=True)
+def _covered_mask(tq, tu, tw, pos, bare, distinct):
+    """``distinct`` (:func:`_distinct_mask`) and False for each bare edge ``(q; x, x)`` flagged
+    in ``bare`` that another distinct triangle of q's run gives already at a length no greater
+    (float32, the table's precision): one with ``x`` as a base at a side ``|qx|`` no longer, or
+    another flagged bare edge to ``x`` shorter (equal lengths: the first is kept).
+
+    Each triangle with ``x`` as a base gives ``x``'s block a record of target ``q`` whose edge
+    update is at most that side (``_mesh_table._layout_table``), and a bare edge's record does
+    nothing but its edge update (its other base is never accepted): a covered one never lowers
+    a distance, it only made the march read one more pair. On a mesh whose cover needs no flip
+    every input edge is a side of the cover's faces, so each was such a pair both ways (the
+    bumpy icosphere(4): 46 081 pairs against :class:`fmm.MeshMarcher`'s 30 721, 1.17 times its
+    time a source; docs/library/robust.md, Session 12: the time a source). The triangles of a
+    target come in one run, as for :func:`_distinct_mask`."""
+    n_tri = tq.shape[0]
+    keep = np.empty(n_tri, np.bool_)
+    side_u = np.empty(n_tri, np.float32)  # |qu|, |qw| as the table stores them (_layout_of)
+    side_w = np.empty(n_tri, np.float32)
+    for t in range(n_tri):
+        keep[t] = distinct[t]
+        side_u[t] = np.sqrt(pos[t, 0] * pos[t, 0] + pos[t, 1] * pos[t, 1])
+        side_w[t] = np.sqrt(pos[t, 2] * pos[t, 2] + pos[t, 3] * pos[t, 3])
+    start = 0
+    while start < n_tri:
+        end = start + 1
+        while end < n_tri and tq[end] == tq[start]:
+            end += 1
+        for t in range(start, end):
+            if not (bare[t] and keep[t]):
+                continue
+            x = tu[t]
+            r = side_u[t]
+            for s in range(start, end):
+                if s == t or not distinct[s]:
+                    continue
+                if bare[s]:  # (length, index) order: the least one is kept
+                    covered = tu[s] == x and (side_u[s] < r or (side_u[s] == r and s < t))
+                else:
+                    covered = ((tu[s] == x and side_u[s] <= r)
+                               or (tw[s] == x and side_w[s] <= r))
+                if covered:
+                    keep[t] = False
+                    break
+        start = end
+    return keep
 
 
 def face_triangles(faces, lengths):
@@ -298,7 +351,8 @@ def build_cover_table(v, faces, lengths, twin, wide_below, rtol, edges=None, edg
     ``twin`` (3 F,) its gluing; ``v`` (n, 3) only orders the vertices
     (:func:`fmm._mesh_table.locality_order`). ``edges`` ((k, 2) labels) with ``edge_lengths``
     ((k,)), optional: paths on the surface added as edges both ways (the input mesh's edges,
-    some flipped away in the cover). ``extra``, optional: more update triangles
+    some flipped away in the cover), each left out where the table has it already, no longer
+    (:func:`_covered_mask`). ``extra``, optional: more update triangles
     ``(tq, tu, tw, pos)`` in ``v``'s labels (:func:`face_triangles` of the input's faces).
     ``straight_rtol``, optional: the cover's triangles get straight bases
     (:func:`straight_bases` with ``straight_add``; ``v`` then the vertex positions in the
@@ -314,7 +368,9 @@ def build_cover_table(v, faces, lengths, twin, wide_below, rtol, edges=None, edg
     if straight_rtol is not None:  # the cover's bases made straight (see straight_bases)
         tw, pos, second = straight_bases(v[order], tq, tu, tw, pos, straight_add, straight_rtol)
         more.append(second)
+    n_edges, bare = 0, None
     if edges is not None and len(edges):
+        n_edges = 2 * len(edges)
         e = rank[np.asarray(edges)]
         r = np.concatenate([edge_lengths, edge_lengths])
         zero = np.zeros_like(r)
@@ -329,7 +385,11 @@ def build_cover_table(v, faces, lengths, twin, wide_below, rtol, edges=None, edg
         tu = np.concatenate([tu] + [m[1] for m in more]).astype(np.int32)[at]
         tw = np.concatenate([tw] + [m[2] for m in more]).astype(np.int32)[at]
         pos = np.concatenate([pos] + [m[3] for m in more])[at]
-    tq, tu, tw, pos = _distinct_triangles(tq, tu, tw, pos)
+        if n_edges:  # the bare edges of `edges` (the last of `more`)
+            bare = np.zeros(len(tq), np.bool_)
+            bare[len(tq) - n_edges:] = True
+            bare = bare[at]
+    tq, tu, tw, pos = _distinct_triangles(tq, tu, tw, pos, bare)
     table = _mt._pair_table(n, tq, tu, tw, pos, float(rtol))
     return table, n_split, order.astype(np.int32), rank.astype(np.int32)
 

@@ -98,8 +98,9 @@ class IntrinsicMarcher:
     to the source beyond the float32 rounding of the table (1000 random soups in space: none
     below ``1 - 1e-6`` of it; nearly flat soups, grazing updates: ``1.5e-5`` below at worst,
     :class:`fmm.MeshMarcher` ``3e-6``; ``docs/library/robust.md``). Both
-    sheets of a manifold part give the same update triangles, kept once: on a mesh whose cover
-    needs no flip (an icosphere) the distances are :class:`fmm.MeshMarcher`'s, bitwise. A vertex
+    sheets of a manifold part give the same update triangles, kept once, and an input edge that
+    is a side there adds nothing: on a mesh whose cover needs no flip (an icosphere) the table
+    and the distances are :class:`fmm.MeshMarcher`'s, bitwise, and so is the time a source. A vertex
     in no face is unreachable (``inf``) unless a source.
 
     Examples

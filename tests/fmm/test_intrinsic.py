@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.sparse.csgraph import dijkstra
 
-from fmm import IntrinsicMarcher, MeshMarcher
+from fmm import IntrinsicMarcher, MeshMarcher, _intrinsic_table
 from meshgeo import MeshWarning, grid_mesh, icosphere, read_mesh
 from tests.conftest import data_file, random_soup, require_oracle
 from validation.bench.robust import squeezed, with_fins
@@ -36,6 +36,38 @@ def test_without_flips_it_is_the_mesh_marcher_bitwise():
     for stencil in ("compact", "wide"):
         assert np.array_equal(IntrinsicMarcher(v, f, stencil=stencil).distance(5),
                               MeshMarcher(v, f, stencil=stencil).distance(5))
+
+
+def test_without_flips_the_table_is_the_mesh_marchers():
+    # the input's edges are sides of the cover's faces there: their bare edges were one more
+    # pair each way in every vertex's block (1.5 times the pairs, 1.17-1.28 times the time a
+    # source; docs/library/robust.md, Session 12: the time a source)
+    v, f = icosphere(3)
+    for stencil in ("compact", "wide"):
+        ours, raw = IntrinsicMarcher(v, f, stencil=stencil), MeshMarcher(v, f, stencil=stencil)
+        assert np.array_equal(ours._march.rank, raw._march.rank)
+        for a, b in zip(ours._march.table, raw._march.table):
+            assert a.dtype == b.dtype and a.shape == b.shape
+            assert np.array_equal(a.view(np.uint8), b.view(np.uint8))
+
+
+def test_a_bare_edge_is_dropped_only_where_the_table_has_it_no_longer():
+    # target 0's run: the triangle (0; 1, 2), |01| = 1, |02| = 2, then bare edges to 1 and 2
+    tq = np.zeros(6, np.int32)
+    tu = np.array([1, 1, 1, 2, 2, 2], np.int32)
+    tw = np.array([2, 1, 1, 2, 2, 2], np.int32)
+    r = np.array([0.0, 1.0, 0.5, 2.5, 1.5, 1.5])
+    pos = np.column_stack([r, 0 * r, r, 0 * r])
+    pos[0] = [1.0, 0.0, 0.0, 2.0]
+    bare = np.array([False, True, True, True, True, True])
+    keep = _intrinsic_table._covered_mask(tq, tu, tw, pos, bare, np.ones(6, np.bool_))
+    # |01| = 1 covers the bare edge of 1 (equal) but not that of 0.5; the bare 1.5 covers 2.5;
+    # of the two equal bare edges to 2 (below |02| = 2) the first is kept
+    assert keep.tolist() == [True, False, True, False, True, False]
+    # a triangle that is a repeat (not distinct) covers nothing
+    keep = _intrinsic_table._covered_mask(tq[:2], tu[:2], tw[:2], pos[:2], bare[:2],
+                                          np.array([False, True]))
+    assert keep.tolist() == [False, True]
 
 
 def test_obtuse_boundary_triangle_keeps_its_long_side():
