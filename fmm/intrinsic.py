@@ -209,8 +209,10 @@ class IntrinsicMarcher:
         ValueError, TypeError
             Sources not vertex indices; ``max_distance`` negative, NaN or not a number.
         """
-        max_distance = checked_max_distance(max_distance)
-        out = self._march.march(self._march.source_rows(sources, self.n_vertices), max_distance)
+        rows = self._march.source_rows(sources, self.n_vertices)
+        if max_distance is not np.inf:  # as MeshMarcher: the default skips the check (1.5 us)
+            max_distance = checked_max_distance(max_distance)
+        out = self._march.march(rows, max_distance)
         return out[:self.n_vertices]
 
     def distances(self, sources: npt.ArrayLike | None = None) -> npt.NDArray[np.float64]:
