@@ -98,8 +98,9 @@ class IntrinsicMarcher:
     to the source beyond the float32 rounding of the table (1000 random soups in space: none
     below ``1 - 1e-6`` of it; nearly flat soups, grazing updates: ``1.5e-5`` below at worst,
     :class:`fmm.MeshMarcher` ``3e-6``; ``docs/library/robust.md``). Both
-    sheets of a manifold part give the same update triangles, kept once: on a mesh whose cover
-    needs no flip (an icosphere) the distances are :class:`fmm.MeshMarcher`'s, bitwise. A vertex
+    sheets of a manifold part give the same update triangles, kept once, and an input edge that
+    is a side there adds nothing: on a mesh whose cover needs no flip (an icosphere) the table
+    and the distances are :class:`fmm.MeshMarcher`'s, bitwise, and so is the time a source. A vertex
     in no face is unreachable (``inf``) unless a source.
 
     Examples
@@ -208,8 +209,10 @@ class IntrinsicMarcher:
         ValueError, TypeError
             Sources not vertex indices; ``max_distance`` negative, NaN or not a number.
         """
-        max_distance = checked_max_distance(max_distance)
-        out = self._march.march(self._march.source_rows(sources, self.n_vertices), max_distance)
+        rows = self._march.source_rows(sources, self.n_vertices)
+        if max_distance is not np.inf:  # as MeshMarcher: the default skips the check (1.5 us)
+            max_distance = checked_max_distance(max_distance)
+        out = self._march.march(rows, max_distance)
         return out[:self.n_vertices]
 
     def distances(self, sources: npt.ArrayLike | None = None) -> npt.NDArray[np.float64]:
