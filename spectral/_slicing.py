@@ -21,7 +21,9 @@ residual bound (the rounding floor of the slice's edge) refines them by one inve
 step at their own shifts and a new Rayleigh–Ritz. A slice that fails within its Krylov budget is
 split in two at a counted middle (a half that fails again recounts its ends); a slice pays at
 most ``SLICE_FACTORIZATIONS`` factorizations before it is split. A big pencil moves its inner
-boundaries out of clusters seen by a short shift-invert probe of each boundary's count. Slices
+boundaries out of clusters seen by a short shift-invert probe of each boundary's count. The
+solves of an indefinite factor whose pivot-free LDLᵀ has grown (the backward error of its first
+solve, measured) get one step of iterative refinement each (:class:`_CheckedFactor`). Slices
 run on a thread pool, one BLAS thread each.
 
 Use: ``evals, evecs, info = slice_spectrum(L, M, k, tol=1e-10, n_jobs=2)`` for sparse symmetric
@@ -76,6 +78,13 @@ EDGE_CLUSTER = 6
 #: How far (fraction of the slice width) a boundary may move, and the block steps of its probe.
 EDGE_WINDOW = 0.2
 EDGE_PROBE_STEPS = 6
+#: The pivot-free LDLᵀ of an indefinite ``L − σM`` can grow (a small pivot met on the way): its
+#: solves are then backward stable only to ``η ‖L − σM‖`` with η far above ε (the 164k icosphere's
+#: shift 112.6: η = 8.8e-13, 4000 ε), and every pair the factor serves has its relative residual
+#: floored near ``η ‖L − σM‖ / λ`` (7.8e-10 there, against tol 1e-10). The first solve of a factor
+#: of a slice measures η; when that floor would exceed ``SOLVE_ACCURACY · tol`` at the slice's
+#: smallest λ, every solve of the factor gets one step of iterative refinement (η → ε).
+SOLVE_ACCURACY = 0.1
 #: Partial reorthogonalization: a new block is corrected against the basis only when some
 #: coefficient of it exceeds √ε of its norm (semi-orthogonality keeps the Ritz values and
 #: vectors accurate to rounding, Simon 1984), and then the next block too.
@@ -146,6 +155,52 @@ def _cholesky_or_none(gram):
     return chol
 
 
+class _CheckedFactor:
+    """A factorization used for solves, with iterative refinement when it needs it.
+
+    The first :meth:`solve` measures the normwise backward error η of its result (one product
+    with ``L − σM``); if ``η ‖L − σM‖₁ > SOLVE_ACCURACY · tol · scale`` (``scale`` the smallest
+    ``|λ|`` the factor serves), that solve and every later one take one refinement step,
+    ``x += F⁻¹ (b − (L − σM) x)``; otherwise the solves are the factor's own, bit for bit. A
+    positive definite factor (no negative pivot) is backward stable and never checked.
+    """
+
+    def __init__(self, problem, factor, scale):
+        self.problem = problem
+        self.factor = factor
+        self.shift = factor.shift
+        self.negative = factor.negative
+        self.scale = abs(scale)
+        self.refine = False if factor.negative == 0 else None  # None: not yet measured
+        self.backward_error = None
+
+    def _residual(self, rhs, x):
+        problem = self.problem
+        return rhs - (problem.work_stiffness @ x - self.shift * problem.apply_mass(x))
+
+    def solve(self, rhs, *, overwrite=False):
+        """``(L − σM)⁻¹ rhs`` (work space), refined when the factor needs it."""
+        if self.refine is False:
+            return self.factor.solve(rhs, overwrite=overwrite)
+        saved = rhs.copy() if overwrite else rhs
+        x = self.factor.solve(rhs, overwrite=overwrite)
+        if self.refine is None:
+            problem = self.problem
+            residual = self._residual(saved, x)
+            norm = problem.work_norm + abs(self.shift) * problem.work_mass_norm
+            scale = norm * np.linalg.norm(x, axis=0) + np.linalg.norm(saved, axis=0)
+            eta = float((np.linalg.norm(residual, axis=0) / scale).max())
+            self.backward_error = eta
+            self.refine = eta * norm > SOLVE_ACCURACY * problem.tol * max(self.scale, 1e-300)
+            if self.refine:
+                with problem._count_lock:
+                    problem.refined_factors += 1
+                x += self.factor.solve(residual, overwrite=True)
+            return x
+        x += self.factor.solve(self._residual(saved, x), overwrite=True)
+        return x
+
+
 class _Problem:
     """One pencil: its factorizations, residual tests and the slice solver.
 
@@ -180,11 +235,14 @@ class _Problem:
             work_mass = self.mass
             self.apply_mass = lambda x: self.mass @ x
         self.identity_mass = self.unscale is not None
+        self.work_norm = float(abs(self.work_stiffness).sum(axis=0).max())  # ‖·‖₁ of the work
+        self.work_mass_norm = float(abs(work_mass).sum(axis=0).max())  # pencil, for _CheckedFactor
         self.pencil = ShiftedPencil(self.work_stiffness, work_mass)
         self.factorizations = 0
         self._count_lock = threading.Lock()  # factorizations run on several threads
         self.splits = 0
         self.refined = 0
+        self.refined_factors = 0  # factors whose solves are iteratively refined
         self.kept = {}  # shift -> factorization kept from an inertia count for a later solve
         self.map = map  # how independent factorizations run; slice_spectrum may use a pool
         # set by slice_spectrum when the caller is interrupted (Ctrl-C) or a slice failed: the
@@ -411,12 +469,14 @@ class _Problem:
                 if len(near) and (_filter(shifts, near).max() / _threshold(shifts, lower, upper)
                                   > 0.25 * DYNAMIC_RANGE):
                     continue
+            # the pairs' smallest |λ| is the slice's lower edge (two-sided: lower > 0)
             if one_sided:
-                factors = (self.factor_kept(lower, budget),)
+                factors = (_CheckedFactor(self, self.factor_kept(lower, budget), lower),)
             elif shifts[0] == shifts[1]:
-                factors = (self.factor(shifts[0], budget),) * 2
+                factors = (_CheckedFactor(self, self.factor(shifts[0], budget), lower),) * 2
             else:
-                factors = (self.factor(shifts[0], budget), self.factor(shifts[1], budget))
+                factors = (_CheckedFactor(self, self.factor(shifts[0], budget), lower),
+                           _CheckedFactor(self, self.factor(shifts[1], budget), lower))
             out = self._lanczos(factors, lower, upper, count, index, budget)
             if isinstance(out, tuple) and out[0] is TOO_CLOSE:
                 near = np.concatenate([near, out[1]])
@@ -586,7 +646,8 @@ class _Problem:
         cuts = np.flatnonzero(np.diff(vals[bad]) > REFINE_GROUP * width) + 1
         for group in np.split(bad, cuts):
             lam = vals[group[0]]
-            factor = self.factor(lam + 1e-9 * max(abs(lam), width), budget)
+            factor = _CheckedFactor(self, self.factor(lam + 1e-9 * max(abs(lam), width), budget),
+                                    lower)
             if len(group) == 1:
                 vecs[:, group[0]] = factor.solve(self.apply_mass(vecs[:, group[0]]))
             else:
@@ -727,6 +788,7 @@ def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, n_job
         "factorizations": problem.factorizations,
         "splits": problem.splits,
         "refined": problem.refined,
+        "refined_factors": problem.refined_factors,
         "ordering": problem.pencil.structure.ordering,
         "factor_nnz": problem.pencil.factor_nnz,
         "factor_nnz_exact": problem.pencil.structure.exact_nnz,

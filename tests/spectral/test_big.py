@@ -212,6 +212,55 @@ def test_a_refinement_factors_once_for_a_cluster_of_equal_eigenvalues():
     assert problem.accepted(*refined).all()
 
 
+def _backward_error(problem, factor, rhs, x):
+    residual = rhs - (problem.work_stiffness @ x - factor.shift * x)
+    norm = problem.work_norm + abs(factor.shift)
+    return (np.linalg.norm(residual, axis=0) / (norm * np.linalg.norm(x, axis=0))).max()
+
+
+def test_solves_of_a_grown_factorization_are_refined(sphere41k):
+    # the pivot-free LDLᵀ of L − σM at σ = 112.47 (121 eigenvalues below it) meets a small pivot:
+    # its solves are backward stable only to ~1e-13 (the positive definite one's: 1e-16); one
+    # step of iterative refinement brings them to rounding
+    v, f, L, M = sphere41k
+    problem = _slicing._Problem(L, M, tol=1e-10, block=8, seed=0)
+    rhs = np.random.default_rng(1).standard_normal((len(v), 8))
+    grown = problem.factor(112.46976247900211)
+    plain = grown.solve(rhs)
+    assert _backward_error(problem, grown, rhs, plain) > 1e-14
+    checked = _slicing._CheckedFactor(problem, grown, 101.93)
+    refined = checked.solve(rhs)
+    assert checked.refine and problem.refined_factors == 1
+    assert _backward_error(problem, grown, rhs, refined) < 1e-15
+    assert np.array_equal(checked.solve(rhs.copy(), overwrite=True), checked.solve(rhs))
+    # a factor whose solves are accurate enough is used as it is, bit for bit
+    healthy = _slicing._CheckedFactor(problem, problem.factor(163.3602375209979), 101.93)
+    assert np.array_equal(healthy.solve(rhs), healthy.factor.solve(rhs)) and not healthy.refine
+    definite = _slicing._CheckedFactor(problem, problem.factor(-0.01), 1e-3)
+    assert definite.refine is False  # positive definite: never measured
+
+
+def test_a_slice_served_by_a_grown_factorization_reaches_the_rounding_floor(sphere41k, monkeypatch):
+    # the 41k sphere's slice [101.93, 173.90) of k = 200 (the 23-fold cluster l = 11 inside): the
+    # factor at its lower shift 112.47 has grown, and without refined solves its pairs stopped at
+    # relative residuals 1e-12 – 1.2e-11 (on the 164k sphere, at the same place, 1e-10 – 6e-10:
+    # 12–15 pairs of the cluster above tol, 10 factorizations and a split); with them, ≤ 1e-13.
+    # Here the backward-error route is closed and tol set at 2e-12, which only refined solves meet
+    v, f, L, M = sphere41k
+    monkeypatch.setattr(_slicing, "BACKWARD_ERROR_FLOOR", 0.0)
+    problem = _slicing._Problem(L, M, tol=2e-12, block=8, seed=0)
+    lower, below = problem.count_below(101.93)
+    upper, up = problem.count_below(173.90)
+    out = problem.solve_slice(lower, upper, up - below, 2)
+    assert out is not None
+    evals, evecs, _ = out
+    assert len(evals) == up - below == 69 and problem.factorizations == 4 and problem.refined == 0
+    assert problem.refined_factors >= 1
+    relative, _ = problem.residuals(evals, evecs)
+    assert relative.max() <= 2e-12
+    assert np.abs(evecs.T @ evecs - np.eye(69)).max() < 1e-13
+
+
 def test_a_slice_gives_up_when_its_factorizations_are_spent(monkeypatch):
     v, f = icosphere(3)
     L, M = laplacian(v, f), barycenter_vertex_mass_matrix(v, f)
