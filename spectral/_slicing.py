@@ -83,8 +83,10 @@ EDGE_PROBE_STEPS = 6
 #: shift 112.6: η = 8.8e-13, 4000 ε), and every pair the factor serves has its relative residual
 #: floored near ``η ‖L − σM‖ / λ`` (7.8e-10 there, against tol 1e-10). The first solve of a factor
 #: of a slice measures η; when that floor would exceed ``SOLVE_ACCURACY · tol`` at the slice's
-#: smallest λ, every solve of the factor gets one step of iterative refinement (η → ε).
-SOLVE_ACCURACY = 0.1
+#: smallest λ, every solve of the factor gets one step of iterative refinement (η → ε). A pair's
+#: residual measured at 0.5–0.8 of that floor; 0.1 refined all 6 indefinite factors of k = 200 on
+#: the 164k sphere (27.0 s wall), 0.5 only the one at 112.6 (17.8–19.7 s), same certificate.
+SOLVE_ACCURACY = 0.5
 #: Partial reorthogonalization: a new block is corrected against the basis only when some
 #: coefficient of it exceeds √ε of its norm (semi-orthogonality keeps the Ritz values and
 #: vectors accurate to rounding, Simon 1984), and then the next block too.

@@ -223,7 +223,7 @@ def test_solves_of_a_grown_factorization_are_refined(sphere41k):
     # its solves are backward stable only to ~1e-13 (the positive definite one's: 1e-16); one
     # step of iterative refinement brings them to rounding
     v, f, L, M = sphere41k
-    problem = _slicing._Problem(L, M, tol=1e-10, block=8, seed=0)
+    problem = _slicing._Problem(L, M, tol=2e-11, block=8, seed=0)  # floor ~1.2e-11 unrefined
     rhs = np.random.default_rng(1).standard_normal((len(v), 8))
     grown = problem.factor(112.46976247900211)
     plain = grown.solve(rhs)
