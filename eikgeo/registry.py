@@ -129,7 +129,9 @@ PARTS = (
     # not an item of the assignment: the report's Validation section, after the items
     Part("validation", "our solvers against eikonalfm, tvb-gdist, eigsh and libigl, measured in "
          "this run", kernels=("grid", "mesh", "spectral"), typical_seconds=_seconds(5, 5, 5.9),
-         compile_seconds=_compile("fmm", 9, 13.4)),
+         # real: 13.4 s more cold in session 9, 7.7 in session 12 (its exact kernels compile
+         # faster); 10 keeps every recorded cold run (tests/data/eta) within the bound
+         compile_seconds=_compile("fmm", 9, 10.0)),
     # not an item either: the section after the Validation on point clouds and non-manifold
     # meshes (issue #25). Seconds: 11.5 s in a --quick report at load 7-8 (divided by 5 as
     # above); real data 4.7 and 5.0 s in the cold reports of sessions 10 and 11 (load about 1);
