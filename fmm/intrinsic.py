@@ -190,6 +190,15 @@ class IntrinsicMarcher:
     def _sources(self, sources, name="sources"):
         return as_vertex_indices(sources, self.n_vertices, name)
 
+    @property
+    def nbytes(self) -> int:
+        """Bytes of the arrays the marcher holds, as :attr:`fmm.MeshMarcher.nbytes` counts them:
+        the update table of the cover, the relabelling, the used-vertex flags and the calling
+        thread's heap and work arrays."""
+        keys, _, nodes, state = self._march.heap()  # the second is a view of the keys
+        arrays = [*self._march.table, self._march.rank, self._used, keys, nodes, state]
+        return int(sum(a.nbytes for a in arrays))
+
     def distance(self, sources: npt.ArrayLike, *, max_distance: float = np.inf
                  ) -> npt.NDArray[np.float64]:
         """Geodesic distance from the nearest source to every vertex.
