@@ -116,6 +116,12 @@ class MarchState:
                                          np.empty(len(self.rank) + 1, np.int32))
         return heap
 
+    def nbytes(self, *more: np.ndarray) -> int:
+        """Bytes of the table, the relabelling, the calling thread's heap and work arrays, and the
+        marcher's ``more`` arrays (the marchers' ``nbytes``)."""
+        keys, _, nodes, state = self.heap()  # the second is a view of the keys
+        return int(sum(a.nbytes for a in [*self.table, self.rank, *more, keys, nodes, state]))
+
     def keep_heap(self, keys, bits, nodes) -> None:
         """Keep the heap storage a march returned (grown if its front outgrew the old)."""
         self._heaps.arrays = (keys, bits, nodes, self._heaps.arrays[3])

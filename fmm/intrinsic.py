@@ -195,9 +195,7 @@ class IntrinsicMarcher:
         """Bytes of the arrays the marcher holds, as :attr:`fmm.MeshMarcher.nbytes` counts them:
         the update table of the cover, the relabelling, the used-vertex flags and the calling
         thread's heap and work arrays."""
-        keys, _, nodes, state = self._march.heap()  # the second is a view of the keys
-        arrays = [*self._march.table, self._march.rank, self._used, keys, nodes, state]
-        return int(sum(a.nbytes for a in arrays))
+        return self._march.nbytes(self._used)
 
     def distance(self, sources: npt.ArrayLike, *, max_distance: float = np.inf
                  ) -> npt.NDArray[np.float64]:

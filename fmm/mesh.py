@@ -208,9 +208,7 @@ class MeshMarcher:
         marched yet; each marching thread has its own; the heap holds the front, a few thousand
         items, as large as this thread's widest front so far). The mesh's arrays are the
         caller's when they were float64 and int64 already, and are not counted."""
-        keys, _, nodes, state = self._march.heap()  # the second is a view of the keys
-        arrays: list[np.ndarray] = [*self._table, self._rank, self._used, keys, nodes, state]
-        return int(sum(a.nbytes for a in arrays))
+        return self._march.nbytes(self._used)
 
     # ----------------------------------------------------------------------------- checks
     def _sources(self, sources, name="sources"):
