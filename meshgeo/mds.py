@@ -235,6 +235,9 @@ def great_circle_distances(X: npt.ArrayLike, *, n_jobs: int | None = None) -> Fl
     return out
 
 
+_ERROR_ROWS = 256  # rows of the two matrices compared at a time
+
+
 def embedding_error(D: npt.ArrayLike, D_hat: npt.ArrayLike) -> float:
     """Frobenius norm of the difference of two distance matrices, ``||D - D_hat||_F``.
 
@@ -248,7 +251,8 @@ def embedding_error(D: npt.ArrayLike, D_hat: npt.ArrayLike) -> float:
     -------
     error : float
         Counts each pair twice (both triangles of the matrix). Divide by ``||D||_F`` for a
-        relative error.
+        relative error. Read a block of rows at a time, so ``D`` and ``D_hat`` may be memory
+        maps larger than the memory left.
     """
     arrays = []
     for name, value in (("D", D), ("D_hat", D_hat)):
@@ -258,15 +262,23 @@ def embedding_error(D: npt.ArrayLike, D_hat: npt.ArrayLike) -> float:
             raise TypeError(f"`{name}` must be a real array; got dtype {array.dtype}")
         if array.ndim != 2 or array.shape[0] != array.shape[1]:
             raise ValueError(f"`{name}` must be a square (n, n) matrix; got shape {array.shape}")
-        array = np.asarray(array, dtype=np.float64)
-        if not np.isfinite(array).all():
-            raise ValueError(f"`{name}` must be finite; found NaN or inf entries")
         arrays.append(array)
     if arrays[0].shape != arrays[1].shape:
         raise ValueError(
             f"`D` and `D_hat` must have the same shape; got {arrays[0].shape} and {arrays[1].shape}"
         )
-    return float(np.linalg.norm(arrays[0] - arrays[1]))
+    # a block of rows at a time: no (n, n) difference or float64 copy of a float32 memmap
+    squares = 0.0
+    for start in range(0, len(arrays[0]), _ERROR_ROWS):
+        blocks = []
+        for name, array in zip(("D", "D_hat"), arrays):
+            block = np.asarray(array[start:start + _ERROR_ROWS], dtype=np.float64)
+            if not np.isfinite(block).all():
+                raise ValueError(f"`{name}` must be finite; found NaN or inf entries")
+            blocks.append(block)
+        difference = blocks[0] - blocks[1]
+        squares += float(np.einsum("ij,ij->", difference, difference))
+    return float(np.sqrt(squares))
 
 
 _FLAT_LIMIT = 100.0  # a fitted radius beyond 100 max(D)/π means the data look flat, not spherical

@@ -252,24 +252,22 @@ def upper_pairs(flat, n):
 
 
 def compare(D, D_hat):
-    """``(||D - D_hat||_F, mean of D_hat / D over D > 0)``, a block of rows at a time.
+    """``(meshgeo.embedding_error(D, D_hat), mean of D_hat / D over D > 0)``, the mean a block
+    of rows at a time (as the error is), so no (n, n) temporary is made.
 
     Raises
     ------
     ValueError
-        ``D_hat`` holds NaN or inf (as `meshgeo.embedding_error` does).
+        ``D_hat`` holds NaN or inf (from `meshgeo.embedding_error`).
     """
-    squares, ratio_sum, count = 0.0, 0.0, 0
+    error = meshgeo.embedding_error(D, D_hat)
+    ratio_sum, count = 0.0, 0
     for start in range(0, len(D), COMPARE_ROWS):
         a, b = D[start:start + COMPARE_ROWS], D_hat[start:start + COMPARE_ROWS]
-        if not np.isfinite(b).all():
-            raise ValueError("`D_hat` must be finite; found NaN or inf entries")
-        difference = a - b
-        squares += float(np.einsum("ij,ij->", difference, difference))
         positive = a > 0
         ratio_sum += float(np.sum(b[positive] / a[positive]))
         count += int(positive.sum())
-    return float(np.sqrt(squares)), ratio_sum / count
+    return error, ratio_sum / count
 
 
 def compute_mesh(mesh, cache_dir, n_jobs, probe, pair_rng):

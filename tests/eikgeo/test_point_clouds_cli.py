@@ -104,6 +104,16 @@ def test_non_manifold_mesh_kept_with_one_warning_or_cut(data):
     assert cut.non_manifold == 0 and len(meshgeo.non_manifold_edges(cut.f)) == 0
 
 
+def test_non_manifold_edges_kept_are_counted_after_cleaning(data, tmp_path):
+    # five faces repeated: cleaning removes them, and the kept edge is counted on what is left
+    v, f = meshgeo.read_mesh(data["fin"])
+    doubled = tmp_path / "doubled.ply"
+    meshgeo.write_mesh(doubled, v, np.vstack([f, f[:5]]))
+    with pytest.warns(meshgeo.MeshWarning, match=r"doubled\.ply: 1 non-manifold edge kept"):
+        m = read_user_mesh(doubled, non_manifold="served so")
+    assert m.non_manifold == 1 and len(m.f) == len(f) and m.cleaning["duplicated_faces"] == 5
+
+
 # ------------------------------------------------------------------------------- commands
 def test_fps_on_a_cloud_and_a_fin(data, tmp_path):
     with pytest.warns(meshgeo.MeshWarning, match="1 non-manifold edge kept: sampled as it is"):

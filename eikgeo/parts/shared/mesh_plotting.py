@@ -418,7 +418,12 @@ def read_user_mesh(path, what="--mesh", *, up=None, non_manifold=None, clouds=Fa
     if len(f2) == 0:
         raise InputError(f"{what} unusable: {path} has no faces left after cleaning "
                          f"({report.summary()})")
-    kept = int(len(meshgeo.non_manifold_edges(f2))) if keep else 0
+    if not keep:
+        kept = 0
+    elif report.changed:  # faces were removed: count on what is left
+        kept = int(len(meshgeo.non_manifold_edges(f2)))
+    else:  # the reader's defects are of these very faces (about 1 s of CPU at 1.3M faces)
+        kept = int(len(defects.non_manifold_edges))
     if not keep and cut_because:
         cut = int(len(defects.non_manifold_edges))  # judged without duplicated/degenerate faces
         if cut:
