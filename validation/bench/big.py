@@ -47,9 +47,6 @@ KS = tuple(int(k) for k in os.environ.get("EIKGEO_BENCH_BIG_K", "10,200").split(
 SKIP_SECONDS = 600.0
 SIGMA = -0.01
 PERMC_SPECS = ("MMD_AT_PLUS_A", "COLAMD", "MMD_ATA")  # NATURAL: a bandwidth-sized fill
-#: k = 200 runs on the rungs up to this size: beyond, two slices solved in parallel hold two
-#: Krylov bases of ~350 columns (1.8 GB each at 655k vertices), more than a run may take here
-K200_MAX_VERTICES = 200_000
 #: The reference runs and their time limits (a run stopped at its limit gives a lower bound of
 #: its time): the whole bench then takes about half an hour on this 2-core machine
 REFERENCE_RUNS = {
@@ -200,7 +197,9 @@ def _fit(ns, seconds):
     slope = float(np.polyfit(ns, seconds, 1)[0]) if len(ns) >= 2 else None
     steps = [float((seconds[i + 1] - seconds[i]) / (ns[i + 1] - ns[i]))
              for i in range(len(ns) - 1)]
-    return {"exponent": slope, "consecutive": steps}
+    # the slope n log n itself would have over the same rungs: the bound
+    n_log_n = float(np.polyfit(ns, ns + np.log(ns), 1)[0]) if len(ns) >= 2 else None
+    return {"exponent": slope, "consecutive": steps, "n_log_n": n_log_n}
 
 
 def run(quick=False, permc_spec=None):
@@ -223,10 +222,6 @@ def run(quick=False, permc_spec=None):
             print(name, "fill", entry["fill_scipy"], flush=True)
         for k in KS:
             row = entry[f"k={k}"] = {}
-            if k == 200 and name in ("sphere-655k", "faust-441k"):
-                row["skipped"] = (f"k = 200 only up to {K200_MAX_VERTICES} vertices (memory of "
-                                  "two parallel slices on a shared 24 GB machine)")
-                continue
             for method in ("ours", *references, "ours"):
                 if method != "ours" and (name, method, k) not in REFERENCE_RUNS:
                     row[method] = {"skipped": "not run at this rung (time budget of the bench)"}

@@ -10,6 +10,8 @@ reports the medians of the wall clock and of the thread CPU time (less sensitive
 on the cores), their ratios, the windows created per face and the load average before and after.
 ``python -m validation.bench.exact --ladder [--gdist-up-to S] [--json OUT]``: the same per rung of
 FAUST split 0..3 times (how the cost grows with the mesh).
+``python -m validation.bench.exact --curved [--json OUT]``: the same on two curved meshes of about
+100 000 vertices (:func:`curved_meshes`), where no vertex is flat and no windows merge.
 """
 
 import argparse
@@ -33,8 +35,10 @@ def _timed(call):
     return result, time.perf_counter() - start, time.thread_time() - start_cpu
 
 
-def run(quick=False, mesh_path=None, n_sources=None, rung=None, igl_sources=None):
-    """The suite: ``{"ours"|"tvb-gdist"|"libigl exact": medians, ..., ratios, windows}``."""
+def run(quick=False, mesh_path=None, n_sources=None, rung=None, igl_sources=None, mesh=None):
+    """The suite: ``{"ours"|"tvb-gdist"|"libigl exact": medians, ..., ratios, windows}``; on
+    ``mesh`` (``(name, v, f)``), a ladder ``rung`` or the mesh at ``mesh_path`` (FAUST
+    tr_reg_000 by default)."""
     import gdist
     import igl
 
@@ -42,7 +46,9 @@ def run(quick=False, mesh_path=None, n_sources=None, rung=None, igl_sources=None
     igl_sources = (1 if quick else 3) if igl_sources is None else igl_sources
     v0, f0 = meshgeo.icosphere(2)
     fmm.ExactGeodesics(v0, f0).distance(0)  # compile
-    if rung is not None:
+    if mesh is not None:
+        name, v, f = mesh
+    elif rung is not None:
         from validation.ladder import rung as ladder_rung
         v, f = ladder_rung(rung)
         name = rung
@@ -173,6 +179,26 @@ def ladder(steps=LADDER, gdist_up_to=2):
             "load_average_after": os.getloadavg()}
 
 
+def curved_meshes(seed=0):
+    """``{name: (v, f)}``: two meshes of about 100 000 vertices, none of them flat.
+
+    - ``torus-100k``: ``meshgeo.torus(1, 0.35, 500, 200)``; half its vertices are saddles.
+    - ``faust-110k-jittered``: FAUST tr_reg_000 split twice, each new vertex moved along its
+      normal by a normal deviate of 5 % of the mean edge length (seeded), so the edge midpoints
+      of ``faust-110k`` are no longer flat and windows do not merge there.
+    """
+    name = Path(os.environ.get("EIKGEO_DATA", "")) / "faust" / "tr_reg_000.off"
+    v0, f0 = meshgeo.read_mesh(DEFAULT_MESH if DEFAULT_MESH.exists() else name)
+    v, f = meshgeo.subdivide(v0, f0, times=2)
+    normals = meshgeo.vertex_normals(v, f)
+    edge = float(np.linalg.norm(v[f[:, 0]] - v[f[:, 1]], axis=1).mean())
+    new = np.arange(len(v0), len(v))  # subdivide appends the midpoints after the old vertices
+    offsets = 0.05 * edge * np.random.default_rng(seed).standard_normal(len(new))
+    v = v.copy()
+    v[new] += offsets[:, None] * normals[new]
+    return {"torus-100k": meshgeo.torus(1.0, 0.35, 500, 200), "faust-110k-jittered": (v, f)}
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--mesh", default=None)
@@ -184,7 +210,15 @@ def main(argv=None):
                         help="FAUST split 0..3 times: windows per face and time per source against "
                              "tvb-gdist per rung (tvb-gdist up to --gdist-up-to splits)")
     parser.add_argument("--gdist-up-to", type=int, default=2)
+    parser.add_argument("--curved", action="store_true",
+                        help="two curved meshes of about 100 000 vertices (3 sources each)")
     args = parser.parse_args(argv)
+    if args.curved:
+        result = {"meshes": [run(mesh=(name, *mesh), n_sources=3, igl_sources=0)
+                             for name, mesh in curved_meshes().items()]}
+        if args.json:
+            Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
+        return
     if args.ladder:
         result = ladder(gdist_up_to=args.gdist_up_to)
         if args.json:

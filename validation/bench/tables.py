@@ -53,15 +53,15 @@ def _load_average(payload):
     return f"load average {load[0]:.1f} → {load[1]:.1f}" if load else None
 
 
-def _header(payload, command):
+def _header(payload, command, how=("ours and the reference timed alternately in one process "
+                                   "after a warm-up, medians")):
     machine = payload.get("machine", {})
     quick = " --quick" if payload.get("quick") else ""  # the JSON records whether --quick was given
     load = _load_average(payload)
     load = f", {load}" if load else ""
     return (f"`{command}{quick}`, measured {payload.get('when', '?')} on "
-            f"{machine.get('cpus', '?')} cores (Python {machine.get('python', '?')}{load}); ours "
-            "and the reference timed alternately in one process after a warm-up, medians; ratio = "
-            "ours / reference.")
+            f"{machine.get('cpus', '?')} cores (Python {machine.get('python', '?')}{load}); "
+            f"{how}; ratio = ours / reference.")
 
 
 def grid_table(payload, bench_dir=BENCH_DIR):
@@ -208,8 +208,8 @@ def _exact_row(name, r):
 
 def exact_table(payload, bench_dir=BENCH_DIR):
     """Exact geodesics per source: ours (window propagation) against tvb-gdist and libigl's exact
-    geodesics; the 110k-vertex rung from ``docs/bench/exact-110k.json`` and the subdivision ladder
-    from ``docs/bench/exact-ladder.json`` where present."""
+    geodesics; the 110k-vertex rung from ``docs/bench/exact-110k.json``, the curved meshes from
+    ``exact-curved.json`` and the subdivision ladder from ``exact-ladder.json`` where present."""
     r = payload["results"]
     lines = [_header(payload, "python -m validation.bench exact"), "",
              "| mesh | windows per face (median) | ours per source | tvb-gdist | ours / tvb-gdist "
@@ -218,6 +218,14 @@ def exact_table(payload, bench_dir=BENCH_DIR):
     rung = _load("exact-110k", bench_dir)
     if rung is not None:
         lines.append(_exact_row("FAUST tr_reg_000 split twice", rung))
+    curved = _load("exact-curved", bench_dir)
+    for row in (curved or {}).get("meshes", []):
+        lines.append(_exact_row(row["mesh"], row))
+    if curved:
+        lines += ["", "torus-100k and faust-110k-jittered: `python -m validation.bench.exact "
+                      "--curved`, 3 sources each (a torus, half its vertices saddles; FAUST split "
+                      "twice with its new vertices moved off flat along the normal, so no "
+                      "windows merge)."]
     steps = _load("exact-ladder", bench_dir)
     if steps is not None:
         lines += ["", "How the cost grows (`python -m validation.bench.exact --ladder`: FAUST "
@@ -322,36 +330,34 @@ def _reference_ratio(case, reference):
 
 
 def big_table(payload, bench_dir=BENCH_DIR):
-    """Spectra on the big-mesh ladder (``python -m validation.bench big``): k = 10 from the quiet
-    second run ``big-run2.json`` where present, the references and k = 200 from the first."""
+    """Spectra on the big-mesh ladder (``python -m validation.bench big``), ours and the
+    references from one run."""
     r = payload["results"]
-    quiet = _load("big-run2", bench_dir)
-    k10 = quiet["results"]["rungs"] if quiet else r["rungs"]
-    lines = [_header(payload, "python -m validation.bench big"), "",
-             "`laplacian_spectrum(k)`; the k = 10 times of our solver are from the quiet second run"
-             + (f" ({_load_average(quiet)})" if quiet else "") + "; the references (scipy's "
-             "`eigsh` shift-invert with `splu`, its fastest `permc_spec`; `lobpcg` with pyamg's "
-             "smoothed aggregation) were timed in the first run, so their ratios are from that "
-             "run's own times.", "",
-             "| mesh | k = 10 | peak memory | nnz(L) | / eigsh | / lobpcg | k = 200 | / eigsh "
-             "| / lobpcg |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    lines = [_header(payload, "python -m validation.bench big",
+                     "each solver in a process of its own, ours before and after the references "
+                     "(the better time shown)"), "",
+             "`laplacian_spectrum(k)` against scipy's `eigsh` shift-invert with `splu` (its "
+             "fastest `permc_spec`) and `lobpcg` with pyamg's smoothed aggregation, `≤` where "
+             "one was stopped at its time limit.", "",
+             "| mesh | k = 10 | peak memory | nnz(L) | / eigsh | / lobpcg | k = 200 | peak memory "
+             "| / eigsh | / lobpcg |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for name, rung in r["rungs"].items():
-        first = rung.get("k=10", {})
-        mine = k10.get(name, {}).get("k=10", first)
-        ours = mine.get("ours", {})
-        k200 = rung.get("k=200", {})
-        lines.append(f"| {name} | {_seconds(mine.get('ours_best_seconds'))} | "
+        k10, k200 = rung.get("k=10", {}), rung.get("k=200", {})
+        ours, ours200 = k10.get("ours", {}), k200.get("ours", {})
+        lines.append(f"| {name} | {_seconds(k10.get('ours_best_seconds'))} | "
                      f"{ours.get('peak_rss_bytes', 0) / 2**30:.2f} GiB | "
                      f"{ours.get('factor_nnz_exact', 0) / 1e6:.2f} M | "
-                     f"{_reference_ratio(first, 'eigsh')} | {_reference_ratio(first, 'lobpcg')} | "
+                     f"{_reference_ratio(k10, 'eigsh')} | {_reference_ratio(k10, 'lobpcg')} | "
                      f"{_seconds(k200.get('ours_best_seconds'))} | "
+                     f"{ours200.get('peak_rss_bytes', 0) / 2**30:.2f} GiB | "
                      f"{_reference_ratio(k200, 'eigsh')} | {_reference_ratio(k200, 'lobpcg')} |")
-    fits = (quiet or payload)["results"].get("fitted_exponents", {})
+    fits = r.get("fitted_exponents", {})
     if fits:
-        lines += ["", "Time against vertices, fitted exponent (n log n is about 1.08 here): "
-                      + "; ".join(f"{name} {fit['exponent']:.2f}" for name, fit in fits.items())
-                      + "."]
+        lines += ["", "Time against vertices, fitted exponent over each family's rungs (that of "
+                      "n log n over the same rungs in brackets): "
+                      + "; ".join(f"{name} {fit['exponent']:.2f} ({fit['n_log_n']:.2f})"
+                                  for name, fit in fits.items()) + "."]
     return "\n".join(lines)
 
 
@@ -394,13 +400,11 @@ def second_run(suite, payload):
 
 @dataclass(frozen=True)
 class Table:
-    """One suite's README block: its title, its renderer ``render(payload, bench_dir)``, and
-    whether the renderer shows the second run itself (else ``SUITE-run2.json``'s ratios follow
-    the table as one line)."""
+    """One suite's README block: its title and its renderer ``render(payload, bench_dir)``
+    (``SUITE-run2.json``'s ratios, where present, follow the table as one line)."""
 
     title: str
     render: Callable[[dict, Path], str]
-    shows_second_run: bool = False
 
 
 TABLES = {"grid": Table("Grid fast marching", grid_table),
@@ -409,7 +413,7 @@ TABLES = {"grid": Table("Grid fast marching", grid_table),
           "volume": Table("Volumes (3-D grids)", volume_table),
           "exact": Table("Exact geodesics", exact_table),
           "big-march": Table("Big meshes: fast marching", big_march_table),
-          "big": Table("Big meshes: spectra", big_table, shows_second_run=True),
+          "big": Table("Big meshes: spectra", big_table),
           "robust": Table("Robust Laplacian and point clouds", robust_table)}
 
 
@@ -421,7 +425,7 @@ def tables(bench_dir=BENCH_DIR):
         if payload is None:
             continue
         block = f"### {table.title}\n\n{table.render(payload, Path(bench_dir))}"
-        again = None if table.shows_second_run else _load(f"{suite}-run2", bench_dir)
+        again = _load(f"{suite}-run2", bench_dir)
         if again is not None:
             block += "\n\n" + second_run(suite, again)
         blocks.append(block)
