@@ -221,11 +221,6 @@ def exact_table(payload, bench_dir=BENCH_DIR):
     curved = _load("exact-curved", bench_dir)
     for row in (curved or {}).get("meshes", []):
         lines.append(_exact_row(row["mesh"], row))
-    if curved:
-        lines += ["", "torus-100k and faust-110k-jittered: `python -m validation.bench.exact "
-                      "--curved`, 3 sources each (a torus, half its vertices saddles; FAUST split "
-                      "twice with its new vertices moved off flat along the normal, so no "
-                      "windows merge)."]
     steps = _load("exact-ladder", bench_dir)
     if steps is not None:
         lines += ["", "How the cost grows (`python -m validation.bench.exact --ladder`: FAUST "
@@ -248,7 +243,11 @@ def exact_table(payload, bench_dir=BENCH_DIR):
                       f"{_seconds(r['libigl exact ms median'] / 1e3)} per source (ours / libigl "
                       f"{_ratio(r['ours / libigl exact'])}, CPU "
                       f"{_ratio(r['ours / libigl exact (cpu)'])}), largest relative difference "
-                      f"{r['max relative difference to libigl exact']:.1e}."]
+                      f"{r['max relative difference to libigl exact']:.1e}."
+                  + (" torus-100k and faust-110k-jittered: `python -m validation.bench.exact "
+                     "--curved`, 3 sources each (a torus, half its vertices saddles; FAUST split "
+                     "twice with its new vertices moved off flat along the normal, so no windows "
+                     "merge)." if curved else "")]
     return "\n".join(lines)
 
 
