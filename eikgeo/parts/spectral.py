@@ -92,11 +92,12 @@ def name_pair(text):
 
 
 #: Memory of the part on one mesh (measured, docs/memory.md): bytes a vertex and eigenpair (the
-#: eigenvectors, the solver's basis, the band-limited reconstructions), a per-vertex part and a
-#: fixed base.
+#: eigenvectors, the solver's basis, the band-limited reconstructions), a per-vertex part (the
+#: two Laplacians, their factorizations, the curvature) and a fixed base (the interpreter and
+#: the figures, drawn from a copy of at most about 15 000 faces)
 MEMORY_PER_VERTEX_EIGENPAIR = 100
-MEMORY_PER_VERTEX = 15_000
-MEMORY_BASE = 320 << 20
+MEMORY_PER_VERTEX = 5_000
+MEMORY_BASE = 480 << 20
 
 
 def memory_needed(n_vertices, k):
