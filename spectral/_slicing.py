@@ -87,6 +87,12 @@ EDGE_PROBE_STEPS = 6
 #: residual measured at 0.5–0.8 of that floor; 0.1 refined all 6 indefinite factors of k = 200 on
 #: the 164k sphere (27.0 s wall), 0.5 only the one at 112.6 (17.8–19.7 s), same certificate.
 SOLVE_ACCURACY = 0.5
+#: A big pencil's slice whose shift factorization has grown moves its shifts (once) instead
+#: of refining every solve (:class:`_Grown`).
+MOVE_GROWN = True
+#: Slices on a pool start as soon as their boundaries are placed (:func:`_solve_pipelined`)
+#: instead of after the whole plan.
+PIPELINE = True
 #: Partial reorthogonalization: a new block is corrected against the basis only when some
 #: coefficient of it exceeds √ε of its norm (semi-orthogonality keeps the Ritz values and
 #: vectors accurate to rounding, Simon 1984), and then the next block too.
@@ -112,6 +118,11 @@ class _Stopped(Exception):
 
 class _OverBudget(Exception):
     """A slice that would pay more than ``SLICE_FACTORIZATIONS`` factorizations (it is split)."""
+
+
+class _Grown(Exception):
+    """A slice's shift whose factorization has grown (:class:`_CheckedFactor`): the slice moves
+    its shifts (one more attempt) instead of refining every solve."""
 
 
 def _filter(shifts, lam):
@@ -167,7 +178,7 @@ class _CheckedFactor:
     positive definite factor (no negative pivot) is backward stable and never checked.
     """
 
-    def __init__(self, problem, factor, scale):
+    def __init__(self, problem, factor, scale, *, movable=False):
         self.problem = problem
         self.factor = factor
         self.shift = factor.shift
@@ -175,6 +186,7 @@ class _CheckedFactor:
         self.scale = abs(scale)
         self.refine = False if factor.negative == 0 else None  # None: not yet measured
         self.backward_error = None
+        self.movable = movable  # raise _Grown instead of refining (a slice's shift)
 
     def _residual(self, rhs, x):
         problem = self.problem
@@ -194,6 +206,8 @@ class _CheckedFactor:
             eta = float((np.linalg.norm(residual, axis=0) / scale).max())
             self.backward_error = eta
             self.refine = eta * norm > SOLVE_ACCURACY * problem.tol * max(self.scale, 1e-300)
+            if self.refine and self.movable:
+                raise _Grown
             if self.refine:
                 with problem._count_lock:
                     problem.refined_factors += 1
@@ -458,6 +472,10 @@ class _Problem:
         one_sided = lower < 0
         half = 0.5 * (upper - lower)
         near = np.zeros(0)  # eigenvalues seen too close to a shift tried before
+        # a big pencil moves the shifts once when a factorization of them has grown (its solves
+        # would each need a refinement step: ~2 solves and a product, for the whole slice) at
+        # the price of two factorizations; a second growth is refined
+        movable = self.pencil.structure.supernodal and MOVE_GROWN
         for attempt in range(SHIFT_ATTEMPTS):
             if one_sided:
                 shifts = (lower,)
@@ -475,11 +493,18 @@ class _Problem:
             if one_sided:
                 factors = (_CheckedFactor(self, self.factor_kept(lower, budget), lower),)
             elif shifts[0] == shifts[1]:
-                factors = (_CheckedFactor(self, self.factor(shifts[0], budget), lower),) * 2
+                factors = (_CheckedFactor(self, self.factor(shifts[0], budget), lower,
+                                          movable=movable),) * 2
             else:
-                factors = (_CheckedFactor(self, self.factor(shifts[0], budget), lower),
-                           _CheckedFactor(self, self.factor(shifts[1], budget), lower))
-            out = self._lanczos(factors, lower, upper, count, index, budget)
+                factors = (_CheckedFactor(self, self.factor(shifts[0], budget), lower,
+                                          movable=movable),
+                           _CheckedFactor(self, self.factor(shifts[1], budget), lower,
+                                          movable=movable))
+            try:
+                out = self._lanczos(factors, lower, upper, count, index, budget)
+            except _Grown:
+                movable = False
+                continue
             if isinstance(out, tuple) and out[0] is TOO_CLOSE:
                 near = np.concatenate([near, out[1]])
                 continue
@@ -672,11 +697,13 @@ class _Problem:
         return lam, vecs
 
 
-def _plan(problem, k, estimate, n_slices):
+def _plan(problem, k, estimate, n_slices, pipelined=False):
     """Boundaries ``b_0 < … < b_S`` and counts ``ν(b_j)``: ``ν(b_0) = 0``, ``ν(b_S) ≥ k``.
 
     The independent inertia counts at the inner boundaries go through ``problem.map`` (a thread
-    pool's map factors them in parallel).
+    pool's map factors them in parallel). ``pipelined``: the inner boundaries are left to the
+    caller, and ``((b_0, b_S, ν(b_S)), place, S − 1)`` returned, ``place(j)`` giving
+    ``(b_{j+1}, ν(b_{j+1}))``.
     """
     # bracket λ_k: ν(low) < k ≤ ν(upper), then aim ν(upper) at ~1.5% above k by interpolation
     low, low_count = 0.0, 0
@@ -724,16 +751,20 @@ def _plan(problem, k, estimate, n_slices):
         # solves on each count's factor; the factorizations dominate there); the small path
         # keeps its plans, so FAUST's spectra stay the same bits
         width = (upper - lower) / widths.sum()
-        placed = problem.map(lambda j: problem.place_boundary(inner[j], width, j),
-                             range(len(inner)))
+
+        def place(j):
+            return problem.place_boundary(inner[j], width, j)
     else:
-        placed = problem.map(problem.count_below, inner)
-    for bound, nu in placed:
-        bounds.append(bound)
-        counts.append(nu)
-    bounds.append(upper)
-    counts.append(count)
-    return bounds, counts
+        def place(j):
+            return problem.count_below(inner[j])
+    if not pipelined:
+        for bound, nu in problem.map(place, range(len(inner))):
+            bounds.append(bound)
+            counts.append(nu)
+        bounds.append(upper)
+        counts.append(count)
+        return bounds, counts
+    return (lower, upper, count), place, len(inner)
 
 
 def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, n_jobs=None, seed=0,
@@ -803,6 +834,8 @@ def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, n_job
 
 def _solve_all(problem, pool, parallel, evecs, k, estimate, slices, progress, callback):
     """The plan and every slice (into ``evecs``): ``(bounds, counts, results)``."""
+    if parallel and PIPELINE:
+        return _solve_pipelined(problem, pool, evecs, k, estimate, slices, progress, callback)
     bounds, counts = _plan(problem, k, estimate, slices)
     results = {}
     tasks = [
@@ -830,6 +863,72 @@ def _solve_all(problem, pool, parallel, evecs, k, estimate, slices, progress, ca
                     future.cancel()
                 raise
     return bounds, counts, results
+
+
+def _solve_pipelined(problem, pool, evecs, k, estimate, slices, progress, callback):
+    """:func:`_solve_all` on a pool, each slice started as soon as its two boundaries are
+    placed (no thread waits for the last boundary while slices could run): among the slices
+    ready, the largest first (the bottom one, one-sided, weighs 1.5×). The same plan and the
+    same slices as :func:`_solve_all`, so the same results to the bit."""
+    (lower, upper, count), place, n_inner = _plan(problem, k, estimate, slices,
+                                                  pipelined=True)
+    placed = [pool.submit(place, j) for j in range(n_inner)]
+    ready = threading.Condition()
+    for future in placed:
+        future.add_done_callback(lambda _: _notify(ready))
+    pending = list(range(n_inner + 1))
+
+    def boundary(j):  # (b_j, ν(b_j)), j = 0 … S
+        if j == 0:
+            return lower, 0
+        if j == n_inner + 1:
+            return upper, count
+        return placed[j - 1].result()
+
+    def available(j):
+        return all(j == 0 or j == n_inner + 1 or placed[j - 1].done() for j in (j, j + 1))
+
+    def run():
+        with ready:
+            while True:
+                if problem.stop.is_set():
+                    raise _Stopped
+                choice = [j for j in pending if available(j)]
+                if choice:
+                    def weight(j):
+                        (a, na), (_, nb) = boundary(j), boundary(j + 1)
+                        return (nb - na) * (1.5 if a < 0 else 1.0)
+                    j = max(choice, key=weight)
+                    pending.remove(j)
+                    break
+                ready.wait(0.05)
+        (a, na), (b, nb) = boundary(j), boundary(j + 1)
+        return j, a, b, na, _solve_into(problem, evecs, a, b, nb - na, j, na)
+
+    results = {}
+    bounds = [lower] + [None] * n_inner + [upper]
+    counts = [0] + [None] * n_inner + [count]
+    with Progress(n_inner + 1, progress=progress, callback=callback,
+                  desc="spectrum slices") as bar:
+        futures = [pool.submit(run) for _ in range(n_inner + 1)]
+        try:
+            for future in as_completed(futures):
+                j, a, b, na, result = future.result()
+                results[j] = result
+                bounds[j], counts[j] = a, na
+                bar.advance()  # here, in the calling thread: callbacks need no lock
+        except BaseException:
+            for future in futures + placed:
+                future.cancel()
+            raise
+    for j in range(1, n_inner + 1):
+        bounds[j], counts[j] = placed[j - 1].result()
+    return bounds, counts, results
+
+
+def _notify(condition):
+    with condition:
+        condition.notify_all()
 
 
 def _solve_into(problem, out, lower, upper, count, index, start):

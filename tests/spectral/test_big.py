@@ -246,8 +246,10 @@ def test_a_slice_served_by_a_grown_factorization_reaches_the_rounding_floor(sphe
     # relative residuals 1e-12 – 1.2e-11 (on the 164k sphere, at the same place, 1e-10 – 6e-10:
     # 12–15 pairs of the cluster above tol, 10 factorizations and a split); with them, ≤ 1e-13.
     # Here the backward-error route is closed and tol set at 2e-12, which only refined solves meet
+    # (the refined solves serve a slice whose moved shifts grow again: MOVE_GROWN off here)
     v, f, L, M = sphere41k
     monkeypatch.setattr(_slicing, "BACKWARD_ERROR_FLOOR", 0.0)
+    monkeypatch.setattr(_slicing, "MOVE_GROWN", False)
     problem = _slicing._Problem(L, M, tol=2e-12, block=8, seed=0)
     lower, below = problem.count_below(101.93)
     upper, up = problem.count_below(173.90)
@@ -259,6 +261,32 @@ def test_a_slice_served_by_a_grown_factorization_reaches_the_rounding_floor(sphe
     relative, _ = problem.residuals(evals, evecs)
     assert relative.max() <= 2e-12
     assert np.abs(evecs.T @ evecs - np.eye(69)).max() < 1e-13
+
+
+def test_a_big_slice_moves_shifts_whose_factorization_has_grown(sphere41k, monkeypatch):
+    # the same slice as above: its lower shift's factor grows, so it moves both shifts (5 % of
+    # its half-width, two more factorizations) instead of refining every solve, and is
+    # certified at the same bar; the pairs are those of the refined run. At this tol (50 times
+    # the default's) the moved shifts grow too and are refined: a slice moves only once
+    v, f, L, M = sphere41k
+    monkeypatch.setattr(_slicing, "BACKWARD_ERROR_FLOOR", 0.0)
+    problem = _slicing._Problem(L, M, tol=2e-12, block=8, seed=0)
+    lower, below = problem.count_below(101.93)
+    upper, up = problem.count_below(173.90)
+    out = problem.solve_slice(lower, upper, up - below, 2)
+    assert out is not None
+    evals, evecs, stats = out
+    assert len(evals) == 69 and problem.factorizations == 6
+    assert problem.refined_factors == 2 and problem.refined == 0  # the moved shifts' factors
+    center = 0.5 * (lower + upper)
+    assert abs(0.5 * sum(stats["shifts"]) - center) > 0.04 * 0.5 * (upper - lower)
+    relative, _ = problem.residuals(evals, evecs)
+    assert relative.max() <= 2e-12
+    assert np.abs(evecs.T @ evecs - np.eye(69)).max() < 1e-13
+    monkeypatch.setattr(_slicing, "MOVE_GROWN", False)
+    again = _slicing._Problem(L, M, tol=2e-12, block=8, seed=0)
+    reference = again.solve_slice(lower, upper, 69, 2)[0]
+    assert np.abs(evals - reference).max() < 1e-10 * upper
 
 
 def test_a_slice_gives_up_when_its_factorizations_are_spent(monkeypatch):
