@@ -23,8 +23,9 @@ split in two at a counted middle (a half that fails again recounts its ends); a 
 most ``SLICE_FACTORIZATIONS`` factorizations before it is split. A big pencil moves its inner
 boundaries out of clusters seen by a short shift-invert probe of each boundary's count. The
 solves of an indefinite factor whose pivot-free LDLᵀ has grown (the backward error of its first
-solve, measured) get one step of iterative refinement each (:class:`_CheckedFactor`). Slices
-run on a thread pool, one BLAS thread each.
+solve, measured) get one step of iterative refinement each (:class:`_CheckedFactor`); a big
+pencil's slice first moves its shifts once instead (:class:`_Grown`). Slices run on a thread
+pool, one BLAS thread each, each started as soon as its two boundaries are placed.
 
 Use: ``evals, evecs, info = slice_spectrum(L, M, k, tol=1e-10, n_jobs=2)`` for sparse symmetric
 ``L`` (positive semi-definite) and ``M`` (positive definite); it raises :class:`SlicingError`
@@ -697,18 +698,21 @@ class _Problem:
         return lam, vecs
 
 
-def _plan(problem, k, estimate, n_slices, pipelined=False):
+def _plan(problem, k, estimate, n_slices, pipelined=False, submit=None):
     """Boundaries ``b_0 < … < b_S`` and counts ``ν(b_j)``: ``ν(b_0) = 0``, ``ν(b_S) ≥ k``.
 
     The independent inertia counts at the inner boundaries go through ``problem.map`` (a thread
     pool's map factors them in parallel). ``pipelined``: the inner boundaries are left to the
     caller, and ``((b_0, b_S, ν(b_S)), place, S − 1)`` returned, ``place(j)`` giving
-    ``(b_{j+1}, ν(b_{j+1}))``.
+    ``(b_{j+1}, ν(b_{j+1}))``. ``submit`` (a pool's): the lower bound's count is made
+    speculatively beside each count of the bracket (:func:`_speculate`).
     """
+    speculative = {}
     # bracket λ_k: ν(low) < k ≤ ν(upper), then aim ν(upper) at ~1.5% above k by interpolation
     low, low_count = 0.0, 0
     upper = estimate
     for _ in range(60):
+        _speculate(problem, submit, speculative, upper)
         upper, count = problem.count_below(upper)
         if count >= k:
             break
@@ -725,14 +729,21 @@ def _plan(problem, k, estimate, n_slices, pipelined=False):
         if count <= k + slack:
             break
         trial = low + (upper - low) * (target - low_count) / (count - low_count)
+        _speculate(problem, submit, speculative, trial)
         trial, trial_count = problem.count_below(trial)
         if trial_count >= k:
             upper, count = trial, trial_count
         else:
             low, low_count = trial, trial_count
     lower = -1e-4 * upper
-    for _ in range(10):
-        lower, below = problem.count_below(lower, keep=True)
+    first = speculative.pop(upper, None)  # the count of exactly this lower bound, if made
+    for future in speculative.values():  # the others' kept factors are released
+        problem.kept.pop(future.result()[0], None)
+    for attempt in range(10):
+        if attempt == 0 and first is not None:
+            lower, below = first.result()
+        else:
+            lower, below = problem.count_below(lower, keep=True)
         if below == 0:
             break
         problem.kept.clear()
@@ -832,6 +843,16 @@ def slice_spectrum(stiffness, mass, k, *, tol=1e-10, block=8, slices=None, n_job
     return evals[:k], evecs, info
 
 
+def _speculate(problem, submit, speculative, guess):
+    """While the calling thread counts ``guess`` (a bracket's upper end), count the lower
+    bound ``−1e-4 guess`` that the plan takes if ``guess`` ends the bracket, on the pool (a big
+    pencil only: a core idles through the plan's serial counts, 1.3–2.1 s at 164k vertices).
+    The same factorization the plan would make after the bracket, so the same bits; one
+    wasted on the idle core for each guess that does not end it."""
+    if submit is not None and guess not in speculative:
+        speculative[guess] = submit(problem.count_below, -1e-4 * guess, keep=True)
+
+
 def _solve_all(problem, pool, parallel, evecs, k, estimate, slices, progress, callback):
     """The plan and every slice (into ``evecs``): ``(bounds, counts, results)``."""
     if parallel and PIPELINE:
@@ -870,8 +891,9 @@ def _solve_pipelined(problem, pool, evecs, k, estimate, slices, progress, callba
     placed (no thread waits for the last boundary while slices could run): among the slices
     ready, the largest first (the bottom one, one-sided, weighs 1.5×). The same plan and the
     same slices as :func:`_solve_all`, so the same results to the bit."""
-    (lower, upper, count), place, n_inner = _plan(problem, k, estimate, slices,
-                                                  pipelined=True)
+    big = problem.pencil.structure.supernodal
+    (lower, upper, count), place, n_inner = _plan(problem, k, estimate, slices, pipelined=True,
+                                                  submit=pool.submit if big else None)
     placed = [pool.submit(place, j) for j in range(n_inner)]
     ready = threading.Condition()
     for future in placed:

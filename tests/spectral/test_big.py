@@ -289,6 +289,35 @@ def test_a_big_slice_moves_shifts_whose_factorization_has_grown(sphere41k, monke
     assert np.abs(evals - reference).max() < 1e-10 * upper
 
 
+def test_pipelined_slices_and_speculative_lower_count_keep_the_bits(supernodal_everywhere,
+                                                                    monkeypatch):
+    # on a pool, a big pencil counts its lower bound beside the bracket and starts each slice
+    # once its boundaries are placed: the same plan and the same bits as one thread
+    v, f = icosphere(3)
+    v = bumpy_sphere(v)
+    L, M = laplacian(v, f), barycenter_vertex_mass_matrix(v, f)
+    calls = []
+    speculate = _slicing._speculate
+
+    def spy(problem, submit, speculative, guess):
+        calls.append((submit is not None, guess))
+        return speculate(problem, submit, speculative, guess)
+
+    monkeypatch.setattr(_slicing, "_speculate", spy)
+    one = _slicing.slice_spectrum(L, M, 120, n_jobs=1)
+    assert calls and not any(pooled for pooled, _ in calls)
+    calls.clear()
+    two = _slicing.slice_spectrum(L, M, 120, n_jobs=2)
+    assert calls and all(pooled for pooled, _ in calls)
+    assert one[2]["slices"] == two[2]["slices"] >= 2 and one[2]["bounds"] == two[2]["bounds"]
+    assert np.array_equal(one[0], two[0]) and np.array_equal(one[1], two[1])
+    # one speculative count for each bracket guess that did not end the bracket
+    assert two[2]["factorizations"] == one[2]["factorizations"] + len(calls) - 1
+    monkeypatch.setattr(_slicing, "PIPELINE", False)
+    three = _slicing.slice_spectrum(L, M, 120, n_jobs=2)
+    assert np.array_equal(three[0], two[0]) and np.array_equal(three[1], two[1])
+
+
 def test_a_slice_gives_up_when_its_factorizations_are_spent(monkeypatch):
     v, f = icosphere(3)
     L, M = laplacian(v, f), barycenter_vertex_mass_matrix(v, f)
