@@ -246,8 +246,10 @@ def test_a_slice_served_by_a_grown_factorization_reaches_the_rounding_floor(sphe
     # relative residuals 1e-12 – 1.2e-11 (on the 164k sphere, at the same place, 1e-10 – 6e-10:
     # 12–15 pairs of the cluster above tol, 10 factorizations and a split); with them, ≤ 1e-13.
     # Here the backward-error route is closed and tol set at 2e-12, which only refined solves meet
+    # (the refined solves serve a slice whose moved shifts grow again: MOVE_GROWN off here)
     v, f, L, M = sphere41k
     monkeypatch.setattr(_slicing, "BACKWARD_ERROR_FLOOR", 0.0)
+    monkeypatch.setattr(_slicing, "MOVE_GROWN", False)
     problem = _slicing._Problem(L, M, tol=2e-12, block=8, seed=0)
     lower, below = problem.count_below(101.93)
     upper, up = problem.count_below(173.90)
@@ -259,6 +261,61 @@ def test_a_slice_served_by_a_grown_factorization_reaches_the_rounding_floor(sphe
     relative, _ = problem.residuals(evals, evecs)
     assert relative.max() <= 2e-12
     assert np.abs(evecs.T @ evecs - np.eye(69)).max() < 1e-13
+
+
+def test_a_big_slice_moves_shifts_whose_factorization_has_grown(sphere41k, monkeypatch):
+    # the same slice as above: its lower shift's factor grows, so it moves both shifts (5 % of
+    # its half-width, two more factorizations) instead of refining every solve, and is
+    # certified at the same bar; the pairs are those of the refined run. At this tol (50 times
+    # the default's) the moved shifts grow too and are refined: a slice moves only once
+    v, f, L, M = sphere41k
+    monkeypatch.setattr(_slicing, "BACKWARD_ERROR_FLOOR", 0.0)
+    problem = _slicing._Problem(L, M, tol=2e-12, block=8, seed=0)
+    lower, below = problem.count_below(101.93)
+    upper, up = problem.count_below(173.90)
+    out = problem.solve_slice(lower, upper, up - below, 2)
+    assert out is not None
+    evals, evecs, stats = out
+    assert len(evals) == 69 and problem.factorizations == 6
+    assert problem.refined_factors == 2 and problem.refined == 0  # the moved shifts' factors
+    center = 0.5 * (lower + upper)
+    assert abs(0.5 * sum(stats["shifts"]) - center) > 0.04 * 0.5 * (upper - lower)
+    relative, _ = problem.residuals(evals, evecs)
+    assert relative.max() <= 2e-12
+    assert np.abs(evecs.T @ evecs - np.eye(69)).max() < 1e-13
+    monkeypatch.setattr(_slicing, "MOVE_GROWN", False)
+    again = _slicing._Problem(L, M, tol=2e-12, block=8, seed=0)
+    reference = again.solve_slice(lower, upper, 69, 2)[0]
+    assert np.abs(evals - reference).max() < 1e-10 * upper
+
+
+def test_pipelined_slices_and_speculative_lower_count_keep_the_bits(supernodal_everywhere,
+                                                                    monkeypatch):
+    # on a pool, a big pencil counts its lower bound beside the bracket and starts each slice
+    # once its boundaries are placed: the same plan and the same bits as one thread
+    v, f = icosphere(3)
+    v = bumpy_sphere(v)
+    L, M = laplacian(v, f), barycenter_vertex_mass_matrix(v, f)
+    calls = []
+    speculate = _slicing._speculate
+
+    def spy(problem, submit, speculative, guess):
+        calls.append((submit is not None, guess))
+        return speculate(problem, submit, speculative, guess)
+
+    monkeypatch.setattr(_slicing, "_speculate", spy)
+    one = _slicing.slice_spectrum(L, M, 120, n_jobs=1)
+    assert calls and not any(pooled for pooled, _ in calls)
+    calls.clear()
+    two = _slicing.slice_spectrum(L, M, 120, n_jobs=2)
+    assert calls and all(pooled for pooled, _ in calls)
+    assert one[2]["slices"] == two[2]["slices"] >= 2 and one[2]["bounds"] == two[2]["bounds"]
+    assert np.array_equal(one[0], two[0]) and np.array_equal(one[1], two[1])
+    # one speculative count for each bracket guess that did not end the bracket
+    assert two[2]["factorizations"] == one[2]["factorizations"] + len(calls) - 1
+    monkeypatch.setattr(_slicing, "PIPELINE", False)
+    three = _slicing.slice_spectrum(L, M, 120, n_jobs=2)
+    assert np.array_equal(three[0], two[0]) and np.array_equal(three[1], two[1])
 
 
 def test_a_slice_gives_up_when_its_factorizations_are_spent(monkeypatch):
