@@ -240,6 +240,19 @@ def test_solves_of_a_grown_factorization_are_refined(sphere41k):
     assert definite.refine is False  # positive definite: never measured
 
 
+def _grown_slice(sphere41k, monkeypatch):
+    """``(problem, lower, upper, solve_slice's output)`` for the 41k sphere's slice [101.93,
+    173.90) of k = 200 at tol 2e-12, the backward-error route closed (the tests below)."""
+    _, _, L, M = sphere41k
+    monkeypatch.setattr(_slicing, "BACKWARD_ERROR_FLOOR", 0.0)
+    problem = _slicing._Problem(L, M, tol=2e-12, block=8, seed=0)
+    lower, below = problem.count_below(101.93)
+    upper, up = problem.count_below(173.90)
+    out = problem.solve_slice(lower, upper, up - below, 2)
+    assert out is not None and up - below == 69
+    return problem, lower, upper, out
+
+
 def test_a_slice_served_by_a_grown_factorization_reaches_the_rounding_floor(sphere41k, monkeypatch):
     # the 41k sphere's slice [101.93, 173.90) of k = 200 (the 23-fold cluster l = 11 inside): the
     # factor at its lower shift 112.47 has grown, and without refined solves its pairs stopped at
@@ -247,16 +260,9 @@ def test_a_slice_served_by_a_grown_factorization_reaches_the_rounding_floor(sphe
     # 12–15 pairs of the cluster above tol, 10 factorizations and a split); with them, ≤ 1e-13.
     # Here the backward-error route is closed and tol set at 2e-12, which only refined solves meet
     # (the refined solves serve a slice whose moved shifts grow again: MOVE_GROWN off here)
-    v, f, L, M = sphere41k
-    monkeypatch.setattr(_slicing, "BACKWARD_ERROR_FLOOR", 0.0)
     monkeypatch.setattr(_slicing, "MOVE_GROWN", False)
-    problem = _slicing._Problem(L, M, tol=2e-12, block=8, seed=0)
-    lower, below = problem.count_below(101.93)
-    upper, up = problem.count_below(173.90)
-    out = problem.solve_slice(lower, upper, up - below, 2)
-    assert out is not None
-    evals, evecs, _ = out
-    assert len(evals) == up - below == 69 and problem.factorizations == 4 and problem.refined == 0
+    problem, lower, upper, (evals, evecs, _) = _grown_slice(sphere41k, monkeypatch)
+    assert len(evals) == 69 and problem.factorizations == 4 and problem.refined == 0
     assert problem.refined_factors >= 1
     relative, _ = problem.residuals(evals, evecs)
     assert relative.max() <= 2e-12
@@ -268,14 +274,7 @@ def test_a_big_slice_moves_shifts_whose_factorization_has_grown(sphere41k, monke
     # its half-width, two more factorizations) instead of refining every solve, and is
     # certified at the same bar; the pairs are those of the refined run. At this tol (50 times
     # the default's) the moved shifts grow too and are refined: a slice moves only once
-    v, f, L, M = sphere41k
-    monkeypatch.setattr(_slicing, "BACKWARD_ERROR_FLOOR", 0.0)
-    problem = _slicing._Problem(L, M, tol=2e-12, block=8, seed=0)
-    lower, below = problem.count_below(101.93)
-    upper, up = problem.count_below(173.90)
-    out = problem.solve_slice(lower, upper, up - below, 2)
-    assert out is not None
-    evals, evecs, stats = out
+    problem, lower, upper, (evals, evecs, stats) = _grown_slice(sphere41k, monkeypatch)
     assert len(evals) == 69 and problem.factorizations == 6
     assert problem.refined_factors == 2 and problem.refined == 0  # the moved shifts' factors
     center = 0.5 * (lower + upper)
@@ -284,7 +283,7 @@ def test_a_big_slice_moves_shifts_whose_factorization_has_grown(sphere41k, monke
     assert relative.max() <= 2e-12
     assert np.abs(evecs.T @ evecs - np.eye(69)).max() < 1e-13
     monkeypatch.setattr(_slicing, "MOVE_GROWN", False)
-    again = _slicing._Problem(L, M, tol=2e-12, block=8, seed=0)
+    again = _slicing._Problem(*sphere41k[2:], tol=2e-12, block=8, seed=0)
     reference = again.solve_slice(lower, upper, 69, 2)[0]
     assert np.abs(evals - reference).max() < 1e-10 * upper
 
