@@ -328,6 +328,33 @@ def _reference_ratio(case, reference):
     return "–"
 
 
+def _merged_rows(payload):
+    """`` Rows re-run with --merge: ...`` naming the rows of ``payload["merged"]`` by their last
+    re-run (every rung's row of one k as ``k = K on every rung``), or ``""``."""
+    last = {}
+    for merge in payload.get("merged", []):
+        for row in merge["rows"]:
+            if " k=" in row:
+                last[row] = merge["when"]
+    if not last:
+        return ""
+    rungs = payload["results"]["rungs"]
+    groups = {}
+    for row, when in last.items():
+        groups.setdefault(when, []).append(row)
+    phrases = []
+    for when, rows in sorted(groups.items()):
+        ks = sorted({row.split(" ")[1] for row in rows})
+        names = [k.replace("k=", "k = ") + " on every rung" for k in ks
+                 if all(f"{r} {k}" in rows for r in rungs)]
+        names += [row for row in rows
+                  if not any(row.endswith(k) and all(f"{r} {k}" in rows for r in rungs)
+                             for k in ks)]
+        phrases.append(f"{', '.join(names)} at {when}")
+    return " Re-run later with `--merge` (each row with its own load in the JSON): " + \
+        "; ".join(phrases) + "."
+
+
 def big_table(payload, bench_dir=BENCH_DIR):
     """Spectra on the big-mesh ladder (``python -m validation.bench big``), ours and the
     references from one run."""
@@ -337,7 +364,7 @@ def big_table(payload, bench_dir=BENCH_DIR):
                      "(the better time shown)"), "",
              "`laplacian_spectrum(k)` against scipy's `eigsh` shift-invert with `splu` (its "
              "fastest `permc_spec`) and `lobpcg` with pyamg's smoothed aggregation, `≤` where "
-             "one was stopped at its time limit.", "",
+             "one was stopped at its time limit." + _merged_rows(payload), "",
              "| mesh | k = 10 | peak memory | nnz(L) | / eigsh | / lobpcg | k = 200 | peak memory "
              "| / eigsh | / lobpcg |",
              "|---|---|---|---|---|---|---|---|---|---|"]
