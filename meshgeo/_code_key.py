@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import ast
 import importlib.util
+import threading
 import types
 from collections.abc import Iterable
 from importlib.machinery import ModuleSpec
@@ -57,13 +58,24 @@ def _is_module(name: str) -> bool:
         return False
 
 
+#: CPython 3.11's ``ast.parse`` keeps its recursion depth in state shared by the threads, so two
+#: parses at once can fail with "SystemError: AST constructor recursion depth mismatch" (seen
+#: when two spectra computed side by side keyed their caches at the same moment): one at a time
+_PARSE_LOCK = threading.Lock()
+
+
+def _parse(source: bytes, filename: str) -> ast.Module:
+    with _PARSE_LOCK:
+        return ast.parse(source, filename=filename)
+
+
 def _imported_modules(name: str, spec: ModuleSpec, source: bytes) -> set[str]:
     """Names of the modules that ``source`` (the module ``name``) imports, at any depth of its
     code: ``from .a import f`` gives ``pkg.a``, ``from . import a`` gives ``pkg.a`` when ``a`` is a
     module and ``pkg`` (its ``__init__``) when ``a`` is a name defined there."""
     package = name if spec.submodule_search_locations is not None else name.rpartition(".")[0]
     found: set[str] = set()
-    for node in ast.walk(ast.parse(source, filename=str(spec.origin))):
+    for node in ast.walk(_parse(source, str(spec.origin))):
         if isinstance(node, ast.Import):
             found.update(alias.name for alias in node.names)
         elif isinstance(node, ast.ImportFrom):

@@ -1,7 +1,10 @@
 """meshgeo.code_key: a key of source bytes, stable until a file changes, imports followed."""
 
+import ast
 import sys
 import textwrap
+import threading
+import time
 import types
 
 import numpy as np
@@ -113,3 +116,31 @@ def test_the_solver_keys_cover_their_kernel_modules():
     assert {"fmm.mesh", "fmm._mesh_table", "fmm._mesh_kernels", "fmm._prefetch",
             "fmm._mesh_matrix"} <= fmm_covered
     assert meshgeo.code_key is code_key
+
+
+def test_sources_are_parsed_one_at_a_time(monkeypatch):
+    # two spectra keyed side by side once failed in CPython 3.11's ast.parse ("AST constructor
+    # recursion depth mismatch"); a parse that sleeps makes two unlocked calls overlap here
+    import meshgeo._code_key as module
+
+    inside, most, lock = [0], [0], threading.Lock()
+    real = ast.parse
+
+    def slow_parse(*args, **kwargs):
+        with lock:
+            inside[0] += 1
+            most[0] = max(most[0], inside[0])
+        time.sleep(0.005)
+        try:
+            return real(*args, **kwargs)
+        finally:
+            with lock:
+                inside[0] -= 1
+
+    monkeypatch.setattr(module.ast, "parse", slow_parse)
+    threads = [threading.Thread(target=code_key, args=("meshgeo",)) for _ in range(3)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert most[0] == 1
