@@ -29,6 +29,12 @@ import meshgeo
 DEFAULT_MESH = Path(__file__).resolve().parents[3] / "shared" / "data" / "faust" / "tr_reg_000.off"
 
 
+def _faust():
+    """FAUST tr_reg_000 ``(v, f)``: beside the checkout, else under ``EIKGEO_DATA``."""
+    name = Path(os.environ.get("EIKGEO_DATA", "")) / "faust" / "tr_reg_000.off"
+    return meshgeo.read_mesh(DEFAULT_MESH if DEFAULT_MESH.exists() else name)
+
+
 def _timed(call):
     start, start_cpu = time.perf_counter(), time.thread_time()
     result = call()
@@ -128,8 +134,7 @@ def ladder(steps=LADDER, gdist_up_to=2):
 
     v0, f0 = meshgeo.icosphere(2)
     fmm.ExactGeodesics(v0, f0).distance(0)  # compile
-    name = Path(os.environ.get("EIKGEO_DATA", "")) / "faust" / "tr_reg_000.off"
-    base = meshgeo.read_mesh(DEFAULT_MESH if DEFAULT_MESH.exists() else name)
+    base = _faust()
     rungs, load_before = [], os.getloadavg()
     for times, n_sources in steps:
         v, f = meshgeo.subdivide(*base, times=times) if times else base
@@ -187,8 +192,7 @@ def curved_meshes(seed=0):
       normal by a normal deviate of 5 % of the mean edge length (seeded), so the edge midpoints
       of ``faust-110k`` are no longer flat and windows do not merge there.
     """
-    name = Path(os.environ.get("EIKGEO_DATA", "")) / "faust" / "tr_reg_000.off"
-    v0, f0 = meshgeo.read_mesh(DEFAULT_MESH if DEFAULT_MESH.exists() else name)
+    v0, f0 = _faust()
     v, f = meshgeo.subdivide(v0, f0, times=2)
     normals = meshgeo.vertex_normals(v, f)
     edge = float(np.linalg.norm(v[f[:, 0]] - v[f[:, 1]], axis=1).mean())

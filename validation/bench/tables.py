@@ -345,11 +345,9 @@ def _merged_rows(payload):
     phrases = []
     for when, rows in sorted(groups.items()):
         ks = sorted({row.split(" ")[1] for row in rows})
-        names = [k.replace("k=", "k = ") + " on every rung" for k in ks
-                 if all(f"{r} {k}" in rows for r in rungs)]
-        names += [row for row in rows
-                  if not any(row.endswith(k) and all(f"{r} {k}" in rows for r in rungs)
-                             for k in ks)]
+        whole = [k for k in ks if all(f"{r} {k}" in rows for r in rungs)]
+        names = [k.replace("k=", "k = ") + " on every rung" for k in whole]
+        names += [row for row in rows if row.split(" ")[1] not in whole]
         phrases.append(f"{', '.join(names)} at {when}")
     return " Re-run later with `--merge` (each row with its own load in the JSON): " + \
         "; ".join(phrases) + "."
